@@ -1,0 +1,1 @@
+"""The vehicle model shared by every FMU: written once, bundled into each."""

@@ -1,0 +1,38 @@
+"""What Subjugator measures (paper III.C) and how well: eq 35 with linear h.
+
+"Subjugator has the capability to measure all states except velocity and
+position in the x and y direction."  Of the body velocities that leaves w
+(heave) and the rates p q r; of the pose, z and the three angles.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .vehicle import STATE_NAMES
+
+MEASURED_STATES = ("w", "p", "q", "r", "z", "roll", "pitch", "yaw")
+MEASURED_INDEX = np.array([STATE_NAMES.index(n) for n in MEASURED_STATES])
+MEASUREMENT_NAMES = tuple(f"{n}_meas" for n in MEASURED_STATES)
+MEASUREMENT_UNITS = ("m/s", "rad/s", "rad/s", "rad/s", "m", "rad", "rad", "rad")
+
+#: Default standard deviation of each measurement, in its own unit.  These
+#: are no better than the sensors of a student AUV: a pressure depth sensor
+#: (0.02 m), heave velocity from its differentiated and filtered signal
+#: (0.02 m/s), a MEMS gyro (0.005 rad/s), a tilt sensor (0.5 deg), and a
+#: compass disturbed by the motors' fields (1 deg, paper I).
+NOISE_STD = {
+    "w": 0.02, "p": 0.005, "q": 0.005, "r": 0.005, "z": 0.02,
+    "roll": math.radians(0.5), "pitch": math.radians(0.5), "yaw": math.radians(1.0),
+}
+
+#: Indices, within the measurement vector, of the angles (their residuals wrap).
+ANGLE_MEASUREMENTS = np.array([MEASURED_STATES.index(n) for n in ("roll", "pitch", "yaw")])
+
+
+def selection_matrix() -> np.ndarray:
+    """H of eq 39: h(x) = H x picks the measured states, so h is linear."""
+    h = np.zeros((len(MEASURED_STATES), len(STATE_NAMES)))
+    h[np.arange(len(MEASURED_STATES)), MEASURED_INDEX] = 1.0
+    return h

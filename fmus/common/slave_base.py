@@ -1,0 +1,264 @@
+"""The FMI side shared by every Subjugator FMU, on top of pythonfmu's Fmi2Slave.
+
+pythonfmu leaves three things to the model author that a conforming FMU
+needs, and this base class supplies them once:
+
+* a complete modelDescription: units and UnitDefinitions, explicit
+  variability and initial, ModelStructure with Outputs *and*
+  InitialUnknowns (pythonfmu writes none, which ``fmpy validate`` rejects),
+  honest output dependencies (outputs are computed in doStep, so none
+  depends directly on an input), and a DefaultExperiment;
+* validation: parameters are checked once at initialisation and inputs at
+  every step, and a bad value is reported through the FMI logger with the
+  component, the variable and the value (a bare Python exception would
+  reach the host only as "fmi2Fatal" with no text);
+* fast, list-backed storage of the Real variables, read and written by the
+  model as contiguous blocks (numpy vectors) and by the host through
+  get/set_real without a Python call per variable.
+"""
+from __future__ import annotations
+
+import math
+from abc import abstractmethod
+from dataclasses import dataclass
+from typing import Iterable, Sequence
+from xml.etree.ElementTree import Element, SubElement
+
+import numpy as np
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu.enums import Fmi2Initial, Fmi2Status
+
+#: SI base-unit exponents of every unit the FMUs use (FMI 2.0, section 2.2.2).
+UNIT_EXPONENTS: dict[str, dict[str, int]] = {
+    "1": {},
+    "s": {"s": 1},
+    "m": {"m": 1},
+    "m/s": {"m": 1, "s": -1},
+    "m/s2": {"m": 1, "s": -2},
+    "m2": {"m": 2},
+    "m2/s2": {"m": 2, "s": -2},
+    "m2/s3": {"m": 2, "s": -3},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "rad/s2": {"rad": 1, "s": -2},
+    "rad2": {"rad": 2},
+    "rad2/s2": {"rad": 2, "s": -2},
+    "rad2/s3": {"rad": 2, "s": -3},
+    "1/s": {"s": -1},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "kg": {"kg": 1},
+    "kg/m": {"kg": 1, "m": -1},
+    "kg.m2": {"kg": 1, "m": 2},
+}
+
+
+class ModelError(ValueError):
+    """A value the model cannot work with; its text names the variable and value."""
+
+
+@dataclass(frozen=True)
+class VariableSpec:
+    """One Real variable as the contract (docs/interfaces.md) describes it."""
+
+    name: str
+    causality: str          # "parameter", "input" or "output"
+    unit: str
+    description: str
+    start: float | None
+    minimum: float | None = None      # smallest legal value (parameters)
+    exclusive: bool = False           # True: the minimum itself is illegal
+
+
+class Block:
+    """A contiguous run of Real variables, read and written as one vector."""
+
+    __slots__ = ("_store", "start", "stop", "names")
+
+    def __init__(self, store: list, start: int, names: Sequence[str]) -> None:
+        self._store = store
+        self.start = start
+        self.stop = start + len(names)
+        self.names = tuple(names)
+
+    def get(self) -> np.ndarray:
+        return np.array(self._store[self.start:self.stop])
+
+    def set(self, values: Iterable[float]) -> None:
+        self._store[self.start:self.stop] = [float(v) for v in values]
+
+    def as_dict(self) -> dict[str, float]:
+        return dict(zip(self.names, self._store[self.start:self.stop]))
+
+
+class SubjugatorSlave(Fmi2Slave):
+    """Base of every Subjugator FMU: declare variables, then implement
+    :meth:`setup` (after the parameters are known) and :meth:`step`."""
+
+    #: The component role, used in every message ("plant", "controller", ...).
+    component = "component"
+    author = "Subjugator FMI toolkit contributors"
+    license = "MIT"
+    version = "1.0.0"
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self._real: list[float] = []
+        self._real_index: dict[int, int] = {}     # value reference -> position in _real
+        self.specs: list[VariableSpec] = []
+        self._inputs: list[Block] = []
+        self._parameters: list[Block] = []
+        self._integer_minimum: dict[str, int] = {}
+
+    # ----------------------------------------------------------------- declaring
+    def declare(self, causality: str, names: Sequence[str], starts: Sequence[float | None],
+                units: Sequence[str] | str, descriptions: Sequence[str],
+                minimum: float | None = None, exclusive: bool = False) -> Block:
+        """Declare a contiguous block of Real variables of one causality."""
+        if isinstance(units, str):
+            units = [units] * len(names)
+        block = Block(self._real, len(self._real), names)
+        for name, start, unit, text in zip(names, starts, units, descriptions, strict=True):
+            if unit not in UNIT_EXPONENTS:
+                raise KeyError(f"{self.component}: unit {unit!r} of {name} has no definition")
+            spec = VariableSpec(name, causality, unit, text,
+                                None if causality == "output" else float(start),
+                                minimum, exclusive)
+            position = len(self._real)
+            self._real.append(0.0 if spec.start is None else spec.start)
+            self.specs.append(spec)
+            kwargs = _fmi_attributes(causality)
+            variable = Real(name, description=text, **kwargs,
+                            getter=lambda i=position: self._real[i],
+                            setter=lambda v, i=position: self._real.__setitem__(i, v))
+            self.register_variable(variable)
+            self._real_index[variable.value_reference] = position
+        if causality == "input":
+            self._inputs.append(block)
+        elif causality == "parameter":
+            self._parameters.append(block)
+        return block
+
+    def declare_integer(self, name: str, start: int, description: str, minimum: int = 0) -> None:
+        """An Integer parameter (a seed, a count), stored as an attribute."""
+        setattr(self, name, int(start))
+        self._integer_minimum[name] = minimum
+        self.register_variable(Integer(name, description=description,
+                                       causality=Fmi2Causality.parameter,
+                                       variability=Fmi2Variability.fixed))
+
+    # ------------------------------------------------------------- host access
+    def get_real(self, vrs):
+        store, index = self._real, self._real_index
+        return [store[index[vr]] for vr in vrs]
+
+    def set_real(self, vrs, values):
+        store, index = self._real, self._real_index
+        for vr, value in zip(vrs, values):
+            store[index[vr]] = value
+
+    # ---------------------------------------------------------------- lifecycle
+    def exit_initialization_mode(self) -> None:
+        try:
+            self._validate_parameters()
+            self.setup()
+        except Exception as error:  # reported, then fatal: the instance is unusable
+            self._report(error)
+            raise
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        try:
+            if not step_size > 0.0 or not math.isfinite(step_size):
+                raise ModelError(f"communication step size = {step_size!r} must be positive")
+            self._validate_inputs(current_time)
+            self.step(current_time, step_size)
+        except Exception as error:   # the step is refused (fmi2Discard), with the reason logged
+            self._report(error, current_time)
+            return False
+        return True
+
+    def setup(self) -> None:
+        """Build the model from the parameter values; raise ModelError if they are unusable."""
+
+    @abstractmethod
+    def step(self, current_time: float, step_size: float) -> None:
+        """Advance from current_time to current_time + step_size and set the outputs."""
+
+    # --------------------------------------------------------------- validation
+    def _validate_parameters(self) -> None:
+        for block in self._parameters:
+            for name, value in block.as_dict().items():
+                spec = self._spec(name)
+                if not math.isfinite(value):
+                    raise ModelError(f"parameter {name} = {value!r} is not finite")
+                if spec.minimum is not None:
+                    too_small = value <= spec.minimum if spec.exclusive else value < spec.minimum
+                    if too_small:
+                        relation = ">" if spec.exclusive else ">="
+                        raise ModelError(f"parameter {name} = {value!r} must be {relation} {spec.minimum:g}")
+        for name, minimum in self._integer_minimum.items():
+            if getattr(self, name) < minimum:
+                raise ModelError(f"parameter {name} = {getattr(self, name)!r} must be >= {minimum}")
+
+    def _validate_inputs(self, current_time: float) -> None:
+        for block in self._inputs:
+            values = self._real[block.start:block.stop]
+            if not all(map(math.isfinite, values)):
+                name, value = next((n, v) for n, v in zip(block.names, values) if not math.isfinite(v))
+                raise ModelError(f"input {name} = {value!r} is not finite")
+
+    def _spec(self, name: str) -> VariableSpec:
+        return next(s for s in self.specs if s.name == name)
+
+    def _report(self, error: Exception, time: float | None = None) -> None:
+        when = "" if time is None else f" at t = {time:.6g} s"
+        kind = "" if isinstance(error, ModelError) else f"{type(error).__name__}: "
+        self.log(f"{self.component}{when}: {kind}{error}", Fmi2Status.error)
+
+    # -------------------------------------------------------- modelDescription
+    def to_xml(self, model_options: dict[str, str] = dict()) -> Element:
+        root = super().to_xml(model_options)
+        by_name = {s.name: s for s in self.specs}
+        for node in root.find("ModelVariables"):
+            spec = by_name.get(node.get("name"))
+            if spec is None:
+                continue
+            real = node.find("Real")
+            real.set("unit", spec.unit)
+            if spec.minimum is not None:
+                real.set("min", repr(float(spec.minimum)))
+
+        units = Element("UnitDefinitions")
+        for unit in sorted({s.unit for s in self.specs}):
+            SubElement(SubElement(units, "Unit", name=unit), "BaseUnit",
+                       {k: str(v) for k, v in UNIT_EXPONENTS[unit].items()})
+        children = list(root)
+        root.insert(children.index(root.find("CoSimulation")) + 1, units)
+
+        structure = root.find("ModelStructure")
+        for child in list(structure):
+            structure.remove(child)
+        outputs = [i + 1 for i, v in enumerate(self.vars.values())
+                   if v.causality == Fmi2Causality.output]
+        if outputs:
+            # Outputs change only in doStep: no input reaches them directly.
+            node = SubElement(structure, "Outputs")
+            for index in outputs:
+                SubElement(node, "Unknown", index=str(index), dependencies="")
+            # Their initial values follow from the parameters (all of them, conservatively).
+            node = SubElement(structure, "InitialUnknowns")
+            for index in outputs:
+                SubElement(node, "Unknown", index=str(index))
+        return root
+
+
+def _fmi_attributes(causality: str) -> dict:
+    if causality == "parameter":
+        return dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                    initial=Fmi2Initial.exact)
+    if causality == "input":
+        return dict(causality=Fmi2Causality.input, variability=Fmi2Variability.continuous)
+    if causality == "output":
+        return dict(causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
+                    initial=Fmi2Initial.calculated)
+    raise KeyError(f"unknown causality {causality!r}")

@@ -1,0 +1,1 @@
+"""Controller FMUs: sliding mode (eqs 17-33) and the drop-ins with its interface."""

@@ -1,0 +1,106 @@
+"""Slotine's sliding-mode controller for Subjugator, eqs 17-33.
+
+The paper's equations are partly garbled in print; docs/equations.md maps
+each to what is computed here.  In short, with the pose error in the world
+frame e = eta - eta_d and J = diag(R123, T) of eq 3:
+
+* pose error in the body frame    x_b = J^-1(eta) e                (eq 19's "rotated" x)
+* velocity error                  q~  = nu - J^-1(eta) eta_d_dot   (eq 19's q~)
+* sliding surface                 s   = q~ + Lambda x_b            (eq 19)
+* reference velocity              q_r = nu - s, and its rate a_r
+* equivalent control              tau^ = M^ a_r + C^(nu) nu         (eq 20)
+* switching gain                  K   = F + eta, F >= |M~ a_r + C~ nu|  (eq 31)
+* control                         tau = tau^ - K sat(s / phi)       (eqs 21-22)
+* motor forces                    f   = sat_107(B^-1 tau)           (eq 14)
+
+With the nominal model M^, C^ and the true one M = M^ + M~, the Lyapunov
+function V = s' M s / 2 (eq 23) then decreases as in eq 33.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..common.kinematics import (euler_rate_map, euler_rate_map_inverse,
+                                 euler_rate_map_inverse_dot, rotation_body_to_ned, wrap_angle)
+from ..common.vehicle import VehicleDynamics, VehicleParameters, saturate
+
+#: Default gains, chosen once here (tuned on the nominal model, docs/equations.md).
+#: Lambda, 1/s: bandwidth of the sliding surface, pose error decays as exp(-lambda t).
+LAMBDA = (0.5, 0.5, 0.5, 1.0, 1.0, 1.0)
+#: eta of eq 31, N (u v w) and N.m (p q r): the guaranteed rate of reaching s = 0.
+ETA = (20.0, 20.0, 20.0, 5.0, 5.0, 5.0)
+#: Boundary-layer thickness phi of eq 21, m/s (u v w) and rad/s (p q r); 0 is sgn.
+PHI = (0.1, 0.1, 0.1, 0.1, 0.1, 0.1)
+#: Bound on |true/nominal - 1| of the hydrodynamic terms that K must cover
+#: (eq 31).  3 covers true hydrodynamics from 0 to 4 times nominal, the
+#: range of the paper's Figures 8-9.
+UNCERTAINTY_BOUND = 3.0
+
+
+def saturation(a: np.ndarray) -> np.ndarray:
+    """sat of eq 22: a inside the unit interval, sgn(a) outside."""
+    return np.clip(a, -1.0, 1.0)
+
+
+def switching(s: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """sat(s / phi) of eq 21, with phi = 0 meaning the sign function."""
+    out = np.sign(s)
+    layered = phi > 0.0
+    out[layered] = saturation(s[layered] / phi[layered])
+    return out
+
+
+@dataclass(frozen=True)
+class SlidingModeGains:
+    lam: np.ndarray          # 1/s
+    eta: np.ndarray          # N, N.m
+    phi: np.ndarray          # m/s, rad/s
+    uncertainty_bound: float  # 1
+
+
+class SlidingModeController:
+    """The control law, free of FMI, so that hil-serve and tests can run it directly."""
+
+    def __init__(self, nominal: VehicleParameters, gains: SlidingModeGains) -> None:
+        self.model = VehicleDynamics(nominal)
+        self.gains = gains
+        self.thrust_max = nominal.thrust_max
+
+    def compute(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
+                acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Motor forces (N) and the sliding variable s for one instant."""
+        nu, eta = state[:6], state[6:]
+        phi_, theta, psi = eta[3], eta[4], eta[5]
+        rotation_t = rotation_body_to_ned(phi_, theta, psi).T
+        t_inverse = euler_rate_map_inverse(phi_, theta)
+        omega = nu[3:]
+
+        error = eta - pose_d
+        error[3:] = wrap_angle(error[3:])
+        euler_rates = euler_rate_map(phi_, theta) @ omega
+        t_inverse_dot = euler_rate_map_inverse_dot(phi_, theta, euler_rates[0], euler_rates[1])
+
+        # Pose error, desired velocity and its rate, all in the body frame.
+        pose_error = np.concatenate((rotation_t @ error[:3], t_inverse @ error[3:]))
+        desired_linear = rotation_t @ rate_d[:3]
+        nu_d = np.concatenate((desired_linear, t_inverse @ rate_d[3:]))
+        nu_d_dot = np.concatenate((
+            rotation_t @ acceleration_d[:3] - np.cross(omega, desired_linear),
+            t_inverse @ acceleration_d[3:] + t_inverse_dot @ rate_d[3:]))
+        velocity_error = nu - nu_d
+        pose_error_dot = velocity_error + np.concatenate((
+            -np.cross(omega, pose_error[:3]), t_inverse_dot @ error[3:]))
+
+        lam = self.gains.lam
+        s = velocity_error + lam * pose_error                                   # eq 19
+        reference_acceleration = nu_d_dot - lam * pose_error_dot
+        drag = self.model.drag * np.abs(nu) * nu
+        tau_equivalent = self.model.mass_diagonal * reference_acceleration + drag   # eq 20
+        bound = self.gains.uncertainty_bound * (
+            np.abs(self.model.added_mass * reference_acceleration) + np.abs(drag))  # F, eq 31
+        gain = bound + self.gains.eta                                           # K, eq 31
+        tau = tau_equivalent - gain * switching(s, self.gains.phi)             # eq 21
+        forces = saturate(self.model.tau_to_thrust(tau), self.thrust_max)
+        return forces, s

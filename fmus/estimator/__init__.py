@@ -1,0 +1,1 @@
+"""The estimator FMU: the continuous extended Kalman filter of eqs 34-39."""

@@ -1,0 +1,86 @@
+"""Continuous extended Kalman filter of eqs 34-39, integrated stably.
+
+Model (eq 34): x_dot = a(x, u) + G w, with a the nominal vehicle of eqs 3
+and 9 and w white acceleration noise of spectral density Q.  Measurement
+(eq 35): z = H x + v, H the selection of eq 39, v of spectral density R.
+Filter (eqs 36-38):
+
+    x^_dot = a(x^, u) + K (z - H x^),   P_dot = A P + P A' + G Q G' - P H' R^-1 H P,
+    K = P H' R^-1.
+
+Why not an explicit Runge-Kutta step on all of it: with precise sensors
+R^-1 is large, the term -P H' R^-1 H P makes the Riccati equation stiff,
+and an explicit Euler step of 10 ms diverges.  Each step of size h is
+therefore split (Lie-Trotter) into the two flows whose sum is eqs 36-37:
+
+1. prediction, x^_dot = a(x^, u) and P_dot = A P + P A' + G Q G': not stiff
+   (|eig A| is a few per second), so classical RK4 with A held at x^(t);
+2. measurement, x^_dot = P H' R^-1 (z - H x^) and P_dot = -P H' R^-1 H P with
+   z held over the step: solved exactly.  In information form the flow is
+   Y_dot = H' R^-1 H, (Y x^)_dot = H' R^-1 z, so after h
+       P+ = P - P H' (H P H' + R/h)^-1 H P,   x^+ = x^ + P H' (H P H' + R/h)^-1 (z - H x^),
+   evaluated in Joseph form.  This is unconditionally stable and keeps P
+   symmetric positive definite for any h and any R.
+
+A sensor sampled every h seconds with variance sigma^2 has the spectral
+density R = sigma^2 h, so R/h is simply the sensor variance.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..common.kinematics import euler_rate_map, pose_rate_jacobian, rotation_body_to_ned, wrap_angle
+from ..common.measurement import ANGLE_MEASUREMENTS, selection_matrix
+from ..common.vehicle import VehicleDynamics, VehicleParameters, rk4_step
+
+YAW_AND_ROLL = np.array([9, 11])
+
+
+class ContinuousEKF:
+    """State x^ = [u v w p q r x y z phi theta psi] and covariance P."""
+
+    def __init__(self, nominal: VehicleParameters, process_noise: np.ndarray,
+                 measurement_variance: np.ndarray, state: np.ndarray,
+                 covariance: np.ndarray) -> None:
+        self.model = VehicleDynamics(nominal)
+        self.h = selection_matrix()
+        self.process = np.zeros((12, 12))
+        self.process[:6, :6] = np.diag(process_noise)        # G Q G' with G = [I; 0]
+        self.measurement_variance = np.diag(measurement_variance)
+        self.state = np.asarray(state, dtype=float).copy()
+        self.covariance = np.asarray(covariance, dtype=float).copy()
+        self.identity = np.eye(12)
+
+    def jacobian(self, state: np.ndarray) -> np.ndarray:
+        """A of eq 39 for the nominal model."""
+        a = np.zeros((12, 12))
+        a[:6, :6] = np.diag(self.model.drag_jacobian_diagonal(state[:6]))
+        a[6:9, 0:3] = rotation_body_to_ned(state[9], state[10], state[11])
+        a[9:12, 3:6] = euler_rate_map(state[9], state[10])
+        a[6:, 6:] = pose_rate_jacobian(state[6:], state[:6])
+        return a
+
+    def predict(self, tau: np.ndarray, step: float) -> None:
+        """Flow 1: eq 36 and eq 37 without their measurement terms, RK4."""
+        a = self.jacobian(self.state)
+        self.state = rk4_step(lambda x: self.model.derivative(x, tau), self.state, step)
+        lyapunov = lambda p: a @ p + p @ a.T + self.process
+        p = rk4_step(lyapunov, self.covariance, step)
+        self.covariance = 0.5 * (p + p.T)
+
+    def correct(self, measurement: np.ndarray) -> None:
+        """Flow 2: the measurement terms of eqs 36-38, solved exactly over the step."""
+        h, p = self.h, self.covariance
+        residual = measurement - h @ self.state
+        residual[ANGLE_MEASUREMENTS] = wrap_angle(residual[ANGLE_MEASUREMENTS])
+        innovation = h @ p @ h.T + self.measurement_variance
+        gain = np.linalg.solve(innovation, h @ p).T                         # P H' (H P H' + R/h)^-1
+        self.state = self.state + gain @ residual
+        self.state[YAW_AND_ROLL] = wrap_angle(self.state[YAW_AND_ROLL])
+        joseph = self.identity - gain @ h
+        p = joseph @ p @ joseph.T + gain @ self.measurement_variance @ gain.T
+        self.covariance = 0.5 * (p + p.T)
+
+    def step(self, tau: np.ndarray, measurement: np.ndarray, step: float) -> None:
+        self.predict(tau, step)
+        self.correct(measurement)

@@ -1,0 +1,1 @@
+"""The reference-path FMU (the "desired state" block of Figure 3)."""

@@ -1,0 +1,75 @@
+"""Guidance FMU: the circular path of the paper's scenario (IV.B).
+
+The desired position runs counter-clockwise seen from above (north to
+east) on a horizontal circle; the desired heading is tangent to it, roll
+and pitch are zero.  Pose, rate and acceleration are analytic functions
+of time, given in the NED world frame.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..common.kinematics import wrap_angle
+from ..common.reference import (ACCELERATION_UNITS, POSE_MEANINGS, POSE_UNITS, RATE_UNITS,
+                                REFERENCE_ACCELERATION, REFERENCE_POSE, REFERENCE_RATE)
+from ..common.scenario import CIRCLE_DEPTH, CIRCLE_PERIOD, CIRCLE_RADIUS, PAPER_EXPERIMENT
+from ..common.slave_base import SubjugatorSlave
+
+
+def circle_reference(time: float, radius: float, depth: float, period: float,
+                     phase: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pose, rate and acceleration of the circle at ``time`` (world frame)."""
+    omega = 2.0 * math.pi / period
+    angle = omega * time + phase
+    c, s = math.cos(angle), math.sin(angle)
+    pose = np.array([radius * c, radius * s, depth, 0.0, 0.0, wrap_angle(angle + math.pi / 2)])
+    rate = np.array([-radius * omega * s, radius * omega * c, 0.0, 0.0, 0.0, omega])
+    acceleration = np.array([-radius * omega ** 2 * c, -radius * omega ** 2 * s, 0.0, 0.0, 0.0, 0.0])
+    return pose, rate, acceleration
+
+
+class SubjugatorGuidance(SubjugatorSlave):
+    """Reference path: the desired pose, its rate and its acceleration."""
+
+    component = "guidance"
+    description = "Circular reference path of the Subjugator paper (IV.B), heading tangent to the path."
+    default_experiment = PAPER_EXPERIMENT
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.shape = self.declare(
+            "parameter", ["radius", "period"], [CIRCLE_RADIUS, CIRCLE_PERIOD], ["m", "s"],
+            ["radius of the circle (paper: 12 m diameter)",
+             "time for one lap (three laps in 300 s)"], minimum=0.0, exclusive=True)
+        self.placement = self.declare(
+            "parameter", ["depth", "phase"], [CIRCLE_DEPTH, 0.0], ["m", "rad"],
+            ["depth of the circle (NED z; paper: 4 m)",
+             "angle on the circle, from north, at t = 0"])
+        self.pose = self.declare("output", REFERENCE_POSE, [None] * 6, POSE_UNITS,
+                                 [f"desired {m}" for m in POSE_MEANINGS])
+        self.rate = self.declare("output", REFERENCE_RATE, [None] * 6, RATE_UNITS,
+                                 [f"time derivative of the desired {m}" for m in POSE_MEANINGS])
+        self.acceleration = self.declare(
+            "output", REFERENCE_ACCELERATION, [None] * 6, ACCELERATION_UNITS,
+            [f"second time derivative of the desired {m}" for m in POSE_MEANINGS])
+        self.start_time = 0.0
+
+    def setup_experiment(self, start_time: float, stop_time, tolerance) -> None:
+        self.start_time = start_time
+
+    def setup(self) -> None:
+        self.radius, self.period = self.shape.get()
+        self.depth, self.phase = self.placement.get()
+        self._publish(self.start_time)
+
+    def step(self, current_time: float, step_size: float) -> None:
+        self._publish(current_time + step_size)
+
+    def _publish(self, time: float) -> None:
+        pose, rate, acceleration = circle_reference(time, self.radius, self.depth,
+                                                    self.period, self.phase)
+        self.pose.set(pose)
+        self.rate.set(rate)
+        self.acceleration.set(acceleration)

@@ -1,0 +1,1 @@
+"""The Subjugator plant FMU: the true vehicle, eqs 1-15, and its sensors."""
