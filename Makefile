@@ -1,0 +1,34 @@
+# Every target does its own set-up: a .venv with the pinned dependencies,
+# then the FMUs.  `make run` and `make test` work on a fresh clone.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed-stamp
+FMUS := build/fmus/.built-stamp
+FMU_SOURCES := $(shell find fmus orchestration/build.py -name '*.py' 2>/dev/null)
+
+.PHONY: all setup build run test sweep bench clean
+
+all: run
+
+$(STAMP): pyproject.toml constraints.txt
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -c constraints.txt -e '.[test]'
+	touch $(STAMP)
+
+setup: $(STAMP)
+
+$(FMUS): $(STAMP) $(FMU_SOURCES)
+	$(PY) -m orchestration.cli build
+	touch $(FMUS)
+
+build: $(FMUS)
+
+run: build
+	$(PY) -m orchestration.cli paper --out results/paper
+
+test: build
+	$(PY) -m pytest -q
+
+clean:
+	rm -rf build out

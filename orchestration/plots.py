@@ -1,0 +1,146 @@
+"""Figures 4-7 of the paper, and the top-down path, from a run's time series."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from fmus.common.kinematics import rotation_body_to_ned  # noqa: E402
+
+from .master import RunResult  # noqa: E402
+from .metrics import MOTORS  # noqa: E402
+
+#: The paper shows the first 25 s of position, velocity and control effort.
+TRANSIENT_WINDOW_S = 25.0
+THRUST_LIMIT_N = 107.0
+
+
+def _window(result: RunResult) -> np.ndarray:
+    time = result.column("time")
+    return time <= min(TRANSIENT_WINDOW_S, time[-1]) + 1e-9
+
+
+def _save(fig, path: Path, command: str) -> None:
+    fig.text(0.995, 0.005, f"made by: {command}", ha="right", va="bottom", fontsize=6, color="0.5")
+    fig.tight_layout(rect=(0, 0.02, 1, 1))
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def ned_velocity(result: RunResult) -> np.ndarray:
+    """True velocity in the NED frame, R123 [u v w] (eq 3)."""
+    body = np.column_stack([result.column(f"plant.{n}") for n in "uvw"])
+    angles = np.column_stack([result.column(f"plant.{n}") for n in ("roll", "pitch", "yaw")])
+    return np.array([rotation_body_to_ned(*a) @ v for a, v in zip(angles, body)])
+
+
+def position_figure(result: RunResult, path: Path, command: str) -> None:
+    """Figure 4: position while reaching and tracking the path."""
+    keep, time = _window(result), result.column("time")
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7, 6.5))
+    for ax, axis, label in zip(axes, "xyz", ("north x", "east y", "depth z")):
+        ax.plot(time[keep], result.column(f"guidance.{axis}_d")[keep], "k--", label="desired")
+        ax.plot(time[keep], result.column(f"plant.{axis}")[keep], "C0", label="actual (true)")
+        if f"estimator.{axis}" in result.columns:
+            ax.plot(time[keep], result.column(f"estimator.{axis}")[keep], "C1:", label="EKF estimate")
+        ax.set_ylabel(f"{label} [m]")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    axes[0].set_title("Figure 4: position of the submarine while tracking the path")
+    _save(fig, path, command)
+
+
+def velocity_figure(result: RunResult, path: Path, command: str) -> None:
+    """Figure 5: velocity (NED frame) while reaching and tracking the path."""
+    keep, time = _window(result), result.column("time")
+    velocity = ned_velocity(result)
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7, 6.5))
+    for i, (ax, axis, label) in enumerate(zip(axes, "xyz", ("north", "east", "down"))):
+        ax.plot(time[keep], result.column(f"guidance.{axis}_d_dot")[keep], "k--", label="desired")
+        ax.plot(time[keep], velocity[keep, i], "C0", label="actual (true)")
+        ax.set_ylabel(f"{label} velocity [m/s]")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    axes[0].set_title("Figure 5: velocity of the submarine while tracking the path")
+    _save(fig, path, command)
+
+
+def control_figure(result: RunResult, path: Path, command: str) -> None:
+    """Figure 6: the six motor forces, limited to 107 N."""
+    keep, time = _window(result), result.column("time")
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7, 6.5))
+    pairs = (("f_xL", "f_xR", "surge motors"), ("f_yT", "f_yB", "sway motors"),
+             ("f_zF", "f_zB", "heave motors"))
+    for ax, (a, b, label) in zip(axes, pairs):
+        ax.plot(time[keep], result.column(f"plant.applied_{a}")[keep], "C0", label=a)
+        ax.plot(time[keep], result.column(f"plant.applied_{b}")[keep], "C3", label=b)
+        for sign in (1, -1):
+            ax.axhline(sign * THRUST_LIMIT_N, color="0.4", lw=0.8, ls=":")
+        ax.set_ylabel(f"{label} [N]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    axes[0].set_title("Figure 6: control effort of the six motors (limit 107 N dotted)")
+    _save(fig, path, command)
+
+
+def ekf_error_figure(result: RunResult, path: Path, command: str) -> None:
+    """Figure 7: x-y error between the true and the EKF-estimated position."""
+    time = result.column("time")
+    ex = result.column("plant.x") - result.column("estimator.x")
+    ey = result.column("plant.y") - result.column("estimator.y")
+    fig, (top, bottom) = plt.subplots(1, 2, figsize=(10, 4.5))
+    points = top.scatter(ey, ex, c=time, s=1, cmap="viridis")
+    top.plot([0], [0], "k+", ms=10, label="zero error")
+    top.set_xlabel("east error y - y^ [m]")
+    top.set_ylabel("north error x - x^ [m]")
+    top.set_aspect("equal", adjustable="datalim")
+    top.grid(True, alpha=0.3)
+    top.legend(loc="best", fontsize=8)
+    fig.colorbar(points, ax=top, label="time [s]")
+    bottom.plot(time, np.hypot(ex, ey), "C0", label="|x-y error|")
+    bottom.set_xlabel("time [s]")
+    bottom.set_ylabel("x-y estimation error [m]")
+    bottom.grid(True, alpha=0.3)
+    bottom.legend(loc="best", fontsize=8)
+    fig.suptitle(f"Figure 7: error between the true and the EKF-estimated position, {time[-1]:.0f} s")
+    _save(fig, path, command)
+
+
+def path_figure(result: RunResult, path: Path, command: str) -> None:
+    """Top-down view: desired circle and actual path (as the paper's Figure 9)."""
+    fig, ax = plt.subplots(figsize=(6, 6))
+    ax.plot(result.column("guidance.y_d"), result.column("guidance.x_d"), "k--", label="desired path")
+    ax.plot(result.column("plant.y"), result.column("plant.x"), "C0", lw=1, label="actual (true)")
+    if "estimator.x" in result.columns:
+        ax.plot(result.column("estimator.y"), result.column("estimator.x"), "C1:", lw=1,
+                label="EKF estimate")
+    ax.plot([result.column("plant.y")[0]], [result.column("plant.x")[0]], "ko", label="start")
+    ax.set_xlabel("east y [m]")
+    ax.set_ylabel("north x [m]")
+    ax.set_aspect("equal")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title("Top-down path in the x-y plane")
+    _save(fig, path, command)
+
+
+def write_figures(result: RunResult, directory: Path, command: str) -> list[Path]:
+    directory.mkdir(parents=True, exist_ok=True)
+    written = []
+    makers = [("fig4_position.png", position_figure), ("fig5_velocity.png", velocity_figure),
+              ("fig6_control.png", control_figure), ("path_xy.png", path_figure)]
+    if "estimator.x" in result.columns:
+        makers.append(("fig7_ekf_error.png", ekf_error_figure))
+    if len(result.column("time")) < 2 or "plant.x" not in result.columns or "guidance.x_d" not in result.columns:
+        return written
+    for name, maker in makers:
+        maker(result, directory / name, command)
+        written.append(directory / name)
+    return written
