@@ -8,6 +8,7 @@ on stderr and a non-zero exit; what was computed before it is kept.
 from __future__ import annotations
 
 import argparse
+import importlib
 import shlex
 import subprocess
 import sys
@@ -22,6 +23,8 @@ from .ssp import SystemFileError, read_ssd
 from .systems import PAPER_SYSTEM, write_system_files
 
 DEFAULT_OUT = Path("out")
+#: Modules of orchestration/ that add sub-commands through register(commands).
+COMMAND_MODULES: tuple[str, ...] = ()
 #: Setting every boundary layer to zero gives the sign function of eq 21.
 SIGN_FUNCTION = [f"controller.phi_{d}=0" for d in "uvwpqr"]
 
@@ -124,6 +127,10 @@ def parser() -> argparse.ArgumentParser:
     paper = commands.add_parser("paper", help="the paper's results: default run and sign-function run")
     paper.add_argument("--out", default="results/paper")
     paper.set_defaults(handler=command_paper)
+
+    # Further commands live in their own modules, each with register(commands).
+    for module in COMMAND_MODULES:
+        importlib.import_module(f"orchestration.{module}").register(commands)
     return top
 
 

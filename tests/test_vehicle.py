@@ -197,14 +197,19 @@ def test_nominal_linear_drag_is_half_rho_cd_area() -> None:
     np.testing.assert_allclose(NOMINAL.drag[:3], expected, rtol=1e-12)
 
 
-def test_added_mass_is_a_physical_fraction() -> None:
-    """Lamb's k-factors of a prolate spheroid lie in (0, 1), axial < transverse;
-    for the vehicle's aspect ratio (~1.9) k1 is between the sphere's 0.5 and
-    the slender-body limit 0."""
+def test_added_mass_matches_lambs_table() -> None:
+    """Lamb's k-factors of a prolate spheroid (Newman, Marine Hydrodynamics, 1977,
+    table 4.2): a/b = 1.5 gives k1 = 0.305, k2 = 0.621, k' = 0.094; a/b = 2
+    gives 0.209, 0.702, 0.240.  Subjugator's a/b = L / sqrt(W H) = 1.89 lies in
+    between, so its factors must be bracketed by those two rows."""
+    aspect = L / math.sqrt(W * 27.45 * INCH)
+    assert 1.5 < aspect < 2.0
     k = np.asarray(NOMINAL.added_mass[:3]) / NOMINAL.mass
-    assert np.all((0 < k) & (k < 1))
-    assert k[0] < 0.5 < k[1]
+    assert 0.209 < k[0] < 0.305
+    assert 0.621 < k[1] < 0.702
     assert k[1] == pytest.approx(k[2])
+    k_rot = np.asarray(NOMINAL.added_mass[3:]) / np.asarray(NOMINAL.inertia)
+    assert np.all((0.094 < k_rot) & (k_rot < 0.240))
 
 
 def test_scaled_changes_hydrodynamics_only() -> None:
@@ -242,7 +247,9 @@ def test_vehicle_drifts_with_the_current() -> None:
     v_r0 = -current
     expected_relative = v_r0 / (1.0 + d * np.abs(v_r0) * t / m)
     np.testing.assert_allclose(x[:3] - current, expected_relative, rtol=1e-4, atol=1e-9)
-    assert np.all(np.abs(x[:3] - current) < 0.03 * np.abs(current))
+    # Whatever the current, quadratic drag bounds the lag by M / (d t): small after 60 s.
+    assert np.all(np.abs(x[:3] - current) < m / (d * t))
+    assert np.all(np.abs(x[:3] - current) < 0.01)
     # Position: integral of c + v_r, i.e. c t + sign(v_r0) (M / d) ln(1 + d |v_r0| t / M).
     expected_position = current * t + np.sign(v_r0) * m / d * np.log1p(d * np.abs(v_r0) * t / m)
     np.testing.assert_allclose(x[6:9], expected_position, rtol=1e-4)
@@ -257,28 +264,38 @@ def test_current_seen_in_a_turned_body() -> None:
     dyn = VehicleDynamics(NOMINAL, current_ned=current)
     start = np.zeros(12)
     start[11] = math.pi / 2
-    x = simulate(dyn, np.zeros(6), 200.0, state=start)
+    x = simulate(dyn, np.zeros(6), 200.0, dt=0.05, state=start)
     np.testing.assert_allclose(x[:3], [0.0, -0.25, 0.0], atol=3e-3)
     assert x[11] == pytest.approx(math.pi / 2, abs=1e-12)
 
 
 def test_current_with_matched_velocity_is_equilibrium() -> None:
-    """A vehicle already moving with the water feels no drag: nothing changes,
-    even while it turns (the added-mass term -M_a omega x v_c keeps it with the
-    water: d/dt of R' c is exactly -omega x R' c)."""
-    current = np.array([0.2, 0.1, 0.0])
+    """A vehicle moving with the water feels no drag and no force: nothing changes."""
+    current = np.array([0.2, 0.1, -0.05])
     dyn = VehicleDynamics(NOMINAL, current_ned=current)
     state = np.zeros(12)
     state[:3] = current
-    acc = dyn.body_acceleration(state, np.zeros(6))
-    np.testing.assert_allclose(acc, 0.0, atol=1e-15)
-    # Turning at r with no drag on the relative flow: the body velocity must rotate
-    # like the current seen from the body only through the added mass share.
-    state[5] = 0.5
-    acc = dyn.body_acceleration(state, np.zeros(6))
+    np.testing.assert_allclose(dyn.body_acceleration(state, np.zeros(6)), 0.0, atol=1e-15)
+
+
+def test_current_added_mass_term_while_turning() -> None:
+    """Eq 7 puts the added mass on the relative acceleration: M_a (nu_dot - d/dt R'c).
+    For a body that moves with the water (no drag) while yawing, the linear
+    acceleration must therefore be M_a (d/dt R'c) / M; d/dt R'c is taken here
+    by a central difference of R'(psi(t)) c, not from the code's formula."""
+    current = np.array([0.2, 0.1, 0.0])
+    dyn = VehicleDynamics(NOMINAL, current_ned=current)
+    psi, r = 0.4, 0.5
+    rotation = lambda angle: vehicle.rotation_body_to_ned(0.0, 0.0, angle)
+    state = np.zeros(12)
+    state[11] = psi
+    state[:3] = rotation(psi).T @ current
+    state[5] = r
+    h = 1e-6
+    current_rate = (rotation(psi + r * h).T @ current - rotation(psi - r * h).T @ current) / (2 * h)
     m = mass_matrix_diagonal(NOMINAL)
-    expected = np.zeros(6)
-    expected[:3] = np.asarray(NOMINAL.added_mass[:3]) * (-np.cross(state[3:6], current)) / m[:3]
-    # The yaw rate itself decays by its own drag.
-    expected[5] = -NOMINAL.drag[5] * 0.5 * 0.5 / m[5]
-    np.testing.assert_allclose(acc, expected, rtol=1e-12, atol=1e-15)
+    acc = dyn.body_acceleration(state, np.zeros(6))
+    np.testing.assert_allclose(acc[:3], np.asarray(NOMINAL.added_mass[:3]) * current_rate / m[:3],
+                               rtol=1e-8, atol=1e-12)
+    # The yaw rate decays by its own quadratic drag only.
+    assert acc[5] == pytest.approx(-NOMINAL.drag[5] * r * r / m[5], rel=1e-12)
