@@ -198,9 +198,9 @@ def test_nominal_linear_drag_is_half_rho_cd_area() -> None:
 
 
 def test_added_mass_matches_lambs_table() -> None:
-    """Lamb's k-factors of a prolate spheroid (Newman, Marine Hydrodynamics, 1977,
-    table 4.2): a/b = 1.5 gives k1 = 0.305, k2 = 0.621, k' = 0.094; a/b = 2
-    gives 0.209, 0.702, 0.240.  Subjugator's a/b = L / sqrt(W H) = 1.89 lies in
+    """Lamb's tabulated k-factors of a prolate spheroid (Lamb, Hydrodynamics, 1932,
+    sec. 373; reproduced in most marine-hydrodynamics texts): a/b = 1.5 gives
+    k1 = 0.305, k2 = 0.621, k' = 0.094; a/b = 2 gives 0.209, 0.702, 0.240.  Subjugator's a/b = L / sqrt(W H) = 1.89 lies in
     between, so its factors must be bracketed by those two rows."""
     aspect = L / math.sqrt(W * 27.45 * INCH)
     assert 1.5 < aspect < 2.0

@@ -1,0 +1,217 @@
+"""The sliding-mode controller of eqs 17-33: the Lyapunov (sliding) condition
+and the switching function.
+
+Eq 24 asks V_dot = s' M s_dot < 0; with K = F + eta (eq 31) the design gives,
+for every component outside the boundary layer,
+
+    s_i M_i s_dot_i <= -eta_i |s_i|                                  (eq 33)
+
+as long as the true hydrodynamics are within the uncertainty bound of the
+nominal ones.  s_dot is measured here, not taken from the controller: the
+true vehicle is stepped forward and back in time with the controller's
+forces held, the reference moves along its own rate, and s is recomputed.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from fmus.common import vehicle
+from fmus.common.vehicle import VehicleDynamics, mass_matrix_diagonal, rk4_step
+from fmus.controller.sliding_mode import (ETA, LAMBDA, PHI, UNCERTAINTY_BOUND,
+                                          SlidingModeController, SlidingModeGains, saturation,
+                                          switching)
+
+#: Thrust limit high enough never to act: eq 33 is a statement about the
+#: unsaturated control law.
+UNLIMITED = dataclasses.replace(vehicle.NOMINAL, thrust_max=1e12)
+DT = 1e-4
+
+
+def default_gains(**changes: object) -> SlidingModeGains:
+    gains = SlidingModeGains(lam=np.array(LAMBDA), eta=np.array(ETA), phi=np.array(PHI),
+                             uncertainty_bound=UNCERTAINTY_BOUND)
+    return dataclasses.replace(gains, **changes)
+
+
+def random_case(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A state and a reference (pose, rate, acceleration) with errors large enough
+    that most components of s are outside the boundary layer.  Pitch stays within
+    60 deg of level and angle errors within +-2.5 rad (no wrap inside +-DT)."""
+    state = np.empty(12)
+    state[:6] = rng.uniform(-1.0, 1.0, 6) * [1.0, 1.0, 1.0, 0.5, 0.5, 0.5]
+    state[6:9] = rng.uniform(-10.0, 10.0, 3)
+    state[9] = rng.uniform(-math.pi, math.pi)
+    state[10] = rng.uniform(-1.0, 1.0)
+    state[11] = rng.uniform(-math.pi, math.pi)
+    pose_d = np.empty(6)
+    pose_d[:3] = state[6:9] - rng.uniform(-5.0, 5.0, 3)
+    pose_d[3:] = state[9:] - rng.uniform(-2.5, 2.5, 3)
+    pose_d[4] = float(np.clip(pose_d[4], -1.0, 1.0))
+    rate_d = rng.uniform(-1.0, 1.0, 6) * [1.0, 1.0, 1.0, 0.3, 0.3, 0.3]
+    acceleration_d = rng.uniform(-0.5, 0.5, 6) * [1.0, 1.0, 1.0, 0.2, 0.2, 0.2]
+    return state, pose_d, rate_d, acceleration_d
+
+
+def sliding_rate(controller: SlidingModeController, truth: VehicleDynamics, state: np.ndarray,
+                 pose_d: np.ndarray, rate_d: np.ndarray, acceleration_d: np.ndarray,
+                 dt: float = DT) -> tuple[np.ndarray, np.ndarray]:
+    """s(0) and a central-difference s_dot(0) for the true vehicle under the
+    controller's (held) forces and a reference moving with constant acceleration."""
+    forces, s0 = controller.compute(state, pose_d, rate_d, acceleration_d)
+    tau = truth.thrust_to_tau(forces)
+    s_at = {}
+    for h in (dt, -dt):
+        x = rk4_step(lambda z: truth.derivative(z, tau), state, h)
+        pose = pose_d + rate_d * h + 0.5 * acceleration_d * h * h
+        rate = rate_d + acceleration_d * h
+        s_at[h] = controller.compute(x, pose, rate, acceleration_d)[1]
+    return s0, (s_at[dt] - s_at[-dt]) / (2.0 * dt)
+
+
+def test_sliding_condition_on_the_nominal_model() -> None:
+    """True = nominal: M s_dot = -K sat(s / phi) exactly, so every component obeys
+    s_i M_i s_dot_i <= -eta_i |s_i| min(1, |s_i| / phi_i) (eq 33, and its boundary-layer
+    version), and V_dot = s' M s_dot < 0."""
+    controller = SlidingModeController(UNLIMITED, default_gains())
+    truth = VehicleDynamics(UNLIMITED)
+    m = mass_matrix_diagonal(UNLIMITED)
+    eta, phi = np.array(ETA), np.array(PHI)
+    rng = np.random.default_rng(7)
+    outside_seen = 0
+    for _ in range(300):
+        case = random_case(rng)
+        s, s_dot = sliding_rate(controller, truth, *case)
+        power = s * m * s_dot
+        bound = -eta * np.abs(s) * np.minimum(1.0, np.abs(s) / phi)
+        assert np.all(power <= 0.999 * bound + 1e-9), (power, bound)
+        assert power.sum() < 0.0
+        outside = np.abs(s) > phi
+        outside_seen += int(outside.sum())
+        # Outside the layer the sum of eq 32-33 holds with the whole eta.
+        assert power[outside].sum() <= -0.999 * (eta * np.abs(s))[outside].sum() + 1e-9
+    assert outside_seen > 0.8 * 300 * 6    # the test exercised the reaching phase
+
+
+@pytest.mark.parametrize("hydro_scale", [0.0, 0.5, 2.0, 4.0])
+def test_sliding_condition_with_uncertain_hydrodynamics(hydro_scale: float) -> None:
+    """True added mass and drag = hydro_scale x nominal, with |hydro_scale - 1| <= 3 =
+    UNCERTAINTY_BOUND: F of eq 31 covers the model error, so outside the boundary
+    layer s_i M_i s_dot_i <= -eta_i |s_i| still holds with the TRUE M (eqs 29-33)."""
+    controller = SlidingModeController(UNLIMITED, default_gains())
+    true_params = UNLIMITED.scaled(hydro_scale)
+    truth = VehicleDynamics(true_params)
+    m_true = mass_matrix_diagonal(true_params)
+    eta, phi = np.array(ETA), np.array(PHI)
+    rng = np.random.default_rng(11)
+    checked = 0
+    for _ in range(200):
+        case = random_case(rng)
+        s, s_dot = sliding_rate(controller, truth, *case)
+        outside = np.abs(s) > phi
+        power = (s * m_true * s_dot)[outside]
+        assert np.all(power <= -0.999 * (eta * np.abs(s))[outside] + 1e-9), (hydro_scale, power)
+        assert power.sum() < -0.5 * (eta * np.abs(s))[outside].sum()
+        checked += int(outside.sum())
+    assert checked > 0.8 * 200 * 6
+
+
+def test_sliding_condition_fails_beyond_the_uncertainty_bound() -> None:
+    """The bound matters: with the controller told the model is exact
+    (uncertainty_bound = 0) and true hydrodynamics 4x nominal, K = eta alone no
+    longer dominates the model error, and eq 33 is violated somewhere."""
+    controller = SlidingModeController(UNLIMITED, default_gains(uncertainty_bound=0.0))
+    true_params = UNLIMITED.scaled(4.0)
+    truth = VehicleDynamics(true_params)
+    m_true = mass_matrix_diagonal(true_params)
+    eta, phi = np.array(ETA), np.array(PHI)
+    rng = np.random.default_rng(13)
+    violated = False
+    for _ in range(100):
+        s, s_dot = sliding_rate(controller, truth, *random_case(rng))
+        outside = np.abs(s) > phi
+        violated |= bool(np.any((s * m_true * s_dot)[outside] > -(eta * np.abs(s))[outside]))
+    assert violated
+
+
+def test_sliding_surface_is_zero_on_the_reference() -> None:
+    """On the reference trajectory (pose, velocity match) s = 0 (eq 19), and the
+    control is then the pure feed-forward tau^ (eq 20): here, at rest with the
+    reference at rest, no force at all."""
+    controller = SlidingModeController(UNLIMITED, default_gains())
+    state = np.zeros(12)
+    state[6:] = [1.0, -2.0, 4.0, 0.1, -0.2, 1.3]
+    forces, s = controller.compute(state, state[6:].copy(), np.zeros(6), np.zeros(6))
+    np.testing.assert_allclose(s, 0.0, atol=1e-15)
+    np.testing.assert_allclose(forces, 0.0, atol=1e-12)
+
+
+def test_sliding_surface_for_a_level_vehicle() -> None:
+    """Level and heading north (J = I), s = (nu - eta_d_dot) + Lambda (eta - eta_d), by hand."""
+    controller = SlidingModeController(UNLIMITED, default_gains())
+    state = np.zeros(12)
+    state[:6] = [0.3, -0.1, 0.2, 0.0, 0.0, 0.0]
+    state[6:9] = [1.0, 2.0, 3.0]
+    pose_d = np.array([0.0, 2.5, 4.0, 0.0, 0.0, 0.2])
+    rate_d = np.array([0.1, 0.0, 0.0, 0.0, 0.0, 0.05])
+    _, s = controller.compute(state, pose_d, rate_d, np.zeros(6))
+    expected = (state[:6] - rate_d) + np.array(LAMBDA) * (state[6:] - pose_d)
+    np.testing.assert_allclose(s, expected, atol=1e-14)
+
+
+# ----------------------------------------------------------------- switching, eq 22
+def test_saturation_function() -> None:
+    """sat(a) = a for |a| < 1, sgn(a) otherwise (eq 22)."""
+    a = np.array([-5.0, -1.0, -0.3, 0.0, 0.7, 1.0, 2.5])
+    np.testing.assert_array_equal(saturation(a), [-1.0, -1.0, -0.3, 0.0, 0.7, 1.0, 1.0])
+
+
+def test_switching_with_zero_layer_is_sign() -> None:
+    """phi = 0 is the pure sliding mode: exactly sgn(s), including sgn(0) = 0 and
+    arbitrarily small |s| (no division by zero)."""
+    s = np.array([1e-300, -1e-300, 0.0, 3.0, -2.0, 1e-12])
+    np.testing.assert_array_equal(switching(s, np.zeros(6)), [1.0, -1.0, 0.0, 1.0, -1.0, 1.0])
+
+
+def test_switching_inside_and_outside_the_layer() -> None:
+    """With phi > 0: s / phi inside the layer, sgn(s) outside; components with
+    phi = 0 in the same vector still switch as sgn."""
+    phi = np.array([0.1, 0.1, 0.5, 0.0, 2.0, 0.1])
+    s = np.array([0.05, -0.2, -0.25, -0.01, 1.0, 0.1])
+    np.testing.assert_allclose(switching(s, phi), [0.5, -1.0, -0.5, -1.0, 0.5, 1.0], rtol=1e-15)
+
+
+def controller_switching(phi: np.ndarray, state: np.ndarray, pose_d: np.ndarray,
+                         rate_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The switching term the controller actually applies, recovered from its output:
+    tau depends on eta only through -(F + eta) sat(s / phi), so the difference of
+    two controllers that differ only in eta is -(eta_2 - eta_1) sat(s / phi)."""
+    zero = np.zeros(6)
+    one = SlidingModeController(UNLIMITED, default_gains(phi=phi, eta=np.full(6, 1.0)))
+    two = SlidingModeController(UNLIMITED, default_gains(phi=phi, eta=np.full(6, 3.0)))
+    f1, s = one.compute(state, pose_d, rate_d, zero)
+    f2, _ = two.compute(state, pose_d, rate_d, zero)
+    b = vehicle.allocation_matrix(UNLIMITED)
+    return -(b @ (f2 - f1)) / 2.0, s
+
+
+def test_controller_applies_sign_when_phi_is_zero() -> None:
+    """In the controller, phi = 0 gives a full +-K step for any nonzero s, however small."""
+    state = np.zeros(12)
+    state[:6] = [1e-7, -1e-7, 2e-7, -3e-7, 1e-7, -1e-7]     # tiny velocity errors
+    applied, s = controller_switching(np.zeros(6), state, np.zeros(6), np.zeros(6))
+    assert np.all(np.abs(s) > 0)
+    np.testing.assert_allclose(applied, np.sign(s), atol=1e-9)
+
+
+def test_controller_applies_saturation_inside_the_layer() -> None:
+    """Inside the boundary layer the controller's switching term is s / phi (no chattering)."""
+    state = np.zeros(12)
+    state[:6] = [0.02, -0.03, 0.01, 0.04, -0.02, 0.05]
+    phi = np.full(6, 0.1)
+    applied, s = controller_switching(phi, state, np.zeros(6), np.zeros(6))
+    assert np.all(np.abs(s) < phi)
+    np.testing.assert_allclose(applied, s / phi, atol=1e-9)
