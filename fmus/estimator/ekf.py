@@ -14,11 +14,12 @@ from .kalman import ContinuousEKF
 #: Spectral density of the acceleration noise w of eq 34: the filter's
 #: allowance for forces the nominal model lacks (m^2/s^3 for u v w,
 #: rad^2/s^3 for p q r).  Surge and sway are never measured, so their value
-#: sets the drift of the dead-reckoned x-y position: 1e-4 m^2/s^3 lets the
-#: velocity wander by 0.1 m/s (1 sigma) in 100 s.  The measured heave and
-#: rates can afford 1e-2, a 1 m/s (rad/s) wander in 100 s that their sensors
-#: correct at once.
-PROCESS_NOISE = (1e-4, 1e-4, 1e-2, 1e-2, 1e-2, 1e-2)
+#: sets the drift of the dead-reckoned x-y position: 1e-6 m^2/s^3 lets the
+#: velocity wander by 0.01 m/s (1 sigma) in 100 s, the confidence due to a
+#: model identified to a few per cent.  The measured heave and rates take
+#: 1e-4, a 0.1 m/s (rad/s) wander in 100 s that their sensors correct.
+#: Raise them when the plant's hydrodynamics are known to differ (hydro_scale).
+PROCESS_NOISE = (1e-6, 1e-6, 1e-4, 1e-4, 1e-4, 1e-4)
 #: Initial standard deviation of the estimate: the vehicle starts at rest at a
 #: known point, so velocities to 0.01 m/s or rad/s, position to 0.1 m and
 #: angles to 0.02 rad.
@@ -83,6 +84,13 @@ class SubjugatorEKF(SubjugatorSlave):
         tau = self.allocation @ saturate(self.motor_input.get(), self.thrust_max)
         self.filter.step(tau, self.measurement_input.get(), step_size)
         self._publish()
+
+    def internal_state(self) -> dict:
+        return {"state": self.filter.state.tolist(), "covariance": self.filter.covariance.tolist()}
+
+    def restore_internal_state(self, state: dict) -> None:
+        self.filter.state = np.array(state["state"], dtype=float)
+        self.filter.covariance = np.array(state["covariance"], dtype=float)
 
     def _publish(self) -> None:
         self.state_output.set(self.filter.state)
