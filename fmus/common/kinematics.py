@@ -17,8 +17,15 @@ class KinematicSingularity(ArithmeticError):
 
 
 def wrap_angle(angle):
-    """Map an angle (or array of angles) to [-pi, pi)."""
-    return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
+    """Map an angle (or array of angles) to [-pi, pi); angles already there are kept exactly.
+
+    The modulo alone can round a value just below -pi up to +pi, and move a
+    value just below +pi to -pi: both are mended here.
+    """
+    angle = np.asarray(angle, dtype=float)
+    wrapped = np.mod(angle + np.pi, 2.0 * np.pi) - np.pi
+    wrapped = np.where(wrapped >= np.pi, wrapped - 2.0 * np.pi, wrapped)
+    return np.where((angle >= -np.pi) & (angle < np.pi), angle, wrapped)
 
 
 def rotation_body_to_ned(phi: float, theta: float, psi: float) -> np.ndarray:
