@@ -14,7 +14,8 @@ and an explicit Euler step of 10 ms diverges.  Each step of size h is
 therefore split (Lie-Trotter) into the two flows whose sum is eqs 36-37:
 
 1. prediction, x^_dot = a(x^, u) and P_dot = A P + P A' + G Q G': not stiff
-   (|eig A| is a few per second), so classical RK4 with A held at x^(t);
+   (|eig A| is a few per second), so classical RK4 with A held at the start
+   of each sub-step, in sub-steps of at most MAX_PREDICTION_STEP;
 2. measurement, x^_dot = P H' R^-1 (z - H x^) and P_dot = -P H' R^-1 H P with
    z held over the step: solved exactly.  In information form the flow is
    Y_dot = H' R^-1 H, (Y x^)_dot = H' R^-1 z, so after h
@@ -27,6 +28,8 @@ density R = sigma^2 h, so R/h is simply the sensor variance.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..common.kinematics import euler_rate_map, pose_rate_jacobian, rotation_body_to_ned, wrap_angle
@@ -34,6 +37,9 @@ from ..common.measurement import ANGLE_MEASUREMENTS, selection_matrix
 from ..common.vehicle import VehicleDynamics, VehicleParameters, rk4_step
 
 YAW_AND_ROLL = np.array([9, 11])
+#: Longest sub-step of the prediction flow, s: well inside RK4's stability
+#: limit (2.78 / 3.5 per s = 0.8 s) and accurate at the drag time scales.
+MAX_PREDICTION_STEP = 0.05
 
 
 class ContinuousEKF:
@@ -61,12 +67,20 @@ class ContinuousEKF:
         return a
 
     def predict(self, tau: np.ndarray, step: float) -> None:
-        """Flow 1: eq 36 and eq 37 without their measurement terms, RK4."""
-        a = self.jacobian(self.state)
-        self.state = rk4_step(lambda x: self.model.derivative(x, tau), self.state, step)
-        lyapunov = lambda p: a @ p + p @ a.T + self.process
-        p = rk4_step(lyapunov, self.covariance, step)
-        self.covariance = 0.5 * (p + p.T)
+        """Flow 1: eq 36 and eq 37 without their measurement terms, RK4.
+
+        RK4 is stable for |eig(A)| dt < 2.78; at full thrust the drag
+        eigenvalue reaches about 3.5 /s, so the flow is taken in sub-steps
+        of at most MAX_PREDICTION_STEP (one sub-step at the 10 ms default).
+        """
+        substeps = max(1, math.ceil(step / MAX_PREDICTION_STEP - 1e-9))
+        dt = step / substeps
+        for _ in range(substeps):
+            a = self.jacobian(self.state)
+            self.state = rk4_step(lambda x: self.model.derivative(x, tau), self.state, dt)
+            lyapunov = lambda p: a @ p + p @ a.T + self.process
+            p = rk4_step(lyapunov, self.covariance, dt)
+            self.covariance = 0.5 * (p + p.T)
 
     def correct(self, measurement: np.ndarray) -> None:
         """Flow 2: the measurement terms of eqs 36-38, solved exactly over the step."""
