@@ -18,13 +18,14 @@ from .build import DEFAULT_DESTINATION, build_all
 from .master import ALGORITHMS, CoSimulation
 from .metrics import compute_metrics
 from .plots import write_figures
+from .realtime import attach_pacer
 from .results import write_json, write_timeseries
 from .ssp import SystemFileError, read_ssd
 from .systems import PAPER_SYSTEM, write_system_files
 
 DEFAULT_OUT = Path("out")
 #: Modules of orchestration/ that add sub-commands through register(commands).
-COMMAND_MODULES: tuple[str, ...] = ()
+COMMAND_MODULES: tuple[str, ...] = ("hil_server",)
 #: Setting every boundary layer to zero gives the sign function of eq 21.
 SIGN_FUNCTION = [f"controller.phi_{d}=0" for d in "uvwpqr"]
 
@@ -58,6 +59,7 @@ def command_run(args: argparse.Namespace) -> int:
     simulation = CoSimulation(system, algorithm=args.algorithm, step_size=args.step,
                               stop_time=args.stop_time, parameters=_pairs(args.set, "--set"),
                               replacements={k: Path(v) for k, v in _pairs(args.replace, "--replace").items()})
+    pacer = attach_pacer(simulation, args.real_time)
     result = simulation.run()
     out.mkdir(parents=True, exist_ok=True)
     if len(result.data):
@@ -66,6 +68,8 @@ def command_run(args: argparse.Namespace) -> int:
     metrics["command"] = command
     metrics["algorithm"] = args.algorithm
     metrics["order"] = result.order
+    if pacer is not None:
+        metrics.update(pacer.summary())
     write_json(metrics, out / "metrics.json")
     if result.ok and not args.no_plots:
         write_figures(result, out, command)
@@ -122,6 +126,8 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--algorithm", choices=ALGORITHMS, default="gauss-seidel")
     run.add_argument("--out", default=str(DEFAULT_OUT), help="output directory")
     run.add_argument("--no-plots", action="store_true", help="skip the figures")
+    run.add_argument("--real-time", type=float, nargs="?", const=1.0, default=None, metavar="FACTOR",
+                     help="pace steps to the wall clock: 1 (the default) = real time, 2 = twice as fast")
     run.set_defaults(handler=command_run)
 
     paper = commands.add_parser("paper", help="the paper's results: default run and sign-function run")

@@ -11,6 +11,8 @@ from .master import RunResult
 SETTLING_BAND_M = 0.5
 #: The settling window ends with the first lap (s), as the paper's 11 s does.
 FIRST_LAP_S = 100.0
+#: Outputs of the HIL proxy (fmus/controller/hil_proxy.py) that count events over the run.
+HIL_COUNTERS = (".missed_deadlines", ".rejected_replies")
 MOTORS = ("f_xL", "f_xR", "f_yT", "f_yB", "f_zF", "f_zB")
 
 
@@ -81,4 +83,7 @@ def compute_metrics(result: RunResult) -> dict[str, object]:
         metrics["lateness_p50_s"] = float(np.percentile(late, 50))
         metrics["lateness_p99_s"] = float(np.percentile(late, 99))
         metrics["lateness_max_s"] = float(np.max(late))
+    for column in result.columns:        # counters of a hardware-in-the-loop proxy, at the end of the run
+        if column.endswith(HIL_COUNTERS) and len(time):
+            metrics[column] = int(result.column(column)[-1])
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in metrics.items()}

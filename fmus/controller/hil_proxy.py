@@ -1,0 +1,217 @@
+"""Controller FMU that stands for a controller running elsewhere (hardware in the loop).
+
+It has the controller role's interface (ControllerPorts), so it replaces the
+sliding-mode FMU by a change of source in the system file.  Each step it
+sends the 30 inputs to the board over UDP (docs/hil_protocol.md) and waits,
+until a wall-clock deadline, for the reply that carries the six motor
+forces and s.  A reply that is malformed, of another version, or answers
+another request is counted and dropped; a missed deadline applies the
+fallback (hold the last command or zero thrust), is counted and logged.
+The proxy never blocks longer than the deadline and never raises from a
+step.  If no board answers at initialisation, initialisation fails with a
+message saying where it looked.
+"""
+from __future__ import annotations
+
+import socket
+import time as clock
+
+from pythonfmu import Fmi2Causality, Fmi2Variability, String
+from pythonfmu.enums import Fmi2Initial, Fmi2Status
+
+from ..common.controller_interface import ControllerPorts
+from ..common.hil_protocol import (DEFAULT_PORT, REPLY_NAMES, REPLY_SIZE, REQUEST_NAMES,
+                                   ProtocolError, check_reply, encode_request)
+from ..common.scenario import PAPER_EXPERIMENT
+from ..common.slave_base import ModelError, SubjugatorSlave
+
+#: Board address unless set: the loopback, where ``subjugator hil-serve`` listens by default.
+DEFAULT_HOST = "127.0.0.1"
+#: Wall-clock time a step waits for its reply, s: half the paper's 10 ms
+#: communication step, which leaves the other half to the rest of the loop
+#: when the run is paced to real time.
+DEADLINE = 0.005
+#: Wall-clock time initialisation waits for the board's first reply, s:
+#: long enough for a board on a local network to answer, short enough for
+#: a user to learn at once that nothing listens.
+INIT_TIMEOUT = 2.0
+#: Interval between repeats of the initial request while waiting for the board, s.
+INIT_RESEND = 0.1
+#: Fallback values of the ``fallback`` parameter.
+HOLD_LAST, ZERO_THRUST = 0, 1
+FALLBACK_NAMES = {HOLD_LAST: "hold last command", ZERO_THRUST: "zero thrust"}
+#: Rejections logged one by one; later ones are only counted (and summed up at the end).
+REJECTIONS_LOGGED = 5
+
+
+class SubjugatorHILProxy(SubjugatorSlave):
+    """The controller interface, answered by a remote board over UDP."""
+
+    component = "controller"
+    supports_fmu_state = False    # a remote board's state cannot be rolled back (issue 7)
+    description = ("Hardware-in-the-loop proxy of the controller role: sends the controller's "
+                   "inputs over UDP (docs/hil_protocol.md) and outputs the board's motor forces.")
+    default_experiment = PAPER_EXPERIMENT
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.ports = ControllerPorts(self)
+        self.counters = self.declare(
+            "output", ["missed_deadlines", "rejected_replies", "round_trip_s"], [None] * 3,
+            ["1", "1", "s"],
+            ["number of steps whose reply did not arrive within the deadline (fallback applied)",
+             "number of datagrams refused: bad length, magic, version, type, count, sequence or time",
+             "wall-clock time from request to accepted reply in the last step (the wait, if missed)"])
+        self.timing = self.declare(
+            "parameter", ["deadline", "init_timeout"], [DEADLINE, INIT_TIMEOUT], "s",
+            ["wall-clock time a step waits for the board's reply",
+             "wall-clock time initialisation waits for the board's first reply"],
+            minimum=0.0, exclusive=True)
+        self.host = DEFAULT_HOST
+        self.register_variable(String("host", description="host name or address of the board",
+                                      causality=Fmi2Causality.parameter,
+                                      variability=Fmi2Variability.fixed, initial=Fmi2Initial.exact))
+        self.declare_integer("port", DEFAULT_PORT, "UDP port of the board", minimum=1)
+        self.declare_integer("fallback", HOLD_LAST,
+                             "action on a missed deadline: 0 = hold the last command, 1 = zero thrust")
+        ports = self.ports
+        self._request = slice(ports.pose_reference.start, ports.state.stop)
+        self._reply = slice(ports.forces.start, ports.surface.stop)
+        names = (ports.pose_reference.names + ports.rate_reference.names
+                 + ports.acceleration_reference.names + ports.state.names)
+        if names != REQUEST_NAMES or ports.forces.names + ports.surface.names != REPLY_NAMES:
+            raise ModelError("controller: the wire protocol's value order differs from ControllerPorts")
+        self._socket: socket.socket | None = None
+        self._start_time = 0.0
+        self._sequence = 0
+        self._missed = self._rejected = 0
+        self._missing_since: float | None = None
+        self._last_error: OSError | None = None
+
+    # ---------------------------------------------------------------- lifecycle
+    def setup_experiment(self, start_time: float, stop_time, tolerance) -> None:
+        self._start_time = float(start_time)
+
+    def setup(self) -> None:
+        if self.port > 65535:
+            raise ModelError(f"parameter port = {self.port} must be <= 65535")
+        if self.fallback not in FALLBACK_NAMES:
+            raise ModelError(f"parameter fallback = {self.fallback} must be 0 (hold last command) "
+                             f"or 1 (zero thrust)")
+        self.deadline, self.init_timeout = (float(v) for v in self.timing.get())
+        self._open()
+        self._initial_exchange()
+
+    def internal_state(self) -> dict:
+        """The counters and the sequence number; the board itself cannot be rolled back."""
+        return {"sequence": self._sequence, "missed": self._missed, "rejected": self._rejected}
+
+    def restore_internal_state(self, state: dict) -> None:
+        self._sequence = int(state["sequence"])
+        self._missed, self._rejected = int(state["missed"]), int(state["rejected"])
+
+    def terminate(self) -> None:
+        if self._missed or self._rejected:
+            self.log(f"controller: {self._missed} missed deadlines and {self._rejected} rejected "
+                     f"replies from {self._address_text()} in this run", Fmi2Status.warning)
+        if self._socket is not None:
+            self._socket.close()
+            self._socket = None
+
+    def step(self, current_time: float, step_size: float) -> None:
+        self._sequence += 1
+        started = clock.perf_counter()
+        values = self._exchange(self._sequence, current_time, self.deadline)
+        waited = clock.perf_counter() - started
+        if values is None:
+            self._miss(current_time)
+        else:
+            if self._missing_since is not None:
+                self.log(f"controller at t = {current_time:.6g} s: replies resumed after missing "
+                         f"since t = {self._missing_since:.6g} s ({self._missed} missed in all)",
+                         Fmi2Status.warning)
+                self._missing_since = None
+            self._real[self._reply] = values
+        self.counters.set((self._missed, self._rejected, waited))
+
+    # ----------------------------------------------------------------- network
+    def _address_text(self) -> str:
+        return f"udp://{self.host}:{self.port}"
+
+    def _open(self) -> None:
+        if self._socket is not None:     # setup() again (a restored FMU state): a fresh socket
+            self._socket.close()
+        try:
+            family, kind, protocol, _, address = socket.getaddrinfo(
+                self.host, self.port, type=socket.SOCK_DGRAM)[0]
+        except (OSError, UnicodeError) as error:
+            raise ModelError(f"parameter host = {self.host!r}: cannot resolve it ({error})") from None
+        self._socket = socket.socket(family, kind, protocol)
+        # Connected: the kernel delivers only the board's datagrams, and a
+        # closed port comes back as ConnectionRefusedError.
+        self._socket.connect(address)
+
+    def _initial_exchange(self) -> None:
+        """Request 0 at the start time: proves the board is there and sets the initial outputs."""
+        give_up = clock.perf_counter() + self.init_timeout
+        sent = 0
+        while (remaining := give_up - clock.perf_counter()) > 0.0:
+            sent += 1
+            values = self._exchange(0, self._start_time, min(INIT_RESEND, remaining))
+            if values is not None:
+                self._real[self._reply] = values
+                self.counters.set((0, self._rejected, 0.0))
+                return
+        why = f"; last error: {self._last_error}" if self._last_error else ""
+        raise ModelError(
+            f"no reply from the board at {self._address_text()} within init_timeout = "
+            f"{self.init_timeout:g} s ({sent} requests sent, {self._rejected} invalid replies{why}). "
+            f"Is the board (or `subjugator hil-serve --port {self.port}`) running there?")
+
+    def _send(self, datagram: bytes) -> bool:
+        for _ in range(2):    # a pending ICMP error from an earlier datagram fails one send
+            try:
+                self._socket.send(datagram)
+                return True
+            except OSError as error:
+                self._last_error = error
+        return False
+
+    def _exchange(self, sequence: int, time: float, timeout: float) -> list[float] | None:
+        """Send request ``sequence`` and return the values of its reply, or None at the deadline."""
+        give_up = clock.perf_counter() + timeout
+        if not self._send(encode_request(sequence, time, self._real[self._request])):
+            return None
+        while (remaining := give_up - clock.perf_counter()) > 0.0:
+            self._socket.settimeout(remaining)
+            try:
+                datagram = self._socket.recv(REPLY_SIZE + 1)   # longer ones arrive cut, and fail the length check
+            except socket.timeout:
+                return None
+            except OSError as error:      # e.g. connection refused: nobody listens (yet)
+                self._last_error = error
+                continue
+            try:
+                return list(check_reply(datagram, sequence, time))
+            except ProtocolError as why:
+                self._reject(why, time)
+        return None
+
+    # --------------------------------------------------------------- accounting
+    def _reject(self, why: ProtocolError, time: float) -> None:
+        self._rejected += 1
+        if self._rejected <= REJECTIONS_LOGGED:
+            more = "; further rejections are only counted" if self._rejected == REJECTIONS_LOGGED else ""
+            self.log(f"controller at t = {time:.6g} s: rejected a datagram from "
+                     f"{self._address_text()}: {why}{more}", Fmi2Status.warning)
+
+    def _miss(self, time: float) -> None:
+        self._missed += 1
+        if self.fallback == ZERO_THRUST:
+            self.ports.forces.set([0.0] * len(self.ports.forces.names))
+        if self._missing_since is None:
+            self._missing_since = time
+            self.log(f"controller at t = {time:.6g} s: no valid reply from {self._address_text()} "
+                     f"within deadline = {self.deadline:g} s (request {self._sequence}); applying "
+                     f"fallback '{FALLBACK_NAMES[self.fallback]}' until replies resume",
+                     Fmi2Status.warning)

@@ -1,0 +1,84 @@
+"""``subjugator hil-serve``: the sliding-mode controller behind the HIL wire protocol.
+
+It stands in for the controller board: a separate process that answers
+each REQUEST of the proxy FMU (fmus/controller/hil_proxy.py) with the
+REPLY the board would send (docs/hil_protocol.md).  The law is the one the
+SMC FMU runs, SlidingModeController with the nominal vehicle and the
+default gains of fmus/controller/sliding_mode.py, so a loop closed through
+hil-serve reproduces the in-process run exactly when no deadline is missed.
+"""
+from __future__ import annotations
+
+import argparse
+import socket
+import sys
+
+import numpy as np
+
+from fmus.common.hil_protocol import (DEFAULT_PORT, REQUEST, REQUEST_SIZE, ProtocolError, decode,
+                                      encode_reply)
+from fmus.common.vehicle import NOMINAL
+from fmus.controller.sliding_mode import (ETA, LAMBDA, PHI, UNCERTAINTY_BOUND,
+                                          SlidingModeController, SlidingModeGains)
+
+#: Malformed requests reported one by one on stderr; later ones are only counted.
+REJECTIONS_REPORTED = 5
+
+
+def default_controller() -> SlidingModeController:
+    """The SMC FMU's law with its parameter defaults (nominal model, default gains)."""
+    gains = SlidingModeGains(np.array(LAMBDA, dtype=float), np.array(ETA, dtype=float),
+                             np.array(PHI, dtype=float), float(UNCERTAINTY_BOUND))
+    return SlidingModeController(NOMINAL, gains)
+
+
+def answer(law: SlidingModeController, datagram: bytes) -> bytes:
+    """The REPLY to one REQUEST datagram; ProtocolError if it is not a valid request."""
+    frame = decode(datagram, REQUEST)
+    values = np.array(frame.values)
+    forces, s = law.compute(values[18:30], values[0:6], values[6:12], values[12:18])
+    return encode_reply(frame.sequence, frame.time, [*forces.tolist(), *s.tolist()])
+
+
+def serve(host: str, port: int, report_every: int = 0) -> int:
+    """Answer requests until interrupted; one line on stdout says where it listens."""
+    law = default_controller()
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_DGRAM) as server:
+        server.bind((host, port))
+        bound = server.getsockname()
+        print(f"hil-serve: listening on udp://{bound[0]}:{bound[1]}", flush=True)
+        served = rejected = 0
+        while True:
+            datagram, sender = server.recvfrom(REQUEST_SIZE + 1)   # longer ones arrive cut
+            try:
+                reply = answer(law, datagram)
+            except ProtocolError as why:
+                rejected += 1
+                if rejected <= REJECTIONS_REPORTED:
+                    print(f"hil-serve: rejected a datagram from {sender[0]}:{sender[1]}: {why}",
+                          file=sys.stderr, flush=True)
+                continue
+            server.sendto(reply, sender)
+            served += 1
+            if report_every and served % report_every == 0:
+                print(f"hil-serve: served {served} requests ({rejected} rejected)", flush=True)
+
+
+def command_hil_serve(args: argparse.Namespace) -> int:
+    if not 0 <= args.port <= 65535:
+        raise ValueError(f"--port {args.port}: must be 0 (any free port) to 65535")
+    if args.report_every < 0:
+        raise ValueError(f"--report-every {args.report_every}: must be >= 0")
+    return serve(args.host, args.port, args.report_every)
+
+
+def register(commands) -> None:
+    serve_parser = commands.add_parser(
+        "hil-serve", help="run the sliding-mode controller behind the HIL UDP protocol (stands in for the board)")
+    serve_parser.add_argument("--host", default="127.0.0.1", help="address to listen on")
+    serve_parser.add_argument("--port", type=int, default=DEFAULT_PORT,
+                              help=f"UDP port to listen on (0: any free port); default {DEFAULT_PORT}")
+    serve_parser.add_argument("--report-every", type=int, default=0, metavar="N",
+                              help="print a progress line every N served requests (0: never)")
+    serve_parser.set_defaults(handler=command_hil_serve)
