@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .kinematics import pose_rate, rotation_body_to_ned
+from .kinematics import pose_rate_list, rotation_body_to_ned
 
 INCH = 0.0254          # m
 POUND_MASS = 0.45359237  # kg
@@ -155,6 +155,9 @@ class VehicleDynamics:
         self.inverse_mass = 1.0 / self.mass_diagonal
         self.added_mass = np.asarray(params.added_mass, dtype=float)
         self.drag = np.asarray(params.drag, dtype=float)
+        # The same numbers as plain floats, for the scalar evaluation of eq 9.
+        self._drag_list = self.drag.tolist()
+        self._inverse_mass_list = self.inverse_mass.tolist()
         self.allocation = allocation_matrix(params)
         self.allocation_inverse = np.linalg.inv(self.allocation)
         self.current_ned = np.zeros(3) if current_ned is None else np.asarray(current_ned, float)
@@ -167,9 +170,18 @@ class VehicleDynamics:
         (eq 7): nu_dot_r = nu_dot - nu_dot_c, where a current constant in NED
         seen from the rotating body changes as nu_dot_c = -omega x v_c.
         """
-        nu = state[:6]
+        return np.array(self._body_acceleration_list(np.asarray(state, float), np.asarray(tau, float)))
+
+    def _body_acceleration_list(self, state: np.ndarray, tau: np.ndarray) -> list[float]:
+        """:meth:`body_acceleration` as a list of six floats.  Without a current
+        (the usual case) eq 9 is evaluated on plain floats, one line per DOF,
+        because numpy's per-call overhead dwarfs six multiplications."""
         if not self.has_current:
-            return (tau - self.drag * np.abs(nu) * nu) * self.inverse_mass
+            # (tau_i - d_i |nu_i| nu_i) / M_i, eq 9 with the diagonal M and C of eqs 10-11.
+            return [(t - d * abs(n) * n) * inverse_m
+                    for t, d, n, inverse_m in zip(tau.tolist(), self._drag_list, state[:6].tolist(),
+                                                  self._inverse_mass_list)]
+        nu = state[:6]
         rotation = rotation_body_to_ned(state[9], state[10], state[11])
         current_body = rotation.T @ self.current_ned
         nu_relative = nu.copy()
@@ -177,14 +189,14 @@ class VehicleDynamics:
         current_body_rate = np.zeros(6)
         current_body_rate[:3] = -np.cross(nu[3:], current_body)
         drag = self.drag * np.abs(nu_relative) * nu_relative
-        return (tau - drag + self.added_mass * current_body_rate) * self.inverse_mass
+        return ((tau - drag + self.added_mass * current_body_rate) * self.inverse_mass).tolist()
 
     def derivative(self, state: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """X_dot = [nu_dot ; eta_dot] (eqs 3 and 9)."""
-        out = np.empty(12)
-        out[:6] = self.body_acceleration(state, tau)
-        out[6:] = pose_rate(state[6:], state[:6])
-        return out
+        state = np.asarray(state, float)
+        values = state.tolist()
+        return np.array(self._body_acceleration_list(state, np.asarray(tau, float))
+                        + pose_rate_list(values[6:], values[:6]))
 
     def drag_jacobian_diagonal(self, nu: np.ndarray) -> np.ndarray:
         """d(nu_dot)/d(nu) of the drag term (no current): -2 d_i |nu_i| / M_i."""

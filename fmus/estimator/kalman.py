@@ -13,9 +13,14 @@ R^-1 is large, the term -P H' R^-1 H P makes the Riccati equation stiff,
 and an explicit Euler step of 10 ms diverges.  Each step of size h is
 therefore split (Lie-Trotter) into the two flows whose sum is eqs 36-37:
 
-1. prediction, x^_dot = a(x^, u) and P_dot = A P + P A' + G Q G': not stiff
-   (|eig A| is a few per second), so classical RK4 with A held at the start
-   of each sub-step, in sub-steps of at most MAX_PREDICTION_STEP;
+1. prediction, x^_dot = a(x^, u) and P_dot = A P + P A' + G Q G' with A
+   held at x^(t).  The state, nonlinear and not stiff (|eig A| is a few per
+   second), takes a classical RK4 step.  The covariance equation is linear
+   with constant coefficients, so its flow is computed exactly (to
+   round-off): P(h) = e^{A h} P e^{A' h} + int_0^h e^{A s} G Q G' e^{A' s} ds
+   (Van Loan, IEEE TAC 23(3), 1978), summed as the Taylor series of that
+   flow (see :func:`lyapunov_flow`).  An exact flow keeps P symmetric
+   positive definite at any h, which RK4 does not once |eig A| h > 2.8;
 2. measurement, x^_dot = P H' R^-1 (z - H x^) and P_dot = -P H' R^-1 H P with
    z held over the step: solved exactly.  In information form the flow is
    Y_dot = H' R^-1 H, (Y x^)_dot = H' R^-1 z, so after h
@@ -37,9 +42,46 @@ from ..common.measurement import ANGLE_MEASUREMENTS, selection_matrix
 from ..common.vehicle import VehicleDynamics, VehicleParameters, rk4_step
 
 YAW_AND_ROLL = np.array([9, 11])
-#: Longest sub-step of the prediction flow, s: well inside RK4's stability
-#: limit (2.78 / 3.5 per s = 0.8 s) and accurate at the drag time scales.
-MAX_PREDICTION_STEP = 0.05
+VELOCITIES = np.arange(6)
+#: Largest ||L||_1 tau of one sub-step of :func:`lyapunov_flow`: the series
+#: then converges at least like 2^-k / k!, without cancellation.
+SERIES_RADIUS = 0.5
+ROUND_OFF = np.finfo(float).eps
+
+
+def lyapunov_flow(a: np.ndarray, p: np.ndarray, q: np.ndarray, h: float) -> np.ndarray:
+    """P(h) for P_dot = L(P) + Q, L(X) = A X + X A', with A and Q constant (eq 37 without
+    its measurement term), exact up to round-off.
+
+    The equation is linear with constant coefficients, so P(t) is analytic
+    and its Taylor series converges for every t:
+        P(tau) = sum_k T_k,  T_0 = P,  T_1 = tau (L(P) + Q),  T_{k+1} = tau / (k+1) L(T_k),
+    which is e^{A tau} P e^{A' tau} plus Van Loan's discrete process noise
+    int_0^tau e^{A s} Q e^{A' s} ds; RK4 is this series cut after T_4.
+    With ||L||_1 <= 2 ||A||_1, the step h is split into n sub-steps with
+    theta = ||L||_1 tau <= 1/2, and the series is cut after the last T_k whose
+    successor's bound, ||T_{k+1}|| <= theta^(k+1) / (k+1)! ||P + tau Q||, is
+    below round-off.  The terms are symmetric (L maps symmetric matrices to
+    symmetric ones), so L(T) = A T + (A T)' costs one product.
+    """
+    norm = 2.0 * float(np.abs(a).sum(axis=0).max())
+    substeps = max(1, math.ceil(norm * h / SERIES_RADIUS))
+    tau = h / substeps
+    theta = norm * tau
+    terms, next_bound = 1, theta ** 2 / 2.0        # ||T_{k+1}|| / ||P|| <= theta^(k+1) / (k+1)!
+    while next_bound > ROUND_OFF:
+        terms += 1
+        next_bound *= theta / (terms + 1)
+    for _ in range(substeps):
+        product = a @ p
+        term = tau * (product + product.T + q)             # T_1
+        total = p + term
+        for k in range(2, terms + 1):
+            product = a @ term
+            term = (tau / k) * (product + product.T)       # T_k = tau / k L(T_{k-1})
+            total += term
+        p = total
+    return p
 
 
 class ContinuousEKF:
@@ -60,27 +102,19 @@ class ContinuousEKF:
     def jacobian(self, state: np.ndarray) -> np.ndarray:
         """A of eq 39 for the nominal model."""
         a = np.zeros((12, 12))
-        a[:6, :6] = np.diag(self.model.drag_jacobian_diagonal(state[:6]))
+        a[VELOCITIES, VELOCITIES] = self.model.drag_jacobian_diagonal(state[:6])
         a[6:9, 0:3] = rotation_body_to_ned(state[9], state[10], state[11])
         a[9:12, 3:6] = euler_rate_map(state[9], state[10])
         a[6:, 6:] = pose_rate_jacobian(state[6:], state[:6])
         return a
 
     def predict(self, tau: np.ndarray, step: float) -> None:
-        """Flow 1: eq 36 and eq 37 without their measurement terms, RK4.
-
-        RK4 is stable for |eig(A)| dt < 2.78; at full thrust the drag
-        eigenvalue reaches about 3.5 /s, so the flow is taken in sub-steps
-        of at most MAX_PREDICTION_STEP (one sub-step at the 10 ms default).
-        """
-        substeps = max(1, math.ceil(step / MAX_PREDICTION_STEP - 1e-9))
-        dt = step / substeps
-        for _ in range(substeps):
-            a = self.jacobian(self.state)
-            self.state = rk4_step(lambda x: self.model.derivative(x, tau), self.state, dt)
-            lyapunov = lambda p: a @ p + p @ a.T + self.process
-            p = rk4_step(lyapunov, self.covariance, dt)
-            self.covariance = 0.5 * (p + p.T)
+        """Flow 1: eq 36 and eq 37 without their measurement terms; RK4 for the
+        state, the exact flow of the linear covariance equation for P."""
+        a = self.jacobian(self.state)
+        self.state = rk4_step(lambda x: self.model.derivative(x, tau), self.state, step)
+        p = lyapunov_flow(a, self.covariance, self.process, step)
+        self.covariance = 0.5 * (p + p.T)
 
     def correct(self, measurement: np.ndarray) -> None:
         """Flow 2: the measurement terms of eqs 36-38, solved exactly over the step."""

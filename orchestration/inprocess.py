@@ -1,0 +1,204 @@
+"""The models of a system stepped in one Python loop, with no FMI in between.
+
+The yardstick of the co-simulation's cost: the same model classes the FMUs
+carry (imported from ``fmus/`` of the repository, as listed in
+orchestration/build.py), the same parameter bindings, the same stepping
+order (:func:`orchestration.master.stepping_order`) and the same recording
+(a :class:`RunResult` with the master's columns), but an input is copied
+from the producer's variable store into the consumer's input Blocks by
+plain Python, and a step is a method call.  What the master spends beyond
+this loop is the price of the FMI boundary (fmpy's ctypes calls and
+pythonfmu's C++ wrapper).
+"""
+from __future__ import annotations
+
+import importlib
+import math
+import time as clock
+from operator import itemgetter
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+from pythonfmu import Integer, Real
+
+from .build import FMU_SOURCES, FmuSource
+from .fmu_instance import CoSimulationError
+from .master import ALGORITHMS, DivergenceError, RunResult, stepping_order
+from .ssp import SystemFileError, SystemStructure
+
+
+def model_class(model_identifier: str) -> type:
+    """The slave class behind an FMU of FMU_SOURCES, imported from the repository."""
+    spec: FmuSource | None = next((s for s in FMU_SOURCES if s.model_identifier == model_identifier), None)
+    if spec is None:
+        known = ", ".join(s.model_identifier for s in FMU_SOURCES)
+        raise SystemFileError(f"no model class for FMU {model_identifier!r}; known: {known}")
+    module = importlib.import_module(f"fmus.{spec.role}.{spec.modules[0]}")
+    return getattr(module, spec.class_name)
+
+
+class _Component:
+    """One slave instance with its variables looked up by name."""
+
+    def __init__(self, name: str, cls: type) -> None:
+        self.name = name
+        self.slave = cls(instance_name=name)
+        self.by_name = {v.name: v for v in self.slave.vars.values()}
+        self.output_names = [v.name for v in self.slave.vars.values()
+                             if v.causality.name == "output" and isinstance(v, Real)]
+        index = self.slave._real_index
+        self.output_positions = [index[self.by_name[n].value_reference] for n in self.output_names]
+        # All outputs at once as a tuple, straight from the list store.
+        self.read_outputs: Callable[[list], tuple] = (
+            itemgetter(*self.output_positions) if len(self.output_positions) > 1
+            else (lambda store, p=tuple(self.output_positions): tuple(store[i] for i in p)))
+
+    def set_value(self, name: str, value: object) -> None:
+        variable = self.by_name.get(name)
+        if variable is None:
+            raise SystemFileError(f"parameter binding {self.name}.{name}: the model has no such variable")
+        if isinstance(variable, Real):
+            self.slave.set_real([variable.value_reference], [float(value)])
+        elif isinstance(variable, Integer):
+            self.slave.set_integer([variable.value_reference], [int(value)])
+        else:
+            raise SystemFileError(f"{self.name}.{name}: only Real and Integer parameters are supported")
+
+    def messages(self) -> list[str]:
+        return [m.msg for m in self.slave.log_queue]
+
+
+class InProcessSimulation:
+    """Run a system's models in this interpreter, as CoSimulation runs their FMUs.
+
+    ``classes`` maps a component name to a slave class to use instead of the
+    one its FMU file names (the FMU's file stem is its model identifier).
+    """
+
+    def __init__(self, system: SystemStructure, *, algorithm: str = "gauss-seidel",
+                 step_size: float | None = None, stop_time: float | None = None,
+                 parameters: dict[str, object] | None = None,
+                 classes: dict[str, type] | None = None) -> None:
+        if algorithm not in ALGORITHMS:
+            raise ValueError(f"algorithm {algorithm!r} is not one of {', '.join(ALGORITHMS)}")
+        self.system = system
+        self.algorithm = algorithm
+        self.step_size = step_size or system.step_size
+        self.stop_time = stop_time if stop_time is not None else system.stop_time
+        self.start_time = system.start_time
+        if not self.step_size or not self.step_size > 0 or not math.isfinite(self.step_size):
+            raise ValueError(f"step size {self.step_size!r} must be a positive number of seconds")
+        if self.stop_time is None or not self.stop_time > self.start_time:
+            raise ValueError(f"stop time {self.stop_time!r} must be after the start time {self.start_time}")
+        self.parameters = dict(parameters or {})
+        self.classes = dict(classes or {})
+        self.order = stepping_order(system)
+        self.components: dict[str, _Component] = {}
+        #: Seconds spent in setup (instantiate, parameters, initialise, wiring) and in the stepping loop.
+        self.setup_time_s = 0.0
+        self.loop_time_s = 0.0
+
+    # ------------------------------------------------------------------- setup
+    def setup(self) -> None:
+        """Instantiate, bind parameters, initialise and wire, as the master does."""
+        for component in self.system.components:
+            cls = self.classes.get(component.name) or model_class(Path(component.source).stem)
+            self.components[component.name] = _Component(component.name, cls)
+        for component in self.system.components:
+            for name, (_, value) in component.parameters.items():
+                self.components[component.name].set_value(name, value)
+        for qualified, value in self.parameters.items():
+            name, _, variable = qualified.partition(".")
+            if name not in self.components:
+                raise SystemFileError(f"parameter {qualified}: no component {name!r}")
+            self.components[name].set_value(variable, value)
+        for name in self.order:
+            slave = self.components[name].slave
+            try:
+                slave.setup_experiment(self.start_time, self.stop_time, None)
+                slave.enter_initialization_mode()
+                slave.exit_initialization_mode()
+            except Exception:
+                raise CoSimulationError(name, "exit_initialization_mode", self.start_time, "error",
+                                        self.components[name].messages()) from None
+        self._wire()
+
+    def _wire(self) -> None:
+        """For every input Block of every component, where each of its values comes from."""
+        self.transfers: dict[str, list[tuple[object, list[tuple[list, int]]]]] = {}
+        for name, component in self.components.items():
+            links = {c.end_connector: c for c in self.system.connections if c.end_element == name}
+            slave = component.slave
+            blocks = []
+            for block in slave._inputs:
+                sources = []
+                for position, input_name in enumerate(block.names, start=block.start):
+                    link = links.get(input_name)
+                    if link is None:                 # unconnected: keeps its own (start) value
+                        sources.append((slave._real, position))
+                        continue
+                    producer = self.components[link.start_element]
+                    variable = producer.by_name[link.start_connector]
+                    sources.append((producer.slave._real, producer.slave._real_index[variable.value_reference]))
+                blocks.append((block, sources))
+            self.transfers[name] = blocks
+        self.columns = ["time"] + [f"{n}.{v}" for n in self.order for v in self.components[n].output_names]
+
+    def _transfer_inputs(self, name: str) -> None:
+        for block, sources in self.transfers[name]:
+            block.set([store[i] for store, i in sources])
+
+    def _step(self, name: str, t: float, h: float) -> None:
+        slave = self.components[name].slave
+        if not slave.do_step(t, h):
+            raise CoSimulationError(name, "do_step", t, "discard", self.components[name].messages())
+
+    def _record(self, row: np.ndarray, time: float) -> None:
+        values = [time]
+        for name in self.order:
+            component = self.components[name]
+            values.extend(component.read_outputs(component.slave._real))
+        row[:] = values
+        if not np.all(np.isfinite(row)):
+            bad = int(np.argmin(np.isfinite(row)))
+            raise DivergenceError(f"{self.columns[bad]} became {row[bad]!r} at t = {time:.6g} s")
+
+    # --------------------------------------------------------------------- run
+    def run(self) -> RunResult:
+        """Set up and run to the stop time; a failure ends the run, keeping what was recorded."""
+        steps = int(round((self.stop_time - self.start_time) / self.step_size))
+        wall_start = clock.perf_counter()
+        data = np.empty((0, 1))
+        recorded = 0
+        error: Exception | None = None
+        self.columns = ["time"]
+        try:
+            self.setup()
+            data = np.empty((steps + 1, len(self.columns)))
+            for name in self.order:
+                self._transfer_inputs(name)
+            self._record(data[0], self.start_time)
+            recorded = 1
+            loop_start = clock.perf_counter()
+            self.setup_time_s = loop_start - wall_start
+            h = self.step_size
+            for k in range(steps):
+                t = self.start_time + k * h
+                if self.algorithm == "gauss-seidel":
+                    for name in self.order:
+                        self._transfer_inputs(name)
+                        self._step(name, t, h)
+                else:
+                    for name in self.order:
+                        self._transfer_inputs(name)
+                    for name in self.order:
+                        self._step(name, t, h)
+                self._record(data[k + 1], self.start_time + (k + 1) * h)
+                recorded = k + 2
+            self.loop_time_s = clock.perf_counter() - loop_start
+        except (CoSimulationError, DivergenceError, SystemFileError, KeyboardInterrupt) as failure:
+            error = failure
+        messages = {n: c.messages() for n, c in self.components.items()}
+        return RunResult(self.columns, data[:recorded], self.order,
+                         clock.perf_counter() - wall_start, max(recorded - 1, 0), error, None, messages)
