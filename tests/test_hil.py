@@ -1,0 +1,341 @@
+"""Hardware in the loop on loopback (issue 5): the proxy FMU, hil-serve, a C board, faults.
+
+Every simulation runs in its own process (pythonfmu FMUs are loaded once
+per process).  The FMUs are built into a directory of this module, so the
+SMC FMU and hil-serve run the same sources.  The scenario is the paper's,
+shortened to 20 s (the vehicle settles onto the circle in about 8 s).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import random
+import shutil
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fmus.common import hil_protocol as wire
+from orchestration.hil_server import answer, default_controller
+from orchestration.realtime import WallClockPacer
+
+REPO = Path(__file__).resolve().parent.parent
+PYTHON = sys.executable
+STOP = 20.0          # s of simulated time in the comparison runs
+STEP = 0.01          # s, the paper's communication step
+COMPONENTS = {"guidance": "SubjugatorGuidance", "plant": "SubjugatorPlant", "estimator": "SubjugatorEKF"}
+#: Wall-clock deadline in the exactness runs, s: generous, so that no step misses on a busy machine.
+LENIENT_DEADLINE = 1.0
+FORCES = [f"controller.{m}" for m in ("f_xL", "f_xR", "f_yT", "f_yB", "f_zF", "f_zB")]
+
+#: Runs a system in-process and dumps its signals and the FMUs' log messages,
+#: which `subjugator run` does not print.
+RUNNER = """
+import json, sys
+from pathlib import Path
+from orchestration.master import CoSimulation
+from orchestration.results import write_timeseries
+from orchestration.ssp import read_ssd
+a = json.loads(sys.argv[1])
+result = CoSimulation(read_ssd(a["system"]), stop_time=a["stop"], parameters=a["set"],
+                      replacements={k: Path(v) for k, v in a["replace"].items()}).run()
+write_timeseries(result, Path(a["csv"]))
+json.dump({"error": None if result.ok else str(result.error),
+           "messages": {n: [[m.status, m.text] for m in ms] for n, ms in result.messages.items()}},
+          open(a["json"], "w"))
+"""
+
+
+# ------------------------------------------------------------------ helpers
+@pytest.fixture(scope="module")
+def fmu_dir(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("hil_fmus")
+    subprocess.run([PYTHON, "-m", "orchestration.cli", "build", "--out", str(out)], cwd=REPO,
+                   check=True, capture_output=True, timeout=120)
+    return out
+
+
+def replacements(fmu_dir: Path, controller: str) -> dict[str, str]:
+    paths = {name: str(fmu_dir / f"{model}.fmu") for name, model in COMPONENTS.items()}
+    paths["controller"] = str(fmu_dir / f"{controller}.fmu")
+    return paths
+
+
+def subjugator_run(fmu_dir: Path, out: Path, controller: str, settings: list[str],
+                   extra: list[str] = (), stop: float = STOP) -> subprocess.CompletedProcess:
+    cmd = [PYTHON, "-m", "orchestration.cli", "run", "--no-plots", "--out", str(out),
+           "--stop-time", str(stop), *extra]
+    for name, path in replacements(fmu_dir, controller).items():
+        cmd += ["--replace", f"{name}={path}"]
+    for setting in settings:
+        cmd += ["--set", setting]
+    return subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=120)
+
+
+def start_runner(fmu_dir: Path, out: Path, settings: dict[str, str], stop: float) -> subprocess.Popen:
+    out.mkdir(parents=True, exist_ok=True)
+    spec = {"system": str(REPO / "systems" / "paper.ssd"), "stop": stop, "set": settings,
+            "replace": replacements(fmu_dir, "SubjugatorHILProxy"),
+            "csv": str(out / "timeseries.csv"), "json": str(out / "run.json")}
+    return subprocess.Popen([PYTHON, "-c", RUNNER, json.dumps(spec)], cwd=REPO,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def read_csv(path: Path) -> dict[str, np.ndarray]:
+    columns = path.read_text().split("\n", 1)[0].split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {name: data[:, i] for i, name in enumerate(columns)}
+
+
+def start_board(cmd: list[str]) -> tuple[subprocess.Popen, int]:
+    """Start a board process that prints 'listening on udp://HOST:PORT' first; return it and the port."""
+    board = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    line = board.stdout.readline()
+    assert "listening on udp://" in line, f"{cmd[0]} did not start: {line!r} {board.stderr.read()!r}"
+    return board, int(line.rsplit(":", 1)[1])
+
+
+def stop(process: subprocess.Popen) -> None:
+    if process.poll() is None:
+        process.send_signal(signal.SIGKILL)
+    process.wait(timeout=10)
+
+
+def position_error(series: dict[str, np.ndarray]) -> np.ndarray:
+    return np.sqrt(sum((series[f"plant.{a}"] - series[f"guidance.{a}_d"]) ** 2 for a in "xyz"))
+
+
+@pytest.fixture(scope="module")
+def reference(fmu_dir: Path, tmp_path_factory) -> dict[str, np.ndarray]:
+    """The in-process SMC FMU on the shortened paper scenario."""
+    out = tmp_path_factory.mktemp("smc")
+    done = subjugator_run(fmu_dir, out, "SubjugatorSMC", [])
+    assert done.returncode == 0, done.stderr
+    return read_csv(out / "timeseries.csv")
+
+
+# ------------------------------------------------------------ wire protocol
+def test_frame_layout_is_the_documented_one() -> None:
+    """Byte offsets of docs/hil_protocol.md, checked on an encoded frame."""
+    values = [float(i) + 0.5 for i in range(30)]
+    frame = wire.encode_request(7, 1.25, values)
+    assert len(frame) == wire.REQUEST_SIZE == 264
+    assert frame[0:4] == b"SJHL" and frame[4] == 1 and frame[5] == wire.REQUEST
+    assert struct.unpack_from("<H", frame, 6) == (30,)
+    assert struct.unpack_from("<II", frame, 8) == (7, 0)
+    assert struct.unpack_from("<d", frame, 16) == (1.25,)
+    assert struct.unpack_from("<30d", frame, 24) == tuple(values)
+    reply = wire.encode_reply(7, 1.25, values[:12])
+    assert len(reply) == wire.REPLY_SIZE == 120 and reply[5] == wire.REPLY
+    assert wire.check_reply(reply, 7, 1.25) == tuple(values[:12])
+    assert wire.REQUEST_NAMES[18:] == ("u", "v", "w", "p", "q", "r", "x", "y", "z", "roll", "pitch", "yaw")
+
+
+@pytest.mark.parametrize("mutate, reason", [
+    (lambda b: b[:-1], "length"),
+    (lambda b: b + b"\0", "length"),
+    (lambda b: b"XJHL" + b[4:], "magic"),
+    (lambda b: b[:4] + b"\x02" + b[5:], "version"),
+    (lambda b: b[:5] + b"\x01" + b[6:], "message type"),
+    (lambda b: b[:6] + b"\x0b\x00" + b[8:], "value count"),
+    (lambda b: b[:8] + struct.pack("<I", 6) + b[12:], "sequence"),
+    (lambda b: b[:16] + struct.pack("<d", 1.26) + b[24:], "time"),
+    (lambda b: b[:24] + struct.pack("<d", math.nan) + b[32:], "not finite"),
+])
+def test_bad_replies_are_refused_with_the_reason(mutate, reason: str) -> None:
+    good = wire.encode_reply(7, 1.25, [1.0] * 12)
+    with pytest.raises(wire.ProtocolError, match=reason):
+        wire.check_reply(mutate(good), 7, 1.25)
+
+
+def test_pacer_holds_steps_to_the_wall_clock() -> None:
+    """At factor 10, 20 steps of 10 ms take at least 19 ms of wall time (the first starts at once)."""
+    pacer = WallClockPacer(10.0, STEP)
+    import time
+    begin = time.perf_counter()
+    lateness = [pacer(k, k * STEP) for k in range(20)]
+    assert time.perf_counter() - begin >= 19 * STEP / 10.0
+    assert min(lateness) >= 0.0
+    assert pacer.summary()["overruns"] == sum(1 for late in lateness if late > STEP / 10.0)
+    with pytest.raises(ValueError, match="positive"):
+        WallClockPacer(0.0, STEP)
+
+
+# ---------------------------------------------------------------- acceptance
+def test_proxy_with_hil_serve_reproduces_the_smc_fmu(fmu_dir, reference, tmp_path) -> None:
+    board, port = start_board([PYTHON, "-m", "orchestration.cli", "hil-serve", "--port", "0"])
+    try:
+        done = subjugator_run(fmu_dir, tmp_path, "SubjugatorHILProxy",
+                              [f"controller.port={port}", f"controller.deadline={LENIENT_DEADLINE}"])
+    finally:
+        stop(board)
+    assert done.returncode == 0, done.stderr
+    proxied = read_csv(tmp_path / "timeseries.csv")
+    assert proxied["controller.missed_deadlines"][-1] == 0
+    assert proxied["controller.rejected_replies"][-1] == 0
+    assert len(proxied["time"]) == len(reference["time"]) == int(STOP / STEP) + 1
+    for column in reference:
+        np.testing.assert_allclose(proxied[column], reference[column], rtol=0.0, atol=1e-9,
+                                   err_msg=column)
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["controller.missed_deadlines"] == 0 and metrics["controller.rejected_replies"] == 0
+
+
+def test_killing_hil_serve_mid_run_applies_the_fallback(fmu_dir, tmp_path) -> None:
+    board, port = start_board([PYTHON, "-m", "orchestration.cli", "hil-serve", "--port", "0",
+                               "--report-every", "50"])
+    runner = start_runner(fmu_dir, tmp_path, {"controller.port": str(port), "controller.deadline": "0.02",
+                                              "controller.fallback": "1"}, stop=3.0)
+    try:
+        assert "served 50 requests" in board.stdout.readline()
+    finally:
+        stop(board)                       # SIGKILL: the board dies without a word
+    _, errors = runner.communicate(timeout=120)
+    assert runner.returncode == 0, errors
+    run = json.loads((tmp_path / "run.json").read_text())
+    assert run["error"] is None
+    series = read_csv(tmp_path / "timeseries.csv")
+    assert series["time"][-1] == pytest.approx(3.0)
+    missed = series["controller.missed_deadlines"]
+    increments = np.diff(missed)
+    assert set(increments) <= {0.0, 1.0}
+    answered = np.nonzero(increments == 0)[0] + 1        # rows whose step got its reply
+    assert len(answered) > 0, "the board answered before it was killed"
+    last = int(answered[-1])
+    assert last < len(missed) - 100, "the board was killed well before the end"
+    # After the last reply every step misses (nobody answers); every miss (a
+    # busy machine may add a few before the kill) has zero thrust.
+    assert np.all(increments[last:] == 1.0)
+    for column in FORCES:
+        assert np.all(series[column][1:][increments == 1.0] == 0.0), column
+        assert np.any(series[column][answered] != 0.0), column
+    warnings = [text for status, text in run["messages"]["controller"] if status == "warning"]
+    assert any("no valid reply" in text and "zero thrust" in text for text in warnings), warnings
+
+
+class AdversarialBoard(threading.Thread):
+    """Answers each request with junk first, then the right reply; only junk on JUNK_ONLY steps."""
+
+    JUNK_ONLY = set(range(300, 310))
+
+    def __init__(self) -> None:
+        super().__init__(daemon=True)
+        self.socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.socket.bind(("127.0.0.1", 0))
+        self.socket.settimeout(0.2)
+        self.port = self.socket.getsockname()[1]
+        self.law = default_controller()
+        self.junk_sent = 0
+        self.running = True
+        self.random = random.Random(5)
+
+    def junk(self, good: bytes, previous: bytes | None) -> list[bytes]:
+        rng = self.random
+        sequence, = struct.unpack_from("<I", good, 8)
+        bad = [bytes(rng.getrandbits(8) for _ in range(rng.randint(1, 300))),   # garbage
+               good[:rng.randint(0, len(good) - 1)],                             # truncated
+               good + b"\x00",                                                   # too long
+               struct.pack("<I", wire.MAGIC ^ 1) + good[4:],                     # wrong magic
+               good[:4] + b"\x02" + good[5:],                                    # wrong version
+               good[:8] + struct.pack("<I", sequence + 1) + good[12:],           # from the future
+               good[:24] + struct.pack("<d", math.inf) + good[32:]]              # not finite
+        if previous is not None:
+            bad.append(previous)                                                 # replayed
+        return bad
+
+    def run(self) -> None:
+        previous = None
+        while self.running:
+            try:
+                request, sender = self.socket.recvfrom(4096)
+            except socket.timeout:
+                continue
+            good = answer(self.law, request)
+            sequence, = struct.unpack_from("<I", request, 8)
+            for datagram in self.junk(good, previous):
+                self.socket.sendto(datagram, sender)
+                self.junk_sent += 1
+            if sequence not in self.JUNK_ONLY:
+                self.socket.sendto(good, sender)
+            previous = good
+
+
+def test_garbage_truncated_and_replayed_replies_are_rejected(fmu_dir, reference, tmp_path) -> None:
+    board = AdversarialBoard()
+    board.start()
+    try:
+        runner = start_runner(fmu_dir, tmp_path, {"controller.port": str(board.port),
+                                                  "controller.deadline": "0.1"}, stop=12.0)
+        _, errors = runner.communicate(timeout=120)
+    finally:
+        board.running = False
+        board.join(timeout=5)
+    assert runner.returncode == 0, errors
+    run = json.loads((tmp_path / "run.json").read_text())
+    assert run["error"] is None
+    series = read_csv(tmp_path / "timeseries.csv")
+    rejected, missed = series["controller.rejected_replies"], series["controller.missed_deadlines"]
+    assert rejected[-1] == board.junk_sent > 8 * 1200
+    assert missed[-1] == len(AdversarialBoard.JUNK_ONLY)
+    # Junk was never used: up to the first junk-only step the run is the in-process SMC's.
+    first = min(AdversarialBoard.JUNK_ONLY)        # request k answers step k - 1, row k
+    for column in ("plant.x", "plant.y", "plant.z", "plant.yaw", *FORCES):
+        np.testing.assert_allclose(series[column][:first], reference[column][:first], rtol=0, atol=1e-9)
+    # Junk-only steps hold the last command (fallback 0).
+    for k in sorted(AdversarialBoard.JUNK_ONLY):
+        for column in FORCES:
+            assert series[column][k] == series[column][k - 1], (column, k)
+    # The loop stays stable and reaches the circle as the in-process run does.
+    error, reference_error = position_error(series), position_error(reference)
+    assert error[-1] < 0.3 and abs(error[-1] - reference_error[len(error) - 1]) < 0.05
+    warnings = [text for status, text in run["messages"]["controller"] if status == "warning"]
+    assert any("rejected a datagram" in text for text in warnings), warnings
+
+
+def test_c_board_closes_the_loop_in_real_time(fmu_dir, reference, tmp_path) -> None:
+    compiler = shutil.which("cc") or shutil.which("gcc")
+    assert compiler, "a C compiler (cc or gcc) is needed to build tests/c/hil_board.c"
+    binary = tmp_path / "hil_board"
+    subprocess.run([compiler, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-o", str(binary),
+                    str(REPO / "tests" / "c" / "hil_board.c"), "-lm"], check=True, timeout=60)
+    board, port = start_board([str(binary), "0"])
+    factor = 8.0
+    try:
+        done = subjugator_run(fmu_dir, tmp_path / "run", "SubjugatorHILProxy",
+                              [f"controller.port={port}", f"controller.deadline={LENIENT_DEADLINE}"],
+                              extra=["--real-time", str(factor)])
+    finally:
+        stop(board)
+    assert done.returncode == 0, done.stderr
+    series = read_csv(tmp_path / "run" / "timeseries.csv")
+    assert series["controller.missed_deadlines"][-1] == 0 == series["controller.rejected_replies"][-1]
+    # A PD law of its own, not the SMC: the forces differ, the circle is reached all the same.
+    assert np.max(np.abs(series["controller.f_xL"] - reference["controller.f_xL"])) > 1.0
+    late = series["time"] >= STOP - 5.0
+    assert np.max(position_error(series)[late]) < 0.3
+    radius = np.hypot(series["plant.x"], series["plant.y"])
+    assert np.max(np.abs(radius[late] - 6.0)) < 0.1 and np.max(np.abs(series["plant.z"][late] - 4.0)) < 0.05
+    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert metrics["real_time_factor"] == factor and metrics["wall_time_s"] >= STOP / factor
+    for key in ("lateness_p50_s", "lateness_p99_s", "lateness_max_s"):
+        assert 0.0 <= metrics[key] <= metrics["lateness_max_s"]
+    assert isinstance(metrics["overruns"], int) and 0 <= metrics["overruns"] <= metrics["steps"]
+
+
+def test_absent_board_fails_initialisation_clearly(fmu_dir, tmp_path) -> None:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:   # a port nobody listens on
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    done = subjugator_run(fmu_dir, tmp_path, "SubjugatorHILProxy",
+                          [f"controller.port={port}", "controller.init_timeout=0.3"], stop=1.0)
+    assert done.returncode != 0
+    assert f"no reply from the board at udp://127.0.0.1:{port} within init_timeout = 0.3 s" in done.stderr
+    assert "fmi2ExitInitializationMode" in done.stderr and "Traceback" not in done.stderr
