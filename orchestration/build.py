@@ -38,6 +38,7 @@ class FmuSource:
 FMU_SOURCES = (
     FmuSource("SubjugatorGuidance", "guidance", ("circle",), "SubjugatorGuidance"),
     FmuSource("SubjugatorSMC", "controller", ("smc", "sliding_mode"), "SubjugatorSMC"),
+    FmuSource("SubjugatorPD", "controller", ("pd", "sliding_mode"), "SubjugatorPD"),
     FmuSource("SubjugatorHILProxy", "controller", ("hil_proxy",), "SubjugatorHILProxy"),
     FmuSource("SubjugatorPlant", "plant", ("plant",), "SubjugatorPlant"),
     FmuSource("SubjugatorEKF", "estimator", ("ekf", "kalman"), "SubjugatorEKF"),

@@ -53,6 +53,46 @@ def switching(s: np.ndarray, phi: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class BodyFrameErrors:
+    """The tracking errors of one instant in the body frame (eq 19's x_b and q~)."""
+
+    pose: np.ndarray        # x_b = J^-1(eta) (eta - eta_d), m and rad
+    pose_dot: np.ndarray    # d x_b / dt, m/s and rad/s
+    velocity: np.ndarray    # q~ = nu - nu_d, m/s and rad/s
+    nu_d_dot: np.ndarray    # d nu_d / dt, m/s^2 and rad/s^2
+
+
+def body_frame_errors(state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
+                      acceleration_d: np.ndarray) -> BodyFrameErrors:
+    """Pose error rotated into the body frame by J^-1 of eq 3, its exact rate
+    from the fed-back velocities (no numerical differentiation of noisy
+    signals), the velocity error and the desired body acceleration.  Shared
+    by every controller law (sliding mode here, PD in pd.py)."""
+    nu, eta = state[:6], state[6:]
+    phi_, theta, psi = eta[3], eta[4], eta[5]
+    rotation_t = rotation_body_to_ned(phi_, theta, psi).T
+    t_inverse = euler_rate_map_inverse(phi_, theta)
+    omega = nu[3:]
+
+    error = eta - pose_d
+    error[3:] = wrap_angle(error[3:])
+    euler_rates = euler_rate_map(phi_, theta) @ omega
+    t_inverse_dot = euler_rate_map_inverse_dot(phi_, theta, euler_rates[0], euler_rates[1])
+
+    # Pose error, desired velocity and its rate, all in the body frame.
+    pose_error = np.concatenate((rotation_t @ error[:3], t_inverse @ error[3:]))
+    desired_linear = rotation_t @ rate_d[:3]
+    nu_d = np.concatenate((desired_linear, t_inverse @ rate_d[3:]))
+    nu_d_dot = np.concatenate((
+        rotation_t @ acceleration_d[:3] - np.cross(omega, desired_linear),
+        t_inverse @ acceleration_d[3:] + t_inverse_dot @ rate_d[3:]))
+    velocity_error = nu - nu_d
+    pose_error_dot = velocity_error + np.concatenate((
+        -np.cross(omega, pose_error[:3]), t_inverse_dot @ error[3:]))
+    return BodyFrameErrors(pose_error, pose_error_dot, velocity_error, nu_d_dot)
+
+
+@dataclass(frozen=True)
 class SlidingModeGains:
     lam: np.ndarray          # 1/s
     eta: np.ndarray          # N, N.m
@@ -71,27 +111,10 @@ class SlidingModeController:
     def compute(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
                 acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Motor forces (N) and the sliding variable s for one instant."""
-        nu, eta = state[:6], state[6:]
-        phi_, theta, psi = eta[3], eta[4], eta[5]
-        rotation_t = rotation_body_to_ned(phi_, theta, psi).T
-        t_inverse = euler_rate_map_inverse(phi_, theta)
-        omega = nu[3:]
-
-        error = eta - pose_d
-        error[3:] = wrap_angle(error[3:])
-        euler_rates = euler_rate_map(phi_, theta) @ omega
-        t_inverse_dot = euler_rate_map_inverse_dot(phi_, theta, euler_rates[0], euler_rates[1])
-
-        # Pose error, desired velocity and its rate, all in the body frame.
-        pose_error = np.concatenate((rotation_t @ error[:3], t_inverse @ error[3:]))
-        desired_linear = rotation_t @ rate_d[:3]
-        nu_d = np.concatenate((desired_linear, t_inverse @ rate_d[3:]))
-        nu_d_dot = np.concatenate((
-            rotation_t @ acceleration_d[:3] - np.cross(omega, desired_linear),
-            t_inverse @ acceleration_d[3:] + t_inverse_dot @ rate_d[3:]))
-        velocity_error = nu - nu_d
-        pose_error_dot = velocity_error + np.concatenate((
-            -np.cross(omega, pose_error[:3]), t_inverse_dot @ error[3:]))
+        nu = state[:6]
+        errors = body_frame_errors(state, pose_d, rate_d, acceleration_d)
+        pose_error, pose_error_dot = errors.pose, errors.pose_dot
+        velocity_error, nu_d_dot = errors.velocity, errors.nu_d_dot
 
         lam = self.gains.lam
         s = velocity_error + lam * pose_error                                   # eq 19

@@ -1,0 +1,120 @@
+"""Controller FMU: the PD baseline of eq 16, one loop per axis, the SMC's drop-in.
+
+Subjugator flew a series of hand-tuned PD loops before the sliding-mode
+controller (paper, III.A).  This FMU is that baseline with exactly the SMC
+FMU's interface (ControllerPorts), so a system swaps one for the other by
+changing only the controller component's source.
+
+Eq 16, u = k_p e + k_d e_dot, per body axis, on the same body-frame errors
+as the SMC (sliding_mode.body_frame_errors):
+
+* x_b = J^-1(eta) (eta - eta_d), the pose error rotated into the body frame,
+  and x_b_dot its exact rate from the fed-back velocities (no numerical
+  differentiation of noisy signals); eq 16's e is -x_b (desired minus actual);
+* tau = -(K_p x_b + K_d x_b_dot), component by component;
+* f = sat_107(B^-1 tau) (eq 14, paper IV.B).
+
+The s_* outputs carry the PD's error combination s = x_b_dot + (K_p / K_d) x_b,
+so that tau = -K_d s: the PD's counterpart of the sliding variable of eq 19
+(a surface of slope K_p / K_d, 1/s), in the same units (m/s, rad/s).  No model
+enters the law: there is no equivalent control and no feed-forward, which is
+what the robustness study (Figures 8-9) compares against.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..common.controller_interface import ControllerPorts
+from ..common.scenario import PAPER_EXPERIMENT
+from ..common.slave_base import SubjugatorSlave
+from ..common.vehicle import DOF, NOMINAL, THRUST_MAX, allocation_matrix, parameter_table, saturate
+from .sliding_mode import body_frame_errors
+
+LINEAR = ("u", "v", "w")
+#: The vehicle parameters the PD needs: the geometry of B (eq 14) and the motor limit.
+GEOMETRY = ("length", "width", "thrust_max")
+
+#: The PD gains, chosen once here.  Eq 16 gives none; the paper's were found by
+#: trial and error (III.A).  Here: one value for the three linear loops and
+#: one for the three angular loops, tuned once at hydro_scale 1 for the lowest
+#: position ITAE on the default scenario (EKF in the loop, 300 s) over a grid
+#: run with the tool itself (results/robustness/pd_tuning/, README there):
+#:   subjugator sweep --system systems/paper.ssd --grid controller=pd
+#:     --grid controller.kp_u+controller.kp_v+controller.kp_w=50,100,200,400
+#:     --grid controller.kd_u+controller.kd_v+controller.kd_w=50,100,200,400
+#:     --out results/robustness/pd_tuning
+#: K_p: N/m (u v w), N.m/rad (p q r).
+KP = (200.0, 200.0, 200.0, 20.0, 20.0, 20.0)
+#: K_d: N.s/m (u v w), N.m.s/rad (p q r).
+KD = (200.0, 200.0, 200.0, 10.0, 10.0, 10.0)
+
+
+@dataclass(frozen=True)
+class PDGains:
+    kp: np.ndarray   # N/m, N.m/rad
+    kd: np.ndarray   # N.s/m, N.m.s/rad (> 0)
+
+
+class PDController:
+    """Eq 16 per body axis, free of FMI so that tests can run it directly."""
+
+    def __init__(self, gains: PDGains, length: float = NOMINAL.length,
+                 width: float = NOMINAL.width, thrust_max: float = THRUST_MAX) -> None:
+        self.gains = gains
+        # B depends on the geometry only (eq 14), so take it from the nominal model.
+        geometry = replace(NOMINAL, length=length, width=width)
+        self.allocation_inverse = np.linalg.inv(allocation_matrix(geometry))
+        self.thrust_max = thrust_max
+
+    def compute(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
+                acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Motor forces (N) and the PD's error combination s for one instant."""
+        errors = body_frame_errors(state, pose_d, rate_d, acceleration_d)
+        kp, kd = self.gains.kp, self.gains.kd
+        tau = -(kp * errors.pose + kd * errors.pose_dot)                     # eq 16
+        s = errors.pose_dot + (kp / kd) * errors.pose                        # tau = -K_d s
+        forces = saturate(self.allocation_inverse @ tau, self.thrust_max)    # eq 14
+        return forces, s
+
+
+class SubjugatorPD(SubjugatorSlave):
+    """PD baseline controller: reference and state in, motor forces and s out."""
+
+    component = "controller"
+    description = ("PD baseline controller of the Subjugator paper (eq 16), one loop per "
+                   "body axis, with the sliding-mode controller's interface.")
+    default_experiment = PAPER_EXPERIMENT
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.ports = ControllerPorts(self)
+        self.kp = self.declare("parameter", [f"kp_{d}" for d in DOF], KP,
+                               ["N/m" if d in LINEAR else "N.m/rad" for d in DOF],
+                               [f"proportional gain k_p in {d} (eq 16)" for d in DOF],
+                               minimum=0.0)
+        self.kd = self.declare("parameter", [f"kd_{d}" for d in DOF], KD,
+                               ["N.s/m" if d in LINEAR else "N.m.s/rad" for d in DOF],
+                               [f"derivative gain k_d in {d} (eq 16)" for d in DOF],
+                               minimum=0.0, exclusive=True)
+        table = [r for r in parameter_table() if r[0] in GEOMETRY]
+        self.geometry = self.declare("parameter", [r[0] for r in table], [r[1] for r in table],
+                                     [r[2] for r in table], [r[3] for r in table],
+                                     minimum=0.0, exclusive=True)
+
+    def setup(self) -> None:
+        values = self.geometry.as_dict()
+        length, width, thrust_max = (values[n] for n in GEOMETRY)
+        self.law = PDController(PDGains(self.kp.get(), self.kd.get()), length, width, thrust_max)
+        self._compute()
+
+    def step(self, current_time: float, step_size: float) -> None:
+        self._compute()
+
+    def _compute(self) -> None:
+        ports = self.ports
+        forces, s = self.law.compute(ports.state.get(), ports.pose_reference.get(),
+                                     ports.rate_reference.get(), ports.acceleration_reference.get())
+        ports.forces.set(forces)
+        ports.surface.set(s)
