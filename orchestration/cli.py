@@ -25,7 +25,7 @@ from .systems import PAPER_SYSTEM, write_system_files
 
 DEFAULT_OUT = Path("out")
 #: Modules of orchestration/ that add sub-commands through register(commands).
-COMMAND_MODULES: tuple[str, ...] = ("hil_server",)
+COMMAND_MODULES: tuple[str, ...] = ("interface_doc", "hil_server")
 #: Setting every boundary layer to zero gives the sign function of eq 21.
 SIGN_FUNCTION = [f"controller.phi_{d}=0" for d in "uvwpqr"]
 
