@@ -9,15 +9,16 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import shlex
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 from .build import DEFAULT_DESTINATION, build_all
 from .master import ALGORITHMS, CoSimulation
 from .metrics import compute_metrics
-from .plots import write_figures
 from .realtime import attach_pacer
 from .results import write_json, write_timeseries
 from .ssp import SystemFileError, read_ssd
@@ -25,7 +26,7 @@ from .systems import PAPER_SYSTEM, write_system_files
 
 DEFAULT_OUT = Path("out")
 #: Modules of orchestration/ that add sub-commands through register(commands).
-COMMAND_MODULES: tuple[str, ...] = ("interface_doc", "hil_server")
+COMMAND_MODULES: tuple[str, ...] = ("interface_doc", "hil_server", "sweep", "libcosim_runner", "ssp_package")
 #: Setting every boundary layer to zero gives the sign function of eq 21.
 SIGN_FUNCTION = [f"controller.phi_{d}=0" for d in "uvwpqr"]
 
@@ -38,6 +39,28 @@ def _pairs(items: list[str], option: str) -> dict[str, str]:
             raise SystemFileError(f"{option} {item!r}: expected NAME=VALUE")
         pairs[key.strip()] = value.strip()
     return pairs
+
+
+def _bounds(items: list[str], files: list[str]) -> dict[str, float]:
+    """--bounds FILE (a JSON object {"plant.pitch": 1.4, ...}) then --bound NAME=VALUE, SI units."""
+    import json
+    raw: dict[str, object] = {}
+    for name in files:
+        try:
+            loaded = json.loads(Path(name).read_text(encoding="utf-8"))
+        except (OSError, ValueError) as error:
+            raise SystemFileError(f"--bounds {name}: cannot be read as JSON ({error})") from None
+        if not isinstance(loaded, dict):
+            raise SystemFileError(f"--bounds {name}: expected a JSON object of signal: bound")
+        raw.update(loaded)
+    raw.update(_pairs(items, "--bound"))
+    bounds = {}
+    for key, value in raw.items():
+        try:
+            bounds[key] = float(value)
+        except (TypeError, ValueError):
+            raise SystemFileError(f"--bound {key}={value!r}: not a number") from None
+    return bounds
 
 
 def command_build(args: argparse.Namespace) -> int:
@@ -58,7 +81,8 @@ def command_run(args: argparse.Namespace) -> int:
     system = read_ssd(args.system)
     simulation = CoSimulation(system, algorithm=args.algorithm, step_size=args.step,
                               stop_time=args.stop_time, parameters=_pairs(args.set, "--set"),
-                              replacements={k: Path(v) for k, v in _pairs(args.replace, "--replace").items()})
+                              replacements={k: Path(v) for k, v in _pairs(args.replace, "--replace").items()},
+                              bounds=_bounds(args.bound, args.bounds))
     pacer = attach_pacer(simulation, args.real_time)
     result = simulation.run()
     out.mkdir(parents=True, exist_ok=True)
@@ -68,14 +92,20 @@ def command_run(args: argparse.Namespace) -> int:
     metrics["command"] = command
     metrics["algorithm"] = args.algorithm
     metrics["order"] = result.order
+    metrics["status"] = ("ok" if result.ok else
+                         "interrupted" if isinstance(result.error, KeyboardInterrupt) else "failed")
+    if not result.ok:
+        metrics["error"] = str(result.error) or type(result.error).__name__
+    metrics["fmus_released"] = result.released
     if pacer is not None:
         metrics.update(pacer.summary())
     write_json(metrics, out / "metrics.json")
     if result.ok and not args.no_plots:
+        from .plots import write_figures   # matplotlib: 1-2 s to import, only when plotting
         write_figures(result, out, command)
     if not result.ok:
         kept = f"; {result.steps} steps kept in {out / 'timeseries.csv'}" if len(result.data) else ""
-        print(f"subjugator run: failed: {result.error}{kept}", file=sys.stderr)
+        print(f"subjugator run: failed: {metrics['error']}{kept}", file=sys.stderr)
         return 130 if isinstance(result.error, KeyboardInterrupt) else 1
     print(f"{out / 'metrics.json'}: settling {metrics.get('settling_time_s')} s, "
           f"wall {metrics['wall_time_s']:.2f} s for {metrics['steps']} steps")
@@ -121,6 +151,11 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--step", type=float, default=None, help="communication step, s; default: the system's")
     run.add_argument("--set", action="append", default=[], metavar="COMPONENT.VARIABLE=VALUE",
                      help="set a parameter, e.g. plant.hydro_scale=0.6 (repeatable)")
+    run.add_argument("--bound", action="append", default=[], metavar="COMPONENT.OUTPUT=LIMIT",
+                     help="stop the run when |signal| exceeds LIMIT (SI units), e.g. plant.pitch=1.4 "
+                          "(repeatable; non-finite values always stop it)")
+    run.add_argument("--bounds", action="append", default=[], metavar="FILE",
+                     help='JSON file of bounds, {"plant.pitch": 1.4, ...}; --bound overrides it')
     run.add_argument("--replace", action="append", default=[], metavar="COMPONENT=FMU",
                      help="use another FMU for a component, e.g. controller=my.fmu (repeatable)")
     run.add_argument("--algorithm", choices=ALGORITHMS, default="gauss-seidel")
@@ -141,6 +176,10 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    # Numeric overflow inside an FMU (numpy RuntimeWarning) surfaces as a
+    # non-finite signal, which the master reports in one line; the warning's
+    # source listing would only clutter stderr.
+    warnings.filterwarnings("ignore", category=RuntimeWarning)
     args = parser().parse_args(argv)
     try:
         return args.handler(args)
@@ -150,7 +189,26 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"subjugator {args.command}: interrupted", file=sys.stderr)
         return 130
+    except Exception as error:   # a bug: still one line, never a traceback (issue 7)
+        text = " ".join(str(error).split())
+        print(f"subjugator {args.command}: internal error: {type(error).__name__}: {text}", file=sys.stderr)
+        return 3
+
+
+def entry() -> None:
+    """The console script: ``main``, then leave without unloading the FMUs.
+
+    pythonfmu 0.7.0 corrupts memory while finalising its embedded
+    interpreter at process exit (valgrind: invalid read in
+    finalizePythonInterpreter), which now and then aborts a run that has
+    already written all its results.  Every result is on disk by now, so
+    the process ends with os._exit after flushing its streams.
+    """
+    code = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()
