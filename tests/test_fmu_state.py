@@ -1,0 +1,108 @@
+"""get/set FMU state restores the whole model: roll back, replay, compare bit for bit.
+
+Each FMU runs in its own subprocess (this file is also the driver script),
+because a process that loads and frees several pythonfmu FMUs can crash at
+exit.  The driver steps an FMU with a fixed pseudo-random input sequence,
+saves the state after SAVE_AT steps, steps on, then (a) restores the state
+with fmi2SetFMUstate and replays the same inputs, (b) does the same through
+fmi2SerializeFMUstate / fmi2DeSerializeFMUstate, and (c) deserialises the
+saved bytes into a fresh instance in another process (one process cannot
+hold two instances of one pythonfmu FMU: the second fmi2Instantiate fails).  Every replayed output must equal the
+first pass exactly: a state that missed the plant's integrator or RNG, or the
+EKF's estimate or covariance, would give different numbers.
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+FMUS = REPO / "build" / "fmus"
+STATEFUL = ["SubjugatorPlant", "SubjugatorEKF", "SubjugatorSMC", "SubjugatorGuidance", "SubjugatorPD"]
+SAVE_AT, TOTAL, STEP = 10, 25, 0.05
+
+
+def _drive(path: str, state_file: str, mode: str) -> dict:
+    import numpy as np
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(path)
+    directory = extract(path, unzipdir=tempfile.mkdtemp(prefix="state_"))
+    inputs = [v for v in md.modelVariables if v.causality == "input"]
+    outputs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+    in_refs = [v.valueReference for v in inputs]
+    # Small inputs near the vehicle's operating point: forces of tens of N,
+    # states and measurements of order 0.1, so that no FMU refuses them.
+    scale = [50.0 if v.name.startswith("f_") else 0.1 for v in inputs]
+    rng = np.random.default_rng(7)
+    sequence = [list(rng.standard_normal(len(inputs)) * scale) for _ in range(TOTAL)]
+
+    def make(name: str) -> FMU2Slave:
+        slave = FMU2Slave(guid=md.guid, unzipDirectory=directory,
+                          modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+        slave.instantiate()
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        return slave
+
+    def run(slave: FMU2Slave, first: int, last: int) -> list[list[float]]:
+        rows = []
+        for k in range(first, last):
+            if in_refs:
+                slave.setReal(in_refs, sequence[k])
+            slave.doStep(k * STEP, STEP)
+            rows.append(slave.getReal(outputs))
+        return rows
+
+    slave = make(mode)
+    if mode == "other":               # a different history, then the saved state of the first process
+        run(slave, 0, 3)
+        slave.setFMUstate(slave.deSerializeFMUstate(Path(state_file).read_bytes()))
+        return {"replay_other": run(slave, SAVE_AT, TOTAL)}
+    run(slave, 0, SAVE_AT)
+    state = slave.getFMUstate()
+    Path(state_file).write_bytes(slave.serializeFMUstate(state))
+    reference = run(slave, SAVE_AT, TOTAL)
+    slave.setFMUstate(state)
+    replay = run(slave, SAVE_AT, TOTAL)
+    slave.setFMUstate(slave.deSerializeFMUstate(Path(state_file).read_bytes()))
+    replay_serialized = run(slave, SAVE_AT, TOTAL)
+    slave.freeFMUstate(state)
+    return {"flag": md.coSimulation.canGetAndSetFMUstate, "reference": reference, "replay": replay,
+            "replay_serialized": replay_serialized, "changes": reference[0] != reference[-1]}
+
+
+def _run_driver(identifier: str, state_file: Path, mode: str) -> dict:
+    done = subprocess.run([sys.executable, __file__, str(FMUS / f"{identifier}.fmu"), str(state_file), mode],
+                          capture_output=True, text=True, timeout=60, cwd=REPO)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("identifier", STATEFUL)
+def test_rollback_and_replay_is_bit_identical(identifier: str, tmp_path: Path) -> None:
+    result = _run_driver(identifier, tmp_path / "state.json", "first")
+    assert result["flag"] is True
+    assert result["changes"], "the outputs must move, or the comparison proves nothing"
+    assert result["replay"] == result["reference"]
+    assert result["replay_serialized"] == result["reference"]
+    other = _run_driver(identifier, tmp_path / "state.json", "other")
+    assert other["replay_other"] == result["reference"]
+
+
+def test_hil_proxy_declares_state_unsupported() -> None:
+    from fmpy import read_model_description
+    md = read_model_description(str(FMUS / "SubjugatorHILProxy.fmu"))
+    assert md.coSimulation.canGetAndSetFMUstate is False
+    assert md.coSimulation.canSerializeFMUstate is False
+
+
+if __name__ == "__main__":
+    print(json.dumps(_drive(*sys.argv[1:4])))
