@@ -110,7 +110,9 @@ def test_a_replacement_without_the_connectors_is_refused(tree: Path, impostor: s
     assert done.returncode != 0
     assert "Traceback" not in done.stderr, done.stderr
     assert not (out / "timeseries.csv").exists(), "refused before the first step"
-    lines = [line for line in done.stderr.splitlines() if "controller" in line]
+    # one problem per line or per "; "-separated clause, whichever the master prints
+    lines = [part for part in re.split(r"\n|; ", done.stderr) if "controller" in part]
+    assert len(lines) >= len(offending)
     unnamed = [name for name in offending
                if not any(re.search(rf"(?<!\w){re.escape(name)}(?!\w)", line) for line in lines)]
     assert not unnamed, f"the refusal does not name {unnamed}:\n{done.stderr}"
