@@ -52,6 +52,8 @@ class SubjugatorHILProxy(SubjugatorSlave):
     description = ("Hardware-in-the-loop proxy of the controller role: sends the controller's "
                    "inputs over UDP (docs/hil_protocol.md) and outputs the board's motor forces.")
     default_experiment = PAPER_EXPERIMENT
+    #: No FMU state: the board on the other end cannot be rolled back with it.
+    supports_fmu_state = False
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
@@ -102,14 +104,6 @@ class SubjugatorHILProxy(SubjugatorSlave):
         self._open()
         self._initial_exchange()
 
-    def internal_state(self) -> dict:
-        """The counters and the sequence number; the board itself cannot be rolled back."""
-        return {"sequence": self._sequence, "missed": self._missed, "rejected": self._rejected}
-
-    def restore_internal_state(self, state: dict) -> None:
-        self._sequence = int(state["sequence"])
-        self._missed, self._rejected = int(state["missed"]), int(state["rejected"])
-
     def terminate(self) -> None:
         if self._missed or self._rejected:
             self.log(f"controller: {self._missed} missed deadlines and {self._rejected} rejected "
@@ -139,8 +133,6 @@ class SubjugatorHILProxy(SubjugatorSlave):
         return f"udp://{self.host}:{self.port}"
 
     def _open(self) -> None:
-        if self._socket is not None:     # setup() again (a restored FMU state): a fresh socket
-            self._socket.close()
         try:
             family, kind, protocol, _, address = socket.getaddrinfo(
                 self.host, self.port, type=socket.SOCK_DGRAM)[0]
