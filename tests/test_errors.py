@@ -26,6 +26,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
+import numpy as np
 import pytest
 from pythonfmu.enums import Fmi2Status
 
@@ -448,3 +449,43 @@ def test_cli_failure_is_one_line_with_exit_code_and_kept_rows(case: str, cli_run
             table = list(csv.reader(handle))
         assert table[0][0] == "time" and len(table) - 1 == rows
         assert float(table[-1][0]) == pytest.approx(0.01 * (rows - 1))
+
+
+# ------------------------------------------------------------------ Ctrl-C
+def _has_loaded(pid: int, library: str) -> bool:
+    try:
+        return library in Path(f"/proc/{pid}/maps").read_text()
+    except OSError:
+        return False
+
+
+def test_ctrl_c_stops_cleanly_and_keeps_the_rows(tmp_path: Path) -> None:
+    """SIGINT to a running `subjugator run`: one line, exit 130, every FMU terminated and
+    freed, the rows so far on disk.  Paced at 4x real time so that 300 s cannot finish first."""
+    import json
+    import signal
+    import time
+    out = tmp_path / "interrupted"
+    process = subprocess.Popen([sys.executable, "-m", "orchestration.cli", "run", "--no-plots",
+                                "--real-time", "4", "--out", str(out)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)
+    deadline = time.monotonic() + 60
+    while not _has_loaded(process.pid, "SubjugatorEKF.so") and time.monotonic() < deadline:
+        time.sleep(0.05)                 # the last FMU of the system is loaded: the run has begun
+    time.sleep(1.5)
+    process.send_signal(signal.SIGINT)
+    stdout, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130, stderr
+    lines = stderr.splitlines()
+    assert len(lines) == 1, stderr
+    match = re.fullmatch(r"subjugator run: failed: interrupted \(SIGINT\) at t = ([0-9.]+) s; "
+                         r"(\d+) steps kept in (.*)/timeseries\.csv", lines[0])
+    assert match, lines[0]
+    t, steps = float(match.group(1)), int(match.group(2))
+    assert match.group(3) == str(out)
+    assert 0.0 < t < 300.0 and steps == round(t / 0.01)
+    table = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1, ndmin=2)
+    assert table.shape[0] == steps + 1 and table[-1, 0] == pytest.approx(t)
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["status"] == "interrupted"
+    assert metrics["fmus_released"] == ["guidance", "controller", "plant", "estimator"]
