@@ -8,6 +8,7 @@ libcosim's parser needs, while staying valid SSP 1.0.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from xml.dom import minidom
@@ -63,6 +64,10 @@ class SystemStructure:
     stop_time: float | None = None
     step_size: float | None = None
     base_directory: Path = Path(".")
+    #: osp:FixedStepAlgorithm numWorkerThreads: libcosim's threads (0: the calling thread)
+    worker_threads: int | None = None
+    #: ssd:Units: unit name -> ssc:BaseUnit exponents (kg, m, s, rad, ...)
+    units: dict[str, dict[str, float]] = field(default_factory=dict)
 
     def component(self, name: str) -> Component:
         for component in self.components:
@@ -85,9 +90,12 @@ def _float(element: ET.Element, attribute: str, where: str, default: float | Non
     if text is None:
         return default
     try:
-        return float(text)
+        value = float(text)
     except ValueError:
         raise SystemFileError(f"{where}: {attribute}={text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise SystemFileError(f"{where}: {attribute}={text!r} is not a finite number")
+    return value
 
 
 def _typed_value(element: ET.Element, where: str) -> tuple[str, object]:
@@ -124,7 +132,7 @@ def read_ssd(path: Path | str) -> SystemStructure:
     path = Path(path)
     try:
         root = ET.parse(path).getroot()
-    except ET.ParseError as error:
+    except (ET.ParseError, ValueError, LookupError) as error:   # LookupError: unknown encoding
         raise SystemFileError(f"{path}: not well-formed XML ({error})") from None
     except OSError as error:
         raise SystemFileError(f"{path}: cannot be read ({error.strerror})") from None
@@ -152,6 +160,8 @@ def read_ssd(path: Path | str) -> SystemStructure:
             if len(typed) != 1:
                 raise SystemFileError(f"{where}: connector {cname!r} needs exactly one ssc type element")
             type_name = typed[0].tag.split("}")[1]
+            if any(c.name == cname for c in component.connectors):
+                raise SystemFileError(f"{where}: connector {cname!r} is declared twice")
             component.connectors.append(Connector(cname, kind, type_name, typed[0].get("unit")))
         for parameter in node.iter(_q("ssv", "Parameter")):
             pname = parameter.get("name")
@@ -171,9 +181,16 @@ def read_ssd(path: Path | str) -> SystemStructure:
             raise SystemFileError(f"{path}: a <ssd:Connection> lacks one of startElement, "
                                   f"startConnector, endElement, endConnector: {ends}")
         connections.append(Connection(*ends))
+    check_connections(components, connections, path)
 
     result = SystemStructure(system.get("name") or root.get("name") or path.stem,
                              components, connections, base_directory=path.parent.resolve())
+    for unit in root.findall(f"{_q('ssd', 'Units')}/{_q('ssc', 'Unit')}"):
+        base = unit.find(_q("ssc", "BaseUnit"))
+        where = f"{path}: unit {unit.get('name')!r}"
+        if not unit.get("name") or base is None:
+            raise SystemFileError(f"{where}: a <ssc:Unit> needs a name and a <ssc:BaseUnit>")
+        result.units[unit.get("name")] = {k: _float(base, k, where) for k in base.keys()}
     experiment = root.find(_q("ssd", "DefaultExperiment"))
     if experiment is not None:
         result.start_time = _float(experiment, "startTime", f"{path}: DefaultExperiment", 0.0)
@@ -181,12 +198,60 @@ def read_ssd(path: Path | str) -> SystemStructure:
         step = experiment.find(f".//{_q('osp', 'FixedStepAlgorithm')}")
         if step is not None:
             result.step_size = _float(step, "baseStepSize", f"{path}: osp:FixedStepAlgorithm")
+            threads = step.get("numWorkerThreads")
+            if threads is not None:
+                if not threads.isdigit():
+                    raise SystemFileError(f"{path}: osp:FixedStepAlgorithm numWorkerThreads={threads!r} "
+                                          f"is not a whole number")
+                result.worker_threads = int(threads)
     return result
 
 
+def check_connections(components: list[Component], connections: list[Connection], path: Path) -> None:
+    """What the file alone must get right: each connection joins a declared
+    output to a declared input of the same type, and no input has two writers."""
+    declared = {c.name: {k.name: k for k in c.connectors} for c in components}
+    problems = []
+    writers: dict[tuple[str, str], Connection] = {}
+    for c in connections:
+        ends = []
+        for element, name, kind in ((c.start_element, c.start_connector, "output"),
+                                    (c.end_element, c.end_connector, "input")):
+            if element not in declared:
+                problems.append(f"connection {c}: no component named {element!r}")
+                continue
+            connector = declared[element].get(name)
+            if connector is None:
+                problems.append(f"connection {c}: component {element!r} declares no connector {name!r}")
+            elif connector.kind != kind:
+                problems.append(f"connection {c}: {element}.{name} is declared {connector.kind}, not {kind}")
+            else:
+                ends.append(connector)
+        if len(ends) == 2 and ends[0].type != ends[1].type:
+            problems.append(f"connection {c}: type {ends[0].type} does not match {ends[1].type}")
+        key = (c.end_element, c.end_connector)
+        if key in writers:
+            problems.append(f"input {c.end_element}.{c.end_connector} has two writers: {writers[key]} and {c}")
+        writers.setdefault(key, c)
+    if problems:
+        raise SystemFileError(f"{path}: " + "; ".join(problems))
+
+
 # ----------------------------------------------------------------------- writing
-def write_ssd(system: SystemStructure, path: Path | str, units: dict[str, dict[str, int]]) -> None:
-    """Write ``system`` with literal ssd:/ssc:/ssv: prefixes and typed connectors."""
+def _number(value: float) -> str:
+    """An exponent as SSP writes it: 1, -2 (an integer when it is one)."""
+    return str(int(value)) if float(value).is_integer() else repr(float(value))
+
+
+def write_ssd(system: SystemStructure, path: Path | str,
+              units: dict[str, dict[str, float]] | None = None) -> None:
+    """Write ``system`` with literal ssd:/ssc:/ssv: prefixes and typed connectors.
+
+    Every connector unit is defined in ssd:Units, from ``units`` or else
+    from the units the system was read with; libcosim needs neither, but
+    SSP 1.0 wants a unit defined where it is used.
+    """
+    known = {**system.units, **(units or {})}
     for prefix, uri in NAMESPACES.items():
         ET.register_namespace(prefix, uri)
     root = ET.Element(_q("ssd", "SystemStructureDescription"), {"version": "1.0", "name": system.name})
@@ -219,9 +284,12 @@ def write_ssd(system: SystemStructure, path: Path | str, units: dict[str, dict[s
     used = sorted({c.unit for comp in system.components for c in comp.connectors if c.unit})
     if used:
         unit_root = ET.SubElement(root, _q("ssd", "Units"))
+        undefined = [u for u in used if u not in known]
+        if undefined:
+            raise SystemFileError(f"{system.name}: connector units without a definition: {', '.join(undefined)}")
         for unit in used:
             u = ET.SubElement(unit_root, _q("ssc", "Unit"), {"name": unit})
-            ET.SubElement(u, _q("ssc", "BaseUnit"), {k: str(v) for k, v in units[unit].items()})
+            ET.SubElement(u, _q("ssc", "BaseUnit"), {k: _number(v) for k, v in known[unit].items()})
     experiment = ET.SubElement(root, _q("ssd", "DefaultExperiment"), {
         "startTime": repr(system.start_time),
         **({} if system.stop_time is None else {"stopTime": repr(system.stop_time)})})
@@ -230,6 +298,9 @@ def write_ssd(system: SystemStructure, path: Path | str, units: dict[str, dict[s
         annotation = ET.SubElement(annotations, _q("ssc", "Annotation"),
                                    {"type": "com.opensimulationplatform"})
         algorithm = ET.SubElement(annotation, _q("osp", "Algorithm"))
-        ET.SubElement(algorithm, _q("osp", "FixedStepAlgorithm"), {"baseStepSize": repr(system.step_size)})
+        fixed_step = {"baseStepSize": repr(system.step_size)}
+        if system.worker_threads is not None:
+            fixed_step["numWorkerThreads"] = str(system.worker_threads)
+        ET.SubElement(algorithm, _q("osp", "FixedStepAlgorithm"), fixed_step)
     text = minidom.parseString(ET.tostring(root, encoding="unicode")).toprettyxml(indent="  ")
     Path(path).write_text(text, encoding="utf-8")

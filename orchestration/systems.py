@@ -33,6 +33,13 @@ SCENARIO_PARAMETERS = {
     "plant": {"hydro_scale": ("Real", 1.0), "seed": ("Integer", 0)},
 }
 
+#: libcosim's worker threads (osp:FixedStepAlgorithm numWorkerThreads).  0 runs
+#: every FMU call in the calling thread: our pythonfmu FMUs share one Python
+#: interpreter, so threads cannot step them in parallel anyway, idle libcosim
+#: workers busy-wait (a core each), and an FMU error raised in a worker ends
+#: the process (std::terminate) instead of reaching the caller as an error.
+LIBCOSIM_WORKER_THREADS = 0
+
 
 def _source(model_identifier: str) -> FmuSource:
     return next(s for s in FMU_SOURCES if s.model_identifier == model_identifier)
@@ -68,7 +75,7 @@ def paper_system() -> SystemStructure:
                    + _link("controller", "estimator", MOTOR_NAMES))
     roles = ("guidance", "controller", "plant", "estimator")
     return SystemStructure("subjugator-paper", [_component(r) for r in roles], connections,
-                           0.0, STOP_TIME, STEP_SIZE)
+                           0.0, STOP_TIME, STEP_SIZE, worker_threads=LIBCOSIM_WORKER_THREADS)
 
 
 def truth_feedback_system() -> SystemStructure:
@@ -79,7 +86,7 @@ def truth_feedback_system() -> SystemStructure:
                    + _link("controller", "plant", MOTOR_NAMES))
     roles = ("guidance", "controller", "plant")
     return SystemStructure("subjugator-truth-feedback", [_component(r) for r in roles],
-                           connections, 0.0, STOP_TIME, STEP_SIZE)
+                           connections, 0.0, STOP_TIME, STEP_SIZE, worker_threads=LIBCOSIM_WORKER_THREADS)
 
 
 def write_system_files(directory: Path = SYSTEMS_DIRECTORY) -> list[Path]:

@@ -1,0 +1,263 @@
+"""Run a system file in the Open Simulation Platform's libcosim (libcosimpy).
+
+The point is an independent check of our master: the same .ssd (or a .ssp
+package of it, see ssp_package.py) is loaded by another engine, unmodified,
+and the trajectories are compared with ``subjugator run --algorithm jacobi``.
+libcosim reads the step size from the file's osp:FixedStepAlgorithm
+annotation and applies the inline ssv:ParameterSet of each component; its
+fixed-step algorithm is Jacobi (every component steps on the outputs of the
+previous communication point).
+
+The result is a RunResult with the same column names as the master's
+("time", "<component>.<output>" for every Real output), so the two can be
+compared column by column and written with results.write_timeseries.
+
+pythonfmu FMUs do not unload cleanly: a process that ran them may crash
+in its final garbage collection.  So run this in a fresh process
+(``python -m orchestration.libcosim_runner`` or ``subjugator libcosim``),
+which ends without that teardown once its results are written.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time as clock
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from .master import RunResult
+from .ssp import SystemFileError, SystemStructure, read_ssd
+
+#: libcosim counts time in integer nanoseconds.
+NANOSECONDS = 1_000_000_000
+#: The signals issue 4 names for the comparison of the two engines.
+COMPARED_SIGNALS = ("plant.x", "plant.y", "plant.z", "plant.yaw", "estimator.x", "controller.f_xL")
+
+
+def _system_of(path: Path) -> SystemStructure:
+    """The system structure of an .ssd, or of the SystemStructure.ssd inside an .ssp."""
+    if path.suffix != ".ssp":
+        return read_ssd(path)
+    try:
+        with zipfile.ZipFile(path) as archive, tempfile.TemporaryDirectory() as directory:
+            archive.extract("SystemStructure.ssd", directory)
+            return read_ssd(Path(directory) / "SystemStructure.ssd")
+    except (zipfile.BadZipFile, KeyError) as error:
+        raise SystemFileError(f"{path}: not an SSP package with a SystemStructure.ssd ({error})") from None
+
+
+def _series(observer, index: int, reference: int, steps: int,
+            name: str) -> tuple[np.ndarray, np.ndarray]:
+    """Time points (ns) and samples of steps 0..steps of one variable.
+
+    libcosimpy 0.0.6 trims a sample batch by counting step numbers equal to
+    zero, so a batch that starts at step 0 loses its last sample; reading on
+    from the first missing step until every step is there is right either way.
+    """
+    values = np.full(steps + 1, np.nan)
+    times = np.zeros(steps + 1, dtype=np.int64)
+    seen = np.zeros(steps + 1, dtype=bool)
+    start = 0
+    while start <= steps:
+        points, numbers, samples = observer.time_series_real_samples(index, reference, start, steps + 1 - start)
+        if not numbers:
+            raise SystemFileError(f"libcosim recorded no sample of {name} at step {start}")
+        values[numbers], times[numbers], seen[numbers] = samples, points, True
+        start = max(numbers) + 1
+    if not seen.all():
+        raise SystemFileError(f"libcosim lacks samples of {name} at steps {np.flatnonzero(~seen)[:5]}")
+    return times, values
+
+
+def run_libcosim(path: Path | str, stop_time: float | None = None,
+                 signals: list[str] | None = None) -> RunResult:
+    """Run ``path`` (.ssd or .ssp) in libcosim from its start to ``stop_time`` (default: the file's).
+
+    ``signals`` ("component.output") limits what is recorded; by default every
+    Real output of every component.  The step size is the one libcosim reads
+    from the file.
+    """
+    from libcosimpy.CosimEnums import CosimVariableCausality, CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.WARNING)     # its default prints every FMI call
+
+    path = Path(path).resolve()
+    system = _system_of(path)
+    stop = stop_time if stop_time is not None else system.stop_time
+    if not system.step_size:
+        raise SystemFileError(f"{path}: no osp:FixedStepAlgorithm baseStepSize: libcosim needs one")
+    if stop is None or not stop > system.start_time:
+        raise ValueError(f"stop time {stop!r} must be after the start time {system.start_time}")
+    steps = int(round((stop - system.start_time) / system.step_size))
+
+    wall_start = clock.perf_counter()
+    try:
+        execution = CosimExecution.from_ssp_file(str(path))
+    except AssertionError:
+        from libcosimpy._internal import get_last_error_message
+        raise SystemFileError(f"libcosim cannot load {path}: {get_last_error_message()}") from None
+    # The unbuffered observer keeps only the newest 10 000 samples: size the buffer to the run.
+    observer = CosimObserver.create_time_series(buffer_size=steps + 1)
+    execution.add_observer(observer)
+    indices = {info.name.decode(): info.index for info in execution.slave_infos()}
+    order = [c.name for c in system.components]
+    recorded: list[tuple[str, int, int]] = []
+    for component in order:
+        for variable in execution.slave_variables(indices[component]):
+            name = f"{component}.{variable.name.decode()}"
+            if (variable.causality == CosimVariableCausality.OUTPUT.value
+                    and variable.type == CosimVariableType.REAL.value
+                    and (signals is None or name in signals)):
+                observer.start_time_series(indices[component], variable.reference, CosimVariableType.REAL)
+                recorded.append((name, indices[component], variable.reference))
+    missing = sorted(set(signals or []) - {name for name, _, _ in recorded})
+    if missing or not recorded:
+        raise SystemFileError(f"libcosim: no Real output named {', '.join(missing) or 'in the system'}")
+
+    error = None
+    if not execution.step(steps):
+        from libcosimpy._internal import get_last_error_message
+        error = RuntimeError(f"libcosim stopped at t = {execution.status().current_time / NANOSECONDS:g} s: "
+                             f"{get_last_error_message()} (the FMU's own message is in libcosim's log)")
+    done = int(round(execution.status().current_time / NANOSECONDS / system.step_size))
+    data = np.empty((done + 1, len(recorded) + 1))
+    try:
+        for column, (name, index, reference) in enumerate(recorded, start=1):
+            times, data[:, column] = _series(observer, index, reference, done, name)
+        data[:, 0] = times / NANOSECONDS      # libcosim's clock: integer nanoseconds
+    except AssertionError:                    # libcosimpy's word for "no sample recorded"
+        if error is None:
+            raise SystemFileError(f"libcosim recorded no samples of {path}") from None
+        data, done = np.empty((0, len(recorded) + 1)), 0    # it failed before the first sample
+    return RunResult(["time"] + [name for name, _, _ in recorded], data, order,
+                     clock.perf_counter() - wall_start, done, error)
+
+
+def angle_signals(system: SystemStructure) -> set[str]:
+    """Outputs in rad: compared modulo 2 pi, since both engines wrap them to (-pi, pi]."""
+    return {f"{c.name}.{k.name}" for c in system.components for k in c.connectors
+            if k.kind == "output" and k.unit == "rad"}
+
+
+def trajectory_differences(a: RunResult, b: RunResult, angles: set[str] = frozenset()) -> dict[str, float]:
+    """Largest |a - b| of every column the two runs share, on the same communication points."""
+    if len(a.data) != len(b.data):
+        raise ValueError(f"the runs have {len(a.data)} and {len(b.data)} communication points")
+    differences = {}
+    for name in a.columns:
+        if name in b.columns:
+            delta = a.column(name) - b.column(name)
+            if name in angles:
+                delta = (delta + np.pi) % (2 * np.pi) - np.pi
+            differences[name] = float(np.max(np.abs(delta)))
+    return differences
+
+
+def compare_engines(system_path: Path | str, out: Path | str, stop_time: float | None = None) -> dict:
+    """libcosim and ``subjugator run --algorithm jacobi`` on one file, each in its own process.
+
+    Writes both timeseries.csv files and agreement.json under ``out`` and
+    returns the agreement: the largest difference of every shared column.
+    """
+    from .build import REPO
+    from .results import read_timeseries, write_json
+    system_path, out = Path(system_path).resolve(), Path(out).resolve()
+    stop = [] if stop_time is None else ["--stop-time", repr(stop_time)]
+    runs = {"libcosim": [sys.executable, "-m", "orchestration.libcosim_runner"],
+            "jacobi": [sys.executable, "-m", "orchestration.cli", "run", "--algorithm", "jacobi", "--no-plots"]}
+    processes = {name: subprocess.Popen(command + ["--system", str(system_path), "--out", str(out / name)] + stop,
+                                        cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                 for name, command in runs.items()}
+    for name, process in processes.items():
+        stdout, stderr = process.communicate()
+        if process.returncode:
+            raise RuntimeError(f"the {name} run failed ({process.returncode}): {stderr.strip() or stdout.strip()}")
+    libcosim, jacobi = (read_timeseries(out / name / "timeseries.csv") for name in runs)
+    system = _system_of(system_path)
+    differences = trajectory_differences(libcosim, jacobi, angle_signals(system))
+    signals = {n: v for n, v in differences.items() if n != "time"}
+    worst = max(signals, key=signals.get)
+    agreement = {
+        "command": "subjugator libcosim --compare --system " + str(system_path)
+                   + ("" if stop_time is None else f" --stop-time {stop_time!r}"),
+        "steps": len(jacobi.data) - 1,
+        "step_size_s": system.step_size,
+        "time_max_abs_difference_s": differences["time"],
+        "worst_signal": worst,
+        "worst_max_abs_difference": signals[worst],
+        "issue_signals": {n: signals[n] for n in COMPARED_SIGNALS if n in signals},
+        "max_abs_difference": signals,
+    }
+    write_json(agreement, out / "agreement.json")
+    return agreement
+
+
+def command_libcosim(args: argparse.Namespace) -> int:
+    from .results import write_timeseries
+    if args.compare:
+        agreement = compare_engines(args.system, args.out, args.stop_time)
+        print(f"{Path(args.out) / 'agreement.json'}: libcosim vs fmpy master (Jacobi), "
+              f"{agreement['steps']} steps: largest difference {agreement['worst_max_abs_difference']:.3g} "
+              f"({agreement['worst_signal']})")
+        return 0
+    result = run_libcosim(args.system, args.stop_time)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    if len(result.data):
+        write_timeseries(result, out / "timeseries.csv")
+    if not result.ok:
+        print(f"subjugator libcosim: failed: {result.error}", file=sys.stderr)
+        _exit_without_finalizing(1)
+    print(f"{out / 'timeseries.csv'}: {result.steps} steps in libcosim, wall {result.wall_time_s:.2f} s")
+    _exit_without_finalizing(0)
+
+
+def _exit_without_finalizing(code: int) -> None:
+    """End the process once the results are on disk, skipping the interpreter's teardown.
+
+    libcosim frees the FMUs and unloads their binaries when the execution is
+    destroyed; objects the pythonfmu binaries left in the interpreter then
+    point into unloaded code, and the final garbage collection crashes
+    (SIGSEGV in about one run in six here).  Nothing is left to do at that
+    point, so the process ends without it.
+    """
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
+def _arguments(command: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    from .systems import PAPER_SYSTEM
+    command.add_argument("--system", default=str(PAPER_SYSTEM), help="system file (.ssd or .ssp)")
+    command.add_argument("--stop-time", type=float, default=None, help="s; default: the system's")
+    command.add_argument("--out", default="out/libcosim", help="directory for timeseries.csv")
+    command.add_argument("--compare", action="store_true",
+                         help="also run `subjugator run --algorithm jacobi` and write agreement.json")
+    command.set_defaults(handler=command_libcosim)
+    return command
+
+
+def register(commands) -> None:
+    _arguments(commands.add_parser("libcosim", help="run a system file in OSP libcosim (libcosimpy)"))
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _arguments(argparse.ArgumentParser(prog="libcosim_runner", description=__doc__.split("\n\n")[0])
+                      ).parse_args(argv)
+    try:
+        return args.handler(args)
+    except (SystemFileError, ValueError, OSError) as error:
+        print(f"subjugator libcosim: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

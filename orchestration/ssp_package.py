@@ -1,0 +1,68 @@
+"""``subjugator ssp-package``: a system file and its FMUs as one .ssp archive.
+
+An .ssp (SSP 1.0, section 7) is a zip with SystemStructure.ssd at its root
+and the FMUs under resources/.  It is what another tool (libcosim, a
+commercial SSP importer) needs to run the system without this repository:
+the .ssd in systems/ refers to ../build/fmus/*.fmu, which exists only in a
+built checkout.  The packaged .ssd is the same system, written by the same
+write_ssd, with its sources rewritten to resources/<file>.fmu.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import tempfile
+import zipfile
+from pathlib import Path
+
+from .ssp import SystemFileError, SystemStructure, read_ssd, write_ssd
+
+SSD_NAME = "SystemStructure.ssd"
+RESOURCES = "resources"
+
+
+def package_system(system: SystemStructure) -> tuple[SystemStructure, dict[str, Path]]:
+    """The system with sources inside the package, and archive name -> FMU file."""
+    files: dict[str, Path] = {}
+    components = []
+    for component in system.components:
+        fmu = system.source_path(component)
+        if not fmu.is_file():
+            raise SystemFileError(f"component {component.name!r}: FMU {fmu} does not exist "
+                                  f"(run `subjugator build` first)")
+        name = f"{RESOURCES}/{fmu.name}"
+        if files.get(name, fmu) != fmu:
+            raise SystemFileError(f"two different FMUs are both named {fmu.name}: {files[name]} and {fmu}")
+        files[name] = fmu
+        components.append(dataclasses.replace(component, source=name))
+    return dataclasses.replace(system, components=components), files
+
+
+def write_ssp_package(ssd: Path | str, destination: Path | str) -> Path:
+    """Write ``destination`` (.ssp) from the system file ``ssd`` and the FMUs it names."""
+    destination = Path(destination)
+    if destination.suffix != ".ssp":
+        raise SystemFileError(f"{destination}: an SSP package must end in .ssp")
+    packaged, files = package_system(read_ssd(ssd))
+    destination.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as directory:
+        structure = Path(directory) / SSD_NAME
+        write_ssd(packaged, structure)
+        with zipfile.ZipFile(destination, "w", zipfile.ZIP_DEFLATED) as archive:
+            archive.write(structure, SSD_NAME)
+            for name, fmu in files.items():
+                archive.write(fmu, name)
+    return destination
+
+
+def command_ssp_package(args: argparse.Namespace) -> int:
+    print(write_ssp_package(args.system, args.out))
+    return 0
+
+
+def register(commands) -> None:
+    from .systems import PAPER_SYSTEM
+    command = commands.add_parser("ssp-package", help="pack a system file and its FMUs into one .ssp archive")
+    command.add_argument("--system", default=str(PAPER_SYSTEM), help="system structure file (.ssd)")
+    command.add_argument("--out", default="build/paper.ssp", help="the .ssp file to write")
+    command.set_defaults(handler=command_ssp_package)
