@@ -9,6 +9,7 @@ pythonfmu loads is a one-line shim that imports the model class from it.
 """
 from __future__ import annotations
 
+import os
 import shutil
 import tempfile
 from dataclasses import dataclass
@@ -66,8 +67,13 @@ def build_fmu(spec: FmuSource, destination: Path = DEFAULT_DESTINATION) -> Path:
         shim.write_text(
             f'"""pythonfmu entry point of {spec.model_identifier}; the model is in {spec.package}/."""\n'
             f"from {spec.package}.{spec.role}.{spec.modules[0]} import {spec.class_name}  # noqa: F401\n")
-        return FmuBuilder.build_FMU(shim, dest=destination / f"{spec.model_identifier}.fmu",
-                                    project_files=[package])
+        # Zip beside the target, then rename: a reader never sees a half-written FMU.
+        target = destination / f"{spec.model_identifier}.fmu"
+        partial = staging / target.name
+        FmuBuilder.build_FMU(shim, dest=partial, project_files=[package])
+        shutil.move(partial, destination / f".{target.name}.partial")
+        os.replace(destination / f".{target.name}.partial", target)
+        return target
 
 
 def build_all(destination: Path = DEFAULT_DESTINATION,
