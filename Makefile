@@ -32,3 +32,9 @@ test: build
 
 clean:
 	rm -rf build out
+
+# Timing against issue 6's targets (full runs, per-FMU doStep, set-up, the same
+# models in one process, sweep throughput); about 5-10 min on 2 cores.
+# See results/benchmarks/README.md.
+bench: build
+	$(PY) -m benchmarks.run_benchmarks --out results/benchmarks

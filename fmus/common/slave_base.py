@@ -90,7 +90,10 @@ class Block:
         return np.array(self._store[self.start:self.stop])
 
     def set(self, values: Iterable[float]) -> None:
-        self._store[self.start:self.stop] = [float(v) for v in values]
+        if isinstance(values, np.ndarray):   # the usual case; tolist() is one C call
+            self._store[self.start:self.stop] = values.astype(float, copy=False).tolist()
+        else:
+            self._store[self.start:self.stop] = [float(v) for v in values]
 
     def as_dict(self) -> dict[str, float]:
         return dict(zip(self.names, self._store[self.start:self.stop]))

@@ -136,8 +136,9 @@ def allocation_matrix(params: VehicleParameters) -> np.ndarray:
 
 
 def saturate(forces: np.ndarray, limit: float) -> np.ndarray:
-    """Each motor clipped to +-limit (IV.B: 107 N)."""
-    return np.clip(forces, -limit, limit)
+    """Each motor clipped to +-limit (IV.B: 107 N).  (np.clip does the same at
+    twice the cost on a 6-vector; NaN passes through either way.)"""
+    return np.minimum(np.maximum(forces, -limit), limit)
 
 
 class VehicleDynamics:

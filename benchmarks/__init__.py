@@ -1,0 +1,1 @@
+"""Timing benchmarks of the co-simulation (`make bench`); results in results/benchmarks/."""

@@ -1,0 +1,254 @@
+"""`make bench`: time the co-simulation against its targets; write results/benchmarks/.
+
+    python -m benchmarks.run_benchmarks [--out results/benchmarks] [--repeats 3]
+        [--setup-repeats 5] [--sweep-runs 4] [--no-sweep] [--fmu-dir DIR]
+
+Every measurement runs in a fresh process (benchmarks/worker.py).  The
+full-scenario runs alternate master and in-process, so that both see the
+same machine load; their ratio is taken pair by pair.  The figures, the
+targets of issue 6 and whether each is met go to results.json and README.md.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shlex
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from statistics import median
+
+from orchestration import cli
+from orchestration.results import write_json
+
+from .machine import describe
+
+REPO = Path(__file__).resolve().parent.parent
+#: Issue 6's targets on a 2-core machine.
+TARGET_FULL_RUN_S = 3.0
+TARGET_RATIO = 1.3
+TARGET_SETUP_S = 1.0
+#: The sweep's grid for the throughput figure: full 300 s paper runs.
+SWEEP_SCALES = (0.6, 0.8, 1.0, 1.25, 1.5, 2.0, 3.0, 4.0)
+
+
+def _worker(mode: str, fmu_dir: str | None, stop_time: float | None = None) -> dict:
+    command = [sys.executable, "-m", "benchmarks.worker", mode]
+    if fmu_dir:
+        command += ["--fmu-dir", fmu_dir]
+    if stop_time is not None and mode != "setup":
+        command += ["--stop-time", str(stop_time)]
+    done = subprocess.run(command, cwd=REPO, capture_output=True, text=True)
+    lines = done.stdout.strip().splitlines()
+    if done.returncode != 0 or not lines:
+        raise RuntimeError(f"{' '.join(command)} failed ({done.returncode}): {done.stderr.strip()[-2000:]}")
+    result = json.loads(lines[-1])
+    if not result.get("ok"):
+        raise RuntimeError(f"{mode}: the run failed: {result.get('error')}")
+    return result
+
+
+def _sweep(workers: int, runs: int, out: Path, stop_time: float | None) -> dict:
+    scales = ",".join(str(s) for s in SWEEP_SCALES[:runs])
+    command = [sys.executable, "-m", "orchestration.cli", "sweep", "--grid", f"plant.hydro_scale={scales}",
+               "--workers", str(workers), "--no-plots", "--out", str(out)]
+    if stop_time is not None:
+        command += ["--stop-time", str(stop_time)]
+    start = time.perf_counter()
+    done = subprocess.run(command, cwd=REPO, capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    if done.returncode != 0:
+        raise RuntimeError(f"{' '.join(command)} failed ({done.returncode}): {done.stderr.strip()[-2000:]}")
+    return {"workers": workers, "runs": runs, "wall_s": wall, "runs_per_minute": 60.0 * runs / wall,
+            "command": "subjugator " + " ".join(shlex.quote(a) for a in command[3:])}
+
+
+def _verdict(value: float, target: float) -> dict:
+    return {"value": value, "target": target, "met": value <= target,
+            "factor_over_target": value / target, "excess": value - target}
+
+
+def measure(args: argparse.Namespace) -> dict:
+    fmu_dir, stop = args.fmu_dir, args.stop_time
+    results: dict = {"machine_at_start": describe()}
+    print("setup (load, instantiate, initialise) ...", flush=True)
+    setups = [_worker("setup", fmu_dir)["setup_s"] for _ in range(args.setup_repeats)]
+    results["setup"] = {"runs_s": setups, "median_s": median(setups)}
+
+    print("timed runs (per-FMU doStep, transfers) ...", flush=True)
+    results["master_timed"] = _worker("master-timed", fmu_dir, stop)
+    results["inprocess_timed"] = _worker("inprocess-timed", None, stop)
+
+    print(f"{args.repeats} pairs of full runs, master and in-process ...", flush=True)
+    pairs = []
+    for k in range(args.repeats):
+        first, second = ("master", "inprocess") if k % 2 == 0 else ("inprocess", "master")
+        run = {first: _worker(first, fmu_dir if first == "master" else None, stop),
+               second: _worker(second, fmu_dir if second == "master" else None, stop)}
+        run["ratio"] = run["master"]["wall_s"] / run["inprocess"]["wall_s"]
+        pairs.append(run)
+        print(f"  master {run['master']['wall_s']:.2f} s, in-process {run['inprocess']['wall_s']:.2f} s, "
+              f"ratio {run['ratio']:.3f}", flush=True)
+    results["full_runs"] = {
+        "pairs": pairs,
+        "master_median_s": median(p["master"]["wall_s"] for p in pairs),
+        "master_cpu_median_s": median(p["master"]["cpu_s"] for p in pairs),
+        "inprocess_median_s": median(p["inprocess"]["wall_s"] for p in pairs),
+        "inprocess_cpu_median_s": median(p["inprocess"]["cpu_s"] for p in pairs),
+        "ratio_median": median(p["ratio"] for p in pairs),
+    }
+
+    if args.no_sweep:
+        results["sweep"] = {"skipped": "--no-sweep"}
+    elif "sweep" not in cli.COMMAND_MODULES:
+        results["sweep"] = {"skipped": "`subjugator sweep` does not exist in this checkout"}
+    else:
+        print("sweep throughput ...", flush=True)
+        with tempfile.TemporaryDirectory(prefix="bench_sweep_") as scratch:
+            results["sweep"] = {"one_worker": _sweep(1, args.sweep_runs, Path(scratch) / "one", stop),
+                                "all_workers": _sweep(os.cpu_count() or 1, args.sweep_runs,
+                                                      Path(scratch) / "all", stop)}
+    results["machine_at_end"] = describe()
+    full = results["full_runs"]
+    results["targets"] = {
+        "full_run_s": _verdict(full["master_median_s"], TARGET_FULL_RUN_S),
+        "ratio": _verdict(full["ratio_median"], TARGET_RATIO),
+        "setup_s": _verdict(results["setup"]["median_s"], TARGET_SETUP_S),
+    }
+    return results
+
+
+def _met(verdict: dict, unit: str) -> str:
+    if verdict["met"]:
+        return f"met ({verdict['target'] - verdict['value']:.3g}{unit} to spare)"
+    return f"**not met**: {verdict['factor_over_target']:.2f} x the target ({verdict['excess']:.3g}{unit} over)"
+
+
+def write_readme(results: dict, out: Path, command: str) -> None:
+    m0, m1 = results["machine_at_start"], results["machine_at_end"]
+    full, setup, targets = results["full_runs"], results["setup"], results["targets"]
+    mt, it = results["master_timed"], results["inprocess_timed"]
+    steps = mt["steps"]
+    model_us = sum(it["do_step_median_us"].values())
+    lines = [
+        "# Benchmarks (issue 6)",
+        "",
+        f"Generated by `{command}` (the `make bench` target); the raw numbers are in `results.json`.",
+        "Each figure is a median over fresh processes (benchmarks/worker.py).",
+        *([] if results.get("stop_time") is None else
+          ["", f"**Quick check only: runs of {results['stop_time']} s, not the 300 s scenario of the targets.**"]),
+        "",
+        "## Machine",
+        "",
+        f"- CPU: {m0['cpu_model']}, {m0['logical_cores']} logical cores; {m0['platform']}",
+        f"- Python {m0['python']}, numpy {m0['numpy']}, fmpy {m0['fmpy']}, pythonfmu {m0['pythonfmu']}",
+        f"- load average (1, 5, 15 min) at start {', '.join(f'{x:.2f}' for x in m0['load_average_1_5_15_min'])}; "
+        f"at end {', '.join(f'{x:.2f}' for x in m1['load_average_1_5_15_min'])}.  A load above the core count "
+        "means other processes shared the CPU and the wall times are longer than on an idle machine; "
+        "the CPU times below are less affected.",
+        "",
+        "## Targets",
+        "",
+        "| figure | measured | target | verdict |",
+        "|---|---|---|---|",
+        f"| full 300 s scenario through the fmpy master, wall | {full['master_median_s']:.2f} s "
+        f"(CPU {full['master_cpu_median_s']:.2f} s) | <= {TARGET_FULL_RUN_S} s | {_met(targets['full_run_s'], ' s')} |",
+        f"| co-simulation / same models in one process, same run | {full['ratio_median']:.3f} | <= {TARGET_RATIO} | "
+        f"{_met(targets['ratio'], '')} |",
+        f"| load + instantiate + initialise the whole system | {setup['median_s']:.3f} s | <= {TARGET_SETUP_S} s | "
+        f"{_met(targets['setup_s'], ' s')} |",
+        "",
+        f"Full runs ({len(full['pairs'])} pairs, master and in-process alternating): master "
+        + ", ".join(f"{p['master']['wall_s']:.2f}" for p in full["pairs"])
+        + " s; in-process " + ", ".join(f"{p['inprocess']['wall_s']:.2f}" for p in full["pairs"])
+        + f" s (median {full['inprocess_median_s']:.2f} s, CPU {full['inprocess_cpu_median_s']:.2f} s); "
+        "ratios " + ", ".join(f"{p['ratio']:.3f}" for p in full["pairs"]) + ".",
+        f"Set-up runs: {', '.join(f'{s:.3f}' for s in setup['runs_s'])} s (from reading the system file to the "
+        "first step: unzip, load the four binaries, instantiate, set the parameters, initialise, wire).",
+        "",
+        f"## Per step ({steps} steps of 10 ms, medians, microseconds)",
+        "",
+        "| | through fmpy (fmi2DoStep) | in one process (do_step) | FMI cost |",
+        "|---|---|---|---|",
+    ]
+    for name, value in mt["do_step_median_us"].items():
+        direct = it["do_step_median_us"][name]
+        lines.append(f"| {name} doStep | {value:.1f} | {direct:.1f} | {value - direct:.1f} |")
+    lines += [
+        f"| transfers between the FMUs (get/set of every connected value) | {mt['transfer_median_us_per_step']:.1f} "
+        f"| {it['transfer_median_us_per_step']:.1f} | {mt['transfer_median_us_per_step'] - it['transfer_median_us_per_step']:.1f} |",
+        f"| recording the row | {mt['record_median_us_per_step']:.1f} | {it['record_median_us_per_step']:.1f} | |",
+        f"| everything but the doSteps (loop time / steps - doSteps) | {mt['loop_minus_do_steps_us_per_step']:.1f} "
+        f"| {it['loop_minus_do_steps_us_per_step']:.1f} | |",
+        "",
+        "These come from one timed run each (`python -m benchmarks.worker master-timed`, `... inprocess-timed`), "
+        "a timer around every doStep and transfer; the timers add about 0.1 us per call.",
+        "",
+        "## Sweep throughput",
+        "",
+    ]
+    sweep = results["sweep"]
+    if "skipped" in sweep:
+        lines.append(f"Not measured: {sweep['skipped']}.")
+    else:
+        for key in ("one_worker", "all_workers"):
+            s = sweep[key]
+            lines.append(f"- {s['workers']} worker(s): {s['runs']} full runs in {s['wall_s']:.1f} s = "
+                         f"**{s['runs_per_minute']:.2f} runs per minute** (`{s['command']}`)")
+    if not targets["full_run_s"]["met"]:
+        lines += _what_it_would_take(steps, model_us)
+    (out / "README.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def _what_it_would_take(steps: int, model_us: float) -> list[str]:
+    budget_us = 1e6 * TARGET_FULL_RUN_S / steps
+    return [
+        "",
+        "## What the unmet target would take",
+        "",
+        f"{TARGET_FULL_RUN_S} s for {steps} steps is a budget of {budget_us:.0f} us per step for all four models, the "
+        f"transfers and the recording together.  The models alone, stepped in one process with no FMI at "
+        f"all, take {model_us:.0f} us per step (medians above), so no master, however thin, can meet the "
+        f"target with these models: they would have to become about {model_us / budget_us:.1f} x faster "
+        "before any FMI cost is counted.  Each model is a few hundred small numpy operations per step "
+        "(3-vectors, 6-vectors, 12x12 matrices), each costing about a microsecond of interpreter and "
+        "numpy dispatch overhead rather than arithmetic.  Getting there needs compiled model code: the "
+        "same equations in C (a C FMU, or a C extension called by the pythonfmu slaves), or JIT-compiled "
+        "(numba, not a dependency of this project), which would take each model to a few microseconds; "
+        "with pythonfmu's C++ wrapper and fmpy's ctypes calls costing a few microseconds per FMI call "
+        "(the FMI cost column above), the co-simulation would then be dominated by the FMI boundary and "
+        "the ratio target would in turn need a C master or fewer, batched FMI calls.",
+    ]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--out", default=str(REPO / "results" / "benchmarks"))
+    parser.add_argument("--repeats", type=int, default=3, help="pairs of full runs (master, in-process)")
+    parser.add_argument("--setup-repeats", type=int, default=5)
+    parser.add_argument("--sweep-runs", type=int, default=4, help="full runs per sweep measurement (<= 8)")
+    parser.add_argument("--no-sweep", action="store_true")
+    parser.add_argument("--stop-time", type=float, default=None,
+                        help="shorter runs for a quick check (the targets are for the default 300 s)")
+    parser.add_argument("--fmu-dir", default=None,
+                        help="take the four FMUs from here (default: build/fmus via systems/paper.ssd)")
+    args = parser.parse_args(argv)
+    command = "python -m benchmarks.run_benchmarks " + " ".join(shlex.quote(a) for a in (argv or sys.argv[1:]))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    results = measure(args)
+    results["command"] = command.strip()
+    results["stop_time"] = args.stop_time
+    write_json(results, out / "results.json")
+    write_readme(results, out, command.strip())
+    print(f"{out / 'README.md'}")
+    for key, verdict in results["targets"].items():
+        print(f"  {key}: {verdict['value']:.3f} (target {verdict['target']}) {'met' if verdict['met'] else 'NOT met'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
