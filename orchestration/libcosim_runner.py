@@ -80,7 +80,7 @@ def run_libcosim(path: Path | str, stop_time: float | None = None,
 
     ``signals`` ("component.output") limits what is recorded; by default every
     Real output of every component.  The step size is the one libcosim reads
-    from the file.
+    from the file.  The FMUs stay in this process: see the module docstring.
     """
     from libcosimpy.CosimEnums import CosimVariableCausality, CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
@@ -104,7 +104,7 @@ def run_libcosim(path: Path | str, stop_time: float | None = None,
     except AssertionError:
         from libcosimpy._internal import get_last_error_message
         raise SystemFileError(f"libcosim cannot load {path}: {get_last_error_message()}") from None
-    # The unbuffered observer keeps only the newest 10 000 samples: size the buffer to the run.
+    # The unbuffered observer keeps a bounded number of the newest samples: size the buffer to the run.
     observer = CosimObserver.create_time_series(buffer_size=steps + 1)
     execution.add_observer(observer)
     indices = {info.name.decode(): info.index for info in execution.slave_infos()}
