@@ -8,6 +8,12 @@ recorded before and after, because other processes on the cores delay both
 the master and hil-serve.
 
     .venv/bin/python benchmarks/hil_realtime.py [--out results/hil] [--stop-time 60]
+
+The run is made twice: with the default scheduling, and with the master and
+hil-serve in the SCHED_FIFO real-time class (``chrt -f 10``, needs
+CAP_SYS_NICE), as a HIL rig would run them.  The second separates what the
+loop can do from what a busy machine lets it do; if chrt is refused, the
+report says so.
 """
 from __future__ import annotations
 
@@ -28,12 +34,15 @@ sys.path.insert(0, str(REPO))      # run as a script from anywhere
 from fmus.controller.hil_proxy import DEADLINE  # noqa: E402  (the proxy's default deadline)
 
 P99_LATENESS_LIMIT_S = 0.002      # the issue's target
+#: Real-time priority with --fifo: above every normal process, below the kernel's own threads (50).
+FIFO_PRIORITY = 10
+DEFAULT_OUT = "results/hil"
 COMPONENTS = {"guidance": "SubjugatorGuidance", "controller": "SubjugatorHILProxy",
               "plant": "SubjugatorPlant", "estimator": "SubjugatorEKF"}
 
 
-def start_hil_serve() -> tuple[subprocess.Popen, int]:
-    server = subprocess.Popen([sys.executable, "-m", "orchestration.cli", "hil-serve", "--port", "0"],
+def start_hil_serve(prefix: list[str]) -> tuple[subprocess.Popen, int]:
+    server = subprocess.Popen([*prefix, sys.executable, "-m", "orchestration.cli", "hil-serve", "--port", "0"],
                               cwd=REPO, stdout=subprocess.PIPE, text=True)
     line = server.stdout.readline()
     if "listening on udp://" not in line:
@@ -41,8 +50,8 @@ def start_hil_serve() -> tuple[subprocess.Popen, int]:
     return server, int(line.rsplit(":", 1)[1])
 
 
-def run(fmus: Path, out: Path, port: int, stop_time: float, factor: float) -> dict:
-    command = [sys.executable, "-m", "orchestration.cli", "run", "--real-time", str(factor),
+def run(fmus: Path, out: Path, port: int, stop_time: float, factor: float, prefix: list[str]) -> dict:
+    command = [*prefix, sys.executable, "-m", "orchestration.cli", "run", "--real-time", str(factor),
                "--stop-time", str(stop_time), "--no-plots", "--out", str(out),
                "--set", f"controller.port={port}"]
     for name, model in COMPONENTS.items():
@@ -58,82 +67,105 @@ def run(fmus: Path, out: Path, port: int, stop_time: float, factor: float) -> di
     return metrics
 
 
+SCHEDULINGS = {"default": [], "fifo": ["chrt", "-f", str(FIFO_PRIORITY)]}
+SCHEDULING_NAMES = {"default": "default (SCHED_OTHER)", "fifo": f"SCHED_FIFO priority {FIFO_PRIORITY}"}
+
+
+def measure(fmus: Path, scratch: Path, prefix: list[str], stop_time: float, factor: float) -> dict:
+    """One paced run with its own hil-serve; the figures the issue asks for."""
+    load_before = os.getloadavg()
+    server, port = start_hil_serve(prefix)
+    try:
+        metrics = run(fmus, scratch, port, stop_time, factor, prefix)
+    finally:
+        server.kill()
+        server.wait()
+    keys = ("steps", "wall_time_s", "lateness_p50_s", "lateness_p99_s", "lateness_max_s", "overruns",
+            "round_trip_p50_s", "round_trip_p99_s", "round_trip_max_s")
+    figures = {key: metrics[key] for key in keys}
+    figures["missed_deadlines"] = metrics["controller.missed_deadlines"]
+    figures["rejected_replies"] = metrics["controller.rejected_replies"]
+    figures["target_met"] = (metrics["lateness_p99_s"] <= P99_LATENESS_LIMIT_S
+                             and figures["missed_deadlines"] == 0)
+    figures["load_average_before"] = [round(x, 2) for x in load_before]
+    figures["load_average_after"] = [round(x, 2) for x in os.getloadavg()]
+    figures["run_metrics"] = metrics
+    return figures
+
+
 def readme(summary: dict) -> str:
-    ms = lambda key: f"{1e3 * summary[key]:.3f} ms"   # noqa: E731
-    verdict = "met" if summary["target_met"] else "NOT met"
-    return f"""# Real-time hardware-in-the-loop run
-
-Written by `{summary['command']}` on {summary['date']}.
-
-60 s of the paper's scenario (guidance, plant and EKF as FMUs; controller =
-`SubjugatorHILProxy` talking over loopback UDP to `subjugator hil-serve`,
-deadline {summary['deadline_s'] * 1e3:g} ms), paced at factor {summary['real_time_factor']:g}
-(`subjugator run --real-time {summary['real_time_factor']:g}`), 10 ms steps.
-
-| figure | measured | target |
-|---|---|---|
-| step lateness p50 | {ms('lateness_p50_s')} | |
-| step lateness p99 | {ms('lateness_p99_s')} | <= 2 ms |
-| step lateness max | {ms('lateness_max_s')} | |
-| overruns (steps later than one step) | {summary['overruns']} of {summary['steps']} | |
-| missed deadlines | {summary['missed_deadlines']} | 0 |
-| rejected replies | {summary['rejected_replies']} | |
-| round trip p50 / p99 / max | {ms('round_trip_p50_s')} / {ms('round_trip_p99_s')} / {ms('round_trip_max_s')} | < deadline |
-| wall time | {summary['wall_time_s']:.2f} s | {summary['stop_time_s']:g} s |
-
-Target {verdict}.  Load average (1, 5, 15 min) before: {summary['load_average_before']},
-after: {summary['load_average_after']}, on {summary['cpu_count']} CPUs
-({summary['platform']}).  The target is stated for an idle machine; with a
-load average above the CPU count, other processes take the cores from the
-master and from hil-serve, and late steps and missed deadlines follow.
-
-Full figures: `metrics.json` in this directory.
-"""
+    runs = summary["runs"]
+    done = [name for name in SCHEDULINGS if "steps" in runs[name]]
+    ms = lambda name, key: f"{1e3 * runs[name][key]:.3f} ms"   # noqa: E731
+    rows = [("step lateness p50", lambda n: ms(n, "lateness_p50_s"), ""),
+            ("step lateness p99", lambda n: ms(n, "lateness_p99_s"), "<= 2 ms"),
+            ("step lateness max", lambda n: ms(n, "lateness_max_s"), ""),
+            ("overruns (steps started more than one step late)",
+             lambda n: f"{runs[n]['overruns']} of {runs[n]['steps']}", ""),
+            ("missed deadlines", lambda n: str(runs[n]["missed_deadlines"]), "0"),
+            ("rejected replies (late replies to missed steps)", lambda n: str(runs[n]["rejected_replies"]), ""),
+            ("round trip p50", lambda n: ms(n, "round_trip_p50_s"), ""),
+            ("round trip p99", lambda n: ms(n, "round_trip_p99_s"), f"< {summary['deadline_s'] * 1e3:g} ms"),
+            ("round trip max", lambda n: ms(n, "round_trip_max_s"), ""),
+            ("wall time (load, initialise, run)", lambda n: f"{runs[n]['wall_time_s']:.2f} s", f"{summary['stop_time_s']:g} s"),
+            ("target met", lambda n: "yes" if runs[n]["target_met"] else "no", ""),
+            ("load average before (1, 5, 15 min)", lambda n: str(runs[n]["load_average_before"]), "idle"),
+            ("load average after", lambda n: str(runs[n]["load_average_after"]), "")]
+    table = ["| figure | " + " | ".join(SCHEDULING_NAMES[n] for n in done) + " | target |",
+             "|---|" + "---|" * len(done) + "---|"]
+    table += [f"| {label} | " + " | ".join(cell(n) for n in done) + f" | {target} |"
+              for label, cell, target in rows]
+    skipped = [f"The {SCHEDULING_NAMES[n]} run was not made: {runs[n]['not_run']}." for n in SCHEDULINGS
+               if n not in done]
+    return "\n".join([
+        "# Real-time hardware-in-the-loop run", "",
+        f"Written by `{summary['command']}` on {summary['date']}, {summary['cpu_count']} CPUs, "
+        f"{summary['platform']}.", "",
+        f"{summary['stop_time_s']:g} s of the paper's scenario (guidance, plant and EKF as FMUs; "
+        "controller = `SubjugatorHILProxy` talking over loopback UDP to `subjugator hil-serve`, "
+        f"deadline {summary['deadline_s'] * 1e3:g} ms), 10 ms steps, paced with "
+        f"`subjugator run --real-time {summary['real_time_factor']:g}`.  Lateness is how late a step "
+        "starts against start + t / factor; the round trip is the proxy's wait for each reply "
+        "(its `round_trip_s` output).", "",
+        *table, "", *skipped, *([""] if skipped else []),
+        "The issue states the target for an idle machine.  A load average above the number of CPUs "
+        "means other processes hold the cores: the master and hil-serve then wait to be scheduled, "
+        "which is what late steps and missed deadlines measure.  Under SCHED_FIFO they preempt "
+        "normal processes; what remains is the loop itself and the virtual machine's own pauses.", "",
+        "Full figures: `metrics.json` in this directory.", ""])
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--out", default=str(REPO / "results" / "hil"))
+    parser.add_argument("--out", default=DEFAULT_OUT)
     parser.add_argument("--stop-time", type=float, default=60.0, help="s of simulated time")
     parser.add_argument("--factor", type=float, default=1.0, help="real-time factor")
     args = parser.parse_args()
-    out = Path(args.out)
+    out = REPO / args.out           # relative to the repository; an absolute path stays
     out.mkdir(parents=True, exist_ok=True)
-    load_before = os.getloadavg()
+    runs: dict[str, dict] = {}
     with tempfile.TemporaryDirectory(prefix="hil_realtime_") as scratch:
         fmus = Path(scratch) / "fmus"
         subprocess.run([sys.executable, "-m", "orchestration.cli", "build", "--out", str(fmus)],
                        cwd=REPO, check=True, stdout=subprocess.DEVNULL)
-        server, port = start_hil_serve()
-        try:
-            metrics = run(fmus, Path(scratch) / "run", port, args.stop_time, args.factor)
-        finally:
-            server.kill()
-            server.wait()
-    summary = {
-        "command": "python benchmarks/hil_realtime.py" + ("" if args.stop_time == 60.0 else f" --stop-time {args.stop_time:g}")
-                   + ("" if args.factor == 1.0 else f" --factor {args.factor:g}"),
-        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
-        "stop_time_s": args.stop_time, "deadline_s": DEADLINE,
-        "real_time_factor": metrics["real_time_factor"], "steps": metrics["steps"],
-        "wall_time_s": metrics["wall_time_s"],
-        "lateness_p50_s": metrics["lateness_p50_s"], "lateness_p99_s": metrics["lateness_p99_s"],
-        "lateness_max_s": metrics["lateness_max_s"], "overruns": metrics["overruns"],
-        "missed_deadlines": metrics["controller.missed_deadlines"],
-        "rejected_replies": metrics["controller.rejected_replies"],
-        "round_trip_p50_s": metrics["round_trip_p50_s"], "round_trip_p99_s": metrics["round_trip_p99_s"],
-        "round_trip_max_s": metrics["round_trip_max_s"],
-        "p99_lateness_limit_s": P99_LATENESS_LIMIT_S,
-        "target_met": metrics["lateness_p99_s"] <= P99_LATENESS_LIMIT_S
-                      and metrics["controller.missed_deadlines"] == 0,
-        "cpu_count": os.cpu_count(), "platform": platform.platform(),
-        "load_average_before": [round(x, 2) for x in load_before],
-        "load_average_after": [round(x, 2) for x in os.getloadavg()],
-        "run_metrics": metrics,
-    }
+        for name, prefix in SCHEDULINGS.items():
+            if prefix:
+                probe = subprocess.run([*prefix, "true"], capture_output=True, text=True)
+                if probe.returncode:
+                    runs[name] = {"not_run": f"`{' '.join(prefix)}` refused: {probe.stderr.strip()}"}
+                    continue
+            runs[name] = measure(fmus, Path(scratch) / name, prefix, args.stop_time, args.factor)
+    options = ("" if args.stop_time == 60.0 else f" --stop-time {args.stop_time:g}") + \
+              ("" if args.factor == 1.0 else f" --factor {args.factor:g}") + \
+              ("" if args.out == DEFAULT_OUT else f" --out {args.out}")
+    summary = {"command": "python benchmarks/hil_realtime.py" + options,
+               "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+               "stop_time_s": args.stop_time, "deadline_s": DEADLINE, "real_time_factor": args.factor,
+               "p99_lateness_limit_s": P99_LATENESS_LIMIT_S,
+               "cpu_count": os.cpu_count(), "platform": platform.platform(), "runs": runs}
     (out / "metrics.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     (out / "README.md").write_text(readme(summary), encoding="utf-8")
-    print(json.dumps({k: v for k, v in summary.items() if k != "run_metrics"}, indent=2))
+    print((out / "README.md").read_text())
     return 0
 
 

@@ -50,7 +50,10 @@ def serve(host: str, port: int, report_every: int = 0) -> int:
         print(f"hil-serve: listening on udp://{bound[0]}:{bound[1]}", flush=True)
         served = rejected = 0
         while True:
-            datagram, sender = server.recvfrom(REQUEST_SIZE + 1)   # longer ones arrive cut
+            try:
+                datagram, sender = server.recvfrom(REQUEST_SIZE + 1)   # longer ones arrive cut
+            except ConnectionError:      # an ICMP error about an earlier reply: that client is gone
+                continue
             try:
                 reply = answer(law, datagram)
             except ProtocolError as why:
@@ -59,7 +62,11 @@ def serve(host: str, port: int, report_every: int = 0) -> int:
                     print(f"hil-serve: rejected a datagram from {sender[0]}:{sender[1]}: {why}",
                           file=sys.stderr, flush=True)
                 continue
-            server.sendto(reply, sender)
+            try:
+                server.sendto(reply, sender)
+            except OSError as error:     # one unreachable client must not stop the board
+                print(f"hil-serve: reply to {sender[0]}:{sender[1]} failed: {error}", file=sys.stderr, flush=True)
+                continue
             served += 1
             if report_every and served % report_every == 0:
                 print(f"hil-serve: served {served} requests ({rejected} rejected)", flush=True)
