@@ -106,7 +106,9 @@ def command_run(args: argparse.Namespace) -> int:
     if not result.ok:
         kept = f"; {result.steps} steps kept in {out / 'timeseries.csv'}" if len(result.data) else ""
         print(f"subjugator run: failed: {metrics['error']}{kept}", file=sys.stderr)
-        return 130 if isinstance(result.error, KeyboardInterrupt) else 1
+        # docs/errors.md: 2 refused before running (system file, --set, --bound), 1 the run failed.
+        return (130 if isinstance(result.error, KeyboardInterrupt) else
+                2 if isinstance(result.error, SystemFileError) else 1)
     print(f"{out / 'metrics.json'}: settling {metrics.get('settling_time_s')} s, "
           f"wall {metrics['wall_time_s']:.2f} s for {metrics['steps']} steps")
     return 0

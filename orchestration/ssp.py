@@ -154,8 +154,11 @@ def read_ssd(path: Path | str) -> SystemStructure:
         component = Component(name, source)
         for connector in node.findall(f"{_q('ssd', 'Connectors')}/{_q('ssd', 'Connector')}"):
             cname, kind = connector.get("name"), connector.get("kind")
-            if not cname or kind not in ("input", "output", "parameter", "calculatedParameter"):
-                raise SystemFileError(f"{where}: connector {cname!r} has kind {kind!r}")
+            if not cname:
+                raise SystemFileError(f"{where}: a <ssd:Connector> has no name")
+            if kind not in ("input", "output", "parameter", "calculatedParameter"):
+                raise SystemFileError(f"{where}: connector {cname!r} has kind {kind!r}, not one of "
+                                      f"input, output, parameter, calculatedParameter")
             typed = [child for child in connector if child.tag in {_q("ssc", t) for t in TYPES}]
             if len(typed) != 1:
                 raise SystemFileError(f"{where}: connector {cname!r} needs exactly one ssc type element")
@@ -167,6 +170,8 @@ def read_ssd(path: Path | str) -> SystemStructure:
             pname = parameter.get("name")
             if not pname:
                 raise SystemFileError(f"{where}: a <ssv:Parameter> has no name")
+            if pname in component.parameters:
+                raise SystemFileError(f"{where}: parameter {pname!r} is bound twice")
             component.parameters[pname] = _typed_value(parameter, f"{where}, parameter {pname!r}")
         components.append(component)
     names = [c.name for c in components]
@@ -204,6 +209,12 @@ def read_ssd(path: Path | str) -> SystemStructure:
                     raise SystemFileError(f"{path}: osp:FixedStepAlgorithm numWorkerThreads={threads!r} "
                                           f"is not a whole number")
                 result.worker_threads = int(threads)
+        if result.stop_time is not None and not result.stop_time > result.start_time:
+            raise SystemFileError(f"{path}: DefaultExperiment: stopTime={result.stop_time!r} is not after "
+                                  f"startTime={result.start_time!r}")
+        if result.step_size is not None and not result.step_size > 0.0:
+            raise SystemFileError(f"{path}: osp:FixedStepAlgorithm: baseStepSize={result.step_size!r} "
+                                  f"is not positive")
     return result
 
 

@@ -296,8 +296,16 @@ SYSTEM_CASES = {
                  "declared Boolean, the FMU's variable is Real"),
     "unknown_parameter_binding": (_edited(lambda root: _bind(root, "plant", "sonar_gain", "Real", "1.0")),
                                   "exact", "parameter binding plant.sonar_gain: the FMU has no such variable"),
-    "binding_of_wrong_type": (_edited(lambda root: _bind(root, "guidance", "radius", "Boolean", "true")),
-                              "exact", "parameter binding guidance.radius = True: the FMU's variable is Real"),
+    "binding_of_wrong_type": (_edited(lambda root: _bind(root, "guidance", "phase", "Boolean", "true")),
+                              "exact", "parameter binding guidance.phase = True: the FMU's variable is Real"),
+    "binding_twice": (_edited(lambda root: _bind(root, "guidance", "radius", "Real", "7.0")),
+                      "file", "component 'guidance': parameter 'radius' is bound twice"),
+    "no_step_size": (_edited(lambda root: next(root.iter(f"{{{NAMESPACES['osp']}}}FixedStepAlgorithm"))
+                             .attrib.pop("baseStepSize")),
+                     "exact", "system 'subjugator-paper' gives no communication step (osp:FixedStepAlgorithm "
+                              "baseStepSize) and none was given (--step)"),
+    "stop_before_start": (_edited(lambda root: next(root.iter(ssd("DefaultExperiment"))).set("stopTime", "-1")),
+                          "file", "DefaultExperiment: stopTime=-1.0 is not after startTime=0.0"),
     "binding_of_an_output": (_edited(lambda root: _bind(root, "plant", "pitch", "Real", "0.1")),
                              "exact", "parameter binding plant.pitch: the FMU's variable is output, "
                                       "not a parameter"),
@@ -404,7 +412,7 @@ CLI_CASES = {
     "non_finite_signal": (["--set", "guidance.radius=1e308", "--set", "guidance.period=0.001"],
                           "subjugator run: failed: guidance.x_d_dot became nan at t = 0 s", 1, 0),
     "set_unparsable": (["--set", "plant.hydro_scale=big"],
-                       "subjugator run: failed: --set plant.hydro_scale=big: not a valid Real value", 1, None),
+                       "subjugator run: failed: --set plant.hydro_scale=big: not a valid Real value", 2, None),
     "set_without_value": (["--set", "plant.hydro_scale"],
                           "subjugator run: --set 'plant.hydro_scale': expected NAME=VALUE", 2, None),
     "bound_unparsable": (["--bound", "plant.pitch=steep"],
@@ -413,7 +421,7 @@ CLI_CASES = {
                        "subjugator run: {not_xml}: not well-formed XML (syntax error: line 1, column 0)", 2, None),
     "broken_fmu": (["--replace", "controller={not_xml}"],
                    "subjugator run: failed: component 'controller': {not_xml} is not a usable FMU "
-                   "(File is not a zip file)", 1, None),
+                   "(File is not a zip file)", 2, None),
 }
 
 

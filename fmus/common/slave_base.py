@@ -108,6 +108,9 @@ class SubjugatorSlave(Fmi2Slave):
     author = "Subjugator FMI toolkit contributors"
     license = "MIT"
     version = "1.0.0"
+    #: get/set FMU state restores everything (FMI variables + internal_state());
+    #: a slave whose setup() has side effects beyond the process (sockets) sets False.
+    supports_fmu_state = True
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
@@ -117,6 +120,7 @@ class SubjugatorSlave(Fmi2Slave):
         self._inputs: list[Block] = []
         self._parameters: list[Block] = []
         self._integer_minimum: dict[str, int] = {}
+        self._initialized = False        # True once setup() has built the model
 
     # ----------------------------------------------------------------- declaring
     def declare(self, causality: str, names: Sequence[str], starts: Sequence[float | None],
@@ -173,6 +177,7 @@ class SubjugatorSlave(Fmi2Slave):
         except Exception as error:  # reported, then fatal: the instance is unusable
             self._report(error)
             raise
+        self._initialized = True
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         try:
@@ -187,6 +192,47 @@ class SubjugatorSlave(Fmi2Slave):
 
     def setup(self) -> None:
         """Build the model from the parameter values; raise ModelError if they are unusable."""
+
+    # ---------------------------------------------------------------- FMU state
+    def internal_state(self) -> dict:
+        """What the model keeps besides its FMI variables (integrator state, RNG,
+        covariance), JSON-ready: numpy arrays as lists.  Everything that setup()
+        derives from the parameters is left out; it is rebuilt on restore."""
+        return {}
+
+    def restore_internal_state(self, state: dict) -> None:
+        """Inverse of :meth:`internal_state`, called after setup() on restore."""
+
+    def _get_fmu_state(self) -> dict:
+        if not self.supports_fmu_state:
+            error = ModelError("fmi2GetFMUstate is not supported (canGetAndSetFMUstate=false)")
+            self._report(error)
+            raise error
+        # pythonfmu keeps the returned object itself as the fmi2FMUstate and
+        # serialises it with json: fresh lists and plain numbers only.
+        return {"real": list(self._real),
+                "integer": {name: int(getattr(self, name)) for name in self._integer_minimum},
+                "initialized": self._initialized,
+                "internal": self.internal_state() if self._initialized else {}}
+
+    def _set_fmu_state(self, state: dict) -> None:
+        try:
+            if not self.supports_fmu_state:
+                raise ModelError("fmi2SetFMUstate is not supported (canGetAndSetFMUstate=false)")
+            real = [float(v) for v in state["real"]]
+            if len(real) != len(self._real):
+                raise ModelError(f"FMU state has {len(real)} Real values, this model {len(self._real)}")
+            self._real[:] = real                  # in place: the blocks share this list
+            for name, value in state["integer"].items():
+                setattr(self, name, int(value))
+            if state["initialized"]:
+                self.setup()                      # the derived model, from the restored parameters
+                self.restore_internal_state(state["internal"])
+                self._real[:] = real              # setup() published outputs: put the saved ones back
+            self._initialized = bool(state["initialized"])
+        except Exception as error:
+            self._report(error)
+            raise
 
     @abstractmethod
     def step(self, current_time: float, step_size: float) -> None:
@@ -226,6 +272,10 @@ class SubjugatorSlave(Fmi2Slave):
     # -------------------------------------------------------- modelDescription
     def to_xml(self, model_options: dict[str, str] = dict()) -> Element:
         root = super().to_xml(model_options)
+        state = "true" if self.supports_fmu_state else "false"
+        cosimulation = root.find("CoSimulation")
+        cosimulation.set("canGetAndSetFMUstate", state)
+        cosimulation.set("canSerializeFMUstate", state)   # the state is plain JSON (pythonfmu)
         by_name = {s.name: s for s in self.specs}
         for node in root.find("ModelVariables"):
             spec = by_name.get(node.get("name"))

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from ..common.kinematics import wrap_angle
+from ..common.kinematics import KinematicSingularity, euler_rate_map, wrap_angle
 from ..common.measurement import MEASURED_INDEX, MEASURED_STATES, MEASUREMENT_NAMES, MEASUREMENT_UNITS, NOISE_STD
 from ..common.scenario import PAPER_EXPERIMENT
 from ..common.slave_base import ModelError, SubjugatorSlave
@@ -13,7 +13,7 @@ from ..common.vehicle import (MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE
                               VehicleDynamics, parameter_table, parameters_from_values, rk4_step,
                               saturate)
 
-ROLL, YAW = STATE_NAMES.index("roll"), STATE_NAMES.index("yaw")
+ROLL, PITCH, YAW = (STATE_NAMES.index(n) for n in ("roll", "pitch", "yaw"))
 
 
 class SubjugatorPlant(SubjugatorSlave):
@@ -71,6 +71,10 @@ class SubjugatorPlant(SubjugatorSlave):
         self.noise = self.noise_std.get()
         self.rng = np.random.Generator(np.random.PCG64(self.seed))
         self.state = self.initial_state.get()
+        try:   # refuse a start at the singular pitch of eq 5 now, not at the first step
+            euler_rate_map(self.state[ROLL], self.state[PITCH])
+        except KinematicSingularity as error:
+            raise ModelError(f"parameter initial_pitch = {float(self.state[PITCH])!r} rad: {error}") from None
         self.applied = np.zeros(6)
         self.internal_step = self.max_step.get()[0]
         self._publish()
@@ -86,11 +90,20 @@ class SubjugatorPlant(SubjugatorSlave):
             state = rk4_step(derivative, state, dt)
         if not np.all(np.isfinite(state)):
             name = STATE_NAMES[int(np.argmin(np.isfinite(state)))]
-            raise ModelError(f"state {name} became {state[STATE_NAMES.index(name)]!r}: the model diverged")
+            raise ModelError(f"state {name} became {float(state[STATE_NAMES.index(name)])!r}: the model diverged")
         state[ROLL] = wrap_angle(state[ROLL])
         state[YAW] = wrap_angle(state[YAW])
         self.state = state
         self._publish()
+
+    def internal_state(self) -> dict:
+        return {"state": self.state.tolist(), "applied": self.applied.tolist(),
+                "rng": self.rng.bit_generator.state}
+
+    def restore_internal_state(self, state: dict) -> None:
+        self.state = np.array(state["state"], dtype=float)
+        self.applied = np.array(state["applied"], dtype=float)
+        self.rng.bit_generator.state = state["rng"]
 
     def _publish(self) -> None:
         self.state_output.set(self.state)
