@@ -169,6 +169,34 @@ def test_pacer_holds_steps_to_the_wall_clock() -> None:
         WallClockPacer(0.0, STEP)
 
 
+def exchange(port: int, datagrams: list[bytes], wait: float = 0.5) -> list[bytes]:
+    """Send datagrams to a board on loopback and collect what comes back within ``wait`` s."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as client:
+        client.connect(("127.0.0.1", port))
+        for datagram in datagrams:
+            client.send(datagram)
+        client.settimeout(wait)
+        replies = []
+        try:
+            while True:
+                replies.append(client.recv(4096))
+        except (TimeoutError, ConnectionError):
+            return replies
+
+
+def test_hil_serve_answers_requests_and_drops_malformed_ones() -> None:
+    board, port = start_board([PYTHON, "-m", "orchestration.cli", "hil-serve", "--port", "0"])
+    try:
+        request = wire.encode_request(3, 0.03, [0.5] * 30)
+        replies = exchange(port, [b"junk", request[:-8], wire.encode_reply(3, 0.03, [0.0] * 12), request])
+    finally:
+        stop(board)
+    assert len(replies) == 1
+    assert wire.check_reply(replies[0], 3, 0.03) == wire.decode(answer(default_controller(), request),
+                                                                wire.REPLY).values
+    assert "rejected a datagram" in board.stderr.read()
+
+
 # ---------------------------------------------------------------- acceptance
 def test_proxy_with_hil_serve_reproduces_the_smc_fmu(fmu_dir, reference, tmp_path) -> None:
     board, port = start_board([PYTHON, "-m", "orchestration.cli", "hil-serve", "--port", "0"])
@@ -309,6 +337,12 @@ def test_c_board_closes_the_loop_in_real_time(fmu_dir, reference, tmp_path) -> N
     board, port = start_board([str(binary), "0"])
     factor = 8.0
     try:
+        # The board drops malformed requests and answers a valid one, echoing sequence and time.
+        request = wire.encode_request(41, 0.41, [0.0] * 18 + [0.0] * 6 + [1.0, -1.0, 3.5, 0.0, 0.0, 0.2])
+        replies = exchange(port, [request[:100], b"\0" * 264, request[:4] + b"\x07" + request[5:], request])
+        assert len(replies) == 1
+        values = wire.check_reply(replies[0], 41, 0.41)
+        assert all(abs(f) <= 107.0 for f in values[:6]) and any(values[:6])
         done = subjugator_run(fmu_dir, tmp_path / "run", "SubjugatorHILProxy",
                               [f"controller.port={port}", f"controller.deadline={LENIENT_DEADLINE}"],
                               extra=["--real-time", str(factor)])
