@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from fmpy import extract, read_model_description
+from fmpy import calloc, extract, free, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real, fmi2ValueReference)
@@ -51,6 +51,23 @@ class RealPort:
         self.values = np.ctypeslib.as_array(self.buffer) if self.size else np.zeros(0)
 
 
+#: The live instances by instance name.  fmpy's native logger proxy keeps ONE
+#: Python callback per process (the last one registered), so every FMU's
+#: messages arrive there; they are routed to their own instance by the
+#: instance name the FMU passes to the logger.
+_LIVE: dict[str, "FmuInstance"] = {}
+#: pythonfmu's own text when a Python exception escapes (always fmi2Fatal);
+#: the slave's message logged just before it says more.
+PYTHONFMU_FATAL = "Fatal py exception encountered"
+
+
+def failure_text(messages: list[LogMessage]) -> list[str]:
+    """The FMU's own words about a failure, one line each, pythonfmu's generic text dropped when there is more."""
+    texts = [" ".join(m.text.split()) for m in messages if m.status != "ok"]
+    specific = [t for t in texts if not t.startswith(PYTHONFMU_FATAL)]
+    return specific or texts
+
+
 class FmuInstance:
     """An FMU of the system, named after its component."""
 
@@ -70,25 +87,34 @@ class FmuInstance:
     # ----------------------------------------------------------------- lifecycle
     def instantiate(self) -> None:
         md = self.model_description
-        self.slave = FMU2Slave(guid=md.guid, unzipDirectory=self.directory,
-                               modelIdentifier=md.coSimulation.modelIdentifier,
-                               instanceName=self.name)
+        try:
+            self.slave = FMU2Slave(guid=md.guid, unzipDirectory=self.directory,
+                                   modelIdentifier=md.coSimulation.modelIdentifier,
+                                   instanceName=self.name)
+        except Exception as error:   # no binary for this platform, or one that does not load
+            raise CoSimulationError(self.name, "load", self.time, "refused",
+                                    [" ".join(str(error).split())]) from None
         self._callbacks = fmi2CallbackFunctions()
         self._callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
-        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(ctypes.CDLL(None).calloc)
-        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(ctypes.CDLL(None).free)
+        # fmpy's calloc/free carry restype c_void_p; a bare ctypes.CDLL(None).calloc returns
+        # a C int, which truncates 64-bit pointers and corrupts the heap (seen as
+        # "corrupted double-linked list" aborts at exit).
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         try:
             from fmpy.logging import addLoggerProxy   # formats the FMU's printf-style messages
             addLoggerProxy(ctypes.byref(self._callbacks))
         except Exception:   # the proxy is an optional native helper of fmpy
             pass
+        _LIVE[self.name] = self
         self.call("fmi2Instantiate", self.slave.instantiate, callbacks=self._callbacks, loggingOn=True)
         self.alive = True
 
     def _log(self, environment, instance_name, status, category, message) -> None:
         label = STATUS_LABELS[status] if 0 <= status < len(STATUS_LABELS) else str(status)
-        self.messages.append(LogMessage(label, (category or b"").decode("utf-8", "replace"),
-                                        (message or b"").decode("utf-8", "replace")))
+        target = _LIVE.get((instance_name or b"").decode("utf-8", "replace"), self)
+        target.messages.append(LogMessage(label, (category or b"").decode("utf-8", "replace"),
+                                          (message or b"").decode("utf-8", "replace")))
 
     def call(self, name: str, function, *args, **kwargs):
         """Run an FMI call; a failure becomes a CoSimulationError carrying the FMU's messages."""
@@ -100,25 +126,34 @@ class FmuInstance:
             if status == "fatal":
                 self.alive = False
             raise CoSimulationError(self.name, name, self.time, status,
-                                    [m.text for m in self.messages[seen:] if m.status != "ok"]) from None
+                                    failure_text(self.messages[seen:])) from None
         except Exception as error:
-            raise CoSimulationError(self.name, name, self.time, "error", [str(error)]) from None
+            said = failure_text(self.messages[seen:]) or [" ".join(str(error).split())]
+            raise CoSimulationError(self.name, name, self.time, "error", said) from None
 
-    def terminate_and_free(self) -> None:
-        """Terminate and free, unless an fmi2Fatal forbids any further call."""
+    def terminate_and_free(self) -> bool:
+        """Terminate and free, unless an fmi2Fatal forbids any further call
+        (pythonfmu has then already destroyed the slave: freeing would crash).
+        True if the instance was terminated and freed."""
         if self.slave is None:
-            return
+            return False
+        released = False
         if self.alive:
             try:
-                self.slave.terminate()
-            except Exception:
+                self.call("fmi2Terminate", self.slave.terminate)
+            except CoSimulationError:
                 pass
+        if self.alive:                     # still: fmi2Terminate may have been fatal
             try:
                 self.slave.freeInstance()
+                released = True
             except Exception:
                 pass
         self.slave = None
         self.alive = False
+        if _LIVE.get(self.name) is self:
+            del _LIVE[self.name]
+        return released
 
     # ------------------------------------------------------------------ values
     def variable(self, name: str) -> ScalarVariable:

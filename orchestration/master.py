@@ -12,13 +12,17 @@ of the previous communication point, as libcosim's fixed-step algorithm does.
 from __future__ import annotations
 
 import math
+import signal
 import tempfile
+import threading
 import time as clock
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
+from fmpy.model_description import ModelDescription, ScalarVariable
 
 from .fmu_instance import CoSimulationError, FmuInstance, RealPort
 from .ssp import Connection, SystemFileError, SystemStructure, parse_value
@@ -28,6 +32,10 @@ ALGORITHMS = ("gauss-seidel", "jacobi")
 
 class DivergenceError(RuntimeError):
     """A recorded signal left its bounds or became non-finite."""
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C (SIGINT), honoured between two communication steps."""
 
 
 @dataclass
@@ -40,6 +48,7 @@ class RunResult:
     error: Exception | None = None
     lateness_s: np.ndarray | None = None
     messages: dict[str, list] = field(default_factory=dict)
+    released: list[str] = field(default_factory=list)   # components terminated and freed
 
     @property
     def ok(self) -> bool:
@@ -75,36 +84,75 @@ def stepping_order(system: SystemStructure) -> list[str]:
     return post[::-1]
 
 
-def _check_connections(system: SystemStructure, instances: dict[str, FmuInstance]) -> None:
-    """Every connection joins an existing output to an existing input of the same type."""
+def _check_connections(system: SystemStructure, descriptions: dict[str, ModelDescription]) -> None:
+    """The system against its FMUs, before any is instantiated: the connectors the
+    file declares are variables of the FMU with that causality and type, every
+    connection joins an output to an input of type Real (all the master moves),
+    no input has two writers, and an input nobody writes has a start value."""
     problems = []
+    variables = {name: {v.name: v for v in md.modelVariables} for name, md in descriptions.items()}
+    for component in system.components:
+        fmu = variables.get(component.name, {})
+        for connector in component.connectors:
+            variable = fmu.get(connector.name)
+            where = f"component {component.name!r}: connector {connector.name!r}"
+            if variable is None:
+                problems.append(f"{where} ({connector.kind} {connector.type}) is not a variable of its FMU")
+            elif variable.causality != connector.kind:
+                problems.append(f"{where} is declared {connector.kind}, the FMU's variable is {variable.causality}")
+            elif _fmi_type(variable) != connector.type:
+                problems.append(f"{where} is declared {connector.type}, the FMU's variable is {variable.type}")
     writers: dict[tuple[str, str], Connection] = {}
     for c in system.connections:
+        ends = []
         for element, connector, kind in ((c.start_element, c.start_connector, "output"),
                                          (c.end_element, c.end_connector, "input")):
-            if element not in instances:
+            if element not in variables:
                 problems.append(f"connection {c}: no component named {element!r}")
                 continue
-            variable = instances[element].variables.get(connector)
+            variable = variables[element].get(connector)
             if variable is None:
                 problems.append(f"connection {c}: {element} has no variable {connector!r}")
             elif variable.causality != kind:
                 problems.append(f"connection {c}: {element}.{connector} is {variable.causality}, not {kind}")
-        if c.start_element in instances and c.end_element in instances:
-            a = instances[c.start_element].variables.get(c.start_connector)
-            b = instances[c.end_element].variables.get(c.end_connector)
-            if a is not None and b is not None and a.type != b.type:
-                problems.append(f"connection {c}: type {a.type} does not match {b.type}")
+            else:
+                ends.append(variable)
+        if len(ends) == 2 and ends[0].type != ends[1].type:
+            problems.append(f"connection {c}: type {ends[0].type} does not match {ends[1].type}")
+        elif len(ends) == 2 and ends[0].type != "Real":
+            problems.append(f"connection {c}: only Real signals can be connected, this is {ends[0].type}")
         key = (c.end_element, c.end_connector)
         if key in writers:
             problems.append(f"input {c.end_element}.{c.end_connector} has two writers: {writers[key]} and {c}")
-        writers[key] = c
-    for name, instance in instances.items():
-        for variable in instance.model_description.modelVariables:
+        writers.setdefault(key, c)
+    for name, md in descriptions.items():
+        for variable in md.modelVariables:
             if variable.causality == "input" and (name, variable.name) not in writers and variable.start is None:
                 problems.append(f"input {name}.{variable.name} is not connected and has no start value")
     if problems:
-        raise SystemFileError("the system does not fit its FMUs:\n  " + "\n  ".join(problems))
+        raise SystemFileError("the system does not fit its FMUs: " + "; ".join(problems))
+
+
+def _fmi_type(variable: ScalarVariable) -> str:
+    """The SSP connector type of an FMI variable (SSP 1.0 has no Enumeration connector here)."""
+    return "Integer" if variable.type == "Enumeration" else variable.type
+
+
+def output_columns(descriptions: dict[str, ModelDescription]) -> list[str]:
+    """The recordable signals "<component>.<Real output>", the names --bound accepts."""
+    return [f"{name}.{v.name}" for name, md in descriptions.items() for v in md.modelVariables
+            if v.causality == "output" and v.type == "Real"]
+
+
+def _value_fits(type_name: str, value: object) -> bool:
+    """An SSD or --set value of the FMU variable's type (an Integer literal may set a Real)."""
+    if type_name == "Real":
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    if type_name == "Integer":
+        return isinstance(value, int) and not isinstance(value, bool)
+    if type_name == "Boolean":
+        return isinstance(value, bool)
+    return isinstance(value, str)
 
 
 class CoSimulation:
@@ -120,19 +168,27 @@ class CoSimulation:
             raise ValueError(f"algorithm {algorithm!r} is not one of {', '.join(ALGORITHMS)}")
         self.system = system
         self.algorithm = algorithm
-        self.step_size = step_size or system.step_size
+        self.step_size = step_size if step_size is not None else system.step_size
         self.stop_time = stop_time if stop_time is not None else system.stop_time
         self.start_time = system.start_time
-        if not self.step_size or not self.step_size > 0 or not math.isfinite(self.step_size):
+        if self.step_size is None:
+            raise SystemFileError(f"system {system.name!r} gives no communication step "
+                                  f"(osp:FixedStepAlgorithm baseStepSize) and none was given (--step)")
+        if self.stop_time is None:
+            raise SystemFileError(f"system {system.name!r} gives no stop time "
+                                  f"(DefaultExperiment stopTime) and none was given (--stop-time)")
+        if not self.step_size > 0 or not math.isfinite(self.step_size):
             raise ValueError(f"step size {self.step_size!r} must be a positive number of seconds")
-        if self.stop_time is None or not self.stop_time > self.start_time:
-            raise ValueError(f"stop time {self.stop_time!r} must be after the start time {self.start_time}")
+        if not self.stop_time > self.start_time or not math.isfinite(self.stop_time):
+            raise ValueError(f"stop time {self.stop_time!r} must be a finite time after the start "
+                             f"time {self.start_time}")
         self.parameters = dict(parameters or {})
         self.replacements = dict(replacements or {})
         self.bounds = dict(bounds or {})
         self.pacing = pacing
         self.order = stepping_order(system)
         self.instances: dict[str, FmuInstance] = {}
+        self.stop_requested = False
 
     # ------------------------------------------------------------------- setup
     def load(self, unzip_root: Path) -> None:
@@ -140,12 +196,27 @@ class CoSimulation:
             path = self.replacements.get(component.name) or self.system.source_path(component)
             if not Path(path).is_file():
                 raise SystemFileError(f"component {component.name!r}: FMU {path} does not exist")
-            self.instances[component.name] = FmuInstance(component.name, Path(path), unzip_root)
+            try:
+                self.instances[component.name] = FmuInstance(component.name, Path(path), unzip_root)
+            except CoSimulationError as error:
+                raise SystemFileError(f"component {component.name!r}: {error.fmu_messages[0]}") from None
+            except Exception as error:    # not a zip, no or bad modelDescription.xml
+                text = " ".join(str(error).split()) or type(error).__name__
+                raise SystemFileError(f"component {component.name!r}: {path} is not a usable FMU ({text})") from None
         unknown = set(self.replacements) - set(self.instances)
         if unknown:
             raise SystemFileError(f"--replace names no component of the system: {', '.join(sorted(unknown))}")
-        _check_connections(self.system, self.instances)
+        descriptions = {n: i.model_description for n, i in self.instances.items()}
+        _check_connections(self.system, descriptions)
+        self._check_bounds(output_columns(descriptions))
         self._resolve_parameters()
+
+    def _check_bounds(self, columns: list[str]) -> None:
+        for name, limit in self.bounds.items():
+            if name not in columns:
+                raise SystemFileError(f"--bound {name}: no such signal; valid names: {', '.join(columns)}")
+            if not (isinstance(limit, (int, float)) and math.isfinite(limit) and limit > 0):
+                raise SystemFileError(f"--bound {name}={limit!r}: the bound must be a positive number")
 
     def _resolve_parameters(self) -> None:
         """SSD bindings, then command-line values, checked against the FMUs' variables."""
@@ -170,8 +241,15 @@ class CoSimulation:
                 raise SystemFileError(f"--set {qualified}={text}: not a valid {variable.type} value") from None
             values.append((component, name, value))
         for component, name, value in values:
-            if name not in self.instances[component].variables:
+            variable = self.instances[component].variables.get(name)
+            if variable is None:
                 raise SystemFileError(f"parameter binding {component}.{name}: the FMU has no such variable")
+            if variable.causality not in ("parameter", "input"):
+                raise SystemFileError(f"parameter binding {component}.{name}: the FMU's variable is "
+                                      f"{variable.causality}, not a parameter")
+            if not _value_fits(_fmi_type(variable), value):
+                raise SystemFileError(f"parameter binding {component}.{name} = {value!r}: the FMU's "
+                                      f"variable is {variable.type}")
         self._parameter_values = values
 
     def _initialize(self) -> None:
@@ -231,7 +309,7 @@ class CoSimulation:
             row[self.slices[name]] = self.output_ports[name].values
         if not np.all(np.isfinite(row)):
             bad = self.columns[int(np.argmin(np.isfinite(row)))]
-            raise DivergenceError(f"{bad} became {row[self.columns.index(bad)]!r} at t = {time:.6g} s")
+            raise DivergenceError(f"{bad} became {float(row[self.columns.index(bad)])!r} at t = {time:.6g} s")
         for index, limit in self.bound_checks:
             if abs(row[index]) > limit:
                 raise DivergenceError(f"{self.columns[index]} = {row[index]:.6g} exceeds its bound "
@@ -247,7 +325,8 @@ class CoSimulation:
         error: Exception | None = None
         lateness = np.zeros(steps) if self.pacing else None
         self.columns = ["time"]
-        with tempfile.TemporaryDirectory(prefix="subjugator_") as unzip_root:
+        released: list[str] = []
+        with tempfile.TemporaryDirectory(prefix="subjugator_") as unzip_root, self._deferred_sigint():
             try:
                 self.load(Path(unzip_root))
                 self._initialize()
@@ -262,6 +341,8 @@ class CoSimulation:
                 h = self.step_size
                 for k in range(steps):
                     t = self.start_time + k * h
+                    if self.stop_requested:
+                        raise RunInterrupted(f"interrupted (SIGINT) at t = {t:.6g} s")
                     if self.pacing:
                         lateness[k] = self.pacing(k, t)
                     if self.algorithm == "gauss-seidel":
@@ -281,12 +362,35 @@ class CoSimulation:
             except (CoSimulationError, DivergenceError, SystemFileError, KeyboardInterrupt) as failure:
                 error = failure
             finally:
+                for name, instance in self.instances.items():
+                    if instance.terminate_and_free():
+                        released.append(name)
                 messages = {n: list(i.messages) for n, i in self.instances.items()}
-                for instance in self.instances.values():
-                    instance.terminate_and_free()
         return RunResult(self.columns, data[:recorded], self.order,
                          clock.perf_counter() - wall_start, max(recorded - 1, 0), error,
-                         None if lateness is None else lateness[:max(recorded - 1, 0)], messages)
+                         None if lateness is None else lateness[:max(recorded - 1, 0)], messages,
+                         released)
+
+    @contextmanager
+    def _deferred_sigint(self):
+        """Ctrl-C sets stop_requested, honoured between steps, so that it never lands
+        inside an FMU call: a KeyboardInterrupt raised in a pythonfmu slave's code
+        would become fmi2Fatal and leave that FMU impossible to free.  A second
+        Ctrl-C interrupts at once."""
+        if threading.current_thread() is not threading.main_thread():
+            yield
+            return
+
+        def handler(signum, frame) -> None:
+            if self.stop_requested:
+                raise KeyboardInterrupt
+            self.stop_requested = True
+
+        previous = signal.signal(signal.SIGINT, handler)
+        try:
+            yield
+        finally:
+            signal.signal(signal.SIGINT, previous)
 
     def _step(self, name: str, t: float, h: float) -> None:
         instance = self.instances[name]
