@@ -176,7 +176,7 @@ class FmuInstance:
                   "Enumeration": self.slave.setInteger, "Boolean": self.slave.setBoolean,
                   "String": self.slave.setString}[variable.type]
         if variable.type == "String":
-            value = str(value).encode("utf-8")
+            value = str(value)           # fmpy's setString encodes it to UTF-8 itself
         self.call(f"fmi2Set{variable.type} {name}", setter, [variable.valueReference], [value])
 
     @property
