@@ -417,6 +417,8 @@ CLI_CASES = {
                           "subjugator run: --set 'plant.hydro_scale': expected NAME=VALUE", 2, None),
     "bound_unparsable": (["--bound", "plant.pitch=steep"],
                          "subjugator run: --bound plant.pitch='steep': not a number", 2, None),
+    "step_not_positive": (["--step", "0"],
+                          "subjugator run: step size 0.0 must be a positive number of seconds", 2, None),
     "system_not_xml": (["--system", "{not_xml}"],
                        "subjugator run: {not_xml}: not well-formed XML (syntax error: line 1, column 0)", 2, None),
     "broken_fmu": (["--replace", "controller={not_xml}"],
