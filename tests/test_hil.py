@@ -344,7 +344,8 @@ def test_c_board_closes_the_loop_in_real_time(fmu_dir, reference, tmp_path) -> N
         values = wire.check_reply(replies[0], 41, 0.41)
         assert all(abs(f) <= 107.0 for f in values[:6]) and any(values[:6])
         done = subjugator_run(fmu_dir, tmp_path / "run", "SubjugatorHILProxy",
-                              [f"controller.port={port}", f"controller.deadline={LENIENT_DEADLINE}"],
+                              [f"controller.port={port}", f"controller.deadline={LENIENT_DEADLINE}",
+                               "controller.host=localhost"],
                               extra=["--real-time", str(factor)])
     finally:
         stop(board)
@@ -373,3 +374,14 @@ def test_absent_board_fails_initialisation_clearly(fmu_dir, tmp_path) -> None:
     assert done.returncode != 0
     assert f"no reply from the board at udp://127.0.0.1:{port} within init_timeout = 0.3 s" in done.stderr
     assert "fmi2ExitInitializationMode" in done.stderr and "Traceback" not in done.stderr
+
+
+@pytest.mark.parametrize("setting, message", [
+    ("controller.fallback=2", "parameter fallback = 2 must be 0 (hold last command) or 1 (zero thrust)"),
+    ("controller.deadline=0", "parameter deadline = 0.0 must be > 0"),
+    ("controller.host=no-such-board.invalid", "parameter host = 'no-such-board.invalid': cannot resolve it"),
+])
+def test_bad_proxy_parameters_are_named(fmu_dir, tmp_path, setting: str, message: str) -> None:
+    done = subjugator_run(fmu_dir, tmp_path, "SubjugatorHILProxy", [setting], stop=1.0)
+    assert done.returncode != 0
+    assert message in done.stderr and "Traceback" not in done.stderr, done.stderr

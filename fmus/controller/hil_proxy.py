@@ -134,8 +134,9 @@ class SubjugatorHILProxy(SubjugatorSlave):
 
     def _open(self) -> None:
         try:
-            family, kind, protocol, _, address = socket.getaddrinfo(
-                self.host, self.port, type=socket.SOCK_DGRAM)[0]
+            found = socket.getaddrinfo(self.host, self.port, type=socket.SOCK_DGRAM)
+            # IPv4 first: "localhost" often resolves to ::1 first, boards listen on IPv4.
+            family, kind, protocol, _, address = min(found, key=lambda a: a[0] != socket.AF_INET)
         except (OSError, UnicodeError) as error:
             raise ModelError(f"parameter host = {self.host!r}: cannot resolve it ({error})") from None
         self._socket = socket.socket(family, kind, protocol)
