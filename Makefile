@@ -33,6 +33,15 @@ test: build
 clean:
 	rm -rf build out
 
+# Robustness study (issue 3): the paper's hydrodynamic scales, SMC and PD, 300 s,
+# with the EKF in the loop (Figure 3) and with true-state feedback; about 10-20 min
+# on 2 cores.  See results/robustness/README.md.
+SWEEP_GRID := --grid plant.hydro_scale=0.5,0.6,0.75,1,1.5,2,3,4 --grid controller=smc,pd --stop-time 300
+sweep: build
+	rm -rf results/robustness/ekf_in_loop results/robustness/truth_feedback
+	$(PY) -m orchestration.cli sweep --system systems/paper.ssd $(SWEEP_GRID) --out results/robustness/ekf_in_loop
+	$(PY) -m orchestration.cli sweep --system systems/truth_feedback.ssd $(SWEEP_GRID) --out results/robustness/truth_feedback
+
 # Timing against issue 6's targets (full runs, per-FMU doStep, set-up, the same
 # models in one process, sweep throughput); about 5-10 min on 2 cores.
 # See results/benchmarks/README.md.

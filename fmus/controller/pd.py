@@ -37,18 +37,25 @@ LINEAR = ("u", "v", "w")
 GEOMETRY = ("length", "width", "thrust_max")
 
 #: The PD gains, chosen once here.  Eq 16 gives none; the paper's were found by
-#: trial and error (III.A).  Here: one value for the three linear loops and
-#: one for the three angular loops, tuned once at hydro_scale 1 for the lowest
-#: position ITAE on the default scenario (EKF in the loop, 300 s) over a grid
-#: run with the tool itself (results/robustness/pd_tuning/, README there):
-#:   subjugator sweep --system systems/paper.ssd --grid controller=pd
+#: trial and error (III.A).  Here the three linear loops share one K_p and one
+#: K_d, tuned once at hydro_scale 1 for the lowest position ITAE on the default
+#: scenario (EKF in the loop, 300 s), over two grids run with the tool itself
+#: (tables in results/robustness/pd_tuning*/, see the README there):
+#:   subjugator sweep --grid controller=pd
 #:     --grid controller.kp_u+controller.kp_v+controller.kp_w=50,100,200,400
 #:     --grid controller.kd_u+controller.kd_v+controller.kd_w=50,100,200,400
-#:     --out results/robustness/pd_tuning
+#:     --set controller.kp_p=20 ... --set controller.kd_r=20 --out results/robustness/pd_tuning
+#: and the same with K_p = 800,1600,3200 and K_d = 100,200,400 (pd_tuning_high_gain).
+#: ITAE falls with K_p over the whole range (26164 m s^2 at 50 N/m, 3155 at 400,
+#: 609 at 3200) and hardly depends on K_d; the best of the grids, K_p = 3200 N/m
+#: and K_d = 400 N.s/m, is taken (ITAE 608.6 m s^2, thrust total variation 20 N/s).
+#: The angular loops were not tuned: K_p = 20 N.m/rad and K_d = 20 N.m.s/rad give,
+#: with the nominal inertias (32.2, 5.1, 30.5 kg m^2), natural frequencies of
+#: 0.8, 2.0, 0.8 rad/s and damping ratios 0.39, 0.99, 0.40 (roll, pitch, yaw).
 #: K_p: N/m (u v w), N.m/rad (p q r).
-KP = (200.0, 200.0, 200.0, 20.0, 20.0, 20.0)
+KP = (3200.0, 3200.0, 3200.0, 20.0, 20.0, 20.0)
 #: K_d: N.s/m (u v w), N.m.s/rad (p q r).
-KD = (200.0, 200.0, 200.0, 10.0, 10.0, 10.0)
+KD = (400.0, 400.0, 400.0, 20.0, 20.0, 20.0)
 
 
 @dataclass(frozen=True)
