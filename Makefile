@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed-stamp
 FMUS := build/fmus/.built-stamp
 FMU_SOURCES := $(shell find fmus orchestration/build.py -name '*.py' 2>/dev/null)
 
-.PHONY: all setup build run test sweep bench clean
+.PHONY: all setup build run test sweep bench bench-hil clean
 
 all: run
 
@@ -47,3 +47,8 @@ sweep: build
 # See results/benchmarks/README.md.
 bench: build
 	$(PY) -m benchmarks.run_benchmarks --out results/benchmarks
+
+# Real time with the controller behind the HIL protocol (issue 5): 60 s at factor 1,
+# with default and SCHED_FIFO scheduling; about 2.5 min.  See results/hil/README.md.
+bench-hil: build
+	$(PY) benchmarks/hil_realtime.py --out results/hil
