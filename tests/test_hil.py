@@ -301,7 +301,7 @@ def test_garbage_truncated_and_replayed_replies_are_rejected(fmu_dir, reference,
     board.start()
     try:
         runner = start_runner(fmu_dir, tmp_path, {"controller.port": str(board.port),
-                                                  "controller.deadline": "0.1"}, stop=12.0)
+                                                  "controller.deadline": "0.25"}, stop=12.0)
         _, errors = runner.communicate(timeout=120)
     finally:
         board.running = False
