@@ -1,10 +1,11 @@
 """How the sweep scales with workers: the same small grid with --workers 1 and 2.
 
 The issue asks for at least 1.7 times faster with 2 workers than with 1.
-Each sweep runs in its own process and writes its own table; the tables of
-the two are compared bit for bit as well.  The machine's load average is
-recorded before and after, since other processes on the cores slow the
-2-worker sweep more than the 1-worker one.
+Each sweep runs in its own process and writes its own table; all tables
+are compared bit for bit as well.  The machine's load average is
+recorded before and after, and so is the parallelism the machine actually
+offers (two CPU-bound loops at once against one): other processes on the
+cores slow the 2-worker sweep more than the 1-worker one.
 
     .venv/bin/python benchmarks/sweep_scaling.py [--out results/robustness/scaling.json]
 """
@@ -20,10 +21,30 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-#: Four runs of 30 s (3000 steps): long enough that process start-up (about
-#: 2 s per run) is a small part, short enough for a minute or two in all.
-GRID = ["--grid", "plant.hydro_scale=0.75,1,1.5,2", "--grid", "controller=smc"]
-STOP_TIME = "30"
+#: Four runs of the paper's 300 s (scales of Figure 9 and 2), long enough that
+#: process start-up (about 1 s per run) is a small part of each.
+GRID = ["--grid", "plant.hydro_scale=0.6,1,2,4", "--grid", "controller=smc"]
+RUNS = 4
+STOP_TIME = "300"
+#: Each worker count is timed this many times, alternating, and the fastest
+#: counts: other processes on a shared machine only ever add time.
+REPEATS = 2
+
+
+#: A CPU-bound loop of about a second, the probe of how many cores are free.
+SPIN = "x = 0\nfor i in range(20_000_000):\n    x += i\n"
+
+
+def free_parallelism() -> float:
+    """2 t(one loop) / t(two loops at once): 2.0 on two idle cores, 1.0 when
+    other work leaves one; no sweep can scale beyond it."""
+    def timed(copies: int) -> float:
+        start = time.perf_counter()
+        children = [subprocess.Popen([sys.executable, "-c", SPIN]) for _ in range(copies)]
+        for child in children:
+            child.wait()
+        return time.perf_counter() - start
+    return round(2.0 * timed(1) / timed(2), 2)
 
 
 def timed_sweep(workers: int, out: Path) -> float:
@@ -39,18 +60,25 @@ def main() -> int:
     parser.add_argument("--out", default=str(REPO / "results" / "robustness" / "scaling.json"))
     args = parser.parse_args()
     load_before = os.getloadavg()
+    free_before = free_parallelism()
+    times: dict[int, list[float]] = {1: [], 2: []}
     with tempfile.TemporaryDirectory(prefix="sweep_scaling_") as scratch:
-        one, two = Path(scratch) / "one", Path(scratch) / "two"
-        wall_one = timed_sweep(1, one)
-        wall_two = timed_sweep(2, two)
-        identical = (one / "table.csv").read_bytes() == (two / "table.csv").read_bytes()
+        for repeat in range(REPEATS):
+            for workers in (1, 2):
+                times[workers].append(timed_sweep(workers, Path(scratch) / f"w{workers}_{repeat}"))
+        tables = {p.read_bytes() for p in Path(scratch).glob("*/table.csv")}
+        identical = len(tables) == 1
+    wall_one, wall_two = min(times[1]), min(times[2])
     result = {
         "command": "python benchmarks/sweep_scaling.py",
-        "grid": " ".join(GRID), "stop_time_s": float(STOP_TIME), "runs": 4,
+        "grid": " ".join(GRID), "stop_time_s": float(STOP_TIME), "runs": RUNS,
         "cpu_count": os.cpu_count(),
+        "wall_times_1_worker_s": [round(t, 2) for t in times[1]],
+        "wall_times_2_workers_s": [round(t, 2) for t in times[2]],
         "wall_time_1_worker_s": round(wall_one, 2), "wall_time_2_workers_s": round(wall_two, 2),
         "speedup": round(wall_one / wall_two, 3), "target_speedup": 1.7,
         "tables_identical": identical,
+        "free_parallelism_before": free_before, "free_parallelism_after": free_parallelism(),
         "load_average_before": [round(x, 2) for x in load_before],
         "load_average_after": [round(x, 2) for x in os.getloadavg()],
     }
