@@ -46,7 +46,7 @@ sweep: build
 # models in one process, sweep throughput); about 5-10 min on 2 cores.
 # See results/benchmarks/README.md.
 bench: build
-	$(PY) -m benchmarks.run_benchmarks --out results/benchmarks
+	$(PY) -m benchmarks.run_benchmarks --out results/benchmarks --baseline results/benchmarks/before/results.json
 
 # Real time with the controller behind the HIL protocol (issue 5): 60 s at factor 1,
 # with default and SCHED_FIFO scheduling; about 2.5 min.  See results/hil/README.md.

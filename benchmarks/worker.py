@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -144,9 +145,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fmu-dir", default=None, help="take the four FMUs from here instead of the system file's")
     parser.add_argument("--stop-time", type=float, default=None)
     args = parser.parse_args(argv)
-    print(json.dumps(_run(args.mode, args.fmu_dir, args.stop_time)))
+    print(json.dumps(_run(args.mode, args.fmu_dir, args.stop_time)), flush=True)
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    code = main()
+    # Leave without interpreter teardown: pythonfmu's embedded slaves can crash
+    # a process at exit (see the brief's pitfalls), after the result is out.
+    sys.stderr.flush()
+    os._exit(code)

@@ -20,6 +20,8 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
 from fmpy.model_description import ModelDescription, ScalarVariable
 
 STATUS_LABELS = ("ok", "warning", "discard", "error", "fatal", "pending")
+#: fmi2Warning: a status above it is a failure (fmpy's _call draws the same line).
+FMI2_WARNING = 1
 
 
 class CoSimulationError(RuntimeError):
@@ -109,6 +111,14 @@ class FmuInstance:
         _LIVE[self.name] = self
         self.call("fmi2Instantiate", self.slave.instantiate, callbacks=self._callbacks, loggingOn=True)
         self.alive = True
+        # The per-step calls go straight to the ctypes functions fmpy loaded
+        # (argtypes already set), skipping fmpy's generic _call wrapper; the
+        # status is checked here as _call would (see _fail).
+        functions = self.slave._functions
+        self._component = self.slave.component
+        self._get_real = functions["fmi2GetReal"]
+        self._set_real = functions["fmi2SetReal"]
+        self._do_step = functions["fmi2DoStep"]
 
     def _log(self, environment, instance_name, status, category, message) -> None:
         label = STATUS_LABELS[status] if 0 <= status < len(STATUS_LABELS) else str(status)
@@ -163,12 +173,35 @@ class FmuInstance:
         return RealPort([self.variables[n].valueReference for n in names])
 
     def read(self, port: RealPort) -> None:
+        """fmi2GetReal of the port's variables into its buffer."""
         if port.size:
-            self.slave.fmi2GetReal(self.slave.component, port.references, port.size, port.buffer)
+            seen = len(self.messages)
+            status = self._get_real(self._component, port.references, port.size, port.buffer)
+            if status > FMI2_WARNING:
+                self._fail("fmi2GetReal", status, seen)
 
     def write(self, port: RealPort) -> None:
+        """fmi2SetReal of the port's buffer."""
         if port.size:
-            self.slave.fmi2SetReal(self.slave.component, port.references, port.size, port.buffer)
+            seen = len(self.messages)
+            status = self._set_real(self._component, port.references, port.size, port.buffer)
+            if status > FMI2_WARNING:
+                self._fail("fmi2SetReal", status, seen)
+
+    def do_step(self, t: float, h: float) -> None:
+        """fmi2DoStep from t to t + h (no state will be restored before t)."""
+        self.time = t
+        seen = len(self.messages)
+        status = self._do_step(self._component, t, h, 1)
+        if status > FMI2_WARNING:
+            self._fail("fmi2DoStep", status, seen)
+
+    def _fail(self, call: str, status: int, seen: int) -> None:
+        """What call() makes of fmpy's FMICallException, for a status code checked here."""
+        label = STATUS_LABELS[status] if 0 <= status < len(STATUS_LABELS) else str(status)
+        if label == "fatal":
+            self.alive = False
+        raise CoSimulationError(self.name, call, self.time, label, failure_text(self.messages[seen:]))
 
     def set_value(self, name: str, value: object) -> None:
         variable = self.variables[name]

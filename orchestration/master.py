@@ -393,6 +393,4 @@ class CoSimulation:
             signal.signal(signal.SIGINT, previous)
 
     def _step(self, name: str, t: float, h: float) -> None:
-        instance = self.instances[name]
-        instance.time = t
-        instance.call("fmi2DoStep", instance.slave.fmi2DoStep, instance.slave.component, t, h, 1)
+        self.instances[name].do_step(t, h)

@@ -136,7 +136,7 @@ def pose_rate_jacobian(eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
     Columns 0-2 are zero (the map does not depend on position).  The angle
     columns come from differentiating R123 and T element by element.
     """
-    phi, theta, psi = (float(a) for a in eta[3:6])
+    phi, theta, psi = np.asarray(eta, float)[3:6].tolist()
     u, v, w, p, q, r = np.asarray(nu, float).tolist()
     cphi, sphi = math.cos(phi), math.sin(phi)
     cth, sth = math.cos(theta), math.sin(theta)
@@ -156,14 +156,18 @@ def pose_rate_jacobian(eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
                (cpsi * cth, -spsi * cphi + sphi * sth * cpsi, sth * cpsi * cphi + spsi * sphi),
                (0.0, 0.0, 0.0))
     lin = (u, v, w)
-    jac = np.zeros((6, 6))
-    jac[0:3, 3] = _matvec3(dR_dphi, lin)
-    jac[0:3, 4] = _matvec3(dR_dtheta, lin)
-    jac[0:3, 5] = _matvec3(dR_dpsi, lin)
-    # Euler-angle rates T @ [p q r] (eq 5).
-    jac[3, 3] = q * cphi * tth - r * sphi * tth
-    jac[3, 4] = (q * sphi + r * cphi) * sec2
-    jac[4, 3] = -q * sphi - r * cphi
-    jac[5, 3] = (q * cphi - r * sphi) / cth
-    jac[5, 4] = (q * sphi + r * cphi) * sth * sec2
-    return jac
+    d_phi, d_theta, d_psi = _matvec3(dR_dphi, lin), _matvec3(dR_dtheta, lin), _matvec3(dR_dpsi, lin)
+    # Euler-angle rates T @ [p q r] (eq 5), derivative with respect to phi and theta.
+    rate_phi_phi = q * cphi * tth - r * sphi * tth
+    rate_phi_theta = (q * sphi + r * cphi) * sec2
+    rate_theta_phi = -q * sphi - r * cphi
+    rate_psi_phi = (q * cphi - r * sphi) / cth
+    rate_psi_theta = (q * sphi + r * cphi) * sth * sec2
+    return np.array([
+        [0.0, 0.0, 0.0, d_phi[0], d_theta[0], d_psi[0]],
+        [0.0, 0.0, 0.0, d_phi[1], d_theta[1], d_psi[1]],
+        [0.0, 0.0, 0.0, d_phi[2], d_theta[2], d_psi[2]],
+        [0.0, 0.0, 0.0, rate_phi_phi, rate_phi_theta, 0.0],
+        [0.0, 0.0, 0.0, rate_theta_phi, 0.0, 0.0],
+        [0.0, 0.0, 0.0, rate_psi_phi, rate_psi_theta, 0.0],
+    ])

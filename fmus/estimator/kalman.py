@@ -65,6 +65,8 @@ def lyapunov_flow(a: np.ndarray, p: np.ndarray, q: np.ndarray, h: float) -> np.n
     symmetric ones), so L(T) = A T + (A T)' costs one product.
     """
     norm = 2.0 * float(np.abs(a).sum(axis=0).max())
+    if not math.isfinite(norm):
+        raise FloatingPointError("the Jacobian A of eq 39 is not finite: the estimate has diverged")
     substeps = max(1, math.ceil(norm * h / SERIES_RADIUS))
     tau = h / substeps
     theta = norm * tau
