@@ -361,6 +361,8 @@ def command_sweep(args: argparse.Namespace) -> int:
     axes = parse_grid(args.grid)
     if args.seeds is not None and args.seeds < 1:
         raise SystemFileError(f"--seeds {args.seeds}: must be at least 1")
+    if args.workers is not None and args.workers < 1:
+        raise SystemFileError(f"--workers {args.workers}: must be at least 1")
     workers = args.workers or os.cpu_count() or 1
     out = Path(args.out).resolve()
     system = Path(args.system).resolve()
