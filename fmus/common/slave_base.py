@@ -28,6 +28,8 @@ import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
+from .vehicle import parameter_table
+
 #: SI base-unit exponents of every unit the FMUs use (FMI 2.0, section 2.2.2).
 UNIT_EXPONENTS: dict[str, dict[str, int]] = {
     "1": {},
@@ -125,17 +127,23 @@ class SubjugatorSlave(Fmi2Slave):
     # ----------------------------------------------------------------- declaring
     def declare(self, causality: str, names: Sequence[str], starts: Sequence[float | None],
                 units: Sequence[str] | str, descriptions: Sequence[str],
-                minimum: float | None = None, exclusive: bool = False) -> Block:
-        """Declare a contiguous block of Real variables of one causality."""
+                minimum: float | None = None, exclusive: bool | Sequence[bool] = False) -> Block:
+        """Declare a contiguous block of Real variables of one causality.
+
+        ``exclusive`` (one flag, or one per variable) makes ``minimum`` itself illegal.
+        """
         if isinstance(units, str):
             units = [units] * len(names)
+        if isinstance(exclusive, bool):
+            exclusive = [exclusive] * len(names)
         block = Block(self._real, len(self._real), names)
-        for name, start, unit, text in zip(names, starts, units, descriptions, strict=True):
+        for name, start, unit, text, strict in zip(names, starts, units, descriptions, exclusive,
+                                                   strict=True):
             if unit not in UNIT_EXPONENTS:
                 raise KeyError(f"{self.component}: unit {unit!r} of {name} has no definition")
             spec = VariableSpec(name, causality, unit, text,
                                 None if causality == "output" else float(start),
-                                minimum, exclusive)
+                                minimum, strict)
             position = len(self._real)
             self._real.append(0.0 if spec.start is None else spec.start)
             self.specs.append(spec)
@@ -150,6 +158,17 @@ class SubjugatorSlave(Fmi2Slave):
         elif causality == "parameter":
             self._parameters.append(block)
         return block
+
+    def declare_vehicle(self, qualifier: str, only: Sequence[str] | None = None) -> Block:
+        """The vehicle model's parameters (vehicle.parameter_table), each with its legal range.
+
+        ``qualifier`` says whose vehicle it is ("true" in the plant, "nominal"
+        in a controller or estimator); ``only`` keeps a subset, in table order.
+        """
+        rows = [r for r in parameter_table() if only is None or r.name in only]
+        return self.declare("parameter", [r.name for r in rows], [r.value for r in rows],
+                            [r.unit for r in rows], [f"{qualifier} {r.meaning}" for r in rows],
+                            minimum=0.0, exclusive=[r.strictly_positive for r in rows])
 
     def declare_integer(self, name: str, start: int, description: str, minimum: int = 0) -> None:
         """An Integer parameter (a seed, a count), stored as an attribute."""

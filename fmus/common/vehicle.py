@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -221,26 +222,38 @@ def rk4_step(derivative, state: np.ndarray, dt: float) -> np.ndarray:
     return state + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
-def parameter_table() -> list[tuple[str, float, str, str]]:
-    """The vehicle parameters as FMU variables: (name, nominal value, unit, meaning).
+class ParameterRow(NamedTuple):
+    """One vehicle parameter as an FMU variable."""
 
-    One table serves every FMU that carries the model, so their names, units
-    and defaults cannot drift apart.
+    name: str
+    value: float
+    unit: str
+    meaning: str
+    strictly_positive: bool    # zero is illegal too (a mass, a length); else zero is allowed (no drag)
+
+
+def parameter_table() -> list[ParameterRow]:
+    """The vehicle parameters as FMU variables, with their nominal values.
+
+    One table serves every FMU that carries the model, so their names, units,
+    defaults and legal ranges cannot drift apart.
     """
     p = NOMINAL
-    rows = [("mass", p.mass, "kg", "rigid-body mass m (paper IV.A: 150 lb)")]
+    rows = [ParameterRow("mass", p.mass, "kg", "rigid-body mass m (paper IV.A: 150 lb)", True)]
     for axis, value in zip("xyz", p.inertia):
-        rows.append((f"inertia_{axis}", value, "kg.m2",
-                     f"rigid-body moment of inertia about body {axis} (m k^2, paper IV.A)"))
+        rows.append(ParameterRow(f"inertia_{axis}", value, "kg.m2",
+                                 f"rigid-body moment of inertia about body {axis} (m k^2, paper IV.A)", True))
     for dof, value in zip(DOF, p.added_mass):
         unit = "kg" if dof in "uvw" else "kg.m2"
-        rows.append((f"added_mass_{dof}", value, unit, f"added mass in {dof} (eq 8, C_m rho A)"))
+        rows.append(ParameterRow(f"added_mass_{dof}", value, unit,
+                                 f"added mass in {dof} (eq 8, C_m rho A)", False))
     for dof, value in zip(DOF, p.drag):
         unit = "kg/m" if dof in "uvw" else "kg.m2"
-        rows.append((f"drag_{dof}", value, unit, f"quadratic drag coefficient in {dof} (eq 8, C_d rho D / 2)"))
-    rows.append(("length", p.length, "m", "vehicle length L, pitch lever arm L/2 (eq 14)"))
-    rows.append(("width", p.width, "m", "vehicle width w, roll and yaw lever arms w/2 (eq 14)"))
-    rows.append(("thrust_max", p.thrust_max, "N", "saturation of each motor (paper IV.B: 107 N)"))
+        rows.append(ParameterRow(f"drag_{dof}", value, unit,
+                                 f"quadratic drag coefficient in {dof} (eq 8, C_d rho D / 2)", False))
+    rows.append(ParameterRow("length", p.length, "m", "vehicle length L, pitch lever arm L/2 (eq 14)", True))
+    rows.append(ParameterRow("width", p.width, "m", "vehicle width w, roll and yaw lever arms w/2 (eq 14)", True))
+    rows.append(ParameterRow("thrust_max", p.thrust_max, "N", "saturation of each motor (paper IV.B: 107 N)", False))
     return rows
 
 

@@ -29,7 +29,7 @@ import numpy as np
 from ..common.controller_interface import ControllerPorts
 from ..common.scenario import PAPER_EXPERIMENT
 from ..common.slave_base import SubjugatorSlave
-from ..common.vehicle import DOF, NOMINAL, THRUST_MAX, allocation_matrix, parameter_table, saturate
+from ..common.vehicle import DOF, NOMINAL, THRUST_MAX, allocation_matrix, saturate
 from .sliding_mode import body_frame_errors
 
 LINEAR = ("u", "v", "w")
@@ -105,10 +105,7 @@ class SubjugatorPD(SubjugatorSlave):
                                ["N.s/m" if d in LINEAR else "N.m.s/rad" for d in DOF],
                                [f"derivative gain k_d in {d} (eq 16)" for d in DOF],
                                minimum=0.0, exclusive=True)
-        table = [r for r in parameter_table() if r[0] in GEOMETRY]
-        self.geometry = self.declare("parameter", [r[0] for r in table], [r[1] for r in table],
-                                     [r[2] for r in table], [r[3] for r in table],
-                                     minimum=0.0, exclusive=True)
+        self.geometry = self.declare_vehicle("nominal", only=GEOMETRY)
 
     def setup(self) -> None:
         values = self.geometry.as_dict()

@@ -6,7 +6,7 @@ import numpy as np
 from ..common.controller_interface import ControllerPorts
 from ..common.scenario import PAPER_EXPERIMENT
 from ..common.slave_base import SubjugatorSlave
-from ..common.vehicle import DOF, parameter_table, parameters_from_values
+from ..common.vehicle import DOF, parameters_from_values
 from .sliding_mode import (ETA, LAMBDA, PHI, UNCERTAINTY_BOUND, SlidingModeController,
                            SlidingModeGains)
 
@@ -42,10 +42,7 @@ class SubjugatorSMC(SubjugatorSlave):
             "parameter", ["uncertainty_bound"], [UNCERTAINTY_BOUND], "1",
             ["bound on |true/nominal - 1| of added mass and drag that the gain K covers (eq 31)"],
             minimum=0.0)
-        table = parameter_table()
-        self.vehicle = self.declare("parameter", [r[0] for r in table], [r[1] for r in table],
-                                    [r[2] for r in table], [f"nominal {r[3]}" for r in table],
-                                    minimum=0.0, exclusive=True)
+        self.vehicle = self.declare_vehicle("nominal")
 
     def setup(self) -> None:
         gains = SlidingModeGains(self.lam.get(), self.eta.get(), self.phi.get(),

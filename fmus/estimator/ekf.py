@@ -7,7 +7,7 @@ from ..common.measurement import MEASURED_STATES, MEASUREMENT_NAMES, MEASUREMENT
 from ..common.scenario import PAPER_EXPERIMENT
 from ..common.slave_base import SubjugatorSlave
 from ..common.vehicle import (DOF, MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES,
-                              STATE_UNITS, VehicleDynamics, parameter_table,
+                              STATE_UNITS, VehicleDynamics, 
                               parameters_from_values, saturate)
 from .kalman import ContinuousEKF
 
@@ -66,10 +66,7 @@ class SubjugatorEKF(SubjugatorSlave):
             "parameter", [f"initial_std_{n}" for n in STATE_NAMES], INITIAL_STD, STATE_UNITS,
             [f"initial standard deviation of the {m} estimate" for m in STATE_MEANINGS],
             minimum=0.0, exclusive=True)
-        table = parameter_table()
-        self.vehicle = self.declare("parameter", [r[0] for r in table], [r[1] for r in table],
-                                    [r[2] for r in table], [f"nominal {r[3]}" for r in table],
-                                    minimum=0.0, exclusive=True)
+        self.vehicle = self.declare_vehicle("nominal")
 
     def setup(self) -> None:
         nominal = parameters_from_values(self.vehicle.as_dict())

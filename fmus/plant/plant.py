@@ -10,7 +10,7 @@ from ..common.measurement import MEASURED_INDEX, MEASURED_STATES, MEASUREMENT_NA
 from ..common.scenario import PAPER_EXPERIMENT
 from ..common.slave_base import ModelError, SubjugatorSlave
 from ..common.vehicle import (MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES, STATE_UNITS,
-                              VehicleDynamics, parameter_table, parameters_from_values, rk4_step,
+                              VehicleDynamics, parameters_from_values, rk4_step,
                               saturate)
 
 ROLL, PITCH, YAW = (STATE_NAMES.index(n) for n in ("roll", "pitch", "yaw"))
@@ -26,10 +26,7 @@ class SubjugatorPlant(SubjugatorSlave):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
-        table = parameter_table()
-        self.vehicle = self.declare("parameter", [r[0] for r in table], [r[1] for r in table],
-                                    [r[2] for r in table],
-                                    [f"true {r[3]}" for r in table], minimum=0.0, exclusive=True)
+        self.vehicle = self.declare_vehicle("true")
         self.hydro_scale = self.declare(
             "parameter", ["hydro_scale"], [1.0], "1",
             ["true hydrodynamics (added mass and drag) divided by the nominal model "
