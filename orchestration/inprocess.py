@@ -24,7 +24,7 @@ from pythonfmu import Integer, Real
 
 from .build import FMU_SOURCES, FmuSource
 from .fmu_instance import CoSimulationError
-from .master import ALGORITHMS, DivergenceError, RunResult, stepping_order
+from .master import ALGORITHMS, DivergenceError, RunResult, communication_points, stepping_order
 from .ssp import SystemFileError, SystemStructure
 
 
@@ -182,9 +182,9 @@ class InProcessSimulation:
             recorded = 1
             loop_start = clock.perf_counter()
             self.setup_time_s = loop_start - wall_start
-            h = self.step_size
+            times = communication_points(self.start_time, self.step_size, steps)
             for k in range(steps):
-                t = self.start_time + k * h
+                t, h = times[k], times[k + 1] - times[k]
                 if self.algorithm == "gauss-seidel":
                     for name in self.order:
                         self._transfer_inputs(name)
@@ -194,7 +194,7 @@ class InProcessSimulation:
                         self._transfer_inputs(name)
                     for name in self.order:
                         self._step(name, t, h)
-                self._record(data[k + 1], self.start_time + (k + 1) * h)
+                self._record(data[k + 1], times[k + 1])
                 recorded = k + 2
             self.loop_time_s = clock.perf_counter() - loop_start
         except (CoSimulationError, DivergenceError, SystemFileError, KeyboardInterrupt) as failure:

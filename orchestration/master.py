@@ -58,6 +58,18 @@ class RunResult:
         return self.data[:, self.columns.index(name)]
 
 
+def communication_points(start: float, step: float, steps: int) -> list[float]:
+    """t_0 .. t_steps on an integer nanosecond grid, as libcosim counts time.
+
+    k * h in floating point drifts by an ulp here and there, so that
+    t_k + h != t_k+1; counting nanoseconds makes every step end exactly where
+    the next begins, and makes this master and libcosim call the FMUs with
+    the same times, bit for bit.
+    """
+    tick = round(step * 1e9)
+    return [start + (k * tick) / 1e9 for k in range(steps + 1)]
+
+
 def stepping_order(system: SystemStructure) -> list[str]:
     """Reverse post-order of a DFS from the source components; back edges are the cut."""
     names = [c.name for c in system.components]
@@ -338,9 +350,9 @@ class CoSimulation:
                     self._transfer_inputs(name)
                 self._record(data[0], self.start_time)
                 recorded = 1
-                h = self.step_size
+                times = communication_points(self.start_time, self.step_size, steps)
                 for k in range(steps):
-                    t = self.start_time + k * h
+                    t, h = times[k], times[k + 1] - times[k]
                     if self.stop_requested:
                         raise RunInterrupted(f"interrupted (SIGINT) at t = {t:.6g} s")
                     if self.pacing:
@@ -357,7 +369,7 @@ class CoSimulation:
                             self._step(name, t, h)
                         for name in self.order:
                             self._read_outputs(name)
-                    self._record(data[k + 1], self.start_time + (k + 1) * h)
+                    self._record(data[k + 1], times[k + 1])
                     recorded = k + 2
             except (CoSimulationError, DivergenceError, SystemFileError, KeyboardInterrupt) as failure:
                 error = failure

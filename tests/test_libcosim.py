@@ -33,7 +33,7 @@ REPO = Path(__file__).resolve().parent.parent
 SYSTEMS = REPO / "systems"
 PAPER = SYSTEMS / "paper.ssd"
 STOP_TIME = 20.0          # s: 2000 steps of the paper's scenario; the full 300 s is in docs/libcosim.md
-TOLERANCE = 1e-9          # issue 4: the two engines agree to 1e-9
+TOLERANCE = 0.0           # issue 4 asks for 1e-9; with the same clock they agree exactly
 SCHEMA = Path(fmpy.__file__).parent / "ssp" / "schema" / "SystemStructureDescription.xsd"
 
 
@@ -86,7 +86,7 @@ def test_libcosim_gives_the_trajectories_of_the_jacobi_master(paper_run):
     libcosim = read_timeseries(out / "libcosim" / "timeseries.csv")
     jacobi = read_timeseries(out / "jacobi" / "timeseries.csv")
     assert libcosim.columns == jacobi.columns and len(libcosim.data) == len(jacobi.data)
-    worse = {n: d for n, d in agreement["max_abs_difference"].items() if not d < TOLERANCE}
+    worse = {n: d for n, d in agreement["max_abs_difference"].items() if not d <= TOLERANCE}
     assert not worse, f"libcosim and the Jacobi master differ by more than {TOLERANCE}: {worse}"
     # The comparison is of a vehicle that moves: it heads out to the 6 m circle and turns.
     assert np.ptp(jacobi.column("plant.x")) > 3.0 and np.ptp(jacobi.column("plant.yaw")) > 1.0
@@ -131,7 +131,7 @@ def test_parameter_bindings_reach_both_engines(paper_run, tmp_path):
     variant = tmp_path / "variant.ssd"
     write_ssd(dataclasses.replace(system, components=components), variant)
     agreement = compare_engines(variant, tmp_path / "out", 1.0)
-    assert agreement["worst_max_abs_difference"] < TOLERANCE, agreement["worst_signal"]
+    assert agreement["worst_max_abs_difference"] <= TOLERANCE, agreement["worst_signal"]
     changed = read_timeseries(tmp_path / "out" / "libcosim" / "timeseries.csv")
     default = read_timeseries(paper_run[1] / "libcosim" / "timeseries.csv")
     assert changed.column("guidance.x_d")[0] == 3.0 and default.column("guidance.x_d")[0] == 6.0
