@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -47,8 +48,18 @@ def free_parallelism() -> float:
     return round(2.0 * timed(1) / timed(2), 2)
 
 
-def timed_sweep(workers: int, out: Path) -> float:
+def private_system(scratch: Path) -> Path:
+    """A copy of the paper's system and of build/fmus in ``scratch``, so that a
+    rebuild of build/fmus during the benchmark cannot change its runs."""
+    (scratch / "build").mkdir()
+    shutil.copytree(REPO / "build" / "fmus", scratch / "build" / "fmus")
+    (scratch / "systems").mkdir()
+    return Path(shutil.copy2(REPO / "systems" / "paper.ssd", scratch / "systems" / "paper.ssd"))
+
+
+def timed_sweep(workers: int, out: Path, system: Path) -> float:
     command = [sys.executable, "-m", "orchestration.cli", "sweep", *GRID, "--stop-time", STOP_TIME,
+               "--system", str(system), "--fmu-dir", str(system.parent.parent / "build" / "fmus"),
                "--workers", str(workers), "--no-plots", "--out", str(out)]
     start = time.perf_counter()
     subprocess.run(command, cwd=REPO, check=True, stderr=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
@@ -63,10 +74,12 @@ def main() -> int:
     free_before = free_parallelism()
     times: dict[int, list[float]] = {1: [], 2: []}
     with tempfile.TemporaryDirectory(prefix="sweep_scaling_") as scratch:
+        system = private_system(Path(scratch))
         for repeat in range(REPEATS):
             for workers in (1, 2):
-                times[workers].append(timed_sweep(workers, Path(scratch) / f"w{workers}_{repeat}"))
-        tables = {p.read_bytes() for p in Path(scratch).glob("*/table.csv")}
+                out = Path(scratch) / "sweeps" / f"w{workers}_{repeat}"
+                times[workers].append(timed_sweep(workers, out, system))
+        tables = {p.read_bytes() for p in (Path(scratch) / "sweeps").glob("*/table.csv")}
         identical = len(tables) == 1
     wall_one, wall_two = min(times[1]), min(times[2])
     result = {
