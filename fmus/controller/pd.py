@@ -40,7 +40,7 @@ GEOMETRY = ("length", "width", "thrust_max")
 #: trial and error (III.A).  Here the three linear loops share one K_p and one
 #: K_d, tuned once at hydro_scale 1 for the lowest position ITAE on the default
 #: scenario (EKF in the loop, 300 s), over two grids run with the tool itself
-#: (tables in results/robustness/pd_tuning*/, see the README there):
+#: (tables in results/robustness/pd_tuning*/, described in results/robustness/README.md):
 #:   subjugator sweep --grid controller=pd
 #:     --grid controller.kp_u+controller.kp_v+controller.kp_w=50,100,200,400
 #:     --grid controller.kd_u+controller.kd_v+controller.kd_w=50,100,200,400
