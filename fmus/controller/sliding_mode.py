@@ -26,13 +26,21 @@ from ..common.kinematics import (euler_rate_map, euler_rate_map_inverse,
                                  euler_rate_map_inverse_dot, rotation_body_to_ned, wrap_angle)
 from ..common.vehicle import VehicleDynamics, VehicleParameters, saturate
 
-#: Default gains, chosen once here (tuned on the nominal model, docs/equations.md).
+#: Default gains, chosen once here.  Translation: tuned for the best ITAE at
+#: hydro_scale 1 on the paper's scenario, as the paper did ("optimized by hand
+#: to achieve the best ITAE"), by `subjugator sweep` over lambda 0.5-4 and phi
+#: 0.01-0.1 (results/robustness/smc_tuning*/): lambda 2, phi 0.02 gives ITAE
+#: 669 m s^2 against 710 for lambda 0.5, phi 0.1; lambda 4 settles late
+#: (12 s); phi 0.01 gains 0.3 % for twice the thrust variation.  Rotation:
+#: lambda 1 and phi 0.1, not tuned (the heading error is small once reached).
 #: Lambda, 1/s: bandwidth of the sliding surface, pose error decays as exp(-lambda t).
-LAMBDA = (0.5, 0.5, 0.5, 1.0, 1.0, 1.0)
+LAMBDA = (2.0, 2.0, 2.0, 1.0, 1.0, 1.0)
 #: eta of eq 31, N (u v w) and N.m (p q r): the guaranteed rate of reaching s = 0.
 ETA = (20.0, 20.0, 20.0, 5.0, 5.0, 5.0)
 #: Boundary-layer thickness phi of eq 21, m/s (u v w) and rad/s (p q r); 0 is sgn.
-PHI = (0.1, 0.1, 0.1, 0.1, 0.1, 0.1)
+#: Inside the layer the tracking error is bounded by phi / lambda (Slotine and
+#: Li 1991, section 7.2): 1 cm here.
+PHI = (0.02, 0.02, 0.02, 0.1, 0.1, 0.1)
 #: Bound on |true/nominal - 1| of the hydrodynamic terms that K must cover
 #: (eq 31).  3 covers true hydrodynamics from 0 to 4 times nominal, the
 #: range of the paper's Figures 8-9.
