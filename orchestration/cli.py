@@ -100,6 +100,7 @@ def command_run(args: argparse.Namespace) -> int:
     if pacer is not None:
         metrics.update(pacer.summary())
     write_json(metrics, out / "metrics.json")
+    _report_fmu_messages(result.messages, out / "fmu_log.txt")
     if result.ok and not args.no_plots:
         from .plots import write_figures   # matplotlib: 1-2 s to import, only when plotting
         write_figures(result, out, command)
@@ -112,6 +113,22 @@ def command_run(args: argparse.Namespace) -> int:
     print(f"{out / 'metrics.json'}: settling {metrics.get('settling_time_s')} s, "
           f"wall {metrics['wall_time_s']:.2f} s for {metrics['steps']} steps")
     return 0
+
+
+def _report_fmu_messages(messages: dict[str, list], path: Path) -> None:
+    """Keep every FMU message in ``path``; tell the user about warnings in one line each.
+
+    A warning (a missed HIL deadline, say) does not stop the run, so it would
+    otherwise go unseen: each component's count and first text go to stderr.
+    """
+    lines = [f"{name}\t{m.status}\t{m.category}\t{m.text}" for name, kept in messages.items() for m in kept]
+    if lines:
+        path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    for name, kept in messages.items():
+        warnings_ = [m.text for m in kept if m.status == "warning"]
+        if warnings_:
+            print(f"subjugator run: {name} logged {len(warnings_)} warning(s), the first: "
+                  f"{warnings_[0]} (all in {path})", file=sys.stderr)
 
 
 def command_paper(args: argparse.Namespace) -> int:
