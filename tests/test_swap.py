@@ -85,6 +85,20 @@ def test_truth_feedback_system_with_a_swapped_controller(tree: Path) -> None:
     assert metrics["final_position_error_m"] < ON_THE_CIRCLE_M, metrics
 
 
+def test_pd_baseline_is_a_drop_in_controller(tree: Path) -> None:
+    """The PD FMU of eq 16 replaces the SMC by its file alone and reaches the circle."""
+    out = tree / "swap_pd"
+    done = subjugator("run", "--system", str(tree / "systems" / "paper.ssd"),
+                      "--replace", f"controller={FMUS / 'SubjugatorPD.fmu'}",
+                      "--stop-time", STOP_TIME, "--no-plots", "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    metrics = _metrics(out)
+    assert metrics["status"] == "ok"
+    assert metrics["order"] == ["guidance", "controller", "plant", "estimator"]
+    assert metrics["final_position_error_m"] < ON_THE_CIRCLE_M, metrics
+    assert metrics["max_abs_thrust_N"] <= 107.0
+
+
 def _offending(replacement: Path) -> dict[str, str]:
     """Each controller connector of the paper's system that the replacement lacks or gets wrong."""
     variables = {v.name: v for v in read_model_description(str(replacement), validate=False).modelVariables}
