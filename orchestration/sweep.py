@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .build import DEFAULT_DESTINATION, REPO
+from .master import ALGORITHMS
 from .ssp import SystemFileError
 from .sweep_metrics import METRIC_NAMES, summarise_run
 from .systems import PAPER_SYSTEM
@@ -116,7 +117,7 @@ def resolve_fmu(value: str, fmu_dir: Path) -> Path:
 
 def plan(axes: list[GridAxis], seeds: int | None, *, system: Path, out: Path, fmu_dir: Path,
          stop_time: float | None, step: float | None, fixed: list[str],
-         keep: list[dict[str, str]]) -> list[RunSpec]:
+         keep: list[dict[str, str]], algorithm: str | None = None) -> list[RunSpec]:
     """The runs of the grid, in grid order, each with its full command line."""
     if seeds is not None and any(SEED_KEY in a.names for a in axes):
         raise SystemFileError(f"--seeds and --grid {SEED_KEY} both set the noise seed; use one")
@@ -136,6 +137,8 @@ def plan(axes: list[GridAxis], seeds: int | None, *, system: Path, out: Path, fm
                 command += ["--stop-time", repr(stop_time)]
             if step is not None:
                 command += ["--step", repr(step)]
+            if algorithm is not None:
+                command += ["--algorithm", algorithm]
             for item in fixed:
                 command += ["--set", item]
             for axis, value in zip(axes, combo):
@@ -370,7 +373,7 @@ def command_sweep(args: argparse.Namespace) -> int:
         raise SystemFileError(f"--system {args.system}: no such file")
     specs = plan(axes, args.seeds, system=system, out=out, fmu_dir=Path(args.fmu_dir),
                  stop_time=args.stop_time, step=args.step, fixed=args.set,
-                 keep=_keep_filters(args.keep_timeseries))
+                 keep=_keep_filters(args.keep_timeseries), algorithm=args.algorithm)
     out.mkdir(parents=True, exist_ok=True)
     progress = Progress(len(specs))
     if args.scheduler:
@@ -398,6 +401,8 @@ def register(commands) -> None:
     sweep.add_argument("--system", default=str(PAPER_SYSTEM), help="SSP system structure file (.ssd)")
     sweep.add_argument("--stop-time", type=float, default=None, help="s; default: the system's")
     sweep.add_argument("--step", type=float, default=None, help="communication step, s")
+    sweep.add_argument("--algorithm", choices=ALGORITHMS, default=None,
+                       help="master algorithm of every run (default: subjugator run's, gauss-seidel)")
     sweep.add_argument("--set", action="append", default=[], metavar="COMPONENT.VARIABLE=VALUE",
                        help="a parameter for every run (repeatable)")
     sweep.add_argument("--seeds", type=int, default=None, metavar="N",

@@ -4,6 +4,7 @@ each is its own process (the sweep starts them), so this process loads no FMU.""
 from __future__ import annotations
 
 import csv
+import json
 import statistics
 from pathlib import Path
 
@@ -99,3 +100,9 @@ def test_a_malformed_grid_is_a_clear_error(tmp_path, controllers, capsys) -> Non
     code = main(["sweep", "--grid", "plant.hydro_scale", "--out", str(tmp_path)])
     assert code == 2
     assert "expected NAME=V1,V2" in capsys.readouterr().err
+
+
+def test_algorithm_reaches_every_run(tmp_path, controllers) -> None:
+    rows = sweep(tmp_path, controllers, "--grid", "controller=smc", "--algorithm", "jacobi", "--workers", "1")
+    assert [r["status"] for r in rows] == ["ok"]
+    assert json.loads((tmp_path / "runs" / "r0000" / "metrics.json").read_text())["algorithm"] == "jacobi"
