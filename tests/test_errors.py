@@ -404,10 +404,10 @@ CLI_CASES = {
                   "subjugator run: failed: plant: fmi2DoStep at t = 0 s returned discard: plant at t = 0 s: "
                   "input f_xL = nan is not finite; 0 steps kept in {out}/timeseries.csv", 1, 1),
     "bound_exceeded": (["--bound", "plant.pitch=0.001", "--stop-time", "2"],
-                       "subjugator run: failed: plant.pitch = 0.0010206 exceeds its bound 0.001 at t = 0.4 s; "
+                       "subjugator run: failed: plant.pitch = 0.00102179 exceeds its bound 0.001 at t = 0.4 s; "
                        "39 steps kept in {out}/timeseries.csv", 1, 40),
     "bounds_file": (["--bounds", "{bounds_file}", "--stop-time", "2"],
-                    "subjugator run: failed: plant.pitch = 0.0010206 exceeds its bound 0.001 at t = 0.4 s; "
+                    "subjugator run: failed: plant.pitch = 0.00102179 exceeds its bound 0.001 at t = 0.4 s; "
                     "39 steps kept in {out}/timeseries.csv", 1, 40),
     "non_finite_signal": (["--set", "guidance.radius=1e308", "--set", "guidance.period=0.001"],
                           "subjugator run: failed: guidance.x_d_dot became nan at t = 0 s", 1, 0),
