@@ -38,9 +38,10 @@ clean:
 # on 2 cores.  See results/robustness/README.md.
 SWEEP_GRID := --grid plant.hydro_scale=0.5,0.6,0.75,1,1.5,2,3,4 --grid controller=smc,pd --stop-time 300
 sweep: build
-	rm -rf results/robustness/ekf_in_loop results/robustness/truth_feedback
+	rm -rf results/robustness/ekf_in_loop results/robustness/truth_feedback results/robustness/truth_feedback_jacobi
 	$(PY) -m orchestration.cli sweep --system systems/paper.ssd $(SWEEP_GRID) --out results/robustness/ekf_in_loop
 	$(PY) -m orchestration.cli sweep --system systems/truth_feedback.ssd $(SWEEP_GRID) --out results/robustness/truth_feedback
+	$(PY) -m orchestration.cli sweep --system systems/truth_feedback.ssd --algorithm jacobi $(SWEEP_GRID) --out results/robustness/truth_feedback_jacobi
 
 # Timing against issue 6's targets (full runs, per-FMU doStep, set-up, the same
 # models in one process, sweep throughput); about 5-10 min on 2 cores.
