@@ -25,7 +25,7 @@ import numpy as np
 from fmpy.model_description import ModelDescription, ScalarVariable
 
 from .fmu_instance import CoSimulationError, FmuInstance, RealPort
-from .ssp import Connection, SystemFileError, SystemStructure, parse_value
+from .ssp import SystemFileError, SystemStructure, check_connections, parse_value
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 
@@ -97,12 +97,18 @@ def stepping_order(system: SystemStructure) -> list[str]:
 
 
 def _check_connections(system: SystemStructure, descriptions: dict[str, ModelDescription]) -> None:
-    """The system against its FMUs, before any is instantiated: the connectors the
-    file declares are variables of the FMU with that causality and type, every
-    connection joins an output to an input of type Real (all the master moves),
-    no input has two writers, and an input nobody writes has a start value."""
+    """The system against its FMUs, before any is instantiated.
+
+    What the file alone must get right (connections join declared outputs to
+    declared inputs of one type, one writer per input) is ssp.check_connections;
+    on top of it: every declared connector is a variable of its FMU with that
+    causality and type, only Real signals are connected (all the master
+    moves), and an input nobody writes has a start value.
+    """
+    check_connections(system.components, system.connections, system.name)
     problems = []
     variables = {name: {v.name: v for v in md.modelVariables} for name, md in descriptions.items()}
+    declared = {c.name: {k.name: k for k in c.connectors} for c in system.components}
     for component in system.components:
         fmu = variables.get(component.name, {})
         for connector in component.connectors:
@@ -114,32 +120,14 @@ def _check_connections(system: SystemStructure, descriptions: dict[str, ModelDes
                 problems.append(f"{where} is declared {connector.kind}, the FMU's variable is {variable.causality}")
             elif _fmi_type(variable) != connector.type:
                 problems.append(f"{where} is declared {connector.type}, the FMU's variable is {variable.type}")
-    writers: dict[tuple[str, str], Connection] = {}
     for c in system.connections:
-        ends = []
-        for element, connector, kind in ((c.start_element, c.start_connector, "output"),
-                                         (c.end_element, c.end_connector, "input")):
-            if element not in variables:
-                problems.append(f"connection {c}: no component named {element!r}")
-                continue
-            variable = variables[element].get(connector)
-            if variable is None:
-                problems.append(f"connection {c}: {element} has no variable {connector!r}")
-            elif variable.causality != kind:
-                problems.append(f"connection {c}: {element}.{connector} is {variable.causality}, not {kind}")
-            else:
-                ends.append(variable)
-        if len(ends) == 2 and ends[0].type != ends[1].type:
-            problems.append(f"connection {c}: type {ends[0].type} does not match {ends[1].type}")
-        elif len(ends) == 2 and ends[0].type != "Real":
-            problems.append(f"connection {c}: only Real signals can be connected, this is {ends[0].type}")
-        key = (c.end_element, c.end_connector)
-        if key in writers:
-            problems.append(f"input {c.end_element}.{c.end_connector} has two writers: {writers[key]} and {c}")
-        writers.setdefault(key, c)
+        kind = declared[c.start_element][c.start_connector].type
+        if kind != "Real":
+            problems.append(f"connection {c}: only Real signals can be connected, this is {kind}")
+    written = {(c.end_element, c.end_connector) for c in system.connections}
     for name, md in descriptions.items():
         for variable in md.modelVariables:
-            if variable.causality == "input" and (name, variable.name) not in writers and variable.start is None:
+            if variable.causality == "input" and (name, variable.name) not in written and variable.start is None:
                 problems.append(f"input {name}.{variable.name} is not connected and has no start value")
     if problems:
         raise SystemFileError("the system does not fit its FMUs: " + "; ".join(problems))

@@ -218,7 +218,7 @@ def read_ssd(path: Path | str) -> SystemStructure:
     return result
 
 
-def check_connections(components: list[Component], connections: list[Connection], path: Path) -> None:
+def check_connections(components: list[Component], connections: list[Connection], path: Path | str) -> None:
     """What the file alone must get right: each connection joins a declared
     output to a declared input of the same type, and no input has two writers."""
     declared = {c.name: {k.name: k for k in c.connectors} for c in components}
