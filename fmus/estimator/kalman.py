@@ -38,10 +38,10 @@ import math
 import numpy as np
 
 from ..common.kinematics import euler_rate_map, pose_rate_jacobian, rotation_body_to_ned, wrap_angle
-from ..common.measurement import ANGLE_MEASUREMENTS, selection_matrix
+from ..common.measurement import ANGLE_MEASUREMENTS, MEASURED_INDEX, selection_matrix
 from ..common.vehicle import VehicleDynamics, VehicleParameters, rk4_step
 
-YAW_AND_ROLL = np.array([9, 11])
+YAW_AND_ROLL = (9, 11)
 VELOCITIES = np.arange(6)
 #: Largest ||L||_1 tau of one sub-step of :func:`lyapunov_flow`: the series
 #: then converges at least like 2^-k / k!, without cancellation.
@@ -74,13 +74,17 @@ def lyapunov_flow(a: np.ndarray, p: np.ndarray, q: np.ndarray, h: float) -> np.n
     while next_bound > ROUND_OFF:
         terms += 1
         next_bound *= theta / (terms + 1)
+    product = np.empty_like(p)
     for _ in range(substeps):
-        product = a @ p
+        np.matmul(a, p, out=product)
         term = tau * (product + product.T + q)             # T_1
         total = p + term
         for k in range(2, terms + 1):
-            product = a @ term
-            term = (tau / k) * (product + product.T)       # T_k = tau / k L(T_{k-1})
+            # T_k = tau / k L(T_{k-1}), in place: numpy's allocations cost more than
+            # the arithmetic of a 12x12 product.
+            np.matmul(a, term, out=product)
+            np.add(product, product.T, out=term)
+            term *= tau / k
             total += term
         p = total
     return p
@@ -97,6 +101,11 @@ class ContinuousEKF:
         self.process = np.zeros((12, 12))
         self.process[:6, :6] = np.diag(process_noise)        # G Q G' with G = [I; 0]
         self.measurement_variance = np.diag(measurement_variance)
+        self._variance_diagonal = np.asarray(measurement_variance, dtype=float).copy()
+        # H of eq 39 selects states, so H x = x[MEASURED_INDEX], P H' = P[:, MEASURED_INDEX]
+        # and H P H' = P[MEASURED_INDEX][:, MEASURED_INDEX]: no product with H is needed.
+        self._measured = MEASURED_INDEX
+        self._measured_block = np.ix_(MEASURED_INDEX, MEASURED_INDEX)
         self.state = np.asarray(state, dtype=float).copy()
         self.covariance = np.asarray(covariance, dtype=float).copy()
         self.identity = np.eye(12)
@@ -119,16 +128,21 @@ class ContinuousEKF:
         self.covariance = 0.5 * (p + p.T)
 
     def correct(self, measurement: np.ndarray) -> None:
-        """Flow 2: the measurement terms of eqs 36-38, solved exactly over the step."""
-        h, p = self.h, self.covariance
-        residual = measurement - h @ self.state
-        residual[ANGLE_MEASUREMENTS] = wrap_angle(residual[ANGLE_MEASUREMENTS])
-        innovation = h @ p @ h.T + self.measurement_variance
-        gain = np.linalg.solve(innovation, h @ p).T                         # P H' (H P H' + R/h)^-1
+        """Flow 2: the measurement terms of eqs 36-38, solved exactly over the step.
+        H (eq 39) is a selection, so H x^, H P H' and P H' are picked out of x^
+        and P by index rather than multiplied."""
+        measured, p = self._measured, self.covariance
+        residual = measurement - self.state[measured]                        # z - H x^
+        for i in ANGLE_MEASUREMENTS:                  # scalar wrap: same bits, no array overhead
+            residual[i] = wrap_angle(float(residual[i]))
+        p_ht = p[:, measured]                                                # P H'
+        innovation = p[self._measured_block] + self.measurement_variance     # H P H' + R/h
+        gain = np.linalg.solve(innovation, p_ht.T).T                         # P H' (H P H' + R/h)^-1
         self.state = self.state + gain @ residual
-        self.state[YAW_AND_ROLL] = wrap_angle(self.state[YAW_AND_ROLL])
-        joseph = self.identity - gain @ h
-        p = joseph @ p @ joseph.T + gain @ self.measurement_variance @ gain.T
+        for i in YAW_AND_ROLL:
+            self.state[i] = wrap_angle(float(self.state[i]))
+        joseph = self.identity - gain @ self.h                               # I - K H
+        p = joseph @ p @ joseph.T + (gain * self._variance_diagonal) @ gain.T   # Joseph form, R diagonal
         self.covariance = 0.5 * (p + p.T)
 
     def step(self, tau: np.ndarray, measurement: np.ndarray, step: float) -> None:
