@@ -38,37 +38,47 @@ def ned_velocity(result: RunResult) -> np.ndarray:
     return np.array([rotation_body_to_ned(*a) @ v for a, v in zip(angles, body)])
 
 
-def position_figure(result: RunResult, path: Path, command: str) -> None:
-    """Figure 4: position while reaching and tracking the path."""
-    keep, time = _window(result), result.column("time")
+def _three_axis_figure(time: np.ndarray, series: list[dict[str, np.ndarray]], labels: list[str],
+                       title: str, path: Path, command: str) -> None:
+    """Three stacked panels sharing the time axis, each with its named curves
+    (desired dashed black, actual solid, estimate dotted)."""
+    styles = {"desired": "k--", "actual (true)": "C0", "EKF estimate": "C1:"}
     fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7, 6.5))
-    for ax, axis, label in zip(axes, "xyz", ("north x", "east y", "depth z")):
-        ax.plot(time[keep], result.column(f"guidance.{axis}_d")[keep], "k--", label="desired")
-        ax.plot(time[keep], result.column(f"plant.{axis}")[keep], "C0", label="actual (true)")
-        if f"estimator.{axis}" in result.columns:
-            ax.plot(time[keep], result.column(f"estimator.{axis}")[keep], "C1:", label="EKF estimate")
-        ax.set_ylabel(f"{label} [m]")
+    for ax, curves, label in zip(axes, series, labels):
+        for name, values in curves.items():
+            ax.plot(time, values, styles[name], label=name)
+        ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
     axes[0].legend(loc="best", fontsize=8)
     axes[-1].set_xlabel("time [s]")
-    axes[0].set_title("Figure 4: position of the submarine while tracking the path")
+    axes[0].set_title(title)
     _save(fig, path, command)
+
+
+def position_figure(result: RunResult, path: Path, command: str) -> None:
+    """Figure 4: position while reaching and tracking the path."""
+    keep = _window(result)
+    series = []
+    for axis in "xyz":
+        curves = {"desired": result.column(f"guidance.{axis}_d")[keep],
+                  "actual (true)": result.column(f"plant.{axis}")[keep]}
+        if f"estimator.{axis}" in result.columns:
+            curves["EKF estimate"] = result.column(f"estimator.{axis}")[keep]
+        series.append(curves)
+    _three_axis_figure(result.column("time")[keep], series,
+                       ["north x [m]", "east y [m]", "depth z [m]"],
+                       "Figure 4: position of the submarine while tracking the path", path, command)
 
 
 def velocity_figure(result: RunResult, path: Path, command: str) -> None:
     """Figure 5: velocity (NED frame) while reaching and tracking the path."""
-    keep, time = _window(result), result.column("time")
+    keep = _window(result)
     velocity = ned_velocity(result)
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7, 6.5))
-    for i, (ax, axis, label) in enumerate(zip(axes, "xyz", ("north", "east", "down"))):
-        ax.plot(time[keep], result.column(f"guidance.{axis}_d_dot")[keep], "k--", label="desired")
-        ax.plot(time[keep], velocity[keep, i], "C0", label="actual (true)")
-        ax.set_ylabel(f"{label} velocity [m/s]")
-        ax.grid(True, alpha=0.3)
-    axes[0].legend(loc="best", fontsize=8)
-    axes[-1].set_xlabel("time [s]")
-    axes[0].set_title("Figure 5: velocity of the submarine while tracking the path")
-    _save(fig, path, command)
+    series = [{"desired": result.column(f"guidance.{axis}_d_dot")[keep],
+               "actual (true)": velocity[keep, i]} for i, axis in enumerate("xyz")]
+    _three_axis_figure(result.column("time")[keep], series,
+                       ["north velocity [m/s]", "east velocity [m/s]", "down velocity [m/s]"],
+                       "Figure 5: velocity of the submarine while tracking the path", path, command)
 
 
 def control_figure(result: RunResult, path: Path, command: str) -> None:
