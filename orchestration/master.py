@@ -102,8 +102,10 @@ def _check_connections(system: SystemStructure, descriptions: dict[str, ModelDes
     What the file alone must get right (connections join declared outputs to
     declared inputs of one type, one writer per input) is ssp.check_connections;
     on top of it: every declared connector is a variable of its FMU with that
-    causality and type, only Real signals are connected (all the master
-    moves), and an input nobody writes has a start value.
+    causality, type and (where both state one) unit, so that a drop-in FMU
+    working in lbf or degrees is refused rather than silently misread; only
+    Real signals are connected (all the master moves); and an input nobody
+    writes has a start value.
     """
     check_connections(system.components, system.connections, system.name)
     problems = []
@@ -120,6 +122,9 @@ def _check_connections(system: SystemStructure, descriptions: dict[str, ModelDes
                 problems.append(f"{where} is declared {connector.kind}, the FMU's variable is {variable.causality}")
             elif _fmi_type(variable) != connector.type:
                 problems.append(f"{where} is declared {connector.type}, the FMU's variable is {variable.type}")
+            elif connector.unit and variable.unit and connector.unit != variable.unit:
+                problems.append(f"{where} is declared in {connector.unit}, the FMU's variable is in "
+                                f"{variable.unit}")
     for c in system.connections:
         kind = declared[c.start_element][c.start_connector].type
         if kind != "Real":

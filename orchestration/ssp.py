@@ -220,7 +220,8 @@ def read_ssd(path: Path | str) -> SystemStructure:
 
 def check_connections(components: list[Component], connections: list[Connection], path: Path | str) -> None:
     """What the file alone must get right: each connection joins a declared
-    output to a declared input of the same type, and no input has two writers."""
+    output to a declared input of the same type (and unit, where both state
+    one), and no input has two writers."""
     declared = {c.name: {k.name: k for k in c.connectors} for c in components}
     problems = []
     writers: dict[tuple[str, str], Connection] = {}
@@ -240,6 +241,8 @@ def check_connections(components: list[Component], connections: list[Connection]
                 ends.append(connector)
         if len(ends) == 2 and ends[0].type != ends[1].type:
             problems.append(f"connection {c}: type {ends[0].type} does not match {ends[1].type}")
+        elif len(ends) == 2 and ends[0].unit and ends[1].unit and ends[0].unit != ends[1].unit:
+            problems.append(f"connection {c}: unit {ends[0].unit} does not match {ends[1].unit}")
         key = (c.end_element, c.end_connector)
         if key in writers:
             problems.append(f"input {c.end_element}.{c.end_connector} has two writers: {writers[key]} and {c}")

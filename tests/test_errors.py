@@ -271,9 +271,9 @@ SYSTEM_CASES = {
                                  "file", "connection controller.f_xL -> plant.f_xL: type Integer does not "
                                          "match Real; connection controller.f_xL -> estimator.f_xL: type "
                                          "Integer does not match Real"),
-    "two_writers": (_edited(lambda root: _add_connection(root, "guidance", "x_d", "plant", "f_xL")),
+    "two_writers": (_edited(lambda root: _add_connection(root, "controller", "f_xR", "plant", "f_xL")),
                     "file", "input plant.f_xL has two writers: controller.f_xL -> plant.f_xL and "
-                            "guidance.x_d -> plant.f_xL"),
+                            "controller.f_xR -> plant.f_xL"),
     "duplicate_connector": (_edited(lambda root: _connector(root, "plant", "u").set("name", "v")),
                             "file", "component 'plant': connector 'v' is declared twice"),
     "duplicate_component": (_edited(lambda root: _component(root, "estimator").set("name", "plant")),
