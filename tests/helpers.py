@@ -25,3 +25,22 @@ def run_metrics(out: Path, *args: str) -> dict:
     done = subjugator("run", "--no-plots", "--out", str(out), *args)
     assert done.returncode == 0, done.stderr
     return json.loads((out / "metrics.json").read_text())
+
+
+#: What glibc prints when pythonfmu 0.7.0 corrupts the heap while its C++
+#: static destructors finalise the embedded interpreter at process exit
+#: (valgrind: invalid read in finalizePythonInterpreter; docs/c_hosts.md).
+#: Our own commands leave with os._exit; fmpy's command line cannot.
+PYTHONFMU_EXIT_ABORT = ("corrupted double-linked list", "double free or corruption",
+                        "free(): invalid pointer", "malloc(): unsorted double linked list corrupted")
+
+
+def assert_fmpy_finished(done: subprocess.CompletedProcess, output: Path) -> None:
+    """fmpy's command line succeeded: exit 0, or the known exit-time abort of
+    pythonfmu *after* the simulation wrote its whole result (SIGABRT with only
+    glibc's heap message on stderr).  Any other failure fails the test."""
+    if done.returncode == 0:
+        return
+    stderr = done.stderr.strip()
+    known = done.returncode == -6 and stderr in PYTHONFMU_EXIT_ABORT
+    assert known and output.is_file(), f"fmpy failed ({done.returncode}): {done.stdout}{done.stderr}"

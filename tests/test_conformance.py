@@ -19,6 +19,7 @@ from typing import Iterator
 from xml.etree import ElementTree
 
 import pytest
+from helpers import assert_fmpy_finished
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
@@ -177,7 +178,7 @@ def test_identifiers_and_packages_are_unique() -> None:
 
 
 ONE_PROCESS_HOST = r"""
-import json, math, shutil, sys, tempfile
+import json, math, os, shutil, sys, tempfile
 from pathlib import Path
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
@@ -215,7 +216,8 @@ for ident, md, slave in slaves:
     slave.terminate()
     slave.freeInstance()
 shutil.rmtree(root, ignore_errors=True)
-print(json.dumps(report))
+print(json.dumps(report), flush=True)
+os._exit(0)   # pythonfmu may corrupt the heap while finalising at exit (tests/helpers.py)
 """
 
 
@@ -248,7 +250,7 @@ def test_fmpy_simulate_runs_with_defaults(path: Path, tmp_path: Path, board: int
     port = ["--start-values", "port", str(board)] if needs_board(path) else []
     done = subprocess.run(FMPY + ["simulate", str(path), "--output-file", str(out), *port],
                           capture_output=True, text=True, timeout=120, cwd=tmp_path)
-    assert done.returncode == 0, done.stdout + done.stderr
+    assert_fmpy_finished(done, out)
     with out.open() as handle:
         rows = list(csv.reader(handle))
     header, data = rows[0], [[float(x) for x in r] for r in rows[1:]]

@@ -17,6 +17,7 @@ from pathlib import Path
 from fmpy import read_model_description
 
 from fmus.common.vehicle import NOMINAL, mass_matrix_diagonal
+from helpers import assert_fmpy_finished
 
 REPO = Path(__file__).resolve().parent.parent
 PLANT = REPO / "build" / "fmus" / "SubjugatorPlant.fmu"
@@ -39,7 +40,7 @@ def test_constant_surge_reaches_the_closed_form(tmp_path: Path) -> None:
                            "--input-file", str(SURGE), "--output-file", str(out),
                            "--stop-time", str(STOP_TIME)],
                           capture_output=True, text=True, timeout=120, cwd=tmp_path)
-    assert done.returncode == 0, done.stdout + done.stderr
+    assert_fmpy_finished(done, out)
     with out.open() as handle:
         rows = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(handle)]
     assert math.isclose(rows[-1]["time"], STOP_TIME)

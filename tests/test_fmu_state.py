@@ -14,6 +14,7 @@ EKF's estimate or covariance, would give different numbers.
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -105,4 +106,5 @@ def test_hil_proxy_declares_state_unsupported() -> None:
 
 
 if __name__ == "__main__":
-    print(json.dumps(_drive(*sys.argv[1:4])))
+    print(json.dumps(_drive(*sys.argv[1:4])), flush=True)
+    os._exit(0)   # pythonfmu may corrupt the heap while finalising at exit (tests/helpers.py)
