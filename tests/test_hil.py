@@ -39,7 +39,7 @@ FORCES = [f"controller.{m}" for m in ("f_xL", "f_xR", "f_yT", "f_yB", "f_zF", "f
 #: Runs a system in-process and dumps its signals and the FMUs' log messages,
 #: which `subjugator run` does not print.
 RUNNER = """
-import json, sys
+import json, os, sys
 from pathlib import Path
 from orchestration.master import CoSimulation
 from orchestration.results import write_timeseries
@@ -48,9 +48,11 @@ a = json.loads(sys.argv[1])
 result = CoSimulation(read_ssd(a["system"]), stop_time=a["stop"], parameters=a["set"],
                       replacements={k: Path(v) for k, v in a["replace"].items()}).run()
 write_timeseries(result, Path(a["csv"]))
-json.dump({"error": None if result.ok else str(result.error),
-           "messages": {n: [[m.status, m.text] for m in ms] for n, ms in result.messages.items()}},
-          open(a["json"], "w"))
+with open(a["json"], "w") as handle:
+    json.dump({"error": None if result.ok else str(result.error),
+               "messages": {n: [[m.status, m.text] for m in ms] for n, ms in result.messages.items()}},
+              handle)
+os._exit(0)   # pythonfmu may corrupt the heap while finalising at exit (tests/helpers.py)
 """
 
 
