@@ -5,7 +5,9 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 FMUS := build/fmus/.built-stamp
-FMU_SOURCES := $(shell find fmus orchestration/build.py -name '*.py' 2>/dev/null)
+# Kernel modules (#pythran export) are .py under fmus/ too: editing one rebuilds
+# (and recompiles it; its compiled twins are cached by content hash beside it).
+FMU_SOURCES := $(shell find fmus orchestration/build.py orchestration/kernels.py -name '*.py' 2>/dev/null)
 
 .PHONY: all setup build run test sweep bench bench-hil clean
 
@@ -32,6 +34,7 @@ test: build
 
 clean:
 	rm -rf build out
+	find fmus -name '*_[0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f].*.so' -delete
 
 # Robustness study (issue 3): the paper's hydrodynamic scales, SMC and PD, 300 s,
 # with the EKF in the loop (Figure 3) and with true-state feedback; about 10-20 min

@@ -6,6 +6,12 @@ FMU here therefore carries its own copy of the vehicle model inside a
 package named after the FMU (``subjugatorplant_fmu.common.vehicle`` and
 ``subjugatorekf_fmu.common.vehicle`` are different modules), and the script
 pythonfmu loads is a one-line shim that imports the model class from it.
+
+Kernel modules (``#pythran export``, see ``orchestration/kernels.py``) are
+compiled before staging and each FMU ships the compiled twin of every kernel it
+carries, beside the source, so the FMU runs compiled where the twin imports and
+falls back to the source elsewhere.  ``SUBJUGATOR_KERNELS=python`` builds FMUs
+without twins.
 """
 from __future__ import annotations
 
@@ -16,6 +22,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from pythonfmu.builder import FmuBuilder
+
+from fmus.common.compiled import kernel_hash, relative_imports
+from . import kernels as kernel_compiler
 
 REPO = Path(__file__).resolve().parent.parent
 SOURCES = REPO / "fmus"
@@ -46,23 +55,59 @@ FMU_SOURCES = (
 )
 
 
-def _copy_package(source: Path, destination: Path, only: set[str] | None = None) -> None:
+def role_modules(spec: FmuSource) -> set[str]:
+    """File names of ``spec``'s role package to ship: its listed modules and every
+    module of the same package they import relatively (e.g. a kernel beside them)."""
+    role = (SOURCES / spec.role).resolve()
+    pending = [role / f"{m}.py" for m in spec.modules]
+    needed: set[Path] = set()
+    while pending:
+        path = pending.pop()
+        if path in needed:
+            continue
+        needed.add(path)
+        pending.extend(p.resolve() for p in relative_imports(path) if p.resolve().parent == role)
+    return {p.name for p in needed}
+
+
+def _copy_package(source: Path, destination: Path, only: set[str] | None = None,
+                  twins: bool = False) -> None:
+    """Copy ``source``'s modules (those named in ``only``, or all) into ``destination``;
+    with ``twins``, also the compiled twin of each kernel module among them."""
     destination.mkdir(parents=True)
     for path in source.iterdir():
         if path.suffix == ".py" and (only is None or path.name in only):
             shutil.copy2(path, destination / path.name)
+            if twins and kernel_compiler.is_kernel(path):
+                twin = kernel_compiler.compile_kernel(kernel_compiler.Kernel(path))  # cached
+                shutil.copy2(twin, destination / twin.name)
 
 
-def build_fmu(spec: FmuSource, destination: Path = DEFAULT_DESTINATION) -> Path:
-    """Stage ``spec``'s sources under a unique package and let pythonfmu zip them."""
+def _check_staged_kernels(package: Path) -> None:
+    """Every staged kernel hashes as its source does, so its twin's name still matches
+    (a relative import of a module that was not staged would change the hash)."""
+    for staged in kernel_compiler.find_kernels(package):
+        source = SOURCES / staged.source.relative_to(package)
+        if kernel_hash(staged.source) != kernel_hash(source):
+            raise RuntimeError(f"staged kernel {staged.source.relative_to(package.parent)} hashes unlike "
+                               f"{source.relative_to(REPO)}: a module it imports was not staged")
+
+
+def build_fmu(spec: FmuSource, destination: Path = DEFAULT_DESTINATION,
+              compile_kernels: bool | None = None) -> Path:
+    """Stage ``spec``'s sources (and compiled kernels) under a unique package and let
+    pythonfmu zip them.  ``compile_kernels`` None: unless ``SUBJUGATOR_KERNELS=python``."""
+    if compile_kernels is None:
+        compile_kernels = kernel_compiler.compiling_enabled()
     destination.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=f"{spec.package}_") as staging_dir:
         staging = Path(staging_dir)
         package = staging / spec.package
         _copy_package(SOURCES, package, only={"__init__.py"})
-        _copy_package(SOURCES / "common", package / "common")
+        _copy_package(SOURCES / "common", package / "common", twins=compile_kernels)
         _copy_package(SOURCES / spec.role, package / spec.role,
-                      only={"__init__.py", *(f"{m}.py" for m in spec.modules)})
+                      only={"__init__.py", *role_modules(spec)}, twins=compile_kernels)
+        _check_staged_kernels(package)
         shim = staging / f"{spec.model_identifier}.py"
         shim.write_text(
             f'"""pythonfmu entry point of {spec.model_identifier}; the model is in {spec.package}/."""\n'
@@ -77,5 +122,15 @@ def build_fmu(spec: FmuSource, destination: Path = DEFAULT_DESTINATION) -> Path:
 
 
 def build_all(destination: Path = DEFAULT_DESTINATION,
-              sources: tuple[FmuSource, ...] = FMU_SOURCES) -> list[Path]:
-    return [build_fmu(spec, destination) for spec in sources]
+              sources: tuple[FmuSource, ...] = FMU_SOURCES,
+              compile_kernels: bool | None = None) -> list[Path]:
+    """Compile every kernel (in parallel, cached), then build each FMU of ``sources``.
+
+    A kernel that does not compile fails the build (KernelCompileError).
+    ``compile_kernels`` None: unless ``SUBJUGATOR_KERNELS=python``.
+    """
+    if compile_kernels is None:
+        compile_kernels = kernel_compiler.compiling_enabled()
+    if compile_kernels:
+        kernel_compiler.compile_kernels()
+    return [build_fmu(spec, destination, compile_kernels) for spec in sources]

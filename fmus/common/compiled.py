@@ -1,0 +1,168 @@
+"""Use a kernel's Pythran-compiled twin when there is a valid one, else the kernel itself.
+
+A *kernel module* is a plain-Python module under ``fmus/`` with ``#pythran
+export`` lines.  ``orchestration/kernels.py`` compiles it ahead of time into
+``<stem>_<h><EXT_SUFFIX>`` beside ``<stem>.py``, where ``h`` is
+:func:`kernel_hash` of the source.  Because the hash is in the file (and so in
+the module) name, a compiled twin of an edited source is never found: a stale
+kernel cannot be loaded, only a missing one, and then the source runs.
+
+``h`` is the first 12 hex digits of the SHA-256 of the module's bytes, followed
+(only if the module has relative imports) by the relative path and bytes of every
+module it imports relatively, transitively: Pythran compiles those into the twin,
+so an edit to one of them must change the name too.  For a kernel without
+relative imports ``h`` is exactly ``sha256(file bytes)[:12]``.
+
+Only the standard library is used: this module ships inside every FMU.
+
+``SUBJUGATOR_KERNELS`` selects the backend: unset or ``auto`` takes the twin if it
+imports, ``python`` forces the source (tests, debugging), ``pythran`` demands the
+twin and raises if it cannot be loaded (benchmarks that must not time the
+fallback).
+"""
+from __future__ import annotations
+
+import ast
+import hashlib
+import importlib
+import os
+import sysconfig
+from pathlib import Path
+from types import ModuleType
+
+ENVIRONMENT_VARIABLE = "SUBJUGATOR_KERNELS"
+CHOICES = ("auto", "python", "pythran")
+EXT_SUFFIX: str = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
+HASH_DIGITS = 12
+
+#: Why a kernel runs as Python: source module name -> reason (for the FMUs' logs).
+FALLBACK_REASONS: dict[str, str] = {}
+
+
+def kernel_choice() -> str:
+    """The backend requested by ``SUBJUGATOR_KERNELS`` (``auto`` if unset)."""
+    choice = os.environ.get(ENVIRONMENT_VARIABLE, "").strip().lower() or "auto"
+    if choice not in CHOICES:
+        raise ValueError(f"{ENVIRONMENT_VARIABLE}={os.environ[ENVIRONMENT_VARIABLE]!r}: "
+                         f"expected one of {', '.join(CHOICES)}")
+    return choice
+
+
+def relative_imports(path: Path) -> list[Path]:
+    """The module files that ``path`` imports with relative imports (``from .x import y``,
+    ``from ..common.x import y``, ``from . import x``, ``from ..common import x``), those
+    that exist on disk; a package's ``__init__.py`` counts too."""
+    tree = ast.parse(path.read_bytes(), filename=str(path))
+    found: list[Path] = []
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.ImportFrom) or node.level == 0:
+            continue
+        base = path.parent
+        for _ in range(node.level - 1):
+            base = base.parent
+        package = base.joinpath(*node.module.split(".")) if node.module else base
+        candidates = [package / "__init__.py"] if node.module else []
+        if node.module:  # from .x import y: the module x.py (or the package x/)
+            candidates.append(package.with_name(package.name + ".py"))
+        # from . import x, from ..common import x: x may be a module of that package
+        candidates.extend(package / f"{alias.name}.py" for alias in node.names)
+        found.extend(c for c in candidates if c.is_file())
+    return found
+
+
+def kernel_dependencies(path: Path) -> list[Path]:
+    """Every module ``path`` imports relatively, transitively, without ``path`` itself."""
+    path = Path(path).resolve()
+    seen = {path}
+    pending = [path]
+    while pending:
+        for dependency in relative_imports(pending.pop()):
+            dependency = dependency.resolve()
+            if dependency not in seen:
+                seen.add(dependency)
+                pending.append(dependency)
+    seen.discard(path)
+    return sorted(seen)
+
+
+def kernel_hash(path: Path) -> str:
+    """The 12 hex digits in the compiled twin's name of the kernel at ``path``."""
+    path = Path(path).resolve()
+    digest = hashlib.sha256(path.read_bytes())
+    dependencies = sorted((Path(os.path.relpath(d, path.parent)).as_posix(), d)
+                          for d in kernel_dependencies(path))
+    for relative, dependency in dependencies:
+        digest.update(b"\0" + relative.encode("utf-8") + b"\0")
+        digest.update(dependency.read_bytes())
+    return digest.hexdigest()[:HASH_DIGITS]
+
+
+def twin_stem(path: Path) -> str:
+    """``<stem>_<h>``: the compiled twin's module name (and its file name before EXT_SUFFIX)."""
+    return f"{Path(path).stem}_{kernel_hash(path)}"
+
+
+def twin_path(path: Path) -> Path:
+    """Where the compiled twin of the kernel at ``path`` is for this interpreter."""
+    path = Path(path)
+    return path.with_name(twin_stem(path) + EXT_SUFFIX)
+
+
+def _load_twin(module: ModuleType) -> ModuleType:
+    """Import ``module``'s compiled twin, or raise ImportError saying why not."""
+    source = getattr(module, "__file__", None)
+    if not source or not Path(source).is_file():
+        raise ImportError(f"{module.__name__} has no source file to hash ({source!r})")
+    twin = twin_path(Path(source))
+    if not twin.is_file():
+        raise ImportError(f"no compiled twin {twin.name} beside {Path(source).name}")
+    package, _, _ = module.__name__.rpartition(".")
+    name = f"{package}.{twin_stem(Path(source))}" if package else twin_stem(Path(source))
+    try:
+        compiled = importlib.import_module(name)
+    except Exception as error:  # wrong platform or ABI, damaged file, missing libstdc++ ...
+        raise ImportError(f"{twin.name} does not import: {type(error).__name__}: {error}") from error
+    if not hasattr(compiled, "__pythran__"):
+        raise ImportError(f"{name} is not a Pythran module")
+    return compiled
+
+
+def compiled_or_source(module: ModuleType) -> ModuleType:
+    """The compiled twin of the kernel ``module`` if it is importable, else ``module``.
+
+    The twin holds only the ``#pythran export``-ed functions; the source module
+    everything.  Why the source was used is kept in :data:`FALLBACK_REASONS`.
+    """
+    choice = kernel_choice()
+    if choice == "python":
+        FALLBACK_REASONS[module.__name__] = f"{ENVIRONMENT_VARIABLE}=python"
+        return module
+    try:
+        compiled = _load_twin(module)
+    except ImportError as error:
+        if choice == "pythran":
+            raise ImportError(f"{ENVIRONMENT_VARIABLE}=pythran but the kernel {module.__name__} "
+                              f"has no usable compiled twin: {error}") from error
+        FALLBACK_REASONS[module.__name__] = str(error)
+        return module
+    FALLBACK_REASONS.pop(module.__name__, None)
+    return compiled
+
+
+def backend(module: ModuleType) -> str:
+    """``"pythran"`` for a compiled twin, ``"python"`` for a source module."""
+    return "pythran" if hasattr(module, "__pythran__") else "python"
+
+
+def fallback_reason(module: ModuleType) -> str | None:
+    """Why the kernel ``module`` (source or twin) runs as Python; None if it is compiled."""
+    if backend(module) == "pythran":
+        return None
+    return FALLBACK_REASONS.get(module.__name__, "compiled_or_source was not called for it")
+
+
+def describe(module: ModuleType) -> str:
+    """One line for a log: ``rigid_body: pythran`` or ``rigid_body: python (reason)``."""
+    name = module.__name__.rpartition(".")[2]
+    reason = fallback_reason(module)
+    return f"{name}: {backend(module)}" + (f" ({reason})" if reason else "")

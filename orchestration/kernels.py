@@ -1,0 +1,181 @@
+"""Compile the kernel modules under ``fmus/`` with Pythran, ahead of time.
+
+A kernel module is a ``.py`` file with lines starting ``#pythran export``.  Each
+is compiled in place in the package tree (so Pythran resolves its relative
+imports) into ``<stem>_<h><EXT_SUFFIX>`` beside it, ``h`` being
+:func:`fmus.common.compiled.kernel_hash`; the loader
+:func:`fmus.common.compiled.compiled_or_source` imports exactly that name, so a
+twin is reused only while its source (and what it imports) is unchanged.
+
+Flags: ``--config compiler.blas=none -O2`` and no ``-march=native``: the FMUs
+must run on any x86_64 machine, not only on the one that built them.  The user's
+``~/.pythranrc`` is ignored (``PYTHRANRC`` points at an empty file) so a build
+does not depend on who runs it.
+
+A compile failure raises :class:`KernelCompileError` naming the module and
+Pythran's first error lines: ``make build`` must not quietly ship the slow
+fallback.  ``SUBJUGATOR_KERNELS=python`` (or ``--no-compile``) builds without.
+
+    python -m orchestration.kernels            # compile what is missing
+    python -m orchestration.kernels --list     # kernels, hashes, whether compiled
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+from fmus.common.compiled import EXT_SUFFIX, HASH_DIGITS, kernel_choice, kernel_hash, twin_path
+
+REPO = Path(__file__).resolve().parent.parent
+SOURCES = REPO / "fmus"
+PYTHRAN_FLAGS = ("--config", "compiler.blas=none", "-O2")
+EXPORT = re.compile(r"^#pythran export", re.MULTILINE)
+#: Lines of Pythran's output quoted in a compile error.
+ERROR_LINES = 15
+COMPILE_TIMEOUT = 600.0
+
+
+class KernelCompileError(RuntimeError):
+    """Pythran could not compile a kernel module."""
+
+
+@dataclass(frozen=True)
+class Kernel:
+    """One kernel module and where its compiled twin goes."""
+
+    source: Path
+
+    @property
+    def twin(self) -> Path:
+        return twin_path(self.source)
+
+    def name(self, root: Path = SOURCES) -> str:
+        """Dotted module name, e.g. ``fmus.common.rigid_body`` (relative to ``root``'s parent)."""
+        relative = self.source.resolve().relative_to(root.resolve().parent).with_suffix("")
+        return ".".join(relative.parts)
+
+
+def is_kernel(path: Path) -> bool:
+    """Whether ``path`` is a kernel module (has ``#pythran export`` lines)."""
+    return path.suffix == ".py" and EXPORT.search(path.read_text(encoding="utf-8")) is not None
+
+
+def find_kernels(root: Path = SOURCES) -> list[Kernel]:
+    """Every kernel module under ``root``, in path order."""
+    return [Kernel(p) for p in sorted(Path(root).rglob("*.py"))
+            if "__pycache__" not in p.parts and is_kernel(p)]
+
+
+def stale_twins(kernel: Kernel) -> list[Path]:
+    """Compiled twins of ``kernel``'s stem with another hash (any platform's suffix)."""
+    pattern = re.compile(rf"^{re.escape(kernel.source.stem)}_[0-9a-f]{{{HASH_DIGITS}}}\..*(\.so|\.pyd)$")
+    current = kernel.twin.name.split(".", 1)[0]
+    return [p for p in kernel.source.parent.iterdir()
+            if pattern.match(p.name) and p.name.split(".", 1)[0] != current]
+
+
+def _pythran_errors(output: str) -> str:
+    """Pythran's first error lines (its own diagnostics, else the compiler's)."""
+    lines = [line for line in output.splitlines() if line.strip()]
+    errors = [line for line in lines if re.search(r"error|critical|exception", line, re.IGNORECASE)]
+    return "\n".join((errors or lines)[:ERROR_LINES]) or "(no output)"
+
+
+def compile_kernel(kernel: Kernel, root: Path = SOURCES) -> Path:
+    """Compile ``kernel`` unless its twin is already there; returns the twin.
+
+    Pythran writes into a temporary directory beside the source (same file
+    system), whose file is then renamed into place: a reader sees no
+    half-written twin.  Twins of the same stem with other hashes are deleted.
+    """
+    target = kernel.twin
+    if not target.is_file():
+        build = Path(tempfile.mkdtemp(prefix=f".{kernel.source.stem}_build_", dir=kernel.source.parent))
+        try:
+            with tempfile.NamedTemporaryFile("w", suffix=".pythranrc", delete=False) as rc:
+                empty_rc = rc.name
+            environment = {**os.environ, "PYTHRANRC": empty_rc}
+            command = [sys.executable, "-m", "pythran.run", *PYTHRAN_FLAGS,
+                       kernel.source.name, "-o", str(build / target.name)]
+            try:
+                done = subprocess.run(command, cwd=kernel.source.parent, env=environment,
+                                      capture_output=True, text=True, timeout=COMPILE_TIMEOUT)
+            finally:
+                os.unlink(empty_rc)
+            produced = build / target.name
+            if done.returncode != 0 or not produced.is_file():
+                raise KernelCompileError(
+                    f"pythran could not compile kernel {kernel.name(root)} ({kernel.source}), "
+                    f"exit {done.returncode}:\n{_pythran_errors(done.stderr + done.stdout)}\n"
+                    f"(build without compiled kernels: SUBJUGATOR_KERNELS=python)")
+            os.replace(produced, target)
+        finally:
+            shutil.rmtree(build, ignore_errors=True)
+    for stale in stale_twins(kernel):
+        stale.unlink(missing_ok=True)
+    return target
+
+
+def compile_kernels(kernels: list[Kernel] | None = None, root: Path = SOURCES,
+                    workers: int | None = None) -> list[Path]:
+    """Compile ``kernels`` (default: all under ``root``) in parallel; their twins.
+
+    Every failure is reported, together, in one :class:`KernelCompileError`.
+    """
+    kernels = find_kernels(root) if kernels is None else kernels
+    if not kernels:
+        return []
+    workers = workers or min(len(kernels), os.cpu_count() or 1)
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        futures = [pool.submit(compile_kernel, k, root) for k in kernels]
+    twins, failures = [], []
+    for future in futures:
+        try:
+            twins.append(future.result())
+        except KernelCompileError as error:
+            failures.append(str(error))
+    if failures:
+        raise KernelCompileError("\n\n".join(failures))
+    return twins
+
+
+def compiling_enabled() -> bool:
+    """False when ``SUBJUGATOR_KERNELS=python`` asks for builds without compiled kernels."""
+    return kernel_choice() != "python"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m orchestration.kernels", description=__doc__.split("\n")[0])
+    parser.add_argument("--list", action="store_true", help="list the kernels and their twins, compile nothing")
+    parser.add_argument("--root", default=str(SOURCES), help="package tree to search (default: fmus/)")
+    args = parser.parse_args(argv)
+    root = Path(args.root)
+    kernels = find_kernels(root)
+    if args.list:
+        for kernel in kernels:
+            state = "compiled" if kernel.twin.is_file() else "not compiled"
+            print(f"{kernel.name(root)}: {kernel.twin.name} ({state})")
+        return 0
+    start = time.perf_counter()
+    try:
+        twins = compile_kernels(kernels, root)
+    except KernelCompileError as error:
+        print(error, file=sys.stderr)
+        return 1
+    for twin in twins:
+        print(twin.relative_to(root.resolve().parent) if twin.is_relative_to(root.resolve().parent) else twin)
+    print(f"{len(twins)} kernel(s) ready in {time.perf_counter() - start:.1f} s ({EXT_SUFFIX})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

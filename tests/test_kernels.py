@@ -1,0 +1,217 @@
+"""Pythran-compiled kernels: the loader takes a twin only when its name matches the
+source's hash, falls back otherwise and says why; the compiler builds twins that
+compute what the source computes; the built FMUs ship their kernels' twins.
+
+The kernels here are a toy package written to a temporary directory, shaped like
+fmus/ (a kernel in ``role/`` importing a kernel in ``common/`` relatively).
+"""
+from __future__ import annotations
+
+import importlib
+import shutil
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fmus.common import compiled
+from fmus.common.compiled import (EXT_SUFFIX, backend, compiled_or_source, describe, fallback_reason,
+                                  kernel_hash, twin_path)
+from orchestration import kernels
+from orchestration.kernels import Kernel, KernelCompileError, compile_kernel, compile_kernels, find_kernels
+
+REPO = Path(__file__).resolve().parent.parent
+FMU_DIRECTORY = REPO / "build" / "fmus"
+
+BASE = '''"""Toy kernel: a polynomial, exported for the flow kernel and for Python."""
+
+#pythran export cubic(float, float)
+def cubic(x, a):
+    return a * x * x * x - x
+'''
+FLOW = '''"""Toy kernel using another kernel through a relative import, like kalman_flow."""
+import numpy as np
+
+from ..common.base import cubic
+
+SCALE = 2.0  # not exported: absent from the compiled twin
+
+#pythran export weighted_sum(float[:], float)
+def weighted_sum(values, a):
+    total = 0.0
+    for i in range(values.shape[0]):
+        total += cubic(values[i], a) * (i + 1)
+    return total
+
+#pythran export euler_steps(float[:], float, int)
+def euler_steps(state, dt, steps):
+    x = state.copy()
+    for _ in range(steps):
+        x = x + dt * (-x + np.sin(x))
+    return x
+'''
+
+
+def write_toy(root: Path, name: str) -> Path:
+    """The toy package ``name`` under ``root``: common/base.py and role/flow.py."""
+    package = root / name
+    for sub in ("common", "role"):
+        (package / sub).mkdir(parents=True)
+        (package / sub / "__init__.py").write_text("")
+    (package / "__init__.py").write_text("")
+    (package / "common" / "base.py").write_text(BASE)
+    (package / "role" / "flow.py").write_text(FLOW)
+    return package
+
+
+@pytest.fixture(scope="module")
+def toy(tmp_path_factory) -> Path:
+    """A compiled toy package (both kernels), and sys.path set to import its copies."""
+    root = tmp_path_factory.mktemp("kernels")
+    package = write_toy(root, "toy_compiled")
+    twins = compile_kernels(root=package)
+    assert sorted(t.name for t in twins) == sorted(
+        twin_path(p).name for p in (package / "common" / "base.py", package / "role" / "flow.py"))
+    sys.path.insert(0, str(root))
+    yield package
+    sys.path.remove(str(root))
+
+
+def copy_toy(toy: Path, name: str) -> Path:
+    """A copy of the compiled toy package (twins included) under another package name."""
+    copy = toy.parent / name
+    shutil.copytree(toy, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    return copy
+
+
+@pytest.fixture(autouse=True)
+def automatic_backend(monkeypatch):
+    monkeypatch.delenv(compiled.ENVIRONMENT_VARIABLE, raising=False)
+
+
+# ------------------------------------------------------------------ the loader
+def test_compiled_twin_is_used_and_computes_what_the_source_does(toy):
+    source = importlib.import_module("toy_compiled.role.flow")
+    flow = compiled_or_source(source)
+    assert backend(flow) == "pythran" and backend(source) == "python"
+    assert flow.__name__ == f"toy_compiled.role.flow_{kernel_hash(Path(source.__file__))}"
+    assert fallback_reason(flow) is None and describe(flow).endswith(": pythran")
+    assert not hasattr(flow, "SCALE")  # only exported functions are compiled
+    rng = np.random.default_rng(6)
+    for _ in range(20):
+        values, a = rng.normal(size=rng.integers(1, 40)), float(rng.normal())
+        assert flow.weighted_sum(values, a) == pytest.approx(source.weighted_sum(values, a), rel=1e-12)
+    state = rng.normal(size=12)
+    np.testing.assert_allclose(flow.euler_steps(state, 0.01, 500), source.euler_steps(state, 0.01, 500),
+                               rtol=1e-12, atol=1e-14)
+    base = compiled_or_source(importlib.import_module("toy_compiled.common.base"))
+    assert backend(base) == "pythran" and base.cubic(1.5, 2.0) == 2.0 * 1.5 ** 3 - 1.5
+
+
+def test_environment_forces_the_source(toy, monkeypatch):
+    monkeypatch.setenv(compiled.ENVIRONMENT_VARIABLE, "python")
+    source = importlib.import_module("toy_compiled.common.base")
+    assert twin_path(Path(source.__file__)).is_file()
+    chosen = compiled_or_source(source)
+    assert chosen is source and backend(chosen) == "python"
+    assert fallback_reason(chosen) == "SUBJUGATOR_KERNELS=python"
+
+
+def test_environment_demanding_pythran_refuses_the_fallback(toy, monkeypatch):
+    copy = copy_toy(toy, "toy_demand")
+    twin_path(copy / "common" / "base.py").unlink()
+    monkeypatch.setenv(compiled.ENVIRONMENT_VARIABLE, "pythran")
+    with pytest.raises(ImportError, match=r"toy_demand\.common\.base.*no compiled twin"):
+        compiled_or_source(importlib.import_module("toy_demand.common.base"))
+    assert backend(compiled_or_source(importlib.import_module("toy_demand.role.flow"))) == "pythran"
+
+
+def test_unknown_environment_value_is_refused(toy, monkeypatch):
+    monkeypatch.setenv(compiled.ENVIRONMENT_VARIABLE, "numba")
+    with pytest.raises(ValueError, match=r"SUBJUGATOR_KERNELS='numba'.*auto, python, pythran"):
+        compiled_or_source(importlib.import_module("toy_compiled.common.base"))
+
+
+def test_twin_of_an_edited_source_or_dependency_is_ignored(toy):
+    copy = copy_toy(toy, "toy_edited")
+    old_flow_twin = twin_path(copy / "role" / "flow.py")
+    # Editing the module a kernel imports changes that kernel's name too: its twin inlined the old code.
+    (copy / "common" / "base.py").write_text(BASE.replace("- x", "- 2.0 * x"))
+    assert old_flow_twin.is_file() and twin_path(copy / "role" / "flow.py") != old_flow_twin
+    for name in ("toy_edited.common.base", "toy_edited.role.flow"):
+        chosen = compiled_or_source(importlib.import_module(name))
+        assert backend(chosen) == "python", name
+        assert "no compiled twin" in fallback_reason(chosen)
+    flow = importlib.import_module("toy_edited.role.flow")
+    assert flow.weighted_sum(np.array([1.0]), 1.0) == -1.0  # the edited source runs
+
+
+def test_broken_twin_falls_back_with_the_reason_kept(toy):
+    copy = copy_toy(toy, "toy_broken")
+    twin_path(copy / "common" / "base.py").write_bytes(b"\x7fELF not really a shared object")
+    source = importlib.import_module("toy_broken.common.base")
+    chosen = compiled_or_source(source)
+    assert chosen is source
+    assert "does not import" in compiled.FALLBACK_REASONS["toy_broken.common.base"]
+    assert "does not import" in describe(chosen)
+
+
+# ---------------------------------------------------------------- the compiler
+def test_hash_is_the_file_hash_without_relative_imports(toy):
+    import hashlib
+    base = toy / "common" / "base.py"
+    assert kernel_hash(base) == hashlib.sha256(base.read_bytes()).hexdigest()[:12]
+    flow = toy / "role" / "flow.py"
+    assert kernel_hash(flow) != hashlib.sha256(flow.read_bytes()).hexdigest()[:12]  # base.py is in it
+
+
+def test_compiler_finds_kernels_caches_and_removes_stale_twins(toy):
+    assert [k.source.name for k in find_kernels(toy)] == ["base.py", "flow.py"]
+    assert kernels.is_kernel(Path(compiled.__file__)) is False
+    copy = copy_toy(toy, "toy_recompiled")
+    base = Kernel(copy / "common" / "base.py")
+    cached = base.twin.stat().st_mtime_ns
+    assert compile_kernel(base, copy) == base.twin and base.twin.stat().st_mtime_ns == cached
+    old = base.twin
+    base.source.write_text(BASE.replace("a * x", "0.5 * a * x"))
+    new = compile_kernel(base, copy)
+    assert new != old and new.is_file() and not old.exists()
+    assert not [p for p in base.source.parent.iterdir() if p.name.startswith(".base_build_")]
+    chosen = compiled_or_source(importlib.import_module("toy_recompiled.common.base"))
+    assert backend(chosen) == "pythran" and chosen.cubic(2.0, 1.0) == 0.5 * 8.0 - 2.0
+
+
+def test_compile_failure_names_the_module_and_pythran_error(tmp_path):
+    package = tmp_path / "toy_bad"
+    package.mkdir()
+    (package / "__init__.py").write_text("")
+    (package / "wrong.py").write_text("#pythran export missing(float)\ndef present(x):\n    return x\n")
+    with pytest.raises(KernelCompileError) as failure:
+        compile_kernels(root=package)
+    message = str(failure.value)
+    assert "toy_bad.wrong" in message and "missing" in message, message
+    assert not list(package.glob(f"wrong_*{EXT_SUFFIX}")) and not list(package.glob(".wrong_build_*"))
+
+
+# ------------------------------------------------------------- the built FMUs
+def test_built_fmus_ship_the_twin_of_every_kernel(tmp_path):
+    built = sorted(FMU_DIRECTORY.glob("*.fmu"))
+    assert built, f"no FMU in {FMU_DIRECTORY}: run `make build`"
+    source_kernels = [k.source.relative_to(REPO / "fmus") for k in find_kernels()]
+    common_kernels = [k for k in source_kernels if k.parts[0] == "common"]
+    carried = 0
+    for fmu in built:
+        resources = tmp_path / fmu.stem
+        with zipfile.ZipFile(fmu) as archive:
+            names = [n for n in archive.namelist() if n.startswith("resources/")]
+            archive.extractall(resources, members=names)
+        for staged in find_kernels(resources / "resources"):
+            carried += 1
+            assert staged.twin.is_file(), f"{fmu.name} carries {staged.source.name} without {staged.twin.name}"
+        for package in (p for p in (resources / "resources").iterdir() if p.name.endswith("_fmu")):
+            for relative in common_kernels:  # fmus/common is copied whole into every FMU
+                assert (package / relative).is_file(), \
+                    f"{fmu.name} lacks the kernel fmus/{relative.as_posix()}: run `make build`"
+    assert carried or not source_kernels, "fmus/ has kernels but no built FMU carries one"
