@@ -5,12 +5,15 @@ through a callback that keeps the FMU's messages (a pythonfmu FMU reports
 the reason for a failure only there), and the per-step transfers use
 preallocated ctypes arrays, so a step costs one fmi2GetReal and one
 fmi2SetReal per component rather than a list conversion per variable.
+The per-step calls (fmi2GetReal, fmi2SetReal, fmi2DoStep) go through
+function pointers of their own, without argtypes (see _bind_step_calls).
 """
 from __future__ import annotations
 
 import ctypes
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 from fmpy import calloc, extract, free, read_model_description
@@ -44,13 +47,27 @@ class LogMessage:
 
 
 class RealPort:
-    """A fixed list of Real value references with its preallocated buffers."""
+    """A fixed list of Real value references with its preallocated buffers.
 
-    def __init__(self, value_references: list[int]) -> None:
+    ``values``, if given, is the float64 array the buffer is to be: the
+    master passes a slice of its one vector of every output, so that
+    fmi2GetReal writes straight into it and nothing is copied afterwards.
+    """
+
+    def __init__(self, value_references: list[int], values: np.ndarray | None = None) -> None:
         self.size = len(value_references)
         self.references = (fmi2ValueReference * self.size)(*value_references)
-        self.buffer = (fmi2Real * self.size)()
-        self.values = np.ctypeslib.as_array(self.buffer) if self.size else np.zeros(0)
+        #: The count as a ctypes object: the per-step calls carry no argtypes to convert it.
+        self.count = ctypes.c_size_t(self.size)
+        if values is None:
+            self.buffer = (fmi2Real * self.size)()
+            self.values = np.ctypeslib.as_array(self.buffer) if self.size else np.zeros(0)
+        else:
+            if values.dtype != np.float64 or values.shape != (self.size,) or not values.flags.c_contiguous:
+                raise ValueError(f"a port of {self.size} Reals needs a contiguous float64 array of that "
+                                 f"length, not {values.dtype} {values.shape}")
+            self.buffer = (fmi2Real * self.size).from_buffer(values)   # shares values' memory
+            self.values = values
 
 
 #: The live instances by instance name.  fmpy's native logger proxy keeps ONE
@@ -111,14 +128,28 @@ class FmuInstance:
         _LIVE[self.name] = self
         self.call("fmi2Instantiate", self.slave.instantiate, callbacks=self._callbacks, loggingOn=True)
         self.alive = True
-        # The per-step calls go straight to the ctypes functions fmpy loaded
-        # (argtypes already set), skipping fmpy's generic _call wrapper; the
-        # status is checked here as _call would (see _fail).
-        functions = self.slave._functions
-        self._component = self.slave.component
-        self._get_real = functions["fmi2GetReal"]
-        self._set_real = functions["fmi2SetReal"]
-        self._do_step = functions["fmi2DoStep"]
+        self._bind_step_calls()
+
+    def _bind_step_calls(self) -> None:
+        """Function pointers for the per-step calls, skipping fmpy's generic _call wrapper.
+
+        They come from the library fmpy loaded (its handle: no second dlopen)
+        but carry no argtypes: every argument is passed as a ready ctypes
+        object (the component as c_void_p, the port's arrays and count, t and
+        h as c_double), which saves ctypes' per-argument conversion, about
+        0.4 us a call.  Like fmpy's they are CDLL functions, which release
+        the GIL around the call (PyDLL, keeping it, saved no measurable time
+        on a full run).  The status is checked here as _call would (see _fail).
+        """
+        library = ctypes.CDLL(self.slave.dll._name, handle=self.slave.dll._handle)
+        loaded = self.slave._functions        # fmpy's own, named after the exported symbols
+        self._get_real, self._set_real, self._do_step = (
+            library[loaded[name].__name__] for name in ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep"))
+        for function in (self._get_real, self._set_real, self._do_step):
+            function.restype = ctypes.c_int
+        self._component = ctypes.c_void_p(self.slave.component)
+        self._t, self._h = ctypes.c_double(), ctypes.c_double()
+        self._no_prior_state = ctypes.c_int(1)      # fmi2True: no state will be restored before t
 
     def _log(self, environment, instance_name, status, category, message) -> None:
         label = STATUS_LABELS[status] if 0 <= status < len(STATUS_LABELS) else str(status)
@@ -169,14 +200,15 @@ class FmuInstance:
     def variable(self, name: str) -> ScalarVariable:
         return self.variables[name]
 
-    def real_port(self, names: list[str]) -> RealPort:
-        return RealPort([self.variables[n].valueReference for n in names])
+    def real_port(self, names: list[str], values: np.ndarray | None = None) -> RealPort:
+        """A port of these Real variables, its buffer ``values`` if given (see RealPort)."""
+        return RealPort([self.variables[n].valueReference for n in names], values)
 
     def read(self, port: RealPort) -> None:
         """fmi2GetReal of the port's variables into its buffer."""
         if port.size:
             seen = len(self.messages)
-            status = self._get_real(self._component, port.references, port.size, port.buffer)
+            status = self._get_real(self._component, port.references, port.count, port.buffer)
             if status > FMI2_WARNING:
                 self._fail("fmi2GetReal", status, seen)
 
@@ -184,19 +216,21 @@ class FmuInstance:
         """fmi2SetReal of the port's buffer."""
         if port.size:
             seen = len(self.messages)
-            status = self._set_real(self._component, port.references, port.size, port.buffer)
+            status = self._set_real(self._component, port.references, port.count, port.buffer)
             if status > FMI2_WARNING:
                 self._fail("fmi2SetReal", status, seen)
 
     def do_step(self, t: float, h: float) -> None:
         """fmi2DoStep from t to t + h (no state will be restored before t)."""
         self.time = t
+        self._t.value = t
+        self._h.value = h
         seen = len(self.messages)
-        status = self._do_step(self._component, t, h, 1)
+        status = self._do_step(self._component, self._t, self._h, self._no_prior_state)
         if status > FMI2_WARNING:
             self._fail("fmi2DoStep", status, seen)
 
-    def _fail(self, call: str, status: int, seen: int) -> None:
+    def _fail(self, call: str, status: int, seen: int) -> NoReturn:
         """What call() makes of fmpy's FMICallException, for a status code checked here."""
         label = STATUS_LABELS[status] if 0 <= status < len(STATUS_LABELS) else str(status)
         if label == "fatal":

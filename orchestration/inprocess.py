@@ -3,12 +3,13 @@
 The yardstick of the co-simulation's cost: the same model classes the FMUs
 carry (imported from ``fmus/`` of the repository, as listed in
 orchestration/build.py), the same parameter bindings, the same stepping
-order (:func:`orchestration.master.stepping_order`) and the same recording
-(a :class:`RunResult` with the master's columns), but an input is copied
-from the producer's variable store into the consumer's input Blocks by
-plain Python, and a step is a method call.  What the master spends beyond
-this loop is the price of the FMI boundary (fmpy's ctypes calls and
-pythonfmu's C++ wrapper).
+order (:func:`orchestration.master.stepping_order`), the same recording
+(a :class:`RunResult` with the master's columns) and the same data flow
+(every output copied after its component's step into one vector of the
+latest outputs, inputs gathered from it, a row one copy of it), but the
+copies are plain Python between the models' variable stores, and a step
+is a method call.  What the master spends beyond this loop is the price
+of the FMI boundary (fmpy's ctypes calls and pythonfmu's C++ wrapper).
 """
 from __future__ import annotations
 
@@ -24,7 +25,8 @@ from pythonfmu import Integer, Real
 
 from .build import FMU_SOURCES, FmuSource
 from .fmu_instance import CoSimulationError
-from .master import ALGORITHMS, DivergenceError, RunResult, communication_points, stepping_order
+from .master import (ALGORITHMS, DivergenceError, RunResult, communication_points, first_non_finite,
+                     stepping_order)
 from .ssp import SystemFileError, SystemStructure
 
 
@@ -38,6 +40,16 @@ def model_class(model_identifier: str) -> type:
     return getattr(module, spec.class_name)
 
 
+def tuple_getter(positions: list[int]) -> Callable[[list], tuple]:
+    """The items at ``positions`` of a list, as one tuple in one C call (itemgetter
+    returns a bare item for a single position, hence the special cases)."""
+    if len(positions) > 1:
+        return itemgetter(*positions)
+    if positions:
+        return lambda values, i=positions[0]: (values[i],)
+    return lambda values: ()
+
+
 class _Component:
     """One slave instance with its variables looked up by name."""
 
@@ -49,10 +61,8 @@ class _Component:
                              if v.causality.name == "output" and isinstance(v, Real)]
         index = self.slave._real_index
         self.output_positions = [index[self.by_name[n].value_reference] for n in self.output_names]
-        # All outputs at once as a tuple, straight from the list store.
-        self.read_outputs: Callable[[list], tuple] = (
-            itemgetter(*self.output_positions) if len(self.output_positions) > 1
-            else (lambda store, p=tuple(self.output_positions): tuple(store[i] for i in p)))
+        #: All outputs at once as a tuple, straight from the list store.
+        self.read_outputs = tuple_getter(self.output_positions)
 
     def set_value(self, name: str, value: object) -> None:
         variable = self.by_name.get(name)
@@ -125,29 +135,50 @@ class InProcessSimulation:
         self._wire()
 
     def _wire(self) -> None:
-        """For every input Block of every component, where each of its values comes from."""
-        self.transfers: dict[str, list[tuple[object, list[tuple[list, int]]]]] = {}
-        for name, component in self.components.items():
-            links = {c.end_connector: c for c in self.system.connections if c.end_element == name}
-            slave = component.slave
-            blocks = []
-            for block in slave._inputs:
-                sources = []
-                for position, input_name in enumerate(block.names, start=block.start):
-                    link = links.get(input_name)
-                    if link is None:                 # unconnected: keeps its own (start) value
-                        sources.append((slave._real, position))
-                        continue
-                    producer = self.components[link.start_element]
-                    variable = producer.by_name[link.start_connector]
-                    sources.append((producer.slave._real, producer.slave._real_index[variable.value_reference]))
-                blocks.append((block, sources))
-            self.transfers[name] = blocks
+        """Where each output goes in ``latest`` and where each connected input comes from.
+
+        ``latest`` holds every component's outputs in column order, as the
+        master's vector of the same name; a component's connected inputs are
+        written in runs of consecutive store positions, each one slice
+        assignment from ``latest`` (an unconnected input keeps its value).
+        """
         self.columns = ["time"] + [f"{n}.{v}" for n in self.order for v in self.components[n].output_names]
+        self.latest: list[float] = [0.0] * (len(self.columns) - 1)
+        self.slices: dict[str, slice] = {}
+        offset = 0
+        for name in self.order:
+            size = len(self.components[name].output_names)
+            self.slices[name] = slice(offset, offset + size)
+            offset += size
+        self.transfers: dict[str, list[tuple[list, slice, Callable[[list], tuple]]]] = {}
+        for name, component in self.components.items():
+            slave = component.slave
+            pairs = []                          # (store position of the input, position in latest)
+            for c in self.system.connections:
+                if c.end_element == name:
+                    producer = self.components[c.start_element]
+                    pairs.append((slave._real_index[component.by_name[c.end_connector].value_reference],
+                                  self.slices[c.start_element].start
+                                  + producer.output_names.index(c.start_connector)))
+            pairs.sort()
+            runs: list[list[tuple[int, int]]] = []
+            for pair in pairs:
+                if runs and pair[0] == runs[-1][-1][0] + 1:
+                    runs[-1].append(pair)
+                else:
+                    runs.append([pair])
+            self.transfers[name] = [(slave._real, slice(run[0][0], run[-1][0] + 1),
+                                     tuple_getter([source for _, source in run])) for run in runs]
+        self._zeros = np.zeros(len(self.columns))
 
     def _transfer_inputs(self, name: str) -> None:
-        for block, sources in self.transfers[name]:
-            block.set([store[i] for store, i in sources])
+        latest = self.latest
+        for store, positions, gather in self.transfers[name]:
+            store[positions] = gather(latest)
+
+    def _read_outputs(self, name: str) -> None:
+        component = self.components[name]
+        self.latest[self.slices[name]] = component.read_outputs(component.slave._real)
 
     def _step(self, name: str, t: float, h: float) -> None:
         slave = self.components[name].slave
@@ -155,13 +186,10 @@ class InProcessSimulation:
             raise CoSimulationError(name, "do_step", t, "discard", self.components[name].messages())
 
     def _record(self, row: np.ndarray, time: float) -> None:
-        values = [time]
-        for name in self.order:
-            component = self.components[name]
-            values.extend(component.read_outputs(component.slave._real))
-        row[:] = values
-        if not np.all(np.isfinite(row)):
-            bad = int(np.argmin(np.isfinite(row)))
+        row[0] = time
+        row[1:] = self.latest
+        bad = first_non_finite(row, self._zeros)
+        if bad is not None:
             raise DivergenceError(f"{self.columns[bad]} became {row[bad]!r} at t = {time:.6g} s")
 
     # --------------------------------------------------------------------- run
@@ -177,23 +205,31 @@ class InProcessSimulation:
             self.setup()
             data = np.empty((steps + 1, len(self.columns)))
             for name in self.order:
+                self._read_outputs(name)
+            for name in self.order:
                 self._transfer_inputs(name)
             self._record(data[0], self.start_time)
             recorded = 1
             loop_start = clock.perf_counter()
             self.setup_time_s = loop_start - wall_start
             times = communication_points(self.start_time, self.step_size, steps)
+            # the hooks bound once: 13 attribute look-ups a step fewer
+            order, gauss_seidel = self.order, self.algorithm == "gauss-seidel"
+            transfer, step, read = self._transfer_inputs, self._step, self._read_outputs
             for k in range(steps):
                 t, h = times[k], times[k + 1] - times[k]
-                if self.algorithm == "gauss-seidel":
-                    for name in self.order:
-                        self._transfer_inputs(name)
-                        self._step(name, t, h)
+                if gauss_seidel:
+                    for name in order:
+                        transfer(name)
+                        step(name, t, h)
+                        read(name)
                 else:
-                    for name in self.order:
-                        self._transfer_inputs(name)
-                    for name in self.order:
-                        self._step(name, t, h)
+                    for name in order:
+                        transfer(name)
+                    for name in order:
+                        step(name, t, h)
+                    for name in order:
+                        read(name)
                 self._record(data[k + 1], times[k + 1])
                 recorded = k + 2
             self.loop_time_s = clock.perf_counter() - loop_start

@@ -16,6 +16,7 @@ import signal
 import tempfile
 import threading
 import time as clock
+import warnings
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -68,6 +69,25 @@ def communication_points(start: float, step: float, steps: int) -> list[float]:
     """
     tick = round(step * 1e9)
     return [start + (k * tick) / 1e9 for k in range(steps + 1)]
+
+
+def first_non_finite(row: np.ndarray, zeros: np.ndarray) -> int | None:
+    """The index of the first NaN or +-Inf in ``row`` (``zeros`` as long), None if none.
+
+    0 * x is 0 for every finite x and NaN for NaN and +-Inf, so the dot
+    product with zeros is finite exactly when every value is (and, unlike a
+    sum, it cannot overflow): one call per recorded row, and the search for
+    the column only when it fails.
+    """
+    if math.isfinite(row.dot(zeros)):
+        return None
+    finite = np.isfinite(row)
+    return None if finite.all() else int(np.argmin(finite))
+
+
+# inf * 0 above is meant: numpy's "invalid value" warning for it would only
+# precede the DivergenceError that reports the value (filtered for this module only).
+warnings.filterwarnings("ignore", "invalid value encountered in dot", RuntimeWarning, module=__name__)
 
 
 def stepping_order(system: SystemStructure) -> list[str]:
@@ -271,50 +291,59 @@ class CoSimulation:
             instance.call("fmi2ExitInitializationMode", instance.slave.exitInitializationMode)
 
     def _wire(self) -> None:
-        """Ports and gather indices, so that a step is array copies and FMI calls only."""
-        self.output_ports: dict[str, RealPort] = {}
+        """Ports and gather indices, so that a step is array copies and FMI calls only.
+
+        Every FMU's Real outputs live in one float64 vector, ``latest``, in
+        column order (components in stepping order): each output port's
+        buffer is a slice of it, so fmi2GetReal writes straight into it, a
+        recorded row is one copy of it, and a component's inputs are one
+        ``take`` from it into the input port's buffer.
+        """
         self.output_names: dict[str, list[str]] = {}
         for name, instance in self.instances.items():
-            names = [v.name for v in instance.outputs if v.type == "Real"]
-            self.output_names[name] = names
-            self.output_ports[name] = instance.real_port(names)
+            self.output_names[name] = [v.name for v in instance.outputs if v.type == "Real"]
+        self.columns = ["time"] + [f"{n}.{v}" for n in self.order for v in self.output_names[n]]
+        self.latest = np.zeros(len(self.columns) - 1)
+        self.slices: dict[str, slice] = {}
+        self.output_ports: dict[str, RealPort] = {}
+        offset = 0
+        for name in self.order:
+            size = len(self.output_names[name])
+            self.slices[name] = slice(offset, offset + size)
+            self.output_ports[name] = self.instances[name].real_port(self.output_names[name],
+                                                                     self.latest[offset:offset + size])
+            offset += size
         self.input_ports: dict[str, RealPort] = {}
-        self.gathers: dict[str, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
+        #: Per component with connected inputs: (input port, positions of its values in latest).
+        self.gathers: dict[str, tuple[RealPort, np.ndarray]] = {}
         for name, instance in self.instances.items():
             links = [c for c in self.system.connections if c.end_element == name]
-            inputs = [c.end_connector for c in links]
-            self.input_ports[name] = instance.real_port(inputs)
-            gathers = []
-            for producer in dict.fromkeys(c.start_element for c in links):
-                pairs = [(self.output_names[producer].index(c.start_connector), i)
-                         for i, c in enumerate(links) if c.start_element == producer]
-                source, target = (np.array(p, dtype=int) for p in zip(*pairs))
-                gathers.append((self.output_ports[producer].values, source, target))
-            self.gathers[name] = gathers
-        self.columns = ["time"] + [f"{n}.{v}" for n in self.order for v in self.output_names[n]]
-        self.slices = {}
-        offset = 1
-        for n in self.order:
-            self.slices[n] = slice(offset, offset + len(self.output_names[n]))
-            offset += len(self.output_names[n])
+            port = instance.real_port([c.end_connector for c in links])
+            self.input_ports[name] = port
+            if links:
+                sources = [self.slices[c.start_element].start
+                           + self.output_names[c.start_element].index(c.start_connector) for c in links]
+                self.gathers[name] = (port, np.array(sources, dtype=np.intp))
+        self._zeros = np.zeros(len(self.columns))
         self.bound_checks = [(self.columns.index(k), v) for k, v in self.bounds.items() if k in self.columns]
 
     def _transfer_inputs(self, name: str) -> None:
-        port = self.input_ports[name]
-        for values, source, target in self.gathers[name]:
-            port.values[target] = values[source]
-        self.instances[name].write(port)
+        gather = self.gathers.get(name)
+        if gather is not None:
+            port, sources = gather
+            # mode="wrap" only because "raise" buffers the output; the indices are all in range.
+            self.latest.take(sources, out=port.values, mode="wrap")
+            self.instances[name].write(port)
 
     def _read_outputs(self, name: str) -> None:
         self.instances[name].read(self.output_ports[name])
 
     def _record(self, row: np.ndarray, time: float) -> None:
         row[0] = time
-        for name in self.order:
-            row[self.slices[name]] = self.output_ports[name].values
-        if not np.all(np.isfinite(row)):
-            bad = self.columns[int(np.argmin(np.isfinite(row)))]
-            raise DivergenceError(f"{bad} became {float(row[self.columns.index(bad)])!r} at t = {time:.6g} s")
+        row[1:] = self.latest
+        bad = first_non_finite(row, self._zeros)
+        if bad is not None:
+            raise DivergenceError(f"{self.columns[bad]} became {float(row[bad])!r} at t = {time:.6g} s")
         for index, limit in self.bound_checks:
             if abs(row[index]) > limit:
                 raise DivergenceError(f"{self.columns[index]} = {row[index]:.6g} exceeds its bound "
@@ -344,24 +373,27 @@ class CoSimulation:
                 self._record(data[0], self.start_time)
                 recorded = 1
                 times = communication_points(self.start_time, self.step_size, steps)
+                # the hooks bound once: 13 attribute look-ups a step fewer
+                order, gauss_seidel = self.order, self.algorithm == "gauss-seidel"
+                transfer, step, read = self._transfer_inputs, self._step, self._read_outputs
                 for k in range(steps):
                     t, h = times[k], times[k + 1] - times[k]
                     if self.stop_requested:
                         raise RunInterrupted(f"interrupted (SIGINT) at t = {t:.6g} s")
                     if self.pacing:
                         lateness[k] = self.pacing(k, t)
-                    if self.algorithm == "gauss-seidel":
-                        for name in self.order:
-                            self._transfer_inputs(name)
-                            self._step(name, t, h)
-                            self._read_outputs(name)
+                    if gauss_seidel:
+                        for name in order:
+                            transfer(name)
+                            step(name, t, h)
+                            read(name)
                     else:
-                        for name in self.order:
-                            self._transfer_inputs(name)
-                        for name in self.order:
-                            self._step(name, t, h)
-                        for name in self.order:
-                            self._read_outputs(name)
+                        for name in order:
+                            transfer(name)
+                        for name in order:
+                            step(name, t, h)
+                        for name in order:
+                            read(name)
                     self._record(data[k + 1], times[k + 1])
                     recorded = k + 2
             except (CoSimulationError, DivergenceError, SystemFileError, KeyboardInterrupt) as failure:
