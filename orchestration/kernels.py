@@ -7,8 +7,12 @@ imports) into ``<stem>_<h><EXT_SUFFIX>`` beside it, ``h`` being
 :func:`fmus.common.compiled.compiled_or_source` imports exactly that name, so a
 twin is reused only while its source (and what it imports) is unchanged.
 
-Flags: ``--config compiler.blas=none -O2`` and no ``-march=native``: the FMUs
-must run on any x86_64 machine, not only on the one that built them.  The user's
+Flags: ``--config compiler.blas=none -O3`` and no ``-march=native``: the FMUs
+must run on any x86_64 machine, not only on the one that built them, and carry
+no BLAS library.  -O3 rather than -O2 because gcc then vectorises the
+written-out 12x12 products of the EKF kernel (measured here: 0.66 against
+1.9 us a product).  The flags are not part of the hash: after changing them,
+``make clean`` removes the twins built with the old ones.  The user's
 ``~/.pythranrc`` is ignored (``PYTHRANRC`` points at an empty file) so a build
 does not depend on who runs it.
 
@@ -37,7 +41,7 @@ from fmus.common.compiled import EXT_SUFFIX, HASH_DIGITS, kernel_choice, kernel_
 
 REPO = Path(__file__).resolve().parent.parent
 SOURCES = REPO / "fmus"
-PYTHRAN_FLAGS = ("--config", "compiler.blas=none", "-O2")
+PYTHRAN_FLAGS = ("--config", "compiler.blas=none", "-O3")
 EXPORT = re.compile(r"^#pythran export", re.MULTILINE)
 #: Lines of Pythran's output quoted in a compile error.
 ERROR_LINES = 15

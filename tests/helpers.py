@@ -44,3 +44,13 @@ def assert_fmpy_finished(done: subprocess.CompletedProcess, output: Path) -> Non
     stderr = done.stderr.strip()
     known = done.returncode == -6 and stderr in PYTHONFMU_EXIT_ABORT
     assert known and output.is_file(), f"fmpy failed ({done.returncode}): {done.stdout}{done.stderr}"
+
+
+def rk4_step(derivative, state, dt: float):
+    """One classical fourth-order Runge-Kutta step of X_dot = derivative(X): the tests'
+    own integrator, independent of the kernel's (fmus/common/rigid_body.rk4_steps)."""
+    k1 = derivative(state)
+    k2 = derivative(state + 0.5 * dt * k1)
+    k3 = derivative(state + 0.5 * dt * k2)
+    k4 = derivative(state + dt * k3)
+    return state + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)

@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from fmus.common.measurement import MEASURED_INDEX, MEASURED_STATES, NOISE_STD, selection_matrix
-from fmus.common.vehicle import NOMINAL, VehicleDynamics, rk4_step
+from fmus.common.vehicle import NOMINAL, VehicleDynamics
+from helpers import rk4_step
 from fmus.estimator.kalman import ContinuousEKF
 
 SENSOR_STD = np.array([NOISE_STD[n] for n in MEASURED_STATES])

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fmus.common.vehicle import rk4_step
+from helpers import rk4_step
 from fmus.estimator.kalman import lyapunov_flow
 
 

@@ -20,7 +20,8 @@ import numpy as np
 import pytest
 
 from fmus.common import vehicle
-from fmus.common.vehicle import VehicleDynamics, mass_matrix_diagonal, rk4_step
+from fmus.common.vehicle import VehicleDynamics, mass_matrix_diagonal
+from helpers import rk4_step
 from fmus.controller.sliding_mode import (ETA, LAMBDA, PHI, UNCERTAINTY_BOUND,
                                           SlidingModeController, SlidingModeGains, saturation,
                                           switching)

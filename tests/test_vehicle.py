@@ -15,9 +15,10 @@ import numpy as np
 import pytest
 
 from fmus.common import vehicle
-from fmus.common.vehicle import (NOMINAL, VehicleDynamics, allocation_matrix, mass_matrix_diagonal,
-                                 rk4_step, saturate)
+from fmus.common.kinematics import rotation_body_to_ned
+from fmus.common.vehicle import NOMINAL, VehicleDynamics, allocation_matrix, mass_matrix_diagonal, saturate
 from fmus.plant.plant import SubjugatorPlant
+from helpers import rk4_step
 
 INCH = 0.0254
 LB = 0.45359237
@@ -286,7 +287,7 @@ def test_current_added_mass_term_while_turning() -> None:
     current = np.array([0.2, 0.1, 0.0])
     dyn = VehicleDynamics(NOMINAL, current_ned=current)
     psi, r = 0.4, 0.5
-    rotation = lambda angle: vehicle.rotation_body_to_ned(0.0, 0.0, angle)
+    rotation = lambda angle: rotation_body_to_ned(0.0, 0.0, angle)
     state = np.zeros(12)
     state[11] = psi
     state[:3] = rotation(psi).T @ current

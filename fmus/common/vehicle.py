@@ -13,7 +13,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .kinematics import pose_rate_list, rotation_body_to_ned
+from .kinematics import rigid_body, singular_pitch
 
 INCH = 0.0254          # m
 POUND_MASS = 0.45359237  # kg
@@ -118,11 +118,6 @@ def mass_matrix_diagonal(params: VehicleParameters) -> np.ndarray:
     return rigid + np.asarray(params.added_mass)
 
 
-def drag_force(params: VehicleParameters, nu_relative: np.ndarray) -> np.ndarray:
-    """C(q) q of eqs 9 and 11: quadratic drag, d_i |q_i| q_i, on the relative velocity."""
-    return np.asarray(params.drag) * np.abs(nu_relative) * nu_relative
-
-
 def allocation_matrix(params: VehicleParameters) -> np.ndarray:
     """B of eq 14: tau = B f, with f ordered as in eq 15."""
     half_w, half_l = params.width / 2.0, params.length / 2.0
@@ -143,7 +138,8 @@ def saturate(forces: np.ndarray, limit: float) -> np.ndarray:
 
 
 class VehicleDynamics:
-    """The 12-state model of eqs 1-15, with matrices precomputed once.
+    """The 12-state model of eqs 1-15 with its constants as arrays, for the
+    kernel fmus/common/rigid_body.py, where the equations are written.
 
     State X = [u v w p q r  x y z phi theta psi] (eq 2, eq 6).  The water
     current is constant in the NED frame; it enters through the relative
@@ -157,52 +153,31 @@ class VehicleDynamics:
         self.inverse_mass = 1.0 / self.mass_diagonal
         self.added_mass = np.asarray(params.added_mass, dtype=float)
         self.drag = np.asarray(params.drag, dtype=float)
-        # The same numbers as plain floats, for the scalar evaluation of eq 9.
-        self._drag_list = self.drag.tolist()
-        self._inverse_mass_list = self.inverse_mass.tolist()
         self.allocation = allocation_matrix(params)
         self.allocation_inverse = np.linalg.inv(self.allocation)
-        self.current_ned = np.zeros(3) if current_ned is None else np.asarray(current_ned, float)
-        self.has_current = bool(np.any(self.current_ned))
+        self.current_ned = np.zeros(3) if current_ned is None else np.array(current_ned, float)
+        self._constants = (self.drag, self.inverse_mass, self.added_mass, self.current_ned)
 
     def body_acceleration(self, state: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """nu_dot from eq 9, M nu_dot + C(nu_r) nu_r = tau, with nu_r the relative velocity.
-
-        With a current, the added mass acts on the relative acceleration
-        (eq 7): nu_dot_r = nu_dot - nu_dot_c, where a current constant in NED
-        seen from the rotating body changes as nu_dot_c = -omega x v_c.
-        """
-        return np.array(self._body_acceleration_list(np.asarray(state, float), np.asarray(tau, float)))
-
-    def _body_acceleration_list(self, state: np.ndarray, tau: np.ndarray) -> list[float]:
-        """:meth:`body_acceleration` as a list of six floats.  Without a current
-        (the usual case) eq 9 is evaluated on plain floats, one line per DOF,
-        because numpy's per-call overhead dwarfs six multiplications."""
-        if not self.has_current:
-            # (tau_i - d_i |nu_i| nu_i) / M_i, eq 9 with the diagonal M and C of eqs 10-11.
-            return [(t - d * abs(n) * n) * inverse_m
-                    for t, d, n, inverse_m in zip(tau.tolist(), self._drag_list, state[:6].tolist(),
-                                                  self._inverse_mass_list)]
-        nu = state[:6]
-        rotation = rotation_body_to_ned(state[9], state[10], state[11])
-        current_body = rotation.T @ self.current_ned
-        nu_relative = nu.copy()
-        nu_relative[:3] -= current_body
-        current_body_rate = np.zeros(6)
-        current_body_rate[:3] = -np.cross(nu[3:], current_body)
-        drag = self.drag * np.abs(nu_relative) * nu_relative
-        return ((tau - drag + self.added_mass * current_body_rate) * self.inverse_mass).tolist()
+        """nu_dot from eq 9, M nu_dot + C(nu_r) nu_r = tau, with nu_r the relative velocity
+        (eq 7); see rigid_body.body_acceleration."""
+        return rigid_body.body_acceleration(np.ascontiguousarray(state, float),
+                                            np.ascontiguousarray(tau, float), *self._constants)
 
     def derivative(self, state: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """X_dot = [nu_dot ; eta_dot] (eqs 3 and 9)."""
-        state = np.asarray(state, float)
-        values = state.tolist()
-        return np.array(self._body_acceleration_list(state, np.asarray(tau, float))
-                        + pose_rate_list(values[6:], values[:6]))
+        try:
+            return rigid_body.state_derivative(np.ascontiguousarray(state, float),
+                                               np.ascontiguousarray(tau, float), *self._constants)
+        except ArithmeticError as error:
+            raise singular_pitch(error) from None
 
-    def drag_jacobian_diagonal(self, nu: np.ndarray) -> np.ndarray:
-        """d(nu_dot)/d(nu) of the drag term (no current): -2 d_i |nu_i| / M_i."""
-        return -2.0 * self.drag * np.abs(nu) * self.inverse_mass
+    def rk4(self, state: np.ndarray, tau: np.ndarray, dt: float, steps: int) -> np.ndarray:
+        """``steps`` RK4 steps of size dt of eqs 3 and 9, tau held over them."""
+        try:
+            return rigid_body.rk4_steps(state, tau, dt, steps, *self._constants)
+        except ArithmeticError as error:
+            raise singular_pitch(error) from None
 
     def thrust_to_tau(self, forces: np.ndarray) -> np.ndarray:
         """Eq 12, tau = B f."""
@@ -211,15 +186,6 @@ class VehicleDynamics:
     def tau_to_thrust(self, tau: np.ndarray) -> np.ndarray:
         """B^-1 tau: the motor forces that produce tau (B is square and regular)."""
         return self.allocation_inverse @ tau
-
-
-def rk4_step(derivative, state: np.ndarray, dt: float) -> np.ndarray:
-    """One classical fourth-order Runge-Kutta step of X_dot = derivative(X)."""
-    k1 = derivative(state)
-    k2 = derivative(state + 0.5 * dt * k1)
-    k3 = derivative(state + 0.5 * dt * k2)
-    k4 = derivative(state + dt * k3)
-    return state + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
 class ParameterRow(NamedTuple):

@@ -19,13 +19,16 @@ function V = s' M s / 2 (eq 23) then decreases as in eq 33.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 
-from ..common.kinematics import (Rows, _euler_rate_rows, _matvec3, _rotation_rows,
-                                 euler_rate_map_inverse, euler_rate_map_inverse_dot, wrap_angle)
-from ..common.vehicle import VehicleDynamics, VehicleParameters, saturate
+from ..common.compiled import compiled_or_source
+from ..common.kinematics import singular_pitch
+from ..common.vehicle import VehicleDynamics, VehicleParameters
+from . import sliding_law as _sliding_law_source
+
+#: Eqs 19-22 and 31, written in the kernel sliding_law.py (compiled where the build could).
+sliding_law = compiled_or_source(_sliding_law_source)
 
 #: Default gains, chosen once here.  Translation: tuned for the best ITAE at
 #: hydro_scale 1 on the paper's scenario, as the paper did ("optimized by hand
@@ -53,26 +56,10 @@ def saturation(a: np.ndarray) -> np.ndarray:
     return np.clip(a, -1.0, 1.0)
 
 
-def _switch(s: float, phi: float) -> float:
-    """sat(s / phi) of eq 21 for one DOF, phi = 0 meaning sgn(s) (with sgn(0) = 0)."""
-    if phi > 0.0:
-        return min(max(s / phi, -1.0), 1.0)          # sat of eq 22
-    return float((s > 0.0) - (s < 0.0))
-
-
 def switching(s: np.ndarray, phi: np.ndarray) -> np.ndarray:
     """sat(s / phi) of eq 21, with phi = 0 meaning the sign function."""
-    return np.array([_switch(a, b) for a, b in zip(np.asarray(s, float).tolist(),
-                                                   np.asarray(phi, float).tolist())])
-
-
-def _cross(a: Sequence[float], b: Sequence[float]) -> tuple[float, float, float]:
-    """a x b of two 3-vectors in scalar arithmetic (np.cross costs ~40 us a call here)."""
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-def _transpose(m: Rows) -> Rows:
-    return tuple(zip(*m))
+    return np.array([sliding_law.layer_switch(a, b) for a, b in zip(np.asarray(s, float).tolist(),
+                                                              np.asarray(phi, float).tolist())])
 
 
 @dataclass(frozen=True)
@@ -85,52 +72,17 @@ class BodyFrameErrors:
     nu_d_dot: np.ndarray    # d nu_d / dt, m/s^2 and rad/s^2
 
 
-def body_frame_error_lists(state: Sequence[float], pose_d: Sequence[float],
-                           rate_d: Sequence[float], acceleration_d: Sequence[float]
-                           ) -> tuple[list[float], list[float], list[float], list[float]]:
-    """:func:`body_frame_errors` on plain floats (pose, pose_dot, velocity,
-    nu_d_dot, each a list of six): the 3x3 products of J^-1 are a few
-    multiplications each, which numpy's per-call overhead would dwarf."""
-    nu, eta = state[:6], state[6:]
-    phi_, theta, psi = eta[3], eta[4], eta[5]
-    rotation_t = _transpose(_rotation_rows(phi_, theta, psi))      # R123' (eq 4)
-    t_inverse = euler_rate_map_inverse(phi_, theta).tolist()       # T^-1 (eq 5)
-    omega = nu[3:]
-
-    linear_error = [eta[i] - pose_d[i] for i in range(3)]
-    angle_error = [wrap_angle(eta[i] - pose_d[i]) for i in range(3, 6)]
-    euler_rates = _matvec3(_euler_rate_rows(phi_, theta), omega)  # T omega (eq 3)
-    t_inverse_dot = euler_rate_map_inverse_dot(phi_, theta, euler_rates[0], euler_rates[1]).tolist()
-
-    # Pose error, desired velocity and its rate, all in the body frame (J^-1 of eq 3).
-    linear_pose_error = _matvec3(rotation_t, linear_error)
-    pose_error = [*linear_pose_error, *_matvec3(t_inverse, angle_error)]
-    desired_linear = _matvec3(rotation_t, rate_d[:3])
-    nu_d = [*desired_linear, *_matvec3(t_inverse, rate_d[3:])]
-    # d/dt (R' a) = R' a_dot - omega x (R' a), d/dt (T^-1 b) = T^-1 b_dot + (d T^-1/dt) b.
-    linear_rate = _matvec3(rotation_t, acceleration_d[:3])
-    linear_transport = _cross(omega, desired_linear)
-    angular_rate = _matvec3(t_inverse, acceleration_d[3:])
-    angular_transport = _matvec3(t_inverse_dot, rate_d[3:])
-    nu_d_dot = [linear_rate[i] - linear_transport[i] for i in range(3)] + [
-        angular_rate[i] + angular_transport[i] for i in range(3)]
-    velocity_error = [nu[i] - nu_d[i] for i in range(6)]
-    pose_transport = _cross(omega, linear_pose_error)
-    angle_transport = _matvec3(t_inverse_dot, angle_error)
-    pose_error_dot = [velocity_error[i] - pose_transport[i] for i in range(3)] + [
-        velocity_error[i + 3] + angle_transport[i] for i in range(3)]
-    return pose_error, pose_error_dot, velocity_error, nu_d_dot
-
-
 def body_frame_errors(state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
                       acceleration_d: np.ndarray) -> BodyFrameErrors:
     """Pose error rotated into the body frame by J^-1 of eq 3, its exact rate
-    from the fed-back velocities (no numerical differentiation of noisy
-    signals), the velocity error and the desired body acceleration.  Shared
-    by every controller law (sliding mode here, PD in pd.py)."""
-    lists = body_frame_error_lists(*(np.asarray(v, float).tolist()
-                                     for v in (state, pose_d, rate_d, acceleration_d)))
-    return BodyFrameErrors(*(np.array(v) for v in lists))
+    from the fed-back velocities, the velocity error and the desired body
+    acceleration (sliding_law.body_frame_errors).  Shared by every controller
+    law (sliding mode here, PD in pd.py)."""
+    try:
+        return BodyFrameErrors(*sliding_law.body_frame_errors(
+            *(np.ascontiguousarray(v, float) for v in (state, pose_d, rate_d, acceleration_d))))
+    except ArithmeticError as error:
+        raise singular_pitch(error) from None
 
 
 @dataclass(frozen=True)
@@ -147,30 +99,17 @@ class SlidingModeController:
     def __init__(self, nominal: VehicleParameters, gains: SlidingModeGains) -> None:
         self.model = VehicleDynamics(nominal)
         self.gains = gains
-        self.thrust_max = nominal.thrust_max
-        # Per-DOF constants as plain floats for the scalar evaluation in compute().
-        self._per_dof = list(zip(*(np.asarray(v, float).tolist() for v in (
-            gains.lam, gains.eta, gains.phi, self.model.mass_diagonal, self.model.added_mass,
-            self.model.drag))))
+        self.thrust_max = float(nominal.thrust_max)
+        self._gains = tuple(np.array(v, dtype=float) for v in (gains.lam, gains.eta, gains.phi))
+        self._model = (self.model.mass_diagonal, self.model.added_mass, self.model.drag,
+                       float(gains.uncertainty_bound), self.model.allocation_inverse)
 
     def compute(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
                 acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Motor forces (N) and the sliding variable s for one instant; eqs 19-22
-        are evaluated DOF by DOF on plain floats (M and C are diagonal)."""
-        state = np.asarray(state, float).tolist()
-        pose_error, pose_error_dot, velocity_error, nu_d_dot = body_frame_error_lists(
-            state, *(np.asarray(v, float).tolist() for v in (pose_d, rate_d, acceleration_d)))
-        bound_factor = self.gains.uncertainty_bound
-        s, tau = [], []
-        for i, (lam, eta, phi, mass, added_mass, drag_coefficient) in enumerate(self._per_dof):
-            nu = state[i]
-            s_i = velocity_error[i] + lam * pose_error[i]                      # eq 19
-            reference_acceleration = nu_d_dot[i] - lam * pose_error_dot[i]
-            drag = drag_coefficient * abs(nu) * nu
-            tau_equivalent = mass * reference_acceleration + drag              # eq 20
-            bound = bound_factor * (abs(added_mass * reference_acceleration) + abs(drag))  # F, eq 31
-            gain = bound + eta                                                 # K, eq 31
-            tau.append(tau_equivalent - gain * _switch(s_i, phi))             # eq 21
-            s.append(s_i)
-        forces = saturate(self.model.tau_to_thrust(np.array(tau)), self.thrust_max)  # eq 14
-        return forces, np.array(s)
+        """Motor forces (N) and the sliding variable s for one instant (eqs 19-22, 31, 14)."""
+        try:
+            return sliding_law.sliding_mode(
+                *(np.ascontiguousarray(v, float) for v in (state, pose_d, rate_d, acceleration_d)),
+                *self._gains, *self._model, self.thrust_max)
+        except ArithmeticError as error:
+            raise singular_pitch(error) from None

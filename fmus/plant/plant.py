@@ -10,8 +10,7 @@ from ..common.measurement import MEASURED_INDEX, MEASURED_STATES, MEASUREMENT_NA
 from ..common.scenario import PAPER_EXPERIMENT
 from ..common.slave_base import ModelError, SubjugatorSlave
 from ..common.vehicle import (MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES, STATE_UNITS,
-                              VehicleDynamics, parameters_from_values, rk4_step,
-                              saturate)
+                              VehicleDynamics, parameters_from_values, saturate)
 
 ROLL, PITCH, YAW = (STATE_NAMES.index(n) for n in ("roll", "pitch", "yaw"))
 
@@ -80,16 +79,12 @@ class SubjugatorPlant(SubjugatorSlave):
         self.applied = saturate(self.motor_input.get(), self.thrust_max)
         tau = self.dynamics.thrust_to_tau(self.applied)
         substeps = max(1, math.ceil(step_size / self.internal_step - 1e-9))
-        dt = step_size / substeps
-        derivative = lambda x: self.dynamics.derivative(x, tau)
-        state = self.state
-        for _ in range(substeps):
-            state = rk4_step(derivative, state, dt)
+        state = self.dynamics.rk4(self.state, tau, step_size / substeps, substeps)
         if not np.all(np.isfinite(state)):
             name = STATE_NAMES[int(np.argmin(np.isfinite(state)))]
             raise ModelError(f"state {name} became {float(state[STATE_NAMES.index(name)])!r}: the model diverged")
-        state[ROLL] = wrap_angle(state[ROLL])
-        state[YAW] = wrap_angle(state[YAW])
+        state[ROLL] = wrap_angle(float(state[ROLL]))
+        state[YAW] = wrap_angle(float(state[YAW]))
         self.state = state
         self._publish()
 

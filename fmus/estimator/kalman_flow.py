@@ -1,0 +1,146 @@
+"""Kernel: one step of the continuous EKF of eqs 36-39, split into its two exact flows.
+
+See fmus/estimator/kalman.py for why the step is split (Lie-Trotter) and
+fmus/common/rigid_body.py for what a kernel module is: plain numpy that
+Pythran compiles ahead of time.  Products of matrices are written as
+broadcast sums (:func:`matmul`) because the compiled twin is built without
+a BLAS library, which keeps the FMU free of native dependencies; the
+innovation system is solved by :func:`solve_spd` for the same reason.
+"""
+import math
+
+import numpy as np
+
+from ..common.rigid_body import rk4_steps, state_jacobian, wrap_angle
+
+#: Largest ||L||_1 tau of one sub-step of :func:`lyapunov_flow`: the series
+#: then converges at least like 2^-k / k!, without cancellation.
+SERIES_RADIUS = 0.5
+ROUND_OFF = 2.220446049250313e-16     # np.finfo(float).eps
+ROLL = 9                              # indices of roll and yaw in the state (eq 2)
+YAW = 11
+
+
+def matmul(a, b):
+    """a @ b, as the sum over k of a[i, k] b[k, j].
+
+    Written out because the compiled twin is built without BLAS; interpreted,
+    fmus/estimator/kalman.py puts numpy's matmul in its place (same product,
+    one call).  The operands are made contiguous first: Pythran 0.19 computes
+    garbage when a transposed view enters a broadcast expression (found by
+    tests/test_kernel_equivalence.py).
+    """
+    a = np.ascontiguousarray(a)
+    b = np.ascontiguousarray(b)
+    product = np.zeros((a.shape[0], b.shape[1]))
+    for i in range(a.shape[0]):
+        for k in range(a.shape[1]):
+            a_ik = a[i, k]
+            for j in range(b.shape[1]):
+                product[i, j] += a_ik * b[k, j]
+    return product
+
+
+def solve_spd(s, b):
+    """s^-1 b for a symmetric positive definite s, by Gauss-Jordan elimination
+    (interpreted, kalman.py puts numpy's LAPACK solver in its place).
+
+    Without pivoting: elimination on a symmetric positive definite matrix is
+    stable without it (Golub and Van Loan, Matrix Computations, 4th ed., 4.2).
+    """
+    a = s.copy()
+    x = b.copy()
+    for k in range(a.shape[0]):
+        pivot_row = a[k] / a[k, k]
+        pivot_rhs = x[k] / a[k, k]
+        factors = a[:, k].copy()
+        factors[k] = 0.0
+        a -= factors[:, np.newaxis] * pivot_row[np.newaxis, :]
+        x -= factors[:, np.newaxis] * pivot_rhs[np.newaxis, :]
+        a[k] = pivot_row
+        x[k] = pivot_rhs
+    return x
+
+
+#pythran export lyapunov_flow(float[:,:], float[:,:], float[:,:], float)
+def lyapunov_flow(a, p, q, h):
+    """P(h) for P_dot = L(P) + Q, L(X) = A X + X A', with A and Q constant (eq 37
+    without its measurement term), exact up to round-off.
+
+    The equation is linear with constant coefficients, so P(t) is analytic
+    and its Taylor series converges for every t:
+        P(tau) = sum_k T_k,  T_0 = P,  T_1 = tau (L(P) + Q),  T_{k+1} = tau / (k+1) L(T_k),
+    which is e^{A tau} P e^{A' tau} plus Van Loan's discrete process noise
+    int_0^tau e^{A s} Q e^{A' s} ds (IEEE TAC 23(3), 1978); RK4 is this
+    series cut after T_4.  With ||L||_1 <= 2 ||A||_1, the step h is split
+    into n sub-steps with theta = ||L||_1 tau <= 1/2, and the series is cut
+    after the last T_k whose successor's bound, ||T_{k+1}|| <= theta^(k+1) /
+    (k+1)! ||P + tau Q||, is below round-off.  The terms are symmetric (L maps
+    symmetric matrices to symmetric ones), so L(T) = A T + (A T)'.
+    """
+    column_sums = np.sum(np.abs(a), axis=0)
+    if not np.isfinite(np.sum(column_sums)):      # (a max would skip a NaN when compiled)
+        raise FloatingPointError("the Jacobian A of eq 39 is not finite: the estimate has diverged")
+    norm = 2.0 * np.max(column_sums)
+    substeps = max(1, int(math.ceil(norm * h / SERIES_RADIUS)))
+    tau = h / substeps
+    theta = norm * tau
+    terms, next_bound = 1, theta ** 2 / 2.0        # ||T_{k+1}|| / ||P|| <= theta^(k+1) / (k+1)!
+    while next_bound > ROUND_OFF:
+        terms += 1
+        next_bound *= theta / (terms + 1)
+    flowed = p
+    for _ in range(substeps):
+        product = matmul(a, flowed)
+        term = tau * (product + product.T + q)               # T_1
+        total = flowed + term
+        for k in range(2, terms + 1):
+            product = matmul(a, term)
+            term = (tau / k) * (product + product.T)         # T_k = tau / k L(T_{k-1})
+            total = total + term
+        flowed = total
+    return flowed
+
+
+#pythran export predict(float[:], float[:,:], float[:], float, float[:], float[:], float[:], float[:], float[:,:])
+def predict(state, covariance, tau, h, drag, inverse_mass, added_mass, current_ned, process):
+    """Flow 1: eq 36 and eq 37 without their measurement terms, A (eq 39) held
+    at x^(t): one RK4 step for the state, the exact linear flow for P."""
+    a = state_jacobian(state, drag, inverse_mass)
+    new_state = rk4_steps(state, tau, h, 1, drag, inverse_mass, added_mass, current_ned)
+    p = lyapunov_flow(a, covariance, process, h)
+    return new_state, 0.5 * (p + p.T)
+
+
+#pythran export correct(float[:], float[:,:], float[:], float[:], int[:], int[:])
+def correct(state, covariance, measurement, variance, measured, angles):
+    """Flow 2: the measurement terms of eqs 36-38, solved exactly over the step
+    with z held: the discrete update with the sensor variances R/h, in Joseph form,
+
+        K = P H' (H P H' + R/h)^-1,  x^+ = x^ + K (z - H x^),
+        P+ = (I - K H) P (I - K H)' + K (R/h) K'.
+
+    H (eq 39) selects the states ``measured``, so H x^, H P H' and P H' are
+    picked out of x^ and P; ``angles`` are the measurements whose residuals wrap.
+    """
+    m = measured.shape[0]
+    residual = np.empty(m)
+    p_ht = np.empty((state.shape[0], m))                        # P H'
+    innovation = np.empty((m, m))                               # H P H' + R/h
+    for j in range(m):
+        residual[j] = measurement[j] - state[measured[j]]       # z - H x^
+        p_ht[:, j] = covariance[:, measured[j]]
+        for i in range(m):
+            innovation[i, j] = covariance[measured[i], measured[j]]
+        innovation[j, j] += variance[j]
+    for j in angles:
+        residual[j] = wrap_angle(residual[j])
+    gain = solve_spd(innovation, p_ht.T).T                      # P H' (H P H' + R/h)^-1
+    new_state = state + np.sum(gain * residual[np.newaxis, :], axis=1)
+    new_state[ROLL] = wrap_angle(new_state[ROLL])
+    new_state[YAW] = wrap_angle(new_state[YAW])
+    joseph = np.eye(state.shape[0])                             # I - K H
+    for j in range(m):
+        joseph[:, measured[j]] -= gain[:, j]
+    p = matmul(matmul(joseph, covariance), joseph.T) + matmul(gain * variance[np.newaxis, :], gain.T)
+    return new_state, 0.5 * (p + p.T)

@@ -1,0 +1,137 @@
+"""The compiled kernels compute what their Python sources compute.
+
+Every ``#pythran export``-ed function of the three kernels is called with
+the same random arguments on the Pythran twin (the one the FMUs ship) and
+on the source (the fallback), and the results must agree to round-off.
+This is what caught Pythran 0.19 dropping a call whose result was unused
+(the pitch check), skipping a NaN in np.max, and mis-evaluating a
+transposed view inside a broadcast product.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fmus.common import compiled, kinematics
+from fmus.common import rigid_body as rigid_body_source
+from fmus.common.measurement import ANGLE_MEASUREMENTS, MEASURED_INDEX, NOISE_STD, MEASURED_STATES
+from fmus.common.vehicle import NOMINAL, VehicleDynamics
+from fmus.controller import sliding_law as sliding_law_source
+from fmus.controller import sliding_mode
+from fmus.estimator import kalman
+from fmus.estimator import kalman_flow as kalman_flow_source
+
+KERNELS = {"rigid_body": (rigid_body_source, kinematics.rigid_body),
+           "kalman_flow": (kalman_flow_source, kalman.kalman_flow),
+           "sliding_law": (sliding_law_source, sliding_mode.sliding_law)}
+
+
+@pytest.fixture(scope="module", params=sorted(KERNELS))
+def kernel(request):
+    source, twin = KERNELS[request.param]
+    assert compiled.backend(twin) == "pythran", (
+        f"{compiled.describe(twin)}: build the kernels first (make build, or "
+        "python -m orchestration.kernels)")
+    return request.param, source, twin
+
+
+def _vehicle_arguments(rng: np.random.Generator) -> tuple:
+    dynamics = VehicleDynamics(NOMINAL, current_ned=rng.normal(0.0, 0.3, 3))
+    return dynamics.drag, dynamics.inverse_mass, dynamics.added_mass, dynamics.current_ned
+
+
+def _state(rng: np.random.Generator) -> np.ndarray:
+    state = rng.normal(0.0, 0.5, 12)
+    state[10] = rng.uniform(-1.4, 1.4)          # pitch away from +-90 deg
+    return state
+
+
+def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
+    """(function name, arguments) for every exported function of the kernel."""
+    state, tau = _state(rng), rng.normal(0.0, 50.0, 6)
+    drag, inverse_mass, added_mass, current = _vehicle_arguments(rng)
+    angles = tuple(float(a) for a in rng.uniform(-3.0, 3.0, 3))
+    if name == "rigid_body":
+        return [("wrap_angle", (float(rng.uniform(-20, 20)),)),
+                ("rotation_rows", angles),
+                ("euler_rate_rows", (angles[0], float(state[10]))),
+                ("euler_rate_inverse_rows", angles[:2]),
+                ("euler_rate_inverse_dot_rows", (*angles[:2], *rng.normal(size=2).tolist())),
+                ("pose_rate", (state[6:].copy(), state[:6].copy())),
+                ("body_acceleration", (state, tau, drag, inverse_mass, added_mass, current)),
+                ("state_derivative", (state, tau, drag, inverse_mass, added_mass, current)),
+                ("rk4_steps", (state, tau, 0.005, 3, drag, inverse_mass, added_mass, current)),
+                ("pose_rate_jacobian", (state[6:].copy(), state[:6].copy())),
+                ("state_jacobian", (state, drag, inverse_mass))]
+    if name == "kalman_flow":
+        root = rng.normal(size=(12, 12))
+        covariance = root @ root.T * 1e-3 + np.eye(12) * 1e-4
+        a = rigid_body_source.state_jacobian(state, drag, inverse_mass)
+        process = np.diag(rng.uniform(1e-6, 1e-4, 12))
+        variance = np.array([NOISE_STD[n] for n in MEASURED_STATES]) ** 2
+        measurement = state[MEASURED_INDEX] + rng.normal(0.0, 0.02, 8)
+        return [("lyapunov_flow", (a, covariance, process, 0.01)),
+                ("predict", (state, covariance, tau, 0.01, drag, inverse_mass, added_mass, current,
+                             process)),
+                ("correct", (state, covariance, measurement, variance,
+                             MEASURED_INDEX.astype(np.int64), ANGLE_MEASUREMENTS.astype(np.int64)))]
+    assert name == "sliding_law"
+    references = tuple(rng.normal(0.0, 0.5, 6) for _ in range(3))
+    gains = tuple(np.asarray(g, float) for g in (sliding_mode.LAMBDA, sliding_mode.ETA, sliding_mode.PHI))
+    dynamics = VehicleDynamics(NOMINAL)
+    return [("body_frame_errors", (state, *references)),
+            ("sliding_mode", (state, *references, *gains, dynamics.mass_diagonal, dynamics.added_mass,
+                              dynamics.drag, sliding_mode.UNCERTAINTY_BOUND,
+                              dynamics.allocation_inverse, float(NOMINAL.thrust_max))),
+            ("layer_switch", (float(rng.normal()), float(rng.choice([0.0, 0.02, 0.5]))))]
+
+
+def _assert_close(compiled_result, source_result, where: str) -> None:
+    if isinstance(source_result, tuple):
+        assert isinstance(compiled_result, tuple) and len(compiled_result) == len(source_result), where
+        for i, (c, s) in enumerate(zip(compiled_result, source_result)):
+            _assert_close(c, s, f"{where}[{i}]")
+        return
+    np.testing.assert_allclose(np.asarray(compiled_result, float), np.asarray(source_result, float),
+                               rtol=1e-11, atol=1e-13, err_msg=where)
+
+
+def test_every_exported_function_is_covered(kernel) -> None:
+    name, source, _ = kernel
+    text = open(source.__file__).read()
+    exported = {line.split()[2].split("(")[0] for line in text.splitlines()
+                if line.startswith("#pythran export")}
+    assert exported == {function for function, _ in _cases(name, np.random.default_rng(0))}
+
+
+def test_compiled_twin_equals_the_source(kernel) -> None:
+    name, source, twin = kernel
+    rng = np.random.default_rng(20261215)
+    for trial in range(25):
+        for function, arguments in _cases(name, rng):
+            copies = tuple(a.copy() if isinstance(a, np.ndarray) else a for a in arguments)
+            expected = getattr(source, function)(*arguments)
+            _assert_close(getattr(twin, function)(*copies), expected, f"{name}.{function}, trial {trial}")
+            for original, copy in zip(arguments, copies):     # neither modifies its arguments
+                if isinstance(original, np.ndarray):
+                    np.testing.assert_array_equal(original, copy)
+
+
+@pytest.mark.parametrize("theta", [math.pi / 2, -math.pi / 2 + 1e-3])
+def test_both_refuse_the_singular_pitch_alike(theta: float) -> None:
+    eta, nu = np.array([0.0, 0.0, 0.0, 0.1, theta, 0.2]), np.ones(6)
+    for module in (rigid_body_source, kinematics.rigid_body):
+        for call in (lambda: module.euler_rate_rows(0.1, theta), lambda: module.pose_rate(eta, nu),
+                     lambda: module.pose_rate_jacobian(eta, nu)):
+            with pytest.raises(ArithmeticError, match=r"pitch = -?\d+\.\d{3} deg is within 0\.57 deg"):
+                call()
+
+
+def test_both_refuse_a_non_finite_jacobian_alike() -> None:
+    a = np.eye(12)
+    a[3, 4] = np.nan
+    for module in (kalman_flow_source, kalman.kalman_flow):
+        with pytest.raises(FloatingPointError, match="not finite"):
+            module.lyapunov_flow(a, np.eye(12), np.zeros((12, 12)), 0.01)
