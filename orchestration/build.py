@@ -70,6 +70,27 @@ def role_modules(spec: FmuSource) -> set[str]:
     return {p.name for p in needed}
 
 
+#: The script pythonfmu loads.  At every fmi2Instantiate pythonfmu 0.7.0 runs
+#: it once more in the namespace of its module (sys.modules[identifier]) and
+#: then releases that namespace once too often: measured here, the module's
+#: __dict__ loses one reference per instantiation, so after the first one
+#: the module points at a freed dict, which the garbage collector trips over
+#: later (a segmentation fault, or heap corruption at exit).  Each run of the
+#: script therefore first takes the one reference pythonfmu will drop; the
+#: first import's adds one that keeps the dict alive to the end of the process.
+#: ctypes.pythonapi finds Py_IncRef wherever pythonfmu itself can run (its
+#: binary needs libpython's symbols in the global namespace too).
+SHIM = '''"""pythonfmu entry point of {identifier}; the model is in {package}/."""
+import ctypes as _ctypes
+
+# pythonfmu 0.7.0 drops one reference to this namespace per fmi2Instantiate, after
+# running this script in it again: take that reference first (orchestration/build.py).
+_ctypes.pythonapi.Py_IncRef(_ctypes.py_object(globals()))
+
+from {package}.{role}.{module} import {class_name}  # noqa: E402,F401
+'''
+
+
 def _copy_package(source: Path, destination: Path, only: set[str] | None = None,
                   twins: bool = False) -> None:
     """Copy ``source``'s modules (those named in ``only``, or all) into ``destination``;
@@ -109,9 +130,8 @@ def build_fmu(spec: FmuSource, destination: Path = DEFAULT_DESTINATION,
                       only={"__init__.py", *role_modules(spec)}, twins=compile_kernels)
         _check_staged_kernels(package)
         shim = staging / f"{spec.model_identifier}.py"
-        shim.write_text(
-            f'"""pythonfmu entry point of {spec.model_identifier}; the model is in {spec.package}/."""\n'
-            f"from {spec.package}.{spec.role}.{spec.modules[0]} import {spec.class_name}  # noqa: F401\n")
+        shim.write_text(SHIM.format(identifier=spec.model_identifier, package=spec.package,
+                                    role=spec.role, module=spec.modules[0], class_name=spec.class_name))
         # Zip beside the target, then rename: a reader never sees a half-written FMU.
         target = destination / f"{spec.model_identifier}.fmu"
         partial = staging / target.name
