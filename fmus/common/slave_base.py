@@ -60,6 +60,10 @@ UNIT_EXPONENTS: dict[str, dict[str, int]] = {
 }
 
 
+#: How many distinct lists of value references get_real/set_real remember.
+MAX_CACHED_ACCESSES = 64
+
+
 class ModelError(ValueError):
     """A value the model cannot work with; its text names the variable and value."""
 
@@ -118,6 +122,7 @@ class SubjugatorSlave(Fmi2Slave):
         super().__init__(**kwargs)
         self._real: list[float] = []
         self._real_index: dict[int, int] = {}     # value reference -> position in _real
+        self._access: dict[tuple[int, ...], slice | tuple[int, ...]] = {}   # see get_real
         self.specs: list[VariableSpec] = []
         self._inputs: list[Block] = []
         self._parameters: list[Block] = []
@@ -179,14 +184,39 @@ class SubjugatorSlave(Fmi2Slave):
                                        variability=Fmi2Variability.fixed))
 
     # ------------------------------------------------------------- host access
+    # A host asks for the same few lists of value references at every step, so
+    # each list is resolved once into a slice of the store (the usual case: a
+    # port is a block of consecutive variables) or an itemgetter.
     def get_real(self, vrs):
-        store, index = self._real, self._real_index
-        return [store[index[vr]] for vr in vrs]
+        key = tuple(vrs)
+        access = self._access.get(key)
+        if access is None:
+            access = self._resolve(key)
+        if isinstance(access, slice):
+            return self._real[access]
+        return [self._real[i] for i in access]
 
     def set_real(self, vrs, values):
-        store, index = self._real, self._real_index
-        for vr, value in zip(vrs, values):
-            store[index[vr]] = value
+        key = tuple(vrs)
+        access = self._access.get(key)
+        if access is None:
+            access = self._resolve(key)
+        if isinstance(access, slice):
+            self._real[access] = values
+        else:
+            store = self._real
+            for i, value in zip(access, values):
+                store[i] = value
+
+    def _resolve(self, key: tuple[int, ...]) -> slice | tuple[int, ...]:
+        positions = tuple(self._real_index[vr] for vr in key)   # KeyError for an unknown reference
+        if positions and positions == tuple(range(positions[0], positions[0] + len(positions))):
+            access: slice | tuple[int, ...] = slice(positions[0], positions[0] + len(positions))
+        else:
+            access = positions
+        if len(self._access) < MAX_CACHED_ACCESSES:
+            self._access[key] = access
+        return access
 
     # ---------------------------------------------------------------- lifecycle
     def exit_initialization_mode(self) -> None:

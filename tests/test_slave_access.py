@@ -1,0 +1,48 @@
+"""get_real/set_real by value reference: any order, any subset, the same answer as per variable.
+
+The slaves resolve each list of value references once (a slice of their
+store for a block of consecutive variables, positions otherwise); these
+tests make sure the shortcut never changes what a host reads or writes.
+"""
+from __future__ import annotations
+
+import pytest
+
+from fmus.plant.plant import SubjugatorPlant
+
+
+def _references(slave: SubjugatorPlant, causality: str) -> list[int]:
+    return [v.value_reference for v in slave.vars.values()
+            if v.causality.name == causality and type(v).__name__ == "Real"]
+
+
+@pytest.mark.parametrize("order", ["block", "reversed", "every_other", "repeated"])
+def test_set_then_get_agrees_with_the_variables_themselves(order: str) -> None:
+    slave = SubjugatorPlant(instance_name="access")
+    inputs = _references(slave, "input")
+    chosen = {"block": inputs, "reversed": inputs[::-1], "every_other": inputs[::2],
+              "repeated": inputs[:2] + inputs[:1]}[order]
+    values = [float(10 * i + 1) for i in range(len(chosen))]
+    for _ in range(2):                         # the second pass goes through the remembered access
+        slave.set_real(chosen, values)
+        expected = {}
+        for vr, value in zip(chosen, values):
+            expected[vr] = value               # a repeated reference keeps its last value
+        assert slave.get_real(chosen) == [expected[vr] for vr in chosen]
+        assert [slave.vars[vr].getter() for vr in chosen] == [expected[vr] for vr in chosen]
+        assert len(slave._real) == len(slave.specs)     # the store never grows or shrinks
+
+
+def test_outputs_read_in_any_order() -> None:
+    slave = SubjugatorPlant(instance_name="access")
+    outputs = _references(slave, "output")
+    for position, vr in enumerate(outputs):
+        slave.vars[vr].setter(float(position))
+    assert slave.get_real(outputs[::-1]) == [float(p) for p in range(len(outputs))][::-1]
+    assert slave.get_real(outputs[3:4]) == [3.0]
+
+
+def test_an_unknown_reference_is_refused() -> None:
+    slave = SubjugatorPlant(instance_name="access")
+    with pytest.raises(KeyError):
+        slave.get_real([10 ** 6])
