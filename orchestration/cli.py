@@ -17,6 +17,7 @@ import warnings
 from pathlib import Path
 
 from .build import DEFAULT_DESTINATION, build_all
+from .kernels import KernelCompileError
 from .master import ALGORITHMS, CoSimulation
 from .metrics import compute_metrics
 from .realtime import attach_pacer
@@ -64,7 +65,12 @@ def _bounds(items: list[str], files: list[str]) -> dict[str, float]:
 
 
 def command_build(args: argparse.Namespace) -> int:
-    for path in build_all(Path(args.out)):
+    try:
+        paths = build_all(Path(args.out), compile_kernels=False if args.no_compile else None)
+    except KernelCompileError as error:      # Pythran's own lines, as they are: they say where
+        print(f"subjugator build: {error}", file=sys.stderr)
+        return 1
+    for path in paths:
         print(path)
     return 0
 
@@ -159,6 +165,9 @@ def parser() -> argparse.ArgumentParser:
 
     build = commands.add_parser("build", help="build the FMUs with pythonfmu")
     build.add_argument("--out", default=str(DEFAULT_DESTINATION), help="directory for the .fmu files")
+    build.add_argument("--no-compile", action="store_true",
+                       help="ship the kernels as Python only (no Pythran, no C++ compiler needed; "
+                            "slower FMUs); the same as SUBJUGATOR_KERNELS=python")
     build.set_defaults(handler=command_build)
 
     systems = commands.add_parser("systems", help="regenerate systems/*.ssd from the FMU declarations")

@@ -47,6 +47,11 @@ ssd = lambda tag: f"{{{NAMESPACES['ssd']}}}{tag}"    # noqa: E731
 ssc = lambda tag: f"{{{NAMESPACES['ssc']}}}{tag}"    # noqa: E731
 
 
+def problems(slave) -> list:
+    """What the slave logged above ok: its refusals (an ok line says which kernels are compiled)."""
+    return [m for m in slave.log_queue if m.status != Fmi2Status.ok]
+
+
 # --------------------------------------------------------------- 1. each FMU
 def _variable(slave, name: str):
     return next(v for v in slave.vars.values() if v.name == name)
@@ -104,7 +109,7 @@ def test_fmu_refuses_bad_parameter_at_initialisation(cls, name, value, message) 
     _variable(slave, name).setter(value)
     with pytest.raises(ModelError):        # pythonfmu turns it into fmi2Fatal (docs/errors.md)
         slave.exit_initialization_mode()
-    assert [(m.status, m.msg) for m in slave.log_queue] == [(Fmi2Status.error, message)]
+    assert [(m.status, m.msg) for m in problems(slave)] == [(Fmi2Status.error, message)]
 
 
 @pytest.mark.parametrize("cls", [SubjugatorPlant, SubjugatorSMC, SubjugatorPD, SubjugatorEKF,
@@ -113,7 +118,7 @@ def test_fmu_accepts_its_defaults_and_steps(cls) -> None:
     slave = cls(instance_name="t")
     slave.exit_initialization_mode()
     assert slave.do_step(0.0, 0.01) is True
-    assert slave.log_queue == []
+    assert problems(slave) == []
 
 
 #: (FMU class, input, bad value, the FMU's log message at t = 0.5 s).
@@ -136,7 +141,7 @@ def test_fmu_refuses_non_finite_input_and_keeps_its_state(cls, name, value, mess
     before = slave._get_fmu_state()
     _variable(slave, name).setter(value)
     assert slave.do_step(0.5, 0.01) is False          # fmi2Discard
-    assert [(m.status, m.msg) for m in slave.log_queue] == [(Fmi2Status.error, message)]
+    assert [(m.status, m.msg) for m in problems(slave)] == [(Fmi2Status.error, message)]
     after = slave._get_fmu_state()
     after["real"][slave._real_index[_variable(slave, name).value_reference]] = before["real"][
         slave._real_index[_variable(slave, name).value_reference]]
@@ -148,7 +153,7 @@ def test_fmu_refuses_a_bad_communication_step(step: float) -> None:
     slave = SubjugatorPlant(instance_name="t")
     slave.exit_initialization_mode()
     assert slave.do_step(0.0, step) is False
-    assert [m.msg for m in slave.log_queue] == [f"plant at t = 0 s: communication step size = {step!r} must be positive"]
+    assert [m.msg for m in problems(slave)] == [f"plant at t = 0 s: communication step size = {step!r} must be positive"]
 
 
 def test_singularity_while_stepping_names_the_pitch() -> None:
@@ -158,7 +163,7 @@ def test_singularity_while_stepping_names_the_pitch() -> None:
     slave.exit_initialization_mode()
     assert slave.do_step(0.0, 0.01) is True
     assert slave.do_step(0.01, 0.01) is False
-    assert [m.msg for m in slave.log_queue] == [
+    assert [m.msg for m in problems(slave)] == [
         "plant at t = 0.01 s: KinematicSingularity: pitch = 89.627 deg is within 0.57 deg of +-90 deg, "
         "where the Euler-angle rate map T (eq 5) is singular"]
 

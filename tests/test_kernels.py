@@ -215,3 +215,27 @@ def test_built_fmus_ship_the_twin_of_every_kernel(tmp_path):
                 assert (package / relative).is_file(), \
                     f"{fmu.name} lacks the kernel fmus/{relative.as_posix()}: run `make build`"
     assert carried or not source_kernels, "fmus/ has kernels but no built FMU carries one"
+
+
+@pytest.mark.parametrize("choice", ["auto", "python"])
+def test_fmus_say_in_their_log_which_kernels_run_compiled(tmp_path, choice):
+    """The built FMUs load their compiled twins; forced onto the source, each
+    model says so with a warning (the run is correct but slower)."""
+    import os
+    import subprocess
+    environment = dict(os.environ, SUBJUGATOR_KERNELS=choice)
+    done = subprocess.run([sys.executable, "-m", "orchestration.cli", "run", "--no-plots", "--stop-time", "0.1",
+                           "--out", str(tmp_path)], capture_output=True, text=True, timeout=120,
+                          env=environment, cwd=Path(__file__).resolve().parent.parent)
+    assert done.returncode == 0, done.stderr
+    log = (tmp_path / "fmu_log.txt").read_text()
+    for component, names in {"controller": ["sliding_law"], "plant": ["rigid_body"],
+                             "estimator": ["rigid_body", "kalman_flow"]}.items():
+        lines = [line for line in log.splitlines() if line.startswith(component + "\t")]
+        for name in names:
+            if choice == "auto":
+                assert any("compiled kernels:" in line and f"{name}_" in line and line.split("\t")[1] == "ok"
+                           for line in lines), (component, name, lines)
+            else:
+                assert any(line.split("\t")[1] == "warning" and f"{name}: python" in line
+                           for line in lines), (component, name, lines)

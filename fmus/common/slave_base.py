@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from abc import abstractmethod
 from dataclasses import dataclass
+from types import ModuleType
 from typing import Iterable, Sequence
 from xml.etree.ElementTree import Element, SubElement
 
@@ -28,6 +29,7 @@ import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
+from .compiled import backend, describe
 from .vehicle import parameter_table
 
 #: SI base-unit exponents of every unit the FMUs use (FMI 2.0, section 2.2.2).
@@ -117,6 +119,8 @@ class SubjugatorSlave(Fmi2Slave):
     #: get/set FMU state restores everything (FMI variables + internal_state());
     #: a slave whose setup() has side effects beyond the process (sockets) sets False.
     supports_fmu_state = True
+    #: The kernel modules (fmus/common/compiled.py) the model computes with, for the log.
+    kernels: tuple[ModuleType, ...] = ()
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
@@ -227,6 +231,18 @@ class SubjugatorSlave(Fmi2Slave):
             self._report(error)
             raise
         self._initialized = True
+        self._log_kernels()
+
+    def _log_kernels(self) -> None:
+        """Say which kernels run compiled: a fallback to the Python source is a
+        warning (the results are the same, the run several times slower)."""
+        compiled = [describe(k) for k in self.kernels if backend(k) == "pythran"]
+        if compiled:
+            self.log(f"{self.component}: compiled kernels: {', '.join(compiled)}")
+        for kernel in self.kernels:
+            if backend(kernel) != "pythran":
+                self.log(f"{self.component}: {describe(kernel)}: the model runs on the Python source, "
+                         "correct but slower", Fmi2Status.warning)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         try:

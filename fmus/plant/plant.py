@@ -5,8 +5,8 @@ import math
 
 import numpy as np
 
-from ..common.kinematics import KinematicSingularity, euler_rate_map, wrap_angle
-from ..common.measurement import MEASURED_INDEX, MEASURED_STATES, MEASUREMENT_NAMES, MEASUREMENT_UNITS, NOISE_STD
+from ..common.kinematics import KinematicSingularity, euler_rate_map, rigid_body, wrap_angle
+from ..common.measurement import ANGLE_MEASUREMENTS, MEASURED_INDEX, MEASURED_STATES, MEASUREMENT_NAMES, MEASUREMENT_UNITS, NOISE_STD
 from ..common.scenario import PAPER_EXPERIMENT
 from ..common.slave_base import ModelError, SubjugatorSlave
 from ..common.vehicle import (MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES, STATE_UNITS,
@@ -19,6 +19,7 @@ class SubjugatorPlant(SubjugatorSlave):
     """The true vehicle: motor forces in, true state and measurements out."""
 
     component = "plant"
+    kernels = (rigid_body,)
     description = ("Subjugator AUV, 6-DOF model of eqs 1-15 (diagonal added mass, quadratic "
                    "drag, thruster map B), fixed-step RK4, with Gaussian sensor noise.")
     default_experiment = PAPER_EXPERIMENT
@@ -80,7 +81,7 @@ class SubjugatorPlant(SubjugatorSlave):
         tau = self.dynamics.thrust_to_tau(self.applied)
         substeps = max(1, math.ceil(step_size / self.internal_step - 1e-9))
         state = self.dynamics.rk4(self.state, tau, step_size / substeps, substeps)
-        if not np.all(np.isfinite(state)):
+        if not math.isfinite(state.sum()) and not np.all(np.isfinite(state)):   # (the sum: one cheap test)
             name = STATE_NAMES[int(np.argmin(np.isfinite(state)))]
             raise ModelError(f"state {name} became {float(state[STATE_NAMES.index(name)])!r}: the model diverged")
         state[ROLL] = wrap_angle(float(state[ROLL]))
@@ -100,6 +101,7 @@ class SubjugatorPlant(SubjugatorSlave):
     def _publish(self) -> None:
         self.state_output.set(self.state)
         measured = self.state[MEASURED_INDEX] + self.noise * self.rng.standard_normal(len(MEASURED_INDEX))
-        measured[-3:] = wrap_angle(measured[-3:])
+        for i in ANGLE_MEASUREMENTS.tolist():    # scalar wraps: a third of numpy's cost on three values
+            measured[i] = wrap_angle(float(measured[i]))
         self.measurement_output.set(measured)
         self.applied_output.set(self.applied)
