@@ -66,6 +66,15 @@ def _sweep(workers: int, runs: int, out: Path, stop_time: float | None) -> dict:
             "command": "subjugator " + " ".join(shlex.quote(a) for a in command[3:])}
 
 
+def _kernel_backends() -> list[str]:
+    """How the model kernels run here: compiled twins or their Python sources (fmus/common/compiled.py)."""
+    from fmus.common.compiled import describe as describe_kernel
+    from fmus.common.kinematics import rigid_body
+    from fmus.controller.sliding_mode import sliding_law
+    from fmus.estimator.kalman import kalman_flow
+    return [describe_kernel(k) for k in (rigid_body, kalman_flow, sliding_law)]
+
+
 def _verdict(value: float, target: float) -> dict:
     return {"value": value, "target": target, "met": value <= target,
             "factor_over_target": value / target, "excess": value - target}
@@ -73,7 +82,7 @@ def _verdict(value: float, target: float) -> dict:
 
 def measure(args: argparse.Namespace) -> dict:
     fmu_dir, stop = args.fmu_dir, args.stop_time
-    results: dict = {"machine_at_start": describe()}
+    results: dict = {"machine_at_start": describe(), "kernels": _kernel_backends()}
     print("setup (load, instantiate, initialise) ...", flush=True)
     setups = [_worker("setup", fmu_dir)["setup_s"] for _ in range(args.setup_repeats)]
     results["setup"] = {"runs_s": setups, "median_s": median(setups)}
@@ -185,6 +194,8 @@ def write_readme(results: dict, out: Path, command: str) -> None:
         "",
         f"- CPU: {m0['cpu_model']}, {m0['logical_cores']} logical cores; {m0['platform']}",
         f"- Python {m0['python']}, numpy {m0['numpy']}, fmpy {m0['fmpy']}, pythonfmu {m0['pythonfmu']}",
+        *([f"- model kernels (fmus/common/compiled.py; the FMUs carry twins of the same sources): "
+           f"{'; '.join(results['kernels'])}"] if results.get("kernels") else []),
         f"- load average (1, 5, 15 min) at start {', '.join(f'{x:.2f}' for x in m0['load_average_1_5_15_min'])}; "
         f"at end {', '.join(f'{x:.2f}' for x in m1['load_average_1_5_15_min'])}.  A load above the core count "
         "means other processes shared the CPU and the wall times are longer than on an idle machine; "
@@ -251,35 +262,42 @@ def _what_it_would_take(results: dict, steps: int, model_us: float) -> list[str]
     """For each unmet target, what the measurements say it would take."""
     targets, full = results["targets"], results["full_runs"]
     fmi_cpu_us = 1e6 * (full["master_cpu_median_s"] - full["inprocess_cpu_median_s"]) / steps
+    inprocess_cpu_us = 1e6 * full["inprocess_cpu_median_s"] / steps
+    budget_us = 1e6 * TARGET_FULL_RUN_S / steps
+    # Both targets hold together only if the FMI cost F per step fits
+    # F <= (TARGET_RATIO - 1) * in-process and in-process + F <= budget.
+    joint_fmi_us = budget_us * (TARGET_RATIO - 1.0) / TARGET_RATIO
     lines = []
     if not targets["full_run_s"]["met"]:
-        budget_us = 1e6 * TARGET_FULL_RUN_S / steps
         lines += [
             "", "## What the unmet full-run target would take", "",
             f"{TARGET_FULL_RUN_S} s for {steps} steps is a budget of {budget_us:.0f} us per step for all four "
-            f"models, the FMI calls and the recording together.  The models alone, stepped in one process with "
-            f"no FMI at all, take {model_us:.0f} us per step (the in-process medians above), so no master, "
-            f"however thin, meets the target with these models: they would have to become about "
-            f"{model_us / budget_us:.1f} x faster before any FMI cost is counted.  Each model is a few hundred "
-            "small numpy operations per step (3- and 6-vectors, 12x12 matrices), and each costs about a "
-            "microsecond of interpreter and numpy dispatch rather than arithmetic; the plant's and the "
-            "estimator's kinematics and eq 9 are already plain-float code.  What it would take is compiled "
-            "model code: the same equations in C (C FMUs, or a C extension behind the pythonfmu slaves) or "
-            "JIT-compiled (numba, not a dependency here), a few microseconds per model and step.",
+            f"models, the FMI calls and the recording together.  The models alone, stepped in one process "
+            f"with no FMI at all, take {model_us:.0f} us per step (the in-process medians above) and the FMI "
+            f"boundary {fmi_cpu_us:.0f} us more (master minus in-process CPU time).",
         ]
     if not targets["ratio"]["met"]:
         lines += [
             "", "## What the unmet ratio target would take", "",
             f"In CPU time the FMI boundary costs {fmi_cpu_us:.0f} us per step (master minus in-process CPU "
-            f"time over {steps} steps): 11 FMI calls per step (4 fmi2DoStep, 4 fmi2GetReal, 3 fmi2SetReal), "
-            "each a ctypes call into pythonfmu's C++ wrapper, which takes the GIL, builds Python lists of the "
-            "value references and values and calls back into the slave's Python methods.  The master already "
-            "calls fmpy's ctypes functions directly with preallocated buffers, so what is left is the "
-            "wrapper's own work; below that would need fewer FMI calls per step (one fmi2GetReal per "
-            "producer and one fmi2SetReal per consumer is the minimum for this graph and is what the master "
-            "does) or a host and FMUs in C.  The wall-time ratio also moves with the machine's load: a "
-            "process that waits for a core is charged for it in wall time, and the master's process is "
-            "the longer-lived one.",
+            f"time over {steps} steps), against {inprocess_cpu_us:.0f} us per step for everything else "
+            "(the models, compiled, and the in-process loop's own copying).  That boundary is 11 FMI calls "
+            "per step (4 fmi2DoStep, 4 fmi2GetReal, 3 fmi2SetReal, the minimum for this graph), each a "
+            "ctypes call into pythonfmu's C++ wrapper, which takes the GIL, builds a Python list of "
+            "Python ints for the value references (and one of floats for the values it sets), looks the "
+            "slave's method up by name, calls it and polls its log queue with four new strings; the "
+            "master already passes preallocated buffers and the slaves answer from cached slices.",
+            "",
+            f"The two time targets fit together only if the FMI cost is at most {joint_fmi_us:.0f} us per "
+            f"step: the ratio asks for FMI <= {TARGET_RATIO - 1:.1f} x in-process, the full run for "
+            f"in-process + FMI <= {budget_us:.0f} us.  With {fmi_cpu_us:.0f} us the ratio would be met "
+            f"only by models of at least {fmi_cpu_us / (TARGET_RATIO - 1.0):.0f} us per step, i.e. by "
+            f"models slower than these, and then the full run would take at least "
+            f"{steps * fmi_cpu_us / (TARGET_RATIO - 1.0) * TARGET_RATIO / 1e6:.1f} s.  What it would take "
+            "is a cheaper wrapper, one that hands the slave buffers instead of building lists and finds "
+            "its methods once; that is pythonfmu's C++ (its PyPI release ships the binary only), or C "
+            "FMUs.  The wall-time ratio also moves with the machine's load: a process that waits for a "
+            "core is charged for it in wall time, and the master's process is the longer-lived one.",
         ]
     if results.get("sweep", {}).get("all_workers"):
         sweep = results["sweep"]
