@@ -6,8 +6,10 @@ exit.  The driver steps an FMU with a fixed pseudo-random input sequence,
 saves the state after SAVE_AT steps, steps on, then (a) restores the state
 with fmi2SetFMUstate and replays the same inputs, (b) does the same through
 fmi2SerializeFMUstate / fmi2DeSerializeFMUstate, and (c) deserialises the
-saved bytes into a fresh instance in another process (one process cannot
-hold two instances of one pythonfmu FMU: the second fmi2Instantiate fails).  Every replayed output must equal the
+saved bytes into a fresh instance in another process (the way a saved state
+reaches a new run; before orchestration/build.py's shim worked around
+pythonfmu's namespace bug, a second fmi2Instantiate of one FMU in one
+process failed).  Every replayed output must equal the
 first pass exactly: a state that missed the plant's integrator or RNG, or the
 EKF's estimate or covariance, would give different numbers.
 """

@@ -162,7 +162,8 @@ def fallback_reason(module: ModuleType) -> str | None:
 
 
 def describe(module: ModuleType) -> str:
-    """One line for a log: ``rigid_body: pythran`` or ``rigid_body: python (reason)``."""
+    """One line for a log: ``rigid_body_<h>: pythran`` (the twin's name) or
+    ``rigid_body: python (reason)``."""
     name = module.__name__.rpartition(".")[2]
     reason = fallback_reason(module)
     return f"{name}: {backend(module)}" + (f" ({reason})" if reason else "")
