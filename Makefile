@@ -37,7 +37,7 @@ clean:
 	find fmus -name '*_[0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f].*.so' -delete
 
 # Robustness study (issue 3): the paper's hydrodynamic scales, SMC and PD, 300 s,
-# with the EKF in the loop (Figure 3) and with true-state feedback; about 10-20 min
+# with the EKF in the loop (Figure 3) and with true-state feedback; about 1-2 min
 # on 2 cores.  See results/robustness/README.md.
 SWEEP_GRID := --grid plant.hydro_scale=0.5,0.6,0.75,1,1.5,2,3,4 --grid controller=smc,pd --stop-time 300
 sweep: build
