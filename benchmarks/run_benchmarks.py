@@ -303,8 +303,10 @@ def _what_it_would_take(results: dict, steps: int, model_us: float) -> list[str]
         sweep = results["sweep"]
         gain = sweep["all_workers"]["runs_per_minute"] / sweep["one_worker"]["runs_per_minute"]
         load = results["machine_at_start"]["load_average_1_5_15_min"][0]
-        lines += ["", f"The sweep gains {gain:.2f} x from {sweep['all_workers']['workers']} workers over one; "
-                  f"with a load average of {load:.1f} at the start, other processes held part of the cores."]
+        shared = (", so other processes held part of the cores" if load > results["machine_at_start"]
+                  ["logical_cores"] - 0.5 else "")
+        lines += ["", f"The sweep gains {gain:.2f} x from {sweep['all_workers']['workers']} workers over one "
+                  f"(load average {load:.1f} at the start{shared})."]
     return lines
 
 
