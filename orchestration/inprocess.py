@@ -25,8 +25,8 @@ from pythonfmu import Integer, Real
 
 from .build import FMU_SOURCES, FmuSource
 from .fmu_instance import CoSimulationError
-from .master import (ALGORITHMS, DivergenceError, RunResult, communication_points, first_non_finite,
-                     stepping_order)
+from .master import (ALGORITHMS, DivergenceError, RunResult, communication_points, communication_step,
+                     first_non_finite, stepping_order)
 from .ssp import SystemFileError, SystemStructure
 
 
@@ -218,18 +218,7 @@ class InProcessSimulation:
             transfer, step, read = self._transfer_inputs, self._step, self._read_outputs
             for k in range(steps):
                 t, h = times[k], times[k + 1] - times[k]
-                if gauss_seidel:
-                    for name in order:
-                        transfer(name)
-                        step(name, t, h)
-                        read(name)
-                else:
-                    for name in order:
-                        transfer(name)
-                    for name in order:
-                        step(name, t, h)
-                    for name in order:
-                        read(name)
+                communication_step(order, gauss_seidel, transfer, step, read, t, h)
                 self._record(data[k + 1], times[k + 1])
                 recorded = k + 2
             self.loop_time_s = clock.perf_counter() - loop_start

@@ -90,6 +90,30 @@ def first_non_finite(row: np.ndarray, zeros: np.ndarray) -> int | None:
 warnings.filterwarnings("ignore", "invalid value encountered in dot", RuntimeWarning, module=__name__)
 
 
+def communication_step(order: list[str], gauss_seidel: bool, transfer: Callable[[str], None],
+                       step: Callable[[str, float, float], None], read: Callable[[str], None],
+                       t: float, h: float) -> None:
+    """One communication step from t to t + h of every component, in ``order``.
+
+    Gauss-Seidel: each component's inputs are set from the latest outputs, so
+    it sees this step's outputs of those before it; Jacobi: every input is set
+    before any component steps, from the previous step's outputs.  The fmpy
+    master and the in-process reference loop share it, so that they step alike.
+    """
+    if gauss_seidel:
+        for name in order:
+            transfer(name)
+            step(name, t, h)
+            read(name)
+    else:
+        for name in order:
+            transfer(name)
+        for name in order:
+            step(name, t, h)
+        for name in order:
+            read(name)
+
+
 def stepping_order(system: SystemStructure) -> list[str]:
     """Reverse post-order of a DFS from the source components; back edges are the cut."""
     names = [c.name for c in system.components]
@@ -382,18 +406,7 @@ class CoSimulation:
                         raise RunInterrupted(f"interrupted (SIGINT) at t = {t:.6g} s")
                     if self.pacing:
                         lateness[k] = self.pacing(k, t)
-                    if gauss_seidel:
-                        for name in order:
-                            transfer(name)
-                            step(name, t, h)
-                            read(name)
-                    else:
-                        for name in order:
-                            transfer(name)
-                        for name in order:
-                            step(name, t, h)
-                        for name in order:
-                            read(name)
+                    communication_step(order, gauss_seidel, transfer, step, read, t, h)
                     self._record(data[k + 1], times[k + 1])
                     recorded = k + 2
             except (CoSimulationError, DivergenceError, SystemFileError, KeyboardInterrupt) as failure:
