@@ -37,7 +37,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-from fmus.common.compiled import EXT_SUFFIX, HASH_DIGITS, kernel_choice, kernel_hash, twin_path
+from fmus.common.compiled import EXT_SUFFIX, HASH_DIGITS, kernel_choice, twin_path
 
 REPO = Path(__file__).resolve().parent.parent
 SOURCES = REPO / "fmus"

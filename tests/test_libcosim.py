@@ -11,7 +11,6 @@ test_the_remaining_difference_is_the_clock shows that.
 from __future__ import annotations
 
 import dataclasses
-import os
 import subprocess
 import sys
 import zipfile

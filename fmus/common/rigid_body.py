@@ -174,7 +174,7 @@ def pose_rate_jacobian(eta, nu):
     columns come from differentiating R123 and T element by element.
     """
     phi, theta, psi = eta[3], eta[4], eta[5]
-    u, v, w, p, q, r = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
+    u, v, w, q, r = nu[0], nu[1], nu[2], nu[4], nu[5]     # p enters T with constant coefficients
     cphi, sphi = math.cos(phi), math.sin(phi)
     cth, sth = cos_pitch(theta), math.sin(theta)
     cpsi, spsi = math.cos(psi), math.sin(psi)

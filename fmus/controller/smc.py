@@ -1,8 +1,6 @@
 """Controller FMU: the sliding-mode controller of eqs 17-33."""
 from __future__ import annotations
 
-import numpy as np
-
 from ..common.controller_interface import ControllerPorts
 from ..common.scenario import PAPER_EXPERIMENT
 from ..common.slave_base import SubjugatorSlave
