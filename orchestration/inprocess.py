@@ -26,7 +26,7 @@ from pythonfmu import Integer, Real
 from .build import FMU_SOURCES, FmuSource
 from .fmu_instance import CoSimulationError
 from .master import (ALGORITHMS, DivergenceError, RunResult, communication_points, communication_step,
-                     first_non_finite, stepping_order)
+                     first_non_finite, output_layout, stepping_order)
 from .ssp import SystemFileError, SystemStructure
 
 
@@ -142,14 +142,9 @@ class InProcessSimulation:
         written in runs of consecutive store positions, each one slice
         assignment from ``latest`` (an unconnected input keeps its value).
         """
-        self.columns = ["time"] + [f"{n}.{v}" for n in self.order for v in self.components[n].output_names]
+        self.columns, self.slices = output_layout(
+            self.order, {name: c.output_names for name, c in self.components.items()})
         self.latest: list[float] = [0.0] * (len(self.columns) - 1)
-        self.slices: dict[str, slice] = {}
-        offset = 0
-        for name in self.order:
-            size = len(self.components[name].output_names)
-            self.slices[name] = slice(offset, offset + size)
-            offset += size
         self.transfers: dict[str, list[tuple[list, slice, Callable[[list], tuple]]]] = {}
         for name, component in self.components.items():
             slave = component.slave

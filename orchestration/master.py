@@ -90,6 +90,19 @@ def first_non_finite(row: np.ndarray, zeros: np.ndarray) -> int | None:
 warnings.filterwarnings("ignore", "invalid value encountered in dot", RuntimeWarning, module=__name__)
 
 
+def output_layout(order: list[str], output_names: dict[str, list[str]]
+                  ) -> tuple[list[str], dict[str, slice]]:
+    """The recorded columns ("time", then each component's Real outputs, in stepping
+    order) and each component's slice of the vector of latest outputs (the columns
+    after "time")."""
+    columns, slices, offset = ["time"], {}, 0
+    for name in order:
+        columns += [f"{name}.{output}" for output in output_names[name]]
+        slices[name] = slice(offset, offset + len(output_names[name]))
+        offset += len(output_names[name])
+    return columns, slices
+
+
 def communication_step(order: list[str], gauss_seidel: bool, transfer: Callable[[str], None],
                        step: Callable[[str, float, float], None], read: Callable[[str], None],
                        t: float, h: float) -> None:
@@ -326,17 +339,11 @@ class CoSimulation:
         self.output_names: dict[str, list[str]] = {}
         for name, instance in self.instances.items():
             self.output_names[name] = [v.name for v in instance.outputs if v.type == "Real"]
-        self.columns = ["time"] + [f"{n}.{v}" for n in self.order for v in self.output_names[n]]
+        self.columns, self.slices = output_layout(self.order, self.output_names)
         self.latest = np.zeros(len(self.columns) - 1)
-        self.slices: dict[str, slice] = {}
-        self.output_ports: dict[str, RealPort] = {}
-        offset = 0
-        for name in self.order:
-            size = len(self.output_names[name])
-            self.slices[name] = slice(offset, offset + size)
-            self.output_ports[name] = self.instances[name].real_port(self.output_names[name],
-                                                                     self.latest[offset:offset + size])
-            offset += size
+        self.output_ports: dict[str, RealPort] = {
+            name: self.instances[name].real_port(self.output_names[name], self.latest[self.slices[name]])
+            for name in self.order}
         self.input_ports: dict[str, RealPort] = {}
         #: Per component with connected inputs: (input port, positions of its values in latest).
         self.gathers: dict[str, tuple[RealPort, np.ndarray]] = {}

@@ -161,6 +161,13 @@ def fallback_reason(module: ModuleType) -> str | None:
     return FALLBACK_REASONS.get(module.__name__, "compiled_or_source was not called for it")
 
 
+def error_text(error: Exception) -> str:
+    """An exception's message as the kernel's source words it: a compiled twin
+    (Pythran 0.19) raises it wrapped in parentheses."""
+    text = str(error)
+    return text[1:-1] if text.startswith("(") and text.endswith(")") else text
+
+
 def describe(module: ModuleType) -> str:
     """One line for a log: ``rigid_body_<h>: pythran`` (the twin's name) or
     ``rigid_body: python (reason)``."""

@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from . import rigid_body as _rigid_body_source
-from .compiled import compiled_or_source
+from .compiled import compiled_or_source, error_text
 
 rigid_body = compiled_or_source(_rigid_body_source)
 
@@ -34,11 +34,9 @@ class KinematicSingularity(ArithmeticError):
 def singular_pitch(error: ArithmeticError) -> ArithmeticError:
     """A kernel's arithmetic error as Python would word it: its plain
     ArithmeticError (the kernel's only deliberate one: pitch near +-90 deg) as
-    a KinematicSingularity, any other of the same type.  A compiled kernel
-    (Pythran 0.19) puts the message in parentheses; they are taken off."""
-    text = str(error)
-    if text.startswith("(") and text.endswith(")"):
-        text = text[1:-1]
+    a KinematicSingularity, any other of the same type, with the message a
+    compiled kernel puts in parentheses unwrapped (compiled.error_text)."""
+    text = error_text(error)
     return KinematicSingularity(text) if type(error) is ArithmeticError else type(error)(text)
 
 

@@ -190,7 +190,7 @@ class SubjugatorSlave(Fmi2Slave):
     # ------------------------------------------------------------- host access
     # A host asks for the same few lists of value references at every step, so
     # each list is resolved once into a slice of the store (the usual case: a
-    # port is a block of consecutive variables) or an itemgetter.
+    # port is a block of consecutive variables) or the tuple of its positions.
     def get_real(self, vrs):
         key = tuple(vrs)
         access = self._access.get(key)

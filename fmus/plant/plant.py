@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from ..common.kinematics import KinematicSingularity, euler_rate_map, rigid_body, wrap_angle
+from ..common.kinematics import KinematicSingularity, euler_rate_map, rigid_body
 from ..common.measurement import ANGLE_MEASUREMENTS, MEASURED_INDEX, MEASURED_STATES, MEASUREMENT_NAMES, MEASUREMENT_UNITS, NOISE_STD
 from ..common.scenario import PAPER_EXPERIMENT
 from ..common.slave_base import ModelError, SubjugatorSlave
@@ -13,6 +13,8 @@ from ..common.vehicle import (MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE
                               VehicleDynamics, parameters_from_values, saturate)
 
 ROLL, PITCH, YAW = (STATE_NAMES.index(n) for n in ("roll", "pitch", "yaw"))
+#: Positions of the angles among the measurements (their noisy values wrap).
+MEASURED_ANGLES = tuple(ANGLE_MEASUREMENTS.tolist())
 
 
 class SubjugatorPlant(SubjugatorSlave):
@@ -84,8 +86,8 @@ class SubjugatorPlant(SubjugatorSlave):
         if not math.isfinite(state.sum()) and not np.all(np.isfinite(state)):   # (the sum: one cheap test)
             name = STATE_NAMES[int(np.argmin(np.isfinite(state)))]
             raise ModelError(f"state {name} became {float(state[STATE_NAMES.index(name)])!r}: the model diverged")
-        state[ROLL] = wrap_angle(float(state[ROLL]))
-        state[YAW] = wrap_angle(float(state[YAW]))
+        state[ROLL] = rigid_body.wrap_angle(float(state[ROLL]))
+        state[YAW] = rigid_body.wrap_angle(float(state[YAW]))
         self.state = state
         self._publish()
 
@@ -101,7 +103,7 @@ class SubjugatorPlant(SubjugatorSlave):
     def _publish(self) -> None:
         self.state_output.set(self.state)
         measured = self.state[MEASURED_INDEX] + self.noise * self.rng.standard_normal(len(MEASURED_INDEX))
-        for i in ANGLE_MEASUREMENTS.tolist():    # scalar wraps: a third of numpy's cost on three values
-            measured[i] = wrap_angle(float(measured[i]))
+        for i in MEASURED_ANGLES:                # scalar wraps: a third of numpy's cost on three values
+            measured[i] = rigid_body.wrap_angle(float(measured[i]))
         self.measurement_output.set(measured)
         self.applied_output.set(self.applied)
