@@ -21,8 +21,8 @@ import time
 from pathlib import Path
 from statistics import median
 
-from orchestration import cli
-from orchestration.results import write_json
+from orchestration.cli import main as cli
+from orchestration.reports.files import write_json
 
 from .machine import describe
 

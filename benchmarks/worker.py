@@ -25,10 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestration.inprocess import InProcessSimulation
-from orchestration.master import CoSimulation
-from orchestration.ssp import read_ssd
-from orchestration.systems import PAPER_SYSTEM
+from orchestration.engine.inprocess import InProcessSimulation
+from orchestration.engine.cosimulation import CoSimulation
+from orchestration.ssp.structure import read_ssd
+from orchestration.paths import PAPER_SYSTEM
 
 COMPONENT_FMUS = {"guidance": "SubjugatorGuidance", "controller": "SubjugatorSMC",
                   "plant": "SubjugatorPlant", "estimator": "SubjugatorEKF"}

@@ -22,7 +22,7 @@ from fmpy import read_model_description
 from c_fmu import PD_IDENTIFIER, build_pd_fmu
 from fmus.common.kinematics import euler_rate_map_inverse, rotation_body_to_ned, wrap_angle
 from fmus.common.vehicle import NOMINAL, allocation_matrix, mass_matrix_diagonal
-from orchestration.fmu_instance import CoSimulationError, FmuInstance
+from orchestration.engine.fmu_instance import CoSimulationError, FmuInstance
 
 REPO = Path(__file__).resolve().parent.parent
 SMC_FMU = REPO / "build" / "fmus" / "SubjugatorSMC.fmu"

@@ -36,8 +36,8 @@ from fmus.controller.smc import SubjugatorSMC
 from fmus.estimator.ekf import SubjugatorEKF
 from fmus.guidance.circle import SubjugatorGuidance
 from fmus.plant.plant import SubjugatorPlant
-from orchestration.master import CoSimulation
-from orchestration.ssp import NAMESPACES, SystemFileError, read_ssd
+from orchestration.engine.cosimulation import CoSimulation
+from orchestration.ssp.structure import NAMESPACES, SystemFileError, read_ssd
 
 REPO = Path(__file__).resolve().parent.parent
 FMUS = REPO / "build" / "fmus"

@@ -20,9 +20,9 @@ from xml.etree import ElementTree as ET
 
 import pytest
 
-import orchestration.master as master
-from orchestration.master import CoSimulation
-from orchestration.ssp import NAMESPACES, SystemFileError, read_ssd
+import orchestration.engine.cosimulation as master
+from orchestration.engine.cosimulation import CoSimulation
+from orchestration.ssp.structure import NAMESPACES, SystemFileError, read_ssd
 
 REPO = Path(__file__).resolve().parent.parent
 PAPER = REPO / "systems" / "paper.ssd"

@@ -23,8 +23,8 @@ import numpy as np
 import pytest
 
 from fmus.common import hil_protocol as wire
-from orchestration.hil_server import answer, default_controller
-from orchestration.realtime import WallClockPacer
+from orchestration.external.hil_board import answer, default_controller
+from orchestration.engine.pacing import WallClockPacer
 
 REPO = Path(__file__).resolve().parent.parent
 PYTHON = sys.executable
@@ -40,9 +40,9 @@ FORCES = [f"controller.{m}" for m in ("f_xL", "f_xR", "f_yT", "f_yB", "f_zF", "f
 RUNNER = """
 import json, os, sys
 from pathlib import Path
-from orchestration.master import CoSimulation
-from orchestration.results import write_timeseries
-from orchestration.ssp import read_ssd
+from orchestration.engine.cosimulation import CoSimulation
+from orchestration.reports.files import write_timeseries
+from orchestration.ssp.structure import read_ssd
 a = json.loads(sys.argv[1])
 result = CoSimulation(read_ssd(a["system"]), stop_time=a["stop"], parameters=a["set"],
                       replacements={k: Path(v) for k, v in a["replace"].items()}).run()

@@ -8,10 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestration.inprocess import InProcessSimulation, model_class
-from orchestration.results import read_timeseries
-from orchestration.ssp import SystemFileError, read_ssd
-from orchestration.systems import PAPER_SYSTEM
+from orchestration.catalog import model_class
+from orchestration.engine.inprocess import InProcessSimulation
+from orchestration.errors import ConfigurationError
+from orchestration.reports.files import read_timeseries
+from orchestration.ssp.structure import SystemFileError, read_ssd
+from orchestration.paths import PAPER_SYSTEM
 
 from helpers import subjugator
 
@@ -43,7 +45,7 @@ def test_unknown_parameter_is_named() -> None:
 
 
 def test_unknown_model_identifier_lists_the_known_ones() -> None:
-    with pytest.raises(SystemFileError, match="SubjugatorPlant"):
+    with pytest.raises(ConfigurationError, match="SubjugatorPlant"):
         model_class("NoSuchFmu")
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 from fmpy import read_model_description
 
-from orchestration.interface_doc import COLUMNS, FRAME_MEANINGS, NO_START, NO_UNIT
+from orchestration.reports.interfaces import COLUMNS, FRAME_MEANINGS, NO_START, NO_UNIT
 
 REPO = Path(__file__).resolve().parent.parent
 DOCUMENT = REPO / "docs" / "interfaces.md"

@@ -33,7 +33,7 @@ def kernel(request):
     source, twin = KERNELS[request.param]
     assert compiled.backend(twin) == "pythran", (
         f"{compiled.describe(twin)}: build the kernels first (make build, or "
-        "python -m orchestration.kernels)")
+        "python -m orchestration.build.kernels)")
     return request.param, source, twin
 
 

@@ -19,8 +19,8 @@ import pytest
 from fmus.common import compiled
 from fmus.common.compiled import (EXT_SUFFIX, backend, compiled_or_source, describe, fallback_reason,
                                   kernel_hash, twin_path)
-from orchestration import kernels
-from orchestration.kernels import Kernel, KernelCompileError, compile_kernel, compile_kernels, find_kernels
+from orchestration.build import kernels
+from orchestration.build.kernels import Kernel, KernelCompileError, compile_kernel, compile_kernels, find_kernels
 
 REPO = Path(__file__).resolve().parent.parent
 FMU_DIRECTORY = REPO / "build" / "fmus"

@@ -23,10 +23,10 @@ from lxml import etree
 
 from fmus.common.scenario import STEP_SIZE
 from fmus.guidance.circle import circle_reference
-from orchestration.libcosim_runner import COMPARED_SIGNALS, compare_engines, run_libcosim
-from orchestration.results import read_timeseries
-from orchestration.ssp import SystemFileError, read_ssd, write_ssd
-from orchestration.systems import write_system_files
+from orchestration.external.libcosim import COMPARED_SIGNALS, compare_engines, run_libcosim
+from orchestration.reports.files import read_timeseries
+from orchestration.ssp.structure import SystemFileError, read_ssd, write_ssd
+from orchestration.ssp.project_systems import write_system_files
 
 REPO = Path(__file__).resolve().parent.parent
 SYSTEMS = REPO / "systems"

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestration.fmu_instance import RealPort
-from orchestration.master import first_non_finite
+from orchestration.engine.fmu_instance import RealPort
+from orchestration.engine.cosimulation import first_non_finite
 
 REPO = Path(__file__).resolve().parent.parent
 STOP = "20"   # s: 2000 steps of the paper scenario, EKF, saturation and noise included
@@ -25,9 +25,9 @@ STOP = "20"   # s: 2000 steps of the paper scenario, EKF, saturation and noise i
 DRIVER = r'''
 import json, os, sys
 import numpy as np
-from orchestration.master import CoSimulation
-from orchestration.ssp import read_ssd
-from orchestration.systems import PAPER_SYSTEM
+from orchestration.engine.cosimulation import CoSimulation
+from orchestration.ssp.structure import read_ssd
+from orchestration.paths import PAPER_SYSTEM
 
 class Plain(CoSimulation):
     """Transfers through fmpy's generic getReal/setReal, by name; a row built value by value."""

@@ -11,7 +11,7 @@ from fmpy import read_model_description
 from fmus.common.kinematics import euler_rate_map_inverse, pose_rate, rotation_body_to_ned
 from fmus.common.vehicle import NOMINAL, THRUST_MAX, allocation_matrix
 from fmus.controller.pd import KD, KP, PDController, PDGains
-from orchestration.build import FMU_SOURCES, build_fmu
+from orchestration.build.fmus import FMU_SOURCES, build_fmu
 
 B = allocation_matrix(NOMINAL)
 

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 from fmpy import read_model_description
 
-from orchestration.ssp import read_ssd
+from orchestration.ssp.structure import read_ssd
 
 REPO = Path(__file__).resolve().parent.parent
 FMUS = REPO / "build" / "fmus"

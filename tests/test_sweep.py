@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from orchestration.build import FMU_SOURCES, build_fmu
-from orchestration.cli import main
-from orchestration.sweep import METRICS
+from orchestration.build.fmus import FMU_SOURCES, build_fmu
+from orchestration.cli.main import main
+from orchestration.studies.sweep import METRICS
 
 STOP = "2"
 

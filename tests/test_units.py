@@ -5,7 +5,7 @@ import dataclasses
 from pathlib import Path
 
 from helpers import REPO, subjugator
-from orchestration.ssp import Connector, SystemFileError, read_ssd, write_ssd
+from orchestration.ssp.structure import Connector, SystemFileError, read_ssd, write_ssd
 
 PAPER = REPO / "systems" / "paper.ssd"
 

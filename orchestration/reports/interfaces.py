@@ -11,14 +11,14 @@ FMUs in build/fmus: a change to an FMU's interface fails that test until
 from __future__ import annotations
 
 import argparse
-import importlib
 import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from .build import FMU_SOURCES, REPO, FmuSource
+from orchestration.catalog import FMU_SOURCES, FmuSource, model_class
+from orchestration.paths import DOCS_DIRECTORY
 
-DEFAULT_DOCUMENT = REPO / "docs" / "interfaces.md"
+DEFAULT_DOCUMENT = DOCS_DIRECTORY / "interfaces.md"
 COLUMNS = ("name", "causality", "variability", "type", "unit", "frame", "start", "meaning")
 #: Written in the unit column of a variable that has none (FMI 2.0 gives units to Real only).
 NO_UNIT = "-"
@@ -88,8 +88,7 @@ def _format_start(value: object) -> str:
 
 def contract_rows(source: FmuSource) -> list[ContractRow]:
     """Every variable of one FMU, in value-reference order, from its class."""
-    module = importlib.import_module(f"fmus.{source.role}.{source.modules[0]}")
-    slave = getattr(module, source.class_name)(instance_name="interface_doc")
+    slave = model_class(source.model_identifier)(instance_name="interface_doc")
     specs = {s.name: s for s in slave.specs}
     rows = []
     for variable in slave.vars.values():

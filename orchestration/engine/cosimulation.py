@@ -25,8 +25,8 @@ from typing import Callable
 import numpy as np
 from fmpy.model_description import ModelDescription, ScalarVariable
 
-from .fmu_instance import CoSimulationError, FmuInstance, RealPort
-from .ssp import SystemFileError, SystemStructure, check_connections, parse_value
+from orchestration.engine.fmu_instance import CoSimulationError, FmuInstance, RealPort
+from orchestration.ssp.structure import SystemFileError, SystemStructure, check_connections, parse_value
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 

@@ -14,6 +14,8 @@ from pathlib import Path
 from xml.dom import minidom
 from xml.etree import ElementTree as ET
 
+from orchestration.errors import SystemFileError
+
 SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
@@ -22,10 +24,6 @@ NAMESPACES = {"ssd": SSD_NS, "ssc": SSC_NS, "ssv": SSV_NS, "osp": OSP_NS}
 #: Type elements of connectors and parameters (SSP 1.0, ssc:TypeChoice).
 TYPES = ("Real", "Integer", "Boolean", "String")
 FMU_MIME = "application/x-fmu-sharedlibrary"
-
-
-class SystemFileError(ValueError):
-    """A malformed or inconsistent system file; the text names the element."""
 
 
 @dataclass(frozen=True)

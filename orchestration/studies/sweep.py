@@ -41,11 +41,12 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .build import DEFAULT_DESTINATION, REPO
-from .master import ALGORITHMS
-from .ssp import SystemFileError
-from .sweep_metrics import METRIC_NAMES, summarise_run
-from .systems import PAPER_SYSTEM
+from orchestration.build.fmus import DEFAULT_DESTINATION
+from orchestration.paths import REPO
+from orchestration.engine.cosimulation import ALGORITHMS
+from orchestration.ssp.structure import SystemFileError
+from orchestration.studies.run_summary import METRIC_NAMES, summarise_run
+from orchestration.paths import PAPER_SYSTEM
 
 #: Controller FMU aliases a grid value may name, as files of --fmu-dir.
 CONTROLLER_ALIASES = {"smc": "SubjugatorSMC.fmu", "pd": "SubjugatorPD.fmu"}
@@ -386,7 +387,7 @@ def command_sweep(args: argparse.Namespace) -> int:
         "workers": None if args.scheduler else workers, "runs": len(specs),
         "failed": sum(o.status != "ok" for o in outcomes), "wall_time_s": elapsed})
     if not args.no_plots and any("plant.hydro_scale" in a.names for a in axes):
-        from .sweep_figures import write_sweep_figures
+        from orchestration.studies.figures import write_sweep_figures
         write_sweep_figures(out, command)
     failed = sum(o.status != "ok" for o in outcomes)
     print(f"{out / 'table.csv'}: {len(specs)} runs, {failed} failed, {elapsed:.1f} s")

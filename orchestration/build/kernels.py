@@ -20,8 +20,8 @@ A compile failure raises :class:`KernelCompileError` naming the module and
 Pythran's first error lines: ``make build`` must not quietly ship the slow
 fallback.  ``SUBJUGATOR_KERNELS=python`` (or ``--no-compile``) builds without.
 
-    python -m orchestration.kernels            # compile what is missing
-    python -m orchestration.kernels --list     # kernels, hashes, whether compiled
+    python -m orchestration.build.kernels            # compile what is missing
+    python -m orchestration.build.kernels --list     # kernels, hashes, whether compiled
 """
 from __future__ import annotations
 
@@ -37,10 +37,10 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
+from orchestration.paths import FMU_SOURCES_DIRECTORY
 from fmus.common.compiled import EXT_SUFFIX, HASH_DIGITS, kernel_choice, twin_path
 
-REPO = Path(__file__).resolve().parent.parent
-SOURCES = REPO / "fmus"
+SOURCES = FMU_SOURCES_DIRECTORY
 PYTHRAN_FLAGS = ("--config", "compiler.blas=none", "-O3")
 EXPORT = re.compile(r"^#pythran export", re.MULTILINE)
 #: Lines of Pythran's output quoted in a compile error.
@@ -158,7 +158,7 @@ def compiling_enabled() -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m orchestration.kernels", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m orchestration.build.kernels", description=__doc__.split("\n")[0])
     parser.add_argument("--list", action="store_true", help="list the kernels and their twins, compile nothing")
     parser.add_argument("--root", default=str(SOURCES), help="package tree to search (default: fmus/)")
     args = parser.parse_args(argv)

@@ -15,7 +15,7 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-from .ssp import SystemFileError, SystemStructure, read_ssd, write_ssd
+from orchestration.ssp.structure import SystemFileError, SystemStructure, read_ssd, write_ssd
 
 SSD_NAME = "SystemStructure.ssd"
 RESOURCES = "resources"
@@ -61,7 +61,7 @@ def command_ssp_package(args: argparse.Namespace) -> int:
 
 
 def register(commands) -> None:
-    from .systems import PAPER_SYSTEM
+    from orchestration.paths import PAPER_SYSTEM
     command = commands.add_parser("ssp-package", help="pack a system file and its FMUs into one .ssp archive")
     command.add_argument("--system", default=str(PAPER_SYSTEM), help="system structure file (.ssd)")
     command.add_argument("--out", default="build/paper.ssp", help="the .ssp file to write")

@@ -7,7 +7,7 @@
 * overshoot_reaching.png: overshoot of the circle and reaching time
   (sweep_metrics) against hydro_scale.
 
-Re-run on a finished sweep with ``python -m orchestration.sweep_figures DIR``.
+Re-run on a finished sweep with ``python -m orchestration.studies.figures DIR``.
 """
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .plots import _save  # noqa: E402
+from orchestration.reports.plots import _save  # noqa: E402
 
 SCALE_KEY = "plant.hydro_scale"
 CONTROLLER_KEY = "controller"
@@ -135,5 +135,5 @@ def write_sweep_figures(out: Path, command: str) -> list[Path]:
 
 if __name__ == "__main__":
     directory = Path(sys.argv[1])
-    for figure in write_sweep_figures(directory, f"python -m orchestration.sweep_figures {directory}"):
+    for figure in write_sweep_figures(directory, f"python -m orchestration.studies.figures {directory}"):
         print(figure)

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from .master import RunResult
+from orchestration.engine.cosimulation import RunResult
 
 #: Position error below which the vehicle counts as on the path (m).
 SETTLING_BAND_M = 0.5

@@ -14,7 +14,7 @@ compared column by column and written with results.write_timeseries.
 
 pythonfmu FMUs do not unload cleanly: a process that ran them may crash
 in its final garbage collection.  So run this in a fresh process
-(``python -m orchestration.libcosim_runner`` or ``subjugator libcosim``),
+(``python -m orchestration.external.libcosim`` or ``subjugator libcosim``),
 which ends without that teardown once its results are written.
 """
 from __future__ import annotations
@@ -30,8 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .master import RunResult
-from .ssp import SystemFileError, SystemStructure, read_ssd
+from orchestration.engine.cosimulation import RunResult
+from orchestration.ssp.structure import SystemFileError, SystemStructure, read_ssd
 
 #: libcosim counts time in integer nanoseconds.
 NANOSECONDS = 1_000_000_000
@@ -167,11 +167,11 @@ def compare_engines(system_path: Path | str, out: Path | str, stop_time: float |
     Writes both timeseries.csv files and agreement.json under ``out`` and
     returns the agreement: the largest difference of every shared column.
     """
-    from .build import REPO
-    from .results import read_timeseries, write_json
+    from orchestration.paths import REPO
+    from orchestration.reports.files import read_timeseries, write_json
     system_path, out = Path(system_path).resolve(), Path(out).resolve()
     stop = [] if stop_time is None else ["--stop-time", repr(stop_time)]
-    runs = {"libcosim": [sys.executable, "-m", "orchestration.libcosim_runner"],
+    runs = {"libcosim": [sys.executable, "-m", "orchestration.external.libcosim"],
             "jacobi": [sys.executable, "-m", "orchestration.cli", "run", "--algorithm", "jacobi", "--no-plots"]}
     processes = {name: subprocess.Popen(command + ["--system", str(system_path), "--out", str(out / name)] + stop,
                                         cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -201,7 +201,7 @@ def compare_engines(system_path: Path | str, out: Path | str, stop_time: float |
 
 
 def command_libcosim(args: argparse.Namespace) -> int:
-    from .results import write_timeseries
+    from orchestration.reports.files import write_timeseries
     if args.compare:
         agreement = compare_engines(args.system, args.out, args.stop_time)
         print(f"{Path(args.out) / 'agreement.json'}: libcosim vs fmpy master (Jacobi), "
@@ -235,7 +235,7 @@ def _exit_without_finalizing(code: int) -> None:
 
 
 def _arguments(command: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    from .systems import PAPER_SYSTEM
+    from orchestration.paths import PAPER_SYSTEM
     command.add_argument("--system", default=str(PAPER_SYSTEM), help="system file (.ssd or .ssp)")
     command.add_argument("--stop-time", type=float, default=None, help="s; default: the system's")
     command.add_argument("--out", default="out/libcosim", help="directory for timeseries.csv")

@@ -18,41 +18,17 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
-from dataclasses import dataclass
 from pathlib import Path
 
 from pythonfmu.builder import FmuBuilder
 
 from fmus.common.compiled import kernel_hash, relative_imports
-from . import kernels as kernel_compiler
+from orchestration.build import kernels as kernel_compiler
+from orchestration.catalog import FMU_SOURCES, FmuSource
+from orchestration.paths import FMU_DIRECTORY, FMU_SOURCES_DIRECTORY, REPO
 
-REPO = Path(__file__).resolve().parent.parent
-SOURCES = REPO / "fmus"
-DEFAULT_DESTINATION = REPO / "build" / "fmus"
-
-
-@dataclass(frozen=True)
-class FmuSource:
-    """Where one FMU's model class lives in ``fmus/``."""
-
-    model_identifier: str
-    role: str                  # sub-package of fmus/: plant, controller, estimator, guidance
-    modules: tuple[str, ...]   # its modules that the FMU needs; the first holds the class
-    class_name: str
-
-    @property
-    def package(self) -> str:
-        return f"{self.model_identifier.lower()}_fmu"
-
-
-FMU_SOURCES = (
-    FmuSource("SubjugatorGuidance", "guidance", ("circle",), "SubjugatorGuidance"),
-    FmuSource("SubjugatorSMC", "controller", ("smc", "sliding_mode"), "SubjugatorSMC"),
-    FmuSource("SubjugatorPD", "controller", ("pd", "sliding_mode"), "SubjugatorPD"),
-    FmuSource("SubjugatorHILProxy", "controller", ("hil_proxy",), "SubjugatorHILProxy"),
-    FmuSource("SubjugatorPlant", "plant", ("plant",), "SubjugatorPlant"),
-    FmuSource("SubjugatorEKF", "estimator", ("ekf", "kalman"), "SubjugatorEKF"),
-)
+SOURCES = FMU_SOURCES_DIRECTORY
+DEFAULT_DESTINATION = FMU_DIRECTORY
 
 
 def role_modules(spec: FmuSource) -> set[str]:

@@ -16,16 +16,11 @@ from fmus.common.scenario import CIRCLE_DEPTH, CIRCLE_PERIOD, CIRCLE_RADIUS, STE
 from fmus.common.slave_base import UNIT_EXPONENTS
 from fmus.common.vehicle import MOTOR_NAMES, STATE_NAMES
 
-from .build import REPO, FmuSource, FMU_SOURCES
-from .ssp import Component, Connection, Connector, SystemStructure, write_ssd
+from orchestration.catalog import DEFAULT_FMUS, model_class
+from orchestration.paths import SYSTEMS_DIRECTORY
+from orchestration.ssp.structure import Component, Connection, Connector, SystemStructure, write_ssd
 
-SYSTEMS_DIRECTORY = REPO / "systems"
-PAPER_SYSTEM = SYSTEMS_DIRECTORY / "paper.ssd"
-TRUTH_SYSTEM = SYSTEMS_DIRECTORY / "truth_feedback.ssd"
 
-#: Role of each component in Figure 3, and the FMU that plays it by default.
-DEFAULT_FMUS = {"guidance": "SubjugatorGuidance", "controller": "SubjugatorSMC",
-                "plant": "SubjugatorPlant", "estimator": "SubjugatorEKF"}
 #: The scenario of paper IV.B, bound in the system file (the FMUs' defaults agree).
 SCENARIO_PARAMETERS = {
     "guidance": {"radius": ("Real", CIRCLE_RADIUS), "depth": ("Real", CIRCLE_DEPTH),
@@ -41,16 +36,9 @@ SCENARIO_PARAMETERS = {
 LIBCOSIM_WORKER_THREADS = 0
 
 
-def _source(model_identifier: str) -> FmuSource:
-    return next(s for s in FMU_SOURCES if s.model_identifier == model_identifier)
-
-
 def _connectors(model_identifier: str) -> list[Connector]:
     """Every input and output of the FMU, typed and with units, in declaration order."""
-    import importlib
-    spec = _source(model_identifier)
-    module = importlib.import_module(f"fmus.{spec.role}.{spec.modules[0]}")
-    slave = getattr(module, spec.class_name)(instance_name="ssd-writer")
+    slave = model_class(model_identifier)(instance_name="ssd-writer")
     return [Connector(s.name, s.causality, "Real", s.unit) for s in slave.specs
             if s.causality in ("input", "output")]
 

@@ -13,7 +13,6 @@ of the FMI boundary (fmpy's ctypes calls and pythonfmu's C++ wrapper).
 """
 from __future__ import annotations
 
-import importlib
 import math
 import time as clock
 from operator import itemgetter
@@ -23,21 +22,11 @@ from typing import Callable
 import numpy as np
 from pythonfmu import Integer, Real
 
-from .build import FMU_SOURCES, FmuSource
-from .fmu_instance import CoSimulationError
-from .master import (ALGORITHMS, DivergenceError, RunResult, communication_points, communication_step,
+from orchestration.catalog import model_class
+from orchestration.engine.fmu_instance import CoSimulationError
+from orchestration.engine.cosimulation import (ALGORITHMS, DivergenceError, RunResult, communication_points, communication_step,
                      first_non_finite, output_layout, stepping_order)
-from .ssp import SystemFileError, SystemStructure
-
-
-def model_class(model_identifier: str) -> type:
-    """The slave class behind an FMU of FMU_SOURCES, imported from the repository."""
-    spec: FmuSource | None = next((s for s in FMU_SOURCES if s.model_identifier == model_identifier), None)
-    if spec is None:
-        known = ", ".join(s.model_identifier for s in FMU_SOURCES)
-        raise SystemFileError(f"no model class for FMU {model_identifier!r}; known: {known}")
-    module = importlib.import_module(f"fmus.{spec.role}.{spec.modules[0]}")
-    return getattr(module, spec.class_name)
+from orchestration.ssp.structure import SystemFileError, SystemStructure
 
 
 def tuple_getter(positions: list[int]) -> Callable[[list], tuple]:

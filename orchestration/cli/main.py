@@ -16,18 +16,20 @@ import sys
 import warnings
 from pathlib import Path
 
-from .build import DEFAULT_DESTINATION, build_all
-from .kernels import KernelCompileError
-from .master import ALGORITHMS, CoSimulation
-from .metrics import compute_metrics
-from .realtime import attach_pacer
-from .results import write_json, write_timeseries
-from .ssp import SystemFileError, read_ssd
-from .systems import PAPER_SYSTEM, write_system_files
+from orchestration.build.fmus import DEFAULT_DESTINATION, build_all
+from orchestration.build.kernels import KernelCompileError
+from orchestration.engine.cosimulation import ALGORITHMS, CoSimulation
+from orchestration.reports.metrics import compute_metrics
+from orchestration.engine.pacing import attach_pacer
+from orchestration.reports.files import write_json, write_timeseries
+from orchestration.ssp.structure import SystemFileError, read_ssd
+from orchestration.paths import PAPER_SYSTEM
+from orchestration.ssp.project_systems import write_system_files
 
 DEFAULT_OUT = Path("out")
 #: Modules of orchestration/ that add sub-commands through register(commands).
-COMMAND_MODULES: tuple[str, ...] = ("interface_doc", "hil_server", "sweep", "libcosim_runner", "ssp_package")
+COMMAND_MODULES: tuple[str, ...] = ("reports.interfaces", "external.hil_board", "studies.sweep", "external.libcosim",
+                                    "ssp.package")
 #: Setting every boundary layer to zero gives the sign function of eq 21.
 SIGN_FUNCTION = [f"controller.phi_{d}=0" for d in "uvwpqr"]
 
@@ -108,7 +110,7 @@ def command_run(args: argparse.Namespace) -> int:
     write_json(metrics, out / "metrics.json")
     _report_fmu_messages(result.messages, out / "fmu_log.txt")
     if result.ok and not args.no_plots:
-        from .plots import write_figures   # matplotlib: 1-2 s to import, only when plotting
+        from orchestration.reports.plots import write_figures   # matplotlib: 1-2 s to import, only when plotting
         write_figures(result, out, command)
     if not result.ok:
         kept = f"; {result.steps} steps kept in {out / 'timeseries.csv'}" if len(result.data) else ""

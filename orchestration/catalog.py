@@ -1,0 +1,94 @@
+"""The catalogue of the project's FMUs: where each model class lives, which FMU
+plays each role of Figure 3 by default, and the short names (aliases) every
+command accepts in place of an FMU path."""
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+
+from .errors import ReplacementError
+from .paths import FMU_DIRECTORY
+
+
+@dataclass(frozen=True)
+class FmuSource:
+    """Where one FMU's model class lives in ``fmus/``."""
+
+    model_identifier: str
+    role: str                  # sub-package of fmus/: plant, controller, estimator, guidance
+    modules: tuple[str, ...]   # its modules that the FMU needs; the first holds the class
+    class_name: str
+    aliases: tuple[str, ...] = ()
+
+    @property
+    def package(self) -> str:
+        """The FMU's own top-level package: unique, so FMUs never share a module name."""
+        return f"{self.model_identifier.lower()}_fmu"
+
+    @property
+    def module(self) -> str:
+        """The module of the model class, as imported from the checkout."""
+        return f"fmus.{self.role}.{self.modules[0]}"
+
+    @property
+    def file_name(self) -> str:
+        return f"{self.model_identifier}.fmu"
+
+
+FMU_SOURCES: tuple[FmuSource, ...] = (
+    FmuSource("SubjugatorGuidance", "guidance", ("circle",), "SubjugatorGuidance", ("circle",)),
+    FmuSource("SubjugatorSMC", "controller", ("smc", "sliding_mode"), "SubjugatorSMC", ("smc",)),
+    FmuSource("SubjugatorPD", "controller", ("pd", "sliding_mode"), "SubjugatorPD", ("pd",)),
+    FmuSource("SubjugatorHILProxy", "controller", ("hil_proxy",), "SubjugatorHILProxy", ("hil",)),
+    FmuSource("SubjugatorPlant", "plant", ("plant",), "SubjugatorPlant", ("plant",)),
+    FmuSource("SubjugatorEKF", "estimator", ("ekf", "kalman"), "SubjugatorEKF", ("ekf",)),
+)
+
+#: The FMU that plays each role of Figure 3 in the project's systems.
+DEFAULT_FMUS: dict[str, str] = {"guidance": "SubjugatorGuidance", "controller": "SubjugatorSMC",
+                                "plant": "SubjugatorPlant", "estimator": "SubjugatorEKF"}
+
+
+def source(model_identifier: str) -> FmuSource:
+    """The catalogue entry of an FMU, by model identifier."""
+    for entry in FMU_SOURCES:
+        if entry.model_identifier == model_identifier:
+            return entry
+    known = ", ".join(s.model_identifier for s in FMU_SOURCES)
+    raise ReplacementError(f"no FMU {model_identifier!r} in the catalogue; known: {known}")
+
+
+def aliases() -> dict[str, FmuSource]:
+    """Every alias, mapped to its FMU."""
+    return {alias: entry for entry in FMU_SOURCES for alias in entry.aliases}
+
+
+def resolve_fmu(value: str | Path, fmu_directory: Path = FMU_DIRECTORY) -> Path:
+    """An alias (``smc``, ``pd``, ...) as its built FMU in ``fmu_directory``, or a path.
+
+    A bare word that is no alias is refused, naming the aliases, rather than
+    looked up as a file that cannot exist.
+    """
+    text = str(value)
+    known = aliases()
+    if text in known:
+        return (fmu_directory / known[text].file_name).resolve()
+    path = Path(text)
+    if path.suffix.lower() != ".fmu" and len(path.parts) == 1:
+        raise ReplacementError(f"{text!r} is neither an FMU alias nor a .fmu file; "
+                               f"aliases: {', '.join(sorted(known))}")
+    return path.resolve()
+
+
+def default_fmu(role: str, fmu_directory: Path = FMU_DIRECTORY) -> Path:
+    """The built FMU that plays ``role`` in the project's systems."""
+    return fmu_directory / source(DEFAULT_FMUS[role]).file_name
+
+
+@cache
+def model_class(model_identifier: str) -> type:
+    """The slave class behind a catalogued FMU, imported from the checkout."""
+    entry = source(model_identifier)
+    return getattr(importlib.import_module(entry.module), entry.class_name)

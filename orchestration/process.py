@@ -1,0 +1,35 @@
+"""Starting the command line in a fresh process.
+
+pythonfmu FMUs do not unload cleanly, so a run that must not share a
+process with another (a sweep's runs, the paper's two runs, the tests'
+and benchmarks' measurements) is a new ``python -m orchestration.cli``.
+"""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from typing import Sequence
+
+from .paths import REPO
+
+
+def subjugator_command(*args: str) -> list[str]:
+    """The argument vector of ``subjugator ARGS`` with this interpreter."""
+    return [sys.executable, "-m", "orchestration.cli", *args]
+
+
+def single_threaded_environment() -> dict[str, str]:
+    """This environment with one BLAS thread unless the user says otherwise: runs
+    in parallel are parallel across processes, and their matrices are 12 x 12."""
+    env = dict(os.environ)
+    for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        env.setdefault(name, "1")
+    return env
+
+
+def run_subjugator(args: Sequence[str], *, timeout: float | None = None,
+                   env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
+    """``subjugator ARGS`` from the checkout in a fresh process, its output captured as text."""
+    return subprocess.run(subjugator_command(*args), cwd=REPO, capture_output=True, text=True,
+                          timeout=timeout, env=env)
