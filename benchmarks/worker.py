@@ -7,11 +7,11 @@ also keeps one measurement's caches and garbage from the next one's.
     python -m benchmarks.worker MODE [--fmu-dir DIR] [--stop-time T]
 
 MODE is one of
-  master        the scenario through the fmpy master (CoSimulation.run), untouched
-  inprocess     the same models stepped in one Python loop (orchestration/inprocess.py)
+  master        the scenario through the fmpy master (CoSimulation), untouched
+  inprocess     the same models as in-process units of the same loop (orchestration/engine/inprocess.py)
   setup         read the system file, load, instantiate and initialise every FMU
                 (the time until the master is ready for its first step)
-  master-timed  the master run with a timer around every doStep and every transfer
+  master-timed  the master run with its units wrapped in timers (orchestration/engine/timing.py)
   inprocess-timed  the in-process loop with the same timers
 """
 from __future__ import annotations
@@ -23,81 +23,17 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
-from orchestration.engine.inprocess import InProcessSimulation
-from orchestration.engine.cosimulation import CoSimulation
-from orchestration.ssp.structure import read_ssd
+from orchestration.catalog import default_fmu
+from orchestration.engine import CoSimulation, InProcessSimulation, Observer
+from orchestration.engine.timing import StepTiming
 from orchestration.paths import PAPER_SYSTEM
-
-COMPONENT_FMUS = {"guidance": "SubjugatorGuidance", "controller": "SubjugatorSMC",
-                  "plant": "SubjugatorPlant", "estimator": "SubjugatorEKF"}
+from orchestration.ssp.structure import read_ssd
 
 
 def _replacements(fmu_dir: str | None) -> dict[str, Path]:
     if not fmu_dir:
         return {}
-    return {c: Path(fmu_dir) / f"{m}.fmu" for c, m in COMPONENT_FMUS.items()}
-
-
-class _StepTimers:
-    """Per-component doStep times and the per-step cost of everything around them."""
-
-    def __init__(self, order: list[str]) -> None:
-        self.steps: dict[str, list[float]] = {n: [] for n in order}
-        self.transfer_per_step: list[float] = []     # get/set of the values between FMUs, per step
-        self.record_per_step: list[float] = []
-        self._transfer = 0.0
-        self.loop_start: float | None = None
-        self.loop_end = 0.0
-
-    def summary(self) -> dict:
-        steps = len(self.transfer_per_step) - 1      # the first entry is the initial exchange
-        loop = self.loop_end - self.loop_start
-        stepping = sum(sum(t) for t in self.steps.values())
-        return {
-            "steps": steps,
-            "do_step_median_us": {n: 1e6 * float(np.median(t)) for n, t in self.steps.items()},
-            "do_step_mean_us": {n: 1e6 * float(np.mean(t)) for n, t in self.steps.items()},
-            "transfer_median_us_per_step": 1e6 * float(np.median(self.transfer_per_step[1:])),
-            "record_median_us_per_step": 1e6 * float(np.median(self.record_per_step[1:])),
-            "loop_s": loop,
-            "loop_minus_do_steps_us_per_step": 1e6 * (loop - stepping) / steps,
-        }
-
-
-def _timed(base: type) -> type:
-    """A subclass of the master (or of the in-process loop) that times its hot path."""
-
-    class Timed(base):
-        def _step(self, name: str, t: float, h: float) -> None:
-            start = time.perf_counter()
-            super()._step(name, t, h)
-            self.timers.steps[name].append(time.perf_counter() - start)
-
-        def _transfer_inputs(self, name: str) -> None:
-            start = time.perf_counter()
-            super()._transfer_inputs(name)
-            self.timers._transfer += time.perf_counter() - start
-
-        def _read_outputs(self, name: str) -> None:
-            start = time.perf_counter()
-            super()._read_outputs(name)
-            self.timers._transfer += time.perf_counter() - start
-
-        def _record(self, row, t: float) -> None:
-            start = time.perf_counter()
-            super()._record(row, t)
-            end = time.perf_counter()
-            timers = self.timers
-            timers.record_per_step.append(end - start)
-            timers.transfer_per_step.append(timers._transfer)
-            timers._transfer = 0.0
-            if timers.loop_start is None:
-                timers.loop_start = end
-            timers.loop_end = end
-
-    return Timed
+    return {role: default_fmu(role, Path(fmu_dir)) for role in ("guidance", "controller", "plant", "estimator")}
 
 
 def _run(mode: str, fmu_dir: str | None, stop_time: float | None) -> dict:
@@ -105,38 +41,43 @@ def _run(mode: str, fmu_dir: str | None, stop_time: float | None) -> dict:
         return _setup(fmu_dir)
     system = read_ssd(PAPER_SYSTEM)
     cpu = time.process_time()
-    if mode in ("master", "master-timed"):
-        cls = CoSimulation if mode == "master" else _timed(CoSimulation)
-        simulation = cls(system, stop_time=stop_time, replacements=_replacements(fmu_dir))
+    timing = StepTiming() if mode.endswith("-timed") else None
+    observers = [timing] if timing else []
+    if mode.startswith("master"):
+        simulation = CoSimulation(system, stop_time=stop_time, replacements=_replacements(fmu_dir),
+                                  observers=observers)
     else:
-        cls = InProcessSimulation if mode == "inprocess" else _timed(InProcessSimulation)
-        simulation = cls(system, stop_time=stop_time)
-    if mode.endswith("-timed"):
-        simulation.timers = _StepTimers(simulation.order)
-    result = simulation.run()
-    out = {"mode": mode, "ok": result.ok, "error": None if result.ok else str(result.error),
-           "steps": result.steps, "wall_s": result.wall_time_s, "cpu_s": time.process_time() - cpu}
+        simulation = InProcessSimulation(system, stop_time=stop_time, observers=observers)
+    execution = simulation.prepare()
+    if timing:
+        execution.units = timing.wrap(execution.units)
+    report = execution.run()
+    out = {"mode": mode, "ok": report.error is None, "error": None if report.error is None else str(report.error),
+           "steps": report.steps, "wall_s": report.wall_time_s, "cpu_s": time.process_time() - cpu}
     if isinstance(simulation, InProcessSimulation):
-        out.update(setup_s=simulation.setup_time_s, loop_s=simulation.loop_time_s)
-    if mode.endswith("-timed"):
-        out.update(simulation.timers.summary())
+        out.update(setup_s=simulation.stopwatch.setup_time_s, loop_s=simulation.stopwatch.loop_time_s)
+    if timing:
+        out.update(timing.summary())
     return out
 
 
-def _setup(fmu_dir: str | None) -> dict:
-    """Time to the first step: system file, unzip and load, instantiate, initialise, wire.
+class _Ready(Observer):
+    """Notes the moment the run is ready for its first step."""
 
-    Measured through the master's pacing hook, which run() calls just before
-    step 0; the run is one step long."""
-    ready: list[float] = []
+    def started(self, execution) -> None:
+        self.at = time.perf_counter()
+
+
+def _setup(fmu_dir: str | None) -> dict:
+    """Time to the first step: system file, unzip and load, instantiate, initialise, wire;
+    the run is one step long."""
     start = time.perf_counter()
     system = read_ssd(PAPER_SYSTEM)
-    simulation = CoSimulation(system, stop_time=system.start_time + system.step_size,
-                              replacements=_replacements(fmu_dir),
-                              pacing=lambda k, t: ready.append(time.perf_counter()) or 0.0)
-    result = simulation.run()
+    ready = _Ready()
+    result = CoSimulation(system, stop_time=system.start_time + system.step_size,
+                          replacements=_replacements(fmu_dir), observers=[ready]).run()
     return {"mode": "setup", "ok": result.ok, "error": None if result.ok else str(result.error),
-            "setup_s": ready[0] - start if ready else float("nan")}
+            "setup_s": ready.at - start if hasattr(ready, "at") else float("nan")}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,7 +22,8 @@ from fmpy import read_model_description
 from c_fmu import PD_IDENTIFIER, build_pd_fmu
 from fmus.common.kinematics import euler_rate_map_inverse, rotation_body_to_ned, wrap_angle
 from fmus.common.vehicle import NOMINAL, allocation_matrix, mass_matrix_diagonal
-from orchestration.engine.fmu_instance import CoSimulationError, FmuInstance
+from orchestration.engine.fmu_instance import FmuInstance
+from orchestration.errors import CoSimulationError
 
 REPO = Path(__file__).resolve().parent.parent
 SMC_FMU = REPO / "build" / "fmus" / "SubjugatorSMC.fmu"
@@ -80,15 +81,13 @@ def initialized(fmu: Path, tmp_path: Path):
     """The C FMU instantiated and initialized by the master's own FmuInstance.
 
     In-process is safe here: unlike a pythonfmu FMU, it holds no interpreter."""
-    instance = FmuInstance("controller", fmu, tmp_path)
+    instance = FmuInstance("controller", fmu)
     instance.instantiate()
     try:
-        instance.call("fmi2SetupExperiment", instance.slave.setupExperiment, startTime=0.0)
-        instance.call("fmi2EnterInitializationMode", instance.slave.enterInitializationMode)
-        instance.call("fmi2ExitInitializationMode", instance.slave.exitInitializationMode)
+        instance.initialize(0.0, 1.0)
         yield instance
     finally:
-        instance.terminate_and_free()
+        instance.release()
 
 
 def step_once(fmu: Path, tmp_path: Path, values: dict[str, float]) -> dict[str, float]:
@@ -96,7 +95,7 @@ def step_once(fmu: Path, tmp_path: Path, values: dict[str, float]) -> dict[str, 
     with initialized(fmu, tmp_path) as instance:
         for name, value in values.items():
             instance.set_value(name, float(value))
-        instance.call("fmi2DoStep", instance.slave.doStep, 0.0, 0.01)
+        instance.step(0.0, 0.01)
         names = list(instance.variables)
         port = instance.real_port(names)
         instance.read(port)

@@ -37,7 +37,8 @@ from fmus.estimator.ekf import SubjugatorEKF
 from fmus.guidance.circle import SubjugatorGuidance
 from fmus.plant.plant import SubjugatorPlant
 from orchestration.engine.cosimulation import CoSimulation
-from orchestration.ssp.structure import NAMESPACES, SystemFileError, read_ssd
+from orchestration.errors import ConfigurationError
+from orchestration.ssp.structure import NAMESPACES, read_ssd
 
 REPO = Path(__file__).resolve().parent.parent
 FMUS = REPO / "build" / "fmus"
@@ -308,7 +309,7 @@ SYSTEM_CASES = {
     "no_step_size": (_edited(lambda root: next(root.iter(f"{{{NAMESPACES['osp']}}}FixedStepAlgorithm"))
                              .attrib.pop("baseStepSize")),
                      "exact", "system 'subjugator-paper' gives no communication step (osp:FixedStepAlgorithm "
-                              "baseStepSize) and none was given (--step)"),
+                              "baseStepSize) and none was given"),
     "stop_before_start": (_edited(lambda root: next(root.iter(ssd("DefaultExperiment"))).set("stopTime", "-1")),
                           "file", "DefaultExperiment: stopTime=-1.0 is not after startTime=0.0"),
     "binding_of_an_output": (_edited(lambda root: _bind(root, "plant", "pitch", "Real", "0.1")),
@@ -324,20 +325,20 @@ SYSTEM_CASES = {
     "fmu_not_a_zip": (lambda tmp: (write_variant(tmp, sources={"plant": _write(tmp, "Broken.fmu", "no zip")}), {}),
                       "regex", r"component 'plant': .*/Broken\.fmu is not a usable FMU \(File is not a zip file\)"),
     "set_unknown_name": (_options(parameters={"plant.mas": "30"}),
-                         "regex", r"--set plant\.mas: plant has no parameter 'mas'; valid names: mass, "
+                         "regex", r"parameter plant\.mas: plant has no parameter 'mas'; valid names: mass, "
                                   r"inertia_x, .*, seed, initial_u, .*, max_step, f_xL, f_xR, f_yT, f_yB, f_zF, f_zB"),
     "set_unknown_component": (_options(parameters={"boat.mass": "30"}),
-                              "exact", "--set boat.mass: no component 'boat'; components are guidance, "
+                              "exact", "parameter boat.mass: no component 'boat'; components are guidance, "
                                        "controller, plant, estimator"),
     "set_unparsable_real": (_options(parameters={"plant.mass": "heavy"}),
-                            "exact", "--set plant.mass=heavy: not a valid Real value"),
+                            "exact", "parameter plant.mass=heavy: not a valid Real value"),
     "set_unparsable_integer": (_options(parameters={"plant.seed": "1.5"}),
-                               "exact", "--set plant.seed=1.5: not a valid Integer value"),
+                               "exact", "parameter plant.seed=1.5: not a valid Integer value"),
     "bound_unknown_signal": (_options(bounds={"plant.depth": 10.0}),
-                             "regex", r"--bound plant\.depth: no such signal; valid names: guidance\.x_d, .*, "
+                             "regex", r"bound plant\.depth: no such signal; valid names: guidance\.x_d, .*, "
                                       r"plant\.pitch, .*, estimator\.P_yaw"),
     "bound_not_positive": (_options(bounds={"plant.pitch": -1.0}),
-                           "exact", "--bound plant.pitch=-1.0: the bound must be a positive number"),
+                           "exact", "bound plant.pitch=-1.0: the bound must be a positive number"),
 }
 
 
@@ -346,11 +347,11 @@ def test_bad_system_is_refused_before_any_fmu_is_instantiated(case: str, tmp_pat
     make, how, expected = SYSTEM_CASES[case]
     path, options = make(tmp_path)
     simulation = None
-    with pytest.raises(SystemFileError) as caught:
+    with pytest.raises(ConfigurationError) as caught:
         simulation = CoSimulation(read_ssd(path), stop_time=0.1, **options)
-        simulation.load(tmp_path / "unzipped")
+        simulation.prepare()
     if simulation is not None:
-        assert all(i.slave is None for i in simulation.instances.values()), "an FMU was instantiated"
+        assert all(u.slave is None for u in simulation.units.values()), "an FMU was instantiated"
     text = str(caught.value)
     if how == "file":
         assert text == f"{path}: {expected}"
@@ -363,8 +364,10 @@ def test_bad_system_is_refused_before_any_fmu_is_instantiated(case: str, tmp_pat
 def test_the_unchanged_system_passes_the_same_checks(tmp_path: Path) -> None:
     simulation = CoSimulation(read_ssd(write_variant(tmp_path)), stop_time=0.1,
                               parameters={"plant.seed": "3"}, bounds={"plant.pitch": 1.0})
-    simulation.load(tmp_path / "unzipped")
-    assert sorted(simulation.instances) == ["controller", "estimator", "guidance", "plant"]
+    execution = simulation.prepare()
+    assert sorted(execution.units) == ["controller", "estimator", "guidance", "plant"]
+    for unit in execution.units.values():
+        unit.release()
 
 
 # --------------------------------------------------------------- 3. the CLI
@@ -417,7 +420,7 @@ CLI_CASES = {
     "non_finite_signal": (["--set", "guidance.radius=1e308", "--set", "guidance.period=0.001"],
                           "subjugator run: failed: guidance.x_d_dot became nan at t = 0 s", 1, 0),
     "set_unparsable": (["--set", "plant.hydro_scale=big"],
-                       "subjugator run: failed: --set plant.hydro_scale=big: not a valid Real value", 2, None),
+                       "subjugator run: failed: parameter plant.hydro_scale=big: not a valid Real value", 2, None),
     "set_without_value": (["--set", "plant.hydro_scale"],
                           "subjugator run: --set 'plant.hydro_scale': expected NAME=VALUE", 2, None),
     "bound_unparsable": (["--bound", "plant.pitch=steep"],

@@ -2,7 +2,7 @@
 
 Mutants of systems/paper.ssd (bit flips, truncations, deleted and duplicated
 elements and attributes, changed attribute values), a fixed number of each
-from a fixed seed, go through read_ssd and CoSimulation.load (every check
+from a fixed seed, go through read_ssd and CoSimulation.prepare (every check
 that runs before an FMU is instantiated).  Each must either be refused with
 a SystemFileError whose text is one line, or parse into a system that
 passes the checks; any other exception, or a mutant that takes longer than
@@ -21,6 +21,7 @@ from xml.etree import ElementTree as ET
 import pytest
 
 import orchestration.engine.cosimulation as master
+from orchestration.errors import ConfigurationError
 from orchestration.engine.cosimulation import CoSimulation
 from orchestration.ssp.structure import NAMESPACES, SystemFileError, read_ssd
 
@@ -82,10 +83,11 @@ def cached_fmu_instances():
     cache: dict[tuple[str, str], master.FmuInstance] = {}
     real = master.FmuInstance
 
-    def cached(name: str, path: Path, unzip_root: Path) -> master.FmuInstance:
+    def cached(name: str, path: Path) -> master.FmuInstance:
         key = (name, str(Path(path).resolve()))
         if key not in cache:
-            cache[key] = real(name, path, unzip_root)
+            cache[key] = real(name, path)
+            cache[key].release = lambda: False      # kept for the next system file
         return cache[key]
 
     master.FmuInstance = cached
@@ -97,8 +99,8 @@ def _check(path: Path, tmp: Path) -> str:
     """'refused' or 'valid'; anything else propagates and fails the test."""
     try:
         system = read_ssd(path)
-        CoSimulation(system).load(tmp / "unzipped")
-    except SystemFileError as error:
+        CoSimulation(system).prepare()
+    except ConfigurationError as error:
         assert "\n" not in str(error) and str(error), repr(error)
         return "refused"
     return "valid"

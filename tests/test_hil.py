@@ -24,6 +24,8 @@ import pytest
 
 from fmus.common import hil_protocol as wire
 from orchestration.external.hil_board import answer, default_controller
+from types import SimpleNamespace
+
 from orchestration.engine.pacing import WallClockPacer
 
 REPO = Path(__file__).resolve().parent.parent
@@ -159,15 +161,20 @@ def test_bad_replies_are_refused_with_the_reason(mutate, reason: str) -> None:
 
 def test_pacer_holds_steps_to_the_wall_clock() -> None:
     """At factor 10, 20 steps of 10 ms take at least 19 ms of wall time (the first starts at once)."""
-    pacer = WallClockPacer(10.0, STEP)
+    pacer = WallClockPacer(10.0)
+    pacer.started(SimpleNamespace(step_size=STEP, steps=20, start_time=0.0))
     import time
     begin = time.perf_counter()
-    lateness = [pacer(k, k * STEP) for k in range(20)]
+    for k in range(20):
+        pacer.step_starting(k, k * STEP)
     assert time.perf_counter() - begin >= 19 * STEP / 10.0
+    lateness = pacer.lateness_s
     assert min(lateness) >= 0.0
-    assert pacer.summary()["overruns"] == sum(1 for late in lateness if late > STEP / 10.0)
+    summary = pacer.summary()
+    assert summary["overruns"] == sum(1 for late in lateness if late > STEP / 10.0)
+    assert summary["lateness_max_s"] == max(lateness)
     with pytest.raises(ValueError, match="positive"):
-        WallClockPacer(0.0, STEP)
+        WallClockPacer(0.0)
 
 
 def exchange(port: int, datagrams: list[bytes], wait: float = 0.5) -> list[bytes]:

@@ -12,7 +12,7 @@ from orchestration.catalog import model_class
 from orchestration.engine.inprocess import InProcessSimulation
 from orchestration.errors import ConfigurationError
 from orchestration.reports.files import read_timeseries
-from orchestration.ssp.structure import SystemFileError, read_ssd
+from orchestration.ssp.structure import read_ssd
 from orchestration.paths import PAPER_SYSTEM
 
 from helpers import subjugator
@@ -39,9 +39,9 @@ def test_same_columns_and_bits_as_the_master(tmp_path: Path, algorithm: str) -> 
 
 
 def test_unknown_parameter_is_named() -> None:
-    with pytest.raises(SystemFileError, match=r"plant\.no_such_thing"):
+    with pytest.raises(ConfigurationError, match=r"plant\.no_such_thing"):
         InProcessSimulation(read_ssd(PAPER_SYSTEM), stop_time=0.1,
-                            parameters={"plant.no_such_thing": 1.0}).setup()
+                            parameters={"plant.no_such_thing": 1.0}).prepare()
 
 
 def test_unknown_model_identifier_lists_the_known_ones() -> None:

@@ -15,45 +15,52 @@ import numpy as np
 import pytest
 
 from orchestration.engine.fmu_instance import RealPort
-from orchestration.engine.cosimulation import first_non_finite
+from orchestration.engine.observers import first_non_finite
+from orchestration.paths import REPO
 
-REPO = Path(__file__).resolve().parent.parent
 STOP = "20"   # s: 2000 steps of the paper scenario, EKF, saturation and noise included
 
 #: One run in a fresh process (a pythonfmu FMU loads once per process): the master as it
-#: is ("fast") or with its hooks replaced by the plain per-name transfers ("plain").
+#: is ("fast") or with every FMU wrapped in a unit that moves values the plain way ("plain"),
+#: through the engine's public unit protocol.
 DRIVER = r'''
 import json, os, sys
 import numpy as np
-from orchestration.engine.cosimulation import CoSimulation
+from orchestration.engine import CoSimulation
 from orchestration.ssp.structure import read_ssd
 from orchestration.paths import PAPER_SYSTEM
 
-class Plain(CoSimulation):
-    """Transfers through fmpy's generic getReal/setReal, by name; a row built value by value."""
-    def _wire(self):
-        super()._wire()
-        self.values = {}
-    def _read_outputs(self, name):
-        instance, names = self.instances[name], self.output_names[name]
-        got = instance.slave.getReal([instance.variables[n].valueReference for n in names])
-        self.values.update({(name, n): v for n, v in zip(names, got)})
-    def _transfer_inputs(self, name):
-        links = [c for c in self.system.connections if c.end_element == name]
-        if links:
-            instance = self.instances[name]
-            instance.slave.setReal([instance.variables[c.end_connector].valueReference for c in links],
-                                   [self.values[(c.start_element, c.start_connector)] for c in links])
-    def _record(self, row, time):
-        row[:] = [time] + [self.values[(n, v)] for n in self.order for v in self.output_names[n]]
-        assert np.all(np.isfinite(row)), "non-finite value"
+class Plain:
+    """An FMU unit whose transfers go through fmpy's generic getReal/setReal, by name."""
+    def __init__(self, fmu):
+        self.fmu = fmu
+        self.name, self.variables, self.output_names = fmu.name, fmu.variables, fmu.output_names
+        self.messages = fmu.messages
+    def instantiate(self): self.fmu.instantiate()
+    def set_value(self, name, value): self.fmu.set_value(name, value)
+    def initialize(self, start, stop): self.fmu.initialize(start, stop)
+    def step(self, t, h): self.fmu.step(t, h)
+    def release(self): return self.fmu.release()
+    def connect(self, latest, outputs, inputs):
+        self.latest, self.outputs, self.inputs = latest, outputs, list(inputs)
+    def _reference(self, name): return self.fmu.scalars[name].valueReference
+    def read_outputs(self):
+        got = self.fmu.slave.getReal([self._reference(n) for n in self.output_names])
+        for offset, value in enumerate(got):
+            self.latest[self.outputs.start + offset] = value
+    def write_inputs(self):
+        if self.inputs:
+            self.fmu.slave.setReal([self._reference(n) for n, _ in self.inputs],
+                                   [float(self.latest[source]) for _, source in self.inputs])
 
 kind, algorithm, stop, out = sys.argv[1:]
-simulation = (CoSimulation if kind == "fast" else Plain)(read_ssd(PAPER_SYSTEM), algorithm=algorithm,
-                                                         stop_time=float(stop))
-result = simulation.run()
-np.save(out, result.data)
-print(json.dumps({"ok": result.ok, "error": str(result.error), "columns": result.columns}))
+simulation = CoSimulation(read_ssd(PAPER_SYSTEM), algorithm=algorithm, stop_time=float(stop))
+execution = simulation.prepare()
+if kind == "plain":
+    execution.units = {name: Plain(unit) for name, unit in execution.units.items()}
+report = execution.run()
+np.save(out, simulation.recorder.recorded())
+print(json.dumps({"ok": report.error is None, "error": str(report.error), "columns": report.columns}))
 sys.stdout.flush()
 os._exit(0)
 '''

@@ -12,7 +12,7 @@ import pytest
 
 from orchestration.build.fmus import FMU_SOURCES, build_fmu
 from orchestration.cli.main import main
-from orchestration.studies.sweep import METRICS
+from orchestration.studies.tables import METRICS
 
 STOP = "2"
 

@@ -1,0 +1,21 @@
+"""The co-simulation engine: one fixed-step loop over units (FMUs under fmpy, or the
+same models in this interpreter), with algorithms, observers and manipulators.
+
+It takes typed values and raises the errors of :mod:`orchestration.errors`;
+it knows no command line.
+"""
+from .cosimulation import CoSimulation
+from .execution import ALGORITHMS, Execution, ExecutionReport, GaussSeidel, Jacobi, Manipulator, Observer
+from .fmu_instance import FmuInstance
+from .inprocess import InProcessSimulation, ModelUnit
+from .manipulators import Binding, ParameterOverrides, ScheduledValues
+from .observers import DivergenceCheck, Progress, Recorder, Stopwatch
+from .pacing import WallClockPacer
+from .result import RunResult
+from .simulation import Simulation
+from .units import LogMessage, Unit, VariableInfo
+
+__all__ = ["ALGORITHMS", "Binding", "CoSimulation", "DivergenceCheck", "Execution", "ExecutionReport",
+           "FmuInstance", "GaussSeidel", "InProcessSimulation", "Jacobi", "LogMessage", "Manipulator",
+           "ModelUnit", "Observer", "ParameterOverrides", "Progress", "Recorder", "RunResult",
+           "ScheduledValues", "Simulation", "Stopwatch", "Unit", "VariableInfo", "WallClockPacer"]

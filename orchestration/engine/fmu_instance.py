@@ -1,4 +1,5 @@
-"""One FMU instance under the master: loading, logging, typed access, errors.
+"""One FMU under fmpy, as a unit of the stepping loop (.units.Unit): loading,
+logging, typed access, errors.
 
 Built on fmpy's FMU2Slave.  Two things are added: every instance logs
 through a callback that keeps the FMU's messages (a pythonfmu FMU reports
@@ -11,9 +12,10 @@ function pointers of their own, without argtypes (see _bind_step_calls).
 from __future__ import annotations
 
 import ctypes
-from dataclasses import dataclass
+import shutil
+import tempfile
 from pathlib import Path
-from typing import NoReturn
+from typing import NoReturn, Sequence
 
 import numpy as np
 from fmpy import calloc, extract, free, read_model_description
@@ -22,28 +24,13 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real, fmi2ValueReference)
 from fmpy.model_description import ModelDescription, ScalarVariable
 
+from orchestration.errors import CoSimulationError
+
+from .units import LogMessage, VariableInfo
+
 STATUS_LABELS = ("ok", "warning", "discard", "error", "fatal", "pending")
 #: fmi2Warning: a status above it is a failure (fmpy's _call draws the same line).
 FMI2_WARNING = 1
-
-
-class CoSimulationError(RuntimeError):
-    """A failed FMI call: names the component, the call, the time and the FMU's own words."""
-
-    def __init__(self, component: str, call: str, time: float | None, status: str,
-                 messages: list[str]) -> None:
-        self.component, self.call, self.time, self.status = component, call, time, status
-        self.fmu_messages = messages
-        when = "" if time is None else f" at t = {time:.6g} s"
-        said = "; ".join(messages) if messages else "the FMU logged no message"
-        super().__init__(f"{component}: {call}{when} returned {status}: {said}")
-
-
-@dataclass(frozen=True)
-class LogMessage:
-    status: str
-    category: str
-    text: str
 
 
 class RealPort:
@@ -87,17 +74,28 @@ def failure_text(messages: list[LogMessage]) -> list[str]:
     return specific or texts
 
 
-class FmuInstance:
-    """An FMU of the system, named after its component."""
+def variable_info(variable: ScalarVariable) -> VariableInfo:
+    """The engine's view of an FMI variable (an Enumeration is set as an Integer)."""
+    kind = "Integer" if variable.type == "Enumeration" else variable.type
+    return VariableInfo(variable.name, variable.causality, kind, variable.unit,
+                        variable.start is not None)
 
-    def __init__(self, name: str, path: Path, unzip_root: Path) -> None:
+
+class FmuInstance:
+    """An FMU of the system, named after its component; unzipped into a folder of its
+    own, removed when it is released."""
+
+    def __init__(self, name: str, path: Path) -> None:
         self.name = name
         self.path = path
         self.model_description: ModelDescription = read_model_description(str(path), validate=False)
         if self.model_description.coSimulation is None:
             raise CoSimulationError(name, "load", None, "refused", [f"{path} has no co-simulation interface"])
-        self.variables: dict[str, ScalarVariable] = {v.name: v for v in self.model_description.modelVariables}
-        self.directory = extract(str(path), unzipdir=str(unzip_root / name))
+        self.scalars: dict[str, ScalarVariable] = {v.name: v for v in self.model_description.modelVariables}
+        self.variables: dict[str, VariableInfo] = {n: variable_info(v) for n, v in self.scalars.items()}
+        self.output_names = [v.name for v in self.model_description.modelVariables
+                             if v.causality == "output" and v.type == "Real"]
+        self.directory = extract(str(path), unzipdir=tempfile.mkdtemp(prefix=f"subjugator_{name}_"))
         self.messages: list[LogMessage] = []
         self.slave: FMU2Slave | None = None
         self.alive = False
@@ -172,10 +170,21 @@ class FmuInstance:
             said = failure_text(self.messages[seen:]) or [" ".join(str(error).split())]
             raise CoSimulationError(self.name, name, self.time, "error", said) from None
 
-    def terminate_and_free(self) -> bool:
+    def initialize(self, start_time: float, stop_time: float) -> None:
+        self.time = start_time
+        self.call("fmi2SetupExperiment", self.slave.setupExperiment, startTime=start_time, stopTime=stop_time)
+        self.call("fmi2EnterInitializationMode", self.slave.enterInitializationMode)
+        self.call("fmi2ExitInitializationMode", self.slave.exitInitializationMode)
+
+    def release(self) -> bool:
         """Terminate and free, unless an fmi2Fatal forbids any further call
-        (pythonfmu has then already destroyed the slave: freeing would crash).
-        True if the instance was terminated and freed."""
+        (pythonfmu has then already destroyed the slave: freeing would crash);
+        then remove the unzipped folder.  True if the instance was terminated and freed."""
+        released = self._terminate_and_free()
+        shutil.rmtree(self.directory, ignore_errors=True)
+        return released
+
+    def _terminate_and_free(self) -> bool:
         if self.slave is None:
             return False
         released = False
@@ -197,12 +206,27 @@ class FmuInstance:
         return released
 
     # ------------------------------------------------------------------ values
-    def variable(self, name: str) -> ScalarVariable:
-        return self.variables[name]
-
-    def real_port(self, names: list[str], values: np.ndarray | None = None) -> RealPort:
+    def real_port(self, names: Sequence[str], values: np.ndarray | None = None) -> RealPort:
         """A port of these Real variables, its buffer ``values`` if given (see RealPort)."""
-        return RealPort([self.variables[n].valueReference for n in names], values)
+        return RealPort([self.scalars[n].valueReference for n in names], values)
+
+    def connect(self, latest: np.ndarray, outputs: slice, inputs: Sequence[tuple[str, int]]) -> None:
+        """The output port's buffer is this FMU's slice of ``latest``, so fmi2GetReal writes
+        straight into it; the connected inputs are one ``take`` from it into the input
+        port's buffer, then one fmi2SetReal."""
+        self._latest = latest
+        self._outputs = self.real_port(self.output_names, latest[outputs])
+        self._inputs = self.real_port([name for name, _ in inputs])
+        self._sources = np.array([source for _, source in inputs], dtype=np.intp)
+
+    def read_outputs(self) -> None:
+        self.read(self._outputs)
+
+    def write_inputs(self) -> None:
+        if self._inputs.size:
+            # mode="wrap" only because "raise" buffers the output; the indices are all in range.
+            self._latest.take(self._sources, out=self._inputs.values, mode="wrap")
+            self.write(self._inputs)
 
     def read(self, port: RealPort) -> None:
         """fmi2GetReal of the port's variables into its buffer."""
@@ -220,7 +244,7 @@ class FmuInstance:
             if status > FMI2_WARNING:
                 self._fail("fmi2SetReal", status, seen)
 
-    def do_step(self, t: float, h: float) -> None:
+    def step(self, t: float, h: float) -> None:
         """fmi2DoStep from t to t + h (no state will be restored before t)."""
         self.time = t
         self._t.value = t
@@ -238,14 +262,10 @@ class FmuInstance:
         raise CoSimulationError(self.name, call, self.time, label, failure_text(self.messages[seen:]))
 
     def set_value(self, name: str, value: object) -> None:
-        variable = self.variables[name]
+        variable = self.scalars[name]
         setter = {"Real": self.slave.setReal, "Integer": self.slave.setInteger,
                   "Enumeration": self.slave.setInteger, "Boolean": self.slave.setBoolean,
                   "String": self.slave.setString}[variable.type]
         if variable.type == "String":
             value = str(value)           # fmpy's setString encodes it to UTF-8 itself
         self.call(f"fmi2Set{variable.type} {name}", setter, [variable.valueReference], [value])
-
-    @property
-    def outputs(self) -> list[ScalarVariable]:
-        return [v for v in self.model_description.modelVariables if v.causality == "output"]

@@ -9,7 +9,6 @@ hil-serve reproduces the in-process run exactly when no deadline is missed.
 """
 from __future__ import annotations
 
-import argparse
 import socket
 import sys
 
@@ -70,22 +69,3 @@ def serve(host: str, port: int, report_every: int = 0) -> int:
             served += 1
             if report_every and served % report_every == 0:
                 print(f"hil-serve: served {served} requests ({rejected} rejected)", flush=True)
-
-
-def command_hil_serve(args: argparse.Namespace) -> int:
-    if not 0 <= args.port <= 65535:
-        raise ValueError(f"--port {args.port}: must be 0 (any free port) to 65535")
-    if args.report_every < 0:
-        raise ValueError(f"--report-every {args.report_every}: must be >= 0")
-    return serve(args.host, args.port, args.report_every)
-
-
-def register(commands) -> None:
-    serve_parser = commands.add_parser(
-        "hil-serve", help="run the sliding-mode controller behind the HIL UDP protocol (stands in for the board)")
-    serve_parser.add_argument("--host", default="127.0.0.1", help="address to listen on")
-    serve_parser.add_argument("--port", type=int, default=DEFAULT_PORT,
-                              help=f"UDP port to listen on (0: any free port); default {DEFAULT_PORT}")
-    serve_parser.add_argument("--report-every", type=int, default=0, metavar="N",
-                              help="print a progress line every N served requests (0: never)")
-    serve_parser.set_defaults(handler=command_hil_serve)

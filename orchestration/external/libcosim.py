@@ -19,7 +19,6 @@ which ends without that teardown once its results are written.
 """
 from __future__ import annotations
 
-import argparse
 import os
 import subprocess
 import sys
@@ -30,7 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestration.engine.cosimulation import RunResult
+from orchestration.engine.result import RunResult
+from orchestration.process import subjugator_command
 from orchestration.ssp.structure import SystemFileError, SystemStructure, read_ssd
 
 #: libcosim counts time in integer nanoseconds.
@@ -171,8 +171,8 @@ def compare_engines(system_path: Path | str, out: Path | str, stop_time: float |
     from orchestration.reports.files import read_timeseries, write_json
     system_path, out = Path(system_path).resolve(), Path(out).resolve()
     stop = [] if stop_time is None else ["--stop-time", repr(stop_time)]
-    runs = {"libcosim": [sys.executable, "-m", "orchestration.external.libcosim"],
-            "jacobi": [sys.executable, "-m", "orchestration.cli", "run", "--algorithm", "jacobi", "--no-plots"]}
+    runs = {"libcosim": subjugator_command("libcosim"),
+            "jacobi": subjugator_command("run", "--algorithm", "jacobi", "--no-plots")}
     processes = {name: subprocess.Popen(command + ["--system", str(system_path), "--out", str(out / name)] + stop,
                                         cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
                  for name, command in runs.items()}
@@ -200,26 +200,6 @@ def compare_engines(system_path: Path | str, out: Path | str, stop_time: float |
     return agreement
 
 
-def command_libcosim(args: argparse.Namespace) -> int:
-    from orchestration.reports.files import write_timeseries
-    if args.compare:
-        agreement = compare_engines(args.system, args.out, args.stop_time)
-        print(f"{Path(args.out) / 'agreement.json'}: libcosim vs fmpy master (Jacobi), "
-              f"{agreement['steps']} steps: largest difference {agreement['worst_max_abs_difference']:.3g} "
-              f"({agreement['worst_signal']})")
-        return 0
-    result = run_libcosim(args.system, args.stop_time)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    if len(result.data):
-        write_timeseries(result, out / "timeseries.csv")
-    if not result.ok:
-        print(f"subjugator libcosim: failed: {result.error}", file=sys.stderr)
-        _exit_without_finalizing(1)
-    print(f"{out / 'timeseries.csv'}: {result.steps} steps in libcosim, wall {result.wall_time_s:.2f} s")
-    _exit_without_finalizing(0)
-
-
 def _exit_without_finalizing(code: int) -> None:
     """End the process once the results are on disk, skipping the interpreter's teardown.
 
@@ -232,32 +212,3 @@ def _exit_without_finalizing(code: int) -> None:
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(code)
-
-
-def _arguments(command: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    from orchestration.paths import PAPER_SYSTEM
-    command.add_argument("--system", default=str(PAPER_SYSTEM), help="system file (.ssd or .ssp)")
-    command.add_argument("--stop-time", type=float, default=None, help="s; default: the system's")
-    command.add_argument("--out", default="out/libcosim", help="directory for timeseries.csv")
-    command.add_argument("--compare", action="store_true",
-                         help="also run `subjugator run --algorithm jacobi` and write agreement.json")
-    command.set_defaults(handler=command_libcosim)
-    return command
-
-
-def register(commands) -> None:
-    _arguments(commands.add_parser("libcosim", help="run a system file in OSP libcosim (libcosimpy)"))
-
-
-def main(argv: list[str] | None = None) -> int:
-    args = _arguments(argparse.ArgumentParser(prog="libcosim_runner", description=__doc__.split("\n\n")[0])
-                      ).parse_args(argv)
-    try:
-        return args.handler(args)
-    except (SystemFileError, ValueError, OSError) as error:
-        print(f"subjugator libcosim: {error}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":
-    sys.exit(main())

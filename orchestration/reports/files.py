@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestration.engine.cosimulation import RunResult
+from orchestration.engine.result import RunResult
 
 
 def write_timeseries(result: RunResult, path: Path) -> None:

@@ -10,7 +10,6 @@ FMUs in build/fmus: a change to an FMU's interface fails that test until
 """
 from __future__ import annotations
 
-import argparse
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -146,14 +145,3 @@ def write_document(path: Path = DEFAULT_DOCUMENT) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(render())
     return path
-
-
-def command_interfaces(args: argparse.Namespace) -> int:
-    print(write_document(Path(args.out)))
-    return 0
-
-
-def register(commands) -> None:
-    parser = commands.add_parser("interfaces", help="write the interface contract docs/interfaces.md")
-    parser.add_argument("--out", default=str(DEFAULT_DOCUMENT), help="Markdown file to write")
-    parser.set_defaults(handler=command_interfaces)

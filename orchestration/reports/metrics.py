@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from orchestration.engine.cosimulation import RunResult
+from orchestration.engine.result import RunResult
 
 #: Position error below which the vehicle counts as on the path (m).
 SETTLING_BAND_M = 0.5
@@ -78,11 +78,6 @@ def compute_metrics(result: RunResult) -> dict[str, object]:
         metrics["ekf_xy_error_final_m"] = float(xy[-1])
     metrics["wall_time_s"] = result.wall_time_s
     metrics["steps"] = result.steps
-    if result.lateness_s is not None and len(result.lateness_s):
-        late = result.lateness_s
-        metrics["lateness_p50_s"] = float(np.percentile(late, 50))
-        metrics["lateness_p99_s"] = float(np.percentile(late, 99))
-        metrics["lateness_max_s"] = float(np.max(late))
     for column in result.columns:        # counters of a hardware-in-the-loop proxy, at the end of the run
         if column.endswith(HIL_COUNTERS) and len(time):
             metrics[column] = int(result.column(column)[-1])

@@ -11,7 +11,7 @@ import numpy as np  # noqa: E402
 
 from fmus.common.kinematics import rotation_body_to_ned  # noqa: E402
 
-from orchestration.engine.cosimulation import RunResult  # noqa: E402
+from orchestration.engine.result import RunResult  # noqa: E402
 
 #: The paper shows the first 25 s of position, velocity and control effort.
 TRANSIENT_WINDOW_S = 25.0

@@ -9,7 +9,6 @@ write_ssd, with its sources rewritten to resources/<file>.fmu.
 """
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import tempfile
 import zipfile
@@ -53,16 +52,3 @@ def write_ssp_package(ssd: Path | str, destination: Path | str) -> Path:
             for name, fmu in files.items():
                 archive.write(fmu, name)
     return destination
-
-
-def command_ssp_package(args: argparse.Namespace) -> int:
-    print(write_ssp_package(args.system, args.out))
-    return 0
-
-
-def register(commands) -> None:
-    from orchestration.paths import PAPER_SYSTEM
-    command = commands.add_parser("ssp-package", help="pack a system file and its FMUs into one .ssp archive")
-    command.add_argument("--system", default=str(PAPER_SYSTEM), help="system structure file (.ssd)")
-    command.add_argument("--out", default="build/paper.ssp", help="the .ssp file to write")
-    command.set_defaults(handler=command_ssp_package)

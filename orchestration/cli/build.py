@@ -1,0 +1,54 @@
+"""``subjugator build``, ``systems`` and ``interfaces``: the FMUs, the system files and
+the interface contract, each generated from the FMU classes."""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from orchestration.paths import FMU_DIRECTORY
+
+
+def command_build(args: argparse.Namespace) -> int:
+    from orchestration.build.fmus import build_all
+    from orchestration.build.kernels import KernelCompileError
+    try:
+        paths = build_all(Path(args.out), compile_kernels=False if args.no_compile else None)
+    except KernelCompileError as error:      # Pythran's own lines, as they are: they say where
+        print(f"subjugator build: {error}", file=sys.stderr)
+        return 1
+    for path in paths:
+        print(path)
+    return 0
+
+
+def command_systems(args: argparse.Namespace) -> int:
+    from orchestration.ssp.project_systems import write_system_files
+    for path in write_system_files():
+        print(path)
+    return 0
+
+
+def command_interfaces(args: argparse.Namespace) -> int:
+    from orchestration.reports.interfaces import write_document
+    print(write_document(Path(args.out)))
+    return 0
+
+
+def register(commands) -> None:
+    from orchestration.reports.interfaces import DEFAULT_DOCUMENT
+    build = commands.add_parser("build", help="build the FMUs with pythonfmu",
+                                formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    build.add_argument("--out", default=str(FMU_DIRECTORY), help="directory for the .fmu files")
+    build.add_argument("--no-compile", action="store_true",
+                       help="ship the kernels as Python only (no Pythran, no C++ compiler needed; "
+                            "slower FMUs); the same as SUBJUGATOR_KERNELS=python")
+    build.set_defaults(handler=command_build)
+
+    systems = commands.add_parser("systems", help="regenerate systems/*.ssd from the FMU declarations")
+    systems.set_defaults(handler=command_systems)
+
+    interfaces = commands.add_parser("interfaces", help="write the interface contract docs/interfaces.md",
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    interfaces.add_argument("--out", default=str(DEFAULT_DOCUMENT), help="Markdown file to write")
+    interfaces.set_defaults(handler=command_interfaces)

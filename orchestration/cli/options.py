@@ -1,0 +1,78 @@
+"""Options that several commands share, and their parsing into the engine's typed
+values.  Only the command line knows flag names: a mistake in a flag's text is
+a ConfigurationError that names the flag."""
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+from pathlib import Path
+
+from orchestration.catalog import aliases, resolve_fmu
+from orchestration.engine.execution import ALGORITHMS
+from orchestration.errors import ConfigurationError
+from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM
+
+
+def invocation() -> str:
+    """This command as the user typed it, for the records and the figures."""
+    return "subjugator " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+
+
+def pairs(items: list[str], option: str) -> dict[str, str]:
+    """NAME=VALUE items of a repeatable option (a later NAME wins)."""
+    found = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip() or not value.strip():
+            raise ConfigurationError(f"{option} {item!r}: expected NAME=VALUE")
+        found[key.strip()] = value.strip()
+    return found
+
+
+def bounds(items: list[str], files: list[str]) -> dict[str, float]:
+    """--bounds FILE (a JSON object {"plant.pitch": 1.4, ...}) then --bound NAME=VALUE, SI units."""
+    raw: dict[str, object] = {}
+    for name in files:
+        try:
+            loaded = json.loads(Path(name).read_text(encoding="utf-8"))
+        except (OSError, ValueError) as error:
+            raise ConfigurationError(f"--bounds {name}: cannot be read as JSON ({error})") from None
+        if not isinstance(loaded, dict):
+            raise ConfigurationError(f"--bounds {name}: expected a JSON object of signal: bound")
+        raw.update(loaded)
+    raw.update(pairs(items, "--bound"))
+    found = {}
+    for key, value in raw.items():
+        try:
+            found[key] = float(value)
+        except (TypeError, ValueError):
+            raise ConfigurationError(f"--bound {key}={value!r}: not a number") from None
+    return found
+
+
+def replacements(items: list[str], fmu_directory: Path) -> dict[str, Path]:
+    """--replace COMPONENT=FMU, where FMU is a path or an alias of the catalogue."""
+    return {component: resolve_fmu(value, fmu_directory) for component, value in pairs(items, "--replace").items()}
+
+
+def add_system_options(parser: argparse.ArgumentParser, *, system_default: str | None = str(PAPER_SYSTEM)) -> None:
+    """--system, --stop-time, --step, --algorithm, --set, --replace, --fmu-dir."""
+    parser.add_argument("--system", default=system_default,
+                        help="SSP system structure file (.ssd); default: %(default)s")
+    parser.add_argument("--stop-time", type=float, default=None, metavar="SECONDS",
+                        help="end of the run, s; default: the system's")
+    parser.add_argument("--step", type=float, default=None, metavar="SECONDS",
+                        help="communication step, s; default: the system's")
+    parser.add_argument("--algorithm", choices=tuple(ALGORITHMS), default=None,
+                        help="master algorithm: gauss-seidel steps the components in turn, each seeing "
+                             "the outputs of those before it; jacobi steps all of them on the previous "
+                             "step's outputs (libcosim's); default: gauss-seidel")
+    parser.add_argument("--set", action="append", default=[], metavar="COMPONENT.VARIABLE=VALUE",
+                        help="set a parameter, e.g. plant.hydro_scale=0.6 (repeatable)")
+    parser.add_argument("--replace", action="append", default=[], metavar="COMPONENT=FMU",
+                        help="use another FMU for a component: a path, or an alias ("
+                             + ", ".join(sorted(aliases())) + "), e.g. controller=pd (repeatable)")
+    parser.add_argument("--fmu-dir", default=str(FMU_DIRECTORY), metavar="DIR",
+                        help="where the aliases' FMUs are found; default: %(default)s")

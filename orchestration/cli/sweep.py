@@ -1,0 +1,58 @@
+"""``subjugator sweep``: a grid of parameter values over a system, in parallel."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from orchestration.errors import ConfigurationError
+from orchestration.studies.grid import SEED_KEY, parse_grid
+from orchestration.studies.sweep import __doc__ as SWEEP_DOC, run_sweep
+
+from . import options
+
+
+def _keep_filters(items: list[str]) -> list[dict[str, str]]:
+    filters = []
+    for item in items:
+        pairs = {}
+        for part in item.split(","):
+            key, sep, value = part.partition("=")
+            if not sep:
+                raise ConfigurationError(f"--keep-timeseries {item!r}: expected KEY=VALUE[,KEY=VALUE]")
+            pairs[key.strip()] = value.strip()
+        filters.append(pairs)
+    return filters
+
+
+def command_sweep(args: argparse.Namespace) -> int:
+    if args.replace:
+        raise ConfigurationError("--replace: a sweep replaces components through its grid, "
+                                 "e.g. --grid controller=smc,pd")
+    about = run_sweep(parse_grid(args.grid), system=Path(args.system).resolve(), out=Path(args.out).resolve(),
+                      fmu_dir=Path(args.fmu_dir), seeds=args.seeds, stop_time=args.stop_time, step=args.step,
+                      fixed=tuple(args.set), keep=tuple(_keep_filters(args.keep_timeseries)),
+                      algorithm=args.algorithm, workers=args.workers, scheduler=args.scheduler,
+                      plots=not args.no_plots, command=options.invocation())
+    print(f"{Path(args.out) / 'table.csv'}: {about['runs']} runs, {about['failed']} failed, "
+          f"{about['wall_time_s']:.1f} s")
+    return 0
+
+
+def register(commands) -> None:
+    sweep = commands.add_parser("sweep", help="run a grid of parameter values, in parallel",
+                                description=SWEEP_DOC, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sweep.add_argument("--grid", action="append", required=True, metavar="NAME=V1,V2,...",
+                       help="a grid axis: component.variable, a+b (move together), or a component "
+                            "and FMU aliases (controller=smc,pd); repeatable, first varies slowest")
+    options.add_system_options(sweep)
+    sweep.add_argument("--seeds", type=int, default=None, metavar="N",
+                       help=f"repeat every grid point over {SEED_KEY} = 0..N-1; writes summary.csv")
+    sweep.add_argument("--workers", type=int, default=None,
+                       help="local parallel runs (default: the number of cores)")
+    sweep.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="run on this Dask distributed scheduler instead of local processes")
+    sweep.add_argument("--keep-timeseries", action="append", default=[], metavar="KEY=V[,KEY=V]",
+                       help="keep the full timeseries.csv of the runs that match (repeatable)")
+    sweep.add_argument("--no-plots", action="store_true", help="skip the figures")
+    sweep.add_argument("--out", required=True, help="output directory")
+    sweep.set_defaults(handler=command_sweep)

@@ -1,0 +1,226 @@
+"""The one fixed-step loop, with the split of OSP libcosim: an *algorithm* decides
+how the units step within a communication step, *observers* watch (recording,
+the divergence check, real-time pacing, timing, progress) and *manipulators*
+change values (parameter overrides, scheduled events).
+
+Either kind of unit runs in it: FMUs under fmpy (:mod:`.fmu_instance`) or the
+same model classes in this interpreter (:mod:`.inprocess`).
+"""
+from __future__ import annotations
+
+import signal
+import threading
+import time as clock
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from orchestration.errors import ExperimentError, RUN_FAILURES, RunInterrupted
+from orchestration.ssp.structure import Connection
+
+from .schedule import communication_points, output_layout, step_count
+from .units import LogMessage, Unit
+
+
+class Observer:
+    """Watches a run; every hook is optional.  A hook that raises ends the run (with
+    the error kept), so a divergence check is an observer too."""
+
+    def started(self, execution: "Execution") -> None:
+        """After initialisation and the first exchange of values, before step 0."""
+
+    def step_starting(self, k: int, t: float) -> None:
+        """Before communication step k, which starts at t."""
+
+    def step_complete(self, k: int, t: float) -> None:
+        """After communication step k - 1: the latest outputs are those at time t (step k)."""
+
+    def finished(self, execution: "Execution", error: BaseException | None) -> None:
+        """After the last step or the failure, before the units are released."""
+
+
+class Manipulator:
+    """Changes values of a run; every hook is optional."""
+
+    def initializing(self, execution: "Execution") -> None:
+        """After instantiation, before initialisation: parameters are settable."""
+
+    def step_starting(self, k: int, t: float) -> None:
+        """Before communication step k, which starts at t."""
+
+
+class GaussSeidel:
+    """Each unit's inputs set from the newest outputs, so it sees this step's outputs
+    of the units before it in the order."""
+
+    name = "gauss-seidel"
+
+    def __init__(self, units: Sequence[Unit]) -> None:
+        self._calls = [(u.write_inputs, u.step, u.read_outputs) for u in units]
+
+    def step(self, t: float, h: float) -> None:
+        for write, advance, read in self._calls:
+            write()
+            advance(t, h)
+            read()
+
+
+class Jacobi:
+    """Every input set from the previous communication point's outputs, before any
+    unit steps (libcosim's fixed-step algorithm)."""
+
+    name = "jacobi"
+
+    def __init__(self, units: Sequence[Unit]) -> None:
+        self._writes = [u.write_inputs for u in units]
+        self._steps = [u.step for u in units]
+        self._reads = [u.read_outputs for u in units]
+
+    def step(self, t: float, h: float) -> None:
+        for write in self._writes:
+            write()
+        for advance in self._steps:
+            advance(t, h)
+        for read in self._reads:
+            read()
+
+
+ALGORITHMS = {"gauss-seidel": GaussSeidel, "jacobi": Jacobi}
+
+
+@dataclass
+class ExecutionReport:
+    """How a run ended; the recorded values are the observers' (e.g. a Recorder)."""
+
+    order: list[str]
+    columns: list[str]
+    steps: int                       # communication steps completed
+    wall_time_s: float
+    error: BaseException | None
+    messages: dict[str, list[LogMessage]] = field(default_factory=dict)
+    released: list[str] = field(default_factory=list)
+
+
+class Execution:
+    """Units, their connections and an experiment, run at a fixed communication step."""
+
+    def __init__(self, units: Mapping[str, Unit], connections: Sequence[Connection], order: Sequence[str],
+                 *, start_time: float, stop_time: float, step_size: float,
+                 algorithm: str = "gauss-seidel", observers: Sequence[Observer] = (),
+                 manipulators: Sequence[Manipulator] = ()) -> None:
+        if algorithm not in ALGORITHMS:
+            raise ExperimentError(f"algorithm {algorithm!r} is not one of {', '.join(ALGORITHMS)}")
+        self.units = dict(units)
+        self.connections = list(connections)
+        self.order = list(order)
+        self.start_time, self.stop_time, self.step_size = start_time, stop_time, step_size
+        self.algorithm = algorithm
+        self.observers = list(observers)
+        self.manipulators = list(manipulators)
+        self.steps = step_count(start_time, stop_time, step_size)
+        self.times = communication_points(start_time, step_size, self.steps)
+        self.columns: list[str] = ["time"]
+        self.slices: dict[str, slice] = {}
+        #: Every unit's latest Real outputs, in column order (the columns after "time").
+        self.latest = np.zeros(0)
+        self.stop_requested = False
+        #: Communication steps completed so far.
+        self.completed_steps = 0
+        #: perf_counter at the start of run(): observers measure set-up time from it.
+        self.run_started_at = 0.0
+
+    # ------------------------------------------------------------------ wiring
+    def _wire(self) -> None:
+        self.columns, self.slices = output_layout(
+            self.order, {name: unit.output_names for name, unit in self.units.items()})
+        self.latest = np.zeros(len(self.columns) - 1)
+        for name, unit in self.units.items():
+            inputs = []
+            for c in self.connections:
+                if c.end_element == name:
+                    producer = self.units[c.start_element]
+                    inputs.append((c.end_connector, self.slices[c.start_element].start
+                                   + producer.output_names.index(c.start_connector)))
+            unit.connect(self.latest, self.slices[name], inputs)
+
+    def _initialize(self) -> None:
+        for unit in self.units.values():
+            unit.instantiate()
+        for manipulator in self.manipulators:
+            manipulator.initializing(self)
+        for name in self.order:
+            self.units[name].initialize(self.start_time, self.stop_time)
+        self._wire()
+        for name in self.order:
+            self.units[name].read_outputs()
+        for name in self.order:          # initial values reach every input before the first step
+            self.units[name].write_inputs()
+
+    # --------------------------------------------------------------------- run
+    def run(self) -> ExecutionReport:
+        """Initialise and step to the stop time.  A failure ends the run; the units are
+        released and the observers keep what they saw."""
+        self.run_started_at = clock.perf_counter()
+        self.completed_steps = 0
+        error: BaseException | None = None
+        with self._deferred_sigint():
+            try:
+                self._initialize()
+                for observer in self.observers:
+                    observer.started(self)
+                self._loop()
+            except RUN_FAILURES as failure:
+                error = failure
+            finally:
+                for observer in self.observers:
+                    observer.finished(self, error)
+                released = [name for name, unit in self.units.items() if unit.release()]
+        return ExecutionReport(self.order, self.columns, self.completed_steps,
+                               clock.perf_counter() - self.run_started_at, error,
+                               {n: list(u.messages) for n, u in self.units.items()}, released)
+
+    def _loop(self) -> None:
+        """The communication steps, the hooks bound once."""
+        times = self.times
+        advance = ALGORITHMS[self.algorithm]([self.units[n] for n in self.order]).step
+        before = [m.step_starting for m in self.manipulators if _overrides(m, Manipulator, "step_starting")]
+        before += [o.step_starting for o in self.observers if _overrides(o, Observer, "step_starting")]
+        after = [o.step_complete for o in self.observers if _overrides(o, Observer, "step_complete")]
+        for k in range(self.steps):
+            t = times[k]
+            if self.stop_requested:
+                raise RunInterrupted(f"interrupted (SIGINT) at t = {t:.6g} s")
+            for hook in before:
+                hook(k, t)
+            advance(t, times[k + 1] - t)
+            self.completed_steps = k + 1
+            for hook in after:
+                hook(k + 1, times[k + 1])
+
+    @contextmanager
+    def _deferred_sigint(self):
+        """Ctrl-C sets stop_requested, honoured between steps, so that it never lands
+        inside an FMU call: a KeyboardInterrupt raised in a pythonfmu slave's code
+        would become fmi2Fatal and leave that FMU impossible to free.  A second
+        Ctrl-C interrupts at once."""
+        if threading.current_thread() is not threading.main_thread():
+            yield
+            return
+
+        def handler(signum, frame) -> None:
+            if self.stop_requested:
+                raise KeyboardInterrupt
+            self.stop_requested = True
+
+        previous = signal.signal(signal.SIGINT, handler)
+        try:
+            yield
+        finally:
+            signal.signal(signal.SIGINT, previous)
+
+
+def _overrides(hooked: object, base: type, hook: str) -> bool:
+    """Whether ``hooked`` implements ``hook`` itself (the base's are no-ops, not called per step)."""
+    return getattr(type(hooked), hook) is not getattr(base, hook)

@@ -1,0 +1,113 @@
+"""The standard manipulators: parameter overrides at initialisation, and values set
+at given times (scheduled events)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Iterable, Mapping, Sequence
+
+from orchestration.errors import ParameterError
+from orchestration.ssp.structure import Connection, parse_value
+
+from .execution import Execution, Manipulator
+from .units import VariableInfo
+
+
+@dataclass(frozen=True)
+class Binding:
+    """One value for one variable of one component."""
+
+    component: str
+    variable: str
+    value: object
+
+
+def _value_fits(type_name: str, value: object) -> bool:
+    """A value of the variable's type (an Integer literal may set a Real)."""
+    if type_name == "Real":
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    if type_name == "Integer":
+        return isinstance(value, int) and not isinstance(value, bool)
+    if type_name == "Boolean":
+        return isinstance(value, bool)
+    return isinstance(value, str)
+
+
+def typed_binding(variables: Mapping[str, Mapping[str, VariableInfo]], qualified: str, value: object,
+                  connections: Sequence[Connection] = ()) -> Binding:
+    """``component.variable`` = value checked against the component's variables.
+
+    A string is read as the SSP literal of the variable's type ("0.6", "3",
+    "true"); any other value must already be of that type.  Only parameters
+    and unconnected inputs can be set: a connection would overwrite the value.
+    """
+    component, _, name = qualified.partition(".")
+    if component not in variables or not name:
+        raise ParameterError(f"parameter {qualified}: no component {component!r}; "
+                             f"components are {', '.join(variables)}")
+    settable = [v.name for v in variables[component].values() if v.causality in ("parameter", "input")]
+    variable = variables[component].get(name)
+    if variable is None or variable.causality not in ("parameter", "input"):
+        raise ParameterError(f"parameter {qualified}: {component} has no parameter {name!r}; "
+                             f"valid names: {', '.join(settable)}")
+    for c in connections:
+        if (c.end_element, c.end_connector) == (component, name):
+            raise ParameterError(f"parameter {qualified}: an input connected to {c.start_element}."
+                                 f"{c.start_connector}, which would overwrite the value")
+    if isinstance(value, str) and variable.type != "String":
+        try:
+            value = parse_value(variable.type, value)
+        except ValueError:
+            raise ParameterError(f"parameter {qualified}={value}: not a valid {variable.type} value") from None
+    if not _value_fits(variable.type, value):
+        raise ParameterError(f"parameter {qualified} = {value!r}: the variable is {variable.type}")
+    return Binding(component, name, value)
+
+
+def system_bindings(variables: Mapping[str, Mapping[str, VariableInfo]],
+                    bound: Iterable[tuple[str, str, object]]) -> list[Binding]:
+    """The system file's parameter bindings (component, variable, typed value), checked
+    against the FMUs: the file's type must be the variable's."""
+    bindings = []
+    for component, name, value in bound:
+        variable = variables.get(component, {}).get(name)
+        if variable is None:
+            raise ParameterError(f"parameter binding {component}.{name}: the FMU has no such variable")
+        if variable.causality not in ("parameter", "input"):
+            raise ParameterError(f"parameter binding {component}.{name}: the FMU's variable is "
+                                 f"{variable.causality}, not a parameter")
+        if not _value_fits(variable.type, value):
+            raise ParameterError(f"parameter binding {component}.{name} = {value!r}: the FMU's "
+                                 f"variable is {variable.type}")
+        bindings.append(Binding(component, name, value))
+    return bindings
+
+
+class ParameterOverrides(Manipulator):
+    """Sets bindings after instantiation, before initialisation, in order (a later
+    binding of the same variable wins)."""
+
+    def __init__(self, bindings: Sequence[Binding]) -> None:
+        self.bindings = list(bindings)
+
+    def initializing(self, execution: Execution) -> None:
+        for binding in self.bindings:
+            execution.units[binding.component].set_value(binding.variable, binding.value)
+
+
+class ScheduledValues(Manipulator):
+    """Sets values at given times: each (time, binding) is applied before the first
+    communication step that starts at or after that time."""
+
+    def __init__(self, events: Iterable[tuple[float, Binding]]) -> None:
+        self.events = sorted(events, key=lambda event: event[0])
+        self._next = 0
+
+    def initializing(self, execution: Execution) -> None:
+        self._units = execution.units
+        self._next = 0
+
+    def step_starting(self, k: int, t: float) -> None:
+        while self._next < len(self.events) and self.events[self._next][0] <= t + 1e-12:
+            binding = self.events[self._next][1]
+            self._units[binding.component].set_value(binding.variable, binding.value)
+            self._next += 1

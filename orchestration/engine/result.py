@@ -1,0 +1,28 @@
+"""What a run leaves behind: the recorded rows and how the run ended."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class RunResult:
+    columns: list[str]
+    data: np.ndarray                 # rows recorded so far, first column time
+    order: list[str]
+    wall_time_s: float
+    steps: int
+    error: Exception | None = None
+    messages: dict[str, list] = field(default_factory=dict)
+    released: list[str] = field(default_factory=list)   # components terminated and freed
+
+    @property
+    def ok(self) -> bool:
+        return self.error is None
+
+    def column(self, name: str) -> np.ndarray:
+        return self.data[:, self.columns.index(name)]
+
+    def has(self, *names: str) -> bool:
+        return all(name in self.columns for name in names)
