@@ -7,9 +7,9 @@ STAMP := $(VENV)/.installed-stamp
 FMUS := build/fmus/.built-stamp
 # Kernel modules (#pythran export) are .py under fmus/ too: editing one rebuilds
 # (and recompiles it; its compiled twins are cached by content hash beside it).
-FMU_SOURCES := $(shell find fmus orchestration/build.py orchestration/kernels.py -name '*.py' 2>/dev/null)
+FMU_SOURCES := $(shell find fmus orchestration/build orchestration/catalog.py -name '*.py' 2>/dev/null)
 
-.PHONY: all setup build run test sweep bench bench-hil clean
+.PHONY: all setup build run test test-quick sweep bench bench-hil clean
 
 all: run
 
@@ -31,6 +31,10 @@ run: build
 
 test: build
 	$(PY) -m pytest -q
+
+# The unit and single-FMU tests (tests/unit, tests/fmu): about 30 s.
+test-quick: build
+	$(PY) -m pytest -q -m "unit or fmu"
 
 clean:
 	rm -rf build out

@@ -29,9 +29,10 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))      # run as a script from anywhere
 from fmus.controller.hil_proxy import DEADLINE  # noqa: E402  (the proxy's default deadline)
+from orchestration.paths import REPO
+from orchestration.process import subjugator_command
 
 P99_LATENESS_LIMIT_S = 0.002      # the issue's target
 #: Real-time priority with --fifo: above every normal process, below the kernel's own threads (50).
@@ -42,7 +43,7 @@ COMPONENTS = {"guidance": "SubjugatorGuidance", "controller": "SubjugatorHILProx
 
 
 def start_hil_serve(prefix: list[str]) -> tuple[subprocess.Popen, int]:
-    server = subprocess.Popen([*prefix, sys.executable, "-m", "orchestration.cli", "hil-serve", "--port", "0"],
+    server = subprocess.Popen([*prefix, *subjugator_command("hil-serve", "--port", "0")],
                               cwd=REPO, stdout=subprocess.PIPE, text=True)
     line = server.stdout.readline()
     if "listening on udp://" not in line:
@@ -51,9 +52,9 @@ def start_hil_serve(prefix: list[str]) -> tuple[subprocess.Popen, int]:
 
 
 def run(fmus: Path, out: Path, port: int, stop_time: float, factor: float, prefix: list[str]) -> dict:
-    command = [*prefix, sys.executable, "-m", "orchestration.cli", "run", "--real-time", str(factor),
+    command = [*prefix, *subjugator_command("run", "--real-time", str(factor),
                "--stop-time", str(stop_time), "--no-plots", "--out", str(out),
-               "--set", f"controller.port={port}"]
+               "--set", f"controller.port={port}")]
     for name, model in COMPONENTS.items():
         command += ["--replace", f"{name}={fmus / (model + '.fmu')}"]
     subprocess.run(command, cwd=REPO, check=True, stdout=subprocess.DEVNULL)
@@ -146,7 +147,7 @@ def main() -> int:
     runs: dict[str, dict] = {}
     with tempfile.TemporaryDirectory(prefix="hil_realtime_") as scratch:
         fmus = Path(scratch) / "fmus"
-        subprocess.run([sys.executable, "-m", "orchestration.cli", "build", "--out", str(fmus)],
+        subprocess.run(subjugator_command("build", "--out", str(fmus)),
                        cwd=REPO, check=True, stdout=subprocess.DEVNULL)
         for name, prefix in SCHEDULINGS.items():
             if prefix:

@@ -25,8 +25,9 @@ from orchestration.cli import main as cli
 from orchestration.reports.files import write_json
 
 from .machine import describe
+from orchestration.paths import REPO
+from orchestration.process import subjugator_command
 
-REPO = Path(__file__).resolve().parent.parent
 #: Issue 6's targets on a 2-core machine.
 TARGET_FULL_RUN_S = 3.0
 TARGET_RATIO = 1.3
@@ -53,8 +54,8 @@ def _worker(mode: str, fmu_dir: str | None, stop_time: float | None = None) -> d
 
 def _sweep(workers: int, runs: int, out: Path, stop_time: float | None) -> dict:
     scales = ",".join(str(s) for s in SWEEP_SCALES[:runs])
-    command = [sys.executable, "-m", "orchestration.cli", "sweep", "--grid", f"plant.hydro_scale={scales}",
-               "--workers", str(workers), "--no-plots", "--out", str(out)]
+    command = subjugator_command("sweep", "--grid", f"plant.hydro_scale={scales}",
+               "--workers", str(workers), "--no-plots", "--out", str(out))
     if stop_time is not None:
         command += ["--stop-time", str(stop_time)]
     start = time.perf_counter()

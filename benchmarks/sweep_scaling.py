@@ -20,8 +20,9 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO
+from orchestration.process import subjugator_command
 
-REPO = Path(__file__).resolve().parent.parent
 #: Four runs of the paper's 300 s (scales of Figure 9 and 2), long enough that
 #: process start-up (about 1 s per run) is a small part of each.
 GRID = ["--grid", "plant.hydro_scale=0.6,1,2,4", "--grid", "controller=smc"]
@@ -52,15 +53,15 @@ def private_system(scratch: Path) -> Path:
     """A copy of the paper's system and of build/fmus in ``scratch``, so that a
     rebuild of build/fmus during the benchmark cannot change its runs."""
     (scratch / "build").mkdir()
-    shutil.copytree(REPO / "build" / "fmus", scratch / "build" / "fmus")
+    shutil.copytree(FMU_DIRECTORY, scratch / "build" / "fmus")
     (scratch / "systems").mkdir()
-    return Path(shutil.copy2(REPO / "systems" / "paper.ssd", scratch / "systems" / "paper.ssd"))
+    return Path(shutil.copy2(PAPER_SYSTEM, scratch / "systems" / "paper.ssd"))
 
 
 def timed_sweep(workers: int, out: Path, system: Path) -> float:
-    command = [sys.executable, "-m", "orchestration.cli", "sweep", *GRID, "--stop-time", STOP_TIME,
+    command = subjugator_command("sweep", *GRID, "--stop-time", STOP_TIME,
                "--system", str(system), "--fmu-dir", str(system.parent.parent / "build" / "fmus"),
-               "--workers", str(workers), "--no-plots", "--out", str(out)]
+               "--workers", str(workers), "--no-plots", "--out", str(out))
     start = time.perf_counter()
     subprocess.run(command, cwd=REPO, check=True, stderr=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
     return time.perf_counter() - start

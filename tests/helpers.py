@@ -9,14 +9,13 @@ import json
 import subprocess
 import sys
 from pathlib import Path
-
-REPO = Path(__file__).resolve().parent.parent
-FMU_DIRECTORY = REPO / "build" / "fmus"
+from orchestration.paths import FMU_DIRECTORY, REPO
+from orchestration.process import subjugator_command
 
 
 def subjugator(*args: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
     """Run ``subjugator ARGS`` from the repository root and capture its output."""
-    return subprocess.run([sys.executable, "-m", "orchestration.cli", *args], cwd=REPO,
+    return subprocess.run(subjugator_command(*args), cwd=REPO,
                           capture_output=True, text=True, timeout=timeout)
 
 

@@ -18,17 +18,17 @@ import subprocess
 import sys
 import threading
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from fmus.common import hil_protocol as wire
-from orchestration.external.hil_board import answer, default_controller
-from types import SimpleNamespace
-
 from orchestration.engine.pacing import WallClockPacer
+from orchestration.external.hil_board import answer, default_controller
+from orchestration.paths import PAPER_SYSTEM, REPO
+from orchestration.process import subjugator_command
 
-REPO = Path(__file__).resolve().parent.parent
 PYTHON = sys.executable
 STOP = 20.0          # s of simulated time in the comparison runs
 STEP = 0.01          # s, the paper's communication step
@@ -61,7 +61,7 @@ os._exit(0)   # pythonfmu may corrupt the heap while finalising at exit (tests/h
 @pytest.fixture(scope="module")
 def fmu_dir(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("hil_fmus")
-    subprocess.run([PYTHON, "-m", "orchestration.cli", "build", "--out", str(out)], cwd=REPO,
+    subprocess.run(subjugator_command("build", "--out", str(out)), cwd=REPO,
                    check=True, capture_output=True, timeout=120)
     return out
 
@@ -74,8 +74,8 @@ def replacements(fmu_dir: Path, controller: str) -> dict[str, str]:
 
 def subjugator_run(fmu_dir: Path, out: Path, controller: str, settings: list[str],
                    extra: list[str] = (), stop: float = STOP) -> subprocess.CompletedProcess:
-    cmd = [PYTHON, "-m", "orchestration.cli", "run", "--no-plots", "--out", str(out),
-           "--stop-time", str(stop), *extra]
+    cmd = subjugator_command("run", "--no-plots", "--out", str(out),
+           "--stop-time", str(stop), *extra)
     for name, path in replacements(fmu_dir, controller).items():
         cmd += ["--replace", f"{name}={path}"]
     for setting in settings:
@@ -85,7 +85,7 @@ def subjugator_run(fmu_dir: Path, out: Path, controller: str, settings: list[str
 
 def start_runner(fmu_dir: Path, out: Path, settings: dict[str, str], stop: float) -> subprocess.Popen:
     out.mkdir(parents=True, exist_ok=True)
-    spec = {"system": str(REPO / "systems" / "paper.ssd"), "stop": stop, "set": settings,
+    spec = {"system": str(PAPER_SYSTEM), "stop": stop, "set": settings,
             "replace": replacements(fmu_dir, "SubjugatorHILProxy"),
             "csv": str(out / "timeseries.csv"), "json": str(out / "run.json")}
     return subprocess.Popen([PYTHON, "-c", RUNNER, json.dumps(spec)], cwd=REPO,
@@ -193,7 +193,7 @@ def exchange(port: int, datagrams: list[bytes], wait: float = 0.5) -> list[bytes
 
 
 def test_hil_serve_answers_requests_and_drops_malformed_ones() -> None:
-    board, port = start_board([PYTHON, "-m", "orchestration.cli", "hil-serve", "--port", "0"])
+    board, port = start_board(subjugator_command("hil-serve", "--port", "0"))
     try:
         request = wire.encode_request(3, 0.03, [0.5] * 30)
         replies = exchange(port, [b"junk", request[:-8], wire.encode_reply(3, 0.03, [0.0] * 12), request])
@@ -207,7 +207,7 @@ def test_hil_serve_answers_requests_and_drops_malformed_ones() -> None:
 
 # ---------------------------------------------------------------- acceptance
 def test_proxy_with_hil_serve_reproduces_the_smc_fmu(fmu_dir, reference, tmp_path) -> None:
-    board, port = start_board([PYTHON, "-m", "orchestration.cli", "hil-serve", "--port", "0"])
+    board, port = start_board(subjugator_command("hil-serve", "--port", "0"))
     try:
         done = subjugator_run(fmu_dir, tmp_path, "SubjugatorHILProxy",
                               [f"controller.port={port}", f"controller.deadline={LENIENT_DEADLINE}"])
@@ -226,8 +226,8 @@ def test_proxy_with_hil_serve_reproduces_the_smc_fmu(fmu_dir, reference, tmp_pat
 
 
 def test_killing_hil_serve_mid_run_applies_the_fallback(fmu_dir, tmp_path) -> None:
-    board, port = start_board([PYTHON, "-m", "orchestration.cli", "hil-serve", "--port", "0",
-                               "--report-every", "50"])
+    board, port = start_board(subjugator_command("hil-serve", "--port", "0",
+                               "--report-every", "50"))
     runner = start_runner(fmu_dir, tmp_path, {"controller.port": str(port), "controller.deadline": "0.02",
                                               "controller.fallback": "1"}, stop=3.0)
     try:

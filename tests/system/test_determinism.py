@@ -11,17 +11,18 @@ import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from orchestration.paths import REPO
+from orchestration.process import subjugator_command
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parent.parent
 #: 5 s of the paper's scenario: 500 steps, long enough for noise, saturation and the EKF to matter.
 STOP_TIME = "5"
 
 
 def _run(out: Path, *extra: str) -> bytes:
-    done = subprocess.run([sys.executable, "-m", "orchestration.cli", "run", "--no-plots",
-                           "--stop-time", STOP_TIME, "--out", str(out), *extra],
+    done = subprocess.run(subjugator_command("run", "--no-plots",
+                           "--stop-time", STOP_TIME, "--out", str(out), *extra),
                           capture_output=True, text=True, timeout=180, cwd=REPO)
     assert done.returncode == 0, done.stderr
     return (out / "timeseries.csv").read_bytes()

@@ -21,9 +21,8 @@ import pytest
 from fmpy import read_model_description
 
 from c_fmu import build_host, libpython, site_packages
+from orchestration.paths import FMU_DIRECTORY, REPO
 
-REPO = Path(__file__).resolve().parent.parent
-FMU_DIR = REPO / "build" / "fmus"
 STEP = 0.01   # s, the paper's communication step
 STATE = ("u", "v", "w", "p", "q", "r", "x", "y", "z", "roll", "pitch", "yaw")
 
@@ -55,7 +54,7 @@ def host(tmp_path_factory) -> Path:
 def fmus(tmp_path_factory) -> dict[str, Unzipped]:
     root = tmp_path_factory.mktemp("unzipped")
     names = ("SubjugatorGuidance", "SubjugatorSMC", "SubjugatorPlant", "SubjugatorEKF")
-    return {n: Unzipped(FMU_DIR / f"{n}.fmu", root) for n in names}
+    return {n: Unzipped(FMU_DIRECTORY / f"{n}.fmu", root) for n in names}
 
 
 def host_environment(preload: str = "LD_PRELOAD") -> dict[str, str]:

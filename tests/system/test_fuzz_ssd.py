@@ -24,10 +24,8 @@ import orchestration.engine.cosimulation as master
 from orchestration.errors import ConfigurationError
 from orchestration.engine.cosimulation import CoSimulation
 from orchestration.ssp.structure import NAMESPACES, SystemFileError, read_ssd
+from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO
 
-REPO = Path(__file__).resolve().parent.parent
-PAPER = REPO / "systems" / "paper.ssd"
-FMUS = REPO / "build" / "fmus"
 SEED = 20240607
 #: Mutants per kind; with 7 kinds about 1000 in all, a few seconds.
 PER_KIND = 150
@@ -38,8 +36,8 @@ KINDS = ("bit_flip", "truncate", "delete_element", "duplicate_element", "delete_
 
 def _original(directory: Path) -> bytes:
     """paper.ssd with absolute FMU paths, so that mutants can live in tmp."""
-    text = PAPER.read_text(encoding="utf-8")
-    return re.sub(r'source="\.\./build/fmus/', f'source="{FMUS}/', text).encode("utf-8")
+    text = PAPER_SYSTEM.read_text(encoding="utf-8")
+    return re.sub(r'source="\.\./build/fmus/', f'source="{FMU_DIRECTORY}/', text).encode("utf-8")
 
 
 def _mutate(original: bytes, kind: str, rng: random.Random) -> bytes:

@@ -6,13 +6,13 @@ from pathlib import Path
 
 from helpers import REPO, subjugator
 from orchestration.ssp.structure import Connector, SystemFileError, read_ssd, write_ssd
+from orchestration.paths import PAPER_SYSTEM, SYSTEMS_DIRECTORY
 
-PAPER = REPO / "systems" / "paper.ssd"
 
 
 def _variant(tmp_path: Path, component: str, connector: str, unit: str) -> Path:
     """systems/paper.ssd with one connector's declared unit changed, FMU sources made absolute."""
-    system = read_ssd(PAPER)
+    system = read_ssd(PAPER_SYSTEM)
     components = []
     for c in system.components:
         connectors = [dataclasses.replace(k, unit=unit) if (c.name, k.name) == (component, connector)
@@ -45,5 +45,5 @@ def test_connector_in_other_units_than_its_fmu_is_refused_before_the_run(tmp_pat
 
 def test_the_committed_systems_agree_with_their_fmus_in_units() -> None:
     for name in ("paper.ssd", "truth_feedback.ssd"):
-        system = read_ssd(REPO / "systems" / name)
+        system = read_ssd(SYSTEMS_DIRECTORY / name)
         assert all(isinstance(k, Connector) and k.unit for c in system.components for k in c.connectors)

@@ -22,10 +22,10 @@ import pytest
 from helpers import assert_fmpy_finished
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
+from orchestration.paths import FMU_DIRECTORY, REPO
+from orchestration.process import subjugator_command
 
-REPO = Path(__file__).resolve().parent.parent
-FMU_DIR = REPO / "build" / "fmus"
-BUILT = sorted(FMU_DIR.glob("*.fmu"))
+BUILT = sorted(FMU_DIRECTORY.glob("*.fmu"))
 IDS = [p.stem for p in BUILT]
 FMPY = [sys.executable, "-m", "fmpy.cli"]
 
@@ -56,7 +56,7 @@ def needs_board(path: Path) -> bool:
 @pytest.fixture(scope="module")
 def board() -> Iterator[int]:
     """`subjugator hil-serve` on a free loopback port, standing in for the HIL board."""
-    server = subprocess.Popen([sys.executable, "-m", "orchestration.cli", "hil-serve", "--port", "0"],
+    server = subprocess.Popen(subjugator_command("hil-serve", "--port", "0"),
                               cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         line = server.stdout.readline()
@@ -83,7 +83,7 @@ def _xml(path: Path) -> ElementTree.Element:
 
 
 def test_fmus_are_built() -> None:
-    assert len(BUILT) >= 4, f"expected the four FMUs in {FMU_DIR}; run `subjugator build`"
+    assert len(BUILT) >= 4, f"expected the four FMUs in {FMU_DIRECTORY}; run `subjugator build`"
 
 
 @pytest.mark.parametrize("path", BUILT, ids=IDS)

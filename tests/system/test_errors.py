@@ -39,10 +39,9 @@ from fmus.plant.plant import SubjugatorPlant
 from orchestration.engine.cosimulation import CoSimulation
 from orchestration.errors import ConfigurationError
 from orchestration.ssp.structure import NAMESPACES, read_ssd
+from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO
+from orchestration.process import subjugator_command
 
-REPO = Path(__file__).resolve().parent.parent
-FMUS = REPO / "build" / "fmus"
-PAPER = REPO / "systems" / "paper.ssd"
 INF, NAN = float("inf"), float("nan")
 ssd = lambda tag: f"{{{NAMESPACES['ssd']}}}{tag}"    # noqa: E731
 ssc = lambda tag: f"{{{NAMESPACES['ssc']}}}{tag}"    # noqa: E731
@@ -174,11 +173,11 @@ def write_variant(directory: Path, edit=None, name: str = "variant.ssd", sources
     """systems/paper.ssd with absolute FMU paths, changed by ``edit(root)``."""
     for prefix, uri in NAMESPACES.items():
         ET.register_namespace(prefix, uri)
-    tree = ET.parse(PAPER)
+    tree = ET.parse(PAPER_SYSTEM)
     root = tree.getroot()
     for component in root.iter(ssd("Component")):
         source = (sources or {}).get(component.get("name"))
-        component.set("source", str(source or (PAPER.parent / component.get("source")).resolve()))
+        component.set("source", str(source or (PAPER_SYSTEM.parent / component.get("source")).resolve()))
     if edit is not None:
         edit(root)
     path = directory / name
@@ -226,7 +225,7 @@ def _bind(root, component, name, type_name, value):
 def _without_start(directory: Path, identifier: str, variable: str) -> Path:
     """A copy of an FMU whose input ``variable`` has no start value (pythonfmu always writes one)."""
     target = directory / f"{identifier}_nostart.fmu"
-    with zipfile.ZipFile(FMUS / f"{identifier}.fmu") as source, zipfile.ZipFile(target, "w") as out:
+    with zipfile.ZipFile(FMU_DIRECTORY / f"{identifier}.fmu") as source, zipfile.ZipFile(target, "w") as out:
         for item in source.infolist():
             data = source.read(item)
             if item.filename == "modelDescription.xml":
@@ -372,8 +371,8 @@ def test_the_unchanged_system_passes_the_same_checks(tmp_path: Path) -> None:
 
 # --------------------------------------------------------------- 3. the CLI
 def _cli(args: list[str], out: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "orchestration.cli", "run", "--no-plots",
-                           "--out", str(out), *args], capture_output=True, text=True, timeout=120, cwd=REPO)
+    return subprocess.run(subjugator_command("run", "--no-plots",
+                           "--out", str(out), *args), capture_output=True, text=True, timeout=120, cwd=REPO)
 
 
 def _nan_input_system(tmp: Path) -> Path:
@@ -484,8 +483,8 @@ def test_ctrl_c_stops_cleanly_and_keeps_the_rows(tmp_path: Path) -> None:
     import signal
     import time
     out = tmp_path / "interrupted"
-    process = subprocess.Popen([sys.executable, "-m", "orchestration.cli", "run", "--no-plots",
-                                "--real-time", "4", "--out", str(out)],
+    process = subprocess.Popen(subjugator_command("run", "--no-plots",
+                                "--real-time", "4", "--out", str(out)),
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)
     deadline = time.monotonic() + 60
     while not _has_loaded(process.pid, "SubjugatorEKF.so") and time.monotonic() < deadline:

@@ -23,9 +23,8 @@ import tempfile
 from pathlib import Path
 
 import pytest
+from orchestration.paths import FMU_DIRECTORY, REPO
 
-REPO = Path(__file__).resolve().parent.parent
-FMUS = REPO / "build" / "fmus"
 STATEFUL = ["SubjugatorPlant", "SubjugatorEKF", "SubjugatorSMC", "SubjugatorGuidance", "SubjugatorPD"]
 SAVE_AT, TOTAL, STEP = 10, 25, 0.05
 
@@ -83,7 +82,7 @@ def _drive(path: str, state_file: str, mode: str) -> dict:
 
 
 def _run_driver(identifier: str, state_file: Path, mode: str) -> dict:
-    done = subprocess.run([sys.executable, __file__, str(FMUS / f"{identifier}.fmu"), str(state_file), mode],
+    done = subprocess.run([sys.executable, __file__, str(FMU_DIRECTORY / f"{identifier}.fmu"), str(state_file), mode],
                           capture_output=True, text=True, timeout=60, cwd=REPO)
     assert done.returncode == 0, done.stderr
     return json.loads(done.stdout.strip().splitlines()[-1])
@@ -102,7 +101,7 @@ def test_rollback_and_replay_is_bit_identical(identifier: str, tmp_path: Path) -
 
 def test_hil_proxy_declares_state_unsupported() -> None:
     from fmpy import read_model_description
-    md = read_model_description(str(FMUS / "SubjugatorHILProxy.fmu"))
+    md = read_model_description(str(FMU_DIRECTORY / "SubjugatorHILProxy.fmu"))
     assert md.coSimulation.canGetAndSetFMUstate is False
     assert md.coSimulation.canSerializeFMUstate is False
 

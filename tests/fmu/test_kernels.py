@@ -21,9 +21,9 @@ from fmus.common.compiled import (EXT_SUFFIX, backend, compiled_or_source, descr
                                   kernel_hash, twin_path)
 from orchestration.build import kernels
 from orchestration.build.kernels import Kernel, KernelCompileError, compile_kernel, compile_kernels, find_kernels
+from orchestration.paths import FMU_DIRECTORY, REPO
+from orchestration.process import subjugator_command
 
-REPO = Path(__file__).resolve().parent.parent
-FMU_DIRECTORY = REPO / "build" / "fmus"
 
 BASE = '''"""Toy kernel: a polynomial, exported for the flow kernel and for Python."""
 
@@ -224,9 +224,9 @@ def test_fmus_say_in_their_log_which_kernels_run_compiled(tmp_path, choice):
     import os
     import subprocess
     environment = dict(os.environ, SUBJUGATOR_KERNELS=choice)
-    done = subprocess.run([sys.executable, "-m", "orchestration.cli", "run", "--no-plots", "--stop-time", "0.1",
-                           "--out", str(tmp_path)], capture_output=True, text=True, timeout=120,
-                          env=environment, cwd=Path(__file__).resolve().parent.parent)
+    done = subprocess.run(subjugator_command("run", "--no-plots", "--stop-time", "0.1",
+                           "--out", str(tmp_path)), capture_output=True, text=True, timeout=120,
+                          env=environment, cwd=REPO)
     assert done.returncode == 0, done.stderr
     log = (tmp_path / "fmu_log.txt").read_text()
     for component, names in {"controller": ["sliding_law"], "plant": ["rigid_body"],

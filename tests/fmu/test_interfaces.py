@@ -15,11 +15,10 @@ import pytest
 from fmpy import read_model_description
 
 from orchestration.reports.interfaces import COLUMNS, FRAME_MEANINGS, NO_START, NO_UNIT
+from orchestration.paths import FMU_DIRECTORY, REPO
 
-REPO = Path(__file__).resolve().parent.parent
 DOCUMENT = REPO / "docs" / "interfaces.md"
-FMU_DIR = REPO / "build" / "fmus"
-BUILT = sorted(FMU_DIR.glob("*.fmu"))
+BUILT = sorted(FMU_DIRECTORY.glob("*.fmu"))
 REGENERATE = "run `subjugator interfaces` and commit docs/interfaces.md"
 #: Physical units of signals that have a direction, so the contract must give their frame.
 DIRECTED_UNITS = {"m", "m/s", "m/s2", "rad", "rad/s", "rad/s2", "N"}
@@ -56,7 +55,7 @@ CONTRACT = parse_contract(DOCUMENT.read_text())
 def test_the_contract_has_every_role_and_the_fmus_are_built() -> None:
     roles = {role for role, _ in CONTRACT.values()}
     assert {"guidance", "controller", "plant", "estimator"} <= roles
-    assert BUILT, f"no FMU in {FMU_DIR}: run `subjugator build`"
+    assert BUILT, f"no FMU in {FMU_DIRECTORY}: run `subjugator build`"
     assert {p.stem for p in BUILT} == set(CONTRACT), (
         f"built FMUs {sorted(p.stem for p in BUILT)} differ from the contract's "
         f"{sorted(CONTRACT)}: {REGENERATE}")

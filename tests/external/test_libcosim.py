@@ -27,17 +27,17 @@ from orchestration.external.libcosim import COMPARED_SIGNALS, compare_engines, r
 from orchestration.reports.files import read_timeseries
 from orchestration.ssp.structure import SystemFileError, read_ssd, write_ssd
 from orchestration.ssp.project_systems import write_system_files
+from orchestration.paths import REPO, SYSTEMS_DIRECTORY
+from orchestration.process import subjugator_command
 
-REPO = Path(__file__).resolve().parent.parent
-SYSTEMS = REPO / "systems"
-PAPER = SYSTEMS / "paper.ssd"
+PAPER = SYSTEMS_DIRECTORY / "paper.ssd"
 STOP_TIME = 20.0          # s: 2000 steps of the paper's scenario; the full 300 s is in docs/libcosim.md
 TOLERANCE = 0.0           # issue 4 asks for 1e-9; with the same clock they agree exactly
 SCHEMA = Path(fmpy.__file__).parent / "ssp" / "schema" / "SystemStructureDescription.xsd"
 
 
 def subjugator(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "orchestration.cli", *args], cwd=REPO,
+    return subprocess.run(subjugator_command(*args), cwd=REPO,
                           capture_output=True, text=True, timeout=300)
 
 
@@ -50,14 +50,14 @@ def paper_run(tmp_path_factory) -> tuple[dict, Path]:
 # ------------------------------------------------------------- the file itself
 def test_committed_system_files_are_the_generated_ones(tmp_path):
     for written in write_system_files(tmp_path):
-        committed = SYSTEMS / written.name
+        committed = SYSTEMS_DIRECTORY / written.name
         assert committed.read_text() == written.read_text(), \
             f"{committed} is stale: run `subjugator systems` and commit it"
 
 
 @pytest.mark.parametrize("name", ["paper.ssd", "truth_feedback.ssd"])
 def test_system_file_is_valid_ssp_1_0_with_what_libcosim_needs(name):
-    path = SYSTEMS / name
+    path = SYSTEMS_DIRECTORY / name
     schema = etree.XMLSchema(etree.parse(str(SCHEMA)))
     document = etree.parse(str(path))
     assert schema.validate(document), str(schema.error_log)

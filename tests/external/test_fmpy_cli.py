@@ -18,9 +18,9 @@ from fmpy import read_model_description
 
 from fmus.common.vehicle import NOMINAL, mass_matrix_diagonal
 from helpers import assert_fmpy_finished
+from orchestration.paths import FMU_DIRECTORY, REPO
 
-REPO = Path(__file__).resolve().parent.parent
-PLANT = REPO / "build" / "fmus" / "SubjugatorPlant.fmu"
+PLANT = FMU_DIRECTORY / "SubjugatorPlant.fmu"
 SURGE = REPO / "inputs" / "plant_constant_surge.csv"
 #: 60 s of simulated time, about 100 time constants T (0.58 s): 2 s of wall time.
 STOP_TIME = 60.0

@@ -24,9 +24,10 @@ from fmus.common.kinematics import euler_rate_map_inverse, rotation_body_to_ned,
 from fmus.common.vehicle import NOMINAL, allocation_matrix, mass_matrix_diagonal
 from orchestration.engine.fmu_instance import FmuInstance
 from orchestration.errors import CoSimulationError
+from orchestration.paths import FMU_DIRECTORY, REPO
+from orchestration.process import subjugator_command
 
-REPO = Path(__file__).resolve().parent.parent
-SMC_FMU = REPO / "build" / "fmus" / "SubjugatorSMC.fmu"
+SMC_FMU = FMU_DIRECTORY / "SubjugatorSMC.fmu"
 #: The design of pd_controller.c: closed-loop natural frequency per DOF, rad/s.
 NATURAL_FREQUENCY = np.array([1.0, 1.0, 1.0, 2.0, 2.0, 2.0])
 #: The circle of the paper's scenario (IV.B): 6 m radius, 100 s per lap.
@@ -136,8 +137,8 @@ def test_non_finite_input_is_refused_with_its_name(pd_fmu, tmp_path):
 def swap_run(pd_fmu: Path, system: str, out: Path) -> dict:
     """``subjugator run`` with the C controller in a new process; its metrics."""
     done = subprocess.run(
-        [sys.executable, "-m", "orchestration.cli", "run", "--system", f"systems/{system}.ssd",
-         "--replace", f"controller={pd_fmu}", "--stop-time", "60", "--out", str(out), "--no-plots"],
+        subjugator_command("run", "--system", f"systems/{system}.ssd",
+         "--replace", f"controller={pd_fmu}", "--stop-time", "60", "--out", str(out), "--no-plots"),
         cwd=REPO, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, f"exit {done.returncode}\n{done.stdout}\n{done.stderr}"
     return json.loads((out / "metrics.json").read_text())

@@ -19,15 +19,15 @@ import pytest
 from fmpy import read_model_description
 
 from orchestration.ssp.structure import read_ssd
+from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO, SYSTEMS_DIRECTORY
+from orchestration.process import subjugator_command
 
-REPO = Path(__file__).resolve().parent.parent
-FMUS = REPO / "build" / "fmus"
 STOP_TIME = "30"   # settled by 8-11 s; 30 s leaves 20 s on the circle
 ON_THE_CIRCLE_M = 0.5
 
 
 def subjugator(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "orchestration.cli", *args], cwd=REPO,
+    return subprocess.run(subjugator_command(*args), cwd=REPO,
                           capture_output=True, text=True, timeout=300)
 
 
@@ -38,11 +38,11 @@ def tree(tmp_path_factory: pytest.TempPathFactory) -> Path:
     (root / "systems").mkdir()
     (root / "build" / "fmus").mkdir(parents=True)
     for name in ("paper.ssd", "truth_feedback.ssd"):
-        shutil.copy(REPO / "systems" / name, root / "systems" / name)
+        shutil.copy(SYSTEMS_DIRECTORY / name, root / "systems" / name)
     for name in ("SubjugatorGuidance", "SubjugatorPlant", "SubjugatorEKF"):
-        shutil.copy(FMUS / f"{name}.fmu", root / "build" / "fmus" / f"{name}.fmu")
+        shutil.copy(FMU_DIRECTORY / f"{name}.fmu", root / "build" / "fmus" / f"{name}.fmu")
     (root / "elsewhere").mkdir()
-    shutil.copy(FMUS / "SubjugatorSMC.fmu", root / "elsewhere" / "third_party_controller.fmu")
+    shutil.copy(FMU_DIRECTORY / "SubjugatorSMC.fmu", root / "elsewhere" / "third_party_controller.fmu")
     return root
 
 
@@ -89,7 +89,7 @@ def test_pd_baseline_is_a_drop_in_controller(tree: Path) -> None:
     """The PD FMU of eq 16 replaces the SMC by its file alone and reaches the circle."""
     out = tree / "swap_pd"
     done = subjugator("run", "--system", str(tree / "systems" / "paper.ssd"),
-                      "--replace", f"controller={FMUS / 'SubjugatorPD.fmu'}",
+                      "--replace", f"controller={FMU_DIRECTORY / 'SubjugatorPD.fmu'}",
                       "--stop-time", STOP_TIME, "--no-plots", "--out", str(out))
     assert done.returncode == 0, done.stderr
     metrics = _metrics(out)
@@ -103,7 +103,7 @@ def _offending(replacement: Path) -> dict[str, str]:
     """Each controller connector of the paper's system that the replacement lacks or gets wrong."""
     variables = {v.name: v for v in read_model_description(str(replacement), validate=False).modelVariables}
     wanted: dict[str, str] = {}
-    for c in read_ssd(REPO / "systems" / "paper.ssd").connections:
+    for c in read_ssd(PAPER_SYSTEM).connections:
         if c.end_element == "controller":
             wanted[c.end_connector] = "input"
         if c.start_element == "controller":
@@ -115,7 +115,7 @@ def _offending(replacement: Path) -> dict[str, str]:
 
 @pytest.mark.parametrize("impostor", ["SubjugatorGuidance", "SubjugatorPlant"])
 def test_a_replacement_without_the_connectors_is_refused(tree: Path, impostor: str) -> None:
-    replacement = FMUS / f"{impostor}.fmu"
+    replacement = FMU_DIRECTORY / f"{impostor}.fmu"
     offending = _offending(replacement)
     assert len(offending) >= 30          # the reference, the state and the six forces
     out = tree / f"refused_{impostor}"

@@ -1,0 +1,47 @@
+"""Shared by every test: the level markers, applied by folder, and the fixtures most
+levels need.
+
+Levels (folders), from fast to slow:
+
+* ``unit``: the models, laws and filters as Python objects; no FMU;
+* ``fmu``: one built FMU at a time (its description, variables, state, kernels);
+* ``system``: systems of FMUs under the master, in fresh processes;
+* ``external``: other hosts and tools (fmpy's command line, C hosts, libcosim).
+
+``pytest -m "unit or fmu"`` is the quick subset; ``make test`` runs everything.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO
+
+LEVELS = ("unit", "fmu", "system", "external")
+TESTS = Path(__file__).resolve().parent
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        level = Path(item.fspath).resolve().relative_to(TESTS).parts[0]
+        if level in LEVELS:
+            item.add_marker(getattr(pytest.mark, level))
+
+
+@pytest.fixture(scope="session")
+def repo() -> Path:
+    return REPO
+
+
+@pytest.fixture(scope="session")
+def fmu_directory() -> Path:
+    """The built FMUs (``make build``); a test that needs one fails clearly without them."""
+    if not any(FMU_DIRECTORY.glob("*.fmu")):
+        pytest.fail(f"no FMUs in {FMU_DIRECTORY}: run `make build` first")
+    return FMU_DIRECTORY
+
+
+@pytest.fixture(scope="session")
+def paper_system() -> Path:
+    return PAPER_SYSTEM
