@@ -27,7 +27,7 @@ from orchestration.catalog import default_fmu
 from orchestration.engine import CoSimulation, InProcessSimulation, Observer
 from orchestration.engine.timing import StepTiming
 from orchestration.paths import PAPER_SYSTEM
-from orchestration.ssp.structure import read_ssd
+from orchestration.ssp import read_ssd
 
 
 def _replacements(fmu_dir: str | None) -> dict[str, Path]:

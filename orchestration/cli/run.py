@@ -13,7 +13,7 @@ from orchestration.errors import ConfigurationError
 from orchestration.process import subjugator_command
 from orchestration.reports.files import write_json, write_timeseries
 from orchestration.reports.metrics import compute_metrics
-from orchestration.ssp.structure import read_ssd
+from orchestration.ssp import read_ssd
 
 from . import options
 

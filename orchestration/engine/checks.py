@@ -4,7 +4,7 @@ from __future__ import annotations
 from typing import Mapping
 
 from orchestration.errors import SystemFileError
-from orchestration.ssp.structure import SystemStructure, check_connections
+from orchestration.ssp import SystemStructure, check_connections
 
 from .units import VariableInfo
 

@@ -18,7 +18,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from orchestration.errors import ExperimentError, RUN_FAILURES, RunInterrupted
-from orchestration.ssp.structure import Connection
+from orchestration.ssp import Connection
 
 from .schedule import communication_points, output_layout, step_count
 from .units import LogMessage, Unit

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from typing import Iterable, Mapping, Sequence
 
 from orchestration.errors import ParameterError
-from orchestration.ssp.structure import Connection, parse_value
+from orchestration.ssp import Connection, parse_value
 
 from .execution import Execution, Manipulator
 from .units import VariableInfo

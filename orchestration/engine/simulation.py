@@ -8,7 +8,7 @@ from abc import ABC, abstractmethod
 from typing import Mapping, Sequence
 
 from orchestration.errors import ConfigurationError, ExperimentError
-from orchestration.ssp.structure import SystemStructure
+from orchestration.ssp import SystemStructure
 
 from .checks import output_signals
 from .execution import ALGORITHMS, Execution, Manipulator, Observer

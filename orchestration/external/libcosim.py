@@ -31,7 +31,8 @@ import numpy as np
 
 from orchestration.engine.result import RunResult
 from orchestration.process import subjugator_command
-from orchestration.ssp.structure import SystemFileError, SystemStructure, read_ssd
+from orchestration.errors import SystemFileError
+from orchestration.ssp import SystemStructure, read_ssd
 
 #: libcosim counts time in integer nanoseconds.
 NANOSECONDS = 1_000_000_000

@@ -14,7 +14,8 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-from orchestration.ssp.structure import SystemFileError, SystemStructure, read_ssd, write_ssd
+from orchestration.errors import SystemFileError
+from orchestration.ssp import SystemStructure, read_ssd, write_ssd
 
 SSD_NAME = "SystemStructure.ssd"
 RESOURCES = "resources"

@@ -18,7 +18,7 @@ from fmus.common.vehicle import MOTOR_NAMES, STATE_NAMES
 
 from orchestration.catalog import DEFAULT_FMUS, model_class
 from orchestration.paths import SYSTEMS_DIRECTORY
-from orchestration.ssp.structure import Component, Connection, Connector, SystemStructure, write_ssd
+from orchestration.ssp import Component, Connection, Connector, SystemStructure, write_ssd
 
 
 #: The scenario of paper IV.B, bound in the system file (the FMUs' defaults agree).

@@ -25,7 +25,8 @@ from fmus.common.scenario import STEP_SIZE
 from fmus.guidance.circle import circle_reference
 from orchestration.external.libcosim import COMPARED_SIGNALS, compare_engines, run_libcosim
 from orchestration.reports.files import read_timeseries
-from orchestration.ssp.structure import SystemFileError, read_ssd, write_ssd
+from orchestration.errors import SystemFileError
+from orchestration.ssp import read_ssd, write_ssd
 from orchestration.ssp.project_systems import write_system_files
 from orchestration.paths import REPO, SYSTEMS_DIRECTORY
 from orchestration.process import subjugator_command

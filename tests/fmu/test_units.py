@@ -5,7 +5,8 @@ import dataclasses
 from pathlib import Path
 
 from helpers import REPO, subjugator
-from orchestration.ssp.structure import Connector, SystemFileError, read_ssd, write_ssd
+from orchestration.errors import SystemFileError
+from orchestration.ssp import Connector, read_ssd, write_ssd
 from orchestration.paths import PAPER_SYSTEM, SYSTEMS_DIRECTORY
 
 

@@ -38,7 +38,7 @@ from fmus.guidance.circle import SubjugatorGuidance
 from fmus.plant.plant import SubjugatorPlant
 from orchestration.engine.cosimulation import CoSimulation
 from orchestration.errors import ConfigurationError
-from orchestration.ssp.structure import NAMESPACES, read_ssd
+from orchestration.ssp import NAMESPACES, read_ssd
 from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO
 from orchestration.process import subjugator_command
 

@@ -23,7 +23,8 @@ import pytest
 import orchestration.engine.cosimulation as master
 from orchestration.errors import ConfigurationError
 from orchestration.engine.cosimulation import CoSimulation
-from orchestration.ssp.structure import NAMESPACES, SystemFileError, read_ssd
+from orchestration.errors import SystemFileError
+from orchestration.ssp import NAMESPACES, read_ssd
 from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO
 
 SEED = 20240607

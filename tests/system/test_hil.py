@@ -44,7 +44,7 @@ import json, os, sys
 from pathlib import Path
 from orchestration.engine.cosimulation import CoSimulation
 from orchestration.reports.files import write_timeseries
-from orchestration.ssp.structure import read_ssd
+from orchestration.ssp import read_ssd
 a = json.loads(sys.argv[1])
 result = CoSimulation(read_ssd(a["system"]), stop_time=a["stop"], parameters=a["set"],
                       replacements={k: Path(v) for k, v in a["replace"].items()}).run()

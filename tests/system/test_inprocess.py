@@ -12,7 +12,7 @@ from orchestration.catalog import model_class
 from orchestration.engine.inprocess import InProcessSimulation
 from orchestration.errors import ConfigurationError
 from orchestration.reports.files import read_timeseries
-from orchestration.ssp.structure import read_ssd
+from orchestration.ssp import read_ssd
 from orchestration.paths import PAPER_SYSTEM
 
 from helpers import subjugator

@@ -27,7 +27,7 @@ DRIVER = r'''
 import json, os, sys
 import numpy as np
 from orchestration.engine import CoSimulation
-from orchestration.ssp.structure import read_ssd
+from orchestration.ssp import read_ssd
 from orchestration.paths import PAPER_SYSTEM
 
 class Plain:

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 from fmpy import read_model_description
 
-from orchestration.ssp.structure import read_ssd
+from orchestration.ssp import read_ssd
 from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO, SYSTEMS_DIRECTORY
 from orchestration.process import subjugator_command
 
