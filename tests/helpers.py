@@ -31,7 +31,7 @@ def run_metrics(out: Path, *args: str) -> dict:
 #: (valgrind: invalid read in finalizePythonInterpreter; docs/c_hosts.md).
 #: Our own commands leave with os._exit; fmpy's command line cannot.
 #: Which of glibc's malloc_printerr lines appears depends on the heap's layout
-#: (the shim of orchestration/build.py changed it: "free(): corrupted unsorted
+#: (the shim of orchestration/build/fmus.py changed it: "free(): corrupted unsorted
 #: chunks" appeared once in a clean clone's run, 2026-12-15).
 PYTHONFMU_EXIT_ABORT = ("corrupted double-linked list", "double free or corruption",
                         "free(): invalid pointer", "malloc(): unsorted double linked list corrupted",

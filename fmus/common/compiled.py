@@ -1,7 +1,7 @@
 """Use a kernel's Pythran-compiled twin when there is a valid one, else the kernel itself.
 
 A *kernel module* is a plain-Python module under ``fmus/`` with ``#pythran
-export`` lines.  ``orchestration/kernels.py`` compiles it ahead of time into
+export`` lines.  ``orchestration/build/kernels.py`` compiles it ahead of time into
 ``<stem>_<h><EXT_SUFFIX>`` beside ``<stem>.py``, where ``h`` is
 :func:`kernel_hash` of the source.  Because the hash is in the file (and so in
 the module) name, a compiled twin of an edited source is never found: a stale

@@ -28,7 +28,7 @@ def matmul(a, b):
     fmus/estimator/kalman.py puts numpy's matmul in its place (same product,
     one call).  The operands are made contiguous first: Pythran 0.19 computes
     garbage when a transposed view enters a broadcast expression (found by
-    tests/test_kernel_equivalence.py).
+    tests/unit/test_kernel_equivalence.py).
     """
     a = np.ascontiguousarray(a)
     b = np.ascontiguousarray(b)

@@ -7,7 +7,7 @@ package named after the FMU (``subjugatorplant_fmu.common.vehicle`` and
 ``subjugatorekf_fmu.common.vehicle`` are different modules), and the script
 pythonfmu loads is a one-line shim that imports the model class from it.
 
-Kernel modules (``#pythran export``, see ``orchestration/kernels.py``) are
+Kernel modules (``#pythran export``, see ``orchestration/build/kernels.py``) are
 compiled before staging and each FMU ships the compiled twin of every kernel it
 carries, beside the source, so the FMU runs compiled where the twin imports and
 falls back to the source elsewhere.  ``SUBJUGATOR_KERNELS=python`` builds FMUs
@@ -60,7 +60,7 @@ SHIM = '''"""pythonfmu entry point of {identifier}; the model is in {package}/."
 import ctypes as _ctypes
 
 # pythonfmu 0.7.0 drops one reference to this namespace per fmi2Instantiate, after
-# running this script in it again: take that reference first (orchestration/build.py).
+# running this script in it again: take that reference first (orchestration/build/fmus.py).
 _ctypes.pythonapi.Py_IncRef(_ctypes.py_object(globals()))
 
 from {package}.{role}.{module} import {class_name}  # noqa: E402,F401

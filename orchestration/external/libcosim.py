@@ -1,7 +1,7 @@
 """Run a system file in the Open Simulation Platform's libcosim (libcosimpy).
 
 The point is an independent check of our master: the same .ssd (or a .ssp
-package of it, see ssp_package.py) is loaded by another engine, unmodified,
+package of it, see orchestration/ssp/package.py) is loaded by another engine, unmodified,
 and the trajectories are compared with ``subjugator run --algorithm jacobi``.
 libcosim reads the step size from the file's osp:FixedStepAlgorithm
 annotation and applies the inline ssv:ParameterSet of each component; its
@@ -10,11 +10,11 @@ previous communication point).
 
 The result is a RunResult with the same column names as the master's
 ("time", "<component>.<output>" for every Real output), so the two can be
-compared column by column and written with results.write_timeseries.
+compared column by column and written with reports.files.write_timeseries.
 
 pythonfmu FMUs do not unload cleanly: a process that ran them may crash
 in its final garbage collection.  So run this in a fresh process
-(``python -m orchestration.external.libcosim`` or ``subjugator libcosim``),
+(``subjugator libcosim``),
 which ends without that teardown once its results are written.
 """
 from __future__ import annotations
@@ -30,8 +30,8 @@ from pathlib import Path
 import numpy as np
 
 from orchestration.engine.result import RunResult
+from orchestration.errors import ExperimentError, SystemFileError
 from orchestration.process import subjugator_command
-from orchestration.errors import SystemFileError
 from orchestration.ssp import SystemStructure, read_ssd
 
 #: libcosim counts time in integer nanoseconds.
@@ -83,33 +83,54 @@ def run_libcosim(path: Path | str, stop_time: float | None = None,
     Real output of every component.  The step size is the one libcosim reads
     from the file.  The FMUs stay in this process: see the module docstring.
     """
-    from libcosimpy.CosimEnums import CosimVariableCausality, CosimVariableType
-    from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
 
     log_output_level(CosimLogLevel.WARNING)     # its default prints every FMI call
-
     path = Path(path).resolve()
     system = _system_of(path)
     stop = stop_time if stop_time is not None else system.stop_time
     if not system.step_size:
         raise SystemFileError(f"{path}: no osp:FixedStepAlgorithm baseStepSize: libcosim needs one")
     if stop is None or not stop > system.start_time:
-        raise ValueError(f"stop time {stop!r} must be after the start time {system.start_time}")
+        raise ExperimentError(f"stop time {stop!r} must be after the start time {system.start_time}")
     steps = int(round((stop - system.start_time) / system.step_size))
-
     wall_start = clock.perf_counter()
-    try:
-        execution = CosimExecution.from_ssp_file(str(path))
-    except AssertionError:
-        from libcosimpy._internal import get_last_error_message
-        raise SystemFileError(f"libcosim cannot load {path}: {get_last_error_message()}") from None
+    execution = _load(path)
     # The unbuffered observer keeps a bounded number of the newest samples: size the buffer to the run.
     observer = CosimObserver.create_time_series(buffer_size=steps + 1)
     execution.add_observer(observer)
-    indices = {info.name.decode(): info.index for info in execution.slave_infos()}
     order = [c.name for c in system.components]
+    recorded = _record(execution, observer, order, signals)
+    error = None
+    if not execution.step(steps):
+        from libcosimpy._internal import get_last_error_message
+        error = RuntimeError(f"libcosim stopped at t = {execution.status().current_time / NANOSECONDS:g} s: "
+                             f"{get_last_error_message()} (the FMU's own message is in libcosim's log)")
+    done = int(round(execution.status().current_time / NANOSECONDS / system.step_size))
+    try:
+        data = _samples(observer, recorded, done)
+    except AssertionError:                    # libcosimpy's word for "no sample recorded"
+        if error is None:
+            raise SystemFileError(f"libcosim recorded no samples of {path}") from None
+        data, done = np.empty((0, len(recorded) + 1)), 0    # it failed before the first sample
+    return RunResult(["time"] + [name for name, _, _ in recorded], data, order,
+                     clock.perf_counter() - wall_start, done, error)
+
+
+def _load(path: Path):
+    from libcosimpy.CosimExecution import CosimExecution
+    try:
+        return CosimExecution.from_ssp_file(str(path))
+    except AssertionError:
+        from libcosimpy._internal import get_last_error_message
+        raise SystemFileError(f"libcosim cannot load {path}: {get_last_error_message()}") from None
+
+
+def _record(execution, observer, order: list[str], signals: list[str] | None) -> list[tuple[str, int, int]]:
+    """Start a time series of every Real output (or of ``signals``): (name, slave, reference)."""
+    from libcosimpy.CosimEnums import CosimVariableCausality, CosimVariableType
+    indices = {info.name.decode(): info.index for info in execution.slave_infos()}
     recorded: list[tuple[str, int, int]] = []
     for component in order:
         for variable in execution.slave_variables(indices[component]):
@@ -122,24 +143,17 @@ def run_libcosim(path: Path | str, stop_time: float | None = None,
     missing = sorted(set(signals or []) - {name for name, _, _ in recorded})
     if missing or not recorded:
         raise SystemFileError(f"libcosim: no Real output named {', '.join(missing) or 'in the system'}")
+    return recorded
 
-    error = None
-    if not execution.step(steps):
-        from libcosimpy._internal import get_last_error_message
-        error = RuntimeError(f"libcosim stopped at t = {execution.status().current_time / NANOSECONDS:g} s: "
-                             f"{get_last_error_message()} (the FMU's own message is in libcosim's log)")
-    done = int(round(execution.status().current_time / NANOSECONDS / system.step_size))
+
+def _samples(observer, recorded: list[tuple[str, int, int]], done: int) -> np.ndarray:
+    """The recorded rows of steps 0..done, first column the time in s."""
     data = np.empty((done + 1, len(recorded) + 1))
-    try:
-        for column, (name, index, reference) in enumerate(recorded, start=1):
-            times, data[:, column] = _series(observer, index, reference, done, name)
-        data[:, 0] = times / NANOSECONDS      # libcosim's clock: integer nanoseconds
-    except AssertionError:                    # libcosimpy's word for "no sample recorded"
-        if error is None:
-            raise SystemFileError(f"libcosim recorded no samples of {path}") from None
-        data, done = np.empty((0, len(recorded) + 1)), 0    # it failed before the first sample
-    return RunResult(["time"] + [name for name, _, _ in recorded], data, order,
-                     clock.perf_counter() - wall_start, done, error)
+    times = np.zeros(done + 1, dtype=np.int64)
+    for column, (name, index, reference) in enumerate(recorded, start=1):
+        times, data[:, column] = _series(observer, index, reference, done, name)
+    data[:, 0] = times / NANOSECONDS      # libcosim's clock: integer nanoseconds
+    return data
 
 
 def angle_signals(system: SystemStructure) -> set[str]:

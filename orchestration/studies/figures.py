@@ -5,7 +5,7 @@
 * fig9_paths.png: top-down x-y paths at the scales of PATH_SCALES, with the
   desired circle, one panel per controller (needs the runs' path.csv);
 * overshoot_reaching.png: overshoot of the circle and reaching time
-  (sweep_metrics) against hydro_scale.
+  (studies/run_summary.py) against hydro_scale.
 
 Re-run on a finished sweep with ``python -m orchestration.studies.figures DIR``.
 """

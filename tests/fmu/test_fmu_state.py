@@ -7,7 +7,7 @@ saves the state after SAVE_AT steps, steps on, then (a) restores the state
 with fmi2SetFMUstate and replays the same inputs, (b) does the same through
 fmi2SerializeFMUstate / fmi2DeSerializeFMUstate, and (c) deserialises the
 saved bytes into a fresh instance in another process (the way a saved state
-reaches a new run; before orchestration/build.py's shim worked around
+reaches a new run; before orchestration/build/fmus.py's shim worked around
 pythonfmu's namespace bug, a second fmi2Instantiate of one FMU in one
 process failed).  Every replayed output must equal the
 first pass exactly: a state that missed the plant's integrator or RNG, or the

@@ -1,4 +1,4 @@
-"""The in-process loop (orchestration/inprocess.py), the yardstick of the FMI boundary's
+"""The in-process loop (orchestration/engine/inprocess.py), the yardstick of the FMI boundary's
 cost in benchmarks/: it must compute exactly what the master computes through the FMUs,
 or the ratio it measures compares different work."""
 from __future__ import annotations
