@@ -29,10 +29,10 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(REPO))      # run as a script from anywhere
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))      # run as a script from anywhere
 from fmus.controller.hil_proxy import DEADLINE  # noqa: E402  (the proxy's default deadline)
-from orchestration.paths import REPO
-from orchestration.process import subjugator_command
+from orchestration.paths import REPO  # noqa: E402
+from orchestration.process import subjugator_command  # noqa: E402
 
 P99_LATENESS_LIMIT_S = 0.002      # the target
 #: Real-time priority with --fifo: above every normal process, below the kernel's own threads (50).

@@ -21,12 +21,11 @@ import time
 from pathlib import Path
 from statistics import median
 
-from orchestration.cli import main as cli
+from orchestration.paths import REPO
+from orchestration.process import subjugator_command
 from orchestration.reports.files import write_json
 
 from .machine import describe
-from orchestration.paths import REPO
-from orchestration.process import subjugator_command
 
 #: Issue 6's targets on a 2-core machine.
 TARGET_FULL_RUN_S = 3.0
@@ -115,8 +114,6 @@ def measure(args: argparse.Namespace) -> dict:
 
     if args.no_sweep:
         results["sweep"] = {"skipped": "--no-sweep"}
-    elif "sweep" not in cli.COMMAND_MODULES:
-        results["sweep"] = {"skipped": "`subjugator sweep` does not exist in this checkout"}
     else:
         print("sweep throughput ...", flush=True)
         with tempfile.TemporaryDirectory(prefix="bench_sweep_") as scratch:
@@ -175,12 +172,16 @@ def _met(verdict: dict, unit: str) -> str:
 
 
 def write_readme(results: dict, out: Path, command: str) -> None:
+    steps = results["master_timed"]["steps"]
+    model_us = sum(results["inprocess_timed"]["do_step_median_us"].values())
+    lines = (_head_lines(results, command) + _target_lines(results) + _step_lines(results)
+             + _sweep_lines(results) + _baseline_lines(results) + _what_it_would_take(results, steps, model_us))
+    (out / "README.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def _head_lines(results: dict, command: str) -> list[str]:
     m0, m1 = results["machine_at_start"], results["machine_at_end"]
-    full, setup, targets = results["full_runs"], results["setup"], results["targets"]
-    mt, it = results["master_timed"], results["inprocess_timed"]
-    steps = mt["steps"]
-    model_us = sum(it["do_step_median_us"].values())
-    lines = [
+    return [
         "# Benchmarks (issue 6)",
         "",
         f"Measured by `{command}` (`make bench` runs it with `--out results/benchmarks --baseline "
@@ -202,6 +203,12 @@ def write_readme(results: dict, out: Path, command: str) -> None:
         "means other processes shared the CPU and the wall times are longer than on an idle machine; "
         "the CPU times below are less affected.",
         "",
+    ]
+
+
+def _target_lines(results: dict) -> list[str]:
+    full, setup, targets = results["full_runs"], results["setup"], results["targets"]
+    return [
         "## Targets",
         "",
         "| figure | measured | target | verdict |",
@@ -225,7 +232,13 @@ def write_readme(results: dict, out: Path, command: str) -> None:
         f"Set-up runs: {', '.join(f'{s:.3f}' for s in setup['runs_s'])} s (from reading the system file to the "
         "first step: unzip, load the four binaries, instantiate, set the parameters, initialise, wire).",
         "",
-        f"## Per step ({steps} steps of 10 ms, medians, microseconds)",
+    ]
+
+
+def _step_lines(results: dict) -> list[str]:
+    mt, it = results["master_timed"], results["inprocess_timed"]
+    lines = [
+        f"## Per step ({mt['steps']} steps of 10 ms, medians, microseconds)",
         "",
         "| | through fmpy (fmi2DoStep) | in one process (do_step) | FMI cost |",
         "|---|---|---|---|",
@@ -241,11 +254,15 @@ def write_readme(results: dict, out: Path, command: str) -> None:
         f"| {it['loop_minus_do_steps_us_per_step']:.1f} | |",
         "",
         "These come from one timed run each (`python -m benchmarks.worker master-timed`, `... inprocess-timed`), "
-        "a timer around every doStep and transfer; the timers add about 0.1 us per call.",
-        "",
-        "## Sweep throughput",
+        "a timer around every doStep and transfer (orchestration/engine/timing.py); the timers add about "
+        "0.1 us per call.",
         "",
     ]
+    return lines
+
+
+def _sweep_lines(results: dict) -> list[str]:
+    lines = ["## Sweep throughput", ""]
     sweep = results["sweep"]
     if "skipped" in sweep:
         lines.append(f"Not measured: {sweep['skipped']}.")
@@ -254,9 +271,7 @@ def write_readme(results: dict, out: Path, command: str) -> None:
             s = sweep[key]
             lines.append(f"- {s['workers']} worker(s): {s['runs']} full runs in {s['wall_s']:.1f} s = "
                          f"**{s['runs_per_minute']:.2f} runs per minute** (`{s['command']}`)")
-    lines += _baseline_lines(results)
-    lines += _what_it_would_take(results, steps, model_us)
-    (out / "README.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return lines
 
 
 def _what_it_would_take(results: dict, steps: int, model_us: float) -> list[str]:

@@ -7,9 +7,8 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 from pathlib import Path
-from orchestration.paths import FMU_DIRECTORY, REPO
+from orchestration.paths import REPO
 from orchestration.process import subjugator_command
 
 

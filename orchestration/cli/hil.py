@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 
 from orchestration.errors import ConfigurationError
-from orchestration.external.hil_board import DEFAULT_PORT, serve
+from fmus.common.hil_protocol import DEFAULT_PORT
+from orchestration.external.hil_board import serve
 
 
 def command_hil_serve(args: argparse.Namespace) -> int:

@@ -14,7 +14,7 @@ import sys
 
 import numpy as np
 
-from fmus.common.hil_protocol import (DEFAULT_PORT, REQUEST, REQUEST_SIZE, ProtocolError, decode,
+from fmus.common.hil_protocol import (REQUEST, REQUEST_SIZE, ProtocolError, decode,
                                       encode_reply)
 from fmus.common.vehicle import NOMINAL
 from fmus.controller.sliding_mode import (ETA, LAMBDA, PHI, UNCERTAINTY_BOUND,

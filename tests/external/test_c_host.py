@@ -21,7 +21,7 @@ import pytest
 from fmpy import read_model_description
 
 from c_fmu import build_host, libpython, site_packages
-from orchestration.paths import FMU_DIRECTORY, REPO
+from orchestration.paths import FMU_DIRECTORY
 
 STEP = 0.01   # s, the paper's communication step
 STATE = ("u", "v", "w", "p", "q", "r", "x", "y", "z", "roll", "pitch", "yaw")

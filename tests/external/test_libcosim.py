@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import dataclasses
 import subprocess
-import sys
 import zipfile
 from pathlib import Path
 

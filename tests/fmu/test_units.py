@@ -4,7 +4,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from helpers import REPO, subjugator
+from helpers import subjugator
 from orchestration.errors import SystemFileError
 from orchestration.ssp import Connector, read_ssd, write_ssd
 from orchestration.paths import PAPER_SYSTEM, SYSTEMS_DIRECTORY

@@ -8,7 +8,6 @@ the comparison would prove nothing.
 from __future__ import annotations
 
 import subprocess
-import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from orchestration.paths import REPO

@@ -20,7 +20,6 @@ from __future__ import annotations
 import csv
 import re
 import subprocess
-import sys
 import zipfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path

@@ -23,9 +23,8 @@ import pytest
 import orchestration.engine.cosimulation as master
 from orchestration.errors import ConfigurationError
 from orchestration.engine.cosimulation import CoSimulation
-from orchestration.errors import SystemFileError
 from orchestration.ssp import NAMESPACES, read_ssd
-from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO
+from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM
 
 SEED = 20240607
 #: Mutants per kind; with 7 kinds about 1000 in all, a few seconds.
