@@ -69,10 +69,10 @@ def _sweep(workers: int, runs: int, out: Path, stop_time: float | None) -> dict:
 def _kernel_backends() -> list[str]:
     """How the model kernels run here: compiled twins or their Python sources (fmus/common/compiled.py)."""
     from fmus.common.compiled import describe as describe_kernel
-    from fmus.common.kinematics import rigid_body
-    from fmus.controller.sliding_mode import sliding_law
-    from fmus.estimator.kalman import kalman_flow
-    return [describe_kernel(k) for k in (rigid_body, kalman_flow, sliding_law)]
+    from fmus.common.kinematics import rigid_body_kernel
+    from fmus.controller.sliding_mode import sliding_law_kernel
+    from fmus.estimator.kalman import kalman_flow_kernel
+    return [describe_kernel(k) for k in (rigid_body_kernel, kalman_flow_kernel, sliding_law_kernel)]
 
 
 def _verdict(value: float, target: float) -> dict:

@@ -52,7 +52,7 @@ def assert_fmpy_finished(done: subprocess.CompletedProcess, output: Path) -> Non
 
 def rk4_step(derivative, state, dt: float):
     """One classical fourth-order Runge-Kutta step of X_dot = derivative(X): the tests'
-    own integrator, independent of the kernel's (fmus/common/rigid_body.rk4_steps)."""
+    own integrator, independent of the kernel's (fmus/common/rigid_body_kernel.rk4_steps)."""
     k1 = derivative(state)
     k2 = derivative(state + 0.5 * dt * k1)
     k3 = derivative(state + 0.5 * dt * k2)

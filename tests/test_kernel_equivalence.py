@@ -15,17 +15,17 @@ import numpy as np
 import pytest
 
 from fmus.common import compiled, kinematics
-from fmus.common import rigid_body as rigid_body_source
+from fmus.common import rigid_body_kernel as rigid_body_kernel_source
 from fmus.common.measurement import ANGLE_MEASUREMENTS, MEASURED_INDEX, NOISE_STD, MEASURED_STATES
 from fmus.common.vehicle import NOMINAL, VehicleDynamics
-from fmus.controller import sliding_law as sliding_law_source
+from fmus.controller import sliding_law_kernel as sliding_law_kernel_source
 from fmus.controller import sliding_mode
 from fmus.estimator import kalman
-from fmus.estimator import kalman_flow as kalman_flow_source
+from fmus.estimator import kalman_flow_kernel as kalman_flow_kernel_source
 
-KERNELS = {"rigid_body": (rigid_body_source, kinematics.rigid_body),
-           "kalman_flow": (kalman_flow_source, kalman.kalman_flow),
-           "sliding_law": (sliding_law_source, sliding_mode.sliding_law)}
+KERNELS = {"rigid_body_kernel": (rigid_body_kernel_source, kinematics.rigid_body_kernel),
+           "kalman_flow_kernel": (kalman_flow_kernel_source, kalman.kalman_flow_kernel),
+           "sliding_law_kernel": (sliding_law_kernel_source, sliding_mode.sliding_law_kernel)}
 
 
 @pytest.fixture(scope="module", params=sorted(KERNELS))
@@ -53,7 +53,7 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
     state, tau = _state(rng), rng.normal(0.0, 50.0, 6)
     drag, inverse_mass, added_mass, current = _vehicle_arguments(rng)
     angles = tuple(float(a) for a in rng.uniform(-3.0, 3.0, 3))
-    if name == "rigid_body":
+    if name == "rigid_body_kernel":
         return [("wrap_angle", (float(rng.uniform(-20, 20)),)),
                 ("rotation_rows", angles),
                 ("euler_rate_rows", (angles[0], float(state[10]))),
@@ -65,10 +65,10 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
                 ("rk4_steps", (state, tau, 0.005, 3, drag, inverse_mass, added_mass, current)),
                 ("pose_rate_jacobian", (state[6:].copy(), state[:6].copy())),
                 ("state_jacobian", (state, drag, inverse_mass))]
-    if name == "kalman_flow":
+    if name == "kalman_flow_kernel":
         root = rng.normal(size=(12, 12))
         covariance = root @ root.T * 1e-3 + np.eye(12) * 1e-4
-        a = rigid_body_source.state_jacobian(state, drag, inverse_mass)
+        a = rigid_body_kernel_source.state_jacobian(state, drag, inverse_mass)
         process = np.diag(rng.uniform(1e-6, 1e-4, 12))
         variance = np.array([NOISE_STD[n] for n in MEASURED_STATES]) ** 2
         measurement = state[MEASURED_INDEX] + rng.normal(0.0, 0.02, 8)
@@ -77,7 +77,7 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
                              process)),
                 ("correct", (state, covariance, measurement, variance,
                              MEASURED_INDEX.astype(np.int64), ANGLE_MEASUREMENTS.astype(np.int64)))]
-    assert name == "sliding_law"
+    assert name == "sliding_law_kernel"
     references = tuple(rng.normal(0.0, 0.5, 6) for _ in range(3))
     gains = tuple(np.asarray(g, float) for g in (sliding_mode.LAMBDA, sliding_mode.ETA, sliding_mode.PHI))
     dynamics = VehicleDynamics(NOMINAL)
@@ -122,7 +122,7 @@ def test_compiled_twin_equals_the_source(kernel) -> None:
 @pytest.mark.parametrize("theta", [math.pi / 2, -math.pi / 2 + 1e-3])
 def test_both_refuse_the_singular_pitch_alike(theta: float) -> None:
     eta, nu = np.array([0.0, 0.0, 0.0, 0.1, theta, 0.2]), np.ones(6)
-    for module in (rigid_body_source, kinematics.rigid_body):
+    for module in (rigid_body_kernel_source, kinematics.rigid_body_kernel):
         for call in (lambda: module.euler_rate_rows(0.1, theta), lambda: module.pose_rate(eta, nu),
                      lambda: module.pose_rate_jacobian(eta, nu)):
             with pytest.raises(ArithmeticError, match=r"pitch = -?\d+\.\d{3} deg is within 0\.57 deg"):
@@ -132,6 +132,6 @@ def test_both_refuse_the_singular_pitch_alike(theta: float) -> None:
 def test_both_refuse_a_non_finite_jacobian_alike() -> None:
     a = np.eye(12)
     a[3, 4] = np.nan
-    for module in (kalman_flow_source, kalman.kalman_flow):
+    for module in (kalman_flow_kernel_source, kalman.kalman_flow_kernel):
         with pytest.raises(FloatingPointError, match="not finite"):
             module.lyapunov_flow(a, np.eye(12), np.zeros((12, 12)), 0.01)

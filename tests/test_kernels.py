@@ -31,7 +31,7 @@ BASE = '''"""Toy kernel: a polynomial, exported for the flow kernel and for Pyth
 def cubic(x, a):
     return a * x * x * x - x
 '''
-FLOW = '''"""Toy kernel using another kernel through a relative import, like kalman_flow."""
+FLOW = '''"""Toy kernel using another kernel through a relative import, like kalman_flow_kernel."""
 import numpy as np
 
 from ..common.base import cubic
@@ -229,8 +229,8 @@ def test_fmus_say_in_their_log_which_kernels_run_compiled(tmp_path, choice):
                           env=environment, cwd=Path(__file__).resolve().parent.parent)
     assert done.returncode == 0, done.stderr
     log = (tmp_path / "fmu_log.txt").read_text()
-    for component, names in {"controller": ["sliding_law"], "plant": ["rigid_body"],
-                             "estimator": ["rigid_body", "kalman_flow"]}.items():
+    for component, names in {"controller": ["sliding_law_kernel"], "plant": ["rigid_body_kernel"],
+                             "estimator": ["rigid_body_kernel", "kalman_flow_kernel"]}.items():
         lines = [line for line in log.splitlines() if line.startswith(component + "\t")]
         for name in names:
             if choice == "auto":

@@ -170,7 +170,7 @@ def error_text(error: Exception) -> str:
 
 def describe(module: ModuleType) -> str:
     """One line for a log: ``rigid_body_<h>: pythran`` (the twin's name) or
-    ``rigid_body: python (reason)``."""
+    ``rigid_body_kernel: python (reason)``."""
     name = module.__name__.rpartition(".")[2]
     reason = fallback_reason(module)
     return f"{name}: {backend(module)}" + (f" ({reason})" if reason else "")

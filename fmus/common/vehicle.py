@@ -13,7 +13,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .kinematics import rigid_body, singular_pitch
+from .kinematics import rigid_body_kernel, singular_pitch
 
 INCH = 0.0254          # m
 POUND_MASS = 0.45359237  # kg
@@ -139,7 +139,7 @@ def saturate(forces: np.ndarray, limit: float) -> np.ndarray:
 
 class VehicleDynamics:
     """The 12-state model of eqs 1-15 with its constants as arrays, for the
-    kernel fmus/common/rigid_body.py, where the equations are written.
+    kernel fmus/common/rigid_body_kernel.py, where the equations are written.
 
     State X = [u v w p q r  x y z phi theta psi] (eq 2, eq 6).  The water
     current is constant in the NED frame; it enters through the relative
@@ -160,14 +160,14 @@ class VehicleDynamics:
 
     def body_acceleration(self, state: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """nu_dot from eq 9, M nu_dot + C(nu_r) nu_r = tau, with nu_r the relative velocity
-        (eq 7); see rigid_body.body_acceleration."""
-        return rigid_body.body_acceleration(np.ascontiguousarray(state, float),
+        (eq 7); see rigid_body_kernel.body_acceleration."""
+        return rigid_body_kernel.body_acceleration(np.ascontiguousarray(state, float),
                                             np.ascontiguousarray(tau, float), *self._constants)
 
     def derivative(self, state: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """X_dot = [nu_dot ; eta_dot] (eqs 3 and 9)."""
         try:
-            return rigid_body.state_derivative(np.ascontiguousarray(state, float),
+            return rigid_body_kernel.state_derivative(np.ascontiguousarray(state, float),
                                                np.ascontiguousarray(tau, float), *self._constants)
         except ArithmeticError as error:
             raise singular_pitch(error) from None
@@ -175,7 +175,7 @@ class VehicleDynamics:
     def rk4(self, state: np.ndarray, tau: np.ndarray, dt: float, steps: int) -> np.ndarray:
         """``steps`` RK4 steps of size dt of eqs 3 and 9, tau held over them."""
         try:
-            return rigid_body.rk4_steps(state, tau, dt, steps, *self._constants)
+            return rigid_body_kernel.rk4_steps(state, tau, dt, steps, *self._constants)
         except ArithmeticError as error:
             raise singular_pitch(error) from None
 

@@ -30,7 +30,7 @@ from ..common.controller_interface import ControllerPorts
 from ..common.scenario import PAPER_EXPERIMENT
 from ..common.slave_base import SubjugatorSlave
 from ..common.vehicle import DOF, NOMINAL, THRUST_MAX, allocation_matrix, saturate
-from .sliding_mode import body_frame_errors, sliding_law
+from .sliding_mode import body_frame_errors, sliding_law_kernel
 
 LINEAR = ("u", "v", "w")
 #: The vehicle parameters the PD needs: the geometry of B (eq 14) and the motor limit.
@@ -90,7 +90,7 @@ class SubjugatorPD(SubjugatorSlave):
     """PD baseline controller: reference and state in, motor forces and s out."""
 
     component = "controller"
-    kernels = (sliding_law,)
+    kernels = (sliding_law_kernel,)
     description = ("PD baseline controller of the Subjugator paper (eq 16), one loop per "
                    "body axis, with the sliding-mode controller's interface.")
     default_experiment = PAPER_EXPERIMENT

@@ -25,10 +25,10 @@ import numpy as np
 from ..common.compiled import compiled_or_source
 from ..common.kinematics import singular_pitch
 from ..common.vehicle import VehicleDynamics, VehicleParameters
-from . import sliding_law as _sliding_law_source
+from . import sliding_law_kernel as _sliding_law_kernel_source
 
-#: Eqs 19-22 and 31, written in the kernel sliding_law.py (compiled where the build could).
-sliding_law = compiled_or_source(_sliding_law_source)
+#: Eqs 19-22 and 31, written in the kernel sliding_law_kernel.py (compiled where the build could).
+sliding_law_kernel = compiled_or_source(_sliding_law_kernel_source)
 
 #: Default gains, chosen once here.  Translation: tuned for the best ITAE at
 #: hydro_scale 1 on the paper's scenario, as the paper did ("optimized by hand
@@ -58,8 +58,8 @@ def saturation(a: np.ndarray) -> np.ndarray:
 
 def switching(s: np.ndarray, phi: np.ndarray) -> np.ndarray:
     """sat(s / phi) of eq 21, with phi = 0 meaning the sign function."""
-    return np.array([sliding_law.layer_switch(a, b) for a, b in zip(np.asarray(s, float).tolist(),
-                                                              np.asarray(phi, float).tolist())])
+    return np.array([sliding_law_kernel.layer_switch(a, b)
+                     for a, b in zip(np.asarray(s, float).tolist(), np.asarray(phi, float).tolist())])
 
 
 @dataclass(frozen=True)
@@ -76,10 +76,10 @@ def body_frame_errors(state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
                       acceleration_d: np.ndarray) -> BodyFrameErrors:
     """Pose error rotated into the body frame by J^-1 of eq 3, its exact rate
     from the fed-back velocities, the velocity error and the desired body
-    acceleration (sliding_law.body_frame_errors).  Shared by every controller
+    acceleration (sliding_law_kernel.body_frame_errors).  Shared by every controller
     law (sliding mode here, PD in pd.py)."""
     try:
-        return BodyFrameErrors(*sliding_law.body_frame_errors(
+        return BodyFrameErrors(*sliding_law_kernel.body_frame_errors(
             *(np.ascontiguousarray(v, float) for v in (state, pose_d, rate_d, acceleration_d))))
     except ArithmeticError as error:
         raise singular_pitch(error) from None
@@ -108,7 +108,7 @@ class SlidingModeController:
                 acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Motor forces (N) and the sliding variable s for one instant (eqs 19-22, 31, 14)."""
         try:
-            return sliding_law.sliding_mode(
+            return sliding_law_kernel.sliding_mode(
                 *(np.ascontiguousarray(v, float) for v in (state, pose_d, rate_d, acceleration_d)),
                 *self._gains, *self._model, self.thrust_max)
         except ArithmeticError as error:

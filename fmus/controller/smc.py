@@ -5,8 +5,8 @@ from ..common.controller_interface import ControllerPorts
 from ..common.scenario import PAPER_EXPERIMENT
 from ..common.slave_base import SubjugatorSlave
 from ..common.vehicle import DOF, parameters_from_values
-from .sliding_mode import (ETA, LAMBDA, PHI, UNCERTAINTY_BOUND, SlidingModeController, sliding_law,
-                           SlidingModeGains)
+from .sliding_mode import (ETA, LAMBDA, PHI, UNCERTAINTY_BOUND, SlidingModeController,
+                           SlidingModeGains, sliding_law_kernel)
 
 LINEAR, ANGULAR = ("u", "v", "w"), ("p", "q", "r")
 
@@ -19,7 +19,7 @@ class SubjugatorSMC(SubjugatorSlave):
     """Sliding-mode controller: reference and state in, motor forces and s out."""
 
     component = "controller"
-    kernels = (sliding_law,)
+    kernels = (sliding_law_kernel,)
     description = ("Slotine sliding-mode controller of the Subjugator paper (eqs 17-33) "
                    "with boundary layer, on the nominal vehicle model.")
     default_experiment = PAPER_EXPERIMENT

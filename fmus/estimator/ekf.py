@@ -9,8 +9,8 @@ from ..common.slave_base import SubjugatorSlave
 from ..common.vehicle import (DOF, MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES,
                               STATE_UNITS, VehicleDynamics, 
                               parameters_from_values, saturate)
-from ..common.kinematics import rigid_body
-from .kalman import ContinuousEKF, kalman_flow
+from ..common.kinematics import rigid_body_kernel
+from .kalman import ContinuousEKF, kalman_flow_kernel
 
 #: Spectral density of the acceleration noise w of eq 34: the filter's
 #: allowance for forces the nominal model lacks (m^2/s^3 for u v w,
@@ -33,7 +33,7 @@ class SubjugatorEKF(SubjugatorSlave):
     """Extended Kalman filter: measurements and motor forces in, estimate and P out."""
 
     component = "estimator"
-    kernels = (rigid_body, kalman_flow)
+    kernels = (rigid_body_kernel, kalman_flow_kernel)
     description = ("Continuous extended Kalman filter of the Subjugator paper (eqs 34-39), "
                    "integrated by exact-measurement-flow splitting (stable at any step).")
     default_experiment = PAPER_EXPERIMENT

@@ -31,7 +31,7 @@ therefore split (Lie-Trotter) into the two flows whose sum is eqs 36-37:
 A sensor sampled every h seconds with variance sigma^2 has the spectral
 density R = sigma^2 h, so R/h is simply the sensor variance.
 
-The two flows are written in the kernel fmus/estimator/kalman_flow.py
+The two flows are written in the kernel fmus/estimator/kalman_flow_kernel.py
 (compiled by Pythran where the build could); this module holds the
 filter's state and its constants.
 """
@@ -40,21 +40,21 @@ from __future__ import annotations
 import numpy as np
 
 from ..common.compiled import compiled_or_source
-from ..common.kinematics import rigid_body, singular_pitch
+from ..common.kinematics import rigid_body_kernel, singular_pitch
 from ..common.measurement import ANGLE_MEASUREMENTS, MEASURED_INDEX, selection_matrix
 from ..common.vehicle import VehicleDynamics, VehicleParameters
-from . import kalman_flow as _kalman_flow_source
+from . import kalman_flow_kernel as _kalman_flow_kernel_source
 
-kalman_flow = compiled_or_source(_kalman_flow_source)
-if kalman_flow is _kalman_flow_source:
+kalman_flow_kernel = compiled_or_source(_kalman_flow_kernel_source)
+if kalman_flow_kernel is _kalman_flow_kernel_source:
     # Interpreted, numpy's BLAS product and LAPACK solver do in one call each
     # what the written-out loops (there for the BLAS-free compiled twin) do in
     # hundreds of interpreted steps: the same mathematics, substituted.
-    _kalman_flow_source.matmul = np.matmul
-    _kalman_flow_source.solve_spd = np.linalg.solve
+    _kalman_flow_kernel_source.matmul = np.matmul
+    _kalman_flow_kernel_source.solve_spd = np.linalg.solve
 
 #: P(h) of the prediction's covariance equation (eq 37 without its measurement term).
-lyapunov_flow = kalman_flow.lyapunov_flow
+lyapunov_flow = kalman_flow_kernel.lyapunov_flow
 
 
 class ContinuousEKF:
@@ -76,7 +76,7 @@ class ContinuousEKF:
     def jacobian(self, state: np.ndarray) -> np.ndarray:
         """A of eq 39 for the nominal model."""
         try:
-            return rigid_body.state_jacobian(np.ascontiguousarray(state, float),
+            return rigid_body_kernel.state_jacobian(np.ascontiguousarray(state, float),
                                               self.model.drag, self.model.inverse_mass)
         except ArithmeticError as error:
             raise singular_pitch(error) from None
@@ -85,7 +85,7 @@ class ContinuousEKF:
         """Flow 1: eq 36 and eq 37 without their measurement terms."""
         model = self.model
         try:
-            self.state, self.covariance = kalman_flow.predict(
+            self.state, self.covariance = kalman_flow_kernel.predict(
                 self.state, self.covariance, tau, step, model.drag, model.inverse_mass,
                 model.added_mass, model.current_ned, self.process)
         except ArithmeticError as error:
@@ -93,7 +93,7 @@ class ContinuousEKF:
 
     def correct(self, measurement: np.ndarray) -> None:
         """Flow 2: the measurement terms of eqs 36-38, solved exactly over the step."""
-        self.state, self.covariance = kalman_flow.correct(
+        self.state, self.covariance = kalman_flow_kernel.correct(
             self.state, self.covariance, np.ascontiguousarray(measurement, float),
             self.variance, self.measured, self.angles)
 

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from ..common.kinematics import KinematicSingularity, euler_rate_map, rigid_body
+from ..common.kinematics import KinematicSingularity, euler_rate_map, rigid_body_kernel
 from ..common.measurement import ANGLE_MEASUREMENTS, MEASURED_INDEX, MEASURED_STATES, MEASUREMENT_NAMES, MEASUREMENT_UNITS, NOISE_STD
 from ..common.scenario import PAPER_EXPERIMENT
 from ..common.slave_base import ModelError, SubjugatorSlave
@@ -21,7 +21,7 @@ class SubjugatorPlant(SubjugatorSlave):
     """The true vehicle: motor forces in, true state and measurements out."""
 
     component = "plant"
-    kernels = (rigid_body,)
+    kernels = (rigid_body_kernel,)
     description = ("Subjugator AUV, 6-DOF model of eqs 1-15 (diagonal added mass, quadratic "
                    "drag, thruster map B), fixed-step RK4, with Gaussian sensor noise.")
     default_experiment = PAPER_EXPERIMENT
@@ -86,8 +86,8 @@ class SubjugatorPlant(SubjugatorSlave):
         if not math.isfinite(state.sum()) and not np.all(np.isfinite(state)):   # (the sum: one cheap test)
             name = STATE_NAMES[int(np.argmin(np.isfinite(state)))]
             raise ModelError(f"state {name} became {float(state[STATE_NAMES.index(name)])!r}: the model diverged")
-        state[ROLL] = rigid_body.wrap_angle(float(state[ROLL]))
-        state[YAW] = rigid_body.wrap_angle(float(state[YAW]))
+        state[ROLL] = rigid_body_kernel.wrap_angle(float(state[ROLL]))
+        state[YAW] = rigid_body_kernel.wrap_angle(float(state[YAW]))
         self.state = state
         self._publish()
 
@@ -104,6 +104,6 @@ class SubjugatorPlant(SubjugatorSlave):
         self.state_output.set(self.state)
         measured = self.state[MEASURED_INDEX] + self.noise * self.rng.standard_normal(len(MEASURED_INDEX))
         for i in MEASURED_ANGLES:                # scalar wraps: a third of numpy's cost on three values
-            measured[i] = rigid_body.wrap_angle(float(measured[i]))
+            measured[i] = rigid_body_kernel.wrap_angle(float(measured[i]))
         self.measurement_output.set(measured)
         self.applied_output.set(self.applied)

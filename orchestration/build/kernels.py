@@ -63,7 +63,7 @@ class Kernel:
         return twin_path(self.source)
 
     def name(self, root: Path = SOURCES) -> str:
-        """Dotted module name, e.g. ``fmus.common.rigid_body`` (relative to ``root``'s parent)."""
+        """Dotted module name, e.g. ``fmus.common.rigid_body_kernel`` (relative to ``root``'s parent)."""
         relative = self.source.resolve().relative_to(root.resolve().parent).with_suffix("")
         return ".".join(relative.parts)
 

@@ -1,7 +1,7 @@
 """Kernel: one step of the continuous EKF of eqs 36-39, split into its two exact flows.
 
 See fmus/estimator/kalman.py for why the step is split (Lie-Trotter) and
-fmus/common/rigid_body.py for what a kernel module is: plain numpy that
+fmus/common/rigid_body_kernel.py for what a kernel module is: plain numpy that
 Pythran compiles ahead of time.  Products of matrices are written as
 broadcast sums (:func:`matmul`) because the compiled twin is built without
 a BLAS library, which keeps the FMU free of native dependencies; the
@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from ..common.rigid_body import rk4_steps, state_jacobian, wrap_angle
+from ..common.rigid_body_kernel import rk4_steps, state_jacobian, wrap_angle
 
 #: Largest ||L||_1 tau of one sub-step of :func:`lyapunov_flow`: the series
 #: then converges at least like 2^-k / k!, without cancellation.

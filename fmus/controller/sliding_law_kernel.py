@@ -1,14 +1,15 @@
 """Kernel: the tracking errors in the body frame and Slotine's sliding-mode law, eqs 17-33.
 
 See fmus/controller/sliding_mode.py for the law as a whole and
-fmus/common/rigid_body.py for what a kernel module is (plain numpy that
+fmus/common/rigid_body_kernel.py for what a kernel module is (plain numpy that
 Pythran compiles ahead of time).  M and C are diagonal (eqs 10-11), so
 eqs 19-22 and 31 are evaluated degree of freedom by degree of freedom.
 """
 import numpy as np
 
-from ..common.rigid_body import (euler_rate_inverse_dot_rows, euler_rate_inverse_rows, euler_rate_rows,
-                                 matvec3, rotation_rows, transposed_matvec3, wrap_angle)
+from ..common.rigid_body_kernel import (euler_rate_inverse_dot_rows, euler_rate_inverse_rows,
+                                        euler_rate_rows, matvec3, rotation_rows,
+                                        transposed_matvec3, wrap_angle)
 
 
 def cross(a0, a1, a2, b0, b1, b2):
