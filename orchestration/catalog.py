@@ -40,7 +40,7 @@ class FmuSource:
 FMU_SOURCES: tuple[FmuSource, ...] = (
     FmuSource("SubjugatorGuidance", "guidance", ("circle",), "SubjugatorGuidance", ("circle",)),
     FmuSource("SubjugatorSMC", "controller", ("smc", "sliding_mode"), "SubjugatorSMC", ("smc",)),
-    FmuSource("SubjugatorPD", "controller", ("pd", "sliding_mode"), "SubjugatorPD", ("pd",)),
+    FmuSource("SubjugatorPD", "controller", ("pd_fmu", "pd_law"), "SubjugatorPD", ("pd",)),
     FmuSource("SubjugatorHILProxy", "controller", ("hil_proxy",), "SubjugatorHILProxy", ("hil",)),
     FmuSource("SubjugatorPlant", "plant", ("plant",), "SubjugatorPlant", ("plant",)),
     FmuSource("SubjugatorEKF", "estimator", ("ekf", "kalman"), "SubjugatorEKF", ("ekf",)),

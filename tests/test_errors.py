@@ -31,7 +31,7 @@ import pytest
 from pythonfmu.enums import Fmi2Status
 
 from fmus.common.slave_base import ModelError
-from fmus.controller.pd import SubjugatorPD
+from fmus.controller.pd_fmu import SubjugatorPD
 from fmus.controller.smc import SubjugatorSMC
 from fmus.estimator.ekf import SubjugatorEKF
 from fmus.guidance.circle import SubjugatorGuidance

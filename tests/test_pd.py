@@ -10,7 +10,7 @@ from fmpy import read_model_description
 
 from fmus.common.kinematics import euler_rate_map_inverse, pose_rate, rotation_body_to_ned
 from fmus.common.vehicle import NOMINAL, THRUST_MAX, allocation_matrix
-from fmus.controller.pd import KD, KP, PDController, PDGains
+from fmus.controller.pd_law import KD, KP, PDController, PDGains
 from orchestration.build.fmus import FMU_SOURCES, build_fmu
 
 B = allocation_matrix(NOMINAL)

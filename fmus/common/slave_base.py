@@ -54,7 +54,7 @@ UNIT_EXPONENTS: dict[str, dict[str, int]] = {
     "kg": {"kg": 1},
     "kg/m": {"kg": 1, "m": -1},
     "kg.m2": {"kg": 1, "m": 2},
-    # PD gains (fmus/controller/pd.py): stiffness and damping per axis.
+    # PD gains (fmus/controller/pd_fmu.py): stiffness and damping per axis.
     "N/m": {"kg": 1, "s": -2},
     "N.s/m": {"kg": 1, "s": -1},
     "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},

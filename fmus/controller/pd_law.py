@@ -1,9 +1,8 @@
-"""Controller FMU: the PD baseline of eq 16, one loop per axis, the SMC's drop-in.
+"""The PD baseline of eq 16, one loop per body axis: the law and its gains, free of FMI.
 
 Subjugator flew a series of hand-tuned PD loops before the sliding-mode
-controller (paper, III.A).  This FMU is that baseline with exactly the SMC
-FMU's interface (ControllerPorts), so a system swaps one for the other by
-changing only the controller component's source.
+controller (paper, III.A).  This is that baseline; its FMU, a drop-in for
+the SMC's, is fmus/controller/pd_fmu.py.
 
 Eq 16, u = k_p e + k_d e_dot, per body axis, on the same body-frame errors
 as the SMC (sliding_mode.body_frame_errors):
@@ -14,7 +13,7 @@ as the SMC (sliding_mode.body_frame_errors):
 * tau = -(K_p x_b + K_d x_b_dot), component by component;
 * f = sat_107(B^-1 tau) (eq 14, paper IV.B).
 
-The s_* outputs carry the PD's error combination s = x_b_dot + (K_p / K_d) x_b,
+The law also returns the PD's error combination s = x_b_dot + (K_p / K_d) x_b,
 so that tau = -K_d s: the PD's counterpart of the sliding variable of eq 19
 (a surface of slope K_p / K_d, 1/s), in the same units (m/s, rad/s).  No model
 enters the law: there is no equivalent control and no feed-forward, which is
@@ -26,15 +25,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..common.controller_interface import ControllerPorts
-from ..common.scenario import PAPER_EXPERIMENT
-from ..common.slave_base import SubjugatorSlave
-from ..common.vehicle import DOF, NOMINAL, THRUST_MAX, allocation_matrix, saturate
-from .sliding_mode import body_frame_errors, sliding_law_kernel
-
-LINEAR = ("u", "v", "w")
-#: The vehicle parameters the PD needs: the geometry of B (eq 14) and the motor limit.
-GEOMETRY = ("length", "width", "thrust_max")
+from ..common.vehicle import NOMINAL, THRUST_MAX, allocation_matrix, saturate
+from .sliding_mode import body_frame_errors
 
 #: The PD gains, chosen once here.  Eq 16 gives none; the paper's were found by
 #: trial and error (III.A).  Here the three linear loops share one K_p and one
@@ -60,6 +52,8 @@ KD = (400.0, 400.0, 400.0, 20.0, 20.0, 20.0)
 
 @dataclass(frozen=True)
 class PDGains:
+    """K_p and K_d of eq 16, one per body axis (the defaults are KP and KD above)."""
+
     kp: np.ndarray   # N/m, N.m/rad
     kd: np.ndarray   # N.s/m, N.m.s/rad (> 0)
 
@@ -85,41 +79,3 @@ class PDController:
         forces = saturate(self.allocation_inverse @ tau, self.thrust_max)    # eq 14
         return forces, s
 
-
-class SubjugatorPD(SubjugatorSlave):
-    """PD baseline controller: reference and state in, motor forces and s out."""
-
-    component = "controller"
-    kernels = (sliding_law_kernel,)
-    description = ("PD baseline controller of the Subjugator paper (eq 16), one loop per "
-                   "body axis, with the sliding-mode controller's interface.")
-    default_experiment = PAPER_EXPERIMENT
-
-    def __init__(self, **kwargs) -> None:
-        super().__init__(**kwargs)
-        self.ports = ControllerPorts(self)
-        self.kp = self.declare("parameter", [f"kp_{d}" for d in DOF], KP,
-                               ["N/m" if d in LINEAR else "N.m/rad" for d in DOF],
-                               [f"proportional gain k_p in {d} (eq 16)" for d in DOF],
-                               minimum=0.0)
-        self.kd = self.declare("parameter", [f"kd_{d}" for d in DOF], KD,
-                               ["N.s/m" if d in LINEAR else "N.m.s/rad" for d in DOF],
-                               [f"derivative gain k_d in {d} (eq 16)" for d in DOF],
-                               minimum=0.0, exclusive=True)
-        self.geometry = self.declare_vehicle("nominal", only=GEOMETRY)
-
-    def setup(self) -> None:
-        values = self.geometry.as_dict()
-        length, width, thrust_max = (values[n] for n in GEOMETRY)
-        self.law = PDController(PDGains(self.kp.get(), self.kd.get()), length, width, thrust_max)
-        self._compute()
-
-    def step(self, current_time: float, step_size: float) -> None:
-        self._compute()
-
-    def _compute(self) -> None:
-        ports = self.ports
-        forces, s = self.law.compute(ports.state.get(), ports.pose_reference.get(),
-                                     ports.rate_reference.get(), ports.acceleration_reference.get())
-        ports.forces.set(forces)
-        ports.surface.set(s)
