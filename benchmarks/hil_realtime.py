@@ -31,7 +31,7 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))      # run as a script from anywhere
-from fmus.controller.hil_proxy import DEADLINE  # noqa: E402  (the proxy's default deadline)
+from fmus.controller.hil_proxy_fmu import DEADLINE  # noqa: E402  (the proxy's default deadline)
 
 P99_LATENESS_LIMIT_S = 0.002      # the target
 #: Real-time priority with --fifo: above every normal process, below the kernel's own threads (50).

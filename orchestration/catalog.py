@@ -38,12 +38,12 @@ class FmuSource:
 
 
 FMU_SOURCES: tuple[FmuSource, ...] = (
-    FmuSource("SubjugatorGuidance", "guidance", ("circle",), "SubjugatorGuidance", ("circle",)),
-    FmuSource("SubjugatorSMC", "controller", ("smc", "sliding_mode"), "SubjugatorSMC", ("smc",)),
+    FmuSource("SubjugatorGuidance", "guidance", ("circle_fmu",), "SubjugatorGuidance", ("circle",)),
+    FmuSource("SubjugatorSMC", "controller", ("smc_fmu", "sliding_mode"), "SubjugatorSMC", ("smc",)),
     FmuSource("SubjugatorPD", "controller", ("pd_fmu", "pd_law"), "SubjugatorPD", ("pd",)),
-    FmuSource("SubjugatorHILProxy", "controller", ("hil_proxy",), "SubjugatorHILProxy", ("hil",)),
-    FmuSource("SubjugatorPlant", "plant", ("plant",), "SubjugatorPlant", ("plant",)),
-    FmuSource("SubjugatorEKF", "estimator", ("ekf", "kalman"), "SubjugatorEKF", ("ekf",)),
+    FmuSource("SubjugatorHILProxy", "controller", ("hil_proxy_fmu",), "SubjugatorHILProxy", ("hil",)),
+    FmuSource("SubjugatorPlant", "plant", ("plant_fmu",), "SubjugatorPlant", ("plant",)),
+    FmuSource("SubjugatorEKF", "estimator", ("ekf_fmu", "kalman"), "SubjugatorEKF", ("ekf",)),
 )
 
 #: The FMU that plays each role of Figure 3 in the project's systems.

@@ -30,12 +30,12 @@ import numpy as np
 import pytest
 from pythonfmu.enums import Fmi2Status
 
-from fmus.common.slave_base import ModelError
+from fmus.common.fmi_slave import ModelError
 from fmus.controller.pd_fmu import SubjugatorPD
-from fmus.controller.smc import SubjugatorSMC
-from fmus.estimator.ekf import SubjugatorEKF
-from fmus.guidance.circle import SubjugatorGuidance
-from fmus.plant.plant import SubjugatorPlant
+from fmus.controller.smc_fmu import SubjugatorSMC
+from fmus.estimator.ekf_fmu import SubjugatorEKF
+from fmus.guidance.circle_fmu import SubjugatorGuidance
+from fmus.plant.plant_fmu import SubjugatorPlant
 from orchestration.engine.cosimulation import CoSimulation
 from orchestration.ssp.structure import NAMESPACES, SystemFileError, read_ssd
 

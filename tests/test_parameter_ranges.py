@@ -5,9 +5,9 @@ from __future__ import annotations
 import pytest
 
 from fmus.common.vehicle import parameter_table
-from fmus.controller.smc import SubjugatorSMC
-from fmus.estimator.ekf import SubjugatorEKF
-from fmus.plant.plant import SubjugatorPlant
+from fmus.controller.smc_fmu import SubjugatorSMC
+from fmus.estimator.ekf_fmu import SubjugatorEKF
+from fmus.plant.plant_fmu import SubjugatorPlant
 
 ZERO_ALLOWED = ("drag_u", "drag_r", "added_mass_v", "added_mass_q", "thrust_max")
 

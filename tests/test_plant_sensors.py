@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from fmus.common.measurement import MEASURED_STATES, NOISE_STD
-from fmus.plant.plant import SubjugatorPlant
+from fmus.plant.plant_fmu import SubjugatorPlant
 
 
 def _plant(**values: float) -> SubjugatorPlant:

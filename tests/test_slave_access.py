@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-from fmus.plant.plant import SubjugatorPlant
+from fmus.plant.plant_fmu import SubjugatorPlant
 
 
 def _references(slave: SubjugatorPlant, causality: str) -> list[int]:

@@ -17,7 +17,7 @@ import pytest
 from fmus.common import vehicle
 from fmus.common.kinematics import rotation_body_to_ned
 from fmus.common.vehicle import NOMINAL, VehicleDynamics, allocation_matrix, mass_matrix_diagonal, saturate
-from fmus.plant.plant import SubjugatorPlant
+from fmus.plant.plant_fmu import SubjugatorPlant
 from helpers import rk4_step
 
 INCH = 0.0254

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from .reference import (ACCELERATION_UNITS, POSE_MEANINGS, POSE_UNITS, RATE_UNITS,
                         REFERENCE_ACCELERATION, REFERENCE_POSE, REFERENCE_RATE)
-from .slave_base import Block, SubjugatorSlave
+from .fmi_slave import Block, SubjugatorSlave
 from .vehicle import DOF, MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES, STATE_UNITS
 
 SURFACE_NAMES = tuple(f"s_{d}" for d in DOF)

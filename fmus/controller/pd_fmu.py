@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from ..common.controller_interface import ControllerPorts
 from ..common.scenario import PAPER_EXPERIMENT
-from ..common.slave_base import SubjugatorSlave
+from ..common.fmi_slave import SubjugatorSlave
 from ..common.vehicle import DOF
 from .pd_law import KD, KP, PDController, PDGains
 from .sliding_mode import sliding_law_kernel

@@ -1,7 +1,7 @@
 """``subjugator hil-serve``: the sliding-mode controller behind the HIL wire protocol.
 
 It stands in for the controller board: a separate process that answers
-each REQUEST of the proxy FMU (fmus/controller/hil_proxy.py) with the
+each REQUEST of the proxy FMU (fmus/controller/hil_proxy_fmu.py) with the
 REPLY the board would send (docs/hil_protocol.md).  The law is the one the
 SMC FMU runs, SlidingModeController with the nominal vehicle and the
 default gains of fmus/controller/sliding_mode.py, so a loop closed through

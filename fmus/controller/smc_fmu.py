@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from ..common.controller_interface import ControllerPorts
 from ..common.scenario import PAPER_EXPERIMENT
-from ..common.slave_base import SubjugatorSlave
+from ..common.fmi_slave import SubjugatorSlave
 from ..common.vehicle import DOF, parameters_from_values
 from .sliding_mode import (ETA, LAMBDA, PHI, UNCERTAINTY_BOUND, SlidingModeController,
                            SlidingModeGains, sliding_law_kernel)

@@ -23,7 +23,7 @@ from ..common.controller_interface import ControllerPorts
 from ..common.hil_protocol import (DEFAULT_PORT, REPLY_NAMES, REPLY_SIZE, REQUEST_NAMES,
                                    ProtocolError, check_reply, encode_request)
 from ..common.scenario import PAPER_EXPERIMENT
-from ..common.slave_base import ModelError, SubjugatorSlave
+from ..common.fmi_slave import ModelError, SubjugatorSlave
 
 #: Board address unless set: the loopback, where ``subjugator hil-serve`` listens by default.
 DEFAULT_HOST = "127.0.0.1"

@@ -8,7 +8,7 @@ import numpy as np
 from ..common.kinematics import KinematicSingularity, euler_rate_map, rigid_body_kernel
 from ..common.measurement import ANGLE_MEASUREMENTS, MEASURED_INDEX, MEASURED_STATES, MEASUREMENT_NAMES, MEASUREMENT_UNITS, NOISE_STD
 from ..common.scenario import PAPER_EXPERIMENT
-from ..common.slave_base import ModelError, SubjugatorSlave
+from ..common.fmi_slave import ModelError, SubjugatorSlave
 from ..common.vehicle import (MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES, STATE_UNITS,
                               VehicleDynamics, parameters_from_values, saturate)
 

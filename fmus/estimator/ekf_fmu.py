@@ -5,7 +5,7 @@ import numpy as np
 
 from ..common.measurement import MEASURED_STATES, MEASUREMENT_NAMES, MEASUREMENT_UNITS, NOISE_STD
 from ..common.scenario import PAPER_EXPERIMENT
-from ..common.slave_base import SubjugatorSlave
+from ..common.fmi_slave import SubjugatorSlave
 from ..common.vehicle import (DOF, MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES,
                               STATE_UNITS, VehicleDynamics, 
                               parameters_from_values, saturate)
