@@ -3,11 +3,11 @@
 pythonfmu leaves three things to the model author that a conforming FMU
 needs, and this base class supplies them once:
 
-* a complete modelDescription: units and UnitDefinitions, explicit
-  variability and initial, ModelStructure with Outputs *and*
-  InitialUnknowns (pythonfmu writes none, which ``fmpy validate`` rejects),
-  honest output dependencies (outputs are computed in doStep, so none
-  depends directly on an input), and a DefaultExperiment;
+* a complete modelDescription (fmi_model_description.py): units and
+  UnitDefinitions, explicit variability and initial, ModelStructure with
+  Outputs *and* InitialUnknowns (pythonfmu writes none, which ``fmpy
+  validate`` rejects), honest output dependencies (outputs are computed in
+  doStep, so none depends directly on an input), and a DefaultExperiment;
 * validation: parameters are checked once at initialisation and inputs at
   every step, and a bad value is reported through the FMI logger with the
   component, the variable and the value (a bare Python exception would
@@ -15,52 +15,26 @@ needs, and this base class supplies them once:
 * fast, list-backed storage of the Real variables, read and written by the
   model as contiguous blocks (numpy vectors) and by the host through
   get/set_real without a Python call per variable.
+
+It is generic: it knows FMI and the kernel loader (to log which kernels run
+compiled), not the vehicle.  An FMU that carries the vehicle model declares
+its parameters through vehicle_parameters_fmu.py.
 """
 from __future__ import annotations
 
 import math
 from abc import abstractmethod
-from dataclasses import dataclass
 from types import ModuleType
 from typing import Iterable, Sequence
-from xml.etree.ElementTree import Element, SubElement
+from xml.etree.ElementTree import Element
 
 import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
-from pythonfmu.enums import Fmi2Initial, Fmi2Status
+from pythonfmu.enums import Fmi2Status
 
 from .compiled import backend, describe
-from .vehicle import parameter_table
-
-#: SI base-unit exponents of every unit the FMUs use (FMI 2.0, section 2.2.2).
-UNIT_EXPONENTS: dict[str, dict[str, int]] = {
-    "1": {},
-    "s": {"s": 1},
-    "m": {"m": 1},
-    "m/s": {"m": 1, "s": -1},
-    "m/s2": {"m": 1, "s": -2},
-    "m2": {"m": 2},
-    "m2/s2": {"m": 2, "s": -2},
-    "m2/s3": {"m": 2, "s": -3},
-    "rad": {"rad": 1},
-    "rad/s": {"rad": 1, "s": -1},
-    "rad/s2": {"rad": 1, "s": -2},
-    "rad2": {"rad": 2},
-    "rad2/s2": {"rad": 2, "s": -2},
-    "rad2/s3": {"rad": 2, "s": -3},
-    "1/s": {"s": -1},
-    "N": {"kg": 1, "m": 1, "s": -2},
-    "N.m": {"kg": 1, "m": 2, "s": -2},
-    "kg": {"kg": 1},
-    "kg/m": {"kg": 1, "m": -1},
-    "kg.m2": {"kg": 1, "m": 2},
-    # PD gains (fmus/controller/pd_fmu.py): stiffness and damping per axis.
-    "N/m": {"kg": 1, "s": -2},
-    "N.s/m": {"kg": 1, "s": -1},
-    "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
-    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
-}
-
+from .fmi_model_description import (UNIT_EXPONENTS, VariableSpec, complete_model_description,
+                                    fmi_attributes)
 
 #: How many distinct lists of value references get_real/set_real remember.
 MAX_CACHED_ACCESSES = 64
@@ -68,19 +42,6 @@ MAX_CACHED_ACCESSES = 64
 
 class ModelError(ValueError):
     """A value the model cannot work with; its text names the variable and value."""
-
-
-@dataclass(frozen=True)
-class VariableSpec:
-    """One Real variable as the contract (docs/interfaces.md) describes it."""
-
-    name: str
-    causality: str          # "parameter", "input" or "output"
-    unit: str
-    description: str
-    start: float | None
-    minimum: float | None = None      # smallest legal value (parameters)
-    exclusive: bool = False           # True: the minimum itself is illegal
 
 
 class Block:
@@ -156,7 +117,7 @@ class SubjugatorSlave(Fmi2Slave):
             position = len(self._real)
             self._real.append(0.0 if spec.start is None else spec.start)
             self.specs.append(spec)
-            kwargs = _fmi_attributes(causality)
+            kwargs = fmi_attributes(causality)
             variable = Real(name, description=text, **kwargs,
                             getter=lambda i=position: self._real[i],
                             setter=lambda v, i=position: self._real.__setitem__(i, v))
@@ -167,17 +128,6 @@ class SubjugatorSlave(Fmi2Slave):
         elif causality == "parameter":
             self._parameters.append(block)
         return block
-
-    def declare_vehicle(self, qualifier: str, only: Sequence[str] | None = None) -> Block:
-        """The vehicle model's parameters (vehicle.parameter_table), each with its legal range.
-
-        ``qualifier`` says whose vehicle it is ("true" in the plant, "nominal"
-        in a controller or estimator); ``only`` keeps a subset, in table order.
-        """
-        rows = [r for r in parameter_table() if only is None or r.name in only]
-        return self.declare("parameter", [r.name for r in rows], [r.value for r in rows],
-                            [r.unit for r in rows], [f"{qualifier} {r.meaning}" for r in rows],
-                            minimum=0.0, exclusive=[r.strictly_positive for r in rows])
 
     def declare_integer(self, name: str, start: int, description: str, minimum: int = 0) -> None:
         """An Integer parameter (a seed, a count), stored as an attribute."""
@@ -336,52 +286,6 @@ class SubjugatorSlave(Fmi2Slave):
 
     # -------------------------------------------------------- modelDescription
     def to_xml(self, model_options: dict[str, str] = dict()) -> Element:
-        root = super().to_xml(model_options)
-        state = "true" if self.supports_fmu_state else "false"
-        cosimulation = root.find("CoSimulation")
-        cosimulation.set("canGetAndSetFMUstate", state)
-        cosimulation.set("canSerializeFMUstate", state)   # the state is plain JSON (pythonfmu)
-        by_name = {s.name: s for s in self.specs}
-        for node in root.find("ModelVariables"):
-            spec = by_name.get(node.get("name"))
-            if spec is None:
-                continue
-            real = node.find("Real")
-            real.set("unit", spec.unit)
-            if spec.minimum is not None:
-                real.set("min", repr(float(spec.minimum)))
-
-        units = Element("UnitDefinitions")
-        for unit in sorted({s.unit for s in self.specs}):
-            SubElement(SubElement(units, "Unit", name=unit), "BaseUnit",
-                       {k: str(v) for k, v in UNIT_EXPONENTS[unit].items()})
-        children = list(root)
-        root.insert(children.index(root.find("CoSimulation")) + 1, units)
-
-        structure = root.find("ModelStructure")
-        for child in list(structure):
-            structure.remove(child)
-        outputs = [i + 1 for i, v in enumerate(self.vars.values())
-                   if v.causality == Fmi2Causality.output]
-        if outputs:
-            # Outputs change only in doStep: no input reaches them directly.
-            node = SubElement(structure, "Outputs")
-            for index in outputs:
-                SubElement(node, "Unknown", index=str(index), dependencies="")
-            # Their initial values follow from the parameters (all of them, conservatively).
-            node = SubElement(structure, "InitialUnknowns")
-            for index in outputs:
-                SubElement(node, "Unknown", index=str(index))
-        return root
-
-
-def _fmi_attributes(causality: str) -> dict:
-    if causality == "parameter":
-        return dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-                    initial=Fmi2Initial.exact)
-    if causality == "input":
-        return dict(causality=Fmi2Causality.input, variability=Fmi2Variability.continuous)
-    if causality == "output":
-        return dict(causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
-                    initial=Fmi2Initial.calculated)
-    raise KeyError(f"unknown causality {causality!r}")
+        return complete_model_description(super().to_xml(model_options), self.specs,
+                                          [v.causality for v in self.vars.values()],
+                                          self.supports_fmu_state)

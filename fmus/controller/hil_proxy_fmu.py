@@ -20,10 +20,10 @@ from pythonfmu import Fmi2Causality, Fmi2Variability, String
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from ..common.controller_interface import ControllerPorts
+from ..common.fmi_slave import ModelError, SubjugatorSlave
 from ..common.hil_protocol import (DEFAULT_PORT, REPLY_NAMES, REPLY_SIZE, REQUEST_NAMES,
                                    ProtocolError, check_reply, encode_request)
 from ..common.scenario import PAPER_EXPERIMENT
-from ..common.fmi_slave import ModelError, SubjugatorSlave
 
 #: Board address unless set: the loopback, where ``subjugator hil-serve`` listens by default.
 DEFAULT_HOST = "127.0.0.1"

@@ -7,9 +7,10 @@ s_* outputs carry the PD's error combination s = x_b_dot + (K_p / K_d) x_b.
 from __future__ import annotations
 
 from ..common.controller_interface import ControllerPorts
-from ..common.scenario import PAPER_EXPERIMENT
 from ..common.fmi_slave import SubjugatorSlave
+from ..common.scenario import PAPER_EXPERIMENT
 from ..common.vehicle import DOF
+from ..common.vehicle_parameters_fmu import declare_vehicle
 from .pd_law import KD, KP, PDController, PDGains
 from .sliding_mode import sliding_law_kernel
 
@@ -38,7 +39,7 @@ class SubjugatorPD(SubjugatorSlave):
                                ["N.s/m" if d in LINEAR else "N.m.s/rad" for d in DOF],
                                [f"derivative gain k_d in {d} (eq 16)" for d in DOF],
                                minimum=0.0, exclusive=True)
-        self.geometry = self.declare_vehicle("nominal", only=GEOMETRY)
+        self.geometry = declare_vehicle(self, "nominal", only=GEOMETRY)
 
     def setup(self) -> None:
         values = self.geometry.as_dict()

@@ -2,9 +2,10 @@
 from __future__ import annotations
 
 from ..common.controller_interface import ControllerPorts
-from ..common.scenario import PAPER_EXPERIMENT
 from ..common.fmi_slave import SubjugatorSlave
-from ..common.vehicle import DOF, parameters_from_values
+from ..common.scenario import PAPER_EXPERIMENT
+from ..common.vehicle import DOF
+from ..common.vehicle_parameters_fmu import declare_vehicle, vehicle_parameters
 from .sliding_mode import (ETA, LAMBDA, PHI, UNCERTAINTY_BOUND, SlidingModeController,
                            SlidingModeGains, sliding_law_kernel)
 
@@ -41,12 +42,12 @@ class SubjugatorSMC(SubjugatorSlave):
             "parameter", ["uncertainty_bound"], [UNCERTAINTY_BOUND], "1",
             ["bound on |true/nominal - 1| of added mass and drag that the gain K covers (eq 31)"],
             minimum=0.0)
-        self.vehicle = self.declare_vehicle("nominal")
+        self.vehicle = declare_vehicle(self, "nominal")
 
     def setup(self) -> None:
         gains = SlidingModeGains(self.lam.get(), self.eta.get(), self.phi.get(),
                                  float(self.bound.get()[0]))
-        self.law = SlidingModeController(parameters_from_values(self.vehicle.as_dict()), gains)
+        self.law = SlidingModeController(vehicle_parameters(self.vehicle), gains)
         self._compute()
 
     def step(self, current_time: float, step_size: float) -> None:

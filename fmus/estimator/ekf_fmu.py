@@ -3,13 +3,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..common.fmi_slave import SubjugatorSlave
+from ..common.kinematics import rigid_body_kernel
 from ..common.measurement import MEASURED_STATES, MEASUREMENT_NAMES, MEASUREMENT_UNITS, NOISE_STD
 from ..common.scenario import PAPER_EXPERIMENT
-from ..common.fmi_slave import SubjugatorSlave
 from ..common.vehicle import (DOF, MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES,
-                              STATE_UNITS, VehicleDynamics, 
-                              parameters_from_values, saturate)
-from ..common.kinematics import rigid_body_kernel
+                              STATE_UNITS, VehicleDynamics, saturate)
+from ..common.vehicle_parameters_fmu import declare_vehicle, vehicle_parameters
 from .kalman import ContinuousEKF, kalman_flow_kernel
 
 #: Spectral density of the acceleration noise w of eq 34: the filter's
@@ -68,10 +68,10 @@ class SubjugatorEKF(SubjugatorSlave):
             "parameter", [f"initial_std_{n}" for n in STATE_NAMES], INITIAL_STD, STATE_UNITS,
             [f"initial standard deviation of the {m} estimate" for m in STATE_MEANINGS],
             minimum=0.0, exclusive=True)
-        self.vehicle = self.declare_vehicle("nominal")
+        self.vehicle = declare_vehicle(self, "nominal")
 
     def setup(self) -> None:
-        nominal = parameters_from_values(self.vehicle.as_dict())
+        nominal = vehicle_parameters(self.vehicle)
         self.thrust_max = nominal.thrust_max
         self.filter = ContinuousEKF(
             nominal, self.process_noise.get(), self.noise_std.get() ** 2,

@@ -11,11 +11,11 @@ import math
 
 import numpy as np
 
+from ..common.fmi_slave import SubjugatorSlave
 from ..common.kinematics import wrap_angle
 from ..common.reference import (ACCELERATION_UNITS, POSE_MEANINGS, POSE_UNITS, RATE_UNITS,
                                 REFERENCE_ACCELERATION, REFERENCE_POSE, REFERENCE_RATE)
 from ..common.scenario import CIRCLE_DEPTH, CIRCLE_PERIOD, CIRCLE_RADIUS, PAPER_EXPERIMENT
-from ..common.fmi_slave import SubjugatorSlave
 
 
 def circle_reference(time: float, radius: float, depth: float, period: float,

@@ -5,12 +5,14 @@ import math
 
 import numpy as np
 
-from ..common.kinematics import KinematicSingularity, euler_rate_map, rigid_body_kernel
-from ..common.measurement import ANGLE_MEASUREMENTS, MEASURED_INDEX, MEASURED_STATES, MEASUREMENT_NAMES, MEASUREMENT_UNITS, NOISE_STD
-from ..common.scenario import PAPER_EXPERIMENT
 from ..common.fmi_slave import ModelError, SubjugatorSlave
+from ..common.kinematics import KinematicSingularity, euler_rate_map, rigid_body_kernel
+from ..common.measurement import (ANGLE_MEASUREMENTS, MEASURED_INDEX, MEASURED_STATES, MEASUREMENT_NAMES,
+                                  MEASUREMENT_UNITS, NOISE_STD)
+from ..common.scenario import PAPER_EXPERIMENT
 from ..common.vehicle import (MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES, STATE_UNITS,
-                              VehicleDynamics, parameters_from_values, saturate)
+                              VehicleDynamics, saturate)
+from ..common.vehicle_parameters_fmu import declare_vehicle, vehicle_parameters
 
 ROLL, PITCH, YAW = (STATE_NAMES.index(n) for n in ("roll", "pitch", "yaw"))
 #: Positions of the angles among the measurements (their noisy values wrap).
@@ -28,7 +30,7 @@ class SubjugatorPlant(SubjugatorSlave):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
-        self.vehicle = self.declare_vehicle("true")
+        self.vehicle = declare_vehicle(self, "true")
         self.hydro_scale = self.declare(
             "parameter", ["hydro_scale"], [1.0], "1",
             ["true hydrodynamics (added mass and drag) divided by the nominal model "
@@ -63,7 +65,7 @@ class SubjugatorPlant(SubjugatorSlave):
         self.state = np.zeros(12)
 
     def setup(self) -> None:
-        nominal = parameters_from_values(self.vehicle.as_dict())
+        nominal = vehicle_parameters(self.vehicle)
         self.dynamics = VehicleDynamics(nominal.scaled(self.hydro_scale.get()[0]),
                                         current_ned=self.current.get())
         self.thrust_max = nominal.thrust_max

@@ -13,7 +13,7 @@ from pathlib import Path
 from fmus.common.measurement import MEASUREMENT_NAMES
 from fmus.common.reference import REFERENCE_ACCELERATION, REFERENCE_POSE, REFERENCE_RATE
 from fmus.common.scenario import CIRCLE_DEPTH, CIRCLE_PERIOD, CIRCLE_RADIUS, STEP_SIZE, STOP_TIME
-from fmus.common.fmi_slave import UNIT_EXPONENTS
+from fmus.common.fmi_model_description import UNIT_EXPONENTS
 from fmus.common.vehicle import MOTOR_NAMES, STATE_NAMES
 
 from orchestration.catalog import DEFAULT_FMUS, model_class
