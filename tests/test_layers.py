@@ -77,3 +77,17 @@ def test_fmu_classes_live_in_fmu_modules() -> None:
                   if c.__module__ == module.__name__ and issubclass(c, SubjugatorSlave)]
         if slaves and path.name != "fmi_slave.py":
             assert path.name.endswith("_fmu.py"), (path.name, slaves)
+
+
+def fmu_layer(path: Path) -> bool:
+    return path.name.startswith("fmi_") or path.name.endswith("_fmu.py")
+
+
+def test_below_the_fmu_layer_nothing_imports_it() -> None:
+    """Kernels, their numpy faces, the laws and the vehicle model run without FMI
+    (tests, hil-serve, the in-process loop): none imports the FMU layer, even indirectly."""
+    for path in modules():
+        if fmu_layer(path):
+            continue
+        above = sorted(p.name for p in kernel_dependencies(path) if fmu_layer(p))
+        assert not above, f"{dotted(path)} imports the FMU layer: {above}"

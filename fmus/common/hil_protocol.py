@@ -37,7 +37,7 @@ DEFAULT_PORT = 47800
 HEADER = struct.Struct("<IBBHIId")
 HEADER_SIZE = HEADER.size            # 24 bytes
 
-#: The controller's inputs in the contract's order (ControllerPorts).
+#: The controller's inputs in the contract's order (ControllerPorts, fmus/controller/controller_fmu.py).
 REQUEST_NAMES: tuple[str, ...] = REFERENCE_POSE + REFERENCE_RATE + REFERENCE_ACCELERATION + STATE_NAMES
 #: The controller's outputs: six motor forces (N), then s (m/s, rad/s).
 REPLY_NAMES: tuple[str, ...] = MOTOR_NAMES + SURFACE_NAMES

@@ -19,11 +19,11 @@ import time as clock
 from pythonfmu import Fmi2Causality, Fmi2Variability, String
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
-from ..common.controller_interface import ControllerPorts
 from ..common.fmi_slave import ModelError, SubjugatorSlave
 from ..common.hil_protocol import (DEFAULT_PORT, REPLY_NAMES, REPLY_SIZE, REQUEST_NAMES,
                                    ProtocolError, check_reply, encode_request)
 from ..common.scenario import PAPER_EXPERIMENT
+from .controller_fmu import ControllerPorts
 
 #: Board address unless set: the loopback, where ``subjugator hil-serve`` listens by default.
 DEFAULT_HOST = "127.0.0.1"
@@ -48,7 +48,6 @@ class SubjugatorHILProxy(SubjugatorSlave):
     """The controller interface, answered by a remote board over UDP."""
 
     component = "controller"
-    supports_fmu_state = False    # a remote board's state cannot be rolled back (issue 7)
     description = ("Hardware-in-the-loop proxy of the controller role: sends the controller's "
                    "inputs over UDP (docs/hil_protocol.md) and outputs the board's motor forces.")
     default_experiment = PAPER_EXPERIMENT

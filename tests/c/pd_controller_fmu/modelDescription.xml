@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- SubjugatorCPD: the PD controller of pd_controller.c.  Its inputs and outputs are the
-     controller role's interface (fmus/common/controller_interface.py): the same names,
+     controller role's interface (ControllerPorts, fmus/controller/controller_fmu.py): the same names,
      causalities, units and value references as SubjugatorSMC.  tests/c_fmu.py builds it. -->
 <fmiModelDescription fmiVersion="2.0" modelName="SubjugatorCPD" guid="{6f0c3a52-2d1e-4c6b-9a51-3c0de5a1b7c4}"
   description="PD controller for Subjugator written in C against the FMI 2.0 headers: per-DOF PD on the body-frame error, motor forces by B^-1 (eq 14), saturated at 107 N."

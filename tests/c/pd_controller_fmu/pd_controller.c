@@ -48,7 +48,7 @@ static const double MASS_DIAGONAL[6] = {83.43737667822214, 114.87695742602041, 1
 static const double NATURAL_FREQUENCY[6] = {1.0, 1.0, 1.0, 2.0, 2.0, 2.0};
 
 /* Value references, in the order of the controller contract
- * (fmus/common/controller_interface.py, ControllerPorts). */
+ * (ControllerPorts, fmus/controller/controller_fmu.py). */
 enum {
     VR_POSE_D = 0,    /* x_d y_d z_d roll_d pitch_d yaw_d            */
     VR_RATE_D = 6,    /* *_d_dot                                      */

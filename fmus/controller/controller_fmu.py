@@ -1,0 +1,98 @@
+"""The controller role as FMI variables, and the base of the FMUs that run a control law.
+
+Every controller (sliding mode, PD, the hardware-in-the-loop proxy, a third
+party's) takes the reference and the fed-back state and returns the six
+motor forces and a sliding variable s (docs/interfaces.md), so that one can
+replace another by changing only the component's source in the system file.
+:class:`ControllerPorts` declares those variables, in the contract's order,
+for every controller FMU.  :class:`ControllerFmu` is what the SMC and PD FMUs
+share: the ports, and a law evaluated once at initialisation and at every
+step; each subclass declares its parameters and builds its law.  The HIL
+proxy, whose law runs on a board, uses the ports only.
+"""
+from __future__ import annotations
+
+from abc import abstractmethod
+from typing import Protocol, Sequence
+
+import numpy as np
+
+from ..common.controller_interface import SURFACE_NAMES, SURFACE_UNITS
+from ..common.fmi_slave import Block, SubjugatorSlave
+from ..common.reference import (ACCELERATION_UNITS, POSE_MEANINGS, POSE_UNITS, RATE_UNITS,
+                                REFERENCE_ACCELERATION, REFERENCE_POSE, REFERENCE_RATE)
+from ..common.scenario import PAPER_EXPERIMENT
+from ..common.vehicle import DOF, MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES, STATE_UNITS
+
+LINEAR = ("u", "v", "w")
+
+
+def per_dof(unit_linear: str, unit_angular: str) -> list[str]:
+    """One unit per degree of freedom: ``unit_linear`` for u v w, ``unit_angular`` for p q r."""
+    return [unit_linear if d in LINEAR else unit_angular for d in DOF]
+
+
+class ControllerPorts:
+    """The blocks of one controller instance, declared in the contract's order."""
+
+    def __init__(self, slave: SubjugatorSlave) -> None:
+        self.pose_reference: Block = slave.declare(
+            "input", REFERENCE_POSE, [0.0] * 6, POSE_UNITS, [f"desired {m}" for m in POSE_MEANINGS])
+        self.rate_reference: Block = slave.declare(
+            "input", REFERENCE_RATE, [0.0] * 6, RATE_UNITS,
+            [f"time derivative of the desired {m}" for m in POSE_MEANINGS])
+        self.acceleration_reference: Block = slave.declare(
+            "input", REFERENCE_ACCELERATION, [0.0] * 6, ACCELERATION_UNITS,
+            [f"second time derivative of the desired {m}" for m in POSE_MEANINGS])
+        self.state: Block = slave.declare(
+            "input", STATE_NAMES, [0.0] * 12, STATE_UNITS,
+            [f"fed-back {m} (estimated or true)" for m in STATE_MEANINGS])
+        self.forces: Block = slave.declare(
+            "output", MOTOR_NAMES, [None] * 6, "N",
+            [f"force commanded to the {m} (eq 15), saturated" for m in MOTOR_MEANINGS])
+        self.surface: Block = slave.declare(
+            "output", SURFACE_NAMES, [None] * 6, SURFACE_UNITS,
+            [f"sliding variable s in {d} (eq 19, body frame)" for d in DOF])
+
+
+class ControlLaw(Protocol):
+    """What a controller FMU evaluates: motor forces (N) and s for one instant."""
+
+    def compute(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
+                acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+class ControllerFmu(SubjugatorSlave):
+    """A controller FMU whose law runs in the FMU: reference and state in, motor forces and s out."""
+
+    component = "controller"
+    default_experiment = PAPER_EXPERIMENT
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.ports = ControllerPorts(self)      # first: the contract's variables, then the parameters
+
+    def declare_gains(self, prefix: str, starts: Sequence[float], units: Sequence[str] | str,
+                      meaning: str, exclusive: bool = False) -> Block:
+        """One non-negative gain per degree of freedom, ``<prefix>_<dof>``; ``meaning``
+        is its description with ``{dof}`` for the degree of freedom."""
+        return self.declare("parameter", [f"{prefix}_{d}" for d in DOF], starts, units,
+                            [meaning.format(dof=d) for d in DOF], minimum=0.0, exclusive=exclusive)
+
+    @abstractmethod
+    def build_law(self) -> ControlLaw:
+        """The control law, from the parameter values; raise ModelError if they are unusable."""
+
+    def setup(self) -> None:
+        self.law = self.build_law()
+        self._compute()
+
+    def step(self, current_time: float, step_size: float) -> None:
+        self._compute()
+
+    def _compute(self) -> None:
+        ports = self.ports
+        forces, s = self.law.compute(ports.state.get(), ports.pose_reference.get(),
+                                     ports.rate_reference.get(), ports.acceleration_reference.get())
+        ports.forces.set(forces)
+        ports.surface.set(s)
