@@ -22,7 +22,7 @@ import pytest
 from lxml import etree
 
 from fmus.common.scenario import STEP_SIZE
-from fmus.guidance.circle_fmu import circle_reference
+from fmus.guidance.circle_path import circle_reference
 from orchestration.external.libcosim import COMPARED_SIGNALS, compare_engines, run_libcosim
 from orchestration.reports.files import read_timeseries
 from orchestration.ssp.structure import SystemFileError, read_ssd, write_ssd
