@@ -77,7 +77,7 @@ def body_frame_errors(state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
     """Pose error rotated into the body frame by J^-1 of eq 3, its exact rate
     from the fed-back velocities, the velocity error and the desired body
     acceleration (sliding_law_kernel.body_frame_errors).  Shared by every controller
-    law (sliding mode here, PD in pd.py)."""
+    law (sliding mode here, PD in pd_law.py)."""
     try:
         return BodyFrameErrors(*sliding_law_kernel.body_frame_errors(
             *(np.ascontiguousarray(v, float) for v in (state, pose_d, rate_d, acceleration_d))))
