@@ -1,1 +1,2 @@
-"""The vehicle model shared by every FMU: written once, bundled into each."""
+"""What every FMU shares, written once and bundled into each: the vehicle model,
+the kernel loader and the FMI base."""

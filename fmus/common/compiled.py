@@ -1,11 +1,12 @@
 """Use a kernel's Pythran-compiled twin when there is a valid one, else the kernel itself.
 
 A *kernel module* is a plain-Python module under ``fmus/`` with ``#pythran
-export`` lines.  ``orchestration/kernels.py`` compiles it ahead of time into
-``<stem>_<h><EXT_SUFFIX>`` beside ``<stem>.py``, where ``h`` is
-:func:`kernel_hash` of the source.  Because the hash is in the file (and so in
-the module) name, a compiled twin of an edited source is never found: a stale
-kernel cannot be loaded, only a missing one, and then the source runs.
+export`` lines, named ``*_kernel.py``.  ``orchestration/build/kernels.py``
+compiles it ahead of time into ``<stem>_<h><EXT_SUFFIX>`` beside ``<stem>.py``,
+where ``h`` is :func:`kernel_hash` of the source.  Because the hash is in the
+file (and so in the module) name, a compiled twin of an edited source is never
+found: a stale kernel cannot be loaded, only a missing one, and then the source
+runs.
 
 ``h`` is the first 12 hex digits of the SHA-256 of the module's bytes, followed
 (only if the module has relative imports) by the relative path and bytes of every
