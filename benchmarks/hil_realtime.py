@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))      # run as a script from anywhere
-from fmus.controller.hil_proxy import DEADLINE  # noqa: E402  (the proxy's default deadline)
+from fmus.controller.hil_proxy_fmu import DEADLINE  # noqa: E402  (the proxy's default deadline)
 from orchestration.paths import REPO  # noqa: E402
 from orchestration.process import subjugator_command  # noqa: E402
 

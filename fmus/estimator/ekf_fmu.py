@@ -3,14 +3,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..common.fmi_slave import SubjugatorSlave
+from ..common.kinematics import rigid_body_kernel
 from ..common.measurement import MEASURED_STATES, MEASUREMENT_NAMES, MEASUREMENT_UNITS, NOISE_STD
 from ..common.scenario import PAPER_EXPERIMENT
-from ..common.slave_base import SubjugatorSlave
 from ..common.vehicle import (DOF, MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES,
-                              STATE_UNITS, VehicleDynamics, 
-                              parameters_from_values, saturate)
-from ..common.kinematics import rigid_body
-from .kalman import ContinuousEKF, kalman_flow
+                              STATE_UNITS, VehicleDynamics, saturate)
+from ..common.vehicle_parameters_fmu import declare_vehicle, vehicle_parameters
+from .kalman import ContinuousEKF, kalman_flow_kernel
 
 #: Spectral density of the acceleration noise w of eq 34: the filter's
 #: allowance for forces the nominal model lacks (m^2/s^3 for u v w,
@@ -33,7 +33,7 @@ class SubjugatorEKF(SubjugatorSlave):
     """Extended Kalman filter: measurements and motor forces in, estimate and P out."""
 
     component = "estimator"
-    kernels = (rigid_body, kalman_flow)
+    kernels = (rigid_body_kernel, kalman_flow_kernel)
     description = ("Continuous extended Kalman filter of the Subjugator paper (eqs 34-39), "
                    "integrated by exact-measurement-flow splitting (stable at any step).")
     default_experiment = PAPER_EXPERIMENT
@@ -68,10 +68,10 @@ class SubjugatorEKF(SubjugatorSlave):
             "parameter", [f"initial_std_{n}" for n in STATE_NAMES], INITIAL_STD, STATE_UNITS,
             [f"initial standard deviation of the {m} estimate" for m in STATE_MEANINGS],
             minimum=0.0, exclusive=True)
-        self.vehicle = self.declare_vehicle("nominal")
+        self.vehicle = declare_vehicle(self, "nominal")
 
     def setup(self) -> None:
-        nominal = parameters_from_values(self.vehicle.as_dict())
+        nominal = vehicle_parameters(self.vehicle)
         self.thrust_max = nominal.thrust_max
         self.filter = ContinuousEKF(
             nominal, self.process_noise.get(), self.noise_std.get() ** 2,

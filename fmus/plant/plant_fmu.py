@@ -5,12 +5,14 @@ import math
 
 import numpy as np
 
-from ..common.kinematics import KinematicSingularity, euler_rate_map, rigid_body
-from ..common.measurement import ANGLE_MEASUREMENTS, MEASURED_INDEX, MEASURED_STATES, MEASUREMENT_NAMES, MEASUREMENT_UNITS, NOISE_STD
+from ..common.fmi_slave import ModelError, SubjugatorSlave
+from ..common.kinematics import KinematicSingularity, euler_rate_map, rigid_body_kernel
+from ..common.measurement import (ANGLE_MEASUREMENTS, MEASURED_INDEX, MEASURED_STATES, MEASUREMENT_NAMES,
+                                  MEASUREMENT_UNITS, NOISE_STD)
 from ..common.scenario import PAPER_EXPERIMENT
-from ..common.slave_base import ModelError, SubjugatorSlave
 from ..common.vehicle import (MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES, STATE_UNITS,
-                              VehicleDynamics, parameters_from_values, saturate)
+                              VehicleDynamics, saturate)
+from ..common.vehicle_parameters_fmu import declare_vehicle, vehicle_parameters
 
 ROLL, PITCH, YAW = (STATE_NAMES.index(n) for n in ("roll", "pitch", "yaw"))
 #: Positions of the angles among the measurements (their noisy values wrap).
@@ -21,14 +23,14 @@ class SubjugatorPlant(SubjugatorSlave):
     """The true vehicle: motor forces in, true state and measurements out."""
 
     component = "plant"
-    kernels = (rigid_body,)
+    kernels = (rigid_body_kernel,)
     description = ("Subjugator AUV, 6-DOF model of eqs 1-15 (diagonal added mass, quadratic "
                    "drag, thruster map B), fixed-step RK4, with Gaussian sensor noise.")
     default_experiment = PAPER_EXPERIMENT
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
-        self.vehicle = self.declare_vehicle("true")
+        self.vehicle = declare_vehicle(self, "true")
         self.hydro_scale = self.declare(
             "parameter", ["hydro_scale"], [1.0], "1",
             ["true hydrodynamics (added mass and drag) divided by the nominal model "
@@ -63,7 +65,7 @@ class SubjugatorPlant(SubjugatorSlave):
         self.state = np.zeros(12)
 
     def setup(self) -> None:
-        nominal = parameters_from_values(self.vehicle.as_dict())
+        nominal = vehicle_parameters(self.vehicle)
         self.dynamics = VehicleDynamics(nominal.scaled(self.hydro_scale.get()[0]),
                                         current_ned=self.current.get())
         self.thrust_max = nominal.thrust_max
@@ -86,8 +88,8 @@ class SubjugatorPlant(SubjugatorSlave):
         if not math.isfinite(state.sum()) and not np.all(np.isfinite(state)):   # (the sum: one cheap test)
             name = STATE_NAMES[int(np.argmin(np.isfinite(state)))]
             raise ModelError(f"state {name} became {float(state[STATE_NAMES.index(name)])!r}: the model diverged")
-        state[ROLL] = rigid_body.wrap_angle(float(state[ROLL]))
-        state[YAW] = rigid_body.wrap_angle(float(state[YAW]))
+        state[ROLL] = rigid_body_kernel.wrap_angle(float(state[ROLL]))
+        state[YAW] = rigid_body_kernel.wrap_angle(float(state[YAW]))
         self.state = state
         self._publish()
 
@@ -104,6 +106,6 @@ class SubjugatorPlant(SubjugatorSlave):
         self.state_output.set(self.state)
         measured = self.state[MEASURED_INDEX] + self.noise * self.rng.standard_normal(len(MEASURED_INDEX))
         for i in MEASURED_ANGLES:                # scalar wraps: a third of numpy's cost on three values
-            measured[i] = rigid_body.wrap_angle(float(measured[i]))
+            measured[i] = rigid_body_kernel.wrap_angle(float(measured[i]))
         self.measurement_output.set(measured)
         self.applied_output.set(self.applied)
