@@ -419,6 +419,15 @@ CLI_CASES = {
                           "subjugator run: failed: guidance.x_d_dot became nan at t = 0 s", 1, 0),
     "set_unparsable": (["--set", "plant.hydro_scale=big"],
                        "subjugator run: failed: parameter plant.hydro_scale=big: not a valid Real value", 2, None),
+    "unknown_alias": (["--replace", "controller=lqr"],
+                      "subjugator run: 'lqr' is neither an FMU alias nor a .fmu file; aliases: circle, ekf, "
+                      "hil, pd, plant, smc", 2, None),
+    "set_a_connected_input": (["--set", "plant.f_xL=50"],
+                              "subjugator run: failed: parameter plant.f_xL: an input connected to "
+                              "controller.f_xL, which would overwrite the value", 2, None),
+    "step_does_not_divide_the_run": (["--step", "0.003", "--stop-time", "1"],
+                                     "subjugator run: step size 0.003 s does not divide the run from 0 s to "
+                                     "1 s into a whole number of steps", 2, None),
     "set_without_value": (["--set", "plant.hydro_scale"],
                           "subjugator run: --set 'plant.hydro_scale': expected NAME=VALUE", 2, None),
     "bound_unparsable": (["--bound", "plant.pitch=steep"],
@@ -505,3 +514,13 @@ def test_ctrl_c_stops_cleanly_and_keeps_the_rows(tmp_path: Path) -> None:
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["status"] == "interrupted"
     assert metrics["fmus_released"] == ["guidance", "controller", "plant", "estimator"]
+
+
+def test_every_command_takes_the_catalogue_aliases(tmp_path: Path) -> None:
+    """`run --replace controller=pd` takes the alias as `sweep --grid controller=pd` does
+    (kp_u is a parameter of the PD only: the SMC would refuse it)."""
+    done = subprocess.run(subjugator_command("run", "--no-plots", "--stop-time", "1", "--replace",
+                                             "controller=pd", "--set", "controller.kp_u=100",
+                                             "--out", str(tmp_path)),
+                          capture_output=True, text=True, timeout=120, cwd=REPO)
+    assert done.returncode == 0, done.stderr

@@ -1,0 +1,182 @@
+"""The stepping loop with toy units: what the algorithms, observers and manipulators
+promise, independent of any FMU."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from orchestration.engine import (Binding, DivergenceCheck, Execution, GaussSeidel, Jacobi, Observer,
+                                  ParameterOverrides, Progress, Recorder, ScheduledValues, VariableInfo)
+from orchestration.engine.schedule import communication_points, stepping_order
+from orchestration.errors import BoundError, CoSimulationError, DivergenceError, ExperimentError
+from orchestration.ssp import Connection
+
+
+class Toy:
+    """y = gain * u + offset after each step, u its one input (0 when unconnected)."""
+
+    def __init__(self, name: str, gain: float = 1.0, offset_per_step: float = 0.0) -> None:
+        self.name = name
+        self.values = {"u": 0.0, "y": 0.0, "gain": gain, "offset": 0.0}
+        self.offset_per_step = offset_per_step
+        self.variables = {"u": VariableInfo("u", "input", "Real", has_start=True),
+                          "y": VariableInfo("y", "output", "Real"),
+                          "gain": VariableInfo("gain", "parameter", "Real", has_start=True)}
+        self.output_names = ["y"]
+        self.messages: list = []
+        self.calls: list[str] = []
+        self.fail_at: float | None = None
+
+    def instantiate(self) -> None:
+        self.calls.append("instantiate")
+
+    def set_value(self, name: str, value: object) -> None:
+        self.calls.append(f"set {name}")
+        self.values[name] = float(value)
+
+    def initialize(self, start_time: float, stop_time: float) -> None:
+        self.calls.append("initialize")
+
+    def connect(self, latest, outputs, inputs) -> None:
+        self.latest, self.outputs, self.inputs = latest, outputs, list(inputs)
+
+    def read_outputs(self) -> None:
+        self.latest[self.outputs.start] = self.values["y"]
+
+    def write_inputs(self) -> None:
+        for name, source in self.inputs:
+            self.values[name] = float(self.latest[source])
+
+    def step(self, t: float, h: float) -> None:
+        if self.fail_at is not None and t >= self.fail_at:
+            raise CoSimulationError(self.name, "fmi2DoStep", t, "discard", ["toy refuses"])
+        self.values["offset"] += self.offset_per_step
+        self.values["y"] = self.values["gain"] * self.values["u"] + self.values["offset"]
+
+    def release(self) -> bool:
+        self.calls.append("release")
+        return True
+
+
+def _chain(algorithm: str, steps: int = 3, **options):
+    """clock (y = 1, 2, 3, ...) -> double (y = 2 u)."""
+    clock_unit, double = Toy("clock", gain=0.0, offset_per_step=1.0), Toy("double", gain=2.0)
+    units = {"clock": clock_unit, "double": double}
+    connections = [Connection("clock", "y", "double", "u")]
+    recorder = Recorder()
+    execution = Execution(units, connections, stepping_order(list(units), connections), start_time=0.0,
+                          stop_time=steps * 0.1, step_size=0.1, algorithm=algorithm,
+                          observers=[*options.pop("observers", []), recorder], **options)
+    return execution, recorder, units
+
+
+def test_gauss_seidel_sees_this_steps_outputs_jacobi_the_previous_ones() -> None:
+    for algorithm, expected in (("gauss-seidel", [0, 2, 4, 6]), ("jacobi", [0, 0, 2, 4])):
+        execution, recorder, _ = _chain(algorithm)
+        report = execution.run()
+        assert report.error is None and report.steps == 3
+        data = recorder.recorded()
+        assert execution.columns == ["time", "clock.y", "double.y"]
+        assert data[:, 1].tolist() == [0, 1, 2, 3]
+        assert data[:, 2].tolist() == expected, algorithm
+        assert data[:, 0].tolist() == communication_points(0.0, 0.1, 3)
+
+
+def test_the_algorithms_are_the_classes_the_loop_uses() -> None:
+    assert GaussSeidel.name == "gauss-seidel" and Jacobi.name == "jacobi"
+    with pytest.raises(ExperimentError, match="not one of"):
+        _chain("runge-kutta")
+
+
+def test_lifecycle_order_and_parameter_overrides_before_initialisation() -> None:
+    execution, recorder, units = _chain("gauss-seidel", manipulators=[
+        ParameterOverrides([Binding("double", "gain", 3.0)])])
+    execution.run()
+    assert units["double"].calls == ["instantiate", "set gain", "initialize", "release"]
+    assert recorder.recorded()[-1, 2] == 9.0
+
+
+def test_scheduled_values_apply_before_the_step_that_starts_at_their_time() -> None:
+    execution, recorder, _ = _chain("gauss-seidel", steps=4, manipulators=[
+        ScheduledValues([(0.2, Binding("double", "gain", 10.0))])])
+    execution.run()
+    assert recorder.recorded()[:, 2].tolist() == [0, 2, 4, 30, 40]
+
+
+def test_observers_see_every_step_in_order() -> None:
+    seen: list[tuple] = []
+
+    class Watch(Observer):
+        def started(self, execution):
+            seen.append(("started", execution.steps))
+
+        def step_starting(self, k, t):
+            seen.append(("starting", k, round(t, 9)))
+
+        def step_complete(self, k, t):
+            seen.append(("complete", k, round(t, 9)))
+
+        def finished(self, execution, error):
+            seen.append(("finished", error))
+
+    execution, _, _ = _chain("gauss-seidel", steps=2, observers=[Watch()])
+    execution.run()
+    assert seen == [("started", 2), ("starting", 0, 0.0), ("complete", 1, 0.1), ("starting", 1, 0.1),
+                    ("complete", 2, 0.2), ("finished", None)]
+
+
+def test_progress_reports_the_start_every_n_steps_and_the_end() -> None:
+    reports: list[tuple[int, int]] = []
+    execution, _, _ = _chain("gauss-seidel", steps=5, observers=[Progress(lambda d, n: reports.append((d, n)),
+                                                                          every=2)])
+    execution.run()
+    assert reports == [(0, 5), (2, 5), (4, 5), (5, 5)]
+
+
+def test_a_failing_unit_ends_the_run_keeping_the_rows_and_releasing_every_unit() -> None:
+    execution, recorder, units = _chain("gauss-seidel", steps=5)
+    units["double"].fail_at = 0.2
+    report = execution.run()
+    assert isinstance(report.error, CoSimulationError) and "toy refuses" in str(report.error)
+    assert report.steps == 2 and len(recorder.recorded()) == 3
+    assert report.released == ["clock", "double"]
+
+
+def test_divergence_ends_the_run_before_the_row_is_kept() -> None:
+    execution, recorder, _ = _chain("gauss-seidel", steps=5, observers=[DivergenceCheck({"double.y": 5.0})])
+    report = execution.run()
+    assert isinstance(report.error, DivergenceError)
+    assert str(report.error) == "double.y = 6 exceeds its bound 5 at t = 0.3 s"
+    assert recorder.recorded()[:, 2].tolist() == [0, 2, 4]
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered in dot")   # inf * 0, meant
+def test_a_non_finite_output_is_named() -> None:
+    execution, recorder, units = _chain("gauss-seidel", steps=3, observers=[DivergenceCheck()])
+    units["clock"].offset_per_step = math.inf
+    report = execution.run()
+    assert str(report.error) == "clock.y became inf at t = 0.1 s"
+    assert len(recorder.recorded()) == 1
+
+
+@pytest.mark.parametrize("limit", [0.0, -1.0, math.nan, math.inf, "5"])
+def test_a_bound_must_be_a_positive_number(limit) -> None:
+    with pytest.raises(BoundError, match="must be a positive number"):
+        DivergenceCheck({"plant.x": limit})
+
+
+def test_stepping_order_cuts_a_loop_at_the_back_edge() -> None:
+    """Figure 3: guidance has no input; the loop controller -> plant -> estimator -> controller."""
+    links = [Connection("guidance", "x_d", "controller", "x_d"), Connection("estimator", "x", "controller", "x"),
+             Connection("controller", "f", "plant", "f"), Connection("plant", "z", "estimator", "z"),
+             Connection("controller", "f", "estimator", "f")]
+    names = ["estimator", "plant", "controller", "guidance"]
+    assert stepping_order(names, links) == ["guidance", "controller", "plant", "estimator"]
+
+
+def test_the_time_grid_ends_exactly_where_the_next_step_begins() -> None:
+    times = communication_points(0.0, 0.01, 30000)
+    assert times[-1] == 300.0 and np.all(np.diff(times) > 0)
+    assert all(abs(b - a - 0.01) < 1e-12 for a, b in zip(times[:-1], times[1:]))
