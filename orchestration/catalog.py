@@ -92,3 +92,14 @@ def model_class(model_identifier: str) -> type:
     """The slave class behind a catalogued FMU, imported from the checkout."""
     entry = source(model_identifier)
     return getattr(importlib.import_module(entry.module), entry.class_name)
+
+
+@cache
+def role_signatures() -> dict[str, frozenset[tuple[str, str]]]:
+    """Each role's inputs and outputs as {(name, causality)}, from its default FMU's class."""
+    signatures = {}
+    for role, identifier in DEFAULT_FMUS.items():
+        slave = model_class(identifier)(instance_name=f"{role}-signature")
+        signatures[role] = frozenset((s.name, s.causality) for s in slave.specs
+                                     if s.causality in ("input", "output"))
+    return signatures

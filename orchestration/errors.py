@@ -25,7 +25,12 @@ class ParameterError(ConfigurationError):
 
 
 class ReplacementError(ConfigurationError):
-    """A replacement FMU that does not exist, cannot be loaded or does not fit its role."""
+    """A replacement FMU that does not exist, cannot be loaded or does not fit its role;
+    ``details`` lists every problem where the message names only the first."""
+
+    def __init__(self, message: str, details: list[str] | None = None) -> None:
+        super().__init__(message)
+        self.details = list(details or [])
 
 
 class BoundError(ConfigurationError):

@@ -1,8 +1,8 @@
 """The circular path of the paper's scenario (IV.B), free of FMI.
 
-The desired position runs counter-clockwise seen from above (north to
-east) on a horizontal circle; the desired heading is tangent to it, roll
-and pitch are zero.  Pose, rate and acceleration are analytic functions
+The desired position runs north -> east -> south -> west on a horizontal
+circle about the origin (clockwise seen from above, looking down +z); the
+desired heading is tangent to it, roll and pitch are zero.  Pose, rate and acceleration are analytic functions
 of time, given in the NED world frame.  The guidance FMU (circle_fmu.py)
 publishes them; tests and other tools evaluate them directly.
 """

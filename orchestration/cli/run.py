@@ -31,8 +31,10 @@ def command_run(args: argparse.Namespace) -> int:
                               stop_time=args.stop_time, parameters=options.pairs(args.set, "--set"),
                               replacements=options.replacements(args.replace, Path(args.fmu_dir)),
                               bounds=options.bounds(args.bound, args.bounds),
-                              observers=[pacer] if pacer else [])
+                              strict_bindings=args.strict_bindings, observers=[pacer] if pacer else [])
     result = simulation.run()
+    for notice in result.notices:
+        print(f"subjugator run: notice: {notice}", file=sys.stderr)
     out.mkdir(parents=True, exist_ok=True)
     if len(result.data):
         write_timeseries(result, out / "timeseries.csv")
@@ -46,6 +48,8 @@ def command_run(args: argparse.Namespace) -> int:
         write_figures(result, out, command)
     if not result.ok:
         kept = f"; {result.steps} steps kept in {out / 'timeseries.csv'}" if len(result.data) else ""
+        if "error_details" in metrics:
+            kept += f" (every problem in {out / 'metrics.json'})"
         print(f"subjugator run: failed: {metrics['error']}{kept}", file=sys.stderr)
         # docs/errors.md: 2 refused before running (system file, --set, --bound), 1 the run failed.
         return (130 if isinstance(result.error, KeyboardInterrupt) else
@@ -65,7 +69,11 @@ def run_metrics(result: RunResult, command: str, algorithm: str) -> dict:
                          "interrupted" if isinstance(result.error, KeyboardInterrupt) else "failed")
     if not result.ok:
         metrics["error"] = str(result.error) or type(result.error).__name__
+        if getattr(result.error, "details", None):
+            metrics["error_details"] = result.error.details
     metrics["fmus_released"] = result.released
+    if result.notices:
+        metrics["notices"] = result.notices
     return metrics
 
 
@@ -115,6 +123,9 @@ def register(commands) -> None:
                           "(repeatable; non-finite values always stop it)")
     run.add_argument("--bounds", action="append", default=[], metavar="FILE",
                      help='JSON file of bounds, {"plant.pitch": 1.4, ...}; --bound overrides it')
+    run.add_argument("--strict-bindings", action="store_true",
+                     help="refuse a system-file parameter binding that a replacement FMU has no parameter for "
+                          "(default: drop it with a notice)")
     run.add_argument("--out", default=str(DEFAULT_OUT), help="output directory")
     run.add_argument("--no-plots", action="store_true", help="skip the figures")
     run.add_argument("--real-time", type=float, nargs="?", const=1.0, default=None, metavar="FACTOR",

@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Mapping
 
+from orchestration.catalog import role_signatures
 from orchestration.errors import CoSimulationError, ReplacementError, SystemFileError
 
 from .checks import check_system_fits
@@ -35,12 +36,16 @@ class CoSimulation(Simulation):
             for component in self.system.components:
                 units[component.name] = self._load(component.name, self.replacements.get(component.name)
                                                    or self.system.source_path(component))
-            check_system_fits(self.system, {name: unit.variables for name, unit in units.items()})
+            check_system_fits(self.system, {name: unit.variables for name, unit in units.items()},
+                              self._replaced(), role_signatures)
         except Exception:
             for unit in units.values():
                 unit.release()
             raise
         return units
+
+    def _replaced(self) -> frozenset[str]:
+        return frozenset(self.replacements)
 
     def _load(self, name: str, path: Path) -> FmuInstance:
         refused = ReplacementError if name in self.replacements else SystemFileError

@@ -134,6 +134,9 @@ class InProcessSimulation(Simulation):
         super().__init__(system, **options)
         self.classes = dict(classes or {})
 
+    def _replaced(self) -> frozenset[str]:
+        return frozenset(self.classes)
+
     def _load_units(self) -> dict[str, Unit]:
         return {c.name: ModelUnit(c.name, self.classes.get(c.name) or model_class(Path(c.source).stem))
                 for c in self.system.components}

@@ -64,12 +64,21 @@ def typed_binding(variables: Mapping[str, Mapping[str, VariableInfo]], qualified
 
 
 def system_bindings(variables: Mapping[str, Mapping[str, VariableInfo]],
-                    bound: Iterable[tuple[str, str, object]]) -> list[Binding]:
+                    bound: Iterable[tuple[str, str, object]], replaced: frozenset[str] = frozenset(),
+                    strict: bool = False) -> tuple[list[Binding], list[str]]:
     """The system file's parameter bindings (component, variable, typed value), checked
-    against the FMUs: the file's type must be the variable's."""
-    bindings = []
+    against the FMUs: the file's type must be the variable's.
+
+    A replacement's parameters are its own: a binding it has no variable for is
+    dropped, with one notice per component naming them (``strict``: refused).
+    Returns the bindings and the notices.
+    """
+    bindings, dropped = [], {}
     for component, name, value in bound:
         variable = variables.get(component, {}).get(name)
+        if variable is None and component in replaced and not strict:
+            dropped.setdefault(component, []).append(name)
+            continue
         if variable is None:
             raise ParameterError(f"parameter binding {component}.{name}: the FMU has no such variable")
         if variable.causality not in ("parameter", "input"):
@@ -79,7 +88,10 @@ def system_bindings(variables: Mapping[str, Mapping[str, VariableInfo]],
             raise ParameterError(f"parameter binding {component}.{name} = {value!r}: the FMU's "
                                  f"variable is {variable.type}")
         bindings.append(Binding(component, name, value))
-    return bindings
+    notices = [f"component {component!r}: the replacement has no parameter {', '.join(names)}; the system "
+               f"file's binding{'s' if len(names) > 1 else ''} of {'them' if len(names) > 1 else 'it'} "
+               f"{'are' if len(names) > 1 else 'is'} dropped" for component, names in dropped.items()]
+    return bindings, notices
 
 
 class ParameterOverrides(Manipulator):

@@ -16,6 +16,7 @@ class RunResult:
     error: Exception | None = None
     messages: dict[str, list] = field(default_factory=dict)
     released: list[str] = field(default_factory=list)   # components terminated and freed
+    notices: list[str] = field(default_factory=list)    # what the user should know (dropped bindings, ...)
 
     @property
     def ok(self) -> bool:

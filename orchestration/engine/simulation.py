@@ -49,13 +49,15 @@ class Simulation(ABC):
     ``parameters`` maps ``component.variable`` to a value (a string is read as
     the variable type's literal), applied after the system file's bindings;
     ``bounds`` maps ``component.output`` to a bound on its magnitude (SI);
-    ``observers`` and ``manipulators`` are added to the standard ones.
+    ``observers`` and ``manipulators`` are added to the standard ones.  The system
+    file's bindings of parameters that a replacement lacks are dropped, each
+    with a notice (``notices``), unless ``strict_bindings``.
     """
 
     def __init__(self, system: SystemStructure, *, algorithm: str = "gauss-seidel",
                  step_size: float | None = None, stop_time: float | None = None,
                  parameters: Mapping[str, object] | None = None,
-                 bounds: Mapping[str, float] | None = None,
+                 bounds: Mapping[str, float] | None = None, strict_bindings: bool = False,
                  observers: Sequence[Observer] = (), manipulators: Sequence[Manipulator] = ()) -> None:
         if algorithm not in ALGORITHMS:
             raise ExperimentError(f"algorithm {algorithm!r} is not one of {', '.join(ALGORITHMS)}")
@@ -63,6 +65,9 @@ class Simulation(ABC):
         self.algorithm = algorithm
         self.start_time, self.stop_time, self.step_size = checked_experiment(system, step_size, stop_time)
         self.parameters = dict(parameters or {})
+        self.strict_bindings = strict_bindings
+        #: What the user should know but that does not stop the run (dropped bindings, ...).
+        self.notices: list[str] = []
         self.divergence = DivergenceCheck(bounds)
         self.recorder = Recorder()
         self.stopwatch = Stopwatch()
@@ -75,6 +80,10 @@ class Simulation(ABC):
     def _load_units(self) -> dict[str, Unit]:
         """The system's units, loaded and checked against the system, not yet instantiated."""
 
+    def _replaced(self) -> frozenset[str]:
+        """The components that run another model than the system file's."""
+        return frozenset()
+
     def prepare(self) -> Execution:
         """Load and check everything that can be checked before instantiation; a
         ConfigurationError leaves nothing loaded."""
@@ -84,7 +93,7 @@ class Simulation(ABC):
             self.divergence.check_names(output_signals(variables))
             bound = [(c.name, name, value) for c in self.system.components
                      for name, (_, value) in c.parameters.items()]
-            bindings = system_bindings(variables, bound)
+            bindings, self.notices = system_bindings(variables, bound, self._replaced(), self.strict_bindings)
             bindings += [typed_binding(variables, qualified, value, self.system.connections)
                          for qualified, value in self.parameters.items()]
         except ConfigurationError:
@@ -106,7 +115,8 @@ class Simulation(ABC):
         try:
             execution = self.prepare()
         except ConfigurationError as error:
-            return RunResult(["time"], Recorder().recorded(), self.order, 0.0, 0, error)
+            return RunResult(["time"], Recorder().recorded(), self.order, 0.0, 0, error, notices=self.notices)
         report = execution.run()
         return RunResult(report.columns, self.recorder.recorded(), report.order, report.wall_time_s,
-                         max(self.recorder.rows - 1, 0), report.error, report.messages, report.released)
+                         max(self.recorder.rows - 1, 0), report.error, report.messages, report.released,
+                         self.notices)

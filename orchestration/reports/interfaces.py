@@ -16,6 +16,7 @@ from pathlib import Path
 
 from orchestration.catalog import FMU_SOURCES, FmuSource, model_class
 from orchestration.paths import DOCS_DIRECTORY
+from orchestration.reports.contract import contract_lines
 
 DEFAULT_DOCUMENT = DOCS_DIRECTORY / "interfaces.md"
 COLUMNS = ("name", "causality", "variability", "type", "unit", "frame", "start", "meaning")
@@ -119,12 +120,10 @@ def render(sources: tuple[FmuSource, ...] = FMU_SOURCES) -> str:
         "has exactly these variables, with these causalities, variabilities, types, units, start "
         "values and meanings.",
         "",
-        "A replacement block (`subjugator run --replace ROLE=FILE.fmu`) must offer every input and "
-        "output of its role that the system file connects, with the same name, causality and "
-        "type; the master refuses it otherwise and names each missing or mismatched variable. "
-        "Its parameters are its own. All values are SI, angles in radians.",
+        "All values are SI, angles in radians.",
         "",
-        "Frames:",
+        *contract_lines(),
+        "## Frames",
         "",
     ]
     lines += [f"- **{frame}**: {meaning}." for frame, meaning in FRAME_MEANINGS.items()]

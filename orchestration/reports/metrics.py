@@ -16,10 +16,6 @@ HIL_COUNTERS = (".missed_deadlines", ".rejected_replies")
 MOTORS = ("f_xL", "f_xR", "f_yT", "f_yB", "f_zF", "f_zB")
 
 
-def _has(result: RunResult, *names: str) -> bool:
-    return all(n in result.columns for n in names)
-
-
 def position_error(result: RunResult, source: str = "plant") -> np.ndarray:
     """3-D distance between the true (or any source's) position and the desired one."""
     actual = np.column_stack([result.column(f"{source}.{a}") for a in "xyz"])
@@ -53,24 +49,45 @@ def total_variation(time: np.ndarray, forces: np.ndarray, after: float) -> float
     return float(np.mean(np.sum(np.abs(np.diff(forces[keep], axis=0)), axis=0)) / duration)
 
 
+#: Each group of metrics and the signals it needs (besides time).
+TRACKING_SIGNALS = ("plant.x", "plant.y", "plant.z", "guidance.x_d", "guidance.y_d", "guidance.z_d")
+THRUST_SIGNALS = tuple(f"plant.applied_{m}" for m in MOTORS)
+ESTIMATE_SIGNALS = ("estimator.x", "estimator.y", "plant.x", "plant.y")
+
+
 def compute_metrics(result: RunResult) -> dict[str, object]:
+    """metrics.json's figures.  A metric whose signals a component of the run does not
+    offer (a replacement's choice) is listed under "unavailable" with what it needs;
+    one whose component the system does not have (no estimator) is left out."""
     time = result.column("time")
     metrics: dict[str, object] = {"status": "ok" if result.ok else "failed",
                                   "stop_time_s": float(time[-1]) if len(time) else 0.0}
     if not result.ok:
         metrics["error"] = str(result.error)
-    if len(time) >= 2 and _has(result, "plant.x", "guidance.x_d"):
+    unavailable: dict[str, list[str]] = {}
+
+    def usable(names: tuple[str, ...], *metric_names: str) -> bool:
+        missing = [n for n in names if n not in result.columns]
+        if any(n.split(".")[0] not in result.order for n in missing):
+            return False
+        for name in metric_names if missing else ():
+            unavailable[name] = missing
+        return len(time) >= 2 and not missing
+
+    settle = None
+    if usable(TRACKING_SIGNALS, "settling_time_s", "iae_m_s", "itae_m_s2", "final_position_error_m"):
         error = position_error(result)
         settle = settling_time(time, error)
         metrics["settling_time_s"] = settle
         metrics["iae_m_s"] = _integral(error, time)
         metrics["itae_m_s2"] = _integral(time * error, time)
         metrics["final_position_error_m"] = float(error[-1])
-        forces = np.column_stack([result.column(f"plant.applied_{m}") for m in MOTORS])
+    if usable(THRUST_SIGNALS, "max_abs_thrust_N", "thrust_total_variation_N_per_s"):
+        forces = np.column_stack([result.column(name) for name in THRUST_SIGNALS])
         metrics["max_abs_thrust_N"] = float(np.max(np.abs(forces)))
         metrics["thrust_total_variation_N_per_s"] = total_variation(
             time, forces, settle if settle is not None else time[0])
-    if len(time) >= 2 and _has(result, "estimator.x", "plant.x"):
+    if usable(ESTIMATE_SIGNALS, "ekf_xy_error_rms_m", "ekf_xy_error_max_m", "ekf_xy_error_final_m"):
         xy = np.hypot(result.column("estimator.x") - result.column("plant.x"),
                       result.column("estimator.y") - result.column("plant.y"))
         metrics["ekf_xy_error_rms_m"] = float(np.sqrt(np.mean(xy ** 2)))
@@ -81,4 +98,6 @@ def compute_metrics(result: RunResult) -> dict[str, object]:
     for column in result.columns:        # counters of a hardware-in-the-loop proxy, at the end of the run
         if column.endswith(HIL_COUNTERS) and len(time):
             metrics[column] = int(result.column(column)[-1])
+    if unavailable and len(time) >= 2:
+        metrics["unavailable"] = {name: f"needs {', '.join(missing)}" for name, missing in unavailable.items()}
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in metrics.items()}

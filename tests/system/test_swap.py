@@ -123,10 +123,14 @@ def test_a_replacement_without_the_connectors_is_refused(tree: Path, impostor: s
     assert done.returncode != 0
     assert "Traceback" not in done.stderr, done.stderr
     assert not (out / "timeseries.csv").exists(), "refused before the first step"
-    # one problem per line or per "; "-separated clause, whichever the master prints
-    lines = [part for part in re.split(r"\n|; ", done.stderr) if "controller" in part]
-    assert len(lines) >= len(offending)
+    # a short line first: which role the FMU looks like, how many problems, the first few
+    role = {"SubjugatorGuidance": "guidance", "SubjugatorPlant": "plant"}[impostor]
+    line = done.stderr.strip()
+    assert "\n" not in line and len(line) < 600, line
+    assert f"it looks like a {role}, not a controller ({len(offending)} connector problems)" in line, line
+    # then the details: every offending connector, in metrics.json
+    metrics = _metrics(out)
+    assert metrics["status"] == "failed" and len(metrics["error_details"]) == len(offending)
     unnamed = [name for name in offending
-               if not any(re.search(rf"(?<!\w){re.escape(name)}(?!\w)", line) for line in lines)]
-    assert not unnamed, f"the refusal does not name {unnamed}:\n{done.stderr}"
-    assert _metrics(out)["status"] == "failed"
+               if not any(re.search(rf"(?<!\w){re.escape(name)}(?!\w)", d) for d in metrics["error_details"])]
+    assert not unnamed, f"the refusal does not name {unnamed}: {metrics['error_details']}"
