@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed-stamp
 FMUS := build/fmus/.built-stamp
 # Kernel modules (#pythran export) are .py under fmus/ too: editing one rebuilds
 # (and recompiles it; its compiled twins are cached by content hash beside it).
-FMU_SOURCES := $(shell find fmus orchestration/build orchestration/catalog.py -name '*.py' 2>/dev/null)
+FMU_SOURCES := $(shell find fmus orchestration/build orchestration/catalog.py -name '*.py' -o -name '*.cpp' 2>/dev/null)
 
 .PHONY: all setup build run test test-quick sweep bench bench-hil clean
 

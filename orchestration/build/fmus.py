@@ -24,10 +24,13 @@ from pythonfmu.builder import FmuBuilder
 
 from fmus.common.compiled import kernel_hash, relative_imports
 from orchestration.build import kernels as kernel_compiler
+from orchestration.build.native import wrapper as native_wrapper
 from orchestration.catalog import FMU_SOURCES, FmuSource
 from orchestration.paths import FMU_DIRECTORY, FMU_SOURCES_DIRECTORY, REPO
 
 SOURCES = FMU_SOURCES_DIRECTORY
+#: Where the compiled FMI wrapper (orchestration/build/native/fmi2_python.cpp) is kept.
+WRAPPER_DIRECTORY = REPO / "build" / "native"
 DEFAULT_DESTINATION = FMU_DIRECTORY
 
 
@@ -46,24 +49,12 @@ def role_modules(spec: FmuSource) -> set[str]:
     return {p.name for p in needed}
 
 
-#: The script pythonfmu loads.  At every fmi2Instantiate pythonfmu 0.7.0 runs
-#: it once more in the namespace of its module (sys.modules[identifier]) and
-#: then releases that namespace once too often: measured here, the module's
-#: __dict__ loses one reference per instantiation, so after the first one
-#: the module points at a freed dict, which the garbage collector trips over
-#: later (a segmentation fault, or heap corruption at exit).  Each run of the
-#: script therefore first takes the one reference pythonfmu will drop; the
-#: first import's adds one that keeps the dict alive to the end of the process.
-#: ctypes.pythonapi finds Py_IncRef wherever pythonfmu itself can run (its
-#: binary needs libpython's symbols in the global namespace too).
+#: The script the wrapper loads (resources/<Id>.py, named in slavemodule.txt).  It
+#: is imported once per process: our wrapper (orchestration/build/native) neither
+#: re-runs it at each fmi2Instantiate nor drops a reference to its namespace, as
+#: pythonfmu 0.7.0's binary did, so the Py_IncRef work-around is gone.
 SHIM = '''"""pythonfmu entry point of {identifier}; the model is in {package}/."""
-import ctypes as _ctypes
-
-# pythonfmu 0.7.0 drops one reference to this namespace per fmi2Instantiate, after
-# running this script in it again: take that reference first (orchestration/build/fmus.py).
-_ctypes.pythonapi.Py_IncRef(_ctypes.py_object(globals()))
-
-from {package}.{role}.{module} import {class_name}  # noqa: E402,F401
+from {package}.{role}.{module} import {class_name}  # noqa: F401
 '''
 
 
@@ -91,7 +82,7 @@ def _check_staged_kernels(package: Path) -> None:
 
 
 def build_fmu(spec: FmuSource, destination: Path = DEFAULT_DESTINATION,
-              compile_kernels: bool | None = None) -> Path:
+              compile_kernels: bool | None = None, wrapper: Path | None = None) -> Path:
     """Stage ``spec``'s sources (and compiled kernels) under a unique package and let
     pythonfmu zip them.  ``compile_kernels`` None: unless ``SUBJUGATOR_KERNELS=python``."""
     if compile_kernels is None:
@@ -112,6 +103,8 @@ def build_fmu(spec: FmuSource, destination: Path = DEFAULT_DESTINATION,
         target = destination / f"{spec.model_identifier}.fmu"
         partial = staging / target.name
         FmuBuilder.build_FMU(shim, dest=partial, project_files=[package])
+        # Our FMI wrapper in place of pythonfmu's binary (binaries/linux64/<id>.so).
+        native_wrapper.install(partial, wrapper or native_wrapper.compile_wrapper(WRAPPER_DIRECTORY))
         shutil.move(partial, destination / f".{target.name}.partial")
         os.replace(destination / f".{target.name}.partial", target)
         return target
@@ -129,4 +122,5 @@ def build_all(destination: Path = DEFAULT_DESTINATION,
         compile_kernels = kernel_compiler.compiling_enabled()
     if compile_kernels:
         kernel_compiler.compile_kernels()
-    return [build_fmu(spec, destination, compile_kernels) for spec in sources]
+    wrapper = native_wrapper.compile_wrapper(WRAPPER_DIRECTORY)   # once, for every FMU
+    return [build_fmu(spec, destination, compile_kernels, wrapper) for spec in sources]

@@ -70,7 +70,7 @@ PYTHONFMU_FATAL = "Fatal py exception encountered"
 def failure_text(messages: list[LogMessage]) -> list[str]:
     """The FMU's own words about a failure, one line each, pythonfmu's generic text dropped when there is more."""
     texts = [" ".join(m.text.split()) for m in messages if m.status != "ok"]
-    specific = [t for t in texts if not t.startswith(PYTHONFMU_FATAL)]
+    specific = [t for t in texts if not t.startswith((PYTHONFMU_FATAL, "Python error in "))]
     return specific or texts
 
 

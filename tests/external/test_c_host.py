@@ -96,15 +96,16 @@ def at(columns: dict[str, np.ndarray], name: str, time: float) -> float:
     return float(columns[name][index])
 
 
-def test_without_libpython_a_pythonfmu_binary_does_not_load(host, fmus):
-    """The reason for the recipe: pythonfmu leaves every Py* symbol to the host."""
+def test_our_wrapper_needs_neither_preload_nor_pythonpath(host, fmus):
+    """pythonfmu's own binary left every Py* symbol to the host (undefined symbol: _Py...);
+    our wrapper (orchestration/build/native) loads libpython and finds the venv itself."""
     guidance = fmus["SubjugatorGuidance"]
-    environment = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD"}
+    environment = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH", "PYTHONHOME")}
     done = subprocess.run([str(host), str(guidance.directory), guidance.identifier,
                            guidance.description.guid, "0.01", "1", str(guidance.vr("x_d"))],
                           capture_output=True, text=True, timeout=60, env=environment)
-    assert done.returncode == 1
-    assert "undefined symbol: _Py" in done.stderr or "undefined symbol: Py" in done.stderr, done.stderr
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines()[-1].split(",")[1] != ""
 
 
 @pytest.mark.parametrize("preload", ["LD_PRELOAD", "-l"])

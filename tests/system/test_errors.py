@@ -383,22 +383,22 @@ def _nan_input_system(tmp: Path) -> Path:
 #:        number of rows kept in timeseries.csv, or None when there is none).
 CLI_CASES = {
     "plant_parameter": (["--set", "plant.mass=-1"],
-                        "subjugator run: failed: plant: fmi2ExitInitializationMode at t = 0 s returned fatal: "
+                        "subjugator run: failed: plant: fmi2ExitInitializationMode at t = 0 s returned error: "
                         "plant: parameter mass = -1.0 must be > 0", 1, None),
     "controller_gain": (["--set", "controller.eta_u=-1"],
                         "subjugator run: failed: controller: fmi2ExitInitializationMode at t = 0 s returned "
-                        "fatal: controller: parameter eta_u = -1.0 must be > 0", 1, None),
+                        "error: controller: parameter eta_u = -1.0 must be > 0", 1, None),
     "estimator_noise_nan": (["--set", "estimator.noise_std_z=nan"],
                             "subjugator run: failed: estimator: fmi2ExitInitializationMode at t = 0 s returned "
-                            "fatal: estimator: parameter noise_std_z = nan is not finite", 1, None),
+                            "error: estimator: parameter noise_std_z = nan is not finite", 1, None),
     "guidance_radius": (["--set", "guidance.radius=0"],
                         "subjugator run: failed: guidance: fmi2ExitInitializationMode at t = 0 s returned "
-                        "fatal: guidance: parameter radius = 0.0 must be > 0", 1, None),
+                        "error: guidance: parameter radius = 0.0 must be > 0", 1, None),
     "integer_seed": (["--set", "plant.seed=-7"],
-                     "subjugator run: failed: plant: fmi2ExitInitializationMode at t = 0 s returned fatal: "
+                     "subjugator run: failed: plant: fmi2ExitInitializationMode at t = 0 s returned error: "
                      "plant: parameter seed = -7 must be >= 0", 1, None),
     "pitch_90_at_start": (["--set", "plant.initial_pitch=1.5705"],
-                          "subjugator run: failed: plant: fmi2ExitInitializationMode at t = 0 s returned fatal: "
+                          "subjugator run: failed: plant: fmi2ExitInitializationMode at t = 0 s returned error: "
                           "plant: parameter initial_pitch = 1.5705 rad: pitch = 89.983 deg is within 0.57 deg "
                           "of +-90 deg, where the Euler-angle rate map T (eq 5) is singular", 1, None),
     "pitch_90_while_stepping": (["--set", "plant.initial_pitch=1.55", "--set", "plant.initial_q=1"],
