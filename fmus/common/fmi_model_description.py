@@ -77,12 +77,14 @@ def fmi_attributes(causality: str) -> dict:
 
 def complete_model_description(root: Element, specs: Sequence[VariableSpec],
                                causalities: Iterable[Fmi2Causality],
-                               supports_fmu_state: bool) -> Element:
+                               supports_fmu_state: bool, initial_outputs_use_inputs: bool = False) -> Element:
     """pythonfmu's modelDescription ``root``, completed in place: FMU-state flags,
     each Real's unit and minimum, UnitDefinitions, and the ModelStructure.
 
     ``causalities`` are those of every variable in declaration order (the
-    ModelStructure refers to variables by their 1-based index).
+    ModelStructure refers to variables by their 1-based index);
+    ``initial_outputs_use_inputs``: whether the outputs' initial values are
+    computed from the inputs (a controller's are) or from the parameters alone.
     """
     cosimulation = root.find("CoSimulation")
     state = "true" if supports_fmu_state else "false"
@@ -91,7 +93,7 @@ def complete_model_description(root: Element, specs: Sequence[VariableSpec],
     _annotate_reals(root, specs)
     children = list(root)
     root.insert(children.index(cosimulation) + 1, _unit_definitions(specs))
-    _write_model_structure(root.find("ModelStructure"), causalities)
+    _write_model_structure(root.find("ModelStructure"), list(causalities), initial_outputs_use_inputs)
     return root
 
 
@@ -117,17 +119,29 @@ def _unit_definitions(specs: Sequence[VariableSpec]) -> Element:
     return units
 
 
-def _write_model_structure(structure: Element, causalities: Iterable[Fmi2Causality]) -> None:
-    """Outputs and InitialUnknowns, replacing what pythonfmu wrote."""
+def _write_model_structure(structure: Element, causalities: list[Fmi2Causality],
+                           initial_outputs_use_inputs: bool) -> None:
+    """Outputs and InitialUnknowns, replacing what pythonfmu wrote, with exact dependencies.
+
+    A host that is not told the InitialUnknowns' dependencies must assume each
+    depends on every input, and sees an algebraic loop in any feedback system
+    (OMSimulator: of size 32 in Figure 3).  Here the initial outputs depend on
+    the parameters (all of them: conservative, and no loop can pass through a
+    parameter), and on the inputs only where the FMU computes them from the inputs.
+    """
     for child in list(structure):
         structure.remove(child)
-    outputs = [i + 1 for i, causality in enumerate(causalities) if causality == Fmi2Causality.output]
+    def indices(wanted: Fmi2Causality) -> list[int]:
+        return [i + 1 for i, causality in enumerate(causalities) if causality == wanted]
+    outputs = indices(Fmi2Causality.output)
     if outputs:
         # Outputs change only in doStep: no input reaches them directly.
         node = SubElement(structure, "Outputs")
         for index in outputs:
             SubElement(node, "Unknown", index=str(index), dependencies="")
-        # Their initial values follow from the parameters (all of them, conservatively).
+        knowns = indices(Fmi2Causality.parameter)
+        if initial_outputs_use_inputs:
+            knowns = sorted(knowns + indices(Fmi2Causality.input))
         node = SubElement(structure, "InitialUnknowns")
         for index in outputs:
-            SubElement(node, "Unknown", index=str(index))
+            SubElement(node, "Unknown", index=str(index), dependencies=" ".join(map(str, knowns)))

@@ -80,6 +80,9 @@ class SubjugatorSlave(Fmi2Slave):
     #: get/set FMU state restores everything (FMI variables + internal_state());
     #: a slave whose setup() has side effects beyond the process (sockets) sets False.
     supports_fmu_state = True
+    #: Whether setup() computes the outputs' initial values from the inputs (a controller's
+    #: law does), for the InitialUnknowns' dependencies; otherwise from the parameters alone.
+    initial_outputs_use_inputs = False
     #: The kernel modules (fmus/common/compiled.py) the model computes with, for the log.
     kernels: tuple[ModuleType, ...] = ()
 
@@ -288,4 +291,4 @@ class SubjugatorSlave(Fmi2Slave):
     def to_xml(self, model_options: dict[str, str] = dict()) -> Element:
         return complete_model_description(super().to_xml(model_options), self.specs,
                                           [v.causality for v in self.vars.values()],
-                                          self.supports_fmu_state)
+                                          self.supports_fmu_state, self.initial_outputs_use_inputs)

@@ -66,6 +66,7 @@ class ControllerFmu(SubjugatorSlave):
     """A controller FMU whose law runs in the FMU: reference and state in, motor forces and s out."""
 
     component = "controller"
+    initial_outputs_use_inputs = True      # setup() runs the law on the inputs
     default_experiment = PAPER_EXPERIMENT
 
     def __init__(self, **kwargs) -> None:

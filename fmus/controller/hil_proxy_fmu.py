@@ -48,6 +48,7 @@ class SubjugatorHILProxy(SubjugatorSlave):
     """The controller interface, answered by a remote board over UDP."""
 
     component = "controller"
+    initial_outputs_use_inputs = True      # setup() exchanges the inputs with the board
     description = ("Hardware-in-the-loop proxy of the controller role: sends the controller's "
                    "inputs over UDP (docs/hil_protocol.md) and outputs the board's motor forces.")
     default_experiment = PAPER_EXPERIMENT

@@ -13,7 +13,7 @@ from orchestration.errors import ConfigurationError
 from orchestration.process import subjugator_command
 from orchestration.reports.files import write_json, write_timeseries
 from orchestration.reports.metrics import compute_metrics
-from orchestration.ssp import read_ssd
+from orchestration.ssp.package import open_system
 
 from . import options
 
@@ -27,12 +27,13 @@ def command_run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     algorithm = args.algorithm or "gauss-seidel"
     pacer = WallClockPacer(args.real_time) if args.real_time is not None else None
-    simulation = CoSimulation(read_ssd(args.system), algorithm=algorithm, step_size=args.step,
-                              stop_time=args.stop_time, parameters=options.pairs(args.set, "--set"),
-                              replacements=options.replacements(args.replace, Path(args.fmu_dir)),
-                              bounds=options.bounds(args.bound, args.bounds),
-                              strict_bindings=args.strict_bindings, observers=[pacer] if pacer else [])
-    result = simulation.run()
+    with open_system(args.system) as system:
+        simulation = CoSimulation(system, algorithm=algorithm, step_size=args.step,
+                                  stop_time=args.stop_time, parameters=options.pairs(args.set, "--set"),
+                                  replacements=options.replacements(args.replace, Path(args.fmu_dir)),
+                                  bounds=options.bounds(args.bound, args.bounds),
+                                  strict_bindings=args.strict_bindings, observers=[pacer] if pacer else [])
+        result = simulation.run()
     for notice in result.notices:
         print(f"subjugator run: notice: {notice}", file=sys.stderr)
     out.mkdir(parents=True, exist_ok=True)

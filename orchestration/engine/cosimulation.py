@@ -11,8 +11,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Mapping
 
-from orchestration.catalog import role_signatures
+from orchestration.catalog import FMU_SOURCES, role_signatures
 from orchestration.errors import CoSimulationError, ReplacementError, SystemFileError
+from orchestration.paths import FMU_DIRECTORY
 
 from .checks import check_system_fits
 from .fmu_instance import FmuInstance
@@ -32,12 +33,16 @@ class CoSimulation(Simulation):
         if unknown:
             raise ReplacementError(f"replacement names no component of the system: {', '.join(sorted(unknown))}")
         units: dict[str, Unit] = {}
+        self._fallbacks: list[str] = []
         try:
             for component in self.system.components:
                 units[component.name] = self._load(component.name, self.replacements.get(component.name)
-                                                   or self.system.source_path(component))
+                                                   or self._source(component))
             check_system_fits(self.system, {name: unit.variables for name, unit in units.items()},
                               self._replaced(), role_signatures)
+            if self._fallbacks:
+                self.notices.append(f"the FMUs of {', '.join(self._fallbacks)} are not where the system file "
+                                    f"says (relative to it); using the project's built ones in {FMU_DIRECTORY}")
         except Exception:
             for unit in units.values():
                 unit.release()
@@ -46,6 +51,16 @@ class CoSimulation(Simulation):
 
     def _replaced(self) -> frozenset[str]:
         return frozenset(self.replacements)
+
+    def _source(self, component) -> Path:
+        """The component's FMU, relative to the system file; a system file copied away from
+        the checkout that names one of the project's FMUs finds the built one, with a notice."""
+        path = self.system.source_path(component)
+        built = FMU_DIRECTORY / path.name
+        if not path.is_file() and path.name in {s.file_name for s in FMU_SOURCES} and built.is_file():
+            self._fallbacks.append(component.name)
+            return built
+        return path
 
     def _load(self, name: str, path: Path) -> FmuInstance:
         refused = ReplacementError if name in self.replacements else SystemFileError

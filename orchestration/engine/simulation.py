@@ -93,7 +93,8 @@ class Simulation(ABC):
             self.divergence.check_names(output_signals(variables))
             bound = [(c.name, name, value) for c in self.system.components
                      for name, (_, value) in c.parameters.items()]
-            bindings, self.notices = system_bindings(variables, bound, self._replaced(), self.strict_bindings)
+            bindings, dropped = system_bindings(variables, bound, self._replaced(), self.strict_bindings)
+            self.notices += dropped
             bindings += [typed_binding(variables, qualified, value, self.system.connections)
                          for qualified, value in self.parameters.items()]
         except ConfigurationError:

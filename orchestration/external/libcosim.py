@@ -22,9 +22,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import tempfile
 import time as clock
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +30,8 @@ import numpy as np
 from orchestration.engine.result import RunResult
 from orchestration.errors import ExperimentError, SystemFileError
 from orchestration.process import subjugator_command
-from orchestration.ssp import SystemStructure, read_ssd
+from orchestration.ssp import SystemStructure
+from orchestration.ssp.package import open_system
 
 #: libcosim counts time in integer nanoseconds.
 NANOSECONDS = 1_000_000_000
@@ -42,14 +41,8 @@ COMPARED_SIGNALS = ("plant.x", "plant.y", "plant.z", "plant.yaw", "estimator.x",
 
 def _system_of(path: Path) -> SystemStructure:
     """The system structure of an .ssd, or of the SystemStructure.ssd inside an .ssp."""
-    if path.suffix != ".ssp":
-        return read_ssd(path)
-    try:
-        with zipfile.ZipFile(path) as archive, tempfile.TemporaryDirectory() as directory:
-            archive.extract("SystemStructure.ssd", directory)
-            return read_ssd(Path(directory) / "SystemStructure.ssd")
-    except (zipfile.BadZipFile, KeyError) as error:
-        raise SystemFileError(f"{path}: not an SSP package with a SystemStructure.ssd ({error})") from None
+    with open_system(path) as system:
+        return system
 
 
 def _series(observer, index: int, reference: int, steps: int,

@@ -9,7 +9,12 @@ SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 OSP_NS = "http://opensimulationplatform.com/SSP/OSPAnnotations"
-NAMESPACES = {"ssd": SSD_NS, "ssc": SSC_NS, "ssv": SSV_NS, "osp": OSP_NS}
+#: OMSimulator's annotations (its schema's own URI).
+OMS_NS = "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"
+NAMESPACES = {"ssd": SSD_NS, "ssc": SSC_NS, "ssv": SSV_NS, "osp": OSP_NS, "oms": OMS_NS}
+#: The name of every component's ssv:ParameterSet: one name, so that a tool that applies
+#: parameter sets by name (Ecos) applies all components' bindings together.
+PARAMETER_SET_NAME = "scenario"
 #: Type elements of connectors and parameters (SSP 1.0, ssc:TypeChoice).
 TYPES = ("Real", "Integer", "Boolean", "String")
 FMU_MIME = "application/x-fmu-sharedlibrary"

@@ -1,4 +1,5 @@
-"""``subjugator ssp-package``: a system file and its FMUs as one .ssp archive.
+"""A system file and its FMUs as one .ssp archive (``subjugator ssp-package``), and
+reading a system from either form (``open_system``).
 
 An .ssp (SSP 1.0, section 7) is a zip with SystemStructure.ssd at its root
 and the FMUs under resources/.  It is what another tool (libcosim, a
@@ -12,7 +13,9 @@ from __future__ import annotations
 import dataclasses
 import tempfile
 import zipfile
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Iterator
 
 from orchestration.errors import SystemFileError
 from orchestration.ssp import SystemStructure, read_ssd, write_ssd
@@ -53,3 +56,23 @@ def write_ssp_package(ssd: Path | str, destination: Path | str) -> Path:
             for name, fmu in files.items():
                 archive.write(fmu, name)
     return destination
+
+
+@contextmanager
+def open_system(path: Path | str) -> Iterator[SystemStructure]:
+    """The system of an .ssd file, or of an .ssp package unpacked for as long as the
+    context lasts (its FMUs under resources/, found relative to its SystemStructure.ssd)."""
+    path = Path(path)
+    if path.suffix.lower() != ".ssp":
+        yield read_ssd(path)
+        return
+    with tempfile.TemporaryDirectory(prefix="subjugator_ssp_") as directory:
+        try:
+            with zipfile.ZipFile(path) as archive:
+                archive.extractall(directory)
+        except (zipfile.BadZipFile, OSError) as error:
+            raise SystemFileError(f"{path}: not a readable SSP package ({error})") from None
+        structure = Path(directory) / SSD_NAME
+        if not structure.is_file():
+            raise SystemFileError(f"{path}: an SSP package needs {SSD_NAME} at its root")
+        yield read_ssd(structure)

@@ -62,7 +62,7 @@ def paper_system() -> SystemStructure:
                    + _link("plant", "estimator", MEASUREMENT_NAMES)
                    + _link("controller", "estimator", MOTOR_NAMES))
     roles = ("guidance", "controller", "plant", "estimator")
-    return SystemStructure("subjugator-paper", [_component(r) for r in roles], connections,
+    return SystemStructure("subjugator_paper", [_component(r) for r in roles], connections,
                            0.0, STOP_TIME, STEP_SIZE, worker_threads=LIBCOSIM_WORKER_THREADS)
 
 
@@ -73,7 +73,7 @@ def truth_feedback_system() -> SystemStructure:
                    + _link("plant", "controller", STATE_NAMES)
                    + _link("controller", "plant", MOTOR_NAMES))
     roles = ("guidance", "controller", "plant")
-    return SystemStructure("subjugator-truth-feedback", [_component(r) for r in roles],
+    return SystemStructure("subjugator_truth_feedback", [_component(r) for r in roles],
                            connections, 0.0, STOP_TIME, STEP_SIZE, worker_threads=LIBCOSIM_WORKER_THREADS)
 
 

@@ -8,7 +8,7 @@ from xml.etree import ElementTree as ET
 
 from orchestration.errors import SystemFileError
 
-from .model import FMU_MIME, NAMESPACES, Component, SystemStructure
+from .model import FMU_MIME, NAMESPACES, PARAMETER_SET_NAME, Component, SystemStructure
 from .model import qualified as _q
 
 
@@ -37,6 +37,7 @@ def write_ssd(system: SystemStructure, path: Path | str,
         ET.SubElement(connections, _q("ssd", "Connection"), {
             "startElement": connection.start_element, "startConnector": connection.start_connector,
             "endElement": connection.end_element, "endConnector": connection.end_connector})
+    _write_system_annotations(node, system)
     _write_units(root, system, {**system.units, **(units or {})})
     _write_experiment(root, system)
     text = minidom.parseString(ET.tostring(root, encoding="unicode")).toprettyxml(indent="  ")
@@ -62,11 +63,25 @@ def _write_component(elements: ET.Element, component: Component) -> None:
         values = ET.SubElement(ET.SubElement(bindings, _q("ssd", "ParameterBinding")),
                                _q("ssd", "ParameterValues"))
         parameter_set = ET.SubElement(values, _q("ssv", "ParameterSet"),
-                                      {"version": "1.0", "name": f"{component.name}-parameters"})
+                                      {"version": "1.0", "name": PARAMETER_SET_NAME})
         parameters = ET.SubElement(parameter_set, _q("ssv", "Parameters"))
         for pname, (type_name, value) in component.parameters.items():
             p = ET.SubElement(parameters, _q("ssv", "Parameter"), {"name": pname})
             ET.SubElement(p, _q("ssv", type_name), {"value": _literal(type_name, value)})
+
+
+def _write_system_annotations(node: ET.Element, system: SystemStructure) -> None:
+    """OMSimulator's fixed-step master on the system (its command line fails without one);
+    other tools ignore annotations of a type they do not know."""
+    if system.step_size is None:
+        return
+    annotation = ET.SubElement(ET.SubElement(node, _q("ssd", "Annotations")), _q("ssc", "Annotation"),
+                               {"type": "org.openmodelica"})
+    information = ET.SubElement(ET.SubElement(annotation, _q("oms", "Annotations")),
+                                _q("oms", "SimulationInformation"))
+    ET.SubElement(information, _q("oms", "FixedStepMaster"),
+                  {"description": "oms-ma", "stepSize": repr(system.step_size),
+                   "absoluteTolerance": "0.0001", "relativeTolerance": "0.0001"})
 
 
 def _write_units(root: ET.Element, system: SystemStructure, known: dict[str, dict[str, float]]) -> None:

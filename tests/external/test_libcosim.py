@@ -11,6 +11,7 @@ test_the_remaining_difference_is_the_clock shows that.
 from __future__ import annotations
 
 import dataclasses
+import re
 import subprocess
 import zipfile
 from pathlib import Path
@@ -64,7 +65,7 @@ def test_system_file_is_valid_ssp_1_0_with_what_libcosim_needs(name):
     # libcosim's parser (boost property_tree) matches element names as text.
     root = document.getroot()
     assert root.prefix == "ssd" and all(
-        element.prefix in ("ssd", "ssc", "ssv", "osp") for element in root.iter(etree.Element))
+        element.prefix in ("ssd", "ssc", "ssv", "osp", "oms") for element in root.iter(etree.Element))
     for connector in root.iter("{*}Connector"):
         typed = [child for child in connector if child.prefix == "ssc"]
         assert len(typed) == 1 and etree.QName(typed[0]).localname == "Real", connector.get("name")
@@ -164,3 +165,17 @@ def test_a_file_without_step_size_is_refused_by_name(tmp_path):
     write_ssd(system, path)
     with pytest.raises(SystemFileError, match="osp:FixedStepAlgorithm"):
         run_libcosim(path, 1.0)
+
+
+@pytest.mark.parametrize("name", ["paper.ssd", "truth_feedback.ssd"])
+def test_system_file_reads_in_other_ssp_tools(name):
+    """What OMSimulator and Ecos need beside libcosim (docs/ssp_tools.md): names that are
+    valid identifiers, OMSimulator's fixed-step master on the system, and one parameter-set
+    name for every component, so that a tool applying a set by name applies them all."""
+    root = etree.parse(str(SYSTEMS_DIRECTORY / name)).getroot()
+    identifier = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+    names = [root.get("name")] + [e.get("name") for e in root.iter("{*}System", "{*}Component", "{*}Connector")]
+    assert all(identifier.fullmatch(n) for n in names), [n for n in names if not identifier.fullmatch(n)]
+    master = root.find("{*}System/{*}Annotations/{*}Annotation[@type='org.openmodelica']//{*}FixedStepMaster")
+    assert master is not None and float(master.get("stepSize")) == 0.01
+    assert {s.get("name") for s in root.iter("{*}ParameterSet")} == {"scenario"}

@@ -306,7 +306,7 @@ SYSTEM_CASES = {
                       "file", "component 'guidance': parameter 'radius' is bound twice"),
     "no_step_size": (_edited(lambda root: next(root.iter(f"{{{NAMESPACES['osp']}}}FixedStepAlgorithm"))
                              .attrib.pop("baseStepSize")),
-                     "exact", "system 'subjugator-paper' gives no communication step (osp:FixedStepAlgorithm "
+                     "exact", "system 'subjugator_paper' gives no communication step (osp:FixedStepAlgorithm "
                               "baseStepSize) and none was given"),
     "stop_before_start": (_edited(lambda root: next(root.iter(ssd("DefaultExperiment"))).set("stopTime", "-1")),
                           "file", "DefaultExperiment: stopTime=-1.0 is not after startTime=0.0"),
