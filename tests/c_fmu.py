@@ -1,9 +1,11 @@
 """Build the C programs of tests/c/ with the system's C compiler (issue 4).
 
-Two things are built here, both against the FMI 2.0 headers that fmpy ships
-(fmpy/c-code/): the C host fmu_host, and the C controller FMU SubjugatorCPD
-(a shared library zipped with its hand-written modelDescription.xml).
-docs/c_hosts.md gives the same commands for use outside the tests.
+Three things are built here, all against the FMI 2.0 headers that fmpy ships
+(fmpy/c-code/): the C host fmu_host, the scriptable C host fmi_script (one FMI
+call per command, every status printed, exit() at the end), and the C
+controller FMU SubjugatorCPD (a shared library zipped with its hand-written
+modelDescription.xml).  docs/c_hosts.md gives the same commands for use
+outside the tests.
 """
 from __future__ import annotations
 
@@ -17,6 +19,7 @@ import fmpy
 
 C_SOURCES = Path(__file__).resolve().parent / "c"
 HOST_SOURCE = C_SOURCES / "fmu_host.c"
+SCRIPT_HOST_SOURCE = C_SOURCES / "fmi_script.c"
 PD_SOURCES = C_SOURCES / "pd_controller_fmu"
 PD_IDENTIFIER = "SubjugatorCPD"
 #: fmpy's copy of the FMI 2.0 (and 1.0, 3.0) standard headers.
@@ -43,6 +46,15 @@ def build_host(destination: Path) -> Path:
     return executable
 
 
+def build_script_host(destination: Path) -> Path:
+    """Compile tests/c/fmi_script.c into ``destination``/fmi_script."""
+    destination.mkdir(parents=True, exist_ok=True)
+    executable = destination / "fmi_script"
+    _compile(["-std=c99", "-O2", "-Wall", "-Wextra", f"-I{FMI_HEADERS}",
+              str(SCRIPT_HOST_SOURCE), "-o", str(executable), "-ldl"])
+    return executable
+
+
 def build_pd_fmu(destination: Path) -> Path:
     """Compile the C PD controller and zip it as ``destination``/SubjugatorCPD.fmu.
 
@@ -65,8 +77,10 @@ def build_pd_fmu(destination: Path) -> Path:
 def libpython() -> Path:
     """The shared libpython of the interpreter running the tests (the venv's base).
 
-    pythonfmu's binaries leave every Py* symbol undefined, expecting the host
-    to provide them; a C host preloads this file.
+    pythonfmu 0.7.0's own binary leaves every Py* symbol undefined, expecting
+    the host to provide them (a C host had to preload this file); our wrapper
+    loads it itself.  The tests still preload it to show that the old recipe
+    does no harm, and to run pythonfmu's binary for comparison.
     """
     if not sysconfig.get_config_var("Py_ENABLE_SHARED"):
         raise RuntimeError("this Python is built without --enable-shared: there is no "
@@ -75,5 +89,6 @@ def libpython() -> Path:
 
 
 def site_packages() -> Path:
-    """The venv's site-packages, where numpy (pinned) lives; PYTHONPATH for the host."""
+    """The venv's site-packages, where numpy (pinned) lives: where the interpreter our
+    wrapper starts in a C host finds it, with no PYTHONPATH."""
     return Path(sysconfig.get_paths()["purelib"])

@@ -1,13 +1,18 @@
 """Running the command line in a fresh process, as a user would.
 
-pythonfmu FMUs do not unload cleanly, so every simulation in the tests runs
-in its own process.
+An FMU's Python module is imported once per process and stays loaded until
+the process ends (FMI has no unload; our wrapper neither re-imports it nor
+finalises Python: docs/c_hosts.md), so every simulation in the tests runs in
+its own process.
 """
 from __future__ import annotations
 
+import contextlib
 import json
+import re
 import subprocess
 from pathlib import Path
+from typing import Iterator
 from orchestration.paths import REPO
 from orchestration.process import subjugator_command
 
@@ -25,27 +30,42 @@ def run_metrics(out: Path, *args: str) -> dict:
     return json.loads((out / "metrics.json").read_text())
 
 
-#: What glibc prints when pythonfmu 0.7.0 corrupts the heap while its C++
-#: static destructors finalise the embedded interpreter at process exit
-#: (valgrind: invalid read in finalizePythonInterpreter; docs/c_hosts.md).
-#: Our own commands leave with os._exit; fmpy's command line cannot.
-#: Which of glibc's malloc_printerr lines appears depends on the heap's layout
-#: (the shim of orchestration/build/fmus.py changed it: "free(): corrupted unsorted
-#: chunks" appeared once in a clean clone's run, 2026-12-15).
-PYTHONFMU_EXIT_ABORT = ("corrupted double-linked list", "double free or corruption",
-                        "free(): invalid pointer", "malloc(): unsorted double linked list corrupted",
-                        "free(): corrupted unsorted chunks")
+#: What glibc and CPython print when a process dies of heap corruption, a crash or a
+#: fatal error.  pythonfmu 0.7.0's binary finalised its interpreter twice at process
+#: exit (valgrind: invalid read in finalizePythonInterpreter) and glibc then aborted
+#: some runs after a complete result ("corrupted double-linked list", "free():
+#: corrupted unsorted chunks", ...; docs/c_hosts.md).  Our wrapper
+#: (orchestration/build/native) runs nothing at exit, so none of this is acceptable.
+ABORT_TEXT = ("corrupted", "double free", "free(): ", "malloc(): ", "munmap_chunk()",
+              "Fatal Python error", "Segmentation fault", "Aborted", "core dumped")
+
+
+def abort_text(stderr: str) -> list[str]:
+    """The lines of ``stderr`` that say the process crashed or aborted."""
+    return [line for line in stderr.splitlines() if any(text in line for text in ABORT_TEXT)]
 
 
 def assert_fmpy_finished(done: subprocess.CompletedProcess, output: Path) -> None:
-    """fmpy's command line succeeded: exit 0, or the known exit-time abort of
-    pythonfmu *after* the simulation wrote its whole result (SIGABRT with only
-    glibc's heap message on stderr).  Any other failure fails the test."""
-    if done.returncode == 0:
-        return
-    stderr = done.stderr.strip()
-    known = done.returncode == -6 and stderr in PYTHONFMU_EXIT_ABORT
-    assert known and output.is_file(), f"fmpy failed ({done.returncode}): {done.stdout}{done.stderr}"
+    """fmpy's command line succeeded: exit 0, no crash or abort text on stderr, and the
+    result file written.  Any other outcome fails the test."""
+    assert done.returncode == 0 and not abort_text(done.stderr) and output.is_file(), \
+        f"fmpy failed ({done.returncode}): {done.stdout}{done.stderr}"
+
+
+@contextlib.contextmanager
+def hil_board() -> Iterator[int]:
+    """`subjugator hil-serve` on a free loopback port, standing in for the HIL board;
+    yields the port and stops the board afterwards."""
+    server = subprocess.Popen(subjugator_command("hil-serve", "--port", "0"), cwd=REPO,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = server.stdout.readline()
+        found = re.search(r"udp://127\.0\.0\.1:(\d+)", line)
+        assert found, f"hil-serve did not say where it listens: {line!r}"
+        yield int(found.group(1))
+    finally:
+        server.kill()
+        server.wait(timeout=10)
 
 
 def rk4_step(derivative, state, dt: float):

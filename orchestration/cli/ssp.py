@@ -18,3 +18,35 @@ def register(commands) -> None:
     parser.add_argument("--system", default=str(PAPER_SYSTEM), help="system structure file (.ssd)")
     parser.add_argument("--out", default="build/paper.ssp", help="the .ssp file to write")
     parser.set_defaults(handler=command_ssp_package)
+    register_tools(commands)
+
+
+def command_ssp_tools(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from orchestration.external.ssp_tools import compare_tools
+    out = Path(args.out)
+    package = out / "system.ssp"
+    if Path(args.system).suffix.lower() == ".ssp":
+        package = Path(args.system)
+    else:
+        from orchestration.ssp.package import write_ssp_package
+        write_ssp_package(args.system, package)
+    report = compare_tools(package.resolve(), out.resolve(), args.stop_time)
+    for name, outcome in report["tools"].items():
+        detail = (f"largest difference {outcome['worst_max_abs_difference']:.3g} ({outcome['worst_signal']}) "
+                  f"over {outcome['points_compared']} points" if outcome["status"] == "ok"
+                  else outcome.get("error", ""))
+        print(f"{name}: {outcome['status']} {detail}".rstrip())
+    print(out / "agreement.json")
+    return 0 if all(o["status"] != "failed" for o in report["tools"].values()) else 1
+
+
+def register_tools(commands) -> None:
+    parser = commands.add_parser("ssp-tools", help="run the system in Ecos's and OMSimulator's command lines "
+                                                   "(where installed) and compare with our Jacobi run",
+                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("--system", default=str(PAPER_SYSTEM), help="system file (.ssd, packed first, or .ssp)")
+    parser.add_argument("--stop-time", type=float, default=20.0, help="s")
+    parser.add_argument("--out", default="out/ssp_tools", help="output directory")
+    parser.set_defaults(handler=command_ssp_tools)

@@ -178,7 +178,7 @@ def test_identifiers_and_packages_are_unique() -> None:
 
 
 ONE_PROCESS_HOST = r"""
-import json, math, os, shutil, sys, tempfile
+import json, math, shutil, sys, tempfile
 from pathlib import Path
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
@@ -217,7 +217,7 @@ for ident, md, slave in slaves:
     slave.freeInstance()
 shutil.rmtree(root, ignore_errors=True)
 print(json.dumps(report), flush=True)
-os._exit(0)   # pythonfmu may corrupt the heap while finalising at exit (tests/helpers.py)
+# and a normal interpreter exit: our wrapper runs nothing at exit (tests/external/test_clean_exit.py)
 """
 
 
