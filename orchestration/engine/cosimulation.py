@@ -53,11 +53,13 @@ class CoSimulation(Simulation):
         return frozenset(self.replacements)
 
     def _source(self, component) -> Path:
-        """The component's FMU, relative to the system file; a system file copied away from
-        the checkout that names one of the project's FMUs finds the built one, with a notice."""
+        """The component's FMU, relative to the system file.  A system file copied away from
+        the checkout (its FMU folder does not exist there) that names one of the project's
+        FMUs finds the built one, with a notice; a folder that exists is never second-guessed."""
         path = self.system.source_path(component)
         built = FMU_DIRECTORY / path.name
-        if not path.is_file() and path.name in {s.file_name for s in FMU_SOURCES} and built.is_file():
+        if (not path.parent.is_dir() and path.name in {s.file_name for s in FMU_SOURCES}
+                and built.is_file()):
             self._fallbacks.append(component.name)
             return built
         return path
