@@ -14,18 +14,34 @@ import warnings
 
 from orchestration.errors import ConfigurationError
 
-from . import build, hil, libcosim, run, ssp, sweep
+from . import build, hil, libcosim, reports, run, ssp, sweep
 
 #: The modules that add sub-commands, each through register(commands), in help order.
-COMMAND_MODULES = (build, run, sweep, libcosim, ssp, hil)
+COMMAND_MODULES = (build, run, sweep, reports, libcosim, ssp, hil)
 
 
 def parser() -> argparse.ArgumentParser:
-    top = argparse.ArgumentParser(prog="subjugator", description=__doc__.split("\n\n")[0])
+    top = argparse.ArgumentParser(prog="subjugator", description=__doc__.split("\n\n")[0],
+                                  epilog="examples:\n  subjugator run --out out/paper\n"
+                                         "  subjugator run --set plant.hydro_scale=0.6 --replace controller=pd --out out/pd06\n"
+                                         "  subjugator compare out/paper out/pd06\n"
+                                         "  subjugator sweep --grid plant.hydro_scale=0.5,1,2 --grid controller=smc,pd "
+                                         "--out out/sweep\n"
+                                         "`subjugator COMMAND --help` lists each command's options, units and defaults.",
+                                  formatter_class=argparse.RawDescriptionHelpFormatter)
+    top.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     commands = top.add_subparsers(dest="command", required=True)
     for module in COMMAND_MODULES:
         module.register(commands)
     return top
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version("subjugator-fmi")
+    except PackageNotFoundError:
+        return "(not installed)"
 
 
 def main(argv: list[str] | None = None) -> int:

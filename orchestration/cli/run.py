@@ -11,11 +11,12 @@ from orchestration.engine.pacing import WallClockPacer
 from orchestration.engine.result import RunResult
 from orchestration.errors import ConfigurationError
 from orchestration.process import subjugator_command
-from orchestration.reports.files import write_json, write_timeseries
+from orchestration.reports.files import (FORMATS, clear_run_outputs, interval_steps, select_columns,
+                                         write_json, write_timeseries)
 from orchestration.reports.metrics import compute_metrics
 from orchestration.ssp.package import open_system
 
-from . import options
+from . import options, progress
 
 DEFAULT_OUT = Path("out")
 #: Setting every boundary layer to zero gives the sign function of eq 21.
@@ -27,18 +28,12 @@ def command_run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     algorithm = args.algorithm or "gauss-seidel"
     pacer = WallClockPacer(args.real_time) if args.real_time is not None else None
-    with open_system(args.system) as system:
-        simulation = CoSimulation(system, algorithm=algorithm, step_size=args.step,
-                                  stop_time=args.stop_time, parameters=options.pairs(args.set, "--set"),
-                                  replacements=options.replacements(args.replace, Path(args.fmu_dir)),
-                                  bounds=options.bounds(args.bound, args.bounds),
-                                  strict_bindings=args.strict_bindings, observers=[pacer] if pacer else [])
-        result = simulation.run()
+    result, every = _simulate(args, algorithm, pacer)
     for notice in result.notices:
         print(f"subjugator run: notice: {notice}", file=sys.stderr)
-    out.mkdir(parents=True, exist_ok=True)
+    series = out / f"timeseries{FORMATS[args.format]}"
     if len(result.data):
-        write_timeseries(result, out / "timeseries.csv")
+        write_timeseries(result, series, every=every, record=_record_patterns(args.record))
     metrics = run_metrics(result, command, algorithm)
     if pacer is not None:
         metrics.update(pacer.summary())
@@ -48,7 +43,7 @@ def command_run(args: argparse.Namespace) -> int:
         from orchestration.reports.plots import write_figures   # matplotlib: 1-2 s to import, only when plotting
         write_figures(result, out, command)
     if not result.ok:
-        kept = f"; {result.steps} steps kept in {out / 'timeseries.csv'}" if len(result.data) else ""
+        kept = f"; {result.steps} steps kept in {series}" if len(result.data) else ""
         if "error_details" in metrics:
             kept += f" (every problem in {out / 'metrics.json'})"
         print(f"subjugator run: failed: {metrics['error']}{kept}", file=sys.stderr)
@@ -58,6 +53,33 @@ def command_run(args: argparse.Namespace) -> int:
     print(f"{out / 'metrics.json'}: settling {metrics.get('settling_time_s')} s, "
           f"wall {metrics['wall_time_s']:.2f} s for {metrics['steps']} steps")
     return 0
+
+
+def _simulate(args: argparse.Namespace, algorithm: str, pacer: WallClockPacer | None) -> tuple[RunResult, int]:
+    """The run, and how many steps one output interval spans; a refusal is a failed result."""
+    with open_system(args.system) as system:
+        simulation = CoSimulation(system, algorithm=algorithm, step_size=args.step,
+                                  stop_time=args.stop_time, parameters=options.pairs(args.set, "--set"),
+                                  replacements=options.replacements(args.replace, Path(args.fmu_dir)),
+                                  bounds=options.bounds(args.bound, args.bounds),
+                                  strict_bindings=args.strict_bindings, observers=[pacer] if pacer else [])
+        if progress.wanted(args.progress):
+            simulation.observers.append(progress.RunBar(f"run {Path(args.system).name}", simulation.step_size))
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        clear_run_outputs(Path(args.out))
+        try:
+            every = interval_steps(args.output_interval, simulation.step_size)
+            execution = simulation.prepare()
+            select_columns(["time", *simulation.output_signals()], _record_patterns(args.record))
+            return simulation.run(execution), every
+        except ConfigurationError as error:     # refused before the first step
+            simulation.release()
+            return simulation.refused(error), 1
+
+
+def _record_patterns(items: list[str]) -> list[str]:
+    """--record a.x,b.* --record c.y: the signal patterns to write."""
+    return [p.strip() for item in items for p in item.split(",") if p.strip()]
 
 
 def run_metrics(result: RunResult, command: str, algorithm: str) -> dict:
@@ -127,7 +149,17 @@ def register(commands) -> None:
     run.add_argument("--strict-bindings", action="store_true",
                      help="refuse a system-file parameter binding that a replacement FMU has no parameter for "
                           "(default: drop it with a notice)")
-    run.add_argument("--out", default=str(DEFAULT_OUT), help="output directory")
+    run.add_argument("--out", default=str(DEFAULT_OUT),
+                     help="output directory (the toolkit's files of an earlier run there are replaced)")
+    run.add_argument("--format", choices=tuple(FORMATS), default="csv",
+                     help="time series file: csv, or parquet (compact; pandas.read_parquet, MATLAB parquetread)")
+    run.add_argument("--output-interval", type=float, default=None, metavar="SECONDS",
+                     help="write one row every SECONDS (a multiple of the step; metrics use every step); "
+                          "default: every communication step")
+    run.add_argument("--record", action="append", default=[], metavar="SIGNALS",
+                     help="write only these signals: comma-separated component.output names, wildcards "
+                          "allowed (plant.*,guidance.x_d); default: every output (metrics use them all)")
+    run.add_argument("--progress", action="store_true", help="show the progress bar even when stderr is not a terminal")
     run.add_argument("--no-plots", action="store_true", help="skip the figures")
     run.add_argument("--real-time", type=float, nargs="?", const=1.0, default=None, metavar="FACTOR",
                      help="pace steps to the wall clock: 1 (the default) = real time, 2 = twice as fast")

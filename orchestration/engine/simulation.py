@@ -98,7 +98,7 @@ class Simulation(ABC):
             bindings += [typed_binding(variables, qualified, value, self.system.connections)
                          for qualified, value in self.parameters.items()]
         except ConfigurationError:
-            self._release_all()
+            self.release()
             raise
         return Execution(self.units, self.system.connections, self.order,
                          start_time=self.start_time, stop_time=self.stop_time, step_size=self.step_size,
@@ -106,17 +106,27 @@ class Simulation(ABC):
                          observers=[self.stopwatch, self.divergence, self.recorder, *self.observers],
                          manipulators=[ParameterOverrides(bindings), *self.manipulators])
 
-    def _release_all(self) -> None:
+    def release(self) -> None:
+        """Release every loaded unit: after a prepare() whose execution will not run."""
         for unit in self.units.values():
             unit.release()
 
-    def run(self) -> RunResult:
-        """Run to the stop time.  A failure ends the run but keeps every row recorded;
-        a configuration error found before the run is the result's error too."""
+    def refused(self, error: ConfigurationError) -> RunResult:
+        """The result of a run refused before it started."""
+        return RunResult(["time"], Recorder().recorded(), self.order, 0.0, 0, error, notices=self.notices)
+
+    def output_signals(self) -> list[str]:
+        """The recordable signals, "component.output" in column order (after prepare())."""
+        return [f"{name}.{output}" for name in self.order for output in self.units[name].output_names]
+
+    def run(self, execution: Execution | None = None) -> RunResult:
+        """Run to the stop time (``execution``: one prepare() returned).  A failure ends the
+        run but keeps every row recorded; a configuration error found before the run is the
+        result's error too."""
         try:
-            execution = self.prepare()
+            execution = execution or self.prepare()
         except ConfigurationError as error:
-            return RunResult(["time"], Recorder().recorded(), self.order, 0.0, 0, error, notices=self.notices)
+            return self.refused(error)
         report = execution.run()
         return RunResult(report.columns, self.recorder.recorded(), report.order, report.wall_time_s,
                          max(self.recorder.rows - 1, 0), report.error, report.messages, report.released,

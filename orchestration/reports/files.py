@@ -1,27 +1,123 @@
-"""Writing a run to disk: timeseries.csv, metrics.json, figures."""
+"""Writing a run to disk: the time series (CSV or Parquet), metrics.json, and the
+choice of what is written (which signals, how often).
+
+Every file is written atomically (into a hidden partial file beside it, then
+renamed over it), so a file is either complete or absent, whatever interrupts
+the writing.  Parquet is the compact format: columnar, compressed, with the
+column names in the file, read by pandas (``pandas.read_parquet``) and MATLAB
+(``parquetread``, R2019a and later) without any code of ours; HDF5 would need
+PyTables for pandas to read it.
+"""
 from __future__ import annotations
 
+import fnmatch
 import json
+import os
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Iterator, Sequence
 
 import numpy as np
 
 from orchestration.engine.result import RunResult
+from orchestration.errors import ConfigurationError
+
+FORMATS = {"csv": ".csv", "parquet": ".parquet"}
+#: What a run writes into its output folder, and removes there before it starts.
+RUN_OUTPUTS = ("timeseries.csv", "timeseries.parquet", "metrics.json", "fmu_log.txt", "fig*.png", "path_xy.png")
 
 
-def write_timeseries(result: RunResult, path: Path) -> None:
-    """Every recorded signal, one row per communication point, 17 significant digits."""
-    np.savetxt(path, result.data, delimiter=",", header=",".join(result.columns),
-               comments="", fmt="%.17g")
+@contextmanager
+def atomic_path(path: Path) -> Iterator[Path]:
+    """A partial file to write instead of ``path``, renamed over it only if the writing
+    completes (an exception or Ctrl-C removes it)."""
+    path = Path(path)
+    partial = path.with_name(f".{path.name}.partial")
+    try:
+        yield partial
+        os.replace(partial, path)
+    finally:
+        partial.unlink(missing_ok=True)
+
+
+def clear_run_outputs(directory: Path) -> None:
+    """Remove what an earlier run wrote into ``directory`` (only the toolkit's own files),
+    so that no stale figure or series survives a new run."""
+    for pattern in RUN_OUTPUTS:
+        for stale in Path(directory).glob(pattern):
+            stale.unlink()
+
+
+def select_columns(columns: Sequence[str], patterns: Sequence[str]) -> list[int]:
+    """The indices of "time" and of every column matching one of ``patterns``
+    (component.variable, shell-style wildcards: plant.*, *.x); all if none given."""
+    if not patterns:
+        return list(range(len(columns)))
+    chosen = [i for i, name in enumerate(columns) if i == 0 or any(fnmatch.fnmatchcase(name, p) for p in patterns)]
+    unmatched = [p for p in patterns if not any(fnmatch.fnmatchcase(name, p) for name in columns[1:])]
+    if unmatched:
+        raise ConfigurationError(f"record {', '.join(unmatched)}: no such signal; signals are "
+                                 f"{', '.join(columns[1:])}")
+    return chosen
+
+
+def interval_steps(interval: float | None, step: float) -> int:
+    """How many communication steps one output interval spans (None: every step)."""
+    if interval is None or interval == 0:
+        return 1
+    ratio = interval / step
+    if not (interval > 0 and abs(ratio - round(ratio)) < 1e-9 * max(1.0, ratio) and round(ratio) >= 1):
+        raise ConfigurationError(f"output interval {interval:g} s must be a whole multiple of the "
+                                 f"communication step {step:g} s")
+    return int(round(ratio))
+
+
+def write_timeseries(result: RunResult, path: Path, *, every: int = 1,
+                     record: Sequence[str] = ()) -> Path:
+    """The recorded signals (those matching ``record``), one row every ``every`` communication
+    points (and always the last one), as CSV (17 significant digits) or Parquet by suffix."""
+    path = Path(path)
+    keep = select_columns(result.columns, record)
+    rows = np.arange(0, len(result.data), max(1, every))
+    if len(result.data) and rows[-1] != len(result.data) - 1:
+        rows = np.append(rows, len(result.data) - 1)
+    data, columns = result.data[np.ix_(rows, keep)], [result.columns[i] for i in keep]
+    with atomic_path(path) as partial:
+        if path.suffix == ".parquet":
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+            table = pa.table({name: data[:, i] for i, name in enumerate(columns)})
+            pq.write_table(table, partial, compression="zstd")
+        else:
+            np.savetxt(partial, data, delimiter=",", header=",".join(columns), comments="", fmt="%.17g")
+    return path
 
 
 def read_timeseries(path: Path) -> RunResult:
-    """A RunResult from a written timeseries.csv (for plots and metrics after the fact)."""
-    with open(path, encoding="utf-8") as handle:
-        columns = handle.readline().strip().split(",")
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    return RunResult(columns, data, [], 0.0, max(len(data) - 1, 0))
+    """A RunResult from a written time series, CSV or Parquet (plots and metrics after the fact)."""
+    path = Path(path)
+    if path.suffix == ".parquet":
+        import pyarrow.parquet as pq
+        table = pq.read_table(path)
+        columns = table.column_names
+        data = np.column_stack([table.column(name).to_numpy() for name in columns]) if columns else np.empty((0, 0))
+    else:
+        with open(path, encoding="utf-8") as handle:
+            columns = handle.readline().strip().split(",")
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    order = list(dict.fromkeys(name.split(".")[0] for name in columns[1:]))
+    return RunResult(list(columns), data, order, 0.0, max(len(data) - 1, 0))
+
+
+def find_timeseries(directory: Path) -> Path:
+    """The time series a run wrote into ``directory``."""
+    for suffix in FORMATS.values():
+        candidate = Path(directory) / f"timeseries{suffix}"
+        if candidate.is_file():
+            return candidate
+    raise ConfigurationError(f"{directory}: no timeseries.csv or timeseries.parquet (not a run's folder?)")
 
 
 def write_json(data: dict, path: Path) -> None:
-    path.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n", encoding="utf-8")
+    with atomic_path(path) as partial:
+        partial.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n", encoding="utf-8")

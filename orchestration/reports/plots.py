@@ -23,7 +23,8 @@ def _window(result: RunResult) -> np.ndarray:
     return time <= min(TRANSIENT_WINDOW_S, time[-1]) + 1e-9
 
 
-def _save(fig, path: Path, command: str) -> None:
+def save_figure(fig, path: Path, command: str) -> None:
+    """Save with the command that made the figure in its corner, and close it."""
     fig.text(0.995, 0.005, f"made by: {command}", ha="right", va="bottom", fontsize=6, color="0.5")
     fig.tight_layout(rect=(0, 0.02, 1, 1))
     fig.savefig(path, dpi=130)
@@ -51,7 +52,7 @@ def _three_axis_figure(time: np.ndarray, series: list[dict[str, np.ndarray]], la
     axes[0].legend(loc="best", fontsize=8)
     axes[-1].set_xlabel("time [s]")
     axes[0].set_title(title)
-    _save(fig, path, command)
+    save_figure(fig, path, command)
 
 
 def position_figure(result: RunResult, path: Path, command: str) -> None:
@@ -96,7 +97,7 @@ def control_figure(result: RunResult, path: Path, command: str) -> None:
         ax.legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("time [s]")
     axes[0].set_title("Figure 6: control effort of the six motors (limit 107 N dotted)")
-    _save(fig, path, command)
+    save_figure(fig, path, command)
 
 
 def ekf_error_figure(result: RunResult, path: Path, command: str) -> None:
@@ -119,7 +120,7 @@ def ekf_error_figure(result: RunResult, path: Path, command: str) -> None:
     bottom.grid(True, alpha=0.3)
     bottom.legend(loc="best", fontsize=8)
     fig.suptitle(f"Figure 7: error between the true and the EKF-estimated position, {time[-1]:.0f} s")
-    _save(fig, path, command)
+    save_figure(fig, path, command)
 
 
 def path_figure(result: RunResult, path: Path, command: str) -> None:
@@ -137,7 +138,7 @@ def path_figure(result: RunResult, path: Path, command: str) -> None:
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=8)
     ax.set_title("Top-down path in the x-y plane")
-    _save(fig, path, command)
+    save_figure(fig, path, command)
 
 
 def write_figures(result: RunResult, directory: Path, command: str) -> list[Path]:

@@ -21,7 +21,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from orchestration.reports.plots import _save  # noqa: E402
+from orchestration.reports.plots import save_figure  # noqa: E402
 
 SCALE_KEY = "plant.hydro_scale"
 CONTROLLER_KEY = "controller"
@@ -75,7 +75,7 @@ def _against_scale(out: Path, groups, panels, title: str, name: str, command: st
         ax.legend(loc="best", fontsize=8)
     fig.suptitle(title)
     path = out / name
-    _save(fig, path, command)
+    save_figure(fig, path, command)
     return path
 
 
@@ -113,7 +113,7 @@ def paths_figure(out: Path, groups, command: str) -> Path | None:
         return None
     fig.suptitle("Figure 9: top-down x-y paths for hydrodynamic scaling factors 0.6, 1 and 4")
     path = out / "fig9_paths.png"
-    _save(fig, path, command)
+    save_figure(fig, path, command)
     return path
 
 

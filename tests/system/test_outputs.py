@@ -1,0 +1,79 @@
+"""What `subjugator run` writes: which signals, how often, in which format, atomically,
+replacing an earlier run's files, and metrics.json whatever happens."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+from helpers import subjugator
+
+from orchestration.reports.files import read_timeseries
+
+
+def _run(out: Path, *args: str):
+    return subjugator("run", "--no-plots", "--stop-time", "2", "--out", str(out), *args)
+
+
+def test_parquet_at_an_output_interval_holds_the_full_rate_rows_it_keeps(tmp_path: Path) -> None:
+    assert _run(tmp_path / "full").returncode == 0
+    done = _run(tmp_path / "pq", "--format", "parquet", "--output-interval", "0.1")
+    assert done.returncode == 0, done.stderr
+    full = read_timeseries(tmp_path / "full" / "timeseries.csv")
+    table = pq.read_table(tmp_path / "pq" / "timeseries.parquet")      # readable without our code
+    assert table.column_names == full.columns and table.num_rows == 21
+    assert np.array_equal(np.column_stack([c.to_numpy() for c in table.columns]), full.data[::10])
+    # the metrics are computed at the full rate either way
+    metrics = [json.loads((tmp_path / d / "metrics.json").read_text()) for d in ("full", "pq")]
+    assert metrics[0]["iae_m_s"] == metrics[1]["iae_m_s"]
+
+
+def test_record_writes_only_the_matching_signals(tmp_path: Path) -> None:
+    done = _run(tmp_path, "--record", "plant.x,plant.y", "--record", "guidance.*_d")
+    assert done.returncode == 0, done.stderr
+    columns = (tmp_path / "timeseries.csv").read_text().split("\n", 1)[0].split(",")
+    assert columns == ["time", "guidance.x_d", "guidance.y_d", "guidance.z_d", "guidance.roll_d",
+                       "guidance.pitch_d", "guidance.yaw_d", "plant.x", "plant.y"]
+
+
+def test_a_bad_record_or_interval_is_refused_before_the_run_with_metrics_written(tmp_path: Path) -> None:
+    done = _run(tmp_path / "record", "--record", "plant.depth")
+    assert done.returncode == 2 and done.stderr.startswith("subjugator run: failed: record plant.depth: no such")
+    assert json.loads((tmp_path / "record" / "metrics.json").read_text())["status"] == "failed"
+    done = _run(tmp_path / "interval", "--output-interval", "0.015")
+    assert done.returncode == 2
+    assert "output interval 0.015 s must be a whole multiple of the communication step 0.01 s" in done.stderr
+    assert json.loads((tmp_path / "interval" / "metrics.json").read_text())["status"] == "failed"
+
+
+def test_a_new_run_replaces_the_files_of_an_earlier_one(tmp_path: Path) -> None:
+    (tmp_path / "fig4_position.png").write_bytes(b"stale")
+    (tmp_path / "timeseries.parquet").write_bytes(b"stale")
+    (tmp_path / "notes.txt").write_text("mine")
+    assert _run(tmp_path).returncode == 0
+    assert not (tmp_path / "fig4_position.png").exists() and not (tmp_path / "timeseries.parquet").exists()
+    assert (tmp_path / "notes.txt").read_text() == "mine"                # only the toolkit's own files
+    assert not list(tmp_path.glob(".*.partial"))
+
+
+def test_plot_and_compare_runs_on_disk(tmp_path: Path) -> None:
+    for name, extra in (("smc", ()), ("pd", ("--replace", "controller=pd"))):
+        assert _run(tmp_path / name, "--format", "parquet", *extra).returncode == 0
+    done = subjugator("plot", str(tmp_path / "pd"))
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "pd" / "fig4_position.png").stat().st_size > 10_000
+    done = subjugator("compare", str(tmp_path / "smc"), str(tmp_path / "pd"), "--label", "SMC", "--label", "PD",
+                      "--out", str(tmp_path / "cmp"))
+    assert done.returncode == 0, done.stderr
+    table = (tmp_path / "cmp" / "compare.md").read_text().splitlines()
+    assert table[0].startswith("| run | settling, s |") and [r.split(" | ")[0] for r in table[2:]] == ["| SMC", "| PD"]
+    assert (tmp_path / "cmp" / "compare.png").stat().st_size > 10_000
+    compared = json.loads((tmp_path / "cmp" / "compare.json").read_text())
+    assert set(compared["metrics"]) == {"SMC", "PD"}
+
+
+def test_version_and_examples() -> None:
+    done = subjugator("--version")
+    assert done.returncode == 0 and done.stdout.startswith("subjugator ")
+    assert "examples:" in subjugator("--help").stdout
