@@ -14,7 +14,11 @@ def command_hil_serve(args: argparse.Namespace) -> int:
         raise ConfigurationError(f"--port {args.port}: must be 0 (any free port) to 65535")
     if args.report_every < 0:
         raise ConfigurationError(f"--report-every {args.report_every}: must be >= 0")
-    return serve(args.host, args.port, args.report_every)
+    try:
+        return serve(args.host, args.port, args.report_every)
+    except OSError as error:              # the port is taken, or the address is not this machine's
+        raise ConfigurationError(f"cannot listen on udp://{args.host}:{args.port}: "
+                                 f"{error.strerror or error}") from None
 
 
 def register(commands) -> None:

@@ -6,12 +6,33 @@ import argparse
 import sys
 from pathlib import Path
 
-from orchestration.paths import PAPER_SYSTEM
+from orchestration.errors import ConfigurationError
+
+from . import options
+
+
+def _system_file(args: argparse.Namespace) -> Path:
+    """The system file as given, or a variant of it (out/system.ssd) with --set, --replace, --step."""
+    if not (args.set or args.replace or args.step is not None):
+        return Path(args.system)
+    from orchestration.ssp import write_ssd
+    from orchestration.ssp.package import open_system
+    from orchestration.ssp.variants import variant
+    with open_system(args.system) as system:
+        changed = variant(system, parameters=options.pairs(args.set, "--set"),
+                          replacements=options.replacements(args.replace, Path(args.fmu_dir)), step_size=args.step)
+    path = Path(args.out) / "system.ssd"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_ssd(changed, path)
+    return path
 
 
 def command_libcosim(args: argparse.Namespace) -> int:
     from orchestration.external.libcosim import _exit_without_finalizing, compare_engines, run_libcosim
     from orchestration.reports.files import write_timeseries
+    if args.algorithm not in (None, "jacobi"):
+        raise ConfigurationError(f"--algorithm {args.algorithm}: libcosim's fixed-step algorithm is jacobi")
+    args.system = str(_system_file(args))
     if args.compare:
         agreement = compare_engines(args.system, args.out, args.stop_time)
         print(f"{Path(args.out) / 'agreement.json'}: libcosim vs fmpy master (Jacobi), "
@@ -32,10 +53,12 @@ def command_libcosim(args: argparse.Namespace) -> int:
 
 def register(commands) -> None:
     parser = commands.add_parser("libcosim", help="run a system file in OSP libcosim (libcosimpy)",
-                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("--system", default=str(PAPER_SYSTEM), help="system file (.ssd or .ssp)")
-    parser.add_argument("--stop-time", type=float, default=None, help="s; default: the system's")
-    parser.add_argument("--out", default="out/libcosim", help="directory for timeseries.csv")
+                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+                                 epilog="example: subjugator libcosim --set plant.hydro_scale=2 --compare "
+                                        "--stop-time 20 --out out/libcosim_scale2")
+    options.add_system_options(parser)
+    parser.add_argument("--out", default="out/libcosim", help="directory for timeseries.csv (and system.ssd, "
+                                                              "the variant file, with --set, --replace or --step)")
     parser.add_argument("--compare", action="store_true",
                         help="also run `subjugator run --algorithm jacobi` and write agreement.json")
     parser.set_defaults(handler=command_libcosim)

@@ -120,10 +120,13 @@ def command_paper(args: argparse.Namespace) -> int:
     """The default run and its sign-function twin, each in its own process."""
     import subprocess
     out = Path(args.out)
-    runs = [("", []), ("sign_function", ["--no-plots"] + [x for s in SIGN_FUNCTION for x in ("--set", s)])]
+    common = (["--stop-time", repr(args.stop_time)] if args.stop_time is not None else []) + \
+        (["--progress"] if args.progress else [])
+    runs = [("", ["--no-plots"] if args.no_plots else []),
+            ("sign_function", ["--no-plots"] + [x for s in SIGN_FUNCTION for x in ("--set", s)])]
     for sub, extra in runs:
         target = out / sub if sub else out
-        code = subprocess.call(subjugator_command("run", "--out", str(target), *extra))
+        code = subprocess.call(subjugator_command("run", "--out", str(target), *common, *extra))
         if code:
             return code
     smooth = json.loads((out / "metrics.json").read_text())
@@ -168,4 +171,8 @@ def register(commands) -> None:
     paper = commands.add_parser("paper", help="the paper's results: default run and sign-function run",
                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     paper.add_argument("--out", default="results/paper", help="output directory")
+    paper.add_argument("--stop-time", type=float, default=None, metavar="SECONDS",
+                       help="end of both runs, s; default: the paper's 300 s")
+    paper.add_argument("--no-plots", action="store_true", help="skip the figures")
+    paper.add_argument("--progress", action="store_true", help="progress bars even when stderr is not a terminal")
     paper.set_defaults(handler=command_paper)

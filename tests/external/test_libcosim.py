@@ -11,6 +11,7 @@ test_the_remaining_difference_is_the_clock shows that.
 from __future__ import annotations
 
 import dataclasses
+import json
 import re
 import subprocess
 import zipfile
@@ -179,3 +180,18 @@ def test_system_file_reads_in_other_ssp_tools(name):
     master = root.find("{*}System/{*}Annotations/{*}Annotation[@type='org.openmodelica']//{*}FixedStepMaster")
     assert master is not None and float(master.get("stepSize")) == 0.01
     assert {s.get("name") for s in root.iter("{*}ParameterSet")} == {"scenario"}
+
+
+def test_libcosim_takes_the_run_commands_set_replace_and_step(tmp_path):
+    """--set, --replace and --step become a variant system file that both engines run."""
+    done = subprocess.run(subjugator_command("libcosim", "--set", "plant.hydro_scale=2", "--replace", "controller=pd",
+                                             "--compare", "--stop-time", "2", "--out", str(tmp_path)),
+                          cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    variant = read_ssd(tmp_path / "system.ssd")
+    assert variant.component("plant").parameters["hydro_scale"] == ("Real", 2.0)
+    assert variant.component("controller").source.endswith("SubjugatorPD.fmu")
+    assert json.loads((tmp_path / "agreement.json").read_text())["worst_max_abs_difference"] == 0.0
+    refused = subprocess.run(subjugator_command("libcosim", "--algorithm", "gauss-seidel", "--out", str(tmp_path)),
+                             cwd=REPO, capture_output=True, text=True, timeout=60)
+    assert refused.returncode == 2 and "libcosim's fixed-step algorithm is jacobi" in refused.stderr

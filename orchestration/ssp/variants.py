@@ -1,0 +1,40 @@
+"""A system file with changes written into it: parameter values, replaced FMUs, another
+step.  For tools that read a system file and nothing else (libcosim), the command
+line's ``--set``, ``--replace`` and ``--step`` become a variant file."""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Mapping
+
+from fmpy import read_model_description
+
+from orchestration.errors import ParameterError, ReplacementError
+from orchestration.ssp.model import SystemStructure, parse_value
+
+
+def variant(system: SystemStructure, *, parameters: Mapping[str, str] | None = None,
+            replacements: Mapping[str, Path] | None = None, step_size: float | None = None) -> SystemStructure:
+    """``system`` with absolute FMU sources, ``replacements`` in place of its FMUs, each
+    ``component.variable=text`` bound (typed by the FMU's variable), and ``step_size``."""
+    components = {c.name: dataclasses.replace(c, source=str(system.source_path(c)), parameters=dict(c.parameters))
+                  for c in system.components}
+    for name, path in (replacements or {}).items():
+        if name not in components:
+            raise ReplacementError(f"replacement names no component of the system: {name}")
+        components[name].source = str(Path(path).resolve())
+    for qualified, text in (parameters or {}).items():
+        name, _, variable = qualified.partition(".")
+        if name not in components or not variable:
+            raise ParameterError(f"parameter {qualified}: no component {name!r}; components are "
+                                 f"{', '.join(components)}")
+        declared = {v.name: v for v in read_model_description(components[name].source, validate=False).modelVariables}
+        if variable not in declared or declared[variable].causality not in ("parameter", "input"):
+            raise ParameterError(f"parameter {qualified}: {name} has no parameter {variable!r}")
+        kind = "Integer" if declared[variable].type == "Enumeration" else declared[variable].type
+        try:
+            components[name].parameters[variable] = (kind, parse_value(kind, text))
+        except ValueError:
+            raise ParameterError(f"parameter {qualified}={text}: not a valid {kind} value") from None
+    return dataclasses.replace(system, components=list(components.values()),
+                               step_size=step_size if step_size is not None else system.step_size)
