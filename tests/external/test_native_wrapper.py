@@ -35,7 +35,6 @@ from pythonfmu import FmuBuilder
 from c_fmu import build_script_host, libpython
 from helpers import hil_board
 from orchestration.build.native import wrapper
-from orchestration.paths import FMU_DIRECTORY
 
 PROBES = Path(__file__).resolve().parent / "wrapper_probe"
 PROJECT_FMUS = ("SubjugatorPlant", "SubjugatorSMC", "SubjugatorPD", "SubjugatorEKF",
