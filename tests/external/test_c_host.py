@@ -2,9 +2,13 @@
 
 tests/c/fmu_host.c is built here with the system's C compiler against
 fmpy's FMI 2.0 headers, and runs each FMU of build/fmus/ (unzipped) in its
-own process, with libpython preloaded and PYTHONPATH at the venv's
-site-packages, the recipe of docs/c_hosts.md.  Its printed outputs are
-checked against what each block must compute.
+own process, with nothing set up: no libpython preloaded, no PYTHONPATH, the
+venv's bin/ not on PATH.  Our wrapper (orchestration/build/native) loads
+libpython itself and starts the interpreter as the venv's python, so that it
+imports the venv's pinned numpy (docs/c_hosts.md).  pythonfmu 0.7.0's own
+binary needed libpython preloaded and PYTHONPATH; that old recipe still works
+and is run too.  The printed outputs are checked against what each block must
+compute.  tests/external/test_clean_exit.py runs each FMU many times over.
 """
 from __future__ import annotations
 
@@ -13,6 +17,7 @@ import io
 import math
 import os
 import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -21,6 +26,7 @@ import pytest
 from fmpy import read_model_description
 
 from c_fmu import build_host, libpython, site_packages
+from helpers import abort_text
 from orchestration.paths import FMU_DIRECTORY
 
 STEP = 0.01   # s, the paper's communication step
@@ -57,17 +63,25 @@ def fmus(tmp_path_factory) -> dict[str, Unzipped]:
     return {n: Unzipped(FMU_DIRECTORY / f"{n}.fmu", root) for n in names}
 
 
-def host_environment(preload: str = "LD_PRELOAD") -> dict[str, str]:
-    """The recipe: libpython preloaded, the venv's site-packages on PYTHONPATH."""
-    environment = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONHOME")}
-    environment["PYTHONPATH"] = str(site_packages())
+def host_environment(preload: str = "none") -> dict[str, str]:
+    """Nothing that tells the host where Python or the venv is: no LD_PRELOAD, PYTHONPATH,
+    PYTHONHOME or VIRTUAL_ENV, and the venv's bin/ off PATH.  ``preload`` "LD_PRELOAD" or
+    "-l": pythonfmu's old recipe, libpython preloaded (by the loader or by the host) and
+    PYTHONPATH at the venv's site-packages."""
+    venv_bin = str(Path(sys.executable).parent)
+    environment = {k: v for k, v in os.environ.items()
+                   if k not in ("LD_PRELOAD", "PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV")}
+    environment["PATH"] = os.pathsep.join(p for p in environment.get("PATH", "").split(os.pathsep)
+                                          if p and p != venv_bin)
+    if preload != "none":
+        environment["PYTHONPATH"] = str(site_packages())
     if preload == "LD_PRELOAD":
         environment["LD_PRELOAD"] = str(libpython())
     return environment
 
 
 def run_host(host: Path, fmu: Unzipped, steps: int, outputs: list[str], *,
-             sets: dict[str, float] | None = None, every: int = 0, preload: str = "LD_PRELOAD",
+             sets: dict[str, float] | None = None, every: int = 0, preload: str = "none",
              extra: tuple[str, ...] = ()) -> tuple[dict[str, np.ndarray], str]:
     """Run the C host on ``fmu`` in a new process; its CSV as arrays by variable name."""
     command = [str(host)]
@@ -82,6 +96,7 @@ def run_host(host: Path, fmu: Unzipped, steps: int, outputs: list[str], *,
     done = subprocess.run(command, capture_output=True, text=True, timeout=60,
                           env=host_environment(preload))
     assert done.returncode == 0, f"fmu_host exited with {done.returncode}:\n{done.stderr}"
+    assert not abort_text(done.stderr), done.stderr
     rows = list(csv.reader(io.StringIO(done.stdout)))
     assert rows[0] == ["time"] + [str(fmu.vr(n)) for n in outputs]
     table = np.array(rows[1:], dtype=float)
@@ -100,15 +115,14 @@ def test_our_wrapper_needs_neither_preload_nor_pythonpath(host, fmus):
     """pythonfmu's own binary left every Py* symbol to the host (undefined symbol: _Py...);
     our wrapper (orchestration/build/native) loads libpython and finds the venv itself."""
     guidance = fmus["SubjugatorGuidance"]
-    environment = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH", "PYTHONHOME")}
     done = subprocess.run([str(host), str(guidance.directory), guidance.identifier,
                            guidance.description.guid, "0.01", "1", str(guidance.vr("x_d"))],
-                          capture_output=True, text=True, timeout=60, env=environment)
+                          capture_output=True, text=True, timeout=60, env=host_environment())
     assert done.returncode == 0, done.stderr
     assert done.stdout.splitlines()[-1].split(",")[1] != ""
 
 
-@pytest.mark.parametrize("preload", ["LD_PRELOAD", "-l"])
+@pytest.mark.parametrize("preload", ["none", "LD_PRELOAD", "-l"])
 def test_guidance_follows_the_circle(host, fmus, preload):
     guidance = fmus["SubjugatorGuidance"]
     # The paper's circle (IV.B): 12 m diameter, 4 m deep, three laps in 300 s.
@@ -128,7 +142,8 @@ def test_guidance_follows_the_circle(host, fmus, preload):
 
 
 def test_embedded_interpreter_imports_the_venvs_numpy(host, fmus):
-    """With PYTHONPATH at the venv's site-packages, the pinned numpy is the one loaded."""
+    """With no PYTHONPATH and the venv's bin/ off PATH, the interpreter the wrapper starts
+    still imports the venv's pinned numpy (it is started as the venv's python)."""
     guidance = fmus["SubjugatorGuidance"]
     _, log = run_host(host, guidance, 1, ["x_d"], extra=("-m",))
     mapped = [line.split("mapped ", 1)[1] for line in log.splitlines() if "fmu_host: mapped " in line]
