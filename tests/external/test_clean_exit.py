@@ -16,20 +16,20 @@ Each FMU of build/fmus is run here
   of working folder in turn: the folder holding the FMU (given by its bare file
   name), an empty folder (the FMU by absolute path), and a nested folder with a
   space in its path (the FMU by relative path); with output file names of 1 to 40
-  characters, those that crashed pythonfmu's binary most (15-17, 24-33) twice.
+  characters, and ten of the lengths that crashed pythonfmu's binary most (15-17,
+  24-33) a second time.
   Pass: exit 0, nothing on stderr, a complete CSV (every output, rows up to the
   stop time);
 * ``RUNS`` times by a C host without LD_PRELOAD, PYTHONPATH or PYTHONHOME: our
   fmu_host (tests/c/fmu_host.c) for the five FMUs it can drive (it sets only
   Reals, so it cannot give the HIL proxy its board's port), and fmi_script
   (tests/c/fmi_script.c) for the HIL proxy, which it gives the port with
-  fmi2SetInteger.  fmu_host leaves with _exit(), fmi_script with exit(), so that
-  the libraries' exit-time code runs; fmi_script also runs each of the other five
-  ``SCRIPT_RUNS`` times.  Pass: exit 0, every call OK, the rows printed.
+  fmi2SetInteger.  fmi_script ends with exit(), so the libraries' exit-time code
+  runs (fmu_host ends with _exit(), which skips it); it also runs each of the
+  other five ``SCRIPT_RUNS`` times.  Pass: exit 0, every call OK, the rows printed.
 
 Simulations are short (``STOP_TIME``): the point is start-up and exit.  The runs of
-one test go ``WORKERS`` at a time.  The whole file is about 1,100 processes, about
-130 s of CPU time.
+one test go ``WORKERS`` at a time: 650 processes, about 140 s of CPU time in all.
 """
 from __future__ import annotations
 
