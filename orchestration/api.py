@@ -18,6 +18,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from orchestration.build.first_use import ensure_built
 from orchestration.catalog import resolve_fmu
 from orchestration.engine import CoSimulation, Observer, RunResult
 from orchestration.paths import FMU_DIRECTORY, SYSTEMS_DIRECTORY
@@ -29,6 +30,7 @@ from orchestration.ssp.package import open_system
 
 def system_path(name_or_path: str | Path) -> Path:
     """A project system by name ("paper", "truth_feedback") or any .ssd/.ssp path."""
+    ensure_built()
     candidate = SYSTEMS_DIRECTORY / f"{name_or_path}.ssd"
     return candidate if candidate.is_file() else Path(name_or_path)
 

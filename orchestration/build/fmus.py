@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import sys
 import tempfile
 from pathlib import Path
 
@@ -26,11 +27,11 @@ from fmus.common.compiled import kernel_hash, relative_imports
 from orchestration.build import kernels as kernel_compiler
 from orchestration.build.native import wrapper as native_wrapper
 from orchestration.catalog import FMU_SOURCES, FmuSource
-from orchestration.paths import FMU_DIRECTORY, FMU_SOURCES_DIRECTORY, REPO
+from orchestration.paths import DATA_ROOT, FMU_DIRECTORY, FMU_SOURCES_DIRECTORY, REPO
 
 SOURCES = FMU_SOURCES_DIRECTORY
 #: Where the compiled FMI wrapper (orchestration/build/native/fmi2_python.cpp) is kept.
-WRAPPER_DIRECTORY = REPO / "build" / "native"
+WRAPPER_DIRECTORY = DATA_ROOT / "build" / "native"
 DEFAULT_DESTINATION = FMU_DIRECTORY
 
 
@@ -112,15 +113,19 @@ def build_fmu(spec: FmuSource, destination: Path = DEFAULT_DESTINATION,
 
 def build_all(destination: Path = DEFAULT_DESTINATION,
               sources: tuple[FmuSource, ...] = FMU_SOURCES,
-              compile_kernels: bool | None = None) -> list[Path]:
+              compile_kernels: bool | None = None, progress: bool = False) -> list[Path]:
     """Compile every kernel (in parallel, cached), then build each FMU of ``sources``.
 
     A kernel that does not compile fails the build (KernelCompileError).
-    ``compile_kernels`` None: unless ``SUBJUGATOR_KERNELS=python``.
+    ``compile_kernels`` None: unless ``SUBJUGATOR_KERNELS=python``; ``progress``:
+    a bar over the FMUs on stderr.
     """
     if compile_kernels is None:
         compile_kernels = kernel_compiler.compiling_enabled()
     if compile_kernels:
         kernel_compiler.compile_kernels()
     wrapper = native_wrapper.compile_wrapper(WRAPPER_DIRECTORY)   # once, for every FMU
+    if progress:
+        from tqdm import tqdm
+        sources = tqdm(sources, desc="building FMUs", unit=" FMU", file=sys.stderr)
     return [build_fmu(spec, destination, compile_kernels, wrapper) for spec in sources]

@@ -18,6 +18,8 @@ from . import build, hil, libcosim, reports, run, ssp, sweep
 
 #: The modules that add sub-commands, each through register(commands), in help order.
 COMMAND_MODULES = (build, run, sweep, reports, libcosim, ssp, hil)
+#: The commands that run the project's FMUs or system files (an installed toolkit builds them first).
+NEEDS_FMUS = ("run", "paper", "sweep", "libcosim", "ssp-package", "ssp-tools", "systems")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -51,6 +53,9 @@ def main(argv: list[str] | None = None) -> int:
     warnings.filterwarnings("ignore", category=RuntimeWarning)
     args = parser().parse_args(argv)
     try:
+        if args.command in NEEDS_FMUS:
+            from orchestration.build.first_use import ensure_built
+            ensure_built()
         return args.handler(args)
     except (ConfigurationError, OSError) as error:   # docs/errors.md: 2, refused before running
         print(f"subjugator {args.command}: {error}", file=sys.stderr)
