@@ -23,10 +23,13 @@ COLUMNS = ("name", "causality", "variability", "type", "unit", "frame", "start",
 NO_UNIT = "-"
 NO_START = "-"
 
-BODY, WORLD, MOTOR, NONE = "body", "NED world", "body (motor axis)", "none"
+BODY, WORLD, EULER_RATE, MOTOR, NONE = ("body", "NED world", "Euler-angle derivative", "body (motor axis)",
+                                       "none")
 #: Frame of a signal, from its name (the paper's Figure 2 and eqs 3-6): the
 #: body velocities and the sliding variable are in the body frame, the pose and
-#: the reference are in the NED world frame, each motor force acts along its
+#: the reference position, velocity and acceleration are in the NED world
+#: frame, the reference's attitude rates are time derivatives of the Euler
+#: angles (no frame's angular velocity), each motor force acts along its
 #: own body-fixed motor axis.  The regexes are tried in order on the whole
 #: name; a state's measurement, estimate variance, initial value, initial or
 #: noise standard deviation shares the state's frame.  Coefficients
@@ -36,6 +39,7 @@ FRAME_RULES: tuple[tuple[str, str], ...] = (
     (rf"{_STATE}[uvwpqr](?:_meas)?", BODY),
     (r"s_[uvwpqr]", BODY),
     (rf"{_STATE}(?:x|y|z|roll|pitch|yaw)(?:_meas)?", WORLD),
+    (r"(?:roll|pitch|yaw)_d_d?dot", EULER_RATE),
     (r"(?:x|y|z|roll|pitch|yaw)_d(?:_dot|_ddot)?", WORLD),
     (r"current_(?:north|east|down)", WORLD),
     (r"(?:applied_)?f_(?:xL|xR|yT|yB|zF|zB)", MOTOR),
@@ -43,6 +47,11 @@ FRAME_RULES: tuple[tuple[str, str], ...] = (
 FRAME_MEANINGS = {
     WORLD: "North-East-Down, fixed to the earth (x north, y east, z down); Euler angles "
            "roll, pitch, yaw of the body relative to it (eqs 3-6)",
+    EULER_RATE: "a first or second time derivative of a z-y-x Euler angle (roll phi, pitch theta, "
+                "yaw psi), not a component of an angular velocity or acceleration in the NED world "
+                "or the body frame; eq 5 relates the first derivatives to the body rates, "
+                "[phi_dot theta_dot psi_dot] = T(phi, theta) [p q r], and T is the identity only at "
+                "zero roll and pitch",
     BODY: "fixed to the vehicle: x forward, y starboard, z down (Figure 2)",
     MOTOR: "the force of one motor along its own body-fixed thrust axis; B of eq 14 maps "
            "the six to the body-frame force and moment tau",
