@@ -6,6 +6,11 @@ REPLY the board would send (docs/hil_protocol.md).  The law is the one the
 SMC FMU runs, SlidingModeController with the nominal vehicle and the
 default gains of fmus/controller/sliding_mode.py, so a loop closed through
 hil-serve reproduces the in-process run exactly when no deadline is missed.
+
+It answers the newest request only: before computing, it reads every request
+already waiting and skips the older ones from the same sender
+(docs/hil_protocol.md, "Answer the newest"), so after a stall it is back in
+step at once instead of answering requests whose deadlines have passed.
 """
 from __future__ import annotations
 
@@ -14,7 +19,7 @@ import sys
 
 import numpy as np
 
-from fmus.common.hil_protocol import (REQUEST, REQUEST_SIZE, ProtocolError, decode,
+from fmus.common.hil_protocol import (REQUEST, REQUEST_SIZE, Frame, ProtocolError, decode,
                                       encode_reply)
 from fmus.common.vehicle import NOMINAL
 from fmus.controller.sliding_mode import (ETA, LAMBDA, PHI, UNCERTAINTY_BOUND,
@@ -31,12 +36,33 @@ def default_controller() -> SlidingModeController:
     return SlidingModeController(NOMINAL, gains)
 
 
-def answer(law: SlidingModeController, datagram: bytes) -> bytes:
-    """The REPLY to one REQUEST datagram; ProtocolError if it is not a valid request."""
-    frame = decode(datagram, REQUEST)
+def reply_to(law: SlidingModeController, frame: Frame) -> bytes:
+    """The REPLY to one decoded REQUEST."""
     values = np.array(frame.values)
     forces, s = law.compute(values[18:30], values[0:6], values[6:12], values[12:18])
     return encode_reply(frame.sequence, frame.time, [*forces.tolist(), *s.tolist()])
+
+
+def answer(law: SlidingModeController, datagram: bytes) -> bytes:
+    """The REPLY to one REQUEST datagram; ProtocolError if it is not a valid request."""
+    return reply_to(law, decode(datagram, REQUEST))
+
+
+def waiting(server: socket.socket) -> list[tuple[bytes, tuple]]:
+    """The datagrams already in the socket's receive queue, without waiting."""
+    found = []
+    server.setblocking(False)
+    try:
+        while True:
+            try:
+                found.append(server.recvfrom(REQUEST_SIZE + 1))
+            except ConnectionError:  # an ICMP error about an earlier reply
+                continue
+    except BlockingIOError:
+        pass
+    finally:
+        server.setblocking(True)
+    return found
 
 
 def serve(host: str, port: int, report_every: int = 0) -> int:
@@ -47,25 +73,35 @@ def serve(host: str, port: int, report_every: int = 0) -> int:
         server.bind((host, port))
         bound = server.getsockname()
         print(f"hil-serve: listening on udp://{bound[0]}:{bound[1]}", flush=True)
-        served = rejected = 0
+        served = rejected = skipped = 0
         while True:
             try:
-                datagram, sender = server.recvfrom(REQUEST_SIZE + 1)   # longer ones arrive cut
+                first = server.recvfrom(REQUEST_SIZE + 1)   # longer ones arrive cut
             except ConnectionError:      # an ICMP error about an earlier reply: that client is gone
                 continue
-            try:
-                reply = answer(law, datagram)
-            except ProtocolError as why:
-                rejected += 1
-                if rejected <= REJECTIONS_REPORTED:
-                    print(f"hil-serve: rejected a datagram from {sender[0]}:{sender[1]}: {why}",
+            newest: dict[tuple, Frame] = {}    # per sender: one board may serve several simulations
+            valid = 0
+            for datagram, sender in [first, *waiting(server)]:
+                try:
+                    frame = decode(datagram, REQUEST)
+                except ProtocolError as why:
+                    rejected += 1
+                    if rejected <= REJECTIONS_REPORTED:
+                        print(f"hil-serve: rejected a datagram from {sender[0]}:{sender[1]}: {why}",
+                              file=sys.stderr, flush=True)
+                    continue
+                valid += 1
+                if sender not in newest or frame.sequence >= newest[sender].sequence:   # ties: the later
+                    newest[sender] = frame
+            skipped += valid - len(newest)
+            for sender, frame in newest.items():
+                try:
+                    server.sendto(reply_to(law, frame), sender)
+                except OSError as error:     # one unreachable client must not stop the board
+                    print(f"hil-serve: reply to {sender[0]}:{sender[1]} failed: {error}",
                           file=sys.stderr, flush=True)
-                continue
-            try:
-                server.sendto(reply, sender)
-            except OSError as error:     # one unreachable client must not stop the board
-                print(f"hil-serve: reply to {sender[0]}:{sender[1]} failed: {error}", file=sys.stderr, flush=True)
-                continue
-            served += 1
-            if report_every and served % report_every == 0:
-                print(f"hil-serve: served {served} requests ({rejected} rejected)", flush=True)
+                    continue
+                served += 1
+                if report_every and served % report_every == 0:
+                    print(f"hil-serve: served {served} requests ({rejected} rejected, {skipped} skipped "
+                          f"for a newer one)", flush=True)

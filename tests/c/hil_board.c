@@ -1,9 +1,12 @@
 /*
- * hil_board.c: the board side of the Subjugator HIL wire protocol, version 1,
- * written from docs/hil_protocol.md alone, with a PD law.
+ * hil_board.c: the board side of the Subjugator HIL wire protocol, version 2,
+ * written from docs/hil_protocol.md, with a PD law.
  *
- * It proves the protocol outside Python: tests/test_hil.py compiles it with
- * the system's C compiler and closes the loop through the proxy FMU.
+ * It proves the protocol outside Python: tests/system/test_hil.py compiles it
+ * with the system's C compiler and closes the loop through the proxy FMU.
+ * It answers the newest request only: after a blocking read it reads, without
+ * waiting, every request already queued and keeps the newest one per sender
+ * (docs/hil_protocol.md, "Answer the newest").
  *
  *   cc -std=c99 -O2 -Wall -Wextra -o hil_board hil_board.c -lm
  *   ./hil_board [PORT]     (PORT 0 or absent: any free port; the port is printed)
@@ -13,6 +16,7 @@
  */
 #define _POSIX_C_SOURCE 200112L
 #include <arpa/inet.h>
+#include <errno.h>
 #include <math.h>
 #include <netinet/in.h>
 #include <stdint.h>
@@ -22,7 +26,7 @@
 #include <sys/socket.h>
 
 #define MAGIC 0x4C484A53u /* bytes 'S' 'J' 'H' 'L' */
-#define VERSION 1u
+#define VERSION 2u
 #define TYPE_REQUEST 1u
 #define TYPE_REPLY 2u
 #define HEADER_SIZE 24
@@ -53,6 +57,11 @@ static uint32_t get_u32(const unsigned char *b) {
     return (uint32_t)b[0] | (uint32_t)b[1] << 8 | (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
 }
 static uint16_t get_u16(const unsigned char *b) { return (uint16_t)(b[0] | b[1] << 8); }
+static uint64_t get_u64(const unsigned char *b) {
+    uint64_t v = 0;
+    for (int i = 7; i >= 0; --i) v = v << 8 | b[i];
+    return v;
+}
 static double get_f64(const unsigned char *b) {
     uint64_t bits = 0;
     double value;
@@ -99,7 +108,7 @@ static void pd_law(const double *in, double *out) {
         tau[i] = KP_LINEAR * e_body[i] + KD_LINEAR * ve;
         s[i] = -(ve + e_body[i]);
     }
-    for (int i = 0; i < 3; ++i) { /* small-angle attitude: Euler errors and rates about body axes */
+    for (int i = 0; i < 3; ++i) { /* small angles: Euler-angle errors and rates taken as body-axis ones */
         double e = wrap(in[X_D + 3 + i] - st[ROLL + i]);
         double ve = in[RATE_D + 3 + i] - st[P + i];
         tau[3 + i] = KP_ANGULAR * e + KD_ANGULAR * ve;
@@ -127,6 +136,48 @@ static const char *check_request(const unsigned char *b, long length) {
     return 0;
 }
 
+/* A request as received: its bytes, length and sender. */
+struct request {
+    unsigned char bytes[REQUEST_SIZE + 1];
+    long length;
+    struct sockaddr_in sender;
+    socklen_t sender_size;
+};
+
+/* Read one datagram (flags 0: wait; MSG_DONTWAIT: only if one is queued); 1 if a valid
+ * request was read, 0 if an invalid one (reported), -1 if none was waiting. */
+static int receive(int fd, struct request *r, int flags) {
+    r->sender_size = sizeof r->sender;
+    r->length = (long)recvfrom(fd, r->bytes, sizeof r->bytes, flags, (struct sockaddr *)&r->sender,
+                               &r->sender_size);
+    if (r->length < 0) return (errno == EAGAIN || errno == EWOULDBLOCK) ? -1 : 0;
+    const char *fault = check_request(r->bytes, r->length);
+    if (fault) {
+        fprintf(stderr, "hil_board: rejected a datagram of %ld bytes: %s\n", r->length, fault);
+        return 0;
+    }
+    return 1;
+}
+
+static int same_sender(const struct request *a, const struct request *b) {
+    return a->sender.sin_addr.s_addr == b->sender.sin_addr.s_addr && a->sender.sin_port == b->sender.sin_port;
+}
+
+static void answer(int fd, const struct request *r) {
+    unsigned char out[REPLY_SIZE];
+    double values[REQUEST_COUNT], reply[REPLY_COUNT];
+    for (int i = 0; i < REQUEST_COUNT; ++i) values[i] = get_f64(r->bytes + HEADER_SIZE + 8 * i);
+    pd_law(values, reply);
+    put_u32(out, MAGIC);
+    out[4] = VERSION;
+    out[5] = TYPE_REPLY;
+    put_u16(out + 6, REPLY_COUNT);
+    memcpy(out + 8, r->bytes + 8, 8);   /* sequence number (uint64), echoed */
+    memcpy(out + 16, r->bytes + 16, 8); /* simulation time, echoed bit for bit */
+    for (int i = 0; i < REPLY_COUNT; ++i) put_f64(out + HEADER_SIZE + 8 * i, reply[i]);
+    sendto(fd, out, sizeof out, 0, (const struct sockaddr *)&r->sender, r->sender_size);
+}
+
 int main(int argc, char **argv) {
     int port = argc > 1 ? atoi(argv[1]) : 0;
     int fd = socket(AF_INET, SOCK_DGRAM, 0);
@@ -143,28 +194,21 @@ int main(int argc, char **argv) {
     }
     printf("hil_board: listening on udp://127.0.0.1:%u\n", (unsigned)ntohs(address.sin_port));
     fflush(stdout);
+    static struct request slots[2];
+    struct request *held = &slots[0], *next = &slots[1];
     for (;;) {
-        unsigned char in[REQUEST_SIZE + 1], out[REPLY_SIZE];
-        double values[REQUEST_COUNT], reply[REPLY_COUNT];
-        struct sockaddr_in sender;
-        socklen_t sender_size = sizeof sender;
-        long length = (long)recvfrom(fd, in, sizeof in, 0, (struct sockaddr *)&sender, &sender_size);
-        if (length < 0) continue;
-        const char *fault = check_request(in, length);
-        if (fault) {
-            fprintf(stderr, "hil_board: rejected a datagram of %ld bytes: %s\n", length, fault);
-            continue;
+        if (receive(fd, held, 0) != 1) continue;
+        /* Answer the newest: drain what is queued, keep the greatest sequence per sender. */
+        for (int got; (got = receive(fd, next, MSG_DONTWAIT)) != -1;) {
+            if (got != 1) continue;
+            if (!same_sender(held, next))
+                answer(fd, held); /* another simulation: answer the one held, hold this one */
+            else if (get_u64(next->bytes + 8) < get_u64(held->bytes + 8))
+                continue;         /* older than the one held: skipped */
+            struct request *swap = held;
+            held = next;
+            next = swap;
         }
-        for (int i = 0; i < REQUEST_COUNT; ++i) values[i] = get_f64(in + HEADER_SIZE + 8 * i);
-        pd_law(values, reply);
-        put_u32(out, MAGIC);
-        out[4] = VERSION;
-        out[5] = TYPE_REPLY;
-        put_u16(out + 6, REPLY_COUNT);
-        memcpy(out + 8, in + 8, 4);  /* sequence number, echoed */
-        put_u32(out + 12, 0);        /* reserved */
-        memcpy(out + 16, in + 16, 8); /* simulation time, echoed bit for bit */
-        for (int i = 0; i < REPLY_COUNT; ++i) put_f64(out + HEADER_SIZE + 8 * i, reply[i]);
-        sendto(fd, out, sizeof out, 0, (struct sockaddr *)&sender, sender_size);
+        answer(fd, held);
     }
 }

@@ -112,6 +112,21 @@ def stop(process: subprocess.Popen) -> None:
     process.wait(timeout=10)
 
 
+@pytest.fixture(scope="module")
+def c_board(tmp_path_factory) -> Path:
+    """tests/c/hil_board.c compiled with the system's C compiler, warnings as errors."""
+    compiler = shutil.which("cc") or shutil.which("gcc")
+    assert compiler, "a C compiler (cc or gcc) is needed to build tests/c/hil_board.c"
+    binary = tmp_path_factory.mktemp("c_board") / "hil_board"
+    subprocess.run([compiler, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-o", str(binary),
+                    str(REPO / "tests" / "c" / "hil_board.c"), "-lm"], check=True, timeout=60)
+    return binary
+
+
+def board_command(kind: str, c_board: Path) -> list[str]:
+    return subjugator_command("hil-serve", "--port", "0") if kind == "hil-serve" else [str(c_board), "0"]
+
+
 def position_error(series: dict[str, np.ndarray]) -> np.ndarray:
     return np.sqrt(sum((series[f"plant.{a}"] - series[f"guidance.{a}_d"]) ** 2 for a in "xyz"))
 
@@ -131,32 +146,65 @@ def test_frame_layout_is_the_documented_one() -> None:
     values = [float(i) + 0.5 for i in range(30)]
     frame = wire.encode_request(7, 1.25, values)
     assert len(frame) == wire.REQUEST_SIZE == 264
-    assert frame[0:4] == b"SJHL" and frame[4] == 1 and frame[5] == wire.REQUEST
+    assert frame[0:4] == b"SJHL" and frame[4] == 2 and frame[5] == wire.REQUEST
     assert struct.unpack_from("<H", frame, 6) == (30,)
-    assert struct.unpack_from("<II", frame, 8) == (7, 0)
+    assert struct.unpack_from("<Q", frame, 8) == (7,)
     assert struct.unpack_from("<d", frame, 16) == (1.25,)
     assert struct.unpack_from("<30d", frame, 24) == tuple(values)
     reply = wire.encode_reply(7, 1.25, values[:12])
     assert len(reply) == wire.REPLY_SIZE == 120 and reply[5] == wire.REPLY
     assert wire.check_reply(reply, 7, 1.25) == tuple(values[:12])
     assert wire.REQUEST_NAMES[18:] == ("u", "v", "w", "p", "q", "r", "x", "y", "z", "roll", "pitch", "yaw")
+    # Below 2**32 a version-2 frame is a version-1 frame (32-bit sequence, reserved 0) but for byte 4.
+    version_1 = struct.pack("<IBBHIId30d", wire.MAGIC, 1, wire.REQUEST, 30, 7, 0, 1.25, *values)
+    assert version_1[:4] + version_1[5:] == frame[:4] + frame[5:]
+    # The documented example: the header of request 5, at t = 0.04 s.
+    example = "53 4A 48 4C 02 01 1E 00 05 00 00 00 00 00 00 00 7B 14 AE 47 E1 7A A4 3F"
+    assert wire.encode_request(5, 4 * STEP, [0.0] * 30)[:24].hex(" ").upper() == example
+    # 64 bits: no wrap-around; a sequence past 2**32 keeps its high word.
+    big = wire.encode_request(2 ** 32 + 5, 0.0, values)
+    assert struct.unpack_from("<II", big, 8) == (5, 1)
+    assert wire.decode(big, wire.REQUEST).sequence == 2 ** 32 + 5
+    with pytest.raises(ValueError, match="outside"):
+        wire.encode_request(2 ** 64, 0.0, values)
 
 
 @pytest.mark.parametrize("mutate, reason", [
     (lambda b: b[:-1], "length"),
     (lambda b: b + b"\0", "length"),
     (lambda b: b"XJHL" + b[4:], "magic"),
-    (lambda b: b[:4] + b"\x02" + b[5:], "version"),
+    (lambda b: b[:4] + b"\x03" + b[5:], "version 3, expected 2"),
     (lambda b: b[:5] + b"\x01" + b[6:], "message type"),
     (lambda b: b[:6] + b"\x0b\x00" + b[8:], "value count"),
-    (lambda b: b[:8] + struct.pack("<I", 6) + b[12:], "sequence"),
+    (lambda b: b[:8] + struct.pack("<Q", 6) + b[16:], "answers an earlier request"),
+    (lambda b: b[:8] + struct.pack("<Q", 8) + b[16:], "newer than the current request's 7: never sent"),
+    (lambda b: b[:8] + struct.pack("<Q", 7 + 2 ** 32) + b[16:], "never sent"),
     (lambda b: b[:16] + struct.pack("<d", 1.26) + b[24:], "time"),
     (lambda b: b[:24] + struct.pack("<d", math.nan) + b[32:], "not finite"),
+    (lambda b: b[:16] + struct.pack("<d", math.inf) + b[24:], "not finite"),
+    (lambda b: b[:4] + b"\x01" + b[5:], "version 1, expected 2 \\(a version-1 peer"),
 ])
 def test_bad_replies_are_refused_with_the_reason(mutate, reason: str) -> None:
     good = wire.encode_reply(7, 1.25, [1.0] * 12)
     with pytest.raises(wire.ProtocolError, match=reason):
         wire.check_reply(mutate(good), 7, 1.25)
+
+
+def test_replies_are_ordered_by_plain_64_bit_comparison() -> None:
+    """docs/hil_protocol.md, "Sequence numbers": no wrap-around, so older is smaller, also across 2**32."""
+    for current in (1, 2 ** 32 - 1, 2 ** 32, 2 ** 32 + 1, 2 ** 63, 2 ** 64 - 1):
+        time = 0.5
+        assert wire.check_reply(wire.encode_reply(current, time, [0.0] * 12), current, time)
+        with pytest.raises(wire.LateReply):
+            wire.check_reply(wire.encode_reply(current - 1, time, [0.0] * 12), current, time)
+        if current < 2 ** 64 - 1:
+            with pytest.raises(wire.ProtocolError, match="never sent") as refused:
+                wire.check_reply(wire.encode_reply(current + 1, time, [0.0] * 12), current, time)
+            assert not isinstance(refused.value, wire.LateReply)
+    # A 32-bit echo of request 2**32 + 1 reads as request 1: late, never taken for the current one.
+    truncated = wire.encode_reply(1, 0.5, [0.0] * 12)
+    with pytest.raises(wire.LateReply):
+        wire.check_reply(truncated, 2 ** 32 + 1, 0.5)
 
 
 def test_pacer_holds_steps_to_the_wall_clock() -> None:
@@ -190,6 +238,39 @@ def exchange(port: int, datagrams: list[bytes], wait: float = 0.5) -> list[bytes
                 replies.append(client.recv(4096))
         except (TimeoutError, ConnectionError):
             return replies
+
+
+@pytest.mark.parametrize("kind", ["hil-serve", "C"])
+def test_a_board_answers_only_the_newest_queued_request(kind: str, c_board: Path) -> None:
+    """docs/hil_protocol.md, "Answer the newest": requests queued while the board was stopped
+    get one reply, to the greatest sequence number of each sender."""
+    board, port = start_board(board_command(kind, c_board))
+    try:
+        exchange(port, [wire.encode_request(0, 0.0, [0.0] * 30)])        # the board is up and reading
+        board.send_signal(signal.SIGSTOP)
+        sequences = [2 ** 32 - 2, 2 ** 32 - 1, 2 ** 32, 2 ** 32 + 1]
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as a, \
+                socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as b:
+            for client in (a, b):
+                client.connect(("127.0.0.1", port))
+                client.settimeout(0.5)
+            b.send(wire.encode_request(7, 7 * STEP, [0.0] * 30))      # another simulation: answered too
+            for sequence in sequences:
+                a.send(wire.encode_request(sequence, sequence * STEP, [0.0] * 30))
+            a.send(wire.encode_request(3, 3 * STEP, [0.0] * 30))      # older than those queued: skipped
+            board.send_signal(signal.SIGCONT)
+            replies = {name: [] for name in "ab"}
+            for name, client in (("a", a), ("b", b)):
+                try:
+                    while True:
+                        replies[name].append(wire.decode(client.recv(4096), wire.REPLY))
+                except TimeoutError:
+                    pass
+    finally:
+        board.send_signal(signal.SIGCONT)
+        stop(board)
+    assert [(f.sequence, f.time) for f in replies["a"]] == [(2 ** 32 + 1, (2 ** 32 + 1) * STEP)]
+    assert [f.sequence for f in replies["b"]] == [7]
 
 
 def test_hil_serve_answers_requests_and_drops_malformed_ones() -> None:
@@ -275,13 +356,13 @@ class AdversarialBoard(threading.Thread):
 
     def junk(self, good: bytes, previous: bytes | None) -> list[bytes]:
         rng = self.random
-        sequence, = struct.unpack_from("<I", good, 8)
+        sequence, = struct.unpack_from("<Q", good, 8)
         bad = [bytes(rng.getrandbits(8) for _ in range(rng.randint(1, 300))),   # garbage
                good[:rng.randint(0, len(good) - 1)],                             # truncated
                good + b"\x00",                                                   # too long
                struct.pack("<I", wire.MAGIC ^ 1) + good[4:],                     # wrong magic
-               good[:4] + b"\x02" + good[5:],                                    # wrong version
-               good[:8] + struct.pack("<I", sequence + 1) + good[12:],           # from the future
+               good[:4] + b"\x01" + good[5:],                                    # wrong version
+               good[:8] + struct.pack("<Q", sequence + 1) + good[16:],           # from the future
                good[:24] + struct.pack("<d", math.inf) + good[32:]]              # not finite
         if previous is not None:
             bad.append(previous)                                                 # replayed
@@ -295,7 +376,7 @@ class AdversarialBoard(threading.Thread):
             except socket.timeout:
                 continue
             good = answer(self.law, request)
-            sequence, = struct.unpack_from("<I", request, 8)
+            sequence, = struct.unpack_from("<Q", request, 8)
             for datagram in self.junk(good, previous):
                 self.socket.sendto(datagram, sender)
                 self.junk_sent += 1
@@ -336,13 +417,8 @@ def test_garbage_truncated_and_replayed_replies_are_rejected(fmu_dir, reference,
     assert any("rejected a datagram" in text for text in warnings), warnings
 
 
-def test_c_board_closes_the_loop_in_real_time(fmu_dir, reference, tmp_path) -> None:
-    compiler = shutil.which("cc") or shutil.which("gcc")
-    assert compiler, "a C compiler (cc or gcc) is needed to build tests/c/hil_board.c"
-    binary = tmp_path / "hil_board"
-    subprocess.run([compiler, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-o", str(binary),
-                    str(REPO / "tests" / "c" / "hil_board.c"), "-lm"], check=True, timeout=60)
-    board, port = start_board([str(binary), "0"])
+def test_c_board_closes_the_loop_in_real_time(fmu_dir, reference, tmp_path, c_board) -> None:
+    board, port = start_board([str(c_board), "0"])
     factor = 8.0
     try:
         # The board drops malformed requests and answers a valid one, echoing sequence and time.
