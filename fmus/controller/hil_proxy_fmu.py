@@ -4,16 +4,20 @@ It has the controller role's interface (ControllerPorts), so it replaces the
 sliding-mode FMU by a change of source in the system file.  Each step it
 sends the 30 inputs to the board over UDP (docs/hil_protocol.md) and waits,
 until a wall-clock deadline, for the reply that carries the six motor
-forces and s.  A reply that is malformed, of another version, or answers
-another request is counted and dropped; a missed deadline applies the
-fallback (hold the last command or zero thrust), is counted and logged.
-The proxy never blocks longer than the deadline and never raises from a
-step.  If no board answers at initialisation, initialisation fails with a
-message saying where it looked.
+forces and s.  A reply is taken from any UDP port of the board's address.
+A datagram that is malformed, of another version, from another address or
+answers no request sent is rejected: counted, and logged with the reason and
+the sender (the first few, then at most once a second).  A valid reply to an
+earlier request (late: its step has already missed) is dropped and counted
+apart.  A missed deadline applies the fallback (hold the last command or zero
+thrust), is counted and logged.  The proxy never blocks longer than the
+deadline and never raises from a step.  If no board answers at
+initialisation, initialisation fails with a message saying where it looked.
 """
 from __future__ import annotations
 
 import socket
+import sys
 import time as clock
 
 from pythonfmu import Fmi2Causality, Fmi2Variability, String
@@ -21,7 +25,7 @@ from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from ..common.fmi_slave import ModelError, SubjugatorSlave
 from ..common.hil_protocol import (DEFAULT_PORT, REPLY_NAMES, REPLY_SIZE, REQUEST_NAMES,
-                                   ProtocolError, check_reply, encode_request)
+                                   LateReply, ProtocolError, check_reply, encode_request)
 from ..common.scenario import PAPER_EXPERIMENT
 from .controller_fmu import ControllerPorts
 
@@ -40,8 +44,14 @@ INIT_RESEND = 0.1
 #: Fallback values of the ``fallback`` parameter.
 HOLD_LAST, ZERO_THRUST = 0, 1
 FALLBACK_NAMES = {HOLD_LAST: "hold last command", ZERO_THRUST: "zero thrust"}
-#: Rejections logged one by one; later ones are only counted (and summed up at the end).
+#: Rejections logged one by one; later ones at most once per REJECTION_LOG_INTERVAL
+#: of wall-clock time, with the number left unlogged in between.
 REJECTIONS_LOGGED = 5
+REJECTION_LOG_INTERVAL = 1.0
+#: Linux's IP_RECVERR and IPV6_RECVERR (Python names neither): an unconnected
+#: UDP socket reports ICMP errors ("port unreachable": nobody listens) only
+#: with them; the proxy uses the errors in its message when the board is absent.
+RECVERR_OPTIONS = {socket.AF_INET: (socket.IPPROTO_IP, 11), socket.AF_INET6: (socket.IPPROTO_IPV6, 25)}
 
 
 class SubjugatorHILProxy(SubjugatorSlave):
@@ -58,10 +68,13 @@ class SubjugatorHILProxy(SubjugatorSlave):
         super().__init__(**kwargs)
         self.ports = ControllerPorts(self)
         self.counters = self.declare(
-            "output", ["missed_deadlines", "rejected_replies", "round_trip_s"], [None] * 3,
-            ["1", "1", "s"],
+            "output", ["missed_deadlines", "rejected_replies", "late_replies", "round_trip_s"],
+            [None] * 4, ["1", "1", "1", "s"],
             ["number of steps whose reply did not arrive within the deadline (fallback applied)",
-             "number of datagrams refused: bad length, magic, version, type, count, sequence or time",
+             "number of datagrams refused: from another address than the board's, bad length, magic, "
+             "version, type or count, a time or value that is NaN or infinite, a sequence never sent, "
+             "or the current sequence with another time",
+             "number of valid replies to an earlier request (after its deadline, or a repeat), dropped unused",
              "wall-clock time from request to accepted reply in the last step (the wait, if missed)"])
         self.timing = self.declare(
             "parameter", ["deadline", "init_timeout"], [DEADLINE, INIT_TIMEOUT], "s",
@@ -83,11 +96,15 @@ class SubjugatorHILProxy(SubjugatorSlave):
         if names != REQUEST_NAMES or ports.forces.names + ports.surface.names != REPLY_NAMES:
             raise ModelError("controller: the wire protocol's value order differs from ControllerPorts")
         self._socket: socket.socket | None = None
+        self._board: tuple = ()               # the board's socket address, as getaddrinfo gives it
+        self._icmp_errors = False             # RECVERR_OPTIONS set on the socket
         self._start_time = 0.0
         self._sequence = 0
-        self._missed = self._rejected = 0
+        self._missed = self._rejected = self._late = 0
         self._missing_since: float | None = None
         self._last_error: OSError | None = None
+        self._unlogged_rejections = 0
+        self._rejection_logged_at = -REJECTION_LOG_INTERVAL
 
     # ---------------------------------------------------------------- lifecycle
     def setup_experiment(self, start_time: float, stop_time, tolerance) -> None:
@@ -104,9 +121,10 @@ class SubjugatorHILProxy(SubjugatorSlave):
         self._initial_exchange()
 
     def terminate(self) -> None:
-        if self._missed or self._rejected:
-            self.log(f"controller: {self._missed} missed deadlines and {self._rejected} rejected "
-                     f"replies from {self._address_text()} in this run", Fmi2Status.warning)
+        if self._missed or self._rejected or self._late:
+            self.log(f"controller: {self._missed} missed deadlines, {self._late} late replies and "
+                     f"{self._rejected} rejected datagrams with the board at {self._address_text()} "
+                     f"in this run", Fmi2Status.warning)
         if self._socket is not None:
             self._socket.close()
             self._socket = None
@@ -121,11 +139,11 @@ class SubjugatorHILProxy(SubjugatorSlave):
         else:
             if self._missing_since is not None:
                 self.log(f"controller at t = {current_time:.6g} s: replies resumed after missing "
-                         f"since t = {self._missing_since:.6g} s ({self._missed} missed in all)",
-                         Fmi2Status.warning)
+                         f"since t = {self._missing_since:.6g} s ({self._missed} missed, "
+                         f"{self._late} late replies dropped in all)", Fmi2Status.warning)
                 self._missing_since = None
             self._real[self._reply] = values
-        self.counters.set((self._missed, self._rejected, waited))
+        self.counters.set((self._missed, self._rejected, self._late, waited))
 
     # ----------------------------------------------------------------- network
     def _address_text(self) -> str:
@@ -138,10 +156,27 @@ class SubjugatorHILProxy(SubjugatorSlave):
             family, kind, protocol, _, address = min(found, key=lambda a: a[0] != socket.AF_INET)
         except (OSError, UnicodeError) as error:
             raise ModelError(f"parameter host = {self.host!r}: cannot resolve it ({error})") from None
-        self._socket = socket.socket(family, kind, protocol)
-        # Connected: the kernel delivers only the board's datagrams, and a
-        # closed port comes back as ConnectionRefusedError.
-        self._socket.connect(address)
+        self._board = address
+        try:
+            # Not connected: a connected socket would receive only from the
+            # board's port, and drop a reply sent from another of its sockets
+            # unseen.  It is bound to the local address that routes to the
+            # board (a connected probe asks the kernel; nothing is sent), so
+            # that only datagrams sent to that address reach it.
+            with socket.socket(family, kind, protocol) as probe:
+                probe.connect(address)
+                local = probe.getsockname()
+            self._socket = socket.socket(family, kind, protocol)
+            self._socket.bind((local[0], 0, *local[2:]))
+        except OSError as error:
+            raise ModelError(f"parameter host = {self.host!r}: cannot reach {self._address_text()} "
+                             f"({error})") from None
+        if sys.platform.startswith("linux") and family in RECVERR_OPTIONS:
+            try:
+                self._socket.setsockopt(*RECVERR_OPTIONS[family], 1)
+                self._icmp_errors = True
+            except OSError:
+                pass
 
     def _initial_exchange(self) -> None:
         """Request 0 at the start time: proves the board is there and sets the initial outputs."""
@@ -152,7 +187,7 @@ class SubjugatorHILProxy(SubjugatorSlave):
             values = self._exchange(0, self._start_time, min(INIT_RESEND, remaining))
             if values is not None:
                 self._real[self._reply] = values
-                self.counters.set((0, self._rejected, 0.0))
+                self.counters.set((0, self._rejected, self._late, 0.0))
                 return
         why = f"; last error: {self._last_error}" if self._last_error else ""
         raise ModelError(
@@ -163,39 +198,69 @@ class SubjugatorHILProxy(SubjugatorSlave):
     def _send(self, datagram: bytes) -> bool:
         for _ in range(2):    # a pending ICMP error from an earlier datagram fails one send
             try:
-                self._socket.send(datagram)
+                self._socket.sendto(datagram, self._board)
                 return True
             except OSError as error:
-                self._last_error = error
+                self._socket_error(error)
         return False
+
+    def _socket_error(self, error: OSError) -> None:
+        """Keep an ICMP error (e.g. connection refused: nobody listens yet) for the messages,
+        and empty the error queue, which would otherwise take the receive buffer's room."""
+        self._last_error = error
+        if self._icmp_errors:
+            self._socket.settimeout(0.0)
+            try:
+                while True:
+                    self._socket.recvmsg(1, 1024, socket.MSG_ERRQUEUE)
+            except OSError:          # BlockingIOError: the queue is empty
+                pass
 
     def _exchange(self, sequence: int, time: float, timeout: float) -> list[float] | None:
         """Send request ``sequence`` and return the values of its reply, or None at the deadline."""
         give_up = clock.perf_counter() + timeout
         if not self._send(encode_request(sequence, time, self._real[self._request])):
             return None
+        board_host = self._board[0]
         while (remaining := give_up - clock.perf_counter()) > 0.0:
             self._socket.settimeout(remaining)
             try:
-                datagram = self._socket.recv(REPLY_SIZE + 1)   # longer ones arrive cut, and fail the length check
+                # Longer datagrams arrive cut, and fail the length check.
+                datagram, sender = self._socket.recvfrom(REPLY_SIZE + 1)
             except socket.timeout:
                 return None
-            except OSError as error:      # e.g. connection refused: nobody listens (yet)
-                self._last_error = error
+            except OSError as error:
+                self._socket_error(error)
+                continue
+            if sender[0] != board_host:
+                self._reject(f"source address {sender[0]} is not the board's {board_host}", sender, time)
                 continue
             try:
                 return list(check_reply(datagram, sequence, time))
+            except LateReply:
+                self._late += 1
             except ProtocolError as why:
-                self._reject(why, time)
+                self._reject(why, sender, time)
         return None
 
     # --------------------------------------------------------------- accounting
-    def _reject(self, why: ProtocolError, time: float) -> None:
+    def _reject(self, why: ProtocolError | str, sender: tuple, time: float) -> None:
+        """Count a refused datagram; log it with its reason and sender, rate-limited."""
         self._rejected += 1
-        if self._rejected <= REJECTIONS_LOGGED:
-            more = "; further rejections are only counted" if self._rejected == REJECTIONS_LOGGED else ""
-            self.log(f"controller at t = {time:.6g} s: rejected a datagram from "
-                     f"{self._address_text()}: {why}{more}", Fmi2Status.warning)
+        self._unlogged_rejections += 1
+        now = clock.perf_counter()
+        if self._rejected > REJECTIONS_LOGGED and now - self._rejection_logged_at < REJECTION_LOG_INTERVAL:
+            return
+        if self._unlogged_rejections > 1:
+            what = f"rejected {self._unlogged_rejections} datagrams since the last such message, the latest"
+        else:
+            what = "rejected a datagram"
+        later = (f"; later ones are logged at most once every {REJECTION_LOG_INTERVAL:g} s"
+                 if self._rejected == REJECTIONS_LOGGED else "")
+        self.log(f"controller at t = {time:.6g} s: {what} from {endpoint(sender)}: {why}{later}",
+                 Fmi2Status.warning)
+        self._unlogged_rejections = 0
+        self._rejection_logged_at = now
 
     def _miss(self, time: float) -> None:
         self._missed += 1
@@ -207,3 +272,9 @@ class SubjugatorHILProxy(SubjugatorSlave):
                      f"within deadline = {self.deadline:g} s (request {self._sequence}); applying "
                      f"fallback '{FALLBACK_NAMES[self.fallback]}' until replies resume",
                      Fmi2Status.warning)
+
+
+def endpoint(address: tuple) -> str:
+    """A socket address as udp://HOST:PORT (an IPv6 host in brackets)."""
+    host, port = address[0], address[1]
+    return f"udp://[{host}]:{port}" if ":" in host else f"udp://{host}:{port}"

@@ -12,7 +12,7 @@ SETTLING_BAND_M = 0.5
 #: The settling window ends with the first lap (s), as the paper's 11 s does.
 FIRST_LAP_S = 100.0
 #: Outputs of the HIL proxy (fmus/controller/hil_proxy_fmu.py) that count events over the run.
-HIL_COUNTERS = (".missed_deadlines", ".rejected_replies")
+HIL_COUNTERS = (".missed_deadlines", ".rejected_replies", ".late_replies")
 MOTORS = ("f_xL", "f_xR", "f_yT", "f_yB", "f_zF", "f_zB")
 
 

@@ -4,12 +4,19 @@ Every simulation runs in its own process (pythonfmu FMUs are loaded once
 per process).  The FMUs are built into a directory of this module, so the
 SMC FMU and hil-serve run the same sources.  The scenario is the paper's,
 shortened to 20 s (the vehicle settles onto the circle in about 8 s).
+
+The protocol's finer rules (where a reply may come from, late replies, a
+stalled board, sequence numbers past 2**32) are checked on the proxy's slave
+class driven step by step in this process (``Proxy``), against boards in
+their own processes or threads: no FMU and no master in between, so that
+each step's outcome can be seen.
 """
 from __future__ import annotations
 
 import json
 import math
 import random
+import re
 import shutil
 import signal
 import socket
@@ -17,6 +24,7 @@ import struct
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -24,6 +32,8 @@ import numpy as np
 import pytest
 
 from fmus.common import hil_protocol as wire
+from fmus.controller import hil_proxy_fmu
+from fmus.controller.hil_proxy_fmu import SubjugatorHILProxy
 from orchestration.engine.pacing import WallClockPacer
 from orchestration.external.hil_board import answer, default_controller
 from orchestration.paths import PAPER_SYSTEM, REPO
@@ -50,7 +60,7 @@ result = CoSimulation(read_ssd(a["system"]), stop_time=a["stop"], parameters=a["
                       replacements={k: Path(v) for k, v in a["replace"].items()}).run()
 write_timeseries(result, Path(a["csv"]))
 with open(a["json"], "w") as handle:
-    json.dump({"error": None if result.ok else str(result.error),
+    json.dump({"error": None if result.ok else str(result.error), "wall_time_s": result.wall_time_s,
                "messages": {n: [[m.status, m.text] for m in ms] for n, ms in result.messages.items()}},
               handle)
 os._exit(0)   # pythonfmu may corrupt the heap while finalising at exit (tests/helpers.py)
@@ -125,6 +135,82 @@ def c_board(tmp_path_factory) -> Path:
 
 def board_command(kind: str, c_board: Path) -> list[str]:
     return subjugator_command("hil-serve", "--port", "0") if kind == "hil-serve" else [str(c_board), "0"]
+
+
+class Proxy:
+    """The proxy's slave class in this process, initialised against a board and stepped by hand."""
+
+    def __init__(self, port: int, **parameters: float) -> None:
+        self.slave = SubjugatorHILProxy(instance_name="controller")
+        self.variables = {v.name: v for v in self.slave.vars.values()}
+        self.slave.port = port
+        for name, value in parameters.items():
+            if isinstance(getattr(self.slave, name, None), int):
+                setattr(self.slave, name, int(value))
+            else:
+                self.slave.set_real([self.variables[name].value_reference], [float(value)])
+        self.slave.setup_experiment(0.0, None, None)
+        self.slave.enter_initialization_mode()
+        self.slave.exit_initialization_mode()
+        self.k = 0
+
+    def value(self, name: str) -> float:
+        return self.slave.get_real([self.variables[name].value_reference])[0]
+
+    def step(self) -> bool:
+        """One communication step; True if it got its reply (False: missed)."""
+        missed = self.value("missed_deadlines")
+        assert self.slave.do_step(self.k * STEP, STEP), self.messages("error")
+        self.k += 1
+        return self.value("missed_deadlines") == missed
+
+    def messages(self, status: str = "warning") -> list[str]:
+        return [m.msg for m in self.slave.log_queue if m.status.name == status]
+
+    def close(self) -> None:
+        self.slave.terminate()
+
+
+class EchoBoard(threading.Thread):
+    """A board in a thread that answers each request from ``reply_from`` (a second socket),
+    and, when given, also sends a copy from ``copy_from`` before it; ``echo`` turns a
+    request into its reply's bytes."""
+
+    def __init__(self, reply_from: str | None = None, copy_from: str | None = None, echo=None) -> None:
+        super().__init__(daemon=True)
+        self.socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.socket.bind(("127.0.0.1", 0))
+        self.socket.settimeout(0.2)
+        self.port = self.socket.getsockname()[1]
+        self.senders = {}
+        self.addresses = {"board": self.socket.getsockname()}
+        for role, address in (("reply", reply_from), ("copy", copy_from)):
+            if address is not None:
+                sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+                sender.bind((address, 0))
+                self.senders[role] = sender
+                self.addresses[role] = sender.getsockname()
+        self.law = default_controller()
+        self.echo = echo or (lambda request: answer(self.law, request))
+        self.running = True
+        self.start()
+
+    def run(self) -> None:
+        while self.running:
+            try:
+                request, client = self.socket.recvfrom(4096)
+            except socket.timeout:
+                continue
+            reply = self.echo(request)
+            if "copy" in self.senders:
+                self.senders["copy"].sendto(reply, client)
+            self.senders.get("reply", self.socket).sendto(reply, client)
+
+    def close(self) -> None:
+        self.running = False
+        self.join(timeout=5)
+        for sender in [self.socket, *self.senders.values()]:
+            sender.close()
 
 
 def position_error(series: dict[str, np.ndarray]) -> np.ndarray:
@@ -338,8 +424,123 @@ def test_killing_hil_serve_mid_run_applies_the_fallback(fmu_dir, tmp_path) -> No
     assert any("no valid reply" in text and "zero thrust" in text for text in warnings), warnings
 
 
+# ------------------------------------------------ the proxy's rules, step by step
+def test_a_reply_from_another_port_of_the_board_is_accepted() -> None:
+    board = EchoBoard(reply_from="127.0.0.1")
+    try:
+        proxy = Proxy(board.port, deadline=0.2)
+        answered = [proxy.step() for _ in range(20)]
+        counts = [proxy.value(n) for n in ("missed_deadlines", "rejected_replies", "late_replies")]
+        proxy.close()
+    finally:
+        board.close()
+    assert board.addresses["reply"][1] != board.port
+    assert all(answered) and counts == [0, 0, 0], (answered, counts, proxy.messages())
+
+
+def test_a_datagram_from_another_address_is_rejected_with_its_reason_rate_limited(monkeypatch) -> None:
+    """The board answers from 127.0.0.1 and a copy comes from 127.0.0.2 first: the copy is
+    refused and logged naming the sender, the first five, then at most once per interval."""
+    monkeypatch.setattr(hil_proxy_fmu, "REJECTION_LOG_INTERVAL", 0.05)
+    board = EchoBoard(copy_from="127.0.0.2")
+    try:
+        proxy = Proxy(board.port, deadline=0.2)
+        answered = []
+        for _ in range(30):
+            answered.append(proxy.step())
+            time.sleep(0.01)
+        rejected = proxy.value("rejected_replies")
+        proxy.close()
+    finally:
+        board.close()
+    assert all(answered) and proxy.value("missed_deadlines") == 0
+    assert 30 <= rejected <= 31          # 31 with the copy of request 0; the last copy may wait unread
+    warnings = [m for m in proxy.messages() if m.startswith("controller at t = ") and "rejected" in m]
+    copy = f"udp://127.0.0.2:{board.addresses['copy'][1]}"
+    assert warnings[0].endswith(f"rejected a datagram from {copy}: source address 127.0.0.2 is not "
+                                f"the board's 127.0.0.1"), warnings[0]
+    assert warnings[4].endswith("; later ones are logged at most once every 0.05 s")
+    assert 6 < len(warnings) < rejected, warnings
+    # Each later message counts the datagrams since the one before; together they cover all but
+    # those rejected after the last message.
+    covered = 0
+    for message in warnings:
+        many = re.search(r"rejected (\d+) datagrams since the last such message, the latest from ", message)
+        assert many or "rejected a datagram from " in message, message
+        assert f"{copy}: source address 127.0.0.2 is not the board's 127.0.0.1" in message, message
+        covered += int(many.group(1)) if many else 1
+    assert rejected - 5 <= covered <= rejected, (covered, rejected)
+
+
+@pytest.mark.parametrize("kind", ["hil-serve", "C"])
+def test_a_board_that_stalls_20_ms_and_answers_the_newest_recovers_at_once(kind: str, c_board: Path) -> None:
+    """The issue's case: the default 5 ms deadline, a 20 ms stall (SIGSTOP, SIGCONT).  The
+    steps of the stall miss; the first step that starts after the board resumed gets its
+    reply (the step waiting when the board woke may get it too: its request is the newest);
+    no reply is rejected, and at most one is late (the reply to the newest request of the
+    stall, if that step's wait had just ended)."""
+    board, port = start_board(board_command(kind, c_board))
+    resume = []          # wall time just before and just after SIGCONT
+
+    def wake() -> None:
+        resume.append(time.perf_counter())
+        board.send_signal(signal.SIGCONT)
+        resume.append(time.perf_counter())
+
+    stall = threading.Timer(0.020, wake)
+    steps = []           # (started, answered, late replies so far)
+    try:
+        proxy = Proxy(port)
+        for k in range(60):
+            if k == 20:
+                board.send_signal(signal.SIGSTOP)
+                stall.start()
+            steps.append((time.perf_counter(), proxy.step(), proxy.value("late_replies")))
+        rejected = proxy.value("rejected_replies")
+        proxy.close()
+    finally:
+        stall.cancel()
+        board.send_signal(signal.SIGCONT)
+        stop(board)
+    assert rejected == 0, proxy.messages()
+    before, after = resume
+    stalled = [answered for started, answered, _ in steps[20:] if started < before]
+    assert stalled.count(False) >= 2, stalled       # 20 ms / 5 ms: three or four misses
+    first = next(k for k, (started, _, _) in enumerate(steps) if started >= after)
+    assert steps[first][1], f"step {first}, the first after the stall, missed: {steps[18:first + 3]}"
+    assert steps[first][2] - steps[19][2] <= 1, steps[18:first + 3]
+    assert "replies resumed" in " ".join(proxy.messages())
+
+
+@pytest.mark.parametrize("kind", ["hil-serve", "C", "32-bit echo"])
+def test_sequence_numbers_cross_2_32_without_wrapping(kind: str, c_board: Path) -> None:
+    """docs/hil_protocol.md, "Sequence numbers": 64 bits, no wrap-around.  Boards that echo
+    all eight bytes go on across 2**32; one that echoes only the low 32 bits (a version-1
+    habit) answers every request from 2**32 on with an older number: late, every step misses."""
+    if kind == "32-bit echo":
+        truncate = lambda request: request[:4] + b"\x02\x02" + request[6:8].replace(b"\x1e", b"\x0c") \
+            + request[8:12] + b"\0\0\0\0" + request[16:24] + bytes(96)   # noqa: E731
+        board, port = EchoBoard(echo=truncate), None
+        port = board.port
+    else:
+        board, port = start_board(board_command(kind, c_board))
+    try:
+        proxy = Proxy(port, deadline=0.2)
+        proxy.slave._sequence = 2 ** 32 - 4      # the next request is 2**32 - 3
+        answered = [proxy.step() for _ in range(8)]
+        counts = [proxy.value(n) for n in ("missed_deadlines", "rejected_replies", "late_replies")]
+        proxy.close()
+    finally:
+        board.close() if kind == "32-bit echo" else stop(board)
+    if kind == "32-bit echo":
+        assert answered == [True] * 3 + [False] * 5 and counts == [5, 0, 5], (answered, counts)
+    else:
+        assert all(answered) and counts == [0, 0, 0], (answered, counts, proxy.messages())
+
+
 class AdversarialBoard(threading.Thread):
-    """Answers each request with junk first, then the right reply; only junk on JUNK_ONLY steps."""
+    """Answers each request with junk and a replay of its previous reply first, then the right
+    reply; only junk and the replay on JUNK_ONLY steps."""
 
     JUNK_ONLY = set(range(300, 310))
 
@@ -350,11 +551,11 @@ class AdversarialBoard(threading.Thread):
         self.socket.settimeout(0.2)
         self.port = self.socket.getsockname()[1]
         self.law = default_controller()
-        self.junk_sent = 0
+        self.junk_sent = self.replays_sent = 0
         self.running = True
         self.random = random.Random(5)
 
-    def junk(self, good: bytes, previous: bytes | None) -> list[bytes]:
+    def junk(self, good: bytes) -> list[bytes]:
         rng = self.random
         sequence, = struct.unpack_from("<Q", good, 8)
         bad = [bytes(rng.getrandbits(8) for _ in range(rng.randint(1, 300))),   # garbage
@@ -364,8 +565,6 @@ class AdversarialBoard(threading.Thread):
                good[:4] + b"\x01" + good[5:],                                    # wrong version
                good[:8] + struct.pack("<Q", sequence + 1) + good[16:],           # from the future
                good[:24] + struct.pack("<d", math.inf) + good[32:]]              # not finite
-        if previous is not None:
-            bad.append(previous)                                                 # replayed
         return bad
 
     def run(self) -> None:
@@ -377,9 +576,12 @@ class AdversarialBoard(threading.Thread):
                 continue
             good = answer(self.law, request)
             sequence, = struct.unpack_from("<Q", request, 8)
-            for datagram in self.junk(good, previous):
+            for datagram in self.junk(good):
                 self.socket.sendto(datagram, sender)
                 self.junk_sent += 1
+            if previous is not None:                   # replayed: a valid reply, but late
+                self.socket.sendto(previous, sender)
+                self.replays_sent += 1
             if sequence not in self.JUNK_ONLY:
                 self.socket.sendto(good, sender)
             previous = good
@@ -400,7 +602,9 @@ def test_garbage_truncated_and_replayed_replies_are_rejected(fmu_dir, reference,
     assert run["error"] is None
     series = read_csv(tmp_path / "timeseries.csv")
     rejected, missed = series["controller.rejected_replies"], series["controller.missed_deadlines"]
-    assert rejected[-1] == board.junk_sent > 8 * 1200
+    assert rejected[-1] == board.junk_sent > 7 * 1200
+    # A replayed reply is a valid frame of an earlier request: late, dropped, not a rejection.
+    assert series["controller.late_replies"][-1] == board.replays_sent > 1100
     assert missed[-1] == len(AdversarialBoard.JUNK_ONLY)
     # Junk was never used: up to the first junk-only step the run is the in-process SMC's.
     first = min(AdversarialBoard.JUNK_ONLY)        # request k answers step k - 1, row k
@@ -415,6 +619,12 @@ def test_garbage_truncated_and_replayed_replies_are_rejected(fmu_dir, reference,
     assert error[-1] < 0.3 and abs(error[-1] - reference_error[len(error) - 1]) < 0.05
     warnings = [text for status, text in run["messages"]["controller"] if status == "warning"]
     assert any("rejected a datagram" in text for text in warnings), warnings
+    # Rate-limited: the first five one by one, then at most one a second, each naming the sender.
+    rejections = [text for text in warnings if text.startswith("controller at t = ") and "rejected" in text]
+    assert all(f"from udp://127.0.0.1:{board.port}: " in text for text in rejections), rejections
+    assert rejections[4].endswith("; later ones are logged at most once every 1 s")
+    assert all("datagrams since the last such message" in text for text in rejections[5:]), rejections
+    assert len(rejections) <= 5 + 1 + run["wall_time_s"] / 1.0, len(rejections)
 
 
 def test_c_board_closes_the_loop_in_real_time(fmu_dir, reference, tmp_path, c_board) -> None:
