@@ -11,14 +11,18 @@ the sender (the first few, then at most once a second).  A valid reply to an
 earlier request (late: its step has already missed) is dropped and counted
 apart.  A missed deadline applies the fallback (hold the last command or zero
 thrust), is counted and logged.  The proxy never blocks longer than the
-deadline and never raises from a step.  If no board answers at
-initialisation, initialisation fails with a message saying where it looked.
+deadline; a step fails (fmi2Discard, the reason logged as an error) only
+when more than ``max_miss_share`` of the last ``miss_window`` steps missed,
+because the run then shows the fallback rather than the board.  If no board
+answers at initialisation, initialisation fails with a message saying where
+it looked.
 """
 from __future__ import annotations
 
 import socket
 import sys
 import time as clock
+from collections import deque
 
 from pythonfmu import Fmi2Causality, Fmi2Variability, String
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
@@ -44,6 +48,18 @@ INIT_RESEND = 0.1
 #: Fallback values of the ``fallback`` parameter.
 HOLD_LAST, ZERO_THRUST = 0, 1
 FALLBACK_NAMES = {HOLD_LAST: "hold last command", ZERO_THRUST: "zero thrust"}
+#: Share of the last MISS_WINDOW steps that may miss before the run fails
+#: (the ``max_miss_share`` parameter's default).  A few isolated misses in a
+#: second change nothing visible: the fallback holds a command that is at
+#: most a few steps old, against the vehicle's closed-loop time constants of
+#: a second or more.  More than 5 of 100, e.g. a board that has stopped, and
+#: the trajectory is the fallback's, not the board's: the run is then no
+#: hardware-in-the-loop result, and it fails rather than end "ok".
+MAX_MISS_SHARE = 0.05
+#: Steps over which the share is counted (the ``miss_window`` parameter's
+#: default): 1 s at the paper's 10 ms step, so that a dead board fails the
+#: run within a few steps and not after a share of the whole run.
+MISS_WINDOW = 100
 #: Rejections logged one by one; later ones at most once per REJECTION_LOG_INTERVAL
 #: of wall-clock time, with the number left unlogged in between.
 REJECTIONS_LOGGED = 5
@@ -88,6 +104,13 @@ class SubjugatorHILProxy(SubjugatorSlave):
         self.declare_integer("port", DEFAULT_PORT, "UDP port of the board", minimum=1)
         self.declare_integer("fallback", HOLD_LAST,
                              "action on a missed deadline: 0 = hold the last command, 1 = zero thrust")
+        self.miss_limit = self.declare(
+            "parameter", ["max_miss_share"], [MAX_MISS_SHARE], "1",
+            ["largest share of the last miss_window steps that may miss their deadline; beyond it "
+             "the step fails (fmi2Discard), and the run with it (0: any miss fails, 1: never)"],
+            minimum=0.0)
+        self.declare_integer("miss_window", MISS_WINDOW,
+                             "number of most recent steps over which max_miss_share is counted", minimum=1)
         ports = self.ports
         self._request = slice(ports.pose_reference.start, ports.state.stop)
         self._reply = slice(ports.forces.start, ports.surface.stop)
@@ -103,6 +126,8 @@ class SubjugatorHILProxy(SubjugatorSlave):
         self._missed = self._rejected = self._late = 0
         self._missing_since: float | None = None
         self._last_error: OSError | None = None
+        self._recent: deque[bool] = deque()   # missed or not, per step, the last miss_window
+        self._recent_missed = 0
         self._unlogged_rejections = 0
         self._rejection_logged_at = -REJECTION_LOG_INTERVAL
 
@@ -117,6 +142,11 @@ class SubjugatorHILProxy(SubjugatorSlave):
             raise ModelError(f"parameter fallback = {self.fallback} must be 0 (hold last command) "
                              f"or 1 (zero thrust)")
         self.deadline, self.init_timeout = (float(v) for v in self.timing.get())
+        self.max_miss_share = float(self.miss_limit.get()[0])
+        if self.max_miss_share > 1.0:
+            raise ModelError(f"parameter max_miss_share = {self.max_miss_share!r} must be <= 1 "
+                             f"(1: never fail on misses)")
+        self._recent = deque(maxlen=self.miss_window)
         self._open()
         self._initial_exchange()
 
@@ -144,6 +174,23 @@ class SubjugatorHILProxy(SubjugatorSlave):
                 self._missing_since = None
             self._real[self._reply] = values
         self.counters.set((self._missed, self._rejected, self._late, waited))
+        self._count_recent(values is None)
+
+    def _count_recent(self, missed: bool) -> None:
+        """Fail the step when more than max_miss_share of the last miss_window steps missed."""
+        recent = self._recent
+        if len(recent) == recent.maxlen:
+            self._recent_missed -= recent[0]        # append() drops it
+        recent.append(missed)
+        self._recent_missed += missed
+        if self._recent_missed > self.max_miss_share * self.miss_window:
+            share = self._recent_missed / self.miss_window
+            raise ModelError(
+                f"miss share {share:g} of the last {self.miss_window} steps > max_miss_share = "
+                f"{self.max_miss_share:g}: {self._recent_missed} of them had no valid reply from "
+                f"{self._address_text()} within deadline = {self.deadline:g} s (missing since "
+                f"t = {self._missing_since:.6g} s; {self._missed} missed in all), so the run shows "
+                f"the fallback, not the board (raise deadline, or max_miss_share up to 1, to accept it)")
 
     # ----------------------------------------------------------------- network
     def _address_text(self) -> str:

@@ -393,10 +393,12 @@ def test_proxy_with_hil_serve_reproduces_the_smc_fmu(fmu_dir, reference, tmp_pat
 
 
 def test_killing_hil_serve_mid_run_applies_the_fallback(fmu_dir, tmp_path) -> None:
+    """With max_miss_share = 1 the run goes on after the board has died, on the fallback."""
     board, port = start_board(subjugator_command("hil-serve", "--port", "0",
                                "--report-every", "50"))
     runner = start_runner(fmu_dir, tmp_path, {"controller.port": str(port), "controller.deadline": "0.02",
-                                              "controller.fallback": "1"}, stop=3.0)
+                                              "controller.fallback": "1", "controller.max_miss_share": "1"},
+                          stop=3.0)
     try:
         assert "served 50 requests" in board.stdout.readline()
     finally:
@@ -422,6 +424,37 @@ def test_killing_hil_serve_mid_run_applies_the_fallback(fmu_dir, tmp_path) -> No
         assert np.any(series[column][answered] != 0.0), column
     warnings = [text for status, text in run["messages"]["controller"] if status == "warning"]
     assert any("no valid reply" in text and "zero thrust" in text for text in warnings), warnings
+
+
+def test_a_dead_board_fails_the_run_with_one_line_and_keeps_the_rows(fmu_dir, tmp_path) -> None:
+    """More than max_miss_share (default 0.05) of the last miss_window (100) steps missed:
+    fmi2Discard, `subjugator run` exits 1 with one line naming the proxy and the share."""
+    board, port = start_board(subjugator_command("hil-serve", "--port", "0", "--report-every", "50"))
+    try:
+        run = subprocess.Popen(
+            subjugator_command("run", "--no-plots", "--out", str(tmp_path), "--stop-time", "20",
+                               *[x for name, path in replacements(fmu_dir, "SubjugatorHILProxy").items()
+                                 for x in ("--replace", f"{name}={path}")],
+                               "--set", f"controller.port={port}", "--set", "controller.deadline=0.02"),
+            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        assert "served 50 requests" in board.stdout.readline()
+    finally:
+        stop(board)                        # SIGKILL after 50 replies: 1950 steps to go
+    _, errors = run.communicate(timeout=120)
+    assert run.returncode == 1, errors
+    last = errors.strip().splitlines()[-1]
+    assert last.startswith("subjugator run: failed: controller: fmi2DoStep at t = "), last
+    assert "returned discard: controller at t = " in last
+    assert "miss share 0.06 of the last 100 steps > max_miss_share = 0.05: 6 of them had no valid " \
+           f"reply from udp://127.0.0.1:{port} within deadline = 0.02 s" in last, last
+    series = read_csv(tmp_path / "timeseries.csv")
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["status"] == "failed" and "max_miss_share" in metrics["error"]
+    assert f"; {metrics['steps']} steps kept in {tmp_path / 'timeseries.csv'}" in last
+    assert len(series["time"]) == metrics["steps"] + 1 and 50 <= metrics["steps"] < 2000 - 100
+    assert series["controller.missed_deadlines"][-1] == metrics["controller.missed_deadlines"] >= 5
+    log = (tmp_path / "fmu_log.txt").read_text()
+    assert "controller\terror\tlogStatusError\tcontroller at t = " in log
 
 
 # ------------------------------------------------ the proxy's rules, step by step
@@ -525,7 +558,7 @@ def test_sequence_numbers_cross_2_32_without_wrapping(kind: str, c_board: Path) 
     else:
         board, port = start_board(board_command(kind, c_board))
     try:
-        proxy = Proxy(port, deadline=0.2)
+        proxy = Proxy(port, deadline=0.2, max_miss_share=1)
         proxy.slave._sequence = 2 ** 32 - 4      # the next request is 2**32 - 3
         answered = [proxy.step() for _ in range(8)]
         counts = [proxy.value(n) for n in ("missed_deadlines", "rejected_replies", "late_replies")]
@@ -591,8 +624,10 @@ def test_garbage_truncated_and_replayed_replies_are_rejected(fmu_dir, reference,
     board = AdversarialBoard()
     board.start()
     try:
+        # Ten junk-only steps in a row are ten misses in 100 steps: max_miss_share 0.1 lets them pass.
         runner = start_runner(fmu_dir, tmp_path, {"controller.port": str(board.port),
-                                                  "controller.deadline": "0.25"}, stop=12.0)
+                                                  "controller.deadline": "0.25",
+                                                  "controller.max_miss_share": "0.1"}, stop=12.0)
         _, errors = runner.communicate(timeout=120)
     finally:
         board.running = False
@@ -674,6 +709,9 @@ def test_absent_board_fails_initialisation_clearly(fmu_dir, tmp_path) -> None:
     ("controller.fallback=2", "parameter fallback = 2 must be 0 (hold last command) or 1 (zero thrust)"),
     ("controller.deadline=0", "parameter deadline = 0.0 must be > 0"),
     ("controller.host=no-such-board.invalid", "parameter host = 'no-such-board.invalid': cannot resolve it"),
+    ("controller.max_miss_share=1.5", "parameter max_miss_share = 1.5 must be <= 1"),
+    ("controller.max_miss_share=-0.1", "parameter max_miss_share = -0.1 must be >= 0"),
+    ("controller.miss_window=0", "parameter miss_window = 0 must be >= 1"),
 ])
 def test_bad_proxy_parameters_are_named(fmu_dir, tmp_path, setting: str, message: str) -> None:
     done = subjugator_run(fmu_dir, tmp_path, "SubjugatorHILProxy", [setting], stop=1.0)
