@@ -297,7 +297,6 @@ def test_pacer_holds_steps_to_the_wall_clock() -> None:
     """At factor 10, 20 steps of 10 ms take at least 19 ms of wall time (the first starts at once)."""
     pacer = WallClockPacer(10.0)
     pacer.started(SimpleNamespace(step_size=STEP, steps=20, start_time=0.0))
-    import time
     begin = time.perf_counter()
     for k in range(20):
         pacer.step_starting(k, k * STEP)
@@ -551,9 +550,12 @@ def test_sequence_numbers_cross_2_32_without_wrapping(kind: str, c_board: Path) 
     all eight bytes go on across 2**32; one that echoes only the low 32 bits (a version-1
     habit) answers every request from 2**32 on with an older number: late, every step misses."""
     if kind == "32-bit echo":
-        truncate = lambda request: request[:4] + b"\x02\x02" + request[6:8].replace(b"\x1e", b"\x0c") \
-            + request[8:12] + b"\0\0\0\0" + request[16:24] + bytes(96)   # noqa: E731
-        board, port = EchoBoard(echo=truncate), None
+        def low_32_bits(request: bytes) -> bytes:
+            """A reply echoing bytes 8-11 and writing 0 over 12-15, as a version-1 board did."""
+            frame = wire.decode(request, wire.REQUEST)
+            return wire.encode_reply(frame.sequence % 2 ** 32, frame.time, [0.0] * 12)
+
+        board = EchoBoard(echo=low_32_bits)
         port = board.port
     else:
         board, port = start_board(board_command(kind, c_board))
