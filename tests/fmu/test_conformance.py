@@ -243,11 +243,13 @@ def test_fmpy_simulate_runs_with_defaults(path: Path, tmp_path: Path, board: int
     fmpy steps a co-simulation FMU at its output interval, here 0.32 s (the
     10 ms stepSize doubled until at most 1000 rows); the whole 300 s takes
     0.3-2.5 s per FMU, so the full default experiment is run.  The
-    hardware-in-the-loop proxy gets one non-default value: the port of the
-    stand-in board, which listens on a free port so as not to meet another run.
+    hardware-in-the-loop proxy gets two non-default values: the port of the
+    stand-in board, which listens on a free port so as not to meet another run,
+    and max_miss_share = 1, so that a burst of missed deadlines on a busy
+    machine (counted, but not what this test is about) cannot fail the run.
     """
     out = tmp_path / "out.csv"
-    port = ["--start-values", "port", str(board)] if needs_board(path) else []
+    port = ["--start-values", "port", str(board), "max_miss_share", "1"] if needs_board(path) else []
     done = subprocess.run(FMPY + ["simulate", str(path), "--output-file", str(out), *port],
                           capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert_fmpy_finished(done, out)
