@@ -14,6 +14,10 @@ hil-serve in the SCHED_FIFO real-time class (``chrt -f 10``, needs
 CAP_SYS_NICE), as a HIL rig would run them.  The second separates what the
 loop can do from what a busy machine lets it do; if chrt is refused, the
 report says so.
+
+The proxy's ``max_miss_share`` is set to 1 here: a burst of misses on a busy
+machine would otherwise fail the run (docs/hil_protocol.md), and this
+benchmark measures all 60 s whatever happens, counting the misses instead.
 """
 from __future__ import annotations
 
@@ -30,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))      # run as a script from anywhere
-from fmus.controller.hil_proxy_fmu import DEADLINE  # noqa: E402  (the proxy's default deadline)
+from fmus.controller.hil_proxy_fmu import DEADLINE, MAX_MISS_SHARE, MISS_WINDOW  # noqa: E402  (its defaults)
 from orchestration.paths import REPO  # noqa: E402
 from orchestration.process import subjugator_command  # noqa: E402
 
@@ -54,14 +58,20 @@ def start_hil_serve(prefix: list[str]) -> tuple[subprocess.Popen, int]:
 def run(fmus: Path, out: Path, port: int, stop_time: float, factor: float, prefix: list[str]) -> dict:
     command = [*prefix, *subjugator_command("run", "--real-time", str(factor),
                "--stop-time", str(stop_time), "--no-plots", "--out", str(out),
-               "--set", f"controller.port={port}")]
+               "--set", f"controller.port={port}", "--set", "controller.max_miss_share=1")]
     for name, model in COMPONENTS.items():
         command += ["--replace", f"{name}={fmus / (model + '.fmu')}"]
     subprocess.run(command, cwd=REPO, check=True, stdout=subprocess.DEVNULL)
     metrics = json.loads((out / "metrics.json").read_text())
     columns = (out / "timeseries.csv").read_text().split("\n", 1)[0].split(",")
-    trips = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1,
-                       usecols=[columns.index("controller.round_trip_s")])[1:]
+    trips, missed = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1, unpack=True,
+                               usecols=[columns.index("controller.round_trip_s"),
+                                        columns.index("controller.missed_deadlines")])
+    trips = trips[1:]
+    # Most misses in any MISS_WINDOW consecutive steps: what the default max_miss_share would judge.
+    per_step = np.diff(missed)
+    windows = np.convolve(per_step, np.ones(MISS_WINDOW), mode="full")[:len(per_step)]
+    metrics["most_misses_in_a_window"] = int(windows.max()) if len(windows) else 0
     metrics["round_trip_p50_s"] = float(np.percentile(trips, 50))
     metrics["round_trip_p99_s"] = float(np.percentile(trips, 99))
     metrics["round_trip_max_s"] = float(np.max(trips))
@@ -86,6 +96,8 @@ def measure(fmus: Path, scratch: Path, prefix: list[str], stop_time: float, fact
     figures = {key: metrics[key] for key in keys}
     figures["missed_deadlines"] = metrics["controller.missed_deadlines"]
     figures["rejected_replies"] = metrics["controller.rejected_replies"]
+    figures["late_replies"] = metrics["controller.late_replies"]
+    figures["most_misses_in_a_window"] = metrics["most_misses_in_a_window"]
     figures["target_met"] = (metrics["lateness_p99_s"] <= P99_LATENESS_LIMIT_S
                              and figures["missed_deadlines"] == 0)
     figures["load_average_before"] = [round(x, 2) for x in load_before]
@@ -104,7 +116,12 @@ def readme(summary: dict) -> str:
             ("overruns (steps started more than one step late)",
              lambda n: f"{runs[n]['overruns']} of {runs[n]['steps']}", ""),
             ("missed deadlines", lambda n: str(runs[n]["missed_deadlines"]), "0"),
-            ("rejected replies (late replies to missed steps)", lambda n: str(runs[n]["rejected_replies"]), ""),
+            (f"most misses in any {MISS_WINDOW} steps (the default max_miss_share fails a run above "
+             f"{MAX_MISS_SHARE * MISS_WINDOW:g})", lambda n: str(runs[n]["most_misses_in_a_window"]),
+             f"<= {MAX_MISS_SHARE * MISS_WINDOW:g}"),
+            ("late replies (valid replies to steps that had missed)", lambda n: str(runs[n]["late_replies"]), ""),
+            ("rejected datagrams (malformed or from another address)",
+             lambda n: str(runs[n]["rejected_replies"]), "0"),
             ("round trip p50", lambda n: ms(n, "round_trip_p50_s"), ""),
             ("round trip p99", lambda n: ms(n, "round_trip_p99_s"), f"< {summary['deadline_s'] * 1e3:g} ms"),
             ("round trip max", lambda n: ms(n, "round_trip_max_s"), ""),
@@ -118,6 +135,11 @@ def readme(summary: dict) -> str:
               for label, cell, target in rows]
     skipped = [f"The {SCHEDULING_NAMES[n]} run was not made: {runs[n]['not_run']}." for n in SCHEDULINGS
                if n not in done]
+    loads = [x for n in done for x in (runs[n]["load_average_before"][0], runs[n]["load_average_after"][0])]
+    if loads and max(loads) > summary["cpu_count"]:
+        skipped.append(f"**The machine was busy:** the 1-minute load average reached {max(loads):g} on "
+                       f"{summary['cpu_count']} CPUs during these runs (other work on a shared machine), "
+                       "so these figures are worse than the loop's own.")
     return "\n".join([
         "# Real-time hardware-in-the-loop run", "",
         f"Written by `{summary['command']}` on {summary['date']}, {summary['cpu_count']} CPUs, "
@@ -125,9 +147,10 @@ def readme(summary: dict) -> str:
         f"{summary['stop_time_s']:g} s of the paper's scenario (guidance, plant and EKF as FMUs; "
         "controller = `SubjugatorHILProxy` talking over loopback UDP to `subjugator hil-serve`, "
         f"deadline {summary['deadline_s'] * 1e3:g} ms), 10 ms steps, paced with "
-        f"`subjugator run --real-time {summary['real_time_factor']:g}`.  Lateness is how late a step "
-        "starts against start + t / factor; the round trip is the proxy's wait for each reply "
-        "(its `round_trip_s` output).", "",
+        f"`subjugator run --real-time {summary['real_time_factor']:g}` and `--set "
+        "controller.max_miss_share=1` (misses are counted, they do not end the run).  Lateness is "
+        "how late a step starts against start + t / factor; the round trip is the proxy's wait for "
+        "each reply (its `round_trip_s` output).", "",
         *table, "", *skipped, *([""] if skipped else []),
         "The issue states the target for an idle machine.  A load average above the number of CPUs "
         "means other processes hold the cores: the master and hil-serve then wait to be scheduled, "
