@@ -19,7 +19,8 @@ Each FMU of build/fmus is run here
   characters, and ten of the lengths that crashed pythonfmu's binary most (15-17,
   24-33) a second time.
   Pass: exit 0, nothing on stderr, a complete CSV (every output, rows up to the
-  stop time);
+  stop time).  The HIL proxy gets, here and below, its stand-in board's port
+  and max_miss_share = 1 (deadline misses counted, never failing a run);
 * ``RUNS`` times by a C host without LD_PRELOAD, PYTHONPATH or PYTHONHOME: our
   fmu_host (tests/c/fmu_host.c) for the five FMUs it can drive (it sets only
   Reals, so it cannot give the HIL proxy its board's port), and fmi_script
@@ -132,7 +133,9 @@ def test_fmpy_simulate_always_exits_cleanly(identifier: str, tmp_path: Path, boa
     own = tmp_path / "fmus"
     own.mkdir()
     shutil.copy2(source, own / source.name)          # the FMU's own folder, outside build/
-    start_values = ["--start-values", "port", str(board)] if identifier == HIL else []
+    # The HIL proxy: its stand-in board's port, and max_miss_share = 1 so that deadlines
+    # missed on a busy machine are counted and cannot fail a run that is about exiting.
+    start_values = ["--start-values", "port", str(board), "max_miss_share", "1"] if identifier == HIL else []
 
     def one(run: int) -> str | None:
         kind = FOLDERS[run % len(FOLDERS)]
@@ -207,11 +210,12 @@ def test_fmu_host_without_preload_or_pythonpath_always_exits_cleanly(identifier:
 def test_script_host_ending_with_exit_always_exits_cleanly(identifier: str, tmp_path: Path, hosts,
                                                            board: int) -> None:
     fmu = Unzipped(FMU_DIRECTORY / f"{identifier}.fmu", tmp_path / identifier)
-    port = ["int", f"{fmu.vr['port']}={board}"] if identifier == HIL else []
+    port = ["int", f"{fmu.vr['port']}={board}", "real", f"{fmu.vr['max_miss_share']}=1"] if identifier == HIL else []
     command = [str(hosts["fmi_script"]), "-q", str(fmu.directory), fmu.identifier, fmu.description.guid,
                "setup", *port, "enter", "exit", "steps", str(STEPS), "0.01",
                "getreal", str(fmu.real_outputs[0]), "term", "free"]
-    expected = [("fmi2Instantiate", "ok"), ("fmi2SetupExperiment", "0"), *([("fmi2SetInteger", "0")] if port else []),
+    expected = [("fmi2Instantiate", "ok"), ("fmi2SetupExperiment", "0"),
+                *([("fmi2SetInteger", "0"), ("fmi2SetReal", "0")] if port else []),
                 ("fmi2EnterInitializationMode", "0"), ("fmi2ExitInitializationMode", "0"), ("fmi2DoStep*", "0"),
                 ("fmi2GetReal", "0"), ("fmi2Terminate", "0"), ("fmi2FreeInstance", "done")]
     environment = c_host_environment()

@@ -328,7 +328,8 @@ def test_unreachable_board_is_an_error(script_host, ours):
 def test_hil_proxy_state_is_refused_with_an_error_not_fatal(script_host, ours):
     hil = ours["SubjugatorHILProxy"]
     with hil_board() as port:    # an initialised proxy, stepping against a board
-        r = run_script(script_host, hil, "setup", "int", f"{hil.vr['port']}={port}", "enter", "exit",
+        r = run_script(script_host, hil, "setup", "int", f"{hil.vr['port']}={port}",
+                       "real", f"{hil.vr['max_miss_share']}=1", "enter", "exit",     # misses only counted
                        "steps", "3", "0.01", "getstate", "steps", "2", "0.01", "term", "free", quiet=True)
     assert r.returncode == 0, r.stderr
     assert r.status("fmi2ExitInitializationMode") == "0"
