@@ -1,0 +1,2 @@
+"""Our native FMI 2.0 co-simulation wrapper for pythonfmu slaves (fmi2_python.cpp) and
+the code that compiles it and installs it into the built FMUs (wrapper.py)."""

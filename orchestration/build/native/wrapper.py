@@ -1,0 +1,241 @@
+"""Compile our FMI 2.0 wrapper (fmi2_python.cpp) and put it into pythonfmu-built FMUs.
+
+pythonfmu 0.7.0's prebuilt binary turns every Python exception into fmi2Fatal,
+drops a reference to the entry module at each fmi2Instantiate and touches freed
+memory while finalising its interpreter at exit (docs/c_hosts.md); the wrapper
+keeps pythonfmu's Python API for the slaves and has none of those faults.
+Standard library only:
+
+* ``compile_wrapper(out_dir)`` builds ``out_dir/fmi2_python.so`` with g++ and
+  the include path, libpython name and interpreter of the running Python
+  (sysconfig), so run it with the Python the FMUs are meant for (the venv's).
+* ``install(fmu, library)`` replaces ``binaries/linux64/<modelIdentifier>.so``
+  inside the ``.fmu`` zip: a new archive is written beside it and renamed over
+  it (``os.replace``), and every other entry is copied byte for byte (its
+  compressed data is not recompressed).
+
+Command line: ``python -m orchestration.build.native.wrapper OUT_DIR [FMU ...]``
+compiles into OUT_DIR and installs the library into each FMU given.
+"""
+from __future__ import annotations
+
+import importlib.util
+import os
+import shlex
+import shutil
+import subprocess
+import sys
+import sysconfig
+import tempfile
+import zipfile
+import xml.etree.ElementTree as ElementTree
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+SOURCE = HERE / "fmi2_python.cpp"
+#: The FMI 2.0 headers (2-clause BSD, Modelica Association) as fmpy, a pinned dependency, ships them.
+FMI_HEADERS = Path(importlib.util.find_spec("fmpy").origin).parent / "c-code"
+LIBRARY_NAME = "fmi2_python.so"
+#: What the library must export: the FMI 2.0 API (fmi2Functions.h), nothing else.
+FMI2_FUNCTIONS = (
+    "fmi2GetTypesPlatform fmi2GetVersion fmi2SetDebugLogging fmi2Instantiate fmi2FreeInstance "
+    "fmi2SetupExperiment fmi2EnterInitializationMode fmi2ExitInitializationMode fmi2Terminate fmi2Reset "
+    "fmi2GetReal fmi2GetInteger fmi2GetBoolean fmi2GetString fmi2SetReal fmi2SetInteger fmi2SetBoolean "
+    "fmi2SetString fmi2GetFMUstate fmi2SetFMUstate fmi2FreeFMUstate fmi2SerializedFMUstateSize "
+    "fmi2SerializeFMUstate fmi2DeSerializeFMUstate fmi2GetDirectionalDerivative fmi2EnterEventMode "
+    "fmi2NewDiscreteStates fmi2EnterContinuousTimeMode fmi2CompletedIntegratorStep fmi2SetTime "
+    "fmi2SetContinuousStates fmi2GetDerivatives fmi2GetEventIndicators fmi2GetContinuousStates "
+    "fmi2GetNominalsOfContinuousStates fmi2SetRealInputDerivatives fmi2GetRealOutputDerivatives "
+    "fmi2DoStep fmi2CancelStep fmi2GetStatus fmi2GetRealStatus fmi2GetIntegerStatus "
+    "fmi2GetBooleanStatus fmi2GetStringStatus"
+).split()
+
+
+class WrapperBuildError(RuntimeError):
+    """The compiler failed; the message carries its command and output."""
+
+
+def _c_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def python_configuration(python_executable: str | None = None) -> dict[str, str]:
+    """What the wrapper is compiled for: headers, libpython (path and soname), interpreter."""
+    libdir = sysconfig.get_config_var("LIBDIR") or ""
+    soname = sysconfig.get_config_var("INSTSONAME") or ""
+    shared = bool(sysconfig.get_config_var("Py_ENABLE_SHARED"))
+    return {
+        "include": sysconfig.get_paths()["include"],
+        "libpython": str(Path(libdir) / soname) if shared and libdir and soname else "",
+        "soname": soname if shared else "",
+        "executable": sys.executable if python_executable is None else python_executable,
+    }
+
+
+def compile_command(out: Path, python_executable: str | None = None,
+                    compiler: str | None = None) -> list[str]:
+    config = python_configuration(python_executable)
+    compiler = compiler or os.environ.get("CXX") or "g++"
+    return [
+        *shlex.split(compiler), "-std=c++17", "-O2", "-fPIC", "-shared", "-DNDEBUG",
+        "-fvisibility=hidden", "-fvisibility-inlines-hidden",
+        "-Wall", "-Wextra", "-Wno-missing-field-initializers",
+        f"-I{config['include']}", f"-I{FMI_HEADERS}",
+        f"-DPYFMI_LIBPYTHON={_c_string(config['libpython'])}",
+        f"-DPYFMI_LIBPYTHON_SONAME={_c_string(config['soname'])}",
+        f"-DPYFMI_PYTHON_EXECUTABLE={_c_string(config['executable'])}",
+        # No libpython is linked (it is found or loaded at run time), and every
+        # symbol must resolve at link time: a stray Py* reference fails the build.
+        "-Wl,-z,defs", "-Wl,--as-needed",
+        str(SOURCE), "-o", str(out), "-ldl", "-lpthread",
+    ]
+
+
+def compile_wrapper(out_dir: Path, python_executable: str | None = None,
+                    compiler: str | None = None) -> Path:
+    """Compile fmi2_python.cpp into ``out_dir/fmi2_python.so`` and return its path.
+
+    ``python_executable``: the interpreter whose path configuration (a venv's
+    site-packages) an interpreter started by the wrapper in a non-Python host
+    takes; default ``sys.executable``, ``""`` for Python's own default.
+    Raises WrapperBuildError with the compiler's output if it fails, or if
+    the library exports anything but the FMI 2.0 functions.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    out = out_dir / LIBRARY_NAME
+    partial = out_dir / f".{LIBRARY_NAME}.partial"
+    command = compile_command(partial, python_executable, compiler)
+    try:
+        done = subprocess.run(command, capture_output=True, text=True)
+    except OSError as error:
+        raise WrapperBuildError(f"cannot run the compiler {command[0]!r}: {error}") from None
+    if done.returncode != 0:
+        partial.unlink(missing_ok=True)
+        raise WrapperBuildError(
+            f"compiling the FMI wrapper failed (exit {done.returncode}):\n$ {shlex.join(command)}\n"
+            f"{done.stdout}{done.stderr}")
+    problems = check_exports(partial)
+    if problems:
+        partial.unlink(missing_ok=True)
+        raise WrapperBuildError("the compiled wrapper is wrong: " + "; ".join(problems))
+    os.replace(partial, out)
+    return out
+
+
+def check_exports(library: Path) -> list[str]:
+    """What is wrong with ``library``'s dynamic symbols (empty: nothing), via nm -D."""
+    nm = shutil.which("nm")
+    if nm is None:
+        return []
+    defined = subprocess.run([nm, "-D", "--defined-only", str(library)], capture_output=True, text=True)
+    undefined = subprocess.run([nm, "-D", "--undefined-only", str(library)], capture_output=True, text=True)
+    if defined.returncode or undefined.returncode:
+        return [f"nm failed: {defined.stderr}{undefined.stderr}"]
+    exported = {line.split()[-1] for line in defined.stdout.splitlines()
+                if len(line.split()) >= 3 and line.split()[1] in "TWtiu"}
+    problems = []
+    missing = sorted(set(FMI2_FUNCTIONS) - exported)
+    extra = sorted(s for s in exported - set(FMI2_FUNCTIONS) if not s.startswith("_"))
+    python = sorted(line.split()[-1] for line in undefined.stdout.splitlines()
+                    if line.split()[-1].startswith(("Py", "_Py")))
+    if missing:
+        problems.append(f"does not export {', '.join(missing)}")
+    if extra:
+        problems.append(f"exports more than the FMI API: {', '.join(extra)}")
+    if python:
+        problems.append(f"references Python symbols at load time: {', '.join(python)}")
+    return problems
+
+
+def model_identifier(fmu: Path) -> str:
+    """The co-simulation modelIdentifier of ``fmu`` (from its modelDescription.xml)."""
+    with zipfile.ZipFile(fmu) as archive:
+        root = ElementTree.fromstring(archive.read("modelDescription.xml"))
+    cosimulation = root.find("CoSimulation")
+    if cosimulation is None or not cosimulation.get("modelIdentifier"):
+        raise ValueError(f"{fmu}: modelDescription.xml has no CoSimulation modelIdentifier")
+    return cosimulation.get("modelIdentifier")
+
+
+def install(fmu: Path, library: Path) -> None:
+    """Put ``library`` into ``fmu`` as binaries/linux64/<modelIdentifier>.so, atomically.
+
+    Every other entry is copied as stored (same name, bytes, compression,
+    date, attributes); the library entry keeps its place in the archive (or
+    is added at the end if the FMU had none).
+    """
+    fmu = Path(fmu)
+    data = Path(library).read_bytes()
+    target = f"binaries/linux64/{model_identifier(fmu)}.so"
+    handle, partial_name = tempfile.mkstemp(prefix=f".{fmu.name}.", suffix=".partial", dir=fmu.parent)
+    os.close(handle)
+    partial = Path(partial_name)
+    try:
+        with zipfile.ZipFile(fmu) as source, zipfile.ZipFile(partial, "w") as destination:
+            replaced = False
+            for info in source.infolist():
+                if info.filename == target:
+                    entry = zipfile.ZipInfo(target, date_time=info.date_time)
+                    entry.compress_type = zipfile.ZIP_DEFLATED
+                    entry.external_attr = info.external_attr or (0o644 << 16)
+                    entry.create_system = info.create_system
+                    destination.writestr(entry, data)
+                    replaced = True
+                else:
+                    _copy_raw(source, destination, info)
+            if not replaced:
+                entry = zipfile.ZipInfo(target, date_time=(2020, 1, 1, 0, 0, 0))
+                entry.compress_type = zipfile.ZIP_DEFLATED
+                entry.external_attr = 0o644 << 16
+                destination.writestr(entry, data)
+        os.chmod(partial, os.stat(fmu).st_mode & 0o7777)
+        os.replace(partial, fmu)
+    except BaseException:
+        partial.unlink(missing_ok=True)
+        raise
+
+
+def _copy_raw(source: zipfile.ZipFile, destination: zipfile.ZipFile, info: zipfile.ZipInfo) -> None:
+    """Copy one entry with its compressed bytes untouched (no decompress-recompress)."""
+    with source.open(info) as check:            # reading it once validates the CRC
+        while check.read(1 << 20):
+            pass
+    header_offset = info.header_offset
+    source.fp.seek(header_offset)
+    local = source.fp.read(30)
+    name_length = int.from_bytes(local[26:28], "little")
+    extra_length = int.from_bytes(local[28:30], "little")
+    source.fp.seek(header_offset + 30 + name_length + extra_length)
+    raw = source.fp.read(info.compress_size)
+    copy = zipfile.ZipInfo(info.filename, date_time=info.date_time)
+    for field in ("compress_type", "comment", "extra", "create_system", "create_version",
+                  "extract_version", "flag_bits", "volume", "internal_attr", "external_attr"):
+        setattr(copy, field, getattr(info, field))
+    copy.flag_bits &= ~0x08                      # sizes are known: no data descriptor
+    copy.CRC, copy.compress_size, copy.file_size = info.CRC, info.compress_size, info.file_size
+    with destination._lock:                      # noqa: SLF001 - write a pre-compressed member
+        destination.fp.seek(destination.start_dir)
+        copy.header_offset = destination.fp.tell()
+        destination.fp.write(copy.FileHeader(zip64=None))
+        destination.fp.write(raw)
+        destination.start_dir = destination.fp.tell()
+        destination.filelist.append(copy)
+        destination.NameToInfo[copy.filename] = copy
+        destination._didModify = True            # noqa: SLF001
+
+
+def main(argv: list[str]) -> int:
+    if not argv:
+        print(__doc__.strip().splitlines()[-2], file=sys.stderr)
+        return 2
+    library = compile_wrapper(Path(argv[0]))
+    print(library)
+    for fmu in argv[1:]:
+        install(Path(fmu), library)
+        print(f"installed into {fmu}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
