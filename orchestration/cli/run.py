@@ -8,11 +8,10 @@ from pathlib import Path
 
 from orchestration.engine.cosimulation import CoSimulation
 from orchestration.engine.pacing import WallClockPacer
-from orchestration.engine.result import RunResult
 from orchestration.errors import ConfigurationError
 from orchestration.process import subjugator_command
 from orchestration.reports.files import write_json, write_timeseries
-from orchestration.reports.metrics import compute_metrics
+from orchestration.reports.metrics import run_metrics
 from orchestration.ssp.package import open_system
 
 from . import options
@@ -58,24 +57,6 @@ def command_run(args: argparse.Namespace) -> int:
     print(f"{out / 'metrics.json'}: settling {metrics.get('settling_time_s')} s, "
           f"wall {metrics['wall_time_s']:.2f} s for {metrics['steps']} steps")
     return 0
-
-
-def run_metrics(result: RunResult, command: str, algorithm: str) -> dict:
-    """metrics.json of a run, failed or not, with how it ended."""
-    metrics = compute_metrics(result) if len(result.data) else {"status": "failed", "error": str(result.error)}
-    metrics["command"] = command
-    metrics["algorithm"] = algorithm
-    metrics["order"] = result.order
-    metrics["status"] = ("ok" if result.ok else
-                         "interrupted" if isinstance(result.error, KeyboardInterrupt) else "failed")
-    if not result.ok:
-        metrics["error"] = str(result.error) or type(result.error).__name__
-        if getattr(result.error, "details", None):
-            metrics["error_details"] = result.error.details
-    metrics["fmus_released"] = result.released
-    if result.notices:
-        metrics["notices"] = result.notices
-    return metrics
 
 
 def report_fmu_messages(messages: dict[str, list], path: Path) -> None:

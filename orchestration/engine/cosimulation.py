@@ -21,6 +21,18 @@ from .simulation import Simulation
 from .units import Unit
 
 
+def component_fmu(system, component) -> tuple[Path, bool]:
+    """The component's FMU, relative to the system file, and whether it is the built one
+    instead.  A system file copied away from the checkout (its FMU folder does not exist
+    there) that names one of the project's FMUs finds the built one (the caller gives
+    the notice); a folder that exists is never second-guessed."""
+    path = system.source_path(component)
+    built = FMU_DIRECTORY / path.name
+    if not path.parent.is_dir() and path.name in {s.file_name for s in FMU_SOURCES} and built.is_file():
+        return built, True
+    return path, False
+
+
 class CoSimulation(Simulation):
     """A system of FMUs; ``replacements`` maps a component to another FMU file."""
 
@@ -53,15 +65,9 @@ class CoSimulation(Simulation):
         return frozenset(self.replacements)
 
     def _source(self, component) -> Path:
-        """The component's FMU, relative to the system file.  A system file copied away from
-        the checkout (its FMU folder does not exist there) that names one of the project's
-        FMUs finds the built one, with a notice; a folder that exists is never second-guessed."""
-        path = self.system.source_path(component)
-        built = FMU_DIRECTORY / path.name
-        if (not path.parent.is_dir() and path.name in {s.file_name for s in FMU_SOURCES}
-                and built.is_file()):
+        path, fell_back = component_fmu(self.system, component)
+        if fell_back:
             self._fallbacks.append(component.name)
-            return built
         return path
 
     def _load(self, name: str, path: Path) -> FmuInstance:

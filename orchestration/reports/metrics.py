@@ -101,3 +101,21 @@ def compute_metrics(result: RunResult) -> dict[str, object]:
     if unavailable and len(time) >= 2:
         metrics["unavailable"] = {name: f"needs {', '.join(missing)}" for name, missing in unavailable.items()}
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in metrics.items()}
+
+
+def run_metrics(result: RunResult, command: str, algorithm: str) -> dict:
+    """metrics.json of a run, failed or not, with how it ended."""
+    metrics = compute_metrics(result) if len(result.data) else {"status": "failed", "error": str(result.error)}
+    metrics["command"] = command
+    metrics["algorithm"] = algorithm
+    metrics["order"] = result.order
+    metrics["status"] = ("ok" if result.ok else
+                         "interrupted" if isinstance(result.error, KeyboardInterrupt) else "failed")
+    if not result.ok:
+        metrics["error"] = str(result.error) or type(result.error).__name__
+        if getattr(result.error, "details", None):
+            metrics["error_details"] = result.error.details
+    metrics["fmus_released"] = result.released
+    if result.notices:
+        metrics["notices"] = result.notices
+    return metrics
