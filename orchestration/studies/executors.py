@@ -1,145 +1,115 @@
-"""Running a sweep's planned runs: each in a fresh process, on local worker threads
-or on a Dask cluster.  A run never raises: a failure is an outcome with its reason."""
+"""Carrying out a sweep's runs: in reusable local run processes (.pool) or on a Dask
+cluster (.cluster).  Either way every finished run comes back to the client as a
+RunReport, handed to ``done`` in the client's main thread as it arrives; a run
+never raises.  Ctrl-C ends the run processes and re-raises KeyboardInterrupt once
+``done`` has seen every run that finished."""
 from __future__ import annotations
 
-import json
-import math
-import subprocess
 import sys
-import threading
-import time as clock
-from concurrent.futures import ThreadPoolExecutor, as_completed
-from dataclasses import dataclass, field
+import tempfile
+import uuid
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
-from orchestration.paths import REPO
-from orchestration.process import single_threaded_environment
-
+from .bundle import Bundle
 from .grid import RunSpec
-from .run_summary import summarise_run
+from .pool import ProcessPool
+from .runner import RunReport, RunTask, failed
 
-#: The metrics of metrics.json that the table keeps (then run_summary's own).
-RUN_METRICS = ("iae_m_s", "itae_m_s2", "settling_time_s", "final_position_error_m",
-               "max_abs_thrust_N", "thrust_total_variation_N_per_s", "ekf_xy_error_rms_m",
-               "ekf_xy_error_max_m", "steps")
+Done = Callable[[RunReport], None]
 
 
 @dataclass
-class RunOutcome:
-    index: int
-    run_id: str
-    status: str                       # "ok" or "failed"
-    reason: str
-    metrics: dict = field(default_factory=dict)
-    wall_time_s: float = 0.0
+class Job:
+    """A planned run ready to go: its task and the FMUs it loads, or why it cannot run."""
 
-
-def _failure_reason(run_dir: Path, stderr: str, code: int) -> str:
-    """The run's own error (metrics.json), else the last line it printed, without paths."""
-    reason = ""
-    metrics_file = run_dir / "metrics.json"
-    if metrics_file.is_file():
-        reason = str(json.loads(metrics_file.read_text()).get("error") or "")
-    if not reason:
-        lines = [line for line in stderr.strip().splitlines() if line.strip()]
-        reason = lines[-1] if lines else f"exit code {code}"
-    return " ".join(reason.replace(str(run_dir), "<run>").split())
-
-
-def execute(spec: RunSpec) -> RunOutcome:
-    """One run: its process, then its metrics.  Never raises: a failure is an outcome."""
-    run_dir = Path(spec.run_dir)
-    start = clock.perf_counter()
-    try:
-        run_dir.mkdir(parents=True, exist_ok=True)
-        done = subprocess.run(list(spec.command), cwd=REPO, capture_output=True, text=True,
-                              env=single_threaded_environment())
-        (run_dir / "stderr.txt").write_text(done.stderr, encoding="utf-8")
-        metrics: dict = {}
-        metrics_file = run_dir / "metrics.json"
-        if metrics_file.is_file():
-            recorded = json.loads(metrics_file.read_text())
-            metrics = {k: recorded.get(k) for k in RUN_METRICS}
-        metrics.update(summarise_run(run_dir, spec.keep_timeseries))
-        wall = clock.perf_counter() - start
-        if done.returncode != 0:
-            return RunOutcome(spec.index, spec.run_id, "failed",
-                              _failure_reason(run_dir, done.stderr, done.returncode), metrics, wall)
-        return RunOutcome(spec.index, spec.run_id, "ok", "", metrics, wall)
-    except Exception as error:  # a broken run must not stop the sweep
-        return RunOutcome(spec.index, spec.run_id, "failed", f"{type(error).__name__}: {error}", {},
-                          clock.perf_counter() - start)
+    spec: RunSpec
+    task: RunTask | None
+    identities: dict[str, str]
+    refusal: str = ""
 
 
 class Progress:
-    """A plain-text progress line on stderr: done, running, failed, ETA."""
+    """A tqdm bar on stderr (runs done, failed, rate, ETA), shown when stderr is a
+    terminal or when asked."""
 
-    def __init__(self, total: int, stream=sys.stderr) -> None:
-        self.total, self.stream = total, stream
-        self.done = self.failed = self.running = 0
-        self.start = clock.perf_counter()
-        self.lock = threading.Lock()
-        self.interactive = hasattr(stream, "isatty") and stream.isatty()
+    def __init__(self, total: int, show: bool | None = None, initial: int = 0) -> None:
+        from tqdm import tqdm
+        interactive = hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
+        self.failed = 0
+        self.bar = tqdm(total=total, initial=initial, unit="run", dynamic_ncols=True, file=sys.stderr,
+                        disable=not (interactive if show is None else show), desc="sweep")
 
-    def started(self) -> None:
-        with self.lock:
-            self.running += 1
-            self._show()
+    def update(self, report: RunReport) -> None:
+        if report.status == "failed":
+            self.failed += 1
+            self.bar.set_postfix_str(f"{self.failed} failed", refresh=False)
+        self.bar.update(1)
 
-    def finished(self, outcome: RunOutcome, running: int | None = None) -> None:
-        with self.lock:
-            self.done += 1
-            self.failed += outcome.status != "ok"
-            self.running = max(0, self.running - 1) if running is None else running
-            self._show(outcome)
-
-    def _show(self, outcome: RunOutcome | None = None) -> None:
-        elapsed = clock.perf_counter() - self.start
-        eta = elapsed / self.done * (self.total - self.done) if self.done else math.nan
-        width = 30
-        filled = int(width * self.done / self.total) if self.total else width
-        line = (f"[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} done, "
-                f"{self.running} running, {self.failed} failed, "
-                f"ETA {'?' if math.isnan(eta) else _duration(eta)}")
-        if self.interactive:
-            self.stream.write("\r" + line + ("\n" if self.done == self.total else ""))
-        elif outcome is not None:
-            note = "" if outcome.status == "ok" else f" ({outcome.run_id} failed: {outcome.reason})"
-            self.stream.write(line + note + "\n")
-        self.stream.flush()
+    def close(self) -> None:
+        self.bar.close()
 
 
-def _duration(seconds: float) -> str:
-    minutes, secs = divmod(int(round(seconds)), 60)
-    return f"{minutes}m{secs:02d}s" if minutes else f"{secs}s"
+def _refused(jobs: list[Job], done: Done) -> list[Job]:
+    """Report the runs that cannot start (a missing replacement FMU); return the others."""
+    for job in jobs:
+        if job.task is None:
+            done(failed(job.spec, job.refusal))
+    return [job for job in jobs if job.task is not None]
 
 
-def run_local(specs: list[RunSpec], workers: int, progress: Progress) -> list[RunOutcome]:
-    def task(spec: RunSpec) -> RunOutcome:
-        progress.started()
-        return execute(spec)
+def run_local(jobs: list[Job], workers: int, done: Done, runs_per_process: int | None = None) -> None:
+    """``workers`` run processes, each reused for run after run."""
+    jobs = _refused(jobs, done)
+    with tempfile.TemporaryDirectory(prefix="subjugator_sweep_") as scratch:
+        pool = ProcessPool(min(workers, max(1, len(jobs))), Path(scratch), runs_per_process)
+        executor = ThreadPoolExecutor(max_workers=workers)
+        pending = {executor.submit(pool.run, job.task, job.identities) for job in jobs}
+        try:
+            while pending:
+                finished, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    done(future.result())
+        except KeyboardInterrupt:
+            pool.close(kill=True)
+            executor.shutdown(wait=True, cancel_futures=True)
+            for future in pending:
+                if future.done() and not future.cancelled() and future.result().status != "interrupted":
+                    done(future.result())
+            raise
+        finally:
+            executor.shutdown(wait=True)
+            pool.close()
 
-    outcomes = []
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        for future in as_completed([pool.submit(task, s) for s in specs]):
-            outcome = future.result()
-            progress.finished(outcome)
-            outcomes.append(outcome)
-    return outcomes
 
+def run_dask(jobs: list[Job], scheduler: str, bundle: Bundle, done: Done) -> None:
+    """On the cluster at ``scheduler``: the files once per worker, the runs as tasks."""
+    from distributed import Client, as_completed
 
-def run_dask(specs: list[RunSpec], scheduler: str, progress: Progress) -> list[RunOutcome]:
-    from distributed import Client, as_completed as dask_completed
+    from .cluster import SweepFiles, run_on_worker
 
+    jobs = _refused(jobs, done)
+    token = uuid.uuid4().hex[:8]
     with Client(scheduler) as client:
-        slots = sum(client.nthreads().values()) or 1
-        progress.running = min(slots, len(specs))
-        futures = client.map(execute, specs, pure=False)
-        outcomes = []
-        for future in dask_completed(futures):
-            outcome = future.result()
-            outcomes.append(outcome)
-            progress.finished(outcome, running=min(slots, len(specs) - len(outcomes)))
-    return outcomes
-
-
+        plugin = SweepFiles(bundle)
+        client.register_plugin(plugin)
+        specs, futures = {}, []
+        try:
+            for job in jobs:
+                future = client.submit(run_on_worker, job.task, bundle.digest, job.identities,
+                                       key=f"subjugator-run-{job.spec.run_id}-{token}", pure=False)
+                specs[future.key] = job.spec
+                futures.append(future)
+            for future in as_completed(futures):
+                if future.status == "finished":
+                    done(future.result())
+                else:                     # the task itself failed (a worker lost too often, ...)
+                    error = future.exception()
+                    done(failed(specs[future.key], f"on the cluster: {type(error).__name__}: {error}"))
+        except KeyboardInterrupt:
+            client.cancel(futures)
+            raise
+        finally:
+            client.unregister_worker_plugin(plugin.name)

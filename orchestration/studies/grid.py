@@ -1,15 +1,18 @@
 """The runs of a sweep: grid axes, as parsed from ``--grid`` options, and the plan of
-one command line per run, in grid order (the first axis varies slowest, seeds
-fastest)."""
+one run per grid point and seed, in grid order (the first axis varies slowest,
+seeds fastest).  A planned run is plain data (parameters, replacement FMUs, the
+experiment), so that it can run in any process on any machine."""
 from __future__ import annotations
 
+import hashlib
 import itertools
+import json
+import shlex
 from dataclasses import dataclass
 from pathlib import Path
 
 from orchestration.catalog import resolve_fmu
 from orchestration.errors import ConfigurationError
-from orchestration.process import subjugator_command
 
 SEED_KEY = "plant.seed"
 
@@ -24,15 +27,43 @@ class GridAxis:
 
 
 @dataclass(frozen=True)
+class Experiment:
+    """What every run of a sweep shares: the system file and the experiment."""
+
+    system: str                             # the system file (.ssd or .ssp), as the client has it
+    stop_time: float | None = None
+    step: float | None = None
+    algorithm: str | None = None
+
+
+@dataclass(frozen=True)
 class RunSpec:
-    """Everything one run needs, picklable for Dask."""
+    """One run: its place in the grid and what it sets; picklable, no command line."""
 
     index: int
     run_id: str
     settings: tuple[tuple[str, str], ...]     # (grid key, value) for the table
-    command: tuple[str, ...]
-    run_dir: str
+    parameters: tuple[tuple[str, str], ...]   # (component.variable, value), later ones win
+    replacements: tuple[tuple[str, str], ...]  # (component, FMU file)
     keep_timeseries: bool = False
+
+    def fingerprint(self, experiment: Experiment) -> str:
+        """What makes a result this run's, for --resume: a run folder whose record
+        holds another fingerprint is rerun."""
+        text = json.dumps([self.settings, self.parameters, self.replacements,
+                           [experiment.stop_time, experiment.step, experiment.algorithm]])
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def command(self, experiment: Experiment, out: Path) -> str:
+        """The ``subjugator run`` that does this run alone (for metrics.json and the user)."""
+        words = ["subjugator", "run", "--system", experiment.system, "--no-plots", "--out", str(out)]
+        for option, value in (("--stop-time", experiment.stop_time), ("--step", experiment.step),
+                              ("--algorithm", experiment.algorithm)):
+            if value is not None:
+                words += [option, repr(value) if isinstance(value, float) else str(value)]
+        words += [w for name, value in self.parameters for w in ("--set", f"{name}={value}")]
+        words += [w for name, path in self.replacements for w in ("--replace", f"{name}={path}")]
+        return " ".join(shlex.quote(w) for w in words)
 
 
 def parse_grid(items: list[str]) -> list[GridAxis]:
@@ -45,7 +76,7 @@ def parse_grid(items: list[str]) -> list[GridAxis]:
         listed = tuple(v.strip() for v in values.split(",") if v.strip())
         if not sep or not key or not all(names) or not listed:
             raise ConfigurationError(f"--grid {item!r}: expected NAME=V1,V2,... (NAME: component.variable, "
-                                  "a+b for names that move together, or a component for its FMU)")
+                                     "a+b for names that move together, or a component for its FMU)")
         if any("." not in n for n in names) and len(names) > 1:
             raise ConfigurationError(f"--grid {item!r}: a component's FMU cannot be linked with '+'")
         axes.append(GridAxis(key, names, listed))
@@ -55,43 +86,32 @@ def parse_grid(items: list[str]) -> list[GridAxis]:
     return axes
 
 
-def plan(axes: list[GridAxis], seeds: int | None, *, system: Path, out: Path, fmu_dir: Path,
-         stop_time: float | None, step: float | None, fixed: list[str],
-         keep: list[dict[str, str]], algorithm: str | None = None) -> list[RunSpec]:
-    """The runs of the grid, in grid order, each with its full command line."""
+def plan(axes: list[GridAxis], seeds: int | None, *, fmu_dir: Path, fixed: list[tuple[str, str]],
+         keep: list[dict[str, str]]) -> list[RunSpec]:
+    """The runs of the grid, in grid order: ``fixed`` parameters first, then the axes',
+    then the seed (a later value of the same name wins, as with repeated --set)."""
     if seeds is not None and any(SEED_KEY in a.names for a in axes):
         raise ConfigurationError(f"--seeds and --grid {SEED_KEY} both set the noise seed; use one")
     combos = list(itertools.product(*[a.values for a in axes]))
     seed_values = [str(s) for s in range(seeds)] if seeds is not None else [None]
-    specs = []
     width = max(4, len(str(len(combos) * len(seed_values) - 1)))
+    specs = []
     for combo in combos:
         for seed in seed_values:
-            index = len(specs)
-            run_id = f"r{index:0{width}d}"
-            run_dir = out / "runs" / run_id
             settings = [(a.key, v) for a, v in zip(axes, combo)]
-            command = subjugator_command("run", "--system", str(system), "--no-plots", "--out", str(run_dir))
-            if stop_time is not None:
-                command += ["--stop-time", repr(stop_time)]
-            if step is not None:
-                command += ["--step", repr(step)]
-            if algorithm is not None:
-                command += ["--algorithm", algorithm]
-            for item in fixed:
-                command += ["--set", item]
+            parameters = list(fixed)
+            replacements = []
             for axis, value in zip(axes, combo):
                 for name in axis.names:
                     if "." in name:
-                        command += ["--set", f"{name}={value}"]
+                        parameters.append((name, value))
                     else:
-                        command += ["--replace", f"{name}={resolve_fmu(value, fmu_dir)}"]
+                        replacements.append((name, str(resolve_fmu(value, fmu_dir))))
             if seed is not None:
                 settings.append((SEED_KEY, seed))
-                command += ["--set", f"{SEED_KEY}={seed}"]
+                parameters.append((SEED_KEY, seed))
             keep_series = any(all(dict(settings).get(k) == v for k, v in want.items()) for want in keep)
-            specs.append(RunSpec(index, run_id, tuple(settings), tuple(command), str(run_dir),
-                                 keep_series))
+            index = len(specs)
+            specs.append(RunSpec(index, f"r{index:0{width}d}", tuple(settings), tuple(parameters),
+                                 tuple(replacements), keep_series))
     return specs
-
-

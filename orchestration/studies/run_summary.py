@@ -30,16 +30,6 @@ PATH_DECIMATION = 20
 METRIC_NAMES = ("reaching_time_s", "overshoot_m", "max_error_after_reaching_m")
 
 
-def read_columns(path: Path, wanted: tuple[str, ...]) -> dict[str, np.ndarray]:
-    """The columns of a timeseries.csv that it has, among ``wanted``."""
-    with open(path, encoding="utf-8") as handle:
-        header = handle.readline().strip().split(",")
-    names = [n for n in wanted if n in header]
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2,
-                      usecols=[header.index(n) for n in names])
-    return {n: data[:, i] for i, n in enumerate(names)}
-
-
 def path_metrics(columns: dict[str, np.ndarray]) -> dict[str, float | None]:
     """Reaching time, overshoot and largest error after reaching (module docstring)."""
     time = columns["time"]
@@ -56,19 +46,17 @@ def path_metrics(columns: dict[str, np.ndarray]) -> dict[str, float | None]:
     }
 
 
-def summarise_run(run_dir: Path, keep_timeseries: bool = False) -> dict[str, float | None]:
-    """Metrics of ``run_dir``/timeseries.csv, its decimated path.csv, and (unless
-    asked to keep it) the full time series removed: 45 MB per 300 s run."""
-    series = run_dir / "timeseries.csv"
-    if not series.is_file():
-        return {}
-    columns = read_columns(series, PATH_COLUMNS)
+def path_summary(columns: dict[str, np.ndarray]) -> tuple[dict[str, float | None], list[str], np.ndarray]:
+    """The path metrics of a run's recorded signals (name -> values), the names kept
+    for path.csv and its decimated rows; nothing for a run with fewer than two rows
+    or without the plant's and the guidance's positions."""
     if len(columns.get("time", ())) < 2 or "plant.x" not in columns or "guidance.x_d" not in columns:
-        return {}
+        return {}, [], np.empty((0, 0))
     names = [n for n in PATH_COLUMNS if n in columns]
     kept = np.column_stack([columns[n] for n in names])[::PATH_DECIMATION]
-    np.savetxt(run_dir / "path.csv", kept, delimiter=",", header=",".join(names), comments="",
-               fmt="%.9g")
-    if not keep_timeseries:
-        series.unlink()
-    return path_metrics(columns)
+    return path_metrics(columns), names, kept
+
+
+def write_path(path: Path, names: list[str], rows: np.ndarray) -> None:
+    """path.csv: the kept columns at 9 significant digits (enough for a figure)."""
+    np.savetxt(path, rows, delimiter=",", header=",".join(names), comments="", fmt="%.9g")

@@ -1,27 +1,33 @@
 """A sweep: run a grid of parameter values over a system, in parallel.
 
-Each run is its own process (``subjugator run ... --no-plots``)
-because pythonfmu FMUs do not unload cleanly within one; the sweep itself only
-starts processes, waits for them and collects their metrics.  Runs execute on
-local worker threads (``--workers N``, each waiting on one child process) or on
-a Dask distributed cluster (``--scheduler ADDRESS``; the workers must see this
-repository and the output directory at the same paths).
+Runs execute in reusable run processes (``--workers N`` of them, each running
+one run after another in its own interpreter; a run that crashes its process
+is a failed row and a fresh process takes over), or on a Dask distributed
+cluster (``--scheduler ADDRESS``), which needs no filesystem shared with this
+machine: the system's FMUs travel to each worker once, each run's metrics and
+path come back here (docs/clusters.md).  Every name and value is checked
+against the system's FMUs before anything is launched.
 
 Grid keys:
 
-* ``component.variable=v1,v2,...``: a parameter, passed on as ``--set``;
+* ``component.variable=v1,v2,...``: a parameter, as ``subjugator run --set``;
 * ``a.x+b.y=v1,v2``: several parameters that take the same value together
   (e.g. the three linear PD gains);
-* ``component=alias,...``: the FMU of a component, passed on as ``--replace``;
-  the aliases are CONTROLLER_ALIASES (``smc``, ``pd``), anything else is a path.
+* ``component=alias,...``: the FMU of a component, as ``--replace``; the
+  aliases are the catalogue's (``smc``, ``pd``, ...), anything else is a path.
 
 Results in DIR: table.csv and table.md, one row per run in grid order (the
 first ``--grid`` varies slowest, seeds fastest), with its parameters, status,
 reason if failed, and metrics.  They hold no wall times and no paths, so the
 same grid gives the same table bit for bit whichever executor and worker count
 ran it; wall times go to timing.csv.  With ``--seeds N`` every grid point runs
-over plant.seed = 0..N-1 and summary.csv/.md give the mean and the sample
-standard deviation (ddof = 1) of every metric over its successful runs.
+over plant.seed = 0..N-1 and summary.csv/.md give, per metric over the
+successful runs, the mean, the sample standard deviation (ddof 1) and the 95 %
+Student-t confidence interval of the mean.  ``runs/<id>/`` holds each run's
+metrics.json, path.csv and stderr.txt; ``--resume`` reruns only the runs whose
+folder holds no complete result.  The exit status is 0 when every run
+succeeded, 1 when any failed, 130 when interrupted (the table is written in
+every case: an unfinished run is a row with status "interrupted").
 """
 from __future__ import annotations
 
@@ -30,19 +36,34 @@ import time as clock
 from pathlib import Path
 
 from orchestration.errors import ConfigurationError
+from orchestration.ssp.package import open_system
 
-from .executors import Progress, run_dask, run_local
-from .grid import GridAxis, plan
+from .bundle import collect
+from .executors import Job, Progress, run_dask, run_local
+from .grid import Experiment, GridAxis, RunSpec, plan
+from .preflight import check_runs
+from .records import completed, run_folder, write_run
+from .runner import RunReport
 from .tables import write_results
 
 
+def _jobs(specs: list[RunSpec], bundle, experiment: Experiment, out: Path, local: bool) -> list[Job]:
+    jobs = []
+    for spec in specs:
+        where = (lambda key: bundle.files[key]) if local else Path
+        made = bundle.task(spec, experiment, spec.command(experiment, run_folder(out, spec)), where)
+        jobs.append(Job(spec, None, {}, made) if isinstance(made, str) else Job(spec, *made))
+    return jobs
+
+
 def run_sweep(axes: list[GridAxis], *, system: Path, out: Path, fmu_dir: Path, seeds: int | None = None,
-              stop_time: float | None = None, step: float | None = None, fixed: tuple[str, ...] = (),
+              stop_time: float | None = None, step: float | None = None, fixed: tuple[tuple[str, str], ...] = (),
               keep: tuple[dict[str, str], ...] = (), algorithm: str | None = None,
               workers: int | None = None, scheduler: str | None = None, plots: bool = True,
+              resume: bool = False, progress: bool | None = None, runs_per_process: int | None = None,
               command: str = "") -> dict:
-    """Plan, run (locally or on ``scheduler``), write the tables (and figures); returns
-    the sweep's record (sweep.json)."""
+    """Check, plan, run (locally or on ``scheduler``), write the tables (and figures);
+    returns the sweep's record (sweep.json), with "interrupted" True after Ctrl-C."""
     if seeds is not None and seeds < 1:
         raise ConfigurationError(f"seeds {seeds}: must be at least 1")
     if workers is not None and workers < 1:
@@ -50,17 +71,45 @@ def run_sweep(axes: list[GridAxis], *, system: Path, out: Path, fmu_dir: Path, s
     workers = workers or os.cpu_count() or 1
     if not system.is_file():
         raise ConfigurationError(f"system {system}: no such file")
-    specs = plan(axes, seeds, system=system, out=out, fmu_dir=fmu_dir, stop_time=stop_time, step=step,
-                 fixed=list(fixed), keep=list(keep), algorithm=algorithm)
-    out.mkdir(parents=True, exist_ok=True)
-    progress = Progress(len(specs))
-    outcomes = run_dask(specs, scheduler, progress) if scheduler else run_local(specs, workers, progress)
-    failed = sum(o.status != "ok" for o in outcomes)
+    specs = plan(axes, seeds, fmu_dir=fmu_dir, fixed=list(fixed), keep=list(keep))
+    experiment = Experiment(str(system), stop_time, step, algorithm)
+    start = clock.perf_counter()
+    with open_system(system) as structure:
+        check_runs(structure, specs, experiment)
+        bundle = collect(structure, specs)
+        out.mkdir(parents=True, exist_ok=True)
+        reports: dict[int, RunReport] = completed(out, specs, experiment) if resume else {}
+        todo = [s for s in specs if s.index not in reports]
+        bar = Progress(len(specs), progress, initial=len(reports))
+
+        def done(report: RunReport) -> None:
+            spec = specs[report.index]
+            if report.status != "interrupted":
+                write_run(out, spec, report, experiment)
+                reports[report.index] = report
+            bar.update(report)
+
+        jobs = _jobs(todo, bundle, experiment, out, local=scheduler is None)
+        interrupted = False
+        try:
+            if scheduler:
+                run_dask(jobs, scheduler, bundle, done)
+            else:
+                run_local(jobs, workers, done, runs_per_process)
+        except KeyboardInterrupt:
+            interrupted = True
+        finally:
+            bar.close()
+    failed = sum(r.status != "ok" for r in reports.values())
     about = {"command": command, "executor": f"dask {scheduler}" if scheduler else "local",
              "workers": None if scheduler else workers, "runs": len(specs), "failed": failed,
-             "wall_time_s": clock.perf_counter() - progress.start}
-    write_results(out, specs, outcomes, seeds is not None, about)
-    if plots and any("plant.hydro_scale" in a.names for a in axes):
+             "resumed": len(specs) - len(todo), "not_run": len(specs) - len(reports),
+             "interrupted": interrupted, "wall_time_s": clock.perf_counter() - start}
+    if bundle.fallbacks:
+        about["notices"] = [f"the FMUs of {', '.join(bundle.fallbacks)} are not where the system file says "
+                            "(relative to it); using the project's built ones"]
+    write_results(out, specs, reports, seeds is not None, about)
+    if plots and not interrupted:
         from .figures import write_sweep_figures
         write_sweep_figures(out, command)
     return about

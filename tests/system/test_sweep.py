@@ -27,10 +27,10 @@ def controllers(tmp_path_factory) -> Path:
     return directory
 
 
-def sweep(out: Path, controllers: Path, *options: str) -> list[dict[str, str]]:
-    code = main(["sweep", "--stop-time", STOP, "--fmu-dir", str(controllers), "--no-plots",
-                 "--out", str(out), *options])
-    assert code == 0
+def sweep(out: Path, controllers: Path, *options: str, code: int = 0) -> list[dict[str, str]]:
+    """The sweep through the command line; ``code``: its exit status (1: a run failed)."""
+    assert main(["sweep", "--stop-time", STOP, "--fmu-dir", str(controllers), "--no-plots",
+                 "--out", str(out), *options]) == code
     with open(out / "table.csv", newline="", encoding="utf-8") as handle:
         return list(csv.DictReader(handle))
 
@@ -45,11 +45,11 @@ def grid_runs(tmp_path_factory, controllers) -> dict[str, Path]:
     outs = {}
     for name, extra in (("one", ["--workers", "1"]), ("two", ["--workers", "2"])):
         outs[name] = tmp_path_factory.mktemp(name)
-        sweep(outs[name], controllers, *grid, *extra)
+        sweep(outs[name], controllers, *grid, *extra, code=1)
     with LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
                       dashboard_address=None) as cluster:
         outs["dask"] = tmp_path_factory.mktemp("dask")
-        sweep(outs["dask"], controllers, *grid, "--scheduler", cluster.scheduler_address)
+        sweep(outs["dask"], controllers, *grid, "--scheduler", cluster.scheduler_address, code=1)
     return outs
 
 

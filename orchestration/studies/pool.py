@@ -1,0 +1,189 @@
+"""Reusable run processes.  Each is a ``python -m orchestration.studies.pool`` that runs
+one task after the other in its own interpreter (the FMUs loaded, freed and loaded
+again), so a sweep pays Python's and the master's start-up once per worker, not once
+per run.
+
+Runs stay isolated: a run that kills its process (a crash in an FMU's native code,
+``os._exit``) takes only that process down; its run is a failure naming the cause
+and the next run gets a fresh process.  A process is also replaced before a run that
+needs another FMU under a model identifier it has already loaded (an FMU's Python
+modules are imported once per process), and after ``runs_per_process`` runs if
+given (1: a fresh process for every run, as before).
+
+Protocol: pickles with an 8-byte length, tasks on the child's stdin, reports on
+its original stdout; everything the child prints goes to its output file, which
+becomes the run's ``output``.  Children live in their own session, so a Ctrl-C
+at the terminal reaches the sweep alone, which then ends them.
+"""
+from __future__ import annotations
+
+import faulthandler
+import os
+import pickle
+import queue
+import signal
+import struct
+import subprocess
+import sys
+import threading
+from pathlib import Path
+from typing import BinaryIO
+
+import orchestration
+from orchestration.process import single_threaded_environment
+
+from .runner import RunReport, RunTask, failed, perform
+
+HEADER = struct.Struct("!Q")
+#: Where this interpreter imported the toolkit from: children import the same code.
+IMPORT_ROOT = str(Path(orchestration.__file__).resolve().parent.parent)
+
+
+def send(stream: BinaryIO, message: object) -> None:
+    data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
+    stream.write(HEADER.pack(len(data)) + data)
+    stream.flush()
+
+
+def receive(stream: BinaryIO) -> object | None:
+    """The next message, or None when the other side has gone (EOF)."""
+    header = stream.read(HEADER.size)
+    if len(header) < HEADER.size:
+        return None
+    size, = HEADER.unpack(header)
+    data = stream.read(size)
+    return pickle.loads(data) if len(data) == size else None
+
+
+def child_environment() -> dict[str, str]:
+    env = single_threaded_environment()
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (IMPORT_ROOT, env.get("PYTHONPATH")) if p)
+    return env
+
+
+class RunProcess:
+    """One child process and what it has loaded; driven by one thread at a time."""
+
+    def __init__(self, workdir: Path, number: int) -> None:
+        self.output = workdir / f"output-{number}.txt"
+        self.workdir = workdir
+        self.process: subprocess.Popen | None = None
+        self.loaded: dict[str, str] = {}            # model identifier -> FMU content key
+        self.runs = 0
+
+    def _start(self) -> None:
+        with open(self.output, "ab") as output:
+            self.process = subprocess.Popen(
+                [sys.executable, "-m", "orchestration.studies.pool", str(self.output)],
+                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=output, cwd=self.workdir,
+                env=child_environment(), start_new_session=True)
+        self.loaded, self.runs = {}, 0
+
+    def fits(self, identities: dict[str, str]) -> bool:
+        return all(self.loaded.get(name, key) == key for name, key in identities.items())
+
+    def run(self, task: RunTask, identities: dict[str, str], limit: int | None) -> RunReport:
+        if self.process is not None and (not self.fits(identities) or (limit and self.runs >= limit)):
+            self.close()
+        if self.process is None:
+            self._start()
+        try:
+            send(self.process.stdin, task)
+            report = receive(self.process.stdout)
+        except (BrokenPipeError, OSError):
+            report = None
+        if report is None:
+            return self._died(task)
+        self.loaded.update(identities)
+        self.runs += 1
+        return report
+
+    def _died(self, task: RunTask) -> RunReport:
+        code = self.process.wait()
+        self.process = None
+        said = self.output.read_text(encoding="utf-8", errors="replace") if self.output.is_file() else ""
+        cause = (signal.Signals(-code).name if code < 0 and -code in signal.valid_signals()
+                 else f"exit code {code}")
+        fatal = next((line for line in said.splitlines() if line.startswith("Fatal Python error")), "")
+        return failed(task.spec, f"the run's process died ({cause})" + (f": {fatal}" if fatal else ""),
+                      output=said)
+
+    def close(self, kill: bool = False) -> None:
+        """End the child: EOF on its stdin (it leaves after its run), or at once with ``kill``."""
+        process, self.process = self.process, None
+        if process is None:
+            return
+        if kill:
+            process.kill()
+        try:
+            process.stdin.close()
+        except OSError:
+            pass
+        try:
+            process.wait(timeout=None if kill else 30)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+        process.stdout.close()
+
+
+class ProcessPool:
+    """Up to ``size`` run processes; ``run`` borrows an idle one (blocking while all
+    are busy), so ``size`` threads calling it keep ``size`` runs going."""
+
+    def __init__(self, size: int, workdir: Path, runs_per_process: int | None = None) -> None:
+        workdir.mkdir(parents=True, exist_ok=True)
+        self.limit = runs_per_process
+        self.idle: queue.Queue[RunProcess] = queue.Queue()
+        self.every = [RunProcess(workdir, n) for n in range(size)]
+        for process in self.every:
+            self.idle.put(process)
+        self.closing = threading.Event()
+
+    def run(self, task: RunTask, identities: dict[str, str]) -> RunReport:
+        process = self.idle.get()
+        try:
+            if self.closing.is_set():
+                return self.interrupted(task)
+            report = process.run(task, identities, self.limit)
+            return self.interrupted(task) if self.closing.is_set() and report.status != "ok" else report
+        finally:
+            self.idle.put(process)
+
+    @staticmethod
+    def interrupted(task: RunTask) -> RunReport:
+        return RunReport(task.spec.index, task.spec.run_id, "interrupted", "not run: the sweep was interrupted")
+
+    def close(self, kill: bool = False) -> None:
+        if kill:
+            self.closing.set()
+        for process in self.every:
+            process.close(kill=kill)
+
+
+def _forget_released() -> None:
+    """Drop sys.path entries of FMU folders that have been removed (one per FMU per run)."""
+    sys.path[:] = [p for p in sys.path if not p or os.path.isdir(p)]
+    for entry in [k for k in sys.path_importer_cache if k and not os.path.isdir(k)]:
+        del sys.path_importer_cache[entry]
+
+
+def serve(output: Path) -> int:
+    """The child: run tasks from stdin until EOF, each report on the original stdout."""
+    replies = os.fdopen(os.dup(1), "wb")
+    os.dup2(2, 1)                       # prints (Python's or an FMU's) go to the output file
+    faulthandler.enable()               # a crash leaves its Python stack there
+    requests = sys.stdin.buffer
+    while (task := receive(requests)) is not None:
+        os.ftruncate(2, 0)              # the file is opened for appending: each run's own text
+        report = perform(task)
+        sys.stdout.flush()
+        sys.stderr.flush()
+        report.output += output.read_text(encoding="utf-8", errors="replace")
+        send(replies, report)
+        _forget_released()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(serve(Path(sys.argv[1])))

@@ -1,0 +1,43 @@
+"""Checks a sweep makes before it launches anything: every ``--set`` and ``--grid`` name
+and value against the system's FMUs, the experiment's times, the system file.  A
+misspelled variable would otherwise fail every run, one process each, with the
+same reason."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from orchestration.engine.cosimulation import CoSimulation
+from orchestration.engine.manipulators import typed_binding
+from orchestration.errors import ConfigurationError, ReplacementError
+from orchestration.ssp import SystemStructure
+
+from .grid import Experiment, RunSpec
+
+
+def check_runs(system: SystemStructure, specs: list[RunSpec], experiment: Experiment) -> None:
+    """Raise the first ConfigurationError any run would meet before its first step,
+    except a replacement's own problems (a missing or unfit FMU), which are that
+    run's failure.  Loads each distinct set of FMUs once, here, without
+    instantiating them, and releases them."""
+    by_fmus: dict[tuple, list[RunSpec]] = {}
+    for spec in specs:
+        by_fmus.setdefault(spec.replacements, []).append(spec)
+    for replacements, group in by_fmus.items():
+        if not all(Path(path).is_file() for _, path in replacements):
+            continue
+        simulation = CoSimulation(system, algorithm=experiment.algorithm or "gauss-seidel",
+                                  step_size=experiment.step, stop_time=experiment.stop_time,
+                                  replacements={c: Path(p) for c, p in replacements})
+        try:
+            simulation.prepare()
+        except ReplacementError:
+            continue
+        try:
+            variables = {name: unit.variables for name, unit in simulation.units.items()}
+            pairs = dict.fromkeys(pair for spec in group for pair in spec.parameters)
+            for name, value in pairs:
+                typed_binding(variables, name, value, system.connections)
+        finally:
+            for unit in simulation.units.values():
+                unit.release()
+

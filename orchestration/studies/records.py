@@ -1,0 +1,64 @@
+"""A sweep's run folders, written by the client from each RunReport, and read back for
+``--resume``.
+
+``runs/<id>/`` holds metrics.json (as ``subjugator run`` writes it), path.csv
+(the compact path of Figure 9), stderr.txt (what the run said), fmu_log.txt (the
+FMUs' messages, if any), timeseries.csv (only for --keep-timeseries) and, last,
+outcome.json: the run's fingerprint (.grid.RunSpec.fingerprint), status, reason and
+table metrics.  A run folder is complete when its outcome.json says "ok" for the
+same fingerprint; --resume keeps those and reruns every other run.
+"""
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+from orchestration.engine.result import RunResult
+from orchestration.reports.files import write_json, write_timeseries
+
+from .grid import Experiment, RunSpec
+from .run_summary import write_path
+from .runner import RunReport
+
+OUTCOME = "outcome.json"
+
+
+def run_folder(out: Path, spec: RunSpec) -> Path:
+    return out / "runs" / spec.run_id
+
+
+def write_run(out: Path, spec: RunSpec, report: RunReport, experiment: Experiment) -> None:
+    """The run folder of ``report``, replacing whatever an earlier attempt left there."""
+    folder = run_folder(out, spec)
+    if folder.exists():
+        shutil.rmtree(folder)
+    folder.mkdir(parents=True)
+    if report.record:
+        write_json(report.record, folder / "metrics.json")
+    if report.path_columns:
+        write_path(folder / "path.csv", report.path_columns, report.path)
+    if report.series is not None:
+        write_timeseries(RunResult(report.series_columns, report.series, [], 0.0, 0), folder / "timeseries.csv")
+    if report.fmu_log:
+        (folder / "fmu_log.txt").write_text("\n".join(report.fmu_log) + "\n", encoding="utf-8")
+    (folder / "stderr.txt").write_text(report.output, encoding="utf-8")
+    write_json({"fingerprint": spec.fingerprint(experiment), "run": spec.run_id, "status": report.status,
+                "reason": report.reason, "wall_time_s": report.wall_time_s, "metrics": report.metrics},
+               folder / OUTCOME)
+
+
+def completed(out: Path, specs: list[RunSpec], experiment: Experiment) -> dict[int, RunReport]:
+    """The runs of ``specs`` that an earlier sweep into ``out`` finished, by index."""
+    found = {}
+    for spec in specs:
+        record = run_folder(out, spec) / OUTCOME
+        try:
+            outcome = json.loads(record.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        if outcome.get("fingerprint") == spec.fingerprint(experiment) and outcome.get("status") == "ok":
+            found[spec.index] = RunReport(spec.index, spec.run_id, "ok", outcome.get("reason", ""),
+                                          outcome.get("metrics", {}),
+                                          wall_time_s=float(outcome.get("wall_time_s", 0.0)))
+    return found

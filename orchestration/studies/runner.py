@@ -1,0 +1,109 @@
+"""One planned run, in the process that calls :func:`perform`: the co-simulation, its
+metrics and its compact path, returned as a RunReport that any other process (or
+machine) can write to a run folder.  No file of the run is written here.
+
+The figures match those of ``subjugator run`` followed by reading its
+timeseries.csv back (17 significant digits: every float round-trips), so a
+sweep's table is the same bit for bit whichever process ran which run.
+"""
+from __future__ import annotations
+
+import json
+import time as clock
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from orchestration.engine.cosimulation import CoSimulation
+from orchestration.engine.result import RunResult
+from orchestration.errors import ConfigurationError
+from orchestration.reports.metrics import run_metrics
+from orchestration.ssp import SystemStructure
+
+from .grid import Experiment, RunSpec
+from .run_summary import path_summary
+
+#: The metrics of metrics.json that the table keeps (then run_summary's own).
+RUN_METRICS = ("iae_m_s", "itae_m_s2", "settling_time_s", "final_position_error_m",
+               "max_abs_thrust_N", "thrust_total_variation_N_per_s", "ekf_xy_error_rms_m",
+               "ekf_xy_error_max_m", "steps")
+
+
+@dataclass
+class RunTask:
+    """A run as a run process receives it: the system with every FMU a file of this
+    machine, and the replacements' files likewise."""
+
+    spec: RunSpec
+    experiment: Experiment
+    system: SystemStructure
+    replacements: dict[str, str]
+    command: str = ""                  # the equivalent `subjugator run`, for metrics.json
+
+
+@dataclass
+class RunReport:
+    """What a run leaves, as data: the table's figures and the run folder's contents."""
+
+    index: int
+    run_id: str
+    status: str                          # "ok", "failed" or "interrupted"
+    reason: str = ""
+    metrics: dict = field(default_factory=dict)
+    record: dict = field(default_factory=dict)        # metrics.json
+    path_columns: list[str] = field(default_factory=list)
+    path: np.ndarray = field(default_factory=lambda: np.empty((0, 0)))
+    series_columns: list[str] = field(default_factory=list)
+    series: np.ndarray | None = None                  # the full time series, if kept
+    fmu_log: list[str] = field(default_factory=list)
+    output: str = ""                                  # what the run said (the CLI's stderr)
+    wall_time_s: float = 0.0
+
+
+def failed(spec: RunSpec, reason: str, output: str = "", wall: float = 0.0) -> RunReport:
+    """A run that left nothing but its reason (a dead process, a refused start)."""
+    return RunReport(spec.index, spec.run_id, "failed", " ".join(reason.split()), output=output,
+                     wall_time_s=wall)
+
+
+def perform(task: RunTask) -> RunReport:
+    """Run ``task`` here; never raises: a failure is a report with its reason."""
+    start = clock.perf_counter()
+    spec, experiment = task.spec, task.experiment
+    try:
+        simulation = CoSimulation(task.system, algorithm=experiment.algorithm or "gauss-seidel",
+                                  step_size=experiment.step, stop_time=experiment.stop_time,
+                                  parameters=dict(spec.parameters),
+                                  replacements={c: Path(p) for c, p in task.replacements.items()})
+        result = simulation.run()
+    except ConfigurationError as error:             # what `subjugator run` prints before exit 2
+        return failed(spec, f"subjugator run: {error}", wall=clock.perf_counter() - start)
+    except Exception as error:                      # a bug: one line, as the CLI's
+        return failed(spec, f"subjugator run: internal error: {type(error).__name__}: {error}",
+                      wall=clock.perf_counter() - start)
+    return _report(task, result, clock.perf_counter() - start)
+
+
+def _report(task: RunTask, result: RunResult, wall: float) -> RunReport:
+    spec = task.spec
+    record = run_metrics(result, task.command, task.experiment.algorithm or "gauss-seidel")
+    record = json.loads(json.dumps(record))          # as metrics.json holds it: plain JSON values
+    metrics = {k: record.get(k) for k in RUN_METRICS} if len(result.data) else {}
+    names: list[str] = []
+    rows = np.empty((0, 0))
+    if len(result.data):
+        columns = {n: result.data[:, i] for i, n in enumerate(result.columns)}
+        extra, names, rows = path_summary(columns)
+        metrics.update(extra)
+    report = RunReport(spec.index, spec.run_id, "ok" if result.ok else "failed", metrics=metrics,
+                       record=record, path_columns=names, path=rows, wall_time_s=wall,
+                       fmu_log=[f"{name}\t{m.status}\t{m.category}\t{m.text}"
+                                for name, kept in result.messages.items() for m in kept],
+                       output="".join(f"subjugator run: notice: {n}\n" for n in result.notices))
+    if not result.ok:
+        report.reason = " ".join(str(record.get("error") or "").split())
+        report.output += f"subjugator run: failed: {record.get('error')}\n"
+    if spec.keep_timeseries and len(result.data):
+        report.series_columns, report.series = list(result.columns), result.data
+    return report
