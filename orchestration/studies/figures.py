@@ -1,13 +1,18 @@
-"""Figures of a hydrodynamic-scaling sweep (the paper's Figures 8-9), from DIR/table.csv.
+"""Figures of a sweep, from DIR/table.csv and the runs' path.csv, for any grid and any
+number of seeds (the paper's Figures 8-9 for a hydrodynamic-scaling grid).
 
-* fig8_iae_itae.png: IAE and ITAE of the position error against hydro_scale,
-  one line per controller (SMC and PD side by side);
-* fig9_paths.png: top-down x-y paths at the scales of PATH_SCALES, with the
-  desired circle, one panel per controller (needs the runs' path.csv);
-* overshoot_reaching.png: overshoot of the circle and reaching time
-  (studies/run_summary.py) against hydro_scale.
+The x axis is the first numeric grid axis (``plant.hydro_scale`` if the grid has
+it; logarithmic when its values span a factor of 8 or more), every combination of
+the other axes is one curve (one panel of Figure 9); with seeds every point is
+the mean over its successful seeds with the 95 % Student-t interval as an error
+bar, and Figure 9 draws every seed's path (seed 0 bold).
 
-Re-run on a finished sweep with ``python -m orchestration.studies.figures DIR``.
+* fig8_iae_itae.png: IAE and ITAE of the position error against the x axis;
+* overshoot_reaching.png: overshoot of the circle and reaching time;
+* fig9_paths.png: top-down x-y paths at every value of the x axis, with the
+  desired circle, one panel per curve.
+
+Re-plot a finished sweep with ``python -m orchestration.studies.figures DIR``.
 """
 from __future__ import annotations
 
@@ -23,11 +28,15 @@ import numpy as np  # noqa: E402
 
 from orchestration.reports.plots import _save  # noqa: E402
 
+from .grid import SEED_KEY  # noqa: E402
+from .stats import spread  # noqa: E402
+from .tables import METRICS  # noqa: E402
+
 SCALE_KEY = "plant.hydro_scale"
-CONTROLLER_KEY = "controller"
-#: Figure 9 of the paper shows these scales.
-PATH_SCALES = ("0.6", "1", "4")
 LABELS = {"smc": "sliding mode (SMC)", "pd": "PD baseline"}
+AXIS_LABELS = {SCALE_KEY: "hydrodynamic scaling factor (true / nominal) [-]"}
+#: Columns of table.csv that are not grid keys.
+NOT_KEYS = {"run", "status", "reason", *METRICS}
 
 
 def read_table(out: Path) -> list[dict[str, str]]:
@@ -35,101 +44,182 @@ def read_table(out: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(handle))
 
 
-def _series(rows: list[dict[str, str]]) -> dict[str, list[dict[str, str]]]:
-    """Rows by controller (one group if the grid has no controller key), sorted by scale."""
-    groups: dict[str, list[dict[str, str]]] = {}
+def _numeric(values: list[str]) -> bool:
+    try:
+        [float(v) for v in values]
+    except ValueError:
+        return False
+    return True
+
+
+def layout(rows: list[dict[str, str]]) -> tuple[str | None, list[str]]:
+    """The x axis (a grid key, or None if the grid has only the seed) and the keys
+    whose combinations make the curves."""
+    keys = [k for k in (rows[0] if rows else {}) if k not in NOT_KEYS and k != SEED_KEY]
+    numeric = [k for k in keys if _numeric([r[k] for r in rows])]
+    x = SCALE_KEY if SCALE_KEY in numeric else (numeric or keys or [None])[0]
+    return x, [k for k in keys if k != x]
+
+
+def _label(key: str, value: str) -> str:
+    """A curve's or path's name: an FMU alias's label, "scale 2", or "name = value"."""
+    if "." not in key:
+        return LABELS.get(value, value)
+    return f"scale {value}" if key == SCALE_KEY else f"{key} = {value}"
+
+
+def groups(rows: list[dict[str, str]], x: str | None, others: list[str]) -> dict[str, dict[str, list[dict]]]:
+    """curve label -> x value (in grid order) -> that point's rows (its seeds)."""
+    found: dict[str, dict[str, list[dict]]] = {}
     for row in rows:
-        if row.get("plant.seed", "0") not in ("", "0"):
-            continue                            # Figure 9 and the curves use seed 0
-        groups.setdefault(row.get(CONTROLLER_KEY, "controller"), []).append(row)
-    return {k: sorted(v, key=lambda r: float(r[SCALE_KEY])) for k, v in groups.items()}
+        curve = ", ".join(_label(k, row[k]) for k in others) or "all runs"
+        found.setdefault(curve, {}).setdefault(row[x] if x else "", []).append(row)
+    return found
 
 
-def _values(rows: list[dict[str, str]], metric: str) -> tuple[np.ndarray, np.ndarray]:
-    """Scales and values of ``metric``; failed runs and missing values are NaN (gaps)."""
-    rows = [r for r in rows if float(r[SCALE_KEY]) > 0]      # a log axis; bad scales fail anyway
-    scale = np.array([float(r[SCALE_KEY]) for r in rows])
-    value = np.array([float(r[metric]) if r["status"] == "ok" and r.get(metric) else np.nan
-                      for r in rows])
-    return scale, value
+def _positions(x: str | None, values: list[str], numeric: bool) -> list[float]:
+    return [float(v) for v in values] if numeric else [float(i) for i in range(len(values))]
 
 
-def _against_scale(out: Path, groups, panels, title: str, name: str, command: str) -> Path:
-    fig, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 4.2))
-    for ax, (metric, label) in zip(np.atleast_1d(axes), panels):
-        for i, (controller, rows) in enumerate(groups.items()):
-            scale, value = _values(rows, metric)
-            ax.plot(scale, value, marker="os^"[i % 3], color=f"C{i}", label=LABELS.get(controller, controller))
-            failed = [r for r in rows if r["status"] != "ok" and float(r[SCALE_KEY]) > 0]
-            if failed:
-                ax.plot([float(r[SCALE_KEY]) for r in failed], [0.0] * len(failed), "x",
-                        color=f"C{i}", ms=9, label=f"{LABELS.get(controller, controller)}: failed")
-        ax.axvline(1.0, color="0.5", lw=0.8, ls=":", label="nominal model (scale 1)")
-        ax.set_xscale("log")
-        ax.set_xticks([0.5, 0.75, 1, 1.5, 2, 3, 4])
-        ax.xaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
-        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-        ax.set_xlabel("hydrodynamic scaling factor (true / nominal) [-]")
-        ax.set_ylabel(label)
+def _ticks(ax, positions: list[float], labels: list[str]) -> None:
+    """The grid's values as the ticks (no minor ticks on a log axis)."""
+    ax.set_xticks(positions)
+    ax.set_xticklabels(labels)
+    ax.xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
+
+
+def _thin_labels(fig, axes) -> None:
+    """Hide each tick label that would overlap the one shown before it (at the final
+    layout), so that close grid values (0.5, 0.6, 0.75 on a log axis) stay legible."""
+    fig.tight_layout(rect=(0, 0.02, 1, 1))
+    renderer = fig.canvas.get_renderer()
+    for ax in axes:
+        shown_end = -np.inf
+        labels = [t for t in ax.get_xticklabels() if t.get_text()]
+        for label in sorted(labels, key=lambda t: t.get_window_extent(renderer).x0):
+            box = label.get_window_extent(renderer)
+            if box.x0 < shown_end + 4:
+                label.set_visible(False)
+            else:
+                shown_end = box.x1
+
+
+def _point(rows: list[dict], metric: str) -> tuple[float, float, float, int]:
+    """Mean and interval half-widths (below, above) over the successful rows, and their count."""
+    values = [float(r[metric]) for r in rows if r["status"] == "ok" and r.get(metric)]
+    found = spread(values)
+    if found.mean is None:
+        return np.nan, 0.0, 0.0, 0
+    if found.ci_low is None:
+        return found.mean, 0.0, 0.0, found.count
+    return found.mean, found.mean - found.ci_low, found.ci_high - found.mean, found.count
+
+
+def metric_figure(out: Path, rows, panels, title: str, name: str, command: str) -> Path:
+    x, others = layout(rows)
+    curves = groups(rows, x, others)
+    values = list(dict.fromkeys(r[x] for r in rows)) if x else [""]
+    numeric = bool(x) and _numeric(values)
+    positions = _positions(x, values, numeric)
+    log = numeric and min(positions) > 0 and max(positions) / min(positions) >= 8
+    seeded = any(len(points) > 1 for curve in curves.values() for points in curve.values())
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.4 * len(panels), 4.4), squeeze=False)
+    for ax, (metric, label) in zip(axes[0], panels):
+        for i, (curve, points) in enumerate(curves.items()):
+            where = [positions[values.index(v)] for v in points]
+            stats = [_point(points[v], metric) for v in points]
+            mean = np.array([s[0] for s in stats])
+            errors = np.array([[s[1] for s in stats], [s[2] for s in stats]])
+            ax.errorbar(where, mean, yerr=errors if seeded else None, marker="os^dv<>"[i % 7], color=f"C{i}",
+                        capsize=3 if seeded else 0, label=curve)
+            lost = [p for p, v in zip(where, points) if any(r["status"] != "ok" for r in points[v])]
+            if lost:
+                ax.plot(lost, [0.0] * len(lost), "x", color=f"C{i}", ms=9, label=f"{curve}: a run failed")
+        if x == SCALE_KEY:
+            ax.axvline(1.0, color="0.5", lw=0.8, ls=":", label="nominal model (scale 1)")
+        if log:
+            ax.set_xscale("log")
+        _ticks(ax, positions, values)
+        ax.set_xlabel(AXIS_LABELS.get(x, x or ""))
+        ax.set_ylabel(label + (" (mean, 95 % CI)" if seeded else ""))
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize=8)
-    fig.suptitle(title)
+    seeds = max(len(p) for c in curves.values() for p in c.values())
+    fig.suptitle(title + (f", {seeds} seeds per point" if seeded else ""))
+    _thin_labels(fig, axes[0])
     path = out / name
     _save(fig, path, command)
     return path
 
 
-def paths_figure(out: Path, groups, command: str) -> Path | None:
-    """Figure 9: top-down paths at PATH_SCALES, one panel per controller."""
-    fig, axes = plt.subplots(1, len(groups), figsize=(5.5 * len(groups), 5.5), squeeze=False)
+def _path(out: Path, row: dict) -> dict[str, np.ndarray] | None:
+    file = out / "runs" / row["run"] / "path.csv"
+    if not file.is_file():
+        return None
+    with open(file, encoding="utf-8") as handle:
+        header = handle.readline().strip().split(",")
+    data = np.loadtxt(file, delimiter=",", skiprows=1, ndmin=2)
+    return {n: data[:, header.index(n)] for n in header}
+
+
+def paths_figure(out: Path, rows, command: str) -> Path | None:
+    """Figure 9: top-down paths at every x value, one panel per curve, every seed."""
+    x, others = layout(rows)
+    curves = groups(rows, x, others)
+    values = list(dict.fromkeys(r[x] for r in rows)) if x else [""]
+    colours = plt.cm.viridis(np.linspace(0.0, 0.9, max(1, len(values))))
+    fig, axes = plt.subplots(1, len(curves), figsize=(5.6 * len(curves), 6.6), squeeze=False)
     drawn = False
-    for ax, (controller, rows) in zip(axes[0], groups.items()):
-        circle_drawn = False
-        for i, scale in enumerate(PATH_SCALES):
-            row = next((r for r in rows if float(r[SCALE_KEY]) == float(scale)), None)
-            path_file = out / "runs" / row["run"] / "path.csv" if row else None
-            if path_file is None or not path_file.is_file():
-                continue
-            with open(path_file, encoding="utf-8") as handle:
-                header = handle.readline().strip().split(",")
-            data = np.loadtxt(path_file, delimiter=",", skiprows=1, ndmin=2)
-            col = {n: data[:, header.index(n)] for n in header}
-            if not circle_drawn:
-                ax.plot(col["guidance.y_d"], col["guidance.x_d"], "k--", lw=1.2, label="desired circle")
-                circle_drawn = True
-            status = "" if row["status"] == "ok" else " (failed)"
-            ax.plot(col["plant.y"], col["plant.x"], color=f"C{i}", lw=1,
-                    label=f"scale {scale}{status} (true position)")
-            drawn = True
+    for ax, (curve, points) in zip(axes[0], curves.items()):
+        circle = False
+        for value, members in points.items():
+            colour = colours[values.index(value)]
+            for k, row in enumerate(members):
+                col = _path(out, row)
+                if col is None:
+                    continue
+                if not circle:
+                    ax.plot(col["guidance.y_d"], col["guidance.x_d"], "k--", lw=1.2, zorder=5, label="desired circle")
+                    circle = True
+                failed = " (failed)" if row["status"] != "ok" else ""
+                ax.plot(col["plant.y"], col["plant.x"], color=colour, lw=1.0 if k == 0 else 0.5,
+                        alpha=1.0 if k == 0 else 0.35,
+                        label=f"{_label(x, value) if x else 'path'}{failed}" if k == 0 else None)
+                drawn = True
         ax.plot([0], [0], "ko", ms=4, label="start")
         ax.set_xlabel("east y [m]")
         ax.set_ylabel("north x [m]")
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="upper right", fontsize=7)
-        ax.set_title(LABELS.get(controller, controller))
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.11), ncol=3, fontsize=7)
+        ax.set_title(curve)
     if not drawn:
         plt.close(fig)
         return None
-    fig.suptitle("Figure 9: top-down x-y paths for hydrodynamic scaling factors 0.6, 1 and 4")
+    seeds = max(len(p) for c in curves.values() for p in c.values())
+    what = f"{AXIS_LABELS.get(x, x).split(' (')[0]} {', '.join(values)}" if x else "every run"
+    fig.suptitle(f"Figure 9: top-down x-y paths (true position) for {what}"
+                 + (f"; {seeds} seeds each, seed 0 bold" if seeds > 1 else ""))
     path = out / "fig9_paths.png"
     _save(fig, path, command)
     return path
 
 
 def write_sweep_figures(out: Path, command: str) -> list[Path]:
-    groups = _series(read_table(out))
+    rows = read_table(out)
+    if not rows:
+        return []
+    x = layout(rows)[0]
+    against = f" against the {AXIS_LABELS.get(x, x).split(' (')[0]}" if x else ""
     written = [
-        _against_scale(out, groups, [("iae_m_s", "IAE of the position error [m s]"),
-                                     ("itae_m_s2", "ITAE of the position error [m s^2]")],
-                       "Figure 8: IAE and ITAE against the hydrodynamic scaling factor",
-                       "fig8_iae_itae.png", command),
-        _against_scale(out, groups, [("overshoot_m", "overshoot beyond the circle [m]"),
-                                     ("reaching_time_s", "reaching time (error < 0.5 m) [s]")],
-                       "Overshoot and reaching time against the hydrodynamic scaling factor",
-                       "overshoot_reaching.png", command),
+        metric_figure(out, rows, [("iae_m_s", "IAE of the position error [m s]"),
+                                  ("itae_m_s2", "ITAE of the position error [m s^2]")],
+                      f"Figure 8: IAE and ITAE{against}", "fig8_iae_itae.png", command),
+        metric_figure(out, rows, [("overshoot_m", "overshoot beyond the circle [m]"),
+                                  ("reaching_time_s", "reaching time (error < 0.5 m) [s]")],
+                      f"Overshoot and reaching time{against}", "overshoot_reaching.png", command),
     ]
-    paths = paths_figure(out, groups, command)
+    paths = paths_figure(out, rows, command)
     return written + ([paths] if paths else [])
 
 
