@@ -1,20 +1,23 @@
 """``subjugator hil-serve``: the sliding-mode law behind the HIL protocol, standing in
-for a controller board."""
+for a controller board.  Its modules are imported when the command runs, so that
+every other command starts without the vehicle model (about 0.1 s)."""
 from __future__ import annotations
 
 import argparse
 
 from orchestration.errors import ConfigurationError
-from fmus.common.hil_protocol import DEFAULT_PORT
-from orchestration.external.hil_board import serve
 
 
 def command_hil_serve(args: argparse.Namespace) -> int:
-    if not 0 <= args.port <= 65535:
-        raise ConfigurationError(f"--port {args.port}: must be 0 (any free port) to 65535")
+    from fmus.common.hil_protocol import DEFAULT_PORT
+    from orchestration.external.hil_board import serve
+
+    port = DEFAULT_PORT if args.port is None else args.port
+    if not 0 <= port <= 65535:
+        raise ConfigurationError(f"--port {port}: must be 0 (any free port) to 65535")
     if args.report_every < 0:
         raise ConfigurationError(f"--report-every {args.report_every}: must be >= 0")
-    return serve(args.host, args.port, args.report_every)
+    return serve(args.host, port, args.report_every)
 
 
 def register(commands) -> None:
@@ -22,7 +25,9 @@ def register(commands) -> None:
         "hil-serve", help="run the sliding-mode controller behind the HIL UDP protocol (stands in for the board)",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--host", default="127.0.0.1", help="address to listen on")
-    parser.add_argument("--port", type=int, default=DEFAULT_PORT, help="UDP port to listen on (0: any free port)")
+    parser.add_argument("--port", type=int, default=None,
+                        help="UDP port to listen on (0: any free port; default: the protocol's, "
+                             "fmus/common/hil_protocol.py DEFAULT_PORT)")
     parser.add_argument("--report-every", type=int, default=0, metavar="N",
                         help="print a progress line every N served requests (0: never)")
     parser.set_defaults(handler=command_hil_serve)
