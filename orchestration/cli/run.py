@@ -10,7 +10,7 @@ from orchestration.engine.cosimulation import CoSimulation
 from orchestration.engine.pacing import WallClockPacer
 from orchestration.errors import ConfigurationError
 from orchestration.process import subjugator_command
-from orchestration.reports.files import write_json, write_timeseries
+from orchestration.reports.files import FORMATS, decimation, write_json, write_series
 from orchestration.reports.metrics import run_metrics
 from orchestration.ssp.package import open_system
 
@@ -32,12 +32,17 @@ def command_run(args: argparse.Namespace) -> int:
                                   replacements=options.replacements(args.replace, Path(args.fmu_dir)),
                                   bounds=options.bounds(args.bound, args.bounds),
                                   strict_bindings=args.strict_bindings, observers=[pacer] if pacer else [])
+        try:
+            every = decimation(args.output_interval, simulation.step_size)
+        except ValueError as error:
+            raise ConfigurationError(f"--output-interval: {error}") from None
         result = simulation.run()
     for notice in result.notices:
         print(f"subjugator run: notice: {notice}", file=sys.stderr)
     out.mkdir(parents=True, exist_ok=True)
+    series = out / f"timeseries.{args.output_format}"
     if len(result.data):
-        write_timeseries(result, out / "timeseries.csv")
+        series = write_series(result, out, args.output_format, every)
     metrics = run_metrics(result, command, algorithm)
     if pacer is not None:
         metrics.update(pacer.summary())
@@ -47,7 +52,7 @@ def command_run(args: argparse.Namespace) -> int:
         from orchestration.reports.plots import write_figures   # matplotlib: 1-2 s to import, only when plotting
         write_figures(result, out, command)
     if not result.ok:
-        kept = f"; {result.steps} steps kept in {out / 'timeseries.csv'}" if len(result.data) else ""
+        kept = f"; {result.steps} steps kept in {series}" if len(result.data) else ""
         if "error_details" in metrics:
             kept += f" (every problem in {out / 'metrics.json'})"
         print(f"subjugator run: failed: {metrics['error']}{kept}", file=sys.stderr)
@@ -110,6 +115,11 @@ def register(commands) -> None:
                           "(default: drop it with a notice)")
     run.add_argument("--out", default=str(DEFAULT_OUT), help="output directory")
     run.add_argument("--no-plots", action="store_true", help="skip the figures")
+    run.add_argument("--output-format", choices=FORMATS, default="csv",
+                     help="timeseries.csv (text, 17 digits) or timeseries.parquet (exact, compact, fast)")
+    run.add_argument("--output-interval", type=float, default=None, metavar="SECONDS",
+                     help="keep a row of the time series every SECONDS (a whole number of steps; "
+                          "metrics use every step); default: every communication point")
     run.add_argument("--real-time", type=float, nargs="?", const=1.0, default=None, metavar="FACTOR",
                      help="pace steps to the wall clock: 1 (the default) = real time, 2 = twice as fast")
     run.set_defaults(handler=command_run)
