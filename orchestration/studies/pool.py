@@ -87,20 +87,22 @@ class RunProcess:
             self.close()
         if self.process is None:
             self._start()
+        process = self.process            # close() from another thread may drop self.process
         try:
-            send(self.process.stdin, task)
-            report = receive(self.process.stdout)
-        except (BrokenPipeError, OSError):
+            send(process.stdin, task)
+            report = receive(process.stdout)
+        except (OSError, ValueError):     # a broken pipe, or a pipe closed by close()
             report = None
         if report is None:
-            return self._died(task)
+            return self._died(task, process)
         self.loaded.update(identities)
         self.runs += 1
         return report
 
-    def _died(self, task: RunTask) -> RunReport:
-        code = self.process.wait()
-        self.process = None
+    def _died(self, task: RunTask, process: subprocess.Popen) -> RunReport:
+        code = process.wait()
+        if self.process is process:
+            self.process = None
         said = self.output.read_text(encoding="utf-8", errors="replace") if self.output.is_file() else ""
         cause = (signal.Signals(-code).name if code < 0 and -code in signal.valid_signals()
                  else f"exit code {code}")

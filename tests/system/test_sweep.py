@@ -8,6 +8,7 @@ import json
 import statistics
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from orchestration.build.fmus import FMU_SOURCES, build_fmu
@@ -106,3 +107,109 @@ def test_algorithm_reaches_every_run(tmp_path, controllers) -> None:
     rows = sweep(tmp_path, controllers, "--grid", "controller=smc", "--algorithm", "jacobi", "--workers", "1")
     assert [r["status"] for r in rows] == ["ok"]
     assert json.loads((tmp_path / "runs" / "r0000" / "metrics.json").read_text())["algorithm"] == "jacobi"
+
+
+def test_same_table_as_one_subjugator_run_process_per_run(grid_runs, tmp_path, controllers) -> None:
+    """Today's sweeps (before issue 16) ran `subjugator run` per run and read its files
+    back: the same rows, built that way, give the same table.csv bytes."""
+    from orchestration.studies.grid import parse_grid, plan
+    from orchestration.studies.run_summary import PATH_COLUMNS, path_metrics
+    from orchestration.studies.runner import RUN_METRICS
+    from orchestration.studies.tables import _cell
+    from helpers import subjugator
+
+    specs = plan(parse_grid(["plant.hydro_scale=-1,1", "controller=smc"]), None, fmu_dir=controllers,
+                 fixed=[], keep=[])
+    rows = read(grid_runs["one"])
+    expected = {}
+    for spec in specs:
+        out = tmp_path / spec.run_id
+        words = ["run", "--stop-time", STOP, "--no-plots", "--out", str(out)]
+        words += [w for name, value in spec.parameters for w in ("--set", f"{name}={value}")]
+        words += [w for name, path in spec.replacements for w in ("--replace", f"{name}={path}")]
+        subjugator(*words)
+        recorded = json.loads((out / "metrics.json").read_text())
+        metrics = {k: recorded.get(k) for k in RUN_METRICS}
+        series = out / "timeseries.csv"
+        if series.is_file():
+            header = series.read_text().split("\n", 1)[0].split(",")
+            data = np.loadtxt(series, delimiter=",", skiprows=1, ndmin=2)
+            metrics.update(path_metrics({n: data[:, header.index(n)] for n in PATH_COLUMNS if n in header}))
+        expected[spec.settings[0][1]] = [_cell(metrics.get(m)) for m in METRICS]
+    for row in rows:
+        if row["controller"] == "smc":
+            assert [row[m] for m in METRICS] == expected[row["plant.hydro_scale"]]
+
+
+def test_reused_and_fresh_processes_give_the_same_bytes(grid_runs, tmp_path, controllers) -> None:
+    grid = ["--grid", "plant.hydro_scale=-1,1", "--grid", "controller=smc,/nonexistent/ctrl.fmu"]
+    sweep(tmp_path, controllers, *grid, "--workers", "2", "--runs-per-process", "1", code=1)
+    assert (tmp_path / "table.csv").read_bytes() == (grid_runs["one"] / "table.csv").read_bytes()
+
+
+def test_a_misspelled_name_is_refused_before_anything_runs(tmp_path, controllers, capsys) -> None:
+    code = main(["sweep", "--grid", "plant.hydro_scal=1,2", "--grid", "controller=smc,pd",
+                 "--fmu-dir", str(controllers), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "plant has no parameter 'hydro_scal'" in err[0]
+    assert not (tmp_path / "out").exists()
+    code = main(["sweep", "--grid", "controller=smc,pd", "--set", "controller.k_p=1",
+                 "--fmu-dir", str(controllers), "--out", str(tmp_path / "out")])
+    assert code == 2 and "no parameter 'k_p'" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def stand_ins(tmp_path_factory, paper_system) -> Path:
+    """The paper's graph of stand-in FMUs (orchestration/build/stand_ins.py)."""
+    from orchestration.build.stand_ins import build_stand_in_system
+    from orchestration.ssp import read_ssd
+    return build_stand_in_system(read_ssd(paper_system), tmp_path_factory.mktemp("stand_ins"))
+
+
+def test_a_crashed_run_is_a_row_and_the_runs_after_it_get_a_fresh_process(tmp_path, stand_ins) -> None:
+    code = main(["sweep", "--system", str(stand_ins), "--grid", "guidance.abort_at_s=-1,0.05,-2,-3",
+                 "--stop-time", "0.2", "--workers", "1", "--no-plots", "--out", str(tmp_path)])
+    rows = read(tmp_path)
+    assert code == 1
+    assert [r["status"] for r in rows] == ["ok", "failed", "ok", "ok"]
+    assert rows[1]["reason"].startswith("the run's process died (SIGSEGV)")
+    assert "Fatal Python error: Segmentation fault" in (tmp_path / "runs" / "r0001" / "stderr.txt").read_text()
+
+
+def test_resume_reruns_only_what_is_missing(tmp_path, controllers, capsys) -> None:
+    grid = ("--grid", "plant.hydro_scale=1,2,3", "--workers", "2")
+    sweep(tmp_path, controllers, *grid)
+    reference = (tmp_path / "table.csv").read_bytes()
+    (tmp_path / "runs" / "r0001" / "outcome.json").unlink()
+    kept = (tmp_path / "runs" / "r0002" / "outcome.json").stat().st_mtime_ns
+    capsys.readouterr()
+    sweep(tmp_path, controllers, *grid, "--resume")
+    assert "2 kept from before" in capsys.readouterr().out
+    assert (tmp_path / "table.csv").read_bytes() == reference
+    assert (tmp_path / "runs" / "r0002" / "outcome.json").stat().st_mtime_ns == kept
+    assert (tmp_path / "runs" / "r0001" / "outcome.json").is_file()
+
+
+def test_ctrl_c_writes_the_table_of_what_finished_and_resume_completes_it(tmp_path, controllers) -> None:
+    import signal
+    import subprocess
+    import time
+
+    from orchestration.process import subjugator_command
+    from orchestration.paths import REPO
+
+    command = subjugator_command("sweep", "--grid", "plant.hydro_scale=1,1.5,2,2.5,3,3.5", "--stop-time", "5",
+                                 "--fmu-dir", str(controllers), "--workers", "1", "--no-plots", "--out", str(tmp_path))
+    sweep_process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not (tmp_path / "runs" / "r0000" / "outcome.json").is_file() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    sweep_process.send_signal(signal.SIGINT)
+    out, err = sweep_process.communicate(timeout=60)
+    assert sweep_process.returncode == 130, err
+    assert "interrupted" in err and "--resume" in err
+    rows = read(tmp_path)
+    assert rows[0]["status"] == "ok" and "interrupted" in {r["status"] for r in rows}
+    done = subprocess.run(command + ["--resume"], cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert [r["status"] for r in read(tmp_path)] == ["ok"] * 6
