@@ -1,7 +1,7 @@
 """`make bench`: time the co-simulation against its targets; write results/benchmarks/.
 
     python -m benchmarks.run_benchmarks [--out results/benchmarks] [--repeats 3]
-        [--setup-repeats 5] [--sweep-runs 4] [--no-sweep] [--fmu-dir DIR]
+        [--setup-repeats 5] [--sweep-runs 12] [--no-sweep] [--fmu-dir DIR]
 
 Every measurement runs in a fresh process (benchmarks/worker.py).  The
 full-scenario runs alternate master and in-process, so that both see the
@@ -12,27 +12,22 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import shlex
 import subprocess
 import sys
-import tempfile
-import time
 from pathlib import Path
 from statistics import median
 
 from orchestration.paths import REPO
-from orchestration.process import subjugator_command
 from orchestration.reports.files import write_json
 
+from . import scale
 from .machine import describe
 
 #: Issue 6's targets on a 2-core machine.
 TARGET_FULL_RUN_S = 3.0
 TARGET_RATIO = 1.3
 TARGET_SETUP_S = 1.0
-#: The sweep's grid for the throughput figure: full 300 s paper runs.
-SWEEP_SCALES = (0.6, 0.8, 1.0, 1.25, 1.5, 2.0, 3.0, 4.0)
 
 
 def _worker(mode: str, fmu_dir: str | None, stop_time: float | None = None) -> dict:
@@ -49,21 +44,6 @@ def _worker(mode: str, fmu_dir: str | None, stop_time: float | None = None) -> d
     if not result.get("ok"):
         raise RuntimeError(f"{mode}: the run failed: {result.get('error')}")
     return result
-
-
-def _sweep(workers: int, runs: int, out: Path, stop_time: float | None) -> dict:
-    scales = ",".join(str(s) for s in SWEEP_SCALES[:runs])
-    command = subjugator_command("sweep", "--grid", f"plant.hydro_scale={scales}",
-               "--workers", str(workers), "--no-plots", "--out", str(out))
-    if stop_time is not None:
-        command += ["--stop-time", str(stop_time)]
-    start = time.perf_counter()
-    done = subprocess.run(command, cwd=REPO, capture_output=True, text=True)
-    wall = time.perf_counter() - start
-    if done.returncode != 0:
-        raise RuntimeError(f"{' '.join(command)} failed ({done.returncode}): {done.stderr.strip()[-2000:]}")
-    return {"workers": workers, "runs": runs, "wall_s": wall, "runs_per_minute": 60.0 * runs / wall,
-            "command": "subjugator " + " ".join(shlex.quote(a) for a in command[3:])}
 
 
 def _kernel_backends() -> list[str]:
@@ -112,14 +92,8 @@ def measure(args: argparse.Namespace) -> dict:
         "ratio_cpu_median": median(p["ratio_cpu"] for p in pairs),
     }
 
-    if args.no_sweep:
-        results["sweep"] = {"skipped": "--no-sweep"}
-    else:
-        print("sweep throughput ...", flush=True)
-        with tempfile.TemporaryDirectory(prefix="bench_sweep_") as scratch:
-            results["sweep"] = {"one_worker": _sweep(1, args.sweep_runs, Path(scratch) / "one", stop),
-                                "all_workers": _sweep(os.cpu_count() or 1, args.sweep_runs,
-                                                      Path(scratch) / "all", stop)}
+    print("issue 16: floor, one whole run, sweep throughput ...", flush=True)
+    results["scale"] = scale.measure(args.sweep_runs, 2, with_sweeps=not args.no_sweep, stop_time=stop)
     results["machine_at_end"] = describe()
     full = results["full_runs"]
     results["targets"] = {
@@ -175,7 +149,7 @@ def write_readme(results: dict, out: Path, command: str) -> None:
     steps = results["master_timed"]["steps"]
     model_us = sum(results["inprocess_timed"]["do_step_median_us"].values())
     lines = (_head_lines(results, command) + _target_lines(results) + _step_lines(results)
-             + _sweep_lines(results) + _baseline_lines(results) + _what_it_would_take(results, steps, model_us))
+             + scale.readme_lines(results.get("scale")) + _baseline_lines(results) + _what_it_would_take(results, steps, model_us))
     (out / "README.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
@@ -261,19 +235,6 @@ def _step_lines(results: dict) -> list[str]:
     return lines
 
 
-def _sweep_lines(results: dict) -> list[str]:
-    lines = ["## Sweep throughput", ""]
-    sweep = results["sweep"]
-    if "skipped" in sweep:
-        lines.append(f"Not measured: {sweep['skipped']}.")
-    else:
-        for key in ("one_worker", "all_workers"):
-            s = sweep[key]
-            lines.append(f"- {s['workers']} worker(s): {s['runs']} full runs in {s['wall_s']:.1f} s = "
-                         f"**{s['runs_per_minute']:.2f} runs per minute** (`{s['command']}`)")
-    return lines
-
-
 def _what_it_would_take(results: dict, steps: int, model_us: float) -> list[str]:
     """For each unmet target, what the measurements say it would take."""
     targets, full = results["targets"], results["full_runs"]
@@ -315,14 +276,14 @@ def _what_it_would_take(results: dict, steps: int, model_us: float) -> list[str]
             "FMUs.  The wall-time ratio also moves with the machine's load: a process that waits for a "
             "core is charged for it in wall time, and the master's process is the longer-lived one.",
         ]
-    if results.get("sweep", {}).get("all_workers"):
-        sweep = results["sweep"]
-        gain = sweep["all_workers"]["runs_per_minute"] / sweep["one_worker"]["runs_per_minute"]
+    sweeps = results.get("scale", {}).get("sweeps")
+    if sweeps:
+        gain = sweeps["local_2_runs_per_minute"] / sweeps["local_1"]["runs_per_minute"]
         load = results["machine_at_start"]["load_average_1_5_15_min"][0]
         shared = (", so other processes held part of the cores" if load > results["machine_at_start"]
                   ["logical_cores"] - 0.5 else "")
-        lines += ["", f"The sweep gains {gain:.2f} x from {sweep['all_workers']['workers']} workers over one "
-                  f"(load average {load:.1f} at the start{shared})."]
+        lines += ["", f"The sweep gains {gain:.2f} x from 2 workers over one (load average {load:.1f} at the "
+                  f"start{shared})."]
     return lines
 
 
@@ -331,7 +292,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default=str(REPO / "results" / "benchmarks"))
     parser.add_argument("--repeats", type=int, default=5, help="pairs of full runs (master, in-process)")
     parser.add_argument("--setup-repeats", type=int, default=5)
-    parser.add_argument("--sweep-runs", type=int, default=4, help="full runs per sweep measurement (<= 8)")
+    parser.add_argument("--sweep-runs", type=int, default=12, help="full runs per sweep measurement (<= 12)")
     parser.add_argument("--no-sweep", action="store_true")
     parser.add_argument("--label", default=None, help="what was measured (e.g. the commit), kept in results.json")
     parser.add_argument("--baseline", default=None,

@@ -4,7 +4,7 @@ Every simulation runs in its own process: pythonfmu FMUs loaded and freed
 several times in one process can crash it at exit, and a fresh process
 also keeps one measurement's caches and garbage from the next one's.
 
-    python -m benchmarks.worker MODE [--fmu-dir DIR] [--stop-time T]
+    python -m benchmarks.worker MODE [--fmu-dir DIR] [--stop-time T] [--system FILE]
 
 MODE is one of
   master        the scenario through the fmpy master (CoSimulation), untouched
@@ -36,13 +36,14 @@ def _replacements(fmu_dir: str | None) -> dict[str, Path]:
     return {role: default_fmu(role, Path(fmu_dir)) for role in ("guidance", "controller", "plant", "estimator")}
 
 
-def _run(mode: str, fmu_dir: str | None, stop_time: float | None) -> dict:
+def _run(mode: str, fmu_dir: str | None, stop_time: float | None, system_file: str | None = None) -> dict:
     if mode == "setup":
         return _setup(fmu_dir)
-    system = read_ssd(PAPER_SYSTEM)
+    system = read_ssd(system_file or PAPER_SYSTEM)
     cpu = time.process_time()
     timing = StepTiming() if mode.endswith("-timed") else None
-    observers = [timing] if timing else []
+    loop_clock = _LoopClock()
+    observers = [loop_clock] + ([timing] if timing else [])
     if mode.startswith("master"):
         simulation = CoSimulation(system, stop_time=stop_time, replacements=_replacements(fmu_dir),
                                   observers=observers)
@@ -54,11 +55,24 @@ def _run(mode: str, fmu_dir: str | None, stop_time: float | None) -> dict:
     report = execution.run()
     out = {"mode": mode, "ok": report.error is None, "error": None if report.error is None else str(report.error),
            "steps": report.steps, "wall_s": report.wall_time_s, "cpu_s": time.process_time() - cpu}
-    if isinstance(simulation, InProcessSimulation):
-        out.update(setup_s=simulation.stopwatch.setup_time_s, loop_s=simulation.stopwatch.loop_time_s)
+    out.update(setup_s=simulation.stopwatch.setup_time_s, loop_s=simulation.stopwatch.loop_time_s,
+               loop_cpu_s=loop_clock.cpu_s)
     if timing:
         out.update(timing.summary())
     return out
+
+
+class _LoopClock(Observer):
+    """The CPU time of the stepping loop alone (first step to the end of the last)."""
+
+    cpu_s = float("nan")
+
+    def started(self, execution) -> None:
+        self._start = time.process_time()
+
+    def finished(self, execution, error) -> None:
+        if hasattr(self, "_start"):
+            self.cpu_s = time.process_time() - self._start
 
 
 class _Ready(Observer):
@@ -85,8 +99,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("mode", choices=("master", "inprocess", "setup", "master-timed", "inprocess-timed"))
     parser.add_argument("--fmu-dir", default=None, help="take the four FMUs from here instead of the system file's")
     parser.add_argument("--stop-time", type=float, default=None)
+    parser.add_argument("--system", default=None, help="another system file (master modes; default the paper's)")
     args = parser.parse_args(argv)
-    print(json.dumps(_run(args.mode, args.fmu_dir, args.stop_time)), flush=True)
+    print(json.dumps(_run(args.mode, args.fmu_dir, args.stop_time, args.system)), flush=True)
     return 0
 
 

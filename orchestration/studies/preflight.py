@@ -8,7 +8,7 @@ from pathlib import Path
 
 from orchestration.engine.cosimulation import CoSimulation
 from orchestration.engine.manipulators import typed_binding
-from orchestration.errors import ConfigurationError, ReplacementError
+from orchestration.errors import ReplacementError
 from orchestration.ssp import SystemStructure
 
 from .grid import Experiment, RunSpec
