@@ -5,6 +5,7 @@ never raises.  Ctrl-C ends the run processes and re-raises KeyboardInterrupt onc
 ``done`` has seen every run that finished."""
 from __future__ import annotations
 
+import dataclasses
 import sys
 import tempfile
 import uuid
@@ -98,7 +99,8 @@ def run_dask(jobs: list[Job], scheduler: str, bundle: Bundle, done: Done) -> Non
         specs, futures = {}, []
         try:
             for job in jobs:
-                future = client.submit(run_on_worker, job.task, bundle.digest, job.identities,
+                task = dataclasses.replace(job.task, system=None)    # each worker has it from the plugin
+                future = client.submit(run_on_worker, task, bundle.digest, job.identities,
                                        key=f"subjugator-run-{job.spec.run_id}-{token}", pure=False)
                 specs[future.key] = job.spec
                 futures.append(future)

@@ -47,11 +47,12 @@ class RunSpec:
     replacements: tuple[tuple[str, str], ...]  # (component, FMU file)
     keep_timeseries: bool = False
 
-    def fingerprint(self, experiment: Experiment) -> str:
-        """What makes a result this run's, for --resume: a run folder whose record
-        holds another fingerprint is rerun."""
+    def fingerprint(self, experiment: Experiment, inputs: tuple[str, ...] = ()) -> str:
+        """What makes a result this run's, for --resume: its settings, the experiment and
+        ``inputs`` (the content keys of the system file and of the FMUs it loads); a run
+        folder whose record holds another fingerprint is rerun."""
         text = json.dumps([self.settings, self.parameters, self.replacements,
-                           [experiment.stop_time, experiment.step, experiment.algorithm]])
+                           [experiment.stop_time, experiment.step, experiment.algorithm], list(inputs)])
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def command(self, experiment: Experiment, out: Path) -> str:

@@ -17,7 +17,7 @@ from pathlib import Path
 from orchestration.engine.result import RunResult
 from orchestration.reports.files import write_json, write_timeseries
 
-from .grid import Experiment, RunSpec
+from .grid import RunSpec
 from .run_summary import write_path
 from .runner import RunReport
 
@@ -28,7 +28,7 @@ def run_folder(out: Path, spec: RunSpec) -> Path:
     return out / "runs" / spec.run_id
 
 
-def write_run(out: Path, spec: RunSpec, report: RunReport, experiment: Experiment) -> None:
+def write_run(out: Path, spec: RunSpec, report: RunReport, fingerprint: str) -> None:
     """The run folder of ``report``, replacing whatever an earlier attempt left there."""
     folder = run_folder(out, spec)
     if folder.exists():
@@ -43,13 +43,14 @@ def write_run(out: Path, spec: RunSpec, report: RunReport, experiment: Experimen
     if report.fmu_log:
         (folder / "fmu_log.txt").write_text("\n".join(report.fmu_log) + "\n", encoding="utf-8")
     (folder / "stderr.txt").write_text(report.output, encoding="utf-8")
-    write_json({"fingerprint": spec.fingerprint(experiment), "run": spec.run_id, "status": report.status,
+    write_json({"fingerprint": fingerprint, "run": spec.run_id, "status": report.status,
                 "reason": report.reason, "wall_time_s": report.wall_time_s, "metrics": report.metrics},
                folder / OUTCOME)
 
 
-def completed(out: Path, specs: list[RunSpec], experiment: Experiment) -> dict[int, RunReport]:
-    """The runs of ``specs`` that an earlier sweep into ``out`` finished, by index."""
+def completed(out: Path, specs: list[RunSpec], fingerprints: dict[int, str]) -> dict[int, RunReport]:
+    """The runs of ``specs`` that an earlier sweep into ``out`` finished with the same
+    fingerprint (by index), by index."""
     found = {}
     for spec in specs:
         record = run_folder(out, spec) / OUTCOME
@@ -57,7 +58,7 @@ def completed(out: Path, specs: list[RunSpec], experiment: Experiment) -> dict[i
             outcome = json.loads(record.read_text(encoding="utf-8"))
         except (OSError, ValueError):
             continue
-        if outcome.get("fingerprint") == spec.fingerprint(experiment) and outcome.get("status") == "ok":
+        if outcome.get("fingerprint") == fingerprints[spec.index] and outcome.get("status") == "ok":
             found[spec.index] = RunReport(spec.index, spec.run_id, "ok", outcome.get("reason", ""),
                                           outcome.get("metrics", {}),
                                           wall_time_s=float(outcome.get("wall_time_s", 0.0)))

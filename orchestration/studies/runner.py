@@ -37,7 +37,7 @@ class RunTask:
 
     spec: RunSpec
     experiment: Experiment
-    system: SystemStructure
+    system: SystemStructure | None              # None on its way to a Dask worker (.cluster)
     replacements: dict[str, str]
     command: str = ""                  # the equivalent `subjugator run`, for metrics.json
 

@@ -38,7 +38,7 @@ from pathlib import Path
 from orchestration.errors import ConfigurationError
 from orchestration.ssp.package import open_system
 
-from .bundle import collect
+from .bundle import Bundle, collect, content_key
 from .executors import Job, Progress, run_dask, run_local
 from .grid import Experiment, GridAxis, RunSpec, plan
 from .preflight import check_runs
@@ -47,13 +47,19 @@ from .runner import RunReport
 from .tables import write_results
 
 
-def _jobs(specs: list[RunSpec], bundle, experiment: Experiment, out: Path, local: bool) -> list[Job]:
+def _jobs(specs: list[RunSpec], bundle: Bundle, experiment: Experiment, out: Path, local: bool) -> list[Job]:
     jobs = []
     for spec in specs:
         where = (lambda key: bundle.files[key]) if local else Path
         made = bundle.task(spec, experiment, spec.command(experiment, run_folder(out, spec)), where)
         jobs.append(Job(spec, None, {}, made) if isinstance(made, str) else Job(spec, *made))
     return jobs
+
+
+def _fingerprints(jobs: list[Job], experiment: Experiment, system: str) -> dict[int, str]:
+    """Each run's fingerprint: its settings, the experiment, the system file's and its FMUs' contents."""
+    return {job.spec.index: job.spec.fingerprint(experiment, (system, *sorted(set(job.identities.values()))))
+            for job in jobs}
 
 
 def run_sweep(axes: list[GridAxis], *, system: Path, out: Path, fmu_dir: Path, seeds: int | None = None,
@@ -77,19 +83,20 @@ def run_sweep(axes: list[GridAxis], *, system: Path, out: Path, fmu_dir: Path, s
     with open_system(system) as structure:
         check_runs(structure, specs, experiment)
         bundle = collect(structure, specs)
+        jobs = _jobs(specs, bundle, experiment, out, local=scheduler is None)
+        fingerprints = _fingerprints(jobs, experiment, content_key(system))
         out.mkdir(parents=True, exist_ok=True)
-        reports: dict[int, RunReport] = completed(out, specs, experiment) if resume else {}
-        todo = [s for s in specs if s.index not in reports]
+        reports: dict[int, RunReport] = completed(out, specs, fingerprints) if resume else {}
+        jobs = [job for job in jobs if job.spec.index not in reports]
         bar = Progress(len(specs), progress, initial=len(reports))
 
         def done(report: RunReport) -> None:
             spec = specs[report.index]
             if report.status != "interrupted":
-                write_run(out, spec, report, experiment)
+                write_run(out, spec, report, fingerprints[spec.index])
                 reports[report.index] = report
             bar.update(report)
 
-        jobs = _jobs(todo, bundle, experiment, out, local=scheduler is None)
         interrupted = False
         try:
             if scheduler:
@@ -103,7 +110,7 @@ def run_sweep(axes: list[GridAxis], *, system: Path, out: Path, fmu_dir: Path, s
     failed = sum(r.status != "ok" for r in reports.values())
     about = {"command": command, "executor": f"dask {scheduler}" if scheduler else "local",
              "workers": None if scheduler else workers, "runs": len(specs), "failed": failed,
-             "resumed": len(specs) - len(todo), "not_run": len(specs) - len(reports),
+             "resumed": len(specs) - len(jobs), "not_run": len(specs) - len(reports),
              "interrupted": interrupted, "wall_time_s": clock.perf_counter() - start}
     if bundle.fallbacks:
         about["notices"] = [f"the FMUs of {', '.join(bundle.fallbacks)} are not where the system file says "

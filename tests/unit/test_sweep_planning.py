@@ -43,6 +43,7 @@ def test_a_fingerprint_changes_with_anything_that_changes_the_run() -> None:
     assert one.fingerprint(EXPERIMENT) == two.fingerprint(EXPERIMENT)
     assert one.fingerprint(EXPERIMENT) != one.fingerprint(Experiment("systems/paper.ssd", stop_time=3.0))
     assert one.fingerprint(EXPERIMENT) != specs()[1].fingerprint(EXPERIMENT)
+    assert one.fingerprint(EXPERIMENT, ("a",)) != one.fingerprint(EXPERIMENT, ("b",))
 
 
 @pytest.mark.parametrize("dof, quantile", [(1, 12.7062047362), (2, 4.30265272975), (4, 2.7764451052),
@@ -88,14 +89,16 @@ def test_summary_has_the_interval_over_successful_seeds_and_unfinished_runs_are_
 
 def test_resume_keeps_only_complete_results_of_the_same_run(tmp_path: Path) -> None:
     planned = specs(seeds=None, grid=("plant.hydro_scale=1,2,3",))
+    stamps = {s.index: s.fingerprint(EXPERIMENT, ("system-key", "fmu-key")) for s in planned}
     path = np.array([[0.0, 1.0], [0.2, 2.0]])
     write_run(tmp_path, planned[0], RunReport(0, "r0000", "ok", metrics={"iae_m_s": 0.1 + 0.2},
                                              path_columns=["time", "plant.x"], path=path, wall_time_s=1.5),
-              EXPERIMENT)
-    write_run(tmp_path, planned[1], RunReport(1, "r0001", "failed", "boom"), EXPERIMENT)
-    found = completed(tmp_path, planned, EXPERIMENT)
+              stamps[0])
+    write_run(tmp_path, planned[1], RunReport(1, "r0001", "failed", "boom"), stamps[1])
+    found = completed(tmp_path, planned, stamps)
     assert list(found) == [0] and found[0].metrics["iae_m_s"] == 0.1 + 0.2 and found[0].wall_time_s == 1.5
-    assert completed(tmp_path, planned, Experiment("systems/paper.ssd", stop_time=5.0)) == {}
+    rebuilt = {s.index: s.fingerprint(EXPERIMENT, ("system-key", "another-fmu-key")) for s in planned}
+    assert completed(tmp_path, planned, rebuilt) == {}
     with open(tmp_path / "runs" / "r0000" / "path.csv", newline="") as handle:
         assert list(csv.reader(handle)) == [["time", "plant.x"], ["0", "1"], ["0.2", "2"]]
 
