@@ -17,7 +17,7 @@ from .stats import CONFIDENCE, spread
 
 METRICS = RUN_METRICS + METRIC_NAMES
 #: The statistics summary.csv gives per metric.
-STATISTICS = ("mean", "std", "ci95_low", "ci95_high")
+STATISTICS = ("n", "mean", "std", "ci95_low", "ci95_high")
 #: How a run that did not finish appears (an interrupted sweep; --resume reruns it).
 NOT_RUN = "not run: the sweep was interrupted"
 
@@ -64,8 +64,9 @@ def table_rows(specs: list[RunSpec], reports: dict[int, RunReport]) -> tuple[lis
 
 
 def summary_rows(specs: list[RunSpec], reports: dict[int, RunReport]) -> tuple[list[str], list[list[str]]]:
-    """Per grid point: runs, failed, and per metric over its successful seeds the mean,
-    the sample std (ddof 1) and the Student-t interval of the mean."""
+    """Per grid point: runs, failed, and per metric over its successful seeds that have
+    it (n: a reaching time needs a run that reaches) the mean, the sample std (ddof 1)
+    and the Student-t interval of the mean."""
     groups: dict[tuple, list[RunReport | None]] = {}
     for spec in specs:
         point = tuple((k, v) for k, v in spec.settings if k != SEED_KEY)
@@ -78,7 +79,7 @@ def summary_rows(specs: list[RunSpec], reports: dict[int, RunReport]) -> tuple[l
         row = [v for _, v in point] + [str(len(members)), str(len(members) - len(ok))]
         for metric in METRICS:
             found = spread([float(r.metrics[metric]) for r in ok if r.metrics.get(metric) is not None])
-            row += [_cell(found.mean), _cell(found.std), _cell(found.ci_low), _cell(found.ci_high)]
+            row += [str(found.count), _cell(found.mean), _cell(found.std), _cell(found.ci_low), _cell(found.ci_high)]
         rows.append(row)
     return header, rows
 
