@@ -13,7 +13,7 @@ from orchestration.errors import ConfigurationError
 from orchestration.process import subjugator_command
 from orchestration.reports.files import (FORMATS, clear_run_outputs, interval_steps, select_columns,
                                          write_json, write_timeseries)
-from orchestration.reports.metrics import compute_metrics
+from orchestration.reports.metrics import run_metrics
 from orchestration.ssp.package import open_system
 
 from . import options, progress
@@ -80,24 +80,6 @@ def _simulate(args: argparse.Namespace, algorithm: str, pacer: WallClockPacer | 
 def _record_patterns(items: list[str]) -> list[str]:
     """--record a.x,b.* --record c.y: the signal patterns to write."""
     return [p.strip() for item in items for p in item.split(",") if p.strip()]
-
-
-def run_metrics(result: RunResult, command: str, algorithm: str) -> dict:
-    """metrics.json of a run, failed or not, with how it ended."""
-    metrics = compute_metrics(result) if len(result.data) else {"status": "failed", "error": str(result.error)}
-    metrics["command"] = command
-    metrics["algorithm"] = algorithm
-    metrics["order"] = result.order
-    metrics["status"] = ("ok" if result.ok else
-                         "interrupted" if isinstance(result.error, KeyboardInterrupt) else "failed")
-    if not result.ok:
-        metrics["error"] = str(result.error) or type(result.error).__name__
-        if getattr(result.error, "details", None):
-            metrics["error_details"] = result.error.details
-    metrics["fmus_released"] = result.released
-    if result.notices:
-        metrics["notices"] = result.notices
-    return metrics
 
 
 def report_fmu_messages(messages: dict[str, list], path: Path) -> None:
