@@ -1,7 +1,7 @@
 """`make bench`: time the co-simulation against its targets; write results/benchmarks/.
 
     python -m benchmarks.run_benchmarks [--out results/benchmarks] [--repeats 3]
-        [--setup-repeats 5] [--sweep-runs 12] [--no-sweep] [--fmu-dir DIR]
+        [--setup-repeats 5] [--sweep-runs 24] [--no-sweep] [--fmu-dir DIR]
 
 Every measurement runs in a fresh process (benchmarks/worker.py).  The
 full-scenario runs alternate master and in-process, so that both see the
@@ -292,7 +292,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default=str(REPO / "results" / "benchmarks"))
     parser.add_argument("--repeats", type=int, default=5, help="pairs of full runs (master, in-process)")
     parser.add_argument("--setup-repeats", type=int, default=5)
-    parser.add_argument("--sweep-runs", type=int, default=12, help="full runs per sweep measurement (<= 12)")
+    parser.add_argument("--sweep-runs", type=int, default=24, help="full runs per 2-worker sweep measurement")
     parser.add_argument("--no-sweep", action="store_true")
     parser.add_argument("--label", default=None, help="what was measured (e.g. the commit), kept in results.json")
     parser.add_argument("--baseline", default=None,

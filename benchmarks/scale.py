@@ -105,8 +105,12 @@ def whole_runs(scratch: Path, repeats: int) -> dict:
 
 
 def _sweep(out: Path, runs: int, workers: int, scheduler: str | None) -> dict:
-    scales = ",".join(SCALES[:runs])
+    """``runs`` runs: up to 12 scales, over as many noise seeds as it takes."""
+    scales = ",".join(SCALES[:min(runs, len(SCALES))])
+    seeds = -(-runs // len(SCALES))
     options = ["--scheduler", scheduler] if scheduler else ["--workers", str(workers)]
+    options += ["--seeds", str(seeds)] if seeds > 1 else []
+    runs = min(runs, len(SCALES)) * seeds
     command = subjugator_command("sweep", "--grid", f"plant.hydro_scale={scales}", "--no-plots",
                                  "--out", str(out), *STOP, *options)
     load = os.getloadavg()[0]
@@ -129,8 +133,9 @@ def sweeps(scratch: Path, runs: int, repeats: int) -> dict:
     finally:
         cluster.stdin.close()
         cluster.wait(timeout=60)
-    one = _sweep(scratch / "one", runs, 1, None)
-    tables = {r.pop("tables") for group in (*found.values(), [one]) for r in group}
+    one = _sweep(scratch / "one", max(1, runs // 2), 1, None)
+    tables = {r.pop("tables") for group in found.values() for r in group}
+    one.pop("tables")
     best = {name: max(r["runs_per_minute"] for r in group) for name, group in found.items()}
     ratios = [d["runs_per_minute"] / loc["runs_per_minute"] for loc, d in zip(found["local"], found["dask"])]
     return {"local_2": found["local"], "dask_2": found["dask"], "local_1": one,
@@ -208,20 +213,23 @@ def readme_lines(result: dict | None) -> list[str]:
               f"{whole['csv']['wall_median_s']:.2f} s (CPU {whole['csv']['cpu_median_s']:.2f} s)."]
     if "sweeps" in result:
         sw = result["sweeps"]
-        runs = sw["local_1"]["runs"]
-        lines += ["", f"Sweeps of {runs} runs of 300 s (`subjugator sweep --grid plant.hydro_scale=...`), "
+        runs = sw["local_2"][0]["runs"]
+        lines += ["", f"Sweeps of {runs} runs of 300 s (`subjugator sweep --grid plant.hydro_scale=... --seeds N`), "
                   "alternating: local on 2 workers "
                   + ", ".join(f"{r['runs_per_minute']:.1f}" for r in sw["local_2"]) + " runs/min, Dask "
                   + ", ".join(f"{r['runs_per_minute']:.1f}" for r in sw["dask_2"]) + " runs/min (load average "
                   + ", ".join(f"{r['load_average_1_min']:.1f}" for r in sw["local_2"] + sw["dask_2"])
-                  + f" at their starts); local on 1 worker {sw['local_1']['runs_per_minute']:.1f} runs/min.  "
-                  f"Every table identical: {sw['tables_identical']}."]
+                  + f" at their starts); local on 1 worker ({sw['local_1']['runs']} runs) {sw['local_1']['runs_per_minute']:.1f} runs/min.  "
+                  f"The 2-worker sweeps' tables are identical: {sw['tables_identical']}.  On an idle machine "
+                  f"the local sweep's CPU time, {sw['local_2'][0]['cpu_s'] / sw['local_2'][0]['runs']:.2f} s per run "
+                  f"(client and run processes), would allow {2 * 60 * sw['local_2'][0]['runs'] / sw['local_2'][0]['cpu_s']:.1f}"
+                  " runs/min on 2 cores."]
     return lines
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--runs", type=int, default=12, help="300 s runs per sweep (<= 12)")
+    parser.add_argument("--runs", type=int, default=24, help="300 s runs per 2-worker sweep (half on 1 worker)")
     parser.add_argument("--repeats", type=int, default=2, help="alternations of each A/B pair")
     parser.add_argument("--out", default=None, help="write the figures as JSON here")
     parser.add_argument("--stop-time", type=float, default=None, help="shorter runs, for a quick check")
