@@ -9,7 +9,7 @@ FMUS := build/fmus/.built-stamp
 # (and recompiles it; its compiled twins are cached by content hash beside it).
 FMU_SOURCES := $(shell find fmus orchestration/build orchestration/catalog.py -name '*.py' -o -name '*.cpp' 2>/dev/null)
 
-.PHONY: all setup build run test test-quick sweep bench bench-hil clean
+.PHONY: all setup build run test test-quick sweep montecarlo bench bench-hil clean
 
 all: run
 
@@ -50,8 +50,17 @@ sweep: build
 	$(PY) -m orchestration.cli sweep --system systems/truth_feedback.ssd $(SWEEP_GRID) --out results/robustness/truth_feedback
 	$(PY) -m orchestration.cli sweep --system systems/truth_feedback.ssd --algorithm jacobi $(SWEEP_GRID) --out results/robustness/truth_feedback_jacobi
 
+# Monte Carlo (issue 16): 4 scales x 2 controllers x 125 noise seeds = 1,000 runs of 30 s
+# (the approach and the first part of lap 1); about 4-6 min on 2 cores.  The run folders
+# are not kept in git (.gitignore).  See results/montecarlo/README.md.
+MONTECARLO_GRID := --grid plant.hydro_scale=0.5,1,2,4 --grid controller=smc,pd --seeds 125 --stop-time 30
+montecarlo: build
+	rm -rf results/montecarlo/runs
+	$(PY) -m orchestration.cli sweep --system systems/paper.ssd $(MONTECARLO_GRID) --out results/montecarlo
+
 # Timing against issue 6's targets (full runs, per-FMU doStep, set-up, the same
-# models in one process, sweep throughput); about 5-10 min on 2 cores.
+# models in one process) and issue 16's (the per-step floor, one whole run, sweep
+# throughput on 2 workers local and on Dask); about 8-12 min on 2 cores.
 # See results/benchmarks/README.md.
 bench: build
 	$(PY) -m benchmarks.run_benchmarks --out results/benchmarks --baseline results/benchmarks/before/results.json
