@@ -62,6 +62,30 @@ def _fingerprints(jobs: list[Job], experiment: Experiment, system: str) -> dict[
             for job in jobs}
 
 
+def _carry_out(jobs: list[Job], specs: list[RunSpec], reports: dict[int, RunReport], out: Path,
+               fingerprints: dict[int, str], bundle: Bundle, scheduler: str | None, workers: int,
+               runs_per_process: int | None, bar: Progress) -> bool:
+    """Run ``jobs``, each report's folder written and kept in ``reports`` as it comes;
+    returns whether Ctrl-C ended it."""
+    def done(report: RunReport) -> None:
+        spec = specs[report.index]
+        if report.status != "interrupted":
+            write_run(out, spec, report, fingerprints[spec.index])
+            reports[report.index] = report
+        bar.update(report)
+
+    try:
+        if scheduler:
+            run_dask(jobs, scheduler, bundle, done)
+        else:
+            run_local(jobs, workers, done, runs_per_process)
+    except KeyboardInterrupt:
+        return True
+    finally:
+        bar.close()
+    return False
+
+
 def run_sweep(axes: list[GridAxis], *, system: Path, out: Path, fmu_dir: Path, seeds: int | None = None,
               stop_time: float | None = None, step: float | None = None, fixed: tuple[tuple[str, str], ...] = (),
               keep: tuple[dict[str, str], ...] = (), algorithm: str | None = None,
@@ -88,25 +112,8 @@ def run_sweep(axes: list[GridAxis], *, system: Path, out: Path, fmu_dir: Path, s
         out.mkdir(parents=True, exist_ok=True)
         reports: dict[int, RunReport] = completed(out, specs, fingerprints) if resume else {}
         jobs = [job for job in jobs if job.spec.index not in reports]
-        bar = Progress(len(specs), progress, initial=len(reports))
-
-        def done(report: RunReport) -> None:
-            spec = specs[report.index]
-            if report.status != "interrupted":
-                write_run(out, spec, report, fingerprints[spec.index])
-                reports[report.index] = report
-            bar.update(report)
-
-        interrupted = False
-        try:
-            if scheduler:
-                run_dask(jobs, scheduler, bundle, done)
-            else:
-                run_local(jobs, workers, done, runs_per_process)
-        except KeyboardInterrupt:
-            interrupted = True
-        finally:
-            bar.close()
+        interrupted = _carry_out(jobs, specs, reports, out, fingerprints, bundle, scheduler, workers,
+                                 runs_per_process, Progress(len(specs), progress, initial=len(reports)))
     failed = sum(r.status != "ok" for r in reports.values())
     about = {"command": command, "executor": f"dask {scheduler}" if scheduler else "local",
              "workers": None if scheduler else workers, "runs": len(specs), "failed": failed,
