@@ -1,6 +1,8 @@
 """``subjugator sweep``: rows in grid order, failed runs as rows, identical tables
-from every executor, and the Monte-Carlo summary.  Runs are a few seconds long;
-each is its own process (the sweep starts them), so this process loads no FMU."""
+from every executor (and from one ``subjugator run`` process per run), the
+Monte-Carlo summary, the pre-launch check, crashes, --resume and Ctrl-C (issues 15
+and 16).  Runs are a few seconds long and run in the sweep's run processes, so this
+process instantiates no FMU (the pre-launch check only reads their descriptions)."""
 from __future__ import annotations
 
 import csv
