@@ -123,3 +123,24 @@ def test_a_tls_cluster_works_through_dasks_own_configuration(tmp_path) -> None:
         with dask.config.set(settings):
             code = main(sweep_args(client, client / "out", cluster.scheduler_address))
     assert code == 0 and [r["status"] for r in table(client / "out")] == ["ok"] * 4
+
+
+def test_a_run_that_crashes_on_a_worker_takes_neither_the_worker_nor_the_other_runs(tmp_path, paper_system) -> None:
+    from distributed import Client, LocalCluster
+
+    from orchestration.build.stand_ins import build_stand_in_system
+    from orchestration.ssp import read_ssd
+
+    system = build_stand_in_system(read_ssd(paper_system), tmp_path / "stand_ins")
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
+                      local_directory=str(tmp_path / "dask")) as cluster:
+        with Client(cluster) as probe:
+            before = set(probe.scheduler_info()["workers"])
+            code = main(["sweep", "--system", str(system), "--grid", "guidance.abort_at_s=-1,0.05,-2",
+                         "--stop-time", "0.2", "--scheduler", cluster.scheduler_address, "--no-plots",
+                         "--out", str(tmp_path / "out")])
+            after = set(probe.scheduler_info()["workers"])
+    rows = table(tmp_path / "out")
+    assert code == 1 and [r["status"] for r in rows] == ["ok", "failed", "ok"]
+    assert rows[1]["reason"].startswith("the run's process died (SIGSEGV)")
+    assert before == after                    # the same worker, never restarted

@@ -110,3 +110,19 @@ def test_figures_take_the_first_numeric_axis_and_curves_from_the_rest() -> None:
     only_fmus = [{"run": "r0", "controller": "smc", "status": "ok"}]
     assert figures.layout(only_fmus) == ("controller", [])
     assert list(figures.groups(rows, "plant.hydro_scale", ["controller"])) == ["sliding mode (SMC)", "PD baseline"]
+
+
+def test_tick_labels_that_would_overlap_are_hidden() -> None:
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(2.5, 2))
+    ax.plot([0.5, 0.55, 0.6, 4.0], [1, 2, 3, 4])
+    ax.set_xscale("log")
+    figures._ticks(ax, [0.5, 0.55, 0.6, 4.0], ["0.5", "0.55", "0.6", "4"])
+    figures._thin_labels(fig, [ax])
+    renderer = fig.canvas.get_renderer()
+    shown = sorted((t.get_window_extent(renderer) for t in ax.get_xticklabels() if t.get_visible()),
+                   key=lambda box: box.x0)
+    plt.close(fig)
+    assert 2 <= len(shown) < 4
+    assert all(a.x1 <= b.x0 for a, b in zip(shown, shown[1:]))
