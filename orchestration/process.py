@@ -1,8 +1,10 @@
 """Starting the command line in a fresh process.
 
-pythonfmu FMUs do not unload cleanly, so a run that must not share a
-process with another (a sweep's runs, the paper's two runs, the tests'
-and benchmarks' measurements) is a new ``python -m orchestration.cli``.
+A run that must not share a process with another (the paper's two runs,
+the tests' and benchmarks' measurements, a third-party FMU built with
+pythonfmu's own binary, which does not unload cleanly) is a new
+``python -m orchestration.cli``.  A sweep's runs share reusable run
+processes instead (orchestration/studies/pool.py).
 """
 from __future__ import annotations
 
