@@ -61,7 +61,9 @@ def hil_board() -> Iterator[int]:
     try:
         line = server.stdout.readline()
         found = re.search(r"udp://127\.0\.0\.1:(\d+)", line)
-        assert found, f"hil-serve did not say where it listens: {line!r}"
+        if not found:
+            server.kill()
+            raise AssertionError(f"hil-serve did not say where it listens: {line!r} {server.stderr.read()[-2000:]}")
         yield int(found.group(1))
     finally:
         server.kill()
