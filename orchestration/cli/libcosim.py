@@ -34,11 +34,14 @@ def command_libcosim(args: argparse.Namespace) -> int:
         raise ConfigurationError(f"--algorithm {args.algorithm}: libcosim's fixed-step algorithm is jacobi")
     args.system = str(_system_file(args))
     if args.compare:
+        print(f"subjugator libcosim: running {Path(args.system).name} in libcosim and in our master "
+              f"(Jacobi), each in its own process ...", file=sys.stderr, flush=True)
         agreement = compare_engines(args.system, args.out, args.stop_time)
         print(f"{Path(args.out) / 'agreement.json'}: libcosim vs fmpy master (Jacobi), "
               f"{agreement['steps']} steps: largest difference {agreement['worst_max_abs_difference']:.3g} "
               f"({agreement['worst_signal']})")
         return 0
+    print(f"subjugator libcosim: running {Path(args.system).name} in libcosim ...", file=sys.stderr, flush=True)
     result = run_libcosim(args.system, args.stop_time)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
