@@ -93,9 +93,3 @@ def guess_role(fmu: Mapping[str, VariableInfo], roles: RoleSignatures) -> str | 
               for role, signature in roles.items() if offered | signature}
     best = max(scores, key=scores.get, default=None)
     return best if best is not None and scores[best] > 0 else None
-
-
-def output_signals(variables: Mapping[str, Mapping[str, VariableInfo]]) -> list[str]:
-    """The recordable signals "<component>.<Real output>", the names a bound may use."""
-    return [f"{name}.{v.name}" for name, fmu in variables.items() for v in fmu.values()
-            if v.causality == "output" and v.type == "Real"]

@@ -10,7 +10,6 @@ from typing import Mapping, Sequence
 from orchestration.errors import ConfigurationError, ExperimentError
 from orchestration.ssp import SystemStructure
 
-from .checks import output_signals
 from .execution import ALGORITHMS, Execution, Manipulator, Observer
 from .manipulators import ParameterOverrides, system_bindings, typed_binding
 from .observers import DivergenceCheck, Recorder, Stopwatch
@@ -90,7 +89,7 @@ class Simulation(ABC):
         try:
             self.units = self._load_units()
             variables = {name: unit.variables for name, unit in self.units.items()}
-            self.divergence.check_names(output_signals(variables))
+            self.divergence.check_names(self.output_signals())
             bound = [(c.name, name, value) for c in self.system.components
                      for name, (_, value) in c.parameters.items()]
             bindings, dropped = system_bindings(variables, bound, self._replaced(), self.strict_bindings)

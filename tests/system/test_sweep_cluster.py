@@ -102,7 +102,6 @@ def self_signed(directory: Path) -> tuple[Path, Path]:
     return cert, key
 
 
-@pytest.mark.skipif(shutil.which("openssl") is None, reason="needs the openssl command line")
 def test_a_tls_cluster_works_through_dasks_own_configuration(tmp_path) -> None:
     import dask
     from distributed import Client, LocalCluster
