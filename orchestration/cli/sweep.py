@@ -2,14 +2,23 @@
 from __future__ import annotations
 
 import argparse
+import ast
+import importlib.util
 import sys
 from pathlib import Path
 
 from orchestration.errors import ConfigurationError
 from orchestration.studies.grid import SEED_KEY, parse_grid
-from orchestration.studies.sweep import __doc__ as SWEEP_DOC, run_sweep
 
 from . import options
+
+
+def _sweep_doc() -> str:
+    """orchestration/studies/sweep.py's docstring, the command's help, read without
+    importing the sweep's modules (they load when a sweep runs, so every other
+    command starts sooner)."""
+    spec = importlib.util.find_spec("orchestration.studies.sweep")
+    return ast.get_docstring(ast.parse(Path(spec.origin).read_text(encoding="utf-8"))) or ""
 
 
 def _keep_filters(items: list[str]) -> list[dict[str, str]]:
@@ -30,6 +39,8 @@ def command_sweep(args: argparse.Namespace) -> int:
     if args.replace:
         raise ConfigurationError("--replace: a sweep replaces components through its grid, "
                                  "e.g. --grid controller=smc,pd")
+    from orchestration.studies.sweep import run_sweep
+
     if args.runs_per_process is not None and args.runs_per_process < 1:
         raise ConfigurationError(f"--runs-per-process {args.runs_per_process}: must be at least 1")
     about = run_sweep(parse_grid(args.grid), system=Path(args.system).resolve(), out=Path(args.out).resolve(),
@@ -55,7 +66,7 @@ def command_sweep(args: argparse.Namespace) -> int:
 
 def register(commands) -> None:
     sweep = commands.add_parser("sweep", help="run a grid of parameter values, in parallel",
-                                description=SWEEP_DOC, formatter_class=argparse.RawDescriptionHelpFormatter)
+                                description=_sweep_doc(), formatter_class=argparse.RawDescriptionHelpFormatter)
     sweep.add_argument("--grid", action="append", required=True, metavar="NAME=V1,V2,...",
                        help="a grid axis: component.variable, a+b (move together), or a component "
                             "and FMU aliases (controller=smc,pd); repeatable, first varies slowest")

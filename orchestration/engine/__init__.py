@@ -2,12 +2,12 @@
 same models in this interpreter), with algorithms, observers and manipulators.
 
 It takes typed values and raises the errors of :mod:`orchestration.errors`;
-it knows no command line.
+it knows no command line.  The in-process units (.inprocess) import pythonfmu and
+the model classes, so they load on first use: a run of FMUs starts without them.
 """
 from .cosimulation import CoSimulation
 from .execution import ALGORITHMS, Execution, ExecutionReport, GaussSeidel, Jacobi, Manipulator, Observer
 from .fmu_instance import FmuInstance
-from .inprocess import InProcessSimulation, ModelUnit
 from .manipulators import Binding, ParameterOverrides, ScheduledValues
 from .observers import DivergenceCheck, Progress, Recorder, Stopwatch
 from .pacing import WallClockPacer
@@ -19,3 +19,11 @@ __all__ = ["ALGORITHMS", "Binding", "CoSimulation", "DivergenceCheck", "Executio
            "FmuInstance", "GaussSeidel", "InProcessSimulation", "Jacobi", "LogMessage", "Manipulator",
            "ModelUnit", "Observer", "ParameterOverrides", "Progress", "Recorder", "RunResult",
            "ScheduledValues", "Simulation", "Stopwatch", "Unit", "VariableInfo", "WallClockPacer"]
+
+
+def __getattr__(name: str):
+    """InProcessSimulation and ModelUnit, imported when first asked for."""
+    if name in ("InProcessSimulation", "ModelUnit"):
+        from . import inprocess
+        return getattr(inprocess, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
