@@ -131,7 +131,7 @@ def metric_figure(out: Path, rows, panels, title: str, name: str, command: str) 
             mean = np.array([s[0] for s in stats])
             errors = np.array([[s[1] for s in stats], [s[2] for s in stats]])
             ax.errorbar(where, mean, yerr=errors if seeded else None, marker="os^dv<>"[i % 7], color=f"C{i}",
-                        capsize=3 if seeded else 0, label=curve)
+                        capsize=3 if seeded else 0, ls="-" if numeric else "none", label=curve)
             lost = [p for p, v in zip(where, points) if any(r["status"] != "ok" for r in points[v])]
             if lost:
                 ax.plot(lost, [0.0] * len(lost), "x", color=f"C{i}", ms=9, label=f"{curve}: a run failed")
@@ -139,6 +139,8 @@ def metric_figure(out: Path, rows, panels, title: str, name: str, command: str) 
             ax.axvline(1.0, color="0.5", lw=0.8, ls=":", label="nominal model (scale 1)")
         if log:
             ax.set_xscale("log")
+        if not numeric:                      # categories (FMU aliases): points, no lines between them
+            ax.set_xlim(-0.5, len(values) - 0.5)
         _ticks(ax, positions, values)
         ax.set_xlabel(AXIS_LABELS.get(x, x or ""))
         ax.set_ylabel(label + (" (mean, 95 % CI)" if seeded else ""))
