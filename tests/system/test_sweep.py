@@ -215,3 +215,16 @@ def test_ctrl_c_writes_the_table_of_what_finished_and_resume_completes_it(tmp_pa
     done = subprocess.run(command + ["--resume"], cwd=REPO, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert [r["status"] for r in read(tmp_path)] == ["ok"] * 6
+
+
+def test_a_kept_time_series_is_the_one_subjugator_run_writes(tmp_path, controllers) -> None:
+    from helpers import subjugator
+
+    sweep(tmp_path / "sweep", controllers, "--grid", "plant.hydro_scale=1,2", "--keep-timeseries",
+          "plant.hydro_scale=2", "--workers", "1")
+    assert not (tmp_path / "sweep" / "runs" / "r0000" / "timeseries.csv").exists()
+    done = subjugator("run", "--stop-time", STOP, "--set", "plant.hydro_scale=2", "--no-plots",
+                      "--out", str(tmp_path / "run"))
+    assert done.returncode == 0, done.stderr
+    assert ((tmp_path / "sweep" / "runs" / "r0001" / "timeseries.csv").read_bytes()
+            == (tmp_path / "run" / "timeseries.csv").read_bytes())
