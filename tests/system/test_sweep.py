@@ -228,3 +228,28 @@ def test_a_kept_time_series_is_the_one_subjugator_run_writes(tmp_path, controlle
     assert done.returncode == 0, done.stderr
     assert ((tmp_path / "sweep" / "runs" / "r0001" / "timeseries.csv").read_bytes()
             == (tmp_path / "run" / "timeseries.csv").read_bytes())
+
+
+def test_a_run_process_is_replaced_before_it_would_load_another_fmu_under_a_known_identifier(tmp_path,
+                                                                                             paper_system) -> None:
+    """An FMU's Python modules are imported once per process: the same model identifier with
+    other contents (a rebuilt or third-party FMU) must not run on the modules already loaded."""
+    from orchestration.ssp import read_ssd
+    from orchestration.studies.bundle import collect
+    from orchestration.studies.grid import Experiment, parse_grid, plan
+    from orchestration.studies.pool import ProcessPool
+
+    system = read_ssd(paper_system)
+    specs = plan(parse_grid(["plant.hydro_scale=1,2,3"]), None, fmu_dir=tmp_path, fixed=[], keep=[])
+    bundle = collect(system, specs)
+    pool = ProcessPool(1, tmp_path / "pool")
+    pids = []
+    try:
+        for spec, controller_key in zip(specs, ("a", "a", "b")):
+            task, identities = bundle.task(spec, Experiment(str(paper_system), stop_time=0.1), "",
+                                           lambda key: bundle.files[key])
+            assert pool.run(task, {**identities, "SubjugatorSMC": controller_key}).status == "ok"
+            pids.append(pool.every[0].process.pid)
+    finally:
+        pool.close()
+    assert pids[0] == pids[1] != pids[2]
