@@ -93,4 +93,4 @@ class SubjugatorEKF(SubjugatorSlave):
 
     def _publish(self) -> None:
         self.state_output.set(self.filter.state)
-        self.variance_output.set(np.diag(self.filter.covariance))
+        self.variance_output.set(self.filter.covariance.diagonal())   # a view: np.diag's Python layer costs more

@@ -98,5 +98,12 @@ class ContinuousEKF:
             self.variance, self.measured, self.angles)
 
     def step(self, tau: np.ndarray, measurement: np.ndarray, step: float) -> None:
-        self.predict(tau, step)
-        self.correct(measurement)
+        """Flow 1 then flow 2 (as predict, then correct), in one kernel call."""
+        model = self.model
+        try:
+            self.state, self.covariance = kalman_flow_kernel.step(
+                self.state, self.covariance, tau, step, np.ascontiguousarray(measurement, float),
+                model.drag, model.inverse_mass, model.added_mass, model.current_ned, self.process,
+                self.variance, self.measured, self.angles)
+        except ArithmeticError as error:
+            raise singular_pitch(error) from None

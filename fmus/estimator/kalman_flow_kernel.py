@@ -29,6 +29,13 @@ def matmul(a, b):
     one call).  The operands are made contiguous first: Pythran 0.19 computes
     garbage when a transposed view enters a broadcast expression (found by
     tests/unit/test_kernel_equivalence.py).
+
+    A zero a[i, k] is skipped: the Jacobian A of eq 39 has 35 nonzeros of 144
+    and I - K H of :func:`correct` has its unmeasured columns of the identity.
+    Skipping changes no bit when b is finite: a product 0 * b[k, j] is +-0, and
+    a sum that starts at +0 (and so is never -0) is unchanged by adding +-0 in
+    IEEE 754 arithmetic.  (An infinite b[k, j] times a zero a[i, k] would have
+    given NaN; skipped, the result stays infinite, which is non-finite alike.)
     """
     a = np.ascontiguousarray(a)
     b = np.ascontiguousarray(b)
@@ -36,8 +43,9 @@ def matmul(a, b):
     for i in range(a.shape[0]):
         for k in range(a.shape[1]):
             a_ik = a[i, k]
-            for j in range(b.shape[1]):
-                product[i, j] += a_ik * b[k, j]
+            if a_ik != 0.0:
+                for j in range(b.shape[1]):
+                    product[i, j] += a_ik * b[k, j]
     return product
 
 
@@ -47,18 +55,26 @@ def solve_spd(s, b):
 
     Without pivoting: elimination on a symmetric positive definite matrix is
     stable without it (Golub and Van Loan, Matrix Computations, 4th ed., 4.2).
+    Written out in place, with no temporary array: step k divides row k by the
+    pivot and subtracts a[i, k] times it from every other row, in b and in the
+    columns of s after k (s's other columns are never read again).
     """
     a = s.copy()
     x = b.copy()
-    for k in range(a.shape[0]):
-        pivot_row = a[k] / a[k, k]
-        pivot_rhs = x[k] / a[k, k]
-        factors = a[:, k].copy()
-        factors[k] = 0.0
-        a -= factors[:, np.newaxis] * pivot_row[np.newaxis, :]
-        x -= factors[:, np.newaxis] * pivot_rhs[np.newaxis, :]
-        a[k] = pivot_row
-        x[k] = pivot_rhs
+    n = a.shape[0]
+    for k in range(n):
+        pivot = a[k, k]
+        for j in range(k + 1, n):
+            a[k, j] = a[k, j] / pivot
+        for j in range(x.shape[1]):
+            x[k, j] = x[k, j] / pivot
+        for i in range(n):
+            if i != k:
+                factor = a[i, k]
+                for j in range(k + 1, n):
+                    a[i, j] -= factor * a[k, j]
+                for j in range(x.shape[1]):
+                    x[i, j] -= factor * x[k, j]
     return x
 
 
@@ -144,3 +160,13 @@ def correct(state, covariance, measurement, variance, measured, angles):
         joseph[:, measured[j]] -= gain[:, j]
     p = matmul(matmul(joseph, covariance), joseph.T) + matmul(gain * variance[np.newaxis, :], gain.T)
     return new_state, 0.5 * (p + p.T)
+
+
+#pythran export step(float[:], float[:,:], float[:], float, float[:], float[:], float[:], float[:], float[:], float[:,:], float[:], int[:], int[:])
+def step(state, covariance, tau, h, measurement, drag, inverse_mass, added_mass, current_ned, process,
+         variance, measured, angles):
+    """One filter step of size h: :func:`predict`, then :func:`correct` (the
+    Lie-Trotter split of eqs 36-37, kalman.py), in one call from Python."""
+    predicted, predicted_covariance = predict(state, covariance, tau, h, drag, inverse_mass, added_mass,
+                                              current_ned, process)
+    return correct(predicted, predicted_covariance, measurement, variance, measured, angles)

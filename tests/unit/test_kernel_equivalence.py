@@ -76,7 +76,10 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
                 ("predict", (state, covariance, tau, 0.01, drag, inverse_mass, added_mass, current,
                              process)),
                 ("correct", (state, covariance, measurement, variance,
-                             MEASURED_INDEX.astype(np.int64), ANGLE_MEASUREMENTS.astype(np.int64)))]
+                             MEASURED_INDEX.astype(np.int64), ANGLE_MEASUREMENTS.astype(np.int64))),
+                ("step", (state, covariance, tau, 0.01, measurement, drag, inverse_mass, added_mass, current,
+                          process, variance, MEASURED_INDEX.astype(np.int64),
+                          ANGLE_MEASUREMENTS.astype(np.int64)))]
     assert name == "sliding_law_kernel"
     references = tuple(rng.normal(0.0, 0.5, 6) for _ in range(3))
     gains = tuple(np.asarray(g, float) for g in (sliding_mode.LAMBDA, sliding_mode.ETA, sliding_mode.PHI))
@@ -135,3 +138,17 @@ def test_both_refuse_a_non_finite_jacobian_alike() -> None:
     for module in (kalman_flow_kernel_source, kalman.kalman_flow_kernel):
         with pytest.raises(FloatingPointError, match="not finite"):
             module.lyapunov_flow(a, np.eye(12), np.zeros((12, 12)), 0.01)
+
+
+def test_the_filter_step_is_predict_then_correct_to_the_bit() -> None:
+    """kalman_flow_kernel.step (the FMU's one call a step) is predict, then correct, exactly."""
+    rng = np.random.default_rng(16)
+    for module in (kalman_flow_kernel_source, kalman.kalman_flow_kernel):
+        for _ in range(10):
+            (_, (state, covariance, tau, h, *vehicle, process)), (_, (_, _, z, variance, measured, angles)) = [
+                case for case in _cases("kalman_flow_kernel", rng) if case[0] in ("predict", "correct")]
+            predicted = module.predict(state, covariance, tau, h, *vehicle, process)
+            expected = module.correct(*predicted, z, variance, measured, angles)
+            found = module.step(state, covariance, tau, h, z, *vehicle, process, variance, measured, angles)
+            for e, f in zip(expected, found):
+                np.testing.assert_array_equal(f, e)
