@@ -29,13 +29,14 @@ class SubjugatorGuidance(SubjugatorSlave):
             "parameter", ["depth", "phase"], [CIRCLE_DEPTH, 0.0], ["m", "rad"],
             ["depth of the circle (NED z; paper: 4 m)",
              "angle on the circle, from north, at t = 0"])
-        self.pose = self.declare("output", REFERENCE_POSE, [None] * 6, POSE_UNITS,
-                                 [f"desired {m}" for m in POSE_MEANINGS])
-        self.rate = self.declare("output", REFERENCE_RATE, [None] * 6, RATE_UNITS,
-                                 [f"time derivative of the desired {m}" for m in POSE_MEANINGS])
-        self.acceleration = self.declare(
-            "output", REFERENCE_ACCELERATION, [None] * 6, ACCELERATION_UNITS,
-            [f"second time derivative of the desired {m}" for m in POSE_MEANINGS])
+        # Pose, rate and acceleration as one block of 18 outputs, in that order: one
+        # store write a step.
+        self.reference = self.declare(
+            "output", REFERENCE_POSE + REFERENCE_RATE + REFERENCE_ACCELERATION, [None] * 18,
+            POSE_UNITS + RATE_UNITS + ACCELERATION_UNITS,
+            [f"desired {m}" for m in POSE_MEANINGS]
+            + [f"time derivative of the desired {m}" for m in POSE_MEANINGS]
+            + [f"second time derivative of the desired {m}" for m in POSE_MEANINGS])
         self.start_time = 0.0
 
     def setup_experiment(self, start_time: float, stop_time, tolerance) -> None:
@@ -52,6 +53,4 @@ class SubjugatorGuidance(SubjugatorSlave):
     def _publish(self, time: float) -> None:
         pose, rate, acceleration = circle_reference(time, self.radius, self.depth,
                                                     self.period, self.phase)
-        self.pose.set(pose)
-        self.rate.set(rate)
-        self.acceleration.set(acceleration)
+        self.reference.set(pose + rate + acceleration)
