@@ -58,6 +58,7 @@ def start_hil_serve(prefix: list[str]) -> tuple[subprocess.Popen, int]:
 def run(fmus: Path, out: Path, port: int, stop_time: float, factor: float, prefix: list[str]) -> dict:
     command = [*prefix, *subjugator_command("run", "--real-time", str(factor),
                "--stop-time", str(stop_time), "--no-plots", "--out", str(out),
+               "--format", "csv", "--output-interval", "0",
                "--set", f"controller.port={port}", "--set", "controller.max_miss_share=1")]
     for name, model in COMPONENTS.items():
         command += ["--replace", f"{name}={fmus / (model + '.fmu')}"]

@@ -91,7 +91,7 @@ def floor(scratch: Path, repeats: int) -> dict:
 
 
 def whole_runs(scratch: Path, repeats: int) -> dict:
-    variants = {"csv": [], "parquet": ["--format", "parquet", "--output-interval", "0.1"]}
+    variants = {"default": [], "csv": ["--format", "csv", "--output-interval", "0"]}
     times: dict[str, list] = {name: [] for name in variants}
     for k in range(repeats):
         for name in (list(variants) if k % 2 == 0 else list(variants)[::-1]):
@@ -161,7 +161,7 @@ def measure(runs: int, repeats: int, with_sweeps: bool = True, stop_time: float 
 
 
 def targets(result: dict) -> dict:
-    whole, fl = result["whole_run"]["parquet"], result["floor"]
+    whole, fl = result["whole_run"]["default"], result["floor"]
     found = {
         "whole_run_s": {"value": whole["wall_median_s"], "target": TARGET_WHOLE_RUN_S,
                         "met": whole["wall_median_s"] <= TARGET_WHOLE_RUN_S},
@@ -196,8 +196,8 @@ def readme_lines(result: dict | None) -> list[str]:
              f"| the project's per-step cost / the floor's (the paper's graph of stand-in FMUs, same master) | "
              f"{fl['multiple']:.2f} (CPU time: {fl['multiple_cpu']:.2f}) | <= {TARGET_FLOOR_MULTIPLE} | "
              f"{_verdict(t['floor_multiple'])} |",
-             f"| one 300 s run, whole process, Parquet every 0.1 s (`{whole['parquet']['command']}`) | "
-             f"{whole['parquet']['wall_median_s']:.2f} s (CPU {whole['parquet']['cpu_median_s']:.2f} s) | "
+             f"| one 300 s run, whole process, default output (Parquet about every 0.1 s; `{whole['default']['command']}`) | "
+             f"{whole['default']['wall_median_s']:.2f} s (CPU {whole['default']['cpu_median_s']:.2f} s) | "
              f"<= {TARGET_WHOLE_RUN_S} s | {_verdict(t['whole_run_s'])} |"]
     if "sweeps" in result:
         sw = result["sweeps"]
@@ -209,7 +209,7 @@ def readme_lines(result: dict | None) -> list[str]:
     lines += ["", f"Per step (medians of {len(fl['pairs'])} alternating pairs of fresh processes, the stepping loop "
               f"alone): floor {fl['floor_us_per_step']:.1f} us (CPU {fl['floor_cpu_us_per_step']:.1f} us), the "
               f"project {fl['project_us_per_step']:.1f} us (CPU {fl['project_cpu_us_per_step']:.1f} us).  "
-              f"The whole 300 s run writing the 45 MB CSV (`{whole['csv']['command']}`): "
+              f"The whole 300 s run writing the 45 MB full-rate CSV (`{whole['csv']['command']}`): "
               f"{whole['csv']['wall_median_s']:.2f} s (CPU {whole['csv']['cpu_median_s']:.2f} s)."]
     if "sweeps" in result:
         sw = result["sweeps"]

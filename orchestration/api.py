@@ -22,7 +22,7 @@ from orchestration.build.first_use import ensure_built
 from orchestration.catalog import resolve_fmu
 from orchestration.engine import CoSimulation, Observer, RunResult
 from orchestration.paths import FMU_DIRECTORY, SYSTEMS_DIRECTORY
-from orchestration.reports.files import write_json, write_timeseries
+from orchestration.reports.files import DEFAULT_FORMAT, interval_steps, write_json, write_timeseries
 from orchestration.reports.metrics import compute_metrics
 from orchestration.ssp import SystemStructure
 from orchestration.ssp.package import open_system
@@ -52,6 +52,12 @@ class Run:
         return self.result.ok
 
     @property
+    def step_size(self) -> float:
+        """The communication step, s (from the recorded times)."""
+        time = self.result.column("time")
+        return float(time[1] - time[0]) if len(time) > 1 else 0.0
+
+    @property
     def metrics(self) -> dict[str, object]:
         return compute_metrics(self.result)
 
@@ -69,10 +75,13 @@ class Run:
         import pandas as pd
         return pd.DataFrame(self.result.data, columns=self.result.columns).set_index("time")
 
-    def save(self, directory: str | Path, *, format: str = "parquet", every: int = 1) -> Path:
-        """timeseries.<format> and metrics.json into ``directory``, as `subjugator run` writes them."""
+    def save(self, directory: str | Path, *, format: str = DEFAULT_FORMAT,
+             output_interval: float | None = None) -> Path:
+        """timeseries.<format> and metrics.json into ``directory``, as `subjugator run` writes them
+        (``output_interval`` in s as its --output-interval: None about 0.1 s, 0 every step)."""
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
+        every = interval_steps(output_interval, self.step_size) if self.step_size else 1
         write_timeseries(self.result, directory / f"timeseries.{format}", every=every)
         write_json(self.metrics, directory / "metrics.json")
         return directory

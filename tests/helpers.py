@@ -17,9 +17,26 @@ from orchestration.paths import REPO
 from orchestration.process import subjugator_command
 
 
+#: The tests compare runs row by row and byte for byte: a ``run`` they start writes its
+#: time series at every step as CSV unless the test gives --format or --output-interval.
+FULL_RATE_CSV = ("--format", "csv", "--output-interval", "0")
+FULL_RATE_CSV_RUN = ("run", *FULL_RATE_CSV)
+
+
+def with_full_rate_csv(args: tuple[str, ...] | list[str]) -> list[str]:
+    """``run`` arguments that write the full-rate CSV the tests read, where not given otherwise."""
+    args = list(args)
+    if args[:1] != ["run"]:
+        return args
+    for option, value in zip(FULL_RATE_CSV[::2], FULL_RATE_CSV[1::2]):
+        if option not in args:
+            args += [option, value]
+    return args
+
+
 def subjugator(*args: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
     """Run ``subjugator ARGS`` from the repository root and capture its output."""
-    return subprocess.run(subjugator_command(*args), cwd=REPO,
+    return subprocess.run(subjugator_command(*with_full_rate_csv(args)), cwd=REPO,
                           capture_output=True, text=True, timeout=timeout)
 
 

@@ -38,17 +38,20 @@ def command_interfaces(args: argparse.Namespace) -> int:
 def register(commands) -> None:
     from orchestration.reports.interfaces import DEFAULT_DOCUMENT
     build = commands.add_parser("build", help="build the FMUs with pythonfmu",
-                                formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                                formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+                                epilog="examples: subjugator build; subjugator build --no-compile --out /tmp/fmus")
     build.add_argument("--out", default=str(FMU_DIRECTORY), help="directory for the .fmu files")
     build.add_argument("--no-compile", action="store_true",
                        help="ship the kernels as Python only (no Pythran, no C++ compiler needed; "
                             "slower FMUs); the same as SUBJUGATOR_KERNELS=python")
     build.set_defaults(handler=command_build)
 
-    systems = commands.add_parser("systems", help="regenerate systems/*.ssd from the FMU declarations")
+    systems = commands.add_parser("systems", help="regenerate systems/*.ssd from the FMU declarations",
+                                  epilog="example: subjugator systems && git diff systems/")
     systems.set_defaults(handler=command_systems)
 
     interfaces = commands.add_parser("interfaces", help="write the interface contract docs/interfaces.md",
-                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+                                     epilog="example: subjugator interfaces --out /tmp/interfaces.md")
     interfaces.add_argument("--out", default=str(DEFAULT_DOCUMENT), help="Markdown file to write")
     interfaces.set_defaults(handler=command_interfaces)

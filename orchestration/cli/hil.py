@@ -27,7 +27,9 @@ def command_hil_serve(args: argparse.Namespace) -> int:
 def register(commands) -> None:
     parser = commands.add_parser(
         "hil-serve", help="run the sliding-mode controller behind the HIL UDP protocol (stands in for the board)",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        epilog="example: subjugator hil-serve --port 47800 & subjugator run --replace controller=hil "
+               "--set controller.port=47800 --out out/hil")
     parser.add_argument("--host", default="127.0.0.1", help="address to listen on")
     parser.add_argument("--port", type=int, default=None,
                         help="UDP port to listen on (0: any free port; default: the protocol's, "

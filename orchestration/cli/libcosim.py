@@ -8,7 +8,7 @@ from pathlib import Path
 
 from orchestration.errors import ConfigurationError
 
-from . import options
+from . import options, progress
 
 
 def _system_file(args: argparse.Namespace) -> Path:
@@ -36,13 +36,15 @@ def command_libcosim(args: argparse.Namespace) -> int:
     if args.compare:
         print(f"subjugator libcosim: running {Path(args.system).name} in libcosim and in our master "
               f"(Jacobi), each in its own process ...", file=sys.stderr, flush=True)
-        agreement = compare_engines(args.system, args.out, args.stop_time)
+        with progress.WaitBar("libcosim and our master", ("libcosim", "jacobi"), args.progress) as bar:
+            agreement = compare_engines(args.system, args.out, args.stop_time, waiting=bar.update)
         print(f"{Path(args.out) / 'agreement.json'}: libcosim vs fmpy master (Jacobi), "
               f"{agreement['steps']} steps: largest difference {agreement['worst_max_abs_difference']:.3g} "
               f"({agreement['worst_signal']})")
         return 0
     print(f"subjugator libcosim: running {Path(args.system).name} in libcosim ...", file=sys.stderr, flush=True)
-    result = run_libcosim(args.system, args.stop_time)
+    with progress.StepBar(f"libcosim {Path(args.system).name}", args.progress) as bar:
+        result = run_libcosim(args.system, args.stop_time, progress=bar.update)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if len(result.data):
@@ -64,4 +66,6 @@ def register(commands) -> None:
                                                               "the variant file, with --set, --replace or --step)")
     parser.add_argument("--compare", action="store_true",
                         help="also run `subjugator run --algorithm jacobi` and write agreement.json")
+    parser.add_argument("--progress", action="store_true",
+                        help="show the progress bar even when stderr is not a terminal")
     parser.set_defaults(handler=command_libcosim)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from orchestration.errors import ConfigurationError
@@ -20,9 +21,22 @@ def command_plot(args: argparse.Namespace) -> int:
     from orchestration.reports.files import find_timeseries, read_timeseries
     from orchestration.reports.plots import write_figures
     directory = Path(args.directory)
-    for figure in write_figures(read_timeseries(find_timeseries(directory)), directory, options.invocation()):
+    series = read_timeseries(find_timeseries(directory))
+    _say_if_decimated(series, directory)
+    for figure in write_figures(series, directory, options.invocation()):
         print(figure)
     return 0
+
+
+def _say_if_decimated(series, directory: Path) -> None:
+    """A file written at an output interval holds fewer rows than the run had steps: say so,
+    since its figures (the thrust of Figure 6 above all) then show every n-th step only."""
+    path = directory / "metrics.json"
+    steps = json.loads(path.read_text(encoding="utf-8")).get("steps") if path.is_file() else None
+    rows = len(series.data) - 1
+    if steps and 0 < rows < steps:
+        print(f"subjugator plot: notice: {directory} holds {rows} of the run's {steps} steps (its output interval); "
+              "the figures show those rows; rerun with --output-interval 0 for every step", file=sys.stderr)
 
 
 def command_compare(args: argparse.Namespace) -> int:

@@ -11,8 +11,8 @@ from orchestration.engine.pacing import WallClockPacer
 from orchestration.engine.result import RunResult
 from orchestration.errors import ConfigurationError
 from orchestration.process import subjugator_command
-from orchestration.reports.files import (FORMATS, clear_run_outputs, interval_steps, select_columns,
-                                         write_json, write_timeseries)
+from orchestration.reports.files import (DEFAULT_FORMAT, DEFAULT_OUTPUT_INTERVAL_S, FORMATS, clear_run_outputs,
+                                         interval_steps, select_columns, write_json, write_timeseries)
 from orchestration.reports.metrics import run_metrics
 from orchestration.ssp.package import open_system
 
@@ -124,7 +124,10 @@ def command_paper(args: argparse.Namespace) -> int:
 
 def register(commands) -> None:
     run = commands.add_parser("run", help="run a system (default: the paper's scenario)",
-                              formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                              formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+                              epilog="examples: subjugator run --set plant.hydro_scale=0.6 --out out/scale06; "
+                                     "subjugator run --replace controller=pd --record plant.*,guidance.*_d "
+                                     "--format csv --out out/pd; subjugator run --bound plant.pitch=1.4 --stop-time 60")
     options.add_system_options(run)
     run.add_argument("--bound", action="append", default=[], metavar="COMPONENT.OUTPUT=LIMIT",
                      help="stop the run when |signal| exceeds LIMIT (SI units), e.g. plant.pitch=1.4 "
@@ -136,11 +139,13 @@ def register(commands) -> None:
                           "(default: drop it with a notice)")
     run.add_argument("--out", default=str(DEFAULT_OUT),
                      help="output directory (the toolkit's files of an earlier run there are replaced)")
-    run.add_argument("--format", choices=tuple(FORMATS), default="csv",
-                     help="time series file: csv, or parquet (compact; pandas.read_parquet, MATLAB parquetread)")
+    run.add_argument("--format", choices=tuple(FORMATS), default=DEFAULT_FORMAT,
+                     help="time series file: parquet (compact; pandas.read_parquet, MATLAB parquetread) or csv "
+                          "(17 significant digits)")
     run.add_argument("--output-interval", type=float, default=None, metavar="SECONDS",
-                     help="write one row every SECONDS (a multiple of the step; metrics use every step); "
-                          "default: every communication step")
+                     help="write one row every SECONDS, a multiple of the step (0: every step; the metrics "
+                          f"use every step whatever it is); default: about {DEFAULT_OUTPUT_INTERVAL_S:g} s "
+                          "(the nearest whole number of steps)")
     run.add_argument("--record", action="append", default=[], metavar="SIGNALS",
                      help="write only these signals: comma-separated component.output names, wildcards "
                           "allowed (plant.*,guidance.x_d); default: every output (metrics use them all)")
@@ -151,7 +156,8 @@ def register(commands) -> None:
     run.set_defaults(handler=command_run)
 
     paper = commands.add_parser("paper", help="the paper's results: default run and sign-function run",
-                                formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                                formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+                                epilog="example: subjugator paper --stop-time 60 --out out/paper60")
     paper.add_argument("--out", default="results/paper", help="output directory")
     paper.add_argument("--stop-time", type=float, default=None, metavar="SECONDS",
                        help="end of both runs, s; default: the paper's 300 s")

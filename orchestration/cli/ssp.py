@@ -14,7 +14,9 @@ def command_ssp_package(args: argparse.Namespace) -> int:
 
 def register(commands) -> None:
     parser = commands.add_parser("ssp-package", help="pack a system file and its FMUs into one .ssp archive",
-                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+                                 epilog="example: subjugator ssp-package --system systems/truth_feedback.ssd "
+                                        "--out out/truth_feedback.ssp")
     parser.add_argument("--system", default=str(PAPER_SYSTEM), help="system structure file (.ssd)")
     parser.add_argument("--out", default="build/paper.ssp", help="the .ssp file to write")
     parser.set_defaults(handler=command_ssp_package)
@@ -32,7 +34,9 @@ def command_ssp_tools(args: argparse.Namespace) -> int:
     else:
         from orchestration.ssp.package import write_ssp_package
         write_ssp_package(args.system, package)
-    report = compare_tools(package.resolve(), out.resolve(), args.stop_time)
+    from . import progress
+    with progress.StageBar("ssp-tools", ("jacobi", "ecos", "omsimulator"), args.progress) as bar:
+        report = compare_tools(package.resolve(), out.resolve(), args.stop_time, stage=bar.start)
     for name, outcome in report["tools"].items():
         detail = (f"largest difference {outcome['worst_max_abs_difference']:.3g} ({outcome['worst_signal']}) "
                   f"over {outcome['points_compared']} points" if outcome["status"] == "ok"
@@ -45,8 +49,11 @@ def command_ssp_tools(args: argparse.Namespace) -> int:
 def register_tools(commands) -> None:
     parser = commands.add_parser("ssp-tools", help="run the system in Ecos's and OMSimulator's command lines "
                                                    "(where installed) and compare with our Jacobi run",
-                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+                                 epilog="example: subjugator ssp-tools --stop-time 20 --out out/ssp_tools")
     parser.add_argument("--system", default=str(PAPER_SYSTEM), help="system file (.ssd, packed first, or .ssp)")
     parser.add_argument("--stop-time", type=float, default=20.0, help="s")
     parser.add_argument("--out", default="out/ssp_tools", help="output directory")
+    parser.add_argument("--progress", action="store_true",
+                        help="show the progress bar even when stderr is not a terminal")
     parser.set_defaults(handler=command_ssp_tools)

@@ -66,7 +66,11 @@ def command_sweep(args: argparse.Namespace) -> int:
 
 def register(commands) -> None:
     sweep = commands.add_parser("sweep", help="run a grid of parameter values, in parallel",
-                                description=_sweep_doc(), formatter_class=argparse.RawDescriptionHelpFormatter)
+                                description=_sweep_doc(), formatter_class=argparse.RawDescriptionHelpFormatter,
+                                epilog="examples:\n  subjugator sweep --grid plant.hydro_scale=0.5,1,2 --grid controller=smc,pd "
+                                       "--out out/sweep\n  subjugator sweep --grid plant.hydro_scale=0.6,1,4 --seeds 20 "
+                                       "--workers 2 --out out/montecarlo\n  subjugator sweep --grid plant.hydro_scale=0.6,1,4 "
+                                       "--scheduler tls://scheduler:8786 --out out/cluster")
     sweep.add_argument("--grid", action="append", required=True, metavar="NAME=V1,V2,...",
                        help="a grid axis: component.variable, a+b (move together), or a component "
                             "and FMU aliases (controller=smc,pd); repeatable, first varies slowest")

@@ -22,8 +22,10 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import tempfile
 import time as clock
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -68,13 +70,21 @@ def _series(observer, index: int, reference: int, steps: int,
     return times, values
 
 
+#: Steps libcosim takes between two progress reports (300 s at 10 ms: 60 reports).
+STEPS_PER_REPORT = 500
+
+
 def run_libcosim(path: Path | str, stop_time: float | None = None,
-                 signals: list[str] | None = None) -> RunResult:
+                 signals: list[str] | None = None,
+                 progress: Callable[[int, int], None] | None = None) -> RunResult:
     """Run ``path`` (.ssd or .ssp) in libcosim from its start to ``stop_time`` (default: the file's).
 
     ``signals`` ("component.output") limits what is recorded; by default every
     Real output of every component.  The step size is the one libcosim reads
-    from the file.  The FMUs stay in this process: see the module docstring.
+    from the file.  ``progress(done, total)`` is told the steps taken every
+    STEPS_PER_REPORT steps (libcosim steps in chunks then: n steps at once are
+    n single steps, so the result is the same).  The FMUs stay in this
+    process: see the module docstring.
     """
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
@@ -96,7 +106,7 @@ def run_libcosim(path: Path | str, stop_time: float | None = None,
     order = [c.name for c in system.components]
     recorded = _record(execution, observer, order, signals)
     error = None
-    if not execution.step(steps):
+    if not _step(execution, steps, progress):
         from libcosimpy._internal import get_last_error_message
         error = RuntimeError(f"libcosim stopped at t = {execution.status().current_time / NANOSECONDS:g} s: "
                              f"{get_last_error_message()} (the FMU's own message is in libcosim's log)")
@@ -109,6 +119,20 @@ def run_libcosim(path: Path | str, stop_time: float | None = None,
         data, done = np.empty((0, len(recorded) + 1)), 0    # it failed before the first sample
     return RunResult(["time"] + [name for name, _, _ in recorded], data, order,
                      clock.perf_counter() - wall_start, done, error)
+
+
+def _step(execution, steps: int, progress: Callable[[int, int], None] | None) -> bool:
+    """``steps`` steps of the execution, in chunks when someone follows the progress."""
+    if progress is None:
+        return execution.step(steps)
+    done = 0
+    while done < steps:
+        chunk = min(STEPS_PER_REPORT, steps - done)
+        if not execution.step(chunk):
+            return False
+        done += chunk
+        progress(done, steps)
+    return True
 
 
 def _load(path: Path):
@@ -169,23 +193,35 @@ def trajectory_differences(a: RunResult, b: RunResult, angles: set[str] = frozen
     return differences
 
 
-def compare_engines(system_path: Path | str, out: Path | str, stop_time: float | None = None) -> dict:
+def compare_engines(system_path: Path | str, out: Path | str, stop_time: float | None = None,
+                    waiting: Callable[[list[str]], None] | None = None) -> dict:
     """libcosim and ``subjugator run --algorithm jacobi`` on one file, each in its own process.
 
     Writes both timeseries.csv files and agreement.json under ``out`` and
     returns the agreement: the largest difference of every shared column.
+    ``waiting(finished)`` is called about twice a second while the runs go on,
+    with the names of those already finished.
     """
     from orchestration.paths import REPO
     from orchestration.reports.files import read_timeseries, write_json
     system_path, out = Path(system_path).resolve(), Path(out).resolve()
     stop = [] if stop_time is None else ["--stop-time", repr(stop_time)]
     runs = {"libcosim": subjugator_command("libcosim"),
-            "jacobi": subjugator_command("run", "--algorithm", "jacobi", "--no-plots")}
+            "jacobi": subjugator_command("run", "--algorithm", "jacobi", "--no-plots",
+                                             "--format", "csv", "--output-interval", "0")}
+    # Their output goes to files, not pipes: a pipe nobody reads while waiting could fill and stall a run.
+    logs = {name: (tempfile.TemporaryFile("w+"), tempfile.TemporaryFile("w+")) for name in runs}
     processes = {name: subprocess.Popen(command + ["--system", str(system_path), "--out", str(out / name)] + stop,
-                                        cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                                        cwd=REPO, stdout=logs[name][0], stderr=logs[name][1], text=True)
                  for name, command in runs.items()}
+    while any(process.poll() is None for process in processes.values()):
+        if waiting is not None:
+            waiting([name for name, process in processes.items() if process.returncode is not None])
+        clock.sleep(0.5)
+    if waiting is not None:
+        waiting(list(processes))
     for name, process in processes.items():
-        stdout, stderr = process.communicate()
+        stdout, stderr = (_read(log) for log in logs[name])
         if process.returncode:
             raise RuntimeError(f"the {name} run failed ({process.returncode}): {stderr.strip() or stdout.strip()}")
     libcosim, jacobi = (read_timeseries(out / name / "timeseries.csv") for name in runs)
@@ -206,6 +242,13 @@ def compare_engines(system_path: Path | str, out: Path | str, stop_time: float |
     }
     write_json(agreement, out / "agreement.json")
     return agreement
+
+
+def _read(log) -> str:
+    log.seek(0)
+    text = log.read()
+    log.close()
+    return text
 
 
 def _exit_without_finalizing(code: int) -> None:

@@ -13,6 +13,7 @@ import importlib.util
 import shutil
 import subprocess
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -84,11 +85,15 @@ def _on_common_times(ours: RunResult, theirs: RunResult) -> tuple[RunResult, Run
             RunResult(theirs.columns, pick(theirs), theirs.order, 0.0, len(times)))
 
 
-def compare_tools(ssp: Path, out: Path, stop_time: float) -> dict:
-    """Our Jacobi run, then each installed tool's, and the largest difference per tool."""
+def compare_tools(ssp: Path, out: Path, stop_time: float, stage: Callable[[str], None] | None = None) -> dict:
+    """Our Jacobi run, then each installed tool's, and the largest difference per tool;
+    ``stage(name)`` is told which run starts ("jacobi", "ecos", "omsimulator")."""
+    stage = stage or (lambda name: None)
+    stage("jacobi")
     with open_system(ssp) as system:
         step, angles = system.step_size, angle_signals(system)
-    done = subprocess.run(subjugator_command("run", "--algorithm", "jacobi", "--no-plots", "--system", str(ssp),
+    done = subprocess.run(subjugator_command("run", "--algorithm", "jacobi", "--no-plots", "--format", "csv",
+                                             "--output-interval", "0", "--system", str(ssp),
                                              "--stop-time", repr(stop_time), "--out", str(out / "jacobi")),
                           cwd=REPO, capture_output=True, text=True, timeout=TIMEOUT_S)
     if done.returncode:
@@ -102,6 +107,7 @@ def compare_tools(ssp: Path, out: Path, stop_time: float) -> dict:
             report["tools"][name] = {"status": "not installed"}
             continue
         try:
+            stage(name)
             a, b = _on_common_times(ours, run())
         except (RuntimeError, OSError, ValueError, subprocess.TimeoutExpired) as error:
             report["tools"][name] = {"status": "failed", "error": str(error)}

@@ -23,6 +23,12 @@ from orchestration.engine.result import RunResult
 from orchestration.errors import ConfigurationError
 
 FORMATS = {"csv": ".csv", "parquet": ".parquet"}
+#: The time series a run writes unless told otherwise: Parquet, one row about every
+#: 0.1 s (1.8 MB for the paper's 300 s run, against 45 MB of CSV at every 10 ms step).
+#: 0.1 s resolves the paper's figures (its slowest loop, the heave and yaw response,
+#: has a time constant of seconds); the metrics are computed at every step regardless.
+DEFAULT_FORMAT = "parquet"
+DEFAULT_OUTPUT_INTERVAL_S = 0.1
 #: What a run writes into its output folder, and removes there before it starts.
 RUN_OUTPUTS = ("timeseries.csv", "timeseries.parquet", "metrics.json", "fmu_log.txt", "fig*.png", "path_xy.png")
 
@@ -62,8 +68,14 @@ def select_columns(columns: Sequence[str], patterns: Sequence[str]) -> list[int]
 
 
 def interval_steps(interval: float | None, step: float) -> int:
-    """How many communication steps one output interval spans (None: every step)."""
-    if interval is None or interval == 0:
+    """How many communication steps one output interval spans.
+
+    None is the default interval, rounded to a whole number of steps (so any step
+    works); 0 is every step; any other interval must be a whole multiple of the step.
+    """
+    if interval is None:
+        return max(1, round(DEFAULT_OUTPUT_INTERVAL_S / step))
+    if interval == 0:
         return 1
     ratio = interval / step
     if not (interval > 0 and abs(ratio - round(ratio)) < 1e-9 * max(1.0, ratio) and round(ratio) >= 1):

@@ -26,6 +26,7 @@ from orchestration.engine.fmu_instance import FmuInstance
 from orchestration.errors import CoSimulationError
 from orchestration.paths import FMU_DIRECTORY, REPO
 from orchestration.process import subjugator_command
+from helpers import FULL_RATE_CSV_RUN
 
 SMC_FMU = FMU_DIRECTORY / "SubjugatorSMC.fmu"
 #: The design of pd_controller.c: closed-loop natural frequency per DOF, rad/s.
@@ -137,7 +138,7 @@ def test_non_finite_input_is_refused_with_its_name(pd_fmu, tmp_path):
 def swap_run(pd_fmu: Path, system: str, out: Path) -> dict:
     """``subjugator run`` with the C controller in a new process; its metrics."""
     done = subprocess.run(
-        subjugator_command("run", "--system", f"systems/{system}.ssd",
+        subjugator_command(*FULL_RATE_CSV_RUN, "--system", f"systems/{system}.ssd",
          "--replace", f"controller={pd_fmu}", "--stop-time", "60", "--out", str(out), "--no-plots"),
         cwd=REPO, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, f"exit {done.returncode}\n{done.stdout}\n{done.stderr}"

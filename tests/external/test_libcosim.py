@@ -31,6 +31,7 @@ from orchestration.ssp import read_ssd, write_ssd
 from orchestration.ssp.project_systems import write_system_files
 from orchestration.paths import REPO, SYSTEMS_DIRECTORY
 from orchestration.process import subjugator_command
+from helpers import with_full_rate_csv
 
 PAPER = SYSTEMS_DIRECTORY / "paper.ssd"
 STOP_TIME = 20.0          # s: 2000 steps of the paper's scenario; the full 300 s is in docs/libcosim.md
@@ -39,7 +40,7 @@ SCHEMA = Path(fmpy.__file__).parent / "ssp" / "schema" / "SystemStructureDescrip
 
 
 def subjugator(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(subjugator_command(*args), cwd=REPO,
+    return subprocess.run(subjugator_command(*with_full_rate_csv(args)), cwd=REPO,
                           capture_output=True, text=True, timeout=300)
 
 
@@ -195,3 +196,15 @@ def test_libcosim_takes_the_run_commands_set_replace_and_step(tmp_path):
     refused = subprocess.run(subjugator_command("libcosim", "--algorithm", "gauss-seidel", "--out", str(tmp_path)),
                              cwd=REPO, capture_output=True, text=True, timeout=60)
     assert refused.returncode == 2 and "libcosim's fixed-step algorithm is jacobi" in refused.stderr
+
+
+def test_libcosim_and_its_comparison_show_progress_when_asked(tmp_path):
+    """Quiet off a terminal, a bar with --progress: libcosim's steps, then the comparison's runs."""
+    done = subjugator("libcosim", "--stop-time", "10", "--out", str(tmp_path / "alone"))
+    assert done.returncode == 0 and "step" not in done.stderr.replace("steps in libcosim", ""), done.stderr
+    done = subjugator("libcosim", "--stop-time", "10", "--progress", "--out", str(tmp_path / "alone"))
+    assert done.returncode == 0 and "1000/1000" in done.stderr, done.stderr
+    done = subjugator("libcosim", "--compare", "--stop-time", "10", "--progress", "--out", str(tmp_path / "cmp"))
+    assert done.returncode == 0, done.stderr
+    assert "2/2 finished, libcosim, jacobi" in done.stderr.replace("jacobi, libcosim", "libcosim, jacobi")
+    assert json.loads((tmp_path / "cmp" / "agreement.json").read_text())["worst_max_abs_difference"] == 0.0

@@ -23,6 +23,7 @@ from orchestration.build import kernels
 from orchestration.build.kernels import Kernel, KernelCompileError, compile_kernel, compile_kernels, find_kernels
 from orchestration.paths import FMU_DIRECTORY, REPO
 from orchestration.process import subjugator_command
+from helpers import FULL_RATE_CSV_RUN
 
 
 BASE = '''"""Toy kernel: a polynomial, exported for the flow kernel and for Python."""
@@ -224,7 +225,7 @@ def test_fmus_say_in_their_log_which_kernels_run_compiled(tmp_path, choice):
     import os
     import subprocess
     environment = dict(os.environ, SUBJUGATOR_KERNELS=choice)
-    done = subprocess.run(subjugator_command("run", "--no-plots", "--stop-time", "0.1",
+    done = subprocess.run(subjugator_command(*FULL_RATE_CSV_RUN, "--no-plots", "--stop-time", "0.1",
                            "--out", str(tmp_path)), capture_output=True, text=True, timeout=120,
                           env=environment, cwd=REPO)
     assert done.returncode == 0, done.stderr

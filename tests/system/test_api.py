@@ -2,7 +2,6 @@
 process, and the documented examples (a script and a notebook) run as they are."""
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 import textwrap
@@ -58,12 +57,18 @@ def test_the_example_script_runs(tmp_path: Path) -> None:
     assert "smc   1.0" in done.stdout and (tmp_path / "smc_nominal" / "fig4_position.png").is_file()
 
 
-def test_the_notebook_runs_cell_by_cell(tmp_path: Path) -> None:
-    """Every code cell of examples/api_tour.ipynb, in order, in one interpreter (as a kernel would)."""
-    notebook = json.loads((EXAMPLES / "api_tour.ipynb").read_text())
-    cells = ["".join(c["source"]) for c in notebook["cells"] if c["cell_type"] == "code"]
-    assert len(cells) >= 5
-    program = "\n\n".join(cells).replace("STOP = 30.0", "STOP = 5.0") + "\nprint('notebook ok')\n"
-    done = _python(program, tmp_path)
-    assert done.returncode == 0 and done.stdout.strip().endswith("notebook ok"), done.stderr
+def test_the_notebook_runs_in_a_jupyter_kernel(tmp_path: Path) -> None:
+    """examples/api_tour.ipynb executed by nbclient in an IPython kernel, as Jupyter runs it
+    (shortened to 5 s of simulated time); any cell that raises fails the test."""
+    import nbclient
+    import nbformat
+    notebook = nbformat.read(EXAMPLES / "api_tour.ipynb", as_version=4)
+    code = [cell for cell in notebook.cells if cell.cell_type == "code"]
+    assert len(code) >= 5 and "STOP = 30.0" in code[0].source
+    code[0].source = code[0].source.replace("STOP = 30.0", "STOP = 5.0")
+    nbclient.NotebookClient(notebook, timeout=300, kernel_name="python3",
+                            resources={"metadata": {"path": str(tmp_path)}}).execute()
+    outputs = {i: "".join(o.get("data", {}).get("text/plain", "") for o in cell.outputs) for i, cell in enumerate(code)}
+    assert "'guidance', 'controller', 'plant', 'estimator'" in outputs[0], outputs[0]
+    assert "settling_time_s" in outputs[1]
     assert (tmp_path / "out" / "notebook_nominal" / "path_xy.png").is_file()

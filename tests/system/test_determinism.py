@@ -12,6 +12,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from orchestration.paths import REPO
 from orchestration.process import subjugator_command
+from helpers import FULL_RATE_CSV_RUN
 
 import numpy as np
 
@@ -20,7 +21,7 @@ STOP_TIME = "5"
 
 
 def _run(out: Path, *extra: str) -> bytes:
-    done = subprocess.run(subjugator_command("run", "--no-plots",
+    done = subprocess.run(subjugator_command(*FULL_RATE_CSV_RUN, "--no-plots",
                            "--stop-time", STOP_TIME, "--out", str(out), *extra),
                           capture_output=True, text=True, timeout=180, cwd=REPO)
     assert done.returncode == 0, done.stderr

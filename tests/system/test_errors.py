@@ -40,6 +40,7 @@ from orchestration.errors import ConfigurationError
 from orchestration.ssp import NAMESPACES, read_ssd
 from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO
 from orchestration.process import subjugator_command
+from helpers import FULL_RATE_CSV_RUN
 
 INF, NAN = float("inf"), float("nan")
 ssd = lambda tag: f"{{{NAMESPACES['ssd']}}}{tag}"    # noqa: E731
@@ -370,7 +371,7 @@ def test_the_unchanged_system_passes_the_same_checks(tmp_path: Path) -> None:
 
 # --------------------------------------------------------------- 3. the CLI
 def _cli(args: list[str], out: Path) -> subprocess.CompletedProcess:
-    return subprocess.run(subjugator_command("run", "--no-plots",
+    return subprocess.run(subjugator_command(*FULL_RATE_CSV_RUN, "--no-plots",
                            "--out", str(out), *args), capture_output=True, text=True, timeout=120, cwd=REPO)
 
 
@@ -491,7 +492,7 @@ def test_ctrl_c_stops_cleanly_and_keeps_the_rows(tmp_path: Path) -> None:
     import signal
     import time
     out = tmp_path / "interrupted"
-    process = subprocess.Popen(subjugator_command("run", "--no-plots",
+    process = subprocess.Popen(subjugator_command(*FULL_RATE_CSV_RUN, "--no-plots",
                                 "--real-time", "4", "--out", str(out)),
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)
     deadline = time.monotonic() + 60
@@ -519,7 +520,7 @@ def test_ctrl_c_stops_cleanly_and_keeps_the_rows(tmp_path: Path) -> None:
 def test_every_command_takes_the_catalogue_aliases(tmp_path: Path) -> None:
     """`run --replace controller=pd` takes the alias as `sweep --grid controller=pd` does
     (kp_u is a parameter of the PD only: the SMC would refuse it)."""
-    done = subprocess.run(subjugator_command("run", "--no-plots", "--stop-time", "1", "--replace",
+    done = subprocess.run(subjugator_command(*FULL_RATE_CSV_RUN, "--no-plots", "--stop-time", "1", "--replace",
                                              "controller=pd", "--set", "controller.kp_u=100",
                                              "--out", str(tmp_path)),
                           capture_output=True, text=True, timeout=120, cwd=REPO)

@@ -38,6 +38,7 @@ from orchestration.engine.pacing import WallClockPacer
 from orchestration.external.hil_board import answer, default_controller
 from orchestration.paths import PAPER_SYSTEM, REPO
 from orchestration.process import subjugator_command
+from helpers import FULL_RATE_CSV_RUN
 
 PYTHON = sys.executable
 STOP = 20.0          # s of simulated time in the comparison runs
@@ -84,7 +85,7 @@ def replacements(fmu_dir: Path, controller: str) -> dict[str, str]:
 
 def subjugator_run(fmu_dir: Path, out: Path, controller: str, settings: list[str],
                    extra: list[str] = (), stop: float = STOP) -> subprocess.CompletedProcess:
-    cmd = subjugator_command("run", "--no-plots", "--out", str(out),
+    cmd = subjugator_command(*FULL_RATE_CSV_RUN, "--no-plots", "--out", str(out),
            "--stop-time", str(stop), *extra)
     for name, path in replacements(fmu_dir, controller).items():
         cmd += ["--replace", f"{name}={path}"]
@@ -431,7 +432,7 @@ def test_a_dead_board_fails_the_run_with_one_line_and_keeps_the_rows(fmu_dir, tm
     board, port = start_board(subjugator_command("hil-serve", "--port", "0", "--report-every", "50"))
     try:
         run = subprocess.Popen(
-            subjugator_command("run", "--no-plots", "--out", str(tmp_path), "--stop-time", "20",
+            subjugator_command(*FULL_RATE_CSV_RUN, "--no-plots", "--out", str(tmp_path), "--stop-time", "20",
                                *[x for name, path in replacements(fmu_dir, "SubjugatorHILProxy").items()
                                  for x in ("--replace", f"{name}={path}")],
                                "--set", f"controller.port={port}", "--set", "controller.deadline=0.02"),

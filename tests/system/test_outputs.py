@@ -29,6 +29,27 @@ def test_parquet_at_an_output_interval_holds_the_full_rate_rows_it_keeps(tmp_pat
     assert metrics[0]["iae_m_s"] == metrics[1]["iae_m_s"]
 
 
+def test_the_default_output_of_the_paper_run_is_compact_parquet_every_tenth_of_a_second(tmp_path: Path) -> None:
+    """The 300 s scenario without options: at most 5 MB, one row per 0.1 s, metrics at every step."""
+    done = subjugator_command_line(tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert not (tmp_path / "timeseries.csv").exists()
+    path = tmp_path / "timeseries.parquet"
+    assert path.stat().st_size <= 5_000_000
+    time = pq.read_table(path, columns=["time"]).column("time").to_numpy()
+    assert len(time) == 3001 and np.allclose(np.diff(time), 0.1)
+    assert json.loads((tmp_path / "metrics.json").read_text())["steps"] == 30000
+
+
+def subjugator_command_line(out: Path):
+    """``subjugator run`` exactly as a user types it (no test defaults added)."""
+    import subprocess
+    from orchestration.paths import REPO
+    from orchestration.process import subjugator_command
+    return subprocess.run(subjugator_command("run", "--no-plots", "--out", str(out)), cwd=REPO,
+                          capture_output=True, text=True, timeout=300)
+
+
 def test_record_writes_only_the_matching_signals(tmp_path: Path) -> None:
     done = _run(tmp_path, "--record", "plant.x,plant.y", "--record", "guidance.*_d")
     assert done.returncode == 0, done.stderr
@@ -77,3 +98,11 @@ def test_version_and_examples() -> None:
     done = subjugator("--version")
     assert done.returncode == 0 and done.stdout.startswith("subjugator ")
     assert "examples:" in subjugator("--help").stdout
+
+
+def test_every_command_has_help_with_an_example() -> None:
+    commands = ("build", "systems", "interfaces", "run", "paper", "sweep", "plot", "compare", "libcosim",
+                "ssp-package", "ssp-tools", "hil-serve")
+    for command in commands:
+        done = subjugator(command, "--help")
+        assert done.returncode == 0 and "example" in done.stdout, command

@@ -20,13 +20,14 @@ from fmpy import read_model_description
 from orchestration.ssp import read_ssd
 from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO, SYSTEMS_DIRECTORY
 from orchestration.process import subjugator_command
+from helpers import with_full_rate_csv
 
 STOP_TIME = "30"   # settled by 8-11 s; 30 s leaves 20 s on the circle
 ON_THE_CIRCLE_M = 0.5
 
 
 def subjugator(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(subjugator_command(*args), cwd=REPO,
+    return subprocess.run(subjugator_command(*with_full_rate_csv(args)), cwd=REPO,
                           capture_output=True, text=True, timeout=300)
 
 
