@@ -27,6 +27,7 @@ import ast
 import hashlib
 import importlib
 import os
+import re
 import sysconfig
 from pathlib import Path
 from types import ModuleType
@@ -35,6 +36,10 @@ ENVIRONMENT_VARIABLE = "SUBJUGATOR_KERNELS"
 CHOICES = ("auto", "python", "pythran")
 EXT_SUFFIX: str = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
 HASH_DIGITS = 12
+#: ``from`` then a dot, with only blanks or line continuations between: every
+#: relative import contains it.  A module without it is not parsed (ast.parse
+#: costs milliseconds, paid by each FMU at each import of its kernels).
+RELATIVE_IMPORT_TEXT = re.compile(rb"\bfrom[\s\\]+\.")
 
 #: Why a kernel runs as Python: source module name -> reason (for the FMUs' logs).
 FALLBACK_REASONS: dict[str, str] = {}
@@ -53,7 +58,10 @@ def relative_imports(path: Path) -> list[Path]:
     """The module files that ``path`` imports with relative imports (``from .x import y``,
     ``from ..common.x import y``, ``from . import x``, ``from ..common import x``), those
     that exist on disk; a package's ``__init__.py`` counts too."""
-    tree = ast.parse(path.read_bytes(), filename=str(path))
+    source = path.read_bytes()
+    if not RELATIVE_IMPORT_TEXT.search(source):
+        return []
+    tree = ast.parse(source, filename=str(path))
     found: list[Path] = []
     for node in ast.walk(tree):
         if not isinstance(node, ast.ImportFrom) or node.level == 0:
