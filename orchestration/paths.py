@@ -46,3 +46,5 @@ SYSTEMS_DIRECTORY = DATA_ROOT / "systems"
 PAPER_SYSTEM = SYSTEMS_DIRECTORY / "paper.ssd"
 TRUTH_SYSTEM = SYSTEMS_DIRECTORY / "truth_feedback.ssd"
 DOCS_DIRECTORY = DATA_ROOT / "docs"
+#: The interface contract, written by `subjugator interfaces` (orchestration/reports/interfaces.py).
+INTERFACES_DOCUMENT = DOCS_DIRECTORY / "interfaces.md"

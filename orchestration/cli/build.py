@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from orchestration.paths import FMU_DIRECTORY
+from orchestration.paths import FMU_DIRECTORY, INTERFACES_DOCUMENT
 
 
 def command_build(args: argparse.Namespace) -> int:
@@ -36,7 +36,6 @@ def command_interfaces(args: argparse.Namespace) -> int:
 
 
 def register(commands) -> None:
-    from orchestration.reports.interfaces import DEFAULT_DOCUMENT
     build = commands.add_parser("build", help="build the FMUs with pythonfmu",
                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter,
                                 epilog="examples: subjugator build; subjugator build --no-compile --out /tmp/fmus")
@@ -53,5 +52,5 @@ def register(commands) -> None:
     interfaces = commands.add_parser("interfaces", help="write the interface contract docs/interfaces.md",
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter,
                                      epilog="example: subjugator interfaces --out /tmp/interfaces.md")
-    interfaces.add_argument("--out", default=str(DEFAULT_DOCUMENT), help="Markdown file to write")
+    interfaces.add_argument("--out", default=str(INTERFACES_DOCUMENT), help="Markdown file to write")
     interfaces.set_defaults(handler=command_interfaces)

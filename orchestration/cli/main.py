@@ -31,11 +31,24 @@ def parser() -> argparse.ArgumentParser:
                                          "--out out/sweep\n"
                                          "`subjugator COMMAND --help` lists each command's options, units and defaults.",
                                   formatter_class=argparse.RawDescriptionHelpFormatter)
-    top.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    top.add_argument("--version", action=_VersionAction)
     commands = top.add_subparsers(dest="command", required=True)
     for module in COMMAND_MODULES:
         module.register(commands)
     return top
+
+
+class _VersionAction(argparse.Action):
+    """--version, the installed version looked up only when asked: importlib.metadata
+    would otherwise cost every command some 30 ms of start-up."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, **kwargs) -> None:
+        super().__init__(option_strings, dest=dest, default=argparse.SUPPRESS, nargs=0,
+                         help="show program's version number and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        print(f"{parser.prog} {_version()}")
+        parser.exit()
 
 
 def _version() -> str:

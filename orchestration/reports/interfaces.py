@@ -15,10 +15,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from orchestration.catalog import FMU_SOURCES, FmuSource, model_class
-from orchestration.paths import DOCS_DIRECTORY
+from orchestration.paths import INTERFACES_DOCUMENT
 from orchestration.reports.contract import contract_lines
 
-DEFAULT_DOCUMENT = DOCS_DIRECTORY / "interfaces.md"
+DEFAULT_DOCUMENT = INTERFACES_DOCUMENT
 COLUMNS = ("name", "causality", "variability", "type", "unit", "frame", "start", "meaning")
 #: Written in the unit column of a variable that has none (FMI 2.0 gives units to Real only).
 NO_UNIT = "-"
