@@ -11,7 +11,8 @@ Kernel modules (``#pythran export``, see ``orchestration/build/kernels.py``) are
 compiled before staging and each FMU ships the compiled twin of every kernel it
 carries, beside the source, so the FMU runs compiled where the twin imports and
 falls back to the source elsewhere.  ``SUBJUGATOR_KERNELS=python`` builds FMUs
-without twins.
+without twins.  Every module of the packages also ships as checked-hash byte
+code (``orchestration/build/bytecode.py``).
 """
 from __future__ import annotations
 
@@ -25,6 +26,7 @@ from pythonfmu.builder import FmuBuilder
 
 from fmus.common.compiled import kernel_hash, relative_imports
 from orchestration.build import kernels as kernel_compiler
+from orchestration.build.bytecode import add_bytecode
 from orchestration.build.native import wrapper as native_wrapper
 from orchestration.catalog import FMU_SOURCES, FmuSource
 from orchestration.paths import DATA_ROOT, FMU_DIRECTORY, FMU_SOURCES_DIRECTORY, REPO
@@ -106,6 +108,7 @@ def build_fmu(spec: FmuSource, destination: Path = DEFAULT_DESTINATION,
         FmuBuilder.build_FMU(shim, dest=partial, project_files=[package])
         # Our FMI wrapper in place of pythonfmu's binary (binaries/linux64/<id>.so).
         native_wrapper.install(partial, wrapper or native_wrapper.compile_wrapper(WRAPPER_DIRECTORY))
+        add_bytecode(partial)     # loading then compiles no Python (orchestration/build/bytecode.py)
         shutil.move(partial, destination / f".{target.name}.partial")
         os.replace(destination / f".{target.name}.partial", target)
         return target
