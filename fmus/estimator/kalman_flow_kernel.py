@@ -110,10 +110,10 @@ def lyapunov_flow(a, p, q, h):
         product = matmul(a, flowed)
         term = tau * (product + product.T + q)               # T_1
         total = flowed + term
-        for k in range(2, terms + 1):
+        for k in range(2, terms + 1):                          # in place: no new array a term
             product = matmul(a, term)
-            term = (tau / k) * (product + product.T)         # T_k = tau / k L(T_{k-1})
-            total = total + term
+            term[:, :] = (tau / k) * (product + product.T)   # T_k = tau / k L(T_{k-1})
+            total += term
         flowed = total
     return flowed
 
