@@ -100,6 +100,6 @@ def role_signatures() -> dict[str, frozenset[tuple[str, str]]]:
     signatures = {}
     for role, identifier in DEFAULT_FMUS.items():
         slave = model_class(identifier)(instance_name=f"{role}-signature")
-        signatures[role] = frozenset((s.name, s.causality) for s in slave.specs
+        signatures[role] = frozenset((s.name, s.causality) for s in slave.specs + slave.integer_specs
                                      if s.causality in ("input", "output"))
     return signatures

@@ -59,11 +59,19 @@ class VariableSpec:
     start: float | None
     minimum: float | None = None      # smallest legal value (parameters)
     exclusive: bool = False           # True: the minimum itself is illegal
+    type: str = "Real"                # "Real" or "Integer" (counters, flags: no unit in FMI 2.0)
+    maximum: float | None = None      # largest legal value (Integer inputs: a 0/1 flag)
 
 
-def fmi_attributes(causality: str) -> dict:
+def fmi_attributes(causality: str, type_name: str = "Real") -> dict:
     """pythonfmu's causality, variability and initial for one of our causalities:
-    parameters fixed and exact, inputs and outputs continuous, outputs calculated."""
+    parameters fixed and exact, inputs and outputs continuous, outputs calculated.
+    An Integer cannot be continuous (FMI 2.0 section 2.2.7): its inputs and outputs
+    are discrete (they change only at communication points, which is all a
+    co-simulation FMU's variables do)."""
+    if type_name == "Integer" and causality in ("input", "output"):
+        return dict(causality=getattr(Fmi2Causality, causality), variability=Fmi2Variability.discrete,
+                    **({"initial": Fmi2Initial.calculated} if causality == "output" else {}))
     if causality == "parameter":
         return dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
                     initial=Fmi2Initial.exact)
@@ -98,11 +106,18 @@ def complete_model_description(root: Element, specs: Sequence[VariableSpec],
 
 
 def _annotate_reals(root: Element, specs: Sequence[VariableSpec]) -> None:
-    """The unit and the minimum of every declared Real variable."""
+    """The unit and the minimum of every declared Real variable; the range of every
+    declared Integer (FMI 2.0 gives an Integer no unit)."""
     by_name = {s.name: s for s in specs}
     for node in root.find("ModelVariables"):
         spec = by_name.get(node.get("name"))
         if spec is None:
+            continue
+        if spec.type == "Integer":
+            integer = node.find("Integer")
+            for attribute, bound in (("min", spec.minimum), ("max", spec.maximum)):
+                if bound is not None:
+                    integer.set(attribute, str(int(bound)))
             continue
         real = node.find("Real")
         real.set("unit", spec.unit)
@@ -113,7 +128,7 @@ def _annotate_reals(root: Element, specs: Sequence[VariableSpec]) -> None:
 def _unit_definitions(specs: Sequence[VariableSpec]) -> Element:
     """UnitDefinitions: each unit used, with its SI base-unit exponents."""
     units = Element("UnitDefinitions")
-    for unit in sorted({s.unit for s in specs}):
+    for unit in sorted({s.unit for s in specs if s.type == "Real"}):
         SubElement(SubElement(units, "Unit", name=unit), "BaseUnit",
                    {k: str(v) for k, v in UNIT_EXPONENTS[unit].items()})
     return units

@@ -14,7 +14,9 @@ needs, and this base class supplies them once:
   reach the host only as "fmi2Fatal" with no text);
 * fast, list-backed storage of the Real variables, read and written by the
   model as contiguous blocks (numpy vectors) and by the host through
-  get/set_real without a Python call per variable.
+  get/set_real without a Python call per variable; Integer inputs and
+  outputs (sample counters, validity flags) have a store of their own,
+  read and written the same way through get/set_integer.
 
 It is generic: it knows FMI and the kernel loader (to log which kernels run
 compiled), not the vehicle.  An FMU that carries the vehicle model declares
@@ -68,6 +70,21 @@ class Block:
         return dict(zip(self.names, self._store[self.start:self.stop]))
 
 
+class IntegerBlock(Block):
+    """A contiguous run of Integer variables (counters, flags), read and written as one vector."""
+
+    __slots__ = ()
+
+    def get(self) -> np.ndarray:
+        return np.array(self._store[self.start:self.stop], dtype=np.int64)
+
+    def set(self, values: Iterable[int]) -> None:
+        if isinstance(values, np.ndarray):
+            self._store[self.start:self.stop] = values.astype(np.int64, copy=False).tolist()
+        else:
+            self._store[self.start:self.stop] = [int(v) for v in values]
+
+
 class SubjugatorSlave(Fmi2Slave):
     """Base of every Subjugator FMU: declare variables, then implement
     :meth:`setup` (after the parameters are known) and :meth:`step`."""
@@ -95,6 +112,13 @@ class SubjugatorSlave(Fmi2Slave):
         self._inputs: list[Block] = []
         self._parameters: list[Block] = []
         self._integer_minimum: dict[str, int] = {}
+        #: Integer inputs and outputs (declare_integers), stored like the Reals.
+        self._integer: list[int] = []
+        self._integer_index: dict[int, int] = {}
+        self._integer_access: dict[tuple[int, ...], slice | tuple[int, ...]] = {}
+        #: (position, name, minimum, maximum) of each Integer input, checked at every step.
+        self._integer_bounds: list[tuple[int, str, int | None, int | None]] = []
+        self.integer_specs: list[VariableSpec] = []
         self._initialized = False        # True once setup() has built the model
 
     # ----------------------------------------------------------------- declaring
@@ -140,6 +164,32 @@ class SubjugatorSlave(Fmi2Slave):
                                        causality=Fmi2Causality.parameter,
                                        variability=Fmi2Variability.fixed))
 
+    def declare_integers(self, causality: str, names: Sequence[str], starts: Sequence[int | None],
+                         descriptions: Sequence[str], minimum: int | None = None,
+                         maximum: int | None = None) -> IntegerBlock:
+        """Declare a contiguous block of Integer inputs or outputs (counters, flags).
+
+        An input's value outside [minimum, maximum] is refused at the step, naming it.
+        """
+        if causality not in ("input", "output"):
+            raise KeyError(f"{self.component}: Integer {causality}s are declared with declare_integer")
+        block = IntegerBlock(self._integer, len(self._integer), names)
+        for name, start, text in zip(names, starts, descriptions, strict=True):
+            spec = VariableSpec(name, causality, "-", text, None if causality == "output" else int(start),
+                                minimum, False, "Integer", maximum)
+            position = len(self._integer)
+            self._integer.append(0 if spec.start is None else int(spec.start))
+            self.integer_specs.append(spec)
+            variable = Integer(name, description=text, **fmi_attributes(causality, "Integer"),
+                               **({} if spec.start is None else {"start": int(spec.start)}),
+                               getter=lambda i=position: self._integer[i],
+                               setter=lambda v, i=position: self._integer.__setitem__(i, int(v)))
+            self.register_variable(variable)
+            self._integer_index[variable.value_reference] = position
+            if causality == "input" and (minimum is not None or maximum is not None):
+                self._integer_bounds.append((position, name, minimum, maximum))
+        return block
+
     # ------------------------------------------------------------- host access
     # A host asks for the same few lists of value references at every step, so
     # each list is resolved once into a slice of the store (the usual case: a
@@ -165,15 +215,45 @@ class SubjugatorSlave(Fmi2Slave):
             for i, value in zip(access, values):
                 store[i] = value
 
-    def _resolve(self, key: tuple[int, ...]) -> slice | tuple[int, ...]:
-        positions = tuple(self._real_index[vr] for vr in key)   # KeyError for an unknown reference
+    def _resolve(self, key: tuple[int, ...], index: dict[int, int] | None = None,
+                 cache: dict | None = None) -> slice | tuple[int, ...]:
+        index = self._real_index if index is None else index
+        cache = self._access if cache is None else cache
+        positions = tuple(index[vr] for vr in key)   # KeyError for an unknown reference
         if positions and positions == tuple(range(positions[0], positions[0] + len(positions))):
             access: slice | tuple[int, ...] = slice(positions[0], positions[0] + len(positions))
         else:
             access = positions
-        if len(self._access) < MAX_CACHED_ACCESSES:
-            self._access[key] = access
+        if len(cache) < MAX_CACHED_ACCESSES:
+            cache[key] = access
         return access
+
+    # Integer inputs and outputs come from their store as the Reals do; an Integer
+    # parameter (declare_integer: an attribute) goes through pythonfmu's getter.
+    def get_integer(self, vrs):
+        key = tuple(vrs)
+        access = self._integer_access.get(key)
+        if access is None:
+            if not all(vr in self._integer_index for vr in key):
+                return super().get_integer(vrs)
+            access = self._resolve(key, self._integer_index, self._integer_access)
+        if isinstance(access, slice):
+            return self._integer[access]
+        return [self._integer[i] for i in access]
+
+    def set_integer(self, vrs, values):
+        key = tuple(vrs)
+        access = self._integer_access.get(key)
+        if access is None:
+            if not all(vr in self._integer_index for vr in key):
+                return super().set_integer(vrs, values)
+            access = self._resolve(key, self._integer_index, self._integer_access)
+        store = self._integer
+        if isinstance(access, slice):
+            store[access] = [int(v) for v in values]
+        else:
+            for i, value in zip(access, values):
+                store[i] = int(value)
 
     # ---------------------------------------------------------------- lifecycle
     def exit_initialization_mode(self) -> None:
@@ -230,6 +310,7 @@ class SubjugatorSlave(Fmi2Slave):
         # serialises it with json: fresh lists and plain numbers only.
         return {"real": list(self._real),
                 "integer": {name: int(getattr(self, name)) for name in self._integer_minimum},
+                "integer_store": list(self._integer),
                 "initialized": self._initialized,
                 "internal": self.internal_state() if self._initialized else {}}
 
@@ -240,13 +321,18 @@ class SubjugatorSlave(Fmi2Slave):
             real = [float(v) for v in state["real"]]
             if len(real) != len(self._real):
                 raise ModelError(f"FMU state has {len(real)} Real values, this model {len(self._real)}")
+            integers = [int(v) for v in state.get("integer_store", [])]
+            if len(integers) != len(self._integer):
+                raise ModelError(f"FMU state has {len(integers)} Integer values, this model {len(self._integer)}")
             self._real[:] = real                  # in place: the blocks share this list
+            self._integer[:] = integers
             for name, value in state["integer"].items():
                 setattr(self, name, int(value))
             if state["initialized"]:
                 self.setup()                      # the derived model, from the restored parameters
                 self.restore_internal_state(state["internal"])
                 self._real[:] = real              # setup() published outputs: put the saved ones back
+                self._integer[:] = integers
             self._initialized = bool(state["initialized"])
         except Exception as error:
             self._report(error)
@@ -278,6 +364,12 @@ class SubjugatorSlave(Fmi2Slave):
             if not all(map(math.isfinite, values)):
                 name, value = next((n, v) for n, v in zip(block.names, values) if not math.isfinite(v))
                 raise ModelError(f"input {name} = {value!r} is not finite")
+        store = self._integer
+        for position, name, low, high in self._integer_bounds:
+            value = store[position]
+            if (low is not None and value < low) or (high is not None and value > high):
+                raise ModelError(f"input {name} = {value!r} is outside "
+                                 f"[{'' if low is None else low}, {'' if high is None else high}]")
 
     def _spec(self, name: str) -> VariableSpec:
         return next(s for s in self.specs if s.name == name)
@@ -289,6 +381,6 @@ class SubjugatorSlave(Fmi2Slave):
 
     # -------------------------------------------------------- modelDescription
     def to_xml(self, model_options: dict[str, str] = dict()) -> Element:
-        return complete_model_description(super().to_xml(model_options), self.specs,
+        return complete_model_description(super().to_xml(model_options), self.specs + self.integer_specs,
                                           [v.causality for v in self.vars.values()],
                                           self.supports_fmu_state, self.initial_outputs_use_inputs)

@@ -22,9 +22,9 @@ def check_system_fits(system: SystemStructure, variables: Mapping[str, Mapping[s
     declared inputs of one type, one writer per input) is ssp's check_connections;
     on top of it: each connector is a variable of its FMU with that causality,
     type and (where both state one) unit, so that a drop-in FMU working in lbf
-    or degrees is refused rather than silently misread; only Real signals are
-    connected (all the master moves); and an input nobody writes has a start
-    value.
+    or degrees is refused rather than silently misread; only Real and Integer
+    signals are connected (all the master moves; an Integer travels as an exact
+    float64); and an input nobody writes has a start value.
 
     A component of the file must have every connector the file declares; a
     ``replaced`` one only those the system connects (docs/interfaces.md).  A
@@ -44,8 +44,8 @@ def check_system_fits(system: SystemStructure, variables: Mapping[str, Mapping[s
     declared = {c.name: {k.name: k for k in c.connectors} for c in system.components}
     for c in system.connections:
         kind = declared[c.start_element][c.start_connector].type
-        if kind != "Real":
-            problems.append(f"connection {c}: only Real signals can be connected, this is {kind}")
+        if kind not in ("Real", "Integer"):
+            problems.append(f"connection {c}: only Real and Integer signals can be connected, this is {kind}")
     written = {(c.end_element, c.end_connector) for c in system.connections}
     for name, fmu in variables.items():
         for variable in fmu.values():

@@ -21,7 +21,8 @@ import numpy as np
 from fmpy import calloc, extract, free, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real, fmi2ValueReference)
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real,
+                       fmi2ValueReference)
 from fmpy.model_description import ModelDescription, ScalarVariable
 
 from orchestration.errors import CoSimulationError
@@ -55,6 +56,18 @@ class RealPort:
                                  f"length, not {values.dtype} {values.shape}")
             self.buffer = (fmi2Real * self.size).from_buffer(values)   # shares values' memory
             self.values = values
+
+
+class IntegerPort:
+    """A fixed list of Integer value references (counters, flags) with its buffer; the
+    master's vector holds their values as float64 (exact below 2**53)."""
+
+    def __init__(self, value_references: list[int]) -> None:
+        self.size = len(value_references)
+        self.references = (fmi2ValueReference * self.size)(*value_references)
+        self.count = ctypes.c_size_t(self.size)
+        self.buffer = (fmi2Integer * self.size)()
+        self.values = np.ctypeslib.as_array(self.buffer) if self.size else np.zeros(0, dtype=np.int32)
 
 
 #: The live instances by instance name.  fmpy's native logger proxy keeps ONE
@@ -93,8 +106,11 @@ class FmuInstance:
             raise CoSimulationError(name, "load", None, "refused", [f"{path} has no co-simulation interface"])
         self.scalars: dict[str, ScalarVariable] = {v.name: v for v in self.model_description.modelVariables}
         self.variables: dict[str, VariableInfo] = {n: variable_info(v) for n, v in self.scalars.items()}
-        self.output_names = [v.name for v in self.model_description.modelVariables
-                             if v.causality == "output" and v.type == "Real"]
+        outputs = [v for v in self.model_description.modelVariables if v.causality == "output"]
+        #: Real outputs first, then Integer ones (counters, flags), as the master's vector holds them.
+        self.real_output_names = [v.name for v in outputs if v.type == "Real"]
+        self.integer_output_names = [v.name for v in outputs if v.type in ("Integer", "Enumeration")]
+        self.output_names = self.real_output_names + self.integer_output_names
         self.directory = extract(str(path), unzipdir=tempfile.mkdtemp(prefix=f"subjugator_{name}_"))
         self.messages: list[LogMessage] = []
         self.slave: FMU2Slave | None = None
@@ -141,9 +157,10 @@ class FmuInstance:
         """
         library = ctypes.CDLL(self.slave.dll._name, handle=self.slave.dll._handle)
         loaded = self.slave._functions        # fmpy's own, named after the exported symbols
-        self._get_real, self._set_real, self._do_step = (
-            library[loaded[name].__name__] for name in ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep"))
-        for function in (self._get_real, self._set_real, self._do_step):
+        self._get_real, self._set_real, self._do_step, self._get_integer, self._set_integer = (
+            library[loaded[name].__name__] for name in ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep",
+                                                        "fmi2GetInteger", "fmi2SetInteger"))
+        for function in (self._get_real, self._set_real, self._do_step, self._get_integer, self._set_integer):
             function.restype = ctypes.c_int
         self._component = ctypes.c_void_p(self.slave.component)
         self._t, self._h = ctypes.c_double(), ctypes.c_double()
@@ -215,18 +232,38 @@ class FmuInstance:
         straight into it; the connected inputs are one ``take`` from it into the input
         port's buffer, then one fmi2SetReal."""
         self._latest = latest
-        self._outputs = self.real_port(self.output_names, latest[outputs])
-        self._inputs = self.real_port([name for name, _ in inputs])
-        self._sources = np.array([source for _, source in inputs], dtype=np.intp)
+        mine = latest[outputs]
+        reals = len(self.real_output_names)
+        self._outputs = self.real_port(self.real_output_names, mine[:reals])
+        self._integer_outputs = IntegerPort([self.scalars[n].valueReference for n in self.integer_output_names])
+        self._integer_target = mine[reals:]
+        real_inputs = [(n, s) for n, s in inputs if self.scalars[n].type == "Real"]
+        integer_inputs = [(n, s) for n, s in inputs if self.scalars[n].type != "Real"]
+        self._inputs = self.real_port([name for name, _ in real_inputs])
+        self._sources = np.array([source for _, source in real_inputs], dtype=np.intp)
+        self._integer_inputs = IntegerPort([self.scalars[n].valueReference for n, _ in integer_inputs])
+        self._integer_sources = np.array([source for _, source in integer_inputs], dtype=np.intp)
 
     def read_outputs(self) -> None:
         self.read(self._outputs)
+        if self._integer_outputs.size:
+            self._integer_call(self._get_integer, "fmi2GetInteger", self._integer_outputs)
+            self._integer_target[:] = self._integer_outputs.values
 
     def write_inputs(self) -> None:
         if self._inputs.size:
             # mode="wrap" only because "raise" buffers the output; the indices are all in range.
             self._latest.take(self._sources, out=self._inputs.values, mode="wrap")
             self.write(self._inputs)
+        if self._integer_inputs.size:
+            self._integer_inputs.values[:] = self._latest.take(self._integer_sources)
+            self._integer_call(self._set_integer, "fmi2SetInteger", self._integer_inputs)
+
+    def _integer_call(self, function, name: str, port: IntegerPort) -> None:
+        seen = len(self.messages)
+        status = function(self._component, port.references, port.count, port.buffer)
+        if status > FMI2_WARNING:
+            self._fail(name, status, seen)
 
     def read(self, port: RealPort) -> None:
         """fmi2GetReal of the port's variables into its buffer."""

@@ -53,15 +53,21 @@ class ModelUnit:
         self.variables: dict[str, VariableInfo] = {
             v.name: VariableInfo(v.name, v.causality.name, _type_name(v), None, v.start is not None)
             for v in slave.vars.values()}
-        self.output_names = [v.name for v in slave.vars.values()
-                             if v.causality.name == "output" and isinstance(v, Real)]
+        outputs = [v for v in slave.vars.values() if v.causality.name == "output"]
+        #: Real outputs first, then Integer ones (counters, flags: exact in float64 below 2**53).
+        self.real_output_names = [v.name for v in outputs if isinstance(v, Real)]
+        self.integer_output_names = [v.name for v in outputs if isinstance(v, Integer)]
+        self.output_names = self.real_output_names + self.integer_output_names
 
     def instantiate(self) -> None:
         self.slave = self.cls(instance_name=self.name)
         self._by_name = {v.name: v for v in self.slave.vars.values()}
         index = self.slave._real_index
         #: All outputs at once as a tuple, straight from the list store.
-        self._read = tuple_getter([index[self._by_name[n].value_reference] for n in self.output_names])
+        self._read = tuple_getter([index[self._by_name[n].value_reference] for n in self.real_output_names])
+        integer_index = getattr(self.slave, "_integer_index", {})
+        self._read_integers = tuple_getter([integer_index[self._by_name[n].value_reference]
+                                            for n in self.integer_output_names])
 
     def set_value(self, name: str, value: object) -> None:
         variable = self._by_name.get(name)
@@ -87,8 +93,13 @@ class ModelUnit:
         """Connected inputs gathered with one ``take`` and written into the store in runs
         of consecutive positions, one slice assignment each."""
         self._latest, self._outputs = latest, outputs
-        store_positions = [self.slave._real_index[self._by_name[n].value_reference] for n, _ in inputs]
-        pairs = sorted(zip(store_positions, (source for _, source in inputs)))
+        reals = [(n, s) for n, s in inputs if isinstance(self._by_name[n], Real)]
+        integers = [(n, s) for n, s in inputs if not isinstance(self._by_name[n], Real)]
+        integer_index = getattr(self.slave, "_integer_index", {})
+        #: Connected Integer inputs: (store position, source position) pairs.
+        self._integer_inputs = [(integer_index[self._by_name[n].value_reference], s) for n, s in integers]
+        store_positions = [self.slave._real_index[self._by_name[n].value_reference] for n, _ in reals]
+        pairs = sorted(zip(store_positions, (source for _, source in reals)))
         self._sources = np.array([source for _, source in pairs], dtype=np.intp)
         runs: list[tuple[slice, slice]] = []
         first = 0
@@ -99,7 +110,10 @@ class ModelUnit:
         self._runs = runs
 
     def read_outputs(self) -> None:
-        self._latest[self._outputs] = self._read(self.slave._real)
+        if self.integer_output_names:
+            self._latest[self._outputs] = self._read(self.slave._real) + self._read_integers(self.slave._integer)
+        else:
+            self._latest[self._outputs] = self._read(self.slave._real)
 
     def write_inputs(self) -> None:
         if self._runs:
@@ -107,6 +121,10 @@ class ModelUnit:
             store = self.slave._real
             for positions, taken in self._runs:
                 store[positions] = values[taken]
+        if self._integer_inputs:
+            latest, store = self._latest, self.slave._integer
+            for position, source in self._integer_inputs:
+                store[position] = int(latest[source])
 
     def step(self, t: float, h: float) -> None:
         if not self.slave.do_step(t, h):

@@ -2,7 +2,7 @@
 class stepped in this interpreter both implement.
 
 A unit is one component of a system.  The loop owns one float64 vector of
-every unit's latest Real outputs; :meth:`Unit.connect` tells a unit which
+every unit's latest Real and Integer outputs (counters and flags, exact below 2**53); :meth:`Unit.connect` tells a unit which
 slice of it is its own and where each of its connected inputs comes from,
 so that a communication step is, per unit, ``write_inputs`` (gather from the
 vector), ``step`` and ``read_outputs`` (into its slice), each unit free to do
@@ -40,7 +40,8 @@ class Unit(Protocol):
     name: str
     #: Every variable by name.
     variables: dict[str, VariableInfo]
-    #: Its Real outputs, in the order its slice of the latest-output vector holds them.
+    #: Its Real outputs, then its Integer outputs (as exact float64 values), in the order its
+    #: slice of the latest-output vector holds them.
     output_names: list[str]
     #: What it logged, in order.
     messages: list[LogMessage]

@@ -22,7 +22,7 @@ def replacement_rules() -> list[str]:
         "The master checks it before anything is instantiated:",
         "",
         "- it must have every connector **that the system connects** for that role (the table below), "
-        "with the same name, causality (input/output), type (Real) and, where both give one, unit; "
+        "with the same name, causality (input/output), type (Real, or Integer for counters and flags) and, where both give one, unit; "
         "connectors the system declares but does not connect are not needed;",
         "- its parameters are its own: the system file's parameter bindings of a variable it does not "
         "have are dropped with a one-line notice naming them (`--strict-bindings` refuses them instead);",

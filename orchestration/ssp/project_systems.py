@@ -37,10 +37,12 @@ LIBCOSIM_WORKER_THREADS = 0
 
 
 def _connectors(model_identifier: str) -> list[Connector]:
-    """Every input and output of the FMU, typed and with units, in declaration order."""
+    """Every input and output of the FMU, typed and with units, in declaration order
+    (Reals, then Integers, which have no unit)."""
     slave = model_class(model_identifier)(instance_name="ssd-writer")
-    return [Connector(s.name, s.causality, "Real", s.unit) for s in slave.specs
-            if s.causality in ("input", "output")]
+    return ([Connector(s.name, s.causality, "Real", s.unit) for s in slave.specs
+             if s.causality in ("input", "output")]
+            + [Connector(s.name, s.causality, "Integer") for s in slave.integer_specs])
 
 
 def _component(role: str) -> Component:
