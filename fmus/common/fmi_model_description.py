@@ -34,6 +34,11 @@ UNIT_EXPONENTS: dict[str, dict[str, int]] = {
     "rad2": {"rad": 2},
     "rad2/s2": {"rad": 2, "s": -2},
     "rad2/s3": {"rad": 2, "s": -3},
+    # Random-walk and white-noise intensities as variance rates (FMI 2.0 base units take
+    # integer exponents only): compass bias walk, force and moment noise densities.
+    "rad2/s": {"rad": 2, "s": -1},
+    "N2.s": {"kg": 2, "m": 2, "s": -3},
+    "N2.m2.s": {"kg": 2, "m": 4, "s": -3},
     "1/s": {"s": -1},
     "N": {"kg": 1, "m": 1, "s": -2},
     "N.m": {"kg": 1, "m": 2, "s": -2},
@@ -123,6 +128,8 @@ def _annotate_reals(root: Element, specs: Sequence[VariableSpec]) -> None:
         real.set("unit", spec.unit)
         if spec.minimum is not None:
             real.set("min", repr(float(spec.minimum)))
+        if spec.maximum is not None:
+            real.set("max", repr(float(spec.maximum)))
 
 
 def _unit_definitions(specs: Sequence[VariableSpec]) -> Element:

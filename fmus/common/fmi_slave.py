@@ -84,6 +84,10 @@ class IntegerBlock(Block):
         else:
             self._store[self.start:self.stop] = [int(v) for v in values]
 
+    def set_ints(self, values: list[int]) -> None:
+        """:meth:`set` of a list the caller knows holds Python ints (no conversion: the hot path)."""
+        self._store[self.start:self.stop] = values
+
 
 class SubjugatorSlave(Fmi2Slave):
     """Base of every Subjugator FMU: declare variables, then implement
@@ -124,10 +128,12 @@ class SubjugatorSlave(Fmi2Slave):
     # ----------------------------------------------------------------- declaring
     def declare(self, causality: str, names: Sequence[str], starts: Sequence[float | None],
                 units: Sequence[str] | str, descriptions: Sequence[str],
-                minimum: float | None = None, exclusive: bool | Sequence[bool] = False) -> Block:
+                minimum: float | None = None, exclusive: bool | Sequence[bool] = False,
+                maximum: float | None = None) -> Block:
         """Declare a contiguous block of Real variables of one causality.
 
-        ``exclusive`` (one flag, or one per variable) makes ``minimum`` itself illegal.
+        ``exclusive`` (one flag, or one per variable) makes ``minimum`` itself illegal;
+        ``maximum`` is the largest legal value (a probability's 1).
         """
         if isinstance(units, str):
             units = [units] * len(names)
@@ -140,7 +146,7 @@ class SubjugatorSlave(Fmi2Slave):
                 raise KeyError(f"{self.component}: unit {unit!r} of {name} has no definition")
             spec = VariableSpec(name, causality, unit, text,
                                 None if causality == "output" else float(start),
-                                minimum, strict)
+                                minimum, strict, maximum=maximum)
             position = len(self._real)
             self._real.append(0.0 if spec.start is None else spec.start)
             self.specs.append(spec)
@@ -354,6 +360,8 @@ class SubjugatorSlave(Fmi2Slave):
                     if too_small:
                         relation = ">" if spec.exclusive else ">="
                         raise ModelError(f"parameter {name} = {value!r} must be {relation} {spec.minimum:g}")
+                if spec.maximum is not None and value > spec.maximum:
+                    raise ModelError(f"parameter {name} = {value!r} must be <= {spec.maximum:g}")
         for name, minimum in self._integer_minimum.items():
             if getattr(self, name) < minimum:
                 raise ModelError(f"parameter {name} = {getattr(self, name)!r} must be >= {minimum}")

@@ -1,31 +1,49 @@
-"""Plant FMU: the true 6-DOF Subjugator (eqs 1-15) and its noisy sensors (eq 35)."""
+"""Plant FMU: the true 6-DOF Subjugator (eqs 1-15) and its noisy sensors (eq 35), and every
+effect by which a real vehicle differs from that model (fmus/common/plant_effects.py), each
+a parameter, all off by default.
+
+With the defaults it is the paper's plant bit for bit: the same kernel RK4
+(rigid_body_kernel.rk4_steps), the same PCG64(seed) stream with eight draws at every
+publish, every sensor sampling at every step.  Switching on a structural effect
+(Coriolis, restoring forces, linear damping, thruster lag) moves the dynamics to
+plant_effects_kernel.effects_rk4; the others act around the paper's kernel.
+"""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from ..common.fmi_slave import ModelError, SubjugatorSlave
-from ..common.kinematics import KinematicSingularity, euler_rate_map, rigid_body_kernel
+from ..common.kinematics import KinematicSingularity, euler_rate_map, rigid_body_kernel, singular_pitch
 from ..common.measurement import (ANGLE_MEASUREMENTS, MEASURED_INDEX, MEASURED_STATES, MEASUREMENT_NAMES,
                                   MEASUREMENT_UNITS, NOISE_STD)
+from ..common.plant_effects import (COUNTER_NAMES, CURRENT_TRUTH_NAMES, DVL_NAMES, EFFECT_PARAMETERS,
+                                    EFFECT_SWITCHES, GROUP_NAMES, GYRO_BIAS_TRUTH_NAMES, SENSOR_GROUPS,
+                                    STREAMS, STRUCTURAL, THRUST_NAMES, SampleClock, full_model,
+                                    gauss_markov_step, lock_step, plant_effects_kernel, thrust_target)
 from ..common.scenario import PAPER_EXPERIMENT
-from ..common.vehicle import (MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES, STATE_UNITS,
+from ..common.vehicle import (DOF, MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES, STATE_UNITS,
                               VehicleDynamics, saturate)
 from ..common.vehicle_parameters_fmu import declare_vehicle, vehicle_parameters
 
 ROLL, PITCH, YAW = (STATE_NAMES.index(n) for n in ("roll", "pitch", "yaw"))
 #: Positions of the angles among the measurements (their noisy values wrap).
 MEASURED_ANGLES = tuple(ANGLE_MEASUREMENTS.tolist())
+#: Each sensor group with its positions among the measurements, as index arrays.
+GROUP_INDEX = tuple((g, np.array(i)) for g, i in SENSOR_GROUPS.items())
 
 
 class SubjugatorPlant(SubjugatorSlave):
     """The true vehicle: motor forces in, true state and measurements out."""
 
     component = "plant"
-    kernels = (rigid_body_kernel,)
+    kernels = (rigid_body_kernel, plant_effects_kernel)
     description = ("Subjugator AUV, 6-DOF model of eqs 1-15 (diagonal added mass, quadratic "
-                   "drag, thruster map B), fixed-step RK4, with Gaussian sensor noise.")
+                   "drag, thruster map B), fixed-step RK4, with Gaussian sensor noise; optional "
+                   "effects (Fossen 2011 Coriolis and restoring terms, current, thruster dynamics, "
+                   "sensor biases, rates and dropouts, a DVL), all off by default.")
     default_experiment = PAPER_EXPERIMENT
 
     def __init__(self, **kwargs) -> None:
@@ -62,12 +80,62 @@ class SubjugatorPlant(SubjugatorSlave):
         self.applied_output = self.declare(
             "output", [f"applied_{m}" for m in MOTOR_NAMES], [None] * 6, "N",
             [f"force of the {m} after saturation" for m in MOTOR_MEANINGS])
+        self._declare_effects()
         self.state = np.zeros(12)
+        self.start_time = 0.0
+
+    def _declare_effects(self) -> None:
+        """The effects' parameters (fmus/common/plant_effects.py) and their outputs, after the
+        paper's variables so that those keep their value references."""
+        self.effect_blocks = [self.declare("parameter", [e.name], [e.default], e.unit, [e.meaning],
+                                           minimum=e.minimum, exclusive=e.exclusive, maximum=e.maximum)
+                              for e in EFFECT_PARAMETERS]
+        for name, meaning in EFFECT_SWITCHES.items():
+            self.declare_integer(name, 0, meaning)
+        self.dvl_output = self.declare(
+            "output", DVL_NAMES, [None] * 3, "m/s",
+            [f"DVL velocity over ground, body {a} (held between pings; 0 without a DVL)" for a in "xyz"])
+        self.current_output = self.declare(
+            "output", CURRENT_TRUTH_NAMES, [None] * 3, "m/s",
+            [f"true water current, NED {a} component (constant plus Gauss-Markov)"
+             for a in ("north", "east", "down")])
+        self.gyro_bias_output = self.declare(
+            "output", GYRO_BIAS_TRUTH_NAMES, [None] * 3, "rad/s",
+            [f"true bias of the {d} gyro measurement" for d in "pqr"])
+        self.compass_bias_output = self.declare("output", ["compass_bias_true"], [None], "rad",
+                                                ["true bias of the yaw (compass) measurement"])
+        self.thrust_output = self.declare(
+            "output", THRUST_NAMES, [None] * 6, "N",
+            [f"actual thrust of the {m} (after dead zone, reverse ratio and lag)" for m in MOTOR_MEANINGS])
+        self.sample_output = self.declare_integers(
+            "output", ("dvl_valid",) + COUNTER_NAMES, [None] * 7,
+            ["1: the last DVL ping had bottom lock and was not dropped"]
+            + [f"{g} samples since initialisation (rises by one at each new sample)" for g in GROUP_NAMES],
+            minimum=0)
+
+    def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None) -> None:
+        self.start_time = float(start_time)    # the sensors' sampling instants count from here
+
+    def _effect_values(self) -> dict[str, float]:
+        values = {e.name: float(block.get()[0]) for e, block in zip(EFFECT_PARAMETERS, self.effect_blocks)}
+        for name in EFFECT_SWITCHES:
+            value = getattr(self, name)
+            if value not in (0, 1):
+                raise ModelError(f"parameter {name} = {value!r} must be 0 or 1")
+            values[name] = value
+        return values
 
     def setup(self) -> None:
         nominal = vehicle_parameters(self.vehicle)
-        self.dynamics = VehicleDynamics(nominal.scaled(self.hydro_scale.get()[0]),
-                                        current_ned=self.current.get())
+        effects = self._effect_values()
+        true = nominal.scaled(self.hydro_scale.get()[0])
+        added = [effects[f"added_mass_scale_{d}"] for d in DOF]
+        drag = [effects[f"drag_scale_{d}"] for d in DOF]
+        if any(s != 1.0 for s in added + drag):          # per axis, on top of hydro_scale
+            true = replace(true, added_mass=tuple(a * s for a, s in zip(true.added_mass, added)),
+                           drag=tuple(d * s for d, s in zip(true.drag, drag)))
+        self.dynamics = VehicleDynamics(true, current_ned=self.current.get())
+        self.constant_current = self.current.get()
         self.thrust_max = nominal.thrust_max
         self.noise = self.noise_std.get()
         self.rng = np.random.Generator(np.random.PCG64(self.seed))
@@ -78,34 +146,196 @@ class SubjugatorPlant(SubjugatorSlave):
             raise ModelError(f"parameter initial_pitch = {float(self.state[PITCH])!r} rad: {error}") from None
         self.applied = np.zeros(6)
         self.internal_step = self.max_step.get()[0]
+        self._setup_effects(effects, nominal, true)
         self._publish()
+
+    def _setup_effects(self, e: dict[str, float], nominal, true) -> None:
+        """The effects' models and streams; each flag below keeps a step that has none of
+        them exactly the paper's step."""
+        if e["thruster_deadband"] > 0.0 and e["thruster_deadband"] >= nominal.thrust_max:
+            raise ModelError(f"parameter thruster_deadband = {e['thruster_deadband']!r} must be below "
+                             f"thrust_max = {nominal.thrust_max:g} N")
+        self.streams = {k: np.random.Generator(np.random.PCG64(np.random.SeedSequence([self.seed, v])))
+                        for k, v in STREAMS.items()}
+        defaults = {p.name: p.default for p in EFFECT_PARAMETERS}
+        self.structural = any(e[n] != defaults.get(n, 0) for n in STRUCTURAL)
+        self.model = (full_model(nominal.mass, nominal.inertia, true.added_mass, true.drag,
+                                 self.dynamics.allocation, e) if self.structural else None)
+        self.lag = e["thruster_time_constant"]
+        self.deadband, self.reverse_ratio = e["thruster_deadband"], e["reverse_thrust_ratio"]
+        self.thruster_effects = self.deadband > 0.0 or self.reverse_ratio != 1.0
+        self.thrust = np.zeros(6)
+        self.force_density = np.array([e[f"force_noise_density_{d}"] for d in DOF])
+        self.force_noise = bool(np.any(self.force_density > 0.0))
+        self.tau_disturbance = np.zeros(6)
+        # current: constant + Gauss-Markov on north and east, held over each step
+        self.gm_std, self.gm_time = e["current_gm_std"], e["current_gm_time"]
+        self.current_gm = np.zeros(2)
+        if self.gm_std > 0.0:
+            self.current_gm = self.gm_std * self.streams["current"].standard_normal(2)   # stationary start
+            self.dynamics.current_ned[:2] = self.constant_current[:2] + self.current_gm   # the kernel's array
+        # sensor biases: a turn-on value, then a random walk
+        self.gyro_walk, self.compass_walk = e["gyro_bias_walk_density"], e["compass_bias_walk_density"]
+        bias = self.streams["bias"]
+        self.gyro_bias = e["gyro_bias_std"] * bias.standard_normal(3) if e["gyro_bias_std"] > 0 else np.zeros(3)
+        self.compass_bias = float(e["compass_bias_std"] * bias.standard_normal()) \
+            if e["compass_bias_std"] > 0 else 0.0
+        self.biased = any(e[n] > 0 for n in ("gyro_bias_std", "gyro_bias_walk_density", "compass_bias_std",
+                                              "compass_bias_walk_density"))
+        self.environment = self.gm_std > 0.0 or self.gyro_walk > 0.0 or self.compass_walk > 0.0
+        # sensor groups: clocks, dropouts, counters
+        self.clocks = {g: SampleClock(e[f"period_{g}"], self.start_time) for g in SENSOR_GROUPS}
+        self.dropout = np.array([e[f"dropout_{g}"] for g in GROUP_NAMES])
+        self.any_dropout = bool(np.any(self.dropout > 0.0))
+        self.every_step = (not self.any_dropout) and all(c.period <= 0.0 for c in self.clocks.values())
+        self.counts = [0] * len(GROUP_NAMES)
+        self.lost_dvl = False
+        # DVL
+        self.dvl = e["dvl"] == 1
+        self.dvl_clock = SampleClock(e["dvl_period"], self.start_time)
+        self.dvl_period, self.dvl_std = e["dvl_period"], e["dvl_std"]
+        self.lock_loss_rate, self.outage_mean = e["dvl_lock_loss_rate"], e["dvl_outage_mean"]
+        self.dvl_locked, self.dvl_valid = True, 0
+        self.dvl_velocity = np.zeros(3)
+        self.dvl_output.set(self.dvl_velocity)
+        self.held = np.zeros(len(MEASURED_INDEX))
+        self._publish_truth()
 
     def step(self, current_time: float, step_size: float) -> None:
         self.applied = saturate(self.motor_input.get(), self.thrust_max)
-        tau = self.dynamics.thrust_to_tau(self.applied)
+        target = thrust_target(self.applied, self.deadband, self.reverse_ratio) if self.thruster_effects \
+            else self.applied
+        if self.force_noise:    # white force/moment, held over the step: sigma sqrt(S / h)
+            self.tau_disturbance = np.sqrt(self.force_density / step_size) * \
+                self.streams["force"].standard_normal(6)
         substeps = max(1, math.ceil(step_size / self.internal_step - 1e-9))
-        state = self.dynamics.rk4(self.state, tau, step_size / substeps, substeps)
+        if self.structural:
+            state = self._full_step(target, step_size / substeps, substeps)
+        else:
+            tau = self.dynamics.thrust_to_tau(target)
+            if self.force_noise:
+                tau = tau + self.tau_disturbance
+            state = self.dynamics.rk4(self.state, tau, step_size / substeps, substeps)
+            self.thrust = target
         if not math.isfinite(state.sum()) and not np.all(np.isfinite(state)):   # (the sum: one cheap test)
             name = STATE_NAMES[int(np.argmin(np.isfinite(state)))]
             raise ModelError(f"state {name} became {float(state[STATE_NAMES.index(name)])!r}: the model diverged")
         state[ROLL] = rigid_body_kernel.wrap_angle(float(state[ROLL]))
         state[YAW] = rigid_body_kernel.wrap_angle(float(state[YAW]))
         self.state = state
-        self._publish()
+        if self.environment:
+            self._advance_environment(step_size)
+        self._publish(current_time + step_size)
+
+    def _full_step(self, target: np.ndarray, dt: float, substeps: int) -> np.ndarray:
+        """RK4 of plant_effects_kernel on [nu, eta, f] (f the lagged thrust)."""
+        m = self.model
+        x = np.concatenate((self.state, self.thrust))
+        try:
+            x = plant_effects_kernel.effects_rk4(
+                x, np.ascontiguousarray(target, dtype=float), dt, substeps, self.lag, m.allocation,
+                self.tau_disturbance, m.drag, m.linear_damping, m.mass_inverse, m.m_rb, m.added_mass,
+                m.coriolis, m.restoring, self.dynamics.current_ned)
+        except ArithmeticError as error:
+            raise singular_pitch(error) from None
+        self.thrust = x[12:].copy() if self.lag > 0.0 else target
+        return x[:12].copy()
+
+    def _advance_environment(self, h: float) -> None:
+        """Gauss-Markov current (exact discretisation) and the bias random walks, to t + h."""
+        if self.gm_std > 0.0:
+            self.current_gm = gauss_markov_step(self.current_gm, self.gm_std, self.gm_time, h,
+                                                self.streams["current"].standard_normal(2))
+            self.dynamics.current_ned[:2] = self.constant_current[:2] + self.current_gm
+        if self.gyro_walk > 0.0:
+            self.gyro_bias = self.gyro_bias + math.sqrt(self.gyro_walk * h) * self.streams["bias"].standard_normal(3)
+        if self.compass_walk > 0.0:
+            self.compass_bias += math.sqrt(self.compass_walk * h) * float(self.streams["bias"].standard_normal())
+        self._publish_truth()
 
     def internal_state(self) -> dict:
         return {"state": self.state.tolist(), "applied": self.applied.tolist(),
-                "rng": self.rng.bit_generator.state}
+                "rng": self.rng.bit_generator.state,
+                "streams": {k: g.bit_generator.state for k, g in self.streams.items()},
+                "thrust": np.asarray(self.thrust, dtype=float).tolist(), "current_gm": self.current_gm.tolist(),
+                "gyro_bias": self.gyro_bias.tolist(), "compass_bias": self.compass_bias,
+                "clocks": {g: c.next_index for g, c in self.clocks.items()}, "dvl_clock": self.dvl_clock.next_index,
+                "counts": list(self.counts), "dvl_locked": self.dvl_locked, "dvl_valid": self.dvl_valid,
+                "dvl_velocity": self.dvl_velocity.tolist(), "held": self.held.tolist()}
 
     def restore_internal_state(self, state: dict) -> None:
         self.state = np.array(state["state"], dtype=float)
         self.applied = np.array(state["applied"], dtype=float)
         self.rng.bit_generator.state = state["rng"]
+        for name, generator in self.streams.items():
+            generator.bit_generator.state = state["streams"][name]
+        self.thrust = np.array(state["thrust"], dtype=float)
+        self.current_gm = np.array(state["current_gm"], dtype=float)
+        if self.gm_std > 0.0:
+            self.dynamics.current_ned[:2] = self.constant_current[:2] + self.current_gm
+        self.gyro_bias = np.array(state["gyro_bias"], dtype=float)
+        self.compass_bias = float(state["compass_bias"])
+        for group, index in state["clocks"].items():
+            self.clocks[group].next_index = int(index)
+        self.dvl_clock.next_index = int(state["dvl_clock"])
+        self.counts = [int(c) for c in state["counts"]]
+        self.dvl_locked, self.dvl_valid = bool(state["dvl_locked"]), int(state["dvl_valid"])
+        self.dvl_velocity = np.array(state["dvl_velocity"], dtype=float)
+        self.held = np.array(state["held"], dtype=float)
 
-    def _publish(self) -> None:
+    def _publish(self, t: float | None = None) -> None:
+        """Outputs at the end of a step (``t``), or at initialisation (``t`` None): the
+        eight noises are drawn every time; each group's output holds its last sample."""
         self.state_output.set(self.state)
-        measured = self.state[MEASURED_INDEX] + self.noise * self.rng.standard_normal(len(MEASURED_INDEX))
+        truth = self.state[MEASURED_INDEX]
+        if self.biased:
+            truth = truth + np.array([0.0, *self.gyro_bias, 0.0, 0.0, 0.0, self.compass_bias])
+        measured = truth + self.noise * self.rng.standard_normal(len(MEASURED_INDEX))
         for i in MEASURED_ANGLES:                # scalar wraps: a third of numpy's cost on three values
             measured[i] = rigid_body_kernel.wrap_angle(float(measured[i]))
-        self.measurement_output.set(measured)
+        counts = self.counts
+        if t is None:
+            self.held = measured                 # the initial sample (counted as none)
+        elif self.every_step:
+            self.held = measured
+            n = counts[0] + 1
+            counts[:5] = (n, n, n, n, n)
+        else:
+            self._sample_groups(measured, t)
+        self.measurement_output.set(self.held)
         self.applied_output.set(self.applied)
+        self.thrust_output.set(self.thrust)
+        if self.dvl and t is not None and self.dvl_clock.due(t):
+            self._ping_dvl()
+        self.sample_output.set_ints([self.dvl_valid, *counts])
+
+    def _sample_groups(self, measured: np.ndarray, t: float) -> None:
+        """Each group due at ``t`` and not dropped takes its new sample and counts it
+        (the dropout stream draws one number per group, the DVL's included, every step)."""
+        held = self.held.copy()
+        lost = self.streams["dropout"].random(len(GROUP_NAMES)) < self.dropout if self.any_dropout else None
+        for i, (group, index) in enumerate(GROUP_INDEX):
+            if self.clocks[group].due(t) and (lost is None or not lost[i]):
+                held[index] = measured[index]
+                self.counts[i] += 1
+        self.held = held
+        self.lost_dvl = bool(lost[-1]) if lost is not None else False
+
+    def _ping_dvl(self) -> None:
+        """One ping: bottom lock (a two-state Markov chain), the noise (drawn at every ping),
+        then a valid velocity over ground, or the last one held with dvl_valid = 0."""
+        if not self.dvl_locked or self.lock_loss_rate > 0.0:
+            uniform = float(self.streams["dvl_lock"].random())
+            self.dvl_locked = lock_step(self.dvl_locked, uniform, self.lock_loss_rate, self.outage_mean,
+                                        self.dvl_period)
+        noise = self.dvl_std * self.streams["dvl_noise"].standard_normal(3)
+        self.dvl_valid = int(self.dvl_locked and not self.lost_dvl)
+        if self.dvl_valid:
+            self.dvl_velocity = self.state[:3] + noise         # nu[:3]: body-frame velocity over ground
+            self.dvl_output.set(self.dvl_velocity)
+        self.counts[-1] += 1
+
+    def _publish_truth(self) -> None:
+        self.current_output.set(self.dynamics.current_ned)
+        self.gyro_bias_output.set(self.gyro_bias)
+        self.compass_bias_output.set([self.compass_bias])

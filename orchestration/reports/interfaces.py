@@ -1,8 +1,9 @@
 """Write docs/interfaces.md, the contract a third party builds a block against.
 
 The document is generated once from the FMU classes themselves (their
-``specs``, the Real variables declared with SubjugatorSlave.declare, and
-pythonfmu's registry for the few non-Real ones such as the plant's seed),
+``specs``, the Real variables declared with SubjugatorSlave.declare, their
+``integer_specs`` (Integer inputs and outputs), and pythonfmu's registry for
+the Integer parameters such as the plant's seed),
 so its names, causalities, units and start values are those the built FMUs
 carry.  tests/fmu/test_interfaces.py compares the committed document with the
 FMUs in build/fmus: a change to an FMU's interface fails that test until
@@ -38,12 +39,14 @@ BODY, WORLD, EULER_RATE, MOTOR, NONE = ("body", "NED world", "Euler-angle deriva
 _STATE = r"(?:initial_std_|initial_|noise_std_|P_)?"
 FRAME_RULES: tuple[tuple[str, str], ...] = (
     (rf"{_STATE}[uvwpqr](?:_meas)?", BODY),
+    (r"dvl_[uvw]|gyro_bias_true_[pqr]|cg_[xyz]", BODY),
+    (r"compass_bias_true", WORLD),
     (r"s_[uvwpqr]", BODY),
     (rf"{_STATE}(?:x|y|z|roll|pitch|yaw)(?:_meas)?", WORLD),
     (r"(?:roll|pitch|yaw)_d_d?dot", EULER_RATE),
     (r"(?:x|y|z|roll|pitch|yaw)_d(?:_dot|_ddot)?", WORLD),
-    (r"current_(?:north|east|down)", WORLD),
-    (r"(?:applied_)?f_(?:xL|xR|yT|yB|zF|zB)", MOTOR),
+    (r"current_(?:true_)?(?:north|east|down)", WORLD),
+    (r"(?:applied_|thrust_)?f_(?:xL|xR|yT|yB|zF|zB)", MOTOR),
 )
 FRAME_MEANINGS = {
     WORLD: "North-East-Down, fixed to the earth (x north, y east, z down); Euler angles "
@@ -99,12 +102,15 @@ def contract_rows(source: FmuSource) -> list[ContractRow]:
     """Every variable of one FMU, in value-reference order, from its class."""
     slave = model_class(source.model_identifier)(instance_name="interface_doc")
     specs = {s.name: s for s in slave.specs}
+    integer_specs = {s.name: s for s in getattr(slave, "integer_specs", [])}
     rows = []
     for variable in slave.vars.values():
         spec = specs.get(variable.name)
         kind = type(variable).__name__
         if spec is not None:
             unit, start = spec.unit, spec.start
+        elif variable.name in integer_specs:          # an Integer input or output: no unit in FMI 2.0
+            unit, start = NO_UNIT, integer_specs[variable.name].start
         else:
             unit = NO_UNIT
             start = getattr(slave, variable.name) if variable.causality.name != "output" else None

@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from fmus.common.measurement import MEASUREMENT_NAMES
+from fmus.common.plant_effects import EFFECT_OUTPUTS
 from fmus.common.reference import REFERENCE_ACCELERATION, REFERENCE_POSE, REFERENCE_RATE
 from fmus.common.scenario import CIRCLE_DEPTH, CIRCLE_PERIOD, CIRCLE_RADIUS, STEP_SIZE, STOP_TIME
 from fmus.common.fmi_model_description import UNIT_EXPONENTS
@@ -36,18 +37,24 @@ SCENARIO_PARAMETERS = {
 LIBCOSIM_WORKER_THREADS = 0
 
 
-def _connectors(model_identifier: str) -> list[Connector]:
-    """Every input and output of the FMU, typed and with units, in declaration order
-    (Reals, then Integers, which have no unit)."""
+#: Outputs the paper's systems do not declare: the plant's effect outputs (DVL, counters,
+#: truth of the effects), so that systems/paper.ssd stays the paper's Figure 3 file.
+PAPER_EXCLUDED = frozenset(EFFECT_OUTPUTS)
+
+
+def _connectors(model_identifier: str, excluded: frozenset[str] = frozenset()) -> list[Connector]:
+    """Every input and output of the FMU but ``excluded``, typed and with units, in
+    declaration order (Reals, then Integers, which have no unit)."""
     slave = model_class(model_identifier)(instance_name="ssd-writer")
     return ([Connector(s.name, s.causality, "Real", s.unit) for s in slave.specs
-             if s.causality in ("input", "output")]
-            + [Connector(s.name, s.causality, "Integer") for s in slave.integer_specs])
+             if s.causality in ("input", "output") and s.name not in excluded]
+            + [Connector(s.name, s.causality, "Integer") for s in slave.integer_specs
+               if s.name not in excluded])
 
 
-def _component(role: str) -> Component:
+def _component(role: str, excluded: frozenset[str] = PAPER_EXCLUDED) -> Component:
     identifier = DEFAULT_FMUS[role]
-    return Component(role, f"../build/fmus/{identifier}.fmu", _connectors(identifier),
+    return Component(role, f"../build/fmus/{identifier}.fmu", _connectors(identifier, excluded),
                      dict(SCENARIO_PARAMETERS.get(role, {})))
 
 

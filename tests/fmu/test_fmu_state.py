@@ -37,7 +37,8 @@ def _drive(path: str, state_file: str, mode: str) -> dict:
     md = read_model_description(path)
     directory = extract(path, unzipdir=tempfile.mkdtemp(prefix="state_"))
     inputs = [v for v in md.modelVariables if v.causality == "input"]
-    outputs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+    outputs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
+    counters = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Integer"]
     in_refs = [v.valueReference for v in inputs]
     # Small inputs near the vehicle's operating point: forces of tens of N,
     # states and measurements of order 0.1, so that no FMU refuses them.
@@ -60,7 +61,7 @@ def _drive(path: str, state_file: str, mode: str) -> dict:
             if in_refs:
                 slave.setReal(in_refs, sequence[k])
             slave.doStep(k * STEP, STEP)
-            rows.append(slave.getReal(outputs))
+            rows.append(slave.getReal(outputs) + (slave.getInteger(counters) if counters else []))
         return rows
 
     slave = make(mode)

@@ -14,7 +14,8 @@ import math
 import numpy as np
 import pytest
 
-from fmus.common import compiled, kinematics
+from fmus.common import compiled, kinematics, plant_effects
+from fmus.common import plant_effects_kernel as plant_effects_kernel_source
 from fmus.common import rigid_body_kernel as rigid_body_kernel_source
 from fmus.common.measurement import ANGLE_MEASUREMENTS, MEASURED_INDEX, NOISE_STD, MEASURED_STATES
 from fmus.common.vehicle import NOMINAL, VehicleDynamics
@@ -25,7 +26,8 @@ from fmus.estimator import kalman_flow_kernel as kalman_flow_kernel_source
 
 KERNELS = {"rigid_body_kernel": (rigid_body_kernel_source, kinematics.rigid_body_kernel),
            "kalman_flow_kernel": (kalman_flow_kernel_source, kalman.kalman_flow_kernel),
-           "sliding_law_kernel": (sliding_law_kernel_source, sliding_mode.sliding_law_kernel)}
+           "sliding_law_kernel": (sliding_law_kernel_source, sliding_mode.sliding_law_kernel),
+           "plant_effects_kernel": (plant_effects_kernel_source, plant_effects.plant_effects_kernel)}
 
 
 @pytest.fixture(scope="module", params=sorted(KERNELS))
@@ -77,6 +79,22 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
                              process)),
                 ("correct", (state, covariance, measurement, variance,
                              MEASURED_INDEX.astype(np.int64), ANGLE_MEASUREMENTS.astype(np.int64)))]
+    if name == "plant_effects_kernel":
+        values = {"cg_x": float(rng.normal(0, 0.01)), "cg_y": float(rng.normal(0, 0.01)),
+                  "cg_z": float(rng.uniform(0, 0.03)), "buoyancy_ratio": float(rng.uniform(0.99, 1.01)),
+                  "coriolis": int(rng.integers(0, 2)),
+                  **{f"linear_damping_{d}": float(rng.uniform(0, 50)) for d in "uvwpqr"}}
+        dynamics = VehicleDynamics(NOMINAL)
+        model = plant_effects.full_model(NOMINAL.mass, NOMINAL.inertia, dynamics.added_mass, drag,
+                                         dynamics.allocation, values)
+        x = np.concatenate((state, rng.normal(0.0, 40.0, 6)))
+        target = rng.normal(0.0, 40.0, 6)
+        lag = float(rng.choice([0.0, 0.1]))
+        disturbance = rng.normal(0.0, 5.0, 6)
+        arguments = (model.allocation, disturbance, model.drag, model.linear_damping, model.mass_inverse,
+                     model.m_rb, model.added_mass, model.coriolis, model.restoring, current)
+        return [("effects_derivative", (x, target, lag, *arguments)),
+                ("effects_rk4", (x, target, 0.005, 3, lag, *arguments))]
     assert name == "sliding_law_kernel"
     references = tuple(rng.normal(0.0, 0.5, 6) for _ in range(3))
     gains = tuple(np.asarray(g, float) for g in (sliding_mode.LAMBDA, sliding_mode.ETA, sliding_mode.PHI))

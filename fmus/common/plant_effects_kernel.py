@@ -1,0 +1,124 @@
+"""Kernel: the plant's equations of motion with the effects the paper's model leaves out.
+
+The paper's model (eqs 3, 7-11, rigid_body_kernel.py) has a diagonal mass matrix,
+quadratic drag only, no Coriolis-centripetal and no restoring terms, and
+instantaneous thrusters.  The true vehicle of fmus/plant may have, each switched
+on by a parameter (fmus/common/plant_effects.py):
+
+    M nu_dot = B f + tau_d - C_RB(nu) nu - C_A(nu_r) nu_r - D_L nu_r - D_Q(nu_r) nu_r
+               - g(eta) + M_A nu_c_dot                    Fossen 2011 section 8.3, relative-velocity
+                                                           form (M_RB nu_dot + M_A nu_r_dot + ...);
+                                                           paper eq 9 when C = g = D_L = 0
+    M = M_RB + M_A,  M_RB = [[m I, -m S(r_g)], [m S(r_g), I_o]]     Fossen 2011 eq 3.44 (S: eq 2.10)
+    nu_r = nu - [R' v_c ; 0]                               Fossen 2011 eq 8.157; paper eq 7
+    nu_c_dot = [-omega x R' v_c ; 0]   (v_c constant in NED over the step)   Fossen 2011 eq 8.141
+    C(nu) nu = [omega x a ; v x a + omega x b],  [a ; b] = M nu
+                                                           Fossen 2011 eq 3.46 (M_RB, nu),
+                                                           eq 6.43 (M_A, nu_r)
+    g(eta): W = m g, B = buoyancy_ratio W, CB at CO        Fossen 2011 eq 4.6 (r_b = 0)
+    D_L = diag(linear damping)                             Fossen 2011 eq 6.62
+    D_Q(nu_r) nu_r = d_i |nu_r,i| nu_r,i                    paper eqs 8, 11
+    f_dot = (f_target - f) / T                             first-order thruster lag (the low-order
+                                                           model of Yoerger, Cooke & Slotine, IEEE
+                                                           J. Oceanic Eng. 15(3), 1990)
+    eta_dot = J(eta) nu                                    paper eq 3 (rigid_body_kernel.pose_rate)
+
+State x = [nu (6), eta (6), f (6)]; with lag = 0 the thrust is f_target and x[12:]
+is left as it is.  Products are written out: the twin is built without BLAS
+(docs/kernels.md).
+"""
+import math
+
+import numpy as np
+
+from .rigid_body_kernel import pose_rate, rotation_rows
+
+
+def matvec6(m, a):
+    """m @ a for a 6x6 matrix and a 6-vector, written out (no BLAS in the twin)."""
+    out = np.zeros(6)
+    for i in range(6):
+        total = 0.0
+        for j in range(6):
+            total += m[i, j] * a[j]
+        out[i] = total
+    return out
+
+
+def coriolis_times_velocity(mass, nu):
+    """C(nu) nu of the skew-symmetric parametrisation of C from M (Fossen 2011 eq 3.46):
+    [omega x a ; v x a + omega x b] with [a ; b] = M nu."""
+    ab = matvec6(mass, nu)
+    a0, a1, a2, b0, b1, b2 = ab[0], ab[1], ab[2], ab[3], ab[4], ab[5]
+    u, v, w, p, q, r = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
+    return np.array([q * a2 - r * a1, r * a0 - p * a2, p * a1 - q * a0,
+                     v * a2 - w * a1 + q * b2 - r * b1,
+                     w * a0 - u * a2 + r * b0 - p * b2,
+                     u * a1 - v * a0 + p * b1 - q * b0])
+
+
+def restoring_forces(phi, theta, restoring):
+    """g(eta) of a submerged body with its CB at CO (Fossen 2011 eq 4.6 with r_b = 0);
+    restoring = [W, B, x_g, y_g, z_g]."""
+    weight, buoyancy = restoring[0], restoring[1]
+    xg, yg, zg = restoring[2] * weight, restoring[3] * weight, restoring[4] * weight
+    sth, cth, sph, cph = math.sin(theta), math.cos(theta), math.sin(phi), math.cos(phi)
+    net = weight - buoyancy
+    return np.array([net * sth, -net * cth * sph, -net * cth * cph,
+                     -yg * cth * cph + zg * cth * sph,
+                     zg * sth + xg * cth * cph,
+                     -xg * cth * sph - yg * sth])
+
+
+#pythran export effects_derivative(float[:], float[:], float, float[:,:], float[:], float[:], float[:], float[:,:], float[:,:], float[:], int, float[:], float[:])
+def effects_derivative(x, target, lag, allocation, tau_disturbance, drag, linear_damping,
+                       mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned):
+    """d/dt [nu, eta, f] of the module docstring's equations (f_dot = 0 without lag)."""
+    out = np.zeros(18)
+    if lag > 0.0:
+        thrust = x[12:18]
+    else:
+        thrust = target
+    tau = matvec6(allocation, thrust) + tau_disturbance
+    rotation = rotation_rows(x[9], x[10], x[11])
+    c0, c1, c2 = current_ned[0], current_ned[1], current_ned[2]
+    cu = rotation[0][0] * c0 + rotation[1][0] * c1 + rotation[2][0] * c2       # R' v_c, eq 8.157
+    cv = rotation[0][1] * c0 + rotation[1][1] * c1 + rotation[2][1] * c2
+    cw = rotation[0][2] * c0 + rotation[1][2] * c1 + rotation[2][2] * c2
+    p, q, r = x[3], x[4], x[5]
+    nu = np.array([x[0], x[1], x[2], p, q, r])
+    nu_r = np.array([x[0] - cu, x[1] - cv, x[2] - cw, p, q, r])
+    nu_c_dot = np.array([-(q * cw - r * cv), -(r * cu - p * cw), -(p * cv - q * cu), 0.0, 0.0, 0.0])   # eq 8.141
+    force = tau - drag * np.abs(nu_r) * nu_r - linear_damping * nu_r + added_mass * nu_c_dot
+    if coriolis != 0:
+        force = force - coriolis_times_velocity(m_rb, nu)                              # C_RB(nu) nu, eq 3.46
+        force = force - coriolis_times_velocity(np.diag(added_mass), nu_r)              # C_A(nu_r) nu_r, eq 6.43
+    if restoring[0] != restoring[1] or restoring[2] != 0.0 or restoring[3] != 0.0 or restoring[4] != 0.0:
+        force = force - restoring_forces(x[9], x[10], restoring)                       # g(eta), eq 4.6
+    out[:6] = matvec6(mass_inverse, force)
+    out[6:12] = pose_rate(np.ascontiguousarray(x[6:12]), nu)
+    if lag > 0.0:
+        out[12:18] = (target - x[12:18]) / lag
+    return out
+
+
+#pythran export effects_rk4(float[:], float[:], float, int, float, float[:,:], float[:], float[:], float[:], float[:,:], float[:,:], float[:], int, float[:], float[:])
+def effects_rk4(x, target, dt, steps, lag, allocation, tau_disturbance, drag, linear_damping,
+                mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned):
+    """``steps`` classical RK4 steps of size dt of :func:`effects_derivative`, the thrust
+    target, the disturbance and the current held (zero-order hold over the step)."""
+    y = x.copy()
+    for _ in range(steps):
+        k1 = effects_derivative(y, target, lag, allocation, tau_disturbance, drag, linear_damping,
+                                mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned)
+        k2 = effects_derivative(y + 0.5 * dt * k1, target, lag, allocation, tau_disturbance, drag,
+                                linear_damping, mass_inverse, m_rb, added_mass, coriolis, restoring,
+                                current_ned)
+        k3 = effects_derivative(y + 0.5 * dt * k2, target, lag, allocation, tau_disturbance, drag,
+                                linear_damping, mass_inverse, m_rb, added_mass, coriolis, restoring,
+                                current_ned)
+        k4 = effects_derivative(y + dt * k3, target, lag, allocation, tau_disturbance, drag,
+                                linear_damping, mass_inverse, m_rb, added_mass, coriolis, restoring,
+                                current_ned)
+        y = y + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return y

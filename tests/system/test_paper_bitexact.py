@@ -1,0 +1,22 @@
+"""systems/paper.ssd with the plant's effects at their defaults reproduces the committed
+results/paper/metrics.json to the bit: the effects (issue 12) change nothing when off."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from helpers import run_metrics
+
+from orchestration.paths import REPO
+
+#: Figures that depend on the machine or the command, not on the simulation.
+NOT_SIMULATED = {"wall_time_s", "command"}
+
+
+def test_the_paper_run_equals_its_committed_metrics_to_the_bit(tmp_path: Path) -> None:
+    committed = json.loads((REPO / "results" / "paper" / "metrics.json").read_text())
+    metrics = run_metrics(tmp_path)
+    for name, value in committed.items():
+        if name not in NOT_SIMULATED:
+            assert metrics[name] == value, f"{name}: {metrics[name]!r}, committed {value!r}"
+    assert metrics["steps"] == 30000 and metrics["status"] == "ok"
