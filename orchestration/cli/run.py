@@ -13,7 +13,7 @@ from orchestration.errors import ConfigurationError
 from orchestration.process import subjugator_command
 from orchestration.reports.files import (FORMATS, clear_run_outputs, interval_steps, select_columns,
                                          write_json, write_timeseries)
-from orchestration.reports.metrics import run_metrics
+from orchestration.reports.metrics import TRACKING_BOUND_M, run_metrics
 from orchestration.ssp.package import open_system
 
 from . import options, progress
@@ -25,6 +25,7 @@ SIGN_FUNCTION = [f"controller.phi_{d}=0" for d in "uvwpqr"]
 
 def command_run(args: argparse.Namespace) -> int:
     command = options.invocation()
+    bound = _tracking_bound(args)                   # refused (exit 2) before anything runs
     out = Path(args.out)
     algorithm = args.algorithm or "gauss-seidel"
     pacer = WallClockPacer(args.real_time) if args.real_time is not None else None
@@ -34,7 +35,7 @@ def command_run(args: argparse.Namespace) -> int:
     series = out / f"timeseries{FORMATS[args.format]}"
     if len(result.data):
         write_timeseries(result, series, every=every, record=_record_patterns(args.record))
-    metrics = run_metrics(result, command, algorithm)
+    metrics = run_metrics(result, command, algorithm, bound)
     if pacer is not None:
         metrics.update(pacer.summary())
     write_json(metrics, out / "metrics.json")
@@ -50,9 +51,20 @@ def command_run(args: argparse.Namespace) -> int:
         # docs/errors.md: 2 refused before running (system file, --set, --bound), 1 the run failed.
         return (130 if isinstance(result.error, KeyboardInterrupt) else
                 2 if isinstance(result.error, ConfigurationError) else 1)
+    if metrics["status"] == "tracking_lost":      # docs/errors.md: exit 4
+        print(f"subjugator run: {metrics['tracking_lost']}", file=sys.stderr)
+        return 4
     print(f"{out / 'metrics.json'}: settling {metrics.get('settling_time_s')} s, "
           f"wall {metrics['wall_time_s']:.2f} s for {metrics['steps']} steps")
     return 0
+
+
+def _tracking_bound(args: argparse.Namespace) -> float:
+    bound = getattr(args, "tracking_bound", TRACKING_BOUND_M)
+    if not bound > 0.0:
+        raise ConfigurationError(f"--tracking-bound {bound!r}: the bound must be a positive number of "
+                                 f"metres (inf: not checked)")
+    return bound
 
 
 def _simulate(args: argparse.Namespace, algorithm: str, pacer: WallClockPacer | None) -> tuple[RunResult, int]:
@@ -131,6 +143,9 @@ def register(commands) -> None:
                           "(repeatable; non-finite values always stop it)")
     run.add_argument("--bounds", action="append", default=[], metavar="FILE",
                      help='JSON file of bounds, {"plant.pitch": 1.4, ...}; --bound overrides it')
+    run.add_argument("--tracking-bound", type=float, default=TRACKING_BOUND_M, metavar="METRES",
+                     help="true position error after settling above which the vehicle has lost the path: "
+                          "status tracking_lost, exit 4 (inf: not checked)")
     run.add_argument("--strict-bindings", action="store_true",
                      help="refuse a system-file parameter binding that a replacement FMU has no parameter for "
                           "(default: drop it with a notice)")

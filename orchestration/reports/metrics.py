@@ -11,6 +11,10 @@ from orchestration.engine.result import RunResult
 SETTLING_BAND_M = 0.5
 #: The settling window ends with the first lap (s), as the paper's 11 s does.
 FIRST_LAP_S = 100.0
+#: Default bound on the true position error after settling (m): twice the settling band.  A
+#: vehicle farther from the path than this once it had reached it has lost the path (issue
+#: 12: 57 m off in a 0.2 m/s current was reported "ok"); `subjugator run --tracking-bound`.
+TRACKING_BOUND_M = 1.0
 #: Outputs of the HIL proxy (fmus/controller/hil_proxy_fmu.py) that count events over the run.
 HIL_COUNTERS = (".missed_deadlines", ".rejected_replies", ".late_replies")
 MOTORS = ("f_xL", "f_xR", "f_yT", "f_yB", "f_zF", "f_zB")
@@ -36,6 +40,27 @@ def settling_time(time: np.ndarray, error: np.ndarray, band: float = SETTLING_BA
     return float(time[last + 1])
 
 
+def tracking_lost(time: np.ndarray, error: np.ndarray, settle: float | None,
+                  bound: float = TRACKING_BOUND_M) -> str | None:
+    """Why the vehicle lost the path, or None: its true position error exceeded ``bound``
+    after settling, or it never settled although the run covered the settling window.
+    A shorter run that has not settled yet is not judged."""
+    if not math.isfinite(bound):
+        return None
+    if settle is None:
+        if time[-1] < FIRST_LAP_S - 1e-9:
+            return None
+        return (f"tracking lost: the true position error never stayed below {SETTLING_BAND_M:g} m "
+                f"in the first {FIRST_LAP_S:g} s (final error {float(error[-1]):.3g} m)")
+    after = np.flatnonzero((time >= settle - 1e-9) & (error > bound))
+    if len(after) == 0:
+        return None
+    first = after[0]
+    return (f"tracking lost: true position error {float(error[first]):.3g} m at t = {float(time[first]):.6g} s "
+            f"exceeds the bound {bound:g} m after settling at {settle:g} s "
+            f"(largest {float(np.max(error[time >= settle - 1e-9])):.3g} m)")
+
+
 def _integral(values: np.ndarray, time: np.ndarray) -> float:
     return float(np.sum(0.5 * (values[1:] + values[:-1]) * np.diff(time)))
 
@@ -55,10 +80,11 @@ THRUST_SIGNALS = tuple(f"plant.applied_{m}" for m in MOTORS)
 ESTIMATE_SIGNALS = ("estimator.x", "estimator.y", "plant.x", "plant.y")
 
 
-def compute_metrics(result: RunResult) -> dict[str, object]:
+def compute_metrics(result: RunResult, tracking_bound: float = TRACKING_BOUND_M) -> dict[str, object]:
     """metrics.json's figures.  A metric whose signals a component of the run does not
     offer (a replacement's choice) is listed under "unavailable" with what it needs;
-    one whose component the system does not have (no estimator) is left out."""
+    one whose component the system does not have (no estimator) is left out.
+    ``tracking_bound``: see :func:`tracking_lost` (inf: not checked)."""
     time = result.column("time")
     metrics: dict[str, object] = {"status": "ok" if result.ok else "failed",
                                   "stop_time_s": float(time[-1]) if len(time) else 0.0}
@@ -82,6 +108,9 @@ def compute_metrics(result: RunResult) -> dict[str, object]:
         metrics["iae_m_s"] = _integral(error, time)
         metrics["itae_m_s2"] = _integral(time * error, time)
         metrics["final_position_error_m"] = float(error[-1])
+        lost = tracking_lost(time, error, settle, tracking_bound)
+        if lost:
+            metrics["tracking_lost"] = lost
     if usable(THRUST_SIGNALS, "max_abs_thrust_N", "thrust_total_variation_N_per_s"):
         forces = np.column_stack([result.column(name) for name in THRUST_SIGNALS])
         metrics["max_abs_thrust_N"] = float(np.max(np.abs(forces)))
@@ -103,13 +132,17 @@ def compute_metrics(result: RunResult) -> dict[str, object]:
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in metrics.items()}
 
 
-def run_metrics(result: RunResult, command: str, algorithm: str) -> dict:
-    """metrics.json of a run, failed or not, with how it ended."""
-    metrics = compute_metrics(result) if len(result.data) else {"status": "failed", "error": str(result.error)}
+def run_metrics(result: RunResult, command: str, algorithm: str,
+                tracking_bound: float = TRACKING_BOUND_M) -> dict:
+    """metrics.json of a run, failed or not, with how it ended: a complete run whose vehicle
+    lost the path has status "tracking_lost" (:func:`tracking_lost`)."""
+    metrics = (compute_metrics(result, tracking_bound) if len(result.data)
+               else {"status": "failed", "error": str(result.error)})
     metrics["command"] = command
     metrics["algorithm"] = algorithm
     metrics["order"] = result.order
-    metrics["status"] = ("ok" if result.ok else
+    metrics["status"] = ("tracking_lost" if result.ok and "tracking_lost" in metrics else
+                         "ok" if result.ok else
                          "interrupted" if isinstance(result.error, KeyboardInterrupt) else "failed")
     if not result.ok:
         metrics["error"] = str(result.error) or type(result.error).__name__
