@@ -54,8 +54,17 @@ def _time_block(parameters: dict, forces: np.ndarray) -> float:
     start = time.perf_counter()
     for k, f in enumerate(forces):
         slave.motor_input.set(f)
-        slave.do_step(k * H, H)
+        if not slave.do_step(k * H, H):
+            raise RuntimeError(slave.log_queue[-1].msg)
     return (time.perf_counter() - start) / len(forces) * 1e6
+
+
+def forces(steps: int) -> np.ndarray:
+    """Motor pairs pushing together (no net moment but the effects' own): surge, sway and heave
+    back and forth, both signs, so that the dead zone and the reverse ratio act."""
+    t = H * np.arange(steps)
+    surge, sway, heave = 30.0 * np.sin(0.5 * t), 15.0 * np.sin(0.3 * t + 1.0), 20.0 * np.cos(0.4 * t)
+    return np.column_stack([surge, surge, sway, sway, heave, heave])
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -64,12 +73,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--json", default=None)
     args = parser.parse_args(argv)
-    t = H * np.arange(args.steps)[:, None]
-    forces = 40.0 * np.sin(0.3 * t + np.arange(6)) + 5.0      # both signs, some reverse thrust
+    commands = forces(args.steps)
     times: dict[str, list[float]] = {name: [] for name in CONFIGURATIONS}
     for _ in range(args.repeats):
         for name, parameters in CONFIGURATIONS.items():
-            times[name].append(_time_block(parameters, forces))
+            times[name].append(_time_block(parameters, commands))
     result = {name: round(median(values), 2) for name, values in times.items()}
     result["load_average"] = os.getloadavg()[0]
     for name, value in result.items():

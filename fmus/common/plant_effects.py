@@ -212,22 +212,25 @@ def full_model(mass: float, inertia, added_mass, drag, allocation: np.ndarray,
 
 def thrust_target(applied: np.ndarray, deadband: float, reverse_ratio: float) -> np.ndarray:
     """The thrust a saturated command gives: zero inside the dead zone, reverse thrust
-    times ``reverse_ratio`` (no-ops at 0 and 1)."""
-    target = applied
-    if deadband > 0.0:
-        target = np.where(np.abs(target) < deadband, 0.0, target)
-    if reverse_ratio != 1.0:
-        target = np.where(target < 0.0, reverse_ratio * target, target)
-    return target
+    times ``reverse_ratio`` (no-ops at 0 and 1).  Scalar Python: a third of numpy's cost
+    on six values."""
+    return np.array([0.0 if -deadband < f < deadband else (reverse_ratio * f if f < 0.0 else f)
+                     for f in applied.tolist()])
+
+
+def gauss_markov_factors(std: float, time_constant: float, h: float) -> tuple[float, float]:
+    """(a, b) of the exact step c+ = a c + b n of c_dot = -c/T + w with stationary sigma
+    ``std``: a = exp(-h/T), b = std sqrt(1 - a^2) (the discretisation of a first-order
+    Gauss-Markov process; Fossen 2011 section 8.3 models the current this way)."""
+    a = math.exp(-h / time_constant)
+    return a, std * math.sqrt(1.0 - a * a)
 
 
 def gauss_markov_step(value: np.ndarray, std: float, time_constant: float, h: float,
                       normal: np.ndarray) -> np.ndarray:
-    """One exact step of c_dot = -c/T + w with stationary sigma ``std``:
-    c+ = a c + std sqrt(1 - a^2) n, a = exp(-h/T) (the discretisation of a first-order
-    Gauss-Markov process, Fossen 2011 section 8.3 models the current this way)."""
-    a = math.exp(-h / time_constant)
-    return a * value + std * math.sqrt(1.0 - a * a) * normal
+    """One exact step of the Gauss-Markov process (:func:`gauss_markov_factors`)."""
+    a, b = gauss_markov_factors(std, time_constant, h)
+    return a * value + b * normal
 
 
 class SampleClock:

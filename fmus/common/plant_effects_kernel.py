@@ -45,60 +45,73 @@ def matvec6(m, a):
     return out
 
 
-def coriolis_times_velocity(mass, nu):
+def coriolis_terms(a0, a1, a2, b0, b1, b2, u, v, w, p, q, r):
     """C(nu) nu of the skew-symmetric parametrisation of C from M (Fossen 2011 eq 3.46):
-    [omega x a ; v x a + omega x b] with [a ; b] = M nu."""
-    ab = matvec6(mass, nu)
-    a0, a1, a2, b0, b1, b2 = ab[0], ab[1], ab[2], ab[3], ab[4], ab[5]
-    u, v, w, p, q, r = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
-    return np.array([q * a2 - r * a1, r * a0 - p * a2, p * a1 - q * a0,
-                     v * a2 - w * a1 + q * b2 - r * b1,
-                     w * a0 - u * a2 + r * b0 - p * b2,
-                     u * a1 - v * a0 + p * b1 - q * b0])
+    [omega x a ; v x a + omega x b] with [a ; b] = M nu, as a 6-tuple."""
+    return (q * a2 - r * a1, r * a0 - p * a2, p * a1 - q * a0,
+            v * a2 - w * a1 + q * b2 - r * b1,
+            w * a0 - u * a2 + r * b0 - p * b2,
+            u * a1 - v * a0 + p * b1 - q * b0)
 
 
 def restoring_forces(phi, theta, restoring):
-    """g(eta) of a submerged body with its CB at CO (Fossen 2011 eq 4.6 with r_b = 0);
-    restoring = [W, B, x_g, y_g, z_g]."""
+    """g(eta) of a submerged body with its CB at CO (Fossen 2011 eq 4.6 with r_b = 0), as a
+    6-tuple; restoring = [W, B, x_g, y_g, z_g]."""
     weight, buoyancy = restoring[0], restoring[1]
     xg, yg, zg = restoring[2] * weight, restoring[3] * weight, restoring[4] * weight
     sth, cth, sph, cph = math.sin(theta), math.cos(theta), math.sin(phi), math.cos(phi)
     net = weight - buoyancy
-    return np.array([net * sth, -net * cth * sph, -net * cth * cph,
-                     -yg * cth * cph + zg * cth * sph,
-                     zg * sth + xg * cth * cph,
-                     -xg * cth * sph - yg * sth])
+    return (net * sth, -net * cth * sph, -net * cth * cph,
+            -yg * cth * cph + zg * cth * sph,
+            zg * sth + xg * cth * cph,
+            -xg * cth * sph - yg * sth)
 
 
 #pythran export effects_derivative(float[:], float[:], float, float[:,:], float[:], float[:], float[:], float[:,:], float[:,:], float[:], int, float[:], float[:])
 def effects_derivative(x, target, lag, allocation, tau_disturbance, drag, linear_damping,
                        mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned):
-    """d/dt [nu, eta, f] of the module docstring's equations (f_dot = 0 without lag)."""
+    """d/dt [nu, eta, f] of the module docstring's equations (f_dot = 0 without lag).
+    Written with scalars: it runs four times per RK4 step."""
     out = np.zeros(18)
-    if lag > 0.0:
-        thrust = x[12:18]
-    else:
-        thrust = target
-    tau = matvec6(allocation, thrust) + tau_disturbance
+    thrust = np.zeros(6)         # the lag state, or the target without lag (a copy: one array type)
+    for i in range(6):
+        if lag > 0.0:
+            thrust[i] = x[12 + i]
+        else:
+            thrust[i] = target[i]
+    force = matvec6(allocation, thrust) + tau_disturbance
     rotation = rotation_rows(x[9], x[10], x[11])
     c0, c1, c2 = current_ned[0], current_ned[1], current_ned[2]
     cu = rotation[0][0] * c0 + rotation[1][0] * c1 + rotation[2][0] * c2       # R' v_c, eq 8.157
     cv = rotation[0][1] * c0 + rotation[1][1] * c1 + rotation[2][1] * c2
     cw = rotation[0][2] * c0 + rotation[1][2] * c1 + rotation[2][2] * c2
-    p, q, r = x[3], x[4], x[5]
-    nu = np.array([x[0], x[1], x[2], p, q, r])
-    nu_r = np.array([x[0] - cu, x[1] - cv, x[2] - cw, p, q, r])
-    nu_c_dot = np.array([-(q * cw - r * cv), -(r * cu - p * cw), -(p * cv - q * cu), 0.0, 0.0, 0.0])   # eq 8.141
-    force = tau - drag * np.abs(nu_r) * nu_r - linear_damping * nu_r + added_mass * nu_c_dot
+    u, v, w, p, q, r = x[0], x[1], x[2], x[3], x[4], x[5]
+    nu = np.array([u, v, w, p, q, r])
+    relative = (u - cu, v - cv, w - cw, p, q, r)
+    current_rate = (-(q * cw - r * cv), -(r * cu - p * cw), -(p * cv - q * cu))      # eq 8.141
+    for i in range(6):
+        nr = relative[i]
+        force[i] -= drag[i] * abs(nr) * nr + linear_damping[i] * nr
+        if i < 3:
+            force[i] += added_mass[i] * current_rate[i]
     if coriolis != 0:
-        force = force - coriolis_times_velocity(m_rb, nu)                              # C_RB(nu) nu, eq 3.46
-        force = force - coriolis_times_velocity(np.diag(added_mass), nu_r)              # C_A(nu_r) nu_r, eq 6.43
+        ab = matvec6(m_rb, nu)
+        rigid = coriolis_terms(ab[0], ab[1], ab[2], ab[3], ab[4], ab[5], u, v, w, p, q, r)   # C_RB(nu) nu, eq 3.46
+        ur, vr, wr = relative[0], relative[1], relative[2]
+        added = coriolis_terms(added_mass[0] * ur, added_mass[1] * vr, added_mass[2] * wr,
+                               added_mass[3] * p, added_mass[4] * q, added_mass[5] * r,
+                               ur, vr, wr, p, q, r)                                   # C_A(nu_r) nu_r, eq 6.43
+        for i in range(6):
+            force[i] -= rigid[i] + added[i]
     if restoring[0] != restoring[1] or restoring[2] != 0.0 or restoring[3] != 0.0 or restoring[4] != 0.0:
-        force = force - restoring_forces(x[9], x[10], restoring)                       # g(eta), eq 4.6
+        g = restoring_forces(x[9], x[10], restoring)                                   # g(eta), eq 4.6
+        for i in range(6):
+            force[i] -= g[i]
     out[:6] = matvec6(mass_inverse, force)
-    out[6:12] = pose_rate(np.ascontiguousarray(x[6:12]), nu)
+    out[6:12] = pose_rate(np.array([x[6], x[7], x[8], x[9], x[10], x[11]]), nu)
     if lag > 0.0:
-        out[12:18] = (target - x[12:18]) / lag
+        for i in range(6):
+            out[12 + i] = (target[i] - x[12 + i]) / lag
     return out
 
 

@@ -15,14 +15,14 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..common.fmi_slave import ModelError, SubjugatorSlave
+from ..common.fmi_slave import Block, ModelError, SubjugatorSlave
 from ..common.kinematics import KinematicSingularity, euler_rate_map, rigid_body_kernel, singular_pitch
 from ..common.measurement import (ANGLE_MEASUREMENTS, MEASURED_INDEX, MEASURED_STATES, MEASUREMENT_NAMES,
                                   MEASUREMENT_UNITS, NOISE_STD)
 from ..common.plant_effects import (COUNTER_NAMES, CURRENT_TRUTH_NAMES, DVL_NAMES, EFFECT_PARAMETERS,
                                     EFFECT_SWITCHES, GROUP_NAMES, GYRO_BIAS_TRUTH_NAMES, SENSOR_GROUPS,
                                     STREAMS, STRUCTURAL, THRUST_NAMES, SampleClock, full_model,
-                                    gauss_markov_step, lock_step, plant_effects_kernel, thrust_target)
+                                    gauss_markov_factors, lock_step, plant_effects_kernel, thrust_target)
 from ..common.scenario import PAPER_EXPERIMENT
 from ..common.vehicle import (DOF, MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES, STATE_UNITS,
                               VehicleDynamics, saturate)
@@ -31,8 +31,6 @@ from ..common.vehicle_parameters_fmu import declare_vehicle, vehicle_parameters
 ROLL, PITCH, YAW = (STATE_NAMES.index(n) for n in ("roll", "pitch", "yaw"))
 #: Positions of the angles among the measurements (their noisy values wrap).
 MEASURED_ANGLES = tuple(ANGLE_MEASUREMENTS.tolist())
-#: Each sensor group with its positions among the measurements, as index arrays.
-GROUP_INDEX = tuple((g, np.array(i)) for g, i in SENSOR_GROUPS.items())
 
 
 class SubjugatorPlant(SubjugatorSlave):
@@ -104,6 +102,10 @@ class SubjugatorPlant(SubjugatorSlave):
             [f"true bias of the {d} gyro measurement" for d in "pqr"])
         self.compass_bias_output = self.declare("output", ["compass_bias_true"], [None], "rad",
                                                 ["true bias of the yaw (compass) measurement"])
+        #: The three truth blocks above as one (they are consecutive in the store).
+        self.truth_output = Block(self._real, self.current_output.start,
+                                  self.current_output.names + self.gyro_bias_output.names
+                                  + self.compass_bias_output.names)
         self.thrust_output = self.declare(
             "output", THRUST_NAMES, [None] * 6, "N",
             [f"actual thrust of the {m} (after dead zone, reverse ratio and lag)" for m in MOTOR_MEANINGS])
@@ -183,8 +185,10 @@ class SubjugatorPlant(SubjugatorSlave):
         self.biased = any(e[n] > 0 for n in ("gyro_bias_std", "gyro_bias_walk_density", "compass_bias_std",
                                               "compass_bias_walk_density"))
         self.environment = self.gm_std > 0.0 or self.gyro_walk > 0.0 or self.compass_walk > 0.0
+        self._environment_step = None
         # sensor groups: clocks, dropouts, counters
         self.clocks = {g: SampleClock(e[f"period_{g}"], self.start_time) for g in SENSOR_GROUPS}
+        self.group_clocks = tuple((self.clocks[g], positions) for g, positions in SENSOR_GROUPS.items())
         self.dropout = np.array([e[f"dropout_{g}"] for g in GROUP_NAMES])
         self.any_dropout = bool(np.any(self.dropout > 0.0))
         self.every_step = (not self.any_dropout) and all(c.period <= 0.0 for c in self.clocks.values())
@@ -242,15 +246,22 @@ class SubjugatorPlant(SubjugatorSlave):
         return x[:12].copy()
 
     def _advance_environment(self, h: float) -> None:
-        """Gauss-Markov current (exact discretisation) and the bias random walks, to t + h."""
-        if self.gm_std > 0.0:
-            self.current_gm = gauss_markov_step(self.current_gm, self.gm_std, self.gm_time, h,
-                                                self.streams["current"].standard_normal(2))
+        """Gauss-Markov current (exact discretisation) and the bias random walks, to t + h
+        (their factors computed once per step size)."""
+        if h != self._environment_step:
+            self._environment_step = h
+            self._gm = gauss_markov_factors(self.gm_std, self.gm_time, h) if self.gm_std > 0.0 else (1.0, 0.0)
+            self._walks = math.sqrt(self.gyro_walk * h), math.sqrt(self.compass_walk * h)
+        if self.gm_std > 0.0:          # Python floats: numpy costs more than the work on two values
+            a, b = self._gm
+            n_north, n_east = self.streams["current"].standard_normal(2).tolist()
+            north, east = self.current_gm.tolist()
+            self.current_gm = np.array([a * north + b * n_north, a * east + b * n_east])
             self.dynamics.current_ned[:2] = self.constant_current[:2] + self.current_gm
         if self.gyro_walk > 0.0:
-            self.gyro_bias = self.gyro_bias + math.sqrt(self.gyro_walk * h) * self.streams["bias"].standard_normal(3)
+            self.gyro_bias = self.gyro_bias + self._walks[0] * self.streams["bias"].standard_normal(3)
         if self.compass_walk > 0.0:
-            self.compass_bias += math.sqrt(self.compass_walk * h) * float(self.streams["bias"].standard_normal())
+            self.compass_bias += self._walks[1] * float(self.streams["bias"].standard_normal())
         self._publish_truth()
 
     def internal_state(self) -> dict:
@@ -261,7 +272,7 @@ class SubjugatorPlant(SubjugatorSlave):
                 "gyro_bias": self.gyro_bias.tolist(), "compass_bias": self.compass_bias,
                 "clocks": {g: c.next_index for g, c in self.clocks.items()}, "dvl_clock": self.dvl_clock.next_index,
                 "counts": list(self.counts), "dvl_locked": self.dvl_locked, "dvl_valid": self.dvl_valid,
-                "dvl_velocity": self.dvl_velocity.tolist(), "held": self.held.tolist()}
+                "dvl_velocity": self.dvl_velocity.tolist(), "held": np.asarray(self.held, dtype=float).tolist()}
 
     def restore_internal_state(self, state: dict) -> None:
         self.state = np.array(state["state"], dtype=float)
@@ -287,9 +298,10 @@ class SubjugatorPlant(SubjugatorSlave):
         """Outputs at the end of a step (``t``), or at initialisation (``t`` None): the
         eight noises are drawn every time; each group's output holds its last sample."""
         self.state_output.set(self.state)
-        truth = self.state[MEASURED_INDEX]
+        truth = self.state[MEASURED_INDEX]          # fancy indexing: a new array
         if self.biased:
-            truth = truth + np.array([0.0, *self.gyro_bias, 0.0, 0.0, 0.0, self.compass_bias])
+            truth[1:4] += self.gyro_bias
+            truth[7] += self.compass_bias
         measured = truth + self.noise * self.rng.standard_normal(len(MEASURED_INDEX))
         for i in MEASURED_ANGLES:                # scalar wraps: a third of numpy's cost on three values
             measured[i] = rigid_body_kernel.wrap_angle(float(measured[i]))
@@ -311,13 +323,18 @@ class SubjugatorPlant(SubjugatorSlave):
 
     def _sample_groups(self, measured: np.ndarray, t: float) -> None:
         """Each group due at ``t`` and not dropped takes its new sample and counts it
-        (the dropout stream draws one number per group, the DVL's included, every step)."""
-        held = self.held.copy()
-        lost = self.streams["dropout"].random(len(GROUP_NAMES)) < self.dropout if self.any_dropout else None
-        for i, (group, index) in enumerate(GROUP_INDEX):
-            if self.clocks[group].due(t) and (lost is None or not lost[i]):
-                held[index] = measured[index]
-                self.counts[i] += 1
+        (the dropout stream draws one number per group, the DVL's included, every step).
+        On Python lists: eight values, where numpy's fancy indexing costs more than the work."""
+        held = self.held.tolist() if isinstance(self.held, np.ndarray) else list(self.held)
+        new = measured.tolist()
+        lost = (self.streams["dropout"].random(len(GROUP_NAMES)) < self.dropout).tolist() \
+            if self.any_dropout else None
+        counts = self.counts
+        for i, (clock, positions) in enumerate(self.group_clocks):
+            if clock.due(t) and (lost is None or not lost[i]):
+                for j in positions:
+                    held[j] = new[j]
+                counts[i] += 1
         self.held = held
         self.lost_dvl = bool(lost[-1]) if lost is not None else False
 
@@ -336,6 +353,5 @@ class SubjugatorPlant(SubjugatorSlave):
         self.counts[-1] += 1
 
     def _publish_truth(self) -> None:
-        self.current_output.set(self.dynamics.current_ned)
-        self.gyro_bias_output.set(self.gyro_bias)
-        self.compass_bias_output.set([self.compass_bias])
+        """current_true_*, gyro_bias_true_*, compass_bias_true: one run of the store."""
+        self.truth_output.set([*self.dynamics.current_ned.tolist(), *self.gyro_bias.tolist(), self.compass_bias])

@@ -46,7 +46,7 @@ def _system_of(path: Path) -> SystemStructure:
 
 
 def _series(observer, index: int, reference: int, steps: int,
-            name: str) -> tuple[np.ndarray, np.ndarray]:
+            name: str, integer: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Time points (ns) and samples of steps 0..steps of one variable.
 
     libcosimpy 0.0.6 trims a sample batch by counting step numbers equal to
@@ -58,7 +58,8 @@ def _series(observer, index: int, reference: int, steps: int,
     seen = np.zeros(steps + 1, dtype=bool)
     start = 0
     while start <= steps:
-        points, numbers, samples = observer.time_series_real_samples(index, reference, start, steps + 1 - start)
+        read = observer.time_series_integer_samples if integer else observer.time_series_real_samples
+        points, numbers, samples = read(index, reference, start, steps + 1 - start)
         if not numbers:
             raise SystemFileError(f"libcosim recorded no sample of {name} at step {start}")
         values[numbers], times[numbers], seen[numbers] = samples, points, True
@@ -107,7 +108,7 @@ def run_libcosim(path: Path | str, stop_time: float | None = None,
         if error is None:
             raise SystemFileError(f"libcosim recorded no samples of {path}") from None
         data, done = np.empty((0, len(recorded) + 1)), 0    # it failed before the first sample
-    return RunResult(["time"] + [name for name, _, _ in recorded], data, order,
+    return RunResult(["time"] + [name for name, *_ in recorded], data, order,
                      clock.perf_counter() - wall_start, done, error)
 
 
@@ -120,31 +121,36 @@ def _load(path: Path):
         raise SystemFileError(f"libcosim cannot load {path}: {get_last_error_message()}") from None
 
 
-def _record(execution, observer, order: list[str], signals: list[str] | None) -> list[tuple[str, int, int]]:
-    """Start a time series of every Real output (or of ``signals``): (name, slave, reference)."""
+def _record(execution, observer, order: list[str],
+            signals: list[str] | None) -> list[tuple[str, int, int, bool]]:
+    """Start a time series of every Real output, then every Integer output (counters), of
+    each component, as the master orders its columns (or of ``signals``):
+    (name, slave, reference, integer)."""
     from libcosimpy.CosimEnums import CosimVariableCausality, CosimVariableType
     indices = {info.name.decode(): info.index for info in execution.slave_infos()}
-    recorded: list[tuple[str, int, int]] = []
+    recorded: list[tuple[str, int, int, bool]] = []
     for component in order:
-        for variable in execution.slave_variables(indices[component]):
-            name = f"{component}.{variable.name.decode()}"
-            if (variable.causality == CosimVariableCausality.OUTPUT.value
-                    and variable.type == CosimVariableType.REAL.value
-                    and (signals is None or name in signals)):
-                observer.start_time_series(indices[component], variable.reference, CosimVariableType.REAL)
-                recorded.append((name, indices[component], variable.reference))
-    missing = sorted(set(signals or []) - {name for name, _, _ in recorded})
+        variables = execution.slave_variables(indices[component])
+        for kind in (CosimVariableType.REAL, CosimVariableType.INTEGER):
+            for variable in variables:
+                name = f"{component}.{variable.name.decode()}"
+                if (variable.causality == CosimVariableCausality.OUTPUT.value and variable.type == kind.value
+                        and (signals is None or name in signals)):
+                    observer.start_time_series(indices[component], variable.reference, kind)
+                    recorded.append((name, indices[component], variable.reference,
+                                     kind == CosimVariableType.INTEGER))
+    missing = sorted(set(signals or []) - {name for name, *_ in recorded})
     if missing or not recorded:
-        raise SystemFileError(f"libcosim: no Real output named {', '.join(missing) or 'in the system'}")
+        raise SystemFileError(f"libcosim: no Real or Integer output named {', '.join(missing) or 'in the system'}")
     return recorded
 
 
-def _samples(observer, recorded: list[tuple[str, int, int]], done: int) -> np.ndarray:
+def _samples(observer, recorded: list[tuple[str, int, int, bool]], done: int) -> np.ndarray:
     """The recorded rows of steps 0..done, first column the time in s."""
     data = np.empty((done + 1, len(recorded) + 1))
     times = np.zeros(done + 1, dtype=np.int64)
-    for column, (name, index, reference) in enumerate(recorded, start=1):
-        times, data[:, column] = _series(observer, index, reference, done, name)
+    for column, (name, index, reference, integer) in enumerate(recorded, start=1):
+        times, data[:, column] = _series(observer, index, reference, done, name, integer)
     data[:, 0] = times / NANOSECONDS      # libcosim's clock: integer nanoseconds
     return data
 

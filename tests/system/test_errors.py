@@ -324,7 +324,8 @@ SYSTEM_CASES = {
                       "regex", r"component 'plant': .*/Broken\.fmu is not a usable FMU \(File is not a zip file\)"),
     "set_unknown_name": (_options(parameters={"plant.mas": "30"}),
                          "regex", r"parameter plant\.mas: plant has no parameter 'mas'; valid names: mass, "
-                                  r"inertia_x, .*, seed, initial_u, .*, max_step, f_xL, f_xR, f_yT, f_yB, f_zF, f_zB"),
+                                  r"inertia_x, .*, seed, initial_u, .*, max_step, f_xL, f_xR, f_yT, f_yB, f_zF, f_zB, "
+                                  r"added_mass_scale_u, .*, dvl_outage_mean, coriolis, dvl"),
     "set_unknown_component": (_options(parameters={"boat.mass": "30"}),
                               "exact", "parameter boat.mass: no component 'boat'; components are guidance, "
                                        "controller, plant, estimator"),

@@ -31,7 +31,8 @@ from orchestration.ssp import read_ssd
 from orchestration.paths import PAPER_SYSTEM
 
 class Plain:
-    """An FMU unit whose transfers go through fmpy's generic getReal/setReal, by name."""
+    """An FMU unit whose transfers go through fmpy's generic getReal/setReal (getInteger/setInteger
+    for the counters), one value at a time, by name."""
     def __init__(self, fmu):
         self.fmu = fmu
         self.name, self.variables, self.output_names = fmu.name, fmu.variables, fmu.output_names
@@ -44,14 +45,17 @@ class Plain:
     def connect(self, latest, outputs, inputs):
         self.latest, self.outputs, self.inputs = latest, outputs, list(inputs)
     def _reference(self, name): return self.fmu.scalars[name].valueReference
+    def _integer(self, name): return self.fmu.scalars[name].type == "Integer"
     def read_outputs(self):
-        got = self.fmu.slave.getReal([self._reference(n) for n in self.output_names])
-        for offset, value in enumerate(got):
-            self.latest[self.outputs.start + offset] = value
+        for offset, name in enumerate(self.output_names):
+            get = self.fmu.slave.getInteger if self._integer(name) else self.fmu.slave.getReal
+            self.latest[self.outputs.start + offset] = get([self._reference(name)])[0]
     def write_inputs(self):
-        if self.inputs:
-            self.fmu.slave.setReal([self._reference(n) for n, _ in self.inputs],
-                                   [float(self.latest[source]) for _, source in self.inputs])
+        for name, source in self.inputs:
+            if self._integer(name):
+                self.fmu.slave.setInteger([self._reference(name)], [int(self.latest[source])])
+            else:
+                self.fmu.slave.setReal([self._reference(name)], [float(self.latest[source])])
 
 kind, algorithm, stop, out = sys.argv[1:]
 simulation = CoSimulation(read_ssd(PAPER_SYSTEM), algorithm=algorithm, stop_time=float(stop))

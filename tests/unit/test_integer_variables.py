@@ -126,3 +126,26 @@ def test_the_model_description_of_integers_validates(tmp_path: Path) -> None:
     md = read_model_description(str(path), validate=True)
     assert [u.variable.name for u in md.initialUnknowns] == ["level", "count", "flag"]
     assert all(u.dependencies == [md.modelVariables[0]] for u in md.initialUnknowns)   # on stride alone
+
+
+def test_the_plants_counters_travel_through_an_ssd_file(tmp_path: Path) -> None:
+    """Integer connectors written and read back by orchestration/ssp, checked against the
+    plant's variables and run: the listener sees each step's gyro count."""
+    from fmus.plant.plant_fmu import SubjugatorPlant
+    from orchestration.ssp import read_ssd, write_ssd
+    from orchestration.ssp.project_systems import _component
+    plant = _component("plant", excluded=frozenset())
+    assert {c.name: c.type for c in plant.connectors}["count_gyro"] == "Integer"
+    listener = Component("listener", "listener.fmu", [Connector("count_in", "input", "Integer"),
+                                                      Connector("flag_in", "input", "Integer")])
+    system = SystemStructure("counters", [plant, listener],
+                             [Connection("plant", "count_gyro", "listener", "count_in"),
+                              Connection("plant", "dvl_valid", "listener", "flag_in")], 0.0, 0.05, 0.01)
+    write_ssd(system, tmp_path / "counters.ssd", {"N": {"kg": 1, "m": 1, "s": -2}, "m/s": {"m": 1, "s": -1},
+                                                  "rad/s": {"rad": 1, "s": -1}, "m": {"m": 1}, "rad": {"rad": 1}})
+    read = read_ssd(tmp_path / "counters.ssd")
+    assert {c.name: c.type for c in read.component("plant").connectors}["dvl_valid"] == "Integer"
+    result = InProcessSimulation(read, classes={"plant": SubjugatorPlant, "listener": Listener}).run()
+    assert result.ok, result.error
+    assert result.column("listener.seen").tolist() == [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
+    assert result.column("plant.count_gyro").tolist() == [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
