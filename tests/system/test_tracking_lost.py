@@ -16,7 +16,7 @@ def test_a_strong_current_with_the_papers_ekf_loses_the_path(tmp_path: Path) -> 
     assert metrics["status"] == "tracking_lost" and metrics["final_position_error_m"] > 10.0
     lines = [line for line in done.stderr.splitlines() if "tracking lost" in line]
     assert len(lines) == 1 and lines[0].startswith("subjugator run: tracking lost: ")
-    assert (tmp_path / "timeseries.csv").exists()                 # the run itself is kept
+    assert any((tmp_path / f"timeseries.{kind}").exists() for kind in ("csv", "parquet"))   # the run is kept
 
 
 def test_the_bound_is_a_parameter_and_a_bad_one_is_refused(tmp_path: Path) -> None:
