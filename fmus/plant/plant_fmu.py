@@ -169,6 +169,7 @@ class SubjugatorPlant(SubjugatorSlave):
         self.thrust = np.zeros(6)
         self.force_density = np.array([e[f"force_noise_density_{d}"] for d in DOF])
         self.force_noise = bool(np.any(self.force_density > 0.0))
+        self._force_step, self._force_sigma = None, np.zeros(6)
         self.tau_disturbance = np.zeros(6)
         # current: constant + Gauss-Markov on north and east, held over each step
         self.gm_std, self.gm_time = e["current_gm_std"], e["current_gm_time"]
@@ -210,8 +211,9 @@ class SubjugatorPlant(SubjugatorSlave):
         target = thrust_target(self.applied, self.deadband, self.reverse_ratio) if self.thruster_effects \
             else self.applied
         if self.force_noise:    # white force/moment, held over the step: sigma sqrt(S / h)
-            self.tau_disturbance = np.sqrt(self.force_density / step_size) * \
-                self.streams["force"].standard_normal(6)
+            if step_size != self._force_step:
+                self._force_step, self._force_sigma = step_size, np.sqrt(self.force_density / step_size)
+            self.tau_disturbance = self._force_sigma * self.streams["force"].standard_normal(6)
         substeps = max(1, math.ceil(step_size / self.internal_step - 1e-9))
         if self.structural:
             state = self._full_step(target, step_size / substeps, substeps)
