@@ -287,7 +287,10 @@ def test_current_added_mass_term_while_turning() -> None:
     current = np.array([0.2, 0.1, 0.0])
     dyn = VehicleDynamics(NOMINAL, current_ned=current)
     psi, r = 0.4, 0.5
-    rotation = lambda angle: rotation_body_to_ned(0.0, 0.0, angle)
+
+    def rotation(angle: float) -> np.ndarray:
+        return rotation_body_to_ned(0.0, 0.0, angle)
+
     state = np.zeros(12)
     state[11] = psi
     state[:3] = rotation(psi).T @ current
