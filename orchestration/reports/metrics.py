@@ -1,4 +1,22 @@
-"""The figures of merit of a run (issue: metrics.json), from its recorded signals."""
+"""The figures of merit of a run (issue: metrics.json), from its recorded signals.
+
+Settling is measured per quantity, each the earliest time after which its
+error stays inside a band up to the end of the first lap (``FIRST_LAP_S``):
+
+* position: |p - p_d| < 0.5 m (3-D, NED), the table's ``settling_time_s``;
+* velocity: |R123 nu_1..3 - p_d_dot| < 0.02 m/s (NED velocity against the
+  reference's rate);
+* heading: |wrap(psi - psi_d)| < 2 deg (and, for the approach, < 10 deg);
+* combined: position and velocity both, the paper's "reaches the desired
+  path for both position and velocity after 11 seconds" (IV.B).
+
+The actuator figures are given over the whole run and after the position
+settling time (the paper's "no unwanted chattering" is a claim about both):
+the thrust's total variation, motor reversals (a force change larger than a
+threshold, 150 N by default, within one communication step) and the time
+each motor spends at its limit.  All are computed on the forces the plant
+applied (``plant.applied_*``).
+"""
 from __future__ import annotations
 
 import math
@@ -9,8 +27,21 @@ from orchestration.engine.result import RunResult
 
 #: Position error below which the vehicle counts as on the path (m).
 SETTLING_BAND_M = 0.5
+#: Velocity error (NED, 3-D) below which the vehicle counts as on the path's speed (m/s).
+VELOCITY_BAND_M_S = 0.02
+#: Heading error below which the heading counts as settled (rad): 2 deg.
+HEADING_BAND_RAD = math.radians(2.0)
+#: A coarser heading band, for the approach (rad): 10 deg.
+HEADING_APPROACH_BAND_RAD = math.radians(10.0)
 #: The settling window ends with the first lap (s), as the paper's 11 s does.
 FIRST_LAP_S = 100.0
+#: A change of one motor's force larger than this within one step is a reversal (N):
+#: more than two thirds of the full swing of 2 x 107 N.
+REVERSAL_THRESHOLD_N = 150.0
+#: A motor whose |force| is within this of its limit counts as saturated (N).
+SATURATION_TOLERANCE_N = 1e-6
+#: The motors' limit (paper IV.B), unless the run says otherwise.
+THRUST_LIMIT_N = 107.0
 #: Outputs of the HIL proxy (fmus/controller/hil_proxy_fmu.py) that count events over the run.
 HIL_COUNTERS = (".missed_deadlines", ".rejected_replies")
 MOTORS = ("f_xL", "f_xR", "f_yT", "f_yB", "f_zF", "f_zB")
@@ -27,6 +58,36 @@ def position_error(result: RunResult, source: str = "plant") -> np.ndarray:
     return np.linalg.norm(actual - desired, axis=1)
 
 
+def ned_velocity(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray,
+                 body: np.ndarray) -> np.ndarray:
+    """R123 [u v w] of eqs 3-4 for every row (body velocities ``body``, n x 3), n x 3."""
+    cf, sf, ct, st, cp, sp = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
+    u, v, w = body[:, 0], body[:, 1], body[:, 2]
+    north = cp * ct * u + (cp * st * sf - sp * cf) * v + (sp * sf + cp * cf * st) * w
+    east = sp * ct * u + (cp * cf + sf * st * sp) * v + (st * sp * cf - cp * sf) * w
+    down = -st * u + ct * sf * v + ct * cf * w
+    return np.column_stack([north, east, down])
+
+
+def velocity_error(result: RunResult, source: str = "plant") -> np.ndarray:
+    """3-D distance between the true NED velocity and the reference's rate (m/s)."""
+    body = np.column_stack([result.column(f"{source}.{n}") for n in "uvw"])
+    actual = ned_velocity(result.column(f"{source}.roll"), result.column(f"{source}.pitch"),
+                          result.column(f"{source}.yaw"), body)
+    desired = np.column_stack([result.column(f"guidance.{a}_d_dot") for a in "xyz"])
+    return np.linalg.norm(actual - desired, axis=1)
+
+
+def wrapped(angle: np.ndarray) -> np.ndarray:
+    """Angles wrapped to [-pi, pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def heading_error(result: RunResult, source: str = "plant") -> np.ndarray:
+    """|psi - psi_d| wrapped, rad."""
+    return np.abs(wrapped(result.column(f"{source}.yaw") - result.column("guidance.yaw_d")))
+
+
 def settling_time(time: np.ndarray, error: np.ndarray, band: float = SETTLING_BAND_M,
                   window_end: float = FIRST_LAP_S) -> float | None:
     """Earliest time after which ``error`` stays below ``band`` up to ``window_end``."""
@@ -38,6 +99,11 @@ def settling_time(time: np.ndarray, error: np.ndarray, band: float = SETTLING_BA
     if last + 1 >= len(time) or not inside[last + 1]:
         return None                     # never settled inside the window
     return float(time[last + 1])
+
+
+def combined_settling(*times: float | None) -> float | None:
+    """The time after which every one of several errors stays in its band: the latest."""
+    return None if any(t is None for t in times) else max(times)
 
 
 def _integral(values: np.ndarray, time: np.ndarray) -> float:
@@ -53,7 +119,67 @@ def total_variation(time: np.ndarray, forces: np.ndarray, after: float) -> float
     return float(np.mean(np.sum(np.abs(np.diff(forces[keep], axis=0)), axis=0)) / duration)
 
 
-def compute_metrics(result: RunResult) -> dict[str, object]:
+def motor_reversals(time: np.ndarray, forces: np.ndarray, threshold: float = REVERSAL_THRESHOLD_N,
+                    after: float | None = None) -> np.ndarray:
+    """Per motor (column of ``forces``), how many steps change its force by more than
+    ``threshold`` (N), counting the steps that end at or after ``after``."""
+    jumps = np.abs(np.diff(forces, axis=0)) > threshold
+    if after is not None:
+        jumps &= (time[1:] >= after)[:, None]
+    return jumps.sum(axis=0)
+
+
+def saturation_time(time: np.ndarray, forces: np.ndarray, limit: float = THRUST_LIMIT_N,
+                    after: float | None = None,
+                    tolerance: float = SATURATION_TOLERANCE_N) -> np.ndarray:
+    """Per motor, the time (s) it spends at its limit: a force recorded at t_k is held
+    over [t_k, t_k+1] (the controller's zero-order hold), so each saturated row counts
+    its following step; only steps that start at or after ``after`` count."""
+    held = np.abs(forces[:-1]) >= limit - tolerance
+    step = np.diff(time)
+    if after is not None:
+        held &= (time[:-1] >= after)[:, None]
+    return (held * step[:, None]).sum(axis=0)
+
+
+def max_after(time: np.ndarray, values: np.ndarray, after: float | None) -> float | None:
+    """Largest value from ``after`` on (None if ``after`` is None)."""
+    if after is None:
+        return None
+    keep = time >= after
+    return float(np.max(values[keep])) if keep.any() else None
+
+
+def _per_motor(values: np.ndarray, kind=float) -> dict[str, object]:
+    return {m: kind(v) for m, v in zip(MOTORS, values)}
+
+
+def actuator_metrics(time: np.ndarray, forces: np.ndarray, settle: float | None,
+                     limit: float = THRUST_LIMIT_N,
+                     reversal_threshold: float = REVERSAL_THRESHOLD_N) -> dict[str, object]:
+    """Total variation, reversals and time at saturation, over the whole run and
+    after ``settle`` (the position settling time; the start if it never settled)."""
+    after = settle if settle is not None else float(time[0])
+    whole = motor_reversals(time, forces, reversal_threshold)
+    settled = motor_reversals(time, forces, reversal_threshold, after)
+    saturated = saturation_time(time, forces, limit)
+    saturated_settled = saturation_time(time, forces, limit, after)
+    return {
+        "max_abs_thrust_N": float(np.max(np.abs(forces))),
+        "thrust_total_variation_N_per_s": total_variation(time, forces, after),
+        "thrust_total_variation_whole_run_N_per_s": total_variation(time, forces, float(time[0])),
+        "reversal_threshold_N": float(reversal_threshold),
+        "motor_reversals_whole_run": int(whole.sum()),
+        "motor_reversals_after_settling": int(settled.sum()),
+        "motor_reversals_per_motor_whole_run": _per_motor(whole, int),
+        "saturation_time_max_s": float(np.max(saturated)),
+        "saturation_time_s": _per_motor(saturated),
+        "saturation_time_after_settling_s": _per_motor(saturated_settled),
+    }
+
+
+def compute_metrics(result: RunResult, reversal_threshold: float = REVERSAL_THRESHOLD_N,
+                    thrust_limit: float = THRUST_LIMIT_N) -> dict[str, object]:
     time = result.column("time")
     metrics: dict[str, object] = {"status": "ok" if result.ok else "failed",
                                   "stop_time_s": float(time[-1]) if len(time) else 0.0}
@@ -63,13 +189,22 @@ def compute_metrics(result: RunResult) -> dict[str, object]:
         error = position_error(result)
         settle = settling_time(time, error)
         metrics["settling_time_s"] = settle
+        if _has(result, "plant.u", "plant.yaw", "guidance.x_d_dot", "guidance.yaw_d"):
+            velocity = settling_time(time, velocity_error(result), VELOCITY_BAND_M_S)
+            heading = heading_error(result)
+            metrics["settling_time_velocity_s"] = velocity
+            metrics["settling_time_heading_s"] = settling_time(time, heading, HEADING_BAND_RAD)
+            metrics["settling_time_heading_10deg_s"] = settling_time(time, heading,
+                                                                     HEADING_APPROACH_BAND_RAD)
+            metrics["settling_time_combined_s"] = combined_settling(settle, velocity)
+            metrics["max_heading_error_deg"] = float(np.degrees(np.max(heading)))
         metrics["iae_m_s"] = _integral(error, time)
         metrics["itae_m_s2"] = _integral(time * error, time)
         metrics["final_position_error_m"] = float(error[-1])
-        forces = np.column_stack([result.column(f"plant.applied_{m}") for m in MOTORS])
-        metrics["max_abs_thrust_N"] = float(np.max(np.abs(forces)))
-        metrics["thrust_total_variation_N_per_s"] = total_variation(
-            time, forces, settle if settle is not None else time[0])
+        metrics["max_position_error_after_settling_m"] = max_after(time, error, settle)
+        if _has(result, *(f"plant.applied_{m}" for m in MOTORS)):
+            forces = np.column_stack([result.column(f"plant.applied_{m}") for m in MOTORS])
+            metrics.update(actuator_metrics(time, forces, settle, thrust_limit, reversal_threshold))
     if len(time) >= 2 and _has(result, "estimator.x", "plant.x"):
         xy = np.hypot(result.column("estimator.x") - result.column("plant.x"),
                       result.column("estimator.y") - result.column("plant.y"))

@@ -21,7 +21,10 @@ from .run_summary import summarise_run
 #: The metrics of metrics.json that the table keeps (then run_summary's own).
 RUN_METRICS = ("iae_m_s", "itae_m_s2", "settling_time_s", "final_position_error_m",
                "max_abs_thrust_N", "thrust_total_variation_N_per_s", "ekf_xy_error_rms_m",
-               "ekf_xy_error_max_m", "steps")
+               "ekf_xy_error_max_m", "steps", "settling_time_velocity_s", "settling_time_heading_s",
+               "settling_time_heading_10deg_s", "settling_time_combined_s",
+               "max_position_error_after_settling_m", "thrust_total_variation_whole_run_N_per_s",
+               "motor_reversals_whole_run", "motor_reversals_after_settling", "saturation_time_max_s")
 
 
 @dataclass
