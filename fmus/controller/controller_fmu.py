@@ -18,11 +18,12 @@ from typing import Protocol, Sequence
 import numpy as np
 
 from ..common.controller_interface import SURFACE_NAMES, SURFACE_UNITS
-from ..common.fmi_slave import Block, SubjugatorSlave
+from ..common.fmi_slave import Block, ModelError, SubjugatorSlave
 from ..common.reference import (ACCELERATION_UNITS, POSE_MEANINGS, POSE_UNITS, RATE_UNITS,
                                 REFERENCE_ACCELERATION, REFERENCE_POSE, REFERENCE_RATE)
 from ..common.scenario import PAPER_EXPERIMENT
 from ..common.vehicle import DOF, MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES, STATE_UNITS
+from .allocation import DEFAULT_MODE, DESCRIPTION as ALLOCATION_DESCRIPTION, check_mode
 
 LINEAR = ("u", "v", "w")
 
@@ -71,6 +72,14 @@ class ControllerFmu(SubjugatorSlave):
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         self.ports = ControllerPorts(self)      # first: the contract's variables, then the parameters
+        self.declare_integer("allocation", DEFAULT_MODE, ALLOCATION_DESCRIPTION)
+
+    def allocation_mode(self) -> int:
+        """The ``allocation`` parameter, checked (allocation.py lists the values)."""
+        try:
+            return check_mode(self.allocation)
+        except ValueError as error:
+            raise ModelError(f"parameter allocation = {self.allocation!r}: {error}") from None
 
     def declare_gains(self, prefix: str, starts: Sequence[float], units: Sequence[str] | str,
                       meaning: str, exclusive: bool = False) -> Block:

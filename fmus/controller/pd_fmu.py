@@ -9,7 +9,7 @@ from __future__ import annotations
 from ..common.vehicle_parameters_fmu import declare_vehicle
 from .controller_fmu import ControllerFmu, per_dof
 from .pd_law import KD, KP, PDController, PDGains
-from .sliding_mode import sliding_law_kernel
+from .allocation import sliding_law_kernel
 
 #: The vehicle parameters the PD needs: the geometry of B (eq 14) and the motor limit.
 GEOMETRY = ("length", "width", "thrust_max")
@@ -33,4 +33,5 @@ class SubjugatorPD(ControllerFmu):
     def build_law(self) -> PDController:
         values = self.geometry.as_dict()
         length, width, thrust_max = (values[n] for n in GEOMETRY)
-        return PDController(PDGains(self.kp.get(), self.kd.get()), length, width, thrust_max)
+        return PDController(PDGains(self.kp.get(), self.kd.get()), length, width, thrust_max,
+                            self.allocation_mode())

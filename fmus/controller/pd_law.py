@@ -11,7 +11,8 @@ as the SMC (sliding_mode.body_frame_errors):
   and x_b_dot its exact rate from the fed-back velocities (no numerical
   differentiation of noisy signals); eq 16's e is -x_b (desired minus actual);
 * tau = -(K_p x_b + K_d x_b_dot), component by component;
-* f = sat_107(B^-1 tau) (eq 14, paper IV.B).
+* f = B^-1 tau within 107 N (eq 14, paper IV.B), cut as allocation.py says when
+  the demand is beyond the motors (the SMC's allocation, the same code).
 
 The law also returns the PD's error combination s = x_b_dot + (K_p / K_d) x_b,
 so that tau = -K_d s: the PD's counterpart of the sliding variable of eq 19
@@ -25,7 +26,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..common.vehicle import NOMINAL, THRUST_MAX, allocation_matrix, saturate
+from ..common.vehicle import NOMINAL, THRUST_MAX, allocation_matrix
+from .allocation import DEFAULT_MODE, allocate, check_mode
 from .sliding_mode import body_frame_errors
 
 #: The PD gains, chosen once here.  Eq 16 gives none; the paper's were found by
@@ -62,12 +64,14 @@ class PDController:
     """Eq 16 per body axis, free of FMI so that tests can run it directly."""
 
     def __init__(self, gains: PDGains, length: float = NOMINAL.length,
-                 width: float = NOMINAL.width, thrust_max: float = THRUST_MAX) -> None:
+                 width: float = NOMINAL.width, thrust_max: float = THRUST_MAX,
+                 allocation: int = DEFAULT_MODE) -> None:
         self.gains = gains
         # B depends on the geometry only (eq 14), so take it from the nominal model.
         geometry = replace(NOMINAL, length=length, width=width)
         self.allocation_inverse = np.linalg.inv(allocation_matrix(geometry))
         self.thrust_max = thrust_max
+        self.allocation = check_mode(allocation)
 
     def compute(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
                 acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -76,6 +80,6 @@ class PDController:
         kp, kd = self.gains.kp, self.gains.kd
         tau = -(kp * errors.pose + kd * errors.pose_dot)                     # eq 16
         s = errors.pose_dot + (kp / kd) * errors.pose                        # tau = -K_d s
-        forces = saturate(self.allocation_inverse @ tau, self.thrust_max)    # eq 14
+        forces = allocate(tau, self.allocation_inverse, self.thrust_max, self.allocation)  # eq 14
         return forces, s
 

@@ -1,10 +1,14 @@
-"""Kernel: the tracking errors in the body frame and Slotine's sliding-mode law, eqs 17-33.
+"""Kernel: the tracking errors in the body frame, Slotine's sliding-mode law (eqs 17-33)
+and the allocation of a demanded force and moment to the six motors (eq 14).
 
-See fmus/controller/sliding_mode.py for the law as a whole and
+See fmus/controller/sliding_mode.py for the law as a whole,
+fmus/controller/allocation.py for the allocation modes, and
 fmus/common/rigid_body_kernel.py for what a kernel module is (plain numpy that
 Pythran compiles ahead of time).  M and C are diagonal (eqs 10-11), so
 eqs 19-22 and 31 are evaluated degree of freedom by degree of freedom.
 """
+import math
+
 import numpy as np
 
 from ..common.rigid_body_kernel import (euler_rate_inverse_dot_rows, euler_rate_inverse_rows,
@@ -64,6 +68,19 @@ def body_frame_errors(state, pose_d, rate_d, acceleration_d):
     return pose_error, velocity_error + pose_error_transport, velocity_error, nu_d_dot
 
 
+def speed_limit(v0, v1, v2, d0, d1, d2, limit):
+    """lim(v) = v / sqrt(1 + |v|^2 / V^2) of one 3-vector v with V = ``limit``, and its
+    rate for v_dot = d: lim_dot = g d - g^3 (v . d) / V^2 v, g = 1 / sqrt(1 + |v|^2 / V^2).
+    lim(v) = v (1 - |v|^2 / (2 V^2) + ...) near 0, |lim(v)| < V always, and its
+    direction is v's; ``limit`` 0 means no limit, lim(v) = v."""
+    if limit > 0.0:
+        square = limit * limit
+        g = 1.0 / math.sqrt(1.0 + (v0 * v0 + v1 * v1 + v2 * v2) / square)
+        along = g * g * g * (v0 * d0 + v1 * d1 + v2 * d2) / square
+        return (g * v0, g * v1, g * v2, g * d0 - along * v0, g * d1 - along * v1, g * d2 - along * v2)
+    return (v0, v1, v2, d0, d1, d2)
+
+
 #pythran export layer_switch(float, float)
 def layer_switch(s, phi):
     """sat(s / phi) of eqs 21-22 for one DOF; phi = 0 means sgn(s), with sgn(0) = 0."""
@@ -72,36 +89,110 @@ def layer_switch(s, phi):
     return float(s > 0.0) - float(s < 0.0)
 
 
-#pythran export sliding_mode(float[:], float[:], float[:], float[:], float[:], float[:], float[:], float[:], float[:], float[:], float, float[:,:], float)
+#pythran export allocate(float[:], float[:,:], float, int)
+def allocate(tau, allocation_inverse, thrust_max, mode):
+    """Motor forces f for the demanded wrench tau = [F; T] under |f_i| <= thrust_max
+    (fmus/controller/allocation.py names the modes):
+
+        0  f = sat(B^-1 tau), each motor clipped on its own (the direction of B f is lost)
+        1  f = a B^-1 tau, a = min(1, thrust_max / max_i |(B^-1 tau)_i|): the whole
+           wrench scaled, B f = a tau
+        2  moments first: f_T = B^-1 [0; T] (scaled down as in 1 if it alone does not
+           fit), then f = f_T + a B^-1 [F; 0] with the largest a in [0, 1] that fits:
+           B f = [a F; T] (or [0; b T])
+
+    Any other mode is refused (ValueError).
+    """
+    forces = np.empty(6)
+    if mode == 0:
+        for i in range(6):
+            total = 0.0
+            for j in range(6):
+                total += allocation_inverse[i, j] * tau[j]
+            forces[i] = min(max(total, -thrust_max), thrust_max)
+        return forces
+    if mode == 1:
+        largest = 0.0
+        for i in range(6):
+            total = 0.0
+            for j in range(6):
+                total += allocation_inverse[i, j] * tau[j]
+            forces[i] = total
+            largest = max(largest, abs(total))
+        if largest > thrust_max:
+            scale = thrust_max / largest
+            for i in range(6):              # the clip only removes round-off
+                forces[i] = min(max(forces[i] * scale, -thrust_max), thrust_max)
+        return forces
+    if mode == 2:
+        moment = np.empty(6)
+        force = np.empty(6)
+        largest = 0.0
+        for i in range(6):
+            total_force = 0.0
+            total_moment = 0.0
+            for j in range(3):
+                total_force += allocation_inverse[i, j] * tau[j]
+                total_moment += allocation_inverse[i, 3 + j] * tau[3 + j]
+            force[i] = total_force
+            moment[i] = total_moment
+            largest = max(largest, abs(total_moment))
+        if largest > thrust_max:             # the moment alone does not fit: scale it, no force
+            scale = thrust_max / largest
+            for i in range(6):
+                forces[i] = min(max(moment[i] * scale, -thrust_max), thrust_max)
+            return forces
+        share = 1.0                          # the largest share of F that fits beside T
+        for i in range(6):
+            if force[i] > 0.0:
+                share = min(share, (thrust_max - moment[i]) / force[i])
+            elif force[i] < 0.0:
+                share = min(share, (-thrust_max - moment[i]) / force[i])
+        share = max(share, 0.0)
+        for i in range(6):
+            forces[i] = min(max(moment[i] + share * force[i], -thrust_max), thrust_max)
+        return forces
+    raise ValueError("allocation mode = %d: expected 0, 1 or 2" % mode)
+
+
+#pythran export sliding_mode(float[:], float[:], float[:], float[:], float[:], float[:], float[:], float[:], float[:], float[:], float, float[:,:], float, int, float, float)
 def sliding_mode(state, pose_d, rate_d, acceleration_d, lam, eta, phi, mass, added_mass, drag,
-                 uncertainty_bound, allocation_inverse, thrust_max):
+                 uncertainty_bound, allocation_inverse, thrust_max, allocation_mode,
+                 approach_speed, approach_rate):
     """Motor forces f and the sliding variable s of one instant:
 
-        s = q~ + Lambda x_b                                  (eq 19)
-        a_r = nu_d_dot - Lambda x_b_dot                      (reference acceleration)
+        s = q~ + lim(Lambda x_b)                           (eq 19)
+        a_r = nu_d_dot - d/dt lim(Lambda x_b)              (reference acceleration)
         tau^ = M^ a_r + C^(nu) nu                            (eq 20)
         K = F + eta,  F = bound (|M_a^ a_r| + |C^(nu) nu|)   (eq 31)
         tau = tau^ - K sat(s / phi)                          (eqs 21-22)
-        f = sat_thrust_max(B^-1 tau)                         (eq 14)
+        f = allocate(tau) within +-thrust_max                (eq 14, under saturation)
 
+    lim limits the speed the surface asks for (speed_limit), on the linear
+    components to ``approach_speed`` (m/s) and on the angular ones to
+    ``approach_rate`` (rad/s); 0 is no limit, lim(v) = v, the printed eq 19.
     ``mass`` is the nominal M^ (rigid body plus added mass), ``added_mass``
     its hydrodynamic part, which with the drag is what the bound covers.
+    ``allocation_mode`` is allocate's mode.
     """
     pose_error, pose_error_dot, velocity_error, nu_d_dot = body_frame_errors(
         state, pose_d, rate_d, acceleration_d)
+    shaped = np.empty(6)                     # lim(Lambda x_b) and its rate
+    shaped_rate = np.empty(6)
+    for j in (0, 3):
+        a0, a1, a2, b0, b1, b2 = speed_limit(
+            lam[j] * pose_error[j], lam[j + 1] * pose_error[j + 1], lam[j + 2] * pose_error[j + 2],
+            lam[j] * pose_error_dot[j], lam[j + 1] * pose_error_dot[j + 1],
+            lam[j + 2] * pose_error_dot[j + 2], approach_speed if j == 0 else approach_rate)
+        shaped[j], shaped[j + 1], shaped[j + 2] = a0, a1, a2
+        shaped_rate[j], shaped_rate[j + 1], shaped_rate[j + 2] = b0, b1, b2
     s = np.empty(6)
     tau = np.empty(6)
     for i in range(6):
-        s[i] = velocity_error[i] + lam[i] * pose_error[i]
-        reference_acceleration = nu_d_dot[i] - lam[i] * pose_error_dot[i]
+        s[i] = velocity_error[i] + shaped[i]
+        reference_acceleration = nu_d_dot[i] - shaped_rate[i]
         hydrodynamic_drag = drag[i] * abs(state[i]) * state[i]
         equivalent = mass[i] * reference_acceleration + hydrodynamic_drag
         bound = uncertainty_bound * (abs(added_mass[i] * reference_acceleration) + abs(hydrodynamic_drag))
         tau[i] = equivalent - (bound + eta[i]) * layer_switch(s[i], phi[i])
-    forces = np.empty(6)
-    for i in range(6):
-        total = 0.0
-        for j in range(6):
-            total += allocation_inverse[i, j] * tau[j]
-        forces[i] = min(max(total, -thrust_max), thrust_max)
-    return forces, s
+    return allocate(tau, allocation_inverse, thrust_max, allocation_mode), s

@@ -6,15 +6,19 @@ frame e = eta - eta_d and J = diag(R123, T) of eq 3:
 
 * pose error in the body frame    x_b = J^-1(eta) e                (eq 19's "rotated" x)
 * velocity error                  q~  = nu - J^-1(eta) eta_d_dot   (eq 19's q~)
-* sliding surface                 s   = q~ + Lambda x_b            (eq 19)
+* sliding surface                 s   = q~ + lim(Lambda x_b)     (eq 19; lim limits the
+                                        speed asked for far from the path, lim(v) = v near it)
 * reference velocity              q_r = nu - s, and its rate a_r
 * equivalent control              tau^ = M^ a_r + C^(nu) nu         (eq 20)
 * switching gain                  K   = F + eta, F >= |M~ a_r + C~ nu|  (eq 31)
 * control                         tau = tau^ - K sat(s / phi)       (eqs 21-22)
-* motor forces                    f   = sat_107(B^-1 tau)           (eq 14)
+* motor forces                    f   = B^-1 tau within 107 N       (eq 14; allocation.py
+                                        says how a demand beyond the motors is cut)
 
 With the nominal model M^, C^ and the true one M = M^ + M~, the Lyapunov
-function V = s' M s / 2 (eq 23) then decreases as in eq 33.
+function V = s' M s / 2 (eq 23) then decreases as in eq 33 while the motors
+can deliver tau; docs/equations.md ("Saturation") says what remains when they
+cannot.
 """
 from __future__ import annotations
 
@@ -26,6 +30,7 @@ from ..common.compiled import compiled_or_source
 from ..common.kinematics import singular_pitch
 from ..common.vehicle import VehicleDynamics, VehicleParameters
 from . import sliding_law_kernel as _sliding_law_kernel_source
+from .allocation import DEFAULT_MODE, check_mode
 
 #: Eqs 19-22 and 31, written in the kernel sliding_law_kernel.py (compiled where the build could).
 sliding_law_kernel = compiled_or_source(_sliding_law_kernel_source)
@@ -49,6 +54,11 @@ PHI = (0.02, 0.02, 0.02, 0.1, 0.1, 0.1)
 #: (eq 31).  3 covers true hydrodynamics from 0 to 4 times nominal, the
 #: range of the paper's Figures 8-9.
 UNCERTAINTY_BOUND = 3.0
+#: Largest speed (m/s) and rate (rad/s) the sliding surface asks for on the way to
+#: the path (lim in eq 19, sliding_law_kernel.speed_limit); 0 is no limit (the
+#: printed eq 19).
+APPROACH_SPEED = 0.0
+APPROACH_RATE = 0.0
 
 
 def saturation(a: np.ndarray) -> np.ndarray:
@@ -91,18 +101,23 @@ class SlidingModeGains:
     eta: np.ndarray          # N, N.m
     phi: np.ndarray          # m/s, rad/s
     uncertainty_bound: float  # 1
+    approach_speed: float = APPROACH_SPEED   # m/s, 0 = no limit
+    approach_rate: float = APPROACH_RATE     # rad/s, 0 = no limit
 
 
 class SlidingModeController:
     """The control law, free of FMI, so that hil-serve and tests can run it directly."""
 
-    def __init__(self, nominal: VehicleParameters, gains: SlidingModeGains) -> None:
+    def __init__(self, nominal: VehicleParameters, gains: SlidingModeGains,
+                 allocation: int = DEFAULT_MODE) -> None:
         self.model = VehicleDynamics(nominal)
         self.gains = gains
         self.thrust_max = float(nominal.thrust_max)
+        self.allocation = check_mode(allocation)
         self._gains = tuple(np.array(v, dtype=float) for v in (gains.lam, gains.eta, gains.phi))
         self._model = (self.model.mass_diagonal, self.model.added_mass, self.model.drag,
                        float(gains.uncertainty_bound), self.model.allocation_inverse)
+        self._approach = (float(gains.approach_speed), float(gains.approach_rate))
 
     def compute(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
                 acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -110,6 +125,6 @@ class SlidingModeController:
         try:
             return sliding_law_kernel.sliding_mode(
                 *(np.ascontiguousarray(v, float) for v in (state, pose_d, rate_d, acceleration_d)),
-                *self._gains, *self._model, self.thrust_max)
+                *self._gains, *self._model, self.thrust_max, self.allocation, *self._approach)
         except ArithmeticError as error:
             raise singular_pitch(error) from None

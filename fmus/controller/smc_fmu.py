@@ -3,8 +3,8 @@ from __future__ import annotations
 
 from ..common.vehicle_parameters_fmu import declare_vehicle, vehicle_parameters
 from .controller_fmu import ControllerFmu, per_dof
-from .sliding_mode import (ETA, LAMBDA, PHI, UNCERTAINTY_BOUND, SlidingModeController,
-                           SlidingModeGains, sliding_law_kernel)
+from .sliding_mode import (APPROACH_RATE, APPROACH_SPEED, ETA, LAMBDA, PHI, UNCERTAINTY_BOUND,
+                           SlidingModeController, SlidingModeGains, sliding_law_kernel)
 
 
 class SubjugatorSMC(ControllerFmu):
@@ -26,9 +26,17 @@ class SubjugatorSMC(ControllerFmu):
             "parameter", ["uncertainty_bound"], [UNCERTAINTY_BOUND], "1",
             ["bound on |true/nominal - 1| of added mass and drag that the gain K covers (eq 31)"],
             minimum=0.0)
+        self.approach = self.declare(
+            "parameter", ["approach_speed", "approach_rate"], [APPROACH_SPEED, APPROACH_RATE],
+            ["m/s", "rad/s"],
+            ["largest speed the sliding surface asks for on the way to the path, |lim(lambda x_b)| "
+             "of the linear DOFs (eq 19); 0 = no limit, the printed eq 19",
+             "largest angular rate the sliding surface asks for, the same for p q r; 0 = no limit"],
+            minimum=0.0)
         self.vehicle = declare_vehicle(self, "nominal")
 
     def build_law(self) -> SlidingModeController:
+        approach_speed, approach_rate = self.approach.get()
         gains = SlidingModeGains(self.lam.get(), self.eta.get(), self.phi.get(),
-                                 float(self.bound.get()[0]))
-        return SlidingModeController(vehicle_parameters(self.vehicle), gains)
+                                 float(self.bound.get()[0]), float(approach_speed), float(approach_rate))
+        return SlidingModeController(vehicle_parameters(self.vehicle), gains, self.allocation_mode())

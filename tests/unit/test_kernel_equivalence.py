@@ -81,11 +81,16 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
     references = tuple(rng.normal(0.0, 0.5, 6) for _ in range(3))
     gains = tuple(np.asarray(g, float) for g in (sliding_mode.LAMBDA, sliding_mode.ETA, sliding_mode.PHI))
     dynamics = VehicleDynamics(NOMINAL)
+    demand = rng.normal(0.0, 150.0, 6)
     return [("body_frame_errors", (state, *references)),
             ("sliding_mode", (state, *references, *gains, dynamics.mass_diagonal, dynamics.added_mass,
                               dynamics.drag, sliding_mode.UNCERTAINTY_BOUND,
-                              dynamics.allocation_inverse, float(NOMINAL.thrust_max))),
-            ("layer_switch", (float(rng.normal()), float(rng.choice([0.0, 0.02, 0.5]))))]
+                              dynamics.allocation_inverse, float(NOMINAL.thrust_max),
+                              int(rng.integers(0, 3)), float(rng.choice([0.0, 0.5, 2.0])),
+                              float(rng.choice([0.0, 0.3])))),
+            ("layer_switch", (float(rng.normal()), float(rng.choice([0.0, 0.02, 0.5])))),
+            ("allocate", (demand, dynamics.allocation_inverse, float(NOMINAL.thrust_max),
+                          int(rng.integers(0, 3))))]
 
 
 def _assert_close(compiled_result, source_result, where: str) -> None:

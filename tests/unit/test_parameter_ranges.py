@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from fmus.common.vehicle import parameter_table
+from fmus.controller.pd_fmu import SubjugatorPD
 from fmus.controller.smc_fmu import SubjugatorSMC
 from fmus.estimator.ekf_fmu import SubjugatorEKF
 from fmus.plant.plant_fmu import SubjugatorPlant
@@ -35,3 +36,25 @@ def test_the_table_marks_exactly_mass_inertia_and_size_strictly_positive() -> No
 def test_zero_is_refused_where_it_is_not(name: str) -> None:
     with pytest.raises(Exception):
         _initialise(SubjugatorPlant, **{name: 0.0})
+
+
+@pytest.mark.parametrize("cls", [SubjugatorSMC, SubjugatorPD])
+@pytest.mark.parametrize("mode", [0, 1, 2])
+def test_each_allocation_mode_is_accepted(cls, mode: int) -> None:
+    slave = cls(instance_name="allocation-test")
+    refs = {v.name: v.value_reference for v in slave.vars.values()}
+    slave.set_integer([refs["allocation"]], [mode])
+    slave.exit_initialization_mode()
+    assert slave.law.allocation == mode
+
+
+@pytest.mark.parametrize("cls", [SubjugatorSMC, SubjugatorPD])
+def test_an_unknown_allocation_mode_is_refused_by_name(cls) -> None:
+    slave = cls(instance_name="allocation-test")
+    refs = {v.name: v.value_reference for v in slave.vars.values()}
+    slave.set_integer([refs["allocation"]], [3])
+    with pytest.raises(Exception):
+        slave.exit_initialization_mode()
+    texts = [m.msg for m in slave.log_queue]
+    assert any("controller: parameter allocation = 3" in t and "0 (clip), 1 (scale), 2 (moments_first)" in t
+               for t in texts), texts

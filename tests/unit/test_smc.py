@@ -73,11 +73,14 @@ def sliding_rate(controller: SlidingModeController, truth: VehicleDynamics, stat
     return s0, (s_at[dt] - s_at[-dt]) / (2.0 * dt)
 
 
-def test_sliding_condition_on_the_nominal_model() -> None:
+@pytest.mark.parametrize("approach", [(0.0, 0.0), (2.0, 0.0), (0.5, 0.3)])
+def test_sliding_condition_on_the_nominal_model(approach) -> None:
     """True = nominal: M s_dot = -K sat(s / phi) exactly, so every component obeys
     s_i M_i s_dot_i <= -eta_i |s_i| min(1, |s_i| / phi_i) (eq 33, and its boundary-layer
-    version), and V_dot = s' M s_dot < 0."""
-    controller = SlidingModeController(UNLIMITED, default_gains())
+    version), and V_dot = s' M s_dot < 0; with or without the limit on the approach
+    speed and rate (lim of eq 19), whose rate the equivalent control includes."""
+    controller = SlidingModeController(
+        UNLIMITED, default_gains(approach_speed=approach[0], approach_rate=approach[1]))
     truth = VehicleDynamics(UNLIMITED)
     m = mass_matrix_diagonal(UNLIMITED)
     eta, phi = np.array(ETA), np.array(PHI)
@@ -97,12 +100,15 @@ def test_sliding_condition_on_the_nominal_model() -> None:
     assert outside_seen > 0.8 * 300 * 6    # the test exercised the reaching phase
 
 
-@pytest.mark.parametrize("hydro_scale", [0.0, 0.5, 2.0, 4.0])
-def test_sliding_condition_with_uncertain_hydrodynamics(hydro_scale: float) -> None:
-    """True added mass and drag = hydro_scale x nominal, with |hydro_scale - 1| <= 3 =
-    UNCERTAINTY_BOUND: F of eq 31 covers the model error, so outside the boundary
-    layer s_i M_i s_dot_i <= -eta_i |s_i| still holds with the TRUE M (eqs 29-33)."""
-    controller = SlidingModeController(UNLIMITED, default_gains())
+@pytest.mark.parametrize("hydro_scale, bound", [(0.0, UNCERTAINTY_BOUND), (0.5, UNCERTAINTY_BOUND),
+                                                (2.0, UNCERTAINTY_BOUND), (4.0, 3.0)])
+def test_sliding_condition_with_uncertain_hydrodynamics(hydro_scale: float, bound: float) -> None:
+    """True added mass and drag = hydro_scale x nominal, with |hydro_scale - 1| <= the
+    uncertainty bound: F of eq 31 covers the model error, so outside the boundary
+    layer s_i M_i s_dot_i <= -eta_i |s_i| still holds with the TRUE M (eqs 29-33).
+    (The default bound covers 0-2 x nominal; 4 x needs a bound of 3.)"""
+    assert abs(hydro_scale - 1.0) <= bound
+    controller = SlidingModeController(UNLIMITED, default_gains(uncertainty_bound=bound))
     true_params = UNLIMITED.scaled(hydro_scale)
     truth = VehicleDynamics(true_params)
     m_true = mass_matrix_diagonal(true_params)
@@ -151,8 +157,9 @@ def test_sliding_surface_is_zero_on_the_reference() -> None:
 
 
 def test_sliding_surface_for_a_level_vehicle() -> None:
-    """Level and heading north (J = I), s = (nu - eta_d_dot) + Lambda (eta - eta_d), by hand."""
-    controller = SlidingModeController(UNLIMITED, default_gains())
+    """Level and heading north (J = I), s = (nu - eta_d_dot) + Lambda (eta - eta_d), by hand
+    (the printed eq 19: no limit on the approach speed)."""
+    controller = SlidingModeController(UNLIMITED, default_gains(approach_speed=0.0, approach_rate=0.0))
     state = np.zeros(12)
     state[:6] = [0.3, -0.1, 0.2, 0.0, 0.0, 0.0]
     state[6:9] = [1.0, 2.0, 3.0]
@@ -161,6 +168,26 @@ def test_sliding_surface_for_a_level_vehicle() -> None:
     _, s = controller.compute(state, pose_d, rate_d, np.zeros(6))
     expected = (state[:6] - rate_d) + np.array(LAMBDA) * (state[6:] - pose_d)
     np.testing.assert_allclose(s, expected, atol=1e-14)
+
+
+def test_the_approach_speed_limit_keeps_the_direction_and_caps_the_speed() -> None:
+    """s = q~ + lim(Lambda x_b), lim(v) = v / sqrt(1 + |v|^2 / V^2) on the linear
+    and on the angular triple: the same direction as Lambda x_b, never longer than V,
+    and Lambda x_b itself near the path."""
+    speed, rate = 2.0, 0.5
+    limited = SlidingModeController(UNLIMITED, default_gains(approach_speed=speed, approach_rate=rate))
+    printed = SlidingModeController(UNLIMITED, default_gains(approach_speed=0.0, approach_rate=0.0))
+    state = np.zeros(12)
+    for error, heading in (([6.0, 0.0, 4.0], 1.5), ([0.01, -0.02, 0.005], 0.001)):
+        pose_d = np.array([*error, 0.0, 0.0, heading])
+        _, s = limited.compute(state, pose_d, np.zeros(6), np.zeros(6))
+        _, v = printed.compute(state, pose_d, np.zeros(6), np.zeros(6))   # at rest: s = Lambda x_b
+        for part, cap in ((slice(0, 3), speed), (slice(3, 6), rate)):
+            norm = np.linalg.norm(v[part])
+            np.testing.assert_allclose(s[part], v[part] / math.sqrt(1.0 + norm ** 2 / cap ** 2), rtol=1e-12)
+            assert np.linalg.norm(s[part]) < cap
+        if np.linalg.norm(v[:3]) < 0.1:
+            np.testing.assert_allclose(s, v, rtol=2e-3)
 
 
 # ----------------------------------------------------------------- switching, eq 22

@@ -1,0 +1,69 @@
+"""Control allocation under saturation: a demanded force and moment tau as six motor forces.
+
+Eq 14 maps the motor forces to the body-frame wrench, tau = B f, and B is
+regular, so f = B^-1 tau is the allocation while every motor stays inside
+its 107 N.  Outside, something has to give, and what gives decides what the
+vehicle does.  Clipping each motor on its own (mode ``clip``) changes the
+direction of B f: when the two surge motors are demanded +180 N and +60 N
+(forward and a yaw moment) both clip to +107 N and the yaw moment is lost;
+on the paper's scenario both surge motors sat at +107 N from 1.3 s to 7 s
+while the heading error was 50-80 deg.  The other modes keep the direction
+(Fossen 2011, Handbook of Marine Craft Hydrodynamics and Motion Control,
+section 12.3, on allocation with actuator limits; Durham 1993, Constrained
+control allocation, J. Guidance Control Dyn. 16(4), on keeping the direction
+of the demanded moment):
+
+========  ====================  ================================================
+value     name                  achieved wrench B f, for the demand tau = [F; T]
+========  ====================  ================================================
+0         ``clip``              B sat(B^-1 tau): each motor clipped on its own
+1         ``scale``             a tau, a in (0, 1] the largest that fits: the
+                                whole 6-D demand scaled, its direction kept
+2         ``moments_first``     [a F; T]: the moment in full and the force scaled
+                                to the capacity left (if the moment alone does not
+                                fit, [0; b T]); both directions kept
+========  ====================  ================================================
+
+``clip`` is the default of both controllers (the SMC and the PD), as the
+paper's controller had it.  No mode makes a motor exceed the limit.  The
+computation is the kernel's ``allocate`` (sliding_law_kernel.py), which the
+SMC's kernel calls directly.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..common.compiled import compiled_or_source
+from . import sliding_law_kernel as _sliding_law_kernel_source
+
+#: The allocation, written in the kernel sliding_law_kernel.py (compiled where the build could).
+sliding_law_kernel = compiled_or_source(_sliding_law_kernel_source)
+
+CLIP = 0
+SCALE = 1
+MOMENTS_FIRST = 2
+#: Each mode's value and name (the FMUs' Integer parameter ``allocation`` takes the value).
+MODES = {CLIP: "clip", SCALE: "scale", MOMENTS_FIRST: "moments_first"}
+#: The default of both controller FMUs (see the module docstring).
+DEFAULT_MODE = CLIP
+#: The FMU parameter's description, listing the values.
+DESCRIPTION = ("control allocation under motor saturation: 0 = clip each motor on its own, "
+               "1 = scale the whole demanded force and moment, 2 = moment first, force scaled "
+               "to the capacity left (fmus/controller/allocation.py)")
+
+
+def check_mode(mode: int) -> int:
+    """``mode`` as an int if it is one of MODES; ValueError naming the values otherwise."""
+    if isinstance(mode, (int, np.integer)) and not isinstance(mode, bool) and int(mode) in MODES:
+        return int(mode)
+    known = ", ".join(f"{k} ({v})" for k, v in MODES.items())
+    raise ValueError(f"{mode!r} is no allocation mode; expected {known}")
+
+
+def allocate(tau: np.ndarray, allocation_inverse: np.ndarray, thrust_max: float,
+             mode: int = DEFAULT_MODE) -> np.ndarray:
+    """Motor forces (N) for the demanded wrench ``tau`` (N, N.m; eq 13), each within
+    +-``thrust_max``, by ``mode`` (MODES)."""
+    return sliding_law_kernel.allocate(np.ascontiguousarray(tau, float),
+                                       np.ascontiguousarray(allocation_inverse, float),
+                                       float(thrust_max), check_mode(mode))
