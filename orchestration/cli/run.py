@@ -12,7 +12,7 @@ from orchestration.engine.result import RunResult
 from orchestration.errors import ConfigurationError
 from orchestration.process import subjugator_command
 from orchestration.reports.files import write_json, write_timeseries
-from orchestration.reports.metrics import compute_metrics
+from orchestration.reports.metrics import REVERSAL_THRESHOLD_N, compute_metrics
 from orchestration.ssp import read_ssd
 
 from . import options
@@ -36,7 +36,7 @@ def command_run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     if len(result.data):
         write_timeseries(result, out / "timeseries.csv")
-    metrics = run_metrics(result, command, algorithm)
+    metrics = run_metrics(result, command, algorithm, args.reversal_threshold)
     if pacer is not None:
         metrics.update(pacer.summary())
     write_json(metrics, out / "metrics.json")
@@ -55,9 +55,11 @@ def command_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def run_metrics(result: RunResult, command: str, algorithm: str) -> dict:
+def run_metrics(result: RunResult, command: str, algorithm: str,
+                reversal_threshold: float = REVERSAL_THRESHOLD_N) -> dict:
     """metrics.json of a run, failed or not, with how it ended."""
-    metrics = compute_metrics(result) if len(result.data) else {"status": "failed", "error": str(result.error)}
+    metrics = (compute_metrics(result, reversal_threshold) if len(result.data)
+               else {"status": "failed", "error": str(result.error)})
     metrics["command"] = command
     metrics["algorithm"] = algorithm
     metrics["order"] = result.order
@@ -117,6 +119,9 @@ def register(commands) -> None:
                      help='JSON file of bounds, {"plant.pitch": 1.4, ...}; --bound overrides it')
     run.add_argument("--out", default=str(DEFAULT_OUT), help="output directory")
     run.add_argument("--no-plots", action="store_true", help="skip the figures")
+    run.add_argument("--reversal-threshold", type=float, default=REVERSAL_THRESHOLD_N, metavar="N",
+                     help="a motor force change larger than this within one step counts as a reversal "
+                          "in metrics.json")
     run.add_argument("--real-time", type=float, nargs="?", const=1.0, default=None, metavar="FACTOR",
                      help="pace steps to the wall clock: 1 (the default) = real time, 2 = twice as fast")
     run.set_defaults(handler=command_run)

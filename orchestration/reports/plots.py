@@ -9,9 +9,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from fmus.common.kinematics import rotation_body_to_ned  # noqa: E402
+from fmus.common.vehicle import MOTOR_MEANINGS, MOTOR_NAMES  # noqa: E402
 
 from orchestration.engine.result import RunResult  # noqa: E402
+from orchestration.reports.metrics import (REVERSAL_THRESHOLD_N, motor_reversals,  # noqa: E402
+                                           position_error, saturation_time, wrapped)
+from orchestration.reports.metrics import ned_velocity as metrics_ned_velocity  # noqa: E402
 
 #: The paper shows the first 25 s of position, velocity and control effort.
 TRANSIENT_WINDOW_S = 25.0
@@ -33,8 +36,8 @@ def _save(fig, path: Path, command: str) -> None:
 def ned_velocity(result: RunResult) -> np.ndarray:
     """True velocity in the NED frame, R123 [u v w] (eq 3)."""
     body = np.column_stack([result.column(f"plant.{n}") for n in "uvw"])
-    angles = np.column_stack([result.column(f"plant.{n}") for n in ("roll", "pitch", "yaw")])
-    return np.array([rotation_body_to_ned(*a) @ v for a, v in zip(angles, body)])
+    return metrics_ned_velocity(result.column("plant.roll"), result.column("plant.pitch"),
+                                result.column("plant.yaw"), body)
 
 
 def _three_axis_figure(time: np.ndarray, series: list[dict[str, np.ndarray]], labels: list[str],
@@ -81,21 +84,61 @@ def velocity_figure(result: RunResult, path: Path, command: str) -> None:
 
 
 def control_figure(result: RunResult, path: Path, command: str) -> None:
-    """Figure 6: the six motor forces, limited to 107 N."""
+    """Figure 6: the six motor forces, limited to 107 N, one panel per motor (the two
+    motors of a pair side by side, so that neither hides the other), each titled with
+    its reversals and time at the limit over the window shown."""
     keep, time = _window(result), result.column("time")
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7, 6.5))
-    pairs = (("f_xL", "f_xR", "surge motors"), ("f_yT", "f_yB", "sway motors"),
-             ("f_zF", "f_zB", "heave motors"))
-    for ax, (a, b, label) in zip(axes, pairs):
-        ax.plot(time[keep], result.column(f"plant.applied_{a}")[keep], "C0", label=a)
-        ax.plot(time[keep], result.column(f"plant.applied_{b}")[keep], "C3", label=b)
+    shown = time[keep]
+    forces = np.column_stack([result.column(f"plant.applied_{m}")[keep] for m in MOTOR_NAMES])
+    reversals = motor_reversals(shown, forces)
+    saturated = saturation_time(shown, forces, THRUST_LIMIT_N)
+    fig, axes = plt.subplots(3, 2, sharex=True, sharey=True, figsize=(10, 7.5))
+    for i, (ax, name, meaning) in enumerate(zip(axes.flat, MOTOR_NAMES, MOTOR_MEANINGS)):
+        ax.plot(shown, forces[:, i], color=f"C{i}", lw=1.0, label=f"{name} applied")
         for sign in (1, -1):
-            ax.axhline(sign * THRUST_LIMIT_N, color="0.4", lw=0.8, ls=":")
-        ax.set_ylabel(f"{label} [N]")
+            ax.axhline(sign * THRUST_LIMIT_N, color="0.4", lw=0.8, ls=":",
+                       label=f"limit +-{THRUST_LIMIT_N:.0f} N" if sign == 1 else None)
+        ax.set_title(f"{name}, {meaning}: {int(reversals[i])} reversals > {REVERSAL_THRESHOLD_N:.0f} N, "
+                     f"{saturated[i]:.2f} s at the limit", fontsize=8)
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="upper right", fontsize=8)
-    axes[-1].set_xlabel("time [s]")
-    axes[0].set_title("Figure 6: control effort of the six motors (limit 107 N dotted)")
+        ax.legend(loc="upper right", fontsize=7)
+        if i % 2 == 0:
+            ax.set_ylabel("motor force [N]")
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    ax = axes.flat[0]
+    ax.set_ylim(-1.15 * THRUST_LIMIT_N, 1.15 * THRUST_LIMIT_N)
+    fig.suptitle(f"Figure 6: control effort of the six motors, first {shown[-1]:.0f} s "
+                 f"(a reversal: a change of more than {REVERSAL_THRESHOLD_N:.0f} N within one step)")
+    _save(fig, path, command)
+
+
+def heading_figure(result: RunResult, path: Path, command: str) -> None:
+    """Desired and actual heading, and the heading error with the 10 and 2 deg bands."""
+    keep, time = _window(result), result.column("time")
+    shown = time[keep]
+    desired = result.column("guidance.yaw_d")[keep]
+    actual = result.column("plant.yaw")[keep]
+    error = np.degrees(np.abs(wrapped(actual - desired)))
+    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(7, 5.5))
+    top.plot(shown, np.degrees(np.unwrap(desired)), "k--", label="desired")
+    top.plot(shown, np.degrees(np.unwrap(actual)), "C0", label="actual (true)")
+    if "estimator.yaw" in result.columns:
+        top.plot(shown, np.degrees(np.unwrap(result.column("estimator.yaw")[keep])), "C1:",
+                 label="EKF estimate")
+    top.set_ylabel("heading psi, unwrapped [deg]")
+    top.grid(True, alpha=0.3)
+    top.legend(loc="best", fontsize=8)
+    bottom.plot(shown, error, "C0", label="|psi - psi_d| (true)")
+    for band, style in ((10.0, "--"), (2.0, ":")):
+        bottom.axhline(band, color="0.4", lw=0.8, ls=style, label=f"{band:.0f} deg")
+    bottom.set_yscale("log")
+    bottom.set_ylim(0.01, 200)
+    bottom.set_ylabel("heading error [deg]")
+    bottom.set_xlabel("time [s]")
+    bottom.grid(True, alpha=0.3, which="both")
+    bottom.legend(loc="upper right", fontsize=8)
+    top.set_title("Heading while reaching and tracking the path")
     _save(fig, path, command)
 
 
@@ -140,11 +183,32 @@ def path_figure(result: RunResult, path: Path, command: str) -> None:
     _save(fig, path, command)
 
 
+def tracking_error_figure(result: RunResult, path: Path, command: str) -> None:
+    """The 3-D position error over the whole run, log scale, with the 0.5 m settling
+    band and the 0.3 m band of the missions' acceptance."""
+    time = result.column("time")
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(time, np.maximum(position_error(result), 1e-6), "C0", lw=1, label="|p - p_d| (true)")
+    if "estimator.x" in result.columns:
+        ax.plot(time, np.maximum(position_error(result, "estimator"), 1e-6), "C1:", lw=1,
+                label="|p^ - p_d| (EKF estimate)")
+    for band, style in ((0.5, "--"), (0.3, ":")):
+        ax.axhline(band, color="0.4", lw=0.8, ls=style, label=f"{band} m")
+    ax.set_yscale("log")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("position error [m]")
+    ax.grid(True, alpha=0.3, which="both")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title("Position error against the reference, whole run")
+    _save(fig, path, command)
+
+
 def write_figures(result: RunResult, directory: Path, command: str) -> list[Path]:
     directory.mkdir(parents=True, exist_ok=True)
     written = []
     makers = [("fig4_position.png", position_figure), ("fig5_velocity.png", velocity_figure),
-              ("fig6_control.png", control_figure), ("path_xy.png", path_figure)]
+              ("fig6_control.png", control_figure), ("path_xy.png", path_figure),
+              ("heading.png", heading_figure), ("tracking_error.png", tracking_error_figure)]
     if "estimator.x" in result.columns:
         makers.append(("fig7_ekf_error.png", ekf_error_figure))
     if len(result.column("time")) < 2 or "plant.x" not in result.columns or "guidance.x_d" not in result.columns:
