@@ -39,6 +39,7 @@ class FmuSource:
 
 FMU_SOURCES: tuple[FmuSource, ...] = (
     FmuSource("SubjugatorGuidance", "guidance", ("circle_fmu", "circle_path"), "SubjugatorGuidance", ("circle",)),
+    FmuSource("SubjugatorMission", "guidance", ("mission_fmu", "mission"), "SubjugatorMission", ("mission",)),
     FmuSource("SubjugatorSMC", "controller", ("smc_fmu", "sliding_mode"), "SubjugatorSMC", ("smc",)),
     FmuSource("SubjugatorPD", "controller", ("pd_fmu", "pd_law"), "SubjugatorPD", ("pd",)),
     FmuSource("SubjugatorHILProxy", "controller", ("hil_proxy_fmu",), "SubjugatorHILProxy", ("hil",)),

@@ -29,7 +29,7 @@ from typing import Iterable, Sequence
 from xml.etree.ElementTree import Element
 
 import numpy as np
-from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
 from .compiled import backend, describe
@@ -92,6 +92,7 @@ class SubjugatorSlave(Fmi2Slave):
         self._inputs: list[Block] = []
         self._parameters: list[Block] = []
         self._integer_minimum: dict[str, int] = {}
+        self._strings: list[str] = []
         self._initialized = False        # True once setup() has built the model
 
     # ----------------------------------------------------------------- declaring
@@ -136,6 +137,14 @@ class SubjugatorSlave(Fmi2Slave):
         self.register_variable(Integer(name, description=description,
                                        causality=Fmi2Causality.parameter,
                                        variability=Fmi2Variability.fixed))
+
+    def declare_string(self, name: str, start: str, description: str) -> None:
+        """A String parameter (a file name, a small document), stored as an attribute."""
+        setattr(self, name, str(start))
+        self._strings.append(name)
+        self.register_variable(String(name, description=description,
+                                      causality=Fmi2Causality.parameter,
+                                      variability=Fmi2Variability.fixed))
 
     # ------------------------------------------------------------- host access
     # A host asks for the same few lists of value references at every step, so
@@ -227,6 +236,7 @@ class SubjugatorSlave(Fmi2Slave):
         # serialises it with json: fresh lists and plain numbers only.
         return {"real": list(self._real),
                 "integer": {name: int(getattr(self, name)) for name in self._integer_minimum},
+                "string": {name: str(getattr(self, name)) for name in self._strings},
                 "initialized": self._initialized,
                 "internal": self.internal_state() if self._initialized else {}}
 
@@ -240,6 +250,8 @@ class SubjugatorSlave(Fmi2Slave):
             self._real[:] = real                  # in place: the blocks share this list
             for name, value in state["integer"].items():
                 setattr(self, name, int(value))
+            for name, value in state.get("string", {}).items():
+                setattr(self, name, str(value))
             if state["initialized"]:
                 self.setup()                      # the derived model, from the restored parameters
                 self.restore_internal_state(state["internal"])

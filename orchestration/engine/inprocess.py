@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
-from pythonfmu import Integer, Real
+from pythonfmu import Integer, Real, String
 
 from orchestration.catalog import model_class
 from orchestration.errors import CoSimulationError, ParameterError
@@ -71,8 +71,10 @@ class ModelUnit:
             self.slave.set_real([variable.value_reference], [float(value)])
         elif isinstance(variable, Integer):
             self.slave.set_integer([variable.value_reference], [int(value)])
+        elif isinstance(variable, String):
+            self.slave.set_string([variable.value_reference], [str(value)])
         else:
-            raise ParameterError(f"{self.name}.{name}: only Real and Integer parameters are supported")
+            raise ParameterError(f"{self.name}.{name}: only Real, Integer and String parameters are supported")
 
     def initialize(self, start_time: float, stop_time: float) -> None:
         try:

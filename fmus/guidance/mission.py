@@ -1,0 +1,357 @@
+"""Missions for the guidance role, free of FMI: waypoints, station keeping, depth and
+heading steps and a lawnmower survey, as a reference pose whose rate and acceleration
+are continuous.
+
+A mission is a small JSON object (module docstring of mission_fmu.py says how the
+FMU gets it).  Every kind is reduced to one list of waypoints, NED positions with an
+optional heading, speed and hold time, and the list to a chain of segments from one
+pose (x, y, z, psi) to the next.  Each segment is the quintic rest-to-rest
+polynomial
+
+    p(t) = p0 + (p1 - p0) s(tau),  s = 10 tau^3 - 15 tau^4 + 6 tau^5,  tau = (t - t0) / T,
+
+the minimum-jerk profile (Flash and Hogan 1985, J. Neurosci. 5(7)): s(0) = 0,
+s(1) = 1 and s', s'' zero at both ends, so the reference, its rate and its
+acceleration are continuous everywhere (at the junctions all three rates are
+zero), which is what the sliding-mode controller's feed-forward needs (eq 20 uses
+the desired acceleration).  Only the jerk jumps, at the junctions.  All the
+axes of a segment share its s, so the vehicle moves on the straight line between
+waypoints.  The duration T is the shortest that keeps the profile's peaks,
+speed 15/8 d / T and acceleration 10/sqrt(3) d / T^2 (d the distance, or the
+heading change), within the mission's limits.  (Fossen 2011, Handbook of
+Marine Craft Hydrodynamics and Motion Control, section 10.2.1, makes the same
+kind of reference with a third-order filter of a piecewise-constant set point;
+the polynomial has the same continuity with a known end time.)
+
+The reference stops at every waypoint; it is a trajectory for a fully actuated
+vehicle, not a path-following law.  Without a heading, the vehicle first turns
+on the spot to face the next waypoint (when it is more than TURN_DISTANCE_M
+away horizontally), then moves; with one, it turns while it moves.  After the
+last waypoint it holds the last pose for ever (station keeping).
+
+Kinds (``"type"``), with their keys; lengths in m, speeds in m/s, times in s,
+angles in degrees, z is the depth (NED, down, >= 0):
+
+* ``waypoints``: ``waypoints`` [{x, y, z, heading_deg?, speed?, hold?}, ...];
+* ``station_keeping``: x, y, z, heading_deg?: go there and stay;
+* ``depth_steps``: depths [...], dwell, x?, y?, heading_deg?: a smoothed step
+  from depth to depth at one point, dwell s at each;
+* ``heading_steps``: headings_deg [...], dwell, x?, y?, z?: the same in heading;
+* ``lawnmower``: origin {x, y}, depth, length, spacing, lanes, direction_deg?:
+  ``lanes`` parallel lanes of ``length`` in ``direction_deg`` (0 = north),
+  ``spacing`` apart to starboard of the first, flown alternately.
+
+Every kind also takes the limits (LIMITS: speed, acceleration, yaw_rate_deg,
+yaw_acceleration_deg), ``hold`` (the default hold at each waypoint), ``start``
+{x, y, z, heading_deg} (where the reference begins: the vehicle's initial pose,
+the origin at the surface heading north by default) and ``name``.  Anything
+else is refused by name (MissionError).
+"""
+from __future__ import annotations
+
+import bisect
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..common.kinematics import wrap_angle
+
+#: Peak speed and acceleration of the minimum-jerk profile, per unit distance and
+#: duration: v_max = 15/8 d / T, a_max = 10/sqrt(3) d / T^2.
+PEAK_SPEED = 15.0 / 8.0
+PEAK_ACCELERATION = 10.0 / math.sqrt(3.0)
+#: Without a heading, a waypoint further than this horizontally is faced before moving (m).
+TURN_DISTANCE_M = 0.1
+#: The default limits of the reference (peaks of each segment's profile).  0.4 m/s
+#: and 0.1 m/s^2 leave the motors room to correct: the vehicle's top speed is
+#: 0.65 m/s sideways or down (214 N against 472-501 kg/m of drag) and 1 m/s ahead;
+#: 0.1 m/s^2 is 11 N on 115 kg.  30 deg/s is a third of the vehicle's top yaw rate.
+LIMITS = {"speed": 0.4, "acceleration": 0.1, "yaw_rate_deg": 30.0, "yaw_acceleration_deg": 20.0}
+COMMON_KEYS = {"type", "name", "start", "hold", *LIMITS}
+WAYPOINT_KEYS = {"x", "y", "z", "heading_deg", "speed", "hold"}
+KIND_KEYS = {
+    "waypoints": {"waypoints"},
+    "station_keeping": {"x", "y", "z", "heading_deg"},
+    "depth_steps": {"depths", "dwell", "x", "y", "heading_deg"},
+    "heading_steps": {"headings_deg", "dwell", "x", "y", "z"},
+    "lawnmower": {"origin", "depth", "length", "spacing", "lanes", "direction_deg"},
+}
+REQUIRED = {
+    "waypoints": ("waypoints",),
+    "station_keeping": ("x", "y", "z"),
+    "depth_steps": ("depths",),
+    "heading_steps": ("headings_deg",),
+    "lawnmower": ("origin", "depth", "length", "spacing", "lanes"),
+}
+#: Dwell at each step of a depth or heading step mission unless given (s).
+DEFAULT_DWELL_S = 20.0
+
+#: The missions shipped with the FMU, by name (the FMU's ``mission`` parameter takes
+#: a name, inline JSON or a file).  The square: 6 m sides at 2 m, then at 6 m depth.
+EXAMPLES: dict[str, dict] = {
+    "square": {
+        "type": "waypoints", "name": "square 6 m at 2 m then 6 m depth", "speed": 0.4,
+        "waypoints": [{"x": 0.0, "y": 0.0, "z": 2.0}, {"x": 6.0, "y": 0.0, "z": 2.0},
+                      {"x": 6.0, "y": 6.0, "z": 2.0}, {"x": 0.0, "y": 6.0, "z": 2.0},
+                      {"x": 0.0, "y": 0.0, "z": 2.0}, {"x": 0.0, "y": 0.0, "z": 6.0},
+                      {"x": 6.0, "y": 0.0, "z": 6.0}, {"x": 6.0, "y": 6.0, "z": 6.0},
+                      {"x": 0.0, "y": 6.0, "z": 6.0}, {"x": 0.0, "y": 0.0, "z": 6.0}]},
+    "station_keeping": {"type": "station_keeping", "name": "hold 3 m deep, heading 45 deg",
+                        "x": 2.0, "y": 1.0, "z": 3.0, "heading_deg": 45.0},
+    "depth_steps": {"type": "depth_steps", "name": "depth steps 2, 4, 3 m", "x": 0.0, "y": 0.0,
+                    "depths": [2.0, 4.0, 3.0], "dwell": 30.0},
+    "heading_steps": {"type": "heading_steps", "name": "heading steps at 3 m", "z": 3.0,
+                      "headings_deg": [90.0, -90.0, 0.0], "dwell": 30.0},
+    "lawnmower": {"type": "lawnmower", "name": "survey 4 lanes of 8 m, 2 m apart, 3 m deep",
+                  "origin": {"x": 0.0, "y": 0.0}, "depth": 3.0, "length": 8.0, "spacing": 2.0,
+                  "lanes": 4},
+}
+
+
+class MissionError(ValueError):
+    """A mission that cannot be flown; the text names the key and the value."""
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    x: float
+    y: float
+    z: float
+    heading: float | None     # rad, None: face the way to go
+    speed: float              # m/s, peak speed of the segment that ends here
+    hold: float               # s
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One rest-to-rest quintic from ``start`` to ``end`` (x, y, z, psi unwrapped)."""
+
+    start_time: float
+    duration: float
+    start: np.ndarray
+    end: np.ndarray
+
+
+class Mission:
+    """A chain of segments; :meth:`reference` evaluates it at any time."""
+
+    def __init__(self, name: str, start: np.ndarray, segments: list[Segment]) -> None:
+        self.name = name
+        self.segments = segments
+        self.start = start
+        self.final = segments[-1].end if segments else start
+        self.end_time = segments[-1].start_time + segments[-1].duration if segments else 0.0
+        self._starts = [s.start_time for s in segments]
+
+    def reference(self, time: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Pose, rate and acceleration (NED world frame, as circle_reference) at ``time``
+        (s from the mission's start): roll and pitch zero, heading wrapped to [-pi, pi)."""
+        position, rate, acceleration = self._evaluate(time)
+        pose = np.array([position[0], position[1], position[2], 0.0, 0.0, wrap_angle(position[3])])
+        return (pose, np.array([rate[0], rate[1], rate[2], 0.0, 0.0, rate[3]]),
+                np.array([acceleration[0], acceleration[1], acceleration[2], 0.0, 0.0, acceleration[3]]))
+
+    def _evaluate(self, time: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        zero = np.zeros(4)
+        if not self.segments or time <= 0.0:
+            return (self.start.copy(), zero, zero.copy())
+        index = bisect.bisect_right(self._starts, time) - 1
+        segment = self.segments[index]
+        elapsed = time - segment.start_time
+        if elapsed >= segment.duration:
+            return (segment.end.copy(), zero, zero.copy())
+        tau = elapsed / segment.duration
+        shape = tau ** 3 * (10.0 - 15.0 * tau + 6.0 * tau ** 2)
+        speed = 30.0 * tau ** 2 * (1.0 - tau) ** 2 / segment.duration
+        accel = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / segment.duration ** 2
+        delta = segment.end - segment.start
+        return segment.start + delta * shape, delta * speed, delta * accel
+
+
+# ----------------------------------------------------------------------- reading
+def _number(value: object, where: str, minimum: float | None = None, strict: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise MissionError(f"{where} = {value!r}: expected a finite number")
+    if minimum is not None and (value <= minimum if strict else value < minimum):
+        raise MissionError(f"{where} = {value!r}: must be {'>' if strict else '>='} {minimum:g}")
+    return float(value)
+
+
+def _depth(value: object, where: str) -> float:
+    depth = _number(value, where)
+    if depth < 0.0:
+        raise MissionError(f"{where} = {value!r}: a depth must be >= 0 m (NED z, down; 0 is the surface)")
+    return depth
+
+
+def _object(value: object, where: str, allowed: set[str]) -> dict:
+    if not isinstance(value, dict):
+        raise MissionError(f"{where} = {_short(value)}: expected a JSON object")
+    unknown = sorted(set(value) - allowed)
+    if unknown:
+        raise MissionError(f"{where}: unknown key {unknown[0]!r}; known: {', '.join(sorted(allowed))}")
+    return value
+
+
+def _list(value: object, where: str) -> list:
+    if not isinstance(value, list) or not value:
+        raise MissionError(f"{where} = {_short(value)}: expected a non-empty list")
+    return value
+
+
+def _short(value: object, length: int = 60) -> str:
+    text = json.dumps(value) if not isinstance(value, str) else repr(value)
+    return text if len(text) <= length else text[:length - 3] + "..."
+
+
+def read_mission(text: str, base: Path | None = None) -> dict:
+    """The mission object that ``text`` gives: inline JSON (it starts with ``{``), the
+    name of one of EXAMPLES, or the path of a JSON file (relative to ``base``, by
+    default the working directory)."""
+    stripped = text.strip()
+    if stripped.startswith("{"):
+        try:
+            data = json.loads(stripped)
+        except json.JSONDecodeError as error:
+            raise MissionError(f"not valid JSON: {error}") from None
+    elif stripped in EXAMPLES:
+        data = json.loads(json.dumps(EXAMPLES[stripped]))          # a copy
+    else:
+        path = Path(stripped)
+        if base is not None and not path.is_absolute():
+            path = base / path
+        if not stripped or not path.is_file():
+            raise MissionError(f"neither inline JSON, a mission name ({', '.join(EXAMPLES)}) "
+                               f"nor a file: {str(path)!r} does not exist")
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+            raise MissionError(f"{str(path)!r}: not a JSON mission: {error}") from None
+    if not isinstance(data, dict):
+        raise MissionError(f"expected a JSON object, got {_short(data)}")
+    return data
+
+
+def load_mission(text: str, base: Path | None = None) -> Mission:
+    """read_mission, then build_mission."""
+    return build_mission(read_mission(text, base))
+
+
+# ---------------------------------------------------------------------- building
+def waypoints_of(data: dict) -> tuple[str, np.ndarray, list[Waypoint], dict[str, float]]:
+    """The mission's name, start pose (x, y, z, psi), waypoints and limits."""
+    kind = data.get("type", "waypoints")
+    if kind not in KIND_KEYS:
+        raise MissionError(f"type = {kind!r}: expected one of {', '.join(KIND_KEYS)}")
+    _object(data, "mission", COMMON_KEYS | KIND_KEYS[kind])
+    for key in REQUIRED[kind]:
+        if key not in data:
+            raise MissionError(f"{kind} mission: {key!r} is missing")
+    limits = {k: _number(data.get(k, v), k, 0.0, strict=True) for k, v in LIMITS.items()}
+    hold = _number(data.get("hold", 0.0), "hold", 0.0)
+    start_data = _object(data.get("start", {}), "start", {"x", "y", "z", "heading_deg"})
+    start = np.array([_number(start_data.get("x", 0.0), "start.x"), _number(start_data.get("y", 0.0), "start.y"),
+                      _depth(start_data.get("z", 0.0), "start.z"),
+                      math.radians(_number(start_data.get("heading_deg", 0.0), "start.heading_deg"))])
+    name = str(data.get("name", kind))
+    speed = limits["speed"]
+
+    def point(x, y, z, heading=None, hold_s=hold, where="mission", peak=speed) -> Waypoint:
+        return Waypoint(_number(x, f"{where}.x"), _number(y, f"{where}.y"), _depth(z, f"{where}.z"),
+                        None if heading is None else math.radians(_number(heading, f"{where}.heading_deg")),
+                        peak, hold_s)
+
+    if kind == "waypoints":
+        points = []
+        for i, item in enumerate(_list(data["waypoints"], "waypoints")):
+            where = f"waypoints[{i}]"
+            item = _object(item, where, WAYPOINT_KEYS)
+            for key in ("x", "y", "z"):
+                if key not in item:
+                    raise MissionError(f"{where}: {key!r} is missing")
+            points.append(point(item["x"], item["y"], item["z"], item.get("heading_deg"),
+                                _number(item.get("hold", hold), f"{where}.hold", 0.0), where,
+                                _number(item.get("speed", speed), f"{where}.speed", 0.0, strict=True)))
+    elif kind == "station_keeping":
+        points = [point(data["x"], data["y"], data["z"], data.get("heading_deg"))]
+    elif kind == "depth_steps":
+        dwell = _number(data.get("dwell", DEFAULT_DWELL_S), "dwell", 0.0)
+        x, y = data.get("x", start[0]), data.get("y", start[1])
+        heading = data.get("heading_deg", math.degrees(start[3]))
+        points = [point(x, y, depth, heading, dwell, f"depths[{i}]")
+                  for i, depth in enumerate(_list(data["depths"], "depths"))]
+    elif kind == "heading_steps":
+        dwell = _number(data.get("dwell", DEFAULT_DWELL_S), "dwell", 0.0)
+        x, y, z = data.get("x", start[0]), data.get("y", start[1]), data.get("z", start[2])
+        points = [point(x, y, z, heading, dwell, f"headings_deg[{i}]")
+                  for i, heading in enumerate(_list(data["headings_deg"], "headings_deg"))]
+    else:
+        points = _lawnmower(data, point)
+    return name, start, points, limits
+
+
+def _lawnmower(data: dict, point) -> list[Waypoint]:
+    origin = _object(data["origin"], "origin", {"x", "y"})
+    x0, y0 = _number(origin.get("x", 0.0), "origin.x"), _number(origin.get("y", 0.0), "origin.y")
+    depth = _depth(data["depth"], "depth")
+    length = _number(data["length"], "length", 0.0, strict=True)
+    spacing = _number(data["spacing"], "spacing", 0.0, strict=True)
+    lanes = data["lanes"]
+    if isinstance(lanes, bool) or not isinstance(lanes, int) or lanes < 1:
+        raise MissionError(f"lanes = {lanes!r}: expected a whole number >= 1")
+    direction = math.radians(_number(data.get("direction_deg", 0.0), "direction_deg"))
+    along = np.array([math.cos(direction), math.sin(direction)])
+    across = np.array([-along[1], along[0]])              # to starboard of the lanes' direction
+    points = [point(x0, y0, depth, where="origin")]
+    for lane in range(lanes):
+        base = np.array([x0, y0]) + lane * spacing * across
+        ends = (base, base + length * along) if lane % 2 == 0 else (base + length * along, base)
+        for end in ends:
+            if points and math.hypot(end[0] - points[-1].x, end[1] - points[-1].y) < 1e-9:
+                continue
+            points.append(point(float(end[0]), float(end[1]), depth, where=f"lane {lane}"))
+    return points
+
+
+def _duration(distance: float, turn: float, speed: float, limits: dict[str, float]) -> float:
+    """The shortest quintic that keeps speed, acceleration, yaw rate and yaw
+    acceleration within their limits."""
+    yaw_rate = math.radians(limits["yaw_rate_deg"])
+    yaw_acceleration = math.radians(limits["yaw_acceleration_deg"])
+    return max(PEAK_SPEED * distance / speed, math.sqrt(PEAK_ACCELERATION * distance / limits["acceleration"]),
+               PEAK_SPEED * turn / yaw_rate, math.sqrt(PEAK_ACCELERATION * turn / yaw_acceleration))
+
+
+def build_mission(data: dict) -> Mission:
+    """The segments of a mission object (module docstring)."""
+    name, start, points, limits = waypoints_of(data)
+    segments: list[Segment] = []
+    pose = start.copy()
+    clock = 0.0
+
+    def add(target: np.ndarray, duration: float) -> None:
+        nonlocal pose, clock
+        if duration > 0.0:
+            segments.append(Segment(clock, duration, pose.copy(), target.copy()))
+            clock += duration
+        pose = target.copy()
+
+    for waypoint in points:
+        target = np.array([waypoint.x, waypoint.y, waypoint.z, pose[3]])
+        dx, dy = waypoint.x - pose[0], waypoint.y - pose[1]
+        if waypoint.heading is None:
+            if math.hypot(dx, dy) > TURN_DISTANCE_M:            # face the way to go, on the spot
+                facing = pose.copy()
+                facing[3] = pose[3] + wrap_angle(math.atan2(dy, dx) - pose[3])
+                add(facing, _duration(0.0, abs(facing[3] - pose[3]), waypoint.speed, limits))
+                target[3] = pose[3]
+        else:
+            target[3] = pose[3] + wrap_angle(waypoint.heading - pose[3])
+        distance = float(np.linalg.norm(target[:3] - pose[:3]))
+        add(target, _duration(distance, abs(target[3] - pose[3]), waypoint.speed, limits))
+        if waypoint.hold > 0.0:
+            add(pose.copy(), waypoint.hold)
+    return Mission(name, start, segments)
