@@ -1,9 +1,10 @@
 """Figures of a hydrodynamic-scaling sweep (the paper's Figures 8-9), from DIR/table.csv.
 
 * fig8_iae_itae.png: IAE and ITAE of the position error against hydro_scale,
-  one line per controller (SMC and PD side by side);
+  one line per controller (SMC and PD side by side), or per value of any other
+  grid axis (e.g. controller.uncertainty_bound);
 * fig9_paths.png: top-down x-y paths at the scales of PATH_SCALES, with the
-  desired circle, one panel per controller (needs the runs' path.csv);
+  desired circle, one panel per line of Figure 8 (needs the runs' path.csv);
 * overshoot_reaching.png: overshoot of the circle and reaching time
   (studies/run_summary.py) against hydro_scale.
 
@@ -35,13 +36,35 @@ def read_table(out: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(handle))
 
 
+def group_keys(rows: list[dict[str, str]]) -> list[str]:
+    """The grid axes other than the scale and the seed: the columns between ``run``
+    and ``status`` of table.csv."""
+    if not rows:
+        return []
+    columns = list(rows[0])
+    axes = columns[1:columns.index("status")]
+    return [k for k in axes if k not in (SCALE_KEY, "plant.seed")]
+
+
+def group_label(keys: list[str], row: dict[str, str]) -> str:
+    """``sliding mode (SMC)``, ``uncertainty_bound 1``, or both, for one group's rows."""
+    parts = []
+    for key in keys:
+        value = row[key]
+        parts.append(LABELS.get(value, value) if key == CONTROLLER_KEY
+                     else f"{key.rpartition('.')[2]} {value}")
+    return ", ".join(parts) or "controller"
+
+
 def _series(rows: list[dict[str, str]]) -> dict[str, list[dict[str, str]]]:
-    """Rows by controller (one group if the grid has no controller key), sorted by scale."""
+    """Rows by the value of the other grid axes (the controller, a gain; one group if
+    there is none), sorted by scale."""
+    keys = group_keys(rows)
     groups: dict[str, list[dict[str, str]]] = {}
     for row in rows:
         if row.get("plant.seed", "0") not in ("", "0"):
             continue                            # Figure 9 and the curves use seed 0
-        groups.setdefault(row.get(CONTROLLER_KEY, "controller"), []).append(row)
+        groups.setdefault(group_label(keys, row), []).append(row)
     return {k: sorted(v, key=lambda r: float(r[SCALE_KEY])) for k, v in groups.items()}
 
 
@@ -59,11 +82,11 @@ def _against_scale(out: Path, groups, panels, title: str, name: str, command: st
     for ax, (metric, label) in zip(np.atleast_1d(axes), panels):
         for i, (controller, rows) in enumerate(groups.items()):
             scale, value = _values(rows, metric)
-            ax.plot(scale, value, marker="os^"[i % 3], color=f"C{i}", label=LABELS.get(controller, controller))
+            ax.plot(scale, value, marker="os^"[i % 3], color=f"C{i}", label=controller)
             failed = [r for r in rows if r["status"] != "ok" and float(r[SCALE_KEY]) > 0]
             if failed:
                 ax.plot([float(r[SCALE_KEY]) for r in failed], [0.0] * len(failed), "x",
-                        color=f"C{i}", ms=9, label=f"{LABELS.get(controller, controller)}: failed")
+                        color=f"C{i}", ms=9, label=f"{controller}: failed")
         ax.axvline(1.0, color="0.5", lw=0.8, ls=":", label="nominal model (scale 1)")
         ax.set_xscale("log")
         ax.set_xticks([0.5, 0.75, 1, 1.5, 2, 3, 4])
@@ -107,7 +130,7 @@ def paths_figure(out: Path, groups, command: str) -> Path | None:
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper right", fontsize=7)
-        ax.set_title(LABELS.get(controller, controller))
+        ax.set_title(controller)
     if not drawn:
         plt.close(fig)
         return None
