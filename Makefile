@@ -9,7 +9,7 @@ FMUS := build/fmus/.built-stamp
 # (and recompiles it; its compiled twins are cached by content hash beside it).
 FMU_SOURCES := $(shell find fmus orchestration/build orchestration/catalog.py -name '*.py' 2>/dev/null)
 
-.PHONY: all setup build run test test-quick sweep bench bench-hil clean
+.PHONY: all setup build run missions test test-quick sweep sweep-bound tune-smc bench bench-hil clean
 
 all: run
 
@@ -29,6 +29,12 @@ build: $(FMUS)
 run: build
 	$(PY) -m orchestration.cli paper --out results/paper
 
+# The mission systems (square, station keeping, depth steps, survey), EKF in the loop,
+# metrics and figures in results/missions/<name>/; about 30 s.  See results/missions/README.md.
+MISSIONS := square station_keeping steps survey
+missions: build
+	for m in $(MISSIONS); do $(PY) -m orchestration.cli run --system systems/$$m.ssd --out results/missions/$$m || exit 1; done
+
 test: build
 	$(PY) -m pytest -q
 
@@ -41,14 +47,43 @@ clean:
 	find fmus -name '*_[0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f].*.so' -delete
 
 # Robustness study (issue 3): the paper's hydrodynamic scales, SMC and PD, 300 s,
-# with the EKF in the loop (Figure 3) and with true-state feedback; about 1-2 min
-# on 2 cores.  See results/robustness/README.md.
-SWEEP_GRID := --grid plant.hydro_scale=0.5,0.6,0.75,1,1.5,2,3,4 --grid controller=smc,pd --stop-time 300
+# with the EKF in the loop (Figure 3) and with true-state feedback; then the SMC's
+# uncertainty bound of eq 31 sized for the paper's 0.5-2 (1) beside 0-4 (3); about
+# 3-4 min on 2 cores.  See results/robustness/README.md.
+SCALES := --grid plant.hydro_scale=0.5,0.6,0.75,1,1.5,2,3,4
+SWEEP_GRID := $(SCALES) --grid controller=smc,pd --stop-time 300
+BOUND_GRID := $(SCALES) --grid controller.uncertainty_bound=1,3 --stop-time 300
 sweep: build
 	rm -rf results/robustness/ekf_in_loop results/robustness/truth_feedback results/robustness/truth_feedback_jacobi
 	$(PY) -m orchestration.cli sweep --system systems/paper.ssd $(SWEEP_GRID) --out results/robustness/ekf_in_loop
 	$(PY) -m orchestration.cli sweep --system systems/truth_feedback.ssd $(SWEEP_GRID) --out results/robustness/truth_feedback
 	$(PY) -m orchestration.cli sweep --system systems/truth_feedback.ssd --algorithm jacobi $(SWEEP_GRID) --out results/robustness/truth_feedback_jacobi
+	$(MAKE) sweep-bound
+
+sweep-bound: build
+	rm -rf results/robustness/uncertainty_bound
+	$(PY) -m orchestration.cli sweep --system systems/truth_feedback.ssd $(BOUND_GRID) --out results/robustness/uncertainty_bound/truth_feedback
+	$(PY) -m orchestration.cli sweep --system systems/paper.ssd $(BOUND_GRID) --out results/robustness/uncertainty_bound/ekf_in_loop
+
+# How the SMC's gains were chosen under direction-keeping allocation (results/robustness/
+# smc_tuning_saturation/, see results/robustness/README.md); about 4 min on 2 cores.
+TUNE_FIXED := $(foreach d,u v w,--set controller.lambda_$(d)=3 --set controller.eta_$(d)=150) \
+	$(foreach d,p q r,--set controller.lambda_$(d)=2) \
+	--set controller.uncertainty_bound=1 --set controller.approach_rate=0
+TUNE_GRID := --grid controller.allocation=0,1,2 --grid controller.approach_speed=0,2 \
+	--grid controller.eta_p+controller.eta_q+controller.eta_r=20,30,35 \
+	$(foreach d,u v w p q r,--set controller.phi_$(d)=0.2)
+TUNE_LAYER := --grid controller.phi_u+controller.phi_v+controller.phi_w=0.02,0.05,0.1,0.2 \
+	--grid controller.phi_p+controller.phi_q+controller.phi_r=0.1,0.2 \
+	--set controller.allocation=1 --set controller.approach_speed=2 \
+	$(foreach d,p q r,--set controller.eta_$(d)=35)
+TUNED := results/robustness/smc_tuning_saturation
+tune-smc: build
+	rm -rf $(TUNED)
+	$(PY) -m orchestration.cli sweep --system systems/truth_feedback.ssd --algorithm jacobi $(TUNE_GRID) $(TUNE_FIXED) --no-plots --out $(TUNED)/truth_jacobi
+	$(PY) -m orchestration.cli sweep --system systems/paper.ssd $(TUNE_GRID) $(TUNE_FIXED) --no-plots --out $(TUNED)/ekf_in_loop
+	$(PY) -m orchestration.cli sweep --system systems/paper.ssd $(TUNE_LAYER) $(TUNE_FIXED) --no-plots --out $(TUNED)/boundary_layer
+	rm -rf $(TUNED)/*/runs
 
 # Timing against issue 6's targets (full runs, per-FMU doStep, set-up, the same
 # models in one process, sweep throughput); about 5-10 min on 2 cores.

@@ -24,8 +24,14 @@ value     name                  achieved wrench B f, for the demand tau = [F; T]
                                 fit, [0; b T]); both directions kept
 ========  ====================  ================================================
 
-``clip`` is the default of both controllers (the SMC and the PD), as the
-paper's controller had it.  No mode makes a motor exceed the limit.  The
+``scale`` is the default of both controllers (the SMC and the PD): the
+applied wrench is the designed one times a in (0, 1], so every component
+keeps its sign and its share, and docs/equations.md ("Saturation") says what
+the sliding-mode analysis still gives.  ``moments_first`` turns the vehicle
+sooner (heading within 10 deg at 2.2 s against 3.6 s on the paper's scenario)
+but starves the translation while it turns (ITAE 601 against 567 m s^2 with
+the EKF, 93 against 66 with truth feedback on the Jacobi master, at the same
+gains; results/robustness/smc_tuning_saturation/).  No mode makes a motor exceed the limit.  The
 computation is the kernel's ``allocate`` (sliding_law_kernel.py), which the
 SMC's kernel calls directly.
 """
@@ -45,7 +51,7 @@ MOMENTS_FIRST = 2
 #: Each mode's value and name (the FMUs' Integer parameter ``allocation`` takes the value).
 MODES = {CLIP: "clip", SCALE: "scale", MOMENTS_FIRST: "moments_first"}
 #: The default of both controller FMUs (see the module docstring).
-DEFAULT_MODE = CLIP
+DEFAULT_MODE = SCALE
 #: The FMU parameter's description, listing the values.
 DESCRIPTION = ("control allocation under motor saturation: 0 = clip each motor on its own, "
                "1 = scale the whole demanded force and moment, 2 = moment first, force scaled "

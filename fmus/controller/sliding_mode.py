@@ -35,29 +35,57 @@ from .allocation import DEFAULT_MODE, check_mode
 #: Eqs 19-22 and 31, written in the kernel sliding_law_kernel.py (compiled where the build could).
 sliding_law_kernel = compiled_or_source(_sliding_law_kernel_source)
 
-#: Default gains, chosen once here.  Translation: tuned for the best ITAE at
-#: hydro_scale 1 on the paper's scenario, as the paper did ("optimized by hand
-#: to achieve the best ITAE"), by `subjugator sweep` over lambda 0.5-4 and phi
-#: 0.01-0.1 (results/robustness/smc_tuning*/): lambda 2, phi 0.02 gives ITAE
-#: 669 m s^2 against 710 for lambda 0.5, phi 0.1; lambda 4 settles late
-#: (12 s); phi 0.01 gains 0.3 % for twice the thrust variation.  Rotation:
-#: lambda 1 and phi 0.1, not tuned (the heading error is small once reached).
+#: Default gains, chosen once here (results/robustness/README.md, "SMC tuning under
+#: saturation", has the sweeps: results/robustness/smc_tuning_saturation/).  The
+#: earlier defaults (lambda 2 and 1 1/s, eta 20 N and 5 N.m, phi 0.02 m/s and
+#: 0.1 rad/s, bound 3, motors clipped one by one) reached the path in 7 s only
+#: because the clip threw the yaw moment away: the heading was 50-80 deg off until
+#: 7 s.  With the direction kept (allocation.py) the approach is what the surface
+#: asks for, so the surface and the reaching gains were tuned again with
+#: `subjugator sweep` on the paper's scenario, with truth feedback on the Jacobi
+#: master (where ITAE is the approach alone) and with the EKF in the loop, for the
+#: lowest ITAE with the heading within 10 deg by 4 s, no motor reversal and a
+#: thrust variation no larger than before:
+#:
+#: * eta 150 N: a reaching force of 70 % of a motor pair, so the approach starts at
+#:   full thrust (with 20 N and the bound's share it took 1.3 s to build up);
+#:   eta 35 N.m: 44 % of the yaw moment of the surge pair.  eta_r trades heading
+#:   for ITAE: 20, 30, 35 N.m give the heading within 10 deg at 5.4, 4.0, 3.6 s and
+#:   ITAE 53, 62, 66 m s^2 (truth feedback, Jacobi); 35 keeps 0.4 s of margin;
+#: * lambda 3 and 2 1/s, with the approach speed limited to 2 m/s (lim of eq 19,
+#:   APPROACH_SPEED below), so that far from the path the surface asks for a speed
+#:   towards it, not the pose error times lambda (21.6 m/s at 7.2 m): without the
+#:   limit the same gains need 10.1 s to reach the path (ITAE 171);
+#: * phi 0.2 m/s and 0.2 rad/s: inside the layer the law is a linear feedback of
+#:   gain K / phi (750 N s/m and 175 N.m s/rad at least), and the estimate's noise
+#:   reaches the motors through it: phi 0.05 m/s gives 2.5 times the thrust
+#:   variation with the EKF in the loop (99 against 40 N/s) for 1 % less ITAE.
+#:   The sampled layer is far from its stability limit, h K / (M phi) <= 0.34 on
+#:   every axis at 10 ms (pitch, the lightest), where the old one reached 3.8 in
+#:   surge at 1 m/s and chattered (83 reversals of more than 150 N within one step).
+#:   The price: inside the layer the tracking error is bounded by phi / lambda
+#:   (Slotine and Li 1991, section 7.2), 6.7 cm against 1 cm, which shows only
+#:   where the model is wrong (results/robustness/README.md).
+#:
 #: Lambda, 1/s: bandwidth of the sliding surface, pose error decays as exp(-lambda t).
-LAMBDA = (2.0, 2.0, 2.0, 1.0, 1.0, 1.0)
+LAMBDA = (3.0, 3.0, 3.0, 2.0, 2.0, 2.0)
 #: eta of eq 31, N (u v w) and N.m (p q r): the guaranteed rate of reaching s = 0.
-ETA = (20.0, 20.0, 20.0, 5.0, 5.0, 5.0)
+ETA = (150.0, 150.0, 150.0, 35.0, 35.0, 35.0)
 #: Boundary-layer thickness phi of eq 21, m/s (u v w) and rad/s (p q r); 0 is sgn.
-#: Inside the layer the tracking error is bounded by phi / lambda (Slotine and
-#: Li 1991, section 7.2): 1 cm here.
-PHI = (0.02, 0.02, 0.02, 0.1, 0.1, 0.1)
+PHI = (0.2, 0.2, 0.2, 0.2, 0.2, 0.2)
 #: Bound on |true/nominal - 1| of the hydrodynamic terms that K must cover
-#: (eq 31).  3 covers true hydrodynamics from 0 to 4 times nominal, the
-#: range of the paper's Figures 8-9.
-UNCERTAINTY_BOUND = 3.0
+#: (eq 31).  1 covers true hydrodynamics from 0 to 2 times nominal: the paper's
+#: "under or over estimation of the dynamics by as much as half" (V), the range
+#: 0.5-2.  (3, the earlier default, covers 0-4, the range of Figures 8-9; the
+#: robustness study runs both, results/robustness/README.md.)
+UNCERTAINTY_BOUND = 1.0
 #: Largest speed (m/s) and rate (rad/s) the sliding surface asks for on the way to
 #: the path (lim in eq 19, sliding_law_kernel.speed_limit); 0 is no limit (the
-#: printed eq 19).
-APPROACH_SPEED = 0.0
+#: printed eq 19).  2 m/s is twice the vehicle's top speed (surge, 1 m/s against
+#: the drag of 206 kg/m with 214 N): it changes nothing near the path (lim(v) =
+#: v within 3 % below 0.5 m/s) and keeps far from it the direction of the demand
+#: towards the path.  The rate is not limited: the heading error is at most pi.
+APPROACH_SPEED = 2.0
 APPROACH_RATE = 0.0
 
 

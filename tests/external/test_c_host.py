@@ -164,10 +164,12 @@ def test_smc_pushes_toward_a_waypoint_ahead(host, fmus):
     smc = fmus["SubjugatorSMC"]
     forces = ["f_xL", "f_xR", "f_yT", "f_yB", "f_zF", "f_zB"]
     columns, _ = run_host(host, smc, 10, forces + ["s_u", "s_v"], sets={"x_d": 1.0})
-    # At rest 1 m behind the waypoint: s_u = lambda_u (x - x_d) = -lambda_u (eq 19);
-    # the reference acceleration is zero, so K = eta_u (eq 31) and, deep outside the
-    # boundary layer, tau_u = +eta_u, split equally between the surge motors (eq 14).
-    assert at(columns, "s_u", 0.1) == pytest.approx(-smc.start("lambda_u"), abs=1e-12)
+    # At rest 1 m behind the waypoint: s_u = lim(lambda_u (x - x_d)) = -lim(lambda_u) (eq 19,
+    # lim(v) = v / sqrt(1 + v^2 / V^2) with V the approach speed); the reference acceleration
+    # is zero, so K = eta_u (eq 31) and, deep outside the boundary layer, tau_u = +eta_u,
+    # split equally between the surge motors (eq 14), each within 107 N.
+    lam, speed = smc.start("lambda_u"), smc.start("approach_speed")
+    assert at(columns, "s_u", 0.1) == pytest.approx(-lam / math.sqrt(1.0 + (lam / speed) ** 2), abs=1e-12)
     assert at(columns, "s_v", 0.1) == 0.0
     assert at(columns, "f_xL", 0.1) == pytest.approx(smc.start("eta_u") / 2.0, abs=1e-9)
     assert at(columns, "f_xR", 0.1) == pytest.approx(smc.start("eta_u") / 2.0, abs=1e-9)

@@ -410,18 +410,18 @@ CLI_CASES = {
                   "subjugator run: failed: plant: fmi2DoStep at t = 0 s returned discard: plant at t = 0 s: "
                   "input f_xL = nan is not finite; 0 steps kept in {out}/timeseries.csv", 1, 1),
     "bound_exceeded": (["--bound", "plant.pitch=0.001", "--stop-time", "2"],
-                       "subjugator run: failed: plant.pitch = 0.00102179 exceeds its bound 0.001 at t = 0.4 s; "
-                       "39 steps kept in {out}/timeseries.csv", 1, 40),
+                       "subjugator run: failed: plant.pitch = 0.00101293 exceeds its bound 0.001 at t = 0.22 s; "
+                       "21 steps kept in {out}/timeseries.csv", 1, 22),
     "bounds_file": (["--bounds", "{bounds_file}", "--stop-time", "2"],
-                    "subjugator run: failed: plant.pitch = 0.00102179 exceeds its bound 0.001 at t = 0.4 s; "
-                    "39 steps kept in {out}/timeseries.csv", 1, 40),
+                    "subjugator run: failed: plant.pitch = 0.00101293 exceeds its bound 0.001 at t = 0.22 s; "
+                    "21 steps kept in {out}/timeseries.csv", 1, 22),
     "non_finite_signal": (["--set", "guidance.radius=1e308", "--set", "guidance.period=0.001"],
                           "subjugator run: failed: guidance.x_d_dot became nan at t = 0 s", 1, 0),
     "set_unparsable": (["--set", "plant.hydro_scale=big"],
                        "subjugator run: failed: parameter plant.hydro_scale=big: not a valid Real value", 2, None),
     "unknown_alias": (["--replace", "controller=lqr"],
                       "subjugator run: 'lqr' is neither an FMU alias nor a .fmu file; aliases: circle, ekf, "
-                      "hil, pd, plant, smc", 2, None),
+                      "hil, mission, pd, plant, smc", 2, None),
     "set_a_connected_input": (["--set", "plant.f_xL=50"],
                               "subjugator run: failed: parameter plant.f_xL: an input connected to "
                               "controller.f_xL, which would overwrite the value", 2, None),

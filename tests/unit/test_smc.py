@@ -79,11 +79,12 @@ def test_sliding_condition_on_the_nominal_model(approach) -> None:
     s_i M_i s_dot_i <= -eta_i |s_i| min(1, |s_i| / phi_i) (eq 33, and its boundary-layer
     version), and V_dot = s' M s_dot < 0; with or without the limit on the approach
     speed and rate (lim of eq 19), whose rate the equivalent control includes."""
+    phi = np.full(6, 0.02)          # thin, so that the reaching phase is exercised
     controller = SlidingModeController(
-        UNLIMITED, default_gains(approach_speed=approach[0], approach_rate=approach[1]))
+        UNLIMITED, default_gains(approach_speed=approach[0], approach_rate=approach[1], phi=phi))
     truth = VehicleDynamics(UNLIMITED)
     m = mass_matrix_diagonal(UNLIMITED)
-    eta, phi = np.array(ETA), np.array(PHI)
+    eta = np.array(ETA)
     rng = np.random.default_rng(7)
     outside_seen = 0
     for _ in range(300):
