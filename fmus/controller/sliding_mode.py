@@ -60,9 +60,10 @@ sliding_law_kernel = compiled_or_source(_sliding_law_kernel_source)
 #:   gain K / phi (750 N s/m and 175 N.m s/rad at least), and the estimate's noise
 #:   reaches the motors through it: phi 0.05 m/s gives 2.5 times the thrust
 #:   variation with the EKF in the loop (99 against 40 N/s) for 1 % less ITAE.
-#:   The sampled layer is far from its stability limit, h K / (M phi) <= 0.34 on
-#:   every axis at 10 ms (pitch, the lightest), where the old one reached 3.8 in
-#:   surge at 1 m/s and chattered (83 reversals of more than 150 N within one step).
+#:   The sampled layer is far from its stability limit: h eta / (M phi) is 0.05-0.34
+#:   at 10 ms (0.34 in pitch, the lightest axis), h K / (M phi) 0.21 in surge at
+#:   1 m/s with the bound's share, where the old layer reached 3.8 there and
+#:   chattered (83 reversals of more than 150 N within one step).
 #:   The price: inside the layer the tracking error is bounded by phi / lambda
 #:   (Slotine and Li 1991, section 7.2), 6.7 cm against 1 cm, which shows only
 #:   where the model is wrong (results/robustness/README.md).
