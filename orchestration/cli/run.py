@@ -13,7 +13,7 @@ from orchestration.errors import ConfigurationError
 from orchestration.process import subjugator_command
 from orchestration.reports.files import (FORMATS, clear_run_outputs, interval_steps, select_columns,
                                          write_json, write_timeseries)
-from orchestration.reports.metrics import run_metrics
+from orchestration.reports.metrics import REVERSAL_THRESHOLD_N, run_metrics
 from orchestration.ssp.package import open_system
 
 from . import options, progress
@@ -34,7 +34,7 @@ def command_run(args: argparse.Namespace) -> int:
     series = out / f"timeseries{FORMATS[args.format]}"
     if len(result.data):
         write_timeseries(result, series, every=every, record=_record_patterns(args.record))
-    metrics = run_metrics(result, command, algorithm)
+    metrics = run_metrics(result, command, algorithm, args.reversal_threshold)
     if pacer is not None:
         metrics.update(pacer.summary())
     write_json(metrics, out / "metrics.json")
@@ -146,6 +146,9 @@ def register(commands) -> None:
                           "allowed (plant.*,guidance.x_d); default: every output (metrics use them all)")
     run.add_argument("--progress", action="store_true", help="show the progress bar even when stderr is not a terminal")
     run.add_argument("--no-plots", action="store_true", help="skip the figures")
+    run.add_argument("--reversal-threshold", type=float, default=REVERSAL_THRESHOLD_N, metavar="N",
+                     help="a motor force change larger than this within one step counts as a reversal "
+                          "in metrics.json")
     run.add_argument("--real-time", type=float, nargs="?", const=1.0, default=None, metavar="FACTOR",
                      help="pace steps to the wall clock: 1 (the default) = real time, 2 = twice as fast")
     run.set_defaults(handler=command_run)
