@@ -22,15 +22,15 @@ Each FMU of build/fmus is run here
   stop time).  The HIL proxy gets, here and below, its stand-in board's port
   and max_miss_share = 1 (deadline misses counted, never failing a run);
 * ``RUNS`` times by a C host without LD_PRELOAD, PYTHONPATH or PYTHONHOME: our
-  fmu_host (tests/c/fmu_host.c) for the five FMUs it can drive (it sets only
+  fmu_host (tests/c/fmu_host.c) for the six FMUs it can drive (it sets only
   Reals, so it cannot give the HIL proxy its board's port), and fmi_script
   (tests/c/fmi_script.c) for the HIL proxy, which it gives the port with
   fmi2SetInteger.  fmi_script ends with exit(), so the libraries' exit-time code
   runs (fmu_host ends with _exit(), which skips it); it also runs each of the
-  other five ``SCRIPT_RUNS`` times.  Pass: exit 0, every call OK, the rows printed.
+  other six ``SCRIPT_RUNS`` times.  Pass: exit 0, every call OK, the rows printed.
 
 Simulations are short (``STOP_TIME``): the point is start-up and exit.  The runs of
-one test go ``WORKERS`` at a time: 650 processes, about 140 s of CPU time in all.
+one test go ``WORKERS`` at a time: 760 processes, about 165 s of CPU time in all.
 """
 from __future__ import annotations
 
@@ -50,6 +50,7 @@ from fmpy import read_model_description
 
 from c_fmu import build_host, build_script_host
 from helpers import abort_text, hil_board
+from orchestration.catalog import FMU_SOURCES
 from orchestration.paths import FMU_DIRECTORY
 
 RUNS = 50
@@ -68,7 +69,7 @@ FMPY = Path(sys.executable).parent / "fmpy"
 
 
 def test_the_runs_cover_every_fmu_and_the_names_that_crashed() -> None:
-    assert len(NAMES) == 6 and HIL in NAMES
+    assert NAMES == sorted(s.model_identifier for s in FMU_SOURCES) and HIL in NAMES
     assert len(LENGTHS) == RUNS and set(LENGTHS) == set(range(1, 41))
     assert FMPY.is_file()
 

@@ -57,10 +57,10 @@ def test_the_wheel_holds_the_sources_and_no_compiled_or_built_files(installed) -
 def test_an_installed_toolkit_runs_from_anywhere_building_its_fmus_once(installed) -> None:
     first = _run(installed, "run", "--stop-time", "2", "--no-plots", "--out", "first")
     assert first.returncode == 0, first.stderr
-    assert "first use: building the 6 FMUs into" in first.stderr
+    assert "first use: building the 7 FMUs into" in first.stderr
     home = installed["home"]
     assert sorted(p.name for p in (home / "build" / "fmus").glob("*.fmu")) == sorted(
-        f"Subjugator{n}.fmu" for n in ("EKF", "Guidance", "HILProxy", "PD", "Plant", "SMC"))
+        f"Subjugator{n}.fmu" for n in ("EKF", "Guidance", "HILProxy", "Mission", "PD", "Plant", "SMC"))
     assert (home / "systems" / "paper.ssd").is_file()
     metrics = json.loads((installed["work"] / "first" / "metrics.json").read_text())
     assert metrics["status"] == "ok" and metrics["steps"] == 200

@@ -12,6 +12,8 @@ import pytest
 from helpers import subjugator
 from pythonfmu.builder import FmuBuilder
 
+from orchestration.reports.metrics import ACTUATOR_METRICS
+
 SOURCE = Path(__file__).resolve().parent / "third_party" / "third_party_plant.py"
 
 
@@ -37,11 +39,9 @@ def test_the_third_party_plant_flies_the_circle_with_the_true_state(third_party_
               "seed; the system file's bindings of them are dropped")
     assert notice in done.stderr.splitlines(), done.stderr
     assert metrics["notices"] == [notice.removeprefix("subjugator run: notice: ")]
-    assert metrics["unavailable"] == {
-        "max_abs_thrust_N": "needs " + ", ".join(f"plant.applied_{m}" for m in
-                                                 ("f_xL", "f_xR", "f_yT", "f_yB", "f_zF", "f_zB")),
-        "thrust_total_variation_N_per_s": "needs " + ", ".join(f"plant.applied_{m}" for m in
-                                                               ("f_xL", "f_xR", "f_yT", "f_yB", "f_zF", "f_zB"))}
+    applied = "needs " + ", ".join(f"plant.applied_{m}" for m in ("f_xL", "f_xR", "f_yT", "f_yB", "f_zF", "f_zB"))
+    assert metrics["unavailable"] == {name: applied for name in ACTUATOR_METRICS}
+    assert "thrust_total_variation_N_per_s" in ACTUATOR_METRICS and "motor_reversals_whole_run" in ACTUATOR_METRICS
     # another model, the same controller: it settles within the first lap (about 29 s here
     # against 7 s on our own plant: the Coriolis terms and the surge drag slow the approach)
     # and then holds the circle
