@@ -9,7 +9,7 @@ FMUS := build/fmus/.built-stamp
 # (and recompiles it; its compiled twins are cached by content hash beside it).
 FMU_SOURCES := $(shell find fmus orchestration/build orchestration/catalog.py -name '*.py' -o -name '*.cpp' 2>/dev/null)
 
-.PHONY: all setup build run missions test test-quick sweep sweep-bound tune-smc montecarlo bench bench-hil clean
+.PHONY: all setup build run missions test test-quick sweep sweep-bound tune-smc tune-smc-pairs montecarlo bench bench-hil clean
 
 all: run
 
@@ -78,6 +78,22 @@ TUNE_LAYER := --grid controller.phi_u+controller.phi_v+controller.phi_w=0.02,0.0
 	--set controller.allocation=1 --set controller.approach_speed=2 \
 	$(foreach d,p q r,--set controller.eta_$(d)=35)
 TUNED := results/robustness/smc_tuning_saturation
+# The re-tuning for the pairs allocation (the defaults of fmus/controller/sliding_mode.py):
+# truth feedback on the Jacobi master, 20 s (ITAE is the approach: the error is 1e-14 m
+# after it), then the chosen gains with the EKF in the loop, 300 s, with scale and pairs.
+PAIRS_FIXED := $(foreach d,u v w,--set controller.lambda_$(d)=3) \
+	$(foreach d,u v w p q r,--set controller.phi_$(d)=0.2) \
+	--set controller.uncertainty_bound=1 --set controller.approach_rate=0
+PAIRS_GRID := --grid controller.allocation=1,3 --grid controller.approach_speed=2,4 \
+	--grid controller.eta_u+controller.eta_v+controller.eta_w=150,180 \
+	--grid controller.eta_p+controller.eta_q+controller.eta_r=35,50 \
+	--grid controller.lambda_p+controller.lambda_q+controller.lambda_r=3,4
+tune-smc-pairs: build
+	rm -rf $(TUNED)/pairs_truth_jacobi $(TUNED)/pairs_ekf_in_loop
+	$(PY) -m orchestration.cli sweep --system systems/truth_feedback.ssd --algorithm jacobi --stop-time 20 $(PAIRS_GRID) $(PAIRS_FIXED) --no-plots --out $(TUNED)/pairs_truth_jacobi
+	$(PY) -m orchestration.cli sweep --system systems/paper.ssd --grid controller.allocation=1,3 --stop-time 300 --no-plots --out $(TUNED)/pairs_ekf_in_loop
+	rm -rf $(TUNED)/pairs_*/runs
+
 tune-smc: build
 	rm -rf $(TUNED)
 	$(PY) -m orchestration.cli sweep --system systems/truth_feedback.ssd --algorithm jacobi $(TUNE_GRID) $(TUNE_FIXED) --no-plots --out $(TUNED)/truth_jacobi

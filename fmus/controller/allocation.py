@@ -22,16 +22,37 @@ value     name                  achieved wrench B f, for the demand tau = [F; T]
 2         ``moments_first``     [a F; T]: the moment in full and the force scaled
                                 to the capacity left (if the moment alone does not
                                 fit, [0; b T]); both directions kept
+3         ``pairs``             each independent group of motors scaled on its
+                                own, as ``scale`` does the whole: for Subjugator
+                                the three pairs, so B f = [a_s X, a_w Y, a_h Z,
+                                a_w K, a_h M, a_s N] with a_s (surge pair), a_w
+                                (sway pair), a_h (heave pair) in (0, 1]
 ========  ====================  ================================================
 
-``scale`` is the default of both controllers (the SMC and the PD): the
-applied wrench is the designed one times a in (0, 1], so every component
-keeps its sign and its share, and docs/equations.md ("Saturation") says what
-the sliding-mode analysis still gives.  ``moments_first`` turns the vehicle
-sooner (heading within 10 deg at 2.2 s against 3.6 s on the paper's scenario)
-but starves the translation while it turns (ITAE 601 against 567 m s^2 with
-the EKF, 93 against 66 with truth feedback on the Jacobi master, at the same
-gains; results/robustness/smc_tuning_saturation/).  No mode makes a motor exceed the limit.  The
+Why ``pairs``: eq 14's B is block-diagonal.  The surge pair alone gives X and N,
+the sway pair Y and K, the heave pair Z and M; no motor serves two pairs.  A
+demand beyond one pair (the 4 m dive of the paper's start saturates the heave
+pair) is then no reason to cut the others: ``scale`` multiplies all six
+components by the one a of the most loaded motor, and so slowed the surge and
+the turn while the vehicle dived.  ``pairs`` cuts each pair by its own a, so
+every component of B f still keeps its sign, and each pair's force and moment
+their ratio, which is all the sliding analysis uses per DOF (docs/equations.md,
+"Saturation").  The groups are read from B^-1 (sliding_law_kernel.motor_groups),
+so a vehicle whose motors are all coupled gets ``scale``.
+
+``pairs`` is the default of both controllers (the SMC and the PD).  At the
+gains tuned for ``scale`` (lambda 3 and 2 1/s, eta 150 N and 35 N.m, approach
+speed 2 m/s) it lowered the SMC's ITAE with truth feedback on the Jacobi
+master from 65.6 to 61.6 m s^2 and brought the heading within 10 deg at 3.44
+against 3.56 s; the SMC was then tuned again for it (sliding_mode.py).  At
+those gains (truth feedback, Jacobi): ``pairs`` 56.9 m s^2 and the heading within
+10 deg at 3.69 s, ``scale`` 66.8 and 3.93 s, ``clip`` 50.7 and 7.91 s,
+``moments_first`` 83.9 and 2.53 s.
+``moments_first`` turns the vehicle sooner (heading within 10 deg at 2.2 s
+against 3.6 s on the paper's scenario, with ``scale``'s gains) but starves the
+translation while it turns (ITAE 601 against 567 m s^2 with the EKF, 93
+against 66 with truth feedback on the Jacobi master;
+results/robustness/smc_tuning_saturation/).  No mode makes a motor exceed the limit.  The
 computation is the kernel's ``allocate`` (sliding_law_kernel.py), which the
 SMC's kernel calls directly.
 """
@@ -48,14 +69,16 @@ sliding_law_kernel = compiled_or_source(_sliding_law_kernel_source)
 CLIP = 0
 SCALE = 1
 MOMENTS_FIRST = 2
+PAIRS = 3
 #: Each mode's value and name (the FMUs' Integer parameter ``allocation`` takes the value).
-MODES = {CLIP: "clip", SCALE: "scale", MOMENTS_FIRST: "moments_first"}
+MODES = {CLIP: "clip", SCALE: "scale", MOMENTS_FIRST: "moments_first", PAIRS: "pairs"}
 #: The default of both controller FMUs (see the module docstring).
-DEFAULT_MODE = SCALE
+DEFAULT_MODE = PAIRS
 #: The FMU parameter's description, listing the values.
 DESCRIPTION = ("control allocation under motor saturation: 0 = clip each motor on its own, "
                "1 = scale the whole demanded force and moment, 2 = moment first, force scaled "
-               "to the capacity left (fmus/controller/allocation.py)")
+               "to the capacity left, 3 = scale each independent motor group (pair) on its own "
+               "(fmus/controller/allocation.py)")
 
 
 def check_mode(mode: int) -> int:

@@ -44,9 +44,10 @@ from .sliding_mode import body_frame_errors
 #: 609 at 3200) and hardly depends on K_d; the best of the grids, K_p = 3200 N/m
 #: and K_d = 400 N.s/m, is taken (ITAE 608.6 m s^2, thrust total variation 20 N/s).
 #: That tuning clipped each motor on its own; the gains were kept when both
-#: controllers moved to the direction-keeping allocation (allocation.py, ``scale``):
-#: ITAE 610 with the EKF, 467 with truth feedback on the Jacobi master (609 and
-#: 458 clipped), the heading still 10 deg off until 10 s (the yaw loop is weak).
+#: controllers moved to the direction-keeping allocation (allocation.py): with the
+#: default ``pairs`` ITAE 606 with the EKF and 459 with truth feedback on the
+#: Jacobi master (``scale``: 610 and 467; clipped: 609 and 458), the heading still
+#: 10 deg off until 9.4 s (the yaw loop is weak).
 #: The angular loops were not tuned: K_p = 20 N.m/rad and K_d = 20 N.m.s/rad give,
 #: with the nominal inertias (32.2, 5.1, 30.5 kg m^2), natural frequencies of
 #: 0.8, 2.0, 0.8 rad/s and damping ratios 0.39, 0.99, 0.40 (roll, pitch, yaw).

@@ -100,6 +100,11 @@ def allocate(tau, allocation_inverse, thrust_max, mode):
         2  moments first: f_T = B^-1 [0; T] (scaled down as in 1 if it alone does not
            fit), then f = f_T + a B^-1 [F; 0] with the largest a in [0, 1] that fits:
            B f = [a F; T] (or [0; b T])
+        3  each group of motors scaled on its own, as in 1: motors i and j are in one
+           group when B^-1 drives both from one component of tau (motor_groups); for
+           Subjugator the three pairs (surge: X and N, sway: Y and K, heave: Z and M),
+           so every component of B f keeps its sign and each pair's (force, moment)
+           its direction, and one saturated pair does not slow the others
 
     Any other mode is refused (ValueError).
     """
@@ -152,7 +157,50 @@ def allocate(tau, allocation_inverse, thrust_max, mode):
         for i in range(6):
             forces[i] = min(max(moment[i] + share * force[i], -thrust_max), thrust_max)
         return forces
-    raise ValueError("allocation mode = %d: expected 0, 1 or 2" % mode)
+    if mode == 3:
+        group = motor_groups(allocation_inverse)
+        for i in range(6):
+            total = 0.0
+            for j in range(6):
+                total += allocation_inverse[i, j] * tau[j]
+            forces[i] = total
+        for g in range(6):
+            largest = 0.0
+            for i in range(6):
+                if group[i] == g:
+                    largest = max(largest, abs(forces[i]))
+            if largest > thrust_max:
+                scale = thrust_max / largest
+                for i in range(6):          # the clip only removes round-off
+                    if group[i] == g:
+                        forces[i] = min(max(forces[i] * scale, -thrust_max), thrust_max)
+        return forces
+    raise ValueError("allocation mode = %d: expected 0, 1, 2 or 3" % mode)
+
+
+#pythran export motor_groups(float[:,:])
+def motor_groups(allocation_inverse):
+    """The label (0-5, the smallest motor index of its group) of each motor's group:
+    motors i and j share a group when some component of tau drives both
+    (B^-1[i, k] and B^-1[j, k] both non-zero), and the groups are the connected sets
+    of that relation."""
+    group = np.arange(6)
+    changed = True
+    while changed:
+        changed = False
+        for k in range(6):
+            low = 6
+            for i in range(6):
+                if allocation_inverse[i, k] != 0.0:
+                    low = min(low, group[i])
+            for i in range(6):
+                if allocation_inverse[i, k] != 0.0 and group[i] != low:
+                    for j in range(6):       # relabel i's whole group
+                        if group[j] == group[i] and j != i:
+                            group[j] = low
+                    group[i] = low
+                    changed = True
+    return group
 
 
 #pythran export sliding_mode(float[:], float[:], float[:], float[:], float[:], float[:], float[:], float[:], float[:], float[:], float, float[:,:], float, int, float, float)

@@ -42,36 +42,41 @@ sliding_law_kernel = compiled_or_source(_sliding_law_kernel_source)
 #: because the clip threw the yaw moment away: the heading was 50-80 deg off until
 #: 7 s.  With the direction kept (allocation.py) the approach is what the surface
 #: asks for, so the surface and the reaching gains were tuned again with
-#: `subjugator sweep` on the paper's scenario, with truth feedback on the Jacobi
-#: master (where ITAE is the approach alone) and with the EKF in the loop, for the
-#: lowest ITAE with the heading within 10 deg by 4 s, no motor reversal and a
-#: thrust variation no larger than before:
+#: `subjugator sweep` on the paper's scenario with truth feedback on the Jacobi
+#: master, where ITAE is the approach alone and no sensor noise decides the
+#: ranking: the lowest ITAE with the heading within 10 deg by 3.7 s (0.3 s of margin
+#: on the issue's 4 s) and no motor reversal, with the ``pairs`` allocation
+#: (allocation.py).  The heading trades against ITAE: once the vehicle faces the
+#: path's heading (east), the 6 m to the north are flown sideways on the sway pair
+#: (0.67 m/s top speed against 1.02 m/s ahead), so a later turn is a faster approach.
+#: The chosen point: ITAE 56.9 m s^2, heading within 10 deg at 3.69 s (truth
+#: feedback, Jacobi); with the EKF in the loop 547.9 m s^2 and 3.70 s.
 #:
-#: * eta 150 N: a reaching force of 70 % of a motor pair, so the approach starts at
-#:   full thrust (with 20 N and the bound's share it took 1.3 s to build up);
-#:   eta 35 N.m: 44 % of the yaw moment of the surge pair.  eta_r trades heading
-#:   for ITAE: 20, 30, 35 N.m give the heading within 10 deg at 5.4, 4.0, 3.6 s and
-#:   ITAE 53, 62, 66 m s^2 (truth feedback, Jacobi); 35 keeps 0.4 s of margin;
-#: * lambda 3 and 2 1/s, with the approach speed limited to 2 m/s (lim of eq 19,
-#:   APPROACH_SPEED below), so that far from the path the surface asks for a speed
-#:   towards it, not the pose error times lambda (21.6 m/s at 7.2 m): without the
-#:   limit the same gains need 10.1 s to reach the path (ITAE 171);
+#: * eta 180 N: 84 % of a motor pair's 214 N, so the approach starts at full thrust
+#:   (150 N: 58.5 m s^2, heading at 3.55 s); eta 50 N.m: 63 % of the surge pair's yaw
+#:   moment (2 x 107 N x 0.37 m = 79 N.m), so that the turn is fast (35 N.m: 48.7
+#:   m s^2 but the heading within 10 deg only at 4.96 s);
+#: * lambda 3 and 4 1/s: on the surface the pose error decays as exp(-lambda t);
+#:   the heading's 4 1/s takes it from 90 to 10 deg in 0.55 s, which lets the turn
+#:   start late (lambda_r 3: 61.8 m s^2, heading at 3.22 s).  The approach speed is limited to 4 m/s
+#:   (APPROACH_SPEED below), so that far from the path the surface asks for a speed
+#:   towards it, not the pose error times lambda (21.6 m/s at 7.2 m);
 #: * phi 0.2 m/s and 0.2 rad/s: inside the layer the law is a linear feedback of
-#:   gain K / phi (750 N s/m and 175 N.m s/rad at least), and the estimate's noise
-#:   reaches the motors through it: phi 0.05 m/s gives 2.5 times the thrust
-#:   variation with the EKF in the loop (99 against 40 N/s) for 1 % less ITAE.
-#:   The sampled layer is far from its stability limit: h eta / (M phi) is 0.05-0.34
-#:   at 10 ms (0.34 in pitch, the lightest axis), h K / (M phi) 0.21 in surge at
-#:   1 m/s with the bound's share, where the old layer reached 3.8 there and
-#:   chattered (83 reversals of more than 150 N within one step).
+#:   gain K / phi (900 N s/m and 250 N.m s/rad at least), and the estimate's noise
+#:   reaches the motors through it: phi 0.05 m/s gave 2.5 times the thrust
+#:   variation with the EKF in the loop for 1 % less ITAE (smc_tuning_saturation/).
+#:   The sampled layer stays below its stability limit: h eta / (M phi) at 10 ms is
+#:   0.11 in surge and 0.49 in pitch, the lightest axis (5.1 kg m^2).
 #:   The price: inside the layer the tracking error is bounded by phi / lambda
 #:   (Slotine and Li 1991, section 7.2), 6.7 cm against 1 cm, which shows only
-#:   where the model is wrong (results/robustness/README.md).
+#:   where the model is wrong (results/robustness/README.md); and with the EKF the
+#:   thrust varies 56 N/s after settling (40 N/s with ``scale``'s gains): the larger
+#:   eta_r and lambda_r pass more of the heading estimate's noise to the surge pair.
 #:
 #: Lambda, 1/s: bandwidth of the sliding surface, pose error decays as exp(-lambda t).
-LAMBDA = (3.0, 3.0, 3.0, 2.0, 2.0, 2.0)
+LAMBDA = (3.0, 3.0, 3.0, 4.0, 4.0, 4.0)
 #: eta of eq 31, N (u v w) and N.m (p q r): the guaranteed rate of reaching s = 0.
-ETA = (150.0, 150.0, 150.0, 35.0, 35.0, 35.0)
+ETA = (180.0, 180.0, 180.0, 50.0, 50.0, 50.0)
 #: Boundary-layer thickness phi of eq 21, m/s (u v w) and rad/s (p q r); 0 is sgn.
 PHI = (0.2, 0.2, 0.2, 0.2, 0.2, 0.2)
 #: Bound on |true/nominal - 1| of the hydrodynamic terms that K must cover
@@ -82,11 +87,13 @@ PHI = (0.2, 0.2, 0.2, 0.2, 0.2, 0.2)
 UNCERTAINTY_BOUND = 1.0
 #: Largest speed (m/s) and rate (rad/s) the sliding surface asks for on the way to
 #: the path (lim in eq 19, sliding_law_kernel.speed_limit); 0 is no limit (the
-#: printed eq 19).  2 m/s is twice the vehicle's top speed (surge, 1 m/s against
-#: the drag of 206 kg/m with 214 N): it changes nothing near the path (lim(v) =
-#: v within 3 % below 0.5 m/s) and keeps far from it the direction of the demand
-#: towards the path.  The rate is not limited: the heading error is at most pi.
-APPROACH_SPEED = 2.0
+#: printed eq 19).  4 m/s is four times the vehicle's top speed (surge, 1.02 m/s
+#: against the drag of 206 kg/m with 214 N): it changes nothing at the speeds the
+#: vehicle can fly (lim(v) = v within 3 % below 1 m/s) and keeps far from the path
+#: the direction of the demand towards it (2 m/s: 59.3 against 56.9 m s^2, the
+#: surface then cuts speeds the motors could still give).  The rate is not limited:
+#: the heading error is at most pi.
+APPROACH_SPEED = 4.0
 APPROACH_RATE = 0.0
 
 

@@ -5,9 +5,8 @@ which has no one-step preview of the reference): the heading within 10 deg of th
 path's by 4 s, no motor reversal (more than 150 N within one step) over the whole
 run, the paper's settling (position and velocity) within 11 s, and ITAE against
 its target; the square and station-keeping missions within 0.3 m of their
-reference after settling, with their figures.  Two targets are not met and are
-marked as strict expected failures with the measured values (results/paper/README.md
-says why): if one starts to pass, the test says so.
+reference after settling, with their figures.  results/paper/README.md gives the
+measured values and how much of the EKF run's ITAE is sensor noise.
 """
 from __future__ import annotations
 
@@ -50,25 +49,16 @@ def test_heading_reversals_and_settling(run: str, request) -> None:
     assert metrics["max_abs_thrust_N"] <= 107.0
 
 
-def test_itae_with_the_ekf_in_the_loop_is_below_the_earlier_controller(paper) -> None:
-    """669 m s^2 with the earlier gains and per-motor clipping; 567 measured."""
-    assert paper["itae_m_s2"] <= 600.0
-
-
-@pytest.mark.xfail(strict=True, reason="567 m s^2 measured, 3 % over: the tail is the EKF's dead-reckoning "
-                                       "drift of seed 0 (results/paper/README.md)")
 def test_itae_with_the_ekf_in_the_loop_meets_the_target(paper) -> None:
+    """669 m s^2 with the earlier gains and per-motor clipping; 547.9 measured (seed 0;
+    about 490 of it is the tail after 12 s, the EKF's x-y drift and the master's
+    one-step preview, which moves by +-5 m s^2 with the gains at an equal approach)."""
     assert paper["itae_m_s2"] <= ITAE_EKF_TARGET
 
 
-def test_itae_with_truth_feedback_is_below_the_earlier_controller(truth_jacobi) -> None:
-    """74 m s^2 with the earlier gains and per-motor clipping; 65.6 measured."""
-    assert truth_jacobi["itae_m_s2"] <= 70.0
-
-
-@pytest.mark.xfail(strict=True, reason="65.6 m s^2 measured, 9 % over: turning to the path's heading by "
-                                       "4 s costs approach speed (results/robustness/README.md)")
 def test_itae_with_truth_feedback_meets_the_target(truth_jacobi) -> None:
+    """74 m s^2 with the earlier gains and per-motor clipping, 65.6 with the ``scale``
+    allocation; 56.9 measured."""
     assert truth_jacobi["itae_m_s2"] <= ITAE_TRUTH_TARGET
 
 

@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fmus.common.vehicle import NOMINAL, THRUST_MAX, allocation_matrix
-from fmus.controller.allocation import CLIP, MODES, MOMENTS_FIRST, SCALE, allocate, check_mode
+from fmus.controller.allocation import CLIP, MODES, MOMENTS_FIRST, PAIRS, SCALE, allocate, check_mode
 from fmus.controller.pd_law import KD, KP, PDController, PDGains
 
 B = allocation_matrix(NOMINAL)
@@ -89,6 +89,52 @@ def test_moments_first_keeps_the_moment_and_the_direction_of_the_force(tau, thru
             assert np.max(np.abs(forces)) == pytest.approx(thrust_max, rel=1e-9)
 
 
+#: Subjugator's motor pairs (eq 14): the motors and the components of tau each one serves.
+PAIR_MOTORS = ((0, 1), (2, 3), (4, 5))
+PAIR_DOFS = ((0, 5), (1, 3), (2, 4))
+
+
+@PROPERTY
+@given(wrench, limit)
+def test_pairs_scales_each_pair_on_its_own(tau, thrust_max) -> None:
+    """Each pair's part of B f is its demanded (force, moment) times its own a in (0, 1],
+    as large as it can be: 1 when the pair's demand fits, a motor of the pair at its
+    limit when it does not; the other pairs are not cut by a saturated one."""
+    forces = allocate(tau, B_INVERSE, thrust_max, PAIRS)
+    achieved = B @ forces
+    ideal = B_INVERSE @ tau
+    for motors, dofs in zip(PAIR_MOTORS, PAIR_DOFS):
+        demand, got = tau[list(dofs)], achieved[list(dofs)]
+        largest = np.max(np.abs(ideal[list(motors)]))
+        a = thrust_max / largest if largest > thrust_max else 1.0
+        np.testing.assert_allclose(got, a * demand, rtol=1e-9, atol=1e-9 * (1.0 + np.linalg.norm(demand)))
+        if largest > thrust_max:
+            assert np.max(np.abs(forces[list(motors)])) == pytest.approx(thrust_max, rel=1e-12)
+
+
+def test_pairs_keeps_the_surge_and_the_turn_while_the_heave_pair_saturates() -> None:
+    """The paper's start: a dive beyond the heave pair, forward and a yaw moment within
+    the surge pair.  ``scale`` cuts all of it by the heave pair's a; ``pairs`` only the dive."""
+    tau = np.zeros(6)
+    tau[0], tau[5], tau[2] = 150.0, 20.0, 400.0      # surge 150 N, yaw 20 N.m, heave 400 N
+    paired = B @ allocate(tau, B_INVERSE, THRUST_MAX, PAIRS)
+    assert paired[0] == pytest.approx(150.0) and paired[5] == pytest.approx(20.0)
+    assert paired[2] == pytest.approx(2 * THRUST_MAX)
+    scaled = B @ allocate(tau, B_INVERSE, THRUST_MAX, SCALE)
+    assert scaled[0] == pytest.approx(150.0 * 2 * THRUST_MAX / 400.0)
+
+
+def test_the_groups_come_from_the_allocation_matrix() -> None:
+    """Subjugator's three pairs; a matrix that couples every motor is one group (``scale``)."""
+    from fmus.controller.allocation import sliding_law_kernel
+    assert list(sliding_law_kernel.motor_groups(B_INVERSE)) == [0, 0, 2, 2, 4, 4]
+    coupled = B_INVERSE.copy()
+    coupled[:, 0] = 1.0
+    assert list(sliding_law_kernel.motor_groups(coupled)) == [0] * 6
+    tau = np.array([900.0, 10.0, -5.0, 3.0, 2.0, 1.0])
+    np.testing.assert_array_equal(allocate(tau, coupled, THRUST_MAX, PAIRS), allocate(tau, coupled, THRUST_MAX, SCALE))
+
+
 @PROPERTY
 @given(wrench, limit)
 def test_clip_is_each_motor_clipped_on_its_own(tau, thrust_max) -> None:
@@ -109,7 +155,7 @@ def test_clip_loses_the_yaw_moment_that_the_other_modes_keep() -> None:
     assert first[0] == pytest.approx(2 * (THRUST_MAX - 30.0 / NOMINAL.width))
 
 
-@pytest.mark.parametrize("mode", [3, -1, 1.5, True, "scale"])
+@pytest.mark.parametrize("mode", [4, -1, 1.5, True, "scale"])
 def test_an_unknown_mode_is_refused_with_the_values(mode) -> None:
     with pytest.raises((ValueError, TypeError), match="allocation mode|expected"):
         check_mode(mode)

@@ -86,11 +86,12 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
             ("sliding_mode", (state, *references, *gains, dynamics.mass_diagonal, dynamics.added_mass,
                               dynamics.drag, sliding_mode.UNCERTAINTY_BOUND,
                               dynamics.allocation_inverse, float(NOMINAL.thrust_max),
-                              int(rng.integers(0, 3)), float(rng.choice([0.0, 0.5, 2.0])),
+                              int(rng.integers(0, 4)), float(rng.choice([0.0, 0.5, 2.0])),
                               float(rng.choice([0.0, 0.3])))),
             ("layer_switch", (float(rng.normal()), float(rng.choice([0.0, 0.02, 0.5])))),
             ("allocate", (demand, dynamics.allocation_inverse, float(NOMINAL.thrust_max),
-                          int(rng.integers(0, 3))))]
+                          int(rng.integers(0, 4)))),
+            ("motor_groups", (dynamics.allocation_inverse,))]
 
 
 def _assert_close(compiled_result, source_result, where: str) -> None:
