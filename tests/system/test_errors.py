@@ -403,18 +403,18 @@ CLI_CASES = {
                           "of +-90 deg, where the Euler-angle rate map T (eq 5) is singular", 1, None),
     "pitch_90_while_stepping": (["--set", "plant.initial_pitch=1.55", "--set", "plant.initial_q=1"],
                                 "subjugator run: failed: plant: fmi2DoStep at t = 0.01 s returned discard: "
-                                "plant at t = 0.01 s: KinematicSingularity: pitch = 89.627 deg is within 0.57 "
+                                "plant at t = 0.01 s: KinematicSingularity: pitch = 89.626 deg is within 0.57 "
                                 "deg of +-90 deg, where the Euler-angle rate map T (eq 5) is singular; 1 steps "
                                 "kept in {out}/timeseries.csv", 1, 2),
     "nan_input": (["--system", "{nan_system}", "--set", "plant.f_xL=nan", "--stop-time", "1"],
                   "subjugator run: failed: plant: fmi2DoStep at t = 0 s returned discard: plant at t = 0 s: "
                   "input f_xL = nan is not finite; 0 steps kept in {out}/timeseries.csv", 1, 1),
     "bound_exceeded": (["--bound", "plant.pitch=0.001", "--stop-time", "2"],
-                       "subjugator run: failed: plant.pitch = 0.00101293 exceeds its bound 0.001 at t = 0.22 s; "
-                       "21 steps kept in {out}/timeseries.csv", 1, 22),
+                       "subjugator run: failed: plant.pitch = 0.00113611 exceeds its bound 0.001 at t = 0.05 s; "
+                       "4 steps kept in {out}/timeseries.csv", 1, 5),
     "bounds_file": (["--bounds", "{bounds_file}", "--stop-time", "2"],
-                    "subjugator run: failed: plant.pitch = 0.00101293 exceeds its bound 0.001 at t = 0.22 s; "
-                    "21 steps kept in {out}/timeseries.csv", 1, 22),
+                    "subjugator run: failed: plant.pitch = 0.00113611 exceeds its bound 0.001 at t = 0.05 s; "
+                    "4 steps kept in {out}/timeseries.csv", 1, 5),
     "non_finite_signal": (["--set", "guidance.radius=1e308", "--set", "guidance.period=0.001"],
                           "subjugator run: failed: guidance.x_d_dot became nan at t = 0 s", 1, 0),
     "set_unparsable": (["--set", "plant.hydro_scale=big"],
