@@ -65,8 +65,8 @@ sweep-bound: build
 	$(PY) -m orchestration.cli sweep --system systems/truth_feedback.ssd $(BOUND_GRID) --out results/robustness/uncertainty_bound/truth_feedback
 	$(PY) -m orchestration.cli sweep --system systems/paper.ssd $(BOUND_GRID) --out results/robustness/uncertainty_bound/ekf_in_loop
 
-# How the SMC's gains were chosen under direction-keeping allocation (results/robustness/
-# smc_tuning_saturation/, see results/robustness/README.md); about 4 min on 2 cores.
+# How the previous revision's SMC gains were chosen with the scale allocation (results/robustness/
+# smc_tuning_saturation/ but pairs_*, see results/robustness/README.md); about 4 min on 2 cores.
 TUNE_FIXED := $(foreach d,u v w,--set controller.lambda_$(d)=3 --set controller.eta_$(d)=150) \
 	$(foreach d,p q r,--set controller.lambda_$(d)=2) \
 	--set controller.uncertainty_bound=1 --set controller.approach_rate=0
