@@ -31,7 +31,7 @@ from typing import Iterable, Sequence
 from xml.etree.ElementTree import Element
 
 import numpy as np
-from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
 from .compiled import backend, describe
@@ -123,6 +123,7 @@ class SubjugatorSlave(Fmi2Slave):
         #: (position, name, minimum, maximum) of each Integer input, checked at every step.
         self._integer_bounds: list[tuple[int, str, int | None, int | None]] = []
         self.integer_specs: list[VariableSpec] = []
+        self._strings: list[str] = []
         self._initialized = False        # True once setup() has built the model
 
     # ----------------------------------------------------------------- declaring
@@ -195,6 +196,13 @@ class SubjugatorSlave(Fmi2Slave):
             if causality == "input" and (minimum is not None or maximum is not None):
                 self._integer_bounds.append((position, name, minimum, maximum))
         return block
+    def declare_string(self, name: str, start: str, description: str) -> None:
+        """A String parameter (a file name, a small document), stored as an attribute."""
+        setattr(self, name, str(start))
+        self._strings.append(name)
+        self.register_variable(String(name, description=description,
+                                      causality=Fmi2Causality.parameter,
+                                      variability=Fmi2Variability.fixed))
 
     # ------------------------------------------------------------- host access
     # A host asks for the same few lists of value references at every step, so
@@ -317,6 +325,7 @@ class SubjugatorSlave(Fmi2Slave):
         return {"real": list(self._real),
                 "integer": {name: int(getattr(self, name)) for name in self._integer_minimum},
                 "integer_store": list(self._integer),
+                "string": {name: str(getattr(self, name)) for name in self._strings},
                 "initialized": self._initialized,
                 "internal": self.internal_state() if self._initialized else {}}
 
@@ -334,6 +343,8 @@ class SubjugatorSlave(Fmi2Slave):
             self._integer[:] = integers
             for name, value in state["integer"].items():
                 setattr(self, name, int(value))
+            for name, value in state.get("string", {}).items():
+                setattr(self, name, str(value))
             if state["initialized"]:
                 self.setup()                      # the derived model, from the restored parameters
                 self.restore_internal_state(state["internal"])
