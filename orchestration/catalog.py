@@ -44,6 +44,8 @@ FMU_SOURCES: tuple[FmuSource, ...] = (
     FmuSource("SubjugatorHILProxy", "controller", ("hil_proxy_fmu",), "SubjugatorHILProxy", ("hil",)),
     FmuSource("SubjugatorPlant", "plant", ("plant_fmu",), "SubjugatorPlant", ("plant",)),
     FmuSource("SubjugatorEKF", "estimator", ("ekf_fmu", "kalman"), "SubjugatorEKF", ("ekf",)),
+    FmuSource("SubjugatorAdaptiveEKF", "estimator", ("adaptive_ekf_fmu", "adaptive_kalman"),
+              "SubjugatorAdaptiveEKF", ("adaptive",)),
 )
 
 #: The FMU that plays each role of Figure 3 in the project's systems.

@@ -1,0 +1,508 @@
+"""Kernel: one step of the adaptive EKF (SubjugatorAdaptiveEKF), prediction and update.
+
+The numpy face is fmus/estimator/adaptive_kalman.py (the state layout, the
+presets, why each choice); this module holds the equations, written so that
+Pythran compiles them (docs/kernels.md): the augmented process model and its
+analytic Jacobian, the RK4 step of the mean, the covariance flow, and the
+measurement update in Joseph form.
+
+State x = [nu (u v w p q r) | eta (x y z phi theta psi) | theta (log scales) |
+           c (north, east current, if estimated) | biases ...] (paper eq 2 plus
+the augmentation).  The augmented states other than the current are constants
+or random walks: their rows of A are zero.  The current's rows are -c / T_c
+(0 for a random walk).  ``covariance_flow`` relies on that structure: below
+row 12, A is diagonal.
+
+Process model per DOF i (paper eqs 9-11 with diagonal M and D, augmented):
+
+    (m_i + sa_i a_i) nu_dot_i = tau_i + b_i - sd_i d_i |nu_r,i| nu_r,i + sa_i a_i nu_c_dot_i
+                                - [C_RB(nu) nu + C_A(nu_r) nu_r]_i       (if coriolis)
+    sa = exp(added_map theta), sd = exp(drag_map theta)                    (log-scale states)
+    nu_r = nu - [R' c ; 0] (paper eq 7; Fossen 2011 eq 8.157)
+    nu_c_dot = [-omega x R' c ; 0] (Fossen 2011 eq 8.141, c constant in NED)
+    C_RB(nu) nu = [m omega x v ; omega x (I omega)]    (Fossen 2011 eq 3.46, diagonal M_RB)
+    C_A(nu_r) nu_r = [omega x a ; v_r x a + omega x b], [a ; b] = sa M_A nu_r  (Fossen 2011 eq 6.43)
+    eta_dot = J(eta) nu                                  (paper eq 3: R of eq 4, T of eq 5)
+"""
+import math
+
+import numpy as np
+
+from ..common.rigid_body_kernel import cos_pitch, rotation_rows, wrap_angle
+
+ROUND_OFF = 2.220446049250313e-16     # np.finfo(float).eps
+VEHICLE = 12                          # the paper's states (eq 2) come first
+ROLL = 9
+YAW = 11
+
+
+def matmul(a, b):
+    """a @ b written out: the twin is built without BLAS (interpreted,
+    fmus/estimator/adaptive_kalman.py puts numpy's matmul in its place).  The same
+    helper as kalman_flow_kernel.matmul, not imported from there: Pythran 0.19 cannot
+    compile an import from a kernel that itself imports relatively ("Unbound
+    identifier solve_spd", docs/kernels.md).  Operands made contiguous first, as there."""
+    a = np.ascontiguousarray(a)
+    b = np.ascontiguousarray(b)
+    product = np.zeros((a.shape[0], b.shape[1]))
+    for i in range(a.shape[0]):
+        for k in range(a.shape[1]):
+            a_ik = a[i, k]
+            for j in range(b.shape[1]):
+                product[i, j] += a_ik * b[k, j]
+    return product
+
+
+def solve_spd(s, b):
+    """s^-1 b for a symmetric positive definite s (the innovation covariance), by
+    Gauss-Jordan elimination without pivoting, stable for such s (Golub and Van
+    Loan, Matrix Computations, 4th ed., 4.2); interpreted, numpy's solver."""
+    a = s.copy()
+    x = b.copy()
+    for k in range(a.shape[0]):
+        pivot_row = a[k] / a[k, k]
+        pivot_rhs = x[k] / a[k, k]
+        factors = a[:, k].copy()
+        factors[k] = 0.0
+        a -= factors[:, np.newaxis] * pivot_row[np.newaxis, :]
+        x -= factors[:, np.newaxis] * pivot_rhs[np.newaxis, :]
+        a[k] = pivot_row
+        x[k] = pivot_rhs
+    return x
+
+
+def rotation_derivatives(phi, theta, psi):
+    """dR/dphi, dR/dtheta, dR/dpsi of R (paper eq 4), each as nine entries, row by row."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    d_phi = (0.0, cp * st * cf + sp * sf, sp * cf - cp * sf * st,
+             0.0, -cp * sf + cf * st * sp, -st * sp * sf - cp * cf,
+             0.0, ct * cf, -ct * sf)
+    d_theta = (-cp * st, cp * ct * sf, cp * cf * ct,
+               -sp * st, sf * ct * sp, ct * sp * cf,
+               -ct, -st * sf, -st * cf)
+    d_psi = (-sp * ct, -sp * st * sf - cp * cf, cp * sf - sp * cf * st,
+             cp * ct, -sp * cf + sf * st * cp, st * cp * cf + sp * sf,
+             0.0, 0.0, 0.0)
+    return d_phi, d_theta, d_psi
+
+
+def scaled_coefficients(x, nominal, scale_map):
+    """nominal_i exp(sum_k scale_map[i, k] theta_k): the added mass or drag of the
+    log-scale states (theta = x[12:12 + k])."""
+    out = np.empty(6)
+    for i in range(6):
+        exponent = 0.0
+        for k in range(scale_map.shape[1]):
+            exponent += scale_map[i, k] * x[VEHICLE + k]
+        out[i] = nominal[i] * math.exp(exponent)
+    return out
+
+
+#pythran export derivative(float[:], float[:], float[:], float[:], float[:], float[:,:], float[:,:], int, float, int[:], int[:], int)
+def derivative(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
+               i_current, current_rate, force_dof, force_state, coriolis):
+    """f(x, tau) of the augmented process model (module docstring)."""
+    u, v, w, p, q, r = x[0], x[1], x[2], x[3], x[4], x[5]
+    phi, theta, psi = x[9], x[10], x[11]
+    cth = cos_pitch(theta)
+    sphi, cphi, sth = math.sin(phi), math.cos(phi), math.sin(theta)
+    rot = rotation_rows(phi, theta, psi)
+    added = scaled_coefficients(x, added_nominal, added_map)
+    drag = scaled_coefficients(x, drag_nominal, drag_map)
+    vc0, vc1, vc2 = 0.0, 0.0, 0.0
+    if i_current >= 0:
+        cn, ce = x[i_current], x[i_current + 1]
+        vc0 = rot[0][0] * cn + rot[1][0] * ce          # R' [cn ce 0], Fossen 2011 eq 8.157
+        vc1 = rot[0][1] * cn + rot[1][1] * ce
+        vc2 = rot[0][2] * cn + rot[1][2] * ce
+    vr = np.array([u - vc0, v - vc1, w - vc2, p, q, r])
+    force = np.empty(6)
+    for i in range(6):
+        force[i] = tau[i] - drag[i] * abs(vr[i]) * vr[i]     # paper eqs 8, 11
+    if i_current >= 0:                                      # + sa a nu_c_dot (eq 8.141)
+        force[0] += added[0] * (r * vc1 - q * vc2)
+        force[1] += added[1] * (p * vc2 - r * vc0)
+        force[2] += added[2] * (q * vc0 - p * vc1)
+    for j in range(force_dof.shape[0]):
+        force[force_dof[j]] += x[force_state[j]]
+    if coriolis:
+        m = rigid
+        force[0] -= m[0] * (q * w - r * v)                  # C_RB(nu) nu, Fossen 2011 eq 3.46
+        force[1] -= m[0] * (r * u - p * w)
+        force[2] -= m[0] * (p * v - q * u)
+        force[3] -= (m[5] - m[4]) * q * r
+        force[4] -= (m[3] - m[5]) * r * p
+        force[5] -= (m[4] - m[3]) * p * q
+        a0, a1, a2 = added[0] * vr[0], added[1] * vr[1], added[2] * vr[2]   # C_A(nu_r) nu_r, eq 6.43
+        b0, b1, b2 = added[3] * p, added[4] * q, added[5] * r
+        force[0] -= q * a2 - r * a1
+        force[1] -= r * a0 - p * a2
+        force[2] -= p * a1 - q * a0
+        force[3] -= vr[1] * a2 - vr[2] * a1 + q * b2 - r * b1
+        force[4] -= vr[2] * a0 - vr[0] * a2 + r * b0 - p * b2
+        force[5] -= vr[0] * a1 - vr[1] * a0 + p * b1 - q * b0
+    out = np.zeros(x.shape[0])
+    for i in range(6):
+        out[i] = force[i] / (rigid[i] + added[i])
+    for i in range(3):                                      # paper eq 3: R nu_1
+        out[6 + i] = rot[i][0] * u + rot[i][1] * v + rot[i][2] * w
+    tth = sth / cth                                         # paper eq 5: T nu_2
+    out[9] = p + (sphi * q + cphi * r) * tth
+    out[10] = cphi * q - sphi * r
+    out[11] = (sphi * q + cphi * r) / cth
+    if i_current >= 0:
+        out[i_current] = -current_rate * x[i_current]       # Gauss-Markov current, c_dot = -c / T_c
+        out[i_current + 1] = -current_rate * x[i_current + 1]
+    return out
+
+
+#pythran export jacobian(float[:], float[:], float[:], float[:], float[:], float[:,:], float[:,:], int, float, int[:], int[:], int)
+def jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
+             i_current, current_rate, force_dof, force_state, coriolis):
+    """A = df/dx of :func:`derivative`, analytic (forward-mode: each intermediate
+    carries its gradient row; paper eq 39 extended to the augmented states)."""
+    n = x.shape[0]
+    ns = drag_map.shape[1]
+    u, v, w, p, q, r = x[0], x[1], x[2], x[3], x[4], x[5]
+    phi, theta, psi = x[9], x[10], x[11]
+    cth = cos_pitch(theta)
+    sphi, cphi, sth = math.sin(phi), math.cos(phi), math.sin(theta)
+    rot = rotation_rows(phi, theta, psi)
+    d_phi, d_theta, d_psi = rotation_derivatives(phi, theta, psi)
+    added = scaled_coefficients(x, added_nominal, added_map)
+    drag = scaled_coefficients(x, drag_nominal, drag_map)
+    g_added = np.zeros((6, n))
+    g_drag = np.zeros((6, n))
+    for i in range(6):
+        for k in range(ns):
+            g_added[i, VEHICLE + k] = added[i] * added_map[i, k]
+            g_drag[i, VEHICLE + k] = drag[i] * drag_map[i, k]
+    vc = np.zeros(3)
+    g_vc = np.zeros((3, n))
+    if i_current >= 0:
+        cn, ce = x[i_current], x[i_current + 1]
+        for j in range(3):
+            vc[j] = rot[0][j] * cn + rot[1][j] * ce
+            g_vc[j, ROLL] = d_phi[j] * cn + d_phi[3 + j] * ce
+            g_vc[j, ROLL + 1] = d_theta[j] * cn + d_theta[3 + j] * ce
+            g_vc[j, YAW] = d_psi[j] * cn + d_psi[3 + j] * ce
+            g_vc[j, i_current] = rot[0][j]
+            g_vc[j, i_current + 1] = rot[1][j]
+    vr = np.array([u - vc[0], v - vc[1], w - vc[2], p, q, r])
+    g_vr = np.zeros((6, n))
+    for j in range(6):
+        g_vr[j, j] = 1.0
+    for j in range(3):
+        g_vr[j] -= g_vc[j]
+    force = np.empty(6)
+    g_force = np.zeros((6, n))
+    for i in range(6):
+        force[i] = tau[i] - drag[i] * abs(vr[i]) * vr[i]
+        g_force[i] = -abs(vr[i]) * vr[i] * g_drag[i] - 2.0 * drag[i] * abs(vr[i]) * g_vr[i]
+    if i_current >= 0:
+        c0 = r * vc[1] - q * vc[2]
+        c1 = p * vc[2] - r * vc[0]
+        c2 = q * vc[0] - p * vc[1]
+        g_c0 = r * g_vc[1] - q * g_vc[2]
+        g_c0[5] += vc[1]
+        g_c0[4] -= vc[2]
+        g_c1 = p * g_vc[2] - r * g_vc[0]
+        g_c1[3] += vc[2]
+        g_c1[5] -= vc[0]
+        g_c2 = q * g_vc[0] - p * g_vc[1]
+        g_c2[4] += vc[0]
+        g_c2[3] -= vc[1]
+        force[0] += added[0] * c0
+        force[1] += added[1] * c1
+        force[2] += added[2] * c2
+        g_force[0] += c0 * g_added[0] + added[0] * g_c0
+        g_force[1] += c1 * g_added[1] + added[1] * g_c1
+        g_force[2] += c2 * g_added[2] + added[2] * g_c2
+    for j in range(force_dof.shape[0]):
+        force[force_dof[j]] += x[force_state[j]]
+        g_force[force_dof[j], force_state[j]] += 1.0
+    if coriolis:
+        m = rigid
+        force[0] -= m[0] * (q * w - r * v)
+        force[1] -= m[0] * (r * u - p * w)
+        force[2] -= m[0] * (p * v - q * u)
+        force[3] -= (m[5] - m[4]) * q * r
+        force[4] -= (m[3] - m[5]) * r * p
+        force[5] -= (m[4] - m[3]) * p * q
+        g_force[0, 4] -= m[0] * w
+        g_force[0, 2] -= m[0] * q
+        g_force[0, 5] += m[0] * v
+        g_force[0, 1] += m[0] * r
+        g_force[1, 5] -= m[0] * u
+        g_force[1, 0] -= m[0] * r
+        g_force[1, 3] += m[0] * w
+        g_force[1, 2] += m[0] * p
+        g_force[2, 3] -= m[0] * v
+        g_force[2, 1] -= m[0] * p
+        g_force[2, 4] += m[0] * u
+        g_force[2, 0] += m[0] * q
+        g_force[3, 4] -= (m[5] - m[4]) * r
+        g_force[3, 5] -= (m[5] - m[4]) * q
+        g_force[4, 5] -= (m[3] - m[5]) * p
+        g_force[4, 3] -= (m[3] - m[5]) * r
+        g_force[5, 3] -= (m[4] - m[3]) * q
+        g_force[5, 4] -= (m[4] - m[3]) * p
+        a = np.empty(3)
+        b = np.empty(3)
+        g_a = np.zeros((3, n))
+        g_b = np.zeros((3, n))
+        for j in range(3):
+            a[j] = added[j] * vr[j]
+            g_a[j] = vr[j] * g_added[j] + added[j] * g_vr[j]
+            b[j] = added[3 + j] * x[3 + j]
+            g_b[j] = x[3 + j] * g_added[3 + j]
+            g_b[j, 3 + j] += added[3 + j]
+        # C_A(nu_r) nu_r = [omega x a ; v_r x a + omega x b], each product by the product rule
+        ca = np.empty(6)
+        g_ca = np.zeros((6, n))
+        ca[0] = q * a[2] - r * a[1]
+        g_ca[0] = q * g_a[2] - r * g_a[1]
+        g_ca[0, 4] += a[2]
+        g_ca[0, 5] -= a[1]
+        ca[1] = r * a[0] - p * a[2]
+        g_ca[1] = r * g_a[0] - p * g_a[2]
+        g_ca[1, 5] += a[0]
+        g_ca[1, 3] -= a[2]
+        ca[2] = p * a[1] - q * a[0]
+        g_ca[2] = p * g_a[1] - q * g_a[0]
+        g_ca[2, 3] += a[1]
+        g_ca[2, 4] -= a[0]
+        ca[3] = vr[1] * a[2] - vr[2] * a[1] + q * b[2] - r * b[1]
+        g_ca[3] = (a[2] * g_vr[1] + vr[1] * g_a[2] - a[1] * g_vr[2] - vr[2] * g_a[1]
+                   + q * g_b[2] - r * g_b[1])
+        g_ca[3, 4] += b[2]
+        g_ca[3, 5] -= b[1]
+        ca[4] = vr[2] * a[0] - vr[0] * a[2] + r * b[0] - p * b[2]
+        g_ca[4] = (a[0] * g_vr[2] + vr[2] * g_a[0] - a[2] * g_vr[0] - vr[0] * g_a[2]
+                   + r * g_b[0] - p * g_b[2])
+        g_ca[4, 5] += b[0]
+        g_ca[4, 3] -= b[2]
+        ca[5] = vr[0] * a[1] - vr[1] * a[0] + p * b[1] - q * b[0]
+        g_ca[5] = (a[1] * g_vr[0] + vr[0] * g_a[1] - a[0] * g_vr[1] - vr[1] * g_a[0]
+                   + p * g_b[1] - q * g_b[0])
+        g_ca[5, 3] += b[1]
+        g_ca[5, 4] -= b[0]
+        for i in range(6):
+            force[i] -= ca[i]
+            g_force[i] -= g_ca[i]
+    f = np.zeros(n)
+    jac = np.zeros((n, n))
+    for i in range(6):
+        mass = rigid[i] + added[i]
+        f[i] = force[i] / mass
+        jac[i] = g_force[i] / mass - (force[i] / (mass * mass)) * g_added[i]
+    # paper eq 3, position rate R nu_1, and its derivatives (paper eq 39, kinematic rows)
+    for i in range(3):
+        f[6 + i] = rot[i][0] * u + rot[i][1] * v + rot[i][2] * w
+        for j in range(3):
+            jac[6 + i, j] = rot[i][j]
+        jac[6 + i, ROLL] = d_phi[3 * i] * u + d_phi[3 * i + 1] * v + d_phi[3 * i + 2] * w
+        jac[6 + i, ROLL + 1] = d_theta[3 * i] * u + d_theta[3 * i + 1] * v + d_theta[3 * i + 2] * w
+        jac[6 + i, YAW] = d_psi[3 * i] * u + d_psi[3 * i + 1] * v + d_psi[3 * i + 2] * w
+    # paper eq 5, Euler-angle rates T nu_2
+    tth = sth / cth
+    rate_a = sphi * q + cphi * r
+    rate_b = cphi * q - sphi * r
+    f[9] = p + rate_a * tth
+    f[10] = rate_b
+    f[11] = rate_a / cth
+    jac[9, 3] = 1.0
+    jac[9, 4] = sphi * tth
+    jac[9, 5] = cphi * tth
+    jac[9, ROLL] = rate_b * tth
+    jac[9, ROLL + 1] = rate_a / (cth * cth)
+    jac[10, 4] = cphi
+    jac[10, 5] = -sphi
+    jac[10, ROLL] = -rate_a
+    jac[11, 4] = sphi / cth
+    jac[11, 5] = cphi / cth
+    jac[11, ROLL] = rate_b / cth
+    jac[11, ROLL + 1] = rate_a * sth / (cth * cth)
+    if i_current >= 0:
+        for k in range(2):
+            f[i_current + k] = -current_rate * x[i_current + k]
+            jac[i_current + k, i_current + k] = -current_rate
+    return f, jac
+
+
+#pythran export transition(float[:,:], float)
+def transition(a, h):
+    """Phi = e^{A h} for an A whose rows below 12 are diagonal (module docstring),
+    by its Taylor series cut below round-off.
+
+    With A = [[A_11, A_12], [0, D]], every power keeps that form:
+    A^k = [[X_k, Y_k], [0, D^k]], so a term costs a 12 x 12 by 12 x n product
+    (not n^3).  ||A h||_1 is small at the 10 ms step (|eig A| a few per second),
+    so the series converges fast; the step is split into 2^s squarings only if
+    ||A h||_1 > 1/2, to keep the series free of cancellation.
+    """
+    n = a.shape[0]
+    column_sums = np.sum(np.abs(a), axis=0)
+    if not np.isfinite(np.sum(column_sums)):        # (np.max skips a NaN when compiled)
+        raise FloatingPointError("the Jacobian A is not finite: the estimate has diverged")
+    norm = np.max(column_sums) * h
+    squarings = 0
+    while norm > 0.5:
+        norm *= 0.5
+        squarings += 1
+    tau = h / (2.0 ** squarings)
+    top = np.ascontiguousarray(a[:VEHICLE])          # rows 0-11, dense
+    diagonal = np.zeros(n - VEHICLE)                 # rows 12-, diagonal
+    for i in range(n - VEHICLE):
+        diagonal[i] = a[VEHICLE + i, VEHICLE + i]
+    term_top = np.zeros((VEHICLE, n))                # T_0 = I
+    for i in range(VEHICLE):
+        term_top[i, i] = 1.0
+    term_low = np.ones(n - VEHICLE)
+    phi_top = term_top.copy()
+    phi_low = term_low.copy()
+    k = 0
+    bound = 1.0
+    while bound > ROUND_OFF:
+        k += 1
+        # T_k = (tau / k) A T_{k-1}, top block rows: A_top[:, :12] X + A_top[:, 12:] diag(low)
+        new_top = matmul(top[:, :VEHICLE], term_top)
+        for j in range(n - VEHICLE):
+            for i in range(VEHICLE):
+                new_top[i, VEHICLE + j] += top[i, VEHICLE + j] * term_low[j]
+        term_top = (tau / k) * new_top
+        term_low = (tau / k) * diagonal * term_low
+        phi_top += term_top
+        phi_low += term_low
+        bound *= norm / (k + 1)
+    phi = np.zeros((n, n))
+    phi[:VEHICLE] = phi_top
+    for i in range(n - VEHICLE):
+        phi[VEHICLE + i, VEHICLE + i] = phi_low[i]
+    for _ in range(squarings):
+        phi = structured_product(phi, phi)
+    return phi
+
+
+def structured_product(left, right):
+    """left @ right for matrices whose rows below 12 are diagonal (the form of Phi)."""
+    n = left.shape[0]
+    out = np.zeros((n, n))
+    out[:VEHICLE] = matmul(left[:VEHICLE, :VEHICLE], right[:VEHICLE])
+    for j in range(n - VEHICLE):
+        for i in range(VEHICLE):
+            out[i, VEHICLE + j] += left[i, VEHICLE + j] * right[VEHICLE + j, VEHICLE + j]
+        out[VEHICLE + j, VEHICLE + j] = left[VEHICLE + j, VEHICLE + j] * right[VEHICLE + j, VEHICLE + j]
+    return out
+
+
+def structured_sandwich(phi, p):
+    """Phi P Phi' for a Phi whose rows below 12 are diagonal: 2 x 12 n^2
+    multiply-adds instead of 2 n^3."""
+    n = p.shape[0]
+    left = np.empty((n, n))                          # Phi P
+    left[:VEHICLE] = matmul(phi[:VEHICLE], p)
+    for i in range(VEHICLE, n):
+        left[i] = phi[i, i] * p[i]
+    out = np.empty((n, n))                           # (Phi P) Phi'
+    out[:, :VEHICLE] = matmul(left, np.ascontiguousarray(phi[:VEHICLE].T))
+    for j in range(VEHICLE, n):
+        out[:, j] = left[:, j] * phi[j, j]
+    return out
+
+
+#pythran export covariance_flow(float[:,:], float[:,:], float[:,:], float)
+def covariance_flow(a, p, q, h):
+    """P(h) of P_dot = A P + P A' + Q with A and Q held over the step (paper eq 37
+    without its measurement term): P(h) = Phi P Phi' + Q_d with Phi = e^{A h} and
+    Q_d = int_0^h e^{As} Q e^{A's} ds (Van Loan, IEEE TAC 23(3), 1978).
+
+    Phi is exact to round-off (:func:`transition`); Q_d by the trapezoidal rule,
+    Q_d = (h/2) (Phi Q Phi' + Q), folded into the one product Phi (P + h/2 Q) Phi' + h/2 Q.
+    That is exact to second order in h: its error is (h^3/12) (A^2 Q + 2 A Q A' + Q A'^2)
+    + O(h^4), relative (||A|| h)^2 / 3 (3e-3 at ||A h||_1 = 0.1), far inside the
+    uncertainty of the densities Q themselves; a sum of positive semi-definite terms,
+    it keeps P symmetric positive definite for any step.  (Phi is what must be exact:
+    it carries P, whose smallest directions the precise sensors make tiny.)"""
+    phi = transition(a, h)
+    half = (0.5 * h) * q
+    out = structured_sandwich(phi, p + half) + half
+    return 0.5 * (out + out.T)
+
+
+#pythran export predict(float[:], float[:,:], float[:], float, float[:], float[:], float[:], float[:,:], float[:,:], int, float, int[:], int[:], int, float[:,:])
+def predict(x, p, tau, h, rigid, added_nominal, drag_nominal, drag_map, added_map,
+            i_current, current_rate, force_dof, force_state, coriolis, q):
+    """Flow 1 (paper eqs 36-37 without their measurement terms): one classical RK4
+    step of the mean, and the covariance flow with A held at x(t)."""
+    k1, a = jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
+                     i_current, current_rate, force_dof, force_state, coriolis)
+    k2 = derivative(x + (0.5 * h) * k1, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
+                    i_current, current_rate, force_dof, force_state, coriolis)
+    k3 = derivative(x + (0.5 * h) * k2, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
+                    i_current, current_rate, force_dof, force_state, coriolis)
+    k4 = derivative(x + h * k3, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
+                    i_current, current_rate, force_dof, force_state, coriolis)
+    new_x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    new_x[ROLL] = wrap_angle(new_x[ROLL])
+    new_x[YAW] = wrap_angle(new_x[YAW])
+    return new_x, covariance_flow(a, p, q, h)
+
+
+#pythran export update(float[:], float[:,:], float[:], int[:], int[:], float[:], int[:], float[:])
+def update(x, p, z, state_index, bias_index, variance, wrap, gain_mask):
+    """Flow 2: the measurement update with the samples z (one row each), exactly
+    over the step with z held, in Joseph form (paper eqs 36-38 as in
+    fmus/estimator/kalman.py):
+
+        h_i(x) = x[state_index_i] (+ x[bias_index_i] if >= 0), linear, so H is exact;
+        S = H P H' + R,  K = P H' S^-1, then the rows of K of the consider states
+        zeroed (gain_mask 0: Schmidt-Kalman), x+ = x + K (z - h(x)),
+        P+ = (I - K H) P (I - K H)' + K R K'   (exact for any K, so also the masked one).
+
+    ``wrap`` marks the angle residuals (wrapped to [-pi, pi)).  Returns x+, P+ and
+    the normalised innovation squared r' S^-1 r."""
+    n = x.shape[0]
+    m = z.shape[0]
+    residual = np.empty(m)
+    p_ht = np.empty((n, m))                                   # P H'
+    for j in range(m):
+        predicted = x[state_index[j]]
+        p_ht[:, j] = p[:, state_index[j]]
+        if bias_index[j] >= 0:
+            predicted += x[bias_index[j]]
+            p_ht[:, j] += p[:, bias_index[j]]
+        residual[j] = z[j] - predicted
+        if wrap[j]:
+            residual[j] = wrap_angle(residual[j])
+    innovation = np.empty((m, m))                             # S = H P H' + R
+    for i in range(m):
+        for j in range(m):
+            innovation[i, j] = p_ht[state_index[i], j]
+            if bias_index[i] >= 0:
+                innovation[i, j] += p_ht[bias_index[i], j]
+        innovation[i, i] += variance[i]
+    innovation = 0.5 * (innovation + innovation.T)
+    s_inv_r = solve_spd(innovation, residual.reshape((m, 1)))
+    nis = 0.0
+    for j in range(m):
+        nis += residual[j] * s_inv_r[j, 0]
+    gain = np.ascontiguousarray(solve_spd(innovation, np.ascontiguousarray(p_ht.T)).T)   # P H' S^-1
+    for i in range(n):
+        for j in range(m):
+            gain[i, j] *= gain_mask[i]
+    new_x = x + matmul(gain, residual.reshape((m, 1)))[:, 0]
+    new_x[ROLL] = wrap_angle(new_x[ROLL])
+    new_x[YAW] = wrap_angle(new_x[YAW])
+    # Joseph form as M = (I - K H) P, then M (I - K H)' = M - (M H') K', plus K R K'
+    reduced = p - matmul(gain, np.ascontiguousarray(p_ht.T))
+    m_ht = np.empty((n, m))
+    for j in range(m):
+        m_ht[:, j] = reduced[:, state_index[j]]
+        if bias_index[j] >= 0:
+            m_ht[:, j] += reduced[:, bias_index[j]]
+    gain_t = np.ascontiguousarray(gain.T)
+    out = reduced - matmul(m_ht, gain_t) + matmul(gain * variance[np.newaxis, :], gain_t)
+    return new_x, 0.5 * (out + out.T), nis

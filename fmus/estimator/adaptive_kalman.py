@@ -1,0 +1,274 @@
+"""The adaptive, multi-rate EKF of SubjugatorAdaptiveEKF: state layout, presets, one step.
+
+It holds off the filter's twin (issue 12): its model is the nominal vehicle the
+controller uses (the FMU's ``nominal_*`` parameters), augmented with what a real
+vehicle may do differently, and it reads nothing of the plant but the sensors
+and the commanded forces (docs/interfaces.md).  The equations are in the kernel
+fmus/estimator/adaptive_flow_kernel.py; docs/equations.md lists them.
+
+State (``AdaptiveEKF.names``): the paper's twelve (eq 2), then
+
+* ``log_scale`` (one factor on every axis' added mass and drag; observable from
+  the heave and yaw-rate responses to known thrust), or ``log_drag_{u,v,w,r}``
+  and ``log_added_{u,v,w,r}`` (per axis; observable only with the DVL);
+* ``current_north``, ``current_east`` (m/s, NED; observable only with the DVL);
+* ``gyro_bias_{p,q,r}`` (rad/s), ``compass_bias`` (rad), ``force_bias_{w,p,q}``
+  (N, N.m: weight minus buoyancy, the CG offset's moments).
+
+Three design choices carry the results (each found by a measured failure in the
+prototype, .wip/issue12-realism-prototype/README.md, "Design"):
+
+1. constant scales (no random walk): a vehicle's hydrodynamics do not change over
+   a dive, and an EKF's parameter estimate driven by noise-excited steady motion
+   is biased (Ljung, IEEE TAC 24(1), 1979); a walk lets that bias accumulate;
+2. Schmidt consider states for what is not observable or not excited (the
+   compass bias; the added-mass scales with the DVL): kept in x and P with
+   their correlations, but never corrected (their rows of K are zero; the
+   Joseph form keeps P exact for that gain);
+3. thrust-proportional process noise (DVL presets): each motor's actual thrust
+   differs from the command by a fraction k (lag, dead zone, reverse
+   asymmetry), white with density (k f)^2 T_f, mapped by M^-1 B.
+
+Measurements, all linear: ``w``, ``[p q r] + b_g``, ``z``, ``[roll pitch]``,
+``yaw + b_psi`` (residual wrapped), DVL ``[u v w]`` (body frame, over ground).
+Each group is fused only when it is new (the FMU compares the plant's sample
+counters), all new samples of a step in one update.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..common.compiled import compiled_or_source
+from ..common.kinematics import singular_pitch
+from ..common.measurement import MEASURED_STATES, NOISE_STD
+from ..common.vehicle import DOF, STATE_NAMES, VehicleParameters, allocation_matrix, saturate
+from . import adaptive_flow_kernel as _adaptive_flow_kernel_source
+
+adaptive_flow_kernel = compiled_or_source(_adaptive_flow_kernel_source)
+if adaptive_flow_kernel is _adaptive_flow_kernel_source:
+    # Interpreted, numpy's product and solver replace the written-out loops
+    # (there for the BLAS-free compiled twin): the same mathematics, one call each.
+    _adaptive_flow_kernel_source.matmul = np.matmul
+    _adaptive_flow_kernel_source.solve_spd = np.linalg.solve
+
+DEG = math.pi / 180.0
+
+#: Sensor groups, the rows of the measurement vector they fill, in this order:
+#: [w p q r z roll pitch yaw] (eq 35, the plant's *_meas) then the DVL's [u v w].
+GROUPS = ("heave", "gyro", "depth", "tilt", "compass", "dvl")
+GROUP_ROWS = {"heave": (0,), "gyro": (1, 2, 3), "depth": (4,), "tilt": (5, 6), "compass": (7,),
+              "dvl": (8, 9, 10)}
+#: The state each measurement row observes (paper eq 35 selection, plus the DVL's u v w).
+ROW_STATE = tuple(STATE_NAMES.index(n) for n in MEASURED_STATES) + (0, 1, 2)
+#: Rows whose residual is an angle difference (wrapped).
+ROW_WRAPS = (0, 0, 0, 0, 0, 1, 1, 1, 0, 0, 0)
+
+#: One log scale on every axis' added mass and drag (the paper's hydro_scale, Figs 8-9).
+GLOBAL_SCALE = (("log_scale", "both", "uvwpqr"),)
+#: Separate log scales of drag and added mass on the axes the DVL and the gyro observe
+#: (u v w r); roll and pitch, barely excited, keep the nominal model.
+SPLIT_SCALES = tuple((f"log_{what}_{d}", what, d) for what in ("drag", "added") for d in "uvwr")
+#: Every augmented state any preset can have, in output order, with its unit.
+AUGMENTED_UNITS = ({"log_scale": "1"} | {s[0]: "1" for s in SPLIT_SCALES}
+                   | {"current_north": "m/s", "current_east": "m/s"}
+                   | {f"gyro_bias_{a}": "rad/s" for a in "pqr"} | {"compass_bias": "rad"}
+                   | {"force_bias_w": "N", "force_bias_p": "N.m", "force_bias_q": "N.m"})
+AUGMENTED_MEANINGS = {
+    "log_scale": "natural log of the one factor on every axis' added mass and drag",
+    **{f"log_{what}_{d}": f"natural log of the factor on the {d} {name}"
+       for what, name in (("drag", "quadratic drag"), ("added", "added mass")) for d in "uvwr"},
+    "current_north": "north component of the water current (NED)",
+    "current_east": "east component of the water current (NED)",
+    **{f"gyro_bias_{a}": f"bias of the {a} rate gyro (body frame)" for a in "pqr"},
+    "compass_bias": "bias of the compass (heading) measurement",
+    "force_bias_w": "constant heave force the model lacks (weight minus buoyancy), body frame",
+    "force_bias_p": "constant roll moment the model lacks (CG offset), body frame",
+    "force_bias_q": "constant pitch moment the model lacks (CG offset), body frame",
+}
+
+#: The paper EKF's acceleration-noise densities (fmus/estimator/ekf_fmu.py PROCESS_NOISE,
+#: m^2/s^3 u v w, rad^2/s^3 p q r; a test checks they are equal).
+PAPER_PROCESS_NOISE = (1e-6, 1e-6, 1e-4, 1e-4, 1e-4, 1e-4)
+
+
+@dataclass(frozen=True)
+class AdaptiveConfig:
+    """The structure and noise choices of one preset (units in the comments)."""
+
+    name: str
+    scales: tuple = GLOBAL_SCALE          # (state name, "both" | "drag" | "added", DOFs)
+    scale_std: tuple = (1.0,)             # 1; prior sigma of each log scale
+    estimate_current: bool = False
+    estimate_gyro_bias: bool = False
+    estimate_compass_bias: bool = False
+    force_bias_dofs: tuple = ()           # DOFs with a force-bias state
+    coriolis: bool = False                # Fossen's C_RB and C_A terms of the nominal masses
+    thruster_time_constant: float = 0.0   # s; nominal first-order thruster lag (0: none)
+    process_noise: tuple = PAPER_PROCESS_NOISE   # m^2/s^3 (u v w), rad^2/s^3 (p q r)
+    thrust_uncertainty: float = 0.0       # 1; relative sigma of each motor's actual thrust
+    thrust_error_time: float = 0.2        # s; correlation time T_f of that thrust error
+    current_walk: float = 5e-5            # m^2/s^3; 2 sigma^2 / T_c of a 0.05 m/s, 100 s Gauss-Markov
+    current_time: float = math.inf        # s; inf: random walk (the mean current is unknown)
+    current_std: float = 0.2              # m/s; prior sigma of each current component
+    gyro_bias_std: float = 0.005          # rad/s; prior sigma
+    gyro_bias_walk: float = 2e-5          # rad/s/sqrt(s)
+    compass_bias_std: float = 1.0 * DEG   # rad; prior sigma (a calibrated compass)
+    compass_bias_walk: float = 4e-4       # rad/sqrt(s)
+    force_bias_std: float = 10.0          # N (N.m); prior sigma
+    force_bias_walk: float = 0.1          # N/sqrt(s) (N.m/sqrt(s))
+    consider_states: tuple = ()           # never corrected (Schmidt-Kalman)
+
+
+#: Preset 0, no DVL: one global log scale with a wide prior (0.5-4 within 1.4 sigma),
+#: the paper EKF's Q and sensors.
+NO_DVL = AdaptiveConfig(name="no_dvl")
+#: Preset 1, with a DVL (paper-physics vehicle): drag scales estimated (prior a factor
+#: 1.65), added-mass scales as consider states (prior 20 %: only the dive excites them),
+#: the NED current, 1e-4 acceleration noise on every axis and a 20 % thrust uncertainty
+#: (cover the learning transient and the unmodelled forces).
+DVL = AdaptiveConfig(
+    name="dvl", scales=SPLIT_SCALES, scale_std=(0.5,) * 4 + (0.2,) * 4,
+    consider_states=tuple(s[0] for s in SPLIT_SCALES if s[1] == "added"),
+    estimate_current=True, thrust_uncertainty=0.2, process_noise=(1e-4,) * 6)
+#: Preset 2, realistic: the DVL preset plus what a real vehicle has: gyro biases
+#: (estimated; prior and walk 2.5x an industrial MEMS gyro's), the compass bias (a
+#: consider state: unobservable without position fixes), force biases in heave, roll
+#: and pitch, Fossen's Coriolis terms, a datasheet thruster lag of 0.08 s, and 1e-3
+#: acceleration noise in roll and pitch (their inertia is the smallest, 4.2 kg m^2,
+#: and the CG coupling unmodelled).
+REALISTIC = AdaptiveConfig(
+    name="realistic", scales=SPLIT_SCALES, scale_std=(0.5,) * 4 + (0.2,) * 4,
+    consider_states=("compass_bias",) + tuple(s[0] for s in SPLIT_SCALES if s[1] == "added"),
+    estimate_current=True, estimate_gyro_bias=True, estimate_compass_bias=True,
+    force_bias_dofs=("w", "p", "q"), coriolis=True, thruster_time_constant=0.08,
+    thrust_uncertainty=0.2, process_noise=(1e-4, 1e-4, 1e-4, 1e-3, 1e-3, 1e-4))
+PRESETS = (NO_DVL, DVL, REALISTIC)
+
+
+class AdaptiveEKF:
+    """x, P and one step: ``step(forces, measurement, new_rows, h)``."""
+
+    def __init__(self, config: AdaptiveConfig, nominal: VehicleParameters,
+                 noise_std: np.ndarray, dvl_std: float, initial_state: np.ndarray,
+                 initial_std: np.ndarray) -> None:
+        self.config = c = config
+        self.thrust_max = float(nominal.thrust_max)
+        self.allocation = allocation_matrix(nominal)
+        self.rigid = np.array([nominal.mass] * 3 + list(nominal.inertia), float)
+        self.added = np.asarray(nominal.added_mass, float)
+        self.drag = np.asarray(nominal.drag, float)
+        names = list(STATE_NAMES)
+        n_scale = len(c.scales)
+        self.drag_map = np.zeros((6, n_scale))
+        self.added_map = np.zeros((6, n_scale))
+        for k, (name, what, dofs) in enumerate(c.scales):
+            for d in dofs:
+                if what in ("both", "drag"):
+                    self.drag_map[DOF.index(d), k] = 1.0
+                if what in ("both", "added"):
+                    self.added_map[DOF.index(d), k] = 1.0
+            names.append(name)
+        names += ["current_north", "current_east"] if c.estimate_current else []
+        names += [f"gyro_bias_{a}" for a in "pqr"] if c.estimate_gyro_bias else []
+        names += ["compass_bias"] if c.estimate_compass_bias else []
+        names += [f"force_bias_{d}" for d in c.force_bias_dofs]
+        self.names = tuple(names)
+        self.n = n = len(names)
+        index = {name: i for i, name in enumerate(names)}
+        self.index = index
+        self.i_current = index.get("current_north", -1)
+        self.current_rate = 0.0 if math.isinf(c.current_time) else 1.0 / c.current_time
+        self.force_dof = np.array([DOF.index(d) for d in c.force_bias_dofs], np.int64)
+        self.force_state = np.array([index[f"force_bias_{d}"] for d in c.force_bias_dofs], np.int64)
+        self.coriolis = int(c.coriolis)
+        # initial estimate and covariance
+        self.x = np.zeros(n)
+        self.x[:12] = initial_state
+        std = np.zeros(n)
+        std[:12] = initial_std
+        std[12:12 + n_scale] = np.broadcast_to(np.asarray(c.scale_std, float), (n_scale,))
+        q = np.zeros(n)
+        q[:6] = c.process_noise
+        for name, prior, walk in (("current", c.current_std, c.current_walk),
+                                  ("gyro_bias", c.gyro_bias_std, c.gyro_bias_walk ** 2),
+                                  ("compass_bias", c.compass_bias_std, c.compass_bias_walk ** 2),
+                                  ("force_bias", c.force_bias_std, c.force_bias_walk ** 2)):
+            for i, state in enumerate(names):
+                if state.startswith(name):
+                    std[i], q[i] = prior, walk
+        self.P = np.diag(std ** 2)
+        self.Q = np.diag(q)
+        # measurement rows: state, bias (or -1), variance, wrap
+        self.row_state = np.array(ROW_STATE, np.int64)
+        bias = [-1] * 11
+        if c.estimate_gyro_bias:
+            for k, a in enumerate("pqr"):
+                bias[1 + k] = index[f"gyro_bias_{a}"]
+        if c.estimate_compass_bias:
+            bias[7] = index["compass_bias"]
+        self.row_bias = np.array(bias, np.int64)
+        self.row_variance = np.concatenate([np.asarray(noise_std, float) ** 2, np.full(3, dvl_std ** 2)])
+        self.row_wrap = np.array(ROW_WRAPS, np.int64)
+        self.gain_mask = np.ones(n)
+        for name in c.consider_states:
+            if name in index:
+                self.gain_mask[index[name]] = 0.0
+        self.thrust = np.zeros(6)          # state of the nominal thruster lag
+        self.nis, self.nis_dim = 0.0, 0
+
+    def _tau(self, forces: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+        """tau = B f (paper eqs 12-15) of the saturated commands, through the nominal lag
+        (exact step average of a first-order lag driven by a held command)."""
+        applied = saturate(forces, self.thrust_max)
+        lag = self.config.thruster_time_constant
+        if lag > 0.0:
+            decay = math.exp(-h / lag)
+            start = self.thrust
+            mean = applied + (start - applied) * (lag / h) * (1.0 - decay)
+            self.thrust = applied + (start - applied) * decay
+            return self.allocation @ mean, applied
+        return self.allocation @ applied, applied
+
+    def _process_noise(self, applied: np.ndarray) -> np.ndarray:
+        """G Q G': the constant densities plus the thrust-proportional actuator noise
+        M^-1 B diag((k f)^2 T_f) B' M^-1 on the velocity rows."""
+        c = self.config
+        if c.thrust_uncertainty <= 0.0:
+            return self.Q
+        theta = self.x[12:12 + self.added_map.shape[1]]
+        mass = self.rigid + self.added * np.exp(self.added_map @ theta)
+        g = self.allocation / mass[:, None]
+        q = self.Q.copy()
+        q[:6, :6] += (g * (c.thrust_uncertainty * applied) ** 2 * c.thrust_error_time) @ g.T
+        return q
+
+    def predict(self, forces: np.ndarray, h: float) -> None:
+        tau, applied = self._tau(forces, h)
+        try:
+            self.x, self.P = adaptive_flow_kernel.predict(
+                self.x, self.P, tau, h, self.rigid, self.added, self.drag, self.drag_map,
+                self.added_map, self.i_current, self.current_rate, self.force_dof,
+                self.force_state, self.coriolis, self._process_noise(applied))
+        except ArithmeticError as error:
+            raise singular_pitch(error) from None
+
+    def update(self, measurement: np.ndarray, rows: np.ndarray) -> None:
+        """Fuse the measurement rows ``rows`` (indices into the 11-vector)."""
+        if len(rows) == 0:
+            self.nis, self.nis_dim = 0.0, 0
+            return
+        self.x, self.P, self.nis = adaptive_flow_kernel.update(
+            self.x, self.P, np.ascontiguousarray(measurement[rows], float), self.row_state[rows],
+            self.row_bias[rows], self.row_variance[rows], self.row_wrap[rows], self.gain_mask)
+        self.nis_dim = len(rows)
+
+    def step(self, forces: np.ndarray, measurement: np.ndarray, rows: np.ndarray, h: float) -> None:
+        """Predict over the step with the commanded forces, then fuse the new samples."""
+        self.predict(forces, h)
+        self.update(measurement, rows)
+
+    def sigma(self) -> np.ndarray:
+        return np.sqrt(np.diag(self.P))

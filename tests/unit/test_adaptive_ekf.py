@@ -1,0 +1,163 @@
+"""The adaptive EKF's kernel (fmus/estimator/adaptive_flow_kernel.py): its analytic
+Jacobian against central differences and against the paper's eq 39, its covariance
+flow against the paper EKF's exact Lyapunov flow, its Joseph update against the
+textbook forms, and its stability with precise sensors."""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from fmus.common import rigid_body_kernel
+from fmus.common.measurement import MEASURED_STATES, NOISE_STD
+from fmus.common.vehicle import NOMINAL, VehicleDynamics
+from fmus.estimator import adaptive_flow_kernel as kernel
+from fmus.estimator import adaptive_kalman
+from fmus.estimator.adaptive_kalman import PRESETS, AdaptiveEKF
+from fmus.estimator.kalman_flow_kernel import lyapunov_flow  # the paper EKF's exact flow
+
+SIGMA = np.array([NOISE_STD[n] for n in MEASURED_STATES])
+INITIAL_STD = np.array((0.01,) * 6 + (0.1,) * 3 + (0.02,) * 3)
+
+
+def _filter(config) -> AdaptiveEKF:
+    return AdaptiveEKF(config, NOMINAL, SIGMA, 0.01, np.zeros(12), INITIAL_STD)
+
+
+def _model_arguments(ekf: AdaptiveEKF) -> tuple:
+    return (ekf.rigid, ekf.added, ekf.drag, ekf.drag_map, ekf.added_map, ekf.i_current,
+            ekf.current_rate, ekf.force_dof, ekf.force_state, ekf.coriolis)
+
+
+def _random_state(ekf: AdaptiveEKF, rng: np.random.Generator) -> np.ndarray:
+    x = rng.normal(0.0, 0.4, ekf.n)
+    x[10] = rng.uniform(-1.2, 1.2)
+    x[12:] = rng.normal(0.0, 0.3, ekf.n - 12)
+    return x
+
+
+@pytest.mark.parametrize("config", PRESETS + (replace(adaptive_kalman.REALISTIC, current_time=100.0),),
+                         ids=lambda c: c.name + ("_gm" if np.isfinite(c.current_time) else ""))
+def test_the_analytic_jacobian_equals_central_differences(config) -> None:
+    ekf = _filter(config)
+    rng = np.random.default_rng(12)
+    arguments = _model_arguments(ekf)
+    for _ in range(5):
+        x, tau = _random_state(ekf, rng), rng.normal(0.0, 40.0, 6)
+        f, a = kernel.jacobian(x, tau, *arguments)
+        np.testing.assert_allclose(f, kernel.derivative(x, tau, *arguments), rtol=1e-13, atol=1e-13)
+        numeric = np.empty_like(a)
+        for j in range(ekf.n):
+            step = 1e-6 * max(1.0, abs(x[j]))
+            up, down = x.copy(), x.copy()
+            up[j] += step
+            down[j] -= step
+            numeric[:, j] = (kernel.derivative(up, tau, *arguments)
+                             - kernel.derivative(down, tau, *arguments)) / (2 * step)
+        scale = np.maximum(1.0, np.abs(a))
+        assert np.max(np.abs(a - numeric) / scale) < 1e-6
+        assert np.all(a[12:, :12] == 0.0) and np.count_nonzero(a[12:, 12:] - np.diag(np.diag(a[12:, 12:]))) == 0
+
+
+def test_without_augmentation_the_model_is_the_papers() -> None:
+    """At zero log scale, no current, no Coriolis: f and A's 12 x 12 block are eqs 3-11 and 39."""
+    ekf = _filter(adaptive_kalman.NO_DVL)
+    dynamics = VehicleDynamics(NOMINAL)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        x = _random_state(ekf, rng)
+        x[12] = 0.0
+        tau = rng.normal(0.0, 40.0, 6)
+        f, a = kernel.jacobian(x, tau, *_model_arguments(ekf))
+        np.testing.assert_allclose(f[:12], rigid_body_kernel.state_derivative(
+            x[:12], tau, dynamics.drag, dynamics.inverse_mass, dynamics.added_mass, np.zeros(3)),
+            rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(a[:12, :12], rigid_body_kernel.state_jacobian(
+            x[:12], dynamics.drag, dynamics.inverse_mass), rtol=1e-12, atol=1e-14)
+
+
+def _dense_expm(a: np.ndarray, h: float) -> np.ndarray:
+    """e^{A h} by scaling and squaring of a 30-term Taylor series (reference only)."""
+    squarings = 6
+    m = a * h / 2 ** squarings
+    term, total = np.eye(len(a)), np.eye(len(a))
+    for k in range(1, 30):
+        term = term @ m / k
+        total = total + term
+    for _ in range(squarings):
+        total = total @ total
+    return total
+
+
+@pytest.mark.parametrize("h", [0.01, 0.3])
+def test_the_covariance_flow_is_the_exact_flow(h: float) -> None:
+    """Without Q, Phi P Phi' equals the paper EKF's exact Lyapunov flow to round-off;
+    with Q, Q_d is within its stated second-order error."""
+    ekf = _filter(replace(adaptive_kalman.REALISTIC, current_time=50.0))
+    rng = np.random.default_rng(5)
+    x, tau = _random_state(ekf, rng), rng.normal(0.0, 40.0, 6)
+    _, a = kernel.jacobian(x, tau, *_model_arguments(ekf))
+    np.testing.assert_allclose(kernel.transition(a, h), _dense_expm(a, h), rtol=1e-12, atol=1e-14)
+    root = rng.normal(size=(ekf.n, ekf.n))
+    p = root @ root.T * 1e-3 + np.eye(ekf.n) * 1e-6
+    zero = np.zeros_like(p)
+    exact = lyapunov_flow(a, p, zero, h)
+    np.testing.assert_allclose(kernel.covariance_flow(a, p, zero, h), exact, rtol=1e-11,
+                               atol=1e-13 * np.max(np.abs(p)))
+    q = ekf._process_noise(rng.normal(0.0, 50.0, 6))
+    with_q = kernel.covariance_flow(a, p, q, h) - exact
+    reference = lyapunov_flow(a, p, q, h) - exact          # the exact Q_d
+    theta = np.max(np.sum(np.abs(a), axis=0)) * h
+    assert np.max(np.abs(with_q - reference)) <= max(theta ** 2, 1e-12) * np.max(np.abs(reference))
+
+
+def test_the_update_is_the_joseph_form_for_any_gain() -> None:
+    ekf = _filter(adaptive_kalman.REALISTIC)
+    rng = np.random.default_rng(8)
+    root = rng.normal(size=(ekf.n, ekf.n))
+    p = root @ root.T * 1e-3 + np.eye(ekf.n) * 1e-5
+    x = _random_state(ekf, rng)
+    rows = np.array([1, 2, 3, 7, 8, 9, 10])
+    z = rng.normal(0.0, 0.1, 11)[rows]
+    h = np.zeros((len(rows), ekf.n))
+    for i, row in enumerate(rows):
+        h[i, ekf.row_state[row]] = 1.0
+        if ekf.row_bias[row] >= 0:
+            h[i, ekf.row_bias[row]] = 1.0
+    r = np.diag(ekf.row_variance[rows])
+    new_x, new_p, nis = kernel.update(x, p, z, ekf.row_state[rows], ekf.row_bias[rows],
+                                      ekf.row_variance[rows], ekf.row_wrap[rows], ekf.gain_mask)
+    s = h @ p @ h.T + r
+    residual = z - h @ x
+    residual[3] = (residual[3] + np.pi) % (2 * np.pi) - np.pi
+    gain = p @ h.T @ np.linalg.inv(s)
+    gain[ekf.gain_mask == 0.0] = 0.0
+    joseph = np.eye(ekf.n) - gain @ h
+    np.testing.assert_allclose(new_p, joseph @ p @ joseph.T + gain @ r @ gain.T, rtol=1e-9, atol=1e-15)
+    expected_x = x + gain @ residual
+    expected_x[[9, 11]] = (expected_x[[9, 11]] + np.pi) % (2 * np.pi) - np.pi
+    np.testing.assert_allclose(new_x, expected_x, rtol=1e-10, atol=1e-13)
+    assert nis == pytest.approx(residual @ np.linalg.solve(s, residual), rel=1e-10)
+    considered = ekf.gain_mask == 0.0
+    assert considered.sum() == 5
+    np.testing.assert_array_equal(new_x[considered], x[considered])
+
+
+def test_precise_sensors_keep_p_positive_definite() -> None:
+    """A sensor 10^4 times more precise than the paper's: the split flow stays stable
+    (an explicit Euler step of the Riccati equation diverges there)."""
+    ekf = AdaptiveEKF(adaptive_kalman.REALISTIC, NOMINAL, SIGMA * 1e-4, 1e-6, np.zeros(12), INITIAL_STD)
+    rng = np.random.default_rng(1)
+    rows = np.arange(11)
+    for step in range(300):
+        ekf.step(rng.normal(0.0, 30.0, 6), rng.normal(0.0, 1e-6, 11), rows, 0.01)
+    eigenvalues = np.linalg.eigvalsh(ekf.P)
+    assert np.all(np.isfinite(ekf.P)) and eigenvalues.min() > 0.0
+    np.testing.assert_array_equal(ekf.P, ekf.P.T)
+
+
+def test_the_no_dvl_preset_uses_the_paper_ekfs_process_noise() -> None:
+    pytest.importorskip("pythonfmu")
+    from fmus.estimator.ekf_fmu import PROCESS_NOISE
+    assert adaptive_kalman.PAPER_PROCESS_NOISE == PROCESS_NOISE
