@@ -6,6 +6,7 @@ import math
 import numpy as np
 
 from orchestration.engine.result import RunResult
+from orchestration.reports.consistency import consistency_metrics
 
 #: Position error below which the vehicle counts as on the path (m).
 SETTLING_BAND_M = 0.5
@@ -93,6 +94,7 @@ def compute_metrics(result: RunResult) -> dict[str, object]:
         metrics["ekf_xy_error_rms_m"] = float(np.sqrt(np.mean(xy ** 2)))
         metrics["ekf_xy_error_max_m"] = float(np.max(xy))
         metrics["ekf_xy_error_final_m"] = float(xy[-1])
+    metrics.update(consistency_metrics(result))
     metrics["wall_time_s"] = result.wall_time_s
     metrics["steps"] = result.steps
     for column in result.columns:        # counters of a hardware-in-the-loop proxy, at the end of the run

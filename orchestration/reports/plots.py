@@ -114,7 +114,16 @@ def ekf_error_figure(result: RunResult, path: Path, command: str) -> None:
     top.grid(True, alpha=0.3)
     top.legend(loc="best", fontsize=8)
     fig.colorbar(points, ax=top, label="time [s]")
-    bottom.plot(time, np.hypot(ex, ey), "C0", label="|x-y error|")
+    if "estimator.P_x" in result.columns and "estimator.P_y" in result.columns:
+        # the estimator's own claim: +-3 sigma of each error (diagonal of P)
+        for error, variance, colour, axis in ((ex, "estimator.P_x", "C0", "x"),
+                                              (ey, "estimator.P_y", "C1", "y")):
+            band = 3.0 * np.sqrt(result.column(variance))
+            bottom.fill_between(time, -band, band, color=colour, alpha=0.15, lw=0,
+                                label=f"+-3 sigma_{axis} (EKF's P)")
+            bottom.plot(time, error, colour, lw=1, label=f"{axis} - {axis}^")
+    else:
+        bottom.plot(time, np.hypot(ex, ey), "C0", label="|x-y error|")
     bottom.set_xlabel("time [s]")
     bottom.set_ylabel("x-y estimation error [m]")
     bottom.grid(True, alpha=0.3)

@@ -1,0 +1,260 @@
+"""Issue 12's acceptance study: the loop on a vehicle that is not its filter's model.
+
+    python -m orchestration.studies.realism --out results/realism        (make realism)
+    python -m orchestration.studies.realism --out out/quick --quick       (a few cases, 60 s)
+
+Each case runs its system file under the master (FMUs, Gauss-Seidel, 10 ms), 300 s,
+EKF in the loop; the plant is told its effects by parameters, the estimator nothing.
+Per run: the true 3-D position error RMS over t >= 100 s, the settling time (the
+project's definition, orchestration/reports/metrics.py), NEES of the twelve vehicle
+states against the plant's truth with the estimator's full P
+(orchestration/reports/consistency.py), NIS, and the wall time.  Each acceptance case
+is also run with the paper's EKF (systems/paper.ssd, same plant parameters, seed 0), for
+the side-by-side figures.  Writes README-ready ``table.md``, ``summary.json`` and the
+figures (orchestration/studies/realism_figures.py).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from fmus.common.vehicle import NOMINAL, STATE_NAMES, mass_matrix_diagonal
+from orchestration.engine import CoSimulation
+from orchestration.paths import SYSTEMS_DIRECTORY
+from orchestration.reports.consistency import NEES_DIM, chi2_band, nees_series
+from orchestration.reports.metrics import position_error, settling_time
+from orchestration.ssp import read_ssd
+from orchestration.ssp.realism_systems import REALISTIC_CURRENT
+
+#: The acceptance window: true position error RMS over t >= 100 s (issue 12).
+AFTER_S = 100.0
+SEEDS_REALISTIC = tuple(range(20))
+#: The matched twin (consistency): the filter's Q as the plant's white force noise,
+#: S_i = Q_i M_i^2 (N^2 s), M the nominal mass diagonal (paper eq 10), Q the paper EKF's.
+MATCHED_Q = (1e-6, 1e-6, 1e-4, 1e-4, 1e-4, 1e-4)
+#: Initial sigma of the no-DVL preset (the paper EKF's INITIAL_STD), for drawn initial errors.
+INITIAL_STD = (0.01,) * 6 + (0.1,) * 3 + (0.02,) * 3
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    system: str                          # systems/<system>.ssd
+    parameters: dict = field(default_factory=dict)
+    seeds: tuple = (0,)
+    target_rms_m: float | None = None
+    settle_by_s: float | None = None
+    log_scales: dict = field(default_factory=dict)    # augmented state -> true value
+    paper_twin: bool = True              # also run the paper's EKF on the same plant
+    draw_initial_error: bool = False     # matched twin: initial error drawn from P0
+
+
+def _gm_current() -> dict:
+    return {"plant.current_north": REALISTIC_CURRENT[0], "plant.current_east": REALISTIC_CURRENT[1],
+            "plant.current_gm_std": 0.05, "plant.current_gm_time": 100.0}
+
+
+def _realistic_log_scales() -> dict:
+    from fmus.common.plant_effects import REALISTIC
+    return ({f"log_drag_{d}": math.log(REALISTIC[f"drag_scale_{d}"][0]) for d in "uvwr"}
+            | {f"log_added_{d}": math.log(REALISTIC[f"added_mass_scale_{d}"][0]) for d in "uvwr"})
+
+
+def cases(quick: bool = False) -> list[Case]:
+    """The acceptance cases of issue 12 (``quick``: one of each kind, for the tests)."""
+    scales = (0.5, 4.0) if quick else (0.5, 0.6, 1.0, 2.0, 4.0)
+    out = [Case(f"adaptive_scale_{s:g}", "adaptive", {"plant.hydro_scale": s}, target_rms_m=0.10,
+                log_scales={"log_scale": math.log(s)}) for s in scales]
+    out.append(Case("dvl_current", "dvl", _gm_current(), target_rms_m=0.20))
+    out.append(Case("dvl_surge_drag_x2_sway_x0.5", "dvl",
+                    {"plant.drag_scale_u": 2.0, "plant.drag_scale_v": 0.5}, target_rms_m=0.20,
+                    log_scales={"log_drag_u": math.log(2.0), "log_drag_v": math.log(0.5)}))
+    out.append(Case("realistic", "realistic", {}, seeds=(0, 1) if quick else SEEDS_REALISTIC,
+                    target_rms_m=0.30, settle_by_s=15.0, log_scales=_realistic_log_scales()))
+    if not quick:
+        mass = mass_matrix_diagonal(NOMINAL)
+        out.append(Case("matched_no_dvl", "adaptive",
+                        {f"plant.force_noise_density_{d}": float(q * m * m)
+                         for d, q, m in zip("uvwpqr", MATCHED_Q, mass)},
+                        seeds=SEEDS_REALISTIC, log_scales={"log_scale": 0.0}, paper_twin=False,
+                        draw_initial_error=True))
+    out.append(Case("paper", "paper", {}, paper_twin=False))
+    return out
+
+
+def _initial_error(seed: int) -> dict:
+    """Matched twin: initial estimate minus truth drawn from the filter's P0 (own stream)."""
+    draw = np.random.default_rng(np.random.SeedSequence([seed, 12])).normal(0.0, INITIAL_STD)
+    return {f"estimator.initial_offset_{n}": float(e) for n, e in zip(STATE_NAMES, draw)}
+
+
+def run_one(system: str, parameters: dict, stop_time: float) -> tuple[dict, dict]:
+    """One run: its figures of merit and the (decimated) series the figures need."""
+    simulation = CoSimulation(read_ssd(SYSTEMS_DIRECTORY / f"{system}.ssd"), stop_time=stop_time,
+                              parameters=parameters)
+    cpu = time.process_time()
+    result = simulation.run()
+    cpu = time.process_time() - cpu
+    if not result.ok:
+        raise RuntimeError(f"{system} {parameters}: {result.error}")
+    t = result.column("time")
+    error = position_error(result)
+    after = t >= AFTER_S - 1e-9
+    settle = settling_time(t, error)
+    nees, full = nees_series(result)
+    figures = {"time": t, "error": error, "nees": nees}
+    for source in ("plant", "estimator"):
+        for a in "xy":
+            figures[f"{source}.{a}"] = result.column(f"{source}.{a}")
+    figures["guidance.x_d"], figures["guidance.y_d"] = result.column("guidance.x_d"), result.column("guidance.y_d")
+    for column in result.columns:
+        if column.startswith(("estimator.log_", "estimator.sigma_", "estimator.current_", "estimator.gyro_",
+                              "estimator.compass_", "estimator.force_", "plant.current_true",
+                              "plant.gyro_bias_true", "plant.compass_bias_true")):
+            figures[column] = result.column(column)
+    metrics = {
+        "rms_after_100_m": float(np.sqrt(np.mean(error[after] ** 2))) if after.any() else None,
+        "settling_time_s": settle,
+        "max_error_after_15_s_m": float(np.max(error[t >= 15.0])) if (t >= 15.0).any() else None,
+        "final_error_m": float(error[-1]),
+        "ekf_xy_rms_m": float(np.sqrt(np.mean((result.column("estimator.x") - result.column("plant.x")) ** 2
+                                              + (result.column("estimator.y") - result.column("plant.y")) ** 2))),
+        "nees_mean": float(np.mean(nees[1:])), "nees_max": float(np.max(nees[1:])),
+        "nees_covariance": "full" if full else "diagonal",
+        "wall_time_s": result.wall_time_s, "cpu_time_s": cpu, "steps": result.steps,
+    }
+    if "estimator.nis_dim" in result.columns:
+        dim = result.column("estimator.nis_dim")[1:]
+        metrics["nis_per_measurement"] = float(np.sum(result.column("estimator.nis")[1:]) / max(np.sum(dim), 1))
+    return metrics, figures
+
+
+def _aggregate(case: Case, runs: list[dict]) -> dict:
+    rms = [r["rms_after_100_m"] for r in runs]
+    settle = [r["settling_time_s"] for r in runs]
+    row = {"case": case.name, "system": f"systems/{case.system}.ssd", "seeds": len(runs),
+           "rms_after_100_mean_m": float(np.mean(rms)), "rms_after_100_worst_m": float(np.max(rms)),
+           "settling_worst_s": None if any(s is None for s in settle) else float(max(settle)),
+           "max_error_after_15_s_worst_m": float(max(r["max_error_after_15_s_m"] for r in runs)),
+           "nees_mean": float(np.mean([r["nees_mean"] for r in runs])),
+           "nees_worst_run_max": float(max(r["nees_max"] for r in runs)),
+           "wall_time_mean_s": float(np.mean([r["wall_time_s"] for r in runs])),
+           "cpu_time_mean_s": float(np.mean([r["cpu_time_s"] for r in runs])),
+           "target_rms_m": case.target_rms_m}
+    if "nis_per_measurement" in runs[0]:
+        row["nis_per_measurement"] = float(np.mean([r["nis_per_measurement"] for r in runs]))
+    verdicts = []
+    if case.target_rms_m is not None:
+        verdicts.append(row["rms_after_100_worst_m"] <= case.target_rms_m)
+    if case.settle_by_s is not None:
+        verdicts.append(row["settling_worst_s"] is not None and row["settling_worst_s"] <= case.settle_by_s)
+    if case.name != "paper" and case.system != "paper":
+        verdicts.append(row["nees_worst_run_max"] < 3 * NEES_DIM if case.draw_initial_error is False else True)
+    row["pass"] = all(verdicts) if verdicts else None
+    return row
+
+
+def run_study(out: Path, quick: bool = False, stop_time: float = 300.0, log=print) -> dict:
+    from orchestration.studies.realism_figures import case_figure, overview_figures
+    out.mkdir(parents=True, exist_ok=True)
+    rows, ensembles = [], {}
+    for case in cases(quick):
+        runs, first, nees_all = [], None, []
+        for seed in case.seeds:
+            parameters = dict(case.parameters)
+            if case.system != "paper" or seed:
+                parameters["plant.seed"] = seed
+            if case.draw_initial_error:
+                parameters.update(_initial_error(seed))
+            metrics, series = run_one(case.system, parameters, stop_time)
+            runs.append(metrics | {"seed": seed})
+            nees_all.append(series["nees"])
+            first = first or series
+            log(f"{case.name} seed {seed}: rms {metrics['rms_after_100_m']:.4f} m, settling "
+                f"{metrics['settling_time_s']}, NEES mean {metrics['nees_mean']:.2f} max {metrics['nees_max']:.1f}, "
+                f"wall {metrics['wall_time_s']:.2f} s")
+        row = _aggregate(case, runs)
+        row["runs"] = runs
+        ensemble = np.mean(nees_all, axis=0)
+        row["nees_ensemble_time_mean"] = float(np.mean(ensemble[1:]))
+        row["nees_ensemble_max"] = float(np.max(ensemble[1:]))
+        row["nees_ensemble_band_95"] = chi2_band(NEES_DIM, len(case.seeds))
+        twin = None
+        if case.paper_twin:
+            parameters = {k: v for k, v in case.parameters.items()}
+            parameters.update(_system_plant_parameters(case.system))
+            twin_metrics, twin = run_one("paper", parameters, stop_time)
+            row["paper_ekf"] = twin_metrics
+            log(f"{case.name}, paper EKF: rms {twin_metrics['rms_after_100_m']:.4f} m")
+        rows.append(row)
+        ensembles[case.name] = ensemble
+        case_figure(case, first, twin, ensemble, out / f"{case.name}.png")
+    summary = {"stop_time_s": stop_time, "cases": rows}
+    paper = next((r for r in rows if r["case"] == "paper"), None)
+    realistic = next((r for r in rows if r["case"] == "realistic"), None)
+    if paper and realistic:
+        summary["realistic_over_paper_wall_time"] = realistic["wall_time_mean_s"] / paper["wall_time_mean_s"]
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
+    (out / "table.md").write_text(table(rows, summary))
+    overview_figures(rows, ensembles, out)
+    return summary
+
+
+def _system_plant_parameters(system: str) -> dict:
+    """The plant bindings a system file makes beyond systems/paper.ssd's, as overrides
+    for the paper-EKF twin (the same plant, with the paper's estimator)."""
+    if system == "paper":
+        return {}
+    bound = next(c for c in read_ssd(SYSTEMS_DIRECTORY / f"{system}.ssd").components if c.name == "plant")
+    paper = next(c for c in read_ssd(SYSTEMS_DIRECTORY / "paper.ssd").components if c.name == "plant")
+    return {f"plant.{k}": v for k, (_, v) in bound.parameters.items() if paper.parameters.get(k, (None, None))[1] != v}
+
+
+def _f(value, digits: int = 3) -> str:
+    return "never" if value is None else f"{value:.{digits}f}"
+
+
+def table(rows: list[dict], summary: dict) -> str:
+    lines = ["| case | system | seeds | true error RMS t >= 100 s, mean / worst [m] | target | settling worst [s] "
+             "| max error after 15 s, worst [m] | NEES (n = 12): run mean / worst run max (3n = 36) "
+             "| NEES ensemble: time mean / max [95 % band] | NIS per measurement | paper EKF, same plant: RMS [m] "
+             "| wall time per run [s] | verdict |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        band = r["nees_ensemble_band_95"]
+        twin = r.get("paper_ekf")
+        verdict = {True: "pass", False: "FAIL", None: ""}[r["pass"]]
+        lines.append(
+            f"| {r['case']} | {r['system']} | {r['seeds']} | {_f(r['rms_after_100_mean_m'])} / "
+            f"{_f(r['rms_after_100_worst_m'])} | {'' if r['target_rms_m'] is None else '<= %.2f' % r['target_rms_m']} "
+            f"| {_f(r['settling_worst_s'], 2)} | {_f(r['max_error_after_15_s_worst_m'])} "
+            f"| {r['nees_mean']:.1f} / {r['nees_worst_run_max']:.1f} "
+            f"| {r['nees_ensemble_time_mean']:.1f} / {r['nees_ensemble_max']:.1f} [{band[0]:.1f}, {band[1]:.1f}] "
+            f"| {_f(r.get('nis_per_measurement'), 2) if 'nis_per_measurement' in r else '-'} "
+            f"| {_f(twin['rms_after_100_m']) if twin else '-'} | {r['wall_time_mean_s']:.2f} | {verdict} |")
+    ratio = summary.get("realistic_over_paper_wall_time")
+    if ratio is not None:
+        lines.append("")
+        lines.append(f"Wall time of a 300 s realistic run over the paper run's: {ratio:.2f} (target <= 1.5).")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("results/realism"))
+    parser.add_argument("--quick", action="store_true", help="one case of each kind, two realistic seeds")
+    parser.add_argument("--stop-time", type=float, default=300.0)
+    args = parser.parse_args(argv)
+    summary = run_study(args.out, args.quick, args.stop_time)
+    print((args.out / "table.md").read_text())
+    return 0 if all(r["pass"] is not False for r in summary["cases"]) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
