@@ -9,7 +9,7 @@ FMUS := build/fmus/.built-stamp
 # (and recompiles it; its compiled twins are cached by content hash beside it).
 FMU_SOURCES := $(shell find fmus orchestration/build orchestration/catalog.py -name '*.py' -o -name '*.cpp' 2>/dev/null)
 
-.PHONY: all setup build run test test-quick sweep montecarlo bench bench-hil clean
+.PHONY: all setup build run test test-quick sweep montecarlo realism bench bench-adaptive bench-hil clean
 
 all: run
 
@@ -57,6 +57,19 @@ MONTECARLO_GRID := --grid plant.hydro_scale=0.5,1,2,4 --grid controller=smc,pd -
 montecarlo: build
 	rm -rf results/montecarlo/runs
 	$(PY) -m orchestration.cli sweep --system systems/paper.ssd $(MONTECARLO_GRID) --out results/montecarlo
+
+# Issue 12: the loop on a vehicle that is not its filter's model.  The acceptance
+# cases (systems/adaptive.ssd at five scales, systems/dvl.ssd with a current and with
+# per-axis drag, systems/realistic.ssd over 20 seeds, a matched twin over 20 seeds,
+# systems/paper.ssd), each beside the paper's EKF on the same plant, 300 s; table,
+# summary.json and figures.  About 5-10 min on 2 cores.  See results/realism/README.md.
+realism: build
+	$(PY) -m orchestration.studies.realism --out results/realism
+
+# Issue 12's cost: the adaptive EKF's CPU time per step (each preset, beside the paper
+# EKF) and 300 s realistic against paper runs; about 2 min.
+bench-adaptive: build
+	$(PY) -m benchmarks.adaptive_ekf --out results/benchmarks/adaptive_ekf.json
 
 # Timing against issue 6's targets (full runs, per-FMU doStep, set-up, the same
 # models in one process) and issue 16's (the per-step floor, one whole run, sweep

@@ -354,6 +354,7 @@ def transition(a, h):
         squarings += 1
     tau = h / (2.0 ** squarings)
     top = np.ascontiguousarray(a[:VEHICLE])          # rows 0-11, dense
+    a_11 = np.ascontiguousarray(a[:VEHICLE, :VEHICLE])
     diagonal = np.zeros(n - VEHICLE)                 # rows 12-, diagonal
     for i in range(n - VEHICLE):
         diagonal[i] = a[VEHICLE + i, VEHICLE + i]
@@ -368,7 +369,7 @@ def transition(a, h):
     while bound > ROUND_OFF:
         k += 1
         # T_k = (tau / k) A T_{k-1}, top block rows: A_top[:, :12] X + A_top[:, 12:] diag(low)
-        new_top = matmul(top[:, :VEHICLE], term_top)
+        new_top = matmul(a_11, term_top)
         for j in range(n - VEHICLE):
             for i in range(VEHICLE):
                 new_top[i, VEHICLE + j] += top[i, VEHICLE + j] * term_low[j]
@@ -390,7 +391,7 @@ def structured_product(left, right):
     """left @ right for matrices whose rows below 12 are diagonal (the form of Phi)."""
     n = left.shape[0]
     out = np.zeros((n, n))
-    out[:VEHICLE] = matmul(left[:VEHICLE, :VEHICLE], right[:VEHICLE])
+    out[:VEHICLE] = matmul(np.ascontiguousarray(left[:VEHICLE, :VEHICLE]), np.ascontiguousarray(right[:VEHICLE]))
     for j in range(n - VEHICLE):
         for i in range(VEHICLE):
             out[i, VEHICLE + j] += left[i, VEHICLE + j] * right[VEHICLE + j, VEHICLE + j]
@@ -403,11 +404,12 @@ def structured_sandwich(phi, p):
     multiply-adds instead of 2 n^3."""
     n = p.shape[0]
     left = np.empty((n, n))                          # Phi P
-    left[:VEHICLE] = matmul(phi[:VEHICLE], p)
+    phi_top = np.ascontiguousarray(phi[:VEHICLE])
+    left[:VEHICLE] = matmul(phi_top, np.ascontiguousarray(p))
     for i in range(VEHICLE, n):
         left[i] = phi[i, i] * p[i]
     out = np.empty((n, n))                           # (Phi P) Phi'
-    out[:, :VEHICLE] = matmul(left, np.ascontiguousarray(phi[:VEHICLE].T))
+    out[:, :VEHICLE] = matmul(left, np.ascontiguousarray(phi_top.T))
     for j in range(VEHICLE, n):
         out[:, j] = left[:, j] * phi[j, j]
     return out
@@ -428,7 +430,9 @@ def covariance_flow(a, p, q, h):
     it carries P, whose smallest directions the precise sensors make tiny.)"""
     phi = transition(a, h)
     half = (0.5 * h) * q
-    out = structured_sandwich(phi, p + half) + half
+    start = np.empty(p.shape)
+    start[:] = p + half
+    out = structured_sandwich(phi, start) + half
     return 0.5 * (out + out.T)
 
 
@@ -439,11 +443,16 @@ def predict(x, p, tau, h, rigid, added_nominal, drag_nominal, drag_map, added_ma
     step of the mean, and the covariance flow with A held at x(t)."""
     k1, a = jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
                      i_current, current_rate, force_dof, force_state, coriolis)
-    k2 = derivative(x + (0.5 * h) * k1, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
+    # (each stage is a plain array, so that Pythran instantiates derivative once)
+    stage = np.empty(x.shape[0])
+    stage[:] = x + (0.5 * h) * k1
+    k2 = derivative(stage, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
                     i_current, current_rate, force_dof, force_state, coriolis)
-    k3 = derivative(x + (0.5 * h) * k2, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
+    stage[:] = x + (0.5 * h) * k2
+    k3 = derivative(stage, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
                     i_current, current_rate, force_dof, force_state, coriolis)
-    k4 = derivative(x + h * k3, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
+    stage[:] = x + h * k3
+    k4 = derivative(stage, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
                     i_current, current_rate, force_dof, force_state, coriolis)
     new_x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     new_x[ROLL] = wrap_angle(new_x[ROLL])
@@ -485,24 +494,34 @@ def update(x, p, z, state_index, bias_index, variance, wrap, gain_mask):
                 innovation[i, j] += p_ht[bias_index[i], j]
         innovation[i, i] += variance[i]
     innovation = 0.5 * (innovation + innovation.T)
-    s_inv_r = solve_spd(innovation, residual.reshape((m, 1)))
+    right = np.empty((m, n + 1))                              # [H P | r], one solve for both
+    right[:, :n] = p_ht.T
+    right[:, n] = residual
+    solved = solve_spd(innovation, right)
     nis = 0.0
     for j in range(m):
-        nis += residual[j] * s_inv_r[j, 0]
-    gain = np.ascontiguousarray(solve_spd(innovation, np.ascontiguousarray(p_ht.T)).T)   # P H' S^-1
+        nis += residual[j] * solved[j, n]
+    gain = np.empty((n, m))                                   # P H' S^-1, consider rows zero
     for i in range(n):
         for j in range(m):
-            gain[i, j] *= gain_mask[i]
-    new_x = x + matmul(gain, residual.reshape((m, 1)))[:, 0]
+            gain[i, j] = solved[j, i] * gain_mask[i]
+    new_x = x.copy()
+    for i in range(n):
+        for j in range(m):
+            new_x[i] += gain[i, j] * residual[j]
     new_x[ROLL] = wrap_angle(new_x[ROLL])
     new_x[YAW] = wrap_angle(new_x[YAW])
     # Joseph form as M = (I - K H) P, then M (I - K H)' = M - (M H') K', plus K R K'
-    reduced = p - matmul(gain, np.ascontiguousarray(p_ht.T))
+    h_p = np.ascontiguousarray(p_ht.T)
+    reduced = p - matmul(gain, h_p)
     m_ht = np.empty((n, m))
     for j in range(m):
         m_ht[:, j] = reduced[:, state_index[j]]
         if bias_index[j] >= 0:
             m_ht[:, j] += reduced[:, bias_index[j]]
     gain_t = np.ascontiguousarray(gain.T)
-    out = reduced - matmul(m_ht, gain_t) + matmul(gain * variance[np.newaxis, :], gain_t)
+    weighted = np.empty((n, m))                               # K R
+    for j in range(m):
+        weighted[:, j] = gain[:, j] * variance[j]
+    out = reduced - matmul(m_ht, gain_t) + matmul(weighted, gain_t)
     return new_x, 0.5 * (out + out.T), nis

@@ -20,12 +20,14 @@ from fmus.common.measurement import ANGLE_MEASUREMENTS, MEASURED_INDEX, NOISE_ST
 from fmus.common.vehicle import NOMINAL, VehicleDynamics
 from fmus.controller import sliding_law_kernel as sliding_law_kernel_source
 from fmus.controller import sliding_mode
-from fmus.estimator import kalman
+from fmus.estimator import adaptive_kalman, kalman
+from fmus.estimator import adaptive_flow_kernel as adaptive_flow_kernel_source
 from fmus.estimator import kalman_flow_kernel as kalman_flow_kernel_source
 
 KERNELS = {"rigid_body_kernel": (rigid_body_kernel_source, kinematics.rigid_body_kernel),
            "kalman_flow_kernel": (kalman_flow_kernel_source, kalman.kalman_flow_kernel),
-           "sliding_law_kernel": (sliding_law_kernel_source, sliding_mode.sliding_law_kernel)}
+           "sliding_law_kernel": (sliding_law_kernel_source, sliding_mode.sliding_law_kernel),
+           "adaptive_flow_kernel": (adaptive_flow_kernel_source, adaptive_kalman.adaptive_flow_kernel)}
 
 
 @pytest.fixture(scope="module", params=sorted(KERNELS))
@@ -77,6 +79,27 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
                              process)),
                 ("correct", (state, covariance, measurement, variance,
                              MEASURED_INDEX.astype(np.int64), ANGLE_MEASUREMENTS.astype(np.int64)))]
+    if name == "adaptive_flow_kernel":
+        config = adaptive_kalman.PRESETS[int(rng.integers(0, 3))]
+        ekf = adaptive_kalman.AdaptiveEKF(config, NOMINAL, np.array([NOISE_STD[n] for n in MEASURED_STATES]),
+                                          0.01, np.zeros(12), np.full(12, 0.05))
+        ekf.current_rate = float(rng.choice([0.0, 0.01]))
+        x = rng.normal(0.0, 0.3, ekf.n)
+        x[:12] = state
+        root = rng.normal(size=(ekf.n, ekf.n))
+        covariance = root @ root.T * 1e-3 + np.eye(ekf.n) * 1e-5
+        model = (ekf.rigid, ekf.added, ekf.drag, ekf.drag_map, ekf.added_map, ekf.i_current,
+                 ekf.current_rate, ekf.force_dof, ekf.force_state, ekf.coriolis)
+        _, a = adaptive_flow_kernel_source.jacobian(x, tau, *model)
+        process = ekf._process_noise(tau)
+        rows = np.sort(rng.choice(11, size=int(rng.integers(1, 12)), replace=False))
+        z = rng.normal(0.0, 0.3, len(rows))
+        return [("derivative", (x, tau, *model)), ("jacobian", (x, tau, *model)),
+                ("transition", (a, float(rng.choice([0.01, 0.5])))),
+                ("covariance_flow", (a, covariance, process, 0.01)),
+                ("predict", (x, covariance, tau, 0.01, *model, process)),
+                ("update", (x, covariance, z, ekf.row_state[rows], ekf.row_bias[rows], ekf.row_variance[rows],
+                            ekf.row_wrap[rows], ekf.gain_mask))]
     assert name == "sliding_law_kernel"
     references = tuple(rng.normal(0.0, 0.5, 6) for _ in range(3))
     gains = tuple(np.asarray(g, float) for g in (sliding_mode.LAMBDA, sliding_mode.ETA, sliding_mode.PHI))
@@ -135,3 +158,6 @@ def test_both_refuse_a_non_finite_jacobian_alike() -> None:
     for module in (kalman_flow_kernel_source, kalman.kalman_flow_kernel):
         with pytest.raises(FloatingPointError, match="not finite"):
             module.lyapunov_flow(a, np.eye(12), np.zeros((12, 12)), 0.01)
+    for module in (adaptive_flow_kernel_source, adaptive_kalman.adaptive_flow_kernel):
+        with pytest.raises(FloatingPointError, match="not finite"):
+            module.transition(a, 0.01)
