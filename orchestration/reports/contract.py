@@ -4,6 +4,8 @@ guidance geometry, and the rules for replacements.  Generated from the code and
 the committed system files, so that they cannot drift from what runs."""
 from __future__ import annotations
 
+from pathlib import Path
+
 from fmus.common.vehicle import MOTOR_MEANINGS, MOTOR_NAMES, NOMINAL, THRUST_MAX, allocation_matrix
 from orchestration.catalog import DEFAULT_FMUS, aliases
 from orchestration.paths import SYSTEMS_DIRECTORY
@@ -55,7 +57,7 @@ def connected_connectors() -> list[str]:
             inputs = [c.end_connector for c in system.connections if c.end_element == component.name]
             outputs = list(dict.fromkeys(c.start_connector for c in system.connections
                                          if c.start_element == component.name))
-            lines.append(f"- **{component.name}** (default `{DEFAULT_FMUS.get(component.name, '?')}`): "
+            lines.append(f"- **{component.name}** (`{Path(component.source).stem}` in this file): "
                          f"inputs {_names(inputs)}; outputs {_names(outputs)}")
         lines.append("")
     return lines

@@ -89,7 +89,10 @@ def truth_feedback_system() -> SystemStructure:
 def write_system_files(directory: Path = SYSTEMS_DIRECTORY) -> list[Path]:
     directory.mkdir(parents=True, exist_ok=True)
     written = []
-    for system, name in ((paper_system(), "paper.ssd"), (truth_feedback_system(), "truth_feedback.ssd")):
+    from orchestration.ssp.realism_systems import REALISM_SYSTEMS, realism_system   # issue 12's systems
+    systems = [(paper_system(), "paper.ssd"), (truth_feedback_system(), "truth_feedback.ssd")]
+    systems += [(realism_system(kind), f"{kind}.ssd") for kind in REALISM_SYSTEMS]
+    for system, name in systems:
         write_ssd(system, directory / name, UNIT_EXPONENTS)
         written.append(directory / name)
     return written
