@@ -2,9 +2,9 @@
 
     python -m benchmarks.adaptive_ekf [--steps 3000] [--runs 3] [--out results/benchmarks/adaptive_ekf.json]
 
-1. The estimator alone, in this process, on the same synthetic inputs (a dive and turn:
-   commanded forces that vary, the realistic multi-rate counters: gyro every step,
-   tilt and compass at 20 Hz, depth and heave at 10 Hz, DVL at 5 Hz): CPU time per
+1. The estimator alone, in this process, on the same recorded inputs (the first
+   ``--steps`` steps of systems/realistic.ssd: the dive and the circle, the multi-rate
+   counters, dropouts and DVL outages of the realistic plant): CPU time per
    step of the filter's ``step`` (kernel plus its numpy layer) and of the FMU class's
    ``do_step`` (plus reading the inputs and publishing ~130 outputs), for each preset of
    SubjugatorAdaptiveEKF and for the paper's SubjugatorEKF.  Kernels compiled
@@ -30,73 +30,81 @@ from orchestration.paths import REPO
 
 #: Issue 12: a 300 s realistic run within this factor of the paper run's wall time.
 TARGET_RATIO = 1.5
-PERIODS = {"count_heave": 10, "count_gyro": 1, "count_depth": 10, "count_tilt": 5, "count_compass": 5,
-           "count_dvl": 20}
 
 
-def _inputs(step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    t = 0.01 * step
-    forces = 40.0 * np.sin(np.array([0.3, 0.31, 0.5, 0.52, 0.7, 0.69]) * t + np.arange(6))
-    measurement = np.array([0.1 * np.sin(t), 0.01, -0.01, 0.06, min(4.0, 0.3 * t), 0.01, -0.01,
-                            ((0.06 * t + np.pi) % (2 * np.pi)) - np.pi])
-    dvl = np.array([0.35, 0.02, 0.1 * np.sin(t)])
-    return forces, measurement, dvl
+def record_inputs(steps: int) -> dict[str, np.ndarray]:
+    """The estimator's inputs over ``steps`` steps of systems/realistic.ssd (in-process):
+    the replayed inputs of every estimator timed here."""
+    from orchestration.engine.inprocess import InProcessSimulation
+    from orchestration.ssp import read_ssd
+    result = InProcessSimulation(read_ssd(REPO / "systems" / "realistic.ssd"), stop_time=0.01 * steps).run()
+    if not result.ok:
+        raise RuntimeError(f"recording the inputs failed: {result.error}")
+    from fmus.common.measurement import MEASUREMENT_NAMES
+    from fmus.common.vehicle import MOTOR_NAMES
+    from fmus.estimator.adaptive_ekf_fmu import COUNT_NAMES, DVL_NAMES
+    take = lambda names, source: np.column_stack([result.column(f"{source}.{n}") for n in names])[1:]
+    return {"forces": take(MOTOR_NAMES, "controller"), "measurement": take(MEASUREMENT_NAMES, "plant"),
+            "dvl": take(DVL_NAMES, "plant"), "counts": take(COUNT_NAMES, "plant").astype(np.int64),
+            "valid": take(("dvl_valid",), "plant").astype(np.int64)}
 
 
-def time_slave(cls, integer: dict, steps: int) -> dict:
-    """CPU time per step of ``cls``'s do_step and of its filter's step, on the same inputs."""
+def time_slave(cls, integer: dict, inputs: dict, use_dvl: bool) -> dict:
+    """CPU time per step of ``cls``'s do_step on the recorded inputs."""
     slave = cls(instance_name="bench")
     for name, value in integer.items():
         setattr(slave, name, value)
     slave.enter_initialization_mode()
     slave.exit_initialization_mode()
     has_counts = hasattr(slave, "count_input")
-    records = []
-    for k in range(steps):
-        forces, measurement, dvl = _inputs(k)
-        counts = [k // PERIODS[n] for n in PERIODS]
-        records.append((forces, measurement, dvl, counts))
+    steps = len(inputs["forces"])
+    rows = [(inputs["forces"][k], inputs["measurement"][k], inputs["dvl"][k], inputs["counts"][k].tolist(),
+             [int(inputs["valid"][k, 0]) if use_dvl else 0]) for k in range(steps)]
     start = time.process_time()
-    for forces, measurement, dvl, counts in records:
+    for forces, measurement, dvl, counts, valid in rows:
         slave.motor_input.set(forces)
         slave.measurement_input.set(measurement)
         if has_counts:
             slave.dvl_input.set(dvl)
             slave.count_input.set(counts)
-            slave.valid_input.set([1])
-        slave.do_step(0.0, 0.01)
-    do_step = (time.process_time() - start) / steps
-    return {"do_step_us": 1e6 * do_step}
+            slave.valid_input.set(valid)
+        if not slave.do_step(0.0, 0.01):
+            raise RuntimeError(f"{cls.__name__} {integer}: a step failed")
+    return {"do_step_us": 1e6 * (time.process_time() - start) / steps}
 
 
-def _filter_step(preset: int, steps: int) -> tuple[float, int]:
-    """CPU time per step of AdaptiveEKF.step alone (kernel + numpy layer)."""
+def _filter_step(preset: int, inputs: dict, use_dvl: bool) -> tuple[float, int]:
+    """CPU time per step of AdaptiveEKF.step alone (kernel + numpy layer), same inputs."""
     from fmus.common.measurement import MEASURED_STATES, NOISE_STD
     from fmus.common.vehicle import NOMINAL
     from fmus.estimator.adaptive_kalman import GROUP_ROWS, GROUPS, PRESETS, AdaptiveEKF
     ekf = AdaptiveEKF(PRESETS[preset], NOMINAL, np.array([NOISE_STD[n] for n in MEASURED_STATES]), 0.01,
                       np.zeros(12), np.array((0.01,) * 6 + (0.1,) * 3 + (0.02,) * 3))
-    periods = [PERIODS[f"count_{g}"] for g in GROUPS]
+    counts = inputs["counts"]
     records = []
-    for k in range(steps):
-        forces, measurement, dvl = _inputs(k)
-        new = [i for i, p in enumerate(periods) if k % p == 0 and (preset > 0 or GROUPS[i] != "dvl")]
-        rows = np.concatenate([np.array(GROUP_ROWS[GROUPS[i]]) for i in new])
-        records.append((forces, np.concatenate([measurement, dvl]), rows))
+    for k in range(len(counts)):
+        new = [i for i in range(len(GROUPS)) if k == 0 or counts[k, i] != counts[k - 1, i]]
+        if not (use_dvl and inputs["valid"][k, 0] == 1):
+            new = [i for i in new if GROUPS[i] != "dvl"]
+        rows = (np.concatenate([np.array(GROUP_ROWS[GROUPS[i]]) for i in new]) if new
+                else np.zeros(0, dtype=np.int64))
+        records.append((inputs["forces"][k], np.concatenate([inputs["measurement"][k], inputs["dvl"][k]]), rows))
     start = time.process_time()
     for forces, z, rows in records:
         ekf.step(forces, z, rows, 0.01)
-    return 1e6 * (time.process_time() - start) / steps, ekf.n
+    return 1e6 * (time.process_time() - start) / len(records), ekf.n
 
 
 def measure_steps(steps: int) -> dict:
     os.environ.setdefault("SUBJUGATOR_KERNELS", "pythran")
     from fmus.estimator.adaptive_ekf_fmu import PRESET_NAMES, SubjugatorAdaptiveEKF
     from fmus.estimator.ekf_fmu import SubjugatorEKF
-    out = {"paper_ekf": time_slave(SubjugatorEKF, {}, steps)}
+    inputs = record_inputs(steps)
+    out = {"paper_ekf": time_slave(SubjugatorEKF, {}, inputs, False)}
     for preset, name in enumerate(PRESET_NAMES):
-        row = time_slave(SubjugatorAdaptiveEKF, {"preset": preset}, steps)
-        row["filter_step_us"], row["states"] = _filter_step(preset, steps)
+        use_dvl = preset > 0
+        row = time_slave(SubjugatorAdaptiveEKF, {"preset": preset}, inputs, use_dvl)
+        row["filter_step_us"], row["states"] = _filter_step(preset, inputs, use_dvl)
         out[f"adaptive_{name}"] = row
     return out
 

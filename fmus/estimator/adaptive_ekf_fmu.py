@@ -24,7 +24,7 @@ from ..common.scenario import PAPER_EXPERIMENT
 from ..common.vehicle import MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES, STATE_UNITS
 from ..common.vehicle_parameters_fmu import declare_vehicle, vehicle_parameters
 from ..common.kinematics import rigid_body_kernel
-from .adaptive_kalman import (AUGMENTED_MEANINGS, AUGMENTED_UNITS, GROUP_ROWS, GROUPS, PRESETS,
+from .adaptive_kalman import (AUGMENTED_MEANINGS, AUGMENTED_UNITS, GROUPS, PRESETS, ROW_GROUP,
                               AdaptiveEKF, adaptive_flow_kernel)
 from .ekf_fmu import INITIAL_STD, VARIANCE_UNITS
 
@@ -114,6 +114,10 @@ class SubjugatorAdaptiveEKF(SubjugatorSlave):
             [f"initial standard deviation of the {m} estimate" for m in STATE_MEANINGS],
             minimum=0.0, exclusive=True)
         self.vehicle = declare_vehicle(self, "nominal")
+        blocks = (self.state_output, self.variance_output, self.correlation_output,
+                  self.augmented_output, self.augmented_sigma_output, self.nis_output)
+        assert all(a.stop == b.start for a, b in zip(blocks, blocks[1:]))   # one run of the store
+        self.outputs_start, self.outputs_stop = blocks[0].start, blocks[-1].stop
 
     def setup(self) -> None:
         if self.preset >= len(PRESETS):
@@ -123,27 +127,19 @@ class SubjugatorAdaptiveEKF(SubjugatorSlave):
             PRESETS[self.preset], vehicle_parameters(self.vehicle), self.noise_std.get(),
             float(self.dvl_std.get()[0]), self.initial_state.get() + self.initial_offset.get(),
             self.initial_std.get())
-        names = tuple(AUGMENTED_UNITS)
-        self.augmented_at = np.array([ekf.index.get(n, -1) for n in names])
-        self.augmented_present = self.augmented_at >= 0
-        self.augmented_take = np.where(self.augmented_present, self.augmented_at, 0)
-        self.pair_i = np.array([i for i, _ in PAIRS])
-        self.pair_j = np.array([j for _, j in PAIRS])
-        self.group_rows = [np.array(GROUP_ROWS[g]) for g in GROUPS]
+        self.row_group = np.array(ROW_GROUP, dtype=np.int64)
         self.seen = self.count_input.get()
         self._publish()
 
     def step(self, current_time: float, step_size: float) -> None:
         counts = self.count_input.get()
-        new = [i for i, (count, seen) in enumerate(zip(counts, self.seen))
-               if count < 0 or count != seen]
-        if new and new[-1] == len(GROUPS) - 1 and self.valid_input.get()[0] != 1:
-            new.pop()                                   # a DVL ping without bottom lock
+        new = (counts < 0) | (counts != self.seen)          # a new sample in each group
+        new[-1] &= self.valid_input.get()[0] == 1           # the DVL: only a ping with bottom lock
         self.seen = counts
-        rows = (np.concatenate([self.group_rows[i] for i in new]) if new
-                else np.zeros(0, dtype=np.int64))
-        measurement = np.concatenate([self.measurement_input.get(), self.dvl_input.get()])
-        self.filter.step(self.motor_input.get(), measurement, rows, step_size)
+        measurement = np.array(self._real[self.measurement_input.start:self.measurement_input.stop]
+                               + self._real[self.dvl_input.start:self.dvl_input.stop])
+        self.filter.step(self.motor_input.get(), measurement, new[self.row_group].astype(np.int64),
+                         step_size)
         self._publish()
 
     def internal_state(self) -> dict:
@@ -158,17 +154,10 @@ class SubjugatorAdaptiveEKF(SubjugatorSlave):
         ekf.thrust = np.array(state["thrust"], dtype=float)
         ekf.nis, ekf.nis_dim = float(state["nis"]), int(state["nis_dim"])
         self.seen = np.array(state["seen"], dtype=np.int64)
+        ekf.outputs = ekf.current_outputs()
 
     def _publish(self) -> None:
-        ekf = self.filter
-        x, p = ekf.x, ekf.P
-        variance = np.diag(p)
-        sigma = np.sqrt(variance)
-        self.state_output.set(x[:12])
-        self.variance_output.set(variance[:12])
-        self.correlation_output.set(p[self.pair_i, self.pair_j]
-                                    / (sigma[self.pair_i] * sigma[self.pair_j]))
-        self.augmented_output.set(np.where(self.augmented_present, x[self.augmented_take], 0.0))
-        self.augmented_sigma_output.set(np.where(self.augmented_present, sigma[self.augmented_take], 0.0))
-        self.nis_output.set([ekf.nis])
-        self.nis_dim_output.set([ekf.nis_dim])
+        """Every Real output in one store write (they are one run of the store, in the
+        kernel's output order), and nis_dim."""
+        self._real[self.outputs_start:self.outputs_stop] = self.filter.outputs.tolist()
+        self.nis_dim_output.set([self.filter.nis_dim])

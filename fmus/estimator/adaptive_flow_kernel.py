@@ -8,10 +8,12 @@ measurement update in Joseph form.
 
 State x = [nu (u v w p q r) | eta (x y z phi theta psi) | theta (log scales) |
            c (north, east current, if estimated) | biases ...] (paper eq 2 plus
-the augmentation).  The augmented states other than the current are constants
-or random walks: their rows of A are zero.  The current's rows are -c / T_c
-(0 for a random walk).  ``covariance_flow`` relies on that structure: below
-row 12, A is diagonal.
+the augmentation).  The augmented states are constants (the log scales) or random
+walks (the current, whose mean is unknown, and the biases): their rows of A are zero,
+which ``transition_top`` and ``covariance_flow`` rely on.  Only ``step`` and
+``jacobian`` are exported (each ``float[:,:]`` argument ``order(C)``: Pythran otherwise
+compiles every C/Fortran-order combination, and the first build of this kernel took
+over six minutes of g++).
 
 Process model per DOF i (paper eqs 9-11 with diagonal M and D, augmented):
 
@@ -100,9 +102,8 @@ def scaled_coefficients(x, nominal, scale_map):
     return out
 
 
-#pythran export derivative(float[:], float[:], float[:], float[:], float[:], float[:,:], float[:,:], int, float, int[:], int[:], int)
 def derivative(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
-               i_current, current_rate, force_dof, force_state, coriolis):
+               i_current, force_dof, force_state, coriolis):
     """f(x, tau) of the augmented process model (module docstring)."""
     u, v, w, p, q, r = x[0], x[1], x[2], x[3], x[4], x[5]
     phi, theta, psi = x[9], x[10], x[11]
@@ -152,15 +153,12 @@ def derivative(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
     out[9] = p + (sphi * q + cphi * r) * tth
     out[10] = cphi * q - sphi * r
     out[11] = (sphi * q + cphi * r) / cth
-    if i_current >= 0:
-        out[i_current] = -current_rate * x[i_current]       # Gauss-Markov current, c_dot = -c / T_c
-        out[i_current + 1] = -current_rate * x[i_current + 1]
-    return out
+    return out                                              # augmented states: x_dot = 0 (+ white noise)
 
 
-#pythran export jacobian(float[:], float[:], float[:], float[:], float[:], float[:,:], float[:,:], int, float, int[:], int[:], int)
+#pythran export jacobian(float[:], float[:], float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), int, int[:], int[:], int)
 def jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
-             i_current, current_rate, force_dof, force_state, coriolis):
+             i_current, force_dof, force_state, coriolis):
     """A = df/dx of :func:`derivative`, analytic (forward-mode: each intermediate
     carries its gradient row; paper eq 39 extended to the augmented states)."""
     n = x.shape[0]
@@ -325,142 +323,83 @@ def jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
     jac[11, 5] = cphi / cth
     jac[11, ROLL] = rate_b / cth
     jac[11, ROLL + 1] = rate_a * sth / (cth * cth)
-    if i_current >= 0:
-        for k in range(2):
-            f[i_current + k] = -current_rate * x[i_current + k]
-            jac[i_current + k, i_current + k] = -current_rate
     return f, jac
 
 
-#pythran export transition(float[:,:], float)
-def transition(a, h):
-    """Phi = e^{A h} for an A whose rows below 12 are diagonal (module docstring),
-    by its Taylor series cut below round-off.
+def transition_top(a, h):
+    """The top block rows [Phi_11, Phi_12] of Phi = e^{A h}, exact to round-off, for an A
+    whose rows below 12 are zero (the augmented states are constants or random walks):
 
-    With A = [[A_11, A_12], [0, D]], every power keeps that form:
-    A^k = [[X_k, Y_k], [0, D^k]], so a term costs a 12 x 12 by 12 x n product
-    (not n^3).  ||A h||_1 is small at the 10 ms step (|eig A| a few per second),
-    so the series converges fast; the step is split into 2^s squarings only if
-    ||A h||_1 > 1/2, to keep the series free of cancellation.
-    """
+        Phi = [[e^{A_11 h}, Psi A_12], [0, I]],   Psi = int_0^h e^{A_11 s} ds,
+
+    both from one Taylor series in A_11 (12 x 12): X_k = (h/k) A_11 X_{k-1},
+    e^{A_11 h} = sum X_k, Psi = h sum X_k / (k + 1), cut where the bound
+    ||A_11 h||^k / k! of the next term is below round-off.  The step is halved
+    2^s times (and squared back) only if ||A_11 h||_1 > 1/2, to keep the series free
+    of cancellation; at the 10 ms step ||A_11 h||_1 is about 0.04 (8 terms)."""
     n = a.shape[0]
-    column_sums = np.sum(np.abs(a), axis=0)
-    if not np.isfinite(np.sum(column_sums)):        # (np.max skips a NaN when compiled)
+    total = 0.0
+    for i in range(n):
+        for j in range(n):
+            total += abs(a[i, j])
+    if not np.isfinite(total):                       # (np.max would skip a NaN when compiled)
         raise FloatingPointError("the Jacobian A is not finite: the estimate has diverged")
-    norm = np.max(column_sums) * h
+    a_11 = np.ascontiguousarray(a[:VEHICLE, :VEHICLE])
+    a_12 = np.ascontiguousarray(a[:VEHICLE, VEHICLE:])
+    norm = np.max(np.sum(np.abs(a_11), axis=0)) * h
     squarings = 0
     while norm > 0.5:
         norm *= 0.5
         squarings += 1
     tau = h / (2.0 ** squarings)
-    top = np.ascontiguousarray(a[:VEHICLE])          # rows 0-11, dense
-    a_11 = np.ascontiguousarray(a[:VEHICLE, :VEHICLE])
-    diagonal = np.zeros(n - VEHICLE)                 # rows 12-, diagonal
-    for i in range(n - VEHICLE):
-        diagonal[i] = a[VEHICLE + i, VEHICLE + i]
-    term_top = np.zeros((VEHICLE, n))                # T_0 = I
-    for i in range(VEHICLE):
-        term_top[i, i] = 1.0
-    term_low = np.ones(n - VEHICLE)
-    phi_top = term_top.copy()
-    phi_low = term_low.copy()
+    term = np.eye(VEHICLE)
+    phi_11 = np.eye(VEHICLE)
+    psi = np.eye(VEHICLE)                            # Psi / tau = sum X_k / (k + 1)
     k = 0
     bound = 1.0
     while bound > ROUND_OFF:
         k += 1
-        # T_k = (tau / k) A T_{k-1}, top block rows: A_top[:, :12] X + A_top[:, 12:] diag(low)
-        new_top = matmul(a_11, term_top)
-        for j in range(n - VEHICLE):
-            for i in range(VEHICLE):
-                new_top[i, VEHICLE + j] += top[i, VEHICLE + j] * term_low[j]
-        term_top = (tau / k) * new_top
-        term_low = (tau / k) * diagonal * term_low
-        phi_top += term_top
-        phi_low += term_low
+        term = (tau / k) * matmul(a_11, term)
+        phi_11 += term
+        psi += term / (k + 1)
         bound *= norm / (k + 1)
-    phi = np.zeros((n, n))
-    phi[:VEHICLE] = phi_top
-    for i in range(n - VEHICLE):
-        phi[VEHICLE + i, VEHICLE + i] = phi_low[i]
-    for _ in range(squarings):
-        phi = structured_product(phi, phi)
-    return phi
+    psi *= tau
+    for _ in range(squarings):                       # e^{2A t} = e^{At}^2, Psi(2t) = Psi(t) (I + e^{At})
+        psi = psi + matmul(psi, phi_11)
+        phi_11 = matmul(phi_11, phi_11)
+    top = np.empty((VEHICLE, n))
+    top[:, :VEHICLE] = phi_11
+    top[:, VEHICLE:] = matmul(psi, a_12)
+    return top
 
 
-def structured_product(left, right):
-    """left @ right for matrices whose rows below 12 are diagonal (the form of Phi)."""
-    n = left.shape[0]
-    out = np.zeros((n, n))
-    out[:VEHICLE] = matmul(np.ascontiguousarray(left[:VEHICLE, :VEHICLE]), np.ascontiguousarray(right[:VEHICLE]))
-    for j in range(n - VEHICLE):
-        for i in range(VEHICLE):
-            out[i, VEHICLE + j] += left[i, VEHICLE + j] * right[VEHICLE + j, VEHICLE + j]
-        out[VEHICLE + j, VEHICLE + j] = left[VEHICLE + j, VEHICLE + j] * right[VEHICLE + j, VEHICLE + j]
-    return out
-
-
-def structured_sandwich(phi, p):
-    """Phi P Phi' for a Phi whose rows below 12 are diagonal: 2 x 12 n^2
-    multiply-adds instead of 2 n^3."""
-    n = p.shape[0]
-    left = np.empty((n, n))                          # Phi P
-    phi_top = np.ascontiguousarray(phi[:VEHICLE])
-    left[:VEHICLE] = matmul(phi_top, np.ascontiguousarray(p))
-    for i in range(VEHICLE, n):
-        left[i] = phi[i, i] * p[i]
-    out = np.empty((n, n))                           # (Phi P) Phi'
-    out[:, :VEHICLE] = matmul(left, np.ascontiguousarray(phi_top.T))
-    for j in range(VEHICLE, n):
-        out[:, j] = left[:, j] * phi[j, j]
-    return out
-
-
-#pythran export covariance_flow(float[:,:], float[:,:], float[:,:], float)
 def covariance_flow(a, p, q, h):
     """P(h) of P_dot = A P + P A' + Q with A and Q held over the step (paper eq 37
     without its measurement term): P(h) = Phi P Phi' + Q_d with Phi = e^{A h} and
     Q_d = int_0^h e^{As} Q e^{A's} ds (Van Loan, IEEE TAC 23(3), 1978).
 
-    Phi is exact to round-off (:func:`transition`); Q_d by the trapezoidal rule,
-    Q_d = (h/2) (Phi Q Phi' + Q), folded into the one product Phi (P + h/2 Q) Phi' + h/2 Q.
-    That is exact to second order in h: its error is (h^3/12) (A^2 Q + 2 A Q A' + Q A'^2)
-    + O(h^4), relative (||A|| h)^2 / 3 (3e-3 at ||A h||_1 = 0.1), far inside the
-    uncertainty of the densities Q themselves; a sum of positive semi-definite terms,
-    it keeps P symmetric positive definite for any step.  (Phi is what must be exact:
-    it carries P, whose smallest directions the precise sensors make tiny.)"""
-    phi = transition(a, h)
+    Phi is exact to round-off (:func:`transition_top`).  Q_d by the trapezoidal rule,
+    (h/2) (Phi Q Phi' + Q), folded into the one product Phi (P + h/2 Q) Phi' + h/2 Q:
+    exact to second order in h, its error (h^3/12) (A^2 Q + 2 A Q A' + Q A'^2) + O(h^4)
+    is relative (||A|| h)^2 / 3 (5e-4 at the 10 ms step, ||A h||_1 = 0.04), far inside
+    the uncertainty of the densities Q; a sum of positive semi-definite terms, it keeps
+    P symmetric positive definite for any step.  With Phi = [[T], [0 I]] (T its 12 top
+    rows), Phi S Phi' = [[T S T', (T S)_2], [(T S)_2', S_22]]: 12 n^2 + 12^2 n
+    multiply-adds instead of 2 n^3."""
+    n = p.shape[0]
+    top = transition_top(a, h)
     half = (0.5 * h) * q
-    start = np.empty(p.shape)
+    start = np.empty((n, n))
     start[:] = p + half
-    out = structured_sandwich(phi, start) + half
+    left = matmul(top, start)                        # T S, 12 x n
+    out = start.copy()
+    out[:VEHICLE, :VEHICLE] = matmul(left, np.ascontiguousarray(top.T))
+    out[:VEHICLE, VEHICLE:] = left[:, VEHICLE:]
+    out[VEHICLE:, :VEHICLE] = left[:, VEHICLE:].T
+    out += half
     return 0.5 * (out + out.T)
 
 
-#pythran export predict(float[:], float[:,:], float[:], float, float[:], float[:], float[:], float[:,:], float[:,:], int, float, int[:], int[:], int, float[:,:])
-def predict(x, p, tau, h, rigid, added_nominal, drag_nominal, drag_map, added_map,
-            i_current, current_rate, force_dof, force_state, coriolis, q):
-    """Flow 1 (paper eqs 36-37 without their measurement terms): one classical RK4
-    step of the mean, and the covariance flow with A held at x(t)."""
-    k1, a = jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
-                     i_current, current_rate, force_dof, force_state, coriolis)
-    # (each stage is a plain array, so that Pythran instantiates derivative once)
-    stage = np.empty(x.shape[0])
-    stage[:] = x + (0.5 * h) * k1
-    k2 = derivative(stage, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
-                    i_current, current_rate, force_dof, force_state, coriolis)
-    stage[:] = x + (0.5 * h) * k2
-    k3 = derivative(stage, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
-                    i_current, current_rate, force_dof, force_state, coriolis)
-    stage[:] = x + h * k3
-    k4 = derivative(stage, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
-                    i_current, current_rate, force_dof, force_state, coriolis)
-    new_x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    new_x[ROLL] = wrap_angle(new_x[ROLL])
-    new_x[YAW] = wrap_angle(new_x[YAW])
-    return new_x, covariance_flow(a, p, q, h)
-
-
-#pythran export update(float[:], float[:,:], float[:], int[:], int[:], float[:], int[:], float[:])
 def update(x, p, z, state_index, bias_index, variance, wrap, gain_mask):
     """Flow 2: the measurement update with the samples z (one row each), exactly
     over the step with z held, in Joseph form (paper eqs 36-38 as in
@@ -525,3 +464,121 @@ def update(x, p, z, state_index, bias_index, variance, wrap, gain_mask):
         weighted[:, j] = gain[:, j] * variance[j]
     out = reduced - matmul(m_ht, gain_t) + matmul(weighted, gain_t)
     return new_x, 0.5 * (out + out.T), nis
+
+
+def thrust_and_noise(forces, thrust, h, allocation, thrust_max, lag, x, rigid, added_nominal, added_map,
+                     q_diagonal, thrust_uncertainty, thrust_error_time):
+    """tau = B f (paper eqs 12-15) of the saturated commands (eq 15: +-thrust_max), through
+    the nominal first-order thruster lag if lag > 0 (exact step average for a held
+    command), and G Q G' = diag(q) plus, if thrust_uncertainty > 0, the actuator noise
+    M^-1 B diag((k f)^2 T_f) B' M^-1 on the accelerations (M with the estimated added
+    mass).  Returns tau, the lag's state at the end of the step, and G Q G'."""
+    n = x.shape[0]
+    applied = np.empty(6)
+    for i in range(6):
+        applied[i] = min(max(forces[i], -thrust_max), thrust_max)
+    effective = applied.copy()
+    new_thrust = applied.copy()
+    if lag > 0.0:
+        decay = math.exp(-h / lag)
+        for i in range(6):
+            effective[i] = applied[i] + (thrust[i] - applied[i]) * (lag / h) * (1.0 - decay)
+            new_thrust[i] = applied[i] + (thrust[i] - applied[i]) * decay
+    tau = np.zeros(6)
+    for i in range(6):
+        for j in range(6):
+            tau[i] += allocation[i, j] * effective[j]
+    q = np.zeros((n, n))
+    for i in range(n):
+        q[i, i] = q_diagonal[i]
+    if thrust_uncertainty > 0.0:
+        added = scaled_coefficients(x, added_nominal, added_map)
+        g = np.empty((6, 6))
+        for i in range(6):
+            for j in range(6):
+                g[i, j] = allocation[i, j] / (rigid[i] + added[i])
+        for j in range(6):
+            density = (thrust_uncertainty * applied[j]) ** 2 * thrust_error_time
+            for i in range(6):
+                for k in range(6):
+                    q[i, k] += g[i, j] * density * g[k, j]
+    return tau, new_thrust, q
+
+
+#pythran export step(float[:], float[:,:] order(C), float[:], float[:], float, float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), int, int[:], int[:], int, float[:,:] order(C), float, float, float[:], float, float, float[:], int[:], int[:], int[:], float[:], int[:], float[:], int[:])
+def step(x, p, forces, thrust, h, rigid, added_nominal, drag_nominal, drag_map, added_map,
+         i_current, force_dof, force_state, coriolis, allocation, thrust_max, lag, q_diagonal,
+         thrust_uncertainty, thrust_error_time, z, fuse, state_index, bias_index, variance, wrap,
+         gain_mask, outputs_index):
+    """One step of the filter, predict then update, in one call (the FMU's doStep):
+
+    1. tau, the lag and G Q G' (:func:`thrust_and_noise`);
+    2. flow 1 (paper eqs 36-37 without their measurement terms): one classical RK4 step
+       of the mean, and :func:`covariance_flow` with A (:func:`jacobian`) held at x(t);
+    3. flow 2: :func:`update` with the rows of z whose ``fuse`` is 1 (none: no update).
+
+    ``outputs_index`` lists the augmented states to publish (-1: absent, 0 out).
+    Returns x, P, the lag's state, the outputs [x_1..12, P_ii 1..12, the 66 correlations
+    P_ij / (s_i s_j) of the vehicle states (i < j), the augmented values, their sigmas,
+    NIS] and the number of fused measurements."""
+    tau, new_thrust, q = thrust_and_noise(forces, thrust, h, allocation, thrust_max, lag, x, rigid,
+                                          added_nominal, added_map, q_diagonal, thrust_uncertainty,
+                                          thrust_error_time)
+    k1, a = jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
+                     i_current, force_dof, force_state, coriolis)
+    n = x.shape[0]
+    stage = np.empty(n)                               # (plain arrays: one instantiation of derivative)
+    stage[:] = x + (0.5 * h) * k1
+    k2 = derivative(stage, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
+                    i_current, force_dof, force_state, coriolis)
+    stage[:] = x + (0.5 * h) * k2
+    k3 = derivative(stage, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
+                    i_current, force_dof, force_state, coriolis)
+    stage[:] = x + h * k3
+    k4 = derivative(stage, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
+                    i_current, force_dof, force_state, coriolis)
+    new_x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    new_x[ROLL] = wrap_angle(new_x[ROLL])
+    new_x[YAW] = wrap_angle(new_x[YAW])
+    new_p = covariance_flow(a, p, q, h)
+    m = 0
+    for j in range(fuse.shape[0]):
+        m += fuse[j]
+    nis = 0.0
+    if m > 0:
+        rows = np.empty(m, dtype=np.int64)
+        k = 0
+        for j in range(fuse.shape[0]):
+            if fuse[j]:
+                rows[k] = j
+                k += 1
+        picked_z = np.empty(m)
+        picked_state = np.empty(m, dtype=np.int64)
+        picked_bias = np.empty(m, dtype=np.int64)
+        picked_variance = np.empty(m)
+        picked_wrap = np.empty(m, dtype=np.int64)
+        for k in range(m):
+            picked_z[k] = z[rows[k]]
+            picked_state[k] = state_index[rows[k]]
+            picked_bias[k] = bias_index[rows[k]]
+            picked_variance[k] = variance[rows[k]]
+            picked_wrap[k] = wrap[rows[k]]
+        new_x, new_p, nis = update(new_x, new_p, picked_z, picked_state, picked_bias, picked_variance,
+                                   picked_wrap, gain_mask)
+    augmented = outputs_index.shape[0]
+    outputs = np.zeros(24 + 66 + 2 * augmented + 1)
+    sigma = np.sqrt(np.diag(new_p))
+    for i in range(VEHICLE):
+        outputs[i] = new_x[i]
+        outputs[VEHICLE + i] = new_p[i, i]
+    k = 24
+    for i in range(VEHICLE):
+        for j in range(i + 1, VEHICLE):
+            outputs[k] = new_p[i, j] / (sigma[i] * sigma[j])
+            k += 1
+    for i in range(augmented):
+        if outputs_index[i] >= 0:
+            outputs[90 + i] = new_x[outputs_index[i]]
+            outputs[90 + augmented + i] = sigma[outputs_index[i]]
+    outputs[90 + 2 * augmented] = nis
+    return new_x, new_p, new_thrust, outputs, m

@@ -44,7 +44,7 @@ import numpy as np
 from ..common.compiled import compiled_or_source
 from ..common.kinematics import singular_pitch
 from ..common.measurement import MEASURED_STATES, NOISE_STD
-from ..common.vehicle import DOF, STATE_NAMES, VehicleParameters, allocation_matrix, saturate
+from ..common.vehicle import DOF, STATE_NAMES, VehicleParameters, allocation_matrix
 from . import adaptive_flow_kernel as _adaptive_flow_kernel_source
 
 adaptive_flow_kernel = compiled_or_source(_adaptive_flow_kernel_source)
@@ -63,6 +63,8 @@ GROUP_ROWS = {"heave": (0,), "gyro": (1, 2, 3), "depth": (4,), "tilt": (5, 6), "
               "dvl": (8, 9, 10)}
 #: The state each measurement row observes (paper eq 35 selection, plus the DVL's u v w).
 ROW_STATE = tuple(STATE_NAMES.index(n) for n in MEASURED_STATES) + (0, 1, 2)
+#: The group of each row (index into GROUPS).
+ROW_GROUP = tuple(GROUPS.index(g) for row in range(11) for g in GROUPS if row in GROUP_ROWS[g])
 #: Rows whose residual is an angle difference (wrapped).
 ROW_WRAPS = (0, 0, 0, 0, 0, 1, 1, 1, 0, 0, 0)
 
@@ -110,8 +112,8 @@ class AdaptiveConfig:
     process_noise: tuple = PAPER_PROCESS_NOISE   # m^2/s^3 (u v w), rad^2/s^3 (p q r)
     thrust_uncertainty: float = 0.0       # 1; relative sigma of each motor's actual thrust
     thrust_error_time: float = 0.2        # s; correlation time T_f of that thrust error
-    current_walk: float = 5e-5            # m^2/s^3; 2 sigma^2 / T_c of a 0.05 m/s, 100 s Gauss-Markov
-    current_time: float = math.inf        # s; inf: random walk (the mean current is unknown)
+    current_walk: float = 5e-5            # m^2/s^3; random walk (the mean current is unknown), as
+                                          # 2 sigma^2 / T_c of a 0.05 m/s, 100 s Gauss-Markov
     current_std: float = 0.2              # m/s; prior sigma of each current component
     gyro_bias_std: float = 0.005          # rad/s; prior sigma
     gyro_bias_walk: float = 2e-5          # rad/s/sqrt(s)
@@ -149,7 +151,7 @@ PRESETS = (NO_DVL, DVL, REALISTIC)
 
 
 class AdaptiveEKF:
-    """x, P and one step: ``step(forces, measurement, new_rows, h)``."""
+    """x, P and one step: ``step(forces, measurement, fuse, h)``."""
 
     def __init__(self, config: AdaptiveConfig, nominal: VehicleParameters,
                  noise_std: np.ndarray, dvl_std: float, initial_state: np.ndarray,
@@ -180,7 +182,6 @@ class AdaptiveEKF:
         index = {name: i for i, name in enumerate(names)}
         self.index = index
         self.i_current = index.get("current_north", -1)
-        self.current_rate = 0.0 if math.isinf(c.current_time) else 1.0 / c.current_time
         self.force_dof = np.array([DOF.index(d) for d in c.force_bias_dofs], np.int64)
         self.force_state = np.array([index[f"force_bias_{d}"] for d in c.force_bias_dofs], np.int64)
         self.coriolis = int(c.coriolis)
@@ -200,7 +201,7 @@ class AdaptiveEKF:
                 if state.startswith(name):
                     std[i], q[i] = prior, walk
         self.P = np.diag(std ** 2)
-        self.Q = np.diag(q)
+        self.q_diagonal = q
         # measurement rows: state, bias (or -1), variance, wrap
         self.row_state = np.array(ROW_STATE, np.int64)
         bias = [-1] * 11
@@ -218,57 +219,48 @@ class AdaptiveEKF:
                 self.gain_mask[index[name]] = 0.0
         self.thrust = np.zeros(6)          # state of the nominal thruster lag
         self.nis, self.nis_dim = 0.0, 0
+        #: Where each published augmented state is in x (-1: this preset has none).
+        self.outputs_index = np.array([index.get(name, -1) for name in AUGMENTED_UNITS], np.int64)
+        self.outputs = self.current_outputs()
 
-    def _tau(self, forces: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
-        """tau = B f (paper eqs 12-15) of the saturated commands, through the nominal lag
-        (exact step average of a first-order lag driven by a held command)."""
-        applied = saturate(forces, self.thrust_max)
-        lag = self.config.thruster_time_constant
-        if lag > 0.0:
-            decay = math.exp(-h / lag)
-            start = self.thrust
-            mean = applied + (start - applied) * (lag / h) * (1.0 - decay)
-            self.thrust = applied + (start - applied) * decay
-            return self.allocation @ mean, applied
-        return self.allocation @ applied, applied
+    def model(self) -> tuple:
+        """The model arguments of the kernel's derivative and jacobian."""
+        return (self.rigid, self.added, self.drag, self.drag_map, self.added_map, self.i_current,
+                self.force_dof, self.force_state, self.coriolis)
 
-    def _process_noise(self, applied: np.ndarray) -> np.ndarray:
-        """G Q G': the constant densities plus the thrust-proportional actuator noise
-        M^-1 B diag((k f)^2 T_f) B' M^-1 on the velocity rows."""
+    def process_noise(self, forces: np.ndarray) -> np.ndarray:
+        """G Q G' for the commanded forces (the kernel's thrust_and_noise, for tests)."""
         c = self.config
-        if c.thrust_uncertainty <= 0.0:
-            return self.Q
-        theta = self.x[12:12 + self.added_map.shape[1]]
-        mass = self.rigid + self.added * np.exp(self.added_map @ theta)
-        g = self.allocation / mass[:, None]
-        q = self.Q.copy()
-        q[:6, :6] += (g * (c.thrust_uncertainty * applied) ** 2 * c.thrust_error_time) @ g.T
-        return q
+        return _adaptive_flow_kernel_source.thrust_and_noise(
+            np.asarray(forces, float), self.thrust, 0.01, self.allocation, self.thrust_max,
+            c.thruster_time_constant, self.x, self.rigid, self.added, self.added_map, self.q_diagonal,
+            c.thrust_uncertainty, c.thrust_error_time)[2]
 
-    def predict(self, forces: np.ndarray, h: float) -> None:
-        tau, applied = self._tau(forces, h)
+    def step(self, forces: np.ndarray, measurement: np.ndarray, fuse: np.ndarray, h: float) -> None:
+        """Predict over the step with the commanded forces, then fuse the rows of the
+        11-vector ``measurement`` whose ``fuse`` is 1 (int64): one kernel call."""
+        c = self.config
         try:
-            self.x, self.P = adaptive_flow_kernel.predict(
-                self.x, self.P, tau, h, self.rigid, self.added, self.drag, self.drag_map,
-                self.added_map, self.i_current, self.current_rate, self.force_dof,
-                self.force_state, self.coriolis, self._process_noise(applied))
+            self.x, self.P, self.thrust, self.outputs, self.nis_dim = adaptive_flow_kernel.step(
+                self.x, self.P, np.ascontiguousarray(forces, float), self.thrust, h, self.rigid,
+                self.added, self.drag, self.drag_map, self.added_map, self.i_current, self.force_dof,
+                self.force_state, self.coriolis, self.allocation, self.thrust_max,
+                c.thruster_time_constant, self.q_diagonal, c.thrust_uncertainty, c.thrust_error_time,
+                np.ascontiguousarray(measurement, float), fuse, self.row_state, self.row_bias,
+                self.row_variance, self.row_wrap, self.gain_mask, self.outputs_index)
         except ArithmeticError as error:
             raise singular_pitch(error) from None
-
-    def update(self, measurement: np.ndarray, rows: np.ndarray) -> None:
-        """Fuse the measurement rows ``rows`` (indices into the 11-vector)."""
-        if len(rows) == 0:
-            self.nis, self.nis_dim = 0.0, 0
-            return
-        self.x, self.P, self.nis = adaptive_flow_kernel.update(
-            self.x, self.P, np.ascontiguousarray(measurement[rows], float), self.row_state[rows],
-            self.row_bias[rows], self.row_variance[rows], self.row_wrap[rows], self.gain_mask)
-        self.nis_dim = len(rows)
-
-    def step(self, forces: np.ndarray, measurement: np.ndarray, rows: np.ndarray, h: float) -> None:
-        """Predict over the step with the commanded forces, then fuse the new samples."""
-        self.predict(forces, h)
-        self.update(measurement, rows)
+        self.nis = float(self.outputs[-1])
 
     def sigma(self) -> np.ndarray:
         return np.sqrt(np.diag(self.P))
+
+    def current_outputs(self) -> np.ndarray:
+        """The kernel's output vector for the present x and P (before the first step)."""
+        sigma = self.sigma()
+        i, j = np.triu_indices(12, 1)
+        present = self.outputs_index >= 0
+        take = np.where(present, self.outputs_index, 0)
+        return np.concatenate([self.x[:12], np.diag(self.P)[:12], self.P[i, j] / (sigma[i] * sigma[j]),
+                               np.where(present, self.x[take], 0.0), np.where(present, sigma[take], 0.0),
+                               [self.nis]])

@@ -4,8 +4,6 @@ flow against the paper EKF's exact Lyapunov flow, its Joseph update against the
 textbook forms, and its stability with precise sensors."""
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 import pytest
 
@@ -26,8 +24,7 @@ def _filter(config) -> AdaptiveEKF:
 
 
 def _model_arguments(ekf: AdaptiveEKF) -> tuple:
-    return (ekf.rigid, ekf.added, ekf.drag, ekf.drag_map, ekf.added_map, ekf.i_current,
-            ekf.current_rate, ekf.force_dof, ekf.force_state, ekf.coriolis)
+    return ekf.model()
 
 
 def _random_state(ekf: AdaptiveEKF, rng: np.random.Generator) -> np.ndarray:
@@ -37,8 +34,7 @@ def _random_state(ekf: AdaptiveEKF, rng: np.random.Generator) -> np.ndarray:
     return x
 
 
-@pytest.mark.parametrize("config", PRESETS + (replace(adaptive_kalman.REALISTIC, current_time=100.0),),
-                         ids=lambda c: c.name + ("_gm" if np.isfinite(c.current_time) else ""))
+@pytest.mark.parametrize("config", PRESETS, ids=lambda c: c.name)
 def test_the_analytic_jacobian_equals_central_differences(config) -> None:
     ekf = _filter(config)
     rng = np.random.default_rng(12)
@@ -57,7 +53,7 @@ def test_the_analytic_jacobian_equals_central_differences(config) -> None:
                              - kernel.derivative(down, tau, *arguments)) / (2 * step)
         scale = np.maximum(1.0, np.abs(a))
         assert np.max(np.abs(a - numeric) / scale) < 1e-6
-        assert np.all(a[12:, :12] == 0.0) and np.count_nonzero(a[12:, 12:] - np.diag(np.diag(a[12:, 12:]))) == 0
+        assert np.all(a[12:] == 0.0)           # the structure covariance_flow relies on
 
 
 def test_without_augmentation_the_model_is_the_papers() -> None:
@@ -94,18 +90,19 @@ def _dense_expm(a: np.ndarray, h: float) -> np.ndarray:
 def test_the_covariance_flow_is_the_exact_flow(h: float) -> None:
     """Without Q, Phi P Phi' equals the paper EKF's exact Lyapunov flow to round-off;
     with Q, Q_d is within its stated second-order error."""
-    ekf = _filter(replace(adaptive_kalman.REALISTIC, current_time=50.0))
+    ekf = _filter(adaptive_kalman.REALISTIC)
     rng = np.random.default_rng(5)
     x, tau = _random_state(ekf, rng), rng.normal(0.0, 40.0, 6)
     _, a = kernel.jacobian(x, tau, *_model_arguments(ekf))
-    np.testing.assert_allclose(kernel.transition(a, h), _dense_expm(a, h), rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(kernel.transition_top(a, h), _dense_expm(a, h)[:12], rtol=1e-12, atol=1e-14)
     root = rng.normal(size=(ekf.n, ekf.n))
     p = root @ root.T * 1e-3 + np.eye(ekf.n) * 1e-6
     zero = np.zeros_like(p)
     exact = lyapunov_flow(a, p, zero, h)
     np.testing.assert_allclose(kernel.covariance_flow(a, p, zero, h), exact, rtol=1e-11,
                                atol=1e-13 * np.max(np.abs(p)))
-    q = ekf._process_noise(rng.normal(0.0, 50.0, 6))
+    q = ekf.process_noise(rng.normal(0.0, 50.0, 6))
+    assert np.all(np.linalg.eigvalsh(q) >= -1e-18) and np.count_nonzero(q[:6, :6] - np.diag(np.diag(q[:6, :6])))
     with_q = kernel.covariance_flow(a, p, q, h) - exact
     reference = lyapunov_flow(a, p, q, h) - exact          # the exact Q_d
     theta = np.max(np.sum(np.abs(a), axis=0)) * h
@@ -149,9 +146,10 @@ def test_precise_sensors_keep_p_positive_definite() -> None:
     (an explicit Euler step of the Riccati equation diverges there)."""
     ekf = AdaptiveEKF(adaptive_kalman.REALISTIC, NOMINAL, SIGMA * 1e-4, 1e-6, np.zeros(12), INITIAL_STD)
     rng = np.random.default_rng(1)
-    rows = np.arange(11)
+    fuse = np.ones(11, dtype=np.int64)
     for step in range(300):
-        ekf.step(rng.normal(0.0, 30.0, 6), rng.normal(0.0, 1e-6, 11), rows, 0.01)
+        ekf.step(rng.normal(0.0, 30.0, 6), rng.normal(0.0, 1e-6, 11), fuse, 0.01)
+    assert ekf.nis_dim == 11
     eigenvalues = np.linalg.eigvalsh(ekf.P)
     assert np.all(np.isfinite(ekf.P)) and eigenvalues.min() > 0.0
     np.testing.assert_array_equal(ekf.P, ekf.P.T)

@@ -85,23 +85,19 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
         config = adaptive_kalman.PRESETS[int(rng.integers(0, 3))]
         ekf = adaptive_kalman.AdaptiveEKF(config, NOMINAL, np.array([NOISE_STD[n] for n in MEASURED_STATES]),
                                           0.01, np.zeros(12), np.full(12, 0.05))
-        ekf.current_rate = float(rng.choice([0.0, 0.01]))
         x = rng.normal(0.0, 0.3, ekf.n)
         x[:12] = state
         root = rng.normal(size=(ekf.n, ekf.n))
         covariance = root @ root.T * 1e-3 + np.eye(ekf.n) * 1e-5
-        model = (ekf.rigid, ekf.added, ekf.drag, ekf.drag_map, ekf.added_map, ekf.i_current,
-                 ekf.current_rate, ekf.force_dof, ekf.force_state, ekf.coriolis)
-        _, a = adaptive_flow_kernel_source.jacobian(x, tau, *model)
-        process = ekf._process_noise(tau)
-        rows = np.sort(rng.choice(11, size=int(rng.integers(1, 12)), replace=False))
-        z = rng.normal(0.0, 0.3, len(rows))
-        return [("derivative", (x, tau, *model)), ("jacobian", (x, tau, *model)),
-                ("transition", (a, float(rng.choice([0.01, 0.5])))),
-                ("covariance_flow", (a, covariance, process, 0.01)),
-                ("predict", (x, covariance, tau, 0.01, *model, process)),
-                ("update", (x, covariance, z, ekf.row_state[rows], ekf.row_bias[rows], ekf.row_variance[rows],
-                            ekf.row_wrap[rows], ekf.gain_mask))]
+        c = ekf.config
+        fuse = rng.integers(0, 2, 11).astype(np.int64)
+        z = rng.normal(0.0, 0.3, 11)
+        return [("jacobian", (x, tau, *ekf.model())),
+                ("step", (x, covariance, rng.normal(0.0, 60.0, 6), rng.normal(0.0, 30.0, 6),
+                          float(rng.choice([0.01, 0.3])), *ekf.model(), ekf.allocation, ekf.thrust_max,
+                          float(rng.choice([0.0, 0.08])), ekf.q_diagonal, c.thrust_uncertainty,
+                          c.thrust_error_time, z, fuse, ekf.row_state, ekf.row_bias, ekf.row_variance,
+                          ekf.row_wrap, ekf.gain_mask, ekf.outputs_index))]
     if name == "plant_effects_kernel":
         values = {"cg_x": float(rng.normal(0, 0.01)), "cg_y": float(rng.normal(0, 0.01)),
                   "cg_z": float(rng.uniform(0, 0.03)), "buoyancy_ratio": float(rng.uniform(0.99, 1.01)),
@@ -176,6 +172,6 @@ def test_both_refuse_a_non_finite_jacobian_alike() -> None:
     for module in (kalman_flow_kernel_source, kalman.kalman_flow_kernel):
         with pytest.raises(FloatingPointError, match="not finite"):
             module.lyapunov_flow(a, np.eye(12), np.zeros((12, 12)), 0.01)
-    for module in (adaptive_flow_kernel_source, adaptive_kalman.adaptive_flow_kernel):
-        with pytest.raises(FloatingPointError, match="not finite"):
-            module.transition(a, 0.01)
+    assert a.shape == (12, 12)
+    with pytest.raises(FloatingPointError, match="not finite"):
+        adaptive_flow_kernel_source.transition_top(a, 0.01)
