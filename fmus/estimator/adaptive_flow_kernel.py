@@ -10,7 +10,7 @@ State x = [nu (u v w p q r) | eta (x y z phi theta psi) | theta (log scales) |
            c (north, east current, if estimated) | biases ...] (paper eq 2 plus
 the augmentation).  The augmented states are constants (the log scales) or random
 walks (the current, whose mean is unknown, and the biases): their rows of A are zero,
-which ``transition_top`` and ``covariance_flow`` rely on.  Only ``step`` and
+which ``transition_top`` and ``covariance_flow`` rely on.  ``predict``, ``update`` and
 ``jacobian`` are exported (each ``float[:,:]`` argument ``order(C)``: Pythran otherwise
 compiles every C/Fortran-order combination, and the first build of this kernel took
 over six minutes of g++).
@@ -400,6 +400,7 @@ def covariance_flow(a, p, q, h):
     return 0.5 * (out + out.T)
 
 
+#pythran export update(float[:], float[:,:] order(C), float[:], int[:], int[:], float[:], int[:], float[:])
 def update(x, p, z, state_index, bias_index, variance, wrap, gain_mask):
     """Flow 2: the measurement update with the samples z (one row each), exactly
     over the step with z held, in Joseph form (paper eqs 36-38 as in
@@ -505,22 +506,15 @@ def thrust_and_noise(forces, thrust, h, allocation, thrust_max, lag, x, rigid, a
     return tau, new_thrust, q
 
 
-#pythran export step(float[:], float[:,:] order(C), float[:], float[:], float, float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), int, int[:], int[:], int, float[:,:] order(C), float, float, float[:], float, float, float[:], int[:], int[:], int[:], float[:], int[:], float[:], int[:])
-def step(x, p, forces, thrust, h, rigid, added_nominal, drag_nominal, drag_map, added_map,
-         i_current, force_dof, force_state, coriolis, allocation, thrust_max, lag, q_diagonal,
-         thrust_uncertainty, thrust_error_time, z, fuse, state_index, bias_index, variance, wrap,
-         gain_mask, outputs_index):
-    """One step of the filter, predict then update, in one call (the FMU's doStep):
-
-    1. tau, the lag and G Q G' (:func:`thrust_and_noise`);
-    2. flow 1 (paper eqs 36-37 without their measurement terms): one classical RK4 step
-       of the mean, and :func:`covariance_flow` with A (:func:`jacobian`) held at x(t);
-    3. flow 2: :func:`update` with the rows of z whose ``fuse`` is 1 (none: no update).
-
-    ``outputs_index`` lists the augmented states to publish (-1: absent, 0 out).
-    Returns x, P, the lag's state, the outputs [x_1..12, P_ii 1..12, the 66 correlations
-    P_ij / (s_i s_j) of the vehicle states (i < j), the augmented values, their sigmas,
-    NIS] and the number of fused measurements."""
+#pythran export predict(float[:], float[:,:] order(C), float[:], float[:], float, float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), int, int[:], int[:], int, float[:,:] order(C), float, float, float[:], float, float)
+def predict(x, p, forces, thrust, h, rigid, added_nominal, drag_nominal, drag_map, added_map,
+            i_current, force_dof, force_state, coriolis, allocation, thrust_max, lag, q_diagonal,
+            thrust_uncertainty, thrust_error_time):
+    """Flow 1 (paper eqs 36-37 without their measurement terms), in one call: tau, the
+    lag and G Q G' (:func:`thrust_and_noise`), one classical RK4 step of the mean, and
+    :func:`covariance_flow` with A (:func:`jacobian`) held at x(t).  Returns x, P and the
+    lag's state.  (Update and outputs are separate calls: one exported function doing all
+    of it sent Pythran's front end past three minutes without reaching g++.)"""
     tau, new_thrust, q = thrust_and_noise(forces, thrust, h, allocation, thrust_max, lag, x, rigid,
                                           added_nominal, added_map, q_diagonal, thrust_uncertainty,
                                           thrust_error_time)
@@ -540,45 +534,4 @@ def step(x, p, forces, thrust, h, rigid, added_nominal, drag_nominal, drag_map, 
     new_x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     new_x[ROLL] = wrap_angle(new_x[ROLL])
     new_x[YAW] = wrap_angle(new_x[YAW])
-    new_p = covariance_flow(a, p, q, h)
-    m = 0
-    for j in range(fuse.shape[0]):
-        m += fuse[j]
-    nis = 0.0
-    if m > 0:
-        rows = np.empty(m, dtype=np.int64)
-        k = 0
-        for j in range(fuse.shape[0]):
-            if fuse[j]:
-                rows[k] = j
-                k += 1
-        picked_z = np.empty(m)
-        picked_state = np.empty(m, dtype=np.int64)
-        picked_bias = np.empty(m, dtype=np.int64)
-        picked_variance = np.empty(m)
-        picked_wrap = np.empty(m, dtype=np.int64)
-        for k in range(m):
-            picked_z[k] = z[rows[k]]
-            picked_state[k] = state_index[rows[k]]
-            picked_bias[k] = bias_index[rows[k]]
-            picked_variance[k] = variance[rows[k]]
-            picked_wrap[k] = wrap[rows[k]]
-        new_x, new_p, nis = update(new_x, new_p, picked_z, picked_state, picked_bias, picked_variance,
-                                   picked_wrap, gain_mask)
-    augmented = outputs_index.shape[0]
-    outputs = np.zeros(24 + 66 + 2 * augmented + 1)
-    sigma = np.sqrt(np.diag(new_p))
-    for i in range(VEHICLE):
-        outputs[i] = new_x[i]
-        outputs[VEHICLE + i] = new_p[i, i]
-    k = 24
-    for i in range(VEHICLE):
-        for j in range(i + 1, VEHICLE):
-            outputs[k] = new_p[i, j] / (sigma[i] * sigma[j])
-            k += 1
-    for i in range(augmented):
-        if outputs_index[i] >= 0:
-            outputs[90 + i] = new_x[outputs_index[i]]
-            outputs[90 + augmented + i] = sigma[outputs_index[i]]
-    outputs[90 + 2 * augmented] = nis
-    return new_x, new_p, new_thrust, outputs, m
+    return new_x, covariance_flow(a, p, q, h), new_thrust

@@ -91,6 +91,8 @@ AUGMENTED_MEANINGS = {
     "force_bias_q": "constant pitch moment the model lacks (CG offset), body frame",
 }
 
+_PAIR_I, _PAIR_J = np.triu_indices(12, 1)    # the correlations' pairs, row by row (i < j)
+
 #: The paper EKF's acceleration-noise densities (fmus/estimator/ekf_fmu.py PROCESS_NOISE,
 #: m^2/s^3 u v w, rad^2/s^3 p q r; a test checks they are equal).
 PAPER_PROCESS_NOISE = (1e-6, 1e-6, 1e-4, 1e-4, 1e-4, 1e-4)
@@ -221,6 +223,11 @@ class AdaptiveEKF:
         self.nis, self.nis_dim = 0.0, 0
         #: Where each published augmented state is in x (-1: this preset has none).
         self.outputs_index = np.array([index.get(name, -1) for name in AUGMENTED_UNITS], np.int64)
+        present = self.outputs_index >= 0
+        self._present = present.astype(float)
+        self._take = np.where(present, self.outputs_index, 0)
+        self._sigma_at = 90 + len(AUGMENTED_UNITS)
+        self._outputs = np.zeros(24 + 66 + 2 * len(AUGMENTED_UNITS) + 1)
         self.outputs = self.current_outputs()
 
     def model(self) -> tuple:
@@ -238,29 +245,40 @@ class AdaptiveEKF:
 
     def step(self, forces: np.ndarray, measurement: np.ndarray, fuse: np.ndarray, h: float) -> None:
         """Predict over the step with the commanded forces, then fuse the rows of the
-        11-vector ``measurement`` whose ``fuse`` is 1 (int64): one kernel call."""
+        11-vector ``measurement`` whose ``fuse`` is true: two kernel calls."""
         c = self.config
         try:
-            self.x, self.P, self.thrust, self.outputs, self.nis_dim = adaptive_flow_kernel.step(
+            self.x, self.P, self.thrust = adaptive_flow_kernel.predict(
                 self.x, self.P, np.ascontiguousarray(forces, float), self.thrust, h, self.rigid,
                 self.added, self.drag, self.drag_map, self.added_map, self.i_current, self.force_dof,
                 self.force_state, self.coriolis, self.allocation, self.thrust_max,
-                c.thruster_time_constant, self.q_diagonal, c.thrust_uncertainty, c.thrust_error_time,
-                np.ascontiguousarray(measurement, float), fuse, self.row_state, self.row_bias,
-                self.row_variance, self.row_wrap, self.gain_mask, self.outputs_index)
+                c.thruster_time_constant, self.q_diagonal, c.thrust_uncertainty, c.thrust_error_time)
         except ArithmeticError as error:
             raise singular_pitch(error) from None
-        self.nis = float(self.outputs[-1])
+        rows = np.flatnonzero(fuse)
+        self.nis_dim = len(rows)
+        if self.nis_dim:
+            self.x, self.P, self.nis = adaptive_flow_kernel.update(
+                self.x, self.P, np.ascontiguousarray(np.asarray(measurement, float)[rows]),
+                self.row_state[rows], self.row_bias[rows], self.row_variance[rows], self.row_wrap[rows],
+                self.gain_mask)
+        else:
+            self.nis = 0.0
+        self.outputs = self.current_outputs()
 
     def sigma(self) -> np.ndarray:
         return np.sqrt(np.diag(self.P))
 
     def current_outputs(self) -> np.ndarray:
-        """The kernel's output vector for the present x and P (before the first step)."""
-        sigma = self.sigma()
-        i, j = np.triu_indices(12, 1)
-        present = self.outputs_index >= 0
-        take = np.where(present, self.outputs_index, 0)
-        return np.concatenate([self.x[:12], np.diag(self.P)[:12], self.P[i, j] / (sigma[i] * sigma[j]),
-                               np.where(present, self.x[take], 0.0), np.where(present, sigma[take], 0.0),
-                               [self.nis]])
+        """The published vector: x_1..12, P_ii 1..12, the 66 correlations P_ij / (s_i s_j)
+        of the vehicle states (i < j), the augmented values and sigmas (0 where absent), NIS."""
+        variance = np.diag(self.P)
+        sigma = np.sqrt(variance)
+        out = self._outputs
+        out[:12] = self.x[:12]
+        out[12:24] = variance[:12]
+        out[24:90] = self.P[_PAIR_I, _PAIR_J] / (sigma[_PAIR_I] * sigma[_PAIR_J])
+        out[90:self._sigma_at] = self.x[self._take] * self._present
+        out[self._sigma_at:-1] = sigma[self._take] * self._present
+        out[-1] = self.nis
+        return out

@@ -90,14 +90,15 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
         root = rng.normal(size=(ekf.n, ekf.n))
         covariance = root @ root.T * 1e-3 + np.eye(ekf.n) * 1e-5
         c = ekf.config
-        fuse = rng.integers(0, 2, 11).astype(np.int64)
-        z = rng.normal(0.0, 0.3, 11)
+        rows = np.sort(rng.choice(11, size=int(rng.integers(1, 12)), replace=False))
+        z = rng.normal(0.0, 0.3, len(rows))
         return [("jacobian", (x, tau, *ekf.model())),
-                ("step", (x, covariance, rng.normal(0.0, 60.0, 6), rng.normal(0.0, 30.0, 6),
-                          float(rng.choice([0.01, 0.3])), *ekf.model(), ekf.allocation, ekf.thrust_max,
-                          float(rng.choice([0.0, 0.08])), ekf.q_diagonal, c.thrust_uncertainty,
-                          c.thrust_error_time, z, fuse, ekf.row_state, ekf.row_bias, ekf.row_variance,
-                          ekf.row_wrap, ekf.gain_mask, ekf.outputs_index))]
+                ("predict", (x, covariance, rng.normal(0.0, 60.0, 6), rng.normal(0.0, 30.0, 6),
+                             float(rng.choice([0.01, 0.3])), *ekf.model(), ekf.allocation, ekf.thrust_max,
+                             float(rng.choice([0.0, 0.08])), ekf.q_diagonal, c.thrust_uncertainty,
+                             c.thrust_error_time)),
+                ("update", (x, covariance, z, ekf.row_state[rows], ekf.row_bias[rows], ekf.row_variance[rows],
+                            ekf.row_wrap[rows], ekf.gain_mask))]
     if name == "plant_effects_kernel":
         values = {"cg_x": float(rng.normal(0, 0.01)), "cg_y": float(rng.normal(0, 0.01)),
                   "cg_z": float(rng.uniform(0, 0.03)), "buoyancy_ratio": float(rng.uniform(0.99, 1.01)),
