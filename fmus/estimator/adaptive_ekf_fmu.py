@@ -138,8 +138,7 @@ class SubjugatorAdaptiveEKF(SubjugatorSlave):
         self.seen = counts
         measurement = np.array(self._real[self.measurement_input.start:self.measurement_input.stop]
                                + self._real[self.dvl_input.start:self.dvl_input.stop])
-        self.filter.step(self.motor_input.get(), measurement, new[self.row_group].astype(np.int64),
-                         step_size)
+        self.filter.step(self.motor_input.get(), measurement, new.take(self.row_group), step_size)
         self._publish()
 
     def internal_state(self) -> dict:

@@ -226,8 +226,8 @@ class AdaptiveEKF:
         present = self.outputs_index >= 0
         self._present = present.astype(float)
         self._take = np.where(present, self.outputs_index, 0)
-        self._sigma_at = 90 + len(AUGMENTED_UNITS)
-        self._outputs = np.zeros(24 + 66 + 2 * len(AUGMENTED_UNITS) + 1)
+        self._pair_flat = _PAIR_I * n + _PAIR_J
+        self._patterns: dict[bytes, tuple] = {}
         self.outputs = self.current_outputs()
 
     def model(self) -> tuple:
@@ -255,13 +255,17 @@ class AdaptiveEKF:
                 c.thruster_time_constant, self.q_diagonal, c.thrust_uncertainty, c.thrust_error_time)
         except ArithmeticError as error:
             raise singular_pitch(error) from None
-        rows = np.flatnonzero(fuse)
+        pattern = fuse.tobytes()
+        picked = self._patterns.get(pattern)
+        if picked is None:                 # a few patterns recur (the sensor rates): index them once
+            rows = np.flatnonzero(fuse)
+            picked = self._patterns[pattern] = (rows, self.row_state[rows], self.row_bias[rows],
+                                                self.row_variance[rows], self.row_wrap[rows])
+        rows = picked[0]
         self.nis_dim = len(rows)
         if self.nis_dim:
             self.x, self.P, self.nis = adaptive_flow_kernel.update(
-                self.x, self.P, np.ascontiguousarray(np.asarray(measurement, float)[rows]),
-                self.row_state[rows], self.row_bias[rows], self.row_variance[rows], self.row_wrap[rows],
-                self.gain_mask)
+                self.x, self.P, np.asarray(measurement, float).take(rows), *picked[1:], self.gain_mask)
         else:
             self.nis = 0.0
         self.outputs = self.current_outputs()
@@ -272,13 +276,8 @@ class AdaptiveEKF:
     def current_outputs(self) -> np.ndarray:
         """The published vector: x_1..12, P_ii 1..12, the 66 correlations P_ij / (s_i s_j)
         of the vehicle states (i < j), the augmented values and sigmas (0 where absent), NIS."""
-        variance = np.diag(self.P)
+        variance = self.P.diagonal()
         sigma = np.sqrt(variance)
-        out = self._outputs
-        out[:12] = self.x[:12]
-        out[12:24] = variance[:12]
-        out[24:90] = self.P[_PAIR_I, _PAIR_J] / (sigma[_PAIR_I] * sigma[_PAIR_J])
-        out[90:self._sigma_at] = self.x[self._take] * self._present
-        out[self._sigma_at:-1] = sigma[self._take] * self._present
-        out[-1] = self.nis
-        return out
+        rho = self.P.take(self._pair_flat) / (sigma.take(_PAIR_I) * sigma.take(_PAIR_J))
+        return np.concatenate((self.x[:12], variance[:12], rho, self.x.take(self._take) * self._present,
+                               sigma.take(self._take) * self._present, (self.nis,)))
