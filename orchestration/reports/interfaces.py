@@ -40,7 +40,9 @@ _STATE = r"(?:initial_std_|initial_|noise_std_|P_)?"
 FRAME_RULES: tuple[tuple[str, str], ...] = (
     (rf"{_STATE}[uvwpqr](?:_meas)?", BODY),
     (r"dvl_[uvw]|gyro_bias_true_[pqr]|cg_[xyz]", BODY),
-    (r"compass_bias_true", WORLD),
+    (r"(?:sigma_)?(?:gyro_bias_[pqr]|force_bias_[wpq])", BODY),      # the adaptive EKF's estimates
+    (r"compass_bias_true|(?:sigma_)?compass_bias", WORLD),
+    (r"sigma_current_(?:north|east)", WORLD),
     (r"s_[uvwpqr]", BODY),
     (rf"{_STATE}(?:x|y|z|roll|pitch|yaw)(?:_meas)?", WORLD),
     (r"(?:roll|pitch|yaw)_d_d?dot", EULER_RATE),
