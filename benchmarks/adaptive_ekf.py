@@ -152,7 +152,34 @@ def main(argv: list[str] | None = None) -> int:
     results["machine_at_end"] = describe()
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(results, indent=2) + "\n")
+    args.out.with_suffix(".md").write_text(markdown(results, " ".join(["python -m benchmarks.adaptive_ekf",
+                                                                       *(argv or sys.argv[1:])])))
     return 0
+
+
+def markdown(results: dict, command: str) -> str:
+    """The measured figures as a short page beside the JSON."""
+    lines = ["# Cost of the adaptive EKF (issue 12)", "",
+             f"Measured by `{command}` (`make bench-adaptive`); raw numbers in `adaptive_ekf.json`.", "",
+             f"Load average at start {results['machine_at_start'].get('load_average_1_5_15_min')}, at end "
+             f"{results['machine_at_end'].get('load_average_1_5_15_min')} (2 cores shared with other work: wall times "
+             "are longer than on an idle machine; CPU times less affected).", "",
+             "## CPU time per estimator step (recorded systems/realistic.ssd inputs, compiled kernels)", "",
+             "| estimator | states | FMU do_step [us] | filter step alone [us] |", "|---|---|---|---|"]
+    for name, row in results["steps"].items():
+        lines.append(f"| {name} | {row.get('states', 12)} | {row['do_step_us']:.1f} | "
+                     f"{row.get('filter_step_us', float('nan')):.1f} |")
+    runs = results.get("runs")
+    if runs:
+        lines += ["", "## 300 s runs under the master, fresh processes", "",
+                  "| pair | paper wall [s] | realistic wall [s] | ratio (wall) | ratio (CPU) |", "|---|---|---|---|---|"]
+        for k, pair in enumerate(runs["pairs"]):
+            lines.append(f"| {k + 1} | {pair['paper']['wall_s']:.2f} | {pair['realistic']['wall_s']:.2f} | "
+                         f"{pair['ratio']:.2f} | {pair['ratio_cpu']:.2f} |")
+        verdict = "met" if runs["met"] else "**not met**"
+        lines += ["", f"Median ratio {runs['ratio_median']:.2f} (CPU {runs['ratio_cpu_median']:.2f}) against "
+                  f"the target {runs['target_ratio']}: {verdict}."]
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":

@@ -35,6 +35,8 @@ from orchestration.ssp.realism_systems import REALISTIC_CURRENT
 #: The acceptance window: true position error RMS over t >= 100 s (issue 12).
 AFTER_S = 100.0
 SEEDS_REALISTIC = tuple(range(20))
+#: Seeds of the other acceptance cases (sensor noise, and the Gauss-Markov current).
+SEEDS_SHORT = tuple(range(5))
 #: The matched twin (consistency): the filter's Q as the plant's white force noise,
 #: S_i = Q_i M_i^2 (N^2 s), M the nominal mass diagonal (paper eq 10), Q the paper EKF's.
 MATCHED_Q = (1e-6, 1e-6, 1e-4, 1e-4, 1e-4, 1e-4)
@@ -69,11 +71,12 @@ def _realistic_log_scales() -> dict:
 def cases(quick: bool = False) -> list[Case]:
     """The acceptance cases of issue 12 (``quick``: one of each kind, for the tests)."""
     scales = (0.5, 4.0) if quick else (0.5, 0.6, 1.0, 2.0, 4.0)
-    out = [Case(f"adaptive_scale_{s:g}", "adaptive", {"plant.hydro_scale": s}, target_rms_m=0.10,
+    seeds = (0,) if quick else SEEDS_SHORT
+    out = [Case(f"adaptive_scale_{s:g}", "adaptive", {"plant.hydro_scale": s}, seeds=seeds, target_rms_m=0.10,
                 log_scales={"log_scale": math.log(s)}) for s in scales]
-    out.append(Case("dvl_current", "dvl", _gm_current(), target_rms_m=0.20))
+    out.append(Case("dvl_current", "dvl", _gm_current(), seeds=seeds, target_rms_m=0.20))
     out.append(Case("dvl_surge_drag_x2_sway_x0.5", "dvl",
-                    {"plant.drag_scale_u": 2.0, "plant.drag_scale_v": 0.5}, target_rms_m=0.20,
+                    {"plant.drag_scale_u": 2.0, "plant.drag_scale_v": 0.5}, seeds=seeds, target_rms_m=0.20,
                     log_scales={"log_drag_u": math.log(2.0), "log_drag_v": math.log(0.5)}))
     out.append(Case("realistic", "realistic", {}, seeds=(0, 1) if quick else SEEDS_REALISTIC,
                     target_rms_m=0.30, settle_by_s=15.0, log_scales=_realistic_log_scales()))
@@ -105,7 +108,7 @@ def run_one(system: str, parameters: dict, stop_time: float) -> tuple[dict, dict
         raise RuntimeError(f"{system} {parameters}: {result.error}")
     t = result.column("time")
     error = position_error(result)
-    after = t >= AFTER_S - 1e-9
+    after = t >= min(AFTER_S, 0.5 * stop_time) - 1e-9     # (a short run: its second half)
     settle = settling_time(t, error)
     nees, full = nees_series(result)
     figures = {"time": t, "error": error, "nees": nees}
@@ -119,7 +122,7 @@ def run_one(system: str, parameters: dict, stop_time: float) -> tuple[dict, dict
                               "plant.gyro_bias_true", "plant.compass_bias_true")):
             figures[column] = result.column(column)
     metrics = {
-        "rms_after_100_m": float(np.sqrt(np.mean(error[after] ** 2))) if after.any() else None,
+        "rms_after_100_m": float(np.sqrt(np.mean(error[after] ** 2))),
         "settling_time_s": settle,
         "max_error_after_15_s_m": float(np.max(error[t >= 15.0])) if (t >= 15.0).any() else None,
         "final_error_m": float(error[-1]),
@@ -154,9 +157,9 @@ def _aggregate(case: Case, runs: list[dict]) -> dict:
         verdicts.append(row["rms_after_100_worst_m"] <= case.target_rms_m)
     if case.settle_by_s is not None:
         verdicts.append(row["settling_worst_s"] is not None and row["settling_worst_s"] <= case.settle_by_s)
-    if case.name != "paper" and case.system != "paper":
-        verdicts.append(row["nees_worst_run_max"] < 3 * NEES_DIM if case.draw_initial_error is False else True)
-    row["pass"] = all(verdicts) if verdicts else None
+    if case.system != "paper" and not case.draw_initial_error:
+        verdicts.append(row["nees_worst_run_max"] < 3 * NEES_DIM)     # issue 12: NEES below 3n
+    row["verdicts"] = verdicts
     return row
 
 
@@ -185,6 +188,12 @@ def run_study(out: Path, quick: bool = False, stop_time: float = 300.0, log=prin
         row["nees_ensemble_time_mean"] = float(np.mean(ensemble[1:]))
         row["nees_ensemble_max"] = float(np.max(ensemble[1:]))
         row["nees_ensemble_band_95"] = chi2_band(NEES_DIM, len(case.seeds))
+        row["nees_covariance"] = runs[0]["nees_covariance"]
+        if case.draw_initial_error:      # the matched twin: the ensemble's time-mean NEES in its 95 % band
+            low, high = row["nees_ensemble_band_95"]
+            row["verdicts"].append(low <= row["nees_ensemble_time_mean"] <= high)
+        verdicts = row.pop("verdicts")
+        row["pass"] = all(verdicts) if verdicts else None
         twin = None
         if case.paper_twin:
             parameters = {k: v for k, v in case.parameters.items()}
@@ -200,6 +209,7 @@ def run_study(out: Path, quick: bool = False, stop_time: float = 300.0, log=prin
     realistic = next((r for r in rows if r["case"] == "realistic"), None)
     if paper and realistic:
         summary["realistic_over_paper_wall_time"] = realistic["wall_time_mean_s"] / paper["wall_time_mean_s"]
+        summary["realistic_over_paper_cpu_time"] = realistic["cpu_time_mean_s"] / paper["cpu_time_mean_s"]
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
     (out / "table.md").write_text(table(rows, summary))
     overview_figures(rows, ensembles, out)
@@ -234,14 +244,17 @@ def table(rows: list[dict], summary: dict) -> str:
             f"| {r['case']} | {r['system']} | {r['seeds']} | {_f(r['rms_after_100_mean_m'])} / "
             f"{_f(r['rms_after_100_worst_m'])} | {'' if r['target_rms_m'] is None else '<= %.2f' % r['target_rms_m']} "
             f"| {_f(r['settling_worst_s'], 2)} | {_f(r['max_error_after_15_s_worst_m'])} "
-            f"| {r['nees_mean']:.1f} / {r['nees_worst_run_max']:.1f} "
+            f"| {r['nees_mean']:.1f} / {r['nees_worst_run_max']:.1f}"
+            f"{' (diagonal P)' if r.get('nees_covariance') == 'diagonal' else ''} "
             f"| {r['nees_ensemble_time_mean']:.1f} / {r['nees_ensemble_max']:.1f} [{band[0]:.1f}, {band[1]:.1f}] "
             f"| {_f(r.get('nis_per_measurement'), 2) if 'nis_per_measurement' in r else '-'} "
             f"| {_f(twin['rms_after_100_m']) if twin else '-'} | {r['wall_time_mean_s']:.2f} | {verdict} |")
     ratio = summary.get("realistic_over_paper_wall_time")
     if ratio is not None:
         lines.append("")
-        lines.append(f"Wall time of a 300 s realistic run over the paper run's: {ratio:.2f} (target <= 1.5).")
+        lines.append(f"Mean 300 s realistic run over the paper run, in this study (different moments, a shared "
+                     f"machine): wall {ratio:.2f}, CPU {summary['realistic_over_paper_cpu_time']:.2f} (target "
+                     "<= 1.5 wall); paired measurement: results/benchmarks/adaptive_ekf.md.")
     return "\n".join(lines) + "\n"
 
 
