@@ -7,6 +7,7 @@ chi-square band of one run and, for seeded cases, of the ensemble average.
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import matplotlib
@@ -36,8 +37,10 @@ def case_figure(case, series: dict, twin: dict | None, ensemble: np.ndarray, pat
     t = series["time"]
     k = slice(None, None, DECIMATE)
     augmented = _augmented(series)
-    fig = plt.figure(figsize=(14, 9))
-    grid = fig.add_gridspec(2, 3)
+    panels = augmented[:18]
+    rows = 1 + max(1, math.ceil(len(panels) / 9))
+    fig = plt.figure(figsize=(15, 4.5 * rows))
+    grid = fig.add_gridspec(rows, 3)
     ax = fig.add_subplot(grid[0, 0])
     ax.plot(series["guidance.y_d"][k], series["guidance.x_d"][k], "k--", lw=1, label="desired")
     ax.plot(series["plant.y"][k], series["plant.x"][k], "C0", lw=1, label="true (new estimator in loop)")
@@ -80,23 +83,24 @@ def case_figure(case, series: dict, twin: dict | None, ensemble: np.ndarray, pat
     ax.set_title("consistency")
     ax.legend(fontsize=7)
     ax.grid(True, alpha=0.3, which="both")
-    panels = augmented[:9]
-    sub = grid[1, :].subgridspec(1, max(len(panels), 1))
+    columns = min(max(len(panels), 1), 9)
+    sub = grid[1:, :].subgridspec(rows - 1, columns)
     for i, name in enumerate(panels):
-        ax = fig.add_subplot(sub[0, i])
+        ax = fig.add_subplot(sub[i // columns, i % columns])
         value, sigma = series[f"estimator.{name}"], series[f"estimator.sigma_{name}"]
         ax.fill_between(t[k], (value - 2 * sigma)[k], (value + 2 * sigma)[k], color="C1", alpha=0.25, lw=0)
         ax.plot(t[k], value[k], "C1", lw=1, label="estimate +-2 sigma")
         truth = TRUTH.get(name)
         if truth in series:
-            ax.plot(t[k], series[truth][k], "k--", lw=1, label="truth")
+            ax.plot(t[k], series[truth][k], "k--", lw=1, label="truth (plant output)")
         elif name in case.log_scales:
-            ax.axhline(case.log_scales[name], color="k", ls="--", lw=1, label="truth")
+            ax.axhline(case.log_scales[name], color="k", ls="--", lw=1, label="plant parameter")
         ax.set_title(name, fontsize=8)
         ax.tick_params(labelsize=7)
         ax.set_xlabel("t [s]", fontsize=7)
         ax.grid(True, alpha=0.3)
-        if i == 0:
+        if i == 0 or (name in TRUTH and TRUTH[name] in series and not any(
+                TRUTH.get(p) in series for p in panels[:i])):
             ax.legend(fontsize=6)
     fig.suptitle(f"issue 12, case {case.name} (systems/{case.system}.ssd, 300 s, EKF in the loop)")
     save_figure(fig, path, COMMAND)
