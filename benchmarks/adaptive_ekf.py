@@ -109,8 +109,8 @@ def measure_steps(steps: int) -> dict:
     return out
 
 
-def _run(system: str, stop_time: float) -> dict:
-    command = [sys.executable, "-m", "benchmarks.worker", "master", "--system", system,
+def _run(system: str, stop_time: float, mode: str = "master") -> dict:
+    command = [sys.executable, "-m", "benchmarks.worker", mode, "--system", system,
                "--stop-time", str(stop_time)]
     done = subprocess.run(command, cwd=REPO, capture_output=True, text=True)
     lines = done.stdout.strip().splitlines()
@@ -149,6 +149,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name}: " + ", ".join(f"{k} {v:.1f}" for k, v in row.items() if isinstance(v, float)), flush=True)
     if args.runs:
         results["runs"] = measure_runs(args.runs, args.stop_time)
+        results["timed"] = {name: _run(f"systems/{name}.ssd", 100.0, "master-timed")
+                            for name in ("paper", "realistic")}
     results["machine_at_end"] = describe()
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(results, indent=2) + "\n")
@@ -179,6 +181,16 @@ def markdown(results: dict, command: str) -> str:
         verdict = "met" if runs["met"] else "**not met**"
         lines += ["", f"Median ratio {runs['ratio_median']:.2f} (CPU {runs['ratio_cpu_median']:.2f}) against "
                   f"the target {runs['target_ratio']}: {verdict}."]
+    timed = results.get("timed")
+    if timed:
+        lines += ["", "## Where a step's time goes (100 s runs, fmi2DoStep medians under the master, us)", "",
+                  "| system | guidance | controller | plant | estimator | transfers | loop minus doSteps |",
+                  "|---|---|---|---|---|---|---|"]
+        for name, run in timed.items():
+            d = run["do_step_median_us"]
+            lines.append(f"| {name} | {d['guidance']:.1f} | {d['controller']:.1f} | {d['plant']:.1f} | "
+                         f"{d['estimator']:.1f} | {run['transfer_median_us_per_step']:.1f} | "
+                         f"{run['loop_minus_do_steps_us_per_step']:.1f} |")
     return "\n".join(lines) + "\n"
 
 
