@@ -11,8 +11,9 @@ section 5.4.2); NIS_k = r' S^-1 r of the update, chi-square with the number of
 fused measurements (``nis_dim``).
 
 Chi-square quantiles by the Wilson-Hilferty approximation (Wilson and Hilferty,
-PNAS 17, 1931), within 0.1 % of the exact ones at 12 degrees of freedom and better
-above: enough for a band, and no scipy.
+PNAS 17, 1931): within 0.5 % of the exact ones at 12 degrees of freedom (the 2.5 %
+quantile 4.38 against 4.40), within 0.05 % at 240 (the band of a 20-run average):
+enough for a band, and no scipy.
 """
 from __future__ import annotations
 
@@ -89,6 +90,7 @@ def consistency_metrics(result, after: float = 0.0) -> dict[str, object]:
     if "estimator.nis" in result.columns and "estimator.nis_dim" in result.columns and len(time) >= 2:
         nis, dim = result.column("estimator.nis")[1:], result.column("estimator.nis_dim")[1:]
         if np.sum(dim) > 0:
-            metrics["nis_per_measurement_mean"] = float(np.sum(nis) / np.sum(dim))
+            fused = dim > 0
+            metrics["nis_per_measurement_mean"] = float(np.sum(nis[fused]) / np.sum(dim[fused]))
             metrics["nis_updates"] = int(np.count_nonzero(dim))
     return metrics
