@@ -421,8 +421,8 @@ CLI_CASES = {
     "set_unparsable": (["--set", "plant.hydro_scale=big"],
                        "subjugator run: failed: parameter plant.hydro_scale=big: not a valid Real value", 2, None),
     "unknown_alias": (["--replace", "controller=lqr"],
-                      "subjugator run: 'lqr' is neither an FMU alias nor a .fmu file; aliases: circle, ekf, "
-                      "hil, pd, plant, smc", 2, None),
+                      "subjugator run: 'lqr' is neither an FMU alias nor a .fmu file; aliases: adaptive, "
+                      "circle, ekf, hil, pd, plant, smc", 2, None),
     "set_a_connected_input": (["--set", "plant.f_xL=50"],
                               "subjugator run: failed: parameter plant.f_xL: an input connected to "
                               "controller.f_xL, which would overwrite the value", 2, None),
