@@ -57,7 +57,7 @@ def connected_connectors() -> list[str]:
             inputs = [c.end_connector for c in system.connections if c.end_element == component.name]
             outputs = list(dict.fromkeys(c.start_connector for c in system.connections
                                          if c.start_element == component.name))
-            lines.append(f"- **{component.name}** (default `{Path(component.source).stem}`): "
+            lines.append(f"- **{component.name}** (`{Path(component.source).stem}` in this file): "
                          f"inputs {_names(inputs)}; outputs {_names(outputs)}")
         lines.append("")
     return lines

@@ -21,12 +21,14 @@ from fmus.common.measurement import ANGLE_MEASUREMENTS, MEASURED_INDEX, NOISE_ST
 from fmus.common.vehicle import NOMINAL, VehicleDynamics
 from fmus.controller import sliding_law_kernel as sliding_law_kernel_source
 from fmus.controller import sliding_mode
-from fmus.estimator import kalman
+from fmus.estimator import adaptive_kalman, kalman
+from fmus.estimator import adaptive_flow_kernel as adaptive_flow_kernel_source
 from fmus.estimator import kalman_flow_kernel as kalman_flow_kernel_source
 
 KERNELS = {"rigid_body_kernel": (rigid_body_kernel_source, kinematics.rigid_body_kernel),
            "kalman_flow_kernel": (kalman_flow_kernel_source, kalman.kalman_flow_kernel),
            "sliding_law_kernel": (sliding_law_kernel_source, sliding_mode.sliding_law_kernel),
+           "adaptive_flow_kernel": (adaptive_flow_kernel_source, adaptive_kalman.adaptive_flow_kernel),
            "plant_effects_kernel": (plant_effects_kernel_source, plant_effects.plant_effects_kernel)}
 
 
@@ -82,6 +84,24 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
                 ("step", (state, covariance, tau, 0.01, measurement, drag, inverse_mass, added_mass, current,
                           process, variance, MEASURED_INDEX.astype(np.int64),
                           ANGLE_MEASUREMENTS.astype(np.int64)))]
+    if name == "adaptive_flow_kernel":
+        config = adaptive_kalman.PRESETS[int(rng.integers(0, 3))]
+        ekf = adaptive_kalman.AdaptiveEKF(config, NOMINAL, np.array([NOISE_STD[n] for n in MEASURED_STATES]),
+                                          0.01, np.zeros(12), np.full(12, 0.05))
+        x = rng.normal(0.0, 0.3, ekf.n)
+        x[:12] = state
+        root = rng.normal(size=(ekf.n, ekf.n))
+        covariance = root @ root.T * 1e-3 + np.eye(ekf.n) * 1e-5
+        c = ekf.config
+        rows = np.sort(rng.choice(11, size=int(rng.integers(1, 12)), replace=False))
+        z = rng.normal(0.0, 0.3, len(rows))
+        return [("jacobian", (x, tau, *ekf.model())),
+                ("predict", (x, covariance, rng.normal(0.0, 60.0, 6), rng.normal(0.0, 30.0, 6),
+                             float(rng.choice([0.01, 0.3])), *ekf.model(), ekf.allocation, ekf.thrust_max,
+                             float(rng.choice([0.0, 0.08])), ekf.q_diagonal, c.thrust_uncertainty,
+                             c.thrust_error_time)),
+                ("update", (x, covariance, z, ekf.row_state[rows], ekf.row_bias[rows], ekf.row_variance[rows],
+                            ekf.row_wrap[rows], ekf.gain_mask))]
     if name == "plant_effects_kernel":
         values = {"cg_x": float(rng.normal(0, 0.01)), "cg_y": float(rng.normal(0, 0.01)),
                   "cg_z": float(rng.uniform(0, 0.03)), "buoyancy_ratio": float(rng.uniform(0.99, 1.01)),
@@ -162,6 +182,9 @@ def test_both_refuse_a_non_finite_jacobian_alike() -> None:
     for module in (kalman_flow_kernel_source, kalman.kalman_flow_kernel):
         with pytest.raises(FloatingPointError, match="not finite"):
             module.lyapunov_flow(a, np.eye(12), np.zeros((12, 12)), 0.01)
+    assert a.shape == (12, 12)
+    with pytest.raises(FloatingPointError, match="not finite"):
+        adaptive_flow_kernel_source.transition_top(a, 0.01)
 
 
 def test_the_filter_step_is_predict_then_correct_to_the_bit() -> None:
