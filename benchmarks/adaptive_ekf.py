@@ -43,7 +43,10 @@ def record_inputs(steps: int) -> dict[str, np.ndarray]:
     from fmus.common.measurement import MEASUREMENT_NAMES
     from fmus.common.vehicle import MOTOR_NAMES
     from fmus.estimator.adaptive_ekf_fmu import COUNT_NAMES, DVL_NAMES
-    take = lambda names, source: np.column_stack([result.column(f"{source}.{n}") for n in names])[1:]
+
+    def take(names, source: str) -> np.ndarray:
+        return np.column_stack([result.column(f"{source}.{n}") for n in names])[1:]
+
     return {"forces": take(MOTOR_NAMES, "controller"), "measurement": take(MEASUREMENT_NAMES, "plant"),
             "dvl": take(DVL_NAMES, "plant"), "counts": take(COUNT_NAMES, "plant").astype(np.int64),
             "valid": take(("dvl_valid",), "plant").astype(np.int64)}

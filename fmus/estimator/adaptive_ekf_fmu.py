@@ -123,7 +123,7 @@ class SubjugatorAdaptiveEKF(SubjugatorSlave):
         if self.preset >= len(PRESETS):
             raise ModelError(f"parameter preset = {self.preset!r} must be one of "
                              + ", ".join(f"{i} ({n})" for i, n in enumerate(PRESET_NAMES)))
-        self.filter = ekf = AdaptiveEKF(
+        self.filter = AdaptiveEKF(
             PRESETS[self.preset], vehicle_parameters(self.vehicle), self.noise_std.get(),
             float(self.dvl_std.get()[0]), self.initial_state.get() + self.initial_offset.get(),
             self.initial_std.get())

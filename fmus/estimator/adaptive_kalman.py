@@ -43,7 +43,7 @@ import numpy as np
 
 from ..common.compiled import compiled_or_source
 from ..common.kinematics import singular_pitch
-from ..common.measurement import MEASURED_STATES, NOISE_STD
+from ..common.measurement import MEASURED_STATES
 from ..common.vehicle import DOF, STATE_NAMES, VehicleParameters, allocation_matrix
 from . import adaptive_flow_kernel as _adaptive_flow_kernel_source
 

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 
+from orchestration.catalog import FMU_SOURCES
 from orchestration.paths import REPO
 
 
@@ -57,10 +58,10 @@ def test_the_wheel_holds_the_sources_and_no_compiled_or_built_files(installed) -
 def test_an_installed_toolkit_runs_from_anywhere_building_its_fmus_once(installed) -> None:
     first = _run(installed, "run", "--stop-time", "2", "--no-plots", "--out", "first")
     assert first.returncode == 0, first.stderr
-    assert "first use: building the 7 FMUs into" in first.stderr
+    assert f"first use: building the {len(FMU_SOURCES)} FMUs into" in first.stderr
     home = installed["home"]
     assert sorted(p.name for p in (home / "build" / "fmus").glob("*.fmu")) == sorted(
-        f"Subjugator{n}.fmu" for n in ("EKF", "Guidance", "HILProxy", "Mission", "PD", "Plant", "SMC"))
+        f"{s.model_identifier}.fmu" for s in FMU_SOURCES)
     assert (home / "systems" / "paper.ssd").is_file()
     metrics = json.loads((installed["work"] / "first" / "metrics.json").read_text())
     assert metrics["status"] == "ok" and metrics["steps"] == 200
