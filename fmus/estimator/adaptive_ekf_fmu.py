@@ -90,9 +90,9 @@ class SubjugatorAdaptiveEKF(SubjugatorSlave):
             ["normalised innovation squared r' S^-1 r of this step's update (0 without new samples)"])
         self.nis_dim_output = self.declare_integers(
             "output", ["nis_dim"], [None], ["number of measurements fused this step (the NIS's chi-square dimension)"])
-        self.declare_integer("preset", 0, "filter configuration: 0 no DVL (one global log scale), "
-                             "1 DVL (per-axis scales, current), 2 realistic (plus biases, Coriolis, "
-                             "thruster lag)", minimum=0)
+        self.declare_integer("preset", 0, "filter configuration: 0 no DVL (one global log scale; surge and "
+                             "sway drag considered in P), 1 DVL (per-axis scales, current), "
+                             "2 realistic (plus biases, Coriolis, thruster lag)", minimum=0)
         self.noise_std = self.declare(
             "parameter", [f"noise_std_{n}" for n in MEASURED_STATES],
             [NOISE_STD[n] for n in MEASURED_STATES], MEASUREMENT_UNITS,
@@ -144,7 +144,8 @@ class SubjugatorAdaptiveEKF(SubjugatorSlave):
     def internal_state(self) -> dict:
         ekf = self.filter
         return {"x": ekf.x.tolist(), "P": ekf.P.tolist(), "thrust": ekf.thrust.tolist(),
-                "seen": [int(c) for c in self.seen], "nis": ekf.nis, "nis_dim": ekf.nis_dim}
+                "seen": [int(c) for c in self.seen], "nis": ekf.nis, "nis_dim": ekf.nis_dim,
+                "sensitivity": ekf.sensitivity.tolist() if ekf.n_consider else []}
 
     def restore_internal_state(self, state: dict) -> None:
         ekf = self.filter
@@ -153,6 +154,8 @@ class SubjugatorAdaptiveEKF(SubjugatorSlave):
         ekf.thrust = np.array(state["thrust"], dtype=float)
         ekf.nis, ekf.nis_dim = float(state["nis"]), int(state["nis_dim"])
         self.seen = np.array(state["seen"], dtype=np.int64)
+        if ekf.n_consider:
+            ekf.sensitivity = np.array(state["sensitivity"], dtype=float).reshape(ekf.n, ekf.n_consider)
         ekf.outputs = ekf.current_outputs()
 
     def _publish(self) -> None:

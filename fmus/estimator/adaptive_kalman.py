@@ -24,7 +24,11 @@ prototype, .wip/issue12-realism-prototype/README.md, "Design"):
 2. Schmidt consider states for what is not observable or not excited (the
    compass bias; the added-mass scales with the DVL): kept in x and P with
    their correlations, but never corrected (their rows of K are zero; the
-   Joseph form keeps P exact for that gain);
+   Joseph form keeps P exact for that gain).  Without a DVL (preset 0) the surge
+   and sway drag are only *considered* in the reported covariance (Bierman's
+   consider analysis, see ``consider_drag``): as Schmidt states their
+   correlations steered the gain, 34 m off a third party's plant after 150 s
+   against 1.0 m without them;
 3. thrust-proportional process noise (DVL presets): each motor's actual thrust
    differs from the command by a fraction k (lag, dead zone, reverse
    asymmetry), white with density (k f)^2 T_f, mapped by M^-1 B.
@@ -124,11 +128,20 @@ class AdaptiveConfig:
     force_bias_std: float = 10.0          # N (N.m); prior sigma
     force_bias_walk: float = 0.1          # N/sqrt(s) (N.m/sqrt(s))
     consider_states: tuple = ()           # never corrected (Schmidt-Kalman)
+    consider_drag: tuple = ()             # DOFs whose drag log scale enters only the reported P
+    consider_drag_std: float = 0.0        # 1; prior sigma of those log scales
 
 
+#: Prior sigma of preset 0's considered surge and sway drag log scales (1): a factor
+#: e^0.3 = 1.35 at one sigma, so a plant with 25 % more surge drag (ln 1.25 = 0.75 sigma;
+#: tests/external/test_third_party_plant.py) is inside the filter's stated uncertainty.
+NO_DVL_AXIS_DRAG_STD = 0.3
 #: Preset 0, no DVL: one global log scale with a wide prior (0.5-4 within 1.4 sigma),
-#: the paper EKF's Q and sensors.
-NO_DVL = AdaptiveConfig(name="no_dvl")
+#: the paper EKF's Q and sensors.  A drag mismatch of one axis is not observable without
+#: a DVL (issue 12), so the surge and sway drag log scales are consider parameters: the
+#: estimate and its gain are those of the 13-state filter, and the published covariance
+#: adds what those unknown drags do to the error (``AdaptiveEKF.reported_covariance``).
+NO_DVL = AdaptiveConfig(name="no_dvl", consider_drag=("u", "v"), consider_drag_std=NO_DVL_AXIS_DRAG_STD)
 #: Preset 1, with a DVL (paper-physics vehicle): drag scales estimated (prior a factor
 #: 1.65), added-mass scales as consider states (prior 20 %: only the dive excites them),
 #: the NED current, 1e-4 acceleration noise on every axis and a 20 % thrust uncertainty
@@ -228,7 +241,74 @@ class AdaptiveEKF:
         self._take = np.where(present, self.outputs_index, 0)
         self._pair_flat = _PAIR_I * n + _PAIR_J
         self._patterns: dict[bytes, tuple] = {}
+        self._setup_consider(index, n_scale)
         self.outputs = self.current_outputs()
+
+    def _setup_consider(self, index: dict, n_scale: int) -> None:
+        """Consider analysis (Bierman 1977, "Factorization Methods for Discrete Sequential
+        Estimation", ch. VIII): the filter assumes the considered drag log scales theta_c
+        are 0; if they are not, its error e = x_hat - x grows as S theta_c with
+        S' = A S - df/dtheta_c (predict) and S+ = (I - K H) S (update, the filter's own K),
+        S(0) = 0, so the error covariance it publishes is P + S Sigma_c S'."""
+        c = self.config
+        k = len(c.consider_drag)
+        self.n_consider = k
+        if not k:
+            return
+        first = 12 + n_scale                  # the considered scales sit after the estimated ones
+        self._ext_keep = np.array([i if i < first else i + k for i in range(self.n)], np.int64)
+        self._ext_consider = np.arange(first, first + k)
+        extra = np.zeros((6, k))
+        for j, d in enumerate(c.consider_drag):
+            extra[DOF.index(d), j] = 1.0
+        self._ext_model = (self.rigid, self.added, self.drag, np.hstack((self.drag_map, extra)),
+                           np.hstack((self.added_map, np.zeros((6, k)))),
+                           self.i_current + k if self.i_current >= first else self.i_current,
+                           self.force_dof, np.where(self.force_state >= first, self.force_state + k,
+                                                    self.force_state).astype(np.int64), self.coriolis)
+        self.sensitivity = np.zeros((self.n, k))
+        self.consider_covariance = np.eye(k) * c.consider_drag_std ** 2
+        self._measurement_rows: dict[bytes, np.ndarray] = {}
+
+    def _consider_predict(self, forces: np.ndarray, h: float) -> None:
+        """S over one step, with A and df/dtheta_c at the prior estimate (the kernel's
+        jacobian on the layout extended by theta_c = 0) and e^{A h} to second order."""
+        c = self.config
+        applied = np.clip(forces, -self.thrust_max, self.thrust_max)
+        if c.thruster_time_constant > 0.0:    # the kernel's exact step average of the lag
+            lag = c.thruster_time_constant
+            applied = applied + (self.thrust - applied) * (lag / h) * (1.0 - math.exp(-h / lag))
+        x = np.zeros(self.n + self.n_consider)
+        x[self._ext_keep] = self.x
+        _, a = adaptive_flow_kernel.jacobian(x, self.allocation @ applied, *self._ext_model)
+        a_ff = a[np.ix_(self._ext_keep, self._ext_keep)]
+        a_fc = a[np.ix_(self._ext_keep, self._ext_consider)]
+        ha = h * a_ff
+        s = self.sensitivity
+        self.sensitivity = s + ha @ (s + 0.5 * (ha @ s)) - h * (a_fc + 0.5 * (ha @ a_fc))
+
+    def _consider_update(self, picked: tuple, pattern: bytes) -> None:
+        """S+ = (I - K H) S with the filter's gain K = P H' (H P H' + R)^-1 (P the prior)."""
+        rows, states, biases, variance = picked[:4]
+        h_matrix = self._measurement_rows.get(pattern)
+        if h_matrix is None:
+            h_matrix = np.zeros((len(rows), self.n))
+            h_matrix[np.arange(len(rows)), states] = 1.0
+            for j, b in enumerate(biases):
+                if b >= 0:
+                    h_matrix[j, b] += 1.0
+            self._measurement_rows[pattern] = h_matrix
+        p_ht = self.P @ h_matrix.T
+        innovation = h_matrix @ p_ht + np.diag(variance)
+        h_s = h_matrix @ self.sensitivity
+        self.sensitivity = self.sensitivity - p_ht @ np.linalg.solve(innovation, h_s)
+
+    def reported_covariance(self) -> np.ndarray:
+        """The published error covariance: P, plus S Sigma_c S' with consider parameters."""
+        if not self.n_consider:
+            return self.P
+        s = self.sensitivity
+        return self.P + s @ self.consider_covariance @ s.T
 
     def model(self) -> tuple:
         """The model arguments of the kernel's derivative and jacobian."""
@@ -247,6 +327,8 @@ class AdaptiveEKF:
         """Predict over the step with the commanded forces, then fuse the rows of the
         11-vector ``measurement`` whose ``fuse`` is true: two kernel calls."""
         c = self.config
+        if self.n_consider:
+            self._consider_predict(np.asarray(forces, float), h)
         try:
             self.x, self.P, self.thrust = adaptive_flow_kernel.predict(
                 self.x, self.P, np.ascontiguousarray(forces, float), self.thrust, h, self.rigid,
@@ -264,6 +346,8 @@ class AdaptiveEKF:
         rows = picked[0]
         self.nis_dim = len(rows)
         if self.nis_dim:
+            if self.n_consider:
+                self._consider_update(picked, pattern)
             self.x, self.P, self.nis = adaptive_flow_kernel.update(
                 self.x, self.P, np.asarray(measurement, float).take(rows), *picked[1:], self.gain_mask)
         else:
@@ -271,13 +355,14 @@ class AdaptiveEKF:
         self.outputs = self.current_outputs()
 
     def sigma(self) -> np.ndarray:
-        return np.sqrt(np.diag(self.P))
+        return np.sqrt(np.diag(self.reported_covariance()))
 
     def current_outputs(self) -> np.ndarray:
         """The published vector: x_1..12, P_ii 1..12, the 66 correlations P_ij / (s_i s_j)
         of the vehicle states (i < j), the augmented values and sigmas (0 where absent), NIS."""
-        variance = self.P.diagonal()
+        covariance = self.reported_covariance()
+        variance = covariance.diagonal()
         sigma = np.sqrt(variance)
-        rho = self.P.take(self._pair_flat) / (sigma.take(_PAIR_I) * sigma.take(_PAIR_J))
+        rho = covariance.take(self._pair_flat) / (sigma.take(_PAIR_I) * sigma.take(_PAIR_J))
         return np.concatenate((self.x[:12], variance[:12], rho, self.x.take(self._take) * self._present,
                                sigma.take(self._take) * self._present, (self.nis,)))

@@ -92,9 +92,14 @@ def cases(quick: bool = False) -> list[Case]:
 
 
 def _initial_error(seed: int) -> dict:
-    """Matched twin: initial estimate minus truth drawn from the filter's P0 (own stream)."""
+    """Matched twin: initial estimate minus truth drawn from the filter's P0, and the plant's
+    surge and sway drag factors from the prior of preset 0's consider states (own streams):
+    the plant is a draw of the filter's model, as the NEES band presumes."""
+    from fmus.estimator.adaptive_kalman import NO_DVL_AXIS_DRAG_STD
     draw = np.random.default_rng(np.random.SeedSequence([seed, 12])).normal(0.0, INITIAL_STD)
-    return {f"estimator.initial_offset_{n}": float(e) for n, e in zip(STATE_NAMES, draw)}
+    drag = np.random.default_rng(np.random.SeedSequence([seed, 13])).normal(0.0, NO_DVL_AXIS_DRAG_STD, 2)
+    return ({f"estimator.initial_offset_{n}": float(e) for n, e in zip(STATE_NAMES, draw)}
+            | {f"plant.drag_scale_{d}": float(np.exp(e)) for d, e in zip("uv", drag)})
 
 
 def run_one(system: str, parameters: dict, stop_time: float) -> tuple[dict, dict]:

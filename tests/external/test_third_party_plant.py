@@ -8,6 +8,7 @@ import json
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 from helpers import subjugator
 from pythonfmu.builder import FmuBuilder
@@ -25,8 +26,8 @@ def third_party_plant(tmp_path_factory) -> Path:
     return work / "ThirdPartyPlant.fmu"
 
 
-def _run(out: Path, plant: Path, *args: str) -> tuple[object, dict]:
-    done = subjugator("run", "--no-plots", "--stop-time", "60", "--replace", f"plant={plant}",
+def _run(out: Path, plant: Path, *args: str, stop_time: float = 60.0) -> tuple[object, dict]:
+    done = subjugator("run", "--no-plots", "--stop-time", f"{stop_time:g}", "--replace", f"plant={plant}",
                       "--out", str(out), *args)
     metrics = json.loads((out / "metrics.json").read_text())
     return done, metrics
@@ -61,3 +62,33 @@ def test_strict_bindings_refuse_what_the_replacement_lacks(third_party_plant, tm
     assert done.returncode == 2
     assert "parameter binding plant.hydro_scale: the FMU has no such variable" in done.stderr
     assert metrics["status"] == "failed"
+
+
+#: chi2(2) at 0.9973: the x-y error inside its "3 sigma" ellipse.
+CHI2_2_3SIGMA = 11.83
+
+
+def test_the_adaptive_ekf_is_not_overconfident_on_the_third_party_plant(third_party_plant, tmp_path) -> None:
+    """Issue 12: without a DVL the plant's 25 % more surge drag and its Coriolis terms are not
+    observable, so preset 0 cannot remove the error they cause; but its sigma must cover it
+    (the surge and sway drag consider states).  Before them it reported centimetres while
+    1.7 m off (NEES mean 1.9e4 over 300 s)."""
+    done, metrics = _run(tmp_path, third_party_plant, "--replace", "estimator=adaptive", stop_time=150.0)
+    # the vehicle does leave the path (the unchanged estimate of the 13-state filter), and the
+    # run says so (issue 12, item 4) ...
+    assert done.returncode == 4, done.stderr
+    assert "subjugator run: tracking lost: the true position error never stayed below 0.5 m" in done.stderr
+    # ... but the estimator's reported covariance now covers its error
+    assert metrics["nees_covariance"] == "full" and metrics["nees_dim"] == 12
+    csv = tmp_path / "timeseries.csv"
+    names = csv.open().readline().strip().split(",")
+    data = dict(zip(names, np.loadtxt(csv, delimiter=",", skiprows=1).T))
+    error = np.stack([data["estimator.x"] - data["plant.x"], data["estimator.y"] - data["plant.y"]])
+    sx, sy = np.sqrt(data["estimator.P_x"]), np.sqrt(data["estimator.P_y"])
+    rho = data["estimator.rho_x_y"]
+    # the squared Mahalanobis distance of the x-y error under the reported 2 x 2 covariance
+    d2 = ((error[0] / sx) ** 2 - 2 * rho * error[0] * error[1] / (sx * sy) + (error[1] / sy) ** 2) / (1 - rho ** 2)
+    settled = data["time"] >= 20.0
+    assert np.mean(d2[settled] <= CHI2_2_3SIGMA) >= 0.9, np.mean(d2[settled] <= CHI2_2_3SIGMA)
+    # the mismatch is real: the vehicle does end up off the path by more than the twin's centimetres
+    assert np.max(np.hypot(*error)[settled]) > 0.1

@@ -4,6 +4,8 @@ flow against the paper EKF's exact Lyapunov flow, its Joseph update against the
 textbook forms, and its stability with precise sensors."""
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -159,3 +161,45 @@ def test_the_no_dvl_preset_uses_the_paper_ekfs_process_noise() -> None:
     pytest.importorskip("pythonfmu")
     from fmus.estimator.ekf_fmu import PROCESS_NOISE
     assert adaptive_kalman.PAPER_PROCESS_NOISE == PROCESS_NOISE
+
+
+def _fly(ekf: AdaptiveEKF, forces: np.ndarray, fuse: np.ndarray, steps: int, rng) -> None:
+    for _ in range(steps):
+        ekf.step(forces, rng.normal(0.0, 1e-3, 11), fuse, 0.01)
+
+
+def test_the_considered_drags_leave_the_estimate_alone() -> None:
+    """Preset 0's surge and sway drag only enter the published covariance: x and P are
+    those of the same filter without them, to the bit, and P + S Sigma_c S' is larger."""
+    plain = _filter(dataclasses.replace(adaptive_kalman.NO_DVL, consider_drag=()))
+    considered = _filter(adaptive_kalman.NO_DVL)
+    assert considered.n == plain.n == 13 and considered.n_consider == 2
+    fuse = np.array([True] * 8 + [False] * 3)
+    forces = np.array([60.0, 55.0, 5.0, -5.0, 20.0, 10.0])
+    for ekf in (plain, considered):
+        _fly(ekf, forces, fuse, 300, np.random.default_rng(4))
+    np.testing.assert_array_equal(considered.x, plain.x)
+    np.testing.assert_array_equal(considered.P, plain.P)
+    extra = considered.reported_covariance() - considered.P
+    assert np.all(np.linalg.eigvalsh(extra) > -1e-12) and extra[6, 6] > 0.0 and extra[7, 7] > 0.0
+
+
+def test_the_drag_sensitivity_is_the_derivative_of_the_error() -> None:
+    """S d theta is x_hat (model: nominal drag) minus the estimate of a filter whose model
+    has the surge (sway) drag times e^d theta, the same inputs, no measurements (first order)."""
+    fuse = np.zeros(11, dtype=bool)
+    forces = np.array([60.0, 55.0, 20.0, 10.0, 5.0, -5.0])
+    considered = _filter(adaptive_kalman.NO_DVL)
+    _fly(considered, forces, fuse, 200, np.random.default_rng(5))
+    step = 1e-4
+    plain = dataclasses.replace(adaptive_kalman.NO_DVL, consider_drag=())
+    for column, dof in enumerate((0, 1)):
+        drag = list(NOMINAL.drag)
+        drag[dof] *= np.exp(step)
+        other = AdaptiveEKF(plain, dataclasses.replace(NOMINAL, drag=tuple(drag)), SIGMA, 0.01,
+                            np.zeros(12), INITIAL_STD)
+        _fly(other, forces, fuse, 200, np.random.default_rng(5))
+        difference = (considered.x - other.x)[:12] / step
+        sensitivity = considered.sensitivity[:12, column]
+        assert np.max(np.abs(sensitivity - difference)) < 1e-2 * np.max(np.abs(difference))
+        assert np.abs(difference).max() > 1e-3
