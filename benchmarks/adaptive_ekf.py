@@ -86,9 +86,10 @@ def _filter_step(preset: int, inputs: dict, use_dvl: bool) -> tuple[float, int]:
         new = [i for i in range(len(GROUPS)) if k == 0 or counts[k, i] != counts[k - 1, i]]
         if not (use_dvl and inputs["valid"][k, 0] == 1):
             new = [i for i in new if GROUPS[i] != "dvl"]
-        rows = (np.concatenate([np.array(GROUP_ROWS[GROUPS[i]]) for i in new]) if new
-                else np.zeros(0, dtype=np.int64))
-        records.append((inputs["forces"][k], np.concatenate([inputs["measurement"][k], inputs["dvl"][k]]), rows))
+        fuse = np.zeros(11, dtype=bool)      # step() takes the mask of the rows to fuse
+        for i in new:
+            fuse[list(GROUP_ROWS[GROUPS[i]])] = True
+        records.append((inputs["forces"][k], np.concatenate([inputs["measurement"][k], inputs["dvl"][k]]), fuse))
     start = time.process_time()
     for forces, z, rows in records:
         ekf.step(forces, z, rows, 0.01)
