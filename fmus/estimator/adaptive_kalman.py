@@ -27,7 +27,7 @@ prototype, .wip/issue12-realism-prototype/README.md, "Design"):
    Joseph form keeps P exact for that gain).  Without a DVL (preset 0) the surge
    and sway drag are only *considered* in the reported covariance (Bierman's
    consider analysis, see ``consider_drag``): as Schmidt states their
-   correlations steered the gain, 34 m off a third party's plant after 150 s
+   correlations steered the gain, 34 m off a third party's plant after 150 s (prior 0.3)
    against 1.0 m without them;
 3. thrust-proportional process noise (DVL presets): each motor's actual thrust
    differs from the command by a fraction k (lag, dead zone, reverse
@@ -133,9 +133,11 @@ class AdaptiveConfig:
 
 
 #: Prior sigma of preset 0's considered surge and sway drag log scales (1): a factor
-#: e^0.3 = 1.35 at one sigma, so a plant with 25 % more surge drag (ln 1.25 = 0.75 sigma;
+#: e^0.2 = 1.22 at one sigma, so a plant with 25 % more surge drag (ln 1.25 = 1.1 sigma;
 #: tests/external/test_third_party_plant.py) is inside the filter's stated uncertainty.
-NO_DVL_AXIS_DRAG_STD = 0.3
+#: Not more: the analysis is first order in theta_c, and at 0.3 the matched twin's NEES
+#: (drags drawn from this prior) rose to 14.8, above its 95 % band (results/realism/README.md).
+NO_DVL_AXIS_DRAG_STD = 0.2
 #: Preset 0, no DVL: one global log scale with a wide prior (0.5-4 within 1.4 sigma),
 #: the paper EKF's Q and sensors.  A drag mismatch of one axis is not observable without
 #: a DVL (issue 12), so the surge and sway drag log scales are consider parameters: the
