@@ -268,6 +268,8 @@ class AdaptiveEKF:
                            self.i_current + k if self.i_current >= first else self.i_current,
                            self.force_dof, np.where(self.force_state >= first, self.force_state + k,
                                                     self.force_state).astype(np.int64), self.coriolis)
+        self._trailing = first == self.n          # theta_c last: plain slices, no fancy indexing
+        self._ext_x = np.zeros(self.n + k)
         self.sensitivity = np.zeros((self.n, k))
         self.consider_covariance = np.eye(k) * c.consider_drag_std ** 2
         self._measurement_rows: dict[bytes, np.ndarray] = {}
@@ -280,11 +282,17 @@ class AdaptiveEKF:
         if c.thruster_time_constant > 0.0:    # the kernel's exact step average of the lag
             lag = c.thruster_time_constant
             applied = applied + (self.thrust - applied) * (lag / h) * (1.0 - math.exp(-h / lag))
-        x = np.zeros(self.n + self.n_consider)
-        x[self._ext_keep] = self.x
+        x, n = self._ext_x, self.n
+        if self._trailing:
+            x[:n] = self.x
+        else:
+            x[self._ext_keep] = self.x
         _, a = adaptive_flow_kernel.jacobian(x, self.allocation @ applied, *self._ext_model)
-        a_ff = a[np.ix_(self._ext_keep, self._ext_keep)]
-        a_fc = a[np.ix_(self._ext_keep, self._ext_consider)]
+        if self._trailing:
+            a_ff, a_fc = a[:n, :n], a[:n, n:]
+        else:
+            a_ff = a[np.ix_(self._ext_keep, self._ext_keep)]
+            a_fc = a[np.ix_(self._ext_keep, self._ext_consider)]
         ha = h * a_ff
         s = self.sensitivity
         self.sensitivity = s + ha @ (s + 0.5 * (ha @ s)) - h * (a_fc + 0.5 * (ha @ a_fc))
@@ -292,16 +300,18 @@ class AdaptiveEKF:
     def _consider_update(self, picked: tuple, pattern: bytes) -> None:
         """S+ = (I - K H) S with the filter's gain K = P H' (H P H' + R)^-1 (P the prior)."""
         rows, states, biases, variance = picked[:4]
-        h_matrix = self._measurement_rows.get(pattern)
-        if h_matrix is None:
+        cached = self._measurement_rows.get(pattern)
+        if cached is None:
             h_matrix = np.zeros((len(rows), self.n))
             h_matrix[np.arange(len(rows)), states] = 1.0
             for j, b in enumerate(biases):
                 if b >= 0:
                     h_matrix[j, b] += 1.0
-            self._measurement_rows[pattern] = h_matrix
-        p_ht = self.P @ h_matrix.T
-        innovation = h_matrix @ p_ht + np.diag(variance)
+            cached = self._measurement_rows[pattern] = (h_matrix, np.ascontiguousarray(h_matrix.T),
+                                                        np.diag(variance))
+        h_matrix, h_t, r = cached
+        p_ht = self.P @ h_t
+        innovation = h_matrix @ p_ht + r
         h_s = h_matrix @ self.sensitivity
         self.sensitivity = self.sensitivity - p_ht @ np.linalg.solve(innovation, h_s)
 
