@@ -83,7 +83,9 @@ def test_moments_first_keeps_the_moment_and_the_direction_of_the_force(tau, thru
     if np.linalg.norm(tau[:3]) > 1e-9:
         assert parallel(achieved[:3], tau[:3]) == pytest.approx(1.0, abs=1e-12)
         a = float(achieved[:3] @ tau[:3] / (tau[:3] @ tau[:3]))
-        assert -1e-12 <= a <= 1.0 + 1e-12
+        # round-off in a grows as the force is small beside the whole demand
+        slack = 1e-12 * max(1.0, float(np.linalg.norm(tau) / np.linalg.norm(tau[:3])))
+        assert -slack <= a <= 1.0 + slack
         if np.max(np.abs(B_INVERSE @ tau)) > thrust_max:    # cut: some motor is at its limit
             assert a < 1.0
             assert np.max(np.abs(forces)) == pytest.approx(thrust_max, rel=1e-9)
