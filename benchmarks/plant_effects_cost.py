@@ -21,6 +21,7 @@ import numpy as np  # noqa: E402
 
 from fmus.common.plant_effects import REALISTIC  # noqa: E402
 from fmus.plant.plant_fmu import SubjugatorPlant  # noqa: E402
+from orchestration.engine.inprocess import ModelUnit  # noqa: E402
 
 H = 0.01
 #: The configurations timed: name -> parameters.
@@ -35,18 +36,12 @@ CONFIGURATIONS = {
 
 
 def _plant(parameters: dict) -> SubjugatorPlant:
-    slave = SubjugatorPlant(instance_name="plant")
-    by_name = {v.name: v for v in slave.vars.values()}
+    unit = ModelUnit("plant", SubjugatorPlant)      # the in-process engine's own set-up path
+    unit.instantiate()
     for name, value in parameters.items():
-        variable = by_name[name]
-        if type(variable).__name__ == "Integer":
-            slave.set_integer([variable.value_reference], [int(value)])
-        else:
-            slave.set_real([variable.value_reference], [float(value)])
-    slave.setup_experiment(0.0, None, None)
-    slave.enter_initialization_mode()
-    slave.exit_initialization_mode()
-    return slave
+        unit.set_value(name, value)
+    unit.initialize(0.0, None)
+    return unit.slave
 
 
 def _time_block(parameters: dict, forces: np.ndarray) -> float:

@@ -13,23 +13,19 @@ from fmus.common.plant_effects import GRAVITY, SampleClock, gauss_markov_step
 from fmus.common.vehicle import NOMINAL, VehicleDynamics, mass_matrix_diagonal, saturate
 from fmus.plant.plant_fmu import SubjugatorPlant
 
+from orchestration.engine.inprocess import ModelUnit
+
 H = 0.01
 
 
 def plant(**parameters) -> SubjugatorPlant:
     """An initialised plant slave with these parameters (Real or Integer, by name)."""
-    slave = SubjugatorPlant(instance_name="plant")
-    by_name = {v.name: v for v in slave.vars.values()}
+    unit = ModelUnit("plant", SubjugatorPlant)      # the in-process engine's own set-up path
+    unit.instantiate()
     for name, value in parameters.items():
-        variable = by_name[name]
-        if type(variable).__name__ == "Integer":
-            slave.set_integer([variable.value_reference], [int(value)])
-        else:
-            slave.set_real([variable.value_reference], [float(value)])
-    slave.setup_experiment(0.0, None, None)
-    slave.enter_initialization_mode()
-    slave.exit_initialization_mode()
-    return slave
+        unit.set_value(name, value)
+    unit.initialize(0.0, None)
+    return unit.slave
 
 
 def refused(**parameters) -> str:
