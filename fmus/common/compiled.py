@@ -29,6 +29,7 @@ import importlib
 import os
 import re
 import sysconfig
+import textwrap
 from pathlib import Path
 from types import ModuleType
 
@@ -58,14 +59,8 @@ def relative_imports(path: Path) -> list[Path]:
     """The module files that ``path`` imports with relative imports (``from .x import y``,
     ``from ..common.x import y``, ``from . import x``, ``from ..common import x``), those
     that exist on disk; a package's ``__init__.py`` counts too."""
-    source = path.read_bytes()
-    if not RELATIVE_IMPORT_TEXT.search(source):
-        return []
-    tree = ast.parse(source, filename=str(path))
     found: list[Path] = []
-    for node in ast.walk(tree):
-        if not isinstance(node, ast.ImportFrom) or node.level == 0:
-            continue
+    for node in _relative_import_nodes(path.read_bytes()):
         base = path.parent
         for _ in range(node.level - 1):
             base = base.parent
@@ -77,6 +72,36 @@ def relative_imports(path: Path) -> list[Path]:
         candidates.extend(package / f"{alias.name}.py" for alias in node.names)
         found.extend(c for c in candidates if c.is_file())
     return found
+
+
+def _relative_import_nodes(source: bytes) -> list[ast.ImportFrom]:
+    """The relative ``from`` imports of a module, each statement parsed on its own.
+
+    Only the statements the regular expression finds are parsed (a whole kernel's
+    ast.parse costs milliseconds, paid by every FMU at every load): from the start of
+    the line to the end of the statement (its closing parenthesis, or the first line
+    end without a backslash).  A match inside a string that happens to parse can only
+    add a dependency, which makes the hash stricter, never looser."""
+    nodes: list[ast.ImportFrom] = []
+    for match in RELATIVE_IMPORT_TEXT.finditer(source):
+        start = source.rfind(b"\n", 0, match.start()) + 1
+        end = match.end()
+        while True:
+            line_end = source.find(b"\n", end)
+            line_end = len(source) if line_end < 0 else line_end
+            statement = source[start:line_end]
+            if statement.count(b"(") > statement.count(b")") or statement.rstrip().endswith(b"\\"):
+                if line_end == len(source):
+                    break
+                end = line_end + 1
+                continue
+            break
+        try:
+            tree = ast.parse(textwrap.dedent(statement.decode("utf-8")))
+        except (SyntaxError, UnicodeDecodeError, ValueError):
+            continue                      # not a statement (prose in a docstring)
+        nodes.extend(n for n in tree.body if isinstance(n, ast.ImportFrom) and n.level > 0)
+    return nodes
 
 
 def kernel_dependencies(path: Path) -> list[Path]:
@@ -122,11 +147,12 @@ def _load_twin(module: ModuleType) -> ModuleType:
     source = getattr(module, "__file__", None)
     if not source or not Path(source).is_file():
         raise ImportError(f"{module.__name__} has no source file to hash ({source!r})")
-    twin = twin_path(Path(source))
+    stem = twin_stem(Path(source))            # hashed once: it parses the kernel and its imports
+    twin = Path(source).with_name(stem + EXT_SUFFIX)
     if not twin.is_file():
         raise ImportError(f"no compiled twin {twin.name} beside {Path(source).name}")
     package, _, _ = module.__name__.rpartition(".")
-    name = f"{package}.{twin_stem(Path(source))}" if package else twin_stem(Path(source))
+    name = f"{package}.{stem}" if package else stem
     try:
         compiled = importlib.import_module(name)
     except Exception as error:  # wrong platform or ABI, damaged file, missing libstdc++ ...

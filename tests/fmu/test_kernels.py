@@ -7,6 +7,7 @@ fmus/ (a kernel in ``role/`` importing a kernel in ``common/`` relatively).
 """
 from __future__ import annotations
 
+import ast
 import importlib
 import shutil
 import sys
@@ -166,6 +167,32 @@ def test_hash_is_the_file_hash_without_relative_imports(toy):
     assert kernel_hash(base) == hashlib.sha256(base.read_bytes()).hexdigest()[:12]
     flow = toy / "role" / "flow.py"
     assert kernel_hash(flow) != hashlib.sha256(flow.read_bytes()).hexdigest()[:12]  # base.py is in it
+
+
+def test_every_form_of_relative_import_is_found_and_prose_is_not(tmp_path, monkeypatch):
+    """The loader parses only the import statements (compiled._relative_import_nodes):
+    multi-line ones, indented ones, ``from . import`` of a module, and a docstring's
+    words that do not parse must all come out as the whole-file parse would."""
+    package = tmp_path / "pkg"
+    for name in ("common/__init__.py", "common/a.py", "common/b.py", "common/c.py", "common/d.py",
+                 "role/__init__.py", "role/e.py"):
+        (package / name).parent.mkdir(parents=True, exist_ok=True)
+        (package / name).write_text("")
+    kernel = package / "role" / "k.py"
+    kernel.write_text('"""A kernel; from . the docstring speaks of imports"""\n'
+                      "from ..common.a import f\n"
+                      "from ..common import (b,\n    c)\n"
+                      "from . \\\n    import e\n"
+                      "def g():\n    from ..common.d import h\n    return h\n")
+    found = sorted(p.relative_to(package).as_posix() for p in compiled.relative_imports(kernel))
+
+    def whole_file(source: bytes) -> list:
+        return [n for n in ast.walk(ast.parse(source)) if isinstance(n, ast.ImportFrom) and n.level > 0]
+
+    monkeypatch.setattr(compiled, "_relative_import_nodes", whole_file)
+    expected = sorted(p.relative_to(package).as_posix() for p in compiled.relative_imports(kernel))
+    assert found == expected
+    assert {"common/a.py", "common/b.py", "common/c.py", "common/d.py", "role/e.py"} <= set(found)
 
 
 def test_compiler_finds_kernels_caches_and_removes_stale_twins(toy):
