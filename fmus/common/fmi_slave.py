@@ -66,6 +66,10 @@ class Block:
         else:
             self._store[self.start:self.stop] = [float(v) for v in values]
 
+    def set_floats(self, values: list[float]) -> None:
+        """:meth:`set` of a list the caller knows holds Python floats (no conversion: the hot path)."""
+        self._store[self.start:self.stop] = values
+
     def as_dict(self) -> dict[str, float]:
         return dict(zip(self.names, self._store[self.start:self.stop]))
 
@@ -87,6 +91,17 @@ class IntegerBlock(Block):
     def set_ints(self, values: list[int]) -> None:
         """:meth:`set` of a list the caller knows holds Python ints (no conversion: the hot path)."""
         self._store[self.start:self.stop] = values
+
+
+def _adjacent_runs(blocks: Sequence[Block]) -> list[tuple[int, int]]:
+    """(start, stop) of each run of blocks that follow one another in the store."""
+    runs: list[tuple[int, int]] = []
+    for block in sorted(blocks, key=lambda b: b.start):
+        if runs and runs[-1][1] == block.start:
+            runs[-1] = (runs[-1][0], block.stop)
+        else:
+            runs.append((block.start, block.stop))
+    return runs
 
 
 class SubjugatorSlave(Fmi2Slave):
@@ -114,6 +129,7 @@ class SubjugatorSlave(Fmi2Slave):
         self._access: dict[tuple[int, ...], slice | tuple[int, ...]] = {}   # see get_real
         self.specs: list[VariableSpec] = []
         self._inputs: list[Block] = []
+        self._input_runs: list[tuple[int, int]] = []   # (start, stop) of adjacent input blocks
         self._parameters: list[Block] = []
         self._integer_minimum: dict[str, int] = {}
         #: Integer inputs and outputs (declare_integers), stored like the Reals.
@@ -159,9 +175,18 @@ class SubjugatorSlave(Fmi2Slave):
             self._real_index[variable.value_reference] = position
         if causality == "input":
             self._inputs.append(block)
+            self._input_runs = _adjacent_runs(self._inputs)
         elif causality == "parameter":
             self._parameters.append(block)
         return block
+
+    def joined(self, *blocks: Block) -> Block:
+        """One Block over ``blocks``, which must follow one another in the store: a
+        step then reads, or writes, all of them at once."""
+        for before, after in zip(blocks, blocks[1:]):
+            if before.stop != after.start:
+                raise KeyError(f"{self.component}: {after.names[0]} does not follow {before.names[-1]}")
+        return Block(self._real, blocks[0].start, [n for b in blocks for n in b.names])
 
     def declare_integer(self, name: str, start: int, description: str, minimum: int = 0) -> None:
         """An Integer parameter (a seed, a count), stored as an attribute."""
@@ -378,17 +403,26 @@ class SubjugatorSlave(Fmi2Slave):
                 raise ModelError(f"parameter {name} = {getattr(self, name)!r} must be >= {minimum}")
 
     def _validate_inputs(self, current_time: float) -> None:
-        for block in self._inputs:
-            values = self._real[block.start:block.stop]
-            if not all(map(math.isfinite, values)):
-                name, value = next((n, v) for n, v in zip(block.names, values) if not math.isfinite(v))
-                raise ModelError(f"input {name} = {value!r} is not finite")
-        store = self._integer
+        # One sum per run of adjacent input blocks: it is finite when every value is
+        # (a NaN or an infinity propagates); only a sum that is not, which finite values
+        # can also give by overflowing, is searched value by value.
+        store = self._real
+        for start, stop in self._input_runs:
+            if not math.isfinite(sum(store[start:stop])):
+                self._refuse_non_finite_input()
+        store_i = self._integer
         for position, name, low, high in self._integer_bounds:
-            value = store[position]
+            value = store_i[position]
             if (low is not None and value < low) or (high is not None and value > high):
                 raise ModelError(f"input {name} = {value!r} is outside "
                                  f"[{'' if low is None else low}, {'' if high is None else high}]")
+
+    def _refuse_non_finite_input(self) -> None:
+        """Raise the ModelError naming the first non-finite input, if there is one."""
+        for block in self._inputs:
+            for name, value in zip(block.names, self._real[block.start:block.stop]):
+                if not math.isfinite(value):
+                    raise ModelError(f"input {name} = {value!r} is not finite")
 
     def _spec(self, name: str) -> VariableSpec:
         return next(s for s in self.specs if s.name == name)

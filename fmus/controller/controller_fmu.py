@@ -54,6 +54,10 @@ class ControllerPorts:
         self.surface: Block = slave.declare(
             "output", SURFACE_NAMES, [None] * 6, SURFACE_UNITS,
             [f"sliding variable s in {d} (eq 19, body frame)" for d in DOF])
+        # The inputs, and the outputs, are each one run of the store: read and written whole.
+        self.inputs = slave.joined(self.pose_reference, self.rate_reference, self.acceleration_reference,
+                                   self.state)
+        self.outputs = slave.joined(self.forces, self.surface)
 
 
 class ControlLaw(Protocol):
@@ -102,7 +106,6 @@ class ControllerFmu(SubjugatorSlave):
 
     def _compute(self) -> None:
         ports = self.ports
-        forces, s = self.law.compute(ports.state.get(), ports.pose_reference.get(),
-                                     ports.rate_reference.get(), ports.acceleration_reference.get())
-        ports.forces.set(forces)
-        ports.surface.set(s)
+        values = ports.inputs.get()        # pose, rate and acceleration reference, state (views below)
+        forces, s = self.law.compute(values[18:], values[:6], values[6:12], values[12:18])
+        ports.outputs.set_floats(forces.tolist() + s.tolist())
