@@ -60,11 +60,20 @@ class Block:
     def get(self) -> np.ndarray:
         return np.array(self._store[self.start:self.stop])
 
+    def get_floats(self) -> list[float]:
+        """The values as a list (no array: the hot path of a model that works on lists)."""
+        return self._store[self.start:self.stop]
+
     def set(self, values: Iterable[float]) -> None:
         if isinstance(values, np.ndarray):   # the usual case; tolist() is one C call
             self._store[self.start:self.stop] = values.astype(float, copy=False).tolist()
         else:
             self._store[self.start:self.stop] = [float(v) for v in values]
+
+    def set_floats(self, values: list[float]) -> None:
+        """:meth:`set` of a list the caller knows holds exactly ``len(names)`` Python floats
+        (no conversion: the hot path of a model that keeps its per-step values as lists)."""
+        self._store[self.start:self.stop] = values
 
     def as_dict(self) -> dict[str, float]:
         return dict(zip(self.names, self._store[self.start:self.stop]))

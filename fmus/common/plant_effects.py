@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, Sequence
 
 import numpy as np
 
@@ -210,12 +210,11 @@ def full_model(mass: float, inertia, added_mass, drag, allocation: np.ndarray,
                      np.array([weight, values["buoyancy_ratio"] * weight, *r_g]))
 
 
-def thrust_target(applied: np.ndarray, deadband: float, reverse_ratio: float) -> np.ndarray:
+def thrust_target(applied: Sequence[float], deadband: float, reverse_ratio: float) -> list[float]:
     """The thrust a saturated command gives: zero inside the dead zone, reverse thrust
-    times ``reverse_ratio`` (no-ops at 0 and 1).  Scalar Python: a third of numpy's cost
-    on six values."""
-    return np.array([0.0 if -deadband < f < deadband else (reverse_ratio * f if f < 0.0 else f)
-                     for f in applied.tolist()])
+    times ``reverse_ratio`` (no-ops at 0 and 1).  On Python floats, in and out: a third
+    of numpy's cost on six values (the plant keeps its per-step values as lists)."""
+    return [0.0 if -deadband < f < deadband else (reverse_ratio * f if f < 0.0 else f) for f in applied]
 
 
 def gauss_markov_factors(std: float, time_constant: float, h: float) -> tuple[float, float]:
@@ -236,18 +235,34 @@ def gauss_markov_step(value: np.ndarray, std: float, time_constant: float, h: fl
 class SampleClock:
     """When a sensor group samples: every communication step (period 0), or at the first
     communication point at or after each multiple of its period (at most one sample
-    per step), counted from the start of the run."""
+    per step), counted from the start of the run.
 
-    __slots__ = ("period", "start", "next_index")
+    ``threshold`` is the elapsed time (t - start) below which the clock is not due, kept
+    as a float beside ``next_index`` so that a caller stepping several clocks can skip
+    those not due with one comparison: the same expression :meth:`due` tests, so the
+    decisions are the same."""
+
+    __slots__ = ("period", "start", "_next_index", "threshold")
 
     def __init__(self, period: float, start: float) -> None:
-        self.period, self.start, self.next_index = period, start, 1
+        self.period, self.start = period, start
+        self.next_index = 1
+
+    @property
+    def next_index(self) -> int:
+        """The index k of the next multiple k * period at which a sample is due."""
+        return self._next_index
+
+    @next_index.setter
+    def next_index(self, index: int) -> None:
+        self._next_index = index
+        self.threshold = index * self.period - 1e-9 if self.period > 0.0 else -math.inf
 
     def due(self, t: float) -> bool:
         if self.period <= 0.0:
             return True
         elapsed = t - self.start
-        if elapsed < self.next_index * self.period - 1e-9:
+        if elapsed < self.threshold:
             return False
         self.next_index = int(math.floor((elapsed + 1e-9) / self.period)) + 1
         return True

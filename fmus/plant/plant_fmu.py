@@ -25,16 +25,27 @@ from ..common.plant_effects import (COUNTER_NAMES, CURRENT_TRUTH_NAMES, DVL_NAME
                                     gauss_markov_factors, lock_step, plant_effects_kernel, thrust_target)
 from ..common.scenario import PAPER_EXPERIMENT
 from ..common.vehicle import (DOF, MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES, STATE_UNITS,
-                              VehicleDynamics, saturate)
+                              VehicleDynamics, saturate_values)
 from ..common.vehicle_parameters_fmu import declare_vehicle, vehicle_parameters
 
 ROLL, PITCH, YAW = (STATE_NAMES.index(n) for n in ("roll", "pitch", "yaw"))
 #: Positions of the angles among the measurements (their noisy values wrap).
 MEASURED_ANGLES = tuple(ANGLE_MEASUREMENTS.tolist())
+#: Positions in the state of the measured states, as Python ints (for list indexing).
+MEASURED_POSITIONS = tuple(MEASURED_INDEX.tolist())
+#: Positions of the biased measurements among the measurements (gyro p q r; compass yaw).
+GYRO_POSITIONS, (COMPASS_POSITION,) = SENSOR_GROUPS["gyro"], SENSOR_GROUPS["compass"]
 
 
 class SubjugatorPlant(SubjugatorSlave):
-    """The true vehicle: motor forces in, true state and measurements out."""
+    """The true vehicle: motor forces in, true state and measurements out.
+
+    The per-step values (state, applied and actual thrust, measurements, biases, current)
+    are kept as lists of Python floats: they are read and published element by element,
+    where numpy's cost per call on 3-12 values is several times the work.  The arithmetic
+    on them is the same IEEE operations in the same order as on arrays, so the outputs are
+    those of the array form bit for bit; arrays are made only for the kernels.
+    """
 
     component = "plant"
     kernels = (rigid_body_kernel, plant_effects_kernel)
@@ -79,7 +90,7 @@ class SubjugatorPlant(SubjugatorSlave):
             "output", [f"applied_{m}" for m in MOTOR_NAMES], [None] * 6, "N",
             [f"force of the {m} after saturation" for m in MOTOR_MEANINGS])
         self._declare_effects()
-        self.state = np.zeros(12)
+        self.state = [0.0] * 12
         self.start_time = 0.0
 
     def _declare_effects(self) -> None:
@@ -137,16 +148,16 @@ class SubjugatorPlant(SubjugatorSlave):
             true = replace(true, added_mass=tuple(a * s for a, s in zip(true.added_mass, added)),
                            drag=tuple(d * s for d, s in zip(true.drag, drag)))
         self.dynamics = VehicleDynamics(true, current_ned=self.current.get())
-        self.constant_current = self.current.get()
+        self.constant_current = self.current.get().tolist()
         self.thrust_max = nominal.thrust_max
-        self.noise = self.noise_std.get()
+        self.noise = self.noise_std.get().tolist()
         self.rng = np.random.Generator(np.random.PCG64(self.seed))
-        self.state = self.initial_state.get()
+        self.state = self.initial_state.get().tolist()
         try:   # refuse a start at the singular pitch of eq 5 now, not at the first step
             euler_rate_map(self.state[ROLL], self.state[PITCH])
         except KinematicSingularity as error:
             raise ModelError(f"parameter initial_pitch = {float(self.state[PITCH])!r} rad: {error}") from None
-        self.applied = np.zeros(6)
+        self.applied = [0.0] * 6
         self.internal_step = self.max_step.get()[0]
         self._setup_effects(effects, nominal, true)
         self._publish()
@@ -166,21 +177,22 @@ class SubjugatorPlant(SubjugatorSlave):
         self.lag = e["thruster_time_constant"]
         self.deadband, self.reverse_ratio = e["thruster_deadband"], e["reverse_thrust_ratio"]
         self.thruster_effects = self.deadband > 0.0 or self.reverse_ratio != 1.0
-        self.thrust = np.zeros(6)
+        self.thrust = [0.0] * 6
         self.force_density = np.array([e[f"force_noise_density_{d}"] for d in DOF])
         self.force_noise = bool(np.any(self.force_density > 0.0))
         self._force_step, self._force_sigma = None, np.zeros(6)
         self.tau_disturbance = np.zeros(6)
         # current: constant + Gauss-Markov on north and east, held over each step
         self.gm_std, self.gm_time = e["current_gm_std"], e["current_gm_time"]
-        self.current_gm = np.zeros(2)
+        self.current_gm = [0.0, 0.0]
         if self.gm_std > 0.0:
-            self.current_gm = self.gm_std * self.streams["current"].standard_normal(2)   # stationary start
-            self.dynamics.current_ned[:2] = self.constant_current[:2] + self.current_gm   # the kernel's array
+            self.current_gm = (self.gm_std * self.streams["current"].standard_normal(2)).tolist()  # stationary start
+            self._apply_current()
         # sensor biases: a turn-on value, then a random walk
         self.gyro_walk, self.compass_walk = e["gyro_bias_walk_density"], e["compass_bias_walk_density"]
         bias = self.streams["bias"]
-        self.gyro_bias = e["gyro_bias_std"] * bias.standard_normal(3) if e["gyro_bias_std"] > 0 else np.zeros(3)
+        self.gyro_bias = (e["gyro_bias_std"] * bias.standard_normal(3)).tolist() if e["gyro_bias_std"] > 0 \
+            else [0.0] * 3
         self.compass_bias = float(e["compass_bias_std"] * bias.standard_normal()) \
             if e["compass_bias_std"] > 0 else 0.0
         self.biased = any(e[n] > 0 for n in ("gyro_bias_std", "gyro_bias_walk_density", "compass_bias_std",
@@ -190,8 +202,8 @@ class SubjugatorPlant(SubjugatorSlave):
         # sensor groups: clocks, dropouts, counters
         self.clocks = {g: SampleClock(e[f"period_{g}"], self.start_time) for g in SENSOR_GROUPS}
         self.group_clocks = tuple((self.clocks[g], positions) for g, positions in SENSOR_GROUPS.items())
-        self.dropout = np.array([e[f"dropout_{g}"] for g in GROUP_NAMES])
-        self.any_dropout = bool(np.any(self.dropout > 0.0))
+        self.dropout = [e[f"dropout_{g}"] for g in GROUP_NAMES]
+        self.any_dropout = any(p > 0.0 for p in self.dropout)
         self.every_step = (not self.any_dropout) and all(c.period <= 0.0 for c in self.clocks.values())
         self.counts = [0] * len(GROUP_NAMES)
         self.lost_dvl = False
@@ -201,13 +213,13 @@ class SubjugatorPlant(SubjugatorSlave):
         self.dvl_period, self.dvl_std = e["dvl_period"], e["dvl_std"]
         self.lock_loss_rate, self.outage_mean = e["dvl_lock_loss_rate"], e["dvl_outage_mean"]
         self.dvl_locked, self.dvl_valid = True, 0
-        self.dvl_velocity = np.zeros(3)
-        self.dvl_output.set(self.dvl_velocity)
-        self.held = np.zeros(len(MEASURED_INDEX))
+        self.dvl_velocity = [0.0] * 3
+        self.dvl_output.set_floats(self.dvl_velocity)
+        self.held = [0.0] * len(MEASURED_INDEX)
         self._publish_truth()
 
     def step(self, current_time: float, step_size: float) -> None:
-        self.applied = saturate(self.motor_input.get(), self.thrust_max)
+        self.applied = saturate_values(self.motor_input.get_floats(), self.thrust_max)
         target = thrust_target(self.applied, self.deadband, self.reverse_ratio) if self.thruster_effects \
             else self.applied
         if self.force_noise:    # white force/moment, held over the step: sigma sqrt(S / h)
@@ -218,34 +230,33 @@ class SubjugatorPlant(SubjugatorSlave):
         if self.structural:
             state = self._full_step(target, step_size / substeps, substeps)
         else:
-            tau = self.dynamics.thrust_to_tau(target)
+            tau = self.dynamics.thrust_to_tau(np.array(target, dtype=float))
             if self.force_noise:
                 tau = tau + self.tau_disturbance
-            state = self.dynamics.rk4(self.state, tau, step_size / substeps, substeps)
+            state = self.dynamics.rk4(np.array(self.state), tau, step_size / substeps, substeps).tolist()
             self.thrust = target
-        if not math.isfinite(state.sum()) and not np.all(np.isfinite(state)):   # (the sum: one cheap test)
-            name = STATE_NAMES[int(np.argmin(np.isfinite(state)))]
-            raise ModelError(f"state {name} became {float(state[STATE_NAMES.index(name)])!r}: the model diverged")
-        state[ROLL] = rigid_body_kernel.wrap_angle(float(state[ROLL]))
-        state[YAW] = rigid_body_kernel.wrap_angle(float(state[YAW]))
+        if not math.isfinite(sum(state)) and not all(map(math.isfinite, state)):   # (the sum: one cheap test)
+            position = next(i for i, value in enumerate(state) if not math.isfinite(value))
+            raise ModelError(f"state {STATE_NAMES[position]} became {state[position]!r}: the model diverged")
+        state[ROLL] = rigid_body_kernel.wrap_angle(state[ROLL])
+        state[YAW] = rigid_body_kernel.wrap_angle(state[YAW])
         self.state = state
         if self.environment:
             self._advance_environment(step_size)
         self._publish(current_time + step_size)
 
-    def _full_step(self, target: np.ndarray, dt: float, substeps: int) -> np.ndarray:
-        """RK4 of plant_effects_kernel on [nu, eta, f] (f the lagged thrust)."""
+    def _full_step(self, target: list[float], dt: float, substeps: int) -> list[float]:
+        """RK4 of plant_effects_kernel on [nu, eta, f] (f the lagged thrust); the new state."""
         m = self.model
-        x = np.concatenate((self.state, self.thrust))
         try:
             x = plant_effects_kernel.effects_rk4(
-                x, np.ascontiguousarray(target, dtype=float), dt, substeps, self.lag, m.allocation,
-                self.tau_disturbance, m.drag, m.linear_damping, m.mass_inverse, m.m_rb, m.added_mass,
-                m.coriolis, m.restoring, self.dynamics.current_ned)
+                np.array(self.state + self.thrust, dtype=float), np.array(target, dtype=float), dt, substeps,
+                self.lag, m.allocation, self.tau_disturbance, m.drag, m.linear_damping, m.mass_inverse, m.m_rb,
+                m.added_mass, m.coriolis, m.restoring, self.dynamics.current_ned).tolist()
         except ArithmeticError as error:
             raise singular_pitch(error) from None
-        self.thrust = x[12:].copy() if self.lag > 0.0 else target
-        return x[:12].copy()
+        self.thrust = x[12:] if self.lag > 0.0 else target
+        return x[:12]
 
     def _advance_environment(self, h: float) -> None:
         """Gauss-Markov current (exact discretisation) and the bias random walks, to t + h
@@ -254,59 +265,74 @@ class SubjugatorPlant(SubjugatorSlave):
             self._environment_step = h
             self._gm = gauss_markov_factors(self.gm_std, self.gm_time, h) if self.gm_std > 0.0 else (1.0, 0.0)
             self._walks = math.sqrt(self.gyro_walk * h), math.sqrt(self.compass_walk * h)
-        if self.gm_std > 0.0:          # Python floats: numpy costs more than the work on two values
+        if self.gm_std > 0.0:
             a, b = self._gm
             n_north, n_east = self.streams["current"].standard_normal(2).tolist()
-            north, east = self.current_gm.tolist()
-            self.current_gm = np.array([a * north + b * n_north, a * east + b * n_east])
-            self.dynamics.current_ned[:2] = self.constant_current[:2] + self.current_gm
+            north, east = self.current_gm
+            self.current_gm = [a * north + b * n_north, a * east + b * n_east]
+            self._apply_current()
         if self.gyro_walk > 0.0:
-            self.gyro_bias = self.gyro_bias + self._walks[0] * self.streams["bias"].standard_normal(3)
+            walk = self._walks[0]
+            self.gyro_bias = [bias + walk * n
+                              for bias, n in zip(self.gyro_bias, self.streams["bias"].standard_normal(3).tolist())]
         if self.compass_walk > 0.0:
             self.compass_bias += self._walks[1] * float(self.streams["bias"].standard_normal())
         self._publish_truth()
 
+    def _apply_current(self) -> None:
+        """The current the kernels read (dynamics.current_ned, NED): the constant plus the
+        Gauss-Markov part on north and east."""
+        ned = self.dynamics.current_ned
+        ned[0] = self.constant_current[0] + self.current_gm[0]
+        ned[1] = self.constant_current[1] + self.current_gm[1]
+
     def internal_state(self) -> dict:
-        return {"state": self.state.tolist(), "applied": self.applied.tolist(),
+        return {"state": list(self.state), "applied": list(self.applied),
                 "rng": self.rng.bit_generator.state,
                 "streams": {k: g.bit_generator.state for k, g in self.streams.items()},
-                "thrust": np.asarray(self.thrust, dtype=float).tolist(), "current_gm": self.current_gm.tolist(),
-                "gyro_bias": self.gyro_bias.tolist(), "compass_bias": self.compass_bias,
+                "thrust": list(self.thrust), "current_gm": list(self.current_gm),
+                "gyro_bias": list(self.gyro_bias), "compass_bias": self.compass_bias,
                 "clocks": {g: c.next_index for g, c in self.clocks.items()}, "dvl_clock": self.dvl_clock.next_index,
                 "counts": list(self.counts), "dvl_locked": self.dvl_locked, "dvl_valid": self.dvl_valid,
-                "dvl_velocity": self.dvl_velocity.tolist(), "held": np.asarray(self.held, dtype=float).tolist()}
+                "dvl_velocity": list(self.dvl_velocity), "held": list(self.held)}
 
     def restore_internal_state(self, state: dict) -> None:
-        self.state = np.array(state["state"], dtype=float)
-        self.applied = np.array(state["applied"], dtype=float)
+        def floats(name: str) -> list[float]:
+            return [float(v) for v in state[name]]
+
+        self.state = floats("state")
+        self.applied = floats("applied")
         self.rng.bit_generator.state = state["rng"]
         for name, generator in self.streams.items():
             generator.bit_generator.state = state["streams"][name]
-        self.thrust = np.array(state["thrust"], dtype=float)
-        self.current_gm = np.array(state["current_gm"], dtype=float)
+        self.thrust = floats("thrust")
+        self.current_gm = floats("current_gm")
         if self.gm_std > 0.0:
-            self.dynamics.current_ned[:2] = self.constant_current[:2] + self.current_gm
-        self.gyro_bias = np.array(state["gyro_bias"], dtype=float)
+            self._apply_current()
+        self.gyro_bias = floats("gyro_bias")
         self.compass_bias = float(state["compass_bias"])
         for group, index in state["clocks"].items():
             self.clocks[group].next_index = int(index)
         self.dvl_clock.next_index = int(state["dvl_clock"])
         self.counts = [int(c) for c in state["counts"]]
         self.dvl_locked, self.dvl_valid = bool(state["dvl_locked"]), int(state["dvl_valid"])
-        self.dvl_velocity = np.array(state["dvl_velocity"], dtype=float)
-        self.held = np.array(state["held"], dtype=float)
+        self.dvl_velocity = floats("dvl_velocity")
+        self.held = floats("held")
 
     def _publish(self, t: float | None = None) -> None:
         """Outputs at the end of a step (``t``), or at initialisation (``t`` None): the
         eight noises are drawn every time; each group's output holds its last sample."""
-        self.state_output.set(self.state)
-        truth = self.state[MEASURED_INDEX]          # fancy indexing: a new array
+        state = self.state
+        self.state_output.set_floats(state)
+        truth = [state[i] for i in MEASURED_POSITIONS]
         if self.biased:
-            truth[1:4] += self.gyro_bias
-            truth[7] += self.compass_bias
-        measured = truth + self.noise * self.rng.standard_normal(len(MEASURED_INDEX))
-        for i in MEASURED_ANGLES:                # scalar wraps: a third of numpy's cost on three values
-            measured[i] = rigid_body_kernel.wrap_angle(float(measured[i]))
+            for position, bias in zip(GYRO_POSITIONS, self.gyro_bias):
+                truth[position] += bias
+            truth[COMPASS_POSITION] += self.compass_bias
+        measured = [value + std * n for value, std, n
+                    in zip(truth, self.noise, self.rng.standard_normal(len(MEASURED_INDEX)).tolist())]   # eq 35
+        for i in MEASURED_ANGLES:
+            measured[i] = rigid_body_kernel.wrap_angle(measured[i])
         counts = self.counts
         if t is None:
             self.held = measured                 # the initial sample (counted as none)
@@ -316,29 +342,27 @@ class SubjugatorPlant(SubjugatorSlave):
             counts[:5] = (n, n, n, n, n)
         else:
             self._sample_groups(measured, t)
-        self.measurement_output.set(self.held)
-        self.applied_output.set(self.applied)
-        self.thrust_output.set(self.thrust)
-        if self.dvl and t is not None and self.dvl_clock.due(t):
+        self.measurement_output.set_floats(self.held)
+        self.applied_output.set_floats(self.applied)
+        self.thrust_output.set_floats(self.thrust)
+        if self.dvl and t is not None and t - self.start_time >= self.dvl_clock.threshold and self.dvl_clock.due(t):
             self._ping_dvl()
         self.sample_output.set_ints([self.dvl_valid, *counts])
 
-    def _sample_groups(self, measured: np.ndarray, t: float) -> None:
+    def _sample_groups(self, measured: list[float], t: float) -> None:
         """Each group due at ``t`` and not dropped takes its new sample and counts it
         (the dropout stream draws one number per group, the DVL's included, every step).
-        On Python lists: eight values, where numpy's fancy indexing costs more than the work."""
-        held = self.held.tolist() if isinstance(self.held, np.ndarray) else list(self.held)
-        new = measured.tolist()
-        lost = (self.streams["dropout"].random(len(GROUP_NAMES)) < self.dropout).tolist() \
-            if self.any_dropout else None
-        counts = self.counts
+        A clock whose threshold is ahead is not due: one float comparison, not a call."""
+        held = self.held
+        uniform = self.streams["dropout"].random(len(GROUP_NAMES)).tolist() if self.any_dropout else None
+        dropout, counts = self.dropout, self.counts
+        elapsed = t - self.start_time
         for i, (clock, positions) in enumerate(self.group_clocks):
-            if clock.due(t) and (lost is None or not lost[i]):
+            if elapsed >= clock.threshold and clock.due(t) and (uniform is None or not uniform[i] < dropout[i]):
                 for j in positions:
-                    held[j] = new[j]
+                    held[j] = measured[j]
                 counts[i] += 1
-        self.held = held
-        self.lost_dvl = bool(lost[-1]) if lost is not None else False
+        self.lost_dvl = uniform is not None and uniform[-1] < dropout[-1]
 
     def _ping_dvl(self) -> None:
         """One ping: bottom lock (a two-state Markov chain), the noise (drawn at every ping),
@@ -347,13 +371,13 @@ class SubjugatorPlant(SubjugatorSlave):
             uniform = float(self.streams["dvl_lock"].random())
             self.dvl_locked = lock_step(self.dvl_locked, uniform, self.lock_loss_rate, self.outage_mean,
                                         self.dvl_period)
-        noise = self.dvl_std * self.streams["dvl_noise"].standard_normal(3)
+        noise = self.streams["dvl_noise"].standard_normal(3).tolist()
         self.dvl_valid = int(self.dvl_locked and not self.lost_dvl)
-        if self.dvl_valid:
-            self.dvl_velocity = self.state[:3] + noise         # nu[:3]: body-frame velocity over ground
-            self.dvl_output.set(self.dvl_velocity)
+        if self.dvl_valid:     # nu[:3]: body-frame velocity over ground
+            self.dvl_velocity = [v + self.dvl_std * n for v, n in zip(self.state[:3], noise)]
+            self.dvl_output.set_floats(self.dvl_velocity)
         self.counts[-1] += 1
 
     def _publish_truth(self) -> None:
         """current_true_*, gyro_bias_true_*, compass_bias_true: one run of the store."""
-        self.truth_output.set([*self.dynamics.current_ned.tolist(), *self.gyro_bias.tolist(), self.compass_bias])
+        self.truth_output.set_floats([*self.dynamics.current_ned.tolist(), *self.gyro_bias, self.compass_bias])
