@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from operator import itemgetter
 
 import numpy as np
 
@@ -33,6 +34,8 @@ ROLL, PITCH, YAW = (STATE_NAMES.index(n) for n in ("roll", "pitch", "yaw"))
 MEASURED_ANGLES = tuple(ANGLE_MEASUREMENTS.tolist())
 #: Positions in the state of the measured states, as Python ints (for list indexing).
 MEASURED_POSITIONS = tuple(MEASURED_INDEX.tolist())
+#: The measured states of a state list, as a tuple, in one C call.
+take_measured = itemgetter(*MEASURED_POSITIONS)
 #: Positions of the biased measurements among the measurements (gyro p q r; compass yaw).
 GYRO_POSITIONS, (COMPASS_POSITION,) = SENSOR_GROUPS["gyro"], SENSOR_GROUPS["compass"]
 
@@ -89,6 +92,9 @@ class SubjugatorPlant(SubjugatorSlave):
         self.applied_output = self.declare(
             "output", [f"applied_{m}" for m in MOTOR_NAMES], [None] * 6, "N",
             [f"force of the {m} after saturation" for m in MOTOR_MEANINGS])
+        #: The three blocks above as one (they are consecutive in the store): one write per step.
+        self.paper_output = Block(self._real, self.state_output.start, self.state_output.names
+                                  + self.measurement_output.names + self.applied_output.names)
         self._declare_effects()
         self.state = [0.0] * 12
         self.start_time = 0.0
@@ -152,6 +158,8 @@ class SubjugatorPlant(SubjugatorSlave):
         self.thrust_max = nominal.thrust_max
         self.noise = self.noise_std.get().tolist()
         self.rng = np.random.Generator(np.random.PCG64(self.seed))
+        #: The eight noises of each publish are drawn into this array (see _setup_effects' draws).
+        self._noise_draws = np.empty(len(MEASURED_INDEX))
         self.state = self.initial_state.get().tolist()
         try:   # refuse a start at the singular pitch of eq 5 now, not at the first step
             euler_rate_map(self.state[ROLL], self.state[PITCH])
@@ -170,6 +178,11 @@ class SubjugatorPlant(SubjugatorSlave):
                              f"thrust_max = {nominal.thrust_max:g} N")
         self.streams = {k: np.random.Generator(np.random.PCG64(np.random.SeedSequence([self.seed, v])))
                         for k, v in STREAMS.items()}
+        # The per-step draws go into these arrays (``out=``): a Generator fills ``out`` with the
+        # routine that fills a new array of that size, so the numbers are the same; only the
+        # allocation of a small array per draw is saved.
+        self._force_draws, self._current_draws, self._bias_draws = np.empty(6), np.empty(2), np.empty(3)
+        self._dropout_draws = np.empty(len(GROUP_NAMES))
         defaults = {p.name: p.default for p in EFFECT_PARAMETERS}
         self.structural = any(e[n] != defaults.get(n, 0) for n in STRUCTURAL)
         self.model = (full_model(nominal.mass, nominal.inertia, true.added_mass, true.drag,
@@ -180,7 +193,6 @@ class SubjugatorPlant(SubjugatorSlave):
         self.thrust = [0.0] * 6
         self.force_density = np.array([e[f"force_noise_density_{d}"] for d in DOF])
         self.force_noise = bool(np.any(self.force_density > 0.0))
-        self._force_step, self._force_sigma = None, np.zeros(6)
         self.tau_disturbance = np.zeros(6)
         # current: constant + Gauss-Markov on north and east, held over each step
         self.gm_std, self.gm_time = e["current_gm_std"], e["current_gm_time"]
@@ -198,12 +210,14 @@ class SubjugatorPlant(SubjugatorSlave):
         self.biased = any(e[n] > 0 for n in ("gyro_bias_std", "gyro_bias_walk_density", "compass_bias_std",
                                               "compass_bias_walk_density"))
         self.environment = self.gm_std > 0.0 or self.gyro_walk > 0.0 or self.compass_walk > 0.0
-        self._environment_step = None
+        self._factors_step: float | None = None      # the step size of _step_factors' values
         # sensor groups: clocks, dropouts, counters
         self.clocks = {g: SampleClock(e[f"period_{g}"], self.start_time) for g in SENSOR_GROUPS}
-        self.group_clocks = tuple((self.clocks[g], positions) for g, positions in SENSOR_GROUPS.items())
         self.dropout = [e[f"dropout_{g}"] for g in GROUP_NAMES]
         self.any_dropout = any(p > 0.0 for p in self.dropout)
+        #: (counter index, clock, measurement positions, dropout probability) of each group.
+        self.group_clocks = tuple((i, self.clocks[g], positions, self.dropout[i])
+                                  for i, (g, positions) in enumerate(SENSOR_GROUPS.items()))
         self.every_step = (not self.any_dropout) and all(c.period <= 0.0 for c in self.clocks.values())
         self.counts = [0] * len(GROUP_NAMES)
         self.lost_dvl = False
@@ -222,18 +236,18 @@ class SubjugatorPlant(SubjugatorSlave):
         self.applied = saturate_values(self.motor_input.get_floats(), self.thrust_max)
         target = thrust_target(self.applied, self.deadband, self.reverse_ratio) if self.thruster_effects \
             else self.applied
-        if self.force_noise:    # white force/moment, held over the step: sigma sqrt(S / h)
-            if step_size != self._force_step:
-                self._force_step, self._force_sigma = step_size, np.sqrt(self.force_density / step_size)
-            self.tau_disturbance = self._force_sigma * self.streams["force"].standard_normal(6)
-        substeps = max(1, math.ceil(step_size / self.internal_step - 1e-9))
+        if step_size != self._factors_step:
+            self._step_factors(step_size)
+        if self.force_noise:    # white force/moment, held over the step
+            self.streams["force"].standard_normal(out=self._force_draws)
+            self.tau_disturbance = self._force_sigma * self._force_draws
         if self.structural:
-            state = self._full_step(target, step_size / substeps, substeps)
+            state = self._full_step(target, self._dt, self._substeps)
         else:
             tau = self.dynamics.thrust_to_tau(np.array(target, dtype=float))
             if self.force_noise:
                 tau = tau + self.tau_disturbance
-            state = self.dynamics.rk4(np.array(self.state), tau, step_size / substeps, substeps).tolist()
+            state = self.dynamics.rk4(np.array(self.state), tau, self._dt, self._substeps).tolist()
             self.thrust = target
         if not math.isfinite(sum(state)) and not all(map(math.isfinite, state)):   # (the sum: one cheap test)
             position = next(i for i, value in enumerate(state) if not math.isfinite(value))
@@ -242,8 +256,19 @@ class SubjugatorPlant(SubjugatorSlave):
         state[YAW] = rigid_body_kernel.wrap_angle(state[YAW])
         self.state = state
         if self.environment:
-            self._advance_environment(step_size)
+            self._advance_environment()
         self._publish(current_time + step_size)
+
+    def _step_factors(self, h: float) -> None:
+        """What depends on the communication step size h alone, computed when h changes
+        (under a fixed-step master: once): the RK4 substeps, the force noise's sigma
+        sqrt(S / h), the Gauss-Markov factors and the random walks' sqrt(density h)."""
+        self._factors_step = h
+        self._substeps = max(1, math.ceil(h / self.internal_step - 1e-9))
+        self._dt = h / self._substeps
+        self._force_sigma = np.sqrt(self.force_density / h)
+        self._gm = gauss_markov_factors(self.gm_std, self.gm_time, h) if self.gm_std > 0.0 else (1.0, 0.0)
+        self._walks = math.sqrt(self.gyro_walk * h), math.sqrt(self.compass_walk * h)
 
     def _full_step(self, target: list[float], dt: float, substeps: int) -> list[float]:
         """RK4 of plant_effects_kernel on [nu, eta, f] (f the lagged thrust); the new state."""
@@ -258,23 +283,20 @@ class SubjugatorPlant(SubjugatorSlave):
         self.thrust = x[12:] if self.lag > 0.0 else target
         return x[:12]
 
-    def _advance_environment(self, h: float) -> None:
-        """Gauss-Markov current (exact discretisation) and the bias random walks, to t + h
-        (their factors computed once per step size)."""
-        if h != self._environment_step:
-            self._environment_step = h
-            self._gm = gauss_markov_factors(self.gm_std, self.gm_time, h) if self.gm_std > 0.0 else (1.0, 0.0)
-            self._walks = math.sqrt(self.gyro_walk * h), math.sqrt(self.compass_walk * h)
+    def _advance_environment(self) -> None:
+        """Gauss-Markov current (exact discretisation) and the bias random walks, over the
+        step (their factors: _step_factors)."""
         if self.gm_std > 0.0:
             a, b = self._gm
-            n_north, n_east = self.streams["current"].standard_normal(2).tolist()
+            self.streams["current"].standard_normal(out=self._current_draws)
+            n_north, n_east = self._current_draws.tolist()
             north, east = self.current_gm
             self.current_gm = [a * north + b * n_north, a * east + b * n_east]
             self._apply_current()
         if self.gyro_walk > 0.0:
             walk = self._walks[0]
-            self.gyro_bias = [bias + walk * n
-                              for bias, n in zip(self.gyro_bias, self.streams["bias"].standard_normal(3).tolist())]
+            self.streams["bias"].standard_normal(out=self._bias_draws)
+            self.gyro_bias = [bias + walk * n for bias, n in zip(self.gyro_bias, self._bias_draws.tolist())]
         if self.compass_walk > 0.0:
             self.compass_bias += self._walks[1] * float(self.streams["bias"].standard_normal())
         self._publish_truth()
@@ -323,14 +345,14 @@ class SubjugatorPlant(SubjugatorSlave):
         """Outputs at the end of a step (``t``), or at initialisation (``t`` None): the
         eight noises are drawn every time; each group's output holds its last sample."""
         state = self.state
-        self.state_output.set_floats(state)
-        truth = [state[i] for i in MEASURED_POSITIONS]
+        truth = take_measured(state)
         if self.biased:
+            truth = list(truth)
             for position, bias in zip(GYRO_POSITIONS, self.gyro_bias):
                 truth[position] += bias
             truth[COMPASS_POSITION] += self.compass_bias
-        measured = [value + std * n for value, std, n
-                    in zip(truth, self.noise, self.rng.standard_normal(len(MEASURED_INDEX)).tolist())]   # eq 35
+        self.rng.standard_normal(out=self._noise_draws)
+        measured = [value + std * n for value, std, n in zip(truth, self.noise, self._noise_draws.tolist())]  # eq 35
         for i in MEASURED_ANGLES:
             measured[i] = rigid_body_kernel.wrap_angle(measured[i])
         counts = self.counts
@@ -342,8 +364,7 @@ class SubjugatorPlant(SubjugatorSlave):
             counts[:5] = (n, n, n, n, n)
         else:
             self._sample_groups(measured, t)
-        self.measurement_output.set_floats(self.held)
-        self.applied_output.set_floats(self.applied)
+        self.paper_output.set_floats(state + self.held + self.applied)
         self.thrust_output.set_floats(self.thrust)
         if self.dvl and t is not None and t - self.start_time >= self.dvl_clock.threshold and self.dvl_clock.due(t):
             self._ping_dvl()
@@ -353,16 +374,18 @@ class SubjugatorPlant(SubjugatorSlave):
         """Each group due at ``t`` and not dropped takes its new sample and counts it
         (the dropout stream draws one number per group, the DVL's included, every step).
         A clock whose threshold is ahead is not due: one float comparison, not a call."""
-        held = self.held
-        uniform = self.streams["dropout"].random(len(GROUP_NAMES)).tolist() if self.any_dropout else None
-        dropout, counts = self.dropout, self.counts
+        held, counts = self.held, self.counts
+        uniform = None
+        if self.any_dropout:
+            self.streams["dropout"].random(out=self._dropout_draws)
+            uniform = self._dropout_draws.tolist()
         elapsed = t - self.start_time
-        for i, (clock, positions) in enumerate(self.group_clocks):
-            if elapsed >= clock.threshold and clock.due(t) and (uniform is None or not uniform[i] < dropout[i]):
+        for i, clock, positions, dropout in self.group_clocks:
+            if elapsed >= clock.threshold and clock.due(t) and (uniform is None or not uniform[i] < dropout):
                 for j in positions:
                     held[j] = measured[j]
                 counts[i] += 1
-        self.lost_dvl = uniform is not None and uniform[-1] < dropout[-1]
+        self.lost_dvl = uniform is not None and uniform[-1] < self.dropout[-1]
 
     def _ping_dvl(self) -> None:
         """One ping: bottom lock (a two-state Markov chain), the noise (drawn at every ping),
