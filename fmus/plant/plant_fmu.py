@@ -193,7 +193,13 @@ class SubjugatorPlant(SubjugatorSlave):
         self.thrust = [0.0] * 6
         self.force_density = np.array([e[f"force_noise_density_{d}"] for d in DOF])
         self.force_noise = bool(np.any(self.force_density > 0.0))
-        self.tau_disturbance = np.zeros(6)
+        self.tau_disturbance = np.zeros(6)     # updated in place at each step (the kernel's argument)
+        m = self.model
+        #: effects_rk4's arguments after (x, target, dt, steps): constant over the run, or arrays
+        #: that the plant updates in place (the disturbance, the current).
+        self._model_arguments = (self.lag, m.allocation, self.tau_disturbance, m.drag, m.linear_damping,
+                                 m.mass_inverse, m.m_rb, m.added_mass, m.coriolis, m.restoring,
+                                 self.dynamics.current_ned) if self.structural else ()
         # current: constant + Gauss-Markov on north and east, held over each step
         self.gm_std, self.gm_time = e["current_gm_std"], e["current_gm_time"]
         self.current_gm = [0.0, 0.0]
@@ -240,7 +246,7 @@ class SubjugatorPlant(SubjugatorSlave):
             self._step_factors(step_size)
         if self.force_noise:    # white force/moment, held over the step
             self.streams["force"].standard_normal(out=self._force_draws)
-            self.tau_disturbance = self._force_sigma * self._force_draws
+            np.multiply(self._force_sigma, self._force_draws, out=self.tau_disturbance)
         if self.structural:
             state = self._full_step(target, self._dt, self._substeps)
         else:
@@ -272,12 +278,10 @@ class SubjugatorPlant(SubjugatorSlave):
 
     def _full_step(self, target: list[float], dt: float, substeps: int) -> list[float]:
         """RK4 of plant_effects_kernel on [nu, eta, f] (f the lagged thrust); the new state."""
-        m = self.model
         try:
-            x = plant_effects_kernel.effects_rk4(
-                np.array(self.state + self.thrust, dtype=float), np.array(target, dtype=float), dt, substeps,
-                self.lag, m.allocation, self.tau_disturbance, m.drag, m.linear_damping, m.mass_inverse, m.m_rb,
-                m.added_mass, m.coriolis, m.restoring, self.dynamics.current_ned).tolist()
+            x = plant_effects_kernel.effects_rk4(np.array(self.state + self.thrust, dtype=float),
+                                                 np.array(target, dtype=float), dt, substeps,
+                                                 *self._model_arguments).tolist()
         except ArithmeticError as error:
             raise singular_pitch(error) from None
         self.thrust = x[12:] if self.lag > 0.0 else target
