@@ -95,6 +95,7 @@ class SubjugatorPlant(SubjugatorSlave):
         #: The three blocks above as one (they are consecutive in the store): one write per step.
         self.paper_output = Block(self._real, self.state_output.start, self.state_output.names
                                   + self.measurement_output.names + self.applied_output.names)
+        assert self.paper_output.stop == self.applied_output.stop, "the paper outputs must be consecutive"
         self._declare_effects()
         self.state = [0.0] * 12
         self.start_time = 0.0
@@ -204,7 +205,8 @@ class SubjugatorPlant(SubjugatorSlave):
         self.gm_std, self.gm_time = e["current_gm_std"], e["current_gm_time"]
         self.current_gm = [0.0, 0.0]
         if self.gm_std > 0.0:
-            self.current_gm = (self.gm_std * self.streams["current"].standard_normal(2)).tolist()  # stationary start
+            # stationary start
+            self.current_gm = (self.gm_std * self.streams["current"].standard_normal(2)).tolist()
             self._apply_current()
         # sensor biases: a turn-on value, then a random walk
         self.gyro_walk, self.compass_walk = e["gyro_bias_walk_density"], e["compass_bias_walk_density"]
@@ -356,7 +358,8 @@ class SubjugatorPlant(SubjugatorSlave):
                 truth[position] += bias
             truth[COMPASS_POSITION] += self.compass_bias
         self.rng.standard_normal(out=self._noise_draws)
-        measured = [value + std * n for value, std, n in zip(truth, self.noise, self._noise_draws.tolist())]  # eq 35
+        measured = [value + std * n                                             # eq 35
+                    for value, std, n in zip(truth, self.noise, self._noise_draws.tolist())]
         for i in MEASURED_ANGLES:
             measured[i] = rigid_body_kernel.wrap_angle(measured[i])
         counts = self.counts
@@ -370,7 +373,8 @@ class SubjugatorPlant(SubjugatorSlave):
             self._sample_groups(measured, t)
         self.paper_output.set_floats(state + self.held + self.applied)
         self.thrust_output.set_floats(self.thrust)
-        if self.dvl and t is not None and t - self.start_time >= self.dvl_clock.threshold and self.dvl_clock.due(t):
+        if self.dvl and t is not None and t - self.start_time >= self.dvl_clock.threshold \
+                and self.dvl_clock.due(t):      # (the threshold: SampleClock's own test, without the call)
             self._ping_dvl()
         self.sample_output.set_ints([self.dvl_valid, *counts])
 
