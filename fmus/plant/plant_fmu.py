@@ -38,6 +38,8 @@ MEASURED_POSITIONS = tuple(MEASURED_INDEX.tolist())
 take_measured = itemgetter(*MEASURED_POSITIONS)
 #: Positions of the biased measurements among the measurements (gyro p q r; compass yaw).
 GYRO_POSITIONS, (COMPASS_POSITION,) = SENSOR_GROUPS["gyro"], SENSOR_GROUPS["compass"]
+#: Step sizes whose factors the plant keeps (a variable-step master could offer many).
+MAX_STEP_SIZES = 64
 
 
 class SubjugatorPlant(SubjugatorSlave):
@@ -219,6 +221,7 @@ class SubjugatorPlant(SubjugatorSlave):
                                               "compass_bias_walk_density"))
         self.environment = self.gm_std > 0.0 or self.gyro_walk > 0.0 or self.compass_walk > 0.0
         self._factors_step: float | None = None      # the step size of _step_factors' values
+        self._factors: dict[float, tuple] = {}        # step size -> its factors (see _step_factors)
         # sensor groups: clocks, dropouts, counters
         self.clocks = {g: SampleClock(e[f"period_{g}"], self.start_time) for g in SENSOR_GROUPS}
         self.dropout = [e[f"dropout_{g}"] for g in GROUP_NAMES]
@@ -268,15 +271,22 @@ class SubjugatorPlant(SubjugatorSlave):
         self._publish(current_time + step_size)
 
     def _step_factors(self, h: float) -> None:
-        """What depends on the communication step size h alone, computed when h changes
-        (under a fixed-step master: once): the RK4 substeps, the force noise's sigma
-        sqrt(S / h), the Gauss-Markov factors and the random walks' sqrt(density h)."""
+        """What depends on the communication step size h alone: the RK4 substeps, the
+        force noise's sigma sqrt(S / h), the Gauss-Markov factors and the random walks'
+        sqrt(density h).  Kept per step size: a fixed-step master's h = t[k+1] - t[k]
+        takes a handful of values a round-off apart (17 over the paper's 30,000 steps),
+        and each step must use its own exactly."""
+        found = self._factors.get(h)
+        if found is None:
+            substeps = max(1, math.ceil(h / self.internal_step - 1e-9))
+            found = (substeps, h / substeps, np.sqrt(self.force_density / h),
+                     gauss_markov_factors(self.gm_std, self.gm_time, h) if self.gm_std > 0.0 else (1.0, 0.0),
+                     (math.sqrt(self.gyro_walk * h), math.sqrt(self.compass_walk * h)))
+            if len(self._factors) >= MAX_STEP_SIZES:
+                self._factors.clear()
+            self._factors[h] = found
         self._factors_step = h
-        self._substeps = max(1, math.ceil(h / self.internal_step - 1e-9))
-        self._dt = h / self._substeps
-        self._force_sigma = np.sqrt(self.force_density / h)
-        self._gm = gauss_markov_factors(self.gm_std, self.gm_time, h) if self.gm_std > 0.0 else (1.0, 0.0)
-        self._walks = math.sqrt(self.gyro_walk * h), math.sqrt(self.compass_walk * h)
+        self._substeps, self._dt, self._force_sigma, self._gm, self._walks = found
 
     def _full_step(self, target: list[float], dt: float, substeps: int) -> list[float]:
         """RK4 of plant_effects_kernel on [nu, eta, f] (f the lagged thrust); the new state."""
