@@ -128,17 +128,27 @@ class SubjugatorAdaptiveEKF(SubjugatorSlave):
             float(self.dvl_std.get()[0]), self.initial_state.get() + self.initial_offset.get(),
             self.initial_std.get())
         self.row_group = np.array(ROW_GROUP, dtype=np.int64)
-        self.seen = self.count_input.get()
+        self.seen = self.count_input.get().tolist()
+        #: The rows to fuse for each (new samples per group, DVL valid): a few recur.
+        self._fuse: dict[tuple, np.ndarray] = {}
         self._publish()
 
     def step(self, current_time: float, step_size: float) -> None:
-        counts = self.count_input.get()
-        new = (counts < 0) | (counts != self.seen)          # a new sample in each group
-        new[-1] &= self.valid_input.get()[0] == 1           # the DVL: only a ping with bottom lock
+        integers = self._integer
+        counts = integers[self.count_input.start:self.count_input.stop]
+        key = (tuple(c < 0 or c != s for c, s in zip(counts, self.seen)),   # a new sample in each group
+               integers[self.valid_input.start] == 1)                       # the DVL: only with bottom lock
         self.seen = counts
-        measurement = np.array(self._real[self.measurement_input.start:self.measurement_input.stop]
-                               + self._real[self.dvl_input.start:self.dvl_input.stop])
-        self.filter.step(self.motor_input.get(), measurement, new.take(self.row_group), step_size)
+        fuse = self._fuse.get(key)
+        if fuse is None:
+            new = np.array(key[0])
+            new[-1] &= key[1]
+            fuse = self._fuse[key] = new.take(self.row_group)
+        real = self._real
+        measurement = np.array(real[self.measurement_input.start:self.measurement_input.stop]
+                               + real[self.dvl_input.start:self.dvl_input.stop])
+        self.filter.step(np.array(real[self.motor_input.start:self.motor_input.stop]), measurement, fuse,
+                         step_size)
         self._publish()
 
     def internal_state(self) -> dict:
@@ -153,7 +163,7 @@ class SubjugatorAdaptiveEKF(SubjugatorSlave):
         ekf.P = np.array(state["P"], dtype=float)
         ekf.thrust = np.array(state["thrust"], dtype=float)
         ekf.nis, ekf.nis_dim = float(state["nis"]), int(state["nis_dim"])
-        self.seen = np.array(state["seen"], dtype=np.int64)
+        self.seen = [int(c) for c in state["seen"]]
         if ekf.n_consider:
             ekf.sensitivity = np.array(state["sensitivity"], dtype=float).reshape(ekf.n, ekf.n_consider)
         ekf.outputs = ekf.current_outputs()
@@ -162,4 +172,4 @@ class SubjugatorAdaptiveEKF(SubjugatorSlave):
         """Every Real output in one store write (they are one run of the store, in the
         kernel's output order), and nis_dim."""
         self._real[self.outputs_start:self.outputs_stop] = self.filter.outputs.tolist()
-        self.nis_dim_output.set([self.filter.nis_dim])
+        self.nis_dim_output.set_ints([self.filter.nis_dim])

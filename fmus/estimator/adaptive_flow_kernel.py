@@ -10,10 +10,17 @@ State x = [nu (u v w p q r) | eta (x y z phi theta psi) | theta (log scales) |
            c (north, east current, if estimated) | biases ...] (paper eq 2 plus
 the augmentation).  The augmented states are constants (the log scales) or random
 walks (the current, whose mean is unknown, and the biases): their rows of A are zero,
-which ``transition_top`` and ``covariance_flow`` rely on.  ``predict``, ``update`` and
-``jacobian`` are exported (each ``float[:,:]`` argument ``order(C)``: Pythran otherwise
-compiles every C/Fortran-order combination, and the first build of this kernel took
-over six minutes of g++).
+which ``transition_top`` and ``covariance_flow`` rely on.  ``predict``, ``update``,
+``outputs`` and ``jacobian`` are exported (each ``float[:,:]`` argument ``order(C)``:
+Pythran otherwise compiles every C/Fortran-order combination, and the first build of
+this kernel took over six minutes of g++).
+
+The products are written for the structure of A (docs/kernels.md, "No BLAS"): they skip
+zero entries of their left operand, and the 12 x 12 transition works on the 9 states
+whose columns of A are not zero (the positions enter no rate).  Consider parameters
+(Bierman's consider analysis, fmus/estimator/adaptive_kalman.py) ride along: their
+sensitivity S is propagated by ``predict`` and ``update`` (an n x 0 array when a preset
+has none), and ``outputs`` publishes with the covariance P + S Sigma_c S'.
 
 Process model per DOF i (paper eqs 9-11 with diagonal M and D, augmented):
 
@@ -39,37 +46,53 @@ YAW = 11
 
 
 def matmul(a, b):
-    """a @ b written out: the twin is built without BLAS (interpreted,
-    fmus/estimator/adaptive_kalman.py puts numpy's matmul in its place).  The same
-    helper as kalman_flow_kernel.matmul, not imported from there: Pythran 0.19 cannot
-    compile an import from a kernel that itself imports relatively ("Unbound
-    identifier solve_spd", docs/kernels.md).  Operands made contiguous first, as there."""
-    a = np.ascontiguousarray(a)
-    b = np.ascontiguousarray(b)
+    """a @ b written out, skipping the zero entries of a: the twin is built without
+    BLAS, and the left operands here are sparse (A: rows 12.. and the position columns
+    zero; Phi's top rows; the gain's consider rows).  Interpreted,
+    fmus/estimator/adaptive_kalman.py puts numpy's matmul in its place.  Like
+    kalman_flow_kernel.matmul, not imported from there: Pythran 0.19 cannot compile an
+    import from a kernel that itself imports relatively ("Unbound identifier solve_spd",
+    docs/kernels.md).  Callers pass plain contiguous arrays (:func:`transposed`), never
+    views."""
     product = np.zeros((a.shape[0], b.shape[1]))
     for i in range(a.shape[0]):
         for k in range(a.shape[1]):
             a_ik = a[i, k]
-            for j in range(b.shape[1]):
-                product[i, j] += a_ik * b[k, j]
+            if a_ik != 0.0:
+                for j in range(b.shape[1]):
+                    product[i, j] += a_ik * b[k, j]
     return product
+
+
+def transposed(m):
+    """m' as a new C-contiguous array (a transposed view inside an expression
+    miscompiles, docs/kernels.md)."""
+    return np.ascontiguousarray(m.T)
 
 
 def solve_spd(s, b):
     """s^-1 b for a symmetric positive definite s (the innovation covariance), by
     Gauss-Jordan elimination without pivoting, stable for such s (Golub and Van
-    Loan, Matrix Computations, 4th ed., 4.2); interpreted, numpy's solver."""
+    Loan, Matrix Computations, 4th ed., 4.2), in place on copies: each column of b
+    is solved by the same operations whatever the other columns (so the consider
+    columns leave the filter's alone).  Interpreted, numpy's solver."""
     a = s.copy()
     x = b.copy()
-    for k in range(a.shape[0]):
-        pivot_row = a[k] / a[k, k]
-        pivot_rhs = x[k] / a[k, k]
-        factors = a[:, k].copy()
-        factors[k] = 0.0
-        a -= factors[:, np.newaxis] * pivot_row[np.newaxis, :]
-        x -= factors[:, np.newaxis] * pivot_rhs[np.newaxis, :]
-        a[k] = pivot_row
-        x[k] = pivot_rhs
+    m = a.shape[0]
+    columns = x.shape[1]
+    for k in range(m):
+        pivot = a[k, k]
+        for j in range(k + 1, m):
+            a[k, j] = a[k, j] / pivot
+        for j in range(columns):
+            x[k, j] = x[k, j] / pivot
+        for i in range(m):
+            factor = a[i, k]
+            if i != k and factor != 0.0:
+                for j in range(k + 1, m):
+                    a[i, j] -= factor * a[k, j]
+                for j in range(columns):
+                    x[i, j] -= factor * x[k, j]
     return x
 
 
@@ -102,6 +125,33 @@ def scaled_coefficients(x, nominal, scale_map):
     return out
 
 
+def current_in_body(x, rot, i_current):
+    """R' [c_n c_e 0], the current in the body frame (Fossen 2011 eq 8.157); 0 without
+    current states."""
+    vc0, vc1, vc2 = 0.0, 0.0, 0.0
+    if i_current >= 0:
+        cn, ce = x[i_current], x[i_current + 1]
+        vc0 = rot[0][0] * cn + rot[1][0] * ce
+        vc1 = rot[0][1] * cn + rot[1][1] * ce
+        vc2 = rot[0][2] * cn + rot[1][2] * ce
+    return vc0, vc1, vc2
+
+
+def drag_accelerations(x, rigid, added_nominal, drag_nominal, drag_map, added_map, i_current):
+    """-sd_i d_i |nu_r,i| nu_r,i / (m_i + sa_i a_i): the drag term of f_i, which is
+    df_i/dtheta_c for a drag log scale theta_c of DOF i at theta_c = 0 (the consider
+    parameters' column of A; module docstring)."""
+    rot = rotation_rows(x[9], x[10], x[11])
+    added = scaled_coefficients(x, added_nominal, added_map)
+    drag = scaled_coefficients(x, drag_nominal, drag_map)
+    vc0, vc1, vc2 = current_in_body(x, rot, i_current)
+    vr = np.array([x[0] - vc0, x[1] - vc1, x[2] - vc2, x[3], x[4], x[5]])
+    out = np.empty(6)
+    for i in range(6):
+        out[i] = (-abs(vr[i]) * vr[i] * drag[i]) / (rigid[i] + added[i])
+    return out
+
+
 def derivative(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
                i_current, force_dof, force_state, coriolis):
     """f(x, tau) of the augmented process model (module docstring)."""
@@ -112,12 +162,7 @@ def derivative(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
     rot = rotation_rows(phi, theta, psi)
     added = scaled_coefficients(x, added_nominal, added_map)
     drag = scaled_coefficients(x, drag_nominal, drag_map)
-    vc0, vc1, vc2 = 0.0, 0.0, 0.0
-    if i_current >= 0:
-        cn, ce = x[i_current], x[i_current + 1]
-        vc0 = rot[0][0] * cn + rot[1][0] * ce          # R' [cn ce 0], Fossen 2011 eq 8.157
-        vc1 = rot[0][1] * cn + rot[1][1] * ce
-        vc2 = rot[0][2] * cn + rot[1][2] * ce
+    vc0, vc1, vc2 = current_in_body(x, rot, i_current)
     vr = np.array([u - vc0, v - vc1, w - vc2, p, q, r])
     force = np.empty(6)
     for i in range(6):
@@ -326,50 +371,102 @@ def jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
     return f, jac
 
 
+def state_of(j):
+    """The state of column j of the 9-state block of A_11: u v w p q r, then phi theta psi
+    (the positions x y z, states 6-8, enter no rate: their columns of A are zero)."""
+    return j if j < 6 else j + 3
+
+
 def transition_top(a, h):
     """The top block rows [Phi_11, Phi_12] of Phi = e^{A h}, exact to round-off, for an A
     whose rows below 12 are zero (the augmented states are constants or random walks):
 
-        Phi = [[e^{A_11 h}, Psi A_12], [0, I]],   Psi = int_0^h e^{A_11 s} ds,
+        Phi = [[e^{A_11 h}, Psi A_12], [0, I]],   Psi = int_0^h e^{A_11 s} ds.
 
-    both from one Taylor series in A_11 (12 x 12): X_k = (h/k) A_11 X_{k-1},
-    e^{A_11 h} = sum X_k, Psi = h sum X_k / (k + 1), cut where the bound
-    ||A_11 h||^k / k! of the next term is below round-off.  The step is halved
+    A_11's position columns are zero too, so with y = (nu, Theta) (9 states, C = A_yy,
+    B = A_py the position rows) A_11 = [[C, 0], [B, 0]] and, exactly,
+
+        e^{A_11 t} = [[e^{C t}, 0], [B Psi_C, I]],   Psi = [[Psi_C, 0], [B Gamma_C, t I]],
+        Psi_C = int_0^t e^{C s} ds,   Gamma_C = int_0^t Psi_C(s) ds,
+
+    all from one Taylor series in C (9 x 9): Z_k = (t/k) C Z_{k-1}, e^{C t} = sum Z_k,
+    Psi_C = t sum Z_k / (k + 1), Gamma_C = t^2 sum Z_k / ((k + 1)(k + 2)), cut where the
+    bound ||A_11 t||^k / k! of the next term is below round-off.  The step is halved
     2^s times (and squared back) only if ||A_11 h||_1 > 1/2, to keep the series free
     of cancellation; at the 10 ms step ||A_11 h||_1 is about 0.04 (8 terms)."""
     n = a.shape[0]
+    # Loop bounds come from shapes, not literals: Pythran fully unrolls a loop with static
+    # bounds, and the unrolled nests here took its front end from 14 s to over 3 minutes.
+    phi_11 = np.zeros((VEHICLE, VEHICLE))
+    psi = np.zeros((VEHICLE, VEHICLE))
+    c = np.empty((9, 9))                             # C = A_yy
+    b = np.empty((3, 9))                             # B = A_py
+    rows = phi_11.shape[0]
+    moving = c.shape[0]
+    positions = b.shape[0]
     total = 0.0
-    for i in range(n):
+    for i in range(rows):                            # the rows jacobian writes (the others are 0)
         for j in range(n):
             total += abs(a[i, j])
     if not np.isfinite(total):                       # (np.max would skip a NaN when compiled)
         raise FloatingPointError("the Jacobian A is not finite: the estimate has diverged")
-    a_11 = np.ascontiguousarray(a[:VEHICLE, :VEHICLE])
-    a_12 = np.ascontiguousarray(a[:VEHICLE, VEHICLE:])
-    norm = np.max(np.sum(np.abs(a_11), axis=0)) * h
+    norm = 0.0                                       # ||A_11||_1, the largest column sum
+    for j in range(rows):
+        column = 0.0
+        for i in range(rows):
+            column += abs(a[i, j])
+        norm = max(norm, column)
+    norm *= h
     squarings = 0
     while norm > 0.5:
         norm *= 0.5
         squarings += 1
     tau = h / (2.0 ** squarings)
-    term = np.eye(VEHICLE)
-    phi_11 = np.eye(VEHICLE)
-    psi = np.eye(VEHICLE)                            # Psi / tau = sum X_k / (k + 1)
+    for i in range(moving):
+        for j in range(moving):
+            c[i, j] = a[state_of(i), state_of(j)]
+    term = np.eye(moving)
+    phi_c = np.eye(moving)
+    psi_c = np.eye(moving)                           # Psi_C / tau = sum Z_k / (k + 1)
+    gamma_c = 0.5 * np.eye(moving)                   # Gamma_C / tau^2 = sum Z_k / ((k + 1)(k + 2))
     k = 0
     bound = 1.0
     while bound > ROUND_OFF:
         k += 1
-        term = (tau / k) * matmul(a_11, term)
-        phi_11 += term
-        psi += term / (k + 1)
+        term = (tau / k) * matmul(c, term)
+        phi_c += term
+        psi_c += term / (k + 1)
+        gamma_c += term / ((k + 1) * (k + 2))
         bound *= norm / (k + 1)
-    psi *= tau
+    for i in range(positions):
+        for j in range(moving):
+            b[i, j] = a[6 + i, state_of(j)]
+    b_psi = matmul(b, psi_c)
+    b_gamma = matmul(b, gamma_c)
+    for i in range(moving):
+        for j in range(moving):
+            phi_11[state_of(i), state_of(j)] = phi_c[i, j]
+            psi[state_of(i), state_of(j)] = tau * psi_c[i, j]
+    for i in range(positions):
+        phi_11[6 + i, 6 + i] = 1.0
+        psi[6 + i, 6 + i] = tau
+        for j in range(moving):
+            phi_11[6 + i, state_of(j)] = tau * b_psi[i, j]
+            psi[6 + i, state_of(j)] = (tau * tau) * b_gamma[i, j]
     for _ in range(squarings):                       # e^{2A t} = e^{At}^2, Psi(2t) = Psi(t) (I + e^{At})
         psi = psi + matmul(psi, phi_11)
         phi_11 = matmul(phi_11, phi_11)
-    top = np.empty((VEHICLE, n))
-    top[:, :VEHICLE] = phi_11
-    top[:, VEHICLE:] = matmul(psi, a_12)
+    a_12_t = np.empty((n - rows, rows))              # A_12' (sparse: the kinematic rows are 0)
+    for i in range(rows):
+        for j in range(rows, n):
+            a_12_t[j - rows, i] = a[i, j]
+    phi_12_t = matmul(a_12_t, transposed(psi))       # (Psi A_12)'
+    top = np.empty((rows, n))
+    for i in range(rows):
+        for j in range(rows):
+            top[i, j] = phi_11[i, j]
+        for j in range(rows, n):
+            top[i, j] = phi_12_t[j - rows, i]
     return top
 
 
@@ -385,23 +482,52 @@ def covariance_flow(a, p, q, h):
     the uncertainty of the densities Q; a sum of positive semi-definite terms, it keeps
     P symmetric positive definite for any step.  With Phi = [[T], [0 I]] (T its 12 top
     rows), Phi S Phi' = [[T S T', (T S)_2], [(T S)_2', S_22]]: 12 n^2 + 12^2 n
-    multiply-adds instead of 2 n^3."""
+    multiply-adds instead of 2 n^3 (fewer: the products skip T's zeros).  The result is
+    symmetrised, (X + X')/2, in the one pass that assembles it."""
     n = p.shape[0]
     top = transition_top(a, h)
-    half = (0.5 * h) * q
-    start = np.empty((n, n))
-    start[:] = p + half
+    half = 0.5 * h
+    start = np.empty((n, n))                         # S = P + h/2 Q
+    for i in range(n):
+        for j in range(n):
+            start[i, j] = p[i, j] + half * q[i, j]
     left = matmul(top, start)                        # T S, 12 x n
-    out = start.copy()
-    out[:VEHICLE, :VEHICLE] = matmul(left, np.ascontiguousarray(top.T))
-    out[:VEHICLE, VEHICLE:] = left[:, VEHICLE:]
-    out[VEHICLE:, :VEHICLE] = left[:, VEHICLE:].T
-    out += half
-    return 0.5 * (out + out.T)
+    corner = matmul(top, transposed(left))           # T (T S)' = (T S T')'
+    out = np.empty((n, n))
+    for i in range(n):
+        for j in range(i, n):
+            if j < VEHICLE:
+                value = 0.5 * ((corner[j, i] + half * q[i, j]) + (corner[i, j] + half * q[j, i]))
+            elif i < VEHICLE:
+                value = 0.5 * ((left[i, j] + half * q[i, j]) + (left[i, j] + half * q[j, i]))
+            else:
+                value = 0.5 * ((start[i, j] + half * q[i, j]) + (start[j, i] + half * q[j, i]))
+            out[i, j] = value
+            out[j, i] = value
+    return out
 
 
-#pythran export update(float[:], float[:,:] order(C), float[:], int[:], int[:], float[:], int[:], float[:])
-def update(x, p, z, state_index, bias_index, variance, wrap, gain_mask):
+def consider_flow(a, sensitivity, drag_rate, consider_dof, h):
+    """S(h) of S' = A S - df/dtheta_c over the step, A held, to second order in h:
+    S + h (A (S + (h/2) (A S - F)) - F) = S + h A (S + (h/2) A S) - h (F + (h/2) A F),
+    F = df/dtheta_c, whose column j is the drag term of f at DOF consider_dof[j]
+    (:func:`drag_accelerations`, ``drag_rate``) and 0 elsewhere (Bierman 1977, ch. VIII;
+    fmus/estimator/adaptive_kalman.py)."""
+    k = sensitivity.shape[1]
+    rate = matmul(a, sensitivity)                    # A S
+    for j in range(k):
+        rate[consider_dof[j], j] -= drag_rate[consider_dof[j]]
+    stage = np.empty_like(sensitivity)               # (plain arrays: an expression indexed by
+    stage[:] = sensitivity + (0.5 * h) * rate        # a pair does not compile)
+    out = np.empty_like(sensitivity)                 # S + (h/2) (A S - F)
+    out[:] = sensitivity + h * matmul(a, stage)
+    for j in range(k):
+        out[consider_dof[j], j] -= h * drag_rate[consider_dof[j]]
+    return out
+
+
+#pythran export update(float[:], float[:,:] order(C), float[:], int[:], int[:], float[:], int[:], float[:], float[:,:] order(C))
+def update(x, p, z, state_index, bias_index, variance, wrap, gain_mask, sensitivity):
     """Flow 2: the measurement update with the samples z (one row each), exactly
     over the step with z held, in Joseph form (paper eqs 36-38 as in
     fmus/estimator/kalman.py):
@@ -411,18 +537,28 @@ def update(x, p, z, state_index, bias_index, variance, wrap, gain_mask):
         zeroed (gain_mask 0: Schmidt-Kalman), x+ = x + K (z - h(x)),
         P+ = (I - K H) P (I - K H)' + K R K'   (exact for any K, so also the masked one).
 
-    ``wrap`` marks the angle residuals (wrapped to [-pi, pi)).  Returns x+, P+ and
-    the normalised innovation squared r' S^-1 r."""
+    The Joseph form is evaluated expanded, P - K U' - U K' + K S K' (U = P H'), which is
+    the same polynomial in K, so exact for any K too: symmetrised, it is
+    P - (K Z' + Z K') / 2 with Z = 2 U - K S, one n x m x n product (the textbook
+    form takes three).  ``wrap`` marks the angle residuals (wrapped to [-pi, pi)).
+    The consider sensitivity (n x k, k >= 0) takes the filter's own unmasked gain,
+    S+ = S - U S^-1 H S (Bierman 1977, ch. VIII), solved with the gain.  Returns x+,
+    P+, the normalised innovation squared r' S^-1 r and S+."""
     n = x.shape[0]
     m = z.shape[0]
+    k = sensitivity.shape[1]
     residual = np.empty(m)
-    p_ht = np.empty((n, m))                                   # P H'
+    p_ht = np.empty((n, m))                                   # U = P H'
     for j in range(m):
-        predicted = x[state_index[j]]
-        p_ht[:, j] = p[:, state_index[j]]
-        if bias_index[j] >= 0:
-            predicted += x[bias_index[j]]
-            p_ht[:, j] += p[:, bias_index[j]]
+        state = state_index[j]
+        bias = bias_index[j]
+        predicted = x[state]
+        for i in range(n):
+            p_ht[i, j] = p[i, state]
+        if bias >= 0:
+            predicted += x[bias]
+            for i in range(n):
+                p_ht[i, j] += p[i, bias]
         residual[j] = z[j] - predicted
         if wrap[j]:
             residual[j] = wrap_angle(residual[j])
@@ -433,10 +569,20 @@ def update(x, p, z, state_index, bias_index, variance, wrap, gain_mask):
             if bias_index[i] >= 0:
                 innovation[i, j] += p_ht[bias_index[i], j]
         innovation[i, i] += variance[i]
-    innovation = 0.5 * (innovation + innovation.T)
-    right = np.empty((m, n + 1))                              # [H P | r], one solve for both
-    right[:, :n] = p_ht.T
-    right[:, n] = residual
+    for i in range(m):
+        for j in range(i + 1, m):
+            mean = 0.5 * (innovation[i, j] + innovation[j, i])
+            innovation[i, j] = mean
+            innovation[j, i] = mean
+    right = np.empty((m, n + 1 + k))                          # [H P | r | H S], one solve for all
+    for j in range(m):
+        for i in range(n):
+            right[j, i] = p_ht[i, j]
+        right[j, n] = residual[j]
+        for c in range(k):
+            right[j, n + 1 + c] = sensitivity[state_index[j], c]
+            if bias_index[j] >= 0:
+                right[j, n + 1 + c] += sensitivity[bias_index[j], c]
     solved = solve_spd(innovation, right)
     nis = 0.0
     for j in range(m):
@@ -451,20 +597,26 @@ def update(x, p, z, state_index, bias_index, variance, wrap, gain_mask):
             new_x[i] += gain[i, j] * residual[j]
     new_x[ROLL] = wrap_angle(new_x[ROLL])
     new_x[YAW] = wrap_angle(new_x[YAW])
-    # Joseph form as M = (I - K H) P, then M (I - K H)' = M - (M H') K', plus K R K'
-    h_p = np.ascontiguousarray(p_ht.T)
-    reduced = p - matmul(gain, h_p)
-    m_ht = np.empty((n, m))
-    for j in range(m):
-        m_ht[:, j] = reduced[:, state_index[j]]
-        if bias_index[j] >= 0:
-            m_ht[:, j] += reduced[:, bias_index[j]]
-    gain_t = np.ascontiguousarray(gain.T)
-    weighted = np.empty((n, m))                               # K R
-    for j in range(m):
-        weighted[:, j] = gain[:, j] * variance[j]
-    out = reduced - matmul(m_ht, gain_t) + matmul(weighted, gain_t)
-    return new_x, 0.5 * (out + out.T), nis
+    z_t = np.empty((m, n))                                    # Z' = (2 U - K S)'
+    for i in range(n):
+        for j in range(m):
+            value = 2.0 * p_ht[i, j]
+            for l in range(m):
+                value -= gain[i, l] * innovation[l, j]
+            z_t[j, i] = value
+    product = matmul(gain, z_t)                               # K Z'
+    out = np.empty((n, n))
+    for i in range(n):
+        for j in range(i, n):
+            value = 0.5 * ((p[i, j] - product[i, j]) + (p[j, i] - product[j, i]))
+            out[i, j] = value
+            out[j, i] = value
+    new_sensitivity = sensitivity.copy()
+    for i in range(n):
+        for c in range(k):
+            for j in range(m):
+                new_sensitivity[i, c] -= p_ht[i, j] * solved[j, n + 1 + c]
+    return new_x, out, nis, new_sensitivity
 
 
 def thrust_and_noise(forces, thrust, h, allocation, thrust_max, lag, x, rigid, added_nominal, added_map,
@@ -506,21 +658,27 @@ def thrust_and_noise(forces, thrust, h, allocation, thrust_max, lag, x, rigid, a
     return tau, new_thrust, q
 
 
-#pythran export predict(float[:], float[:,:] order(C), float[:], float[:], float, float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), int, int[:], int[:], int, float[:,:] order(C), float, float, float[:], float, float)
+#pythran export predict(float[:], float[:,:] order(C), float[:], float[:], float, float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), int, int[:], int[:], int, float[:,:] order(C), float, float, float[:], float, float, float[:,:] order(C), int[:])
 def predict(x, p, forces, thrust, h, rigid, added_nominal, drag_nominal, drag_map, added_map,
             i_current, force_dof, force_state, coriolis, allocation, thrust_max, lag, q_diagonal,
-            thrust_uncertainty, thrust_error_time):
+            thrust_uncertainty, thrust_error_time, sensitivity, consider_dof):
     """Flow 1 (paper eqs 36-37 without their measurement terms), in one call: tau, the
-    lag and G Q G' (:func:`thrust_and_noise`), one classical RK4 step of the mean, and
-    :func:`covariance_flow` with A (:func:`jacobian`) held at x(t).  Returns x, P and the
-    lag's state.  (Update and outputs are separate calls: one exported function doing all
-    of it sent Pythran's front end past three minutes without reaching g++.)"""
+    lag and G Q G' (:func:`thrust_and_noise`), one classical RK4 step of the mean,
+    :func:`covariance_flow` with A (:func:`jacobian`) held at x(t), and the consider
+    sensitivity (:func:`consider_flow`; n x 0 without consider parameters).  Returns x,
+    P, the lag's state and S.  (Update and outputs are separate calls: one exported
+    function doing all of it sent Pythran's front end past three minutes without
+    reaching g++.)"""
     tau, new_thrust, q = thrust_and_noise(forces, thrust, h, allocation, thrust_max, lag, x, rigid,
                                           added_nominal, added_map, q_diagonal, thrust_uncertainty,
                                           thrust_error_time)
     k1, a = jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
                      i_current, force_dof, force_state, coriolis)
     n = x.shape[0]
+    new_sensitivity = sensitivity.copy()
+    if sensitivity.shape[1] > 0:
+        new_sensitivity = consider_flow(a, sensitivity, drag_accelerations(
+            x, rigid, added_nominal, drag_nominal, drag_map, added_map, i_current), consider_dof, h)
     stage = np.empty(n)                               # (plain arrays: one instantiation of derivative)
     stage[:] = x + (0.5 * h) * k1
     k2 = derivative(stage, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
@@ -534,4 +692,39 @@ def predict(x, p, forces, thrust, h, rigid, added_nominal, drag_nominal, drag_ma
     new_x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     new_x[ROLL] = wrap_angle(new_x[ROLL])
     new_x[YAW] = wrap_angle(new_x[YAW])
-    return new_x, covariance_flow(a, p, q, h), new_thrust
+    return new_x, covariance_flow(a, p, q, h), new_thrust, new_sensitivity
+
+
+#pythran export outputs(float[:], float[:,:] order(C), float[:,:] order(C), float[:,:] order(C), int[:], float[:], float)
+def outputs(x, p, sensitivity, consider_covariance, take, present, nis):
+    """The published vector: x_1..12, the variances 1..12, the 66 correlations
+    C_ij / (s_i s_j) of the vehicle states (i < j, row by row), the augmented values
+    x[take] and sigmas s[take] times ``present`` (0 where absent), the NIS; with the
+    reported covariance C = P + S Sigma_c S' (consider analysis; C = P without consider
+    parameters), s_i = sqrt(C_ii), only its published entries computed."""
+    n = x.shape[0]
+    k = sensitivity.shape[1]
+    weighted = matmul(sensitivity, consider_covariance)       # S Sigma_c
+    variance = np.empty(n)
+    for i in range(n):
+        extra = 0.0
+        for c in range(k):
+            extra += weighted[i, c] * sensitivity[i, c]
+        variance[i] = p[i, i] + extra
+    sigma = np.sqrt(variance)
+    count = take.shape[0]
+    rho = np.empty(VEHICLE * (VEHICLE - 1) // 2)
+    rows = x[:VEHICLE].shape[0]                     # (a bound from a shape: transition_top)
+    first = 0                                       # (no counter carried across the pairs: Pythran's
+    for i in range(rows):                           # range analysis of one took over a minute)
+        for j in range(i + 1, rows):
+            extra = 0.0
+            for c in range(k):
+                extra += weighted[i, c] * sensitivity[j, c]
+            rho[first + j - i - 1] = (p[i, j] + extra) / (sigma[i] * sigma[j])
+        first += VEHICLE - 1 - i
+    augmented = np.empty(2 * count)
+    for t in range(count):
+        augmented[t] = x[take[t]] * present[t]
+        augmented[count + t] = sigma[take[t]] * present[t]
+    return np.concatenate((x[:VEHICLE], variance[:VEHICLE], rho, augmented, np.array([nis])))

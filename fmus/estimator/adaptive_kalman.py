@@ -95,8 +95,6 @@ AUGMENTED_MEANINGS = {
     "force_bias_q": "constant pitch moment the model lacks (CG offset), body frame",
 }
 
-_PAIR_I, _PAIR_J = np.triu_indices(12, 1)    # the correlations' pairs, row by row (i < j)
-
 #: The paper EKF's acceleration-noise densities (fmus/estimator/ekf_fmu.py PROCESS_NOISE,
 #: m^2/s^3 u v w, rad^2/s^3 p q r; a test checks they are equal).
 PAPER_PROCESS_NOISE = (1e-6, 1e-6, 1e-4, 1e-4, 1e-4, 1e-4)
@@ -241,7 +239,6 @@ class AdaptiveEKF:
         present = self.outputs_index >= 0
         self._present = present.astype(float)
         self._take = np.where(present, self.outputs_index, 0)
-        self._pair_flat = _PAIR_I * n + _PAIR_J
         self._patterns: dict[bytes, tuple] = {}
         self._setup_consider(index, n_scale)
         self.outputs = self.current_outputs()
@@ -251,69 +248,14 @@ class AdaptiveEKF:
         Estimation", ch. VIII): the filter assumes the considered drag log scales theta_c
         are 0; if they are not, its error e = x_hat - x grows as S theta_c with
         S' = A S - df/dtheta_c (predict) and S+ = (I - K H) S (update, the filter's own K),
-        S(0) = 0, so the error covariance it publishes is P + S Sigma_c S'."""
+        S(0) = 0, so the error covariance it publishes is P + S Sigma_c S'.  The kernel
+        carries S (``predict``, ``update``; n x 0 without consider parameters)."""
         c = self.config
         k = len(c.consider_drag)
         self.n_consider = k
-        if not k:
-            return
-        first = 12 + n_scale                  # the considered scales sit after the estimated ones
-        self._ext_keep = np.array([i if i < first else i + k for i in range(self.n)], np.int64)
-        self._ext_consider = np.arange(first, first + k)
-        extra = np.zeros((6, k))
-        for j, d in enumerate(c.consider_drag):
-            extra[DOF.index(d), j] = 1.0
-        self._ext_model = (self.rigid, self.added, self.drag, np.hstack((self.drag_map, extra)),
-                           np.hstack((self.added_map, np.zeros((6, k)))),
-                           self.i_current + k if self.i_current >= first else self.i_current,
-                           self.force_dof, np.where(self.force_state >= first, self.force_state + k,
-                                                    self.force_state).astype(np.int64), self.coriolis)
-        self._trailing = first == self.n          # theta_c last: plain slices, no fancy indexing
-        self._ext_x = np.zeros(self.n + k)
+        self.consider_dof = np.array([DOF.index(d) for d in c.consider_drag], np.int64)
         self.sensitivity = np.zeros((self.n, k))
         self.consider_covariance = np.eye(k) * c.consider_drag_std ** 2
-        self._measurement_rows: dict[bytes, np.ndarray] = {}
-
-    def _consider_predict(self, forces: np.ndarray, h: float) -> None:
-        """S over one step, with A and df/dtheta_c at the prior estimate (the kernel's
-        jacobian on the layout extended by theta_c = 0) and e^{A h} to second order."""
-        c = self.config
-        applied = np.clip(forces, -self.thrust_max, self.thrust_max)
-        if c.thruster_time_constant > 0.0:    # the kernel's exact step average of the lag
-            lag = c.thruster_time_constant
-            applied = applied + (self.thrust - applied) * (lag / h) * (1.0 - math.exp(-h / lag))
-        x, n = self._ext_x, self.n
-        if self._trailing:
-            x[:n] = self.x
-        else:
-            x[self._ext_keep] = self.x
-        _, a = adaptive_flow_kernel.jacobian(x, self.allocation @ applied, *self._ext_model)
-        if self._trailing:
-            a_ff, a_fc = a[:n, :n], a[:n, n:]
-        else:
-            a_ff = a[np.ix_(self._ext_keep, self._ext_keep)]
-            a_fc = a[np.ix_(self._ext_keep, self._ext_consider)]
-        ha = h * a_ff
-        s = self.sensitivity
-        self.sensitivity = s + ha @ (s + 0.5 * (ha @ s)) - h * (a_fc + 0.5 * (ha @ a_fc))
-
-    def _consider_update(self, picked: tuple, pattern: bytes) -> None:
-        """S+ = (I - K H) S with the filter's gain K = P H' (H P H' + R)^-1 (P the prior)."""
-        rows, states, biases, variance = picked[:4]
-        cached = self._measurement_rows.get(pattern)
-        if cached is None:
-            h_matrix = np.zeros((len(rows), self.n))
-            h_matrix[np.arange(len(rows)), states] = 1.0
-            for j, b in enumerate(biases):
-                if b >= 0:
-                    h_matrix[j, b] += 1.0
-            cached = self._measurement_rows[pattern] = (h_matrix, np.ascontiguousarray(h_matrix.T),
-                                                        np.diag(variance))
-        h_matrix, h_t, r = cached
-        p_ht = self.P @ h_t
-        innovation = h_matrix @ p_ht + r
-        h_s = h_matrix @ self.sensitivity
-        self.sensitivity = self.sensitivity - p_ht @ np.linalg.solve(innovation, h_s)
 
     def reported_covariance(self) -> np.ndarray:
         """The published error covariance: P, plus S Sigma_c S' with consider parameters."""
@@ -339,14 +281,13 @@ class AdaptiveEKF:
         """Predict over the step with the commanded forces, then fuse the rows of the
         11-vector ``measurement`` whose ``fuse`` is true: two kernel calls."""
         c = self.config
-        if self.n_consider:
-            self._consider_predict(np.asarray(forces, float), h)
         try:
-            self.x, self.P, self.thrust = adaptive_flow_kernel.predict(
+            self.x, self.P, self.thrust, self.sensitivity = adaptive_flow_kernel.predict(
                 self.x, self.P, np.ascontiguousarray(forces, float), self.thrust, h, self.rigid,
                 self.added, self.drag, self.drag_map, self.added_map, self.i_current, self.force_dof,
                 self.force_state, self.coriolis, self.allocation, self.thrust_max,
-                c.thruster_time_constant, self.q_diagonal, c.thrust_uncertainty, c.thrust_error_time)
+                c.thruster_time_constant, self.q_diagonal, c.thrust_uncertainty, c.thrust_error_time,
+                self.sensitivity, self.consider_dof)
         except ArithmeticError as error:
             raise singular_pitch(error) from None
         pattern = fuse.tobytes()
@@ -358,10 +299,9 @@ class AdaptiveEKF:
         rows = picked[0]
         self.nis_dim = len(rows)
         if self.nis_dim:
-            if self.n_consider:
-                self._consider_update(picked, pattern)
-            self.x, self.P, self.nis = adaptive_flow_kernel.update(
-                self.x, self.P, np.asarray(measurement, float).take(rows), *picked[1:], self.gain_mask)
+            self.x, self.P, self.nis, self.sensitivity = adaptive_flow_kernel.update(
+                self.x, self.P, np.asarray(measurement, float).take(rows), *picked[1:], self.gain_mask,
+                self.sensitivity)
         else:
             self.nis = 0.0
         self.outputs = self.current_outputs()
@@ -370,11 +310,8 @@ class AdaptiveEKF:
         return np.sqrt(np.diag(self.reported_covariance()))
 
     def current_outputs(self) -> np.ndarray:
-        """The published vector: x_1..12, P_ii 1..12, the 66 correlations P_ij / (s_i s_j)
-        of the vehicle states (i < j), the augmented values and sigmas (0 where absent), NIS."""
-        covariance = self.reported_covariance()
-        variance = covariance.diagonal()
-        sigma = np.sqrt(variance)
-        rho = covariance.take(self._pair_flat) / (sigma.take(_PAIR_I) * sigma.take(_PAIR_J))
-        return np.concatenate((self.x[:12], variance[:12], rho, self.x.take(self._take) * self._present,
-                               sigma.take(self._take) * self._present, (self.nis,)))
+        """The published vector (the kernel's ``outputs``): x_1..12, the variances 1..12,
+        the 66 correlations of the vehicle states (i < j), the augmented values and sigmas
+        (0 where absent), NIS; of the reported covariance."""
+        return adaptive_flow_kernel.outputs(self.x, self.P, self.sensitivity, self.consider_covariance,
+                                            self._take, self._present, self.nis)

@@ -125,8 +125,10 @@ def test_the_update_is_the_joseph_form_for_any_gain() -> None:
         if ekf.row_bias[row] >= 0:
             h[i, ekf.row_bias[row]] = 1.0
     r = np.diag(ekf.row_variance[rows])
-    new_x, new_p, nis = kernel.update(x, p, z, ekf.row_state[rows], ekf.row_bias[rows],
-                                      ekf.row_variance[rows], ekf.row_wrap[rows], ekf.gain_mask)
+    sensitivity = rng.normal(0.0, 0.1, (ekf.n, 2))
+    new_x, new_p, nis, new_sensitivity = kernel.update(x, p, z, ekf.row_state[rows], ekf.row_bias[rows],
+                                                       ekf.row_variance[rows], ekf.row_wrap[rows],
+                                                       ekf.gain_mask, sensitivity)
     s = h @ p @ h.T + r
     residual = z - h @ x
     residual[3] = (residual[3] + np.pi) % (2 * np.pi) - np.pi
@@ -138,9 +140,33 @@ def test_the_update_is_the_joseph_form_for_any_gain() -> None:
     expected_x[[9, 11]] = (expected_x[[9, 11]] + np.pi) % (2 * np.pi) - np.pi
     np.testing.assert_allclose(new_x, expected_x, rtol=1e-10, atol=1e-13)
     assert nis == pytest.approx(residual @ np.linalg.solve(s, residual), rel=1e-10)
+    # the consider sensitivity takes the filter's unmasked gain (Bierman): S+ = (I - K H) S
+    unmasked = p @ h.T @ np.linalg.inv(s)
+    np.testing.assert_allclose(new_sensitivity, sensitivity - unmasked @ h @ sensitivity, rtol=1e-9, atol=1e-14)
     considered = ekf.gain_mask == 0.0
     assert considered.sum() == 5
     np.testing.assert_array_equal(new_x[considered], x[considered])
+
+
+@pytest.mark.parametrize("config", PRESETS, ids=lambda c: c.name)
+def test_the_outputs_are_those_of_the_reported_covariance(config) -> None:
+    """The kernel's output vector: x, the variances, the 66 correlations and the augmented
+    sigmas of P + S Sigma_c S', computed here from the full matrix."""
+    ekf = _filter(config)
+    rng = np.random.default_rng(9)
+    _fly(ekf, rng.normal(0.0, 40.0, 6), np.ones(11, dtype=bool), 50, rng)
+    if ekf.n_consider:
+        assert np.abs(ekf.sensitivity).max() > 0.0
+    covariance = ekf.reported_covariance()
+    sigma = np.sqrt(np.diag(covariance))
+    upper_i, upper_j = np.triu_indices(12, 1)
+    index = ekf.outputs_index
+    expected = np.concatenate((ekf.x[:12], np.diag(covariance)[:12],
+                               covariance[upper_i, upper_j] / (sigma[upper_i] * sigma[upper_j]),
+                               np.where(index >= 0, ekf.x[index], 0.0), np.where(index >= 0, sigma[index], 0.0),
+                               (ekf.nis,)))
+    np.testing.assert_allclose(ekf.current_outputs(), expected, rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(ekf.outputs, ekf.current_outputs())
 
 
 def test_precise_sensors_keep_p_positive_definite() -> None:

@@ -95,13 +95,18 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
         c = ekf.config
         rows = np.sort(rng.choice(11, size=int(rng.integers(1, 12)), replace=False))
         z = rng.normal(0.0, 0.3, len(rows))
+        # n x 0 without consider parameters; a stream of its own, so that the other arguments
+        # are drawn as before it existed (a new draw here moved a later trial onto pitch -90 deg)
+        sensitivity = np.random.default_rng(rows).normal(0.0, 0.1, ekf.sensitivity.shape)
         return [("jacobian", (x, tau, *ekf.model())),
                 ("predict", (x, covariance, rng.normal(0.0, 60.0, 6), rng.normal(0.0, 30.0, 6),
                              float(rng.choice([0.01, 0.3])), *ekf.model(), ekf.allocation, ekf.thrust_max,
                              float(rng.choice([0.0, 0.08])), ekf.q_diagonal, c.thrust_uncertainty,
-                             c.thrust_error_time)),
+                             c.thrust_error_time, sensitivity, ekf.consider_dof)),
                 ("update", (x, covariance, z, ekf.row_state[rows], ekf.row_bias[rows], ekf.row_variance[rows],
-                            ekf.row_wrap[rows], ekf.gain_mask))]
+                            ekf.row_wrap[rows], ekf.gain_mask, sensitivity)),
+                ("outputs", (x, covariance, sensitivity, ekf.consider_covariance, ekf._take, ekf._present,
+                             float(z @ z)))]
     if name == "plant_effects_kernel":
         values = {"cg_x": float(rng.normal(0, 0.01)), "cg_y": float(rng.normal(0, 0.01)),
                   "cg_z": float(rng.uniform(0, 0.03)), "buoyancy_ratio": float(rng.uniform(0.99, 1.01)),
