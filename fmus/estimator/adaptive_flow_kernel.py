@@ -371,20 +371,15 @@ def jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
     return f, jac
 
 
-def state_of(j):
-    """The state of column j of the 9-state block of A_11: u v w p q r, then phi theta psi
-    (the positions x y z, states 6-8, enter no rate: their columns of A are zero)."""
-    return j if j < 6 else j + 3
-
-
 def transition_top(a, h):
     """The top block rows [Phi_11, Phi_12] of Phi = e^{A h}, exact to round-off, for an A
     whose rows below 12 are zero (the augmented states are constants or random walks):
 
         Phi = [[e^{A_11 h}, Psi A_12], [0, I]],   Psi = int_0^h e^{A_11 s} ds.
 
-    A_11's position columns are zero too, so with y = (nu, Theta) (9 states, C = A_yy,
-    B = A_py the position rows) A_11 = [[C, 0], [B, 0]] and, exactly,
+    A_11's position columns are zero too (no rate depends on x y z, states 6-8), so with
+    y = (nu, Theta) (the 9 states 0-5 and 9-11, C = A_yy, B = A_py the position rows)
+    A_11 = [[C, 0], [B, 0]] and, exactly,
 
         e^{A_11 t} = [[e^{C t}, 0], [B Psi_C, I]],   Psi = [[Psi_C, 0], [B Gamma_C, t I]],
         Psi_C = int_0^t e^{C s} ds,   Gamma_C = int_0^t Psi_C(s) ds,
@@ -404,6 +399,12 @@ def transition_top(a, h):
     rows = phi_11.shape[0]
     moving = c.shape[0]
     positions = b.shape[0]
+    c[:6, :6] = a[:6, :6]                            # y = (states 0-5, states 9-11)
+    c[:6, 6:] = a[:6, 9:12]
+    c[6:, :6] = a[9:12, :6]
+    c[6:, 6:] = a[9:12, 9:12]
+    b[:, :6] = a[6:9, :6]
+    b[:, 6:] = a[6:9, 9:12]
     total = 0.0
     for i in range(rows):                            # the rows jacobian writes (the others are 0)
         for j in range(n):
@@ -422,9 +423,6 @@ def transition_top(a, h):
         norm *= 0.5
         squarings += 1
     tau = h / (2.0 ** squarings)
-    for i in range(moving):
-        for j in range(moving):
-            c[i, j] = a[state_of(i), state_of(j)]
     term = np.eye(moving)
     phi_c = np.eye(moving)
     psi_c = np.eye(moving)                           # Psi_C / tau = sum Z_k / (k + 1)
@@ -438,21 +436,23 @@ def transition_top(a, h):
         psi_c += term / (k + 1)
         gamma_c += term / ((k + 1) * (k + 2))
         bound *= norm / (k + 1)
-    for i in range(positions):
-        for j in range(moving):
-            b[i, j] = a[6 + i, state_of(j)]
-    b_psi = matmul(b, psi_c)
-    b_gamma = matmul(b, gamma_c)
-    for i in range(moving):
-        for j in range(moving):
-            phi_11[state_of(i), state_of(j)] = phi_c[i, j]
-            psi[state_of(i), state_of(j)] = tau * psi_c[i, j]
+    b_psi = tau * matmul(b, psi_c)                   # B Psi_C
+    b_gamma = (tau * tau) * matmul(b, gamma_c)       # B Gamma_C
+    phi_11[:6, :6] = phi_c[:6, :6]
+    phi_11[:6, 9:] = phi_c[:6, 6:]
+    phi_11[9:, :6] = phi_c[6:, :6]
+    phi_11[9:, 9:] = phi_c[6:, 6:]
+    phi_11[6:9, :6] = b_psi[:, :6]
+    phi_11[6:9, 9:] = b_psi[:, 6:]
+    psi[:6, :6] = tau * psi_c[:6, :6]
+    psi[:6, 9:] = tau * psi_c[:6, 6:]
+    psi[9:, :6] = tau * psi_c[6:, :6]
+    psi[9:, 9:] = tau * psi_c[6:, 6:]
+    psi[6:9, :6] = b_gamma[:, :6]
+    psi[6:9, 9:] = b_gamma[:, 6:]
     for i in range(positions):
         phi_11[6 + i, 6 + i] = 1.0
         psi[6 + i, 6 + i] = tau
-        for j in range(moving):
-            phi_11[6 + i, state_of(j)] = tau * b_psi[i, j]
-            psi[6 + i, state_of(j)] = (tau * tau) * b_gamma[i, j]
     for _ in range(squarings):                       # e^{2A t} = e^{At}^2, Psi(2t) = Psi(t) (I + e^{At})
         psi = psi + matmul(psi, phi_11)
         phi_11 = matmul(phi_11, phi_11)

@@ -241,6 +241,9 @@ class AdaptiveEKF:
         self._take = np.where(present, self.outputs_index, 0)
         self._patterns: dict[bytes, tuple] = {}
         self._setup_consider(index, n_scale)
+        #: predict's arguments after x, P, forces, thrust and h: the model, fixed at set-up.
+        self._predict_model = (*self.model(), self.allocation, self.thrust_max, c.thruster_time_constant,
+                               self.q_diagonal, c.thrust_uncertainty, c.thrust_error_time)
         self.outputs = self.current_outputs()
 
     def _setup_consider(self, index: dict, n_scale: int) -> None:
@@ -279,14 +282,11 @@ class AdaptiveEKF:
 
     def step(self, forces: np.ndarray, measurement: np.ndarray, fuse: np.ndarray, h: float) -> None:
         """Predict over the step with the commanded forces, then fuse the rows of the
-        11-vector ``measurement`` whose ``fuse`` is true: two kernel calls."""
-        c = self.config
+        11-vector ``measurement`` whose ``fuse`` is true, and publish: three kernel calls
+        (``predict``, ``update`` if a row is fused, ``outputs``)."""
         try:
             self.x, self.P, self.thrust, self.sensitivity = adaptive_flow_kernel.predict(
-                self.x, self.P, np.ascontiguousarray(forces, float), self.thrust, h, self.rigid,
-                self.added, self.drag, self.drag_map, self.added_map, self.i_current, self.force_dof,
-                self.force_state, self.coriolis, self.allocation, self.thrust_max,
-                c.thruster_time_constant, self.q_diagonal, c.thrust_uncertainty, c.thrust_error_time,
+                self.x, self.P, np.ascontiguousarray(forces, float), self.thrust, h, *self._predict_model,
                 self.sensitivity, self.consider_dof)
         except ArithmeticError as error:
             raise singular_pitch(error) from None
