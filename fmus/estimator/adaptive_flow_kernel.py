@@ -405,10 +405,7 @@ def transition_top(a, h):
     c[6:, 6:] = a[9:12, 9:12]
     b[:, :6] = a[6:9, :6]
     b[:, 6:] = a[6:9, 9:12]
-    total = 0.0
-    for i in range(rows):                            # the rows jacobian writes (the others are 0)
-        for j in range(n):
-            total += abs(a[i, j])
+    total = np.sum(np.abs(a[:rows]))                 # the rows jacobian writes (the others are 0)
     if not np.isfinite(total):                       # (np.max would skip a NaN when compiled)
         raise FloatingPointError("the Jacobian A is not finite: the estimate has diverged")
     norm = 0.0                                       # ||A_11||_1, the largest column sum
@@ -433,8 +430,8 @@ def transition_top(a, h):
         k += 1
         term = (tau / k) * matmul(c, term)
         phi_c += term
-        psi_c += term / (k + 1)
-        gamma_c += term / ((k + 1) * (k + 2))
+        psi_c += (1.0 / (k + 1)) * term              # (a product: 2 x 81 divisions a term cost 1 us)
+        gamma_c += (1.0 / ((k + 1) * (k + 2))) * term
         bound *= norm / (k + 1)
     b_psi = tau * matmul(b, psi_c)                   # B Psi_C
     b_gamma = (tau * tau) * matmul(b, gamma_c)       # B Gamma_C
@@ -456,17 +453,11 @@ def transition_top(a, h):
     for _ in range(squarings):                       # e^{2A t} = e^{At}^2, Psi(2t) = Psi(t) (I + e^{At})
         psi = psi + matmul(psi, phi_11)
         phi_11 = matmul(phi_11, phi_11)
-    a_12_t = np.empty((n - rows, rows))              # A_12' (sparse: the kinematic rows are 0)
-    for i in range(rows):
-        for j in range(rows, n):
-            a_12_t[j - rows, i] = a[i, j]
-    phi_12_t = matmul(a_12_t, transposed(psi))       # (Psi A_12)'
-    top = np.empty((rows, n))
-    for i in range(rows):
-        for j in range(rows):
-            top[i, j] = phi_11[i, j]
-        for j in range(rows, n):
-            top[i, j] = phi_12_t[j - rows, i]
+    a_12 = np.ascontiguousarray(a[:rows, rows:])
+    phi_12_t = matmul(transposed(a_12), transposed(psi))   # (Psi A_12)' = A_12' Psi' (A_12' sparse:
+    top = np.empty((rows, n))                              # the kinematic rows of A_12 are 0)
+    top[:, :rows] = phi_11
+    top[:, rows:] = transposed(phi_12_t)
     return top
 
 
@@ -487,10 +478,8 @@ def covariance_flow(a, p, q, h):
     n = p.shape[0]
     top = transition_top(a, h)
     half = 0.5 * h
-    start = np.empty((n, n))                         # S = P + h/2 Q
-    for i in range(n):
-        for j in range(n):
-            start[i, j] = p[i, j] + half * q[i, j]
+    start = np.empty((n, n))                         # S = P + h/2 Q (a plain array: an expression
+    start[:] = p + half * q                          # indexed by a pair does not compile)
     left = matmul(top, start)                        # T S, 12 x n
     corner = matmul(top, transposed(left))           # T (T S)' = (T S T')'
     out = np.empty((n, n))
@@ -597,14 +586,9 @@ def update(x, p, z, state_index, bias_index, variance, wrap, gain_mask, sensitiv
             new_x[i] += gain[i, j] * residual[j]
     new_x[ROLL] = wrap_angle(new_x[ROLL])
     new_x[YAW] = wrap_angle(new_x[YAW])
-    z_t = np.empty((m, n))                                    # Z' = (2 U - K S)'
-    for i in range(n):
-        for j in range(m):
-            value = 2.0 * p_ht[i, j]
-            for l in range(m):
-                value -= gain[i, l] * innovation[l, j]
-            z_t[j, i] = value
-    product = matmul(gain, z_t)                               # K Z'
+    z_matrix = np.empty((n, m))                               # Z = 2 U - K S
+    z_matrix[:] = 2.0 * p_ht - matmul(gain, innovation)
+    product = matmul(gain, transposed(z_matrix))              # K Z'
     out = np.empty((n, n))
     for i in range(n):
         for j in range(i, n):
