@@ -237,6 +237,9 @@ class FmuInstance:
         self._outputs = self.real_port(self.real_output_names, mine[:reals])
         self._integer_outputs = IntegerPort([self.scalars[n].valueReference for n in self.integer_output_names])
         self._integer_target = mine[reals:]
+        # In value-reference order: an FMU resolves an ascending run of references as one
+        # slice of its store (fmus/common/fmi_slave.py), and the order of a set is free.
+        inputs = sorted(inputs, key=lambda pair: self.scalars[pair[0]].valueReference)
         real_inputs = [(n, s) for n, s in inputs if self.scalars[n].type == "Real"]
         integer_inputs = [(n, s) for n, s in inputs if self.scalars[n].type != "Real"]
         self._inputs = self.real_port([name for name, _ in real_inputs])
