@@ -118,7 +118,8 @@ realism: build
 	$(PY) -m orchestration.studies.realism --out results/realism
 
 # Issue 12's cost: the adaptive EKF's CPU time per step (each preset, beside the paper
-# EKF) and 300 s realistic against paper runs; about 2 min.
+# EKF) and 7 pairs of 300 s realistic and paper runs (the median ratio: single pairs
+# vary by +-0.1 on a shared 2-core machine); about 3 min.
 bench-adaptive: build
 	$(PY) -m benchmarks.adaptive_ekf --out results/benchmarks/adaptive_ekf.json
 

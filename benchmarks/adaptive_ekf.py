@@ -1,6 +1,6 @@
 """Cost of the adaptive EKF (issue 12): CPU time of one estimator step, and a 300 s run.
 
-    python -m benchmarks.adaptive_ekf [--steps 3000] [--runs 3] [--out results/benchmarks/adaptive_ekf.json]
+    python -m benchmarks.adaptive_ekf [--steps 3000] [--runs 7] [--out results/benchmarks/adaptive_ekf.json]
 
 1. The estimator alone, in this process, on the same recorded inputs (the first
    ``--steps`` steps of systems/realistic.ssd: the dive and the circle, the multi-rate
@@ -143,7 +143,7 @@ def measure_runs(runs: int, stop_time: float) -> dict:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=3000)
-    parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--runs", type=int, default=7)
     parser.add_argument("--stop-time", type=float, default=300.0)
     parser.add_argument("--out", type=Path, default=Path("results/benchmarks/adaptive_ekf.json"))
     args = parser.parse_args(argv)
