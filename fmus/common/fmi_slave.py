@@ -141,8 +141,9 @@ class SubjugatorSlave(Fmi2Slave):
         self._integer: list[int] = []
         self._integer_index: dict[int, int] = {}
         self._integer_access: dict[tuple[int, ...], slice | tuple[int, ...]] = {}
-        #: (position, name, minimum, maximum) of each Integer input, checked at every step.
-        self._integer_bounds: list[tuple[int, str, int | None, int | None]] = []
+        #: (start, stop, names, minimum, maximum) of each bounded block of Integer inputs,
+        #: checked at every step.
+        self._integer_bounds: list[tuple[int, int, tuple[str, ...], int | None, int | None]] = []
         self.integer_specs: list[VariableSpec] = []
         self._strings: list[str] = []
         self._initialized = False        # True once setup() has built the model
@@ -223,9 +224,10 @@ class SubjugatorSlave(Fmi2Slave):
                                setter=lambda v, i=position: self._integer.__setitem__(i, int(v)))
             self.register_variable(variable)
             self._integer_index[variable.value_reference] = position
-            if causality == "input" and (minimum is not None or maximum is not None):
-                self._integer_bounds.append((position, name, minimum, maximum))
+        if causality == "input" and (minimum is not None or maximum is not None):
+            self._integer_bounds.append((block.start, block.stop, block.names, minimum, maximum))
         return block
+
     def declare_string(self, name: str, start: str, description: str) -> None:
         """A String parameter (a file name, a small document), stored as an attribute."""
         setattr(self, name, str(start))
@@ -416,9 +418,11 @@ class SubjugatorSlave(Fmi2Slave):
             if not math.isfinite(sum(store[start:stop])):
                 self._refuse_non_finite_input()
         store_i = self._integer
-        for position, name, low, high in self._integer_bounds:
-            value = store_i[position]
-            if (low is not None and value < low) or (high is not None and value > high):
+        for start, stop, names, low, high in self._integer_bounds:   # a block's extremes, then which
+            values = store_i[start:stop]
+            if (low is not None and min(values) < low) or (high is not None and max(values) > high):
+                name, value = next((n, v) for n, v in zip(names, values)
+                                   if (low is not None and v < low) or (high is not None and v > high))
                 raise ModelError(f"input {name} = {value!r} is outside "
                                  f"[{'' if low is None else low}, {'' if high is None else high}]")
 

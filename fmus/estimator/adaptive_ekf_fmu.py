@@ -16,6 +16,8 @@ paper's).  The DVL is fused only when new and ``dvl_valid`` is 1; unconnected,
 """
 from __future__ import annotations
 
+from operator import ne
+
 import numpy as np
 
 from ..common.fmi_slave import ModelError, SubjugatorSlave
@@ -136,8 +138,11 @@ class SubjugatorAdaptiveEKF(SubjugatorSlave):
     def step(self, current_time: float, step_size: float) -> None:
         integers = self._integer
         counts = integers[self.count_input.start:self.count_input.stop]
-        key = (tuple(c < 0 or c != s for c, s in zip(counts, self.seen)),   # a new sample in each group
-               integers[self.valid_input.start] == 1)                       # the DVL: only with bottom lock
+        # A new sample in each group (a count of -1, unconnected: one every step); the DVL's
+        # only with bottom lock.  map(ne) when no count is -1: the usual case, in C.
+        new = tuple(map(ne, counts, self.seen)) if min(counts) >= 0 else \
+            tuple(c < 0 or c != s for c, s in zip(counts, self.seen))
+        key = (new, integers[self.valid_input.start] == 1)
         self.seen = counts
         fuse = self._fuse.get(key)
         if fuse is None:

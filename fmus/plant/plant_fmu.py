@@ -185,6 +185,7 @@ class SubjugatorPlant(SubjugatorSlave):
         # routine that fills a new array of that size, so the numbers are the same; only the
         # allocation of a small array per draw is saved.
         self._force_draws, self._current_draws, self._bias_draws = np.empty(6), np.empty(2), np.empty(3)
+        self._both_bias_draws = np.empty(4)
         self._dropout_draws = np.empty(len(GROUP_NAMES))
         defaults = {p.name: p.default for p in EFFECT_PARAMETERS}
         self.structural = any(e[n] != defaults.get(n, 0) for n in STRUCTURAL)
@@ -309,11 +310,19 @@ class SubjugatorPlant(SubjugatorSlave):
             north, east = self.current_gm
             self.current_gm = [a * north + b * n_north, a * east + b * n_east]
             self._apply_current()
-        if self.gyro_walk > 0.0:
+        if self.gyro_walk > 0.0 and self.compass_walk > 0.0:
+            # One call for the gyro's three draws and the compass's one: a Generator's
+            # standard_normal(4) is standard_normal(3) then standard_normal(), number for number.
+            self.streams["bias"].standard_normal(out=self._both_bias_draws)
+            *gyro, compass = self._both_bias_draws.tolist()
+            walk = self._walks[0]
+            self.gyro_bias = [bias + walk * n for bias, n in zip(self.gyro_bias, gyro)]
+            self.compass_bias += self._walks[1] * compass
+        elif self.gyro_walk > 0.0:
             walk = self._walks[0]
             self.streams["bias"].standard_normal(out=self._bias_draws)
             self.gyro_bias = [bias + walk * n for bias, n in zip(self.gyro_bias, self._bias_draws.tolist())]
-        if self.compass_walk > 0.0:
+        elif self.compass_walk > 0.0:
             self.compass_bias += self._walks[1] * float(self.streams["bias"].standard_normal())
         self._publish_truth()
 
