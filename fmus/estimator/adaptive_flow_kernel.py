@@ -650,9 +650,8 @@ def predict(x, p, forces, thrust, h, rigid, added_nominal, drag_nominal, drag_ma
     lag and G Q G' (:func:`thrust_and_noise`), one classical RK4 step of the mean,
     :func:`covariance_flow` with A (:func:`jacobian`) held at x(t), and the consider
     sensitivity (:func:`consider_flow`; n x 0 without consider parameters).  Returns x,
-    P, the lag's state and S.  (Update and outputs are separate calls: one exported
-    function doing all of it sent Pythran's front end past three minutes without
-    reaching g++.)"""
+    P, the lag's state and S.  (The FMU calls :func:`step`, which runs this, then update
+    and outputs.)"""
     tau, new_thrust, q = thrust_and_noise(forces, thrust, h, allocation, thrust_max, lag, x, rigid,
                                           added_nominal, added_map, q_diagonal, thrust_uncertainty,
                                           thrust_error_time)
@@ -712,3 +711,26 @@ def outputs(x, p, sensitivity, consider_covariance, take, present, nis):
         augmented[t] = x[take[t]] * present[t]
         augmented[count + t] = sigma[take[t]] * present[t]
     return np.concatenate((x[:VEHICLE], variance[:VEHICLE], rho, augmented, np.array([nis])))
+
+
+#pythran export step(float[:], float[:,:] order(C), float[:], float[:], float, float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), int, int[:], int[:], int, float[:,:] order(C), float, float, float[:], float, float, float[:,:] order(C), int[:], float[:], int[:], int[:], int[:], float[:], int[:], float[:], float[:,:] order(C), int[:], float[:])
+def step(x, p, forces, thrust, h, rigid, added_nominal, drag_nominal, drag_map, added_map,
+         i_current, force_dof, force_state, coriolis, allocation, thrust_max, lag, q_diagonal,
+         thrust_uncertainty, thrust_error_time, sensitivity, consider_dof,
+         measurement, rows, state_index, bias_index, variance, wrap, gain_mask,
+         consider_covariance, take, present):
+    """One filter step in one call from Python: :func:`predict`, then :func:`update` with
+    the samples measurement[rows] if there are any, then :func:`outputs`.  Returns x, P,
+    the lag's state, S, the NIS and the published vector."""
+    x, p, thrust, sensitivity = predict(x, p, forces, thrust, h, rigid, added_nominal, drag_nominal,
+                                        drag_map, added_map, i_current, force_dof, force_state, coriolis,
+                                        allocation, thrust_max, lag, q_diagonal, thrust_uncertainty,
+                                        thrust_error_time, sensitivity, consider_dof)
+    nis = 0.0
+    if rows.shape[0] > 0:
+        z = np.empty(rows.shape[0])
+        for j in range(rows.shape[0]):
+            z[j] = measurement[rows[j]]
+        x, p, nis, sensitivity = update(x, p, z, state_index, bias_index, variance, wrap, gain_mask,
+                                        sensitivity)
+    return x, p, thrust, sensitivity, nis, outputs(x, p, sensitivity, consider_covariance, take, present, nis)

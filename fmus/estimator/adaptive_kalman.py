@@ -282,29 +282,22 @@ class AdaptiveEKF:
 
     def step(self, forces: np.ndarray, measurement: np.ndarray, fuse: np.ndarray, h: float) -> None:
         """Predict over the step with the commanded forces, then fuse the rows of the
-        11-vector ``measurement`` whose ``fuse`` is true, and publish: three kernel calls
-        (``predict``, ``update`` if a row is fused, ``outputs``)."""
-        try:
-            self.x, self.P, self.thrust, self.sensitivity = adaptive_flow_kernel.predict(
-                self.x, self.P, np.ascontiguousarray(forces, float), self.thrust, h, *self._predict_model,
-                self.sensitivity, self.consider_dof)
-        except ArithmeticError as error:
-            raise singular_pitch(error) from None
+        11-vector ``measurement`` whose ``fuse`` is true, and publish: one kernel call
+        (``step``: ``predict``, ``update`` if a row is fused, ``outputs``)."""
         pattern = fuse.tobytes()
         picked = self._patterns.get(pattern)
         if picked is None:                 # a few patterns recur (the sensor rates): index them once
             rows = np.flatnonzero(fuse)
             picked = self._patterns[pattern] = (rows, self.row_state[rows], self.row_bias[rows],
                                                 self.row_variance[rows], self.row_wrap[rows])
-        rows = picked[0]
-        self.nis_dim = len(rows)
-        if self.nis_dim:
-            self.x, self.P, self.nis, self.sensitivity = adaptive_flow_kernel.update(
-                self.x, self.P, np.asarray(measurement, float).take(rows), *picked[1:], self.gain_mask,
-                self.sensitivity)
-        else:
-            self.nis = 0.0
-        self.outputs = self.current_outputs()
+        try:
+            self.x, self.P, self.thrust, self.sensitivity, self.nis, self.outputs = adaptive_flow_kernel.step(
+                self.x, self.P, np.ascontiguousarray(forces, float), self.thrust, h, *self._predict_model,
+                self.sensitivity, self.consider_dof, np.ascontiguousarray(measurement, float), *picked,
+                self.gain_mask, self.consider_covariance, self._take, self._present)
+        except ArithmeticError as error:
+            raise singular_pitch(error) from None
+        self.nis_dim = len(picked[0])
 
     def sigma(self) -> np.ndarray:
         return np.sqrt(np.diag(self.reported_covariance()))

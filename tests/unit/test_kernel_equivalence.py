@@ -98,11 +98,19 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
         # n x 0 without consider parameters; a stream of its own, so that the other arguments
         # are drawn as before it existed (a new draw here moved a later trial onto pitch -90 deg)
         sensitivity = np.random.default_rng(rows).normal(0.0, 0.1, ekf.sensitivity.shape)
+        predict = (x, covariance, rng.normal(0.0, 60.0, 6), rng.normal(0.0, 30.0, 6),
+                   float(rng.choice([0.01, 0.3])), *ekf.model(), ekf.allocation, ekf.thrust_max,
+                   float(rng.choice([0.0, 0.08])), ekf.q_diagonal, c.thrust_uncertainty,
+                   c.thrust_error_time, sensitivity, ekf.consider_dof)
+        measurement = np.zeros(11)
+        measurement[rows] = z
+        # now and then no row fused (a stream of its own, as the sensitivity's)
+        fused = rows if np.random.default_rng(len(rows)).random() < 0.7 else rows[:0]
         return [("jacobian", (x, tau, *ekf.model())),
-                ("predict", (x, covariance, rng.normal(0.0, 60.0, 6), rng.normal(0.0, 30.0, 6),
-                             float(rng.choice([0.01, 0.3])), *ekf.model(), ekf.allocation, ekf.thrust_max,
-                             float(rng.choice([0.0, 0.08])), ekf.q_diagonal, c.thrust_uncertainty,
-                             c.thrust_error_time, sensitivity, ekf.consider_dof)),
+                ("predict", predict),
+                ("step", (*predict, measurement, fused, ekf.row_state[fused], ekf.row_bias[fused],
+                          ekf.row_variance[fused], ekf.row_wrap[fused], ekf.gain_mask, ekf.consider_covariance,
+                          ekf._take, ekf._present)),
                 ("update", (x, covariance, z, ekf.row_state[rows], ekf.row_bias[rows], ekf.row_variance[rows],
                             ekf.row_wrap[rows], ekf.gain_mask, sensitivity)),
                 ("outputs", (x, covariance, sensitivity, ekf.consider_covariance, ekf._take, ekf._present,
@@ -190,6 +198,27 @@ def test_both_refuse_a_non_finite_jacobian_alike() -> None:
     assert a.shape == (12, 12)
     with pytest.raises(FloatingPointError, match="not finite"):
         adaptive_flow_kernel_source.transition_top(a, 0.01)
+
+
+def test_the_adaptive_step_is_predict_update_outputs_to_the_bit() -> None:
+    """adaptive_flow_kernel.step (the FMU's one call a step) is predict, then update if a
+    row is fused, then outputs, exactly, compiled and interpreted."""
+    rng = np.random.default_rng(17)
+    for module in (adaptive_flow_kernel_source, adaptive_kalman.adaptive_flow_kernel):
+        for _ in range(10):
+            cases = dict(_cases("adaptive_flow_kernel", rng))
+            arguments = cases["step"]
+            predict_arguments, (measurement, rows, *rows_model, gain_mask, consider, take, present) = (
+                arguments[:22], arguments[22:])
+            x, p, thrust, sensitivity = module.predict(*predict_arguments)
+            nis = 0.0
+            if len(rows):
+                x, p, nis, sensitivity = module.update(x, p, measurement[rows], *rows_model, gain_mask,
+                                                       sensitivity)
+            expected = (x, p, thrust, sensitivity, nis,
+                        module.outputs(x, p, sensitivity, consider, take, present, nis))
+            for e, f in zip(expected, module.step(*arguments)):
+                np.testing.assert_array_equal(f, e)
 
 
 def test_the_filter_step_is_predict_then_correct_to_the_bit() -> None:
