@@ -16,8 +16,6 @@ paper's).  The DVL is fused only when new and ``dvl_valid`` is 1; unconnected,
 """
 from __future__ import annotations
 
-from operator import ne
-
 import numpy as np
 
 from ..common.fmi_slave import ModelError, SubjugatorSlave
@@ -139,10 +137,8 @@ class SubjugatorAdaptiveEKF(SubjugatorSlave):
         integers = self._integer
         counts = integers[self.count_input.start:self.count_input.stop]
         # A new sample in each group (a count of -1, unconnected: one every step); the DVL's
-        # only with bottom lock.  map(ne) when no count is -1: the usual case, in C.
-        new = tuple(map(ne, counts, self.seen)) if min(counts) >= 0 else \
-            tuple(c < 0 or c != s for c, s in zip(counts, self.seen))
-        key = (new, integers[self.valid_input.start] == 1)
+        # only with bottom lock.
+        key = (tuple(c < 0 or c != s for c, s in zip(counts, self.seen)), integers[self.valid_input.start] == 1)
         self.seen = counts
         fuse = self._fuse.get(key)
         if fuse is None:

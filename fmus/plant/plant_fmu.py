@@ -16,7 +16,7 @@ from operator import itemgetter
 
 import numpy as np
 
-from ..common.fmi_slave import Block, ModelError, SubjugatorSlave
+from ..common.fmi_slave import ModelError, SubjugatorSlave
 from ..common.kinematics import KinematicSingularity, euler_rate_map, rigid_body_kernel, singular_pitch
 from ..common.measurement import (ANGLE_MEASUREMENTS, MEASURED_INDEX, MEASURED_STATES, MEASUREMENT_NAMES,
                                   MEASUREMENT_UNITS, NOISE_STD)
@@ -95,9 +95,7 @@ class SubjugatorPlant(SubjugatorSlave):
             "output", [f"applied_{m}" for m in MOTOR_NAMES], [None] * 6, "N",
             [f"force of the {m} after saturation" for m in MOTOR_MEANINGS])
         #: The three blocks above as one (they are consecutive in the store): one write per step.
-        self.paper_output = Block(self._real, self.state_output.start, self.state_output.names
-                                  + self.measurement_output.names + self.applied_output.names)
-        assert self.paper_output.stop == self.applied_output.stop, "the paper outputs must be consecutive"
+        self.paper_output = self.joined(self.state_output, self.measurement_output, self.applied_output)
         self._declare_effects()
         self.state = [0.0] * 12
         self.start_time = 0.0
@@ -123,9 +121,7 @@ class SubjugatorPlant(SubjugatorSlave):
         self.compass_bias_output = self.declare("output", ["compass_bias_true"], [None], "rad",
                                                 ["true bias of the yaw (compass) measurement"])
         #: The three truth blocks above as one (they are consecutive in the store).
-        self.truth_output = Block(self._real, self.current_output.start,
-                                  self.current_output.names + self.gyro_bias_output.names
-                                  + self.compass_bias_output.names)
+        self.truth_output = self.joined(self.current_output, self.gyro_bias_output, self.compass_bias_output)
         self.thrust_output = self.declare(
             "output", THRUST_NAMES, [None] * 6, "N",
             [f"actual thrust of the {m} (after dead zone, reverse ratio and lag)" for m in MOTOR_MEANINGS])
@@ -184,8 +180,7 @@ class SubjugatorPlant(SubjugatorSlave):
         # The per-step draws go into these arrays (``out=``): a Generator fills ``out`` with the
         # routine that fills a new array of that size, so the numbers are the same; only the
         # allocation of a small array per draw is saved.
-        self._force_draws, self._current_draws, self._bias_draws = np.empty(6), np.empty(2), np.empty(3)
-        self._both_bias_draws = np.empty(4)
+        self._force_draws, self._current_draws = np.empty(6), np.empty(2)
         self._dropout_draws = np.empty(len(GROUP_NAMES))
         defaults = {p.name: p.default for p in EFFECT_PARAMETERS}
         self.structural = any(e[n] != defaults.get(n, 0) for n in STRUCTURAL)
@@ -221,6 +216,10 @@ class SubjugatorPlant(SubjugatorSlave):
         self.biased = any(e[n] > 0 for n in ("gyro_bias_std", "gyro_bias_walk_density", "compass_bias_std",
                                               "compass_bias_walk_density"))
         self.environment = self.gm_std > 0.0 or self.gyro_walk > 0.0 or self.compass_walk > 0.0
+        # The walks' draws of a step, one call: the gyro's three, then the compass's one (a
+        # Generator's standard_normal(4) is standard_normal(3) then standard_normal(), number
+        # for number, so this is the draws made one walk at a time).
+        self._bias_draws = np.empty(3 * (self.gyro_walk > 0.0) + (self.compass_walk > 0.0))
         self._factors_step: float | None = None      # the step size of _step_factors' values
         self._factors: dict[float, tuple] = {}        # step size -> its factors (see _step_factors)
         # sensor groups: clocks, dropouts, counters
@@ -310,20 +309,14 @@ class SubjugatorPlant(SubjugatorSlave):
             north, east = self.current_gm
             self.current_gm = [a * north + b * n_north, a * east + b * n_east]
             self._apply_current()
-        if self.gyro_walk > 0.0 and self.compass_walk > 0.0:
-            # One call for the gyro's three draws and the compass's one: a Generator's
-            # standard_normal(4) is standard_normal(3) then standard_normal(), number for number.
-            self.streams["bias"].standard_normal(out=self._both_bias_draws)
-            *gyro, compass = self._both_bias_draws.tolist()
-            walk = self._walks[0]
-            self.gyro_bias = [bias + walk * n for bias, n in zip(self.gyro_bias, gyro)]
-            self.compass_bias += self._walks[1] * compass
-        elif self.gyro_walk > 0.0:
-            walk = self._walks[0]
+        if self._bias_draws.size:
             self.streams["bias"].standard_normal(out=self._bias_draws)
-            self.gyro_bias = [bias + walk * n for bias, n in zip(self.gyro_bias, self._bias_draws.tolist())]
-        elif self.compass_walk > 0.0:
-            self.compass_bias += self._walks[1] * float(self.streams["bias"].standard_normal())
+            draws = self._bias_draws.tolist()
+            if self.gyro_walk > 0.0:
+                walk = self._walks[0]
+                self.gyro_bias = [bias + walk * n for bias, n in zip(self.gyro_bias, draws)]
+            if self.compass_walk > 0.0:
+                self.compass_bias += self._walks[1] * draws[-1]
         self._publish_truth()
 
     def _apply_current(self) -> None:
