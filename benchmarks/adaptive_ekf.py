@@ -95,7 +95,7 @@ def _filter_step(preset: int, inputs: dict, use_dvl: bool) -> tuple[float, int]:
         records.append((inputs["forces"][k], np.concatenate([inputs["measurement"][k], inputs["dvl"][k]]), fuse))
     start = time.process_time()
     for forces, z, rows in records:
-        ekf.step(forces, z, rows, 0.01)
+        ekf.step(forces, z, ekf.rows(rows), 0.01)
     return 1e6 * (time.process_time() - start) / len(records), ekf.n
 
 

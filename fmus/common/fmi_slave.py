@@ -296,7 +296,7 @@ class SubjugatorSlave(Fmi2Slave):
             access = self._resolve(key, self._integer_index, self._integer_access)
         store = self._integer
         if isinstance(access, slice):
-            store[access] = [int(v) for v in values]
+            store[access] = list(map(int, values))
         else:
             for i, value in zip(access, values):
                 store[i] = int(value)

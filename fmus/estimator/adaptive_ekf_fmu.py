@@ -16,6 +16,8 @@ paper's).  The DVL is fused only when new and ``dvl_valid`` is 1; unconnected,
 """
 from __future__ import annotations
 
+from operator import ne
+
 import numpy as np
 
 from ..common.fmi_slave import ModelError, SubjugatorSlave
@@ -129,27 +131,36 @@ class SubjugatorAdaptiveEKF(SubjugatorSlave):
             self.initial_std.get())
         self.row_group = np.array(ROW_GROUP, dtype=np.int64)
         self.seen = self.count_input.get().tolist()
-        #: The rows to fuse for each (new samples per group, DVL valid): a few recur.
-        self._fuse: dict[tuple, np.ndarray] = {}
+        #: The filter's rows to fuse (AdaptiveEKF.rows) for each step's key (see step): a few recur.
+        self._fuse: dict[tuple, tuple] = {}
+        self._counts = slice(self.count_input.start, self.count_input.stop)
+        self._valid = self.valid_input.start
+        self._nis_dim = self.nis_dim_output.start
+        # The sensor, DVL and motor inputs are one run of the store: one array a step,
+        # whose two slices are the filter's measurement and forces.
+        first, last = self.measurement_input, self.motor_input
+        if not (first.stop == self.dvl_input.start and self.dvl_input.stop == last.start):
+            raise KeyError(f"{self.component}: the sensor, DVL and motor inputs are not one run")
+        self._inputs_run, self._forces_at = slice(first.start, last.stop), last.start - first.start
         self._publish()
 
     def step(self, current_time: float, step_size: float) -> None:
         integers = self._integer
-        counts = integers[self.count_input.start:self.count_input.stop]
-        # A new sample in each group (a count of -1, unconnected: one every step); the DVL's
-        # only with bottom lock.
-        key = (tuple(c < 0 or c != s for c, s in zip(counts, self.seen)), integers[self.valid_input.start] == 1)
+        counts = integers[self._counts]
+        # A group's sample is new when its count changed since the last step, or at every
+        # step when the count is -1 (unconnected); the DVL's only with bottom lock.  The key
+        # says all of that; the negative counts are looked at only when there are any.
+        key = (tuple(map(ne, counts, self.seen)), integers[self._valid] == 1,
+               -1 in counts and tuple(c < 0 for c in counts))
         self.seen = counts
-        fuse = self._fuse.get(key)
-        if fuse is None:
-            new = np.array(key[0])
-            new[-1] &= key[1]
-            fuse = self._fuse[key] = new.take(self.row_group)
-        real = self._real
-        measurement = np.array(real[self.measurement_input.start:self.measurement_input.stop]
-                               + real[self.dvl_input.start:self.dvl_input.stop])
-        self.filter.step(np.array(real[self.motor_input.start:self.motor_input.stop]), measurement, fuse,
-                         step_size)
+        rows = self._fuse.get(key)
+        if rows is None:
+            changed, valid, negative = key
+            new = np.array(changed) | np.array(negative or [False] * len(changed))
+            new[-1] &= valid
+            rows = self._fuse[key] = self.filter.rows(new.take(self.row_group))
+        inputs = np.array(self._real[self._inputs_run])
+        self.filter.step(inputs[self._forces_at:], inputs[:self._forces_at], rows, step_size)
         self._publish()
 
     def internal_state(self) -> dict:
@@ -173,4 +184,4 @@ class SubjugatorAdaptiveEKF(SubjugatorSlave):
         """Every Real output in one store write (they are one run of the store, in the
         kernel's output order), and nis_dim."""
         self._real[self.outputs_start:self.outputs_stop] = self.filter.outputs.tolist()
-        self.nis_dim_output.set_ints([self.filter.nis_dim])
+        self._integer[self._nis_dim] = self.filter.nis_dim

@@ -166,7 +166,7 @@ PRESETS = (NO_DVL, DVL, REALISTIC)
 
 
 class AdaptiveEKF:
-    """x, P and one step: ``step(forces, measurement, fuse, h)``."""
+    """x, P and one step: ``step(forces, measurement, rows(fuse), h)``."""
 
     def __init__(self, config: AdaptiveConfig, nominal: VehicleParameters,
                  noise_std: np.ndarray, dvl_std: float, initial_state: np.ndarray,
@@ -280,24 +280,31 @@ class AdaptiveEKF:
             c.thruster_time_constant, self.x, self.rigid, self.added, self.added_map, self.q_diagonal,
             c.thrust_uncertainty, c.thrust_error_time)[2]
 
-    def step(self, forces: np.ndarray, measurement: np.ndarray, fuse: np.ndarray, h: float) -> None:
-        """Predict over the step with the commanded forces, then fuse the rows of the
-        11-vector ``measurement`` whose ``fuse`` is true, and publish: one kernel call
-        (``step``: ``predict``, ``update`` if a row is fused, ``outputs``)."""
-        pattern = fuse.tobytes()
+    def rows(self, fuse: np.ndarray) -> tuple:
+        """The measurement rows whose ``fuse`` is true, with their states, biases, variances
+        and wraps: ``step``'s selection.  A few masks recur (the sensor rates), so each is
+        indexed once."""
+        pattern = np.asarray(fuse, dtype=bool).tobytes()
         picked = self._patterns.get(pattern)
-        if picked is None:                 # a few patterns recur (the sensor rates): index them once
-            rows = np.flatnonzero(fuse)
+        if picked is None:
+            rows = np.flatnonzero(np.frombuffer(pattern, dtype=bool))
             picked = self._patterns[pattern] = (rows, self.row_state[rows], self.row_bias[rows],
                                                 self.row_variance[rows], self.row_wrap[rows])
+        return picked
+
+    def step(self, forces: np.ndarray, measurement: np.ndarray, rows: tuple, h: float) -> None:
+        """Predict over the step with the commanded forces, then fuse the ``rows`` (from
+        :meth:`rows`) of the 11-vector ``measurement``, and publish: one kernel call
+        (``step``: ``predict``, ``update`` if a row is fused, ``outputs``).  Both vectors
+        must be contiguous float64 (slices of one array are)."""
         try:
             self.x, self.P, self.thrust, self.sensitivity, self.nis, self.outputs = adaptive_flow_kernel.step(
-                self.x, self.P, np.ascontiguousarray(forces, float), self.thrust, h, *self._predict_model,
-                self.sensitivity, self.consider_dof, np.ascontiguousarray(measurement, float), *picked,
-                self.gain_mask, self.consider_covariance, self._take, self._present)
+                self.x, self.P, forces, self.thrust, h, *self._predict_model, self.sensitivity,
+                self.consider_dof, measurement, *rows, self.gain_mask, self.consider_covariance, self._take,
+                self._present)
         except ArithmeticError as error:
             raise singular_pitch(error) from None
-        self.nis_dim = len(picked[0])
+        self.nis_dim = len(rows[0])
 
     def sigma(self) -> np.ndarray:
         return np.sqrt(np.diag(self.reported_covariance()))

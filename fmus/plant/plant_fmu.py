@@ -16,6 +16,7 @@ from operator import itemgetter
 
 import numpy as np
 
+from ..common.draw_blocks import DrawBlock
 from ..common.fmi_slave import ModelError, SubjugatorSlave
 from ..common.kinematics import KinematicSingularity, euler_rate_map, rigid_body_kernel, singular_pitch
 from ..common.measurement import (ANGLE_MEASUREMENTS, MEASURED_INDEX, MEASURED_STATES, MEASUREMENT_NAMES,
@@ -156,9 +157,8 @@ class SubjugatorPlant(SubjugatorSlave):
         self.constant_current = self.current.get().tolist()
         self.thrust_max = nominal.thrust_max
         self.noise = self.noise_std.get().tolist()
-        self.rng = np.random.Generator(np.random.PCG64(self.seed))
-        #: The eight noises of each publish are drawn into this array (see _setup_effects' draws).
-        self._noise_draws = np.empty(len(MEASURED_INDEX))
+        #: The eight noises of each publish (draw_blocks.py: the same numbers, drawn in blocks).
+        self.noise_draws = DrawBlock(np.random.Generator(np.random.PCG64(self.seed)), len(MEASURED_INDEX))
         self.state = self.initial_state.get().tolist()
         try:   # refuse a start at the singular pitch of eq 5 now, not at the first step
             euler_rate_map(self.state[ROLL], self.state[PITCH])
@@ -177,11 +177,11 @@ class SubjugatorPlant(SubjugatorSlave):
                              f"thrust_max = {nominal.thrust_max:g} N")
         self.streams = {k: np.random.Generator(np.random.PCG64(np.random.SeedSequence([self.seed, v])))
                         for k, v in STREAMS.items()}
-        # The per-step draws go into these arrays (``out=``): a Generator fills ``out`` with the
-        # routine that fills a new array of that size, so the numbers are the same; only the
-        # allocation of a small array per draw is saved.
-        self._force_draws, self._current_draws = np.empty(6), np.empty(2)
-        self._dropout_draws = np.empty(len(GROUP_NAMES))
+        # The per-step draws come from blocks (draw_blocks.py: the numbers of one draw a step,
+        # a Generator call a block); a stream's set-up draws below are made before its block.
+        self.force_draws = DrawBlock(self.streams["force"], 6)
+        self.current_draws = DrawBlock(self.streams["current"], 2)
+        self.dropout_draws = DrawBlock(self.streams["dropout"], len(GROUP_NAMES), "uniform")
         defaults = {p.name: p.default for p in EFFECT_PARAMETERS}
         self.structural = any(e[n] != defaults.get(n, 0) for n in STRUCTURAL)
         self.model = (full_model(nominal.mass, nominal.inertia, true.added_mass, true.drag,
@@ -216,10 +216,11 @@ class SubjugatorPlant(SubjugatorSlave):
         self.biased = any(e[n] > 0 for n in ("gyro_bias_std", "gyro_bias_walk_density", "compass_bias_std",
                                               "compass_bias_walk_density"))
         self.environment = self.gm_std > 0.0 or self.gyro_walk > 0.0 or self.compass_walk > 0.0
-        # The walks' draws of a step, one call: the gyro's three, then the compass's one (a
+        # The walks' draws of a step, one row: the gyro's three, then the compass's one (a
         # Generator's standard_normal(4) is standard_normal(3) then standard_normal(), number
         # for number, so this is the draws made one walk at a time).
-        self._bias_draws = np.empty(3 * (self.gyro_walk > 0.0) + (self.compass_walk > 0.0))
+        self.bias_walks = bool(self.gyro_walk > 0.0 or self.compass_walk > 0.0)
+        self.bias_draws = DrawBlock(bias, 3 * (self.gyro_walk > 0.0) + (self.compass_walk > 0.0))
         self._factors_step: float | None = None      # the step size of _step_factors' values
         self._factors: dict[float, tuple] = {}        # step size -> its factors (see _step_factors)
         # sensor groups: clocks, dropouts, counters
@@ -250,8 +251,7 @@ class SubjugatorPlant(SubjugatorSlave):
         if step_size != self._factors_step:
             self._step_factors(step_size)
         if self.force_noise:    # white force/moment, held over the step
-            self.streams["force"].standard_normal(out=self._force_draws)
-            np.multiply(self._force_sigma, self._force_draws, out=self.tau_disturbance)
+            np.multiply(self._force_sigma, self.force_draws.next_array(), out=self.tau_disturbance)
         if self.structural:
             state = self._full_step(target, self._dt, self._substeps)
         else:
@@ -304,14 +304,12 @@ class SubjugatorPlant(SubjugatorSlave):
         step (their factors: _step_factors)."""
         if self.gm_std > 0.0:
             a, b = self._gm
-            self.streams["current"].standard_normal(out=self._current_draws)
-            n_north, n_east = self._current_draws.tolist()
+            n_north, n_east = self.current_draws.next()
             north, east = self.current_gm
             self.current_gm = [a * north + b * n_north, a * east + b * n_east]
             self._apply_current()
-        if self._bias_draws.size:
-            self.streams["bias"].standard_normal(out=self._bias_draws)
-            draws = self._bias_draws.tolist()
+        if self.bias_walks:
+            draws = self.bias_draws.next()
             if self.gyro_walk > 0.0:
                 walk = self._walks[0]
                 self.gyro_bias = [bias + walk * n for bias, n in zip(self.gyro_bias, draws)]
@@ -328,13 +326,17 @@ class SubjugatorPlant(SubjugatorSlave):
 
     def internal_state(self) -> dict:
         return {"state": list(self.state), "applied": list(self.applied),
-                "rng": self.rng.bit_generator.state,
                 "streams": {k: g.bit_generator.state for k, g in self.streams.items()},
+                "blocks": {k: b.state() for k, b in self._draw_blocks().items()},
                 "thrust": list(self.thrust), "current_gm": list(self.current_gm),
                 "gyro_bias": list(self.gyro_bias), "compass_bias": self.compass_bias,
                 "clocks": {g: c.next_index for g, c in self.clocks.items()}, "dvl_clock": self.dvl_clock.next_index,
                 "counts": list(self.counts), "dvl_locked": self.dvl_locked, "dvl_valid": self.dvl_valid,
                 "dvl_velocity": list(self.dvl_velocity), "held": list(self.held)}
+
+    def _draw_blocks(self) -> dict[str, DrawBlock]:
+        return {"noise": self.noise_draws, "force": self.force_draws, "current": self.current_draws,
+                "bias": self.bias_draws, "dropout": self.dropout_draws}
 
     def restore_internal_state(self, state: dict) -> None:
         def floats(name: str) -> list[float]:
@@ -342,9 +344,10 @@ class SubjugatorPlant(SubjugatorSlave):
 
         self.state = floats("state")
         self.applied = floats("applied")
-        self.rng.bit_generator.state = state["rng"]
         for name, generator in self.streams.items():
             generator.bit_generator.state = state["streams"][name]
+        for name, block in self._draw_blocks().items():   # after the streams: a block's own is
+            block.restore(state["blocks"][name])        # where its current block began
         self.thrust = floats("thrust")
         self.current_gm = floats("current_gm")
         if self.gm_std > 0.0:
@@ -369,9 +372,8 @@ class SubjugatorPlant(SubjugatorSlave):
             for position, bias in zip(GYRO_POSITIONS, self.gyro_bias):
                 truth[position] += bias
             truth[COMPASS_POSITION] += self.compass_bias
-        self.rng.standard_normal(out=self._noise_draws)
         measured = [value + std * n                                             # eq 35
-                    for value, std, n in zip(truth, self.noise, self._noise_draws.tolist())]
+                    for value, std, n in zip(truth, self.noise, self.noise_draws.next())]
         for i in MEASURED_ANGLES:
             measured[i] = rigid_body_kernel.wrap_angle(measured[i])
         counts = self.counts
@@ -397,8 +399,7 @@ class SubjugatorPlant(SubjugatorSlave):
         held, counts = self.held, self.counts
         uniform = None
         if self.any_dropout:
-            self.streams["dropout"].random(out=self._dropout_draws)
-            uniform = self._dropout_draws.tolist()
+            uniform = self.dropout_draws.next()
         elapsed = t - self.start_time
         for i, clock, positions, dropout in self.group_clocks:
             if elapsed >= clock.threshold and clock.due(t) and (uniform is None or not uniform[i] < dropout):

@@ -259,7 +259,7 @@ class FmuInstance:
             self._latest.take(self._sources, out=self._inputs.values, mode="wrap")
             self.write(self._inputs)
         if self._integer_inputs.size:
-            self._integer_inputs.values[:] = self._latest.take(self._integer_sources)
+            self._integer_inputs.values[:] = self._latest[self._integer_sources]
             self._integer_call(self._set_integer, "fmi2SetInteger", self._integer_inputs)
 
     def _integer_call(self, function, name: str, port: IntegerPort) -> None:

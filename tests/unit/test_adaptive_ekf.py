@@ -176,7 +176,7 @@ def test_precise_sensors_keep_p_positive_definite() -> None:
     rng = np.random.default_rng(1)
     fuse = np.ones(11, dtype=np.int64)
     for step in range(300):
-        ekf.step(rng.normal(0.0, 30.0, 6), rng.normal(0.0, 1e-6, 11), fuse, 0.01)
+        ekf.step(rng.normal(0.0, 30.0, 6), rng.normal(0.0, 1e-6, 11), ekf.rows(fuse), 0.01)
     assert ekf.nis_dim == 11
     eigenvalues = np.linalg.eigvalsh(ekf.P)
     assert np.all(np.isfinite(ekf.P)) and eigenvalues.min() > 0.0
@@ -191,7 +191,7 @@ def test_the_no_dvl_preset_uses_the_paper_ekfs_process_noise() -> None:
 
 def _fly(ekf: AdaptiveEKF, forces: np.ndarray, fuse: np.ndarray, steps: int, rng) -> None:
     for _ in range(steps):
-        ekf.step(forces, rng.normal(0.0, 1e-3, 11), fuse, 0.01)
+        ekf.step(forces, rng.normal(0.0, 1e-3, 11), ekf.rows(fuse), 0.01)
 
 
 def test_the_considered_drags_leave_the_estimate_alone() -> None:

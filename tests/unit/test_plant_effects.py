@@ -2,11 +2,13 @@
 each does what it says, checked against closed-form expectations."""
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
 import pytest
 
+from fmus.common.draw_blocks import BLOCK_ROWS
 from fmus.common.kinematics import rigid_body_kernel
 from fmus.common.measurement import MEASURED_INDEX, NOISE_STD, MEASURED_STATES
 from fmus.common.plant_effects import GRAVITY, SampleClock, gauss_markov_step
@@ -282,19 +284,22 @@ def test_bad_effect_parameters_are_refused_by_name(parameters, text) -> None:
 
 
 def test_the_fmu_state_restores_every_effect() -> None:
+    """Saved mid-block of the noise streams (draw_blocks.BLOCK_ROWS steps a block) and
+    passed through JSON, as pythonfmu serialises it; the steps after it cross a block."""
     options = dict(coriolis=1, thruster_time_constant=0.1, current_gm_std=0.05, dvl=1, dropout_gyro=0.1,
                    period_depth=0.1, gyro_bias_walk_density=1e-8, compass_bias_walk_density=1e-8,
                    force_noise_density_u=0.2, dvl_lock_loss_rate=0.5, seed=9)
     slave = plant(**options)
-    forces = np.random.default_rng(3).normal(0, 30, (200, 6))
-    run(slave, forces[:50], 50)
-    saved = slave._get_fmu_state()
-    for k in range(50, 200):
+    saved_at, steps = BLOCK_ROWS + 50, 2 * BLOCK_ROWS + 50
+    forces = np.random.default_rng(3).normal(0, 30, (steps, 6))
+    run(slave, forces[:saved_at], saved_at)
+    saved = json.loads(json.dumps(slave._get_fmu_state()))
+    for k in range(saved_at, steps):
         slave.motor_input.set(forces[k])
         slave.do_step(k * H, H)
     first = list(slave._real), list(slave._integer)
     slave._set_fmu_state(saved)
-    for k in range(50, 200):
+    for k in range(saved_at, steps):
         slave.motor_input.set(forces[k])
         slave.do_step(k * H, H)
     assert (list(slave._real), list(slave._integer)) == first
