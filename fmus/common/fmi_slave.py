@@ -132,6 +132,8 @@ class SubjugatorSlave(Fmi2Slave):
         self._real: list[float] = []
         self._real_index: dict[int, int] = {}     # value reference -> position in _real
         self._access: dict[tuple[int, ...], slice | tuple[int, ...]] = {}   # see get_real
+        self._last_get_real: list = [None, None]      # [value references, access] (see get_real)
+        self._last_set_real: list = [None, None]
         self.specs: list[VariableSpec] = []
         self._inputs: list[Block] = []
         self._input_runs: list[tuple[int, int]] = []   # (start, stop) of adjacent input blocks
@@ -141,6 +143,8 @@ class SubjugatorSlave(Fmi2Slave):
         self._integer: list[int] = []
         self._integer_index: dict[int, int] = {}
         self._integer_access: dict[tuple[int, ...], slice | tuple[int, ...]] = {}
+        self._last_get_integer: list = [None, None]
+        self._last_set_integer: list = [None, None]
         #: (start, stop, names, minimum, maximum) of each bounded block of Integer inputs,
         #: checked at every step.
         self._integer_bounds: list[tuple[int, int, tuple[str, ...], int | None, int | None]] = []
@@ -240,20 +244,31 @@ class SubjugatorSlave(Fmi2Slave):
     # A host asks for the same few lists of value references at every step, so
     # each list is resolved once into a slice of the store (the usual case: a
     # port is a block of consecutive variables) or the tuple of its positions.
-    def get_real(self, vrs):
+    # A master asks for one list a step in each direction: the last one and its
+    # access are kept, and a list equal to it (compared item by item, which for
+    # the same int objects is a pointer test) skips the tuple, its hash and the
+    # dict (1.2 us for 127 references, against 0.1).
+    def _access_of(self, vrs, last: list, index: dict[int, int], cache: dict) -> slice | tuple[int, ...]:
+        """The access of ``vrs`` (see above), ``last`` = [list, access] updated."""
+        if vrs == last[0]:
+            return last[1]
         key = tuple(vrs)
-        access = self._access.get(key)
+        access = cache.get(key)
         if access is None:
-            access = self._resolve(key)
+            access = self._resolve(key, index, cache)
+        last[0], last[1] = list(vrs), access
+        return access
+
+    def get_real(self, vrs):
+        last = self._last_get_real
+        access = last[1] if vrs == last[0] else self._access_of(vrs, last, self._real_index, self._access)
         if isinstance(access, slice):
             return self._real[access]
         return [self._real[i] for i in access]
 
     def set_real(self, vrs, values):
-        key = tuple(vrs)
-        access = self._access.get(key)
-        if access is None:
-            access = self._resolve(key)
+        last = self._last_set_real
+        access = last[1] if vrs == last[0] else self._access_of(vrs, last, self._real_index, self._access)
         if isinstance(access, slice):
             self._real[access] = values
         else:
@@ -277,29 +292,31 @@ class SubjugatorSlave(Fmi2Slave):
     # Integer inputs and outputs come from their store as the Reals do; an Integer
     # parameter (declare_integer: an attribute) goes through pythonfmu's getter.
     def get_integer(self, vrs):
-        key = tuple(vrs)
-        access = self._integer_access.get(key)
+        last = self._last_get_integer
+        access = last[1] if vrs == last[0] else self._integer_access_of(vrs, last)
         if access is None:
-            if not all(vr in self._integer_index for vr in key):
-                return super().get_integer(vrs)
-            access = self._resolve(key, self._integer_index, self._integer_access)
+            return super().get_integer(vrs)
         if isinstance(access, slice):
             return self._integer[access]
         return [self._integer[i] for i in access]
 
     def set_integer(self, vrs, values):
-        key = tuple(vrs)
-        access = self._integer_access.get(key)
+        last = self._last_set_integer
+        access = last[1] if vrs == last[0] else self._integer_access_of(vrs, last)
         if access is None:
-            if not all(vr in self._integer_index for vr in key):
-                return super().set_integer(vrs, values)
-            access = self._resolve(key, self._integer_index, self._integer_access)
+            return super().set_integer(vrs, values)
         store = self._integer
         if isinstance(access, slice):
             store[access] = list(map(int, values))
         else:
             for i, value in zip(access, values):
                 store[i] = int(value)
+
+    def _integer_access_of(self, vrs, last: list) -> slice | tuple[int, ...] | None:
+        """:meth:`_access_of` in the Integer store; None if a reference is not in it."""
+        if not all(vr in self._integer_index for vr in vrs):
+            return None
+        return self._access_of(vrs, last, self._integer_index, self._integer_access)
 
     # ---------------------------------------------------------------- lifecycle
     def exit_initialization_mode(self) -> None:

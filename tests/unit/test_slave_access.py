@@ -46,3 +46,29 @@ def test_an_unknown_reference_is_refused() -> None:
     slave = SubjugatorPlant(instance_name="access")
     with pytest.raises(KeyError):
         slave.get_real([10 ** 6])
+
+
+def test_the_last_list_is_remembered_by_its_items_not_its_identity() -> None:
+    """A host may change the list it passed (the native wrapper reuses one): the slave
+    keeps a copy, so the same object with other items, or another list of the same
+    length, is resolved again; Integer inputs likewise."""
+    slave = SubjugatorPlant(instance_name="access")
+    outputs = _references(slave, "output")
+    for position, vr in enumerate(outputs):
+        slave.vars[vr].setter(float(position))
+    asked = outputs[:4]
+    assert slave.get_real(asked) == [0.0, 1.0, 2.0, 3.0]
+    asked[:] = outputs[4:8]                      # the same list object, other references
+    assert slave.get_real(asked) == [4.0, 5.0, 6.0, 7.0]
+    assert slave.get_real(outputs[:4]) == [0.0, 1.0, 2.0, 3.0]
+    inputs = _references(slave, "input")
+    slave.set_real(inputs[:2], [1.5, 2.5])
+    slave.set_real(inputs[2:4], [3.5, 4.5])      # same length, other references
+    assert slave.get_real(inputs[:4]) == [1.5, 2.5, 3.5, 4.5]
+    counters = [v.value_reference for v in slave.vars.values()
+                if type(v).__name__ == "Integer" and v.causality.name == "output"]
+    slave._integer[:] = list(range(len(slave._integer)))
+    first = slave.get_integer(counters[:2])
+    assert slave.get_integer(counters[2:4]) != first and slave.get_integer(counters[:2]) == first
+    seed = next(v.value_reference for v in slave.vars.values() if v.name == "seed")
+    assert slave.get_integer([seed]) == [slave.seed]          # a parameter: pythonfmu's getter
