@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from orchestration.errors import ConfigurationError
+from orchestration.reports.metrics import TRACKING_BOUND_M
 from orchestration.studies.grid import SEED_KEY, parse_grid
 
 from . import options
@@ -49,11 +50,13 @@ def command_sweep(args: argparse.Namespace) -> int:
                       keep=tuple(_keep_filters(args.keep_timeseries)), algorithm=args.algorithm,
                       workers=args.workers, scheduler=args.scheduler, plots=not args.no_plots,
                       resume=args.resume, progress=True if args.progress else None,
-                      runs_per_process=args.runs_per_process, command=options.invocation())
+                      runs_per_process=args.runs_per_process, command=options.invocation(),
+                      tracking_bound=args.tracking_bound)
     for notice in about.get("notices", []):
         print(f"subjugator sweep: notice: {notice}", file=sys.stderr)
     table = Path(args.out) / "table.csv"
     summary = (f"{table}: {about['runs']} runs, {about['failed']} failed"
+               + (f", {about['tracking_lost']} lost the path" if about["tracking_lost"] else "")
                + (f", {about['resumed']} kept from before" if about["resumed"] else "")
                + (f", {about['not_run']} not run" if about["not_run"] else "")
                + f", {about['wall_time_s']:.1f} s")
@@ -92,6 +95,10 @@ def register(commands) -> None:
                        help="show the progress bar even when stderr is not a terminal")
     sweep.add_argument("--keep-timeseries", action="append", default=[], metavar="KEY=V[,KEY=V]",
                        help="keep the full timeseries.csv of the runs that match (repeatable)")
+    sweep.add_argument("--tracking-bound", type=float, default=None, metavar="METRES",
+                       help="as subjugator run's: a run whose true position error after settling exceeds it "
+                            "has status tracking_lost in the tables (default "
+                            f"{TRACKING_BOUND_M:g} m; inf: not checked); it does not change the exit status")
     sweep.add_argument("--no-plots", action="store_true", help="skip the figures")
     sweep.add_argument("--out", required=True, help="output directory")
     sweep.set_defaults(handler=command_sweep)

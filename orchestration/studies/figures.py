@@ -30,6 +30,7 @@ from orchestration.reports.plots import save_figure  # noqa: E402
 
 from .grid import SEED_KEY  # noqa: E402
 from .stats import spread  # noqa: E402
+from .runner import COMPLETE  # noqa: E402
 from .tables import METRICS  # noqa: E402
 
 SCALE_KEY = "plant.hydro_scale"
@@ -105,8 +106,9 @@ def _thin_labels(fig, axes) -> None:
 
 
 def _point(rows: list[dict], metric: str) -> tuple[float, float, float, int]:
-    """Mean and interval half-widths (below, above) over the successful rows, and their count."""
-    values = [float(r[metric]) for r in rows if r["status"] == "ok" and r.get(metric)]
+    """Mean and interval half-widths (below, above) over the complete rows (tracking lost
+    included, as in summary.csv), and their count."""
+    values = [float(r[metric]) for r in rows if r["status"] in COMPLETE and r.get(metric)]
     found = spread(values)
     if found.mean is None:
         return np.nan, 0.0, 0.0, 0
@@ -132,9 +134,14 @@ def metric_figure(out: Path, rows, panels, title: str, name: str, command: str) 
             errors = np.array([[s[1] for s in stats], [s[2] for s in stats]])
             ax.errorbar(where, mean, yerr=errors if seeded else None, marker="os^dv<>"[i % 7], color=f"C{i}",
                         capsize=3 if seeded else 0, ls="-" if numeric else "none", label=curve)
-            lost = [p for p, v in zip(where, points) if any(r["status"] != "ok" for r in points[v])]
+            failed = [p for p, v in zip(where, points) if any(r["status"] not in COMPLETE for r in points[v])]
+            if failed:
+                ax.plot(failed, [0.0] * len(failed), "x", color=f"C{i}", ms=9, label=f"{curve}: a run failed")
+            lost = [(p, m) for p, v, m in zip(where, points, mean)
+                    if any(r["status"] == "tracking_lost" for r in points[v])]
             if lost:
-                ax.plot(lost, [0.0] * len(lost), "x", color=f"C{i}", ms=9, label=f"{curve}: a run failed")
+                ax.plot([p for p, _ in lost], [m for _, m in lost], "o", mfc="none", color=f"C{i}", ms=12,
+                        label=f"{curve}: a run lost the path")
         if x == SCALE_KEY:
             ax.axvline(1.0, color="0.5", lw=0.8, ls=":", label="nominal model (scale 1)")
         if log:
@@ -183,7 +190,7 @@ def paths_figure(out: Path, rows, command: str) -> Path | None:
                 if not circle:
                     ax.plot(col["guidance.y_d"], col["guidance.x_d"], "k--", lw=1.2, zorder=5, label="desired circle")
                     circle = True
-                failed = " (failed)" if row["status"] != "ok" else ""
+                failed = {"ok": "", "tracking_lost": " (lost the path)"}.get(row["status"], " (failed)")
                 ax.plot(col["plant.y"], col["plant.x"], color=colour, lw=1.0 if k == 0 else 0.5,
                         alpha=1.0 if k == 0 else 0.35,
                         label=f"{_label(x, value) if x else 'path'}{failed}" if k == 0 else None)

@@ -34,6 +34,7 @@ class Experiment:
     stop_time: float | None = None
     step: float | None = None
     algorithm: str | None = None
+    tracking_bound: float | None = None     # m; None: subjugator run's default (TRACKING_BOUND_M)
 
 
 @dataclass(frozen=True)
@@ -52,14 +53,16 @@ class RunSpec:
         ``inputs`` (the content keys of the system file and of the FMUs it loads); a run
         folder whose record holds another fingerprint is rerun."""
         text = json.dumps([self.settings, self.parameters, self.replacements,
-                           [experiment.stop_time, experiment.step, experiment.algorithm], list(inputs)])
+                           [experiment.stop_time, experiment.step, experiment.algorithm,
+                            experiment.tracking_bound], list(inputs)])
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def command(self, experiment: Experiment, out: Path) -> str:
         """The ``subjugator run`` that does this run alone (for metrics.json and the user)."""
         words = ["subjugator", "run", "--system", experiment.system, "--no-plots", "--out", str(out)]
         for option, value in (("--stop-time", experiment.stop_time), ("--step", experiment.step),
-                              ("--algorithm", experiment.algorithm)):
+                              ("--algorithm", experiment.algorithm),
+                              ("--tracking-bound", experiment.tracking_bound)):
             if value is not None:
                 words += [option, repr(value) if isinstance(value, float) else str(value)]
         words += [w for name, value in self.parameters for w in ("--set", f"{name}={value}")]

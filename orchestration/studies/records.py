@@ -5,8 +5,9 @@
 (the compact path of Figure 9), stderr.txt (what the run said), fmu_log.txt (the
 FMUs' messages, if any), timeseries.csv (only for --keep-timeseries) and, last,
 outcome.json: the run's fingerprint (.grid.RunSpec.fingerprint), status, reason and
-table metrics.  A run folder is complete when its outcome.json says "ok" for the
-same fingerprint; --resume keeps those and reruns every other run.
+table metrics.  A run folder is complete when its outcome.json says "ok" or
+"tracking_lost" (runner.COMPLETE) for the same fingerprint; --resume keeps those and
+reruns every other run.
 """
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ from orchestration.reports.files import write_json, write_timeseries
 
 from .grid import RunSpec
 from .run_summary import write_path
-from .runner import RunReport
+from .runner import COMPLETE, RunReport
 
 OUTCOME = "outcome.json"
 
@@ -58,8 +59,8 @@ def completed(out: Path, specs: list[RunSpec], fingerprints: dict[int, str]) -> 
             outcome = json.loads(record.read_text(encoding="utf-8"))
         except (OSError, ValueError):
             continue
-        if outcome.get("fingerprint") == fingerprints[spec.index] and outcome.get("status") == "ok":
-            found[spec.index] = RunReport(spec.index, spec.run_id, "ok", outcome.get("reason", ""),
+        if outcome.get("fingerprint") == fingerprints[spec.index] and outcome.get("status") in COMPLETE:
+            found[spec.index] = RunReport(spec.index, spec.run_id, outcome["status"], outcome.get("reason", ""),
                                           outcome.get("metrics", {}),
                                           wall_time_s=float(outcome.get("wall_time_s", 0.0)))
     return found

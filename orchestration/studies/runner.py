@@ -18,7 +18,7 @@ import numpy as np
 from orchestration.engine.cosimulation import CoSimulation
 from orchestration.engine.result import RunResult
 from orchestration.errors import ConfigurationError
-from orchestration.reports.metrics import run_metrics
+from orchestration.reports.metrics import TRACKING_BOUND_M, run_metrics
 from orchestration.ssp import SystemStructure
 
 from .grid import Experiment, RunSpec
@@ -45,13 +45,19 @@ class RunTask:
     command: str = ""                  # the equivalent `subjugator run`, for metrics.json
 
 
+#: The statuses of a run that went to its stop time: its metrics are complete and count in
+#: a sweep's statistics.  "tracking_lost" is such a run whose vehicle left the path
+#: (orchestration/reports/metrics.py: tracking_lost, as ``subjugator run`` reports it).
+COMPLETE = ("ok", "tracking_lost")
+
+
 @dataclass
 class RunReport:
     """What a run leaves, as data: the table's figures and the run folder's contents."""
 
     index: int
     run_id: str
-    status: str                          # "ok", "failed" or "interrupted"
+    status: str                          # "ok", "tracking_lost", "failed" or "interrupted"
     reason: str = ""
     metrics: dict = field(default_factory=dict)
     record: dict = field(default_factory=dict)        # metrics.json
@@ -90,7 +96,9 @@ def perform(task: RunTask) -> RunReport:
 
 def _report(task: RunTask, result: RunResult, wall: float) -> RunReport:
     spec = task.spec
-    record = run_metrics(result, task.command, task.experiment.algorithm or "gauss-seidel")
+    bound = task.experiment.tracking_bound
+    record = run_metrics(result, task.command, task.experiment.algorithm or "gauss-seidel",
+                         TRACKING_BOUND_M if bound is None else bound)
     record = json.loads(json.dumps(record))          # as metrics.json holds it: plain JSON values
     metrics = {k: record.get(k) for k in RUN_METRICS} if len(result.data) else {}
     names: list[str] = []
@@ -99,11 +107,15 @@ def _report(task: RunTask, result: RunResult, wall: float) -> RunReport:
         columns = {n: result.data[:, i] for i, n in enumerate(result.columns)}
         extra, names, rows = path_summary(columns)
         metrics.update(extra)
-    report = RunReport(spec.index, spec.run_id, "ok" if result.ok else "failed", metrics=metrics,
+    status = record["status"] if record["status"] in COMPLETE else "failed"
+    report = RunReport(spec.index, spec.run_id, status, metrics=metrics,
                        record=record, path_columns=names, path=rows, wall_time_s=wall,
                        fmu_log=[f"{name}\t{m.status}\t{m.category}\t{m.text}"
                                 for name, kept in result.messages.items() for m in kept],
                        output="".join(f"subjugator run: notice: {n}\n" for n in result.notices))
+    if status == "tracking_lost":                   # complete, its metrics kept; the line says why
+        report.reason = " ".join(str(record["tracking_lost"]).split())
+        report.output += f"subjugator run: {record['tracking_lost']}\n"
     if not result.ok:
         report.reason = " ".join(str(record.get("error") or "").split())
         report.output += f"subjugator run: failed: {record.get('error')}\n"

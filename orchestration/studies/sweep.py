@@ -18,15 +18,18 @@ Grid keys:
 
 Results in DIR: table.csv and table.md, one row per run in grid order (the
 first ``--grid`` varies slowest, seeds fastest), with its parameters, status,
-reason if failed, and metrics.  They hold no wall times and no paths, so the
+reason if failed or if the vehicle lost the path (status "tracking_lost", as
+``subjugator run`` says it: a complete run, whose metrics count in the summary), and
+metrics.  They hold no wall times and no paths, so the
 same grid gives the same table bit for bit whichever executor and worker count
 ran it; wall times go to timing.csv.  With ``--seeds N`` every grid point runs
 over plant.seed = 0..N-1 and summary.csv/.md give, per metric over the
-successful runs, the mean, the sample standard deviation (ddof 1) and the 95 %
-Student-t confidence interval of the mean.  ``runs/<id>/`` holds each run's
+complete runs, the mean, the sample standard deviation (ddof 1) and the 95 %
+Student-t confidence interval of the mean, and how many runs failed or lost the path.  ``runs/<id>/`` holds each run's
 metrics.json, path.csv and stderr.txt; ``--resume`` reruns only the runs whose
 folder holds no complete result.  The exit status is 0 when every run
-succeeded, 1 when any failed, 130 when interrupted (the table is written in
+completed (a lost path is a finding of the study, not a failure of it), 1 when any
+failed, 130 when interrupted (the table is written in
 every case: an unfinished run is a row with status "interrupted").
 """
 from __future__ import annotations
@@ -43,7 +46,7 @@ from .executors import Job, Progress, run_dask, run_local
 from .grid import Experiment, GridAxis, RunSpec, plan
 from .preflight import check_runs
 from .records import completed, run_folder, write_run
-from .runner import RunReport
+from .runner import COMPLETE, RunReport
 from .tables import write_results
 
 
@@ -91,18 +94,21 @@ def run_sweep(axes: list[GridAxis], *, system: Path, out: Path, fmu_dir: Path, s
               keep: tuple[dict[str, str], ...] = (), algorithm: str | None = None,
               workers: int | None = None, scheduler: str | None = None, plots: bool = True,
               resume: bool = False, progress: bool | None = None, runs_per_process: int | None = None,
-              command: str = "") -> dict:
+              command: str = "", tracking_bound: float | None = None) -> dict:
     """Check, plan, run (locally or on ``scheduler``), write the tables (and figures);
     returns the sweep's record (sweep.json), with "interrupted" True after Ctrl-C."""
     if seeds is not None and seeds < 1:
         raise ConfigurationError(f"seeds {seeds}: must be at least 1")
     if workers is not None and workers < 1:
         raise ConfigurationError(f"workers {workers}: must be at least 1")
+    if tracking_bound is not None and not tracking_bound > 0.0:
+        raise ConfigurationError(f"--tracking-bound {tracking_bound!r}: the bound must be a positive number "
+                                 "of metres (inf: not checked)")
     workers = workers or os.cpu_count() or 1
     if not system.is_file():
         raise ConfigurationError(f"system {system}: no such file")
     specs = plan(axes, seeds, fmu_dir=fmu_dir, fixed=list(fixed), keep=list(keep))
-    experiment = Experiment(str(system), stop_time, step, algorithm)
+    experiment = Experiment(str(system), stop_time, step, algorithm, tracking_bound)
     start = clock.perf_counter()
     with open_system(system) as structure:
         check_runs(structure, specs, experiment)
@@ -114,9 +120,10 @@ def run_sweep(axes: list[GridAxis], *, system: Path, out: Path, fmu_dir: Path, s
         jobs = [job for job in jobs if job.spec.index not in reports]
         interrupted = _carry_out(jobs, specs, reports, out, fingerprints, bundle, scheduler, workers,
                                  runs_per_process, Progress(len(specs), progress, initial=len(reports)))
-    failed = sum(r.status != "ok" for r in reports.values())
+    failed = sum(r.status not in COMPLETE for r in reports.values())
     about = {"command": command, "executor": f"dask {scheduler}" if scheduler else "local",
              "workers": None if scheduler else workers, "runs": len(specs), "failed": failed,
+             "tracking_lost": sum(r.status == "tracking_lost" for r in reports.values()),
              "resumed": len(specs) - len(jobs), "not_run": len(specs) - len(reports),
              "interrupted": interrupted, "wall_time_s": clock.perf_counter() - start}
     if bundle.fallbacks:

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from .grid import SEED_KEY, RunSpec
 from .run_summary import METRIC_NAMES
-from .runner import RUN_METRICS, RunReport
+from .runner import COMPLETE, RUN_METRICS, RunReport
 from .stats import CONFIDENCE, spread
 
 METRICS = RUN_METRICS + METRIC_NAMES
@@ -64,19 +64,21 @@ def table_rows(specs: list[RunSpec], reports: dict[int, RunReport]) -> tuple[lis
 
 
 def summary_rows(specs: list[RunSpec], reports: dict[int, RunReport]) -> tuple[list[str], list[list[str]]]:
-    """Per grid point: runs, failed, and per metric over its successful seeds that have
-    it (n: a reaching time needs a run that reaches) the mean, the sample std (ddof 1)
-    and the Student-t interval of the mean."""
+    """Per grid point: runs, failed, tracking lost, and per metric over its complete seeds
+    (tracking lost included: leaving them out would flatter the point) that have it (n: a
+    reaching time needs a run that reaches) the mean, the sample std (ddof 1) and the
+    Student-t interval of the mean."""
     groups: dict[tuple, list[RunReport | None]] = {}
     for spec in specs:
         point = tuple((k, v) for k, v in spec.settings if k != SEED_KEY)
         groups.setdefault(point, []).append(reports.get(spec.index))
     keys = [k for k, _ in next(iter(groups))] if groups else []
-    header = keys + ["runs", "failed"] + [f"{m}_{s}" for m in METRICS for s in STATISTICS]
+    header = keys + ["runs", "failed", "tracking_lost"] + [f"{m}_{s}" for m in METRICS for s in STATISTICS]
     rows = []
     for point, members in groups.items():
-        ok = [r for r in members if r is not None and r.status == "ok"]
-        row = [v for _, v in point] + [str(len(members)), str(len(members) - len(ok))]
+        ok = [r for r in members if r is not None and r.status in COMPLETE]
+        lost = sum(r.status == "tracking_lost" for r in ok)
+        row = [v for _, v in point] + [str(len(members)), str(len(members) - len(ok)), str(lost)]
         for metric in METRICS:
             found = spread([float(r.metrics[metric]) for r in ok if r.metrics.get(metric) is not None])
             row += [str(found.count), _cell(found.mean), _cell(found.std), _cell(found.ci_low), _cell(found.ci_high)]
@@ -111,5 +113,6 @@ def write_results(out: Path, specs: list[RunSpec], reports: dict[int, RunReport]
         header, rows = summary_rows(specs, reports)
         write_table(header, rows, out / "summary.csv",
                     f"Sweep: mean, sample std (ddof 1) and {CONFIDENCE:.0%} Student-t interval of the mean "
-                    "over the seeds of each grid point (successful runs)", header.index("failed") + 1)
+                    "over the seeds of each grid point (complete runs, tracking lost included)",
+                    header.index("tracking_lost") + 1)
     (out / "sweep.json").write_text(json.dumps(about, indent=2) + "\n", encoding="utf-8")

@@ -99,6 +99,31 @@ def test_seeds_give_mean_and_std(tmp_path, controllers) -> None:
     assert float(summary[0]["ekf_xy_error_rms_m_std"]) == pytest.approx(statistics.stdev(values))
 
 
+def test_a_run_that_loses_the_path_is_not_ok_but_counts_in_the_summary(tmp_path, controllers, capsys) -> None:
+    """As `subjugator run` says it (status tracking_lost, its one line), but a complete run:
+    its metrics are in the summary's statistics, --resume keeps it, the exit status is 0."""
+    bound = ["--tracking-bound", "0.001"]      # 1 mm: the loop's error after settling exceeds it
+    options = ["--stop-time", "15", "--grid", "controller=smc", "--seeds", "2", "--workers", "2", *bound]
+    assert main(["sweep", "--fmu-dir", str(controllers), "--no-plots", "--out", str(tmp_path), *options]) == 0
+    assert "2 runs, 0 failed, 2 lost the path" in capsys.readouterr().out
+    rows = read(tmp_path)
+    assert [r["status"] for r in rows] == ["tracking_lost", "tracking_lost"]
+    assert all(r["reason"].startswith("tracking lost: true position error ") and "bound 0.001 m" in r["reason"]
+               for r in rows)
+    record = json.loads((tmp_path / "runs" / "r0000" / "metrics.json").read_text())
+    assert record["status"] == "tracking_lost" and "--tracking-bound 0.001" in record["command"]
+    with open(tmp_path / "summary.csv", newline="", encoding="utf-8") as handle:
+        summary = list(csv.DictReader(handle))
+    assert (summary[0]["runs"], summary[0]["failed"], summary[0]["tracking_lost"]) == ("2", "0", "2")
+    assert summary[0]["iae_m_s_n"] == "2"
+    assert json.loads((tmp_path / "sweep.json").read_text())["tracking_lost"] == 2
+    assert main(["sweep", "--fmu-dir", str(controllers), "--no-plots", "--out", str(tmp_path), *options,
+                 "--resume"]) == 0
+    assert "2 kept from before" in capsys.readouterr().out
+    assert read(tmp_path) == rows
+    assert main(["sweep", "--grid", "controller=smc", "--tracking-bound", "-1", "--out", str(tmp_path)]) == 2
+
+
 def test_a_malformed_grid_is_a_clear_error(tmp_path, controllers, capsys) -> None:
     code = main(["sweep", "--grid", "plant.hydro_scale", "--out", str(tmp_path)])
     assert code == 2
