@@ -424,14 +424,30 @@ def transition_top(a, h):
     phi_c = np.eye(moving)
     psi_c = np.eye(moving)                           # Psi_C / tau = sum Z_k / (k + 1)
     gamma_c = 0.5 * np.eye(moving)                   # Gamma_C / tau^2 = sum Z_k / ((k + 1)(k + 2))
+    product = np.empty((moving, moving))             # C Z_{k-1}
     k = 0
     bound = 1.0
     while bound > ROUND_OFF:
         k += 1
-        term = (tau / k) * matmul(c, term)
-        phi_c += term
-        psi_c += (1.0 / (k + 1)) * term              # (a product: 2 x 81 divisions a term cost 1 us)
-        gamma_c += (1.0 / ((k + 1) * (k + 2))) * term
+        # Z_k = (t/k) C Z_{k-1} and the three sums, in place: :func:`matmul`'s products in
+        # its order, without its four small arrays a term (3 us of the 7.5 of this function)
+        scale = tau / k
+        psi_weight = 1.0 / (k + 1)                   # (a product: 2 x 81 divisions a term cost 1 us)
+        gamma_weight = 1.0 / ((k + 1) * (k + 2))
+        product.fill(0.0)
+        for i in range(moving):
+            for m in range(moving):
+                c_im = c[i, m]
+                if c_im != 0.0:
+                    for j in range(moving):
+                        product[i, j] += c_im * term[m, j]
+        for i in range(moving):
+            for j in range(moving):
+                value = scale * product[i, j]
+                term[i, j] = value
+                phi_c[i, j] += value
+                psi_c[i, j] += psi_weight * value
+                gamma_c[i, j] += gamma_weight * value
         bound *= norm / (k + 1)
     b_psi = tau * matmul(b, psi_c)                   # B Psi_C
     b_gamma = (tau * tau) * matmul(b, gamma_c)       # B Gamma_C
