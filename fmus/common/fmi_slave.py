@@ -98,6 +98,25 @@ class IntegerBlock(Block):
         self._store[self.start:self.stop] = values
 
 
+class Runs(tuple):
+    """How a list of value references reads and writes the store when it is a few runs of
+    consecutive variables (a port over two blocks, as the plant's outputs): pairs
+    (slice of the store, slice of the values), one slice copy each rather than a Python
+    step per variable."""
+
+    __slots__ = ()
+
+
+def _runs(positions: tuple[int, ...]) -> Runs | None:
+    """``positions`` as Runs when they are runs of four or more on average, else None."""
+    runs, start = [], 0
+    for k in range(1, len(positions) + 1):
+        if k == len(positions) or positions[k] != positions[k - 1] + 1:
+            runs.append((slice(positions[start], positions[k - 1] + 1), slice(start, k)))
+            start = k
+    return Runs(runs) if len(runs) * 4 <= len(positions) else None
+
+
 def _adjacent_runs(blocks: Sequence[Block]) -> list[tuple[int, int]]:
     """(start, stop) of each run of blocks that follow one another in the store."""
     runs: list[tuple[int, int]] = []
@@ -131,7 +150,7 @@ class SubjugatorSlave(Fmi2Slave):
         super().__init__(**kwargs)
         self._real: list[float] = []
         self._real_index: dict[int, int] = {}     # value reference -> position in _real
-        self._access: dict[tuple[int, ...], slice | tuple[int, ...]] = {}   # see get_real
+        self._access: dict[tuple[int, ...], slice | Runs | tuple[int, ...]] = {}   # see get_real
         self._last_get_real: list = [None, None]      # [value references, access] (see get_real)
         self._last_set_real: list = [None, None]
         self.specs: list[VariableSpec] = []
@@ -243,12 +262,13 @@ class SubjugatorSlave(Fmi2Slave):
     # ------------------------------------------------------------- host access
     # A host asks for the same few lists of value references at every step, so
     # each list is resolved once into a slice of the store (the usual case: a
-    # port is a block of consecutive variables) or the tuple of its positions.
+    # port is a block of consecutive variables), a few runs of them (Runs), or
+    # the tuple of its positions.
     # A master asks for one list a step in each direction: the last one and its
     # access are kept, and a list equal to it (compared item by item, which for
     # the same int objects is a pointer test) skips the tuple, its hash and the
     # dict (1.2 us for 127 references, against 0.1).
-    def _access_of(self, vrs, last: list, index: dict[int, int], cache: dict) -> slice | tuple[int, ...]:
+    def _access_of(self, vrs, last: list, index: dict[int, int], cache: dict) -> slice | Runs | tuple[int, ...]:
         """The access of ``vrs`` (see above), ``last`` = [list, access] updated."""
         if vrs == last[0]:
             return last[1]
@@ -262,29 +282,39 @@ class SubjugatorSlave(Fmi2Slave):
     def get_real(self, vrs):
         last = self._last_get_real
         access = last[1] if vrs == last[0] else self._access_of(vrs, last, self._real_index, self._access)
+        store = self._real
         if isinstance(access, slice):
-            return self._real[access]
-        return [self._real[i] for i in access]
+            return store[access]
+        if isinstance(access, Runs):
+            values: list[float] = []
+            for run, _ in access:
+                values += store[run]
+            return values
+        return [store[i] for i in access]
 
     def set_real(self, vrs, values):
         last = self._last_set_real
         access = last[1] if vrs == last[0] else self._access_of(vrs, last, self._real_index, self._access)
+        store = self._real
         if isinstance(access, slice):
-            self._real[access] = values
+            store[access] = values
+        elif isinstance(access, Runs):
+            for run, taken in access:
+                store[run] = values[taken]
         else:
-            store = self._real
             for i, value in zip(access, values):
                 store[i] = value
 
     def _resolve(self, key: tuple[int, ...], index: dict[int, int] | None = None,
-                 cache: dict | None = None) -> slice | tuple[int, ...]:
+                 cache: dict | None = None) -> slice | Runs | tuple[int, ...]:
+        real = index is None or index is self._real_index
         index = self._real_index if index is None else index
         cache = self._access if cache is None else cache
         positions = tuple(index[vr] for vr in key)   # KeyError for an unknown reference
         if positions and positions == tuple(range(positions[0], positions[0] + len(positions))):
-            access: slice | tuple[int, ...] = slice(positions[0], positions[0] + len(positions))
-        else:
-            access = positions
+            access: slice | Runs | tuple[int, ...] = slice(positions[0], positions[0] + len(positions))
+        else:     # (the Integer store's accesses stay positions: get/set_integer read no Runs)
+            access = (_runs(positions) if real else None) or positions
         if len(cache) < MAX_CACHED_ACCESSES:
             cache[key] = access
         return access

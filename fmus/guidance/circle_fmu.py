@@ -43,8 +43,9 @@ class SubjugatorGuidance(SubjugatorSlave):
         self.start_time = start_time
 
     def setup(self) -> None:
-        self.radius, self.period = self.shape.get()
-        self.depth, self.phase = self.placement.get()
+        # Python floats, not numpy's: the path's arithmetic on them takes half the time
+        self.radius, self.period = self.shape.get_floats()
+        self.depth, self.phase = self.placement.get_floats()
         self._publish(self.start_time)
 
     def step(self, current_time: float, step_size: float) -> None:
@@ -53,4 +54,4 @@ class SubjugatorGuidance(SubjugatorSlave):
     def _publish(self, time: float) -> None:
         pose, rate, acceleration = circle_reference(time, self.radius, self.depth,
                                                     self.period, self.phase)
-        self.reference.set(pose + rate + acceleration)
+        self.reference.set_floats([*pose, *rate, *acceleration])      # Python floats, 18 of them

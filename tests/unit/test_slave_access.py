@@ -72,3 +72,23 @@ def test_the_last_list_is_remembered_by_its_items_not_its_identity() -> None:
     assert slave.get_integer(counters[2:4]) != first and slave.get_integer(counters[:2]) == first
     seed = next(v.value_reference for v in slave.vars.values() if v.name == "seed")
     assert slave.get_integer([seed]) == [slave.seed]          # a parameter: pythonfmu's getter
+
+
+def test_a_list_over_two_blocks_reads_and_writes_as_runs() -> None:
+    """The plant's Real outputs in value-reference order are two runs of its store (its
+    master port): read as two slices, the same values as variable by variable; written
+    likewise, from a list or a tuple; a scattered list keeps its positions."""
+    from fmus.common.fmi_slave import Runs
+    slave = SubjugatorPlant(instance_name="access")
+    outputs = _references(slave, "output")
+    slave.get_real(outputs)
+    assert isinstance(slave._last_get_real[1], Runs) and len(slave._last_get_real[1]) == 2
+    for position, vr in enumerate(outputs):
+        slave.vars[vr].setter(float(position))
+    assert slave.get_real(outputs) == [float(p) for p in range(len(outputs))]
+    written = tuple(float(-p) for p in range(len(outputs)))
+    slave.set_real(outputs, written)
+    assert [slave.vars[vr].getter() for vr in outputs] == list(written)
+    scattered = outputs[::3]
+    assert slave.get_real(scattered) == list(written[::3])
+    assert not isinstance(slave._last_get_real[1], Runs)
