@@ -290,9 +290,9 @@ class SubjugatorPlant(SubjugatorSlave):
 
     def _full_step(self, target: list[float], dt: float, substeps: int) -> list[float]:
         """RK4 of plant_effects_kernel on [nu, eta, f] (f the lagged thrust); the new state."""
+        values = np.array(self.state + self.thrust + target, dtype=float)   # one array, two views
         try:
-            x = plant_effects_kernel.effects_rk4(np.array(self.state + self.thrust, dtype=float),
-                                                 np.array(target, dtype=float), dt, substeps,
+            x = plant_effects_kernel.effects_rk4(values[:18], values[18:], dt, substeps,
                                                  *self._model_arguments).tolist()
         except ArithmeticError as error:
             raise singular_pitch(error) from None
