@@ -155,13 +155,19 @@ def drag_accelerations(x, rigid, added_nominal, drag_nominal, drag_map, added_ma
 def derivative(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
                i_current, force_dof, force_state, coriolis):
     """f(x, tau) of the augmented process model (module docstring)."""
+    return scaled_derivative(x, tau, rigid, scaled_coefficients(x, added_nominal, added_map),
+                             scaled_coefficients(x, drag_nominal, drag_map), i_current, force_dof,
+                             force_state, coriolis)
+
+
+def scaled_derivative(x, tau, rigid, added, drag, i_current, force_dof, force_state, coriolis):
+    """:func:`derivative` with the added mass and drag of x's log scales given: the RK4
+    stages of a step share them (the scales' rates are 0, so every stage has x's)."""
     u, v, w, p, q, r = x[0], x[1], x[2], x[3], x[4], x[5]
     phi, theta, psi = x[9], x[10], x[11]
     cth = cos_pitch(theta)
     sphi, cphi, sth = math.sin(phi), math.cos(phi), math.sin(theta)
     rot = rotation_rows(phi, theta, psi)
-    added = scaled_coefficients(x, added_nominal, added_map)
-    drag = scaled_coefficients(x, drag_nominal, drag_map)
     vc0, vc1, vc2 = current_in_body(x, rot, i_current)
     vr = np.array([u - vc0, v - vc1, w - vc2, p, q, r])
     force = np.empty(6)
@@ -678,16 +684,17 @@ def predict(x, p, forces, thrust, h, rigid, added_nominal, drag_nominal, drag_ma
     if sensitivity.shape[1] > 0:
         new_sensitivity = consider_flow(a, sensitivity, drag_accelerations(
             x, rigid, added_nominal, drag_nominal, drag_map, added_map, i_current), consider_dof, h)
+    # The stages' log scales are x's (their rates are 0: x + c h 0 is x), so are their
+    # added mass and drag: computed once.
+    added = scaled_coefficients(x, added_nominal, added_map)
+    drag = scaled_coefficients(x, drag_nominal, drag_map)
     stage = np.empty(n)                               # (plain arrays: one instantiation of derivative)
     stage[:] = x + (0.5 * h) * k1
-    k2 = derivative(stage, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
-                    i_current, force_dof, force_state, coriolis)
+    k2 = scaled_derivative(stage, tau, rigid, added, drag, i_current, force_dof, force_state, coriolis)
     stage[:] = x + (0.5 * h) * k2
-    k3 = derivative(stage, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
-                    i_current, force_dof, force_state, coriolis)
+    k3 = scaled_derivative(stage, tau, rigid, added, drag, i_current, force_dof, force_state, coriolis)
     stage[:] = x + h * k3
-    k4 = derivative(stage, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
-                    i_current, force_dof, force_state, coriolis)
+    k4 = scaled_derivative(stage, tau, rigid, added, drag, i_current, force_dof, force_state, coriolis)
     new_x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     new_x[ROLL] = wrap_angle(new_x[ROLL])
     new_x[YAW] = wrap_angle(new_x[YAW])
