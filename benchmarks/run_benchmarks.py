@@ -258,12 +258,13 @@ def _what_it_would_take(results: dict, steps: int, model_us: float) -> list[str]
             "", "## What the unmet ratio target would take", "",
             f"In CPU time the FMI boundary costs {fmi_cpu_us:.0f} us per step (master minus in-process CPU "
             f"time over {steps} steps), against {inprocess_cpu_us:.0f} us per step for everything else "
-            "(the models, compiled, and the in-process loop's own copying).  That boundary is 11 FMI calls "
-            "per step (4 fmi2DoStep, 4 fmi2GetReal, 3 fmi2SetReal, the minimum for this graph), each a "
-            "ctypes call into pythonfmu's C++ wrapper, which takes the GIL, builds a Python list of "
-            "Python ints for the value references (and one of floats for the values it sets), looks the "
-            "slave's method up by name, calls it and polls its log queue with four new strings; the "
-            "master already passes preallocated buffers and the slaves answer from cached slices.",
+            "(the models, compiled, and the in-process loop's own copying).  That boundary is 12 FMI calls "
+            "per step (4 fmi2DoStep, 4 fmi2GetReal, 3 fmi2SetReal, and fmi2GetInteger of the plant's "
+            "sample counters, which the master records), each a ctypes call into the project's FMI "
+            "wrapper (orchestration/build/native/fmi2_python.cpp), which takes the GIL, hands the slave a "
+            "cached list of value references, calls its method (found once, at instantiation) and "
+            "converts the values; the master passes preallocated buffers and the slaves answer from "
+            "cached slices.  The ratio also rises as the models get faster, the boundary staying as it is.",
             "",
             f"The two time targets fit together only if the FMI cost is at most {joint_fmi_us:.0f} us per "
             f"step: the ratio asks for FMI <= {TARGET_RATIO - 1:.1f} x in-process, the full run for "
@@ -271,10 +272,11 @@ def _what_it_would_take(results: dict, steps: int, model_us: float) -> list[str]
             f"only by models of at least {fmi_cpu_us / (TARGET_RATIO - 1.0):.0f} us per step, i.e. by "
             f"models slower than these, and then the full run would take at least "
             f"{steps * fmi_cpu_us / (TARGET_RATIO - 1.0) * TARGET_RATIO / 1e6:.1f} s.  What it would take "
-            "is a cheaper wrapper, one that hands the slave buffers instead of building lists and finds "
-            "its methods once; that is pythonfmu's C++ (its PyPI release ships the binary only), or C "
-            "FMUs.  The wall-time ratio also moves with the machine's load: a process that waits for a "
-            "core is charged for it in wall time, and the master's process is the longer-lived one.",
+            "is fewer or cheaper crossings: keeping the GIL across the call (ctypes.PyDLL; no measurable "
+            "gain on a full run when tried, and it would stall other Python threads, a Dask worker's "
+            "among them, during a C FMU's call), or C FMUs.  The wall-time ratio also moves with the "
+            "machine's load: a process that waits for a core is charged for it in wall time, and the "
+            "master's process is the longer-lived one.",
         ]
     sweeps = results.get("scale", {}).get("sweeps")
     if sweeps:
