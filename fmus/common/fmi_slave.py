@@ -117,6 +117,30 @@ def _runs(positions: tuple[int, ...]) -> Runs | None:
     return Runs(runs) if len(runs) * 4 <= len(positions) else None
 
 
+def _read(store: list, access: slice | Runs | tuple[int, ...]) -> list:
+    """The values of ``access`` (SubjugatorSlave's host access) in ``store``."""
+    if isinstance(access, slice):
+        return store[access]
+    if isinstance(access, Runs):
+        values: list = []
+        for run, _ in access:
+            values += store[run]
+        return values
+    return [store[i] for i in access]
+
+
+def _write(store: list, access: slice | Runs | tuple[int, ...], values) -> None:
+    """``values`` into ``store`` at ``access``."""
+    if isinstance(access, slice):
+        store[access] = values
+    elif isinstance(access, Runs):
+        for run, taken in access:
+            store[run] = values[taken]
+    else:
+        for i, value in zip(access, values):
+            store[i] = value
+
+
 def _adjacent_runs(blocks: Sequence[Block]) -> list[tuple[int, int]]:
     """(start, stop) of each run of blocks that follow one another in the store."""
     runs: list[tuple[int, int]] = []
@@ -161,7 +185,7 @@ class SubjugatorSlave(Fmi2Slave):
         #: Integer inputs and outputs (declare_integers), stored like the Reals.
         self._integer: list[int] = []
         self._integer_index: dict[int, int] = {}
-        self._integer_access: dict[tuple[int, ...], slice | tuple[int, ...]] = {}
+        self._integer_access: dict[tuple[int, ...], slice | Runs | tuple[int, ...]] = {}
         self._last_get_integer: list = [None, None]
         self._last_set_integer: list = [None, None]
         #: (start, stop, names, minimum, maximum) of each bounded block of Integer inputs,
@@ -269,9 +293,7 @@ class SubjugatorSlave(Fmi2Slave):
     # the same int objects is a pointer test) skips the tuple, its hash and the
     # dict (1.2 us for 127 references, against 0.1).
     def _access_of(self, vrs, last: list, index: dict[int, int], cache: dict) -> slice | Runs | tuple[int, ...]:
-        """The access of ``vrs`` (see above), ``last`` = [list, access] updated."""
-        if vrs == last[0]:
-            return last[1]
+        """The access of ``vrs`` (see above), kept in ``last`` = [list, access]."""
         key = tuple(vrs)
         access = cache.get(key)
         if access is None:
@@ -282,39 +304,22 @@ class SubjugatorSlave(Fmi2Slave):
     def get_real(self, vrs):
         last = self._last_get_real
         access = last[1] if vrs == last[0] else self._access_of(vrs, last, self._real_index, self._access)
-        store = self._real
-        if isinstance(access, slice):
-            return store[access]
-        if isinstance(access, Runs):
-            values: list[float] = []
-            for run, _ in access:
-                values += store[run]
-            return values
-        return [store[i] for i in access]
+        return _read(self._real, access)
 
     def set_real(self, vrs, values):
         last = self._last_set_real
         access = last[1] if vrs == last[0] else self._access_of(vrs, last, self._real_index, self._access)
-        store = self._real
-        if isinstance(access, slice):
-            store[access] = values
-        elif isinstance(access, Runs):
-            for run, taken in access:
-                store[run] = values[taken]
-        else:
-            for i, value in zip(access, values):
-                store[i] = value
+        _write(self._real, access, values)
 
     def _resolve(self, key: tuple[int, ...], index: dict[int, int] | None = None,
                  cache: dict | None = None) -> slice | Runs | tuple[int, ...]:
-        real = index is None or index is self._real_index
         index = self._real_index if index is None else index
         cache = self._access if cache is None else cache
         positions = tuple(index[vr] for vr in key)   # KeyError for an unknown reference
         if positions and positions == tuple(range(positions[0], positions[0] + len(positions))):
             access: slice | Runs | tuple[int, ...] = slice(positions[0], positions[0] + len(positions))
-        else:     # (the Integer store's accesses stay positions: get/set_integer read no Runs)
-            access = (_runs(positions) if real else None) or positions
+        else:
+            access = _runs(positions) or positions
         if len(cache) < MAX_CACHED_ACCESSES:
             cache[key] = access
         return access
@@ -326,23 +331,16 @@ class SubjugatorSlave(Fmi2Slave):
         access = last[1] if vrs == last[0] else self._integer_access_of(vrs, last)
         if access is None:
             return super().get_integer(vrs)
-        if isinstance(access, slice):
-            return self._integer[access]
-        return [self._integer[i] for i in access]
+        return _read(self._integer, access)
 
     def set_integer(self, vrs, values):
         last = self._last_set_integer
         access = last[1] if vrs == last[0] else self._integer_access_of(vrs, last)
         if access is None:
             return super().set_integer(vrs, values)
-        store = self._integer
-        if isinstance(access, slice):
-            store[access] = list(map(int, values))
-        else:
-            for i, value in zip(access, values):
-                store[i] = int(value)
+        _write(self._integer, access, list(map(int, values)))
 
-    def _integer_access_of(self, vrs, last: list) -> slice | tuple[int, ...] | None:
+    def _integer_access_of(self, vrs, last: list) -> slice | Runs | tuple[int, ...] | None:
         """:meth:`_access_of` in the Integer store; None if a reference is not in it."""
         if not all(vr in self._integer_index for vr in vrs):
             return None
