@@ -26,14 +26,14 @@ class DrawBlock:
     (:meth:`next_array`: as an array).  Nothing else may draw from ``generator``
     once the first block is drawn."""
 
-    __slots__ = ("_generator", "_size", "_draw", "_rows", "_array", "_list", "_taken", "_block_start")
+    __slots__ = ("_generator", "size", "_draw", "_rows", "_array", "_list", "_taken", "_block_start")
 
     def __init__(self, generator: np.random.Generator, size: int, kind: str = "normal",
                  rows: int = BLOCK_ROWS) -> None:
         draws = {"normal": generator.standard_normal, "uniform": generator.random}
         if kind not in draws:
             raise KeyError(f"draw kind {kind!r} is not one of {', '.join(draws)}")
-        self._generator, self._size, self._draw, self._rows = generator, size, draws[kind], rows
+        self._generator, self.size, self._draw, self._rows = generator, size, draws[kind], rows
         self._array = np.empty((0, size))
         self._list: list[list[float]] = []
         self._taken = 0
@@ -56,7 +56,7 @@ class DrawBlock:
 
     def _draw_block(self) -> None:
         self._block_start = self._generator.bit_generator.state
-        self._array = self._draw((self._rows, self._size))
+        self._array = self._draw((self._rows, self.size))
         self._array.flags.writeable = False
         self._list = self._array.tolist()
         self._taken = 0
@@ -71,7 +71,7 @@ class DrawBlock:
         """Inverse of :meth:`state`."""
         self._generator.bit_generator.state = state["generator"]
         if state["taken"] is None:
-            self._array, self._list, self._taken, self._block_start = np.empty((0, self._size)), [], 0, None
+            self._array, self._list, self._taken, self._block_start = np.empty((0, self.size)), [], 0, None
         else:
             self._draw_block()
             self._taken = int(state["taken"])

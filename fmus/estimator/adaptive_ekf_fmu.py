@@ -118,8 +118,12 @@ class SubjugatorAdaptiveEKF(SubjugatorSlave):
         self.vehicle = declare_vehicle(self, "nominal")
         blocks = (self.state_output, self.variance_output, self.correlation_output,
                   self.augmented_output, self.augmented_sigma_output, self.nis_output)
-        assert all(a.stop == b.start for a, b in zip(blocks, blocks[1:]))   # one run of the store
-        self.outputs_start, self.outputs_stop = blocks[0].start, blocks[-1].stop
+        #: Every Real output, one run of the store in the kernel's output order: one write a step.
+        self.published = self.joined(*blocks)
+        #: The sensor, DVL and motor inputs, one run of the store: one array a step, whose
+        #: two slices are the filter's measurement and forces.
+        self.filter_inputs = self.joined(self.measurement_input, self.dvl_input, self.motor_input)
+        self._forces_at = self.motor_input.start - self.measurement_input.start
 
     def setup(self) -> None:
         if self.preset >= len(PRESETS):
@@ -136,12 +140,6 @@ class SubjugatorAdaptiveEKF(SubjugatorSlave):
         self._counts = slice(self.count_input.start, self.count_input.stop)
         self._valid = self.valid_input.start
         self._nis_dim = self.nis_dim_output.start
-        # The sensor, DVL and motor inputs are one run of the store: one array a step,
-        # whose two slices are the filter's measurement and forces.
-        first, last = self.measurement_input, self.motor_input
-        if not (first.stop == self.dvl_input.start and self.dvl_input.stop == last.start):
-            raise KeyError(f"{self.component}: the sensor, DVL and motor inputs are not one run")
-        self._inputs_run, self._forces_at = slice(first.start, last.stop), last.start - first.start
         self._publish()
 
     def step(self, current_time: float, step_size: float) -> None:
@@ -159,7 +157,7 @@ class SubjugatorAdaptiveEKF(SubjugatorSlave):
             new = np.array(changed) | np.array(negative or [False] * len(changed))
             new[-1] &= valid
             rows = self._fuse[key] = self.filter.rows(new.take(self.row_group))
-        inputs = np.array(self._real[self._inputs_run])
+        inputs = self.filter_inputs.get()
         self.filter.step(inputs[self._forces_at:], inputs[:self._forces_at], rows, step_size)
         self._publish()
 
@@ -183,5 +181,5 @@ class SubjugatorAdaptiveEKF(SubjugatorSlave):
     def _publish(self) -> None:
         """Every Real output in one store write (they are one run of the store, in the
         kernel's output order), and nis_dim."""
-        self._real[self.outputs_start:self.outputs_stop] = self.filter.outputs.tolist()
+        self.published.set_floats(self.filter.outputs.tolist())
         self._integer[self._nis_dim] = self.filter.nis_dim

@@ -55,13 +55,18 @@ def matmul(a, b):
     docs/kernels.md).  Callers pass plain contiguous arrays (:func:`transposed`), never
     views."""
     product = np.zeros((a.shape[0], b.shape[1]))
+    add_product(product, a, b)
+    return product
+
+
+def add_product(product, a, b):
+    """product += a @ b, in place, in :func:`matmul`'s order (which starts from zeros)."""
     for i in range(a.shape[0]):
         for k in range(a.shape[1]):
             a_ik = a[i, k]
             if a_ik != 0.0:
                 for j in range(b.shape[1]):
                     product[i, j] += a_ik * b[k, j]
-    return product
 
 
 def transposed(m):
@@ -137,13 +142,12 @@ def current_in_body(x, rot, i_current):
     return vc0, vc1, vc2
 
 
-def drag_accelerations(x, rigid, added_nominal, drag_nominal, drag_map, added_map, i_current):
+def drag_accelerations(x, rigid, added, drag, i_current):
     """-sd_i d_i |nu_r,i| nu_r,i / (m_i + sa_i a_i): the drag term of f_i, which is
     df_i/dtheta_c for a drag log scale theta_c of DOF i at theta_c = 0 (the consider
-    parameters' column of A; module docstring)."""
+    parameters' column of A; module docstring); ``added``, ``drag``: x's
+    (:func:`scaled_coefficients`)."""
     rot = rotation_rows(x[9], x[10], x[11])
-    added = scaled_coefficients(x, added_nominal, added_map)
-    drag = scaled_coefficients(x, drag_nominal, drag_map)
     vc0, vc1, vc2 = current_in_body(x, rot, i_current)
     vr = np.array([x[0] - vc0, x[1] - vc1, x[2] - vc2, x[3], x[4], x[5]])
     out = np.empty(6)
@@ -435,18 +439,13 @@ def transition_top(a, h):
     bound = 1.0
     while bound > ROUND_OFF:
         k += 1
-        # Z_k = (t/k) C Z_{k-1} and the three sums, in place: :func:`matmul`'s products in
-        # its order, without its four small arrays a term (3 us of the 7.5 of this function)
+        # Z_k = (t/k) C Z_{k-1} and the three sums, in place, without the four small arrays
+        # a term that matmul and the expressions made (3 us of the 7.5 of this function)
         scale = tau / k
         psi_weight = 1.0 / (k + 1)                   # (a product: 2 x 81 divisions a term cost 1 us)
         gamma_weight = 1.0 / ((k + 1) * (k + 2))
         product.fill(0.0)
-        for i in range(moving):
-            for m in range(moving):
-                c_im = c[i, m]
-                if c_im != 0.0:
-                    for j in range(moving):
-                        product[i, j] += c_im * term[m, j]
+        add_product(product, c, term)
         for i in range(moving):
             for j in range(moving):
                 value = scale * product[i, j]
@@ -680,14 +679,14 @@ def predict(x, p, forces, thrust, h, rigid, added_nominal, drag_nominal, drag_ma
     k1, a = jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
                      i_current, force_dof, force_state, coriolis)
     n = x.shape[0]
-    new_sensitivity = sensitivity.copy()
-    if sensitivity.shape[1] > 0:
-        new_sensitivity = consider_flow(a, sensitivity, drag_accelerations(
-            x, rigid, added_nominal, drag_nominal, drag_map, added_map, i_current), consider_dof, h)
-    # The stages' log scales are x's (their rates are 0: x + c h 0 is x), so are their
-    # added mass and drag: computed once.
+    # x's added mass and drag, for the consider analysis and the RK4 stages, whose log
+    # scales are x's (their rates are 0: x + c h 0 is x): computed once.
     added = scaled_coefficients(x, added_nominal, added_map)
     drag = scaled_coefficients(x, drag_nominal, drag_map)
+    new_sensitivity = sensitivity.copy()
+    if sensitivity.shape[1] > 0:
+        new_sensitivity = consider_flow(a, sensitivity, drag_accelerations(x, rigid, added, drag, i_current),
+                                        consider_dof, h)
     stage = np.empty(n)                               # (plain arrays: one instantiation of derivative)
     stage[:] = x + (0.5 * h) * k1
     k2 = scaled_derivative(stage, tau, rigid, added, drag, i_current, force_dof, force_state, coriolis)

@@ -284,10 +284,11 @@ class AdaptiveEKF:
         """The measurement rows whose ``fuse`` is true, with their states, biases, variances
         and wraps: ``step``'s selection.  A few masks recur (the sensor rates), so each is
         indexed once."""
-        pattern = np.asarray(fuse, dtype=bool).tobytes()
+        mask = np.asarray(fuse, dtype=bool)
+        pattern = mask.tobytes()
         picked = self._patterns.get(pattern)
         if picked is None:
-            rows = np.flatnonzero(np.frombuffer(pattern, dtype=bool))
+            rows = np.flatnonzero(mask)
             picked = self._patterns[pattern] = (rows, self.row_state[rows], self.row_bias[rows],
                                                 self.row_variance[rows], self.row_wrap[rows])
         return picked

@@ -219,7 +219,6 @@ class SubjugatorPlant(SubjugatorSlave):
         # The walks' draws of a step, one row: the gyro's three, then the compass's one (a
         # Generator's standard_normal(4) is standard_normal(3) then standard_normal(), number
         # for number, so this is the draws made one walk at a time).
-        self.bias_walks = bool(self.gyro_walk > 0.0 or self.compass_walk > 0.0)
         self.bias_draws = DrawBlock(bias, 3 * (self.gyro_walk > 0.0) + (self.compass_walk > 0.0))
         self._factors_step: float | None = None      # the step size of _step_factors' values
         self._factors: dict[float, tuple] = {}        # step size -> its factors (see _step_factors)
@@ -308,7 +307,7 @@ class SubjugatorPlant(SubjugatorSlave):
             north, east = self.current_gm
             self.current_gm = [a * north + b * n_north, a * east + b * n_east]
             self._apply_current()
-        if self.bias_walks:
+        if self.bias_draws.size:
             draws = self.bias_draws.next()
             if self.gyro_walk > 0.0:
                 walk = self._walks[0]
