@@ -13,7 +13,8 @@ from orchestration.errors import ConfigurationError
 from orchestration.process import subjugator_command
 from orchestration.reports.files import (DEFAULT_FORMAT, DEFAULT_OUTPUT_INTERVAL_S, FORMATS, clear_run_outputs,
                                          interval_steps, select_columns, write_json, write_timeseries)
-from orchestration.reports.metrics import REVERSAL_THRESHOLD_N, TRACKING_BOUND_M, run_metrics
+from orchestration.reports.metrics import (REVERSAL_THRESHOLD_N, TRACKING_BOUND_M, checked_tracking_bound,
+                                          run_metrics)
 from orchestration.ssp.package import open_system
 
 from . import options, progress
@@ -25,7 +26,7 @@ SIGN_FUNCTION = [f"controller.phi_{d}=0" for d in "uvwpqr"]
 
 def command_run(args: argparse.Namespace) -> int:
     command = options.invocation()
-    bound = _tracking_bound(args)                   # refused (exit 2) before anything runs
+    bound = checked_tracking_bound(getattr(args, "tracking_bound", TRACKING_BOUND_M))   # exit 2 before running
     out = Path(args.out)
     algorithm = args.algorithm or "gauss-seidel"
     pacer = WallClockPacer(args.real_time) if args.real_time is not None else None
@@ -57,14 +58,6 @@ def command_run(args: argparse.Namespace) -> int:
     print(f"{out / 'metrics.json'}: settling {metrics.get('settling_time_s')} s, "
           f"wall {metrics['wall_time_s']:.2f} s for {metrics['steps']} steps")
     return 0
-
-
-def _tracking_bound(args: argparse.Namespace) -> float:
-    bound = getattr(args, "tracking_bound", TRACKING_BOUND_M)
-    if not bound > 0.0:
-        raise ConfigurationError(f"--tracking-bound {bound!r}: the bound must be a positive number of "
-                                 f"metres (inf: not checked)")
-    return bound
 
 
 def _simulate(args: argparse.Namespace, algorithm: str, pacer: WallClockPacer | None) -> tuple[RunResult, int]:

@@ -24,6 +24,7 @@ import math
 import numpy as np
 
 from orchestration.engine.result import RunResult
+from orchestration.errors import ConfigurationError
 from orchestration.reports.consistency import consistency_metrics
 
 #: Position error below which the vehicle counts as on the path (m).
@@ -40,6 +41,15 @@ FIRST_LAP_S = 100.0
 #: vehicle farther from the path than this once it had reached it has lost the path (issue
 #: 12: 57 m off in a 0.2 m/s current was reported "ok"); `subjugator run --tracking-bound`.
 TRACKING_BOUND_M = 1.0
+
+
+def checked_tracking_bound(bound: float) -> float:
+    """``bound`` (``--tracking-bound`` of subjugator run and sweep), refused unless it is a
+    positive number of metres (inf: not checked)."""
+    if not bound > 0.0:
+        raise ConfigurationError(f"--tracking-bound {bound!r}: the bound must be a positive number of "
+                                 f"metres (inf: not checked)")
+    return bound
 #: A change of one motor's force larger than this within one step is a reversal (N):
 #: more than two thirds of the full swing of 2 x 107 N.
 REVERSAL_THRESHOLD_N = 150.0

@@ -39,6 +39,7 @@ import time as clock
 from pathlib import Path
 
 from orchestration.errors import ConfigurationError
+from orchestration.reports.metrics import checked_tracking_bound
 from orchestration.ssp.package import open_system
 
 from .bundle import Bundle, collect, content_key
@@ -101,9 +102,8 @@ def run_sweep(axes: list[GridAxis], *, system: Path, out: Path, fmu_dir: Path, s
         raise ConfigurationError(f"seeds {seeds}: must be at least 1")
     if workers is not None and workers < 1:
         raise ConfigurationError(f"workers {workers}: must be at least 1")
-    if tracking_bound is not None and not tracking_bound > 0.0:
-        raise ConfigurationError(f"--tracking-bound {tracking_bound!r}: the bound must be a positive number "
-                                 "of metres (inf: not checked)")
+    if tracking_bound is not None:
+        checked_tracking_bound(tracking_bound)
     workers = workers or os.cpu_count() or 1
     if not system.is_file():
         raise ConfigurationError(f"system {system}: no such file")
