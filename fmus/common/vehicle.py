@@ -187,8 +187,9 @@ class VehicleDynamics:
             raise singular_pitch(error) from None
 
     def thrust_to_tau(self, forces: np.ndarray) -> np.ndarray:
-        """Eq 12, tau = B f."""
-        return self.allocation @ forces
+        """Eq 12, tau = B f, each row summed in index order, as the kernels sum it (a matrix
+        product goes to BLAS, whose kernel, and so its rounding, depends on the CPU)."""
+        return (self.allocation * forces).sum(axis=1)
 
     def tau_to_thrust(self, tau: np.ndarray) -> np.ndarray:
         """B^-1 tau: the motor forces that produce tau (B is square and regular)."""

@@ -66,6 +66,10 @@ class ControlLaw(Protocol):
     def compute(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
                 acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
 
+    def outputs(self, inputs: np.ndarray) -> list[float]:
+        """[f, s] as Python floats, from the 30 inputs [pose_d, rate_d, acceleration_d, state]
+        in the contract's order (the FMU's step: one call)."""
+
 
 class ControllerFmu(SubjugatorSlave):
     """A controller FMU whose law runs in the FMU: reference and state in, motor forces and s out."""
@@ -106,6 +110,4 @@ class ControllerFmu(SubjugatorSlave):
 
     def _compute(self) -> None:
         ports = self.ports
-        values = ports.inputs.get()        # pose, rate and acceleration reference, state (views below)
-        forces, s = self.law.compute(values[18:], values[:6], values[6:12], values[12:18])
-        ports.outputs.set_floats(forces.tolist() + s.tolist())
+        ports.outputs.set_floats(self.law.outputs(ports.inputs.get()))   # pose, rate, acceleration, state

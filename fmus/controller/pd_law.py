@@ -88,3 +88,9 @@ class PDController:
         forces = allocate(tau, self.allocation_inverse, self.thrust_max, self.allocation)  # eq 14
         return forces, s
 
+    def outputs(self, inputs: np.ndarray) -> list[float]:
+        """[f, s] of :meth:`compute` from the controller contract's 30 inputs [pose_d, rate_d,
+        acceleration_d, state]."""
+        forces, s = self.compute(inputs[18:], inputs[:6], inputs[6:12], inputs[12:18])
+        return forces.tolist() + s.tolist()
+

@@ -164,3 +164,14 @@ class SlidingModeController:
                 *self._gains, *self._model, self.thrust_max, self.allocation, *self._approach)
         except ArithmeticError as error:
             raise singular_pitch(error) from None
+
+    def outputs(self, inputs: np.ndarray) -> list[float]:
+        """[f, s] of :meth:`compute` from the controller contract's 30 inputs [pose_d, rate_d,
+        acceleration_d, state] (one contiguous array, whose slices the kernel takes as they are)."""
+        try:
+            forces, s = sliding_law_kernel.sliding_mode(
+                inputs[18:30], inputs[0:6], inputs[6:12], inputs[12:18],
+                *self._gains, *self._model, self.thrust_max, self.allocation, *self._approach)
+        except ArithmeticError as error:
+            raise singular_pitch(error) from None
+        return forces.tolist() + s.tolist()

@@ -8,7 +8,7 @@ from ..common.kinematics import rigid_body_kernel
 from ..common.measurement import MEASURED_STATES, MEASUREMENT_NAMES, MEASUREMENT_UNITS, NOISE_STD
 from ..common.scenario import PAPER_EXPERIMENT
 from ..common.vehicle import (DOF, MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES,
-                              STATE_UNITS, VehicleDynamics, saturate)
+                              STATE_UNITS, VehicleDynamics)
 from ..common.vehicle_parameters_fmu import declare_vehicle, vehicle_parameters
 from .kalman import ContinuousEKF, kalman_flow_kernel
 
@@ -69,6 +69,9 @@ class SubjugatorEKF(SubjugatorSlave):
             [f"initial standard deviation of the {m} estimate" for m in STATE_MEANINGS],
             minimum=0.0, exclusive=True)
         self.vehicle = declare_vehicle(self, "nominal")
+        #: The inputs, and the outputs, are each one run of the store: read and written whole.
+        self.inputs = self.joined(self.measurement_input, self.motor_input)
+        self.outputs = self.joined(self.state_output, self.variance_output)
 
     def setup(self) -> None:
         nominal = vehicle_parameters(self.vehicle)
@@ -80,8 +83,7 @@ class SubjugatorEKF(SubjugatorSlave):
         self._publish()
 
     def step(self, current_time: float, step_size: float) -> None:
-        tau = self.allocation @ saturate(self.motor_input.get(), self.thrust_max)
-        self.filter.step(tau, self.measurement_input.get(), step_size)
+        self.filter.step_from_inputs(self.inputs.get(), self.thrust_max, self.allocation, step_size)
         self._publish()
 
     def internal_state(self) -> dict:
@@ -92,5 +94,5 @@ class SubjugatorEKF(SubjugatorSlave):
         self.filter.covariance = np.array(state["covariance"], dtype=float)
 
     def _publish(self) -> None:
-        self.state_output.set(self.filter.state)
-        self.variance_output.set(self.filter.covariance.diagonal())   # a view: np.diag's Python layer costs more
+        self.outputs.set_floats(self.filter.state.tolist()
+                                + self.filter.covariance.diagonal().tolist())   # (np.diag's Python layer costs more)

@@ -97,6 +97,19 @@ class ContinuousEKF:
             self.state, self.covariance, np.ascontiguousarray(measurement, float),
             self.variance, self.measured, self.angles)
 
+    def step_from_inputs(self, inputs: np.ndarray, thrust_max: float, allocation: np.ndarray,
+                         step: float) -> None:
+        """:meth:`step` from [z, motor commands]: the commands clipped and mapped to tau
+        in the same kernel call."""
+        model = self.model
+        try:
+            self.state, self.covariance = kalman_flow_kernel.filter_step(
+                self.state, self.covariance, inputs, step, thrust_max, allocation,
+                model.drag, model.inverse_mass, model.added_mass, model.current_ned, self.process,
+                self.variance, self.measured, self.angles)
+        except ArithmeticError as error:
+            raise singular_pitch(error) from None
+
     def step(self, tau: np.ndarray, measurement: np.ndarray, step: float) -> None:
         """Flow 1 then flow 2 (as predict, then correct), in one kernel call."""
         model = self.model

@@ -170,3 +170,25 @@ def step(state, covariance, tau, h, measurement, drag, inverse_mass, added_mass,
     predicted, predicted_covariance = predict(state, covariance, tau, h, drag, inverse_mass, added_mass,
                                               current_ned, process)
     return correct(predicted, predicted_covariance, measurement, variance, measured, angles)
+
+
+#pythran export filter_step(float[:], float[:,:] order(C), float[:], float, float, float[:,:] order(C), float[:], float[:], float[:], float[:], float[:,:] order(C), float[:], int[:], int[:])
+def filter_step(state, covariance, inputs, h, thrust_max, allocation, drag, inverse_mass, added_mass,
+                current_ned, process, variance, measured, angles):
+    """:func:`step` from the estimator FMU's inputs as they arrive, ``inputs`` = [z (the
+    measurements), f (the six motor commands)]: f is clipped to +-thrust_max and mapped
+    to tau = B f (eq 12) here, so that a step costs one call from Python."""
+    m = measured.shape[0]
+    motors = inputs.shape[0] - m                 # (bounds from shapes: the loops stay loops)
+    applied = np.empty(motors)
+    for i in range(motors):
+        applied[i] = min(max(inputs[m + i], -thrust_max), thrust_max)
+    tau = np.empty(allocation.shape[0])
+    for i in range(allocation.shape[0]):
+        total = 0.0
+        for j in range(motors):
+            total += allocation[i, j] * applied[j]
+        tau[i] = total
+    measurement = inputs[:m].copy()              # a plain array: step is not instantiated again for a slice
+    return step(state, covariance, tau, h, measurement, drag, inverse_mass, added_mass, current_ned,
+                process, variance, measured, angles)

@@ -16,6 +16,7 @@ from operator import itemgetter
 
 import numpy as np
 
+from ..common.compiled import compiled_or_source
 from ..common.draw_blocks import DrawBlock
 from ..common.fmi_slave import ModelError, SubjugatorSlave
 from ..common.kinematics import KinematicSingularity, euler_rate_map, rigid_body_kernel, singular_pitch
@@ -29,6 +30,10 @@ from ..common.scenario import PAPER_EXPERIMENT
 from ..common.vehicle import (DOF, MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES, STATE_UNITS,
                               VehicleDynamics, saturate_values)
 from ..common.vehicle_parameters_fmu import declare_vehicle, vehicle_parameters
+from . import paper_plant_kernel as _paper_plant_kernel_source
+
+#: The step with every effect off, in one call (compiled where the build could).
+paper_plant_kernel = compiled_or_source(_paper_plant_kernel_source)
 
 ROLL, PITCH, YAW = (STATE_NAMES.index(n) for n in ("roll", "pitch", "yaw"))
 #: Positions of the angles among the measurements (their noisy values wrap).
@@ -54,7 +59,7 @@ class SubjugatorPlant(SubjugatorSlave):
     """
 
     component = "plant"
-    kernels = (rigid_body_kernel, plant_effects_kernel)
+    kernels = (rigid_body_kernel, plant_effects_kernel, paper_plant_kernel)
     description = ("Subjugator AUV, 6-DOF model of eqs 1-15 (diagonal added mass, quadratic "
                    "drag, thruster map B), fixed-step RK4, with Gaussian sensor noise; optional "
                    "effects (Fossen 2011 Coriolis and restoring terms, current, thruster dynamics, "
@@ -241,14 +246,24 @@ class SubjugatorPlant(SubjugatorSlave):
         self.dvl_velocity = [0.0] * 3
         self.dvl_output.set_floats(self.dvl_velocity)
         self.held = [0.0] * len(MEASURED_INDEX)
+        #: Every effect off: the step is paper_plant_kernel.paper_step, one call.
+        self.paper_only = not (self.structural or self.force_noise or self.thruster_effects or self.environment
+                               or self.biased or self.dvl or not self.every_step)
+        d = self.dynamics
+        self._paper_arguments = (d.drag, d.inverse_mass, d.added_mass, d.current_ned,
+                                 np.array(self.noise, dtype=float))
+        self._measurement_positions = (MEASURED_INDEX.astype(np.int64), ANGLE_MEASUREMENTS.astype(np.int64))
         self._publish_truth()
 
     def step(self, current_time: float, step_size: float) -> None:
+        if step_size != self._factors_step:
+            self._step_factors(step_size)
+        if self.paper_only:
+            self._paper_step()
+            return
         self.applied = saturate_values(self.motor_input.get_floats(), self.thrust_max)
         target = thrust_target(self.applied, self.deadband, self.reverse_ratio) if self.thruster_effects \
             else self.applied
-        if step_size != self._factors_step:
-            self._step_factors(step_size)
         if self.force_noise:    # white force/moment, held over the step
             np.multiply(self._force_sigma, self.force_draws.next_array(), out=self.tau_disturbance)
         if self.structural:
@@ -259,15 +274,43 @@ class SubjugatorPlant(SubjugatorSlave):
                 tau = tau + self.tau_disturbance
             state = self.dynamics.rk4(np.array(self.state), tau, self._dt, self._substeps).tolist()
             self.thrust = target
-        if not math.isfinite(sum(state)) and not all(map(math.isfinite, state)):   # (the sum: one cheap test)
-            position = next(i for i, value in enumerate(state) if not math.isfinite(value))
-            raise ModelError(f"state {STATE_NAMES[position]} became {state[position]!r}: the model diverged")
+        if not math.isfinite(sum(state)):     # one cheap test; which state, only if it fails
+            self._refuse_diverged(state)
         state[ROLL] = rigid_body_kernel.wrap_angle(state[ROLL])
         state[YAW] = rigid_body_kernel.wrap_angle(state[YAW])
         self.state = state
         if self.environment:
             self._advance_environment()
         self._publish(current_time + step_size)
+
+    def _paper_step(self) -> None:
+        """:meth:`step` and :meth:`_publish` with every effect off, as paper_step computes
+        them (the same numbers, bit for bit)."""
+        try:
+            values = paper_plant_kernel.paper_step(
+                np.array(self.state), self.motor_input.get(), self.thrust_max, self.dynamics.allocation,
+                self._dt, self._substeps, *self._paper_arguments, self.noise_draws.next_array(),
+                *self._measurement_positions).tolist()
+        except ArithmeticError as error:
+            raise singular_pitch(error) from None
+        state = values[:12]
+        if not math.isfinite(sum(state)):
+            self._refuse_diverged(state)
+        self.state, self.held, self.applied = state, values[12:20], values[20:]
+        self.thrust = self.applied
+        counts = self.counts
+        n = counts[0] + 1
+        counts[:5] = (n, n, n, n, n)
+        self.paper_output.set_floats(values)
+        self.thrust_output.set_floats(self.applied)
+        self.sample_output.set_ints([self.dvl_valid, *counts])
+
+    @staticmethod
+    def _refuse_diverged(state: list[float]) -> None:
+        """Raise the ModelError naming the first state that is not finite, if one is not."""
+        if not all(map(math.isfinite, state)):
+            position = next(i for i, value in enumerate(state) if not math.isfinite(value))
+            raise ModelError(f"state {STATE_NAMES[position]} became {state[position]!r}: the model diverged")
 
     def _step_factors(self, h: float) -> None:
         """What depends on the communication step size h alone: the RK4 substeps, the

@@ -38,9 +38,7 @@ def default_controller() -> SlidingModeController:
 
 def reply_to(law: SlidingModeController, frame: Frame) -> bytes:
     """The REPLY to one decoded REQUEST."""
-    values = np.array(frame.values)
-    forces, s = law.compute(values[18:30], values[0:6], values[6:12], values[12:18])
-    return encode_reply(frame.sequence, frame.time, [*forces.tolist(), *s.tolist()])
+    return encode_reply(frame.sequence, frame.time, law.outputs(np.array(frame.values, dtype=float)))
 
 
 def answer(law: SlidingModeController, datagram: bytes) -> bytes:

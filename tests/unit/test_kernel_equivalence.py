@@ -24,12 +24,15 @@ from fmus.controller import sliding_mode
 from fmus.estimator import adaptive_kalman, kalman
 from fmus.estimator import adaptive_flow_kernel as adaptive_flow_kernel_source
 from fmus.estimator import kalman_flow_kernel as kalman_flow_kernel_source
+from fmus.plant import paper_plant_kernel as paper_plant_kernel_source
+from fmus.plant import plant_fmu
 
 KERNELS = {"rigid_body_kernel": (rigid_body_kernel_source, kinematics.rigid_body_kernel),
            "kalman_flow_kernel": (kalman_flow_kernel_source, kalman.kalman_flow_kernel),
            "sliding_law_kernel": (sliding_law_kernel_source, sliding_mode.sliding_law_kernel),
            "adaptive_flow_kernel": (adaptive_flow_kernel_source, adaptive_kalman.adaptive_flow_kernel),
-           "plant_effects_kernel": (plant_effects_kernel_source, plant_effects.plant_effects_kernel)}
+           "plant_effects_kernel": (plant_effects_kernel_source, plant_effects.plant_effects_kernel),
+           "paper_plant_kernel": (paper_plant_kernel_source, plant_fmu.paper_plant_kernel)}
 
 
 @pytest.fixture(scope="module", params=sorted(KERNELS))
@@ -52,10 +55,19 @@ def _state(rng: np.random.Generator) -> np.ndarray:
     return state
 
 
+def _commands(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Motor commands from tau, some beyond thrust_max (no draw: the other arguments stay
+    those drawn before these cases existed), and the allocation B."""
+    dynamics = VehicleDynamics(NOMINAL)
+    return 2.0 * dynamics.tau_to_thrust(tau), dynamics.allocation
+
+
 def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
     """(function name, arguments) for every exported function of the kernel."""
     state, tau = _state(rng), rng.normal(0.0, 50.0, 6)
     drag, inverse_mass, added_mass, current = _vehicle_arguments(rng)
+    commands, allocation = _commands(tau)
+    measured, angles_measured = MEASURED_INDEX.astype(np.int64), ANGLE_MEASUREMENTS.astype(np.int64)
     angles = tuple(float(a) for a in rng.uniform(-3.0, 3.0, 3))
     if name == "rigid_body_kernel":
         return [("wrap_angle", (float(rng.uniform(-20, 20)),)),
@@ -83,7 +95,15 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
                              MEASURED_INDEX.astype(np.int64), ANGLE_MEASUREMENTS.astype(np.int64))),
                 ("step", (state, covariance, tau, 0.01, measurement, drag, inverse_mass, added_mass, current,
                           process, variance, MEASURED_INDEX.astype(np.int64),
-                          ANGLE_MEASUREMENTS.astype(np.int64)))]
+                          ANGLE_MEASUREMENTS.astype(np.int64))),
+                ("filter_step", (state, covariance, np.concatenate([measurement, commands]), 0.01,
+                                 NOMINAL.thrust_max, allocation, drag, inverse_mass, added_mass, current,
+                                 process, variance, measured, angles_measured))]
+    if name == "paper_plant_kernel":
+        noise_std = np.array([NOISE_STD[n] for n in MEASURED_STATES])
+        return [("paper_step", (state, commands, NOMINAL.thrust_max, allocation, 0.005, 2, drag, inverse_mass,
+                                added_mass, current, noise_std, np.sin(np.arange(8.0) + state[0]),
+                                measured, angles_measured))]
     if name == "adaptive_flow_kernel":
         config = adaptive_kalman.PRESETS[int(rng.integers(0, 3))]
         ekf = adaptive_kalman.AdaptiveEKF(config, NOMINAL, np.array([NOISE_STD[n] for n in MEASURED_STATES]),
@@ -232,4 +252,20 @@ def test_the_filter_step_is_predict_then_correct_to_the_bit() -> None:
             expected = module.correct(*predicted, z, variance, measured, angles)
             found = module.step(state, covariance, tau, h, z, *vehicle, process, variance, measured, angles)
             for e, f in zip(expected, found):
+                np.testing.assert_array_equal(f, e)
+
+
+def test_the_filter_step_from_inputs_is_the_step_of_the_clipped_thrust_to_the_bit() -> None:
+    """kalman_flow_kernel.filter_step (the EKF FMU's call) is step with tau = B sat(f), B f
+    summed as VehicleDynamics.thrust_to_tau sums it."""
+    rng = np.random.default_rng(18)
+    dynamics = VehicleDynamics(NOMINAL)
+    for module in (kalman_flow_kernel_source, kalman.kalman_flow_kernel):
+        for _ in range(10):
+            arguments = dict(_cases("kalman_flow_kernel", rng))["filter_step"]
+            state, covariance, inputs, h, thrust_max, _, *vehicle, process, variance, measured, angles = arguments
+            tau = dynamics.thrust_to_tau(np.clip(inputs[8:], -thrust_max, thrust_max))
+            expected = module.step(state, covariance, tau, h, inputs[:8], *vehicle, process, variance,
+                                   measured, angles)
+            for e, f in zip(expected, module.filter_step(*arguments)):
                 np.testing.assert_array_equal(f, e)

@@ -99,6 +99,24 @@ def test_defaults_are_the_papers_plant_to_the_bit(scale, seed, current) -> None:
     assert slave.current_output.get().tolist() == list(current)
 
 
+def test_the_one_call_step_is_the_general_step_to_the_bit() -> None:
+    """With every effect off the plant steps through paper_plant_kernel.paper_step, one call;
+    the general path (every effect's branch, the kernel RK4 in between) gives the same
+    outputs bit for bit, and an effect switched on leaves the one-call step."""
+    fast, general = plant(seed=4, hydro_scale=2.0), plant(seed=4, hydro_scale=2.0)
+    assert fast.paper_only
+    general.paper_only = False
+    forces = np.clip(80.0 * np.random.default_rng(2).standard_normal((800, 6)), -130, 130)
+    names = [v.name for v in fast.vars.values() if v.causality.name == "output"]
+    for k in range(800):
+        for slave in (fast, general):
+            slave.motor_input.set(forces[k])
+            assert slave.do_step(k * H, H)
+        assert np.array_equal(read(fast, *names), read(general, *names)), k
+    assert not plant(gyro_bias_std=0.01).paper_only
+    assert not plant(period_depth=0.1).paper_only
+
+
 # ------------------------------------------------------------------------------ thrusters
 def test_thruster_lag_is_a_first_order_step_response() -> None:
     slave = plant(thruster_time_constant=0.1)

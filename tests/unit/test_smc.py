@@ -244,3 +244,20 @@ def test_controller_applies_saturation_inside_the_layer() -> None:
     applied, s = controller_switching(phi, state, np.zeros(6), np.zeros(6))
     assert np.all(np.abs(s) < phi)
     np.testing.assert_allclose(applied, s / phi, atol=1e-9)
+
+
+def test_the_outputs_from_the_contracts_inputs_are_compute_to_the_bit() -> None:
+    """outputs(), the FMU's and the HIL board's call, takes the 30 inputs in the contract's
+    order [pose_d, rate_d, acceleration_d, state] and returns compute()'s [f, s]."""
+    from fmus.controller.pd_law import PDController, PDGains, KD, KP
+    rng = np.random.default_rng(9)
+    laws = (SlidingModeController(vehicle.NOMINAL, default_gains()),
+            PDController(PDGains(np.array(KP), np.array(KD))))
+    for _ in range(50):
+        inputs = rng.normal(0.0, 1.0, 30)
+        inputs[28] = rng.uniform(-1.4, 1.4)                  # pitch away from +-90 deg
+        for law in laws:
+            forces, s = law.compute(inputs[18:], inputs[:6], inputs[6:12], inputs[12:18])
+            found = law.outputs(inputs)
+            assert all(type(v) is float for v in found)
+            assert found == forces.tolist() + s.tolist()

@@ -1,0 +1,57 @@
+"""Kernel: one communication step of the paper's plant (eqs 1-15 and 35), no effect on.
+
+The plant with every effect off (plant_fmu.py: its defaults) does at each step what
+this function does in one call: each motor command clipped to +-thrust_max (IV.B),
+the thrust map tau = B f (eq 12), ``steps`` RK4 steps of eqs 3 and 9
+(rigid_body_kernel.rk4_steps), roll and yaw wrapped, and the noisy measurements of
+eq 35, z = H x + sigma n with the measured angles wrapped.  These are the IEEE
+operations of the plant's general path, in its order (B f summed in index order, as
+VehicleDynamics.thrust_to_tau sums it), so both paths give the same outputs bit for
+bit; this one costs one Python call a step instead of a dozen
+(tests/unit/test_plant_effects.py compares them).
+
+See fmus/common/rigid_body_kernel.py for what a kernel module is, and docs/kernels.md for
+why the loops take their bounds from shapes and the matrix is declared order(C) (compile
+time).
+"""
+import numpy as np
+
+from ..common.rigid_body_kernel import rk4_steps, wrap_angle
+
+ROLL = 9                              # indices of roll and yaw in the state (eq 2)
+YAW = 11
+LARGEST = 1.7976931348623157e308    # np.finfo(float).max
+
+
+#pythran export paper_step(float[:], float[:], float, float[:,:] order(C), float, int, float[:], float[:], float[:], float[:], float[:], float[:], int[:], int[:])
+def paper_step(state, commands, thrust_max, allocation, dt, steps, drag, inverse_mass, added_mass,
+               current_ned, noise_std, noise, measured, angles):
+    """[x+ (12), z (measured.shape[0]), f (6)]: the state at the end of the step, its
+    measurements (eq 35, ``noise`` the step's standard normal draws) and the applied
+    motor forces.  A state that is not finite is returned unwrapped, for the caller's
+    message to name its value."""
+    motors = commands.shape[0]                   # (a bound from a shape: the loops stay loops)
+    applied = np.empty(motors)
+    for i in range(motors):
+        f = commands[i]
+        applied[i] = -thrust_max if f < -thrust_max else (thrust_max if f > thrust_max else f)
+    tau = np.empty(allocation.shape[0])                            # eq 12, tau = B f
+    for i in range(allocation.shape[0]):
+        total = 0.0
+        for j in range(motors):
+            total += allocation[i, j] * applied[j]
+        tau[i] = total
+    x = rk4_steps(state, tau, dt, steps, drag, inverse_mass, added_mass, current_ned)
+    if abs(x[ROLL]) <= LARGEST:                                    # finite
+        x[ROLL] = wrap_angle(x[ROLL])
+    if abs(x[YAW]) <= LARGEST:
+        x[YAW] = wrap_angle(x[YAW])
+    m = measured.shape[0]
+    values = np.empty(12 + m + motors)
+    values[:12] = x
+    for j in range(m):                                             # eq 35
+        values[12 + j] = x[measured[j]] + noise_std[j] * noise[j]
+    for j in angles:
+        values[12 + j] = wrap_angle(values[12 + j])
+    values[12 + m:] = applied
+    return values
