@@ -4,7 +4,8 @@ a parameter, all off by default.
 
 With the defaults it is the paper's plant bit for bit: the same kernel RK4
 (rigid_body_kernel.rk4_steps), the same PCG64(seed) stream with eight draws at every
-publish, every sensor sampling at every step.  Switching on a structural effect
+publish, every sensor sampling at every step; and then the whole step is one call,
+paper_plant_kernel.paper_step.  Switching on a structural effect
 (Coriolis, restoring forces, linear damping, thruster lag) moves the dynamics to
 plant_effects_kernel.effects_rk4; the others act around the paper's kernel.
 """
@@ -44,6 +45,8 @@ MEASURED_POSITIONS = tuple(MEASURED_INDEX.tolist())
 take_measured = itemgetter(*MEASURED_POSITIONS)
 #: Positions of the biased measurements among the measurements (gyro p q r; compass yaw).
 GYRO_POSITIONS, (COMPASS_POSITION,) = SENSOR_GROUPS["gyro"], SENSOR_GROUPS["compass"]
+#: Where paper_step's applied forces start in its result [state, measurements, forces].
+PAPER_APPLIED = len(STATE_NAMES) + len(MEASURED_INDEX)
 #: Step sizes whose factors the plant keeps (a variable-step master could offer many).
 MAX_STEP_SIZES = 64
 
@@ -293,10 +296,10 @@ class SubjugatorPlant(SubjugatorSlave):
                 *self._measurement_positions).tolist()
         except ArithmeticError as error:
             raise singular_pitch(error) from None
-        state = values[:12]
+        state = values[:len(STATE_NAMES)]
         if not math.isfinite(sum(state)):
             self._refuse_diverged(state)
-        self.state, self.held, self.applied = state, values[12:20], values[20:]
+        self.state, self.held, self.applied = state, values[len(state):PAPER_APPLIED], values[PAPER_APPLIED:]
         self.thrust = self.applied
         counts = self.counts
         n = counts[0] + 1

@@ -64,10 +64,12 @@ def nees_series(result) -> tuple[np.ndarray, bool] | None:
     for i in ANGLES:
         error[:, i] = (error[:, i] + math.pi) % (2.0 * math.pi) - math.pi
     sigma = np.sqrt(np.column_stack([result.column(v) for v in variances]))
+    whitened = error / sigma                      # e' P^-1 e = w' C^-1 w, w = e / sigma
+    if not pairs:                                 # C = I: C^-1 w is w (as LAPACK's solve gives it)
+        return np.sum(whitened * whitened, axis=1), False
     correlation = np.repeat(np.eye(NEES_DIM)[None], len(error), axis=0)
     for i, j, name in pairs:
         correlation[:, i, j] = correlation[:, j, i] = result.column(name)
-    whitened = error / sigma                      # e' P^-1 e = w' C^-1 w, w = e / sigma
     solved = np.linalg.solve(correlation, whitened[:, :, None])[:, :, 0]
     return np.sum(whitened * solved, axis=1), len(pairs) == NEES_DIM * (NEES_DIM - 1) // 2
 
