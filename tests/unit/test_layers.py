@@ -63,7 +63,7 @@ def test_kernels_are_named_kernel() -> None:
     kernels = {k.source.resolve() for k in find_kernels(SOURCES)}
     named = {p.resolve() for p in modules() if p.name.endswith("_kernel.py")}
     assert kernels == named
-    assert len(kernels) == 5      # rigid body, plant effects, Kalman flow, adaptive flow, sliding law
+    assert len(kernels) == 6      # rigid body, plant effects, paper plant, Kalman flow, adaptive flow, sliding law
 
 
 def test_fmu_classes_live_in_fmu_modules() -> None:
