@@ -8,7 +8,7 @@ from ..common.kinematics import rigid_body_kernel
 from ..common.measurement import MEASURED_STATES, MEASUREMENT_NAMES, MEASUREMENT_UNITS, NOISE_STD
 from ..common.scenario import PAPER_EXPERIMENT
 from ..common.vehicle import (DOF, MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES,
-                              STATE_UNITS, VehicleDynamics)
+                              STATE_UNITS)
 from ..common.vehicle_parameters_fmu import declare_vehicle, vehicle_parameters
 from .kalman import ContinuousEKF, kalman_flow_kernel
 
@@ -75,15 +75,13 @@ class SubjugatorEKF(SubjugatorSlave):
 
     def setup(self) -> None:
         nominal = vehicle_parameters(self.vehicle)
-        self.thrust_max = nominal.thrust_max
         self.filter = ContinuousEKF(
             nominal, self.process_noise.get(), self.noise_std.get() ** 2,
             self.initial_state.get(), np.diag(self.initial_std.get() ** 2))
-        self.allocation = VehicleDynamics(nominal).allocation
         self._publish()
 
     def step(self, current_time: float, step_size: float) -> None:
-        self.filter.step_from_inputs(self.inputs.get(), self.thrust_max, self.allocation, step_size)
+        self.filter.step_from_inputs(self.inputs.get(), step_size)
         self._publish()
 
     def internal_state(self) -> dict:

@@ -64,6 +64,7 @@ class ContinuousEKF:
                  measurement_variance: np.ndarray, state: np.ndarray,
                  covariance: np.ndarray) -> None:
         self.model = VehicleDynamics(nominal)
+        self.thrust_max = float(nominal.thrust_max)
         self.h = selection_matrix()
         self.process = np.zeros((12, 12))
         self.process[:6, :6] = np.diag(process_noise)        # G Q G' with G = [I; 0]
@@ -97,14 +98,13 @@ class ContinuousEKF:
             self.state, self.covariance, np.ascontiguousarray(measurement, float),
             self.variance, self.measured, self.angles)
 
-    def step_from_inputs(self, inputs: np.ndarray, thrust_max: float, allocation: np.ndarray,
-                         step: float) -> None:
-        """:meth:`step` from [z, motor commands]: the commands clipped and mapped to tau
-        in the same kernel call."""
+    def step_from_inputs(self, inputs: np.ndarray, step: float) -> None:
+        """:meth:`step` from [z, motor commands]: the commands clipped to the nominal
+        thrust_max and mapped to tau = B f in the same kernel call."""
         model = self.model
         try:
             self.state, self.covariance = kalman_flow_kernel.filter_step(
-                self.state, self.covariance, inputs, step, thrust_max, allocation,
+                self.state, self.covariance, inputs, step, self.thrust_max, model.allocation,
                 model.drag, model.inverse_mass, model.added_mass, model.current_ned, self.process,
                 self.variance, self.measured, self.angles)
         except ArithmeticError as error:
