@@ -28,7 +28,7 @@ import numpy as np
 
 from ..common.vehicle import NOMINAL, THRUST_MAX, allocation_matrix
 from .allocation import DEFAULT_MODE, allocate, check_mode
-from .sliding_mode import body_frame_errors
+from .sliding_mode import body_frame_errors, contract_inputs
 
 #: The PD gains, chosen once here.  Eq 16 gives none; the paper's were found by
 #: trial and error (III.A).  Here the three linear loops share one K_p and one
@@ -91,6 +91,6 @@ class PDController:
     def outputs(self, inputs: np.ndarray) -> list[float]:
         """[f, s] of :meth:`compute` from the controller contract's 30 inputs [pose_d, rate_d,
         acceleration_d, state]."""
-        forces, s = self.compute(inputs[18:], inputs[:6], inputs[6:12], inputs[12:18])
+        forces, s = self.compute(*contract_inputs(inputs))
         return forces.tolist() + s.tolist()
 

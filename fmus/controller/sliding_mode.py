@@ -108,6 +108,12 @@ def switching(s: np.ndarray, phi: np.ndarray) -> np.ndarray:
                      for a, b in zip(np.asarray(s, float).tolist(), np.asarray(phi, float).tolist())])
 
 
+def contract_inputs(inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(state, pose_d, rate_d, acceleration_d), as views, of a controller's 30 inputs in the
+    contract's order [pose_d, rate_d, acceleration_d, state] (docs/interfaces.md)."""
+    return inputs[18:30], inputs[0:6], inputs[6:12], inputs[12:18]
+
+
 @dataclass(frozen=True)
 class BodyFrameErrors:
     """The tracking errors of one instant in the body frame (eq 19's x_b and q~)."""
@@ -158,20 +164,20 @@ class SlidingModeController:
     def compute(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
                 acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Motor forces (N) and the sliding variable s for one instant (eqs 19-22, 31, 14)."""
-        try:
-            return sliding_law_kernel.sliding_mode(
-                *(np.ascontiguousarray(v, float) for v in (state, pose_d, rate_d, acceleration_d)),
-                *self._gains, *self._model, self.thrust_max, self.allocation, *self._approach)
-        except ArithmeticError as error:
-            raise singular_pitch(error) from None
+        return self._law(*(np.ascontiguousarray(v, float) for v in (state, pose_d, rate_d, acceleration_d)))
 
     def outputs(self, inputs: np.ndarray) -> list[float]:
-        """[f, s] of :meth:`compute` from the controller contract's 30 inputs [pose_d, rate_d,
-        acceleration_d, state] (one contiguous array, whose slices the kernel takes as they are)."""
+        """[f, s] of :meth:`compute` from the controller contract's 30 inputs (one contiguous
+        array, whose slices the kernel takes as they are)."""
+        forces, s = self._law(*contract_inputs(inputs))
+        return forces.tolist() + s.tolist()
+
+    def _law(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
+             acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The kernel's sliding_mode on contiguous float arrays."""
         try:
-            forces, s = sliding_law_kernel.sliding_mode(
-                inputs[18:30], inputs[0:6], inputs[6:12], inputs[12:18],
-                *self._gains, *self._model, self.thrust_max, self.allocation, *self._approach)
+            return sliding_law_kernel.sliding_mode(state, pose_d, rate_d, acceleration_d,
+                                                   *self._gains, *self._model, self.thrust_max,
+                                                   self.allocation, *self._approach)
         except ArithmeticError as error:
             raise singular_pitch(error) from None
-        return forces.tolist() + s.tolist()
