@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple, Sequence
+from typing import NamedTuple
 
 import numpy as np
 
@@ -208,13 +208,6 @@ def full_model(mass: float, inertia, added_mass, drag, allocation: np.ndarray,
                      np.array([values[f"linear_damping_{d}"] for d in DOF]),
                      np.linalg.inv(m_rb + np.diag(added)), m_rb, added, int(values["coriolis"]),
                      np.array([weight, values["buoyancy_ratio"] * weight, *r_g]))
-
-
-def thrust_target(applied: Sequence[float], deadband: float, reverse_ratio: float) -> list[float]:
-    """The thrust a saturated command gives: zero inside the dead zone, reverse thrust
-    times ``reverse_ratio`` (no-ops at 0 and 1).  On Python floats, in and out: a third
-    of numpy's cost on six values (the plant keeps its per-step values as lists)."""
-    return [0.0 if -deadband < f < deadband else (reverse_ratio * f if f < 0.0 else f) for f in applied]
 
 
 def gauss_markov_factors(std: float, time_constant: float, h: float) -> tuple[float, float]:

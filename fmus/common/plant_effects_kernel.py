@@ -26,12 +26,44 @@ on by a parameter (fmus/common/plant_effects.py):
 State x = [nu (6), eta (6), f (6)]; with lag = 0 the thrust is f_target and x[12:]
 is left as it is.  Products are written out: the twin is built without BLAS
 (docs/kernels.md).
+
+``effects_step`` is a whole communication step of the plant with any effect on, in one
+call from Python (as paper_plant_kernel.paper_step is with none): the motor saturation
+and the thruster map, the force noise, RK4 (``effects_rk4`` with a structural effect,
+rigid_body_kernel.rk4_steps without), the Gauss-Markov current, the bias random walks
+and the biased noisy measurements of eq 35.  The sensors' sampling clocks, dropouts and
+the DVL stay in fmus/plant/plant_fmu.py: they are decisions, not arithmetic.
 """
 import math
 
 import numpy as np
 
-from .rigid_body_kernel import pose_rate, rotation_rows
+from .rigid_body_kernel import pose_rate, rk4_steps, rotation_rows, wrap_angle
+
+ROLL = 9                              # indices of roll and yaw in the state (eq 2)
+YAW = 11
+LARGEST = 1.7976931348623157e308    # np.finfo(float).max
+# effects_step's ``settings``: the step's constants at these positions (plant_fmu.py builds
+# them; FORCE_SIGMA is the first of six), and its ``flags``: which effects act, 0 or 1 each.
+# (One assignment a name: Pythran refuses a top-level unpacking.)
+THRUST_MAX = 0
+DEADBAND = 1
+REVERSE_RATIO = 2
+DT = 3
+LAG = 4
+GM_DECAY = 5
+GM_DRIVE = 6
+GYRO_WALK = 7
+COMPASS_WALK = 8
+CURRENT_NORTH = 9
+CURRENT_EAST = 10
+FORCE_SIGMA = 11
+STRUCTURAL = 0
+FORCE_NOISE = 1
+GAUSS_MARKOV = 2
+GYRO_WALKS = 3
+COMPASS_WALKS = 4
+BIASED = 5
 
 
 def matvec6(m, a):
@@ -135,3 +167,111 @@ def effects_rk4(x, target, dt, steps, lag, allocation, tau_disturbance, drag, li
                                 current_ned)
         y = y + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     return y
+
+
+#pythran export measurements(float[:], float[:], float[:], float[:], int[:], int[:], int[:], int)
+def measurements(state, environment, noise_std, noise, measured, angles, biased_positions, biased):
+    """Eq 35 with the sensor biases: z_j = (x[measured_j] (+ bias)) + sigma_j n_j, the
+    measured angles wrapped.  environment = [current_gm (2), gyro bias (3), compass bias];
+    biased_positions = the gyro p q r and the compass among the measurements."""
+    m = measured.shape[0]
+    z = np.empty(m)
+    for j in range(m):
+        z[j] = state[measured[j]]
+    if biased:
+        gyros = biased_positions.shape[0] - 1
+        for k in range(gyros):
+            z[biased_positions[k]] += environment[2 + k]
+        z[biased_positions[gyros]] += environment[2 + gyros]
+    for j in range(m):
+        z[j] = z[j] + noise_std[j] * noise[j]
+    for j in angles:
+        z[j] = wrap_angle(z[j])
+    return z
+
+
+#pythran export effects_step(float[:], float[:], int, float[:], int[:], float[:], float[:], float[:], float[:], float[:], float[:], float[:,:] order(C), float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), float[:], int, float[:], float[:], int[:], int[:], int[:])
+def effects_step(x, commands, steps, settings, flags, environment, force_draws, current_draws, bias_draws,
+                 noise, current_ned, allocation, drag, linear_damping, inverse_mass, mass_inverse, m_rb,
+                 added_mass, coriolis, restoring, noise_std, measured, angles, biased_positions):
+    """One communication step with effects on, from x = [state (12), thrust (6)] and the
+    step's draws (the arrays of the effects that are off are empty):
+
+        f = clip(commands, +-thrust_max) (IV.B); the target thrust: 0 inside the dead
+        zone, reverse thrust times reverse_ratio (both no-ops at 0 and 1);
+        tau_d = sigma n (white force noise held over the step);
+        RK4 over the step (module docstring with a structural effect; eqs 3 and 9 with
+        tau = B f_target + tau_d, each row summed in index order, without);
+        c+ = a c + b n (Gauss-Markov current, exact), bias+ = bias + sqrt(S h) n (walks);
+        the measurements (:func:`measurements`) at the end of the step.
+
+    Returns [state (12), thrust (6), applied (6), current NED (3), gyro bias (3),
+    compass bias, z (measured.shape[0]), current_gm (2)].  The operations are those of the
+    plant's earlier per-effect Python path, in its order, so the outputs are its outputs
+    bit for bit.  A state that is not finite is returned unwrapped, for the caller's
+    message to name its value."""
+    motors = commands.shape[0]                   # (bounds from shapes: the loops stay loops)
+    limit, deadband, ratio = settings[THRUST_MAX], settings[DEADBAND], settings[REVERSE_RATIO]
+    applied = np.empty(motors)
+    target = np.empty(motors)
+    for i in range(motors):
+        f = commands[i]
+        f = -limit if f < -limit else (limit if f > limit else f)
+        applied[i] = f
+        target[i] = 0.0 if (-deadband < f and f < deadband) else (ratio * f if f < 0.0 else f)
+    disturbance = np.zeros(motors)
+    if flags[FORCE_NOISE]:
+        for i in range(motors):
+            disturbance[i] = settings[FORCE_SIGMA + i] * force_draws[i]
+    dt, lag = settings[DT], settings[LAG]
+    state = np.empty(12)
+    thrust = target.copy()
+    if flags[STRUCTURAL]:
+        y = effects_rk4(x, target, dt, steps, lag, allocation, disturbance, drag, linear_damping,
+                        mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned)
+        state[:] = y[:12]
+        if lag > 0.0:
+            thrust[:] = y[12:]
+    else:
+        tau = np.empty(allocation.shape[0])                        # eq 12, tau = B f
+        for i in range(allocation.shape[0]):
+            total = 0.0
+            for j in range(motors):
+                total += allocation[i, j] * target[j]
+            tau[i] = total
+        if flags[FORCE_NOISE]:
+            for i in range(motors):
+                tau[i] = tau[i] + disturbance[i]
+        start = np.empty(12)
+        start[:] = x[:12]
+        state[:] = rk4_steps(start, tau, dt, steps, drag, inverse_mass, added_mass, current_ned)
+    if abs(state[ROLL]) <= LARGEST:                                # finite
+        state[ROLL] = wrap_angle(state[ROLL])
+    if abs(state[YAW]) <= LARGEST:
+        state[YAW] = wrap_angle(state[YAW])
+    after = environment.copy()                                     # [current_gm, gyro, compass]
+    current = current_ned.copy()
+    if flags[GAUSS_MARKOV]:
+        a, b = settings[GM_DECAY], settings[GM_DRIVE]
+        after[0] = a * environment[0] + b * current_draws[0]
+        after[1] = a * environment[1] + b * current_draws[1]
+        current[0] = settings[CURRENT_NORTH] + after[0]
+        current[1] = settings[CURRENT_EAST] + after[1]
+    if flags[GYRO_WALKS]:
+        for k in range(3):
+            after[2 + k] = environment[2 + k] + settings[GYRO_WALK] * bias_draws[k]
+    if flags[COMPASS_WALKS]:
+        after[5] = environment[5] + settings[COMPASS_WALK] * bias_draws[bias_draws.shape[0] - 1]
+    z = measurements(state, after, noise_std, noise, measured, angles, biased_positions, flags[BIASED])
+    m = z.shape[0]
+    values = np.empty(12 + 2 * motors + 7 + m + 2)
+    values[:12] = state
+    values[12:12 + motors] = thrust
+    values[12 + motors:12 + 2 * motors] = applied
+    at = 12 + 2 * motors
+    values[at:at + 3] = current
+    values[at + 3:at + 7] = after[2:]
+    values[at + 7:at + 7 + m] = z
+    values[at + 7 + m] = after[0]
+    values[at + 8 + m] = after[1]
+    return values

@@ -137,13 +137,6 @@ def saturate(forces: np.ndarray, limit: float) -> np.ndarray:
     return np.minimum(np.maximum(forces, -limit), limit)
 
 
-def saturate_values(forces: list[float], limit: float) -> list[float]:
-    """:func:`saturate` on Python floats, with the same result bit for bit (NaN passes
-    through here too): a third of numpy's cost on six values, for a caller that keeps
-    its per-step values as lists (the plant)."""
-    return [-limit if f < -limit else (limit if f > limit else f) for f in forces]
-
-
 class VehicleDynamics:
     """The 12-state model of eqs 1-15 with its constants as arrays, for the
     kernel fmus/common/rigid_body_kernel.py, where the equations are written.

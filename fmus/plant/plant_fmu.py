@@ -5,15 +5,16 @@ a parameter, all off by default.
 With the defaults it is the paper's plant bit for bit: the same kernel RK4
 (rigid_body_kernel.rk4_steps), the same PCG64(seed) stream with eight draws at every
 publish, every sensor sampling at every step; and then the whole step is one call,
-paper_plant_kernel.paper_step.  Switching on a structural effect
-(Coriolis, restoring forces, linear damping, thruster lag) moves the dynamics to
-plant_effects_kernel.effects_rk4; the others act around the paper's kernel.
+paper_plant_kernel.paper_step.  With any effect on, the step's arithmetic is one call
+too, plant_effects_kernel.effects_step: a structural effect (Coriolis, restoring forces,
+linear damping, thruster lag) moves the dynamics to plant_effects_kernel.effects_rk4, the
+others act around the paper's RK4.  The sampling clocks, dropouts and the DVL are decided
+here.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import replace
-from operator import itemgetter
 
 import numpy as np
 
@@ -26,27 +27,29 @@ from ..common.measurement import (ANGLE_MEASUREMENTS, MEASURED_INDEX, MEASURED_S
 from ..common.plant_effects import (COUNTER_NAMES, CURRENT_TRUTH_NAMES, DVL_NAMES, EFFECT_PARAMETERS,
                                     EFFECT_SWITCHES, GROUP_NAMES, GYRO_BIAS_TRUTH_NAMES, SENSOR_GROUPS,
                                     STREAMS, STRUCTURAL, THRUST_NAMES, SampleClock, full_model,
-                                    gauss_markov_factors, lock_step, plant_effects_kernel, thrust_target)
+                                    gauss_markov_factors, lock_step, plant_effects_kernel)
 from ..common.scenario import PAPER_EXPERIMENT
 from ..common.vehicle import (DOF, MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES, STATE_UNITS,
-                              VehicleDynamics, saturate_values)
+                              VehicleDynamics)
 from ..common.vehicle_parameters_fmu import declare_vehicle, vehicle_parameters
+from ..common import plant_effects_kernel as _plant_effects_kernel_source
 from . import paper_plant_kernel as _paper_plant_kernel_source
 
 #: The step with every effect off, in one call (compiled where the build could).
 paper_plant_kernel = compiled_or_source(_paper_plant_kernel_source)
 
 ROLL, PITCH, YAW = (STATE_NAMES.index(n) for n in ("roll", "pitch", "yaw"))
-#: Positions of the angles among the measurements (their noisy values wrap).
-MEASURED_ANGLES = tuple(ANGLE_MEASUREMENTS.tolist())
-#: Positions in the state of the measured states, as Python ints (for list indexing).
-MEASURED_POSITIONS = tuple(MEASURED_INDEX.tolist())
-#: The measured states of a state list, as a tuple, in one C call.
-take_measured = itemgetter(*MEASURED_POSITIONS)
-#: Positions of the biased measurements among the measurements (gyro p q r; compass yaw).
-GYRO_POSITIONS, (COMPASS_POSITION,) = SENSOR_GROUPS["gyro"], SENSOR_GROUPS["compass"]
+#: Positions of the biased measurements among the measurements: gyro p q r, then the compass.
+BIASED_POSITIONS = np.array([*SENSOR_GROUPS["gyro"], *SENSOR_GROUPS["compass"]], dtype=np.int64)
 #: Where paper_step's applied forces start in its result [state, measurements, forces].
 PAPER_APPLIED = len(STATE_NAMES) + len(MEASURED_INDEX)
+#: Where effects_step's result [state, thrust, applied, current, gyro bias, compass bias,
+#: measurements, current_gm] has each part.
+EFFECTS_THRUST, EFFECTS_APPLIED, EFFECTS_TRUTH = 12, 18, 24
+EFFECTS_MEASURED = EFFECTS_TRUTH + 7
+EFFECTS_GM = EFFECTS_MEASURED + len(MEASURED_INDEX)
+#: The draws of an effect that is off.
+NO_DRAWS = np.zeros(0)
 #: Step sizes whose factors the plant keeps (a variable-step master could offer many).
 MAX_STEP_SIZES = 64
 
@@ -175,7 +178,7 @@ class SubjugatorPlant(SubjugatorSlave):
         self.applied = [0.0] * 6
         self.internal_step = self.max_step.get()[0]
         self._setup_effects(effects, nominal, true)
-        self._publish()
+        self._publish_initial()
 
     def _setup_effects(self, e: dict[str, float], nominal, true) -> None:
         """The effects' models and streams; each flag below keeps a step that has none of
@@ -200,13 +203,6 @@ class SubjugatorPlant(SubjugatorSlave):
         self.thrust = [0.0] * 6
         self.force_density = np.array([e[f"force_noise_density_{d}"] for d in DOF])
         self.force_noise = bool(np.any(self.force_density > 0.0))
-        self.tau_disturbance = np.zeros(6)     # updated in place at each step (the kernel's argument)
-        m = self.model
-        #: effects_rk4's arguments after (x, target, dt, steps): constant over the run, or arrays
-        #: that the plant updates in place (the disturbance, the current).
-        self._model_arguments = (self.lag, m.allocation, self.tau_disturbance, m.drag, m.linear_damping,
-                                 m.mass_inverse, m.m_rb, m.added_mass, m.coriolis, m.restoring,
-                                 self.dynamics.current_ned) if self.structural else ()
         # current: constant + Gauss-Markov on north and east, held over each step
         self.gm_std, self.gm_time = e["current_gm_std"], e["current_gm_time"]
         self.current_gm = [0.0, 0.0]
@@ -253,38 +249,63 @@ class SubjugatorPlant(SubjugatorSlave):
         self.paper_only = not (self.structural or self.force_noise or self.thruster_effects or self.environment
                                or self.biased or self.dvl or not self.every_step)
         d = self.dynamics
-        self._paper_arguments = (d.drag, d.inverse_mass, d.added_mass, d.current_ned,
-                                 np.array(self.noise, dtype=float))
+        self.noise_std_array = noise_std = np.array(self.noise, dtype=float)
+        self._paper_arguments = (d.drag, d.inverse_mass, d.added_mass, d.current_ned, noise_std)
         self._measurement_positions = (MEASURED_INDEX.astype(np.int64), ANGLE_MEASUREMENTS.astype(np.int64))
+        self._setup_effects_step(nominal.thrust_max, noise_std)
         self._publish_truth()
+
+    def _setup_effects_step(self, thrust_max: float, noise_std: np.ndarray) -> None:
+        """effects_step's arguments that hold over the run (the current array is updated in
+        place); the step's own (dt, the noise factors) are _step_factors'.  Without a
+        structural effect the full model's arrays are unused (zeros stand in)."""
+        k = _plant_effects_kernel_source     # the positions of the flags and settings (a twin has none)
+        flags = [0] * 6
+        flags[k.STRUCTURAL], flags[k.FORCE_NOISE] = int(self.structural), int(self.force_noise)
+        flags[k.GAUSS_MARKOV], flags[k.BIASED] = int(self.gm_std > 0.0), int(self.biased)
+        flags[k.GYRO_WALKS], flags[k.COMPASS_WALKS] = int(self.gyro_walk > 0.0), int(self.compass_walk > 0.0)
+        self._effects_flags = np.array(flags, dtype=np.int64)
+        self._effects_constants = (thrust_max, self.deadband, self.reverse_ratio, self.lag)
+        d, m = self.dynamics, self.model
+        square, vector = np.zeros((6, 6)), np.zeros(6)
+        self._effects_model = (
+            d.current_ned, d.allocation, d.drag, m.linear_damping if m else vector, d.inverse_mass,
+            m.mass_inverse if m else square, m.m_rb if m else square, d.added_mass, m.coriolis if m else 0,
+            m.restoring if m else np.zeros(5), noise_std, *self._measurement_positions, BIASED_POSITIONS)
 
     def step(self, current_time: float, step_size: float) -> None:
         if step_size != self._factors_step:
             self._step_factors(step_size)
         if self.paper_only:
             self._paper_step()
-            return
-        self.applied = saturate_values(self.motor_input.get_floats(), self.thrust_max)
-        target = thrust_target(self.applied, self.deadband, self.reverse_ratio) if self.thruster_effects \
-            else self.applied
-        if self.force_noise:    # white force/moment, held over the step
-            np.multiply(self._force_sigma, self.force_draws.next_array(), out=self.tau_disturbance)
-        if self.structural:
-            state = self._full_step(target, self._dt, self._substeps)
         else:
-            tau = self.dynamics.thrust_to_tau(np.array(target, dtype=float))
-            if self.force_noise:
-                tau = tau + self.tau_disturbance
-            state = self.dynamics.rk4(np.array(self.state), tau, self._dt, self._substeps).tolist()
-            self.thrust = target
+            self._effects_step(current_time + step_size)
+
+    def _effects_step(self, t: float) -> None:
+        """The step with effects on: its arithmetic in one call (effects_step), then the
+        sensors' sampling and the DVL at the end time ``t``."""
+        try:
+            values = plant_effects_kernel.effects_step(
+                np.array(self.state + self.thrust), self.motor_input.get(), self._substeps, self._settings,
+                self._effects_flags, np.array([*self.current_gm, *self.gyro_bias, self.compass_bias]),
+                self.force_draws.next_array() if self.force_noise else NO_DRAWS,
+                self.current_draws.next_array() if self.gm_std > 0.0 else NO_DRAWS,
+                self.bias_draws.next_array() if self.bias_draws.size else NO_DRAWS,
+                self.noise_draws.next_array(), *self._effects_model).tolist()
+        except ArithmeticError as error:
+            raise singular_pitch(error) from None
+        state = values[:EFFECTS_THRUST]
         if not math.isfinite(sum(state)):     # one cheap test; which state, only if it fails
             self._refuse_diverged(state)
-        state[ROLL] = rigid_body_kernel.wrap_angle(state[ROLL])
-        state[YAW] = rigid_body_kernel.wrap_angle(state[YAW])
         self.state = state
-        if self.environment:
-            self._advance_environment()
-        self._publish(current_time + step_size)
+        self.thrust, self.applied = values[EFFECTS_THRUST:EFFECTS_APPLIED], values[EFFECTS_APPLIED:EFFECTS_TRUTH]
+        if self.environment:    # the current (held over the next step) and the biases moved
+            truth = values[EFFECTS_TRUTH:EFFECTS_MEASURED]
+            self.dynamics.current_ned[:] = truth[:3]
+            self.gyro_bias, self.compass_bias = truth[3:6], truth[6]
+            self.current_gm = values[EFFECTS_GM:]
+            self.truth_output.set_floats(truth)
+        self._publish(values[EFFECTS_MEASURED:EFFECTS_GM], t)
 
     def _paper_step(self) -> None:
         """:meth:`step` and :meth:`_publish` with every effect off, as paper_step computes
@@ -324,43 +345,17 @@ class SubjugatorPlant(SubjugatorSlave):
         found = self._factors.get(h)
         if found is None:
             substeps = max(1, math.ceil(h / self.internal_step - 1e-9))
-            found = (substeps, h / substeps, np.sqrt(self.force_density / h),
-                     gauss_markov_factors(self.gm_std, self.gm_time, h) if self.gm_std > 0.0 else (1.0, 0.0),
-                     (math.sqrt(self.gyro_walk * h), math.sqrt(self.compass_walk * h)))
+            thrust_max, deadband, reverse_ratio, lag = self._effects_constants
+            gm = gauss_markov_factors(self.gm_std, self.gm_time, h) if self.gm_std > 0.0 else (1.0, 0.0)
+            settings = np.array([thrust_max, deadband, reverse_ratio, h / substeps, lag, *gm,     # in the order
+                                 math.sqrt(self.gyro_walk * h), math.sqrt(self.compass_walk * h),  # of the kernel's
+                                 *self.constant_current[:2], *np.sqrt(self.force_density / h)])  # constants
+            found = (substeps, h / substeps, settings)
             if len(self._factors) >= MAX_STEP_SIZES:
                 self._factors.clear()
             self._factors[h] = found
         self._factors_step = h
-        self._substeps, self._dt, self._force_sigma, self._gm, self._walks = found
-
-    def _full_step(self, target: list[float], dt: float, substeps: int) -> list[float]:
-        """RK4 of plant_effects_kernel on [nu, eta, f] (f the lagged thrust); the new state."""
-        values = np.array(self.state + self.thrust + target, dtype=float)   # one array, two views
-        try:
-            x = plant_effects_kernel.effects_rk4(values[:18], values[18:], dt, substeps,
-                                                 *self._model_arguments).tolist()
-        except ArithmeticError as error:
-            raise singular_pitch(error) from None
-        self.thrust = x[12:] if self.lag > 0.0 else target
-        return x[:12]
-
-    def _advance_environment(self) -> None:
-        """Gauss-Markov current (exact discretisation) and the bias random walks, over the
-        step (their factors: _step_factors)."""
-        if self.gm_std > 0.0:
-            a, b = self._gm
-            n_north, n_east = self.current_draws.next()
-            north, east = self.current_gm
-            self.current_gm = [a * north + b * n_north, a * east + b * n_east]
-            self._apply_current()
-        if self.bias_draws.size:
-            draws = self.bias_draws.next()
-            if self.gyro_walk > 0.0:
-                walk = self._walks[0]
-                self.gyro_bias = [bias + walk * n for bias, n in zip(self.gyro_bias, draws)]
-            if self.compass_walk > 0.0:
-                self.compass_bias += self._walks[1] * draws[-1]
-        self._publish_truth()
+        self._substeps, self._dt, self._settings = found
 
     def _apply_current(self) -> None:
         """The current the kernels read (dynamics.current_ned, NED): the constant plus the
@@ -407,20 +402,19 @@ class SubjugatorPlant(SubjugatorSlave):
         self.dvl_velocity = floats("dvl_velocity")
         self.held = floats("held")
 
-    def _publish(self, t: float | None = None) -> None:
-        """Outputs at the end of a step (``t``), or at initialisation (``t`` None): the
-        eight noises are drawn every time; each group's output holds its last sample."""
+    def _publish_initial(self) -> None:
+        """The outputs at initialisation: the first measurements (eq 35, its eight noises
+        drawn as at every step), held as the initial sample."""
+        environment = np.array([*self.current_gm, *self.gyro_bias, self.compass_bias])
+        measured = plant_effects_kernel.measurements(
+            np.array(self.state), environment, self.noise_std_array, self.noise_draws.next_array(),
+            *self._measurement_positions, BIASED_POSITIONS, int(self.biased)).tolist()
+        self._publish(measured)
+
+    def _publish(self, measured: list[float], t: float | None = None) -> None:
+        """Outputs at the end of a step (``t``), or at initialisation (``t`` None), from
+        this step's measurements: each group's output holds its last sample."""
         state = self.state
-        truth = take_measured(state)
-        if self.biased:
-            truth = list(truth)
-            for position, bias in zip(GYRO_POSITIONS, self.gyro_bias):
-                truth[position] += bias
-            truth[COMPASS_POSITION] += self.compass_bias
-        measured = [value + std * n                                             # eq 35
-                    for value, std, n in zip(truth, self.noise, self.noise_draws.next())]
-        for i in MEASURED_ANGLES:
-            measured[i] = rigid_body_kernel.wrap_angle(measured[i])
         counts = self.counts
         if t is None:
             self.held = measured                 # the initial sample (counted as none)

@@ -149,8 +149,21 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
         disturbance = rng.normal(0.0, 5.0, 6)
         arguments = (model.allocation, disturbance, model.drag, model.linear_damping, model.mass_inverse,
                      model.m_rb, model.added_mass, model.coriolis, model.restoring, current)
+        flags = rng.integers(0, 2, 6)
+        settings = np.concatenate(([130.0, float(rng.choice([0.0, 2.0])), float(rng.choice([1.0, 0.8])), 0.005,
+                                    lag, 0.999, 0.002, 1e-4, 2e-4, 0.1, -0.05], rng.uniform(0.0, 5.0, 6)))
+        environment = rng.normal(0.0, 0.01, 6)
+        positions = (MEASURED_INDEX.astype(np.int64), ANGLE_MEASUREMENTS.astype(np.int64))
+        biased = np.array([2, 3, 4, 7], dtype=np.int64)
+        noise_std, noise = rng.uniform(0.0, 0.05, 8), rng.standard_normal(8)
+        step = (x, 1.4 * target, 2, settings, flags, environment, rng.standard_normal(6), rng.standard_normal(2),
+                rng.standard_normal(4), noise, current, model.allocation, model.drag, model.linear_damping,
+                dynamics.inverse_mass, model.mass_inverse, model.m_rb, model.added_mass, model.coriolis,
+                model.restoring, noise_std, *positions, biased)
         return [("effects_derivative", (x, target, lag, *arguments)),
-                ("effects_rk4", (x, target, 0.005, 3, lag, *arguments))]
+                ("effects_rk4", (x, target, 0.005, 3, lag, *arguments)),
+                ("effects_step", step),
+                ("measurements", (state, environment, noise_std, noise, *positions, biased, int(flags[5])))]
     assert name == "sliding_law_kernel"
     references = tuple(rng.normal(0.0, 0.5, 6) for _ in range(3))
     gains = tuple(np.asarray(g, float) for g in (sliding_mode.LAMBDA, sliding_mode.ETA, sliding_mode.PHI))

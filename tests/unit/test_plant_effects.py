@@ -101,8 +101,9 @@ def test_defaults_are_the_papers_plant_to_the_bit(scale, seed, current) -> None:
 
 def test_the_one_call_step_is_the_general_step_to_the_bit() -> None:
     """With every effect off the plant steps through paper_plant_kernel.paper_step, one call;
-    the general path (every effect's branch, the kernel RK4 in between) gives the same
-    outputs bit for bit, and an effect switched on leaves the one-call step."""
+    the effects' step (plant_effects_kernel.effects_step, every effect's branch off, then
+    the sampling logic) gives the same outputs bit for bit, and an effect switched on
+    leaves the paper's step."""
     fast, general = plant(seed=4, hydro_scale=2.0), plant(seed=4, hydro_scale=2.0)
     assert fast.paper_only
     general.paper_only = False
