@@ -3,7 +3,10 @@
 * the floor: the paper's graph of stand-in FMUs (orchestration/build/stand_ins.py:
   the same 4 components, 50 connections and declared Real connectors, no model),
   stepped by the same master, against the paper's system, alternating in fresh
-  processes; the project's per-step cost is given as a multiple of the floor's;
+  processes; the project's per-step cost is given as a multiple of the floor's.
+  The stand-ins are plain pythonfmu slaves (the issue's floor); the project's FMUs
+  let the wrapper read and write their stores directly (fmi_direct_store), so the
+  floor of stand-ins that do the same is measured too and reported beside it;
 * one 300 s run as a whole process (`subjugator run --no-plots`), writing the
   45 MB CSV as before and writing Parquet every 0.1 s, alternating;
 * sweep throughput on 2 workers (300 s paper runs): the local executor and a
@@ -73,17 +76,21 @@ def _worker(system: Path | None) -> dict:
 def floor(scratch: Path, repeats: int) -> dict:
     from orchestration.build.stand_ins import build_stand_in_system
     from orchestration.ssp import read_ssd
-    stand_ins = build_stand_in_system(read_ssd(PAPER_SYSTEM), scratch / "stand_ins")
+    paper = read_ssd(PAPER_SYSTEM)
+    systems = {"project": None, "floor": build_stand_in_system(paper, scratch / "stand_ins"),
+               "floor_direct": build_stand_in_system(paper, scratch / "stand_ins_direct", direct_store=True)}
     pairs = []
     for k in range(repeats):
-        order = (None, stand_ins) if k % 2 == 0 else (stand_ins, None)
-        found = {("floor" if s else "project"): _worker(s) for s in order}
+        order = list(systems) if k % 2 == 0 else list(systems)[::-1]
+        found = {name: _worker(systems[name]) for name in order}
         steps = found["project"]["steps"]
         pairs.append({name: {"loop_us_per_step": 1e6 * r["loop_s"] / steps,
                              "loop_cpu_us_per_step": 1e6 * r["loop_cpu_s"] / steps} for name, r in found.items()})
     multiple = median(p["project"]["loop_us_per_step"] / p["floor"]["loop_us_per_step"] for p in pairs)
     multiple_cpu = median(p["project"]["loop_cpu_us_per_step"] / p["floor"]["loop_cpu_us_per_step"] for p in pairs)
-    return {"pairs": pairs, "multiple": multiple, "multiple_cpu": multiple_cpu,
+    direct = median(p["project"]["loop_us_per_step"] / p["floor_direct"]["loop_us_per_step"] for p in pairs)
+    return {"pairs": pairs, "multiple": multiple, "multiple_cpu": multiple_cpu, "multiple_direct": direct,
+            "floor_direct_us_per_step": median(p["floor_direct"]["loop_us_per_step"] for p in pairs),
             "floor_us_per_step": median(p["floor"]["loop_us_per_step"] for p in pairs),
             "floor_cpu_us_per_step": median(p["floor"]["loop_cpu_us_per_step"] for p in pairs),
             "project_us_per_step": median(p["project"]["loop_us_per_step"] for p in pairs),
@@ -196,6 +203,8 @@ def readme_lines(result: dict | None) -> list[str]:
              f"| the project's per-step cost / the floor's (the paper's graph of stand-in FMUs, same master) | "
              f"{fl['multiple']:.2f} (CPU time: {fl['multiple_cpu']:.2f}) | <= {TARGET_FLOOR_MULTIPLE} | "
              f"{_verdict(t['floor_multiple'])} |",
+             f"| the same, against stand-ins that also let the wrapper reach their store (fmi_direct_store, "
+             f"as the project's FMUs do; not the issue's floor) | {fl['multiple_direct']:.2f} | | |",
              f"| one 300 s run, whole process, default output (Parquet about every 0.1 s; `{whole['default']['command']}`) | "
              f"{whole['default']['wall_median_s']:.2f} s (CPU {whole['default']['cpu_median_s']:.2f} s) | "
              f"<= {TARGET_WHOLE_RUN_S} s | {_verdict(t['whole_run_s'])} |"]
@@ -207,7 +216,8 @@ def readme_lines(result: dict | None) -> list[str]:
                   f"{sw['dask_over_local']:.3f} ({sw['dask_2_runs_per_minute']:.1f} runs/min at best) | "
                   f">= {1 - TARGET_DASK_SHORTFALL:.2f} | {_verdict(t['dask_shortfall'])} |"]
     lines += ["", f"Per step (medians of {len(fl['pairs'])} alternating pairs of fresh processes, the stepping loop "
-              f"alone): floor {fl['floor_us_per_step']:.1f} us (CPU {fl['floor_cpu_us_per_step']:.1f} us), the "
+              f"alone): floor {fl['floor_us_per_step']:.1f} us (CPU {fl['floor_cpu_us_per_step']:.1f} us), "
+              f"direct-store floor {fl['floor_direct_us_per_step']:.1f} us, the "
               f"project {fl['project_us_per_step']:.1f} us (CPU {fl['project_cpu_us_per_step']:.1f} us).  "
               f"The whole 300 s run writing the 45 MB full-rate CSV (`{whole['csv']['command']}`): "
               f"{whole['csv']['wall_median_s']:.2f} s (CPU {whole['csv']['cpu_median_s']:.2f} s)."]

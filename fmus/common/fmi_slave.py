@@ -16,7 +16,9 @@ needs, and this base class supplies them once:
   model as contiguous blocks (numpy vectors) and by the host through
   get/set_real without a Python call per variable; Integer inputs and
   outputs (sample counters, validity flags) have a store of their own,
-  read and written the same way through get/set_integer.
+  read and written the same way through get/set_integer.  The project's
+  FMI wrapper reads and writes both stores itself (``fmi_direct_store``),
+  with no Python call at all.
 
 It is generic: it knows FMI and the kernel loader (to log which kernels run
 compiled), not the vehicle.  An FMU that carries the vehicle model declares
@@ -38,6 +40,8 @@ from .compiled import backend, describe
 from .fmi_model_description import (UNIT_EXPONENTS, VariableSpec, complete_model_description,
                                     fmi_attributes)
 
+#: The host access methods that the FMI wrapper's direct store stands in for.
+HOST_ACCESS = ("get_real", "set_real", "get_integer", "set_integer")
 #: How many distinct lists of value references get_real/set_real remember.
 MAX_CACHED_ACCESSES = 64
 
@@ -300,6 +304,17 @@ class SubjugatorSlave(Fmi2Slave):
             access = self._resolve(key, index, cache)
         last[0], last[1] = list(vrs), access
         return access
+
+    @property
+    def fmi_direct_store(self) -> tuple[list, dict, list, dict] | None:
+        """The Real and Integer stores with their {value reference: position} maps, for
+        the project's FMI wrapper (orchestration/build/native/fmi2_python.cpp), which then
+        reads and writes them with no Python call (a host's get and set cost half as much);
+        None for a subclass that overrides the host access below, which must stay in charge."""
+        own = SubjugatorSlave.__dict__
+        if any(getattr(type(self), name) is not own[name] for name in HOST_ACCESS):
+            return None
+        return self._real, self._real_index, self._integer, self._integer_index
 
     def get_real(self, vrs):
         last = self._last_get_real

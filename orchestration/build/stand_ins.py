@@ -3,7 +3,11 @@ connectors that computes nothing (its outputs keep their values), built as the
 project's FMUs are (pythonfmu's builder, our FMI wrapper).
 
 They give the floor of a system's per-step cost: the same graph, stepped by the
-same master, with no model in it (benchmarks/floor.py).  A stand-in also has a
+same master, with no model in it (benchmarks/scale.py).  Built with
+``direct_store=True`` they also offer the wrapper their values list
+(``fmi_direct_store``, as the project's FMUs do), so that the host's get and set
+make no Python call: the floor of that wrapper path, reported beside the plain
+pythonfmu one.  A stand-in also has a
 parameter ``abort_at_s``: from that time on its doStep kills its own process
 with SIGSEGV, which is how the tests make a run crash in native code.
 """
@@ -77,12 +81,21 @@ class {identifier}(Fmi2Slave):
         return True
 '''
 
+#: What a direct-store stand-in adds: its values list, value reference i at position i
+#: (the variables are registered in that order; abort_at_s is left to set_real).
+DIRECT_STORE = '''
+    @property
+    def fmi_direct_store(self):
+        return self.values, {{i: i for i in range(len(self.values))}}, [], {{}}
+'''
+
 
 def identifier(component: str) -> str:
     return f"StandIn{component[:1].upper()}{component[1:]}"
 
 
-def build_stand_in(system: SystemStructure, component: str, destination: Path, library: Path) -> Path:
+def build_stand_in(system: SystemStructure, component: str, destination: Path, library: Path,
+                   direct_store: bool = False) -> Path:
     """The stand-in FMU of ``component``: inputs first, then outputs, in the system's order."""
     connectors = system.component(component).connectors
     name = identifier(component)
@@ -90,20 +103,21 @@ def build_stand_in(system: SystemStructure, component: str, destination: Path, l
     outputs = [c.name for c in connectors if c.kind == "output" and c.type == "Real"]
     with tempfile.TemporaryDirectory(prefix=f"{name}_") as staging:
         script = Path(staging) / f"{name}.py"
-        script.write_text(SCRIPT.format(component=component, identifier=name, inputs=inputs, outputs=outputs))
+        script.write_text((SCRIPT + (DIRECT_STORE if direct_store else "")).format(
+            component=component, identifier=name, inputs=inputs, outputs=outputs))
         fmu = FmuBuilder.build_FMU(script, dest=destination / f"{name}.fmu")
     native_wrapper.install(fmu, library)
     return Path(fmu)
 
 
-def build_stand_in_system(system: SystemStructure, destination: Path) -> Path:
+def build_stand_in_system(system: SystemStructure, destination: Path, direct_store: bool = False) -> Path:
     """Stand-ins of every component in ``destination``, and ``destination/stand_ins.ssd``:
     the same connections and experiment, no parameter bindings."""
     destination.mkdir(parents=True, exist_ok=True)
     library = native_wrapper.compile_wrapper(destination / "native")
     components = []
     for component in system.components:
-        fmu = build_stand_in(system, component.name, destination, library)
+        fmu = build_stand_in(system, component.name, destination, library, direct_store)
         components.append(dataclasses.replace(component, source=fmu.name, parameters={}))
     path = destination / "stand_ins.ssd"
     write_ssd(dataclasses.replace(system, name=f"{system.name}_stand_ins", components=components,

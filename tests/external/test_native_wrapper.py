@@ -281,6 +281,51 @@ def test_value_reference_lists_are_never_changed_under_a_slave(ours):
 
 
 # ----------------------------------------------------- the project's FMUs
+def test_the_direct_store_reads_and_writes_what_the_slave_holds(ours):
+    """fmpy's calls on the plant go to its store (fmi_direct_store) with no Python call: what
+    setReal/setInteger write is what the slave holds, as Python floats and ints, what the slave
+    holds is what getReal/getInteger read, and a list with a reference outside the store (the
+    Integer parameter seed) still takes the slave's own method."""
+    code = textwrap.dedent("""
+        import gc, sys
+        from fmpy.fmi2 import FMU2Slave
+        directory, identifier, guid, inputs, counts, seed = sys.argv[1:7]
+        inputs, counts, seed = [int(v) for v in inputs.split(",")], [int(v) for v in counts.split(",")], int(seed)
+        s = FMU2Slave(guid=guid, unzipDirectory=directory, modelIdentifier=identifier, instanceName='p')
+        s.instantiate(); s.setupExperiment(startTime=0); s.enterInitializationMode()
+        s.setInteger([seed], [5])
+        s.exitInitializationMode()
+        slave = next(o for o in gc.get_objects() if type(o).__name__ == identifier)
+        calls = []       # the slave's host-access methods that run (the wrapper holds them bound)
+        access = {"get_real", "set_real", "get_integer", "set_integer"}
+        sys.setprofile(lambda frame, event, arg: calls.append(frame.f_code.co_name)
+                       if event == "call" and frame.f_code.co_name in access else None)
+        values = [1.5 + k for k in range(len(inputs))]
+        s.setReal(inputs[::-1], values[::-1])
+        assert [slave._real[slave._real_index[vr]] for vr in inputs] == values
+        assert all(type(slave._real[slave._real_index[vr]]) is float for vr in inputs)
+        assert s.getReal(inputs) == values
+        slave._real[slave._real_index[inputs[2]]] = -7.25
+        assert s.getReal([inputs[2], inputs[0]]) == [-7.25, 1.5]
+        s.doStep(0.0, 0.01)
+        held = [slave._integer[slave._integer_index[vr]] for vr in counts]
+        assert s.getInteger(counts) == held and held[0] == 1
+        assert calls == [], calls
+        assert s.getInteger(counts + [seed]) == held + [5]
+        assert calls and set(calls) == {"get_integer"}, calls
+        sys.setprofile(None)
+        s.terminate(); s.freeInstance()
+        print('ok')
+    """)
+    plant = ours["SubjugatorPlant"]
+    inputs = ",".join(str(plant.vr[n]) for n in ("f_xL", "f_xR", "f_yT", "f_yB", "f_zF", "f_zB"))
+    counts = ",".join(str(plant.vr[n]) for n in ("count_heave", "count_gyro", "count_depth"))
+    done = subprocess.run([sys.executable, "-c", code, str(plant.directory), plant.identifier, plant.guid,
+                           inputs, counts, str(plant.vr["seed"])],
+                          capture_output=True, text=True, env=clean_environment(), timeout=120)
+    assert done.returncode == 0 and done.stdout.strip() == "ok", done.stdout + done.stderr
+
+
 def test_bad_parameter_is_an_error_and_the_instance_can_be_terminated_and_freed(script_host, ours):
     plant = ours["SubjugatorPlant"]
     r = run_script(script_host, plant, "setup", "real", f"{plant.vr['mass']}=-1", "enter", "exit", "term", "free",

@@ -92,3 +92,19 @@ def test_a_list_over_two_blocks_reads_and_writes_as_runs() -> None:
     scattered = outputs[::3]
     assert slave.get_real(scattered) == list(written[::3])
     assert not isinstance(slave._last_get_real[1], Runs)
+
+
+def test_the_direct_store_is_offered_only_while_the_host_access_is_the_base_classes() -> None:
+    """The FMI wrapper reads and writes fmi_direct_store's lists instead of calling get_real
+    and the others; a slave that overrides one of them must keep the host on its method."""
+    slave = SubjugatorPlant(instance_name="access")
+    reals, real_index, integers, integer_index = slave.fmi_direct_store
+    assert reals is slave._real and integers is slave._integer
+    assert all(slave.get_real([vr]) == [reals[p]] for vr, p in real_index.items())
+    assert all(slave.get_integer([vr]) == [integers[p]] for vr, p in integer_index.items())
+
+    class Filtering(SubjugatorPlant):
+        def set_real(self, vrs, values):
+            super().set_real(vrs, [min(v, 1.0) for v in values])
+
+    assert Filtering(instance_name="filtering").fmi_direct_store is None

@@ -23,6 +23,9 @@
 //    gives fmi2Discard, fmi2Fatal is only for an instance that is no longer
 //    usable.  Every failure is logged with its reason (exception type, message,
 //    innermost frame).
+//  * A slave may offer its value stores (fmi_direct_store, see bind_store):
+//    fmi2Get/SetReal and fmi2Get/SetInteger then read and write those lists
+//    here, under the GIL, without calling get_real and the others.
 //
 // Build (native_wrapper.py does this): g++ -std=c++17 -O2 -fPIC -shared
 //   -fvisibility=hidden -I<python include> -Ifmi2 -DPYFMI_LIBPYTHON=... -Wl,-z,defs
@@ -361,7 +364,16 @@ struct VrList {
     PyObject* list = nullptr;
 };
 
+// A slave's value stores, read and written by the wrapper itself (see bind_store).
+// position[vr] is the variable's index in the list, or -1 where it has none.
+struct Store {
+    PyObject* list = nullptr;
+    std::vector<Py_ssize_t> position;
+};
+
 struct Methods {
+    Store reals;                            // the slave's fmi_direct_store, if it offers one
+    Store integers;
     PyObject* setup_experiment = nullptr;
     PyObject* enter_initialization_mode = nullptr;
     PyObject* exit_initialization_mode = nullptr;
@@ -402,6 +414,8 @@ struct Instance {
     PyObject* step_size = nullptr;           // the last step size as a float object
     double step_size_value = 0.0;
     std::vector<PyObject*> strings;          // keep fmi2GetString's results alive
+    std::vector<Py_ssize_t> positions;       // scratch of the direct store's calls
+    std::vector<PyObject*> made;
 
     double last_successful_time = 0.0;
     bool wants_to_terminate = false;
@@ -693,12 +707,104 @@ void release_methods(Methods& m) {
                         &m.get_boolean, &m.set_boolean, &m.get_string, &m.set_string, &m.get_fmu_state,
                         &m.set_fmu_state, &m.state_to_bytes, &m.state_from_bytes};
     for (PyObject** p : all) clear(*p);
+    clear(m.reals.list);
+    clear(m.integers.list);
+    m.reals.position.clear();
+    m.integers.position.clear();
 }
 
 PyObject* optional_attribute(PyObject* o, const char* name) {
     PyObject* a = api.PyObject_GetAttrString(o, name);
     if (!a) api.PyErr_Clear();
     return a;
+}
+
+// position[vr] = p for each {vr: p} of a slave's index dict; false (and nothing
+// bound) if an entry is not a pair of non-negative ints.  A reference from 65536
+// on is left out: it takes the Python call.
+bool bind_positions(PyObject* index, std::vector<Py_ssize_t>& position) {
+    Py_ssize_t at = 0;
+    PyObject *key, *value;
+    while (api.PyDict_Next(index, &at, &key, &value)) {
+        long vr = api.PyLong_AsLong(key);
+        long p = api.PyLong_AsLong(value);
+        if (api.PyErr_Occurred() || vr < 0 || p < 0) {
+            api.PyErr_Clear();
+            position.clear();
+            return false;
+        }
+        if (vr >= 65536) continue;
+        if (position.size() <= static_cast<size_t>(vr)) position.resize(static_cast<size_t>(vr) + 1, -1);
+        position[static_cast<size_t>(vr)] = p;
+    }
+    return true;
+}
+
+// The direct store (a protocol of this wrapper, not of pythonfmu): a slave whose
+// attribute fmi_direct_store is (reals, {vr: position}, integers, {vr: position}),
+// two lists of Python floats and ints that are its variables' values, lets
+// fmi2Get/SetReal and fmi2Get/SetInteger read and write those lists here, under
+// the GIL, with no Python call (fmus/common/fmi_slave.py offers it while get_real
+// and the others are its own).  A call that names a reference outside the store,
+// or meets an item of another type, goes to the slave's method as before.
+void bind_store(PyObject* slave, Methods& m) {
+    PyObject* store = optional_attribute(slave, "fmi_direct_store");
+    if (!store) return;
+    if (PyTuple_Check(store) && PyTuple_GET_SIZE(store) == 4) {
+        PyObject* reals = PyTuple_GET_ITEM(store, 0);
+        PyObject* integers = PyTuple_GET_ITEM(store, 2);
+        if (PyList_Check(reals) && PyList_Check(integers) && PyDict_Check(PyTuple_GET_ITEM(store, 1)) &&
+            PyDict_Check(PyTuple_GET_ITEM(store, 3)) &&
+            bind_positions(PyTuple_GET_ITEM(store, 1), m.reals.position) &&
+            bind_positions(PyTuple_GET_ITEM(store, 3), m.integers.position)) {
+            Py_INCREF(reals);
+            Py_INCREF(integers);
+            m.reals.list = reals;
+            m.integers.list = integers;
+        } else {
+            m.reals.position.clear();
+            m.integers.position.clear();
+        }
+    }
+    decref(store);
+}
+
+// The store's index of each reference, in `at`; false if one has none (or the
+// store is not bound), or its item is not exactly of `type`.
+bool store_positions(const Store& store, PyTypeObject* type, const fmi2ValueReference* vr, size_t n,
+                     std::vector<Py_ssize_t>& at) {
+    if (!store.list) return false;
+    Py_ssize_t size = PyList_GET_SIZE(store.list);
+    at.resize(n);
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] >= store.position.size()) return false;
+        Py_ssize_t p = store.position[vr[i]];
+        if (p < 0 || p >= size || !is_exact(PyList_GET_ITEM(store.list, p), type)) return false;
+        at[i] = p;
+    }
+    return true;
+}
+
+// The new items made by `make` for values at `at`, put in the list only once all
+// are made (a failed allocation leaves the store as it was).
+template <typename T, typename Make>
+bool store_write(Store& store, const std::vector<Py_ssize_t>& at, const T* value, Make make,
+                 std::vector<PyObject*>& made) {
+    made.assign(at.size(), nullptr);
+    for (size_t i = 0; i < at.size(); i++) {
+        made[i] = make(value[i]);
+        if (!made[i]) {
+            for (PyObject*& o : made) xdecref(o);
+            api.PyErr_Clear();
+            return false;
+        }
+    }
+    for (size_t i = 0; i < at.size(); i++) {
+        PyObject* old = PyList_GET_ITEM(store.list, at[i]);
+        PyList_SET_ITEM(store.list, at[i], made[i]);
+        decref(old);   // a float or an int (store_positions checked): no code runs
+    }
+    return true;
 }
 
 // Constructs the slave as pythonfmu does and caches what the calls need.
@@ -734,6 +840,7 @@ bool construct(Instance* in, PyObject* resources, PyObject*& slave, PyObject*& q
     m.set_fmu_state = optional_attribute(slave, "_set_fmu_state");
     m.state_to_bytes = optional_attribute(in->cls, "_fmu_state_to_bytes");
     m.state_from_bytes = optional_attribute(in->cls, "_fmu_state_from_bytes");
+    bind_store(slave, m);
     // pythonfmu takes the queue once, from _get_log_queue(), and reads it after every call.
     PyObject* getter = optional_attribute(slave, "_get_log_queue");
     queue = getter ? call(getter) : optional_attribute(slave, "log_queue");
@@ -1039,6 +1146,11 @@ PYFMI_EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr
     return with_python(c, "fmi2GetReal", [&](Instance* in) {
         if (!in->m.get_real) return missing(in, "fmi2GetReal", "get_real");
         if (!vr || !value) return failure(in, "fmi2GetReal", "get_real", "null value-reference or value array");
+        if (store_positions(in->m.reals, api.FloatType, vr, nvr, in->positions)) {
+            for (size_t i = 0; i < nvr; i++)
+                value[i] = PyFloat_AS_DOUBLE(PyList_GET_ITEM(in->m.reals.list, in->positions[i]));
+            return fmi2OK;
+        }
         PyObject* vrs = vr_list(in, in->get_lists, in->get_next, vr, nvr);
         PyObject* r = vrs ? call(in->m.get_real, vrs) : nullptr;
         xdecref(vrs);
@@ -1074,6 +1186,16 @@ PYFMI_EXPORT fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference
     return with_python(c, "fmi2GetInteger", [&](Instance* in) {
         if (!in->m.get_integer) return missing(in, "fmi2GetInteger", "get_integer");
         if (!vr || !value) return failure(in, "fmi2GetInteger", "get_integer", "null value-reference or value array");
+        if (store_positions(in->m.integers, api.LongType, vr, nvr, in->positions)) {
+            bool fits = true;
+            for (size_t i = 0; fits && i < nvr; i++) {
+                long v = api.PyLong_AsLong(PyList_GET_ITEM(in->m.integers.list, in->positions[i]));
+                fits = !(v == -1 && api.PyErr_Occurred()) && v >= INT_MIN && v <= INT_MAX;
+                value[i] = static_cast<fmi2Integer>(v);
+            }
+            if (fits) return fmi2OK;
+            api.PyErr_Clear();   // the slave's own call says what is wrong
+        }
         PyObject* vrs = vr_list(in, in->get_lists, in->get_next, vr, nvr);
         PyObject* r = vrs ? call(in->m.get_integer, vrs) : nullptr;
         xdecref(vrs);
@@ -1177,12 +1299,16 @@ PYFMI_EXPORT fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference 
 namespace {
 template <typename T, typename Make>
 fmi2Status set_values(fmi2Component c, const char* fmi_call, PyObject* Methods::*method, const char* name,
-                      const fmi2ValueReference* vr, size_t nvr, const T* value, Make make) {
+                      const fmi2ValueReference* vr, size_t nvr, const T* value, Make make,
+                      Store Methods::*direct = nullptr, PyTypeObject* Api::*type = nullptr) {
     if (nvr == 0 && as_instance(c)) return fmi2OK;
     return with_python(c, fmi_call, [&](Instance* in) {
         PyObject* f = in->m.*method;
         if (!f) return missing(in, fmi_call, name);
         if (!vr || !value) return failure(in, fmi_call, name, "null value-reference or value array");
+        if (direct && store_positions(in->m.*direct, api.*type, vr, nvr, in->positions) &&
+            store_write(in->m.*direct, in->positions, value, make, in->made))
+            return fmi2OK;
         PyObject* vrs = vr_list(in, in->set_lists, in->set_next, vr, nvr);
         PyObject* values = vrs ? value_list(value, nvr, make) : nullptr;
         PyObject* r = values ? call(f, vrs, values) : nullptr;
@@ -1199,13 +1325,13 @@ fmi2Status set_values(fmi2Component c, const char* fmi_call, PyObject* Methods::
 PYFMI_EXPORT fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                     const fmi2Real value[]) {
     return set_values(c, "fmi2SetReal", &Methods::set_real, "set_real", vr, nvr, value,
-                      [](fmi2Real v) { return api.PyFloat_FromDouble(v); });
+                      [](fmi2Real v) { return api.PyFloat_FromDouble(v); }, &Methods::reals, &Api::FloatType);
 }
 
 PYFMI_EXPORT fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                        const fmi2Integer value[]) {
     return set_values(c, "fmi2SetInteger", &Methods::set_integer, "set_integer", vr, nvr, value,
-                      [](fmi2Integer v) { return api.PyLong_FromLong(v); });
+                      [](fmi2Integer v) { return api.PyLong_FromLong(v); }, &Methods::integers, &Api::LongType);
 }
 
 PYFMI_EXPORT fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,

@@ -3,7 +3,10 @@
 pythonfmu 0.7.0's prebuilt binary turns every Python exception into fmi2Fatal,
 drops a reference to the entry module at each fmi2Instantiate and touches freed
 memory while finalising its interpreter at exit (docs/c_hosts.md); the wrapper
-keeps pythonfmu's Python API for the slaves and has none of those faults.
+keeps pythonfmu's Python API for the slaves and has none of those faults.  A
+slave that offers its value stores (``fmi_direct_store``: the project's
+SubjugatorSlave does) has its Reals and Integers read and written by the
+wrapper itself, without a Python call (fmi2_python.cpp, ``bind_store``).
 Standard library only:
 
 * ``compile_wrapper(out_dir)`` builds ``out_dir/fmi2_python.so`` with g++ and
