@@ -225,42 +225,6 @@ def gauss_markov_step(value: np.ndarray, std: float, time_constant: float, h: fl
     return a * value + b * normal
 
 
-class SampleClock:
-    """When a sensor group samples: every communication step (period 0), or at the first
-    communication point at or after each multiple of its period (at most one sample
-    per step), counted from the start of the run.
-
-    ``threshold`` is the elapsed time (t - start) below which the clock is not due, kept
-    as a float beside ``next_index`` so that a caller stepping several clocks can skip
-    those not due with one comparison: the same expression :meth:`due` tests, so the
-    decisions are the same."""
-
-    __slots__ = ("period", "start", "_next_index", "threshold")
-
-    def __init__(self, period: float, start: float) -> None:
-        self.period, self.start = period, start
-        self.next_index = 1
-
-    @property
-    def next_index(self) -> int:
-        """The index k of the next multiple k * period at which a sample is due."""
-        return self._next_index
-
-    @next_index.setter
-    def next_index(self, index: int) -> None:
-        self._next_index = index
-        self.threshold = index * self.period - 1e-9 if self.period > 0.0 else -math.inf
-
-    def due(self, t: float) -> bool:
-        if self.period <= 0.0:
-            return True
-        elapsed = t - self.start
-        if elapsed < self.threshold:
-            return False
-        self.next_index = int(math.floor((elapsed + 1e-9) / self.period)) + 1
-        return True
-
-
 def lock_step(locked: bool, uniform: float, loss_rate: float, outage_mean: float, period: float) -> bool:
     """Bottom lock at the next ping, as a two-state Markov chain: lost with probability
     1 - exp(-rate T), regained with probability 1 - exp(-T / mean outage)."""

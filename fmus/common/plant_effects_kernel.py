@@ -30,9 +30,10 @@ is left as it is.  Products are written out: the twin is built without BLAS
 ``effects_step`` is a whole communication step of the plant with any effect on, in one
 call from Python (as paper_plant_kernel.paper_step is with none): the motor saturation
 and the thruster map, the force noise, RK4 (``effects_rk4`` with a structural effect,
-rigid_body_kernel.rk4_steps without), the Gauss-Markov current, the bias random walks
-and the biased noisy measurements of eq 35.  The sensors' sampling clocks, dropouts and
-the DVL stay in fmus/plant/plant_fmu.py: they are decisions, not arithmetic.
+rigid_body_kernel.rk4_steps without), the Gauss-Markov current, the bias random walks,
+the biased noisy measurements of eq 35, and which sensor groups sample them
+(``sample_groups``: their clocks and dropouts).  A DVL ping, whose draws depend on its
+bottom lock, is made by fmus/plant/plant_fmu.py when the step says it is due.
 """
 import math
 
@@ -64,6 +65,8 @@ GAUSS_MARKOV = 2
 GYRO_WALKS = 3
 COMPASS_WALKS = 4
 BIASED = 5
+DVL = 6
+SAMPLE_MARGIN = 1e-9                # s: a sample due at k T is taken at t >= k T - this
 
 
 def matvec6(m, a):
@@ -190,10 +193,51 @@ def measurements(state, environment, noise_std, noise, measured, angles, biased_
     return z
 
 
-#pythran export effects_step(float[:], float[:], int, float[:], int[:], float[:], float[:], float[:], float[:], float[:], float[:], float[:,:] order(C), float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), float[:], int, float[:], float[:], int[:], int[:], int[:])
+#pythran export sample_groups(float[:], float, float[:], int[:], float[:], int[:], float[:], float[:], int[:], int)
+def sample_groups(z, elapsed, periods, next_index, held, counts, uniform, dropout, group_of, dvl):
+    """Which sensor groups sample this step's measurements ``z``, ``elapsed`` seconds after
+    the start: a group with period T > 0 is due at the first step at or after each multiple
+    k T (at most one sample a step; ``next_index`` holds each group's next k), one with
+    T = 0 at every step; a due sample is lost with its dropout probability (``uniform``:
+    this step's draws, one per group, empty without dropouts).  ``group_of`` gives each
+    measurement's group; the last group is the DVL, whose clock runs only if ``dvl`` (its
+    ping is the caller's).  Returns (held, the new samples in, as floats) and [counts (of
+    the measurement groups; the DVL's is the caller's), next_index, DVL due, DVL sample
+    lost]."""
+    groups = periods.shape[0]
+    index = next_index.copy()
+    taken = np.zeros(groups, dtype=np.int64)
+    due = np.zeros(groups, dtype=np.int64)
+    for i in range(groups):
+        if i == groups - 1 and not dvl:
+            continue
+        period = periods[i]
+        if period <= 0.0:
+            due[i] = 1
+        elif not elapsed < index[i] * period - SAMPLE_MARGIN:
+            index[i] = int(math.floor((elapsed + SAMPLE_MARGIN) / period)) + 1
+            due[i] = 1
+        taken[i] = due[i]
+        if uniform.shape[0] > 0 and uniform[i] < dropout[i]:
+            taken[i] = 0
+    new_held = held.copy()
+    for j in range(z.shape[0]):
+        if taken[group_of[j]]:
+            new_held[j] = z[j]
+    integers = np.empty(2 * groups + 2, dtype=np.int64)
+    for i in range(groups):
+        integers[i] = counts[i] + taken[i] if i < groups - 1 else counts[i]
+        integers[groups + i] = index[i]
+    integers[2 * groups] = due[groups - 1]
+    integers[2 * groups + 1] = 1 if uniform.shape[0] > 0 and uniform[groups - 1] < dropout[groups - 1] else 0
+    return new_held, integers
+
+
+#pythran export effects_step(float[:], float[:], int, float[:], int[:], float[:], float[:], float[:], float[:], float[:], float[:], float[:,:] order(C), float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), float[:], int, float[:], float[:], int[:], int[:], int[:], float, float[:], int[:], float[:], int[:], float[:], float[:], int[:])
 def effects_step(x, commands, steps, settings, flags, environment, force_draws, current_draws, bias_draws,
                  noise, current_ned, allocation, drag, linear_damping, inverse_mass, mass_inverse, m_rb,
-                 added_mass, coriolis, restoring, noise_std, measured, angles, biased_positions):
+                 added_mass, coriolis, restoring, noise_std, measured, angles, biased_positions,
+                 elapsed, periods, next_index, held, counts, uniform, dropout, group_of):
     """One communication step with effects on, from x = [state (12), thrust (6)] and the
     step's draws (the arrays of the effects that are off are empty):
 
@@ -203,13 +247,14 @@ def effects_step(x, commands, steps, settings, flags, environment, force_draws, 
         RK4 over the step (module docstring with a structural effect; eqs 3 and 9 with
         tau = B f_target + tau_d, each row summed in index order, without);
         c+ = a c + b n (Gauss-Markov current, exact), bias+ = bias + sqrt(S h) n (walks);
-        the measurements (:func:`measurements`) at the end of the step.
+        the measurements (:func:`measurements`) at the end of the step, and which groups
+        take them (:func:`sample_groups`, ``elapsed`` seconds after the start).
 
-    Returns [state (12), thrust (6), applied (6), current NED (3), gyro bias (3),
-    compass bias, z (measured.shape[0]), current_gm (2)].  The operations are those of the
-    plant's earlier per-effect Python path, in its order, so the outputs are its outputs
-    bit for bit.  A state that is not finite is returned unwrapped, for the caller's
-    message to name its value."""
+    Returns [state (12), held measurements (measured.shape[0]), applied (6), thrust (6),
+    current NED (3), gyro bias (3), compass bias, current_gm (2)] and sample_groups'
+    integers.  The operations are those of the plant's earlier per-effect Python path, in
+    its order, so the outputs are its outputs bit for bit.  A state that is not finite is
+    returned unwrapped, for the caller's message to name its value."""
     motors = commands.shape[0]                   # (bounds from shapes: the loops stay loops)
     limit, deadband, ratio = settings[THRUST_MAX], settings[DEADBAND], settings[REVERSE_RATIO]
     applied = np.empty(motors)
@@ -263,15 +308,18 @@ def effects_step(x, commands, steps, settings, flags, environment, force_draws, 
     if flags[COMPASS_WALKS]:
         after[5] = environment[5] + settings[COMPASS_WALK] * bias_draws[bias_draws.shape[0] - 1]
     z = measurements(state, after, noise_std, noise, measured, angles, biased_positions, flags[BIASED])
+    new_held, integers = sample_groups(z, elapsed, periods, next_index, held, counts, uniform, dropout,
+                                       group_of, flags[DVL])
     m = z.shape[0]
-    values = np.empty(12 + 2 * motors + 7 + m + 2)
+    values = np.empty(12 + m + 2 * motors + 9)
     values[:12] = state
-    values[12:12 + motors] = thrust
-    values[12 + motors:12 + 2 * motors] = applied
-    at = 12 + 2 * motors
+    values[12:12 + m] = new_held
+    at = 12 + m
+    values[at:at + motors] = applied
+    values[at + motors:at + 2 * motors] = thrust
+    at += 2 * motors
     values[at:at + 3] = current
     values[at + 3:at + 7] = after[2:]
-    values[at + 7:at + 7 + m] = z
-    values[at + 7 + m] = after[0]
-    values[at + 8 + m] = after[1]
-    return values
+    values[at + 7] = after[0]
+    values[at + 8] = after[1]
+    return values, integers

@@ -26,7 +26,7 @@ from ..common.measurement import (ANGLE_MEASUREMENTS, MEASURED_INDEX, MEASURED_S
                                   MEASUREMENT_UNITS, NOISE_STD)
 from ..common.plant_effects import (COUNTER_NAMES, CURRENT_TRUTH_NAMES, DVL_NAMES, EFFECT_PARAMETERS,
                                     EFFECT_SWITCHES, GROUP_NAMES, GYRO_BIAS_TRUTH_NAMES, SENSOR_GROUPS,
-                                    STREAMS, STRUCTURAL, THRUST_NAMES, SampleClock, full_model,
+                                    STREAMS, STRUCTURAL, THRUST_NAMES, full_model,
                                     gauss_markov_factors, lock_step, plant_effects_kernel)
 from ..common.scenario import PAPER_EXPERIMENT
 from ..common.vehicle import (DOF, MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES, STATE_UNITS,
@@ -43,11 +43,15 @@ ROLL, PITCH, YAW = (STATE_NAMES.index(n) for n in ("roll", "pitch", "yaw"))
 BIASED_POSITIONS = np.array([*SENSOR_GROUPS["gyro"], *SENSOR_GROUPS["compass"]], dtype=np.int64)
 #: Where paper_step's applied forces start in its result [state, measurements, forces].
 PAPER_APPLIED = len(STATE_NAMES) + len(MEASURED_INDEX)
-#: Where effects_step's result [state, thrust, applied, current, gyro bias, compass bias,
-#: measurements, current_gm] has each part.
-EFFECTS_THRUST, EFFECTS_APPLIED, EFFECTS_TRUTH = 12, 18, 24
-EFFECTS_MEASURED = EFFECTS_TRUTH + 7
-EFFECTS_GM = EFFECTS_MEASURED + len(MEASURED_INDEX)
+#: Where effects_step's result [state, held measurements, applied, thrust, current, gyro
+#: bias, compass bias, current_gm] has each part (its first three are paper_output's).
+EFFECTS_THRUST = PAPER_APPLIED + 6
+EFFECTS_TRUTH = EFFECTS_THRUST + 6
+EFFECTS_GM = EFFECTS_TRUTH + 7
+#: The measurement group of each measurement (sample_groups' group_of).
+GROUP_OF = np.array([next(i for i, p in enumerate(SENSOR_GROUPS.values()) if j in p)
+                     for j in range(len(MEASURED_INDEX))], dtype=np.int64)
+GROUPS = len(GROUP_NAMES)              # the measurement groups, then the DVL
 #: The draws of an effect that is off.
 NO_DRAWS = np.zeros(0)
 #: Step sizes whose factors the plant keeps (a variable-step master could offer many).
@@ -226,19 +230,17 @@ class SubjugatorPlant(SubjugatorSlave):
         self.bias_draws = DrawBlock(bias, 3 * (self.gyro_walk > 0.0) + (self.compass_walk > 0.0))
         self._factors_step: float | None = None      # the step size of _step_factors' values
         self._factors: dict[float, tuple] = {}        # step size -> its factors (see _step_factors)
-        # sensor groups: clocks, dropouts, counters
-        self.clocks = {g: SampleClock(e[f"period_{g}"], self.start_time) for g in SENSOR_GROUPS}
-        self.dropout = [e[f"dropout_{g}"] for g in GROUP_NAMES]
-        self.any_dropout = any(p > 0.0 for p in self.dropout)
-        #: (counter index, clock, measurement positions, dropout probability) of each group.
-        self.group_clocks = tuple((i, self.clocks[g], positions, self.dropout[i])
-                                  for i, (g, positions) in enumerate(SENSOR_GROUPS.items()))
-        self.every_step = (not self.any_dropout) and all(c.period <= 0.0 for c in self.clocks.values())
-        self.counts = [0] * len(GROUP_NAMES)
+        # sensor groups and the DVL: clocks (sample_groups: each group's period and the index
+        # of its next sample), dropouts, counters
+        self.periods = np.array([e[f"period_{g}"] for g in SENSOR_GROUPS] + [e["dvl_period"]])
+        self.clock_index = [1] * GROUPS
+        self.dropout = np.array([e[f"dropout_{g}"] for g in GROUP_NAMES])
+        self.any_dropout = bool(np.any(self.dropout > 0.0))
+        self.every_step = (not self.any_dropout) and bool(np.all(self.periods[:-1] <= 0.0))
+        self.counts = [0] * GROUPS
         self.lost_dvl = False
         # DVL
         self.dvl = e["dvl"] == 1
-        self.dvl_clock = SampleClock(e["dvl_period"], self.start_time)
         self.dvl_period, self.dvl_std = e["dvl_period"], e["dvl_std"]
         self.lock_loss_rate, self.outage_mean = e["dvl_lock_loss_rate"], e["dvl_outage_mean"]
         self.dvl_locked, self.dvl_valid = True, 0
@@ -260,7 +262,8 @@ class SubjugatorPlant(SubjugatorSlave):
         place); the step's own (dt, the noise factors) are _step_factors'.  Without a
         structural effect the full model's arrays are unused (zeros stand in)."""
         k = _plant_effects_kernel_source     # the positions of the flags and settings (a twin has none)
-        flags = [0] * 6
+        flags = [0] * 7
+        flags[k.DVL] = int(self.dvl)
         flags[k.STRUCTURAL], flags[k.FORCE_NOISE] = int(self.structural), int(self.force_noise)
         flags[k.GAUSS_MARKOV], flags[k.BIASED] = int(self.gm_std > 0.0), int(self.biased)
         flags[k.GYRO_WALKS], flags[k.COMPASS_WALKS] = int(self.gyro_walk > 0.0), int(self.compass_walk > 0.0)
@@ -282,30 +285,41 @@ class SubjugatorPlant(SubjugatorSlave):
             self._effects_step(current_time + step_size)
 
     def _effects_step(self, t: float) -> None:
-        """The step with effects on: its arithmetic in one call (effects_step), then the
-        sensors' sampling and the DVL at the end time ``t``."""
+        """The step with effects on, its arithmetic and its sampling in one call
+        (effects_step), and a DVL ping if one is due at the end time ``t``."""
         try:
-            values = plant_effects_kernel.effects_step(
+            values, integers = plant_effects_kernel.effects_step(
                 np.array(self.state + self.thrust), self.motor_input.get(), self._substeps, self._settings,
                 self._effects_flags, np.array([*self.current_gm, *self.gyro_bias, self.compass_bias]),
                 self.force_draws.next_array() if self.force_noise else NO_DRAWS,
                 self.current_draws.next_array() if self.gm_std > 0.0 else NO_DRAWS,
                 self.bias_draws.next_array() if self.bias_draws.size else NO_DRAWS,
-                self.noise_draws.next_array(), *self._effects_model).tolist()
+                self.noise_draws.next_array(), *self._effects_model, t - self.start_time, self.periods,
+                np.array(self.clock_index), np.array(self.held), np.array(self.counts),
+                self.dropout_draws.next_array() if self.any_dropout else NO_DRAWS, self.dropout, GROUP_OF)
         except ArithmeticError as error:
             raise singular_pitch(error) from None
-        state = values[:EFFECTS_THRUST]
+        values = values.tolist()
+        state = values[:len(STATE_NAMES)]
         if not math.isfinite(sum(state)):     # one cheap test; which state, only if it fails
             self._refuse_diverged(state)
         self.state = state
-        self.thrust, self.applied = values[EFFECTS_THRUST:EFFECTS_APPLIED], values[EFFECTS_APPLIED:EFFECTS_TRUTH]
+        self.held, self.applied = values[len(STATE_NAMES):PAPER_APPLIED], values[PAPER_APPLIED:EFFECTS_THRUST]
+        self.thrust = values[EFFECTS_THRUST:EFFECTS_TRUTH]
         if self.environment:    # the current (held over the next step) and the biases moved
-            truth = values[EFFECTS_TRUTH:EFFECTS_MEASURED]
+            truth = values[EFFECTS_TRUTH:EFFECTS_GM]
             self.dynamics.current_ned[:] = truth[:3]
             self.gyro_bias, self.compass_bias = truth[3:6], truth[6]
             self.current_gm = values[EFFECTS_GM:]
             self.truth_output.set_floats(truth)
-        self._publish(values[EFFECTS_MEASURED:EFFECTS_GM], t)
+        integers = integers.tolist()
+        self.counts, self.clock_index = integers[:GROUPS], integers[GROUPS:2 * GROUPS]
+        dvl_due, self.lost_dvl = integers[2 * GROUPS:]
+        self.paper_output.set_floats(values[:EFFECTS_THRUST])
+        self.thrust_output.set_floats(self.thrust)
+        if dvl_due:
+            self._ping_dvl()
+        self.sample_output.set_ints([self.dvl_valid, *self.counts])
 
     def _paper_step(self) -> None:
         """:meth:`step` and :meth:`_publish` with every effect off, as paper_step computes
@@ -370,7 +384,7 @@ class SubjugatorPlant(SubjugatorSlave):
                 "blocks": {k: b.state() for k, b in self._draw_blocks().items()},
                 "thrust": list(self.thrust), "current_gm": list(self.current_gm),
                 "gyro_bias": list(self.gyro_bias), "compass_bias": self.compass_bias,
-                "clocks": {g: c.next_index for g, c in self.clocks.items()}, "dvl_clock": self.dvl_clock.next_index,
+                "clocks": dict(zip(SENSOR_GROUPS, self.clock_index)), "dvl_clock": self.clock_index[-1],
                 "counts": list(self.counts), "dvl_locked": self.dvl_locked, "dvl_valid": self.dvl_valid,
                 "dvl_velocity": list(self.dvl_velocity), "held": list(self.held)}
 
@@ -394,9 +408,7 @@ class SubjugatorPlant(SubjugatorSlave):
             self._apply_current()
         self.gyro_bias = floats("gyro_bias")
         self.compass_bias = float(state["compass_bias"])
-        for group, index in state["clocks"].items():
-            self.clocks[group].next_index = int(index)
-        self.dvl_clock.next_index = int(state["dvl_clock"])
+        self.clock_index = [int(state["clocks"][g]) for g in SENSOR_GROUPS] + [int(state["dvl_clock"])]
         self.counts = [int(c) for c in state["counts"]]
         self.dvl_locked, self.dvl_valid = bool(state["dvl_locked"]), int(state["dvl_valid"])
         self.dvl_velocity = floats("dvl_velocity")
@@ -404,48 +416,14 @@ class SubjugatorPlant(SubjugatorSlave):
 
     def _publish_initial(self) -> None:
         """The outputs at initialisation: the first measurements (eq 35, its eight noises
-        drawn as at every step), held as the initial sample."""
+        drawn as at every step), held as the initial sample (counted as none)."""
         environment = np.array([*self.current_gm, *self.gyro_bias, self.compass_bias])
-        measured = plant_effects_kernel.measurements(
+        self.held = plant_effects_kernel.measurements(
             np.array(self.state), environment, self.noise_std_array, self.noise_draws.next_array(),
             *self._measurement_positions, BIASED_POSITIONS, int(self.biased)).tolist()
-        self._publish(measured)
-
-    def _publish(self, measured: list[float], t: float | None = None) -> None:
-        """Outputs at the end of a step (``t``), or at initialisation (``t`` None), from
-        this step's measurements: each group's output holds its last sample."""
-        state = self.state
-        counts = self.counts
-        if t is None:
-            self.held = measured                 # the initial sample (counted as none)
-        elif self.every_step:
-            self.held = measured
-            n = counts[0] + 1
-            counts[:5] = (n, n, n, n, n)
-        else:
-            self._sample_groups(measured, t)
-        self.paper_output.set_floats(state + self.held + self.applied)
+        self.paper_output.set_floats(self.state + self.held + self.applied)
         self.thrust_output.set_floats(self.thrust)
-        if self.dvl and t is not None and t - self.start_time >= self.dvl_clock.threshold \
-                and self.dvl_clock.due(t):      # (the threshold: SampleClock's own test, without the call)
-            self._ping_dvl()
-        self.sample_output.set_ints([self.dvl_valid, *counts])
-
-    def _sample_groups(self, measured: list[float], t: float) -> None:
-        """Each group due at ``t`` and not dropped takes its new sample and counts it
-        (the dropout stream draws one number per group, the DVL's included, every step).
-        A clock whose threshold is ahead is not due: one float comparison, not a call."""
-        held, counts = self.held, self.counts
-        uniform = None
-        if self.any_dropout:
-            uniform = self.dropout_draws.next()
-        elapsed = t - self.start_time
-        for i, clock, positions, dropout in self.group_clocks:
-            if elapsed >= clock.threshold and clock.due(t) and (uniform is None or not uniform[i] < dropout):
-                for j in positions:
-                    held[j] = measured[j]
-                counts[i] += 1
-        self.lost_dvl = uniform is not None and uniform[-1] < self.dropout[-1]
+        self.sample_output.set_ints([self.dvl_valid, *self.counts])
 
     def _ping_dvl(self) -> None:
         """One ping: bottom lock (a two-state Markov chain), the noise (drawn at every ping),

@@ -149,7 +149,7 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
         disturbance = rng.normal(0.0, 5.0, 6)
         arguments = (model.allocation, disturbance, model.drag, model.linear_damping, model.mass_inverse,
                      model.m_rb, model.added_mass, model.coriolis, model.restoring, current)
-        flags = rng.integers(0, 2, 6)
+        flags = rng.integers(0, 2, 7)
         settings = np.concatenate(([130.0, float(rng.choice([0.0, 2.0])), float(rng.choice([1.0, 0.8])), 0.005,
                                     lag, 0.999, 0.002, 1e-4, 2e-4, 0.1, -0.05], rng.uniform(0.0, 5.0, 6)))
         environment = rng.normal(0.0, 0.01, 6)
@@ -160,9 +160,16 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
                 rng.standard_normal(4), noise, current, model.allocation, model.drag, model.linear_damping,
                 dynamics.inverse_mass, model.mass_inverse, model.m_rb, model.added_mass, model.coriolis,
                 model.restoring, noise_std, *positions, biased)
+        periods = rng.choice([0.0, 0.01, 0.05, 0.2], 6)
+        group_of = plant_fmu.GROUP_OF
+        uniform = rng.uniform(0.0, 1.0, 6) if rng.integers(0, 2) else np.zeros(0)
+        sampling = (float(rng.uniform(0.0, 1.0)), periods, rng.integers(1, 20, 6), rng.normal(0.0, 1.0, 8),
+                    rng.integers(0, 50, 6), uniform, rng.uniform(0.0, 0.3, 6), group_of)
+        step = step + sampling
         return [("effects_derivative", (x, target, lag, *arguments)),
                 ("effects_rk4", (x, target, 0.005, 3, lag, *arguments)),
                 ("effects_step", step),
+                ("sample_groups", (noise, *sampling[:7], group_of, int(flags[6]))),
                 ("measurements", (state, environment, noise_std, noise, *positions, biased, int(flags[5])))]
     assert name == "sliding_law_kernel"
     references = tuple(rng.normal(0.0, 0.5, 6) for _ in range(3))

@@ -11,7 +11,8 @@ import pytest
 from fmus.common.draw_blocks import BLOCK_ROWS
 from fmus.common.kinematics import rigid_body_kernel
 from fmus.common.measurement import MEASURED_INDEX, NOISE_STD, MEASURED_STATES
-from fmus.common.plant_effects import GRAVITY, SampleClock, gauss_markov_step
+from fmus.common import plant_effects
+from fmus.common.plant_effects import GRAVITY, gauss_markov_step
 from fmus.common.vehicle import NOMINAL, VehicleDynamics, mass_matrix_diagonal, saturate
 from fmus.plant.plant_fmu import SubjugatorPlant
 
@@ -280,9 +281,28 @@ def test_dvl_lock_loss_gives_invalid_pings_at_the_markov_chains_rate() -> None:
 
 
 def test_the_sample_clock_counts_from_the_start_at_most_once_a_step() -> None:
-    clock = SampleClock(0.025, 1.0)
-    due = [t for t in np.round(1.0 + 0.01 * np.arange(1, 11), 10) if clock.due(float(t))]
+    """plant_effects_kernel.sample_groups: a 25 ms group stepped at 10 ms from t0 = 1 s samples
+    at 1.03, 1.05, 1.08, 1.10 s; a group of period 0 every step; a lost sample still moves its
+    clock on; the DVL's clock runs only with a DVL."""
+    kernel = plant_effects.plant_effects_kernel
+    periods = np.array([0.025, 0.0, 0.025, 0.025, 0.025, 0.025])
+    index, counts, held = np.ones(6, dtype=np.int64), np.zeros(6, dtype=np.int64), np.zeros(3)
+    group_of = np.array([0, 1, 2], dtype=np.int64)
+    due, dvl_due = [], []
+    for k in range(1, 11):
+        uniform = np.array([0.9, 0.9, 0.0, 0.9, 0.9, 0.9])      # group 2: every sample lost
+        z = np.full(3, float(k))
+        held, integers = kernel.sample_groups(z, round(1.0 + 0.01 * k, 10) - 1.0, periods, index, held, counts,
+                                              uniform, np.full(6, 0.5), group_of, int(k <= 5))
+        if integers[0] > counts[0]:
+            due.append(round(1.0 + 0.01 * k, 10))
+            assert held[0] == k
+        assert integers[1] == k and held[1] == k and integers[2] == 0 and held[2] == 0.0
+        dvl_due.append(int(integers[12]))
+        counts, index = integers[:6], integers[6:12]
     assert np.allclose(due, [1.03, 1.05, 1.08, 1.10])
+    assert index[2] == index[0] == 5            # the lost group's clock moved as the kept one's
+    assert dvl_due == [0, 0, 1, 0, 1, 0, 0, 0, 0, 0] and index[5] == 3   # it stopped after k = 5
 
 
 # ------------------------------------------------------------------ refusals and FMU state
