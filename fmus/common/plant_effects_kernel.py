@@ -278,12 +278,7 @@ def effects_step(x, commands, steps, settings, flags, environment, force_draws, 
         if lag > 0.0:
             thrust[:] = y[12:]
     else:
-        tau = np.empty(allocation.shape[0])                        # eq 12, tau = B f
-        for i in range(allocation.shape[0]):
-            total = 0.0
-            for j in range(motors):
-                total += allocation[i, j] * target[j]
-            tau[i] = total
+        tau = matvec6(allocation, target)                          # eq 12, tau = B f
         if flags[FORCE_NOISE]:
             for i in range(motors):
                 tau[i] = tau[i] + disturbance[i]
