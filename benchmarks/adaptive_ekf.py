@@ -183,8 +183,11 @@ def markdown(results: dict, command: str) -> str:
             lines.append(f"| {k + 1} | {pair['paper']['wall_s']:.2f} | {pair['realistic']['wall_s']:.2f} | "
                          f"{pair['ratio']:.2f} | {pair['ratio_cpu']:.2f} |")
         verdict = "met" if runs["met"] else "**not met**"
+        fastest = {name: min(p[name]["wall_s"] for p in runs["pairs"]) for name in ("paper", "realistic")}
         lines += ["", f"Median ratio {runs['ratio_median']:.2f} (CPU {runs['ratio_cpu_median']:.2f}) against "
-                  f"the target {runs['target_ratio']}: {verdict}."]
+                  f"the target {runs['target_ratio']}: {verdict}.  (The fastest run of each, which other load "
+                  f"can only slow down: paper {fastest['paper']:.2f} s, realistic {fastest['realistic']:.2f} s, "
+                  f"ratio {fastest['realistic'] / fastest['paper']:.2f}; not the target's measure.)"]
     timed = results.get("timed")
     if timed:
         lines += ["", "## Where a step's time goes (100 s runs, fmi2DoStep medians under the master, us)", "",
