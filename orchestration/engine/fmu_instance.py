@@ -11,7 +11,9 @@ function pointers of their own, without argtypes (see _bind_step_calls).
 """
 from __future__ import annotations
 
+import atexit
 import ctypes
+import os
 import shutil
 import tempfile
 from pathlib import Path
@@ -94,14 +96,49 @@ def variable_info(variable: ScalarVariable) -> VariableInfo:
                         variable.start is not None)
 
 
+#: Where keep_unzipped() keeps this process's unzipped FMUs, and what it keeps: (file,
+#: size, mtime, component) -> (folder, model description).  None: each instance unzips
+#: its FMU and removes the folder when it is released.
+_KEPT_IN: Path | None = None
+_KEPT: dict[tuple[str, int, int, str], tuple[str, ModelDescription]] = {}
+
+
+def keep_unzipped(directory: Path) -> None:
+    """From now on, unzip each FMU file once per component in this process, under
+    ``directory``, and keep the folder and the model description for the next runs.  For
+    a process that runs the same system again and again (a sweep's run process: unzipping
+    and parsing four FMUs cost about 0.1 s a run); off by default, because an FMU that
+    writes into its own folder would find there what it wrote in an earlier run."""
+    global _KEPT_IN
+    directory.mkdir(parents=True, exist_ok=True)
+    if _KEPT_IN is None:
+        atexit.register(lambda: shutil.rmtree(_KEPT_IN, ignore_errors=True) if _KEPT_IN else None)
+    _KEPT_IN = directory
+
+
+def _unzipped(name: str, path: Path) -> tuple[str, ModelDescription, bool]:
+    """(folder, model description, whether the folder is kept) of the FMU at ``path``."""
+    if _KEPT_IN is None:
+        description = read_model_description(str(path), validate=False)
+        return extract(str(path), unzipdir=tempfile.mkdtemp(prefix=f"subjugator_{name}_")), description, False
+    status = path.stat()
+    key = (str(path.resolve()), status.st_size, status.st_mtime_ns, name)
+    found = _KEPT.get(key)
+    if found is None or not os.path.isdir(found[0]):
+        description = read_model_description(str(path), validate=False)
+        folder = extract(str(path), unzipdir=tempfile.mkdtemp(prefix=f"{name}_", dir=_KEPT_IN))
+        found = _KEPT[key] = (folder, description)
+    return found[0], found[1], True
+
+
 class FmuInstance:
     """An FMU of the system, named after its component; unzipped into a folder of its
-    own, removed when it is released."""
+    own, removed when it is released (kept for the next run after keep_unzipped())."""
 
     def __init__(self, name: str, path: Path) -> None:
         self.name = name
         self.path = path
-        self.model_description: ModelDescription = read_model_description(str(path), validate=False)
+        self.directory, self.model_description, self._kept = _unzipped(name, Path(path))
         if self.model_description.coSimulation is None:
             raise CoSimulationError(name, "load", None, "refused", [f"{path} has no co-simulation interface"])
         self.scalars: dict[str, ScalarVariable] = {v.name: v for v in self.model_description.modelVariables}
@@ -111,7 +148,6 @@ class FmuInstance:
         self.real_output_names = [v.name for v in outputs if v.type == "Real"]
         self.integer_output_names = [v.name for v in outputs if v.type in ("Integer", "Enumeration")]
         self.output_names = self.real_output_names + self.integer_output_names
-        self.directory = extract(str(path), unzipdir=tempfile.mkdtemp(prefix=f"subjugator_{name}_"))
         self.messages: list[LogMessage] = []
         self.slave: FMU2Slave | None = None
         self.alive = False
@@ -196,9 +232,11 @@ class FmuInstance:
     def release(self) -> bool:
         """Terminate and free, unless an fmi2Fatal forbids any further call
         (pythonfmu has then already destroyed the slave: freeing would crash);
-        then remove the unzipped folder.  True if the instance was terminated and freed."""
+        then remove the unzipped folder (unless it is kept).  True if the instance was
+        terminated and freed."""
         released = self._terminate_and_free()
-        shutil.rmtree(self.directory, ignore_errors=True)
+        if not self._kept:
+            shutil.rmtree(self.directory, ignore_errors=True)
         return released
 
     def _terminate_and_free(self) -> bool:

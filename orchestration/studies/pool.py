@@ -1,7 +1,7 @@
 """Reusable run processes.  Each is a ``python -m orchestration.studies.pool`` that runs
 one task after the other in its own interpreter (the FMUs loaded, freed and loaded
 again), so a sweep pays Python's and the master's start-up once per worker, not once
-per run.
+per run, and unzips each FMU once per process (fmu_instance.keep_unzipped).
 
 Runs stay isolated: a run that kills its process (a crash in an FMU's native code,
 ``os._exit``) takes only that process down; its run is a failure naming the cause
@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import BinaryIO
 
 import orchestration
+from orchestration.engine.fmu_instance import keep_unzipped
 from orchestration.process import single_threaded_environment
 
 from .runner import RunReport, RunTask, failed, perform
@@ -172,6 +173,7 @@ def _forget_released() -> None:
 
 def serve(output: Path) -> int:
     """The child: run tasks from stdin until EOF, each report on the original stdout."""
+    keep_unzipped(Path.cwd() / f"fmus-{os.getpid()}")   # the next run unzips nothing (in the sweep's scratch)
     replies = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)                       # prints (Python's or an FMU's) go to the output file
     faulthandler.enable()               # a crash leaves its Python stack there

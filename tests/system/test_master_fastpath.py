@@ -123,3 +123,36 @@ def test_port_on_a_slice_writes_into_it() -> None:
         RealPort([1, 2], latest[::2][:2])
     with pytest.raises(ValueError, match="contiguous float64"):
         RealPort([1, 2], np.zeros(2, dtype=np.float32))
+
+
+KEPT = r'''
+import json, os, sys
+from pathlib import Path
+from orchestration.engine import CoSimulation
+from orchestration.engine import fmu_instance
+from orchestration.ssp import read_ssd
+system, kept = read_ssd(Path(sys.argv[1])), Path(sys.argv[2])
+def run():
+    result = CoSimulation(system, stop_time=2.0).run()
+    assert result.ok, result.error
+    return result.data.tobytes().hex()
+def folders():
+    return sorted(p.name for p in kept.iterdir()) if kept.is_dir() else []
+first = run()
+fmu_instance.keep_unzipped(kept)
+second, after_second = run(), folders()
+third, after_third = run(), folders()
+print(json.dumps({"same": first == second == third, "second": after_second, "third": after_third}))
+'''
+
+
+def test_kept_unzipped_fmus_are_unzipped_once_and_give_the_same_run(tmp_path: Path, paper_system: Path) -> None:
+    """keep_unzipped() (a sweep's run processes): the next run reuses the folders, one per
+    component, instead of unzipping again; the runs' results are the same bytes."""
+    kept = tmp_path / "kept"
+    done = subprocess.run([sys.executable, "-c", KEPT, str(paper_system), str(kept)], cwd=REPO,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    found = json.loads(done.stdout.strip().splitlines()[-1])
+    assert found["same"]
+    assert len(found["second"]) == 4 and found["third"] == found["second"]
