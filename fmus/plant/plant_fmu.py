@@ -251,13 +251,13 @@ class SubjugatorPlant(SubjugatorSlave):
         self.paper_only = not (self.structural or self.force_noise or self.thruster_effects or self.environment
                                or self.biased or self.dvl or not self.every_step)
         d = self.dynamics
-        self.noise_std_array = noise_std = np.array(self.noise, dtype=float)
-        self._paper_arguments = (d.drag, d.inverse_mass, d.added_mass, d.current_ned, noise_std)
+        self.noise_std_array = np.array(self.noise, dtype=float)
+        self._paper_arguments = (d.drag, d.inverse_mass, d.added_mass, d.current_ned, self.noise_std_array)
         self._measurement_positions = (MEASURED_INDEX.astype(np.int64), ANGLE_MEASUREMENTS.astype(np.int64))
-        self._setup_effects_step(nominal.thrust_max, noise_std)
+        self._setup_effects_step()
         self._publish_truth()
 
-    def _setup_effects_step(self, thrust_max: float, noise_std: np.ndarray) -> None:
+    def _setup_effects_step(self) -> None:
         """effects_step's arguments that hold over the run (the current array is updated in
         place); the step's own (dt, the noise factors) are _step_factors'.  Without a
         structural effect the full model's arrays are unused (zeros stand in)."""
@@ -268,13 +268,14 @@ class SubjugatorPlant(SubjugatorSlave):
         flags[k.GAUSS_MARKOV], flags[k.BIASED] = int(self.gm_std > 0.0), int(self.biased)
         flags[k.GYRO_WALKS], flags[k.COMPASS_WALKS] = int(self.gyro_walk > 0.0), int(self.compass_walk > 0.0)
         self._effects_flags = np.array(flags, dtype=np.int64)
-        self._effects_constants = (thrust_max, self.deadband, self.reverse_ratio, self.lag)
+        self._effects_constants = (self.thrust_max, self.deadband, self.reverse_ratio, self.lag)
         d, m = self.dynamics, self.model
         square, vector = np.zeros((6, 6)), np.zeros(6)
         self._effects_model = (
             d.current_ned, d.allocation, d.drag, m.linear_damping if m else vector, d.inverse_mass,
             m.mass_inverse if m else square, m.m_rb if m else square, d.added_mass, m.coriolis if m else 0,
-            m.restoring if m else np.zeros(5), noise_std, *self._measurement_positions, BIASED_POSITIONS)
+            m.restoring if m else np.zeros(5), self.noise_std_array, *self._measurement_positions,
+            BIASED_POSITIONS)
 
     def step(self, current_time: float, step_size: float) -> None:
         if step_size != self._factors_step:
@@ -315,11 +316,9 @@ class SubjugatorPlant(SubjugatorSlave):
         integers = integers.tolist()
         self.counts, self.clock_index = integers[:GROUPS], integers[GROUPS:2 * GROUPS]
         dvl_due, self.lost_dvl = integers[2 * GROUPS:]
-        self.paper_output.set_floats(values[:EFFECTS_THRUST])
-        self.thrust_output.set_floats(self.thrust)
         if dvl_due:
             self._ping_dvl()
-        self.sample_output.set_ints([self.dvl_valid, *self.counts])
+        self._publish(values[:EFFECTS_THRUST])
 
     def _paper_step(self) -> None:
         """:meth:`step` and :meth:`_publish` with every effect off, as paper_step computes
@@ -339,9 +338,7 @@ class SubjugatorPlant(SubjugatorSlave):
         counts = self.counts
         n = counts[0] + 1
         counts[:5] = (n, n, n, n, n)
-        self.paper_output.set_floats(values)
-        self.thrust_output.set_floats(self.applied)
-        self.sample_output.set_ints([self.dvl_valid, *counts])
+        self._publish(values)
 
     @staticmethod
     def _refuse_diverged(state: list[float]) -> None:
@@ -421,7 +418,12 @@ class SubjugatorPlant(SubjugatorSlave):
         self.held = plant_effects_kernel.measurements(
             np.array(self.state), environment, self.noise_std_array, self.noise_draws.next_array(),
             *self._measurement_positions, BIASED_POSITIONS, int(self.biased)).tolist()
-        self.paper_output.set_floats(self.state + self.held + self.applied)
+        self._publish(self.state + self.held + self.applied)
+
+    def _publish(self, paper_values: list[float]) -> None:
+        """The step's outputs: ``paper_values`` = [state, held measurements, applied forces]
+        (one run of the store), the actual thrust, dvl_valid and the sample counters."""
+        self.paper_output.set_floats(paper_values)
         self.thrust_output.set_floats(self.thrust)
         self.sample_output.set_ints([self.dvl_valid, *self.counts])
 

@@ -112,23 +112,29 @@ def keep_unzipped(directory: Path) -> None:
     global _KEPT_IN
     directory.mkdir(parents=True, exist_ok=True)
     if _KEPT_IN is None:
-        atexit.register(lambda: shutil.rmtree(_KEPT_IN, ignore_errors=True) if _KEPT_IN else None)
+        atexit.register(_remove_kept)
     _KEPT_IN = directory
+
+
+def _remove_kept() -> None:
+    if _KEPT_IN is not None:
+        shutil.rmtree(_KEPT_IN, ignore_errors=True)
 
 
 def _unzipped(name: str, path: Path) -> tuple[str, ModelDescription, bool]:
     """(folder, model description, whether the folder is kept) of the FMU at ``path``."""
-    if _KEPT_IN is None:
-        description = read_model_description(str(path), validate=False)
-        return extract(str(path), unzipdir=tempfile.mkdtemp(prefix=f"subjugator_{name}_")), description, False
-    status = path.stat()
-    key = (str(path.resolve()), status.st_size, status.st_mtime_ns, name)
-    found = _KEPT.get(key)
-    if found is None or not os.path.isdir(found[0]):
-        description = read_model_description(str(path), validate=False)
-        folder = extract(str(path), unzipdir=tempfile.mkdtemp(prefix=f"{name}_", dir=_KEPT_IN))
-        found = _KEPT[key] = (folder, description)
-    return found[0], found[1], True
+    key = None
+    if _KEPT_IN is not None:
+        status = path.stat()
+        key = (str(path.resolve()), status.st_size, status.st_mtime_ns, name)
+        found = _KEPT.get(key)
+        if found is not None and os.path.isdir(found[0]):
+            return found[0], found[1], True
+    description = read_model_description(str(path), validate=False)
+    folder = extract(str(path), unzipdir=tempfile.mkdtemp(prefix=f"subjugator_{name}_", dir=_KEPT_IN))
+    if key is not None:
+        _KEPT[key] = (folder, description)
+    return folder, description, key is not None
 
 
 class FmuInstance:

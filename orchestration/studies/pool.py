@@ -164,13 +164,6 @@ class ProcessPool:
             process.close(kill=kill)
 
 
-def _forget_released() -> None:
-    """Drop sys.path entries of FMU folders that have been removed (one per FMU per run)."""
-    sys.path[:] = [p for p in sys.path if not p or os.path.isdir(p)]
-    for entry in [k for k in sys.path_importer_cache if k and not os.path.isdir(k)]:
-        del sys.path_importer_cache[entry]
-
-
 def serve(output: Path) -> int:
     """The child: run tasks from stdin until EOF, each report on the original stdout."""
     keep_unzipped(Path.cwd() / f"fmus-{os.getpid()}")   # the next run unzips nothing (in the sweep's scratch)
@@ -185,7 +178,6 @@ def serve(output: Path) -> int:
         sys.stderr.flush()
         report.output += output.read_text(encoding="utf-8", errors="replace")
         send(replies, report)
-        _forget_released()
     return 0
 
 
