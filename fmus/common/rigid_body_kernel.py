@@ -114,14 +114,31 @@ def transposed_matvec3(m, a, b, c):
             m[0][2] * a + m[1][2] * b + m[2][2] * c)
 
 
+def pose_rate_into(rotation, euler, nu, out):
+    """Eq 3 into out[6:12]: eta_dot = diag(R123, T) nu, R123 and T given as rows."""
+    out[6], out[7], out[8] = matvec3(rotation, nu[0], nu[1], nu[2])
+    out[9], out[10], out[11] = matvec3(euler, nu[3], nu[4], nu[5])
+
+
 #pythran export pose_rate(float[:], float[:])
 def pose_rate(eta, nu):
     """Eq 3: eta_dot = diag(R123, T) nu."""
-    rotation = rotation_rows(eta[3], eta[4], eta[5])
-    euler = euler_rate_rows(eta[3], eta[4])
-    x_dot, y_dot, z_dot = matvec3(rotation, nu[0], nu[1], nu[2])
-    phi_dot, theta_dot, psi_dot = matvec3(euler, nu[3], nu[4], nu[5])
-    return np.array([x_dot, y_dot, z_dot, phi_dot, theta_dot, psi_dot])
+    rates = np.empty(12)
+    pose_rate_into(rotation_rows(eta[3], eta[4], eta[5]), euler_rate_rows(eta[3], eta[4]), nu, rates)
+    return rates[6:].copy()
+
+
+def body_acceleration_into(state, rotation, tau, drag, inverse_mass, added_mass, current_ned, out):
+    """nu_dot of eq 9 into out[0:6], R123 of the state's angles given as rows (see
+    :func:`body_acceleration`); each component is the same expression of scalars."""
+    cu, cv, cw = transposed_matvec3(rotation, current_ned[0], current_ned[1], current_ned[2])
+    p, q, r = state[3], state[4], state[5]
+    relative = (state[0] - cu, state[1] - cv, state[2] - cw, p, q, r)
+    current_rate = (-(q * cw - r * cv), -(r * cu - p * cw), -(p * cv - q * cu),   # -omega x v_c
+                    0.0, 0.0, 0.0)
+    for i in range(6):
+        nu_r = relative[i]
+        out[i] = (tau[i] - drag[i] * abs(nu_r) * nu_r + added_mass[i] * current_rate[i]) * inverse_mass[i]
 
 
 #pythran export body_acceleration(float[:], float[:], float[:], float[:], float[:], float[:])
@@ -134,35 +151,55 @@ def body_acceleration(state, tau, drag, inverse_mass, added_mass, current_ned):
     body the current changes as d v_c / dt = -omega x v_c.  With no current
     both corrections are exact zeros.
     """
+    acceleration = np.empty(6)
+    body_acceleration_into(state, rotation_rows(state[9], state[10], state[11]), tau, drag,
+                           inverse_mass, added_mass, current_ned, acceleration)
+    return acceleration
+
+
+def state_derivative_into(state, tau, drag, inverse_mass, added_mass, current_ned, out):
+    """X_dot = [nu_dot ; eta_dot] (eqs 9 and 3) into out, R123 computed once for both."""
     rotation = rotation_rows(state[9], state[10], state[11])
-    cu, cv, cw = transposed_matvec3(rotation, current_ned[0], current_ned[1], current_ned[2])
-    p, q, r = state[3], state[4], state[5]
-    nu_relative = np.array([state[0] - cu, state[1] - cv, state[2] - cw, p, q, r])
-    current_rate = np.array([-(q * cw - r * cv), -(r * cu - p * cw), -(p * cv - q * cu),   # -omega x v_c
-                             0.0, 0.0, 0.0])
-    return (tau - drag * np.abs(nu_relative) * nu_relative + added_mass * current_rate) * inverse_mass
+    body_acceleration_into(state, rotation, tau, drag, inverse_mass, added_mass, current_ned, out)
+    pose_rate_into(rotation, euler_rate_rows(state[9], state[10]), state, out)
 
 
 #pythran export state_derivative(float[:], float[:], float[:], float[:], float[:], float[:])
 def state_derivative(state, tau, drag, inverse_mass, added_mass, current_ned):
     """X_dot = [nu_dot ; eta_dot], eqs 9 and 3."""
     derivative = np.empty(12)
-    derivative[:6] = body_acceleration(state, tau, drag, inverse_mass, added_mass, current_ned)
-    derivative[6:] = pose_rate(state[6:], state[:6])
+    state_derivative_into(state, tau, drag, inverse_mass, added_mass, current_ned, derivative)
     return derivative
 
 
 #pythran export rk4_steps(float[:], float[:], float, int, float[:], float[:], float[:], float[:])
 def rk4_steps(state, tau, dt, steps, drag, inverse_mass, added_mass, current_ned):
     """``steps`` classical fourth-order Runge-Kutta steps of size dt of eqs 3 and 9,
-    with tau held (zero-order hold over the communication step)."""
+    with tau held (zero-order hold over the communication step).  The stages are
+    written in place (no array per stage: the step is two dozen small allocations
+    cheaper), each element the same expression as x + dt/2 k1 etc."""
+    n = state.shape[0]
     x = state.copy()
+    k1 = np.empty(n)
+    k2 = np.empty(n)
+    k3 = np.empty(n)
+    k4 = np.empty(n)
+    stage = np.empty(n)
+    half = 0.5 * dt
+    sixth = dt / 6.0
     for _ in range(steps):
-        k1 = state_derivative(x, tau, drag, inverse_mass, added_mass, current_ned)
-        k2 = state_derivative(x + 0.5 * dt * k1, tau, drag, inverse_mass, added_mass, current_ned)
-        k3 = state_derivative(x + 0.5 * dt * k2, tau, drag, inverse_mass, added_mass, current_ned)
-        k4 = state_derivative(x + dt * k3, tau, drag, inverse_mass, added_mass, current_ned)
-        x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        state_derivative_into(x, tau, drag, inverse_mass, added_mass, current_ned, k1)
+        for i in range(n):
+            stage[i] = x[i] + half * k1[i]
+        state_derivative_into(stage, tau, drag, inverse_mass, added_mass, current_ned, k2)
+        for i in range(n):
+            stage[i] = x[i] + half * k2[i]
+        state_derivative_into(stage, tau, drag, inverse_mass, added_mass, current_ned, k3)
+        for i in range(n):
+            stage[i] = x[i] + dt * k3[i]
+        state_derivative_into(stage, tau, drag, inverse_mass, added_mass, current_ned, k4)
+        for i in range(n):
+            x[i] = x[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     return x
 
 

@@ -45,13 +45,36 @@ from ..common.measurement import ANGLE_MEASUREMENTS, MEASURED_INDEX, selection_m
 from ..common.vehicle import VehicleDynamics, VehicleParameters
 from . import kalman_flow_kernel as _kalman_flow_kernel_source
 
+
+
+def _first_term_into(product, q, tau, flowed, term, total) -> None:
+    np.multiply(tau, product + product.T + q, out=term)
+    np.add(flowed, term, out=total)
+
+
+def _next_term_into(product, scale, term, total) -> None:
+    np.multiply(scale, product + product.T, out=term)
+    total += term
+
+
+#: Interpreted, numpy does in one call each what the kernel's written-out loops
+#: (there for the BLAS-free compiled twin) do in hundreds of interpreted steps:
+#: the same mathematics, substituted helper by helper.  A's "nonzero rows" are
+#: then A itself, which numpy's dense product takes.
+NUMPY_HELPERS = {
+    "solve_spd": np.linalg.solve,
+    "product_into": lambda a, b, out: np.matmul(a, b, out=out),
+    "nonzero_rows": lambda a: a,
+    "sparse_product_into": lambda rows, b, out: np.matmul(rows, b, out=out),
+    "first_term_into": _first_term_into,
+    "next_term_into": _next_term_into,
+    "symmetric_part": lambda p: 0.5 * (p + p.T),
+}
+
 kalman_flow_kernel = compiled_or_source(_kalman_flow_kernel_source)
 if kalman_flow_kernel is _kalman_flow_kernel_source:
-    # Interpreted, numpy's BLAS product and LAPACK solver do in one call each
-    # what the written-out loops (there for the BLAS-free compiled twin) do in
-    # hundreds of interpreted steps: the same mathematics, substituted.
-    _kalman_flow_kernel_source.matmul = np.matmul
-    _kalman_flow_kernel_source.solve_spd = np.linalg.solve
+    for _name, _helper in NUMPY_HELPERS.items():
+        setattr(_kalman_flow_kernel_source, _name, _helper)
 
 #: P(h) of the prediction's covariance equation (eq 37 without its measurement term).
 lyapunov_flow = kalman_flow_kernel.lyapunov_flow

@@ -3,9 +3,13 @@
 See fmus/estimator/kalman.py for why the step is split (Lie-Trotter) and
 fmus/common/rigid_body_kernel.py for what a kernel module is: plain numpy that
 Pythran compiles ahead of time.  Products of matrices are written as
-broadcast sums (:func:`matmul`) because the compiled twin is built without
+loops (:func:`product_into`) because the compiled twin is built without
 a BLAS library, which keeps the FMU free of native dependencies; the
-innovation system is solved by :func:`solve_spd` for the same reason.
+innovation system is solved by :func:`solve_spd` for the same reason.  Every
+array of a step is made once and written in place: Pythran allocates each
+temporary of an expression, and at 12 x 12 these cost more than the arithmetic.
+Interpreted, the loops would be slow, so fmus/estimator/kalman.py puts numpy's
+one-call equivalents in place of the helpers (the same operations).
 """
 import math
 
@@ -21,12 +25,12 @@ ROLL = 9                              # indices of roll and yaw in the state (eq
 YAW = 11
 
 
-def matmul(a, b):
-    """a @ b, as the sum over k of a[i, k] b[k, j].
+def product_into(a, b, out):
+    """out = a @ b, as the sum over k of a[i, k] b[k, j], k ascending, for C-contiguous a and b.
 
     Written out because the compiled twin is built without BLAS; interpreted,
     fmus/estimator/kalman.py puts numpy's matmul in its place (same product,
-    one call).  The operands are made contiguous first: Pythran 0.19 computes
+    one call).  The operands must be contiguous: Pythran 0.19 computes
     garbage when a transposed view enters a broadcast expression (found by
     tests/unit/test_kernel_equivalence.py).
 
@@ -37,16 +41,77 @@ def matmul(a, b):
     IEEE 754 arithmetic.  (An infinite b[k, j] times a zero a[i, k] would have
     given NaN; skipped, the result stays infinite, which is non-finite alike.)
     """
-    a = np.ascontiguousarray(a)
-    b = np.ascontiguousarray(b)
-    product = np.zeros((a.shape[0], b.shape[1]))
     for i in range(a.shape[0]):
+        for j in range(b.shape[1]):
+            out[i, j] = 0.0
         for k in range(a.shape[1]):
             a_ik = a[i, k]
             if a_ik != 0.0:
                 for j in range(b.shape[1]):
-                    product[i, j] += a_ik * b[k, j]
-    return product
+                    out[i, j] += a_ik * b[k, j]
+
+
+def nonzero_rows(a):
+    """The nonzero entries of a, row by row with k ascending: (row starts, columns, values),
+    so that :func:`sparse_product_into` repeats no test of a zero (A of eq 39 enters ten
+    products a step).  Interpreted, kalman.py makes this a itself (numpy's product is dense)."""
+    rows = a.shape[0]
+    starts = np.zeros(rows + 1, dtype=np.int64)
+    columns = np.zeros(rows * a.shape[1], dtype=np.int64)
+    values = np.zeros(rows * a.shape[1])
+    count = 0
+    for i in range(rows):
+        starts[i] = count
+        for k in range(a.shape[1]):
+            if a[i, k] != 0.0:
+                columns[count] = k
+                values[count] = a[i, k]
+                count += 1
+    starts[rows] = count
+    return starts, columns, values
+
+
+def sparse_product_into(rows, b, out):
+    """out = a @ b for a given as :func:`nonzero_rows`: the sums and their order of
+    :func:`product_into`, hence its result, bit for bit."""
+    starts, columns, values = rows
+    for i in range(out.shape[0]):
+        for j in range(out.shape[1]):
+            out[i, j] = 0.0
+        for e in range(starts[i], starts[i + 1]):
+            a_ik = values[e]
+            k = columns[e]
+            for j in range(out.shape[1]):
+                out[i, j] += a_ik * b[k, j]
+
+
+def first_term_into(product, q, tau, flowed, term, total):
+    """T_1 = tau (A P + (A P)' + Q) of :func:`lyapunov_flow` into term, and total = P + T_1
+    (``product`` = A P); elementwise, in the order of that expression."""
+    for i in range(term.shape[0]):
+        for j in range(term.shape[1]):
+            t = tau * (product[i, j] + product[j, i] + q[i, j])
+            term[i, j] = t
+            total[i, j] = flowed[i, j] + t
+
+
+def next_term_into(product, scale, term, total):
+    """T_k = scale (A T + (A T)') of :func:`lyapunov_flow` into term, added to total
+    (``product`` = A T_{k-1}, ``scale`` = tau / k)."""
+    for i in range(term.shape[0]):
+        for j in range(term.shape[1]):
+            t = scale * (product[i, j] + product[j, i])
+            term[i, j] = t
+            total[i, j] += t
+
+
+def symmetric_part(p):
+    """(P + P') / 2: the covariance kept exactly symmetric after each flow."""
+    out = np.empty((p.shape[0], p.shape[1]))
+    for i in range(p.shape[0]):
+        for j in range(p.shape[1]):
+            out[i, j] = 0.5 * (p[i, j] + p[j, i])
+    return out
 
 
 def solve_spd(s, b):
@@ -78,7 +143,7 @@ def solve_spd(s, b):
     return x
 
 
-#pythran export lyapunov_flow(float[:,:], float[:,:], float[:,:], float)
+#pythran export lyapunov_flow(float[:,:] order(C), float[:,:] order(C), float[:,:] order(C), float)
 def lyapunov_flow(a, p, q, h):
     """P(h) for P_dot = L(P) + Q, L(X) = A X + X A', with A and Q constant (eq 37
     without its measurement term), exact up to round-off.
@@ -92,7 +157,8 @@ def lyapunov_flow(a, p, q, h):
     into n sub-steps with theta = ||L||_1 tau <= 1/2, and the series is cut
     after the last T_k whose successor's bound, ||T_{k+1}|| <= theta^(k+1) /
     (k+1)! ||P + tau Q||, is below round-off.  The terms are symmetric (L maps
-    symmetric matrices to symmetric ones), so L(T) = A T + (A T)'.
+    symmetric matrices to symmetric ones), so L(T) = A T + (A T)'.  The products
+    skip A's zeros (:func:`nonzero_rows`), and every array is made once.
     """
     column_sums = np.sum(np.abs(a), axis=0)
     if not np.isfinite(np.sum(column_sums)):      # (a max would skip a NaN when compiled)
@@ -105,30 +171,32 @@ def lyapunov_flow(a, p, q, h):
     while next_bound > ROUND_OFF:
         terms += 1
         next_bound *= theta / (terms + 1)
-    flowed = p
+    a_rows = nonzero_rows(a)
+    n = p.shape[0]
+    flowed = p.copy()
+    product = np.empty((n, n))                   # A T, the term T_k and the sum: made once,
+    term = np.empty((n, n))                      # written in place at every term
+    total = np.empty((n, n))
     for _ in range(substeps):
-        product = matmul(a, flowed)
-        term = tau * (product + product.T + q)               # T_1
-        total = flowed + term
-        for k in range(2, terms + 1):                          # in place: no new array a term
-            product = matmul(a, term)
-            term[:, :] = (tau / k) * (product + product.T)   # T_k = tau / k L(T_{k-1})
-            total += term
-        flowed = total
+        sparse_product_into(a_rows, flowed, product)
+        first_term_into(product, q, tau, flowed, term, total)          # T_1
+        for k in range(2, terms + 1):
+            sparse_product_into(a_rows, term, product)
+            next_term_into(product, tau / k, term, total)              # T_k = tau / k L(T_{k-1})
+        flowed[:, :] = total
     return flowed
 
 
-#pythran export predict(float[:], float[:,:], float[:], float, float[:], float[:], float[:], float[:], float[:,:])
+#pythran export predict(float[:], float[:,:] order(C), float[:], float, float[:], float[:], float[:], float[:], float[:,:] order(C))
 def predict(state, covariance, tau, h, drag, inverse_mass, added_mass, current_ned, process):
     """Flow 1: eq 36 and eq 37 without their measurement terms, A (eq 39) held
     at x^(t): one RK4 step for the state, the exact linear flow for P."""
     a = state_jacobian(state, drag, inverse_mass)
     new_state = rk4_steps(state, tau, h, 1, drag, inverse_mass, added_mass, current_ned)
-    p = lyapunov_flow(a, covariance, process, h)
-    return new_state, 0.5 * (p + p.T)
+    return new_state, symmetric_part(lyapunov_flow(a, covariance, process, h))
 
 
-#pythran export correct(float[:], float[:,:], float[:], float[:], int[:], int[:])
+#pythran export correct(float[:], float[:,:] order(C), float[:], float[:], int[:], int[:])
 def correct(state, covariance, measurement, variance, measured, angles):
     """Flow 2: the measurement terms of eqs 36-38, solved exactly over the step
     with z held: the discrete update with the sensor variances R/h, in Joseph form,
@@ -139,30 +207,46 @@ def correct(state, covariance, measurement, variance, measured, angles):
     H (eq 39) selects the states ``measured``, so H x^, H P H' and P H' are
     picked out of x^ and P; ``angles`` are the measurements whose residuals wrap.
     """
+    n = state.shape[0]
     m = measured.shape[0]
     residual = np.empty(m)
-    p_ht = np.empty((state.shape[0], m))                        # P H'
+    h_p = np.empty((m, n))                                      # (P H')'
     innovation = np.empty((m, m))                               # H P H' + R/h
     for j in range(m):
         residual[j] = measurement[j] - state[measured[j]]       # z - H x^
-        p_ht[:, j] = covariance[:, measured[j]]
+        for i in range(n):
+            h_p[j, i] = covariance[i, measured[j]]
         for i in range(m):
             innovation[i, j] = covariance[measured[i], measured[j]]
         innovation[j, j] += variance[j]
     for j in angles:
         residual[j] = wrap_angle(residual[j])
-    gain = solve_spd(innovation, p_ht.T).T                      # P H' (H P H' + R/h)^-1
-    new_state = state + np.sum(gain * residual[np.newaxis, :], axis=1)
+    gain_t = solve_spd(innovation, h_p)                         # K' = (H P H' + R/h)^-1 H P'
+    new_state = np.empty(n)
+    for i in range(n):
+        correction = 0.0
+        for j in range(m):
+            correction += gain_t[j, i] * residual[j]
+        new_state[i] = state[i] + correction
     new_state[ROLL] = wrap_angle(new_state[ROLL])
     new_state[YAW] = wrap_angle(new_state[YAW])
-    joseph = np.eye(state.shape[0])                             # I - K H
+    joseph = np.eye(n)                                          # I - K H
+    weighted = np.empty((n, m))                                 # K R/h
     for j in range(m):
-        joseph[:, measured[j]] -= gain[:, j]
-    p = matmul(matmul(joseph, covariance), joseph.T) + matmul(gain * variance[np.newaxis, :], gain.T)
-    return new_state, 0.5 * (p + p.T)
+        for i in range(n):
+            joseph[i, measured[j]] -= gain_t[j, i]
+            weighted[i, j] = gain_t[j, i] * variance[j]
+    joseph_p = np.empty((n, n))
+    product_into(joseph, covariance, joseph_p)                         # (I - K H) P
+    p = np.empty((n, n))
+    product_into(joseph_p, np.ascontiguousarray(joseph.T), p)         # ... (I - K H)'
+    noise = np.empty((n, n))
+    product_into(weighted, gain_t, noise)                              # K R/h K'
+    p += noise
+    return new_state, symmetric_part(p)
 
 
-#pythran export step(float[:], float[:,:], float[:], float, float[:], float[:], float[:], float[:], float[:], float[:,:], float[:], int[:], int[:])
+#pythran export step(float[:], float[:,:] order(C), float[:], float, float[:], float[:], float[:], float[:], float[:], float[:,:] order(C), float[:], int[:], int[:])
 def step(state, covariance, tau, h, measurement, drag, inverse_mass, added_mass, current_ned, process,
          variance, measured, angles):
     """One filter step of size h: :func:`predict`, then :func:`correct` (the
