@@ -66,9 +66,9 @@ class ControlLaw(Protocol):
     def compute(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
                 acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
 
-    def outputs(self, inputs: np.ndarray) -> list[float]:
+    def outputs(self, inputs: list[float]) -> list[float]:
         """[f, s] as Python floats, from the 30 inputs [pose_d, rate_d, acceleration_d, state]
-        in the contract's order (the FMU's step: one call)."""
+        in the contract's order, a list of Python floats (the FMU's step: one call)."""
 
 
 class ControllerFmu(SubjugatorSlave):
@@ -110,4 +110,4 @@ class ControllerFmu(SubjugatorSlave):
 
     def _compute(self) -> None:
         ports = self.ports
-        ports.outputs.set_floats(self.law.outputs(ports.inputs.get()))   # pose, rate, acceleration, state
+        ports.outputs.set_floats(self.law.outputs(ports.inputs.get_floats()))   # pose, rate, acceleration, state

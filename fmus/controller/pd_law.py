@@ -88,9 +88,9 @@ class PDController:
         forces = allocate(tau, self.allocation_inverse, self.thrust_max, self.allocation)  # eq 14
         return forces, s
 
-    def outputs(self, inputs: np.ndarray) -> list[float]:
+    def outputs(self, inputs: list[float]) -> list[float]:
         """[f, s] of :meth:`compute` from the controller contract's 30 inputs [pose_d, rate_d,
-        acceleration_d, state]."""
-        forces, s = self.compute(*contract_inputs(inputs))
+        acceleration_d, state], a list of floats."""
+        forces, s = self.compute(*contract_inputs(np.array(inputs, dtype=float)))
         return forces.tolist() + s.tolist()
 

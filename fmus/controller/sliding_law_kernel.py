@@ -16,6 +16,15 @@ from ..common.rigid_body_kernel import (euler_rate_inverse_dot_rows, euler_rate_
                                         transposed_matvec3, wrap_angle)
 
 
+#: Where each signal starts in a controller's 30 inputs, in the contract's order
+#: [pose_d, rate_d, acceleration_d, state] (docs/interfaces.md); read from this source
+#: module by sliding_mode.contract_inputs (the compiled twin has no constants).
+POSE_D = 0
+RATE_D = 6
+ACCELERATION_D = 12
+STATE = 18
+
+
 def cross(a0, a1, a2, b0, b1, b2):
     """[a0 a1 a2] x [b0 b1 b2]."""
     return (a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0)
@@ -244,3 +253,28 @@ def sliding_mode(state, pose_d, rate_d, acceleration_d, lam, eta, phi, mass, add
         bound = uncertainty_bound * (abs(added_mass[i] * reference_acceleration) + abs(hydrodynamic_drag))
         tau[i] = equivalent - (bound + eta[i]) * layer_switch(s[i], phi[i])
     return allocate(tau, allocation_inverse, thrust_max, allocation_mode), s
+
+
+#pythran export sliding_mode_outputs(float list, float[:], float[:], float[:], float[:], float[:], float[:], float, float[:,:], float, int, float, float)
+def sliding_mode_outputs(inputs, lam, eta, phi, mass, added_mass, drag, uncertainty_bound,
+                         allocation_inverse, thrust_max, allocation_mode, approach_speed, approach_rate):
+    """[f, s] of :func:`sliding_mode` from a controller's 30 inputs as the FMU holds them:
+    a list in the contract's order (POSE_D, RATE_D, ACCELERATION_D, STATE), taken in one
+    call (no numpy array made in Python)."""
+    pose_d = np.empty(6)
+    rate_d = np.empty(6)
+    acceleration_d = np.empty(6)
+    for i in range(6):
+        pose_d[i] = inputs[POSE_D + i]
+        rate_d[i] = inputs[RATE_D + i]
+        acceleration_d[i] = inputs[ACCELERATION_D + i]
+    state = np.empty(len(inputs) - STATE)
+    for i in range(len(inputs) - STATE):
+        state[i] = inputs[STATE + i]
+    forces, s = sliding_mode(state, pose_d, rate_d, acceleration_d, lam, eta, phi, mass, added_mass,
+                             drag, uncertainty_bound, allocation_inverse, thrust_max, allocation_mode,
+                             approach_speed, approach_rate)
+    outputs = np.empty(forces.shape[0] + s.shape[0])
+    outputs[:forces.shape[0]] = forces
+    outputs[forces.shape[0]:] = s
+    return outputs

@@ -110,8 +110,11 @@ def switching(s: np.ndarray, phi: np.ndarray) -> np.ndarray:
 
 def contract_inputs(inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(state, pose_d, rate_d, acceleration_d), as views, of a controller's 30 inputs in the
-    contract's order [pose_d, rate_d, acceleration_d, state] (docs/interfaces.md)."""
-    return inputs[18:30], inputs[0:6], inputs[6:12], inputs[12:18]
+    contract's order [pose_d, rate_d, acceleration_d, state] (docs/interfaces.md; the
+    positions are the kernel's, sliding_law_kernel.POSE_D etc.)."""
+    k = _sliding_law_kernel_source
+    return (inputs[k.STATE:k.STATE + 12], inputs[k.POSE_D:k.POSE_D + 6], inputs[k.RATE_D:k.RATE_D + 6],
+            inputs[k.ACCELERATION_D:k.ACCELERATION_D + 6])
 
 
 @dataclass(frozen=True)
@@ -166,11 +169,15 @@ class SlidingModeController:
         """Motor forces (N) and the sliding variable s for one instant (eqs 19-22, 31, 14)."""
         return self._law(*(np.ascontiguousarray(v, float) for v in (state, pose_d, rate_d, acceleration_d)))
 
-    def outputs(self, inputs: np.ndarray) -> list[float]:
-        """[f, s] of :meth:`compute` from the controller contract's 30 inputs (one contiguous
-        array, whose slices the kernel takes as they are)."""
-        forces, s = self._law(*contract_inputs(inputs))
-        return forces.tolist() + s.tolist()
+    def outputs(self, inputs: list[float]) -> list[float]:
+        """[f, s] of :meth:`compute` from the controller contract's 30 inputs, the list of
+        floats the FMU holds (the kernel takes it as it is: one call, no array made here)."""
+        try:
+            return sliding_law_kernel.sliding_mode_outputs(inputs, *self._gains, *self._model,
+                                                           self.thrust_max, self.allocation,
+                                                           *self._approach).tolist()
+        except ArithmeticError as error:
+            raise singular_pitch(error) from None
 
     def _law(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
              acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

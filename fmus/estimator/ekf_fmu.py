@@ -81,7 +81,7 @@ class SubjugatorEKF(SubjugatorSlave):
         self._publish()
 
     def step(self, current_time: float, step_size: float) -> None:
-        self.filter.step_from_inputs(self.inputs.get(), step_size)
+        self.filter.step_from_inputs(self.inputs.get_floats(), step_size)
         self._publish()
 
     def internal_state(self) -> dict:

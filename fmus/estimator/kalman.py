@@ -121,9 +121,9 @@ class ContinuousEKF:
             self.state, self.covariance, np.ascontiguousarray(measurement, float),
             self.variance, self.measured, self.angles)
 
-    def step_from_inputs(self, inputs: np.ndarray, step: float) -> None:
-        """:meth:`step` from [z, motor commands]: the commands clipped to the nominal
-        thrust_max and mapped to tau = B f in the same kernel call."""
+    def step_from_inputs(self, inputs: list[float], step: float) -> None:
+        """:meth:`step` from [z, motor commands] (a list of floats, as the FMU holds them): the
+        commands clipped to the nominal thrust_max and mapped to tau = B f in the same kernel call."""
         model = self.model
         try:
             self.state, self.covariance = kalman_flow_kernel.filter_step(

@@ -256,14 +256,18 @@ def step(state, covariance, tau, h, measurement, drag, inverse_mass, added_mass,
     return correct(predicted, predicted_covariance, measurement, variance, measured, angles)
 
 
-#pythran export filter_step(float[:], float[:,:] order(C), float[:], float, float, float[:,:] order(C), float[:], float[:], float[:], float[:], float[:,:] order(C), float[:], int[:], int[:])
+#pythran export filter_step(float[:], float[:,:] order(C), float list, float, float, float[:,:] order(C), float[:], float[:], float[:], float[:], float[:,:] order(C), float[:], int[:], int[:])
 def filter_step(state, covariance, inputs, h, thrust_max, allocation, drag, inverse_mass, added_mass,
                 current_ned, process, variance, measured, angles):
     """:func:`step` from the estimator FMU's inputs as they arrive, ``inputs`` = [z (the
-    measurements), f (the six motor commands)]: f is clipped to +-thrust_max and mapped
-    to tau = B f (eq 12) here, so that a step costs one call from Python."""
+    measurements), f (the six motor commands)] as the list the FMU holds them in (no numpy
+    array made in Python): f is clipped to +-thrust_max and mapped to tau = B f (eq 12)
+    here, so that a step costs one call from Python."""
     m = measured.shape[0]
-    motors = inputs.shape[0] - m                 # (bounds from shapes: the loops stay loops)
+    motors = len(inputs) - m                     # (bounds from shapes: the loops stay loops)
+    measurement = np.empty(m)
+    for j in range(m):
+        measurement[j] = inputs[j]
     applied = np.empty(motors)
     for i in range(motors):
         applied[i] = min(max(inputs[m + i], -thrust_max), thrust_max)
@@ -273,6 +277,5 @@ def filter_step(state, covariance, inputs, h, thrust_max, allocation, drag, inve
         for j in range(motors):
             total += allocation[i, j] * applied[j]
         tau[i] = total
-    measurement = inputs[:m].copy()              # a plain array: step is not instantiated again for a slice
     return step(state, covariance, tau, h, measurement, drag, inverse_mass, added_mass, current_ned,
                 process, variance, measured, angles)

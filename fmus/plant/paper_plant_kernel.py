@@ -23,14 +23,18 @@ YAW = 11
 LARGEST = 1.7976931348623157e308    # np.finfo(float).max
 
 
-#pythran export paper_step(float[:], float[:], float, float[:,:] order(C), float, int, float[:], float[:], float[:], float[:], float[:], float[:], int[:], int[:])
+#pythran export paper_step(float list, float list, float, float[:,:] order(C), float, int, float[:], float[:], float[:], float[:], float[:], float[:], int[:], int[:])
 def paper_step(state, commands, thrust_max, allocation, dt, steps, drag, inverse_mass, added_mass,
                current_ned, noise_std, noise, measured, angles):
     """[x+ (12), z (measured.shape[0]), f (6)]: the state at the end of the step, its
     measurements (eq 35, ``noise`` the step's standard normal draws) and the applied
-    motor forces.  A state that is not finite is returned unwrapped, for the caller's
-    message to name its value."""
-    motors = commands.shape[0]                   # (a bound from a shape: the loops stay loops)
+    motor forces.  ``state`` and ``commands`` are lists, as the FMU holds them (no numpy
+    array made in Python).  A state that is not finite is returned unwrapped, for the
+    caller's message to name its value."""
+    motors = len(commands)                       # (a bound from a length: the loops stay loops)
+    start = np.empty(len(state))
+    for i in range(len(state)):
+        start[i] = state[i]
     applied = np.empty(motors)
     for i in range(motors):
         f = commands[i]
@@ -41,7 +45,7 @@ def paper_step(state, commands, thrust_max, allocation, dt, steps, drag, inverse
         for j in range(motors):
             total += allocation[i, j] * applied[j]
         tau[i] = total
-    x = rk4_steps(state, tau, dt, steps, drag, inverse_mass, added_mass, current_ned)
+    x = rk4_steps(start, tau, dt, steps, drag, inverse_mass, added_mass, current_ned)
     if abs(x[ROLL]) <= LARGEST:                                    # finite
         x[ROLL] = wrap_angle(x[ROLL])
     if abs(x[YAW]) <= LARGEST:

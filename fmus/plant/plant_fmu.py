@@ -325,7 +325,7 @@ class SubjugatorPlant(SubjugatorSlave):
         them (the same numbers, bit for bit)."""
         try:
             values = paper_plant_kernel.paper_step(
-                np.array(self.state), self.motor_input.get(), self.thrust_max, self.dynamics.allocation,
+                self.state, self.motor_input.get_floats(), self.thrust_max, self.dynamics.allocation,
                 self._dt, self._substeps, *self._paper_arguments, self.noise_draws.next_array(),
                 *self._measurement_positions).tolist()
         except ArithmeticError as error:

@@ -96,12 +96,12 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
                 ("step", (state, covariance, tau, 0.01, measurement, drag, inverse_mass, added_mass, current,
                           process, variance, MEASURED_INDEX.astype(np.int64),
                           ANGLE_MEASUREMENTS.astype(np.int64))),
-                ("filter_step", (state, covariance, np.concatenate([measurement, commands]), 0.01,
+                ("filter_step", (state, covariance, np.concatenate([measurement, commands]).tolist(), 0.01,
                                  NOMINAL.thrust_max, allocation, drag, inverse_mass, added_mass, current,
                                  process, variance, measured, angles_measured))]
     if name == "paper_plant_kernel":
         noise_std = np.array([NOISE_STD[n] for n in MEASURED_STATES])
-        return [("paper_step", (state, commands, NOMINAL.thrust_max, allocation, 0.005, 2, drag, inverse_mass,
+        return [("paper_step", (state.tolist(), commands.tolist(), NOMINAL.thrust_max, allocation, 0.005, 2, drag, inverse_mass,
                                 added_mass, current, noise_std, np.sin(np.arange(8.0) + state[0]),
                                 measured, angles_measured))]
     if name == "adaptive_flow_kernel":
@@ -182,6 +182,11 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
                               dynamics.allocation_inverse, float(NOMINAL.thrust_max),
                               int(rng.integers(0, 4)), float(rng.choice([0.0, 0.5, 2.0])),
                               float(rng.choice([0.0, 0.3])))),
+            ("sliding_mode_outputs", (np.concatenate([*references, state]).tolist(), *gains,
+                                      dynamics.mass_diagonal, dynamics.added_mass, dynamics.drag,
+                                      sliding_mode.UNCERTAINTY_BOUND, dynamics.allocation_inverse,
+                                      float(NOMINAL.thrust_max), int(rng.integers(0, 4)),
+                                      float(rng.choice([0.0, 0.5, 2.0])), float(rng.choice([0.0, 0.3])))),
             ("layer_switch", (float(rng.normal()), float(rng.choice([0.0, 0.02, 0.5])))),
             ("allocate", (demand, dynamics.allocation_inverse, float(NOMINAL.thrust_max),
                           int(rng.integers(0, 4)))),
@@ -211,11 +216,11 @@ def test_compiled_twin_equals_the_source(kernel) -> None:
     rng = np.random.default_rng(20261215)
     for trial in range(25):
         for function, arguments in _cases(name, rng):
-            copies = tuple(a.copy() if isinstance(a, np.ndarray) else a for a in arguments)
+            copies = tuple(a.copy() if isinstance(a, (np.ndarray, list)) else a for a in arguments)
             expected = getattr(source, function)(*arguments)
             _assert_close(getattr(twin, function)(*copies), expected, f"{name}.{function}, trial {trial}")
             for original, copy in zip(arguments, copies):     # neither modifies its arguments
-                if isinstance(original, np.ndarray):
+                if isinstance(original, (np.ndarray, list)):
                     np.testing.assert_array_equal(original, copy)
 
 
@@ -285,7 +290,7 @@ def test_the_filter_step_from_inputs_is_the_step_of_the_clipped_thrust_to_the_bi
             arguments = dict(_cases("kalman_flow_kernel", rng))["filter_step"]
             state, covariance, inputs, h, thrust_max, _, *vehicle, process, variance, measured, angles = arguments
             tau = dynamics.thrust_to_tau(np.clip(inputs[8:], -thrust_max, thrust_max))
-            expected = module.step(state, covariance, tau, h, inputs[:8], *vehicle, process, variance,
+            expected = module.step(state, covariance, tau, h, np.array(inputs[:8]), *vehicle, process, variance,
                                    measured, angles)
             for e, f in zip(expected, module.filter_step(*arguments)):
                 np.testing.assert_array_equal(f, e)

@@ -258,6 +258,6 @@ def test_the_outputs_from_the_contracts_inputs_are_compute_to_the_bit() -> None:
         inputs[28] = rng.uniform(-1.4, 1.4)                  # pitch away from +-90 deg
         for law in laws:
             forces, s = law.compute(inputs[18:], inputs[:6], inputs[6:12], inputs[12:18])
-            found = law.outputs(inputs)
+            found = law.outputs(inputs.tolist())
             assert all(type(v) is float for v in found)
             assert found == forces.tolist() + s.tolist()
