@@ -39,7 +39,7 @@ import math
 
 import numpy as np
 
-from .rigid_body_kernel import pose_rate, rk4_steps, rotation_rows, wrap_angle
+from .rigid_body_kernel import euler_rate_rows, pose_rate_into, rk4_steps, rotation_rows, wrap_angle
 
 ROLL = 9                              # indices of roll and yaw in the state (eq 2)
 YAW = 11
@@ -102,26 +102,27 @@ def restoring_forces(phi, theta, restoring):
             -xg * cth * sph - yg * sth)
 
 
-#pythran export effects_derivative(float[:], float[:], float, float[:,:], float[:], float[:], float[:], float[:,:], float[:,:], float[:], int, float[:], float[:])
-def effects_derivative(x, target, lag, allocation, tau_disturbance, drag, linear_damping,
-                       mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned):
-    """d/dt [nu, eta, f] of the module docstring's equations (f_dot = 0 without lag).
-    Written with scalars: it runs four times per RK4 step."""
-    out = np.zeros(18)
-    thrust = np.zeros(6)         # the lag state, or the target without lag (a copy: one array type)
+def effects_derivative_into(x, target, lag, allocation, tau_disturbance, drag, linear_damping,
+                            mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned, out):
+    """d/dt [nu, eta, f] of the module docstring's equations into out (f_dot = 0 without
+    lag).  Written with scalars and few arrays of its own: it runs four times per RK4 step.
+    (The 6 x 6 products stay in matvec6: a loop nest over literal bounds written here is
+    unrolled by Pythran, and the kernel then took over ten minutes to compile.)"""
+    thrust = np.empty(6)         # the lag state, or the target without lag (a copy: one array type)
     for i in range(6):
         if lag > 0.0:
             thrust[i] = x[12 + i]
         else:
             thrust[i] = target[i]
-    force = matvec6(allocation, thrust) + tau_disturbance
+    force = matvec6(allocation, thrust)
+    for i in range(6):
+        force[i] += tau_disturbance[i]
     rotation = rotation_rows(x[9], x[10], x[11])
     c0, c1, c2 = current_ned[0], current_ned[1], current_ned[2]
     cu = rotation[0][0] * c0 + rotation[1][0] * c1 + rotation[2][0] * c2       # R' v_c, eq 8.157
     cv = rotation[0][1] * c0 + rotation[1][1] * c1 + rotation[2][1] * c2
     cw = rotation[0][2] * c0 + rotation[1][2] * c1 + rotation[2][2] * c2
     u, v, w, p, q, r = x[0], x[1], x[2], x[3], x[4], x[5]
-    nu = np.array([u, v, w, p, q, r])
     relative = (u - cu, v - cv, w - cw, p, q, r)
     current_rate = (-(q * cw - r * cv), -(r * cu - p * cw), -(p * cv - q * cu))      # eq 8.141
     for i in range(6):
@@ -130,7 +131,7 @@ def effects_derivative(x, target, lag, allocation, tau_disturbance, drag, linear
         if i < 3:
             force[i] += added_mass[i] * current_rate[i]
     if coriolis != 0:
-        ab = matvec6(m_rb, nu)
+        ab = matvec6(m_rb, x)                                                           # M_RB nu
         rigid = coriolis_terms(ab[0], ab[1], ab[2], ab[3], ab[4], ab[5], u, v, w, p, q, r)   # C_RB(nu) nu, eq 3.46
         ur, vr, wr = relative[0], relative[1], relative[2]
         added = coriolis_terms(added_mass[0] * ur, added_mass[1] * vr, added_mass[2] * wr,
@@ -143,10 +144,18 @@ def effects_derivative(x, target, lag, allocation, tau_disturbance, drag, linear
         for i in range(6):
             force[i] -= g[i]
     out[:6] = matvec6(mass_inverse, force)
-    out[6:12] = pose_rate(np.array([x[6], x[7], x[8], x[9], x[10], x[11]]), nu)
-    if lag > 0.0:
-        for i in range(6):
-            out[12 + i] = (target[i] - x[12 + i]) / lag
+    pose_rate_into(rotation, euler_rate_rows(x[9], x[10]), x, out)                     # eq 3
+    for i in range(6):
+        out[12 + i] = (target[i] - x[12 + i]) / lag if lag > 0.0 else 0.0
+
+
+#pythran export effects_derivative(float[:], float[:], float, float[:,:], float[:], float[:], float[:], float[:,:], float[:,:], float[:], int, float[:], float[:])
+def effects_derivative(x, target, lag, allocation, tau_disturbance, drag, linear_damping,
+                       mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned):
+    """d/dt [nu, eta, f] of the module docstring's equations (f_dot = 0 without lag)."""
+    out = np.empty(18)
+    effects_derivative_into(x, target, lag, allocation, tau_disturbance, drag, linear_damping,
+                            mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned, out)
     return out
 
 
@@ -154,21 +163,29 @@ def effects_derivative(x, target, lag, allocation, tau_disturbance, drag, linear
 def effects_rk4(x, target, dt, steps, lag, allocation, tau_disturbance, drag, linear_damping,
                 mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned):
     """``steps`` classical RK4 steps of size dt of :func:`effects_derivative`, the thrust
-    target, the disturbance and the current held (zero-order hold over the step)."""
+    target, the disturbance and the current held (zero-order hold over the step).  The
+    stages are written in place, as in rigid_body_kernel.rk4_steps (each element the same
+    expression as y + dt/2 k1 etc.), by one call site of the derivative in a loop over
+    the four stages (with four call sites g++ took over ten minutes on the kernel)."""
+    n = x.shape[0]
     y = x.copy()
+    slopes = np.empty((4, n))                    # k1 .. k4
+    stage = np.empty(n)
+    half = 0.5 * dt
+    sixth = dt / 6.0
     for _ in range(steps):
-        k1 = effects_derivative(y, target, lag, allocation, tau_disturbance, drag, linear_damping,
-                                mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned)
-        k2 = effects_derivative(y + 0.5 * dt * k1, target, lag, allocation, tau_disturbance, drag,
-                                linear_damping, mass_inverse, m_rb, added_mass, coriolis, restoring,
-                                current_ned)
-        k3 = effects_derivative(y + 0.5 * dt * k2, target, lag, allocation, tau_disturbance, drag,
-                                linear_damping, mass_inverse, m_rb, added_mass, coriolis, restoring,
-                                current_ned)
-        k4 = effects_derivative(y + dt * k3, target, lag, allocation, tau_disturbance, drag,
-                                linear_damping, mass_inverse, m_rb, added_mass, coriolis, restoring,
-                                current_ned)
-        y = y + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        for k in range(slopes.shape[0]):     # one call site (a literal 4 would be unrolled into four)
+            if k == 0:
+                stage[:] = y
+            else:
+                weight = dt if k == 3 else half
+                for i in range(n):
+                    stage[i] = y[i] + weight * slopes[k - 1, i]
+            effects_derivative_into(stage, target, lag, allocation, tau_disturbance, drag, linear_damping,
+                                    mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned,
+                                    slopes[k])
+        for i in range(n):
+            y[i] = y[i] + sixth * (slopes[0, i] + 2.0 * slopes[1, i] + 2.0 * slopes[2, i] + slopes[3, i])
     return y
 
 

@@ -29,6 +29,7 @@ import argparse
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -94,6 +95,26 @@ def _pythran_errors(output: str) -> str:
     return "\n".join((errors or lines)[:ERROR_LINES]) or "(no output)"
 
 
+def _run_compiler(command: list[str], cwd: Path, environment: dict, name: str) -> subprocess.CompletedProcess:
+    """Pythran, in a process group of its own: at the timeout the whole group is killed,
+    g++ with it (killing Pythran alone left g++ compiling on, an orphan holding a core)."""
+    process = subprocess.Popen(command, cwd=cwd, env=environment, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        stdout, stderr = process.communicate(timeout=COMPILE_TIMEOUT)
+    except subprocess.TimeoutExpired:
+        os.killpg(process.pid, signal.SIGKILL)
+        process.communicate()
+        raise KernelCompileError(
+            f"pythran did not compile kernel {name} within {COMPILE_TIMEOUT:g} s, and was stopped "
+            f"(docs/kernels.md lists what makes a compile slow; build without compiled kernels: "
+            f"SUBJUGATOR_KERNELS=python)") from None
+    except BaseException:
+        os.killpg(process.pid, signal.SIGKILL)
+        raise
+    return subprocess.CompletedProcess(command, process.returncode, stdout, stderr)
+
+
 def compile_kernel(kernel: Kernel, root: Path = SOURCES) -> Path:
     """Compile ``kernel`` unless its twin is already there; returns the twin.
 
@@ -111,8 +132,7 @@ def compile_kernel(kernel: Kernel, root: Path = SOURCES) -> Path:
             command = [sys.executable, "-m", "pythran.run", *PYTHRAN_FLAGS,
                        kernel.source.name, "-o", str(build / target.name)]
             try:
-                done = subprocess.run(command, cwd=kernel.source.parent, env=environment,
-                                      capture_output=True, text=True, timeout=COMPILE_TIMEOUT)
+                done = _run_compiler(command, kernel.source.parent, environment, kernel.name(root))
             finally:
                 os.unlink(empty_rc)
             produced = build / target.name

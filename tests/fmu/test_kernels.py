@@ -10,7 +10,9 @@ from __future__ import annotations
 import ast
 import importlib
 import shutil
+import subprocess
 import sys
+import time
 import zipfile
 from pathlib import Path
 
@@ -222,6 +224,31 @@ def test_compile_failure_names_the_module_and_pythran_error(tmp_path):
     assert "toy_bad.wrong" in message and "missing" in message, message
     assert not list(package.glob(f"wrong_*{EXT_SUFFIX}")) and not list(package.glob(".wrong_build_*"))
 
+
+
+def test_a_compile_past_the_timeout_is_stopped_with_its_compiler(tmp_path, monkeypatch):
+    """At the timeout the compile is refused by name, and no g++ of it is left running."""
+    package = tmp_path / "toy_slow"
+    package.mkdir()
+    (package / "__init__.py").write_text("")
+    (package / "slow.py").write_text("#pythran export twice(float)\ndef twice(x):\n    return 2.0 * x\n")
+    started = []
+    popen = subprocess.Popen
+
+    def recording_popen(*args, **kwargs):
+        process = popen(*args, **kwargs)
+        started.append(process.pid)
+        return process
+
+    monkeypatch.setattr(kernels, "COMPILE_TIMEOUT", 3.0)     # Pythran's front end alone takes longer
+    monkeypatch.setattr(kernels.subprocess, "Popen", recording_popen)
+    with pytest.raises(KernelCompileError, match=r"toy_slow\.slow within 3 s"):
+        compile_kernels(root=package)
+    assert started
+    time.sleep(0.5)
+    left = subprocess.run(["pgrep", "-g", str(started[0])], capture_output=True, text=True).stdout.split()
+    assert not left, f"processes of the stopped compile still run: {left}"
+    assert not list(package.glob(".slow_build_*"))
 
 # ------------------------------------------------------------- the built FMUs
 def test_built_fmus_ship_the_twin_of_every_kernel(tmp_path):
