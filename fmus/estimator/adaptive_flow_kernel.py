@@ -50,7 +50,7 @@ def matmul(a, b):
     BLAS, and the left operands here are sparse (A: rows 12.. and the position columns
     zero; Phi's top rows; the gain's consider rows).  Interpreted,
     fmus/estimator/adaptive_kalman.py puts numpy's matmul in its place.  Like
-    kalman_flow_kernel.matmul, not imported from there: Pythran 0.19 cannot compile an
+    kalman_flow_kernel.product_into, not imported from there: Pythran 0.19 cannot compile an
     import from a kernel that itself imports relatively ("Unbound identifier solve_spd",
     docs/kernels.md).  Callers pass plain contiguous arrays (:func:`transposed`), never
     views."""
