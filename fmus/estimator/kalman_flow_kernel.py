@@ -97,12 +97,17 @@ def first_term_into(product, q, tau, flowed, term, total):
 
 def next_term_into(product, scale, term, total):
     """T_k = scale (A T + (A T)') of :func:`lyapunov_flow` into term, added to total
-    (``product`` = A T_{k-1}, ``scale`` = tau / k)."""
+    (``product`` = A T_{k-1}, ``scale`` = tau / k).  T_k is symmetric to the bit (an
+    entry and its mirror are the same two numbers added, and IEEE addition commutes),
+    so each pair is computed once."""
     for i in range(term.shape[0]):
-        for j in range(term.shape[1]):
+        for j in range(i, term.shape[1]):
             t = scale * (product[i, j] + product[j, i])
             term[i, j] = t
             total[i, j] += t
+            if j != i:
+                term[j, i] = t
+                total[j, i] += t
 
 
 def symmetric_part(p):
