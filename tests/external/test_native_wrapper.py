@@ -485,7 +485,7 @@ def test_no_reference_or_memory_leaks_in_a_python_host(ours):
         batches = []
         for batch in range(3):
             start = counts()
-            for i in range(40):
+            for i in range(100):
                 cycle(20)
             batches.append(counts()[0] - start[0])
         after = counts()
@@ -494,7 +494,8 @@ def test_no_reference_or_memory_leaks_in_a_python_host(ours):
         steps = counts()[0] - start
         print(before, after, batches, steps)
         assert after[1:] == before[1:], (before, after)       # module dict and class: no reference gained or lost
-        assert batches[-1] < 40, batches                      # caches settle: under one block per cycle at the end
+        assert batches[-1] < 60, batches                      # caches settle: a leak of a block per cycle would
+                                                              # add 100 a batch; the caches' noise is +-40
         assert abs(steps) < 40, steps                         # nothing per call
     """)
     plant = ours["SubjugatorPlant"]

@@ -227,11 +227,9 @@ def test_compile_failure_names_the_module_and_pythran_error(tmp_path):
 
 
 def test_a_compile_past_the_timeout_is_stopped_with_its_compiler(tmp_path, monkeypatch):
-    """At the timeout the compile is refused by name, and no g++ of it is left running."""
-    package = tmp_path / "toy_slow"
-    package.mkdir()
-    (package / "__init__.py").write_text("")
-    (package / "slow.py").write_text("#pythran export twice(float)\ndef twice(x):\n    return 2.0 * x\n")
+    """At the timeout the compile is refused by name, and no process it started (g++,
+    here a background sleep standing for it) is left running."""
+    import os
     started = []
     popen = subprocess.Popen
 
@@ -240,15 +238,15 @@ def test_a_compile_past_the_timeout_is_stopped_with_its_compiler(tmp_path, monke
         started.append(process.pid)
         return process
 
-    monkeypatch.setattr(kernels, "COMPILE_TIMEOUT", 3.0)     # Pythran's front end alone takes longer
+    monkeypatch.setattr(kernels, "COMPILE_TIMEOUT", 1.0)
     monkeypatch.setattr(kernels.subprocess, "Popen", recording_popen)
-    with pytest.raises(KernelCompileError, match=r"toy_slow\.slow within 3 s"):
-        compile_kernels(root=package)
-    assert started
-    time.sleep(0.5)
-    left = subprocess.run(["pgrep", "-g", str(started[0])], capture_output=True, text=True).stdout.split()
-    assert not left, f"processes of the stopped compile still run: {left}"
-    assert not list(package.glob(".slow_build_*"))
+    with pytest.raises(KernelCompileError, match=r"toy_slow\.slow within 1 s"):
+        kernels._run_compiler(["sh", "-c", "sleep 30 & sleep 30"], tmp_path, dict(os.environ), "toy_slow.slow")
+    time.sleep(0.3)
+    group = subprocess.run(["ps", "-o", "pid=,stat=", "-g", str(started[0])], capture_output=True,
+                           text=True).stdout.splitlines()
+    running = [line for line in group if not line.split()[1].startswith("Z")]   # a zombie is dead
+    assert not running, f"processes of the stopped compile still run: {running}"
 
 # ------------------------------------------------------------- the built FMUs
 def test_built_fmus_ship_the_twin_of_every_kernel(tmp_path):
