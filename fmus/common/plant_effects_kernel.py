@@ -39,7 +39,8 @@ import math
 
 import numpy as np
 
-from .rigid_body_kernel import euler_rate_rows, pose_rate_into, rk4_steps, rotation_rows, wrap_angle
+from .rigid_body_kernel import (euler_rate_rows, pose_rate_into, rk4_combine_into, rk4_stage_into,
+                                rk4_steps, rotation_rows, wrap_angle)
 
 ROLL = 9                              # indices of roll and yaw in the state (eq 2)
 YAW = 11
@@ -163,29 +164,19 @@ def effects_derivative(x, target, lag, allocation, tau_disturbance, drag, linear
 def effects_rk4(x, target, dt, steps, lag, allocation, tau_disturbance, drag, linear_damping,
                 mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned):
     """``steps`` classical RK4 steps of size dt of :func:`effects_derivative`, the thrust
-    target, the disturbance and the current held (zero-order hold over the step).  The
-    stages are written in place, as in rigid_body_kernel.rk4_steps (each element the same
-    expression as y + dt/2 k1 etc.), by one call site of the derivative in a loop over
-    the four stages (with four call sites g++ took over ten minutes on the kernel)."""
-    n = x.shape[0]
+    target, the disturbance and the current held (zero-order hold over the step): the
+    stages of rigid_body_kernel.rk4_steps, written in place by its helpers, with one call
+    site of the derivative (with four, g++ took over ten minutes on this kernel)."""
     y = x.copy()
-    slopes = np.empty((4, n))                    # k1 .. k4
-    stage = np.empty(n)
-    half = 0.5 * dt
-    sixth = dt / 6.0
+    slopes = np.empty((4, y.shape[0]))                   # k1 .. k4
+    stage = np.empty(y.shape[0])
     for _ in range(steps):
-        for k in range(slopes.shape[0]):     # one call site (a literal 4 would be unrolled into four)
-            if k == 0:
-                stage[:] = y
-            else:
-                weight = dt if k == 3 else half
-                for i in range(n):
-                    stage[i] = y[i] + weight * slopes[k - 1, i]
+        for k in range(slopes.shape[0]):
+            rk4_stage_into(y, slopes, k, dt, stage)
             effects_derivative_into(stage, target, lag, allocation, tau_disturbance, drag, linear_damping,
                                     mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned,
                                     slopes[k])
-        for i in range(n):
-            y[i] = y[i] + sixth * (slopes[0, i] + 2.0 * slopes[1, i] + 2.0 * slopes[2, i] + slopes[3, i])
+        rk4_combine_into(y, slopes, dt)
     return y
 
 

@@ -172,34 +172,40 @@ def state_derivative(state, tau, drag, inverse_mass, added_mass, current_ned):
     return derivative
 
 
+def rk4_stage_into(x, slopes, k, dt, stage):
+    """The point at which the classical RK4 step from x evaluates its slope k (0..3):
+    x, x + dt/2 k1, x + dt/2 k2, x + dt k3, into ``stage`` (slopes: k1..k4 as rows).
+    Shared by every RK4 of the kernels (this one and plant_effects_kernel.effects_rk4)."""
+    if k == 0:
+        stage[:] = x
+    else:
+        weight = dt if k == 3 else 0.5 * dt
+        for i in range(x.shape[0]):
+            stage[i] = x[i] + weight * slopes[k - 1, i]
+
+
+def rk4_combine_into(x, slopes, dt):
+    """x + dt/6 (k1 + 2 k2 + 2 k3 + k4), in place: the end of the classical RK4 step."""
+    sixth = dt / 6.0
+    for i in range(x.shape[0]):
+        x[i] = x[i] + sixth * (slopes[0, i] + 2.0 * slopes[1, i] + 2.0 * slopes[2, i] + slopes[3, i])
+
+
 #pythran export rk4_steps(float[:], float[:], float, int, float[:], float[:], float[:], float[:])
 def rk4_steps(state, tau, dt, steps, drag, inverse_mass, added_mass, current_ned):
     """``steps`` classical fourth-order Runge-Kutta steps of size dt of eqs 3 and 9,
     with tau held (zero-order hold over the communication step).  The stages are
     written in place (no array per stage: the step is two dozen small allocations
-    cheaper), each element the same expression as x + dt/2 k1 etc."""
-    n = state.shape[0]
+    cheaper), by one call site of the derivative in a loop over the four slopes (a
+    literal range(4) would be unrolled into four, each compiled on its own)."""
     x = state.copy()
-    k1 = np.empty(n)
-    k2 = np.empty(n)
-    k3 = np.empty(n)
-    k4 = np.empty(n)
-    stage = np.empty(n)
-    half = 0.5 * dt
-    sixth = dt / 6.0
+    slopes = np.empty((4, x.shape[0]))                   # k1 .. k4
+    stage = np.empty(x.shape[0])
     for _ in range(steps):
-        state_derivative_into(x, tau, drag, inverse_mass, added_mass, current_ned, k1)
-        for i in range(n):
-            stage[i] = x[i] + half * k1[i]
-        state_derivative_into(stage, tau, drag, inverse_mass, added_mass, current_ned, k2)
-        for i in range(n):
-            stage[i] = x[i] + half * k2[i]
-        state_derivative_into(stage, tau, drag, inverse_mass, added_mass, current_ned, k3)
-        for i in range(n):
-            stage[i] = x[i] + dt * k3[i]
-        state_derivative_into(stage, tau, drag, inverse_mass, added_mass, current_ned, k4)
-        for i in range(n):
-            x[i] = x[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        for k in range(slopes.shape[0]):
+            rk4_stage_into(x, slopes, k, dt, stage)
+            state_derivative_into(stage, tau, drag, inverse_mass, added_mass, current_ned, slopes[k])
+        rk4_combine_into(x, slopes, dt)
     return x
 
 

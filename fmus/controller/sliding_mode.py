@@ -159,10 +159,13 @@ class SlidingModeController:
         self.gains = gains
         self.thrust_max = float(nominal.thrust_max)
         self.allocation = check_mode(allocation)
-        self._gains = tuple(np.array(v, dtype=float) for v in (gains.lam, gains.eta, gains.phi))
-        self._model = (self.model.mass_diagonal, self.model.added_mass, self.model.drag,
-                       float(gains.uncertainty_bound), self.model.allocation_inverse)
-        self._approach = (float(gains.approach_speed), float(gains.approach_rate))
+        #: The law's arguments after the inputs, in the kernel's order (sliding_mode's and
+        #: sliding_mode_outputs').
+        self._constants = (*(np.array(v, dtype=float) for v in (gains.lam, gains.eta, gains.phi)),
+                           self.model.mass_diagonal, self.model.added_mass, self.model.drag,
+                           float(gains.uncertainty_bound), self.model.allocation_inverse,
+                           self.thrust_max, self.allocation,
+                           float(gains.approach_speed), float(gains.approach_rate))
 
     def compute(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
                 acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -172,19 +175,17 @@ class SlidingModeController:
     def outputs(self, inputs: list[float]) -> list[float]:
         """[f, s] of :meth:`compute` from the controller contract's 30 inputs, the list of
         floats the FMU holds (the kernel takes it as it is: one call, no array made here)."""
-        try:
-            return sliding_law_kernel.sliding_mode_outputs(inputs, *self._gains, *self._model,
-                                                           self.thrust_max, self.allocation,
-                                                           *self._approach).tolist()
-        except ArithmeticError as error:
-            raise singular_pitch(error) from None
+        return self._kernel(sliding_law_kernel.sliding_mode_outputs, inputs).tolist()
 
     def _law(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
              acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The kernel's sliding_mode on contiguous float arrays."""
+        return self._kernel(sliding_law_kernel.sliding_mode, state, pose_d, rate_d, acceleration_d)
+
+    def _kernel(self, function, *inputs):
+        """``function`` of the kernel on ``inputs`` and the law's constants; the pitch
+        singularity as the project's error."""
         try:
-            return sliding_law_kernel.sliding_mode(state, pose_d, rate_d, acceleration_d,
-                                                   *self._gains, *self._model, self.thrust_max,
-                                                   self.allocation, *self._approach)
+            return function(*inputs, *self._constants)
         except ArithmeticError as error:
             raise singular_pitch(error) from None

@@ -46,7 +46,6 @@ from ..common.vehicle import VehicleDynamics, VehicleParameters
 from . import kalman_flow_kernel as _kalman_flow_kernel_source
 
 
-
 def _first_term_into(product, q, tau, flowed, term, total) -> None:
     np.multiply(tau, product + product.T + q, out=term)
     np.add(flowed, term, out=total)
