@@ -81,8 +81,7 @@ class SubjugatorEKF(SubjugatorSlave):
         self._publish()
 
     def step(self, current_time: float, step_size: float) -> None:
-        self.filter.step_from_inputs(self.inputs.get_floats(), step_size)
-        self._publish()
+        self.outputs.set_floats(self.filter.step_from_inputs(self.inputs.get_floats(), step_size))
 
     def internal_state(self) -> dict:
         return {"state": self.filter.state.tolist(), "covariance": self.filter.covariance.tolist()}

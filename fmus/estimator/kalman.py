@@ -67,7 +67,9 @@ NUMPY_HELPERS = {
     "sparse_product_into": lambda rows, b, out: np.matmul(rows, b, out=out),
     "first_term_into": _first_term_into,
     "next_term_into": _next_term_into,
-    "symmetric_part": lambda p: 0.5 * (p + p.T),
+    "symmetric_part_into": lambda p, out: np.multiply(0.5, p + p.T, out=out),
+    "transpose_into": lambda a, out: np.copyto(out, a.T),
+    "identity_into": lambda out: np.copyto(out, np.eye(out.shape[0])),
 }
 
 kalman_flow_kernel = compiled_or_source(_kalman_flow_kernel_source)
@@ -95,6 +97,8 @@ class ContinuousEKF:
         self.angles = ANGLE_MEASUREMENTS.astype(np.int64)
         self.state = np.asarray(state, dtype=float).copy()
         self.covariance = np.asarray(covariance, dtype=float).copy()
+        #: The kernel's scratch matrices, made once (its step then allocates no 12 x 12 matrix).
+        self.work = kalman_flow_kernel.workspace(len(self.state))
 
     def jacobian(self, state: np.ndarray) -> np.ndarray:
         """A of eq 39 for the nominal model."""
@@ -120,15 +124,16 @@ class ContinuousEKF:
             self.state, self.covariance, np.ascontiguousarray(measurement, float),
             self.variance, self.measured, self.angles)
 
-    def step_from_inputs(self, inputs: list[float], step: float) -> None:
+    def step_from_inputs(self, inputs: list[float], step: float) -> list[float]:
         """:meth:`step` from [z, motor commands] (a list of floats, as the FMU holds them): the
-        commands clipped to the nominal thrust_max and mapped to tau = B f in the same kernel call."""
+        commands clipped to the nominal thrust_max and mapped to tau = B f in the same kernel call,
+        x^ and P replaced in place.  Returns the FMU's outputs, [x^, diag(P)]."""
         model = self.model
         try:
-            self.state, self.covariance = kalman_flow_kernel.filter_step(
+            return kalman_flow_kernel.filter_step_into(
                 self.state, self.covariance, inputs, step, self.thrust_max, model.allocation,
                 model.drag, model.inverse_mass, model.added_mass, model.current_ned, self.process,
-                self.variance, self.measured, self.angles)
+                self.variance, self.measured, self.angles, self.work)
         except ArithmeticError as error:
             raise singular_pitch(error) from None
 

@@ -8,6 +8,9 @@ a BLAS library, which keeps the FMU free of native dependencies; the
 innovation system is solved by :func:`solve_spd` for the same reason.  Every
 array of a step is made once and written in place: Pythran allocates each
 temporary of an expression, and at 12 x 12 these cost more than the arithmetic.
+The FMU's call, :func:`filter_step_into`, makes none of its 12 x 12 matrices:
+they are the slots of a workspace that the caller keeps (:func:`workspace`),
+and the step's result is written into the caller's state and covariance.
 Interpreted, the loops would be slow, so fmus/estimator/kalman.py puts numpy's
 one-call equivalents in place of the helpers (the same operations).
 """
@@ -23,6 +26,20 @@ SERIES_RADIUS = 0.5
 ROUND_OFF = 2.220446049250313e-16     # np.finfo(float).eps
 ROLL = 9                              # indices of roll and yaw in the state (eq 2)
 YAW = 11
+#: The slots of :func:`workspace`, n x n each.  The prediction uses the first five
+#: (P flowed, A T, the term T_k, the series' sum, and the predicted P); the correction
+#: reads the predicted P and reuses the other slots.
+FLOWED = 0
+PRODUCT = 1
+TERM = 2
+TOTAL = 3
+PREDICTED = 4
+NOISE = 5
+SLOTS = 6
+JOSEPH = FLOWED                       # I - K H
+JOSEPH_P = PRODUCT                    # (I - K H) P
+JOSEPH_P_T = TERM                     # its transpose
+CORRECTED_T = TOTAL                   # P+ transposed, before it is made symmetric
 
 
 def product_into(a, b, out):
@@ -54,11 +71,18 @@ def product_into(a, b, out):
 def nonzero_rows(a):
     """The nonzero entries of a, row by row with k ascending: (row starts, columns, values),
     so that :func:`sparse_product_into` repeats no test of a zero (A of eq 39 enters ten
-    products a step).  Interpreted, kalman.py makes this a itself (numpy's product is dense)."""
+    products a step).  Counted first, so that the lists are as long as A has nonzeros (35 of
+    144: small blocks, which the allocator serves from its cache).  Interpreted, kalman.py
+    makes this a itself (numpy's product is dense)."""
     rows = a.shape[0]
+    count = 0
+    for i in range(rows):
+        for k in range(a.shape[1]):
+            if a[i, k] != 0.0:
+                count += 1
     starts = np.zeros(rows + 1, dtype=np.int64)
-    columns = np.zeros(rows * a.shape[1], dtype=np.int64)
-    values = np.zeros(rows * a.shape[1])
+    columns = np.zeros(count, dtype=np.int64)
+    values = np.zeros(count)
     count = 0
     for i in range(rows):
         starts[i] = count
@@ -110,13 +134,26 @@ def next_term_into(product, scale, term, total):
                 total[j, i] += t
 
 
-def symmetric_part(p):
-    """(P + P') / 2: the covariance kept exactly symmetric after each flow."""
-    out = np.empty((p.shape[0], p.shape[1]))
+def symmetric_part_into(p, out):
+    """out = (P + P') / 2: the covariance kept exactly symmetric after each flow."""
     for i in range(p.shape[0]):
         for j in range(p.shape[1]):
             out[i, j] = 0.5 * (p[i, j] + p[j, i])
-    return out
+
+
+def transpose_into(a, out):
+    """out = a'."""
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            out[j, i] = a[i, j]
+
+
+def identity_into(out):
+    """out = I."""
+    for i in range(out.shape[0]):
+        for j in range(out.shape[1]):
+            out[i, j] = 0.0
+        out[i, i] = 1.0
 
 
 def solve_spd(s, b):
@@ -148,10 +185,29 @@ def solve_spd(s, b):
     return x
 
 
+#pythran export workspace(int)
+def workspace(n):
+    """The scratch matrices of a filter step for n states, :data:`SLOTS` of n x n, made once by
+    the caller and passed to every :func:`filter_step_into`.  Separate matrices rather than one
+    3-D array: a slot of one is a view, which Pythran compiles into slower loops."""
+    return (np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n)),
+            np.zeros((n, n)))
+
+
 #pythran export lyapunov_flow(float[:,:] order(C), float[:,:] order(C), float[:,:] order(C), float)
 def lyapunov_flow(a, p, q, h):
+    """P(h) of :func:`lyapunov_flow_into`, as a new matrix (P is left as it is)."""
+    work = workspace(p.shape[0])
+    flowed = work[FLOWED]
+    flowed[:, :] = p
+    lyapunov_flow_into(a, flowed, q, h, work[PRODUCT], work[TERM], work[TOTAL])
+    return flowed.copy()
+
+
+def lyapunov_flow_into(a, flowed, q, h, product, term, total):
     """P(h) for P_dot = L(P) + Q, L(X) = A X + X A', with A and Q constant (eq 37
-    without its measurement term), exact up to round-off.
+    without its measurement term), exact up to round-off: ``flowed`` holds P on entry
+    and P(h) on return; ``product``, ``term`` and ``total`` are its scratch.
 
     The equation is linear with constant coefficients, so P(t) is analytic
     and its Taylor series converges for every t:
@@ -163,7 +219,7 @@ def lyapunov_flow(a, p, q, h):
     after the last T_k whose successor's bound, ||T_{k+1}|| <= theta^(k+1) /
     (k+1)! ||P + tau Q||, is below round-off.  The terms are symmetric (L maps
     symmetric matrices to symmetric ones), so L(T) = A T + (A T)'.  The products
-    skip A's zeros (:func:`nonzero_rows`), and every array is made once.
+    skip A's zeros (:func:`nonzero_rows`), and every term is summed in place.
     """
     column_sums = np.sum(np.abs(a), axis=0)
     if not np.isfinite(np.sum(column_sums)):      # (a max would skip a NaN when compiled)
@@ -177,11 +233,6 @@ def lyapunov_flow(a, p, q, h):
         terms += 1
         next_bound *= theta / (terms + 1)
     a_rows = nonzero_rows(a)
-    n = p.shape[0]
-    flowed = p.copy()
-    product = np.empty((n, n))                   # A T, the term T_k and the sum: made once,
-    term = np.empty((n, n))                      # written in place at every term
-    total = np.empty((n, n))
     for _ in range(substeps):
         sparse_product_into(a_rows, flowed, product)
         first_term_into(product, q, tau, flowed, term, total)          # T_1
@@ -189,28 +240,48 @@ def lyapunov_flow(a, p, q, h):
             sparse_product_into(a_rows, term, product)
             next_term_into(product, tau / k, term, total)              # T_k = tau / k L(T_{k-1})
         flowed[:, :] = total
-    return flowed
+
+
+def predict_into(state, covariance, tau, h, drag, inverse_mass, added_mass, current_ned, process, work):
+    """Flow 1: eq 36 and eq 37 without their measurement terms, A (eq 39) held
+    at x^(t): one RK4 step for the state (returned), the exact linear flow for P
+    (into work[PREDICTED]).  Nothing is written before both have been computed."""
+    a = state_jacobian(state, drag, inverse_mass)
+    new_state = rk4_steps(state, tau, h, 1, drag, inverse_mass, added_mass, current_ned)
+    flowed = work[FLOWED]
+    flowed[:, :] = covariance
+    lyapunov_flow_into(a, flowed, process, h, work[PRODUCT], work[TERM], work[TOTAL])
+    symmetric_part_into(flowed, work[PREDICTED])
+    return new_state
 
 
 #pythran export predict(float[:], float[:,:] order(C), float[:], float, float[:], float[:], float[:], float[:], float[:,:] order(C))
 def predict(state, covariance, tau, h, drag, inverse_mass, added_mass, current_ned, process):
-    """Flow 1: eq 36 and eq 37 without their measurement terms, A (eq 39) held
-    at x^(t): one RK4 step for the state, the exact linear flow for P."""
-    a = state_jacobian(state, drag, inverse_mass)
-    new_state = rk4_steps(state, tau, h, 1, drag, inverse_mass, added_mass, current_ned)
-    return new_state, symmetric_part(lyapunov_flow(a, covariance, process, h))
+    """:func:`predict_into`, returning (x^, P) predicted."""
+    work = workspace(state.shape[0])
+    new_state = predict_into(state, covariance, tau, h, drag, inverse_mass, added_mass, current_ned,
+                             process, work)
+    return new_state, work[PREDICTED].copy()
 
 
-#pythran export correct(float[:], float[:,:] order(C), float[:], float[:], int[:], int[:])
-def correct(state, covariance, measurement, variance, measured, angles):
+def correct_into(state, covariance, measurement, variance, measured, angles, work, new_state,
+                 new_covariance):
     """Flow 2: the measurement terms of eqs 36-38, solved exactly over the step
     with z held: the discrete update with the sensor variances R/h, in Joseph form,
 
         K = P H' (H P H' + R/h)^-1,  x^+ = x^ + K (z - H x^),
-        P+ = (I - K H) P (I - K H)' + K (R/h) K'.
+        P+ = (I - K H) P (I - K H)' + K (R/h) K',
 
+    into ``new_state`` and ``new_covariance`` (``covariance`` is work[PREDICTED]).
     H (eq 39) selects the states ``measured``, so H x^, H P H' and P H' are
     picked out of x^ and P; ``angles`` are the measurements whose residuals wrap.
+
+    P+ is computed transposed, (P+)' = (I - K H) ((I - K H) P)' + (K R/h) K', so that
+    both products have I - K H or K on the left and skip its zeros
+    (:func:`product_into`): I - K H is the identity in its unmeasured columns.  Each
+    entry is the same products, commuted, summed in the same order as in P+ itself, and
+    (P + P') / 2 is the same for a matrix and its transpose: the result is the same to
+    the bit, at 1200 multiply-adds for the second product instead of 1728.
     """
     n = state.shape[0]
     m = measured.shape[0]
@@ -227,7 +298,6 @@ def correct(state, covariance, measurement, variance, measured, angles):
     for j in angles:
         residual[j] = wrap_angle(residual[j])
     gain_t = solve_spd(innovation, h_p)                         # K' = (H P H' + R/h)^-1 H P'
-    new_state = np.empty(n)
     for i in range(n):
         correction = 0.0
         for j in range(m):
@@ -235,39 +305,71 @@ def correct(state, covariance, measurement, variance, measured, angles):
         new_state[i] = state[i] + correction
     new_state[ROLL] = wrap_angle(new_state[ROLL])
     new_state[YAW] = wrap_angle(new_state[YAW])
-    joseph = np.eye(n)                                          # I - K H
-    weighted = np.empty((n, m))                                 # K R/h
+    joseph = work[JOSEPH]
+    identity_into(joseph)
+    gain = np.empty((n, m))                                     # K
+    weighted_t = np.empty((m, n))                               # (K R/h)'
     for j in range(m):
         for i in range(n):
             joseph[i, measured[j]] -= gain_t[j, i]
-            weighted[i, j] = gain_t[j, i] * variance[j]
-    joseph_p = np.empty((n, n))
-    product_into(joseph, covariance, joseph_p)                         # (I - K H) P
-    p = np.empty((n, n))
-    product_into(joseph_p, np.ascontiguousarray(joseph.T), p)         # ... (I - K H)'
-    noise = np.empty((n, n))
-    product_into(weighted, gain_t, noise)                              # K R/h K'
-    p += noise
-    return new_state, symmetric_part(p)
+            gain[i, j] = gain_t[j, i]
+            weighted_t[j, i] = gain_t[j, i] * variance[j]
+    joseph_p = work[JOSEPH_P]
+    product_into(joseph, covariance, joseph_p)                       # (I - K H) P
+    joseph_p_t = work[JOSEPH_P_T]
+    transpose_into(joseph_p, joseph_p_t)
+    corrected_t = work[CORRECTED_T]
+    product_into(joseph, joseph_p_t, corrected_t)                    # ((I - K H) P (I - K H)')'
+    noise_t = work[NOISE]
+    product_into(gain, weighted_t, noise_t)                          # (K R/h K')'
+    corrected_t += noise_t
+    symmetric_part_into(corrected_t, new_covariance)
+
+
+#pythran export correct(float[:], float[:,:] order(C), float[:], float[:], int[:], int[:])
+def correct(state, covariance, measurement, variance, measured, angles):
+    """:func:`correct_into`, returning (x^, P) corrected."""
+    n = state.shape[0]
+    work = workspace(n)
+    predicted = work[PREDICTED]
+    predicted[:, :] = covariance
+    new_state = np.empty(n)
+    new_covariance = np.empty((n, n))
+    correct_into(state, predicted, measurement, variance, measured, angles, work, new_state,
+                 new_covariance)
+    return new_state, new_covariance
+
+
+def step_into(state, covariance, tau, h, measurement, drag, inverse_mass, added_mass, current_ned,
+              process, variance, measured, angles, work):
+    """One filter step of size h: :func:`predict_into`, then :func:`correct_into` (the
+    Lie-Trotter split of eqs 36-37, kalman.py), x^ and P replaced by the result in place."""
+    predicted = predict_into(state, covariance, tau, h, drag, inverse_mass, added_mass, current_ned,
+                             process, work)
+    correct_into(predicted, work[PREDICTED], measurement, variance, measured, angles, work, state,
+                 covariance)
 
 
 #pythran export step(float[:], float[:,:] order(C), float[:], float, float[:], float[:], float[:], float[:], float[:], float[:,:] order(C), float[:], int[:], int[:])
 def step(state, covariance, tau, h, measurement, drag, inverse_mass, added_mass, current_ned, process,
          variance, measured, angles):
-    """One filter step of size h: :func:`predict`, then :func:`correct` (the
-    Lie-Trotter split of eqs 36-37, kalman.py), in one call from Python."""
-    predicted, predicted_covariance = predict(state, covariance, tau, h, drag, inverse_mass, added_mass,
-                                              current_ned, process)
-    return correct(predicted, predicted_covariance, measurement, variance, measured, angles)
+    """:func:`step_into`, returning (x^, P) after the step (the arguments are left as they are)."""
+    new_state = state.copy()
+    new_covariance = covariance.copy()
+    step_into(new_state, new_covariance, tau, h, measurement, drag, inverse_mass, added_mass,
+              current_ned, process, variance, measured, angles, workspace(state.shape[0]))
+    return new_state, new_covariance
 
 
-#pythran export filter_step(float[:], float[:,:] order(C), float list, float, float, float[:,:] order(C), float[:], float[:], float[:], float[:], float[:,:] order(C), float[:], int[:], int[:])
-def filter_step(state, covariance, inputs, h, thrust_max, allocation, drag, inverse_mass, added_mass,
-                current_ned, process, variance, measured, angles):
-    """:func:`step` from the estimator FMU's inputs as they arrive, ``inputs`` = [z (the
+#pythran export filter_step_into(float[:], float[:,:] order(C), float list, float, float, float[:,:] order(C), float[:], float[:], float[:], float[:], float[:,:] order(C), float[:], int[:], int[:], (float[:,:] order(C), float[:,:] order(C), float[:,:] order(C), float[:,:] order(C), float[:,:] order(C), float[:,:] order(C)))
+def filter_step_into(state, covariance, inputs, h, thrust_max, allocation, drag, inverse_mass,
+                     added_mass, current_ned, process, variance, measured, angles, work):
+    """:func:`step_into` from the estimator FMU's inputs as they arrive, ``inputs`` = [z (the
     measurements), f (the six motor commands)] as the list the FMU holds them in (no numpy
     array made in Python): f is clipped to +-thrust_max and mapped to tau = B f (eq 12)
-    here, so that a step costs one call from Python."""
+    here, so that a step costs one call from Python.  ``state`` and ``covariance`` are
+    replaced by the step's result, ``work`` is :func:`workspace`'s, and the FMU's outputs,
+    [x^, diag(P)], are returned as a list."""
     m = measured.shape[0]
     motors = len(inputs) - m                     # (bounds from shapes: the loops stay loops)
     measurement = np.empty(m)
@@ -282,5 +384,11 @@ def filter_step(state, covariance, inputs, h, thrust_max, allocation, drag, inve
         for j in range(motors):
             total += allocation[i, j] * applied[j]
         tau[i] = total
-    return step(state, covariance, tau, h, measurement, drag, inverse_mass, added_mass, current_ned,
-                process, variance, measured, angles)
+    step_into(state, covariance, tau, h, measurement, drag, inverse_mass, added_mass, current_ned,
+              process, variance, measured, angles, work)
+    n = state.shape[0]
+    outputs = [0.0] * (2 * n)
+    for i in range(n):
+        outputs[i] = state[i]
+        outputs[n + i] = covariance[i, i]
+    return outputs

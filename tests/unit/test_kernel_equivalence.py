@@ -96,9 +96,11 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
                 ("step", (state, covariance, tau, 0.01, measurement, drag, inverse_mass, added_mass, current,
                           process, variance, MEASURED_INDEX.astype(np.int64),
                           ANGLE_MEASUREMENTS.astype(np.int64))),
-                ("filter_step", (state, covariance, np.concatenate([measurement, commands]).tolist(), 0.01,
-                                 NOMINAL.thrust_max, allocation, drag, inverse_mass, added_mass, current,
-                                 process, variance, measured, angles_measured))]
+                ("filter_step_into", (state, covariance, np.concatenate([measurement, commands]).tolist(), 0.01,
+                                      NOMINAL.thrust_max, allocation, drag, inverse_mass, added_mass, current,
+                                      process, variance, measured, angles_measured,
+                                      kalman_flow_kernel_source.workspace(12))),
+                ("workspace", (12,))]
     if name == "paper_plant_kernel":
         noise_std = np.array([NOISE_STD[n] for n in MEASURED_STATES])
         return [("paper_step", (state.tolist(), commands.tolist(), NOMINAL.thrust_max, allocation, 0.005, 2, drag, inverse_mass,
@@ -193,6 +195,11 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
             ("motor_groups", (dynamics.allocation_inverse,))]
 
 
+#: The exports that write into some of their arguments (by position): the result of a
+#: call is then those arguments as well as what it returns.
+WRITES_INTO = {"filter_step_into": (0, 1)}      # x^ and P (and its workspace, scratch)
+
+
 def _assert_close(compiled_result, source_result, where: str) -> None:
     if isinstance(source_result, tuple):
         assert isinstance(compiled_result, tuple) and len(compiled_result) == len(source_result), where
@@ -216,12 +223,27 @@ def test_compiled_twin_equals_the_source(kernel) -> None:
     rng = np.random.default_rng(20261215)
     for trial in range(25):
         for function, arguments in _cases(name, rng):
-            copies = tuple(a.copy() if isinstance(a, (np.ndarray, list)) else a for a in arguments)
+            given = tuple(_copy(a) for a in arguments)
+            copies = tuple(_copy(a) for a in arguments)
             expected = getattr(source, function)(*arguments)
-            _assert_close(getattr(twin, function)(*copies), expected, f"{name}.{function}, trial {trial}")
-            for original, copy in zip(arguments, copies):     # neither modifies its arguments
-                if isinstance(original, (np.ndarray, list)):
-                    np.testing.assert_array_equal(original, copy)
+            found = getattr(twin, function)(*copies)
+            written = WRITES_INTO.get(function, ())
+            where = f"{name}.{function}, trial {trial}"
+            _assert_close((found, *(copies[i] for i in written)), (expected, *(arguments[i] for i in written)),
+                          where)
+            for position, (original, copy, before) in enumerate(zip(arguments, copies, given)):
+                if isinstance(original, (np.ndarray, list)) and position not in written and not (
+                        position == len(arguments) - 1 and written):       # (the workspace is scratch)
+                    np.testing.assert_array_equal(original, before, err_msg=where)   # neither modifies
+                    np.testing.assert_array_equal(copy, before, err_msg=where)       # its arguments
+
+
+def _copy(argument):
+    if isinstance(argument, (np.ndarray, list)):
+        return argument.copy()
+    if isinstance(argument, tuple):                  # a workspace: a tuple of matrices
+        return tuple(a.copy() for a in argument)
+    return argument
 
 
 @pytest.mark.parametrize("theta", [math.pi / 2, -math.pi / 2 + 1e-3])
@@ -281,16 +303,20 @@ def test_the_filter_step_is_predict_then_correct_to_the_bit() -> None:
 
 
 def test_the_filter_step_from_inputs_is_the_step_of_the_clipped_thrust_to_the_bit() -> None:
-    """kalman_flow_kernel.filter_step (the EKF FMU's call) is step with tau = B sat(f), B f
-    summed as VehicleDynamics.thrust_to_tau sums it."""
+    """kalman_flow_kernel.filter_step_into (the EKF FMU's call) is step with tau = B sat(f), B f
+    summed as VehicleDynamics.thrust_to_tau sums it, written into x^ and P, whatever the
+    workspace held before; it returns [x^, diag(P)]."""
     rng = np.random.default_rng(18)
     dynamics = VehicleDynamics(NOMINAL)
     for module in (kalman_flow_kernel_source, kalman.kalman_flow_kernel):
+        work = tuple(rng.normal(size=(12, 12)) for _ in module.workspace(12))    # stale scratch
         for _ in range(10):
-            arguments = dict(_cases("kalman_flow_kernel", rng))["filter_step"]
-            state, covariance, inputs, h, thrust_max, _, *vehicle, process, variance, measured, angles = arguments
+            arguments = dict(_cases("kalman_flow_kernel", rng))["filter_step_into"]
+            state, covariance, inputs, h, thrust_max, _, *vehicle, process, variance, measured, angles, _ = arguments
             tau = dynamics.thrust_to_tau(np.clip(inputs[8:], -thrust_max, thrust_max))
             expected = module.step(state, covariance, tau, h, np.array(inputs[:8]), *vehicle, process, variance,
                                    measured, angles)
-            for e, f in zip(expected, module.filter_step(*arguments)):
+            outputs = module.filter_step_into(*arguments[:-1], work)
+            for e, f in zip(expected, (state, covariance)):
                 np.testing.assert_array_equal(f, e)
+            assert outputs == state.tolist() + np.diag(covariance).tolist()
