@@ -19,8 +19,7 @@ therefore split (Lie-Trotter) into the two flows whose sum is eqs 36-37:
    with constant coefficients, so its flow is computed exactly (to
    round-off): P(h) = e^{A h} P e^{A' h} + int_0^h e^{A s} G Q G' e^{A' s} ds
    (Van Loan, IEEE TAC 23(3), 1978), summed as the Taylor series of that
-   flow, cut where a bound of the remaining terms falls below round-off
-   (see kalman_flow_kernel.lyapunov_flow_into).  An exact flow keeps P symmetric
+   flow (see :func:`lyapunov_flow`).  An exact flow keeps P symmetric
    positive definite at any h, which RK4 does not once |eig A| h > 2.8;
 2. measurement, x^_dot = P H' R^-1 (z - H x^) and P_dot = -P H' R^-1 H P with
    z held over the step: solved exactly.  In information form the flow is
@@ -47,16 +46,14 @@ from ..common.vehicle import VehicleDynamics, VehicleParameters
 from . import kalman_flow_kernel as _kalman_flow_kernel_source
 
 
-def _first_term_into(product, q, tau, flowed, term, total) -> tuple[float, float]:
+def _first_term_into(product, q, tau, flowed, term, total) -> None:
     np.multiply(tau, product + product.T + q, out=term)
     np.add(flowed, term, out=total)
-    return float(np.abs(term).max()), float(np.abs(total).max())
 
 
-def _next_term_into(product, scale, term, total) -> float:
+def _next_term_into(product, scale, term, total) -> None:
     np.multiply(scale, product + product.T, out=term)
     total += term
-    return float(np.abs(term).max())
 
 
 #: Interpreted, numpy does in one call each what the kernel's written-out loops

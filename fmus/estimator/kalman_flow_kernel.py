@@ -20,18 +20,10 @@ import numpy as np
 
 from ..common.rigid_body_kernel import rk4_steps, state_jacobian, wrap_angle
 
-#: Largest ||L|| tau of one sub-step of :func:`lyapunov_flow` (the norm of the largest
-#: entry): the series then converges at least like 2^-k / k!, without cancellation.
+#: Largest ||L||_1 tau of one sub-step of :func:`lyapunov_flow`: the series
+#: then converges at least like 2^-k / k!, without cancellation.
 SERIES_RADIUS = 0.5
 ROUND_OFF = 2.220446049250313e-16     # np.finfo(float).eps
-#: Where :func:`lyapunov_flow_into` cuts its series: the bound of the terms left out,
-#: relative to the largest entry of P.  A quarter of round-off, so that the cut adds
-#: about as much error as the arithmetic does.  Measured on 300 random 12 x 12 problems
-#: against a 60-term series in long double, in eps max|P(h)|: median 1.2, 90th
-#: percentile 4.9, as with the a-priori cut this replaced (1.3 and 5.1); the worst, a
-#: step over which P grows 10^9-fold, 136 (57 before; a cut at a whole eps gave 230).
-#: On the paper's run it costs 0.2 terms a step more than a whole eps.
-SERIES_CUT = ROUND_OFF / 4.0
 ROLL = 9                              # indices of roll and yaw in the state (eq 2)
 YAW = 11
 #: The slots of :func:`workspace`, n x n each.  The prediction uses the first five
@@ -119,36 +111,27 @@ def sparse_product_into(rows, b, out):
 
 def first_term_into(product, q, tau, flowed, term, total):
     """T_1 = tau (A P + (A P)' + Q) of :func:`lyapunov_flow` into term, and total = P + T_1
-    (``product`` = A P); elementwise, in the order of that expression.  Returns the
-    largest |entry| of T_1 and of P + T_1 (the series' stopping rule)."""
-    largest_term = 0.0
-    largest_total = 0.0
+    (``product`` = A P); elementwise, in the order of that expression."""
     for i in range(term.shape[0]):
         for j in range(term.shape[1]):
             t = tau * (product[i, j] + product[j, i] + q[i, j])
             term[i, j] = t
             total[i, j] = flowed[i, j] + t
-            largest_term = max(largest_term, abs(t))
-            largest_total = max(largest_total, abs(total[i, j]))
-    return largest_term, largest_total
 
 
 def next_term_into(product, scale, term, total):
     """T_k = scale (A T + (A T)') of :func:`lyapunov_flow` into term, added to total
-    (``product`` = A T_{k-1}, ``scale`` = tau / k); returns its largest |entry|.  T_k is
-    symmetric to the bit (an entry and its mirror are the same two numbers added, and
-    IEEE addition commutes), so each pair is computed once."""
-    largest = 0.0
+    (``product`` = A T_{k-1}, ``scale`` = tau / k).  T_k is symmetric to the bit (an
+    entry and its mirror are the same two numbers added, and IEEE addition commutes),
+    so each pair is computed once."""
     for i in range(term.shape[0]):
         for j in range(i, term.shape[1]):
             t = scale * (product[i, j] + product[j, i])
             term[i, j] = t
             total[i, j] += t
-            largest = max(largest, abs(t))
             if j != i:
                 term[j, i] = t
                 total[j, i] += t
-    return largest
 
 
 def symmetric_part_into(p, out):
@@ -231,37 +214,31 @@ def lyapunov_flow_into(a, flowed, q, h, product, term, total):
         P(tau) = sum_k T_k,  T_0 = P,  T_1 = tau (L(P) + Q),  T_{k+1} = tau / (k+1) L(T_k),
     which is e^{A tau} P e^{A' tau} plus Van Loan's discrete process noise
     int_0^tau e^{A s} Q e^{A' s} ds (IEEE TAC 23(3), 1978); RK4 is this
-    series cut after T_4.  The terms are symmetric (L maps symmetric matrices to
-    symmetric ones), so L(T) = A T + (A T)'.
-
-    Where to cut it.  In the norm of the largest entry, |L(X)|_max <= 2 ||A||_inf
-    |X|_max (||A||_inf: A's largest row sum), so with theta = 2 ||A||_inf tau every
-    term bounds the next, |T_{k+1}| <= theta / (k+1) |T_k|, and all that follow T_k:
-        sum_{j>k} |T_j| <= |T_k| r / (1 - r),  r = theta / (k+1).
-    The step h is split into n sub-steps with theta <= 1/2 (so r <= 1/4), and the series
-    is cut after the first T_k whose tail bound is below :data:`SERIES_CUT` times the
-    largest entry of P + T_1.  A bound from the terms themselves: they fall much faster than
-    theta^k / k! does, because |T_1| is a small fraction of |P|: sampled every second of
-    the paper's first 30 s, the cut comes after 5-7 terms, where the a-priori bound
-    theta^(k+1) / (k+1)! < eps took 8-10.  The
-    products skip A's zeros (:func:`nonzero_rows`), and every term is summed in place.
+    series cut after T_4.  With ||L||_1 <= 2 ||A||_1, the step h is split
+    into n sub-steps with theta = ||L||_1 tau <= 1/2, and the series is cut
+    after the last T_k whose successor's bound, ||T_{k+1}|| <= theta^(k+1) /
+    (k+1)! ||P + tau Q||, is below round-off.  The terms are symmetric (L maps
+    symmetric matrices to symmetric ones), so L(T) = A T + (A T)'.  The products
+    skip A's zeros (:func:`nonzero_rows`), and every term is summed in place.
     """
-    row_sums = np.sum(np.abs(a), axis=1)
-    if not np.isfinite(np.sum(row_sums)):         # (a max would skip a NaN when compiled)
+    column_sums = np.sum(np.abs(a), axis=0)
+    if not np.isfinite(np.sum(column_sums)):      # (a max would skip a NaN when compiled)
         raise FloatingPointError("the Jacobian A of eq 39 is not finite: the estimate has diverged")
-    norm = 2.0 * np.max(row_sums)
+    norm = 2.0 * np.max(column_sums)
     substeps = max(1, int(math.ceil(norm * h / SERIES_RADIUS)))
     tau = h / substeps
     theta = norm * tau
+    terms, next_bound = 1, theta ** 2 / 2.0        # ||T_{k+1}|| / ||P|| <= theta^(k+1) / (k+1)!
+    while next_bound > ROUND_OFF:
+        terms += 1
+        next_bound *= theta / (terms + 1)
     a_rows = nonzero_rows(a)
     for _ in range(substeps):
         sparse_product_into(a_rows, flowed, product)
-        largest, reference = first_term_into(product, q, tau, flowed, term, total)      # T_1
-        k = 1
-        while largest * theta > (k + 1 - theta) * SERIES_CUT * reference:    # tail r / (1 - r)
-            k += 1
+        first_term_into(product, q, tau, flowed, term, total)          # T_1
+        for k in range(2, terms + 1):
             sparse_product_into(a_rows, term, product)
-            largest = next_term_into(product, tau / k, term, total)        # T_k = tau / k L(T_{k-1})
+            next_term_into(product, tau / k, term, total)              # T_k = tau / k L(T_{k-1})
         flowed[:, :] = total
 
 
