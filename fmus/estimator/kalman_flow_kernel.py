@@ -20,7 +20,7 @@ import numpy as np
 
 from ..common.rigid_body_kernel import rk4_steps, state_jacobian, wrap_angle
 
-#: Largest ||L||_1 tau of one sub-step of :func:`lyapunov_flow`: the series
+#: Largest ||L||_1 tau of one sub-step of :func:`lyapunov_flow_into`: the series
 #: then converges at least like 2^-k / k!, without cancellation.
 SERIES_RADIUS = 0.5
 ROUND_OFF = 2.220446049250313e-16     # np.finfo(float).eps
@@ -52,7 +52,7 @@ def product_into(a, b, out):
     tests/unit/test_kernel_equivalence.py).
 
     A zero a[i, k] is skipped: the Jacobian A of eq 39 has 35 nonzeros of 144
-    and I - K H of :func:`correct` has its unmeasured columns of the identity.
+    and I - K H of :func:`correct_into` has its unmeasured columns of the identity.
     Skipping changes no bit when b is finite: a product 0 * b[k, j] is +-0, and
     a sum that starts at +0 (and so is never -0) is unchanged by adding +-0 in
     IEEE 754 arithmetic.  (An infinite b[k, j] times a zero a[i, k] would have
@@ -110,7 +110,7 @@ def sparse_product_into(rows, b, out):
 
 
 def first_term_into(product, q, tau, flowed, term, total):
-    """T_1 = tau (A P + (A P)' + Q) of :func:`lyapunov_flow` into term, and total = P + T_1
+    """T_1 = tau (A P + (A P)' + Q) of :func:`lyapunov_flow_into` into term, and total = P + T_1
     (``product`` = A P); elementwise, in the order of that expression."""
     for i in range(term.shape[0]):
         for j in range(term.shape[1]):
@@ -120,7 +120,7 @@ def first_term_into(product, q, tau, flowed, term, total):
 
 
 def next_term_into(product, scale, term, total):
-    """T_k = scale (A T + (A T)') of :func:`lyapunov_flow` into term, added to total
+    """T_k = scale (A T + (A T)') of :func:`lyapunov_flow_into` into term, added to total
     (``product`` = A T_{k-1}, ``scale`` = tau / k).  T_k is symmetric to the bit (an
     entry and its mirror are the same two numbers added, and IEEE addition commutes),
     so each pair is computed once."""
@@ -214,7 +214,8 @@ def lyapunov_flow_into(a, flowed, q, h, product, term, total):
         P(tau) = sum_k T_k,  T_0 = P,  T_1 = tau (L(P) + Q),  T_{k+1} = tau / (k+1) L(T_k),
     which is e^{A tau} P e^{A' tau} plus Van Loan's discrete process noise
     int_0^tau e^{A s} Q e^{A' s} ds (IEEE TAC 23(3), 1978); RK4 is this
-    series cut after T_4.  With ||L||_1 <= 2 ||A||_1, the step h is split
+    series cut after T_4.  With ||L||_1 <= ||A||_1 + ||A'||_1 <= 2 max(||A||_1,
+    ||A||_inf) (A' on the right of X brings in A's row sums), the step h is split
     into n sub-steps with theta = ||L||_1 tau <= 1/2, and the series is cut
     after the last T_k whose successor's bound, ||T_{k+1}|| <= theta^(k+1) /
     (k+1)! ||P + tau Q||, is below round-off.  The terms are symmetric (L maps
@@ -224,7 +225,7 @@ def lyapunov_flow_into(a, flowed, q, h, product, term, total):
     column_sums = np.sum(np.abs(a), axis=0)
     if not np.isfinite(np.sum(column_sums)):      # (a max would skip a NaN when compiled)
         raise FloatingPointError("the Jacobian A of eq 39 is not finite: the estimate has diverged")
-    norm = 2.0 * np.max(column_sums)
+    norm = 2.0 * max(np.max(column_sums), np.max(np.sum(np.abs(a), axis=1)))
     substeps = max(1, int(math.ceil(norm * h / SERIES_RADIUS)))
     tau = h / substeps
     theta = norm * tau
@@ -308,11 +309,11 @@ def correct_into(state, covariance, measurement, variance, measured, angles, wor
     joseph = work[JOSEPH]
     identity_into(joseph)
     gain = np.empty((n, m))                                     # K
+    transpose_into(gain_t, gain)
     weighted_t = np.empty((m, n))                               # (K R/h)'
     for j in range(m):
         for i in range(n):
             joseph[i, measured[j]] -= gain_t[j, i]
-            gain[i, j] = gain_t[j, i]
             weighted_t[j, i] = gain_t[j, i] * variance[j]
     joseph_p = work[JOSEPH_P]
     product_into(joseph, covariance, joseph_p)                       # (I - K H) P
@@ -321,7 +322,7 @@ def correct_into(state, covariance, measurement, variance, measured, angles, wor
     corrected_t = work[CORRECTED_T]
     product_into(joseph, joseph_p_t, corrected_t)                    # ((I - K H) P (I - K H)')'
     noise_t = work[NOISE]
-    product_into(gain, weighted_t, noise_t)                          # (K R/h K')'
+    product_into(gain, weighted_t, noise_t)                          # K (K R/h)' = (K R/h K')'
     corrected_t += noise_t
     symmetric_part_into(corrected_t, new_covariance)
 
@@ -389,6 +390,6 @@ def filter_step_into(state, covariance, inputs, h, thrust_max, allocation, drag,
     n = state.shape[0]
     outputs = [0.0] * (2 * n)
     for i in range(n):
-        outputs[i] = state[i]
-        outputs[n + i] = covariance[i, i]
+        outputs[i] = float(state[i])                # (Python floats when interpreted too)
+        outputs[n + i] = float(covariance[i, i])
     return outputs

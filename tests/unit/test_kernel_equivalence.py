@@ -232,10 +232,10 @@ def test_compiled_twin_equals_the_source(kernel) -> None:
             _assert_close((found, *(copies[i] for i in written)), (expected, *(arguments[i] for i in written)),
                           where)
             for position, (original, copy, before) in enumerate(zip(arguments, copies, given)):
-                if isinstance(original, (np.ndarray, list)) and position not in written and not (
-                        position == len(arguments) - 1 and written):       # (the workspace is scratch)
-                    np.testing.assert_array_equal(original, before, err_msg=where)   # neither modifies
-                    np.testing.assert_array_equal(copy, before, err_msg=where)       # its arguments
+                # neither modifies its other arguments (a workspace, a tuple, is scratch)
+                if isinstance(original, (np.ndarray, list)) and position not in written:
+                    np.testing.assert_array_equal(original, before, err_msg=where)
+                    np.testing.assert_array_equal(copy, before, err_msg=where)
 
 
 def _copy(argument):
@@ -309,6 +309,7 @@ def test_the_filter_step_from_inputs_is_the_step_of_the_clipped_thrust_to_the_bi
     rng = np.random.default_rng(18)
     dynamics = VehicleDynamics(NOMINAL)
     for module in (kalman_flow_kernel_source, kalman.kalman_flow_kernel):
+        assert len(module.workspace(12)) == kalman_flow_kernel_source.SLOTS
         work = tuple(rng.normal(size=(12, 12)) for _ in module.workspace(12))    # stale scratch
         for _ in range(10):
             arguments = dict(_cases("kalman_flow_kernel", rng))["filter_step_into"]

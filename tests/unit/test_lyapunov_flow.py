@@ -31,6 +31,45 @@ def test_matches_a_converged_fine_integration(seed: int, scale: float, h: float)
     assert np.abs(lyapunov_flow(a, p, q, h) - reference).max() <= 1e-12 * np.abs(reference).max()
 
 
+def long_double_series(a: np.ndarray, p: np.ndarray, q: np.ndarray, h: float) -> np.ndarray:
+    """The flow's Taylor series to 60 terms in long double (x87: a 64-bit mantissa), on
+    sub-steps of ||A||_inf tau <= 1/4: converged far below double round-off."""
+    a, p, q = (np.asarray(x, np.longdouble) for x in (a, p, q))
+    substeps = max(1, int(np.ceil(4.0 * float(np.abs(a).sum(axis=1).max()) * h)))
+    tau = np.longdouble(h) / substeps
+    for _ in range(substeps):
+        term = tau * (a @ p + p @ a.T + q)
+        total = p + term
+        for k in range(2, 60):
+            term = tau / k * (a @ term + term @ a.T)
+            total = total + term
+        p = total
+    return p
+
+
+def test_every_entry_is_exact_to_round_off_of_its_own_scale() -> None:
+    """Variances that span six decades (as the EKF's position and rate variances do) each
+    come out within a few eps of their own scale sqrt(P_ii P_jj), not only of the largest
+    entry (measured worst of these 100 problems: 10.5 eps).  A series cut where the terms
+    fall below round-off of the largest entry left the small entries of the paper's P
+    5,400 eps off."""
+    if np.finfo(np.longdouble).eps > 1e-18:
+        pytest.skip("the reference needs an extended-precision long double (x87)")
+    rng = np.random.default_rng(7)
+    worst = 0.0
+    for _ in range(100):
+        scale, h = rng.choice([0.1, 0.5, 2.0]), float(rng.choice([0.01, 0.1]))
+        a = scale * rng.normal(size=(12, 12)) * (rng.random((12, 12)) < 0.3)      # sparse, as eq 39's A
+        m = rng.normal(size=(12, 12)) * 10.0 ** rng.uniform(-3.0, 0.0, 12)       # rows over 3 decades
+        p, q = m @ m.T, np.diag(rng.uniform(0.0, 1e-3, 12))
+        p = 0.5 * (p + p.T)
+        reference = long_double_series(a, p, q, h)
+        entry_scale = np.sqrt(np.outer(np.diag(reference), np.diag(reference))).astype(float)
+        error = np.abs(lyapunov_flow(a, p, q, h) - reference) / entry_scale
+        worst = max(worst, float(error.max()) / np.finfo(float).eps)
+    assert worst <= 16.0, f"{worst:.1f} eps"
+
+
 def test_closed_form_of_a_scalar_decay() -> None:
     """A = -a I, Q = q I: P(h) = e^{-2 a h} P + q (1 - e^{-2 a h}) / (2 a) I, exactly."""
     decay, noise, h = 3.4, 0.7, 2.0
