@@ -9,7 +9,9 @@ with five noise streams paid five times a step.
 
 For the FMU state a stream is where its current block began (the bit generator's
 state before it was drawn) and how many rows have been taken: a restore sets that
-state and draws the block again, which gives the same rows.
+state and draws the block again, which gives the same rows.  A stream with no row of a
+block pending (none drawn, none taken yet, or all taken) is the state its next block
+would be drawn from, so that the same stream has one state whichever way it got there.
 """
 from __future__ import annotations
 
@@ -54,6 +56,11 @@ class DrawBlock:
         self._taken += 1
         return row
 
+    def give_back(self) -> None:
+        """Un-take the row :meth:`next` or :meth:`next_array` gave last: the step that took
+        it was refused, and the next call gives that row again."""
+        self._taken -= 1
+
     def _draw_block(self) -> None:
         self._block_start = self._generator.bit_generator.state
         self._array = self._draw((self._rows, self.size))
@@ -63,8 +70,10 @@ class DrawBlock:
 
     def state(self) -> dict:
         """Where the stream is, JSON-ready (see the module's docstring)."""
-        if self._block_start is None:
+        if self._block_start is None or self._taken == len(self._list):   # no row pending
             return {"generator": self._generator.bit_generator.state, "taken": None}
+        if self._taken == 0:
+            return {"generator": self._block_start, "taken": None}
         return {"generator": self._block_start, "taken": self._taken}
 
     def restore(self, state: dict) -> None:

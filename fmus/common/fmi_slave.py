@@ -173,6 +173,13 @@ class SubjugatorSlave(Fmi2Slave):
     initial_outputs_use_inputs = False
     #: The kernel modules (fmus/common/compiled.py) the model computes with, for the log.
     kernels: tuple[ModuleType, ...] = ()
+    #: Whether the model's step() hands every Real input to a kernel that refuses a
+    #: non-finite one: the kernel raises ValueError, and the model calls
+    #: :meth:`_refuse_non_finite_input`, which names the input.  do_step then leaves the
+    #: check to the kernel, which makes it in nanoseconds where the check in Python
+    #: takes 0.4-1 us a step.  Integer bounds are checked here all the same.  A model
+    #: may set it per instance in setup() (the plant does: its effects' path does not).
+    kernel_checks_real_inputs = False
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
@@ -198,6 +205,7 @@ class SubjugatorSlave(Fmi2Slave):
         self.integer_specs: list[VariableSpec] = []
         self._strings: list[str] = []
         self._initialized = False        # True once setup() has built the model
+        self._checks_inputs = True       # whether do_step checks the inputs (_plan_input_checks)
 
     # ----------------------------------------------------------------- declaring
     def declare(self, causality: str, names: Sequence[str], starts: Sequence[float | None],
@@ -369,6 +377,7 @@ class SubjugatorSlave(Fmi2Slave):
         except Exception as error:  # reported, then fatal: the instance is unusable
             self._report(error)
             raise
+        self._plan_input_checks()
         self._initialized = True
         self._log_kernels()
 
@@ -387,7 +396,8 @@ class SubjugatorSlave(Fmi2Slave):
         try:
             if not step_size > 0.0 or not math.isfinite(step_size):
                 raise ModelError(f"communication step size = {step_size!r} must be positive")
-            self._validate_inputs(current_time)
+            if self._checks_inputs:
+                self._validate_inputs(current_time)
             self.step(current_time, step_size)
         except Exception as error:   # the step is refused (fmi2Discard), with the reason logged
             self._report(error, current_time)
@@ -439,6 +449,7 @@ class SubjugatorSlave(Fmi2Slave):
                 setattr(self, name, str(value))
             if state["initialized"]:
                 self.setup()                      # the derived model, from the restored parameters
+                self._plan_input_checks()
                 self.restore_internal_state(state["internal"])
                 self._real[:] = real              # setup() published outputs: put the saved ones back
                 self._integer[:] = integers
@@ -469,6 +480,12 @@ class SubjugatorSlave(Fmi2Slave):
             if getattr(self, name) < minimum:
                 raise ModelError(f"parameter {name} = {getattr(self, name)!r} must be >= {minimum}")
 
+    def _plan_input_checks(self) -> None:
+        """Whether do_step checks the inputs: not when there are none, nor when the
+        model's kernel checks the Reals and there is no Integer bound."""
+        reals = bool(self._input_runs) and not self.kernel_checks_real_inputs
+        self._checks_inputs = reals or bool(self._integer_bounds)
+
     def _validate_inputs(self, current_time: float) -> None:
         # One sum per run of adjacent input blocks: it is finite when every value is
         # (a NaN or an infinity propagates); only a sum that is not, which finite values
@@ -487,7 +504,8 @@ class SubjugatorSlave(Fmi2Slave):
                                  f"[{'' if low is None else low}, {'' if high is None else high}]")
 
     def _refuse_non_finite_input(self) -> None:
-        """Raise the ModelError naming the first non-finite input, if there is one."""
+        """Raise the ModelError naming the first non-finite input, if there is one (also
+        called by a model whose kernel refused its inputs: kernel_checks_real_inputs)."""
         for block in self._inputs:
             for name, value in zip(block.names, self._real[block.start:block.stop]):
                 if not math.isfinite(value):

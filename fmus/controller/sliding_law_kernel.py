@@ -23,6 +23,7 @@ POSE_D = 0
 RATE_D = 6
 ACCELERATION_D = 12
 STATE = 18
+LARGEST = 1.7976931348623157e308    # np.finfo(float).max
 
 
 def cross(a0, a1, a2, b0, b1, b2):
@@ -260,7 +261,12 @@ def sliding_mode_outputs(inputs, lam, eta, phi, mass, added_mass, drag, uncertai
                          allocation_inverse, thrust_max, allocation_mode, approach_speed, approach_rate):
     """[f, s] of :func:`sliding_mode` from a controller's 30 inputs as the FMU holds them:
     a list in the contract's order (POSE_D, RATE_D, ACCELERATION_D, STATE), taken in one
-    call (no numpy array made in Python)."""
+    call (no numpy array made in Python), and returned as a list.  A non-finite input is
+    refused with ValueError: the FMU leaves that check to this call
+    (SubjugatorSlave.kernel_checks_real_inputs) and then names the input."""
+    for value in inputs:
+        if not abs(value) <= LARGEST:                # NaN or +-inf
+            raise ValueError("an input is not finite")
     pose_d = np.empty(6)
     rate_d = np.empty(6)
     acceleration_d = np.empty(6)
@@ -274,7 +280,9 @@ def sliding_mode_outputs(inputs, lam, eta, phi, mass, added_mass, drag, uncertai
     forces, s = sliding_mode(state, pose_d, rate_d, acceleration_d, lam, eta, phi, mass, added_mass,
                              drag, uncertainty_bound, allocation_inverse, thrust_max, allocation_mode,
                              approach_speed, approach_rate)
-    outputs = np.empty(forces.shape[0] + s.shape[0])
-    outputs[:forces.shape[0]] = forces
-    outputs[forces.shape[0]:] = s
+    outputs = [0.0] * (forces.shape[0] + s.shape[0])
+    for i in range(forces.shape[0]):
+        outputs[i] = float(forces[i])                # (Python floats when interpreted too)
+    for i in range(s.shape[0]):
+        outputs[forces.shape[0] + i] = float(s[i])
     return outputs

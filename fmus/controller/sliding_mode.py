@@ -174,8 +174,9 @@ class SlidingModeController:
 
     def outputs(self, inputs: list[float]) -> list[float]:
         """[f, s] of :meth:`compute` from the controller contract's 30 inputs, the list of
-        floats the FMU holds (the kernel takes it as it is: one call, no array made here)."""
-        return self._kernel(sliding_law_kernel.sliding_mode_outputs, inputs).tolist()
+        floats the FMU holds (the kernel takes it as it is and returns a list: one call, no
+        array made here).  A non-finite input raises ValueError."""
+        return self._kernel(sliding_law_kernel.sliding_mode_outputs, inputs)
 
     def _law(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
              acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

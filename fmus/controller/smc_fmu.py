@@ -11,6 +11,7 @@ class SubjugatorSMC(ControllerFmu):
     """Sliding-mode controller: reference and state in, motor forces and s out."""
 
     kernels = (sliding_law_kernel,)
+    kernel_checks_real_inputs = True        # sliding_mode_outputs refuses a non-finite input
     description = ("Slotine sliding-mode controller of the Subjugator paper (eqs 17-33) "
                    "with boundary layer, on the nominal vehicle model.")
 

@@ -34,6 +34,7 @@ class SubjugatorEKF(SubjugatorSlave):
 
     component = "estimator"
     kernels = (rigid_body_kernel, kalman_flow_kernel)
+    kernel_checks_real_inputs = True        # filter_step_into refuses a non-finite input
     description = ("Continuous extended Kalman filter of the Subjugator paper (eqs 34-39), "
                    "integrated by exact-measurement-flow splitting (stable at any step).")
     default_experiment = PAPER_EXPERIMENT
@@ -81,7 +82,12 @@ class SubjugatorEKF(SubjugatorSlave):
         self._publish()
 
     def step(self, current_time: float, step_size: float) -> None:
-        self.outputs.set_floats(self.filter.step_from_inputs(self.inputs.get_floats(), step_size))
+        try:
+            outputs = self.filter.step_from_inputs(self.inputs.get_floats(), step_size)
+        except ValueError:                  # the kernel refused a non-finite input
+            self._refuse_non_finite_input()
+            raise
+        self.outputs.set_floats(outputs)
 
     def internal_state(self) -> dict:
         return {"state": self.filter.state.tolist(), "covariance": self.filter.covariance.tolist()}

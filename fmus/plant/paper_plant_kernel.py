@@ -29,8 +29,10 @@ def paper_step(state, commands, thrust_max, allocation, dt, steps, drag, inverse
     """[x+ (12), z (measured.shape[0]), f (6)]: the state at the end of the step, its
     measurements (eq 35, ``noise`` the step's standard normal draws) and the applied
     motor forces.  ``state`` and ``commands`` are lists, as the FMU holds them (no numpy
-    array made in Python).  A state that is not finite is returned unwrapped, for the
-    caller's message to name its value."""
+    array made in Python), and the result is a list.  A state that is not finite is
+    returned unwrapped, for the caller's message to name its value.  A motor command that
+    is not finite is refused with ValueError: the FMU leaves that check to this call
+    (SubjugatorSlave.kernel_checks_real_inputs) and then names the input."""
     motors = len(commands)                       # (a bound from a length: the loops stay loops)
     start = np.empty(len(state))
     for i in range(len(state)):
@@ -38,6 +40,8 @@ def paper_step(state, commands, thrust_max, allocation, dt, steps, drag, inverse
     applied = np.empty(motors)
     for i in range(motors):
         f = commands[i]
+        if not abs(f) <= LARGEST:                                  # NaN or +-inf
+            raise ValueError("a motor command is not finite")
         applied[i] = -thrust_max if f < -thrust_max else (thrust_max if f > thrust_max else f)
     tau = np.empty(allocation.shape[0])                            # eq 12, tau = B f
     for i in range(allocation.shape[0]):
@@ -51,11 +55,13 @@ def paper_step(state, commands, thrust_max, allocation, dt, steps, drag, inverse
     if abs(x[YAW]) <= LARGEST:
         x[YAW] = wrap_angle(x[YAW])
     m = measured.shape[0]
-    values = np.empty(12 + m + motors)
-    values[:12] = x
+    values = [0.0] * (x.shape[0] + m + motors)     # (Python floats when interpreted too)
+    for i in range(x.shape[0]):
+        values[i] = float(x[i])
     for j in range(m):                                             # eq 35
-        values[12 + j] = x[measured[j]] + noise_std[j] * noise[j]
+        values[12 + j] = float(x[measured[j]] + noise_std[j] * noise[j])
     for j in angles:
         values[12 + j] = wrap_angle(values[12 + j])
-    values[12 + m:] = applied
+    for i in range(motors):
+        values[12 + m + i] = float(applied[i])
     return values

@@ -250,6 +250,7 @@ class SubjugatorPlant(SubjugatorSlave):
         #: Every effect off: the step is paper_plant_kernel.paper_step, one call.
         self.paper_only = not (self.structural or self.force_noise or self.thruster_effects or self.environment
                                or self.biased or self.dvl or not self.every_step)
+        self.kernel_checks_real_inputs = self.paper_only     # paper_step checks the motor commands
         d = self.dynamics
         self.noise_std_array = np.array(self.noise, dtype=float)
         self._paper_arguments = (d.drag, d.inverse_mass, d.added_mass, d.current_ned, self.noise_std_array)
@@ -327,9 +328,13 @@ class SubjugatorPlant(SubjugatorSlave):
             values = paper_plant_kernel.paper_step(
                 self.state, self.motor_input.get_floats(), self.thrust_max, self.dynamics.allocation,
                 self._dt, self._substeps, *self._paper_arguments, self.noise_draws.next_array(),
-                *self._measurement_positions).tolist()
+                *self._measurement_positions)
         except ArithmeticError as error:
             raise singular_pitch(error) from None
+        except ValueError:                  # paper_step refused a non-finite motor command
+            self.noise_draws.give_back()    # (the step is refused whole: its noise is not used)
+            self._refuse_non_finite_input()
+            raise
         state = values[:len(STATE_NAMES)]
         if not math.isfinite(sum(state)):
             self._refuse_diverged(state)

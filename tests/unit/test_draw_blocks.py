@@ -50,3 +50,18 @@ def test_rows_are_read_only_and_a_kind_is_checked() -> None:
         row[0] = 1.0
     with pytest.raises(KeyError, match="poisson"):
         DrawBlock(generator(), 2, "poisson")
+
+
+@pytest.mark.parametrize("taken", [0, 5, 15, 16])
+def test_a_row_given_back_leaves_the_stream_and_its_state_as_they_were(taken: int) -> None:
+    """A refused step gives its row back (the plant's, when a motor command is not
+    finite): the state is then the one before, also where the row drew a new block."""
+    block, reference = DrawBlock(generator(), 4, rows=16), DrawBlock(generator(), 4, rows=16)
+    for _ in range(taken):
+        block.next()
+        reference.next()
+    before = block.state()
+    row = block.next_array().tolist()
+    block.give_back()
+    assert block.state() == before
+    assert block.next() == row == reference.next()

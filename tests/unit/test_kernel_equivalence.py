@@ -267,6 +267,27 @@ def test_both_refuse_a_non_finite_jacobian_alike() -> None:
         adaptive_flow_kernel_source.transition_top(a, 0.01)
 
 
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_the_per_step_calls_refuse_a_non_finite_input_alike(bad: float) -> None:
+    """The three calls that check their FMU's Real inputs (kernel_checks_real_inputs)
+    raise ValueError, compiled and interpreted, before they write anything."""
+    rng = np.random.default_rng(21)
+    calls = (("kalman_flow_kernel", "filter_step_into", 2), ("sliding_law_kernel", "sliding_mode_outputs", 0),
+             ("paper_plant_kernel", "paper_step", 1))
+    for name, function, position in calls:
+        source, twin = KERNELS[name]
+        for module in (source, twin):
+            arguments = list(dict(_cases(name, rng))[function])
+            inputs = list(arguments[position])
+            inputs[int(rng.integers(0, len(inputs)))] = bad
+            arguments[position] = inputs
+            untouched = [_copy(a) for a in arguments]
+            with pytest.raises(ValueError, match="not finite"):
+                getattr(module, function)(*arguments)
+            for argument, copy in zip(arguments[:2], untouched[:2]):   # (x^ and P of the filter)
+                np.testing.assert_array_equal(argument, copy)
+
+
 def test_the_adaptive_step_is_predict_update_outputs_to_the_bit() -> None:
     """adaptive_flow_kernel.step (the FMU's one call a step) is predict, then update if a
     row is fused, then outputs, exactly, compiled and interpreted."""
