@@ -174,10 +174,10 @@ class SubjugatorSlave(Fmi2Slave):
     #: The kernel modules (fmus/common/compiled.py) the model computes with, for the log.
     kernels: tuple[ModuleType, ...] = ()
     #: Whether the model's step() hands every Real input to a kernel that refuses a
-    #: non-finite one: the kernel raises ValueError, and the model calls
-    #: :meth:`_refuse_non_finite_input`, which names the input.  do_step then leaves the
-    #: check to the kernel, which makes it in nanoseconds where the check in Python
-    #: takes 0.4-1 us a step.  Integer bounds are checked here all the same.  A model
+    #: non-finite one with ValueError (rigid_body_kernel.finite_length).  do_step then
+    #: leaves the check to the kernel, which makes it in nanoseconds where the check in
+    #: Python takes 0.4-1 us a step, and reports the refusal as the error naming the
+    #: input (:meth:`_named`).  Integer bounds are checked here all the same.  A model
     #: may set it per instance in setup() (the plant does: its effects' path does not).
     kernel_checks_real_inputs = False
 
@@ -375,7 +375,7 @@ class SubjugatorSlave(Fmi2Slave):
             self._validate_parameters()
             self.setup()
         except Exception as error:  # reported, then fatal: the instance is unusable
-            self._report(error)
+            self._report(self._named(error))
             raise
         self._plan_input_checks()
         self._initialized = True
@@ -400,7 +400,7 @@ class SubjugatorSlave(Fmi2Slave):
                 self._validate_inputs(current_time)
             self.step(current_time, step_size)
         except Exception as error:   # the step is refused (fmi2Discard), with the reason logged
-            self._report(error, current_time)
+            self._report(self._named(error), current_time)
             return False
         return True
 
@@ -503,9 +503,19 @@ class SubjugatorSlave(Fmi2Slave):
                 raise ModelError(f"input {name} = {value!r} is outside "
                                  f"[{'' if low is None else low}, {'' if high is None else high}]")
 
+    def _named(self, error: Exception) -> Exception:
+        """The error to report: a kernel's refusal of the inputs (a ValueError, with
+        kernel_checks_real_inputs) as the ModelError naming the first non-finite one."""
+        if (self.kernel_checks_real_inputs and isinstance(error, ValueError)
+                and not isinstance(error, ModelError)):
+            try:
+                self._refuse_non_finite_input()
+            except ModelError as named:
+                return named
+        return error
+
     def _refuse_non_finite_input(self) -> None:
-        """Raise the ModelError naming the first non-finite input, if there is one (also
-        called by a model whose kernel refused its inputs: kernel_checks_real_inputs)."""
+        """Raise the ModelError naming the first non-finite input, if there is one."""
         for block in self._inputs:
             for name, value in zip(block.names, self._real[block.start:block.stop]):
                 if not math.isfinite(value):

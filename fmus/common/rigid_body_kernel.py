@@ -28,6 +28,18 @@ import numpy as np
 COS_PITCH_MIN = 1e-2
 
 TWO_PI = 2.0 * math.pi
+LARGEST = 1.7976931348623157e308    # np.finfo(float).max
+
+
+def finite_length(values):
+    """len(values), once every value is finite: NaN or +-inf raises ValueError.  The
+    per-step kernels check their FMU's inputs so (SubjugatorSlave.kernel_checks_real_inputs);
+    the callers compute with the length, for Pythran would drop an unused call, its
+    raise with it (docs/kernels.md)."""
+    for value in values:
+        if not abs(value) <= LARGEST:
+            raise ValueError("an input is not finite")
+    return len(values)
 
 
 #pythran export wrap_angle(float)

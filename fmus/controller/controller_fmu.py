@@ -110,9 +110,4 @@ class ControllerFmu(SubjugatorSlave):
 
     def _compute(self) -> None:
         ports = self.ports
-        try:
-            outputs = self.law.outputs(ports.inputs.get_floats())   # pose, rate, acceleration, state
-        except ValueError:                  # a kernel that refused a non-finite input
-            self._refuse_non_finite_input()
-            raise
-        ports.outputs.set_floats(outputs)
+        ports.outputs.set_floats(self.law.outputs(ports.inputs.get_floats()))   # pose, rate, acceleration, state

@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from ..common.rigid_body_kernel import (euler_rate_inverse_dot_rows, euler_rate_inverse_rows,
-                                        euler_rate_rows, matvec3, rotation_rows,
+                                        euler_rate_rows, finite_length, matvec3, rotation_rows,
                                         transposed_matvec3, wrap_angle)
 
 
@@ -23,7 +23,6 @@ POSE_D = 0
 RATE_D = 6
 ACCELERATION_D = 12
 STATE = 18
-LARGEST = 1.7976931348623157e308    # np.finfo(float).max
 
 
 def cross(a0, a1, a2, b0, b1, b2):
@@ -262,11 +261,9 @@ def sliding_mode_outputs(inputs, lam, eta, phi, mass, added_mass, drag, uncertai
     """[f, s] of :func:`sliding_mode` from a controller's 30 inputs as the FMU holds them:
     a list in the contract's order (POSE_D, RATE_D, ACCELERATION_D, STATE), taken in one
     call (no numpy array made in Python), and returned as a list.  A non-finite input is
-    refused with ValueError: the FMU leaves that check to this call
+    refused with ValueError (finite_length): the FMU leaves that check to this call
     (SubjugatorSlave.kernel_checks_real_inputs) and then names the input."""
-    for value in inputs:
-        if not abs(value) <= LARGEST:                # NaN or +-inf
-            raise ValueError("an input is not finite")
+    state = np.empty(finite_length(inputs) - STATE)
     pose_d = np.empty(6)
     rate_d = np.empty(6)
     acceleration_d = np.empty(6)
@@ -274,8 +271,7 @@ def sliding_mode_outputs(inputs, lam, eta, phi, mass, added_mass, drag, uncertai
         pose_d[i] = inputs[POSE_D + i]
         rate_d[i] = inputs[RATE_D + i]
         acceleration_d[i] = inputs[ACCELERATION_D + i]
-    state = np.empty(len(inputs) - STATE)
-    for i in range(len(inputs) - STATE):
+    for i in range(state.shape[0]):
         state[i] = inputs[STATE + i]
     forces, s = sliding_mode(state, pose_d, rate_d, acceleration_d, lam, eta, phi, mass, added_mass,
                              drag, uncertainty_bound, allocation_inverse, thrust_max, allocation_mode,

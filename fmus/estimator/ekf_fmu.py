@@ -82,12 +82,7 @@ class SubjugatorEKF(SubjugatorSlave):
         self._publish()
 
     def step(self, current_time: float, step_size: float) -> None:
-        try:
-            outputs = self.filter.step_from_inputs(self.inputs.get_floats(), step_size)
-        except ValueError:                  # the kernel refused a non-finite input
-            self._refuse_non_finite_input()
-            raise
-        self.outputs.set_floats(outputs)
+        self.outputs.set_floats(self.filter.step_from_inputs(self.inputs.get_floats(), step_size))
 
     def internal_state(self) -> dict:
         return {"state": self.filter.state.tolist(), "covariance": self.filter.covariance.tolist()}

@@ -18,13 +18,12 @@ import math
 
 import numpy as np
 
-from ..common.rigid_body_kernel import rk4_steps, state_jacobian, wrap_angle
+from ..common.rigid_body_kernel import finite_length, rk4_steps, state_jacobian, wrap_angle
 
 #: Largest ||L||_1 tau of one sub-step of :func:`lyapunov_flow_into`: the series
 #: then converges at least like 2^-k / k!, without cancellation.
 SERIES_RADIUS = 0.5
 ROUND_OFF = 2.220446049250313e-16     # np.finfo(float).eps
-LARGEST = 1.7976931348623157e308      # np.finfo(float).max
 ROLL = 9                              # indices of roll and yaw in the state (eq 2)
 YAW = 11
 #: The slots of :func:`workspace`, n x n each.  The prediction uses the first five
@@ -372,13 +371,10 @@ def filter_step_into(state, covariance, inputs, h, thrust_max, allocation, drag,
     here, so that a step costs one call from Python.  ``state`` and ``covariance`` are
     replaced by the step's result, ``work`` is :func:`workspace`'s, and the FMU's outputs,
     [x^, diag(P)], are returned as a list.  A non-finite input is refused with ValueError
-    before anything is computed: the FMU leaves that check to this call
+    before anything is computed (finite_length): the FMU leaves that check to this call
     (SubjugatorSlave.kernel_checks_real_inputs) and then names the input."""
-    for value in inputs:
-        if not abs(value) <= LARGEST:                # NaN or +-inf
-            raise ValueError("an input is not finite")
     m = measured.shape[0]
-    motors = len(inputs) - m                     # (bounds from shapes: the loops stay loops)
+    motors = finite_length(inputs) - m           # (bounds from shapes: the loops stay loops)
     measurement = np.empty(m)
     for j in range(m):
         measurement[j] = inputs[j]

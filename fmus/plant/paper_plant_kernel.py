@@ -16,7 +16,7 @@ time).
 """
 import numpy as np
 
-from ..common.rigid_body_kernel import rk4_steps, wrap_angle
+from ..common.rigid_body_kernel import finite_length, rk4_steps, wrap_angle
 
 ROLL = 9                              # indices of roll and yaw in the state (eq 2)
 YAW = 11
@@ -31,17 +31,15 @@ def paper_step(state, commands, thrust_max, allocation, dt, steps, drag, inverse
     motor forces.  ``state`` and ``commands`` are lists, as the FMU holds them (no numpy
     array made in Python), and the result is a list.  A state that is not finite is
     returned unwrapped, for the caller's message to name its value.  A motor command that
-    is not finite is refused with ValueError: the FMU leaves that check to this call
-    (SubjugatorSlave.kernel_checks_real_inputs) and then names the input."""
-    motors = len(commands)                       # (a bound from a length: the loops stay loops)
+    is not finite is refused with ValueError (finite_length): the FMU leaves that check to
+    this call (SubjugatorSlave.kernel_checks_real_inputs) and then names the input."""
+    motors = finite_length(commands)             # (a bound from a length: the loops stay loops)
     start = np.empty(len(state))
     for i in range(len(state)):
         start[i] = state[i]
     applied = np.empty(motors)
     for i in range(motors):
         f = commands[i]
-        if not abs(f) <= LARGEST:                                  # NaN or +-inf
-            raise ValueError("a motor command is not finite")
         applied[i] = -thrust_max if f < -thrust_max else (thrust_max if f > thrust_max else f)
     tau = np.empty(allocation.shape[0])                            # eq 12, tau = B f
     for i in range(allocation.shape[0]):

@@ -331,9 +331,8 @@ class SubjugatorPlant(SubjugatorSlave):
                 *self._measurement_positions)
         except ArithmeticError as error:
             raise singular_pitch(error) from None
-        except ValueError:                  # paper_step refused a non-finite motor command
-            self.noise_draws.give_back()    # (the step is refused whole: its noise is not used)
-            self._refuse_non_finite_input()
+        except ValueError:                  # paper_step refused a non-finite motor command:
+            self.noise_draws.give_back()    # the step is refused whole, its noise unused
             raise
         state = values[:len(STATE_NAMES)]
         if not math.isfinite(sum(state)):

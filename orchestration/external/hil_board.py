@@ -38,7 +38,7 @@ def default_controller() -> SlidingModeController:
 
 def reply_to(law: SlidingModeController, frame: Frame) -> bytes:
     """The REPLY to one decoded REQUEST."""
-    return encode_reply(frame.sequence, frame.time, law.outputs([float(v) for v in frame.values]))
+    return encode_reply(frame.sequence, frame.time, law.outputs(list(frame.values)))
 
 
 def answer(law: SlidingModeController, datagram: bytes) -> bytes:

@@ -53,8 +53,9 @@ def test_every_entry_is_exact_to_round_off_of_its_own_scale() -> None:
     entry (measured worst of these 100 problems: 10.5 eps).  A series cut where the terms
     fall below round-off of the largest entry left the small entries of the paper's P
     5,400 eps off."""
-    if np.finfo(np.longdouble).eps > 1e-18:
-        pytest.skip("the reference needs an extended-precision long double (x87)")
+    assert np.finfo(np.longdouble).eps < 1e-18, (
+        "the reference needs an extended-precision long double (x87, as on linux x86_64, "
+        "the platform the kernels are built for)")
     rng = np.random.default_rng(7)
     worst = 0.0
     for _ in range(100):
