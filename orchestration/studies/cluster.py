@@ -3,9 +3,10 @@
 The sweep's files (the system and every FMU, named by content: .bundle) travel
 once to every worker, in a worker plugin that writes them into the worker's
 local directory; a worker that joins later gets them too.  Each task names its
-files by key, runs in a reusable run process of that worker (.pool: a crashing
-run takes its process down, not the worker) and returns its RunReport, metrics
-and path included, which the client writes.  Nothing in a task is a client path.
+files by key, runs in one of the sweep's reusable run processes on that worker
+(.pool: a crashing run takes its process down, not the worker) and returns its
+RunReport, metrics and path included, which the client writes.  Nothing in a task
+is a client path.  Each sweep has a plugin and run processes of its own.
 
 The client connects with ``distributed.Client(address)``, so a cluster secured as
 Dask documents it (TLS through the ``distributed.comm.tls`` configuration or the
@@ -30,7 +31,13 @@ from .runner import RunReport, RunTask
 FILES = "subjugator-files"
 SYSTEM = "system.pickle"
 
-_pools: dict[str, ProcessPool] = {}
+#: The worker's statistical profiler (distributed.worker.profile): it samples the task
+#: threads every 10 ms, but a sweep's task thread only waits for its run process, so
+#: during a sweep its samples show nothing and take CPU from the runs.
+PROFILER = ("profile", "profile-cycle")
+
+_pools: dict[tuple[str, str], ProcessPool] = {}    # (worker address, sweep) -> its run processes
+_paused: dict[str, tuple[list, int]] = {}    # worker address -> (profiler callbacks paused, sweeps)
 _pools_lock = threading.Lock()
 
 
@@ -45,11 +52,13 @@ def _write_once(path: Path, data: bytes) -> None:
 
 
 class SweepFiles(WorkerPlugin):
-    """Carries a sweep's files to each worker; ends the worker's run processes when
-    the sweep unregisters it."""
+    """Carries a sweep's files to each worker and starts the sweep's run processes
+    there; ends them when the sweep unregisters it.  Each sweep has its own plugin and
+    run processes, so sweeps that share a cluster (or their files) do not end each
+    other's runs."""
 
-    def __init__(self, bundle: Bundle) -> None:
-        self.name = f"subjugator-sweep-{bundle.digest}"
+    def __init__(self, bundle: Bundle, sweep: str) -> None:
+        self.name = sweep
         self.digest = bundle.digest
         self.blobs = {key: path.read_bytes() for key, path in bundle.files.items()}
         self.system = pickle.dumps(bundle.system)
@@ -59,28 +68,55 @@ class SweepFiles(WorkerPlugin):
         for key, data in self.blobs.items():
             _write_once(root / key, data)
         _write_once(root / self.digest / SYSTEM, self.system)
+        _pause_profiler(worker)
+        _worker_pool(worker, self.name).start()       # they boot while the client submits
 
     def teardown(self, worker) -> None:
         with _pools_lock:
-            pool = _pools.pop(worker.address, None)
+            pool = _pools.pop((worker.address, self.name), None)
         if pool is not None:
             pool.close()
+        _resume_profiler(worker)
 
 
-def _worker_pool(worker) -> ProcessPool:
+def _pause_profiler(worker) -> None:
+    """Stop the worker's profiler while sweeps are registered (the first one stops it)."""
     with _pools_lock:
-        pool = _pools.get(worker.address)
+        stopped, sweeps = _paused.get(worker.address, ([], 0))
+        if sweeps == 0:
+            callbacks = getattr(worker, "periodic_callbacks", {})
+            stopped = [pc for name in PROFILER if (pc := callbacks.get(name)) is not None and pc.is_running()]
+            for pc in stopped:
+                pc.stop()
+        _paused[worker.address] = (stopped, sweeps + 1)
+
+
+def _resume_profiler(worker) -> None:
+    """Start the profiler again as it was, when the last registered sweep ends."""
+    with _pools_lock:
+        stopped, sweeps = _paused.pop(worker.address, ([], 1))
+        if sweeps > 1:
+            _paused[worker.address] = (stopped, sweeps - 1)
+            return
+    for pc in stopped:
+        pc.start()
+
+
+def _worker_pool(worker, sweep: str) -> ProcessPool:
+    with _pools_lock:
+        pool = _pools.get((worker.address, sweep))
         if pool is None:
-            workdir = Path(worker.local_directory) / "subjugator-runs"
-            pool = _pools[worker.address] = ProcessPool(worker.state.nthreads, workdir)
+            workdir = Path(worker.local_directory) / "subjugator-runs" / sweep
+            pool = _pools[worker.address, sweep] = ProcessPool(worker.state.nthreads, workdir)
         return pool
 
 
-def run_on_worker(task: RunTask, digest: str, identities: dict[str, str]) -> RunReport:
-    """The Dask task: ``task``'s keys made files of this worker, then run in its pool."""
+def run_on_worker(task: RunTask, identities: dict[str, str], *, sweep: str, digest: str) -> RunReport:
+    """The Dask task: ``task``'s keys made files of this worker, then run in the sweep's
+    run processes there."""
     worker = get_worker()
     root = Path(worker.local_directory) / FILES
     system = pickle.loads((root / digest / SYSTEM).read_bytes())
     local = dataclasses.replace(task, system=localised(system, lambda key: root / key),
                                 replacements={c: str(root / k) for c, k in task.replacements.items()})
-    return _worker_pool(worker).run(local, identities)
+    return _worker_pool(worker, sweep).run(local, identities)

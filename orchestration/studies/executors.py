@@ -92,18 +92,16 @@ def run_dask(jobs: list[Job], scheduler: str, bundle: Bundle, done: Done) -> Non
     from .cluster import SweepFiles, run_on_worker
 
     jobs = _refused(jobs, done)
-    token = uuid.uuid4().hex[:8]
+    sweep = f"subjugator-sweep-{bundle.digest}-{uuid.uuid4().hex[:8]}"
     with Client(scheduler) as client:
-        plugin = SweepFiles(bundle)
+        plugin = SweepFiles(bundle, sweep)
         client.register_plugin(plugin)
-        specs, futures = {}, []
+        specs = {f"{sweep}-{job.spec.run_id}": job.spec for job in jobs}
+        futures = []
         try:
-            for job in jobs:
-                task = dataclasses.replace(job.task, system=None)    # each worker has it from the plugin
-                future = client.submit(run_on_worker, task, bundle.digest, job.identities,
-                                       key=f"subjugator-run-{job.spec.run_id}-{token}", pure=False)
-                specs[future.key] = job.spec
-                futures.append(future)
+            tasks = [dataclasses.replace(job.task, system=None) for job in jobs]   # each worker has it
+            futures = client.map(run_on_worker, tasks, [job.identities for job in jobs], sweep=sweep,
+                                 digest=bundle.digest, key=list(specs), pure=False)
             for future in as_completed(futures):
                 if future.status == "finished":
                     done(future.result())

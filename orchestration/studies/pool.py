@@ -80,6 +80,11 @@ class RunProcess:
                 env=child_environment(), start_new_session=True)
         self.loaded, self.runs = {}, 0
 
+    def start(self) -> None:
+        """Boot the child now, if it is not running, so that its first run does not wait for it."""
+        if self.process is None:
+            self._start()
+
     def fits(self, identities: dict[str, str]) -> bool:
         return all(self.loaded.get(name, key) == key for name, key in identities.items())
 
@@ -152,6 +157,11 @@ class ProcessPool:
             return self.interrupted(task) if self.closing.is_set() and report.status != "ok" else report
         finally:
             self.idle.put(process)
+
+    def start(self) -> None:
+        """Boot every run process that is not running (they boot in parallel)."""
+        for process in self.every:
+            process.start()
 
     @staticmethod
     def interrupted(task: RunTask) -> RunReport:

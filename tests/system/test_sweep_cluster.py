@@ -143,3 +143,42 @@ def test_a_run_that_crashes_on_a_worker_takes_neither_the_worker_nor_the_other_r
     assert code == 1 and [r["status"] for r in rows] == ["ok", "failed", "ok"]
     assert rows[1]["reason"].startswith("the run's process died (SIGSEGV)")
     assert before == after                    # the same worker, never restarted
+
+
+def profiler_running(dask_worker) -> bool:
+    return dask_worker.periodic_callbacks["profile"].is_running()
+
+
+def test_two_sweeps_of_one_system_share_a_cluster_at_once(tmp_path) -> None:
+    """Each sweep has its own worker plugin and run processes: the one that ends first
+    neither ends the other's runs nor takes its plugin; the workers' profiler is paused
+    while any sweep runs and running again after."""
+    import time
+
+    from distributed import Client, LocalCluster
+
+    from orchestration.process import subjugator_command
+
+    client = client_folder(tmp_path)
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=True, dashboard_address=None,
+                      local_directory=str(tmp_path / "dask")) as cluster, Client(cluster) as probe:
+        assert all(probe.run(profiler_running).values())
+        commands = [subjugator_command(*sweep_args(client, tmp_path / name, cluster.scheduler_address))
+                    + ["--seeds", "2"] for name in ("first", "second")]
+        for command in commands:
+            command[command.index("--stop-time") + 1] = "30"
+        sweeps = [subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                  for command in commands]
+        seen = set()
+        while any(s.poll() is None for s in sweeps):
+            seen.update(probe.run(profiler_running).values())
+            time.sleep(0.05)
+        said = [s.communicate()[1] for s in sweeps]
+        assert [s.returncode for s in sweeps] == [0, 0], said
+        assert False in seen                   # paused while the sweeps ran
+        assert all(probe.run(profiler_running).values())
+        left = probe.run(lambda dask_worker: [n for n in dask_worker.plugins if n.startswith("subjugator")])
+        assert list(left.values()) == [[]]      # both plugins gone with their sweeps
+    first, second = table(tmp_path / "first"), table(tmp_path / "second")
+    assert len(first) == 8 and [r["status"] for r in first] == ["ok"] * 8
+    assert (tmp_path / "first" / "table.csv").read_bytes() == (tmp_path / "second" / "table.csv").read_bytes()

@@ -1,0 +1,58 @@
+"""The sweep's worker plugin (orchestration/studies/cluster.py) pauses the Dask worker's
+profiler while sweeps are registered on it, and leaves it as it found it."""
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+from orchestration.studies import cluster
+
+
+class Callback:
+    """Stands in for the tornado PeriodicCallback the worker keeps."""
+
+    def __init__(self, running: bool) -> None:
+        self.running = running
+
+    def is_running(self) -> bool:
+        return self.running
+
+    def stop(self) -> None:
+        self.running = False
+
+    def start(self) -> None:
+        self.running = True
+
+
+def worker(profile: bool = True) -> SimpleNamespace:
+    callbacks = {"profile": Callback(profile), "profile-cycle": Callback(profile), "heartbeat": Callback(True)}
+    return SimpleNamespace(address="tcp://worker:1", periodic_callbacks=callbacks)
+
+
+def running(w: SimpleNamespace) -> dict[str, bool]:
+    return {name: pc.is_running() for name, pc in w.periodic_callbacks.items()}
+
+
+def test_the_profiler_stops_with_the_first_sweep_and_starts_after_the_last() -> None:
+    w = worker()
+    cluster._pause_profiler(w)
+    cluster._pause_profiler(w)                   # a second sweep on the same worker
+    assert running(w) == {"profile": False, "profile-cycle": False, "heartbeat": True}
+    cluster._resume_profiler(w)
+    assert running(w) == {"profile": False, "profile-cycle": False, "heartbeat": True}
+    cluster._resume_profiler(w)
+    assert running(w) == {"profile": True, "profile-cycle": True, "heartbeat": True}
+    assert w.address not in cluster._paused
+
+
+def test_a_profiler_the_cluster_switched_off_stays_off() -> None:
+    w = worker(profile=False)
+    cluster._pause_profiler(w)
+    cluster._resume_profiler(w)
+    assert running(w) == {"profile": False, "profile-cycle": False, "heartbeat": True}
+
+
+def test_a_worker_without_a_profiler_is_left_alone() -> None:
+    w = SimpleNamespace(address="tcp://worker:2", periodic_callbacks={})
+    cluster._pause_profiler(w)
+    cluster._resume_profiler(w)
+    assert w.periodic_callbacks == {} and w.address not in cluster._paused
