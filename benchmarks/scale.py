@@ -11,7 +11,8 @@
   45 MB CSV as before and writing Parquet every 0.1 s, alternating;
 * sweep throughput on 2 workers (300 s paper runs): the local executor and a
   Dask LocalCluster of 2 worker processes (1 thread each, started beforehand),
-  alternating, and the local executor on 1 worker.
+  in alternating pairs (three, so that the ratio is a median of three: one pair
+  swings by 5 % or more here), and the local executor on 1 worker.
 
 Each figure is taken from runs that alternate, so that they see the same machine
 load; the load average is recorded with them.
@@ -127,14 +128,14 @@ def _sweep(out: Path, runs: int, workers: int, scheduler: str | None) -> dict:
             "tables": (out / "table.csv").read_bytes()}
 
 
-def sweeps(scratch: Path, runs: int, repeats: int) -> dict:
+def sweeps(scratch: Path, runs: int, pairs: int) -> dict:
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (str(REPO), os.environ.get("PYTHONPATH")) if p))
     cluster = subprocess.Popen([sys.executable, "-c", CLUSTER, str(scratch / "dask")], cwd=scratch, env=env,
                                stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     try:
         address = cluster.stdout.readline().strip()
         found: dict[str, list] = {"local": [], "dask": []}
-        for k in range(repeats):
+        for k in range(pairs):
             for name in (("local", "dask") if k % 2 == 0 else ("dask", "local")):
                 found[name].append(_sweep(scratch / f"{name}{k}", runs, 2, address if name == "dask" else None))
     finally:
@@ -161,7 +162,7 @@ def measure(runs: int, repeats: int, with_sweeps: bool = True, stop_time: float 
         result["whole_run"] = whole_runs(Path(scratch), 2 * repeats + 1)
         if with_sweeps:
             print(f"sweeps of {runs} runs: local and Dask on 2 workers, local on 1 ...", flush=True)
-            result["sweeps"] = sweeps(Path(scratch), runs, repeats)
+            result["sweeps"] = sweeps(Path(scratch), runs, 2 * repeats - 1)
     result["load_average_at_end"] = os.getloadavg()
     result["targets"] = targets(result)
     return result
@@ -229,7 +230,10 @@ def readme_lines(result: dict | None) -> list[str]:
                   + ", ".join(f"{r['runs_per_minute']:.1f}" for r in sw["local_2"]) + " runs/min, Dask "
                   + ", ".join(f"{r['runs_per_minute']:.1f}" for r in sw["dask_2"]) + " runs/min (load average "
                   + ", ".join(f"{r['load_average_1_min']:.1f}" for r in sw["local_2"] + sw["dask_2"])
-                  + f" at their starts); local on 1 worker ({sw['local_1']['runs']} runs) {sw['local_1']['runs_per_minute']:.1f} runs/min.  "
+                  + " at their starts), Dask over local pair by pair "
+                  + ", ".join(f"{d['runs_per_minute'] / loc['runs_per_minute']:.3f}"
+                              for loc, d in zip(sw["local_2"], sw["dask_2"]))
+                  + f" (the ratio is their median); local on 1 worker ({sw['local_1']['runs']} runs) {sw['local_1']['runs_per_minute']:.1f} runs/min.  "
                   f"The 2-worker sweeps' tables are identical: {sw['tables_identical']}.  On an idle machine "
                   f"the local sweep's CPU time, {sw['local_2'][0]['cpu_s'] / sw['local_2'][0]['runs']:.2f} s per run "
                   f"(client and run processes), would allow {2 * 60 * sw['local_2'][0]['runs'] / sw['local_2'][0]['cpu_s']:.1f}"
