@@ -16,6 +16,7 @@ toolkit installed (the same version): docs/clusters.md.
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import pickle
 import threading
@@ -57,9 +58,10 @@ class SweepFiles(WorkerPlugin):
     run processes, so sweeps that share a cluster (or their files) do not end each
     other's runs."""
 
-    def __init__(self, bundle: Bundle, sweep: str) -> None:
+    def __init__(self, bundle: Bundle, sweep: str, share: float) -> None:
         self.name = sweep
         self.digest = bundle.digest
+        self.share = share            # of each worker's threads that the runs will keep busy
         self.blobs = {key: path.read_bytes() for key, path in bundle.files.items()}
         self.system = pickle.dumps(bundle.system)
 
@@ -69,7 +71,8 @@ class SweepFiles(WorkerPlugin):
             _write_once(root / key, data)
         _write_once(root / self.digest / SYSTEM, self.system)
         _pause_profiler(worker)
-        _worker_pool(worker, self.name).start()       # they boot while the client submits
+        pool = _worker_pool(worker, self.name)
+        pool.start(math.ceil(self.share * len(pool.every)))      # they boot while the client submits
 
     def teardown(self, worker) -> None:
         with _pools_lock:

@@ -94,7 +94,8 @@ def run_dask(jobs: list[Job], scheduler: str, bundle: Bundle, done: Done) -> Non
     jobs = _refused(jobs, done)
     sweep = f"subjugator-sweep-{bundle.digest}-{uuid.uuid4().hex[:8]}"
     with Client(scheduler) as client:
-        plugin = SweepFiles(bundle, sweep)
+        threads = sum(client.nthreads().values())
+        plugin = SweepFiles(bundle, sweep, share=min(1.0, len(jobs) / threads) if threads else 1.0)
         client.register_plugin(plugin)
         specs = {f"{sweep}-{job.spec.run_id}": job.spec for job in jobs}
         futures = []

@@ -158,9 +158,10 @@ class ProcessPool:
         finally:
             self.idle.put(process)
 
-    def start(self) -> None:
-        """Boot every run process that is not running (they boot in parallel)."""
-        for process in self.every:
+    def start(self, count: int) -> None:
+        """Boot the first ``count`` run processes now (they boot in parallel); the others
+        start when a run needs them."""
+        for process in self.every[:count]:
             process.start()
 
     @staticmethod
