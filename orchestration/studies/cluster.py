@@ -19,6 +19,7 @@ import dataclasses
 import math
 import os
 import pickle
+import shutil
 import threading
 from pathlib import Path
 
@@ -79,6 +80,7 @@ class SweepFiles(WorkerPlugin):
             pool = _pools.pop((worker.address, self.name), None)
         if pool is not None:
             pool.close()
+            shutil.rmtree(pool.workdir, ignore_errors=True)    # what the runs printed, a crashed one's FMUs
         _resume_profiler(worker)
 
 

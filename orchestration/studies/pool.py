@@ -141,6 +141,7 @@ class ProcessPool:
 
     def __init__(self, size: int, workdir: Path, runs_per_process: int | None = None) -> None:
         workdir.mkdir(parents=True, exist_ok=True)
+        self.workdir = workdir
         self.limit = runs_per_process
         self.idle: queue.Queue[RunProcess] = queue.Queue()
         self.every = [RunProcess(workdir, n) for n in range(size)]

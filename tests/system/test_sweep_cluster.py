@@ -178,7 +178,8 @@ def test_two_sweeps_of_one_system_share_a_cluster_at_once(tmp_path) -> None:
         assert False in seen                   # paused while the sweeps ran
         assert all(probe.run(profiler_running).values())
         left = probe.run(lambda dask_worker: [n for n in dask_worker.plugins if n.startswith("subjugator")])
-        assert list(left.values()) == [[]]      # both plugins gone with their sweeps
+        assert list(left.values()) == [[]]      # both plugins gone with their sweeps, and their run folders
+    assert [p.name for p in (tmp_path / "dask").glob("**/subjugator-runs/*")] == []
     first, second = table(tmp_path / "first"), table(tmp_path / "second")
     assert len(first) == 8 and [r["status"] for r in first] == ["ok"] * 8
     assert (tmp_path / "first" / "table.csv").read_bytes() == (tmp_path / "second" / "table.csv").read_bytes()
