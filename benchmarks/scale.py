@@ -43,12 +43,13 @@ TARGET_DASK_SHORTFALL = 0.10
 SCALES = ("0.5", "0.6", "0.75", "0.8", "1", "1.25", "1.5", "2", "2.5", "3", "3.5", "4")
 
 CLUSTER = """
-import sys, time
+import logging, sys, time
 from distributed import LocalCluster
 cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
                        local_directory=sys.argv[1])
 print(cluster.scheduler_address, flush=True)
 sys.stdin.read()
+logging.getLogger("distributed").setLevel(logging.CRITICAL)   # workers that miss the closed scheduler say so
 cluster.close()
 """
 
