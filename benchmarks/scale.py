@@ -43,13 +43,12 @@ TARGET_DASK_SHORTFALL = 0.10
 SCALES = ("0.5", "0.6", "0.75", "0.8", "1", "1.25", "1.5", "2", "2.5", "3", "3.5", "4")
 
 CLUSTER = """
-import logging, sys, time
+import sys, time
 from distributed import LocalCluster
 cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
                        local_directory=sys.argv[1])
 print(cluster.scheduler_address, flush=True)
 sys.stdin.read()
-logging.getLogger("distributed").setLevel(logging.CRITICAL)   # workers that miss the closed scheduler say so
 cluster.close()
 """
 
@@ -131,17 +130,20 @@ def _sweep(out: Path, runs: int, workers: int, scheduler: str | None) -> dict:
 
 def sweeps(scratch: Path, runs: int, pairs: int) -> dict:
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (str(REPO), os.environ.get("PYTHONPATH")) if p))
-    cluster = subprocess.Popen([sys.executable, "-c", CLUSTER, str(scratch / "dask")], cwd=scratch, env=env,
-                               stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-    try:
-        address = cluster.stdout.readline().strip()
-        found: dict[str, list] = {"local": [], "dask": []}
-        for k in range(pairs):
-            for name in (("local", "dask") if k % 2 == 0 else ("dask", "local")):
-                found[name].append(_sweep(scratch / f"{name}{k}", runs, 2, address if name == "dask" else None))
-    finally:
-        cluster.stdin.close()
-        cluster.wait(timeout=60)
+    with open(scratch / "cluster.log", "w") as log:     # its workers' heartbeats to the closed scheduler, at the end
+        cluster = subprocess.Popen([sys.executable, "-c", CLUSTER, str(scratch / "dask")], cwd=scratch, env=env,
+                                   stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=log, text=True)
+        try:
+            address = cluster.stdout.readline().strip()
+            if not address:
+                raise RuntimeError(f"the LocalCluster did not start: {(scratch / 'cluster.log').read_text()[-2000:]}")
+            found: dict[str, list] = {"local": [], "dask": []}
+            for k in range(pairs):
+                for name in (("local", "dask") if k % 2 == 0 else ("dask", "local")):
+                    found[name].append(_sweep(scratch / f"{name}{k}", runs, 2, address if name == "dask" else None))
+        finally:
+            cluster.stdin.close()
+            cluster.wait(timeout=60)
     one = _sweep(scratch / "one", max(1, runs // 2), 1, None)
     tables = {r.pop("tables") for group in found.values() for r in group}
     one.pop("tables")
