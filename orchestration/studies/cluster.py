@@ -65,35 +65,55 @@ class SweepFiles(WorkerPlugin):
         self.share = share            # of each worker's threads that the runs will keep busy
         self.blobs = {key: path.read_bytes() for key, path in bundle.files.items()}
         self.system = pickle.dumps(bundle.system)
+        self.paused_on: set[str] = set()     # the workers whose profiler this plugin holds paused
 
     def setup(self, worker) -> None:
         root = Path(worker.local_directory) / FILES
         for key, data in self.blobs.items():
             _write_once(root / key, data)
         _write_once(root / self.digest / SYSTEM, self.system)
+        pool = ProcessPool(worker.state.nthreads, Path(worker.local_directory) / "subjugator-runs" / self.name)
+        with _pools_lock:
+            _pools[worker.address, self.name] = pool
         _pause_profiler(worker)
-        pool = _worker_pool(worker, self.name)
+        self.paused_on.add(worker.address)
         pool.start(math.ceil(self.share * len(pool.every)))      # they boot while the client submits
 
     def teardown(self, worker) -> None:
         with _pools_lock:
             pool = _pools.pop((worker.address, self.name), None)
         if pool is not None:
-            pool.close()
+            pool.close(kill=True)      # by now the sweep has its results, or has given them up
             shutil.rmtree(pool.workdir, ignore_errors=True)    # what the runs printed, a crashed one's FMUs
-        _resume_profiler(worker)
+        if worker.address in self.paused_on:
+            self.paused_on.discard(worker.address)
+            _resume_profiler(worker)
+
+
+def _stop_profiler(worker, stopped: list) -> None:
+    """Stop the profiler's callbacks that are running; add them to ``stopped``."""
+    callbacks = getattr(worker, "periodic_callbacks", {})
+    for name in PROFILER:
+        pc = callbacks.get(name)
+        if pc is not None and pc.is_running():
+            pc.stop()
+            stopped.append(pc)
 
 
 def _pause_profiler(worker) -> None:
-    """Stop the worker's profiler while sweeps are registered (the first one stops it)."""
+    """Stop the worker's profiler while sweeps are registered (counted, for overlapping sweeps)."""
     with _pools_lock:
         stopped, sweeps = _paused.get(worker.address, ([], 0))
-        if sweeps == 0:
-            callbacks = getattr(worker, "periodic_callbacks", {})
-            stopped = [pc for name in PROFILER if (pc := callbacks.get(name)) is not None and pc.is_running()]
-            for pc in stopped:
-                pc.stop()
+        _stop_profiler(worker, stopped)
         _paused[worker.address] = (stopped, sweeps + 1)
+
+
+def _hold_profiler(worker) -> None:
+    """Stop the profiler again if it started after the sweeps' set-up: a worker that joins
+    (or that its nanny restarts) sets its plugins up before it starts its timers."""
+    with _pools_lock:
+        if worker.address in _paused:
+            _stop_profiler(worker, _paused[worker.address][0])
 
 
 def _resume_profiler(worker) -> None:
@@ -107,21 +127,18 @@ def _resume_profiler(worker) -> None:
         pc.start()
 
 
-def _worker_pool(worker, sweep: str) -> ProcessPool:
-    with _pools_lock:
-        pool = _pools.get((worker.address, sweep))
-        if pool is None:
-            workdir = Path(worker.local_directory) / "subjugator-runs" / sweep
-            pool = _pools[worker.address, sweep] = ProcessPool(worker.state.nthreads, workdir)
-        return pool
-
-
 def run_on_worker(task: RunTask, identities: dict[str, str], *, sweep: str, digest: str) -> RunReport:
     """The Dask task: ``task``'s keys made files of this worker, then run in the sweep's
-    run processes there."""
+    run processes there; not run if the sweep's plugin has left the worker (the sweep
+    ended or gave up before this task started)."""
     worker = get_worker()
+    with _pools_lock:
+        pool = _pools.get((worker.address, sweep))
+    if pool is None:
+        return ProcessPool.interrupted(task)
+    _hold_profiler(worker)
     root = Path(worker.local_directory) / FILES
     system = pickle.loads((root / digest / SYSTEM).read_bytes())
     local = dataclasses.replace(task, system=localised(system, lambda key: root / key),
                                 replacements={c: str(root / k) for c, k in task.replacements.items()})
-    return _worker_pool(worker, sweep).run(local, identities)
+    return pool.run(local, identities)

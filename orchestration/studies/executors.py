@@ -5,6 +5,7 @@ never raises.  Ctrl-C ends the run processes and re-raises KeyboardInterrupt onc
 ``done`` has seen every run that finished."""
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import sys
 import tempfile
@@ -96,10 +97,10 @@ def run_dask(jobs: list[Job], scheduler: str, bundle: Bundle, done: Done) -> Non
     with Client(scheduler) as client:
         threads = sum(client.nthreads().values())
         plugin = SweepFiles(bundle, sweep, share=min(1.0, len(jobs) / threads) if threads else 1.0)
-        client.register_plugin(plugin)
         specs = {f"{sweep}-{job.spec.run_id}": job.spec for job in jobs}
         futures = []
         try:
+            client.register_plugin(plugin)      # inside: a set-up that fails on one worker is undone on all
             tasks = [dataclasses.replace(job.task, system=None) for job in jobs]   # each worker has it
             futures = client.map(run_on_worker, tasks, [job.identities for job in jobs], sweep=sweep,
                                  digest=bundle.digest, key=list(specs), pure=False)
@@ -109,8 +110,9 @@ def run_dask(jobs: list[Job], scheduler: str, bundle: Bundle, done: Done) -> Non
                 else:                     # the task itself failed (a worker lost too often, ...)
                     error = future.exception()
                     done(failed(specs[future.key], f"on the cluster: {type(error).__name__}: {error}"))
-        except KeyboardInterrupt:
+        except BaseException:           # Ctrl-C, or the client could not write a run: stop the rest
             client.cancel(futures)
             raise
         finally:
-            client.unregister_worker_plugin(plugin.name)
+            with contextlib.suppress(ValueError):     # "does not exist": its registration failed
+                client.unregister_worker_plugin(plugin.name)

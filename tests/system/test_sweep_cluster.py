@@ -149,6 +149,13 @@ def profiler_running(dask_worker) -> bool:
     return dask_worker.periodic_callbacks["profile"].is_running()
 
 
+def run_folders(dask_worker) -> list[str]:
+    try:
+        return sorted(os.listdir(os.path.join(dask_worker.local_directory, "subjugator-runs")))
+    except FileNotFoundError:
+        return []
+
+
 def test_two_sweeps_of_one_system_share_a_cluster_at_once(tmp_path) -> None:
     """Each sweep has its own worker plugin and run processes: the one that ends first
     neither ends the other's runs nor takes its plugin; the workers' profiler is paused
@@ -178,8 +185,8 @@ def test_two_sweeps_of_one_system_share_a_cluster_at_once(tmp_path) -> None:
         assert False in seen                   # paused while the sweeps ran
         assert all(probe.run(profiler_running).values())
         left = probe.run(lambda dask_worker: [n for n in dask_worker.plugins if n.startswith("subjugator")])
-        assert list(left.values()) == [[]]      # both plugins gone with their sweeps, and their run folders
-    assert [p.name for p in (tmp_path / "dask").glob("**/subjugator-runs/*")] == []
+        assert list(left.values()) == [[]]      # both plugins gone with their sweeps
+        assert list(probe.run(run_folders).values()) == [[]]       # and their run folders
     first, second = table(tmp_path / "first"), table(tmp_path / "second")
     assert len(first) == 8 and [r["status"] for r in first] == ["ok"] * 8
     assert (tmp_path / "first" / "table.csv").read_bytes() == (tmp_path / "second" / "table.csv").read_bytes()
