@@ -91,8 +91,7 @@ class RunProcess:
     def run(self, task: RunTask, identities: dict[str, str], limit: int | None) -> RunReport:
         if self.process is not None and (not self.fits(identities) or (limit and self.runs >= limit)):
             self.close()
-        if self.process is None:
-            self._start()
+        self.start()
         process = self.process            # close() from another thread may drop self.process
         try:
             send(process.stdin, task)
