@@ -3,8 +3,8 @@
 #
 #   sh docs/check_results_cited.sh        (from the checkout's root; exit 1 on a miss)
 #
-# Pages: README.md, CHANGELOG.md, docs/**/*.md, results/**/*.md, and the tests
-# (a test that reads a committed result needs it in git).  A cite is a path
+# Pages: README.md, docs/**/*.md, results/**/*.md, and the tests (a test that reads
+# a committed result needs it in git); not CHANGELOG.md, which names files that are gone.  A cite is a path
 # "results/..." anywhere, or, inside results/<folder>/, a path relative to the page
 # (`sign_function/metrics.json`, ![..](fig.png)).  Files that the commands write
 # again and git does not keep (run folders, time series, logs, per-run tables) may
@@ -40,7 +40,7 @@ def excused(path: str) -> bool:
     return ("/runs/" in f"/{path}/" or any(c in path for c in "<*") or Path(path).name in REGENERATED)
 
 
-pages = [Path("README.md"), Path("CHANGELOG.md"), *Path("docs").rglob("*.md"),
+pages = [Path("README.md"), *Path("docs").rglob("*.md"),
          *(Path(f) for f in tracked if f.endswith(".md")), *Path("tests").rglob("*.py")]
 missing, checked = [], 0
 for page in (p for p in pages if p.exists()):
