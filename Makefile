@@ -29,11 +29,16 @@ build: $(FMUS)
 run: build
 	$(PY) -m orchestration.cli paper --out results/paper
 
+# The studies (orchestration/studies/catalogue/, `subjugator study --list`): every run in
+# a run process, on all cores; add --workers N, --scheduler ADDRESS (Dask) or --resume
+# through STUDY_OPTIONS, e.g. `make realism STUDY_OPTIONS=--resume`.
+STUDY := $(PY) -m orchestration.cli study
+STUDY_OPTIONS ?=
+
 # The mission systems (square, station keeping, depth steps, survey), EKF in the loop,
 # metrics and figures in results/missions/<name>/; about 30 s.  See results/missions/README.md.
-MISSIONS := square station_keeping steps survey
 missions: build
-	for m in $(MISSIONS); do $(PY) -m orchestration.cli run --system systems/$$m.ssd --out results/missions/$$m || exit 1; done
+	$(STUDY) missions $(STUDY_OPTIONS)
 
 test: build
 	$(PY) -m pytest -q
@@ -46,76 +51,49 @@ clean:
 	rm -rf build out
 	find fmus -name '*_[0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f].*.so' -delete
 
-# Robustness study (issue 3): the paper's hydrodynamic scales, SMC and PD, 300 s,
-# with the EKF in the loop (Figure 3) and with true-state feedback; then the SMC's
-# uncertainty bound of eq 31 sized for the paper's 0.5-2 (1) beside 0-4 (3); about
-# 3-4 min on 2 cores.  See results/robustness/README.md.
-SCALES := --grid plant.hydro_scale=0.5,0.6,0.75,1,1.5,2,3,4
-SWEEP_GRID := $(SCALES) --grid controller=smc,pd --stop-time 300
-BOUND_GRID := $(SCALES) --grid controller.uncertainty_bound=1,3 --stop-time 300
+# The robustness study: the paper's hydrodynamic scales, SMC and PD, 300 s, with the EKF
+# in the loop (Figure 3) and with true-state feedback; then the SMC's uncertainty bound
+# of eq 31 sized for the paper's 0.5-2 (1) beside 0-4 (3); about 3-4 min on 2 cores.
+# See results/robustness/README.md.
 sweep: build
 	rm -rf results/robustness/ekf_in_loop results/robustness/truth_feedback results/robustness/truth_feedback_jacobi
-	$(PY) -m orchestration.cli sweep --system systems/paper.ssd $(SWEEP_GRID) --out results/robustness/ekf_in_loop
-	$(PY) -m orchestration.cli sweep --system systems/truth_feedback.ssd $(SWEEP_GRID) --out results/robustness/truth_feedback
-	$(PY) -m orchestration.cli sweep --system systems/truth_feedback.ssd --algorithm jacobi $(SWEEP_GRID) --out results/robustness/truth_feedback_jacobi
+	$(STUDY) robustness $(STUDY_OPTIONS)
 	$(MAKE) sweep-bound
 
 sweep-bound: build
 	rm -rf results/robustness/uncertainty_bound
-	$(PY) -m orchestration.cli sweep --system systems/truth_feedback.ssd $(BOUND_GRID) --out results/robustness/uncertainty_bound/truth_feedback
-	$(PY) -m orchestration.cli sweep --system systems/paper.ssd $(BOUND_GRID) --out results/robustness/uncertainty_bound/ekf_in_loop
+	$(STUDY) uncertainty-bound $(STUDY_OPTIONS)
 
 # How the previous revision's SMC gains were chosen with the scale allocation (results/robustness/
 # smc_tuning_saturation/ but pairs_*, see results/robustness/README.md); about 4 min on 2 cores.
-TUNE_FIXED := $(foreach d,u v w,--set controller.lambda_$(d)=3 --set controller.eta_$(d)=150) \
-	$(foreach d,p q r,--set controller.lambda_$(d)=2) \
-	--set controller.uncertainty_bound=1 --set controller.approach_rate=0
-TUNE_GRID := --grid controller.allocation=0,1,2 --grid controller.approach_speed=0,2 \
-	--grid controller.eta_p+controller.eta_q+controller.eta_r=20,30,35 \
-	$(foreach d,u v w p q r,--set controller.phi_$(d)=0.2)
-TUNE_LAYER := --grid controller.phi_u+controller.phi_v+controller.phi_w=0.02,0.05,0.1,0.2 \
-	--grid controller.phi_p+controller.phi_q+controller.phi_r=0.1,0.2 \
-	--set controller.allocation=1 --set controller.approach_speed=2 \
-	$(foreach d,p q r,--set controller.eta_$(d)=35)
-TUNED := results/robustness/smc_tuning_saturation
 # The re-tuning for the pairs allocation (the defaults of fmus/controller/sliding_mode.py):
-# truth feedback on the Jacobi master, 20 s (ITAE is the approach: the error is 1e-14 m
-# after it), then the chosen gains with the EKF in the loop, 300 s, with scale and pairs.
-PAIRS_FIXED := $(foreach d,u v w,--set controller.lambda_$(d)=3) \
-	$(foreach d,u v w p q r,--set controller.phi_$(d)=0.2) \
-	--set controller.uncertainty_bound=1 --set controller.approach_rate=0
-PAIRS_GRID := --grid controller.allocation=1,3 --grid controller.approach_speed=2,4 \
-	--grid controller.eta_u+controller.eta_v+controller.eta_w=150,180 \
-	--grid controller.eta_p+controller.eta_q+controller.eta_r=35,50 \
-	--grid controller.lambda_p+controller.lambda_q+controller.lambda_r=3,4
+# truth feedback on the Jacobi master, 20 s, then the chosen gains with the EKF in the loop,
+# 300 s, with scale and pairs.  Neither keeps its run folders.
+TUNED := results/robustness/smc_tuning_saturation
 tune-smc-pairs: build
 	rm -rf $(TUNED)/pairs_truth_jacobi $(TUNED)/pairs_ekf_in_loop
-	$(PY) -m orchestration.cli sweep --system systems/truth_feedback.ssd --algorithm jacobi --stop-time 20 $(PAIRS_GRID) $(PAIRS_FIXED) --no-plots --out $(TUNED)/pairs_truth_jacobi
-	$(PY) -m orchestration.cli sweep --system systems/paper.ssd --grid controller.allocation=1,3 --stop-time 300 --no-plots --out $(TUNED)/pairs_ekf_in_loop
+	$(STUDY) smc-tuning-pairs $(STUDY_OPTIONS)
 	rm -rf $(TUNED)/pairs_*/runs
 
 tune-smc: build
 	rm -rf $(TUNED)
-	$(PY) -m orchestration.cli sweep --system systems/truth_feedback.ssd --algorithm jacobi $(TUNE_GRID) $(TUNE_FIXED) --no-plots --out $(TUNED)/truth_jacobi
-	$(PY) -m orchestration.cli sweep --system systems/paper.ssd $(TUNE_GRID) $(TUNE_FIXED) --no-plots --out $(TUNED)/ekf_in_loop
-	$(PY) -m orchestration.cli sweep --system systems/paper.ssd $(TUNE_LAYER) $(TUNE_FIXED) --no-plots --out $(TUNED)/boundary_layer
+	$(STUDY) smc-tuning $(STUDY_OPTIONS)
 	rm -rf $(TUNED)/*/runs
 
-# Monte Carlo (issue 16): 4 scales x 2 controllers x 125 noise seeds = 1,000 runs of 30 s
-# (the approach and the first part of lap 1); about 4-6 min on 2 cores.  The run folders
+# Monte Carlo: 4 scales x 2 controllers x 125 noise seeds = 1,000 runs of 30 s (the
+# approach and the first part of lap 1); about 4-6 min on 2 cores.  The run folders
 # are not kept in git (.gitignore).  See results/montecarlo/README.md.
-MONTECARLO_GRID := --grid plant.hydro_scale=0.5,1,2,4 --grid controller=smc,pd --seeds 125 --stop-time 30
 montecarlo: build
 	rm -rf results/montecarlo/runs
-	$(PY) -m orchestration.cli sweep --system systems/paper.ssd $(MONTECARLO_GRID) --out results/montecarlo
+	$(STUDY) montecarlo $(STUDY_OPTIONS)
 
-# Issue 12: the loop on a vehicle that is not its filter's model.  The acceptance
-# cases (systems/adaptive.ssd at five scales, systems/dvl.ssd with a current and with
-# per-axis drag, systems/realistic.ssd over 20 seeds, a matched twin over 20 seeds,
-# systems/paper.ssd), each beside the paper's EKF on the same plant, 300 s; table,
-# summary.json and figures.  About 5-10 min on 2 cores.  See results/realism/README.md.
+# The realism study: the loop on a vehicle that is not its filter's model.  The
+# acceptance cases (systems/adaptive.ssd at five scales, systems/dvl.ssd with a current
+# and with per-axis drag, systems/realistic.ssd over 20 seeds, a matched twin over 20
+# seeds, systems/paper.ssd), each beside the paper's EKF on the same plant, 300 s;
+# table, summary.json and figures.  About 5-10 min on 2 cores.  See results/realism/README.md.
 realism: build
-	$(PY) -m orchestration.studies.realism --out results/realism
+	$(STUDY) realism $(STUDY_OPTIONS)
 
 # Issue 12's cost: the adaptive EKF's CPU time per step (each preset, beside the paper
 # EKF) and 7 pairs of 300 s realistic and paper runs (the median ratio: single pairs

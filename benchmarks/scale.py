@@ -1,16 +1,17 @@
-"""Issue 16's measurements, part of `make bench` (benchmarks/run_benchmarks.py):
+"""The scale measurements (the per-step floor, one whole run, sweep throughput), part of
+`make bench` (benchmarks/run_benchmarks.py):
 
 * the floor: the paper's graph of stand-in FMUs (orchestration/build/stand_ins.py:
   the same 4 components, 50 connections and declared Real connectors, no model),
   stepped by the same master, against the paper's system, alternating in fresh
   processes; the project's per-step cost is given as a multiple of the floor's.
-  The stand-ins are plain pythonfmu slaves (the issue's floor); the project's FMUs
+  The stand-ins are plain pythonfmu slaves (the floor as the target defines it); the project's FMUs
   let the wrapper read and write their stores directly (fmi_direct_store), so the
   floor of stand-ins that do the same is measured too and reported beside it;
 * one 300 s run as a whole process (`subjugator run --no-plots`), writing the
   45 MB CSV as before and writing Parquet every 0.1 s, alternating;
-* sweep throughput on 2 workers (300 s paper runs): the local executor and a
-  Dask LocalCluster of 2 worker processes (1 thread each, started beforehand),
+* sweep throughput on 2 workers (the bench-throughput study: 300 s paper runs): the
+  local executor and a Dask LocalCluster of 2 worker processes (1 thread each, started beforehand),
   in alternating pairs (three, so that the ratio is a median of three: one pair
   swings by 5 % or more here), and the local executor on 1 worker.
 
@@ -34,13 +35,13 @@ from statistics import median
 
 from orchestration.paths import PAPER_SYSTEM, REPO
 from orchestration.process import subjugator_command
+from orchestration.studies.catalogue.bench_throughput import STUDY as THROUGHPUT
 
-#: Issue 16's targets on this 2-core machine.
+#: The scale targets on this 2-core machine.
 TARGET_SWEEP_RUNS_PER_MIN = 45.0
 TARGET_WHOLE_RUN_S = 2.5
 TARGET_FLOOR_MULTIPLE = 2.5
 TARGET_DASK_SHORTFALL = 0.10
-SCALES = ("0.5", "0.6", "0.75", "0.8", "1", "1.25", "1.5", "2", "2.5", "3", "3.5", "4")
 
 CLUSTER = """
 import sys, time
@@ -113,14 +114,13 @@ def whole_runs(scratch: Path, repeats: int) -> dict:
 
 
 def _sweep(out: Path, runs: int, workers: int, scheduler: str | None) -> dict:
-    """``runs`` runs: up to 12 scales, over as many noise seeds as it takes."""
-    scales = ",".join(SCALES[:min(runs, len(SCALES))])
-    seeds = -(-runs // len(SCALES))
+    """The bench-throughput study (orchestration/studies/catalogue/bench_throughput.py: 12
+    scales) over as many noise seeds as ``runs`` runs take."""
+    seeds = max(1, -(-runs // len(THROUGHPUT.parts[0].grid[0].split(","))))
     options = ["--scheduler", scheduler] if scheduler else ["--workers", str(workers)]
     options += ["--seeds", str(seeds)] if seeds > 1 else []
-    runs = min(runs, len(SCALES)) * seeds
-    command = subjugator_command("sweep", "--grid", f"plant.hydro_scale={scales}", "--no-plots",
-                                 "--out", str(out), *STOP, *options)
+    runs = len(THROUGHPUT.parts[0].grid[0].split(",")) * seeds
+    command = subjugator_command("study", THROUGHPUT.name, "--no-plots", "--out", str(out), *STOP, *options)
     load = os.getloadavg()[0]
     wall, cpu = _timed(command)
     return {"workers": workers, "executor": "dask" if scheduler else "local", "runs": runs, "wall_s": wall,
@@ -228,7 +228,7 @@ def readme_lines(result: dict | None) -> list[str]:
     if "sweeps" in result:
         sw = result["sweeps"]
         runs = sw["local_2"][0]["runs"]
-        lines += ["", f"Sweeps of {runs} runs of 300 s (`subjugator sweep --grid plant.hydro_scale=... --seeds N`), "
+        lines += ["", f"Sweeps of {runs} runs of 300 s (`subjugator study bench-throughput --seeds N`), "
                   "alternating: local on 2 workers "
                   + ", ".join(f"{r['runs_per_minute']:.1f}" for r in sw["local_2"]) + " runs/min, Dask "
                   + ", ".join(f"{r['runs_per_minute']:.1f}" for r in sw["dask_2"]) + " runs/min (load average "

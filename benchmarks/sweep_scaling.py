@@ -1,6 +1,7 @@
-"""How the sweep scales with workers: the same small grid with --workers 1 and 2.
+"""How a sweep scales with workers: the bench-scaling study
+(orchestration/studies/catalogue/bench_scaling.py) with --workers 1 and 2.
 
-The issue asks for at least 1.7 times faster with 2 workers than with 1.
+The target is at least 1.7 times faster with 2 workers than with 1.
 Each sweep runs in its own process and writes its own table; all tables
 are compared bit for bit as well.  The machine's load average is
 recorded before and after, and so is the parallelism the machine actually
@@ -22,12 +23,10 @@ import time
 from pathlib import Path
 from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO
 from orchestration.process import subjugator_command
+from orchestration.studies.catalogue.bench_scaling import STUDY as SCALING
 
-#: Four runs of the paper's 300 s (scales of Figure 9 and 2), long enough that
-#: process start-up (about 1 s per run) is a small part of each.
-GRID = ["--grid", "plant.hydro_scale=0.6,1,2,4", "--grid", "controller=smc"]
-RUNS = 4
-STOP_TIME = "300"
+PART = SCALING.parts[0]
+
 #: Each worker count is timed this many times, alternating, and the fastest
 #: counts: other processes on a shared machine only ever add time.
 REPEATS = 2
@@ -59,9 +58,9 @@ def private_system(scratch: Path) -> Path:
 
 
 def timed_sweep(workers: int, out: Path, system: Path) -> float:
-    command = subjugator_command("sweep", *GRID, "--stop-time", STOP_TIME,
-               "--system", str(system), "--fmu-dir", str(system.parent.parent / "build" / "fmus"),
-               "--workers", str(workers), "--no-plots", "--out", str(out))
+    command = subjugator_command("study", SCALING.name, "--systems", str(system.parent),
+                                 "--fmu-dir", str(system.parent.parent / "build" / "fmus"),
+                                 "--workers", str(workers), "--no-plots", "--out", str(out))
     start = time.perf_counter()
     subprocess.run(command, cwd=REPO, check=True, stderr=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
     return time.perf_counter() - start
@@ -82,10 +81,12 @@ def main() -> int:
                 times[workers].append(timed_sweep(workers, out, system))
         tables = {p.read_bytes() for p in (Path(scratch) / "sweeps").glob("*/table.csv")}
         identical = len(tables) == 1
+        runs = next(iter(tables)).decode().strip().split("\n")[1:]
     wall_one, wall_two = min(times[1]), min(times[2])
     result = {
         "command": "python benchmarks/sweep_scaling.py",
-        "grid": " ".join(GRID), "stop_time_s": float(STOP_TIME), "runs": RUNS,
+        "study": SCALING.name, "grid": " ".join(f"--grid {g}" for g in PART.grid), "stop_time_s": PART.stop_time,
+        "runs": len(runs),
         "cpu_count": os.cpu_count(),
         "wall_times_1_worker_s": [round(t, 2) for t in times[1]],
         "wall_times_2_workers_s": [round(t, 2) for t in times[2]],

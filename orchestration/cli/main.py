@@ -14,12 +14,12 @@ import warnings
 
 from orchestration.errors import ConfigurationError
 
-from . import build, hil, libcosim, reports, run, ssp, sweep
+from . import build, hil, libcosim, reports, run, ssp, study, sweep
 
 #: The modules that add sub-commands, each through register(commands), in help order.
-COMMAND_MODULES = (build, run, sweep, reports, libcosim, ssp, hil)
+COMMAND_MODULES = (build, run, sweep, study, reports, libcosim, ssp, hil)
 #: The commands that run the project's FMUs or system files (an installed toolkit builds them first).
-NEEDS_FMUS = ("run", "paper", "sweep", "libcosim", "ssp-package", "ssp-tools", "systems")
+NEEDS_FMUS = ("run", "paper", "sweep", "study", "libcosim", "ssp-package", "ssp-tools", "systems")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -29,6 +29,7 @@ def parser() -> argparse.ArgumentParser:
                                          "  subjugator compare out/paper out/pd06\n"
                                          "  subjugator sweep --grid plant.hydro_scale=0.5,1,2 --grid controller=smc,pd "
                                          "--out out/sweep\n"
+                                         "  subjugator study --list\n"
                                          "`subjugator COMMAND --help` lists each command's options, units and defaults.",
                                   formatter_class=argparse.RawDescriptionHelpFormatter)
     top.add_argument("--version", action=_VersionAction)

@@ -1,4 +1,4 @@
-"""The files a sweep needs, named by content: the system's FMUs and the grid's
+"""The files a system's runs need, named by content: the system's FMUs and the runs'
 replacement FMUs, found once on the client.  Runs refer to them by key, never by
 the client's paths, so that a run can be carried out where those paths mean
 nothing (a Dask worker on another machine): there each key is a file that the
@@ -6,7 +6,9 @@ sweep's worker plugin wrote (.cluster), here it is the client's own file."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
+import pickle
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -37,10 +39,11 @@ class Bundle:
     identities: dict[str, str]                   # key -> the FMU's model identifier
     fallbacks: list[str]                         # components whose FMU is the built one (a copied file)
 
-    @property
+    @functools.cached_property
     def digest(self) -> str:
-        """One name for the whole set (the worker plugin's)."""
-        return hashlib.sha256("\n".join(sorted(self.files)).encode()).hexdigest()[:16]
+        """One name for the system and its files (on a cluster, where its system is kept)."""
+        text = "\n".join(sorted(self.files)).encode() + pickle.dumps(self.system)
+        return hashlib.sha256(text).hexdigest()[:16]
 
     def task(self, spec: RunSpec, experiment: Experiment, command: str,
              where: Callable[[str], Path]) -> tuple[RunTask, dict[str, str]] | str:

@@ -1,12 +1,13 @@
-"""A sweep on a Dask cluster that shares no filesystem with the client.
+"""A study's runs on a Dask cluster that shares no filesystem with the client.
 
-The sweep's files (the system and every FMU, named by content: .bundle) travel
+The study's files (each system and every FMU, named by content: .bundle) travel
 once to every worker, in a worker plugin that writes them into the worker's
 local directory; a worker that joins later gets them too.  Each task names its
-files by key, runs in one of the sweep's reusable run processes on that worker
-(.pool: a crashing run takes its process down, not the worker) and returns its
-RunReport, metrics and path included, which the client writes.  Nothing in a task
-is a client path.  Each sweep has a plugin and run processes of its own.
+system (by its bundle's digest) and its files by key, runs in one of the study's
+reusable run processes on that worker (.pool: a crashing run takes its process
+down, not the worker) and returns its RunReport, metrics and path included, which
+the client writes.  Nothing in a task is a client path.  Each study (each
+``subjugator sweep``, too) has a plugin and run processes of its own.
 
 The client connects with ``distributed.Client(address)``, so a cluster secured as
 Dask documents it (TLS through the ``distributed.comm.tls`` configuration or the
@@ -22,6 +23,7 @@ import pickle
 import shutil
 import threading
 from pathlib import Path
+from typing import Sequence
 
 from distributed import WorkerPlugin, get_worker
 
@@ -29,7 +31,7 @@ from .bundle import Bundle, localised
 from .pool import ProcessPool
 from .runner import RunReport, RunTask
 
-#: Under a worker's local directory: the sweeps' files, by key.
+#: Under a worker's local directory: the studies' files, by key.
 FILES = "subjugator-files"
 SYSTEM = "system.pickle"
 
@@ -54,24 +56,24 @@ def _write_once(path: Path, data: bytes) -> None:
 
 
 class SweepFiles(WorkerPlugin):
-    """Carries a sweep's files to each worker and starts the sweep's run processes
-    there; ends them when the sweep unregisters it.  Each sweep has its own plugin and
-    run processes, so sweeps that share a cluster (or their files) do not end each
+    """Carries a study's files to each worker and starts the study's run processes
+    there; ends them when the study unregisters it.  Each study has its own plugin and
+    run processes, so studies that share a cluster (or their files) do not end each
     other's runs."""
 
-    def __init__(self, bundle: Bundle, sweep: str, share: float) -> None:
+    def __init__(self, bundles: Sequence[Bundle], sweep: str, share: float) -> None:
         self.name = sweep
-        self.digest = bundle.digest
         self.share = share            # of each worker's threads that the runs will keep busy
-        self.blobs = {key: path.read_bytes() for key, path in bundle.files.items()}
-        self.system = pickle.dumps(bundle.system)
+        self.blobs = {key: path.read_bytes() for bundle in bundles for key, path in bundle.files.items()}
+        self.systems = {bundle.digest: pickle.dumps(bundle.system) for bundle in bundles}
         self.paused_on: set[str] = set()     # the workers whose profiler this plugin holds paused
 
     def setup(self, worker) -> None:
         root = Path(worker.local_directory) / FILES
         for key, data in self.blobs.items():
             _write_once(root / key, data)
-        _write_once(root / self.digest / SYSTEM, self.system)
+        for digest, system in self.systems.items():
+            _write_once(root / digest / SYSTEM, system)
         pool = ProcessPool(worker.state.nthreads, Path(worker.local_directory) / "subjugator-runs" / self.name)
         with _pools_lock:
             _pools[worker.address, self.name] = pool
@@ -127,10 +129,10 @@ def _resume_profiler(worker) -> None:
         pc.start()
 
 
-def run_on_worker(task: RunTask, identities: dict[str, str], *, sweep: str, digest: str) -> RunReport:
-    """The Dask task: ``task``'s keys made files of this worker, then run in the sweep's
-    run processes there; not run if the sweep's plugin has left the worker (the sweep
-    ended or gave up before this task started)."""
+def run_on_worker(task: RunTask, identities: dict[str, str], digest: str, *, sweep: str) -> RunReport:
+    """The Dask task: ``task``'s system (its bundle's ``digest``) and keys made files of
+    this worker, then run in the study's run processes there; not run if the study's
+    plugin has left the worker (the study ended or gave up before this task started)."""
     worker = get_worker()
     with _pools_lock:
         pool = _pools.get((worker.address, sweep))

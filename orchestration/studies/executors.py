@@ -1,4 +1,4 @@
-"""Carrying out a sweep's runs: in reusable local run processes (.pool) or on a Dask
+"""Carrying out a study's runs: in reusable local run processes (.pool) or on a Dask
 cluster (.cluster).  Either way every finished run comes back to the client as a
 RunReport, handed to ``done`` in the client's main thread as it arrives; a run
 never raises.  Ctrl-C ends the run processes and re-raises KeyboardInterrupt once
@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import hashlib
 import sys
 import tempfile
 import uuid
@@ -25,24 +26,26 @@ Done = Callable[[RunReport], None]
 
 @dataclass
 class Job:
-    """A planned run ready to go: its task and the FMUs it loads, or why it cannot run."""
+    """A planned run ready to go: its task and the FMUs it loads, or why it cannot run;
+    ``digest``: its system's bundle (the system a cluster worker gives it)."""
 
     spec: RunSpec
     task: RunTask | None
     identities: dict[str, str]
     refusal: str = ""
+    digest: str = ""
 
 
 class Progress:
     """A tqdm bar on stderr (runs done, failed, rate, ETA), shown when stderr is a
     terminal or when asked."""
 
-    def __init__(self, total: int, show: bool | None = None, initial: int = 0) -> None:
+    def __init__(self, total: int, show: bool | None = None, initial: int = 0, name: str = "sweep") -> None:
         from tqdm import tqdm
         interactive = hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
         self.failed = 0
         self.bar = tqdm(total=total, initial=initial, unit="run", dynamic_ncols=True, file=sys.stderr,
-                        disable=not (interactive if show is None else show), desc="sweep")
+                        disable=not (interactive if show is None else show), desc=name)
 
     def update(self, report: RunReport) -> None:
         if report.status == "failed":
@@ -86,24 +89,25 @@ def run_local(jobs: list[Job], workers: int, done: Done, runs_per_process: int |
             pool.close()
 
 
-def run_dask(jobs: list[Job], scheduler: str, bundle: Bundle, done: Done) -> None:
+def run_dask(jobs: list[Job], scheduler: str, bundles: list[Bundle], done: Done) -> None:
     """On the cluster at ``scheduler``: the files once per worker, the runs as tasks."""
     from distributed import Client, as_completed
 
     from .cluster import SweepFiles, run_on_worker
 
     jobs = _refused(jobs, done)
-    sweep = f"subjugator-sweep-{bundle.digest}-{uuid.uuid4().hex[:8]}"
+    digest = hashlib.sha256(" ".join(sorted(b.digest for b in bundles)).encode()).hexdigest()[:16]
+    sweep = f"subjugator-sweep-{digest}-{uuid.uuid4().hex[:8]}"
     with Client(scheduler) as client:
         threads = sum(client.nthreads().values())
-        plugin = SweepFiles(bundle, sweep, share=min(1.0, len(jobs) / threads) if threads else 1.0)
-        specs = {f"{sweep}-{job.spec.run_id}": job.spec for job in jobs}
+        plugin = SweepFiles(bundles, sweep, share=min(1.0, len(jobs) / threads) if threads else 1.0)
+        specs = {f"{sweep}-{job.spec.index}": job.spec for job in jobs}
         futures = []
         try:
             client.register_plugin(plugin)      # inside: a set-up that fails on one worker is undone on all
             tasks = [dataclasses.replace(job.task, system=None) for job in jobs]   # each worker has it
-            futures = client.map(run_on_worker, tasks, [job.identities for job in jobs], sweep=sweep,
-                                 digest=bundle.digest, key=list(specs), pure=False)
+            futures = client.map(run_on_worker, tasks, [job.identities for job in jobs],
+                                 [job.digest for job in jobs], sweep=sweep, key=list(specs), pure=False)
             for future in as_completed(futures):
                 if future.status == "finished":
                     done(future.result())

@@ -1,4 +1,4 @@
-"""The runs of a sweep: grid axes, as parsed from ``--grid`` options, and the plan of
+"""The runs of a study: grid axes, as parsed from ``--grid`` options, and the plan of
 one run per grid point and seed, in grid order (the first axis varies slowest,
 seeds fastest).  A planned run is plain data (parameters, replacement FMUs, the
 experiment), so that it can run in any process on any machine."""
@@ -15,6 +15,9 @@ from orchestration.catalog import resolve_fmu
 from orchestration.errors import ConfigurationError
 
 SEED_KEY = "plant.seed"
+#: The per-run analysis of a sweep (metrics.json, the table's metrics, path.csv), as
+#: ``module:function`` (.runner.perform imports it in the run's process).
+SWEEP_ANALYSIS = "orchestration.studies.runner:sweep_report"
 
 
 @dataclass(frozen=True)
@@ -28,33 +31,38 @@ class GridAxis:
 
 @dataclass(frozen=True)
 class Experiment:
-    """What every run of a sweep shares: the system file and the experiment."""
+    """What a run simulates besides its parameters: the system file, the experiment, and
+    what is measured of the result (``analysis``, a ``module:function`` taking the
+    RunTask, the RunResult, the wall and the CPU time and returning a RunReport)."""
 
     system: str                             # the system file (.ssd or .ssp), as the client has it
     stop_time: float | None = None
     step: float | None = None
     algorithm: str | None = None
     tracking_bound: float | None = None     # m; None: subjugator run's default (TRACKING_BOUND_M)
+    analysis: str = SWEEP_ANALYSIS
 
 
 @dataclass(frozen=True)
 class RunSpec:
-    """One run: its place in the grid and what it sets; picklable, no command line."""
+    """One run: its place in the study and what it sets; picklable, no command line."""
 
     index: int
     run_id: str
     settings: tuple[tuple[str, str], ...]     # (grid key, value) for the table
-    parameters: tuple[tuple[str, str], ...]   # (component.variable, value), later ones win
+    parameters: tuple[tuple[str, object], ...]   # (component.variable, value), later ones win
     replacements: tuple[tuple[str, str], ...]  # (component, FMU file)
     keep_timeseries: bool = False
 
     def fingerprint(self, experiment: Experiment, inputs: tuple[str, ...] = ()) -> str:
         """What makes a result this run's, for --resume: its settings, the experiment and
         ``inputs`` (the content keys of the system file and of the FMUs it loads); a run
-        folder whose record holds another fingerprint is rerun."""
+        folder whose record holds another fingerprint is rerun.  The analysis counts when
+        it is not the sweep's, so that a sweep's fingerprints stay those it always had."""
+        measured = [experiment.analysis] if experiment.analysis != SWEEP_ANALYSIS else []
         text = json.dumps([self.settings, self.parameters, self.replacements,
                            [experiment.stop_time, experiment.step, experiment.algorithm,
-                            experiment.tracking_bound], list(inputs)])
+                            experiment.tracking_bound, *measured], list(inputs)])
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def command(self, experiment: Experiment, out: Path) -> str:

@@ -1,7 +1,7 @@
-"""Issue 12's acceptance study: the loop on a vehicle that is not its filter's model.
+"""The realism study's physics: the loop on a vehicle that is not its filter's model.
 
-    python -m orchestration.studies.realism --out results/realism        (make realism)
-    python -m orchestration.studies.realism --out out/quick --quick       (a few cases, 60 s)
+    subjugator study realism                        (make realism: results/realism)
+    subjugator study realism --quick --out out/quick       (one case of each kind)
 
 Each case runs its system file under the master (FMUs, Gauss-Seidel, 10 ms), 300 s,
 EKF in the loop; the plant is told its effects by parameters, the estimator nothing.
@@ -10,13 +10,13 @@ project's definition, orchestration/reports/metrics.py), NEES of the twelve vehi
 states against the plant's truth with the estimator's full P
 (orchestration/reports/consistency.py), NIS, and the wall time.  Each acceptance case
 is also run with the paper's EKF (systems/paper.ssd, same plant parameters, seed 0), for
-the side-by-side figures.  Writes README-ready ``table.md``, ``summary.json`` and the
-figures (orchestration/studies/realism_figures.py).
+the side-by-side figures.  Here: the cases, each run's parameters, its measurement
+(:func:`measure`, in the run's process: :func:`analyse`), each case's row and the
+README-ready table; the study (orchestration/studies/catalogue/realism.py) writes
+``table.md``, ``summary.json`` and the figures (orchestration/studies/realism_figures.py).
 """
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -26,13 +26,16 @@ import numpy as np
 
 from fmus.common.vehicle import NOMINAL, STATE_NAMES, mass_matrix_diagonal
 from orchestration.engine import CoSimulation
+from orchestration.engine.result import RunResult
 from orchestration.paths import SYSTEMS_DIRECTORY
 from orchestration.reports.consistency import NEES_DIM, chi2_band, nees_series
 from orchestration.reports.metrics import position_error, settling_time
 from orchestration.ssp import read_ssd
 from orchestration.ssp.realism_systems import REALISTIC_CURRENT
 
-#: The acceptance window: true position error RMS over t >= 100 s (issue 12).
+from .runner import RunReport, RunTask, failed
+
+#: The acceptance window: true position error RMS over t >= 100 s.
 AFTER_S = 100.0
 SEEDS_REALISTIC = tuple(range(20))
 #: Seeds of the other acceptance cases (sensor noise, and the Gauss-Markov current).
@@ -69,7 +72,7 @@ def _realistic_log_scales() -> dict:
 
 
 def cases(quick: bool = False) -> list[Case]:
-    """The acceptance cases of issue 12 (``quick``: one of each kind, for the tests)."""
+    """The acceptance cases (``quick``: one of each kind, for the tests)."""
     scales = (0.5, 4.0) if quick else (0.5, 0.6, 1.0, 2.0, 4.0)
     seeds = (0,) if quick else SEEDS_SHORT
     out = [Case(f"adaptive_scale_{s:g}", "adaptive", {"plant.hydro_scale": s}, seeds=seeds, target_rms_m=0.10,
@@ -102,8 +105,26 @@ def _initial_error(seed: int) -> dict:
             | {f"plant.drag_scale_{d}": float(np.exp(e)) for d, e in zip("uv", drag)})
 
 
+def seed_parameters(case: Case, seed: int) -> dict:
+    """The parameters of ``case``'s run with noise seed ``seed`` (the paper system's own
+    seed for its seed 0)."""
+    parameters = dict(case.parameters)
+    if case.system != "paper" or seed:
+        parameters["plant.seed"] = seed
+    if case.draw_initial_error:
+        parameters.update(_initial_error(seed))
+    return parameters
+
+
+def twin_parameters(case: Case, systems: Path = SYSTEMS_DIRECTORY) -> dict:
+    """The parameters of ``case``'s paper-EKF twin: the same plant under systems/paper.ssd."""
+    parameters = {k: v for k, v in case.parameters.items()}
+    parameters.update(_system_plant_parameters(case.system, systems))
+    return parameters
+
+
 def run_one(system: str, parameters: dict, stop_time: float) -> tuple[dict, dict]:
-    """One run: its figures of merit and the (decimated) series the figures need."""
+    """One run here, in this process: its figures of merit and the series the figures need."""
     simulation = CoSimulation(read_ssd(SYSTEMS_DIRECTORY / f"{system}.ssd"), stop_time=stop_time,
                               parameters=parameters)
     cpu = time.process_time()
@@ -111,6 +132,25 @@ def run_one(system: str, parameters: dict, stop_time: float) -> tuple[dict, dict
     cpu = time.process_time() - cpu
     if not result.ok:
         raise RuntimeError(f"{system} {parameters}: {result.error}")
+    return measure(result, cpu, stop_time)
+
+
+def analyse(task: RunTask, result: RunResult, wall: float, cpu: float) -> RunReport:
+    """The study's analysis of a run, in the run's process: its figures of merit, and the
+    NEES series (the ensemble's) or, for a case's first seed and its twin
+    (``keep_timeseries``), every series the figures need."""
+    spec = task.spec
+    if not result.ok:
+        return failed(spec, f"{task.experiment.system}: {result.error}", wall=wall)
+    stop_time = task.experiment.stop_time
+    metrics, series = measure(result, cpu, float(result.column("time")[-1]) if stop_time is None else stop_time)
+    kept = series if spec.keep_timeseries else {"nees": series["nees"]}
+    return RunReport(spec.index, spec.run_id, "ok", metrics=metrics, arrays=kept, wall_time_s=wall)
+
+
+def measure(result: RunResult, cpu: float, stop_time: float) -> tuple[dict, dict]:
+    """A complete run's figures of merit (``cpu``: its CPU time, s; ``stop_time``: its
+    end, s) and the series the figures need."""
     t = result.column("time")
     error = position_error(result)
     after = t >= min(AFTER_S, 0.5 * stop_time) - 1e-9     # (a short run: its second half)
@@ -163,71 +203,49 @@ def _aggregate(case: Case, runs: list[dict]) -> dict:
     if case.settle_by_s is not None:
         verdicts.append(row["settling_worst_s"] is not None and row["settling_worst_s"] <= case.settle_by_s)
     if case.system != "paper" and not case.draw_initial_error:
-        verdicts.append(row["nees_worst_run_max"] < 3 * NEES_DIM)     # issue 12: NEES below 3n
+        verdicts.append(row["nees_worst_run_max"] < 3 * NEES_DIM)     # the acceptance: NEES below 3n
     row["verdicts"] = verdicts
     return row
 
 
-def run_study(out: Path, quick: bool = False, stop_time: float = 300.0, log=print) -> dict:
-    from orchestration.studies.realism_figures import case_figure, overview_figures
-    out.mkdir(parents=True, exist_ok=True)
-    rows, ensembles = [], {}
-    for case in cases(quick):
-        runs, first, nees_all = [], None, []
-        for seed in case.seeds:
-            parameters = dict(case.parameters)
-            if case.system != "paper" or seed:
-                parameters["plant.seed"] = seed
-            if case.draw_initial_error:
-                parameters.update(_initial_error(seed))
-            metrics, series = run_one(case.system, parameters, stop_time)
-            runs.append(metrics | {"seed": seed})
-            nees_all.append(series["nees"])
-            first = first or series
-            log(f"{case.name} seed {seed}: rms {metrics['rms_after_100_m']:.4f} m, settling "
-                f"{metrics['settling_time_s']}, NEES mean {metrics['nees_mean']:.2f} max {metrics['nees_max']:.1f}, "
-                f"wall {metrics['wall_time_s']:.2f} s")
-        row = _aggregate(case, runs)
-        row["runs"] = runs
-        ensemble = np.mean(nees_all, axis=0)
-        row["nees_ensemble_time_mean"] = float(np.mean(ensemble[1:]))
-        row["nees_ensemble_max"] = float(np.max(ensemble[1:]))
-        row["nees_ensemble_band_95"] = chi2_band(NEES_DIM, len(case.seeds))
-        row["nees_covariance"] = runs[0]["nees_covariance"]
-        if case.draw_initial_error:      # the matched twin: the ensemble's time-mean NEES in its 95 % band
-            low, high = row["nees_ensemble_band_95"]
-            row["verdicts"].append(low <= row["nees_ensemble_time_mean"] <= high)
-        verdicts = row.pop("verdicts")
-        row["pass"] = all(verdicts) if verdicts else None
-        twin = None
-        if case.paper_twin:
-            parameters = {k: v for k, v in case.parameters.items()}
-            parameters.update(_system_plant_parameters(case.system))
-            twin_metrics, twin = run_one("paper", parameters, stop_time)
-            row["paper_ekf"] = twin_metrics
-            log(f"{case.name}, paper EKF: rms {twin_metrics['rms_after_100_m']:.4f} m")
-        rows.append(row)
-        ensembles[case.name] = ensemble
-        case_figure(case, first, twin, ensemble, out / f"{case.name}.png")
-    summary = {"stop_time_s": stop_time, "cases": rows}
+def case_row(case: Case, runs: list[dict], nees_all: list[np.ndarray], twin: dict | None) -> tuple[dict, np.ndarray]:
+    """``case``'s row of the table (its seeds' metrics ``runs``, their NEES series, the
+    paper-EKF twin's metrics) and the ensemble-average NEES series."""
+    row = _aggregate(case, runs)
+    row["runs"] = runs
+    ensemble = np.mean(nees_all, axis=0)
+    row["nees_ensemble_time_mean"] = float(np.mean(ensemble[1:]))
+    row["nees_ensemble_max"] = float(np.max(ensemble[1:]))
+    row["nees_ensemble_band_95"] = chi2_band(NEES_DIM, len(case.seeds))
+    row["nees_covariance"] = runs[0]["nees_covariance"]
+    if case.draw_initial_error:      # the matched twin: the ensemble's time-mean NEES in its 95 % band
+        low, high = row["nees_ensemble_band_95"]
+        row["verdicts"].append(low <= row["nees_ensemble_time_mean"] <= high)
+    verdicts = row.pop("verdicts")
+    row["pass"] = all(verdicts) if verdicts else None
+    if twin is not None:
+        row["paper_ekf"] = twin
+    return row, ensemble
+
+
+def summary(rows: list[dict], stop_time: float) -> dict:
+    """summary.json: every case's row, and the realistic run's cost over the paper run's."""
+    found = {"stop_time_s": stop_time, "cases": rows}
     paper = next((r for r in rows if r["case"] == "paper"), None)
     realistic = next((r for r in rows if r["case"] == "realistic"), None)
     if paper and realistic:
-        summary["realistic_over_paper_wall_time"] = realistic["wall_time_mean_s"] / paper["wall_time_mean_s"]
-        summary["realistic_over_paper_cpu_time"] = realistic["cpu_time_mean_s"] / paper["cpu_time_mean_s"]
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
-    (out / "table.md").write_text(table(rows, summary))
-    overview_figures(rows, ensembles, out)
-    return summary
+        found["realistic_over_paper_wall_time"] = realistic["wall_time_mean_s"] / paper["wall_time_mean_s"]
+        found["realistic_over_paper_cpu_time"] = realistic["cpu_time_mean_s"] / paper["cpu_time_mean_s"]
+    return found
 
 
-def _system_plant_parameters(system: str) -> dict:
+def _system_plant_parameters(system: str, systems: Path = SYSTEMS_DIRECTORY) -> dict:
     """The plant bindings a system file makes beyond systems/paper.ssd's, as overrides
     for the paper-EKF twin (the same plant, with the paper's estimator)."""
     if system == "paper":
         return {}
-    bound = next(c for c in read_ssd(SYSTEMS_DIRECTORY / f"{system}.ssd").components if c.name == "plant")
-    paper = next(c for c in read_ssd(SYSTEMS_DIRECTORY / "paper.ssd").components if c.name == "plant")
+    bound = next(c for c in read_ssd(systems / f"{system}.ssd").components if c.name == "plant")
+    paper = next(c for c in read_ssd(systems / "paper.ssd").components if c.name == "plant")
     return {f"plant.{k}": v for k, (_, v) in bound.parameters.items() if paper.parameters.get(k, (None, None))[1] != v}
 
 
@@ -261,18 +279,3 @@ def table(rows: list[dict], summary: dict) -> str:
                      f"machine): wall {ratio:.2f}, CPU {summary['realistic_over_paper_cpu_time']:.2f} (target "
                      "<= 1.5 wall); paired measurement: results/benchmarks/adaptive_ekf.md.")
     return "\n".join(lines) + "\n"
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("results/realism"))
-    parser.add_argument("--quick", action="store_true", help="one case of each kind, two realistic seeds")
-    parser.add_argument("--stop-time", type=float, default=300.0)
-    args = parser.parse_args(argv)
-    summary = run_study(args.out, args.quick, args.stop_time)
-    print((args.out / "table.md").read_text())
-    return 0 if all(r["pass"] is not False for r in summary["cases"]) else 1
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -1,4 +1,4 @@
-"""Figures of issue 12's study (orchestration/studies/realism.py): per case, and overviews.
+"""Figures of the realism study (orchestration/studies/realism.py): per case, and overviews.
 
 Per case (``<case>.png``, seed 0): the true and estimated paths of the new estimator
 and of the paper's EKF on the same plant; the true position error over time, both;
@@ -19,7 +19,7 @@ import numpy as np  # noqa: E402
 from orchestration.reports.consistency import NEES_DIM, chi2_band  # noqa: E402
 from orchestration.reports.plots import save_figure  # noqa: E402
 
-COMMAND = "make realism (python -m orchestration.studies.realism --out results/realism)"
+COMMAND = "make realism (subjugator study realism)"
 DECIMATE = 10
 #: Augmented outputs and the plant's truth output (None: the case's known parameter).
 TRUTH = {"current_north": "plant.current_true_north", "current_east": "plant.current_true_east",
@@ -102,7 +102,7 @@ def case_figure(case, series: dict, twin: dict | None, ensemble: np.ndarray, pat
         if i == 0 or (name in TRUTH and TRUTH[name] in series and not any(
                 TRUTH.get(p) in series for p in panels[:i])):
             ax.legend(fontsize=6)
-    fig.suptitle(f"issue 12, case {case.name} (systems/{case.system}.ssd, 300 s, EKF in the loop)")
+    fig.suptitle(f"realism, case {case.name} (systems/{case.system}.ssd, 300 s, EKF in the loop)")
     save_figure(fig, path, COMMAND)
 
 
@@ -120,7 +120,7 @@ def overview_figures(rows: list[dict], ensembles: dict, out: Path) -> None:
     ax.set_yscale("log")
     ax.set_xticks(x, names, rotation=25, ha="right", fontsize=8)
     ax.set_ylabel("true position error RMS, t >= 100 s [m]")
-    ax.set_title("issue 12 acceptance: true error (black bars: targets)")
+    ax.set_title("realism acceptance: true error (black bars: targets)")
     ax.legend(fontsize=8)
     ax.grid(True, axis="y", alpha=0.3, which="both")
     save_figure(fig, out / "overview_rms.png", COMMAND)

@@ -1,17 +1,20 @@
-"""One planned run, in the process that calls :func:`perform`: the co-simulation, its
-metrics and its compact path, returned as a RunReport that any other process (or
-machine) can write to a run folder.  No file of the run is written here.
+"""One planned run, in the process that calls :func:`perform`: the co-simulation, then
+its experiment's analysis (a sweep's: metrics and the compact path), returned as a
+RunReport that any other process (or machine) can write to a run folder.  No file of
+the run is written here.
 
-The figures match those of ``subjugator run`` followed by reading its
+The sweep's figures match those of ``subjugator run`` followed by reading its
 timeseries.csv back (17 significant digits: every float round-trips), so a
 sweep's table is the same bit for bit whichever process ran which run.
 """
 from __future__ import annotations
 
+import importlib
 import json
 import time as clock
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -65,6 +68,7 @@ class RunReport:
     path: np.ndarray = field(default_factory=lambda: np.empty((0, 0)))
     series_columns: list[str] = field(default_factory=list)
     series: np.ndarray | None = None                  # the full time series, if kept
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)   # what a study keeps of the run (arrays.npz)
     fmu_log: list[str] = field(default_factory=list)
     output: str = ""                                  # what the run said (the CLI's stderr)
     wall_time_s: float = 0.0
@@ -76,8 +80,14 @@ def failed(spec: RunSpec, reason: str, output: str = "", wall: float = 0.0) -> R
                      wall_time_s=wall)
 
 
+def analysis(name: str) -> Callable[[RunTask, RunResult, float, float], RunReport]:
+    """The function ``module:function`` names (an Experiment's analysis)."""
+    module, _, function = name.partition(":")
+    return getattr(importlib.import_module(module), function)
+
+
 def perform(task: RunTask) -> RunReport:
-    """Run ``task`` here; never raises: a failure is a report with its reason."""
+    """Run ``task`` here and analyse it; never raises: a failure is a report with its reason."""
     start = clock.perf_counter()
     spec, experiment = task.spec, task.experiment
     try:
@@ -85,16 +95,25 @@ def perform(task: RunTask) -> RunReport:
                                   step_size=experiment.step, stop_time=experiment.stop_time,
                                   parameters=dict(spec.parameters),
                                   replacements={c: Path(p) for c, p in task.replacements.items()})
+        cpu = clock.process_time()
         result = simulation.run()
+        cpu = clock.process_time() - cpu
     except ConfigurationError as error:             # what `subjugator run` prints before exit 2
         return failed(spec, f"subjugator run: {error}", wall=clock.perf_counter() - start)
     except Exception as error:                      # a bug: one line, as the CLI's
         return failed(spec, f"subjugator run: internal error: {type(error).__name__}: {error}",
                       wall=clock.perf_counter() - start)
-    return _report(task, result, clock.perf_counter() - start)
+    wall = clock.perf_counter() - start
+    try:
+        return analysis(experiment.analysis)(task, result, wall, cpu)
+    except Exception as error:                      # a bug of the analysis: the run's failure, in one line
+        return failed(spec, f"analysis {experiment.analysis}: internal error: {type(error).__name__}: {error}",
+                      wall=wall)
 
 
-def _report(task: RunTask, result: RunResult, wall: float) -> RunReport:
+def sweep_report(task: RunTask, result: RunResult, wall: float, cpu: float = 0.0) -> RunReport:
+    """A sweep's analysis: metrics.json as ``subjugator run`` writes it, the table's metrics
+    (RUN_METRICS and run_summary's), the compact path, and the full series if kept."""
     spec = task.spec
     bound = task.experiment.tracking_bound
     record = run_metrics(result, task.command, task.experiment.algorithm or "gauss-seidel",

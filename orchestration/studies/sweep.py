@@ -1,4 +1,6 @@
-"""A sweep: run a grid of parameter values over a system, in parallel.
+"""A sweep: run a grid of parameter values over a system, in parallel (a study of
+one case, carried out as every study is: ``subjugator study --list`` names the
+project's).
 
 Runs execute in reusable run processes (``--workers N`` of them, each running
 one run after another in its own interpreter; a run that crashes its process
@@ -34,103 +36,17 @@ every case: an unfinished run is a row with status "interrupted").
 """
 from __future__ import annotations
 
-import os
-import time as clock
 from pathlib import Path
 
-from orchestration.errors import ConfigurationError
-from orchestration.reports.metrics import checked_tracking_bound
-from orchestration.ssp.package import open_system
-
-from .bundle import Bundle, collect, content_key
-from .executors import Job, Progress, run_dask, run_local
-from .grid import Experiment, GridAxis, RunSpec, plan
-from .preflight import check_runs
-from .records import completed, run_folder, write_run
-from .runner import COMPLETE, RunReport
-from .tables import write_results
+from .grid_study import GridPart, GridStudy
 
 
-def _jobs(specs: list[RunSpec], bundle: Bundle, experiment: Experiment, out: Path, local: bool) -> list[Job]:
-    jobs = []
-    for spec in specs:
-        where = (lambda key: bundle.files[key]) if local else Path
-        made = bundle.task(spec, experiment, spec.command(experiment, run_folder(out, spec)), where)
-        jobs.append(Job(spec, None, {}, made) if isinstance(made, str) else Job(spec, *made))
-    return jobs
-
-
-def _fingerprints(jobs: list[Job], experiment: Experiment, system: str) -> dict[int, str]:
-    """Each run's fingerprint: its settings, the experiment, the system file's and its FMUs' contents."""
-    return {job.spec.index: job.spec.fingerprint(experiment, (system, *sorted(set(job.identities.values()))))
-            for job in jobs}
-
-
-def _carry_out(jobs: list[Job], specs: list[RunSpec], reports: dict[int, RunReport], out: Path,
-               fingerprints: dict[int, str], bundle: Bundle, scheduler: str | None, workers: int,
-               runs_per_process: int | None, bar: Progress) -> bool:
-    """Run ``jobs``, each report's folder written and kept in ``reports`` as it comes;
-    returns whether Ctrl-C ended it."""
-    def done(report: RunReport) -> None:
-        spec = specs[report.index]
-        if report.status != "interrupted":
-            write_run(out, spec, report, fingerprints[spec.index])
-            reports[report.index] = report
-        bar.update(report)
-
-    try:
-        if scheduler:
-            run_dask(jobs, scheduler, bundle, done)
-        else:
-            run_local(jobs, workers, done, runs_per_process)
-    except KeyboardInterrupt:
-        return True
-    finally:
-        bar.close()
-    return False
-
-
-def run_sweep(axes: list[GridAxis], *, system: Path, out: Path, fmu_dir: Path, seeds: int | None = None,
-              stop_time: float | None = None, step: float | None = None, fixed: tuple[tuple[str, str], ...] = (),
-              keep: tuple[dict[str, str], ...] = (), algorithm: str | None = None,
-              workers: int | None = None, scheduler: str | None = None, plots: bool = True,
-              resume: bool = False, progress: bool | None = None, runs_per_process: int | None = None,
-              command: str = "", tracking_bound: float | None = None) -> dict:
-    """Check, plan, run (locally or on ``scheduler``), write the tables (and figures);
-    returns the sweep's record (sweep.json), with "interrupted" True after Ctrl-C."""
-    if seeds is not None and seeds < 1:
-        raise ConfigurationError(f"seeds {seeds}: must be at least 1")
-    if workers is not None and workers < 1:
-        raise ConfigurationError(f"workers {workers}: must be at least 1")
-    if tracking_bound is not None:
-        checked_tracking_bound(tracking_bound)
-    workers = workers or os.cpu_count() or 1
-    if not system.is_file():
-        raise ConfigurationError(f"system {system}: no such file")
-    specs = plan(axes, seeds, fmu_dir=fmu_dir, fixed=list(fixed), keep=list(keep))
-    experiment = Experiment(str(system), stop_time, step, algorithm, tracking_bound)
-    start = clock.perf_counter()
-    with open_system(system) as structure:
-        check_runs(structure, specs, experiment)
-        bundle = collect(structure, specs)
-        jobs = _jobs(specs, bundle, experiment, out, local=scheduler is None)
-        fingerprints = _fingerprints(jobs, experiment, content_key(system))
-        out.mkdir(parents=True, exist_ok=True)
-        reports: dict[int, RunReport] = completed(out, specs, fingerprints) if resume else {}
-        jobs = [job for job in jobs if job.spec.index not in reports]
-        interrupted = _carry_out(jobs, specs, reports, out, fingerprints, bundle, scheduler, workers,
-                                 runs_per_process, Progress(len(specs), progress, initial=len(reports)))
-    failed = sum(r.status not in COMPLETE for r in reports.values())
-    about = {"command": command, "executor": f"dask {scheduler}" if scheduler else "local",
-             "workers": None if scheduler else workers, "runs": len(specs), "failed": failed,
-             "tracking_lost": sum(r.status == "tracking_lost" for r in reports.values()),
-             "resumed": len(specs) - len(jobs), "not_run": len(specs) - len(reports),
-             "interrupted": interrupted, "wall_time_s": clock.perf_counter() - start}
-    if bundle.fallbacks:
-        about["notices"] = [f"the FMUs of {', '.join(bundle.fallbacks)} are not where the system file says "
-                            "(relative to it); using the project's built ones"]
-    write_results(out, specs, reports, seeds is not None, about)
-    if plots and not interrupted:
-        from .figures import write_sweep_figures
-        write_sweep_figures(out, command)
-    return about
+def sweep_study(grid: list[str], *, system: Path, seeds: int | None = None, stop_time: float | None = None,
+                step: float | None = None, fixed: tuple[tuple[str, str], ...] = (),
+                keep: tuple[dict[str, str], ...] = (), algorithm: str | None = None,
+                tracking_bound: float | None = None, plots: bool = True) -> GridStudy:
+    """The study of ``subjugator sweep``: one grid over ``system``, its tables in the
+    output folder itself."""
+    part = GridPart(".", str(system), tuple(grid), fixed, seeds, stop_time, step, algorithm, tracking_bound,
+                    keep, plots)
+    return GridStudy("sweep", "a grid given on the command line", ".", (part,))

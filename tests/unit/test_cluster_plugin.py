@@ -73,7 +73,7 @@ def test_a_profiler_that_starts_after_the_set_up_is_stopped_at_the_next_task() -
 
 def plugin(name: str) -> cluster.SweepFiles:
     bundle = SimpleNamespace(digest="d" * 16, files={}, system=None)
-    return cluster.SweepFiles(bundle, name, share=1.0)
+    return cluster.SweepFiles([bundle], name, share=1.0)
 
 
 def test_a_plugin_that_was_never_set_up_leaves_the_profiler_to_the_others() -> None:
