@@ -6,11 +6,15 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from orchestration.errors import ConfigurationError
 from orchestration.paths import FMU_DIRECTORY, SYSTEMS_DIRECTORY
 
 from . import options
+
+if TYPE_CHECKING:      # the studies' modules load when a study runs, so that every other command starts sooner
+    from orchestration.studies.study import ExecutorOptions, Finished, Verdict
 
 DESCRIPTION = """Run a study of the project: its cases, every run in a run process (--workers N
 locally, or on the Dask cluster at --scheduler, docs/clusters.md), each run's
@@ -40,13 +44,13 @@ def add_execution_options(parser: argparse.ArgumentParser, *, out_required: bool
                         help="output directory" + ("" if out_required else " (default: the study's, see --list)"))
 
 
-def execution(args: argparse.Namespace):
-    from orchestration.studies.study import Execution
-    return Execution(args.workers, args.scheduler, args.resume, True if args.progress else None,
-                     args.runs_per_process)
+def executor_options(args: argparse.Namespace) -> ExecutorOptions:
+    from orchestration.studies.study import ExecutorOptions
+    return ExecutorOptions(args.workers, args.scheduler, args.resume, True if args.progress else None,
+                           args.runs_per_process)
 
 
-def conclude(command: str, finished, verdict) -> int:
+def conclude(command: str, finished: Finished, verdict: Verdict) -> int:
     """Print the study's notices and lines; 130 if interrupted, 1 if it did not pass."""
     for notice in dict.fromkeys(n for found in finished.notices.values() for n in found):
         print(f"subjugator {command}: notice: {notice}", file=sys.stderr)
@@ -75,7 +79,7 @@ def command_study(args: argparse.Namespace) -> int:
 
     chosen = StudyOptions(args.quick, args.stop_time, args.seeds, Path(args.systems), Path(args.fmu_dir),
                           not args.no_plots, options.invocation())
-    finished, verdict = run_study(study, Path(args.out or study.out), chosen, execution(args))
+    finished, verdict = run_study(study, Path(args.out or study.out), chosen, executor_options(args))
     return conclude("study", finished, verdict)
 
 

@@ -12,7 +12,7 @@ from orchestration.reports.metrics import TRACKING_BOUND_M
 from orchestration.studies.grid import SEED_KEY
 
 from . import options
-from .study import add_execution_options, conclude, execution
+from .study import add_execution_options, conclude, executor_options
 
 
 def _sweep_doc() -> str:
@@ -50,7 +50,7 @@ def command_sweep(args: argparse.Namespace) -> int:
                         keep=tuple(_keep_filters(args.keep_timeseries)), algorithm=args.algorithm,
                         tracking_bound=args.tracking_bound, plots=not args.no_plots)
     chosen = StudyOptions(fmu_dir=Path(args.fmu_dir), plots=not args.no_plots, command=options.invocation())
-    finished, verdict = run_study(study, Path(args.out), chosen, execution(args))
+    finished, verdict = run_study(study, Path(args.out), chosen, executor_options(args))
     return conclude("sweep", finished, verdict)
 
 

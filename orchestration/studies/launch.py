@@ -26,34 +26,34 @@ from .executors import Job, Progress, run_dask, run_local
 from .preflight import check_runs
 from .records import completed, run_folder, write_run
 from .runner import RunReport
-from .study import Execution, Finished, Run, Study, StudyOptions, Verdict
+from .study import ExecutorOptions, Finished, Run, Study, StudyOptions, Verdict
 
 
 def run_study(study: Study, out: Path, options: StudyOptions,
-              execution: Execution) -> tuple[Finished, Verdict]:
+              executor: ExecutorOptions) -> tuple[Finished, Verdict]:
     """Plan, check, run and report ``study`` into ``out``; returns what finished and the
     study's verdict (its report has been written, also after Ctrl-C: ``interrupted``)."""
-    workers = _checked(execution)
+    workers = _checked(executor)
     out = Path(out).resolve()
     planned = _numbered(study, options)
     runs = [run for _, case_runs in planned for run in case_runs]
     start = clock.perf_counter()
     with contextlib.ExitStack() as systems:
         bundles = _bundles(runs, systems)
-        jobs = _jobs(runs, bundles, out, local=execution.scheduler is None)
+        jobs = _jobs(runs, bundles, out, local=executor.scheduler is None)
         keys = {system: content_key(Path(system)) for system in bundles}
         fingerprints = {job.spec.index: job.spec.fingerprint(
             run.experiment, (keys[run.experiment.system], *sorted(set(job.identities.values()))))
             for job, run in zip(jobs, runs)}
         out.mkdir(parents=True, exist_ok=True)
-        reports = _kept(runs, out, fingerprints) if execution.resume else {}
+        reports = _kept(runs, out, fingerprints) if executor.resume else {}
         resumed = set(reports)
         jobs = [job for job in jobs if job.spec.index not in reports]
-        interrupted = _carry_out(jobs, runs, reports, out, fingerprints, list(bundles.values()), execution,
-                                 workers, Progress(len(runs), execution.progress, len(reports), study.name))
+        interrupted = _carry_out(jobs, runs, reports, out, fingerprints, list(bundles.values()), executor,
+                                 workers, Progress(len(runs), executor.progress, len(reports), study.name))
     about = {"command": options.command,
-             "executor": f"dask {execution.scheduler}" if execution.scheduler else "local",
-             "workers": None if execution.scheduler else workers, "interrupted": interrupted,
+             "executor": f"dask {executor.scheduler}" if executor.scheduler else "local",
+             "workers": None if executor.scheduler else workers, "interrupted": interrupted,
              "wall_time_s": clock.perf_counter() - start}
     notices = {system: [f"the FMUs of {', '.join(b.fallbacks)} are not where the system file says "
                         "(relative to it); using the project's built ones"]
@@ -62,12 +62,12 @@ def run_study(study: Study, out: Path, options: StudyOptions,
     return finished, study.report(finished)
 
 
-def _checked(execution: Execution) -> int:
-    if execution.workers is not None and execution.workers < 1:
-        raise ConfigurationError(f"workers {execution.workers}: must be at least 1")
-    if execution.runs_per_process is not None and execution.runs_per_process < 1:
-        raise ConfigurationError(f"--runs-per-process {execution.runs_per_process}: must be at least 1")
-    return execution.workers or os.cpu_count() or 1
+def _checked(executor: ExecutorOptions) -> int:
+    if executor.workers is not None and executor.workers < 1:
+        raise ConfigurationError(f"workers {executor.workers}: must be at least 1")
+    if executor.runs_per_process is not None and executor.runs_per_process < 1:
+        raise ConfigurationError(f"--runs-per-process {executor.runs_per_process}: must be at least 1")
+    return executor.workers or os.cpu_count() or 1
 
 
 def _numbered(study: Study, options: StudyOptions) -> list[tuple[Any, list[Run]]]:
@@ -127,7 +127,7 @@ def _kept(runs: list[Run], out: Path, fingerprints: dict[int, str]) -> dict[int,
 
 
 def _carry_out(jobs: list[Job], runs: list[Run], reports: dict[int, RunReport], out: Path,
-               fingerprints: dict[int, str], bundles: list[Bundle], execution: Execution, workers: int,
+               fingerprints: dict[int, str], bundles: list[Bundle], executor: ExecutorOptions, workers: int,
                bar: Progress) -> bool:
     """Run ``jobs``, each report's folder written and its figures kept in ``reports`` as it
     comes (the bulk, its path and arrays, only in its folder); returns whether Ctrl-C ended it."""
@@ -140,10 +140,10 @@ def _carry_out(jobs: list[Job], runs: list[Run], reports: dict[int, RunReport], 
         bar.update(report)
 
     try:
-        if execution.scheduler:
-            run_dask(jobs, execution.scheduler, bundles, done)
+        if executor.scheduler:
+            run_dask(jobs, executor.scheduler, bundles, done)
         else:
-            run_local(jobs, workers, done, execution.runs_per_process)
+            run_local(jobs, workers, done, executor.runs_per_process)
     except KeyboardInterrupt:
         return True
     finally:

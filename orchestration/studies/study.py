@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path, PurePath
 from typing import Any, Protocol, Sequence
 
+from orchestration.errors import ConfigurationError
 from orchestration.paths import FMU_DIRECTORY, SYSTEMS_DIRECTORY
 
 from .grid import Experiment, RunSpec
@@ -43,7 +44,7 @@ class StudyOptions:
 
 
 @dataclass(frozen=True)
-class Execution:
+class ExecutorOptions:
     """Where and how the runs are carried out: ``workers`` local run processes (None:
     one per core) or the Dask cluster at ``scheduler``."""
 
@@ -129,7 +130,6 @@ class Study(Protocol):
 def refuse(study: str, options: StudyOptions, *, quick: bool = False, stop_time: bool = False,
            seeds: bool = False) -> None:
     """One clear line for an option the study has no use for (those it takes are True)."""
-    from orchestration.errors import ConfigurationError
     given = {"--quick": options.quick and not quick, "--stop-time": options.stop_time is not None and not stop_time,
              "--seeds": options.seeds is not None and not seeds}
     for option, wrong in given.items():
