@@ -37,6 +37,8 @@ from .runner import RunReport, RunTask, failed
 
 #: The acceptance window: true position error RMS over t >= 100 s.
 AFTER_S = 100.0
+#: The largest true position error is taken from this time on, s.
+SETTLED_BY_S = 15.0
 SEEDS_REALISTIC = tuple(range(20))
 #: Seeds of the other acceptance cases (sensor noise, and the Gauss-Markov current).
 SEEDS_SHORT = tuple(range(5))
@@ -124,7 +126,9 @@ def twin_parameters(case: Case, systems: Path = SYSTEMS_DIRECTORY) -> dict:
 
 
 def run_one(system: str, parameters: dict, stop_time: float) -> tuple[dict, dict]:
-    """One run here, in this process: its figures of merit and the series the figures need."""
+    """One run here, in this process (the short acceptance checks of tests/system/test_realism.py;
+    the study sends every run to the run processes): its figures of merit and the series the
+    figures need."""
     simulation = CoSimulation(read_ssd(SYSTEMS_DIRECTORY / f"{system}.ssd"), stop_time=stop_time,
                               parameters=parameters)
     cpu = time.process_time()
@@ -169,7 +173,7 @@ def measure(result: RunResult, cpu: float, stop_time: float) -> tuple[dict, dict
     metrics = {
         "rms_after_100_m": float(np.sqrt(np.mean(error[after] ** 2))),
         "settling_time_s": settle,
-        "max_error_after_15_s_m": float(np.max(error[t >= 15.0])) if (t >= 15.0).any() else None,
+        "max_error_after_15_s_m": float(np.max(error[t >= SETTLED_BY_S])) if (t >= SETTLED_BY_S).any() else None,
         "final_error_m": float(error[-1]),
         "ekf_xy_rms_m": float(np.sqrt(np.mean((result.column("estimator.x") - result.column("plant.x")) ** 2
                                               + (result.column("estimator.y") - result.column("plant.y")) ** 2))),

@@ -58,6 +58,8 @@ def test_an_unknown_study_is_one_line_with_the_closest_name(name, hint, capsys) 
 def test_an_option_a_study_has_no_use_for_is_refused(tmp_path, capsys) -> None:
     assert main(["study", "missions", "--seeds", "3", "--out", str(tmp_path / "out")]) == 2
     assert capsys.readouterr().err.strip() == "subjugator study: study missions: it has no use for --seeds"
+    assert main(["study", "realism", "--stop-time", "10", "--out", str(tmp_path / "out")]) == 2
+    assert "--stop-time 10: at least 15 s" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
 
 

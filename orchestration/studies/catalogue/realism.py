@@ -13,6 +13,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from orchestration.errors import ConfigurationError
+
 from .. import realism
 from ..grid import Experiment, RunSpec
 from ..records import read_arrays
@@ -33,6 +35,9 @@ class RealismStudy:
 
     def cases(self, options: StudyOptions) -> list[realism.Case]:
         refuse(self.name, options, quick=True, stop_time=True)
+        if options.stop_time is not None and options.stop_time < realism.SETTLED_BY_S:
+            raise ConfigurationError(f"study realism: --stop-time {options.stop_time:g}: at least "
+                                     f"{realism.SETTLED_BY_S:g} s (its largest error after {realism.SETTLED_BY_S:g} s)")
         return realism.cases(options.quick)
 
     def runs(self, case: realism.Case, options: StudyOptions) -> list[Run]:
