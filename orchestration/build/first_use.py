@@ -17,7 +17,7 @@ def ensure_built() -> None:
     from orchestration.build.fmus import build_all
     from orchestration.build.kernels import KernelCompileError
     from orchestration.catalog import FMU_SOURCES
-    from orchestration.ssp.project_systems import write_system_files
+    from orchestration.systems import write_system_files
     print(f"subjugator: first use: building the {len(FMU_SOURCES)} FMUs into {FMU_DIRECTORY} "
           f"(compiling the model kernels takes a few minutes, once)", file=sys.stderr, flush=True)
     try:

@@ -23,7 +23,7 @@ def command_build(args: argparse.Namespace) -> int:
 
 
 def command_systems(args: argparse.Namespace) -> int:
-    from orchestration.ssp.project_systems import write_system_files
+    from orchestration.systems import write_system_files
     for path in write_system_files():
         print(path)
     return 0

@@ -1,4 +1,4 @@
-"""Issue 12's acceptance study: the loop on a vehicle that is not its filter's model.
+"""The realism acceptance study: the loop on a vehicle that is not its filter's model.
 
     python -m orchestration.studies.realism --out results/realism        (make realism)
     python -m orchestration.studies.realism --out out/quick --quick       (a few cases, 60 s)
@@ -30,9 +30,9 @@ from orchestration.paths import SYSTEMS_DIRECTORY
 from orchestration.reports.consistency import NEES_DIM, chi2_band, nees_series
 from orchestration.reports.metrics import position_error, settling_time
 from orchestration.ssp import read_ssd
-from orchestration.ssp.realism_systems import REALISTIC_CURRENT
+from orchestration.systems.definitions import REALISTIC_CURRENT
 
-#: The acceptance window: true position error RMS over t >= 100 s (issue 12).
+#: The acceptance window: true position error RMS over t >= 100 s.
 AFTER_S = 100.0
 SEEDS_REALISTIC = tuple(range(20))
 #: Seeds of the other acceptance cases (sensor noise, and the Gauss-Markov current).
@@ -69,7 +69,7 @@ def _realistic_log_scales() -> dict:
 
 
 def cases(quick: bool = False) -> list[Case]:
-    """The acceptance cases of issue 12 (``quick``: one of each kind, for the tests)."""
+    """The acceptance cases (``quick``: one of each kind, for the tests)."""
     scales = (0.5, 4.0) if quick else (0.5, 0.6, 1.0, 2.0, 4.0)
     seeds = (0,) if quick else SEEDS_SHORT
     out = [Case(f"adaptive_scale_{s:g}", "adaptive", {"plant.hydro_scale": s}, seeds=seeds, target_rms_m=0.10,
@@ -163,7 +163,7 @@ def _aggregate(case: Case, runs: list[dict]) -> dict:
     if case.settle_by_s is not None:
         verdicts.append(row["settling_worst_s"] is not None and row["settling_worst_s"] <= case.settle_by_s)
     if case.system != "paper" and not case.draw_initial_error:
-        verdicts.append(row["nees_worst_run_max"] < 3 * NEES_DIM)     # issue 12: NEES below 3n
+        verdicts.append(row["nees_worst_run_max"] < 3 * NEES_DIM)     # acceptance: NEES below 3n
     row["verdicts"] = verdicts
     return row
 

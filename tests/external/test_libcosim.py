@@ -1,4 +1,4 @@
-"""The system file in another co-simulation engine: OSP libcosim (issue 4).
+"""The system file in another co-simulation engine: OSP libcosim.
 
 systems/paper.ssd, unmodified, and an .ssp package of it run in libcosim
 (libcosimpy), and give the trajectories of ``subjugator run --algorithm
@@ -28,14 +28,14 @@ from orchestration.external.libcosim import COMPARED_SIGNALS, compare_engines, r
 from orchestration.reports.files import read_timeseries
 from orchestration.errors import SystemFileError
 from orchestration.ssp import read_ssd, write_ssd
-from orchestration.ssp.project_systems import write_system_files
+from orchestration.systems import write_system_files
 from orchestration.paths import REPO, SYSTEMS_DIRECTORY
 from orchestration.process import subjugator_command
 from helpers import with_full_rate_csv
 
 PAPER = SYSTEMS_DIRECTORY / "paper.ssd"
 STOP_TIME = 20.0          # s: 2000 steps of the paper's scenario; the full 300 s is in docs/libcosim.md
-TOLERANCE = 0.0           # issue 4 asks for 1e-9; with the same clock they agree exactly
+TOLERANCE = 0.0           # 1e-9 was asked for; with the same clock they agree exactly
 SCHEMA = Path(fmpy.__file__).parent / "ssp" / "schema" / "SystemStructureDescription.xsd"
 
 

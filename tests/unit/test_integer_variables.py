@@ -132,8 +132,8 @@ def test_the_plants_counters_travel_through_an_ssd_file(tmp_path: Path) -> None:
     plant's variables and run: the listener sees each step's gyro count."""
     from fmus.plant.plant_fmu import SubjugatorPlant
     from orchestration.ssp import read_ssd, write_ssd
-    from orchestration.ssp.project_systems import _component
-    plant = _component("plant", excluded=frozenset())
+    from orchestration.systems import Part, component
+    plant = component(Part("plant", "SubjugatorPlant"))
     assert {c.name: c.type for c in plant.connectors}["count_gyro"] == "Integer"
     listener = Component("listener", "listener.fmu", [Connector("count_in", "input", "Integer"),
                                                       Connector("flag_in", "input", "Integer")])

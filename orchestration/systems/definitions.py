@@ -1,0 +1,132 @@
+"""The project's systems, one definition each; ``subjugator systems`` writes them all
+to systems/ (.builder) and a test checks that the committed files match.
+
+* ``paper.ssd``: Figure 3, guidance -> controller -> plant -> estimator -> controller,
+  on the scenario of paper IV.B;
+* ``truth_feedback.ssd``: the controller fed the plant's true state, no estimator: it
+  isolates the controller and shows the swap mechanism;
+* ``square.ssd``, ``station_keeping.ssd``, ``steps.ssd``, ``survey.ssd``: Figure 3 with
+  the mission guidance (fmus/guidance/mission_fmu.py) flying a mission of
+  fmus/guidance/mission.py EXAMPLES, bound as its inline JSON so that the file says
+  what it flies;
+* ``adaptive.ssd``, ``dvl.ssd``, ``realistic.ssd``: the loop on a vehicle that is not
+  its filter's model, SubjugatorAdaptiveEKF in place of the paper's EKF with the
+  plant's sample counters connected: no DVL (preset 0); the plant's DVL on and
+  connected (preset 1); every plant effect at the plausible levels of
+  ``fmus.common.plant_effects.REALISTIC`` plus a 0.1 m/s current, DVL, preset 2.
+  Each estimator starts from the plant's initial state plus ``INITIAL_OFFSET``.
+
+A new system is one more SystemDefinition in ``SYSTEMS``.
+"""
+from __future__ import annotations
+
+import json
+import math
+
+from fmus.common.measurement import MEASUREMENT_NAMES
+from fmus.common.plant_effects import COUNTER_NAMES, DVL_NAMES, EFFECT_OUTPUTS, REALISTIC
+from fmus.common.reference import REFERENCE_ACCELERATION, REFERENCE_POSE, REFERENCE_RATE
+from fmus.common.scenario import CIRCLE_DEPTH, CIRCLE_PERIOD, CIRCLE_RADIUS, STOP_TIME
+from fmus.common.vehicle import MOTOR_NAMES, STATE_NAMES
+from fmus.guidance.mission import EXAMPLES
+from orchestration.catalog import DEFAULT_FMUS
+
+from .definition import Link, Part, SystemDefinition
+
+# ------------------------------------------------------------------ Figure 3
+#: The scenario of paper IV.B, bound in the system file (the FMUs' defaults agree).
+CIRCLE = {"radius": CIRCLE_RADIUS, "depth": CIRCLE_DEPTH, "period": CIRCLE_PERIOD}
+PLANT_SCENARIO = {"hydro_scale": 1.0, "seed": 0}
+
+GUIDANCE = Part("guidance", DEFAULT_FMUS["guidance"], CIRCLE)
+CONTROLLER = Part("controller", DEFAULT_FMUS["controller"])
+#: The paper's plant declares no effect output (DVL, counters, truth of the effects), so
+#: that paper.ssd stays the paper's Figure 3 file.
+PAPER_PLANT = Part("plant", DEFAULT_FMUS["plant"], PLANT_SCENARIO, frozenset(EFFECT_OUTPUTS))
+ESTIMATOR = Part("estimator", DEFAULT_FMUS["estimator"])
+
+REFERENCE = REFERENCE_POSE + REFERENCE_RATE + REFERENCE_ACCELERATION
+
+
+def figure_3(sensors: tuple[str, ...] = MEASUREMENT_NAMES) -> tuple[Link, ...]:
+    """Figure 3's connections, the estimator reading ``sensors`` of the plant."""
+    return (Link("guidance", "controller", REFERENCE), Link("estimator", "controller", STATE_NAMES),
+            Link("controller", "plant", MOTOR_NAMES), Link("plant", "estimator", sensors),
+            Link("controller", "estimator", MOTOR_NAMES))
+
+
+def mission_guidance(example: str) -> Part:
+    """The mission guidance flying EXAMPLES[example], bound as its inline JSON."""
+    return Part("guidance", "SubjugatorMission", {"mission": json.dumps(EXAMPLES[example], separators=(", ", ": "))})
+
+
+# ---------------------------------------------------------------- realism parts
+#: Initial estimate minus truth (the twelve states of eq 2, SI): velocities 5 mm/s,
+#: rates 2 mrad/s, north/east 3 cm (the vehicle starts at a surveyed mark), depth 5 cm,
+#: roll/pitch 0.6 deg, heading 1.1 deg; each inside the estimator's 1-sigma P0, so that
+#: the estimate is seen converging.
+INITIAL_OFFSET = (0.005, -0.005, 0.005, 0.002, -0.002, 0.002, 0.03, -0.03, 0.05, 0.01, -0.01, 0.02)
+#: The realistic current: 0.1 m/s setting 30 deg east of north (NED, m/s).
+REALISTIC_CURRENT = (0.1 * math.cos(math.radians(30.0)), 0.1 * math.sin(math.radians(30.0)), 0.0)
+#: The plant's sensor sample counters but the DVL's, which only the DVL systems connect.
+SENSOR_COUNTERS = tuple(c for c in COUNTER_NAMES if c != "count_dvl")
+NO_DVL_SENSORS = MEASUREMENT_NAMES + SENSOR_COUNTERS
+DVL_SENSORS = NO_DVL_SENSORS + DVL_NAMES + ("dvl_valid", "count_dvl")
+
+DVL_PLANT = {**PLANT_SCENARIO, "dvl": 1}
+REALISTIC_PLANT = {**DVL_PLANT, **{name: value for name, (value, _) in REALISTIC.items()},
+                   **{f"current_{axis}": c for axis, c in zip(("north", "east", "down"), REALISTIC_CURRENT)}}
+
+
+def plant(parameters: dict) -> Part:
+    """The plant declaring every output, effects included."""
+    return Part("plant", DEFAULT_FMUS["plant"], parameters)
+
+
+def adaptive_estimator(preset: int) -> Part:
+    """SubjugatorAdaptiveEKF in ``preset`` (fmus/estimator/adaptive_kalman.py PRESETS),
+    started off the truth by INITIAL_OFFSET."""
+    offsets = {f"initial_offset_{n}": o for n, o in zip(STATE_NAMES, INITIAL_OFFSET)}
+    return Part("estimator", "SubjugatorAdaptiveEKF", {"preset": preset, **offsets})
+
+
+# ------------------------------------------------------------------ the systems
+PAPER = SystemDefinition(
+    file="paper.ssd", name="subjugator_paper",
+    parts=(GUIDANCE, CONTROLLER, PAPER_PLANT, ESTIMATOR), links=figure_3(), stop_time=STOP_TIME)
+TRUTH_FEEDBACK = SystemDefinition(
+    file="truth_feedback.ssd", name="subjugator_truth_feedback",
+    parts=(GUIDANCE, CONTROLLER, PAPER_PLANT),
+    links=(Link("guidance", "controller", REFERENCE), Link("plant", "controller", STATE_NAMES),
+           Link("controller", "plant", MOTOR_NAMES)), stop_time=STOP_TIME)
+
+SQUARE = SystemDefinition(
+    file="square.ssd", name="subjugator_square",
+    parts=(mission_guidance("square"), CONTROLLER, PAPER_PLANT, ESTIMATOR), links=figure_3(), stop_time=300.0)
+STATION_KEEPING = SystemDefinition(
+    file="station_keeping.ssd", name="subjugator_station_keeping",
+    parts=(mission_guidance("station_keeping"), CONTROLLER, PAPER_PLANT, ESTIMATOR), links=figure_3(),
+    stop_time=300.0)
+DEPTH_STEPS = SystemDefinition(
+    file="steps.ssd", name="subjugator_depth_steps",
+    parts=(mission_guidance("depth_steps"), CONTROLLER, PAPER_PLANT, ESTIMATOR), links=figure_3(), stop_time=150.0)
+SURVEY = SystemDefinition(
+    file="survey.ssd", name="subjugator_survey",
+    parts=(mission_guidance("lawnmower"), CONTROLLER, PAPER_PLANT, ESTIMATOR), links=figure_3(), stop_time=250.0)
+
+ADAPTIVE = SystemDefinition(
+    file="adaptive.ssd", name="subjugator_adaptive",
+    parts=(GUIDANCE, CONTROLLER, plant(PLANT_SCENARIO), adaptive_estimator(0)), links=figure_3(NO_DVL_SENSORS),
+    stop_time=STOP_TIME)
+DVL = SystemDefinition(
+    file="dvl.ssd", name="subjugator_dvl",
+    parts=(GUIDANCE, CONTROLLER, plant(DVL_PLANT), adaptive_estimator(1)), links=figure_3(DVL_SENSORS),
+    stop_time=STOP_TIME)
+REALISTIC_SYSTEM = SystemDefinition(
+    file="realistic.ssd", name="subjugator_realistic",
+    parts=(GUIDANCE, CONTROLLER, plant(REALISTIC_PLANT), adaptive_estimator(2)), links=figure_3(DVL_SENSORS),
+    stop_time=STOP_TIME)
+
+#: Every project system, in the order ``subjugator systems`` writes them.
+SYSTEMS: tuple[SystemDefinition, ...] = (PAPER, TRUTH_FEEDBACK, SQUARE, STATION_KEEPING, DEPTH_STEPS, SURVEY,
+                                         ADAPTIVE, DVL, REALISTIC_SYSTEM)

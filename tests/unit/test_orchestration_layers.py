@@ -1,0 +1,91 @@
+"""orchestration/ in layers, read from the imports (ast, every import statement, those
+inside functions too, followed transitively through the checkout's modules):
+orchestration/ssp is plain SSP 1.0 (data model, read, write, package, variants): it
+knows no FMU class (fmus/), no catalogue and no project system."""
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+from orchestration.paths import PACKAGE_ROOT
+
+FIRST_PARTY = ("orchestration", "fmus")
+SSP_MAY_NOT_REACH = ("fmus", "orchestration.catalog", "orchestration.systems")
+NOT_FOLLOWED: frozenset[str] = frozenset()
+
+
+def source_file(module: str) -> Path | None:
+    """The checkout's file of a first-party module (a package's __init__.py), if any."""
+    base = PACKAGE_ROOT.joinpath(*module.split("."))
+    for candidate in (base.with_suffix(".py"), base / "__init__.py"):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def imports_in(source: str, module: str, is_package: bool) -> set[str]:
+    """Every module ``source`` (the text of ``module``) imports, relative imports
+    resolved; ``from package import name`` counts ``package.name`` too, in case it is
+    a module, and importing a submodule counts its parent packages (Python runs them)."""
+    package = module if is_package else module.rpartition(".")[0]
+    found: set[str] = set()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                parts = package.split(".")
+                base = ".".join(parts[:len(parts) - node.level + 1])
+                origin = f"{base}.{node.module}" if node.module else base
+            else:
+                origin = node.module
+            found.add(origin)
+            found.update(f"{origin}.{alias.name}" for alias in node.names)
+    return {".".join(name.split(".")[:i + 1]) for name in found for i in range(name.count(".") + 1)}
+
+
+def reached(start: str) -> set[str]:
+    """The first-party modules importing ``start`` runs, transitively (``start`` included)."""
+    seen: set[str] = set()
+    todo = [start]
+    while todo:
+        module = todo.pop()
+        path = source_file(module)
+        if module in seen or module in NOT_FOLLOWED or path is None:
+            continue
+        seen.add(module)
+        for name in imports_in(path.read_text(encoding="utf-8"), module, path.name == "__init__.py"):
+            if name.split(".")[0] in FIRST_PARTY:
+                todo.append(name)
+    return seen
+
+
+def modules_under(package: str, skip: frozenset[str] = frozenset()) -> list[str]:
+    folder = PACKAGE_ROOT.joinpath(*package.split("."))
+    names = [package] + [f"{package}.{p.stem}" for p in sorted(folder.glob("*.py")) if p.name != "__init__.py"]
+    return [n for n in names if n not in skip]
+
+
+def forbidden(modules: set[str], prefixes: tuple[str, ...]) -> list[str]:
+    return sorted(m for m in modules if any(m == p or m.startswith(p + ".") for p in prefixes))
+
+
+def test_the_reader_resolves_relative_imports_and_sees_imports_inside_functions() -> None:
+    source = "from ..catalog import model_class\ndef f():\n    from fmus.common import vehicle\n"
+    names = imports_in(source, "orchestration.ssp.model", is_package=False)
+    assert {"orchestration.catalog", "fmus.common.vehicle", "fmus"} <= names
+
+
+def test_the_walk_reaches_through_the_package() -> None:
+    """Not vacuous: the package module reaches the reader, the model and the errors."""
+    assert {"orchestration.ssp", "orchestration.ssp.reader", "orchestration.ssp.model",
+            "orchestration.errors"} <= reached("orchestration.ssp.package")
+
+
+@pytest.mark.parametrize("module", modules_under("orchestration.ssp"))
+def test_ssp_is_plain_ssp(module: str) -> None:
+    assert not forbidden(reached(module), SSP_MAY_NOT_REACH), \
+        f"{module} reaches {forbidden(reached(module), SSP_MAY_NOT_REACH)}"
+
