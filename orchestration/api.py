@@ -22,6 +22,7 @@ from orchestration.build.first_use import ensure_built
 from orchestration.catalog import resolve_fmu
 from orchestration.engine import CoSimulation, Observer, RunResult
 from orchestration.paths import FMU_DIRECTORY, SYSTEMS_DIRECTORY
+from orchestration.project_fmus import project_fmus
 from orchestration.reports.files import DEFAULT_FORMAT, interval_steps, write_json, write_timeseries
 from orchestration.reports.metrics import compute_metrics
 from orchestration.ssp import SystemStructure
@@ -108,5 +109,6 @@ def simulate(system: str | Path | SystemStructure = "paper", *, parameters: Mapp
     structure = system if isinstance(system, SystemStructure) else load_system(system)
     replacements = {name: resolve_fmu(value, fmu_directory) for name, value in (replace or {}).items()}
     simulation = CoSimulation(structure, algorithm=algorithm, step_size=step_size, stop_time=stop_time,
-                              parameters=parameters, replacements=replacements, bounds=bounds, observers=observers)
+                              parameters=parameters, replacements=replacements, bounds=bounds, observers=observers,
+                              library=project_fmus())
     return Run(simulation.run())

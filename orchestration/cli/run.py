@@ -11,6 +11,7 @@ from orchestration.engine.pacing import WallClockPacer
 from orchestration.engine.result import RunResult
 from orchestration.errors import ConfigurationError
 from orchestration.process import subjugator_command
+from orchestration.project_fmus import project_fmus
 from orchestration.reports.files import (DEFAULT_FORMAT, DEFAULT_OUTPUT_INTERVAL_S, FORMATS, clear_run_outputs,
                                          interval_steps, select_columns, write_json, write_timeseries)
 from orchestration.reports.metrics import (REVERSAL_THRESHOLD_N, TRACKING_BOUND_M, checked_tracking_bound,
@@ -67,7 +68,8 @@ def _simulate(args: argparse.Namespace, algorithm: str, pacer: WallClockPacer | 
                                   stop_time=args.stop_time, parameters=options.pairs(args.set, "--set"),
                                   replacements=options.replacements(args.replace, Path(args.fmu_dir)),
                                   bounds=options.bounds(args.bound, args.bounds),
-                                  strict_bindings=args.strict_bindings, observers=[pacer] if pacer else [])
+                                  strict_bindings=args.strict_bindings, observers=[pacer] if pacer else [],
+                                  library=project_fmus())
         if progress.wanted(args.progress):
             simulation.observers.append(progress.RunBar(f"run {Path(args.system).name}", simulation.step_size))
         Path(args.out).mkdir(parents=True, exist_ok=True)

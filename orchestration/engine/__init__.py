@@ -5,7 +5,7 @@ It takes typed values and raises the errors of :mod:`orchestration.errors`;
 it knows no command line.  The in-process units (.inprocess) import pythonfmu and
 the model classes, so they load on first use: a run of FMUs starts without them.
 """
-from .cosimulation import CoSimulation
+from .cosimulation import NO_LIBRARY, CoSimulation, FmuLibrary
 from .execution import ALGORITHMS, Execution, ExecutionReport, GaussSeidel, Jacobi, Manipulator, Observer
 from .fmu_instance import FmuInstance
 from .manipulators import Binding, ParameterOverrides, ScheduledValues
@@ -16,9 +16,10 @@ from .simulation import Simulation
 from .units import LogMessage, Unit, VariableInfo
 
 __all__ = ["ALGORITHMS", "Binding", "CoSimulation", "DivergenceCheck", "Execution", "ExecutionReport",
-           "FmuInstance", "GaussSeidel", "InProcessSimulation", "Jacobi", "LogMessage", "Manipulator",
-           "ModelUnit", "Observer", "ParameterOverrides", "Progress", "Recorder", "RunResult",
-           "ScheduledValues", "Simulation", "Stopwatch", "Unit", "VariableInfo", "WallClockPacer"]
+           "FmuInstance", "FmuLibrary", "GaussSeidel", "InProcessSimulation", "Jacobi", "LogMessage",
+           "Manipulator", "ModelUnit", "NO_LIBRARY", "Observer", "ParameterOverrides", "Progress",
+           "Recorder", "RunResult", "ScheduledValues", "Simulation", "Stopwatch", "Unit", "VariableInfo",
+           "WallClockPacer"]
 
 
 def __getattr__(name: str):

@@ -5,40 +5,71 @@ order of the connection graph (.schedule.stepping_order): in Figure 3,
 guidance, controller, plant, estimator, with the loop cut at the estimator's
 output.  Jacobi steps every component with the outputs of the previous
 communication point, as libcosim's fixed-step algorithm does.
+
+The engine knows FMU files, not the project: what it may know beyond the system
+file (where the built FMUs are, which role an FMU plays) is an FmuLibrary that
+whoever composes the run passes in (orchestration.project_fmus for the project's).
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping
+from typing import Callable, Mapping
 
-from orchestration.catalog import FMU_SOURCES, role_signatures
 from orchestration.errors import CoSimulationError, ReplacementError, SystemFileError
-from orchestration.paths import FMU_DIRECTORY
 
-from .checks import check_system_fits
+from .checks import RoleSignatures, check_system_fits
 from .fmu_instance import FmuInstance
 from .simulation import Simulation
 from .units import Unit
 
 
-def component_fmu(system, component) -> tuple[Path, bool]:
-    """The component's FMU, relative to the system file, and whether it is the built one
-    instead.  A system file copied away from the checkout (its FMU folder does not exist
-    there) that names one of the project's FMUs finds the built one (the caller gives
-    the notice); a folder that exists is never second-guessed."""
+@dataclass(frozen=True)
+class FmuLibrary:
+    """FMUs a run may know beyond its system file: a folder of built ones (``directory``,
+    holding ``file_names``) that a system file copied away from its FMU folder falls back
+    to, and each role's inputs and outputs (``roles``, asked only when a replacement is
+    refused), so that the refusal names the role the FMU looks like.  The default knows
+    none: every FMU is where the file says, and a refusal names no role."""
+
+    directory: Path | None = None
+    file_names: frozenset[str] = frozenset()
+    roles: Callable[[], RoleSignatures] | None = None
+
+    def built(self, path: Path) -> Path | None:
+        """The built FMU of the same file name as ``path``, if the library has one."""
+        if self.directory is None or path.name not in self.file_names:
+            return None
+        built = self.directory / path.name
+        return built if built.is_file() else None
+
+
+#: No built FMUs, no roles.
+NO_LIBRARY = FmuLibrary()
+
+
+def component_fmu(system, component, library: FmuLibrary = NO_LIBRARY) -> tuple[Path, bool]:
+    """The component's FMU, relative to the system file, and whether it is the library's
+    built one instead.  A system file copied away from the checkout (its FMU folder does
+    not exist there) that names one of the library's FMUs finds the built one (the caller
+    gives the notice); a folder that exists is never second-guessed."""
     path = system.source_path(component)
-    built = FMU_DIRECTORY / path.name
-    if not path.parent.is_dir() and path.name in {s.file_name for s in FMU_SOURCES} and built.is_file():
-        return built, True
+    if not path.parent.is_dir():
+        built = library.built(path)
+        if built is not None:
+            return built, True
     return path, False
 
 
 class CoSimulation(Simulation):
-    """A system of FMUs; ``replacements`` maps a component to another FMU file."""
+    """A system of FMUs; ``replacements`` maps a component to another FMU file, ``library``
+    is what the run may know of FMUs beyond the system file (FmuLibrary)."""
 
-    def __init__(self, system, *, replacements: Mapping[str, Path] | None = None, **options) -> None:
+    def __init__(self, system, *, replacements: Mapping[str, Path] | None = None,
+                 library: FmuLibrary = NO_LIBRARY, **options) -> None:
         super().__init__(system, **options)
         self.replacements = {name: Path(path) for name, path in (replacements or {}).items()}
+        self.library = library
 
     def _load_units(self) -> dict[str, Unit]:
         unknown = set(self.replacements) - {c.name for c in self.system.components}
@@ -51,10 +82,11 @@ class CoSimulation(Simulation):
                 units[component.name] = self._load(component.name, self.replacements.get(component.name)
                                                    or self._source(component))
             check_system_fits(self.system, {name: unit.variables for name, unit in units.items()},
-                              self._replaced(), role_signatures)
+                              self._replaced(), self.library.roles)
             if self._fallbacks:
                 self.notices.append(f"the FMUs of {', '.join(self._fallbacks)} are not where the system file "
-                                    f"says (relative to it); using the project's built ones in {FMU_DIRECTORY}")
+                                    f"says (relative to it); using the project's built ones in "
+                                    f"{self.library.directory}")
         except Exception:
             for unit in units.values():
                 unit.release()
@@ -65,7 +97,7 @@ class CoSimulation(Simulation):
         return frozenset(self.replacements)
 
     def _source(self, component) -> Path:
-        path, fell_back = component_fmu(self.system, component)
+        path, fell_back = component_fmu(self.system, component, self.library)
         if fell_back:
             self._fallbacks.append(component.name)
         return path

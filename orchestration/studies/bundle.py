@@ -15,6 +15,7 @@ from fmpy import read_model_description
 
 from orchestration.engine.cosimulation import component_fmu
 from orchestration.errors import SystemFileError
+from orchestration.project_fmus import project_fmus
 from orchestration.ssp import SystemStructure
 
 from .grid import Experiment, RunSpec
@@ -80,8 +81,9 @@ def collect(system: SystemStructure, specs: list[RunSpec]) -> Bundle:
     keys: dict[str, str] = {}
     notices: list[str] = []   # components that fell back to the built FMUs
     components = []
+    library = project_fmus()
     for component in system.components:
-        path, fell_back = component_fmu(system, component)
+        path, fell_back = component_fmu(system, component, library)
         if fell_back:
             notices.append(component.name)
         if not path.is_file():

@@ -9,6 +9,7 @@ from pathlib import Path
 from orchestration.engine.cosimulation import CoSimulation
 from orchestration.engine.manipulators import typed_binding
 from orchestration.errors import ReplacementError
+from orchestration.project_fmus import project_fmus
 from orchestration.ssp import SystemStructure
 
 from .grid import Experiment, RunSpec
@@ -27,7 +28,7 @@ def check_runs(system: SystemStructure, specs: list[RunSpec], experiment: Experi
             continue
         simulation = CoSimulation(system, algorithm=experiment.algorithm or "gauss-seidel",
                                   step_size=experiment.step, stop_time=experiment.stop_time,
-                                  replacements={c: Path(p) for c, p in replacements})
+                                  replacements={c: Path(p) for c, p in replacements}, library=project_fmus())
         try:
             simulation.prepare()
         except ReplacementError:

@@ -18,6 +18,7 @@ import numpy as np
 from orchestration.engine.cosimulation import CoSimulation
 from orchestration.engine.result import RunResult
 from orchestration.errors import ConfigurationError
+from orchestration.project_fmus import project_fmus
 from orchestration.reports.metrics import TRACKING_BOUND_M, run_metrics
 from orchestration.ssp import SystemStructure
 
@@ -84,7 +85,8 @@ def perform(task: RunTask) -> RunReport:
         simulation = CoSimulation(task.system, algorithm=experiment.algorithm or "gauss-seidel",
                                   step_size=experiment.step, stop_time=experiment.stop_time,
                                   parameters=dict(spec.parameters),
-                                  replacements={c: Path(p) for c, p in task.replacements.items()})
+                                  replacements={c: Path(p) for c, p in task.replacements.items()},
+                                  library=project_fmus())
         result = simulation.run()
     except ConfigurationError as error:             # what `subjugator run` prints before exit 2
         return failed(spec, f"subjugator run: {error}", wall=clock.perf_counter() - start)

@@ -7,7 +7,10 @@ from pathlib import Path
 
 from helpers import subjugator
 
-from orchestration.paths import PAPER_SYSTEM
+from orchestration.engine.cosimulation import component_fmu
+from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM
+from orchestration.project_fmus import project_fmus
+from orchestration.ssp import read_ssd
 
 
 def _run(out: Path, *args: str):
@@ -30,6 +33,15 @@ def test_a_copied_system_file_finds_the_built_fmus_with_one_notice(tmp_path: Pat
     done = _run(tmp_path / "out", "--system", str(copy))
     notices = [line for line in done.stderr.splitlines() if "notice" in line]
     assert len(notices) == 1 and "guidance, controller, plant, estimator" in notices[0], done.stderr
+
+
+def test_only_a_library_given_to_the_engine_finds_the_built_fmus(tmp_path: Path) -> None:
+    """The engine alone knows no project: a copied file's FMUs are where it says; the
+    project's library (what the command line passes) finds the built ones."""
+    system = read_ssd(shutil.copy(PAPER_SYSTEM, tmp_path / "my_paper.ssd"))
+    plant = system.component("plant")
+    assert component_fmu(system, plant) == (tmp_path.parent / "build" / "fmus" / "SubjugatorPlant.fmu", False)
+    assert component_fmu(system, plant, project_fmus()) == (FMU_DIRECTORY / "SubjugatorPlant.fmu", True)
 
 
 def test_a_package_that_is_not_one_is_refused(tmp_path: Path) -> None:

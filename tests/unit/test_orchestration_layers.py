@@ -1,7 +1,13 @@
 """orchestration/ in layers, read from the imports (ast, every import statement, those
 inside functions too, followed transitively through the checkout's modules):
-orchestration/ssp is plain SSP 1.0 (data model, read, write, package, variants): it
-knows no FMU class (fmus/), no catalogue and no project system."""
+
+* orchestration/ssp is plain SSP 1.0 (data model, read, write, package, variants):
+  it knows no FMU class (fmus/), no catalogue and no project system;
+* orchestration/engine runs units and FMU files: it knows no catalogue, no project
+  system, no checkout layout (orchestration.paths) and no model class; whoever
+  composes a run passes those in.  The in-process units (engine/inprocess.py) run
+  the model classes themselves and are loaded on first use, so they are not
+  followed."""
 from __future__ import annotations
 
 import ast
@@ -13,7 +19,10 @@ from orchestration.paths import PACKAGE_ROOT
 
 FIRST_PARTY = ("orchestration", "fmus")
 SSP_MAY_NOT_REACH = ("fmus", "orchestration.catalog", "orchestration.systems")
-NOT_FOLLOWED: frozenset[str] = frozenset()
+ENGINE_MAY_NOT_REACH = ("fmus", "orchestration.catalog", "orchestration.systems", "orchestration.paths",
+                        "orchestration.project_fmus", "orchestration.studies", "orchestration.cli")
+#: The engine's lazily loaded in-process units (module docstring).
+NOT_FOLLOWED = frozenset({"orchestration.engine.inprocess"})
 
 
 def source_file(module: str) -> Path | None:
@@ -89,3 +98,8 @@ def test_ssp_is_plain_ssp(module: str) -> None:
     assert not forbidden(reached(module), SSP_MAY_NOT_REACH), \
         f"{module} reaches {forbidden(reached(module), SSP_MAY_NOT_REACH)}"
 
+
+@pytest.mark.parametrize("module", modules_under("orchestration.engine", NOT_FOLLOWED))
+def test_the_engine_knows_no_catalogue_and_no_checkout(module: str) -> None:
+    assert not forbidden(reached(module), ENGINE_MAY_NOT_REACH), \
+        f"{module} reaches {forbidden(reached(module), ENGINE_MAY_NOT_REACH)}"
