@@ -20,7 +20,7 @@ import numpy as np
 
 from orchestration.build.first_use import ensure_built
 from orchestration.catalog import resolve_fmu
-from orchestration.engine import CoSimulation, Observer, RunResult
+from orchestration.engine import DEFAULT_ALGORITHM, Algorithm, CoSimulation, Observer, RunResult
 from orchestration.paths import FMU_DIRECTORY, SYSTEMS_DIRECTORY
 from orchestration.project_fmus import project_fmus
 from orchestration.reports.files import DEFAULT_FORMAT, interval_steps, write_json, write_timeseries
@@ -96,13 +96,14 @@ class Run:
 
 def simulate(system: str | Path | SystemStructure = "paper", *, parameters: Mapping[str, object] | None = None,
              replace: Mapping[str, str | Path] | None = None, stop_time: float | None = None,
-             step_size: float | None = None, algorithm: str = "gauss-seidel",
+             step_size: float | None = None, algorithm: str | Algorithm = DEFAULT_ALGORITHM,
              bounds: Mapping[str, float] | None = None, observers: Sequence[Observer] = (),
              fmu_directory: Path = FMU_DIRECTORY) -> Run:
     """Run a system (a project system's name, a file, or a SystemStructure) to its stop time.
 
     ``parameters``: ``{"plant.hydro_scale": 0.6}`` (SI units); ``replace``:
-    ``{"controller": "pd"}`` (a catalogue alias or an .fmu path).  A failure
+    ``{"controller": "pd"}`` (a catalogue alias or an .fmu path); ``algorithm``: a name
+    of orchestration.engine.ALGORITHMS or an Algorithm.  A failure
     does not raise: ``run.ok`` is False and ``run.result.error`` says why,
     with the rows computed so far kept.
     """

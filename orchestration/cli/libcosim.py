@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from orchestration.engine.algorithms import Jacobi
 from orchestration.errors import ConfigurationError
 
 from . import options, progress
@@ -30,8 +31,8 @@ def _system_file(args: argparse.Namespace) -> Path:
 def command_libcosim(args: argparse.Namespace) -> int:
     from orchestration.external.libcosim import _exit_without_finalizing, compare_engines, run_libcosim
     from orchestration.reports.files import write_timeseries
-    if args.algorithm not in (None, "jacobi"):
-        raise ConfigurationError(f"--algorithm {args.algorithm}: libcosim's fixed-step algorithm is jacobi")
+    if args.algorithm not in (None, Jacobi.name):
+        raise ConfigurationError(f"--algorithm {args.algorithm}: libcosim's fixed-step algorithm is {Jacobi.name}")
     args.system = str(_system_file(args))
     if args.compare:
         print(f"subjugator libcosim: running {Path(args.system).name} in libcosim and in our master "

@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 from orchestration.catalog import aliases, resolve_fmu
-from orchestration.engine.execution import ALGORITHMS
+from orchestration.engine.algorithms import ALGORITHMS, DEFAULT_ALGORITHM
 from orchestration.errors import ConfigurationError
 from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM
 
@@ -68,7 +68,7 @@ def add_system_options(parser: argparse.ArgumentParser, *, system_default: str |
     parser.add_argument("--algorithm", choices=tuple(ALGORITHMS), default=None,
                         help="master algorithm: gauss-seidel steps the components in turn, each seeing "
                              "the outputs of those before it; jacobi steps all of them on the previous "
-                             "step's outputs (libcosim's); default: gauss-seidel")
+                             f"step's outputs (libcosim's); default: {DEFAULT_ALGORITHM.name}")
     parser.add_argument("--set", action="append", default=[], metavar="COMPONENT.VARIABLE=VALUE",
                         help="set a parameter, e.g. plant.hydro_scale=0.6 (repeatable)")
     parser.add_argument("--replace", action="append", default=[], metavar="COMPONENT=FMU",

@@ -6,6 +6,7 @@ import json
 import sys
 from pathlib import Path
 
+from orchestration.engine.algorithms import Algorithm, algorithm_named
 from orchestration.engine.cosimulation import CoSimulation
 from orchestration.engine.pacing import WallClockPacer
 from orchestration.engine.result import RunResult
@@ -29,7 +30,7 @@ def command_run(args: argparse.Namespace) -> int:
     command = options.invocation()
     bound = checked_tracking_bound(getattr(args, "tracking_bound", TRACKING_BOUND_M))   # exit 2 before running
     out = Path(args.out)
-    algorithm = args.algorithm or "gauss-seidel"
+    algorithm = algorithm_named(args.algorithm)
     pacer = WallClockPacer(args.real_time) if args.real_time is not None else None
     result, every = _simulate(args, algorithm, pacer)
     for notice in result.notices:
@@ -37,7 +38,7 @@ def command_run(args: argparse.Namespace) -> int:
     series = out / f"timeseries{FORMATS[args.format]}"
     if len(result.data):
         write_timeseries(result, series, every=every, record=_record_patterns(args.record))
-    metrics = run_metrics(result, command, algorithm, bound, args.reversal_threshold)
+    metrics = run_metrics(result, command, algorithm.name, bound, args.reversal_threshold)
     if pacer is not None:
         metrics.update(pacer.summary())
     write_json(metrics, out / "metrics.json")
@@ -61,7 +62,7 @@ def command_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _simulate(args: argparse.Namespace, algorithm: str, pacer: WallClockPacer | None) -> tuple[RunResult, int]:
+def _simulate(args: argparse.Namespace, algorithm: Algorithm, pacer: WallClockPacer | None) -> tuple[RunResult, int]:
     """The run, and how many steps one output interval spans; a refusal is a failed result."""
     with open_system(args.system) as system:
         simulation = CoSimulation(system, algorithm=algorithm, step_size=args.step,

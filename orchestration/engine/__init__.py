@@ -5,8 +5,9 @@ It takes typed values and raises the errors of :mod:`orchestration.errors`;
 it knows no command line.  The in-process units (.inprocess) import pythonfmu and
 the model classes, so they load on first use: a run of FMUs starts without them.
 """
+from .algorithms import ALGORITHMS, DEFAULT_ALGORITHM, Algorithm, GaussSeidel, Jacobi, algorithm_named
 from .cosimulation import NO_LIBRARY, CoSimulation, FmuLibrary
-from .execution import ALGORITHMS, Execution, ExecutionReport, GaussSeidel, Jacobi, Manipulator, Observer
+from .execution import Execution, ExecutionReport, Manipulator, Observer
 from .fmu_instance import FmuInstance
 from .manipulators import Binding, ParameterOverrides, ScheduledValues
 from .observers import DivergenceCheck, Progress, Recorder, Stopwatch
@@ -15,11 +16,11 @@ from .result import RunResult
 from .simulation import Simulation
 from .units import LogMessage, Unit, VariableInfo
 
-__all__ = ["ALGORITHMS", "Binding", "CoSimulation", "DivergenceCheck", "Execution", "ExecutionReport",
-           "FmuInstance", "FmuLibrary", "GaussSeidel", "InProcessSimulation", "Jacobi", "LogMessage",
-           "Manipulator", "ModelUnit", "NO_LIBRARY", "Observer", "ParameterOverrides", "Progress",
-           "Recorder", "RunResult", "ScheduledValues", "Simulation", "Stopwatch", "Unit", "VariableInfo",
-           "WallClockPacer"]
+__all__ = ["ALGORITHMS", "Algorithm", "Binding", "CoSimulation", "DEFAULT_ALGORITHM", "DivergenceCheck",
+           "Execution", "ExecutionReport", "FmuInstance", "FmuLibrary", "GaussSeidel", "InProcessSimulation",
+           "Jacobi", "LogMessage", "Manipulator", "ModelUnit", "NO_LIBRARY", "Observer",
+           "ParameterOverrides", "Progress", "Recorder", "RunResult", "ScheduledValues", "Simulation",
+           "Stopwatch", "Unit", "VariableInfo", "WallClockPacer", "algorithm_named"]
 
 
 def __getattr__(name: str):

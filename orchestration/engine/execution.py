@@ -1,7 +1,7 @@
-"""The one fixed-step loop, with the split of OSP libcosim: an *algorithm* decides
-how the units step within a communication step, *observers* watch (recording,
-the divergence check, real-time pacing, timing, progress) and *manipulators*
-change values (parameter overrides, scheduled events).
+"""The one fixed-step loop, with the split of OSP libcosim: an *algorithm*
+(.algorithms) decides how the units step within a communication step,
+*observers* watch (recording, the divergence check, real-time pacing, timing,
+progress) and *manipulators* change values (parameter overrides, scheduled events).
 
 Either kind of unit runs in it: FMUs under fmpy (:mod:`.fmu_instance`) or the
 same model classes in this interpreter (:mod:`.inprocess`).
@@ -17,9 +17,10 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from orchestration.errors import ExperimentError, RUN_FAILURES, RunInterrupted
+from orchestration.errors import RUN_FAILURES, RunInterrupted
 from orchestration.ssp import Connection
 
+from .algorithms import DEFAULT_ALGORITHM, Algorithm, algorithm_named
 from .schedule import communication_points, output_layout, step_count
 from .units import LogMessage, Unit
 
@@ -51,45 +52,6 @@ class Manipulator:
         """Before communication step k, which starts at t."""
 
 
-class GaussSeidel:
-    """Each unit's inputs set from the newest outputs, so it sees this step's outputs
-    of the units before it in the order."""
-
-    name = "gauss-seidel"
-
-    def __init__(self, units: Sequence[Unit]) -> None:
-        self._calls = [(u.write_inputs, u.step, u.read_outputs) for u in units]
-
-    def step(self, t: float, h: float) -> None:
-        for write, advance, read in self._calls:
-            write()
-            advance(t, h)
-            read()
-
-
-class Jacobi:
-    """Every input set from the previous communication point's outputs, before any
-    unit steps (libcosim's fixed-step algorithm)."""
-
-    name = "jacobi"
-
-    def __init__(self, units: Sequence[Unit]) -> None:
-        self._writes = [u.write_inputs for u in units]
-        self._steps = [u.step for u in units]
-        self._reads = [u.read_outputs for u in units]
-
-    def step(self, t: float, h: float) -> None:
-        for write in self._writes:
-            write()
-        for advance in self._steps:
-            advance(t, h)
-        for read in self._reads:
-            read()
-
-
-ALGORITHMS = {"gauss-seidel": GaussSeidel, "jacobi": Jacobi}
-
-
 @dataclass
 class ExecutionReport:
     """How a run ended; the recorded values are the observers' (e.g. a Recorder)."""
@@ -108,15 +70,13 @@ class Execution:
 
     def __init__(self, units: Mapping[str, Unit], connections: Sequence[Connection], order: Sequence[str],
                  *, start_time: float, stop_time: float, step_size: float,
-                 algorithm: str = "gauss-seidel", observers: Sequence[Observer] = (),
+                 algorithm: str | Algorithm = DEFAULT_ALGORITHM, observers: Sequence[Observer] = (),
                  manipulators: Sequence[Manipulator] = ()) -> None:
-        if algorithm not in ALGORITHMS:
-            raise ExperimentError(f"algorithm {algorithm!r} is not one of {', '.join(ALGORITHMS)}")
+        self.algorithm = algorithm_named(algorithm)
         self.units = dict(units)
         self.connections = list(connections)
         self.order = list(order)
         self.start_time, self.stop_time, self.step_size = start_time, stop_time, step_size
-        self.algorithm = algorithm
         self.observers = list(observers)
         self.manipulators = list(manipulators)
         self.steps = step_count(start_time, stop_time, step_size)
@@ -184,7 +144,7 @@ class Execution:
     def _loop(self) -> None:
         """The communication steps, the hooks bound once."""
         times = self.times
-        advance = ALGORITHMS[self.algorithm]([self.units[n] for n in self.order]).step
+        advance = self.algorithm.bind([self.units[n] for n in self.order])
         before = [m.step_starting for m in self.manipulators if _overrides(m, Manipulator, "step_starting")]
         before += [o.step_starting for o in self.observers if _overrides(o, Observer, "step_starting")]
         after = [o.step_complete for o in self.observers if _overrides(o, Observer, "step_complete")]

@@ -10,7 +10,8 @@ from typing import Mapping, Sequence
 from orchestration.errors import ConfigurationError, ExperimentError
 from orchestration.ssp import SystemStructure
 
-from .execution import ALGORITHMS, Execution, Manipulator, Observer
+from .algorithms import DEFAULT_ALGORITHM, Algorithm, algorithm_named
+from .execution import Execution, Manipulator, Observer
 from .manipulators import ParameterOverrides, system_bindings, typed_binding
 from .observers import DivergenceCheck, Recorder, Stopwatch
 from .result import RunResult
@@ -53,15 +54,13 @@ class Simulation(ABC):
     with a notice (``notices``), unless ``strict_bindings``.
     """
 
-    def __init__(self, system: SystemStructure, *, algorithm: str = "gauss-seidel",
+    def __init__(self, system: SystemStructure, *, algorithm: str | Algorithm = DEFAULT_ALGORITHM,
                  step_size: float | None = None, stop_time: float | None = None,
                  parameters: Mapping[str, object] | None = None,
                  bounds: Mapping[str, float] | None = None, strict_bindings: bool = False,
                  observers: Sequence[Observer] = (), manipulators: Sequence[Manipulator] = ()) -> None:
-        if algorithm not in ALGORITHMS:
-            raise ExperimentError(f"algorithm {algorithm!r} is not one of {', '.join(ALGORITHMS)}")
         self.system = system
-        self.algorithm = algorithm
+        self.algorithm = algorithm_named(algorithm)
         self.start_time, self.stop_time, self.step_size = checked_experiment(system, step_size, stop_time)
         self.parameters = dict(parameters or {})
         self.strict_bindings = strict_bindings

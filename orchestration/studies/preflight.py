@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from orchestration.engine.algorithms import algorithm_named
 from orchestration.engine.cosimulation import CoSimulation
 from orchestration.engine.manipulators import typed_binding
 from orchestration.errors import ReplacementError
@@ -26,7 +27,7 @@ def check_runs(system: SystemStructure, specs: list[RunSpec], experiment: Experi
     for replacements, group in by_fmus.items():
         if not all(Path(path).is_file() for _, path in replacements):
             continue
-        simulation = CoSimulation(system, algorithm=experiment.algorithm or "gauss-seidel",
+        simulation = CoSimulation(system, algorithm=algorithm_named(experiment.algorithm),
                                   step_size=experiment.step, stop_time=experiment.stop_time,
                                   replacements={c: Path(p) for c, p in replacements}, library=project_fmus())
         try:

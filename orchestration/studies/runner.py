@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from orchestration.engine.algorithms import algorithm_named
 from orchestration.engine.cosimulation import CoSimulation
 from orchestration.engine.result import RunResult
 from orchestration.errors import ConfigurationError
@@ -82,7 +83,7 @@ def perform(task: RunTask) -> RunReport:
     start = clock.perf_counter()
     spec, experiment = task.spec, task.experiment
     try:
-        simulation = CoSimulation(task.system, algorithm=experiment.algorithm or "gauss-seidel",
+        simulation = CoSimulation(task.system, algorithm=algorithm_named(experiment.algorithm),
                                   step_size=experiment.step, stop_time=experiment.stop_time,
                                   parameters=dict(spec.parameters),
                                   replacements={c: Path(p) for c, p in task.replacements.items()},
@@ -99,7 +100,7 @@ def perform(task: RunTask) -> RunReport:
 def _report(task: RunTask, result: RunResult, wall: float) -> RunReport:
     spec = task.spec
     bound = task.experiment.tracking_bound
-    record = run_metrics(result, task.command, task.experiment.algorithm or "gauss-seidel",
+    record = run_metrics(result, task.command, algorithm_named(task.experiment.algorithm).name,
                          TRACKING_BOUND_M if bound is None else bound)
     record = json.loads(json.dumps(record))          # as metrics.json holds it: plain JSON values
     metrics = {k: record.get(k) for k in RUN_METRICS} if len(result.data) else {}

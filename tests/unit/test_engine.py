@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from orchestration.engine import (Binding, DivergenceCheck, Execution, GaussSeidel, Jacobi, Observer,
-                                  ParameterOverrides, Progress, Recorder, ScheduledValues, VariableInfo)
+from orchestration.engine import (ALGORITHMS, DEFAULT_ALGORITHM, Binding, DivergenceCheck, Execution, GaussSeidel,
+                                  Jacobi, Observer, ParameterOverrides, Progress, Recorder, ScheduledValues,
+                                  VariableInfo, algorithm_named)
 from orchestration.engine.schedule import communication_points, stepping_order
 from orchestration.errors import BoundError, CoSimulationError, DivergenceError, ExperimentError
 from orchestration.ssp import Connection
@@ -60,7 +61,7 @@ class Toy:
         return True
 
 
-def _chain(algorithm: str, steps: int = 3, **options):
+def _chain(algorithm, steps: int = 3, **options):
     """clock (y = 1, 2, 3, ...) -> double (y = 2 u)."""
     clock_unit, double = Toy("clock", gain=0.0, offset_per_step=1.0), Toy("double", gain=2.0)
     units = {"clock": clock_unit, "double": double}
@@ -84,10 +85,32 @@ def test_gauss_seidel_sees_this_steps_outputs_jacobi_the_previous_ones() -> None
         assert data[:, 0].tolist() == communication_points(0.0, 0.1, 3)
 
 
-def test_the_algorithms_are_the_classes_the_loop_uses() -> None:
-    assert GaussSeidel.name == "gauss-seidel" and Jacobi.name == "jacobi"
-    with pytest.raises(ExperimentError, match="not one of"):
+def test_the_algorithms_by_name_and_the_one_default() -> None:
+    assert {name: type(a) for name, a in ALGORITHMS.items()} == {"gauss-seidel": GaussSeidel, "jacobi": Jacobi}
+    assert DEFAULT_ALGORITHM is ALGORITHMS["gauss-seidel"] and algorithm_named(None) is DEFAULT_ALGORITHM
+    assert _chain("gauss-seidel")[0].algorithm is DEFAULT_ALGORITHM
+    execution = Execution({}, [], [], start_time=0.0, stop_time=0.1, step_size=0.1)
+    assert execution.algorithm is DEFAULT_ALGORITHM
+    with pytest.raises(ExperimentError, match="algorithm 'runge-kutta' is not one of gauss-seidel, jacobi"):
         _chain("runge-kutta")
+
+
+class Backwards:
+    """Gauss-Seidel against the stepping order: an Algorithm that is neither registered nor built in."""
+
+    name = "backwards"
+
+    def bind(self, units):
+        return GaussSeidel().bind(list(reversed(units)))
+
+
+def test_an_algorithm_object_is_used_as_it_is() -> None:
+    """double steps before clock, so it sees the previous step's clock output, as under Jacobi."""
+    backwards = Backwards()
+    execution, recorder, _ = _chain(backwards)
+    assert algorithm_named(backwards) is backwards and execution.algorithm is backwards
+    assert execution.run().error is None
+    assert recorder.recorded()[:, 2].tolist() == [0, 0, 2, 4]
 
 
 def test_lifecycle_order_and_parameter_overrides_before_initialisation() -> None:
