@@ -6,11 +6,13 @@ import json
 import sys
 from pathlib import Path
 
+from orchestration.engine.algorithms import Algorithm, algorithm_named
 from orchestration.engine.cosimulation import CoSimulation
 from orchestration.engine.pacing import WallClockPacer
 from orchestration.engine.result import RunResult
 from orchestration.errors import ConfigurationError
 from orchestration.process import subjugator_command
+from orchestration.project_fmus import project_fmus
 from orchestration.reports.files import (DEFAULT_FORMAT, DEFAULT_OUTPUT_INTERVAL_S, FORMATS, clear_run_outputs,
                                          interval_steps, select_columns, write_json, write_timeseries)
 from orchestration.reports.metrics import (REVERSAL_THRESHOLD_N, TRACKING_BOUND_M, checked_tracking_bound,
@@ -28,7 +30,7 @@ def command_run(args: argparse.Namespace) -> int:
     command = options.invocation()
     bound = checked_tracking_bound(getattr(args, "tracking_bound", TRACKING_BOUND_M))   # exit 2 before running
     out = Path(args.out)
-    algorithm = args.algorithm or "gauss-seidel"
+    algorithm = algorithm_named(args.algorithm)
     pacer = WallClockPacer(args.real_time) if args.real_time is not None else None
     result, every = _simulate(args, algorithm, pacer)
     for notice in result.notices:
@@ -36,7 +38,7 @@ def command_run(args: argparse.Namespace) -> int:
     series = out / f"timeseries{FORMATS[args.format]}"
     if len(result.data):
         write_timeseries(result, series, every=every, record=_record_patterns(args.record))
-    metrics = run_metrics(result, command, algorithm, bound, args.reversal_threshold)
+    metrics = run_metrics(result, command, algorithm.name, bound, args.reversal_threshold)
     if pacer is not None:
         metrics.update(pacer.summary())
     write_json(metrics, out / "metrics.json")
@@ -60,14 +62,15 @@ def command_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _simulate(args: argparse.Namespace, algorithm: str, pacer: WallClockPacer | None) -> tuple[RunResult, int]:
+def _simulate(args: argparse.Namespace, algorithm: Algorithm, pacer: WallClockPacer | None) -> tuple[RunResult, int]:
     """The run, and how many steps one output interval spans; a refusal is a failed result."""
     with open_system(args.system) as system:
         simulation = CoSimulation(system, algorithm=algorithm, step_size=args.step,
                                   stop_time=args.stop_time, parameters=options.pairs(args.set, "--set"),
                                   replacements=options.replacements(args.replace, Path(args.fmu_dir)),
                                   bounds=options.bounds(args.bound, args.bounds),
-                                  strict_bindings=args.strict_bindings, observers=[pacer] if pacer else [])
+                                  strict_bindings=args.strict_bindings, observers=[pacer] if pacer else [],
+                                  library=project_fmus())
         if progress.wanted(args.progress):
             simulation.observers.append(progress.RunBar(f"run {Path(args.system).name}", simulation.step_size))
         Path(args.out).mkdir(parents=True, exist_ok=True)

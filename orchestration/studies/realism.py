@@ -31,7 +31,7 @@ from orchestration.paths import SYSTEMS_DIRECTORY
 from orchestration.reports.consistency import NEES_DIM, chi2_band, nees_series
 from orchestration.reports.metrics import position_error, settling_time
 from orchestration.ssp import read_ssd
-from orchestration.ssp.realism_systems import REALISTIC_CURRENT
+from orchestration.systems.definitions import REALISTIC_CURRENT
 
 from .runner import RunReport, RunTask, failed
 

@@ -18,9 +18,11 @@ from typing import Callable
 
 import numpy as np
 
+from orchestration.engine.algorithms import algorithm_named
 from orchestration.engine.cosimulation import CoSimulation
 from orchestration.engine.result import RunResult
 from orchestration.errors import ConfigurationError
+from orchestration.project_fmus import project_fmus
 from orchestration.reports.metrics import TRACKING_BOUND_M, run_metrics
 from orchestration.ssp import SystemStructure
 
@@ -91,10 +93,11 @@ def perform(task: RunTask) -> RunReport:
     start = clock.perf_counter()
     spec, experiment = task.spec, task.experiment
     try:
-        simulation = CoSimulation(task.system, algorithm=experiment.algorithm or "gauss-seidel",
+        simulation = CoSimulation(task.system, algorithm=algorithm_named(experiment.algorithm),
                                   step_size=experiment.step, stop_time=experiment.stop_time,
                                   parameters=dict(spec.parameters),
-                                  replacements={c: Path(p) for c, p in task.replacements.items()})
+                                  replacements={c: Path(p) for c, p in task.replacements.items()},
+                                  library=project_fmus())
         cpu = clock.process_time()
         result = simulation.run()
         cpu = clock.process_time() - cpu
@@ -116,7 +119,7 @@ def sweep_report(task: RunTask, result: RunResult, wall: float, cpu: float = 0.0
     (RUN_METRICS and run_summary's), the compact path, and the full series if kept."""
     spec = task.spec
     bound = task.experiment.tracking_bound
-    record = run_metrics(result, task.command, task.experiment.algorithm or "gauss-seidel",
+    record = run_metrics(result, task.command, algorithm_named(task.experiment.algorithm).name,
                          TRACKING_BOUND_M if bound is None else bound)
     record = json.loads(json.dumps(record))          # as metrics.json holds it: plain JSON values
     metrics = {k: record.get(k) for k in RUN_METRICS} if len(result.data) else {}
