@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed-stamp
 FMUS := build/fmus/.built-stamp
 # Kernel modules (#pythran export) are .py under fmus/ too: editing one rebuilds
 # (and recompiles it; its compiled twins are cached by content hash beside it).
-FMU_SOURCES := $(shell find fmus orchestration/build orchestration/catalog.py -name '*.py' -o -name '*.cpp' 2>/dev/null)
+FMU_SOURCES := $(shell find fmus orchestration/build orchestration/catalog.py -name '*.py' -o -name '*.cpp' -o -name '*.hpp' 2>/dev/null)
 
 .PHONY: all setup build run missions test test-quick sweep sweep-bound tune-smc tune-smc-pairs montecarlo realism bench bench-adaptive bench-hil clean
 

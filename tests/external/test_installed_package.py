@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 
+from orchestration.build.native import wrapper
 from orchestration.catalog import FMU_SOURCES
 from orchestration.paths import REPO
 
@@ -51,7 +52,8 @@ def _run(installed: dict, *args: str) -> subprocess.CompletedProcess:
 
 def test_the_wheel_holds_the_sources_and_no_compiled_or_built_files(installed) -> None:
     package = installed["site"] / "orchestration"
-    assert (package / "build" / "native" / "fmi2_python.cpp").is_file()
+    shipped = {p.name for p in (package / "build" / "native").iterdir()}
+    assert {p.name for p in wrapper.sources()} <= shipped       # every .cpp and .hpp of the wrapper
     assert not list(installed["site"].glob("fmus/**/*.so")) and not (installed["site"] / "build").exists()
 
 

@@ -1,11 +1,13 @@
-"""The contract of our FMI 2.0 wrapper (orchestration/build/native, issue 14), as the
-FMUs of build/fmus carry it.
+"""The contract of our FMI 2.0 wrapper (orchestration/build/native), as the FMUs of
+build/fmus carry it.
 
 The wrapper replaces pythonfmu 0.7.0's binary as binaries/linux64/<Id>.so and keeps
 pythonfmu's Python API.  Checked here: what the library exports and what it does not
-link; that installing it changes nothing else in an FMU; the FMI status of each kind
-of failure (fmi2Error where the instance is still usable, fmi2Discard for a refused
-step) with the instance still terminable and freeable; the log (failures always
+link; that its one translation unit includes every part, each compiling alone; that
+installing it changes nothing else in an FMU; what each fmi2Get* converts and the
+message for a value it cannot; the FMI status of each kind of failure (fmi2Error
+where the instance is still usable, fmi2Discard for a refused step) with the
+instance still terminable and freeable; the log (failures always
 reported, even with loggingOn = false; '%' escaped for printf loggers); FMU state
 round trips; a slave whose numpy cannot be imported, in a C host and in a Python
 host; and no reference or memory leak over instantiate/free cycles.
@@ -20,12 +22,14 @@ from __future__ import annotations
 
 import os
 import re
+import shlex
 import shutil
 import subprocess
 import sys
 import sysconfig
 import textwrap
 import zipfile
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -164,6 +168,23 @@ def test_compile_error_carries_the_compiler_output(tmp_path, monkeypatch):
     assert not (tmp_path / "out" / wrapper.LIBRARY_NAME).exists()
 
 
+def test_the_translation_unit_includes_every_part_and_each_part_compiles_alone():
+    """fmi2_python.cpp includes every other .cpp of the wrapper once (none is left out of
+    the library), and each part includes what it uses: it compiles on its own."""
+    parts = wrapper.included_parts()
+    assert len(parts) == len(set(parts))
+    assert set(parts) == {p for p in wrapper.sources() if p.suffix == ".cpp"} - {wrapper.SOURCE}
+    compiler = shlex.split(os.environ.get("CXX") or "g++")
+    flags = wrapper.compile_flags()
+
+    def syntax_check(part: Path) -> subprocess.CompletedProcess:
+        return subprocess.run([*compiler, *flags, "-fsyntax-only", str(part)], capture_output=True, text=True)
+
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        for part, done in zip(parts, pool.map(syntax_check, parts)):
+            assert done.returncode == 0 and not done.stderr, f"{part.name}:\n{done.stderr}"
+
+
 def _stored_bytes(raw: bytes, info: zipfile.ZipInfo) -> bytes:
     """An entry's bytes as stored in the archive (compressed), from its local header."""
     offset = info.header_offset
@@ -224,6 +245,39 @@ def test_probe_statuses_state_and_reset(script_host, ours):
     assert "VALUE 0 1.5" in r.stdout                       # the refused value did not land
     assert "VALUE 6 h\u00e9llo %d" in r.stdout
     assert r.stdout.count("VALUE 6 probe") == 1            # after fmi2Reset: a new slave
+
+
+def test_getters_convert_what_converts_and_name_the_value_that_does_not(script_host, ours):
+    """fmi2Get* takes a value of another type where Python converts it (an int as a Real,
+    str() as a String, truth as a Boolean) and otherwise gives fmi2Error naming the value
+    reference and what is wrong with its value; the instance stays usable."""
+    probe = ours["WrapperProbe"]
+    r = run_script(script_host, probe, "setup", "enter", "exit",
+                   "int", "2=8", "getreal", "1", "getint", "4", "getbool", "5", "getstr", "6",
+                   "int", "2=9", "getreal", "1", "getint", "4", "getbool", "5", "getstr", "6",
+                   "int", "2=10", "getint", "4",
+                   "int", "2=0", "getreal", "1", "getint", "4", "getbool", "5", "getstr", "6", "term", "free")
+    assert r.returncode == 0, r.stderr
+    assert r.statuses("fmi2GetReal") == ["0", "3", "0"]
+    assert r.statuses("fmi2GetInteger") == ["0", "3", "3", "0"]
+    assert r.statuses("fmi2GetBoolean") == ["0", "3", "0"]
+    assert r.statuses("fmi2GetString") == ["0", "3", "0"]
+    assert [line for line in r.stdout.splitlines() if line.startswith("VALUE ")] == [
+        "VALUE 1 3", "VALUE 4 1", "VALUE 5 1", "VALUE 6 42",
+        "VALUE 1 0", "VALUE 4 7", "VALUE 5 1", "VALUE 6 probe"]
+    log = r.log_text()
+    for expected in (
+            "3 logStatusError Python error in fmi2GetReal (get_real): the value of value reference 1 "
+            "is not a Real: TypeError: must be real number, not str",
+            "3 logStatusError Python error in fmi2GetInteger (get_integer): the value of value reference 4 "
+            "is not an Integer: TypeError: 'str' object cannot be interpreted as an integer",
+            "3 logStatusError Python error in fmi2GetBoolean (get_boolean): the value of value reference 5 "
+            "has no truth value: TypeError: a NoTruthValue is neither true nor false [probe_slave.py:",
+            "3 logStatusError Python error in fmi2GetString (get_string): the value of value reference 6 "
+            "is not a String: ValueError: an Unprintable cannot be shown [probe_slave.py:",
+            "3 logStatusError Python error in fmi2GetInteger (get_integer): the value of value reference 4 "
+            "= 1099511627776 does not fit an fmi2Integer"):
+        assert expected in log, log
 
 
 def test_state_restores_the_output(script_host, ours):

@@ -1,4 +1,5 @@
-"""Compile our FMI 2.0 wrapper (fmi2_python.cpp) and put it into pythonfmu-built FMUs.
+"""Compile our FMI 2.0 wrapper (fmi2_python.cpp and its parts) and put it into
+pythonfmu-built FMUs.
 
 pythonfmu 0.7.0's prebuilt binary turns every Python exception into fmi2Fatal,
 drops a reference to the entry module at each fmi2Instantiate and touches freed
@@ -6,12 +7,16 @@ memory while finalising its interpreter at exit (docs/c_hosts.md); the wrapper
 keeps pythonfmu's Python API for the slaves and has none of those faults.  A
 slave that offers its value stores (``fmi_direct_store``: the project's
 SubjugatorSlave does) has its Reals and Integers read and written by the
-wrapper itself, without a Python call (fmi2_python.cpp, ``bind_store``).
+wrapper itself, without a Python call (direct_store.hpp).
 Standard library only:
 
 * ``compile_wrapper(out_dir)`` builds ``out_dir/fmi2_python.so`` with g++ and
   the include path, libpython name and interpreter of the running Python
   (sysconfig), so run it with the Python the FMUs are meant for (the venv's).
+  The wrapper is one C++ file per concern (``sources()``); it is compiled as
+  one translation unit, fmi2_python.cpp, which includes the other .cpp files
+  (separate units would take about three times the compiler's time, each
+  parsing Python.h and the standard headers again).
 * ``install(fmu, library)`` replaces ``binaries/linux64/<modelIdentifier>.so``
   inside the ``.fmu`` zip: a new archive is written beside it and renamed over
   it (``os.replace``), and every other entry is copied byte for byte (its
@@ -24,6 +29,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import re
 import shlex
 import shutil
 import subprocess
@@ -35,7 +41,9 @@ import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+#: The translation unit the library is compiled from: it includes every other .cpp here.
 SOURCE = HERE / "fmi2_python.cpp"
+_INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"', re.MULTILINE)
 #: The FMI 2.0 headers (2-clause BSD, Modelica Association) as fmpy, a pinned dependency, ships them.
 FMI_HEADERS = Path(importlib.util.find_spec("fmpy").origin).parent / "c-code"
 LIBRARY_NAME = "fmi2_python.so"
@@ -75,18 +83,36 @@ def python_configuration(python_executable: str | None = None) -> dict[str, str]
     }
 
 
-def compile_command(out: Path, python_executable: str | None = None,
-                    compiler: str | None = None) -> list[str]:
+def sources() -> list[Path]:
+    """Every C++ file of the wrapper (the .cpp and .hpp files beside this module)."""
+    return sorted(p for p in HERE.iterdir() if p.suffix in (".cpp", ".hpp"))
+
+
+def included_parts(source: Path = SOURCE) -> list[Path]:
+    """The .cpp files that ``source`` includes, in its order: what is compiled with it."""
+    return [source.parent / name for name in _INCLUDE.findall(source.read_text())
+            if name.endswith(".cpp")]
+
+
+def compile_flags(python_executable: str | None = None) -> list[str]:
+    """The compiler's flags for the wrapper's sources (compiling, not linking)."""
     config = python_configuration(python_executable)
-    compiler = compiler or os.environ.get("CXX") or "g++"
     return [
-        *shlex.split(compiler), "-std=c++17", "-O2", "-fPIC", "-shared", "-DNDEBUG",
+        "-std=c++17", "-O2", "-fPIC", "-DNDEBUG",
         "-fvisibility=hidden", "-fvisibility-inlines-hidden",
         "-Wall", "-Wextra", "-Wno-missing-field-initializers",
         f"-I{config['include']}", f"-I{FMI_HEADERS}",
         f"-DPYFMI_LIBPYTHON={_c_string(config['libpython'])}",
         f"-DPYFMI_LIBPYTHON_SONAME={_c_string(config['soname'])}",
         f"-DPYFMI_PYTHON_EXECUTABLE={_c_string(config['executable'])}",
+    ]
+
+
+def compile_command(out: Path, python_executable: str | None = None,
+                    compiler: str | None = None) -> list[str]:
+    compiler = compiler or os.environ.get("CXX") or "g++"
+    return [
+        *shlex.split(compiler), *compile_flags(python_executable), "-shared",
         # No libpython is linked (it is found or loaded at run time), and every
         # symbol must resolve at link time: a stray Py* reference fails the build.
         "-Wl,-z,defs", "-Wl,--as-needed",
@@ -96,7 +122,8 @@ def compile_command(out: Path, python_executable: str | None = None,
 
 def compile_wrapper(out_dir: Path, python_executable: str | None = None,
                     compiler: str | None = None) -> Path:
-    """Compile fmi2_python.cpp into ``out_dir/fmi2_python.so`` and return its path.
+    """Compile fmi2_python.cpp (with the parts it includes) into ``out_dir/fmi2_python.so``
+    and return its path.
 
     ``python_executable``: the interpreter whose path configuration (a venv's
     site-packages) an interpreter started by the wrapper in a non-Python host

@@ -10,11 +10,26 @@ mode: 0 normal; 1 do_step raises RuntimeError; 2 do_step returns False
 without logging; 3 exit_initialization_mode raises; 4 do_step logs messages
 (one with a '%' in it) at several statuses; 5 get_real returns the wrong length;
 6 get_real keeps every list of value references it is given (self.kept);
-7 get_real changes the list it is given (appends to it) before it returns.
+7 get_real changes the list it is given (appends to it) before it returns;
+8 every getter returns values of other types that convert (an int for a Real,
+True for an Integer, a list for a Boolean, an int for a String); 9 every getter
+returns values that do not convert (a str for a Real and an Integer, an object
+without a truth value, an object whose str() raises); 10 get_integer returns
+2**40, which no fmi2Integer holds.
 set_real raises ValueError for x > 1e6 (a value the model cannot take).
 """
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
+
+
+class NoTruthValue:
+    def __bool__(self):
+        raise TypeError("a NoTruthValue is neither true nor false")
+
+
+class Unprintable:
+    def __str__(self):
+        raise ValueError("an Unprintable cannot be shown")
 
 
 class WrapperProbe(Fmi2Slave):
@@ -52,7 +67,31 @@ class WrapperProbe(Fmi2Slave):
             self.kept.append((vrs, list(vrs)))
         if self.mode == 7:
             vrs.append(99)
+        if self.mode == 8:
+            return [3 for _ in values]
+        if self.mode == 9:
+            return ["abc" for _ in values]
         return values + [0.0] if self.mode == 5 else values
+
+    def get_integer(self, vrs):
+        values = super().get_integer(vrs)
+        if self.mode == 8:
+            return [True for _ in values]
+        if self.mode == 9:
+            return ["abc" for _ in values]
+        return [2 ** 40 for _ in values] if self.mode == 10 else values
+
+    def get_boolean(self, vrs):
+        values = super().get_boolean(vrs)
+        if self.mode == 8:
+            return [[1] for _ in values]
+        return [NoTruthValue() for _ in values] if self.mode == 9 else values
+
+    def get_string(self, vrs):
+        values = super().get_string(vrs)
+        if self.mode == 8:
+            return [42 for _ in values]
+        return [Unprintable() for _ in values] if self.mode == 9 else values
 
     def exit_initialization_mode(self):
         if self.mode == 3:
