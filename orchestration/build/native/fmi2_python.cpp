@@ -29,7 +29,7 @@
 //
 // This file is the one translation unit the library is compiled from: it
 // includes the parts below, each of one concern, with its own includes (each
-// also compiles on its own).  Separate units would take about three times the
+// also compiles on its own).  Separate units would take two to three times the
 // compiler's time, each parsing Python.h and the standard headers again; one
 // unit also lets the compiler inline across the parts.
 //

@@ -15,7 +15,7 @@ Standard library only:
   (sysconfig), so run it with the Python the FMUs are meant for (the venv's).
   The wrapper is one C++ file per concern (``sources()``); it is compiled as
   one translation unit, fmi2_python.cpp, which includes the other .cpp files
-  (separate units would take about three times the compiler's time, each
+  (separate units would take two to three times the compiler's time, each
   parsing Python.h and the standard headers again).
 * ``install(fmu, library)`` replaces ``binaries/linux64/<modelIdentifier>.so``
   inside the ``.fmu`` zip: a new archive is written beside it and renamed over
