@@ -28,6 +28,7 @@ import hashlib
 import importlib
 import os
 import re
+import sys
 import sysconfig
 import textwrap
 from pathlib import Path
@@ -182,6 +183,29 @@ def compiled_or_source(module: ModuleType) -> ModuleType:
         return module
     FALLBACK_REASONS.pop(module.__name__, None)
     return compiled
+
+
+def kernel_parts(module: ModuleType) -> list[ModuleType]:
+    """The parts of the kernel source ``module``: the modules it imports relatively,
+    transitively, that are named after it (``<kernel>_<part>.py`` beside it), as loaded."""
+    source = Path(module.__file__)
+    package, _, _ = module.__name__.rpartition(".")
+    names = [f"{package}.{p.stem}" if package else p.stem for p in kernel_dependencies(source)
+             if p.parent == source.parent.resolve() and p.stem.startswith(source.stem + "_")]
+    return [sys.modules[name] for name in names if name in sys.modules]
+
+
+def substitute_helpers(module: ModuleType, helpers: dict[str, object]) -> None:
+    """Put ``helpers`` (by name) in place of the written-out loops of the kernel source
+    ``module`` and its parts (:func:`kernel_parts`), in each of them that defines or
+    imports one: interpreted, numpy does in one call what those loops (there for the
+    BLAS-free twin) do in hundreds of interpreted steps, the same mathematics.  A part
+    that other kernels share (not named after this one) keeps its own: each kernel
+    replaces the names where it binds them."""
+    for target in (module, *kernel_parts(module)):
+        for name, helper in helpers.items():
+            if name in vars(target):
+                setattr(target, name, helper)
 
 
 def backend(module: ModuleType) -> str:

@@ -1,10 +1,10 @@
 """The adaptive, multi-rate EKF of SubjugatorAdaptiveEKF: state layout, presets, one step.
 
-It holds off the filter's twin (issue 12): its model is the nominal vehicle the
+Unlike the paper's EKF, it is not the plant's twin: its model is the nominal vehicle the
 controller uses (the FMU's ``nominal_*`` parameters), augmented with what a real
 vehicle may do differently, and it reads nothing of the plant but the sensors
 and the commanded forces (docs/interfaces.md).  The equations are in the kernel
-fmus/estimator/adaptive_flow_kernel.py; docs/equations.md lists them.
+fmus/estimator/adaptive_flow_kernel.py and its parts; docs/equations.md lists them.
 
 State (``AdaptiveEKF.names``): the paper's twelve (eq 2), then
 
@@ -45,30 +45,28 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..common.compiled import compiled_or_source
+from ..common.compiled import compiled_or_source, substitute_helpers
 from ..common.kinematics import singular_pitch
-from ..common.measurement import MEASURED_STATES
+from ..common.measurement import GROUP_NAMES, MEASURED_STATES, SENSOR_GROUPS
 from ..common.vehicle import DOF, STATE_NAMES, VehicleParameters, allocation_matrix
 from . import adaptive_flow_kernel as _adaptive_flow_kernel_source
+from .adaptive_flow_kernel_noise import thrust_and_noise
 
 adaptive_flow_kernel = compiled_or_source(_adaptive_flow_kernel_source)
 if adaptive_flow_kernel is _adaptive_flow_kernel_source:
-    # Interpreted, numpy's product and solver replace the written-out loops
-    # (there for the BLAS-free compiled twin): the same mathematics, one call each.
-    _adaptive_flow_kernel_source.matmul = np.matmul
-    _adaptive_flow_kernel_source.solve_spd = np.linalg.solve
+    # Interpreted, numpy's product and solver replace the written-out loops of the kernel
+    # and its parts (there for the BLAS-free compiled twin): the same mathematics, one call each.
+    substitute_helpers(_adaptive_flow_kernel_source, {"matmul": np.matmul, "solve_spd": np.linalg.solve})
 
 DEG = math.pi / 180.0
 
-#: Sensor groups, the rows of the measurement vector they fill, in this order:
-#: [w p q r z roll pitch yaw] (eq 35, the plant's *_meas) then the DVL's [u v w].
-GROUPS = ("heave", "gyro", "depth", "tilt", "compass", "dvl")
-GROUP_ROWS = {"heave": (0,), "gyro": (1, 2, 3), "depth": (4,), "tilt": (5, 6), "compass": (7,),
-              "dvl": (8, 9, 10)}
+#: The rows of the measurement vector each sensor group fills (GROUP_NAMES' order): the
+#: sensor groups' [w p q r z roll pitch yaw] (eq 35, the plant's *_meas) then the DVL's [u v w].
+GROUP_ROWS = {**SENSOR_GROUPS, "dvl": (8, 9, 10)}
 #: The state each measurement row observes (paper eq 35 selection, plus the DVL's u v w).
 ROW_STATE = tuple(STATE_NAMES.index(n) for n in MEASURED_STATES) + (0, 1, 2)
-#: The group of each row (index into GROUPS).
-ROW_GROUP = tuple(GROUPS.index(g) for row in range(11) for g in GROUPS if row in GROUP_ROWS[g])
+#: The group of each row (index into GROUP_NAMES).
+ROW_GROUP = tuple(GROUP_NAMES.index(g) for row in range(11) for g in GROUP_NAMES if row in GROUP_ROWS[g])
 #: Rows whose residual is an angle difference (wrapped).
 ROW_WRAPS = (0, 0, 0, 0, 0, 1, 1, 1, 0, 0, 0)
 
@@ -138,7 +136,7 @@ class AdaptiveConfig:
 NO_DVL_AXIS_DRAG_STD = 0.2
 #: Preset 0, no DVL: one global log scale with a wide prior (0.5-4 within 1.4 sigma),
 #: the paper EKF's Q and sensors.  A drag mismatch of one axis is not observable without
-#: a DVL (issue 12), so the surge and sway drag log scales are consider parameters: the
+#: a DVL, so the surge and sway drag log scales are consider parameters: the
 #: estimate and its gain are those of the 13-state filter, and the published covariance
 #: adds what those unknown drags do to the error (``AdaptiveEKF.reported_covariance``).
 NO_DVL = AdaptiveConfig(name="no_dvl", consider_drag=("u", "v"), consider_drag_std=NO_DVL_AXIS_DRAG_STD)
@@ -273,9 +271,9 @@ class AdaptiveEKF:
                 self.force_dof, self.force_state, self.coriolis)
 
     def process_noise(self, forces: np.ndarray) -> np.ndarray:
-        """G Q G' for the commanded forces (the kernel's thrust_and_noise, for tests)."""
+        """G Q G' for the commanded forces (the kernel part's thrust_and_noise, for tests)."""
         c = self.config
-        return _adaptive_flow_kernel_source.thrust_and_noise(
+        return thrust_and_noise(
             np.asarray(forces, float), self.thrust, 0.01, self.allocation, self.thrust_max,
             c.thruster_time_constant, self.x, self.rigid, self.added, self.added_map, self.q_diagonal,
             c.thrust_uncertainty, c.thrust_error_time)[2]

@@ -19,7 +19,7 @@ therefore split (Lie-Trotter) into the two flows whose sum is eqs 36-37:
    with constant coefficients, so its flow is computed exactly (to
    round-off): P(h) = e^{A h} P e^{A' h} + int_0^h e^{A s} G Q G' e^{A' s} ds
    (Van Loan, IEEE TAC 23(3), 1978), summed as the Taylor series of that
-   flow (see :func:`lyapunov_flow`).  An exact flow keeps P symmetric
+   flow (see kalman_flow_kernel_prediction.lyapunov_flow_into).  An exact flow keeps P symmetric
    positive definite at any h, which RK4 does not once |eig A| h > 2.8;
 2. measurement, x^_dot = P H' R^-1 (z - H x^) and P_dot = -P H' R^-1 H P with
    z held over the step: solved exactly.  In information form the flow is
@@ -31,15 +31,15 @@ therefore split (Lie-Trotter) into the two flows whose sum is eqs 36-37:
 A sensor sampled every h seconds with variance sigma^2 has the spectral
 density R = sigma^2 h, so R/h is simply the sensor variance.
 
-The two flows are written in the kernel fmus/estimator/kalman_flow_kernel.py
-(compiled by Pythran where the build could); this module holds the
+The two flows are written in the kernel fmus/estimator/kalman_flow_kernel.py and its
+parts (compiled by Pythran where the build could); this module holds the
 filter's state and its constants.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from ..common.compiled import compiled_or_source
+from ..common.compiled import compiled_or_source, substitute_helpers
 from ..common.kinematics import rigid_body_kernel, singular_pitch
 from ..common.measurement import ANGLE_MEASUREMENTS, MEASURED_INDEX, selection_matrix
 from ..common.vehicle import VehicleDynamics, VehicleParameters
@@ -58,8 +58,9 @@ def _next_term_into(product, scale, term, total) -> None:
 
 #: Interpreted, numpy does in one call each what the kernel's written-out loops
 #: (there for the BLAS-free compiled twin) do in hundreds of interpreted steps:
-#: the same mathematics, substituted helper by helper.  A's "nonzero rows" are
-#: then A itself, which numpy's dense product takes.
+#: the same mathematics, substituted helper by helper in the kernel and its parts
+#: (compiled.substitute_helpers).  A's "nonzero rows" are then A itself, which
+#: numpy's dense product takes.
 NUMPY_HELPERS = {
     "solve_spd": np.linalg.solve,
     "product_into": lambda a, b, out: np.matmul(a, b, out=out),
@@ -74,8 +75,7 @@ NUMPY_HELPERS = {
 
 kalman_flow_kernel = compiled_or_source(_kalman_flow_kernel_source)
 if kalman_flow_kernel is _kalman_flow_kernel_source:
-    for _name, _helper in NUMPY_HELPERS.items():
-        setattr(_kalman_flow_kernel_source, _name, _helper)
+    substitute_helpers(_kalman_flow_kernel_source, NUMPY_HELPERS)
 
 #: P(h) of the prediction's covariance equation (eq 37 without its measurement term).
 lyapunov_flow = kalman_flow_kernel.lyapunov_flow

@@ -1,4 +1,4 @@
-"""The adaptive EKF's kernel (fmus/estimator/adaptive_flow_kernel.py): its analytic
+"""The adaptive EKF's kernel (fmus/estimator/adaptive_flow_kernel.py and its parts): its analytic
 Jacobian against central differences and against the paper's eq 39, its covariance
 flow against the paper EKF's exact Lyapunov flow, its Joseph update against the
 textbook forms, and its stability with precise sensors."""
@@ -13,6 +13,8 @@ from fmus.common import rigid_body_kernel
 from fmus.common.measurement import MEASURED_STATES, NOISE_STD
 from fmus.common.vehicle import NOMINAL, VehicleDynamics
 from fmus.estimator import adaptive_flow_kernel as kernel
+from fmus.estimator import adaptive_flow_kernel_model as model
+from fmus.estimator import adaptive_flow_kernel_prediction as prediction
 from fmus.estimator import adaptive_kalman
 from fmus.estimator.adaptive_kalman import PRESETS, AdaptiveEKF
 from fmus.estimator.kalman_flow_kernel import lyapunov_flow  # the paper EKF's exact flow
@@ -44,15 +46,15 @@ def test_the_analytic_jacobian_equals_central_differences(config) -> None:
     for _ in range(5):
         x, tau = _random_state(ekf, rng), rng.normal(0.0, 40.0, 6)
         f, a = kernel.jacobian(x, tau, *arguments)
-        np.testing.assert_allclose(f, kernel.derivative(x, tau, *arguments), rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(f, model.derivative(x, tau, *arguments), rtol=1e-13, atol=1e-13)
         numeric = np.empty_like(a)
         for j in range(ekf.n):
             step = 1e-6 * max(1.0, abs(x[j]))
             up, down = x.copy(), x.copy()
             up[j] += step
             down[j] -= step
-            numeric[:, j] = (kernel.derivative(up, tau, *arguments)
-                             - kernel.derivative(down, tau, *arguments)) / (2 * step)
+            numeric[:, j] = (model.derivative(up, tau, *arguments)
+                             - model.derivative(down, tau, *arguments)) / (2 * step)
         scale = np.maximum(1.0, np.abs(a))
         assert np.max(np.abs(a - numeric) / scale) < 1e-6
         assert np.all(a[12:] == 0.0)           # the structure covariance_flow relies on
@@ -96,16 +98,16 @@ def test_the_covariance_flow_is_the_exact_flow(h: float) -> None:
     rng = np.random.default_rng(5)
     x, tau = _random_state(ekf, rng), rng.normal(0.0, 40.0, 6)
     _, a = kernel.jacobian(x, tau, *_model_arguments(ekf))
-    np.testing.assert_allclose(kernel.transition_top(a, h), _dense_expm(a, h)[:12], rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(prediction.transition_top(a, h), _dense_expm(a, h)[:12], rtol=1e-12, atol=1e-14)
     root = rng.normal(size=(ekf.n, ekf.n))
     p = root @ root.T * 1e-3 + np.eye(ekf.n) * 1e-6
     zero = np.zeros_like(p)
     exact = lyapunov_flow(a, p, zero, h)
-    np.testing.assert_allclose(kernel.covariance_flow(a, p, zero, h), exact, rtol=1e-11,
+    np.testing.assert_allclose(prediction.covariance_flow(a, p, zero, h), exact, rtol=1e-11,
                                atol=1e-13 * np.max(np.abs(p)))
     q = ekf.process_noise(rng.normal(0.0, 50.0, 6))
     assert np.all(np.linalg.eigvalsh(q) >= -1e-18) and np.count_nonzero(q[:6, :6] - np.diag(np.diag(q[:6, :6])))
-    with_q = kernel.covariance_flow(a, p, q, h) - exact
+    with_q = prediction.covariance_flow(a, p, q, h) - exact
     reference = lyapunov_flow(a, p, q, h) - exact          # the exact Q_d
     theta = np.max(np.sum(np.abs(a), axis=0)) * h
     assert np.max(np.abs(with_q - reference)) <= max(theta ** 2, 1e-12) * np.max(np.abs(reference))
