@@ -1,6 +1,6 @@
 """The vehicle model's parameters as FMU variables, for every FMU that carries the model.
 
-The FMI base (fmi_slave.py) is generic and knows no vehicle.  The FMUs that
+The FMI base (fmi_slave.py, fmi_variables.py) is generic and knows no vehicle.  The FMUs that
 carry the model (plant, controllers, estimator) declare its parameters
 here, all from one table (vehicle.parameter_table), so that their names,
 units, defaults and legal ranges cannot drift apart, and read them back as
@@ -10,7 +10,8 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from .fmi_slave import Block, SubjugatorSlave
+from .fmi_slave import SubjugatorSlave
+from .fmi_variables import Block
 from .vehicle import VehicleParameters, parameter_table, parameters_from_values
 
 

@@ -18,7 +18,8 @@ from typing import Protocol, Sequence
 import numpy as np
 
 from ..common.controller_interface import SURFACE_NAMES, SURFACE_UNITS
-from ..common.fmi_slave import Block, ModelError, SubjugatorSlave
+from ..common.fmi_slave import ModelError, SubjugatorSlave
+from ..common.fmi_variables import Block
 from ..common.reference import (ACCELERATION_UNITS, POSE_MEANINGS, POSE_UNITS, RATE_UNITS,
                                 REFERENCE_ACCELERATION, REFERENCE_POSE, REFERENCE_RATE)
 from ..common.scenario import PAPER_EXPERIMENT

@@ -62,11 +62,14 @@ class ModelUnit:
     def instantiate(self) -> None:
         self.slave = self.cls(instance_name=self.name)
         self._by_name = {v.name: v for v in self.slave.vars.values()}
-        index = self.slave._real_index
+        #: The slave's value stores (SlaveVariables.value_stores: the same lists for its whole
+        #: life), read and written at every step with no call into the slave.
+        self._stores = stores = self.slave.value_stores
+        self._reals, self._integers = stores.real, stores.integer
         #: All outputs at once as a tuple, straight from the list store.
-        self._read = tuple_getter([index[self._by_name[n].value_reference] for n in self.real_output_names])
-        integer_index = getattr(self.slave, "_integer_index", {})
-        self._read_integers = tuple_getter([integer_index[self._by_name[n].value_reference]
+        self._read = tuple_getter([stores.real_index[self._by_name[n].value_reference]
+                                   for n in self.real_output_names])
+        self._read_integers = tuple_getter([stores.integer_index[self._by_name[n].value_reference]
                                             for n in self.integer_output_names])
 
     def set_value(self, name: str, value: object) -> None:
@@ -97,10 +100,10 @@ class ModelUnit:
         self._latest, self._outputs = latest, outputs
         reals = [(n, s) for n, s in inputs if isinstance(self._by_name[n], Real)]
         integers = [(n, s) for n, s in inputs if not isinstance(self._by_name[n], Real)]
-        integer_index = getattr(self.slave, "_integer_index", {})
+        stores = self._stores
         #: Connected Integer inputs: (store position, source position) pairs.
-        self._integer_inputs = [(integer_index[self._by_name[n].value_reference], s) for n, s in integers]
-        store_positions = [self.slave._real_index[self._by_name[n].value_reference] for n, _ in reals]
+        self._integer_inputs = [(stores.integer_index[self._by_name[n].value_reference], s) for n, s in integers]
+        store_positions = [stores.real_index[self._by_name[n].value_reference] for n, _ in reals]
         pairs = sorted(zip(store_positions, (source for _, source in reals)))
         self._sources = np.array([source for _, source in pairs], dtype=np.intp)
         runs: list[tuple[slice, slice]] = []
@@ -113,18 +116,18 @@ class ModelUnit:
 
     def read_outputs(self) -> None:
         if self.integer_output_names:
-            self._latest[self._outputs] = self._read(self.slave._real) + self._read_integers(self.slave._integer)
+            self._latest[self._outputs] = self._read(self._reals) + self._read_integers(self._integers)
         else:
-            self._latest[self._outputs] = self._read(self.slave._real)
+            self._latest[self._outputs] = self._read(self._reals)
 
     def write_inputs(self) -> None:
         if self._runs:
             values = self._latest.take(self._sources).tolist()
-            store = self.slave._real
+            store = self._reals
             for positions, taken in self._runs:
                 store[positions] = values[taken]
         if self._integer_inputs:
-            latest, store = self._latest, self.slave._integer
+            latest, store = self._latest, self._integers
             for position, source in self._integer_inputs:
                 store[position] = int(latest[source])
 
