@@ -40,15 +40,14 @@ def record_inputs(steps: int) -> dict[str, np.ndarray]:
     result = InProcessSimulation(read_ssd(REPO / "systems" / "realistic.ssd"), stop_time=0.01 * steps).run()
     if not result.ok:
         raise RuntimeError(f"recording the inputs failed: {result.error}")
-    from fmus.common.measurement import MEASUREMENT_NAMES
+    from fmus.common.measurement import COUNTER_NAMES, DVL_NAMES, MEASUREMENT_NAMES
     from fmus.common.vehicle import MOTOR_NAMES
-    from fmus.estimator.adaptive_ekf_fmu import COUNT_NAMES, DVL_NAMES
 
     def take(names, source: str) -> np.ndarray:
         return np.column_stack([result.column(f"{source}.{n}") for n in names])[1:]
 
     return {"forces": take(MOTOR_NAMES, "controller"), "measurement": take(MEASUREMENT_NAMES, "plant"),
-            "dvl": take(DVL_NAMES, "plant"), "counts": take(COUNT_NAMES, "plant").astype(np.int64),
+            "dvl": take(DVL_NAMES, "plant"), "counts": take(COUNTER_NAMES, "plant").astype(np.int64),
             "valid": take(("dvl_valid",), "plant").astype(np.int64)}
 
 
@@ -59,18 +58,19 @@ def time_slave(cls, integer: dict, inputs: dict, use_dvl: bool) -> dict:
         setattr(slave, name, value)
     slave.enter_initialization_mode()
     slave.exit_initialization_mode()
-    has_counts = hasattr(slave, "count_input")
+    ports = slave.ports
+    has_counts = ports.counts is not None
     steps = len(inputs["forces"])
     rows = [(inputs["forces"][k], inputs["measurement"][k], inputs["dvl"][k], inputs["counts"][k].tolist(),
              [int(inputs["valid"][k, 0]) if use_dvl else 0]) for k in range(steps)]
     start = time.process_time()
     for forces, measurement, dvl, counts, valid in rows:
-        slave.motor_input.set(forces)
-        slave.measurement_input.set(measurement)
+        ports.forces.set(forces)
+        ports.measurements.set(measurement)
         if has_counts:
-            slave.dvl_input.set(dvl)
-            slave.count_input.set(counts)
-            slave.valid_input.set(valid)
+            ports.dvl.set(dvl)
+            ports.counts.set(counts)
+            ports.dvl_valid.set(valid)
         if not slave.do_step(0.0, 0.01):
             raise RuntimeError(f"{cls.__name__} {integer}: a step failed")
     return {"do_step_us": 1e6 * (time.process_time() - start) / steps}
@@ -78,20 +78,20 @@ def time_slave(cls, integer: dict, inputs: dict, use_dvl: bool) -> dict:
 
 def _filter_step(preset: int, inputs: dict, use_dvl: bool) -> tuple[float, int]:
     """CPU time per step of AdaptiveEKF.step alone (kernel + numpy layer), same inputs."""
-    from fmus.common.measurement import MEASURED_STATES, NOISE_STD
+    from fmus.common.measurement import GROUP_NAMES, MEASURED_STATES, NOISE_STD
     from fmus.common.vehicle import NOMINAL
-    from fmus.estimator.adaptive_kalman import GROUP_ROWS, GROUPS, PRESETS, AdaptiveEKF
+    from fmus.estimator.adaptive_kalman import GROUP_ROWS, PRESETS, AdaptiveEKF
     ekf = AdaptiveEKF(PRESETS[preset], NOMINAL, np.array([NOISE_STD[n] for n in MEASURED_STATES]), 0.01,
                       np.zeros(12), np.array((0.01,) * 6 + (0.1,) * 3 + (0.02,) * 3))
     counts = inputs["counts"]
     records = []
     for k in range(len(counts)):
-        new = [i for i in range(len(GROUPS)) if k == 0 or counts[k, i] != counts[k - 1, i]]
+        new = [i for i in range(len(GROUP_NAMES)) if k == 0 or counts[k, i] != counts[k - 1, i]]
         if not (use_dvl and inputs["valid"][k, 0] == 1):
-            new = [i for i in new if GROUPS[i] != "dvl"]
+            new = [i for i in new if GROUP_NAMES[i] != "dvl"]
         fuse = np.zeros(11, dtype=bool)      # step() takes the mask of the rows to fuse
         for i in new:
-            fuse[list(GROUP_ROWS[GROUPS[i]])] = True
+            fuse[list(GROUP_ROWS[GROUP_NAMES[i]])] = True
         records.append((inputs["forces"][k], np.concatenate([inputs["measurement"][k], inputs["dvl"][k]]), fuse))
     start = time.process_time()
     for forces, z, rows in records:

@@ -30,6 +30,17 @@ NOISE_STD = {
 #: Indices, within the measurement vector, of the angles (their residuals wrap).
 ANGLE_MEASUREMENTS = np.array([MEASURED_STATES.index(n) for n in ("roll", "pitch", "yaw")])
 
+#: Sensor groups: the positions of each in the measurement vector [w p q r z roll pitch yaw].
+#: A group samples its measurements together (the plant gives each group a period and a
+#: dropout probability, fmus/common/plant_effects.py).
+SENSOR_GROUPS = {"heave": (0,), "gyro": (1, 2, 3), "depth": (4,), "tilt": (5, 6), "compass": (7,)}
+#: Every group with a sample counter: the sensor groups, then the DVL.
+GROUP_NAMES = tuple(SENSOR_GROUPS) + ("dvl",)
+#: The sample counters (plant outputs, estimator inputs): samples of each group since initialisation.
+COUNTER_NAMES = tuple(f"count_{g}" for g in GROUP_NAMES)
+#: The DVL's velocity over ground, body frame (plant outputs, estimator inputs).
+DVL_NAMES = ("dvl_u", "dvl_v", "dvl_w")
+
 
 def selection_matrix() -> np.ndarray:
     """H of eq 39: h(x) = H x picks the measured states, so h is linear."""

@@ -31,6 +31,7 @@ import numpy as np
 
 from . import plant_effects_kernel as _plant_effects_kernel_source
 from .compiled import compiled_or_source
+from .measurement import COUNTER_NAMES, DVL_NAMES, GROUP_NAMES, SENSOR_GROUPS
 from .vehicle import DOF, MOTOR_NAMES
 
 #: The full model's RK4 (plant_effects_kernel.py), compiled where the build could.
@@ -39,11 +40,6 @@ plant_effects_kernel = compiled_or_source(_plant_effects_kernel_source)
 #: Standard gravity, m/s^2 (W = m g, Fossen 2011 eq 4.1).
 GRAVITY = 9.81
 
-#: Sensor groups: the positions of each in the measurement vector [w p q r z roll pitch yaw].
-SENSOR_GROUPS = {"heave": (0,), "gyro": (1, 2, 3), "depth": (4,), "tilt": (5, 6), "compass": (7,)}
-GROUP_NAMES = tuple(SENSOR_GROUPS) + ("dvl",)
-COUNTER_NAMES = tuple(f"count_{g}" for g in GROUP_NAMES)
-DVL_NAMES = ("dvl_u", "dvl_v", "dvl_w")
 CURRENT_TRUTH_NAMES = ("current_true_north", "current_true_east", "current_true_down")
 GYRO_BIAS_TRUTH_NAMES = ("gyro_bias_true_p", "gyro_bias_true_q", "gyro_bias_true_r")
 THRUST_NAMES = tuple(f"thrust_{m}" for m in MOTOR_NAMES)
@@ -125,7 +121,7 @@ EFFECT_SWITCHES = {
 }
 
 #: Plausible levels for a realistic run, each with its reason or source (the
-#: issue-12 prototype's table, .wip/issue12-realism-prototype/README.md).
+#: realism prototype's table, .wip/issue12-realism-prototype/README.md).
 REALISTIC: dict[str, tuple[float, str]] = {
     **{f"added_mass_scale_{d}": (s, "the nominal added mass is an equivalent spheroid's; a box frame "
                                     "with thrusters differs by tens of per cent")
@@ -140,9 +136,9 @@ REALISTIC: dict[str, tuple[float, str]] = {
     "buoyancy_ratio": (1.005, "AUVs are trimmed slightly positive so that they surface on failure (3.3 N)"),
     "cg_x": (0.005, "a 5 mm forward trim error"),
     "cg_z": (0.02, "CG 2 cm below CB: roll and pitch stability"),
-    "current_gm_std": (0.05, "issue 12's 0.05 m/s"),
+    "current_gm_std": (0.05, "the 0.05 m/s Gauss-Markov current of the realism acceptance runs"),
     "current_gm_time": (100.0, "pool jets and slow water motion vary over a minute or two"),
-    "thruster_time_constant": (0.1, "issue 12's 0.1 s"),
+    "thruster_time_constant": (0.1, "the thruster lag of the realism acceptance runs"),
     "thruster_deadband": (0.5, "ESC dead zone about neutral, 0.5 % of 107 N"),
     "reverse_thrust_ratio": (0.8, "small ROV thrusters give about 0.8 of their forward thrust in reverse "
                                   "(Blue Robotics T200 published curves)"),

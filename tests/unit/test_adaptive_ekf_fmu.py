@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from fmus.common.fmi_slave import ModelError
-from fmus.estimator.adaptive_ekf_fmu import COUNT_NAMES, SubjugatorAdaptiveEKF
+from fmus.common.measurement import COUNTER_NAMES
+from fmus.estimator.adaptive_ekf_fmu import SubjugatorAdaptiveEKF
 from fmus.estimator.adaptive_kalman import AUGMENTED_UNITS
 
 
@@ -22,39 +23,39 @@ def _slave(preset: int = 1, **reals) -> SubjugatorAdaptiveEKF:
 
 
 def _step(slave, counts, valid=1) -> int:
-    slave.count_input.set(counts)
-    slave.valid_input.set([valid])
+    slave.ports.counts.set(counts)
+    slave.ports.dvl_valid.set([valid])
     assert slave.do_step(0.0, 0.01)
     return slave.nis_dim_output.get()[0]
 
 
 def test_only_new_samples_are_fused() -> None:
     slave = _slave(preset=1)
-    counts = [0] * len(COUNT_NAMES)
+    counts = [0] * len(COUNTER_NAMES)
     assert _step(slave, counts) == 11                      # from the start values -1: all new
     assert _step(slave, counts) == 0                       # nothing new: prediction only
     assert slave.nis_output.get()[0] == 0.0
-    counts[COUNT_NAMES.index("count_gyro")] += 1
+    counts[COUNTER_NAMES.index("count_gyro")] += 1
     assert _step(slave, counts) == 3                       # p q r
-    counts[COUNT_NAMES.index("count_depth")] += 1
-    counts[COUNT_NAMES.index("count_compass")] += 1
+    counts[COUNTER_NAMES.index("count_depth")] += 1
+    counts[COUNTER_NAMES.index("count_compass")] += 1
     assert _step(slave, counts) == 2
-    counts[COUNT_NAMES.index("count_dvl")] += 1
+    counts[COUNTER_NAMES.index("count_dvl")] += 1
     assert _step(slave, counts, valid=0) == 0              # a ping without bottom lock
-    counts[COUNT_NAMES.index("count_dvl")] += 1
+    counts[COUNTER_NAMES.index("count_dvl")] += 1
     assert _step(slave, counts, valid=1) == 3
     assert _step(slave, counts, valid=1) == 0              # the same ping is not fused twice
 
 
 def test_unconnected_counters_mean_a_sample_every_step() -> None:
     slave = _slave(preset=0)
-    assert _step(slave, [-1] * len(COUNT_NAMES), valid=0) == 8          # the paper's eight, no DVL
-    assert _step(slave, [-1] * len(COUNT_NAMES), valid=0) == 8
+    assert _step(slave, [-1] * len(COUNTER_NAMES), valid=0) == 8          # the paper's eight, no DVL
+    assert _step(slave, [-1] * len(COUNTER_NAMES), valid=0) == 8
 
 
 def test_the_initial_estimate_is_the_initial_state_plus_the_offset() -> None:
     slave = _slave(preset=2, initial_z=1.0, initial_offset_z=0.05, initial_offset_yaw=0.02)
-    estimate = dict(zip(slave.state_output.names, slave.state_output.get()))
+    estimate = dict(zip(slave.ports.estimate.names, slave.ports.estimate.get()))
     assert estimate["z"] == pytest.approx(1.05) and estimate["yaw"] == pytest.approx(0.02)
     augmented = slave.augmented_output.as_dict()
     sigma = slave.augmented_sigma_output.as_dict()
@@ -74,10 +75,10 @@ def test_an_unknown_preset_is_refused_by_name() -> None:
 def test_the_correlations_and_variances_are_the_filters_covariance() -> None:
     slave = _slave(preset=0)
     for _ in range(20):
-        _step(slave, [-1] * len(COUNT_NAMES), valid=0)
+        _step(slave, [-1] * len(COUNTER_NAMES), valid=0)
     p = slave.filter.P[:12, :12]
     sigma = np.sqrt(np.diag(p))
-    np.testing.assert_allclose(slave.variance_output.get(), np.diag(p))
+    np.testing.assert_allclose(slave.ports.variance.get(), np.diag(p))
     rho = slave.correlation_output.as_dict()
     assert rho["rho_u_x"] == pytest.approx(p[0, 6] / (sigma[0] * sigma[6]))
     assert abs(rho["rho_u_x"]) > 0.01                     # dead reckoning correlates them

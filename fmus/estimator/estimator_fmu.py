@@ -1,0 +1,121 @@
+"""The estimator role as FMI variables, and the base of the FMUs that run a filter.
+
+Every estimator (the paper's EKF, the adaptive EKF, a third party's) takes the eight
+measurements of eq 35 and the six motor forces and returns the estimated state and the
+diagonal of its error covariance P (docs/interfaces.md), so that one can replace
+another by changing only the component's source in the system file.
+:class:`EstimatorPorts` declares those variables, in the contract's order, for every
+estimator FMU; a DVL-aided estimator that fuses only new samples also has the DVL's
+velocity and validity and the plant's sample counters, where the contract puts them.
+:class:`EstimatorFmu` is what the estimator FMUs share: the ports, the parameters every
+filter has (the assumed sensor noise, the initial estimate's standard deviation, the
+nominal vehicle), and a filter built at initialisation whose outputs are published then
+and at every step; each subclass declares its own parameters, builds its filter and
+steps it.
+"""
+from __future__ import annotations
+
+from abc import abstractmethod
+
+from ..common.fmi_variables import Block, IntegerBlock
+from ..common.fmi_slave import SubjugatorSlave
+from ..common.measurement import (COUNTER_NAMES, DVL_NAMES, GROUP_NAMES, MEASURED_STATES, MEASUREMENT_NAMES,
+                                  MEASUREMENT_UNITS, NOISE_STD)
+from ..common.scenario import PAPER_EXPERIMENT
+from ..common.vehicle import MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES, STATE_UNITS
+from ..common.vehicle_parameters_fmu import declare_vehicle
+
+#: Initial standard deviation of the estimate: the vehicle starts at rest at a
+#: known point, so velocities to 0.01 m/s or rad/s, position to 0.1 m and
+#: angles to 0.02 rad.
+INITIAL_STD = (0.01,) * 6 + (0.1,) * 3 + (0.02,) * 3
+#: The unit of each state's error variance.
+VARIANCE_UNITS = {"m/s": "m2/s2", "rad/s": "rad2/s2", "m": "m2", "rad": "rad2"}
+
+
+class EstimatorPorts:
+    """The inputs and outputs of one estimator instance, declared in the contract's order.
+
+    ``aided``: also the DVL's velocity over ground (fused with the measurements: it
+    follows them in the store) and, after the forces, the DVL's validity flag and the
+    sample counters of every sensor group; otherwise those are None.
+    """
+
+    def __init__(self, slave: SubjugatorSlave, aided: bool = False) -> None:
+        self.measurements: Block = slave.declare(
+            "input", MEASUREMENT_NAMES, [0.0] * len(MEASUREMENT_NAMES), MEASUREMENT_UNITS,
+            [f"measured {STATE_MEANINGS[STATE_NAMES.index(n)]}" for n in MEASURED_STATES])
+        self.dvl: Block | None = slave.declare(
+            "input", DVL_NAMES, [0.0] * 3, "m/s",
+            [f"DVL velocity over ground along body {a} (held between pings)" for a in "xyz"]) if aided else None
+        self.forces: Block = slave.declare("input", MOTOR_NAMES, [0.0] * 6, "N",
+                                           [f"force of the {m} (eq 15)" for m in MOTOR_MEANINGS])
+        self.dvl_valid: IntegerBlock | None = None
+        self.counts: IntegerBlock | None = None
+        if aided:
+            self.dvl_valid = slave.declare_integers(
+                "input", ["dvl_valid"], [0], ["1 if the last DVL ping had bottom lock and arrived, else 0"],
+                minimum=0, maximum=1)
+            self.counts = slave.declare_integers(
+                "input", COUNTER_NAMES, [-1] * len(COUNTER_NAMES),
+                [f"{g} samples since initialisation (-1, unconnected: a new sample every step)"
+                 for g in GROUP_NAMES], minimum=-1)
+        self.estimate: Block = slave.declare("output", STATE_NAMES, [None] * 12, STATE_UNITS,
+                                             [f"estimated {m}" for m in STATE_MEANINGS])
+        self.variance: Block = slave.declare(
+            "output", [f"P_{n}" for n in STATE_NAMES], [None] * 12,
+            [VARIANCE_UNITS[u] for u in STATE_UNITS],
+            [f"error variance of the estimated {m} (diagonal of P)" for m in STATE_MEANINGS])
+        # The Real inputs, and these outputs, are each one run of the store: read and written whole.
+        self.inputs = slave.joined(*(b for b in (self.measurements, self.dvl, self.forces) if b is not None))
+        self.outputs = slave.joined(self.estimate, self.variance)
+
+
+class EstimatorFmu(SubjugatorSlave):
+    """An estimator FMU: measurements and motor forces in, the estimate and its variances out."""
+
+    component = "estimator"
+    default_experiment = PAPER_EXPERIMENT
+    #: Whether the filter is DVL-aided and told which samples are new (EstimatorPorts).
+    aided = False
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.ports = EstimatorPorts(self, self.aided)    # first: the contract's variables, then the rest
+
+    def declare_noise_std(self) -> Block:
+        """The assumed standard deviation of each measurement (R of eq 37), the plant's by default."""
+        return self.declare(
+            "parameter", [f"noise_std_{n}" for n in MEASURED_STATES],
+            [NOISE_STD[n] for n in MEASURED_STATES], MEASUREMENT_UNITS,
+            [f"assumed standard deviation of the {n} measurement (R of eq 37)"
+             for n in MEASURED_STATES], minimum=0.0, exclusive=True)
+
+    def declare_initial_state(self, meaning: str) -> Block:
+        """``initial_<state>``, zero by default; ``meaning`` is its description with
+        ``{state}`` for what the state is."""
+        return self.declare("parameter", [f"initial_{n}" for n in STATE_NAMES], [0.0] * 12, STATE_UNITS,
+                            [meaning.format(state=m) for m in STATE_MEANINGS])
+
+    def declare_initial_std(self) -> Block:
+        """The initial estimate's standard deviation of each state (P(0) = diag of its squares)."""
+        return self.declare(
+            "parameter", [f"initial_std_{n}" for n in STATE_NAMES], INITIAL_STD, STATE_UNITS,
+            [f"initial standard deviation of the {m} estimate" for m in STATE_MEANINGS],
+            minimum=0.0, exclusive=True)
+
+    def declare_nominal_vehicle(self) -> Block:
+        """The filter's model of the vehicle, the ``nominal_*`` parameters (vehicle_parameters_fmu.py)."""
+        return declare_vehicle(self, "nominal")
+
+    @abstractmethod
+    def build_filter(self):
+        """The filter, from the parameter values; raise ModelError if they are unusable."""
+
+    @abstractmethod
+    def publish(self) -> None:
+        """Write the filter's current outputs into the output variables."""
+
+    def setup(self) -> None:
+        self.filter = self.build_filter()
+        self.publish()
