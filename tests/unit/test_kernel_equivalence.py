@@ -23,16 +23,17 @@ from fmus.controller import sliding_law_kernel as sliding_law_kernel_source
 from fmus.controller import sliding_mode
 from fmus.estimator import adaptive_kalman, kalman
 from fmus.estimator import adaptive_flow_kernel as adaptive_flow_kernel_source
+from fmus.estimator import adaptive_flow_kernel_prediction
 from fmus.estimator import kalman_flow_kernel as kalman_flow_kernel_source
 from fmus.plant import paper_plant_kernel as paper_plant_kernel_source
-from fmus.plant import plant_fmu
+from fmus.plant import plant_stepping_fmu
 
 KERNELS = {"rigid_body_kernel": (rigid_body_kernel_source, kinematics.rigid_body_kernel),
            "kalman_flow_kernel": (kalman_flow_kernel_source, kalman.kalman_flow_kernel),
            "sliding_law_kernel": (sliding_law_kernel_source, sliding_mode.sliding_law_kernel),
            "adaptive_flow_kernel": (adaptive_flow_kernel_source, adaptive_kalman.adaptive_flow_kernel),
            "plant_effects_kernel": (plant_effects_kernel_source, plant_effects.plant_effects_kernel),
-           "paper_plant_kernel": (paper_plant_kernel_source, plant_fmu.paper_plant_kernel)}
+           "paper_plant_kernel": (paper_plant_kernel_source, plant_stepping_fmu.paper_plant_kernel)}
 
 
 @pytest.fixture(scope="module", params=sorted(KERNELS))
@@ -163,7 +164,7 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
                 dynamics.inverse_mass, model.mass_inverse, model.m_rb, model.added_mass, model.coriolis,
                 model.restoring, noise_std, *positions, biased)
         periods = rng.choice([0.0, 0.01, 0.05, 0.2], 6)
-        group_of = plant_fmu.GROUP_OF
+        group_of = plant_stepping_fmu.GROUP_OF
         uniform = rng.uniform(0.0, 1.0, 6) if rng.integers(0, 2) else np.zeros(0)
         sampling = (float(rng.uniform(0.0, 1.0)), periods, rng.integers(1, 20, 6), rng.normal(0.0, 1.0, 8),
                     rng.integers(0, 50, 6), uniform, rng.uniform(0.0, 0.3, 6), group_of)
@@ -264,7 +265,7 @@ def test_both_refuse_a_non_finite_jacobian_alike() -> None:
             module.lyapunov_flow(a, np.eye(12), np.zeros((12, 12)), 0.01)
     assert a.shape == (12, 12)
     with pytest.raises(FloatingPointError, match="not finite"):
-        adaptive_flow_kernel_source.transition_top(a, 0.01)
+        adaptive_flow_kernel_prediction.transition_top(a, 0.01)
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
