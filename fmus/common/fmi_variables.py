@@ -283,14 +283,12 @@ class SlaveVariables(Fmi2Slave):
 
     @property
     def value_stores(self) -> ValueStores:
-        """The Real and Integer stores with their {value reference: position} maps, for a
+        """The Real and Integer stores and their {value reference: position} maps, for a
         caller that steps the model in its own process (orchestration/engine/inprocess.py):
-        it looks them up once, then reads the outputs and writes the inputs as list items,
-        with no call per value or per step.  They are the same objects for the instance's
-        whole life (a restored FMU state is written into them) and hold Python floats and
-        ints: a caller writes only inputs, of those types, and leaves their checks to
-        do_step, as the host access does.  They are the model's own values, under any
-        override of the host access below (:attr:`fmi_direct_store` steps aside then)."""
+        looked up once, then read and written as list items, with no call per value.  The
+        same objects for the instance's life (a restored state is written into them), of
+        Python floats and ints: a caller writes only inputs, of those types, and do_step
+        checks them.  The model's own values, under any override of the host access."""
         return self._value_stores
 
     @property

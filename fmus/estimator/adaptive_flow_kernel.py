@@ -107,7 +107,8 @@ def outputs(x, p, sensitivity, consider_covariance, take, present, nis):
     count = take.shape[0]
     rho = np.empty(VEHICLE * (VEHICLE - 1) // 2)
     vehicle = x[:VEHICLE]                           # (a bound from a shape, as in transition_top;
-    rows = vehicle.shape[0]                         # not x[:VEHICLE].shape: docs/kernels.md)
+    rows = vehicle.shape[0]                         # in x[:VEHICLE].shape, Pythran 0.19 would leave
+                                                    # the imported VEHICLE unbound)
     first = 0                                       # (no counter carried across the pairs: Pythran's
     for i in range(rows):                           # range analysis of one took over a minute)
         for j in range(i + 1, rows):
