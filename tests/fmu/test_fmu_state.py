@@ -23,9 +23,13 @@ import tempfile
 from pathlib import Path
 
 import pytest
+from orchestration.catalog import FMU_SOURCES, model_class
 from orchestration.paths import FMU_DIRECTORY, REPO
 
-STATEFUL = ["SubjugatorPlant", "SubjugatorEKF", "SubjugatorSMC", "SubjugatorGuidance", "SubjugatorPD"]
+#: Every catalogued FMU whose class supports get/set FMU state, and those that declare it
+#: unsupported (canGetAndSetFMUstate="false"): a new FMU is covered by one or the other.
+STATEFUL = [s.model_identifier for s in FMU_SOURCES if model_class(s.model_identifier).supports_fmu_state]
+STATELESS = [s.model_identifier for s in FMU_SOURCES if not model_class(s.model_identifier).supports_fmu_state]
 SAVE_AT, TOTAL, STEP = 10, 25, 0.05
 
 
@@ -36,15 +40,20 @@ def _drive(path: str, state_file: str, mode: str) -> dict:
 
     md = read_model_description(path)
     directory = extract(path, unzipdir=tempfile.mkdtemp(prefix="state_"))
-    inputs = [v for v in md.modelVariables if v.causality == "input"]
+    inputs = [v for v in md.modelVariables if v.causality == "input" and v.type == "Real"]
+    integer_inputs = [v for v in md.modelVariables if v.causality == "input" and v.type == "Integer"]
     outputs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
     counters = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Integer"]
     in_refs = [v.valueReference for v in inputs]
+    integer_refs = [v.valueReference for v in integer_inputs]
     # Small inputs near the vehicle's operating point: forces of tens of N,
     # states and measurements of order 0.1, so that no FMU refuses them.
     scale = [50.0 if v.name.startswith("f_") else 0.1 for v in inputs]
     rng = np.random.default_rng(7)
     sequence = [list(rng.standard_normal(len(inputs)) * scale) for _ in range(TOTAL)]
+    # Integer inputs (sample counters, flags) within their declared range: a counter that
+    # rises now and then (a new sample at some steps only), a flag that changes.
+    integer_sequence = [[_integer_input(v, k, rng) for v in integer_inputs] for k in range(TOTAL)]
 
     def make(name: str) -> FMU2Slave:
         slave = FMU2Slave(guid=md.guid, unzipDirectory=directory,
@@ -60,6 +69,8 @@ def _drive(path: str, state_file: str, mode: str) -> dict:
         for k in range(first, last):
             if in_refs:
                 slave.setReal(in_refs, sequence[k])
+            if integer_refs:
+                slave.setInteger(integer_refs, integer_sequence[k])
             slave.doStep(k * STEP, STEP)
             rows.append(slave.getReal(outputs) + (slave.getInteger(counters) if counters else []))
         return rows
@@ -82,6 +93,15 @@ def _drive(path: str, state_file: str, mode: str) -> dict:
             "replay_serialized": replay_serialized, "changes": reference[0] != reference[-1]}
 
 
+def _integer_input(variable, k: int, rng) -> int:
+    """Input ``variable``'s value at step k: in [min, max] when both are declared (a flag,
+    drawn), else counting up from its minimum by one at about every other step."""
+    low = int(variable.min) if variable.min is not None else 0
+    if variable.max is not None:
+        return int(rng.integers(low, int(variable.max) + 1))
+    return low + k // 2 + int(rng.integers(0, 2))
+
+
 def _run_driver(identifier: str, state_file: Path, mode: str) -> dict:
     done = subprocess.run([sys.executable, __file__, str(FMU_DIRECTORY / f"{identifier}.fmu"), str(state_file), mode],
                           capture_output=True, text=True, timeout=60, cwd=REPO)
@@ -100,9 +120,14 @@ def test_rollback_and_replay_is_bit_identical(identifier: str, tmp_path: Path) -
     assert other["replay_other"] == result["reference"]
 
 
-def test_hil_proxy_declares_state_unsupported() -> None:
+def test_the_catalogue_has_fmus_with_state() -> None:
+    assert STATEFUL, "no catalogued FMU supports FMU state: the round trip tests nothing"
+
+
+@pytest.mark.parametrize("identifier", STATELESS)
+def test_an_fmu_without_state_declares_it_unsupported(identifier: str) -> None:
     from fmpy import read_model_description
-    md = read_model_description(str(FMU_DIRECTORY / "SubjugatorHILProxy.fmu"))
+    md = read_model_description(str(FMU_DIRECTORY / f"{identifier}.fmu"))
     assert md.coSimulation.canGetAndSetFMUstate is False
     assert md.coSimulation.canSerializeFMUstate is False
 
