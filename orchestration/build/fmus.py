@@ -2,10 +2,13 @@
 
 pythonfmu imports every FMU's script into one shared interpreter by module
 name, so two FMUs whose modules share a name collide in one process.  Each
-FMU here therefore carries its own copy of the vehicle model inside a
+FMU here therefore carries its own copy of the modules it uses inside a
 package named after the FMU (``subjugatorplant_fmu.common.vehicle`` and
 ``subjugatorekf_fmu.common.vehicle`` are different modules), and the script
 pythonfmu loads is a one-line shim that imports the model class from it.
+An FMU carries only the modules its class's module imports, relatively and
+transitively (:func:`bundled_modules`), with the packages' ``__init__.py``:
+the guidance FMU, for one, has no vehicle dynamics and no plant kernel.
 
 Kernel modules (``#pythran export``, see ``orchestration/build/kernels.py``) are
 compiled before staging and each FMU ships the compiled twin of every kernel it
@@ -37,19 +40,27 @@ WRAPPER_DIRECTORY = DATA_ROOT / "build" / "native"
 DEFAULT_DESTINATION = FMU_DIRECTORY
 
 
-def role_modules(spec: FmuSource) -> set[str]:
-    """File names of ``spec``'s role package to ship: its listed modules and every
-    module of the same package they import relatively (e.g. a kernel beside them)."""
-    role = (SOURCES / spec.role).resolve()
-    pending = [role / f"{m}.py" for m in spec.modules]
+def bundled_modules(spec: FmuSource) -> set[Path]:
+    """The modules of fmus/ that ``spec``'s FMU ships, relative to fmus/: its listed
+    modules, every module they import relatively, transitively (a kernel's parts, the
+    FMI base, the vehicle model ...), and the ``__init__.py`` of each package on the way
+    (a relative import needs its package)."""
+    root = SOURCES.resolve()
+    pending = [root / spec.role / f"{m}.py" for m in spec.modules]
     needed: set[Path] = set()
     while pending:
-        path = pending.pop()
+        path = pending.pop().resolve()
         if path in needed:
             continue
         needed.add(path)
-        pending.extend(p.resolve() for p in relative_imports(path) if p.resolve().parent == role)
-    return {p.name for p in needed}
+        pending.extend(p for p in relative_imports(path) if p.resolve().is_relative_to(root))
+    for path in list(needed):
+        for package in path.parents:
+            if package == root.parent:
+                break
+            if (package / "__init__.py").is_file():
+                needed.add(package / "__init__.py")
+    return {p.relative_to(root) for p in needed}
 
 
 #: The script the wrapper loads (resources/<Id>.py, named in slavemodule.txt).  It
@@ -61,17 +72,16 @@ from {package}.{role}.{module} import {class_name}  # noqa: F401
 '''
 
 
-def _copy_package(source: Path, destination: Path, only: set[str] | None = None,
-                  twins: bool = False) -> None:
-    """Copy ``source``'s modules (those named in ``only``, or all) into ``destination``;
-    with ``twins``, also the compiled twin of each kernel module among them."""
-    destination.mkdir(parents=True)
-    for path in source.iterdir():
-        if path.suffix == ".py" and (only is None or path.name in only):
-            shutil.copy2(path, destination / path.name)
-            if twins and kernel_compiler.is_kernel(path):
-                twin = kernel_compiler.compile_kernel(kernel_compiler.Kernel(path))  # cached
-                shutil.copy2(twin, destination / twin.name)
+def _stage_modules(modules: set[Path], destination: Path, twins: bool = False) -> None:
+    """Copy ``modules`` (relative to fmus/) into the package ``destination``; with
+    ``twins``, also the compiled twin of each kernel module among them."""
+    for relative in sorted(modules):
+        path = SOURCES / relative
+        (destination / relative).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(path, destination / relative)
+        if twins and kernel_compiler.is_kernel(path):
+            twin = kernel_compiler.compile_kernel(kernel_compiler.Kernel(path))  # cached
+            shutil.copy2(twin, (destination / relative).with_name(twin.name))
 
 
 def _check_staged_kernels(package: Path) -> None:
@@ -94,10 +104,7 @@ def build_fmu(spec: FmuSource, destination: Path = DEFAULT_DESTINATION,
     with tempfile.TemporaryDirectory(prefix=f"{spec.package}_") as staging_dir:
         staging = Path(staging_dir)
         package = staging / spec.package
-        _copy_package(SOURCES, package, only={"__init__.py"})
-        _copy_package(SOURCES / "common", package / "common", twins=compile_kernels)
-        _copy_package(SOURCES / spec.role, package / spec.role,
-                      only={"__init__.py", *role_modules(spec)}, twins=compile_kernels)
+        _stage_modules(bundled_modules(spec), package, twins=compile_kernels)
         _check_staged_kernels(package)
         shim = staging / f"{spec.model_identifier}.py"
         shim.write_text(SHIM.format(identifier=spec.model_identifier, package=spec.package,

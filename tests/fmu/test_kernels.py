@@ -1,6 +1,7 @@
 """Pythran-compiled kernels: the loader takes a twin only when its name matches the
 source's hash, falls back otherwise and says why; the compiler builds twins that
-compute what the source computes; the built FMUs ship their kernels' twins.
+compute what the source computes; the built FMUs say which kernels run compiled
+(tests/fmu/test_bundling.py checks that they ship their kernels' twins).
 
 The kernels here are a toy package written to a temporary directory, shaped like
 fmus/ (a kernel in ``role/`` importing a kernel in ``common/`` relatively).
@@ -13,7 +14,6 @@ import shutil
 import subprocess
 import sys
 import time
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +24,7 @@ from fmus.common.compiled import (EXT_SUFFIX, backend, compiled_or_source, descr
                                   kernel_hash, twin_path)
 from orchestration.build import kernels
 from orchestration.build.kernels import Kernel, KernelCompileError, compile_kernel, compile_kernels, find_kernels
-from orchestration.paths import FMU_DIRECTORY, REPO
+from orchestration.paths import REPO
 from orchestration.process import subjugator_command
 from helpers import FULL_RATE_CSV_RUN
 
@@ -112,6 +112,30 @@ def test_compiled_twin_is_used_and_computes_what_the_source_does(toy):
                                rtol=1e-12, atol=1e-14)
     base = compiled_or_source(importlib.import_module("toy_compiled.common.base"))
     assert backend(base) == "pythran" and base.cubic(1.5, 2.0) == 2.0 * 1.5 ** 3 - 1.5
+
+
+def test_numpy_helpers_go_into_the_kernel_and_its_own_parts(tmp_path, monkeypatch):
+    """substitute_helpers replaces a helper where the kernel and its own parts
+    (``<kernel>_<part>.py``) bind it; a part other kernels share keeps its own."""
+    role = tmp_path / "toy_parts" / "role"
+    role.mkdir(parents=True)
+    for init in (role.parent / "__init__.py", role / "__init__.py"):
+        init.write_text("")
+    (role / "shared_kernel_loops.py").write_text("def twice(x):\n    return x + x\n")
+    (role / "flow_kernel_step.py").write_text(
+        "from .shared_kernel_loops import twice\n\n\ndef doubled(x):\n    return twice(x)\n")
+    (role / "flow_kernel.py").write_text(
+        "from .flow_kernel_step import doubled\nfrom .shared_kernel_loops import twice\n\n\n"
+        "#pythran export run(float)\ndef run(x):\n    return doubled(x) + twice(x)\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    kernel = importlib.import_module("toy_parts.role.flow_kernel")
+    part = importlib.import_module("toy_parts.role.flow_kernel_step")
+    shared = importlib.import_module("toy_parts.role.shared_kernel_loops")
+    assert compiled.kernel_parts(kernel) == [part]
+    assert kernel.run(1.0) == 4.0
+    compiled.substitute_helpers(kernel, {"twice": lambda x: 3.0 * x})
+    assert kernel.run(1.0) == 6.0                      # both call sites use the helper
+    assert shared.twice(1.0) == 2.0                    # the shared part's own is left alone
 
 
 def test_environment_forces_the_source(toy, monkeypatch):
@@ -249,27 +273,6 @@ def test_a_compile_past_the_timeout_is_stopped_with_its_compiler(tmp_path, monke
     assert not running, f"processes of the stopped compile still run: {running}"
 
 # ------------------------------------------------------------- the built FMUs
-def test_built_fmus_ship_the_twin_of_every_kernel(tmp_path):
-    built = sorted(FMU_DIRECTORY.glob("*.fmu"))
-    assert built, f"no FMU in {FMU_DIRECTORY}: run `make build`"
-    source_kernels = [k.source.relative_to(REPO / "fmus") for k in find_kernels()]
-    common_kernels = [k for k in source_kernels if k.parts[0] == "common"]
-    carried = 0
-    for fmu in built:
-        resources = tmp_path / fmu.stem
-        with zipfile.ZipFile(fmu) as archive:
-            names = [n for n in archive.namelist() if n.startswith("resources/")]
-            archive.extractall(resources, members=names)
-        for staged in find_kernels(resources / "resources"):
-            carried += 1
-            assert staged.twin.is_file(), f"{fmu.name} carries {staged.source.name} without {staged.twin.name}"
-        for package in (p for p in (resources / "resources").iterdir() if p.name.endswith("_fmu")):
-            for relative in common_kernels:  # fmus/common is copied whole into every FMU
-                assert (package / relative).is_file(), \
-                    f"{fmu.name} lacks the kernel fmus/{relative.as_posix()}: run `make build`"
-    assert carried or not source_kernels, "fmus/ has kernels but no built FMU carries one"
-
-
 @pytest.mark.parametrize("choice", ["auto", "python"])
 def test_fmus_say_in_their_log_which_kernels_run_compiled(tmp_path, choice):
     """The built FMUs load their compiled twins; forced onto the source, each
