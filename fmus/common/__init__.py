@@ -1,2 +1,2 @@
-"""What every FMU shares, written once and bundled into each: the vehicle model,
-the kernel loader and the FMI base."""
+"""What the FMUs share, written once: the vehicle model, the kernel loader and the FMI
+base; each FMU carries the modules of it that it imports."""
