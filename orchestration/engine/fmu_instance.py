@@ -23,53 +23,17 @@ import numpy as np
 from fmpy import calloc, extract, free, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real,
-                       fmi2ValueReference)
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from fmpy.model_description import ModelDescription, ScalarVariable
 
 from orchestration.errors import CoSimulationError
 
+from .ports import IntegerPort, RealPort
 from .units import LogMessage, VariableInfo
 
 STATUS_LABELS = ("ok", "warning", "discard", "error", "fatal", "pending")
 #: fmi2Warning: a status above it is a failure (fmpy's _call draws the same line).
 FMI2_WARNING = 1
-
-
-class RealPort:
-    """A fixed list of Real value references with its preallocated buffers.
-
-    ``values``, if given, is the float64 array the buffer is to be: the
-    master passes a slice of its one vector of every output, so that
-    fmi2GetReal writes straight into it and nothing is copied afterwards.
-    """
-
-    def __init__(self, value_references: list[int], values: np.ndarray | None = None) -> None:
-        self.size = len(value_references)
-        self.references = (fmi2ValueReference * self.size)(*value_references)
-        #: The count as a ctypes object: the per-step calls carry no argtypes to convert it.
-        self.count = ctypes.c_size_t(self.size)
-        if values is None:
-            self.buffer = (fmi2Real * self.size)()
-            self.values = np.ctypeslib.as_array(self.buffer) if self.size else np.zeros(0)
-        else:
-            if values.dtype != np.float64 or values.shape != (self.size,) or not values.flags.c_contiguous:
-                raise ValueError(f"a port of {self.size} Reals needs a contiguous float64 array of that "
-                                 f"length, not {values.dtype} {values.shape}")
-            self.buffer = (fmi2Real * self.size).from_buffer(values)   # shares values' memory
-            self.values = values
-
-
-class IntegerPort:
-    """A fixed list of Integer value references (counters, flags) with its buffer; the
-    master's vector holds their values as float64 (exact below 2**53)."""
-
-    def __init__(self, value_references: list[int]) -> None:
-        self.size = len(value_references)
-        self.references = (fmi2ValueReference * self.size)(*value_references)
-        self.count = ctypes.c_size_t(self.size)
-        self.buffer = (fmi2Integer * self.size)()
-        self.values = np.ctypeslib.as_array(self.buffer) if self.size else np.zeros(0, dtype=np.int32)
 
 
 #: The live instances by instance name.  fmpy's native logger proxy keeps ONE

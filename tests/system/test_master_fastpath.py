@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestration.engine.fmu_instance import RealPort
+from orchestration.engine.ports import RealPort
 from orchestration.engine.observers import first_non_finite
 from orchestration.paths import REPO
 
