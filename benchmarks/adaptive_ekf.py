@@ -36,8 +36,10 @@ def record_inputs(steps: int) -> dict[str, np.ndarray]:
     """The estimator's inputs over ``steps`` steps of systems/realistic.ssd (in-process):
     the replayed inputs of every estimator timed here."""
     from orchestration.engine.inprocess import InProcessSimulation
+    from orchestration.project_fmus import project_model_class
     from orchestration.ssp import read_ssd
-    result = InProcessSimulation(read_ssd(REPO / "systems" / "realistic.ssd"), stop_time=0.01 * steps).run()
+    result = InProcessSimulation(read_ssd(REPO / "systems" / "realistic.ssd"), stop_time=0.01 * steps,
+                                 model_classes=project_model_class).run()
     if not result.ok:
         raise RuntimeError(f"recording the inputs failed: {result.error}")
     from fmus.common.measurement import COUNTER_NAMES, DVL_NAMES, MEASUREMENT_NAMES

@@ -27,6 +27,7 @@ from orchestration.catalog import default_fmu
 from orchestration.engine import CoSimulation, InProcessSimulation, Observer
 from orchestration.engine.timing import StepTiming
 from orchestration.paths import PAPER_SYSTEM
+from orchestration.project_fmus import project_model_class
 from orchestration.ssp import read_ssd
 
 
@@ -48,7 +49,8 @@ def _run(mode: str, fmu_dir: str | None, stop_time: float | None, system_file: s
         simulation = CoSimulation(system, stop_time=stop_time, replacements=_replacements(fmu_dir),
                                   observers=observers)
     else:
-        simulation = InProcessSimulation(system, stop_time=stop_time, observers=observers)
+        simulation = InProcessSimulation(system, stop_time=stop_time, observers=observers,
+                                         model_classes=project_model_class)
     execution = simulation.prepare()
     if timing:
         execution.units = timing.wrap(execution.units)

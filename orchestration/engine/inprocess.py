@@ -17,7 +17,6 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 from pythonfmu import Integer, Real, String
 
-from orchestration.catalog import model_class
 from orchestration.errors import CoSimulationError, ParameterError
 
 from .simulation import Simulation
@@ -149,20 +148,31 @@ class ModelUnit:
 class InProcessSimulation(Simulation):
     """A system's models in this interpreter, as CoSimulation runs their FMUs.
 
-    ``classes`` maps a component name to a slave class to use instead of the
-    one its FMU file names (the FMU's file stem is its model identifier).
+    ``model_classes`` gives the slave class of a model identifier (the stem of the
+    FMU file a component names): the engine knows no catalogue, so whoever composes
+    the run passes it in (``orchestration.project_fmus.project_model_class``).
+    ``classes`` maps a component name to a slave class to use instead.
     """
 
-    def __init__(self, system, *, classes: Mapping[str, type] | None = None, **options) -> None:
+    def __init__(self, system, *, classes: Mapping[str, type] | None = None,
+                 model_classes: Callable[[str], type] | None = None, **options) -> None:
         super().__init__(system, **options)
         self.classes = dict(classes or {})
+        self.model_classes = model_classes
 
     def _replaced(self) -> frozenset[str]:
         return frozenset(self.classes)
 
     def _load_units(self) -> dict[str, Unit]:
-        return {c.name: ModelUnit(c.name, self.classes.get(c.name) or model_class(Path(c.source).stem))
-                for c in self.system.components}
+        return {c.name: ModelUnit(c.name, self._class_of(c)) for c in self.system.components}
+
+    def _class_of(self, component) -> type:
+        if component.name in self.classes:
+            return self.classes[component.name]
+        if self.model_classes is None:
+            raise CoSimulationError(f"{component.name}: no slave class for {Path(component.source).name} "
+                                    f"(give classes= or model_classes=)")
+        return self.model_classes(Path(component.source).stem)
 
     @property
     def setup_time_s(self) -> float:

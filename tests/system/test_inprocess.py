@@ -14,6 +14,7 @@ from orchestration.errors import ConfigurationError
 from orchestration.reports.files import read_timeseries
 from orchestration.ssp import read_ssd
 from orchestration.paths import PAPER_SYSTEM
+from orchestration.project_fmus import project_model_class
 
 from helpers import subjugator
 
@@ -28,7 +29,7 @@ def test_same_columns_and_bits_as_the_master(tmp_path: Path, algorithm: str) -> 
                       "--set", "plant.hydro_scale=1.3", "--out", str(tmp_path))
     assert done.returncode == 0, done.stderr
     master = read_timeseries(tmp_path / "timeseries.csv")
-    result = InProcessSimulation(read_ssd(PAPER_SYSTEM), stop_time=STOP, algorithm=algorithm,
+    result = InProcessSimulation(read_ssd(PAPER_SYSTEM), model_classes=project_model_class, stop_time=STOP, algorithm=algorithm,
                                  parameters={"plant.hydro_scale": 1.3}).run()
     assert result.ok, result.error
     assert result.columns == master.columns
@@ -40,7 +41,7 @@ def test_same_columns_and_bits_as_the_master(tmp_path: Path, algorithm: str) -> 
 
 def test_unknown_parameter_is_named() -> None:
     with pytest.raises(ConfigurationError, match=r"plant\.no_such_thing"):
-        InProcessSimulation(read_ssd(PAPER_SYSTEM), stop_time=0.1,
+        InProcessSimulation(read_ssd(PAPER_SYSTEM), model_classes=project_model_class, stop_time=0.1,
                             parameters={"plant.no_such_thing": 1.0}).prepare()
 
 
@@ -51,7 +52,7 @@ def test_unknown_model_identifier_lists_the_known_ones() -> None:
 
 def test_refused_initialisation_ends_the_run_with_the_models_reason() -> None:
     """A non-finite parameter is refused at initialisation; the run reports it and keeps no rows."""
-    result = InProcessSimulation(read_ssd(PAPER_SYSTEM), stop_time=0.1,
+    result = InProcessSimulation(read_ssd(PAPER_SYSTEM), model_classes=project_model_class, stop_time=0.1,
                                  parameters={"plant.hydro_scale": float("nan")}).run()
     assert not result.ok
     assert "plant" in str(result.error) and "hydro_scale" in str(result.error)

@@ -5,9 +5,8 @@ inside functions too, followed transitively through the checkout's modules):
   it knows no FMU class (fmus/), no catalogue and no project system;
 * orchestration/engine runs units and FMU files: it knows no catalogue, no project
   system, no checkout layout (orchestration.paths) and no model class; whoever
-  composes a run passes those in.  The in-process units (engine/inprocess.py) run
-  the model classes themselves and are loaded on first use, so they are not
-  followed."""
+  composes a run passes those in (the in-process units are given their model
+  classes too)."""
 from __future__ import annotations
 
 import ast
@@ -21,8 +20,8 @@ FIRST_PARTY = ("orchestration", "fmus")
 SSP_MAY_NOT_REACH = ("fmus", "orchestration.catalog", "orchestration.systems")
 ENGINE_MAY_NOT_REACH = ("fmus", "orchestration.catalog", "orchestration.systems", "orchestration.paths",
                         "orchestration.project_fmus", "orchestration.studies", "orchestration.cli")
-#: The engine's lazily loaded in-process units (module docstring).
-NOT_FOLLOWED = frozenset({"orchestration.engine.inprocess"})
+#: Modules the walk does not follow: none; the engine's every module is read.
+NOT_FOLLOWED: frozenset[str] = frozenset()
 
 
 def source_file(module: str) -> Path | None:
