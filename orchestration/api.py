@@ -4,7 +4,7 @@ the results as arrays, a DataFrame, metrics and figures.  Many runs in one proce
     from orchestration import api
     run = api.simulate("paper", parameters={"plant.hydro_scale": 0.6}, stop_time=60)
     print(run.metrics["itae_m_s2"])
-    frame = run.to_dataframe()           # pandas, if installed
+    frame = run.to_dataframe()           # pip install 'subjugator-fmi[pandas]'
     run.plot("out/scale06")
 
 Everything here is the command line's machinery (orchestration.engine) with
@@ -71,8 +71,13 @@ class Run:
         return np.rec.fromarrays(self.result.data.T, dtype=dtype) if len(self.result.data) else np.zeros(0, dtype)
 
     def to_dataframe(self):
-        """A pandas DataFrame indexed by time (pandas is not a dependency: install it to use this)."""
-        import pandas as pd
+        """A pandas DataFrame indexed by time.  pandas is an optional extra of the toolkit
+        (``pip install 'subjugator-fmi[pandas]'``): an ImportError says so where it is missing."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("Run.to_dataframe needs pandas, an optional extra of the toolkit: "
+                              "pip install 'subjugator-fmi[pandas]'") from None
         return pd.DataFrame(self.result.data, columns=self.result.columns).set_index("time")
 
     def save(self, directory: str | Path, *, format: str = DEFAULT_FORMAT,

@@ -27,7 +27,9 @@ from pythonfmu.builder import FmuBuilder
 from fmus.common.compiled import kernel_hash, relative_imports
 from orchestration.build import kernels as kernel_compiler
 from orchestration.build.bytecode import add_bytecode
+from orchestration.build.kernels import KernelCompileError
 from orchestration.build.native import wrapper as native_wrapper
+from orchestration.build.record import COMPILED, PYTHON, write_record
 from orchestration.catalog import FMU_SOURCES, FmuSource
 from orchestration.paths import DATA_ROOT, FMU_DIRECTORY, FMU_SOURCES_DIRECTORY, REPO
 
@@ -116,19 +118,41 @@ def build_fmu(spec: FmuSource, destination: Path = DEFAULT_DESTINATION,
 
 def build_all(destination: Path = DEFAULT_DESTINATION,
               sources: tuple[FmuSource, ...] = FMU_SOURCES,
-              compile_kernels: bool | None = None, progress: bool = False) -> list[Path]:
-    """Compile every kernel (in parallel, cached), then build each FMU of ``sources``.
+              compile_kernels: bool | None = None, progress: bool = False,
+              fallback: KernelCompileError | None = None) -> list[Path]:
+    """Compile every kernel (in parallel, cached), then build each FMU of ``sources``, and
+    record which kernels they carry (orchestration/build/record.py).
 
     A kernel that does not compile fails the build (KernelCompileError).
     ``compile_kernels`` None: unless ``SUBJUGATOR_KERNELS=python``; ``progress``:
-    a bar over the FMUs on stderr.
+    a bar over the FMUs on stderr; ``fallback``: the compile error for which the FMUs
+    are built with Python kernels (recorded as its reason), else they were asked for.
     """
     if compile_kernels is None:
         compile_kernels = kernel_compiler.compiling_enabled()
     if compile_kernels:
         kernel_compiler.compile_kernels()
     wrapper = native_wrapper.compile_wrapper(WRAPPER_DIRECTORY)   # once, for every FMU
+    shown = sources
     if progress:
         from tqdm import tqdm
-        sources = tqdm(sources, desc="building FMUs", unit=" FMU", file=sys.stderr)
-    return [build_fmu(spec, destination, compile_kernels, wrapper) for spec in sources]
+        shown = tqdm(sources, desc="building FMUs", unit=" FMU", file=sys.stderr)
+    built = [build_fmu(spec, destination, compile_kernels, wrapper) for spec in shown]
+    if compile_kernels:
+        write_record(destination, COMPILED, built)
+    elif fallback is not None:
+        write_record(destination, PYTHON, built, reason=fallback_reason(fallback), timed_out=fallback.timed_out)
+    else:
+        write_record(destination, PYTHON, built, requested=True,
+                     reason="built without compiling the kernels, as asked (--no-compile or SUBJUGATOR_KERNELS=python)")
+    return built
+
+
+def fallback_reason(error: KernelCompileError) -> str:
+    """One line for why the kernels did not compile: the last line of the first failed
+    kernel's compile log, else the error's first line."""
+    for kernel in kernel_compiler.find_kernels():
+        line = None if kernel.twin.is_file() else kernel_compiler.last_log_line(kernel.name())
+        if line:
+            return f"{kernel.name()}: {line}"
+    return str(error).splitlines()[0]

@@ -38,8 +38,9 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-from orchestration.paths import FMU_SOURCES_DIRECTORY
-from fmus.common.compiled import EXT_SUFFIX, HASH_DIGITS, kernel_choice, twin_path
+from orchestration.paths import DATA_ROOT, FMU_SOURCES_DIRECTORY
+from fmus.common import compiled
+from fmus.common.compiled import HASH_DIGITS, kernel_choice, twin_path
 
 SOURCES = FMU_SOURCES_DIRECTORY
 PYTHRAN_FLAGS = ("--config", "compiler.blas=none", "-O3")
@@ -47,10 +48,41 @@ EXPORT = re.compile(r"^#pythran export", re.MULTILINE)
 #: Lines of Pythran's output quoted in a compile error.
 ERROR_LINES = 15
 COMPILE_TIMEOUT = 600.0
+#: The compiler: Pythran's command line, run by this interpreter (so the twin is for it).
+PYTHRAN_COMMAND = (sys.executable, "-m", "pythran.run")
+#: Where the output of a compile that failed is kept, one <module>.log per kernel (removed
+#: when the kernel compiles): `subjugator doctor` quotes its last line.
+COMPILE_LOG_DIRECTORY = DATA_ROOT / "build" / "kernel-logs"
 
 
 class KernelCompileError(RuntimeError):
-    """Pythran could not compile a kernel module."""
+    """Pythran could not compile a kernel module; ``timed_out`` when it was stopped at the timeout."""
+
+    def __init__(self, message: str, timed_out: bool = False) -> None:
+        super().__init__(message)
+        self.timed_out = timed_out
+
+
+def compile_log(name: str, directory: Path | None = None) -> Path:
+    """The log of kernel ``name``'s last failed compile (it may not exist)."""
+    return (COMPILE_LOG_DIRECTORY if directory is None else Path(directory)) / f"{name}.log"
+
+
+def last_log_line(name: str, directory: Path | None = None) -> str | None:
+    """The last non-empty line of kernel ``name``'s compile log; None if there is no log."""
+    path = compile_log(name, directory)
+    if not path.is_file():
+        return None
+    lines = [line.strip() for line in path.read_text(encoding="utf-8", errors="replace").splitlines() if line.strip()]
+    return lines[-1] if lines else "(the compiler printed nothing)"
+
+
+def _keep_log(name: str, text: str) -> None:
+    try:
+        COMPILE_LOG_DIRECTORY.mkdir(parents=True, exist_ok=True)
+        compile_log(name).write_text(text, encoding="utf-8")
+    except OSError:             # a read-only data folder: the error message still says it
+        pass
 
 
 @dataclass(frozen=True)
@@ -104,11 +136,12 @@ def _run_compiler(command: list[str], cwd: Path, environment: dict, name: str) -
         stdout, stderr = process.communicate(timeout=COMPILE_TIMEOUT)
     except subprocess.TimeoutExpired:
         os.killpg(process.pid, signal.SIGKILL)
-        process.communicate()
-        raise KernelCompileError(
-            f"pythran did not compile kernel {name} within {COMPILE_TIMEOUT:g} s, and was stopped "
-            f"(docs/kernels.md lists what makes a compile slow; build without compiled kernels: "
-            f"SUBJUGATOR_KERNELS=python)") from None
+        stdout, stderr = process.communicate()
+        message = (f"pythran did not compile kernel {name} within {COMPILE_TIMEOUT:g} s, and was stopped "
+                   f"(docs/kernels.md lists what makes a compile slow; build without compiled kernels: "
+                   f"SUBJUGATOR_KERNELS=python)")
+        _keep_log(name, f"{stdout or ''}{stderr or ''}\n{message}\n")
+        raise KernelCompileError(message, timed_out=True) from None
     except BaseException:
         os.killpg(process.pid, signal.SIGKILL)
         raise
@@ -129,19 +162,20 @@ def compile_kernel(kernel: Kernel, root: Path = SOURCES) -> Path:
             with tempfile.NamedTemporaryFile("w", suffix=".pythranrc", delete=False) as rc:
                 empty_rc = rc.name
             environment = {**os.environ, "PYTHRANRC": empty_rc}
-            command = [sys.executable, "-m", "pythran.run", *PYTHRAN_FLAGS,
-                       kernel.source.name, "-o", str(build / target.name)]
+            command = [*PYTHRAN_COMMAND, *PYTHRAN_FLAGS, kernel.source.name, "-o", str(build / target.name)]
             try:
                 done = _run_compiler(command, kernel.source.parent, environment, kernel.name(root))
             finally:
                 os.unlink(empty_rc)
             produced = build / target.name
             if done.returncode != 0 or not produced.is_file():
+                _keep_log(kernel.name(root), done.stdout + done.stderr)
                 raise KernelCompileError(
                     f"pythran could not compile kernel {kernel.name(root)} ({kernel.source}), "
                     f"exit {done.returncode}:\n{_pythran_errors(done.stderr + done.stdout)}\n"
                     f"(build without compiled kernels: SUBJUGATOR_KERNELS=python)")
             os.replace(produced, target)
+            compile_log(kernel.name(root)).unlink(missing_ok=True)
         finally:
             shutil.rmtree(build, ignore_errors=True)
     for stale in stale_twins(kernel):
@@ -166,9 +200,10 @@ def compile_kernels(kernels: list[Kernel] | None = None, root: Path = SOURCES,
         try:
             twins.append(future.result())
         except KernelCompileError as error:
-            failures.append(str(error))
+            failures.append(error)
     if failures:
-        raise KernelCompileError("\n\n".join(failures))
+        raise KernelCompileError("\n\n".join(str(f) for f in failures),
+                                 timed_out=any(f.timed_out for f in failures))
     return twins
 
 
@@ -197,7 +232,7 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     for twin in twins:
         print(twin.relative_to(root.resolve().parent) if twin.is_relative_to(root.resolve().parent) else twin)
-    print(f"{len(twins)} kernel(s) ready in {time.perf_counter() - start:.1f} s ({EXT_SUFFIX})")
+    print(f"{len(twins)} kernel(s) ready in {time.perf_counter() - start:.1f} s ({compiled.EXT_SUFFIX})")
     return 0
 
 

@@ -7,6 +7,17 @@ import argparse
 
 from orchestration.errors import ConfigurationError
 
+from . import options
+
+
+class _PortHelp(options.HelpFormatter):
+    """The help with {port} as the protocol's port (fmus/common/hil_protocol.py), imported
+    only when the help is printed."""
+
+    def format_help(self) -> str:
+        from fmus.common.hil_protocol import DEFAULT_PORT
+        return super().format_help().replace("{port}", str(DEFAULT_PORT))
+
 
 def command_hil_serve(args: argparse.Namespace) -> int:
     from fmus.common.hil_protocol import DEFAULT_PORT
@@ -27,13 +38,13 @@ def command_hil_serve(args: argparse.Namespace) -> int:
 def register(commands) -> None:
     parser = commands.add_parser(
         "hil-serve", help="run the sliding-mode controller behind the HIL UDP protocol (stands in for the board)",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
-        epilog="example: subjugator hil-serve --port 47800 & subjugator run --replace controller=hil "
-               "--set controller.port=47800 --out out/hil")
+        formatter_class=_PortHelp,
+        epilog="example: subjugator hil-serve --port {port} & subjugator run --replace controller=hil "
+               "--set controller.port={port} --out out/hil")
     parser.add_argument("--host", default="127.0.0.1", help="address to listen on")
     parser.add_argument("--port", type=int, default=None,
-                        help="UDP port to listen on (0: any free port; default: the protocol's, "
-                             "fmus/common/hil_protocol.py DEFAULT_PORT)")
+                        help="UDP port to listen on (0: any free port; default: {port}, the protocol's "
+                             "DEFAULT_PORT in fmus/common/hil_protocol.py)")
     parser.add_argument("--report-every", type=int, default=0, metavar="N",
                         help="print a progress line every N served requests (0: never)")
     parser.set_defaults(handler=command_hil_serve)

@@ -14,10 +14,10 @@ import warnings
 
 from orchestration.errors import ConfigurationError
 
-from . import build, hil, libcosim, reports, run, ssp, sweep
+from . import build, doctor, hil, libcosim, options, reports, run, ssp, sweep
 
 #: The modules that add sub-commands, each through register(commands), in help order.
-COMMAND_MODULES = (build, run, sweep, reports, libcosim, ssp, hil)
+COMMAND_MODULES = (build, run, sweep, reports, libcosim, ssp, hil, doctor)
 #: The commands that run the project's FMUs or system files (an installed toolkit builds them first).
 NEEDS_FMUS = ("run", "paper", "sweep", "libcosim", "ssp-package", "ssp-tools", "systems")
 
@@ -30,9 +30,9 @@ def parser() -> argparse.ArgumentParser:
                                          "  subjugator sweep --grid plant.hydro_scale=0.5,1,2 --grid controller=smc,pd "
                                          "--out out/sweep\n"
                                          "`subjugator COMMAND --help` lists each command's options, units and defaults.",
-                                  formatter_class=argparse.RawDescriptionHelpFormatter)
+                                  formatter_class=options.HelpFormatter)
     top.add_argument("--version", action=_VersionAction)
-    commands = top.add_subparsers(dest="command", required=True)
+    commands = top.add_subparsers(dest="command", required=True, parser_class=options.CommandParser)
     for module in COMMAND_MODULES:
         module.register(commands)
     return top
@@ -76,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"subjugator {args.command}: interrupted", file=sys.stderr)
         return 130
-    except Exception as error:   # a bug: still one line, never a traceback (issue 7)
+    except Exception as error:   # a bug: still one line, never a traceback (docs/errors.md)
         text = " ".join(str(error).split())
         print(f"subjugator {args.command}: internal error: {type(error).__name__}: {text}", file=sys.stderr)
         return 3

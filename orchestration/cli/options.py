@@ -5,14 +5,64 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import shlex
 import sys
+import textwrap
 from pathlib import Path
 
 from orchestration.catalog import aliases, resolve_fmu
 from orchestration.engine.execution import ALGORITHMS
 from orchestration.errors import ConfigurationError
 from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM
+
+
+def default_out(command: str) -> str:
+    """Where a command writes when --out is not given: out/<command>, for every command
+    that writes a folder of results."""
+    return f"out/{command}"
+
+
+#: reStructuredText's inline markup in docstrings used as help: ``literal`` and `title`.
+_MARKUP = re.compile(r"``([^`]+)``|`([^`]+)`")
+
+
+class HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """The help of every command: plain text (docstrings' ``markup`` removed), the
+    description's and epilog's own line breaks kept (long lines wrapped, indented as
+    they start), and an option's default added once, only where its help does not say
+    it and the default is a value (not None, empty or False)."""
+
+    def _fill_text(self, text: str, width: int, indent: str) -> str:
+        lines = []
+        for line in _plain(text).splitlines():
+            lead = line[:len(line) - len(line.lstrip())]
+            hanging = lead + ("  " if line.lstrip().startswith(("* ", "- ")) else "")
+            lines.extend(textwrap.wrap(line, width, initial_indent=indent, subsequent_indent=indent + hanging,
+                                       break_on_hyphens=False) or [""])
+        return "\n".join(lines)
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = _plain(action.help or "")
+        if "default" in text or action.default in (None, False, [], "", argparse.SUPPRESS):
+            return text
+        if action.option_strings or action.nargs in (argparse.OPTIONAL, argparse.ZERO_OR_MORE):
+            return text + " (default: %(default)s)"
+        return text
+
+
+def _plain(text: str) -> str:
+    return _MARKUP.sub(lambda m: m.group(1) or m.group(2), text)
+
+
+class CommandParser(argparse.ArgumentParser):
+    """A command's parser: always with :class:`HelpFormatter` (or a subclass a command
+    gives), so that every command's help follows one convention."""
+
+    def __init__(self, *args, formatter_class=None, **kwargs) -> None:
+        if not (isinstance(formatter_class, type) and issubclass(formatter_class, HelpFormatter)):
+            formatter_class = HelpFormatter
+        super().__init__(*args, formatter_class=formatter_class, **kwargs)
 
 
 def invocation() -> str:
@@ -60,7 +110,7 @@ def replacements(items: list[str], fmu_directory: Path) -> dict[str, Path]:
 def add_system_options(parser: argparse.ArgumentParser, *, system_default: str | None = str(PAPER_SYSTEM)) -> None:
     """--system, --stop-time, --step, --algorithm, --set, --replace, --fmu-dir."""
     parser.add_argument("--system", default=system_default,
-                        help="SSP system structure file (.ssd); default: %(default)s")
+                        help="SSP system structure file (.ssd or .ssp); default: %(default)s")
     parser.add_argument("--stop-time", type=float, default=None, metavar="SECONDS",
                         help="end of the run, s; default: the system's")
     parser.add_argument("--step", type=float, default=None, metavar="SECONDS",

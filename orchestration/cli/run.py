@@ -7,79 +7,149 @@ import sys
 from pathlib import Path
 
 from orchestration.engine.cosimulation import CoSimulation
+from orchestration.engine.manipulators import ParameterOverrides, settable_names
 from orchestration.engine.pacing import WallClockPacer
-from orchestration.engine.result import RunResult
 from orchestration.errors import ConfigurationError
 from orchestration.process import subjugator_command
-from orchestration.reports.files import (DEFAULT_FORMAT, DEFAULT_OUTPUT_INTERVAL_S, FORMATS, clear_run_outputs,
-                                         interval_steps, select_columns, write_json, write_timeseries)
+from orchestration.reports.files import (DEFAULT_FORMAT, DEFAULT_OUTPUT_INTERVAL_S, FORMATS, check_output_folder,
+                                         clear_run_outputs, interval_steps, select_columns, write_json,
+                                         write_timeseries)
 from orchestration.reports.metrics import (REVERSAL_THRESHOLD_N, TRACKING_BOUND_M, checked_tracking_bound,
                                           run_metrics)
+from orchestration.reports.provenance import run_provenance, signal_descriptions
 from orchestration.ssp.package import open_system
 
 from . import options, progress
 
-DEFAULT_OUT = Path("out")
+DEFAULT_OUT = options.default_out("run")
 #: Setting every boundary layer to zero gives the sign function of eq 21.
 SIGN_FUNCTION = [f"controller.phi_{d}=0" for d in "uvwpqr"]
+#: What `subjugator paper` writes besides its two runs' files (the second run in its own subfolder).
+PAPER_OUTPUTS = ("chattering.json",)
+SIGN_FUNCTION_FOLDER = "sign_function"
 
 
 def command_run(args: argparse.Namespace) -> int:
+    """Refusals (exit 2) come before anything is written; the run then replaces the
+    folder's run outputs.  Exit 0 ok, 1 failed, 4 not on the path, 130 interrupted."""
+    if args.list_parameters or args.list_signals:
+        return list_parameters(args)
     command = options.invocation()
-    bound = checked_tracking_bound(getattr(args, "tracking_bound", TRACKING_BOUND_M))   # exit 2 before running
+    bound = checked_tracking_bound(args.tracking_bound)
     out = Path(args.out)
+    check_output_folder(out, force=args.force)
     algorithm = args.algorithm or "gauss-seidel"
     pacer = WallClockPacer(args.real_time) if args.real_time is not None else None
-    result, every = _simulate(args, algorithm, pacer)
+    record = _record_patterns(args.record)
+    with open_system(args.system) as system:
+        parameters = options.pairs(args.set, "--set")
+        replacements = options.replacements(args.replace, Path(args.fmu_dir))
+        simulation = CoSimulation(system, algorithm=algorithm, step_size=args.step,
+                                  stop_time=args.stop_time, parameters=parameters, replacements=replacements,
+                                  bounds=options.bounds(args.bound, args.bounds),
+                                  strict_bindings=args.strict_bindings, observers=[pacer] if pacer else [])
+        every = interval_steps(args.output_interval, simulation.step_size)
+        if progress.wanted(args.progress):
+            simulation.observers.append(progress.RunBar(f"run {Path(args.system).name}", simulation.step_size))
+        execution = simulation.prepare()          # a refusal leaves nothing loaded
+        variables = {name: unit.variables for name, unit in simulation.units.items()}
+        try:
+            select_columns(["time", *simulation.output_signals()], record)
+        except ConfigurationError:
+            simulation.release()
+            raise
+        bindings = [b for m in execution.manipulators if isinstance(m, ParameterOverrides) for b in m.bindings]
+        provenance = run_provenance(Path(args.system), variables, bindings, parameters, replacements,
+                                    simulation.stop_time, simulation.step_size)
+        out.mkdir(parents=True, exist_ok=True)
+        clear_run_outputs(out)
+        result = simulation.run(execution)
     for notice in result.notices:
         print(f"subjugator run: notice: {notice}", file=sys.stderr)
     series = out / f"timeseries{FORMATS[args.format]}"
-    if len(result.data):
-        write_timeseries(result, series, every=every, record=_record_patterns(args.record))
     metrics = run_metrics(result, command, algorithm, bound, args.reversal_threshold)
+    metrics["provenance"] = provenance
     if pacer is not None:
         metrics.update(pacer.summary())
+    rows = 0
+    if len(result.data):
+        rows = write_timeseries(result, series, every=every, record=record,
+                                signals=signal_descriptions(variables, result.columns),
+                                metadata={"command": command, "algorithm": algorithm,
+                                          "output_interval_s": every * simulation.step_size,
+                                          "provenance": provenance})
     write_json(metrics, out / "metrics.json")
     report_fmu_messages(result.messages, out / "fmu_log.txt")
     if result.ok and not args.no_plots:
         from orchestration.reports.plots import write_figures   # matplotlib: 1-2 s to import, only when plotting
         write_figures(result, out, command)
     if not result.ok:
-        kept = f"; {result.steps} steps kept in {series}" if len(result.data) else ""
+        kept = ""
+        if rows:
+            interval = "every step" if every == 1 else f"one row every {every * simulation.step_size:g} s and the last"
+            kept = f"; {result.steps} steps run, {rows} rows kept in {series} ({interval})"
         if "error_details" in metrics:
             kept += f" (every problem in {out / 'metrics.json'})"
         print(f"subjugator run: failed: {metrics['error']}{kept}", file=sys.stderr)
-        # docs/errors.md: 2 refused before running (system file, --set, --bound), 1 the run failed.
+        # docs/errors.md: 2 refused (a configuration error found once running), 1 the run failed.
         return (130 if isinstance(result.error, KeyboardInterrupt) else
                 2 if isinstance(result.error, ConfigurationError) else 1)
     if metrics["status"] == "tracking_lost":      # docs/errors.md: exit 4
         print(f"subjugator run: {metrics['tracking_lost']}", file=sys.stderr)
         return 4
-    print(f"{out / 'metrics.json'}: settling {metrics.get('settling_time_s')} s, "
-          f"wall {metrics['wall_time_s']:.2f} s for {metrics['steps']} steps")
+    print(f"{out / 'metrics.json'}: {summary(metrics)}")
     return 0
 
 
-def _simulate(args: argparse.Namespace, algorithm: str, pacer: WallClockPacer | None) -> tuple[RunResult, int]:
-    """The run, and how many steps one output interval spans; a refusal is a failed result."""
+def summary(metrics: dict) -> str:
+    """The line a successful run ends with: the combined settling time (position and
+    velocity, the paper's "reaches the desired path"), the final true position error and,
+    with an estimator, the estimate's; then the wall time."""
+    parts = []
+    if "settling_time_combined_s" in metrics:
+        settled = metrics["settling_time_combined_s"]
+        parts.append(f"settled in {settled:g} s (position and velocity)" if settled is not None
+                     else "not settled (position and velocity)")
+    elif "settling_time_s" in metrics:
+        settled = metrics["settling_time_s"]
+        parts.append(f"settled in {settled:g} s (position)" if settled is not None else "not settled (position)")
+    if metrics.get("final_position_error_m") is not None:
+        error = f"final position error {metrics['final_position_error_m']:.3g} m (true)"
+        if metrics.get("final_estimated_position_error_m") is not None:
+            error += f", {metrics['final_estimated_position_error_m']:.3g} m (EKF estimate)"
+        parts.append(error)
+    parts.append(f"wall {metrics['wall_time_s']:.2f} s for {metrics['steps']} steps")
+    return "; ".join(parts)
+
+
+def list_parameters(args: argparse.Namespace) -> int:
+    """Every parameter --set can set in this system (with its --replace FMUs), or with
+    --list-signals every output it records: name, type, value (a parameter's: the system
+    file's binding, else the FMU's start), unit and meaning, tab-separated."""
     with open_system(args.system) as system:
-        simulation = CoSimulation(system, algorithm=algorithm, step_size=args.step,
-                                  stop_time=args.stop_time, parameters=options.pairs(args.set, "--set"),
-                                  replacements=options.replacements(args.replace, Path(args.fmu_dir)),
-                                  bounds=options.bounds(args.bound, args.bounds),
-                                  strict_bindings=args.strict_bindings, observers=[pacer] if pacer else [])
-        if progress.wanted(args.progress):
-            simulation.observers.append(progress.RunBar(f"run {Path(args.system).name}", simulation.step_size))
-        Path(args.out).mkdir(parents=True, exist_ok=True)
-        clear_run_outputs(Path(args.out))
+        simulation = CoSimulation(system, step_size=args.step, stop_time=args.stop_time,
+                                  replacements=options.replacements(args.replace, Path(args.fmu_dir)))
+        simulation.prepare()
         try:
-            every = interval_steps(args.output_interval, simulation.step_size)
-            execution = simulation.prepare()
-            select_columns(["time", *simulation.output_signals()], _record_patterns(args.record))
-            return simulation.run(execution), every
-        except ConfigurationError as error:     # refused before the first step
+            variables = {name: unit.variables for name, unit in simulation.units.items()}
+            if args.list_signals:
+                print("name\ttype\tunit\tdescription")
+                for signal in simulation.output_signals():
+                    component, _, name = signal.partition(".")
+                    variable = variables[component][name]
+                    print(f"{signal}\t{variable.type}\t{variable.unit or '-'}\t{variable.description}")
+                return 0
+            bound = {(c.name, name): value for c in system.components for name, (_, value) in c.parameters.items()}
+            print("name\ttype\tvalue\tunit\tdescription")
+            for component, names in settable_names(variables, system.connections).items():
+                for name in names:
+                    variable = variables[component][name]
+                    value = bound.get((component, name), variable.start)
+                    print(f"{component}.{name}\t{variable.type}\t{'-' if value is None else value}\t"
+                          f"{variable.unit or '-'}\t{variable.description}")
+        finally:
             simulation.release()
-            return simulation.refused(error), 1
+    return 0
 
 
 def _record_patterns(items: list[str]) -> list[str]:
@@ -104,20 +174,24 @@ def report_fmu_messages(messages: dict[str, list], path: Path) -> None:
 
 
 def command_paper(args: argparse.Namespace) -> int:
-    """The default run and its sign-function twin, each in its own process."""
+    """The default run and its sign-function twin, each in its own process: the folder
+    holds the first run's files, chattering.json and the twin's folder."""
     import subprocess
     out = Path(args.out)
+    twin = out / SIGN_FUNCTION_FOLDER
+    check_output_folder(out, force=args.force, also=PAPER_OUTPUTS)
+    check_output_folder(twin, force=args.force)
+    clear_run_outputs(out, also=PAPER_OUTPUTS)
     common = (["--stop-time", repr(args.stop_time)] if args.stop_time is not None else []) + \
-        (["--progress"] if args.progress else [])
-    runs = [("", ["--no-plots"] if args.no_plots else []),
-            ("sign_function", ["--no-plots"] + [x for s in SIGN_FUNCTION for x in ("--set", s)])]
-    for sub, extra in runs:
-        target = out / sub if sub else out
+        (["--progress"] if args.progress else []) + ["--tracking-bound", repr(args.tracking_bound), "--force"]
+    runs = [(out, ["--no-plots"] if args.no_plots else []),
+            (twin, ["--no-plots"] + [x for s in SIGN_FUNCTION for x in ("--set", s)])]
+    for target, extra in runs:
         code = subprocess.call(subjugator_command("run", "--out", str(target), *common, *extra))
         if code:
             return code
     smooth = json.loads((out / "metrics.json").read_text())
-    sign = json.loads((out / "sign_function" / "metrics.json").read_text())
+    sign = json.loads((twin / "metrics.json").read_text())
     ratio = smooth["thrust_total_variation_N_per_s"] / sign["thrust_total_variation_N_per_s"]
     write_json({"command": "subjugator paper --out " + str(args.out),
                 "thrust_total_variation_boundary_layer_N_per_s": smooth["thrust_total_variation_N_per_s"],
@@ -127,29 +201,45 @@ def command_paper(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_output_options(parser: argparse.ArgumentParser, command: str) -> None:
+    """--out and --force, as run and paper take them."""
+    parser.add_argument("--out", default=options.default_out(command), metavar="DIR",
+                        help="output folder, created if missing; the files of an earlier run there are "
+                             "replaced, and a folder holding other files is refused")
+    parser.add_argument("--force", action="store_true",
+                        help="write into a folder that holds other files too (they are kept)")
+    parser.add_argument("--tracking-bound", type=float, default=TRACKING_BOUND_M, metavar="METRES",
+                        help="a run is ok only if the vehicle settled (true position error below 0.5 m) and "
+                             "its error stayed below this bound from then to the end; else status "
+                             "tracking_lost, exit 4, whatever the stop time (inf: not checked)")
+
+
 def register(commands) -> None:
     run = commands.add_parser("run", help="run a system (default: the paper's scenario)",
-                              formatter_class=argparse.ArgumentDefaultsHelpFormatter,
-                              epilog="examples: subjugator run --set plant.hydro_scale=0.6 --out out/scale06; "
-                                     "subjugator run --replace controller=pd --record plant.*,guidance.*_d "
-                                     "--format csv --out out/pd; subjugator run --bound plant.pitch=1.4 --stop-time 60")
+                              epilog="examples:\n"
+                                     "  subjugator run --set plant.hydro_scale=0.6 --out out/scale06\n"
+                                     "  subjugator run --replace controller=pd --record plant.*,guidance.*_d "
+                                     "--format csv --out out/pd\n"
+                                     "  subjugator run --bound plant.pitch=1.4 --stop-time 60\n"
+                                     "  subjugator run --replace controller=pd --list-parameters")
     options.add_system_options(run)
+    run.add_argument("--list-parameters", action="store_true",
+                     help="list every parameter --set can set (with its type, value, unit and meaning) "
+                          "and exit")
+    run.add_argument("--list-signals", action="store_true",
+                     help="list every signal the run records (for --bound and --record) and exit")
     run.add_argument("--bound", action="append", default=[], metavar="COMPONENT.OUTPUT=LIMIT",
                      help="stop the run when |signal| exceeds LIMIT (SI units), e.g. plant.pitch=1.4 "
                           "(repeatable; non-finite values always stop it)")
     run.add_argument("--bounds", action="append", default=[], metavar="FILE",
                      help='JSON file of bounds, {"plant.pitch": 1.4, ...}; --bound overrides it')
-    run.add_argument("--tracking-bound", type=float, default=TRACKING_BOUND_M, metavar="METRES",
-                     help="true position error after settling above which the vehicle has lost the path: "
-                          "status tracking_lost, exit 4 (inf: not checked)")
     run.add_argument("--strict-bindings", action="store_true",
                      help="refuse a system-file parameter binding that a replacement FMU has no parameter for "
-                          "(default: drop it with a notice)")
-    run.add_argument("--out", default=str(DEFAULT_OUT),
-                     help="output directory (the toolkit's files of an earlier run there are replaced)")
+                          "(without it: dropped with a notice)")
+    _add_output_options(run, "run")
     run.add_argument("--format", choices=tuple(FORMATS), default=DEFAULT_FORMAT,
-                     help="time series file: parquet (compact; pandas.read_parquet, MATLAB parquetread) or csv "
-                          "(17 significant digits)")
+                     help="time series file: parquet (compact, with each column's unit and meaning; "
+                          "pandas.read_parquet, MATLAB parquetread) or csv (17 significant digits)")
     run.add_argument("--output-interval", type=float, default=None, metavar="SECONDS",
                      help="write one row every SECONDS, a multiple of the step (0: every step; the metrics "
                           f"use every step whatever it is); default: about {DEFAULT_OUTPUT_INTERVAL_S:g} s "
@@ -163,13 +253,13 @@ def register(commands) -> None:
                      help="a motor force change larger than this within one step counts as a reversal "
                           "in metrics.json")
     run.add_argument("--real-time", type=float, nargs="?", const=1.0, default=None, metavar="FACTOR",
-                     help="pace steps to the wall clock: 1 (the default) = real time, 2 = twice as fast")
+                     help="pace steps to the wall clock: 1 = real time, 2 = twice as fast (the option alone: 1; "
+                          "default: not paced)")
     run.set_defaults(handler=command_run)
 
     paper = commands.add_parser("paper", help="the paper's results: default run and sign-function run",
-                                formatter_class=argparse.ArgumentDefaultsHelpFormatter,
                                 epilog="example: subjugator paper --stop-time 60 --out out/paper60")
-    paper.add_argument("--out", default="results/paper", help="output directory")
+    _add_output_options(paper, "paper")
     paper.add_argument("--stop-time", type=float, default=None, metavar="SECONDS",
                        help="end of both runs, s; default: the paper's 300 s")
     paper.add_argument("--no-plots", action="store_true", help="skip the figures")

@@ -50,10 +50,10 @@ def register_tools(commands) -> None:
     parser = commands.add_parser("ssp-tools", help="run the system in Ecos's and OMSimulator's command lines "
                                                    "(where installed) and compare with our Jacobi run",
                                  formatter_class=argparse.ArgumentDefaultsHelpFormatter,
-                                 epilog="example: subjugator ssp-tools --stop-time 20 --out out/ssp_tools")
+                                 epilog="example: subjugator ssp-tools --stop-time 20 --out out/ssp-tools")
     parser.add_argument("--system", default=str(PAPER_SYSTEM), help="system file (.ssd, packed first, or .ssp)")
     parser.add_argument("--stop-time", type=float, default=20.0, help="s")
-    parser.add_argument("--out", default="out/ssp_tools", help="output directory")
+    parser.add_argument("--out", default="out/ssp-tools", help="output directory")
     parser.add_argument("--progress", action="store_true",
                         help="show the progress bar even when stderr is not a terminal")
     parser.set_defaults(handler=command_ssp_tools)

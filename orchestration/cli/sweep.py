@@ -100,5 +100,5 @@ def register(commands) -> None:
                             "has status tracking_lost in the tables (default "
                             f"{TRACKING_BOUND_M:g} m; inf: not checked); it does not change the exit status")
     sweep.add_argument("--no-plots", action="store_true", help="skip the figures")
-    sweep.add_argument("--out", required=True, help="output directory")
+    sweep.add_argument("--out", default=options.default_out("sweep"), help="output directory")
     sweep.set_defaults(handler=command_sweep)

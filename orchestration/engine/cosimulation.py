@@ -17,6 +17,7 @@ from orchestration.paths import FMU_DIRECTORY
 
 from .checks import check_system_fits
 from .fmu_instance import FmuInstance
+from .manipulators import closest
 from .simulation import Simulation
 from .units import Unit
 
@@ -41,9 +42,13 @@ class CoSimulation(Simulation):
         self.replacements = {name: Path(path) for name, path in (replacements or {}).items()}
 
     def _load_units(self) -> dict[str, Unit]:
-        unknown = set(self.replacements) - {c.name for c in self.system.components}
-        if unknown:
-            raise ReplacementError(f"replacement names no component of the system: {', '.join(sorted(unknown))}")
+        components = [c.name for c in self.system.components]
+        for name in self.replacements:
+            if name not in components:
+                close = closest(name, components)
+                raise ReplacementError(f"replacement {name}: no component of the system has that name; "
+                                       + (f"closest: {', '.join(close)}; " if close else "")
+                                       + f"components are {', '.join(components)}")
         units: dict[str, Unit] = {}
         self._fallbacks: list[str] = []
         try:

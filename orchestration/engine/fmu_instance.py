@@ -93,7 +93,8 @@ def variable_info(variable: ScalarVariable) -> VariableInfo:
     """The engine's view of an FMI variable (an Enumeration is set as an Integer)."""
     kind = "Integer" if variable.type == "Enumeration" else variable.type
     return VariableInfo(variable.name, variable.causality, kind, variable.unit,
-                        variable.start is not None)
+                        variable.start is not None, None if variable.start is None else str(variable.start),
+                        variable.description or "")
 
 
 #: Where keep_unzipped() keeps this process's unzipped FMUs, and what it keeps: (file,

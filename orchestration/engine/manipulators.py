@@ -2,6 +2,7 @@
 at given times (scheduled events)."""
 from __future__ import annotations
 
+import difflib
 from dataclasses import dataclass
 from typing import Iterable, Mapping, Sequence
 
@@ -32,6 +33,46 @@ def _value_fits(type_name: str, value: object) -> bool:
     return isinstance(value, str)
 
 
+#: Where a refusal of an unknown name sends the user for the whole list.
+EVERY_PARAMETER = "every name: subjugator run --list-parameters"
+EVERY_SIGNAL = "every signal: subjugator run --list-signals"
+
+
+def closest(word: str, candidates: Iterable[str], n: int = 3) -> list[str]:
+    """The candidates most like ``word`` (difflib's ratio of at least 0.6), best first."""
+    return difflib.get_close_matches(word, list(candidates), n=n, cutoff=0.6)
+
+
+def settable_names(variables: Mapping[str, Mapping[str, VariableInfo]],
+                   connections: Sequence[Connection] = ()) -> dict[str, list[str]]:
+    """Per component, the variables a binding may set: parameters, and inputs no connection writes."""
+    connected = {(c.end_element, c.end_connector) for c in connections}
+    return {component: [v.name for v in fmu.values() if v.causality == "parameter"
+                        or (v.causality == "input" and (component, v.name) not in connected)]
+            for component, fmu in variables.items()}
+
+
+def _unknown_name(qualified: str, component: str, name: str,
+                  settable: Mapping[str, list[str]]) -> ParameterError:
+    """One line for a name that is not a settable variable: the closest valid names."""
+    if component in settable:
+        close = closest(name, settable[component])
+        return ParameterError(f"parameter {qualified}: {component} has no parameter {name!r}; "
+                              f"closest: {', '.join(close) if close else 'none'} ({EVERY_PARAMETER})")
+    components = ", ".join(settable)
+    if not name:        # no component given: the variable of that name (or like it) in any component
+        qualified_names = [f"{c}.{v}" for c, names in settable.items() for v in names]
+        exact = [q for q in qualified_names if q.partition(".")[2] == component]
+        by_variable = {q.partition(".")[2]: q for q in reversed(qualified_names)}
+        close = exact or [by_variable[v] for v in closest(component, by_variable)]
+        return ParameterError(f"parameter {qualified}: no component {component!r}; a parameter is "
+                              f"COMPONENT.VARIABLE: closest: {', '.join(close) if close else 'none'} "
+                              f"({EVERY_PARAMETER})")
+    close = closest(component, settable)
+    return ParameterError(f"parameter {qualified}: no component {component!r}; "
+                          + (f"closest: {', '.join(close)}; " if close else "") + f"components are {components}")
+
+
 def typed_binding(variables: Mapping[str, Mapping[str, VariableInfo]], qualified: str, value: object,
                   connections: Sequence[Connection] = ()) -> Binding:
     """``component.variable`` = value checked against the component's variables.
@@ -39,16 +80,12 @@ def typed_binding(variables: Mapping[str, Mapping[str, VariableInfo]], qualified
     A string is read as the SSP literal of the variable's type ("0.6", "3",
     "true"); any other value must already be of that type.  Only parameters
     and unconnected inputs can be set: a connection would overwrite the value.
+    An unknown name is refused with the closest valid ones.
     """
     component, _, name = qualified.partition(".")
-    if component not in variables or not name:
-        raise ParameterError(f"parameter {qualified}: no component {component!r}; "
-                             f"components are {', '.join(variables)}")
-    settable = [v.name for v in variables[component].values() if v.causality in ("parameter", "input")]
-    variable = variables[component].get(name)
+    variable = variables.get(component, {}).get(name) if name else None
     if variable is None or variable.causality not in ("parameter", "input"):
-        raise ParameterError(f"parameter {qualified}: {component} has no parameter {name!r}; "
-                             f"valid names: {', '.join(settable)}")
+        raise _unknown_name(qualified, component, name, settable_names(variables, connections))
     for c in connections:
         if (c.end_element, c.end_connector) == (component, name):
             raise ParameterError(f"parameter {qualified}: an input connected to {c.start_element}."

@@ -73,9 +73,12 @@ class DivergenceCheck(Observer):
 
     def check_names(self, signals: list[str]) -> None:
         """Refuse a bound on a signal that ``signals`` (component.output) does not hold."""
+        from .manipulators import EVERY_SIGNAL, closest
         for name in self.bounds:
             if name not in signals:
-                raise BoundError(f"bound {name}: no such signal; valid names: {', '.join(signals)}")
+                close = closest(name, signals)
+                raise BoundError(f"bound {name}: no such signal; closest: {', '.join(close) if close else 'none'} "
+                                 f"({EVERY_SIGNAL})")
 
     def started(self, execution: Execution) -> None:
         self._latest = execution.latest

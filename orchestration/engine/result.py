@@ -17,6 +17,12 @@ class RunResult:
     messages: dict[str, list] = field(default_factory=dict)
     released: list[str] = field(default_factory=list)   # components terminated and freed
     notices: list[str] = field(default_factory=list)    # what the user should know (dropped bindings, ...)
+    stop_time: float | None = None   # the requested end of the run, s (the last row's time may be earlier)
+
+    @property
+    def reached_time(self) -> float:
+        """The time of the last row recorded, s (0 if none)."""
+        return float(self.data[-1, 0]) if len(self.data) else 0.0
 
     @property
     def ok(self) -> bool:

@@ -112,7 +112,8 @@ class Simulation(ABC):
 
     def refused(self, error: ConfigurationError) -> RunResult:
         """The result of a run refused before it started."""
-        return RunResult(["time"], Recorder().recorded(), self.order, 0.0, 0, error, notices=self.notices)
+        return RunResult(["time"], Recorder().recorded(), self.order, 0.0, 0, error, notices=self.notices,
+                         stop_time=self.stop_time)
 
     def output_signals(self) -> list[str]:
         """The recordable signals, "component.output" in column order (after prepare())."""
@@ -129,4 +130,4 @@ class Simulation(ABC):
         report = execution.run()
         return RunResult(report.columns, self.recorder.recorded(), report.order, report.wall_time_s,
                          max(self.recorder.rows - 1, 0), report.error, report.messages, report.released,
-                         self.notices)
+                         self.notices, self.stop_time)

@@ -25,6 +25,8 @@ class VariableInfo:
     type: str                      # Real, Integer, Boolean, String (Enumeration as Integer)
     unit: str | None = None
     has_start: bool = False
+    start: str | None = None       # the declared start value, as the model description writes it
+    description: str = ""          # what the variable means, in the model's own words
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ import json
 import os
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator, Sequence
+from typing import Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -29,8 +29,15 @@ FORMATS = {"csv": ".csv", "parquet": ".parquet"}
 #: has a time constant of seconds); the metrics are computed at every step regardless.
 DEFAULT_FORMAT = "parquet"
 DEFAULT_OUTPUT_INTERVAL_S = 0.1
-#: What a run writes into its output folder, and removes there before it starts.
-RUN_OUTPUTS = ("timeseries.csv", "timeseries.parquet", "metrics.json", "fmu_log.txt", "fig*.png", "path_xy.png")
+#: The figures of a run, as the figure writer (orchestration/reports/plots.py) names them;
+#: the EKF's figure only when the system has an estimator.
+FIGURE_FILES = ("fig4_position.png", "fig5_velocity.png", "fig6_control.png", "path_xy.png", "heading.png",
+                "tracking_error.png", "fig7_ekf_error.png")
+#: Every file a run writes into its output folder: what is removed there before it starts.
+RUN_OUTPUTS = ("timeseries.csv", "timeseries.parquet", "metrics.json", "fmu_log.txt", *FIGURE_FILES)
+#: A description of the results beside them (results/paper/README.md): never a run's
+#: output, and no reason to refuse the folder.
+FOLDER_NOTES = ("README.md",)
 
 
 @contextmanager
@@ -38,7 +45,7 @@ def atomic_path(path: Path) -> Iterator[Path]:
     """A partial file to write instead of ``path``, renamed over it only if the writing
     completes (an exception or Ctrl-C removes it)."""
     path = Path(path)
-    partial = path.with_name(f".{path.name}.partial")
+    partial = path.with_name(_partial_name(path.name))
     try:
         yield partial
         os.replace(partial, path)
@@ -46,12 +53,38 @@ def atomic_path(path: Path) -> Iterator[Path]:
         partial.unlink(missing_ok=True)
 
 
-def clear_run_outputs(directory: Path) -> None:
-    """Remove what an earlier run wrote into ``directory`` (only the toolkit's own files),
-    so that no stale figure or series survives a new run."""
-    for pattern in RUN_OUTPUTS:
-        for stale in Path(directory).glob(pattern):
-            stale.unlink()
+def check_output_folder(directory: Path, *, force: bool = False, also: Sequence[str] = ()) -> None:
+    """Refuse ``directory`` as a run's output folder if it is a file, or (unless ``force``)
+    if it holds files that are neither a run's outputs nor in ``also`` (another command's
+    outputs), nor a README: a run replaces its own files and must not mix with others.
+    Subfolders are left alone and are no reason to refuse."""
+    directory = Path(directory)
+    if directory.exists() and not directory.is_dir():
+        raise ConfigurationError(f"--out {directory} is a file, not a folder; name a folder "
+                                 f"(it is created if it does not exist)")
+    if force or not directory.is_dir():
+        return
+    ours = {*RUN_OUTPUTS, *(_partial_name(n) for n in RUN_OUTPUTS), *also, *FOLDER_NOTES}
+    foreign = sorted(p.name for p in directory.iterdir() if p.name not in ours and not p.is_dir())
+    if foreign:
+        shown = ", ".join(foreign[:5]) + (f" and {len(foreign) - 5} more" if len(foreign) > 5 else "")
+        raise ConfigurationError(f"--out {directory} holds files that are not a run's outputs ({shown}); "
+                                 f"choose a new or empty folder, or add --force to write there anyway "
+                                 f"(a run replaces only its own files)")
+
+
+def clear_run_outputs(directory: Path, also: Sequence[str] = ()) -> None:
+    """Remove every file a run writes (RUN_OUTPUTS, and ``also``) from ``directory``, so
+    that the folder holds only this run's files, whatever the run writes or is stopped."""
+    for name in (*RUN_OUTPUTS, *also):
+        for stale in (Path(directory) / name, Path(directory) / _partial_name(name)):
+            if stale.is_file() or stale.is_symlink():
+                stale.unlink()
+
+
+def _partial_name(name: str) -> str:
+    """The partial file atomic_path writes for ``name`` (left behind only by a killed process)."""
+    return f".{name}.partial"
 
 
 def select_columns(columns: Sequence[str], patterns: Sequence[str]) -> list[int]:
@@ -62,8 +95,10 @@ def select_columns(columns: Sequence[str], patterns: Sequence[str]) -> list[int]
     chosen = [i for i, name in enumerate(columns) if i == 0 or any(fnmatch.fnmatchcase(name, p) for p in patterns)]
     unmatched = [p for p in patterns if not any(fnmatch.fnmatchcase(name, p) for name in columns[1:])]
     if unmatched:
-        raise ConfigurationError(f"record {', '.join(unmatched)}: no such signal; signals are "
-                                 f"{', '.join(columns[1:])}")
+        from orchestration.engine.manipulators import EVERY_SIGNAL, closest
+        close = closest(unmatched[0], columns[1:])
+        raise ConfigurationError(f"record {', '.join(unmatched)}: no such signal; closest: "
+                                 f"{', '.join(close) if close else 'none'} ({EVERY_SIGNAL})")
     return chosen
 
 
@@ -84,25 +119,39 @@ def interval_steps(interval: float | None, step: float) -> int:
     return int(round(ratio))
 
 
-def write_timeseries(result: RunResult, path: Path, *, every: int = 1,
-                     record: Sequence[str] = ()) -> Path:
+def kept_rows(rows: int, every: int) -> list[int]:
+    """Which of ``rows`` recorded rows a file at one row every ``every`` keeps: every
+    ``every``-th and always the last."""
+    kept = list(range(0, rows, max(1, every)))
+    if rows and kept[-1] != rows - 1:
+        kept.append(rows - 1)
+    return kept
+
+
+def write_timeseries(result: RunResult, path: Path, *, every: int = 1, record: Sequence[str] = (),
+                     signals: Mapping[str, Mapping[str, str]] | None = None,
+                     metadata: Mapping[str, object] | None = None) -> int:
     """The recorded signals (those matching ``record``), one row every ``every`` communication
-    points (and always the last one), as CSV (17 significant digits) or Parquet by suffix."""
+    points (and always the last one), as CSV (17 significant digits) or Parquet by suffix;
+    returns the number of rows written.  Parquet also carries, per column, ``signals``' entry
+    (unit, description, frame) as field metadata, and ``metadata`` as JSON under the schema's
+    key "subjugator.run"; CSV has no place for either."""
     path = Path(path)
     keep = select_columns(result.columns, record)
-    rows = np.arange(0, len(result.data), max(1, every))
-    if len(result.data) and rows[-1] != len(result.data) - 1:
-        rows = np.append(rows, len(result.data) - 1)
+    rows = np.array(kept_rows(len(result.data), every), dtype=np.intp)
     data, columns = result.data[np.ix_(rows, keep)], [result.columns[i] for i in keep]
     with atomic_path(path) as partial:
         if path.suffix == ".parquet":
             import pyarrow as pa
             import pyarrow.parquet as pq
-            table = pa.table({name: data[:, i] for i, name in enumerate(columns)})
+            fields = [pa.field(name, pa.float64(), metadata=dict((signals or {}).get(name, {})) or None)
+                      for name in columns]
+            schema = pa.schema(fields, metadata={"subjugator.run": json.dumps(metadata)} if metadata else None)
+            table = pa.table({name: data[:, i] for i, name in enumerate(columns)}, schema=schema)
             pq.write_table(table, partial, compression="zstd")
         else:
             np.savetxt(partial, data, delimiter=",", header=",".join(columns), comments="", fmt="%.17g")
-    return path
+    return len(rows)
 
 
 def read_timeseries(path: Path) -> RunResult:

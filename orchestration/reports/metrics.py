@@ -1,4 +1,4 @@
-"""The figures of merit of a run (issue: metrics.json), from its recorded signals.
+"""The figures of merit of a run (metrics.json), from its recorded signals.
 
 Settling is measured per quantity, each the earliest time after which its
 error stays inside a band up to the end of the first lap (``FIRST_LAP_S``):
@@ -38,8 +38,8 @@ HEADING_APPROACH_BAND_RAD = math.radians(10.0)
 #: The settling window ends with the first lap (s), as the paper's 11 s does.
 FIRST_LAP_S = 100.0
 #: Default bound on the true position error after settling (m): twice the settling band.  A
-#: vehicle farther from the path than this once it had reached it has lost the path (issue
-#: 12: 57 m off in a 0.2 m/s current was reported "ok"); `subjugator run --tracking-bound`.
+#: vehicle farther from the path than this once it had reached it has lost the path (57 m
+#: off in a 0.2 m/s current was once reported "ok"); `subjugator run --tracking-bound`.
 TRACKING_BOUND_M = 1.0
 
 
@@ -114,16 +114,20 @@ def settling_time(time: np.ndarray, error: np.ndarray, band: float = SETTLING_BA
 
 def tracking_lost(time: np.ndarray, error: np.ndarray, settle: float | None,
                   bound: float = TRACKING_BOUND_M) -> str | None:
-    """Why the vehicle lost the path, or None: its true position error exceeded ``bound``
-    after settling, or it never settled although the run covered the settling window.
-    A shorter run that has not settled yet is not judged."""
+    """Why the vehicle is not on the path, or None: it never settled (its true position error
+    did not stay below the band up to the end of the settling window or of the run), or its
+    error exceeded ``bound`` after settling, up to the end.  Whatever the run's length: a run
+    too short to settle is not on the path either (``bound`` inf: not checked)."""
     if not math.isfinite(bound):
         return None
     if settle is None:
-        if time[-1] < FIRST_LAP_S - 1e-9:
-            return None
-        return (f"tracking lost: the true position error never stayed below {SETTLING_BAND_M:g} m "
-                f"in the first {FIRST_LAP_S:g} s (final error {float(error[-1]):.3g} m)")
+        end = float(time[-1])
+        window = (f"up to t = {end:g} s, the end of the run" if end < FIRST_LAP_S - 1e-9 else
+                  f"in the first {FIRST_LAP_S:g} s")
+        hint = ("; a run that ends before the vehicle settles is not ok (--tracking-bound inf skips "
+                "this check)" if end < FIRST_LAP_S - 1e-9 else "")
+        return (f"tracking lost: the true position error never stayed below {SETTLING_BAND_M:g} m {window} "
+                f"(final error {float(error[-1]):.3g} m){hint}")
     after = np.flatnonzero((time >= settle - 1e-9) & (error > bound))
     if len(after) == 0:
         return None
@@ -131,6 +135,8 @@ def tracking_lost(time: np.ndarray, error: np.ndarray, settle: float | None,
     return (f"tracking lost: true position error {float(error[first]):.3g} m at t = {float(time[first]):.6g} s "
             f"exceeds the bound {bound:g} m after settling at {settle:g} s "
             f"(largest {float(np.max(error[time >= settle - 1e-9])):.3g} m)")
+
+
 def combined_settling(*times: float | None) -> float | None:
     """The time after which every one of several errors stays in its band: the latest."""
     return None if any(t is None for t in times) else max(times)
@@ -227,8 +233,10 @@ def compute_metrics(result: RunResult, tracking_bound: float = TRACKING_BOUND_M,
     one whose component the system does not have (no estimator) is left out.
     ``tracking_bound``: see :func:`tracking_lost` (inf: not checked)."""
     time = result.column("time")
+    reached = float(time[-1]) if len(time) else 0.0
     metrics: dict[str, object] = {"status": "ok" if result.ok else "failed",
-                                  "stop_time_s": float(time[-1]) if len(time) else 0.0}
+                                  "stop_time_s": reached if result.stop_time is None else float(result.stop_time),
+                                  "reached_time_s": reached}
     if not result.ok:
         metrics["error"] = str(result.error)
     unavailable: dict[str, list[str]] = {}
@@ -273,6 +281,8 @@ def compute_metrics(result: RunResult, tracking_bound: float = TRACKING_BOUND_M,
         metrics["ekf_xy_error_rms_m"] = float(np.sqrt(np.mean(xy ** 2)))
         metrics["ekf_xy_error_max_m"] = float(np.max(xy))
         metrics["ekf_xy_error_final_m"] = float(xy[-1])
+        if usable(("estimator.z", *TRACKING_SIGNALS), "final_estimated_position_error_m"):
+            metrics["final_estimated_position_error_m"] = float(position_error(result, "estimator")[-1])
     metrics.update(consistency_metrics(result))
     metrics["wall_time_s"] = result.wall_time_s
     metrics["steps"] = result.steps

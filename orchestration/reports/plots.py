@@ -12,6 +12,7 @@ import numpy as np  # noqa: E402
 from fmus.common.vehicle import MOTOR_MEANINGS, MOTOR_NAMES  # noqa: E402
 
 from orchestration.engine.result import RunResult  # noqa: E402
+from orchestration.reports.files import FIGURE_FILES  # noqa: E402
 from orchestration.reports.metrics import (REVERSAL_THRESHOLD_N, motor_reversals,  # noqa: E402
                                            position_error, saturation_time, wrapped)
 from orchestration.reports.metrics import ned_velocity as metrics_ned_velocity  # noqa: E402
@@ -214,16 +215,16 @@ def tracking_error_figure(result: RunResult, path: Path, command: str) -> None:
 
 
 def write_figures(result: RunResult, directory: Path, command: str) -> list[Path]:
+    """Every figure the run's signals allow, each under its name in FIGURE_FILES."""
     directory.mkdir(parents=True, exist_ok=True)
     written = []
-    makers = [("fig4_position.png", position_figure), ("fig5_velocity.png", velocity_figure),
-              ("fig6_control.png", control_figure), ("path_xy.png", path_figure),
-              ("heading.png", heading_figure), ("tracking_error.png", tracking_error_figure)]
-    if "estimator.x" in result.columns:
-        makers.append(("fig7_ekf_error.png", ekf_error_figure))
+    makers = dict(zip(FIGURE_FILES, (position_figure, velocity_figure, control_figure, path_figure,
+                                     heading_figure, tracking_error_figure, ekf_error_figure)))
+    if "estimator.x" not in result.columns:
+        del makers["fig7_ekf_error.png"]
     if len(result.column("time")) < 2 or "plant.x" not in result.columns or "guidance.x_d" not in result.columns:
         return written
-    for name, maker in makers:
+    for name, maker in makers.items():
         maker(result, directory / name, command)
         written.append(directory / name)
     return written

@@ -10,7 +10,7 @@ from pathlib import Path
 from helpers import subjugator
 
 from fmus.common.hil_protocol import DEFAULT_PORT
-from orchestration.cli.main import COMMAND_MODULES, parser
+from orchestration.cli.main import parser
 from orchestration.paths import REPO
 
 

@@ -19,6 +19,7 @@ from pathlib import Path
 from helpers import subjugator
 
 from orchestration.build.kernels import find_kernels
+from orchestration.catalog import FMU_SOURCES
 from orchestration.paths import REPO
 
 STAND_IN = '''import sys
@@ -37,13 +38,10 @@ DRIVER = '''import json, sys
 from pathlib import Path
 root, phase = Path(sys.argv[1]), sys.argv[2]
 import fmus.common.compiled as compiled
-from orchestration import catalog
 from orchestration.build import first_use, kernels, doctor
 if phase == "fail":
     compiled.EXT_SUFFIX = ".stand-in-interpreter.so"
     kernels.PYTHRAN_COMMAND = (sys.executable, str(root / "stand_in.py"), str(root / "calls.txt"))
-catalog.FMU_SOURCES = tuple(s for s in catalog.FMU_SOURCES if s.model_identifier in
-                            ("SubjugatorGuidance", "SubjugatorPlant"))
 kernels.COMPILE_LOG_DIRECTORY = root / "logs"
 first_use.IN_CHECKOUT = False
 first_use.FMU_DIRECTORY = root / "fmus"
@@ -79,12 +77,13 @@ def test_the_fallback_warns_on_every_run_retries_and_ends_when_the_kernels_compi
 
     first, report = _installed(tmp_path, "fail")
     assert _calls(tmp_path) == len(kernel_names)                  # every kernel was tried
-    assert sorted(_fmu_times(tmp_path)) == ["SubjugatorGuidance.fmu", "SubjugatorPlant.fmu"]
+    assert sorted(_fmu_times(tmp_path)) == sorted(s.file_name for s in FMU_SOURCES)
     warned = [line for line in first.stderr.splitlines() if "Python kernels" in line]
     assert len(warned) == 1 and "subjugator build" in warned[0], first.stderr
     assert not report["ok"]
     for name in kernel_names:
-        assert f"{name}: not compiled: error: no C++ compiler found (stand-in for pythran)" in report["lines"]
+        assert any(line.strip() == f"{name}: not compiled: error: no C++ compiler found (stand-in for pythran) "
+                                   f"(log: {tmp_path / 'logs' / name}.log)" for line in report["lines"]), report
     fmu_line = next(line for line in report["lines"] if line.startswith("FMUs in "))
     assert "Python kernels" in fmu_line and "no C++ compiler found" in fmu_line, fmu_line
     built = _fmu_times(tmp_path)

@@ -32,7 +32,8 @@ def test_no_figure_of_an_earlier_run_survives_a_rerun_without_plots(tmp_path: Pa
         (tmp_path / name).write_bytes(b"from an earlier run")
     done = _run(tmp_path, "--no-plots")
     assert done.returncode == 0, done.stderr
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json", "timeseries.csv"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fmu_log.txt", "metrics.json", "timeseries.csv"]
+    assert all(p.read_bytes() != b"from an earlier run" for p in tmp_path.iterdir())
 
 
 def test_a_folder_holding_other_files_is_refused_unless_forced(tmp_path: Path) -> None:
@@ -45,7 +46,8 @@ def test_a_folder_holding_other_files_is_refused_unless_forced(tmp_path: Path) -
     assert sorted(p.name for p in tmp_path.iterdir()) == ["heading.png", "notes.txt"]   # nothing touched
     forced = _run(tmp_path, "--no-plots", "--force")
     assert forced.returncode == 0, forced.stderr
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json", "notes.txt", "timeseries.csv"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fmu_log.txt", "metrics.json", "notes.txt",
+                                                          "timeseries.csv"]
     assert (tmp_path / "notes.txt").read_text() == "mine"
 
 

@@ -23,7 +23,8 @@ def _refused(out: Path, *args: str) -> str:
 def test_a_misspelt_parameter_gets_its_closest_names(tmp_path: Path) -> None:
     line = _refused(tmp_path / "misspelt", "--set", "plant.hydroscale=2")
     assert line == ("subjugator run: parameter plant.hydroscale: plant has no parameter 'hydroscale'; "
-                    "closest: hydro_scale (every name: subjugator run --list-parameters)")
+                    "closest: hydro_scale, drag_scale_w, drag_scale_v (every name: subjugator run "
+                    "--list-parameters)")
 
 
 def test_a_parameter_without_its_component_points_to_it(tmp_path: Path) -> None:
@@ -41,7 +42,7 @@ def test_an_unknown_component_lists_the_components(tmp_path: Path) -> None:
 
 def test_a_replacement_of_no_component_lists_the_components(tmp_path: Path) -> None:
     line = _refused(tmp_path / "replace", "--replace", "controler=pd")
-    assert line == ("subjugator run: --replace controler: no component of the system has that name; "
+    assert line == ("subjugator run: replacement controler: no component of the system has that name; "
                     "closest: controller; components are guidance, controller, plant, estimator")
 
 
@@ -64,6 +65,19 @@ def test_list_parameters_names_every_settable_parameter_with_its_unit(tmp_path: 
     assert "controller.phi_u" in rows and "plant.f_xL" not in rows          # connected inputs are not settable
     with_pd = subjugator("run", "--replace", "controller=pd", "--list-parameters")
     assert with_pd.returncode == 0 and "controller.kp_u\t" in with_pd.stdout
+
+
+def test_an_unknown_signal_gets_its_closest_names(tmp_path: Path) -> None:
+    line = _refused(tmp_path / "bound", "--bound", "plant.pich=1")
+    assert line == ("subjugator run: bound plant.pich: no such signal; closest: plant.pitch, plant.p, "
+                    "plant.pitch_meas (every signal: subjugator run --list-signals)")
+    line = _refused(tmp_path / "record", "--record", "plant.depth,plant.x")
+    assert line.startswith("subjugator run: record plant.depth: no such signal; closest: ") and \
+        line.endswith(" (every signal: subjugator run --list-signals)")
+    done = subjugator("run", "--list-signals")
+    assert done.returncode == 0, done.stderr
+    rows = {line.split("\t")[0]: line.split("\t") for line in done.stdout.splitlines()[1:]}
+    assert rows["plant.pitch"][1:3] == ["Real", "rad"] and "estimator.P_yaw" in rows
 
 
 def test_a_sweep_with_a_misspelt_grid_name_gets_one_short_line(tmp_path: Path) -> None:
