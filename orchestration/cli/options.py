@@ -35,11 +35,10 @@ class HelpFormatter(argparse.RawDescriptionHelpFormatter):
 
     def _fill_text(self, text: str, width: int, indent: str) -> str:
         lines = []
-        for line in _plain(text).splitlines():
-            lead = line[:len(line) - len(line.lstrip())]
-            hanging = lead + ("  " if line.lstrip().startswith(("* ", "- ")) else "")
-            lines.extend(textwrap.wrap(line, width, initial_indent=indent, subsequent_indent=indent + hanging,
-                                       break_on_hyphens=False) or [""])
+        for lead, item in _items(_plain(text)):
+            hanging = " " * (lead + 2 if lead or item.startswith(("* ", "- ")) else 0)
+            lines.extend(textwrap.wrap(item, width, initial_indent=indent + " " * lead,
+                                       subsequent_indent=indent + hanging, break_on_hyphens=False) or [""])
         return "\n".join(lines)
 
     def _get_help_string(self, action: argparse.Action) -> str:
@@ -49,6 +48,25 @@ class HelpFormatter(argparse.RawDescriptionHelpFormatter):
         if action.option_strings or action.nargs in (argparse.OPTIONAL, argparse.ZERO_OR_MORE):
             return text + " (default: %(default)s)"
         return text
+
+
+def _items(text: str) -> list[tuple[int, str]]:
+    """The text as (indent, one logical line): prose lines of a paragraph are joined (so
+    they are wrapped anew), a bullet ("* ", "- ") keeps its indented continuation lines,
+    an indented line (an example) stands alone, a blank line stays."""
+    items: list[list] = []     # [indent, is bullet, text]
+    for line in text.splitlines():
+        stripped = line.strip()
+        lead = len(line) - len(line.lstrip())
+        bullet = stripped.startswith(("* ", "- "))
+        previous = items[-1] if items and items[-1][2] else None
+        if previous and stripped and not bullet and (
+                (lead == 0 and previous[0] == 0 and not previous[1])
+                or (previous[1] and lead == previous[0] + 2)):
+            previous[2] += " " + stripped
+        else:
+            items.append([lead, bullet, stripped])
+    return [(lead, item) for lead, _, item in items]
 
 
 def _plain(text: str) -> str:

@@ -9,7 +9,7 @@ from pathlib import Path
 from orchestration.engine.cosimulation import CoSimulation
 from orchestration.engine.manipulators import ParameterOverrides, settable_names
 from orchestration.engine.pacing import WallClockPacer
-from orchestration.errors import ConfigurationError
+from orchestration.errors import ConfigurationError, ReplacementError
 from orchestration.process import subjugator_command
 from orchestration.reports.files import (DEFAULT_FORMAT, DEFAULT_OUTPUT_INTERVAL_S, FORMATS, check_output_folder,
                                          clear_run_outputs, interval_steps, select_columns, write_json,
@@ -51,18 +51,31 @@ def command_run(args: argparse.Namespace) -> int:
         every = interval_steps(args.output_interval, simulation.step_size)
         if progress.wanted(args.progress):
             simulation.observers.append(progress.RunBar(f"run {Path(args.system).name}", simulation.step_size))
-        execution = simulation.prepare()          # a refusal leaves nothing loaded
+        try:
+            execution = simulation.prepare()          # a refusal leaves nothing loaded
+        except ReplacementError as error:
+            if args.check and error.details:
+                print("\n".join(error.details))
+            if error.details and not args.check:
+                raise ReplacementError(f"{error} (every problem: the same command with --check)",
+                                       error.details) from None
+            raise
         variables = {name: unit.variables for name, unit in simulation.units.items()}
         try:
             select_columns(["time", *simulation.output_signals()], record)
-        except ConfigurationError:
+            if args.check:
+                print(f"the run can start: {len(simulation.units)} components, {simulation.stop_time:g} s "
+                      f"at {simulation.step_size:g} s")
+                simulation.release()
+                return 0
+            bindings = [b for m in execution.manipulators if isinstance(m, ParameterOverrides) for b in m.bindings]
+            provenance = run_provenance(Path(args.system), variables, bindings, parameters, replacements,
+                                        simulation.stop_time, simulation.step_size)
+            out.mkdir(parents=True, exist_ok=True)
+            clear_run_outputs(out)
+        except Exception:                          # refused (or the folder cannot be written): nothing ran
             simulation.release()
             raise
-        bindings = [b for m in execution.manipulators if isinstance(m, ParameterOverrides) for b in m.bindings]
-        provenance = run_provenance(Path(args.system), variables, bindings, parameters, replacements,
-                                    simulation.stop_time, simulation.step_size)
-        out.mkdir(parents=True, exist_ok=True)
-        clear_run_outputs(out)
         result = simulation.run(execution)
     for notice in result.notices:
         print(f"subjugator run: notice: {notice}", file=sys.stderr)
@@ -228,6 +241,9 @@ def register(commands) -> None:
                           "and exit")
     run.add_argument("--list-signals", action="store_true",
                      help="list every signal the run records (for --bound and --record) and exit")
+    run.add_argument("--check", action="store_true",
+                     help="make every check a run makes before its first step, and exit (a replacement "
+                          "that does not fit: every problem, one a line)")
     run.add_argument("--bound", action="append", default=[], metavar="COMPONENT.OUTPUT=LIMIT",
                      help="stop the run when |signal| exceeds LIMIT (SI units), e.g. plant.pitch=1.4 "
                           "(repeatable; non-finite values always stop it)")

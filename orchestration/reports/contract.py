@@ -32,7 +32,7 @@ def replacement_rules() -> list[str]:
         "- a metric whose signals it does not offer is reported in metrics.json under `unavailable` "
         "(e.g. `max_abs_thrust_N` needs the plant's `applied_f_*`), not as a failure;",
         "- a refusal names the role the FMU looks like, the number of problems and the first of them; "
-        "metrics.json's `error_details` lists them all.",
+        "the same command with `--check` lists them all, one a line.",
         "",
         "Outputs are read after `fmi2DoStep`, so none may depend directly on an input (ModelStructure "
         "`dependencies=\"\"`). A pythonfmu FMU validates clean (`fmpy validate`) only if every output "

@@ -56,7 +56,7 @@ def test_the_wheel_holds_the_sources_and_no_compiled_or_built_files(installed) -
 
 
 def test_an_installed_toolkit_runs_from_anywhere_building_its_fmus_once(installed) -> None:
-    first = _run(installed, "run", "--stop-time", "2", "--no-plots", "--out", "first")
+    first = _run(installed, "run", "--stop-time", "2", "--tracking-bound", "inf", "--no-plots", "--out", "first")
     assert first.returncode == 0, first.stderr
     assert f"first use: building the {len(FMU_SOURCES)} FMUs into" in first.stderr
     home = installed["home"]
@@ -65,7 +65,8 @@ def test_an_installed_toolkit_runs_from_anywhere_building_its_fmus_once(installe
     assert (home / "systems" / "paper.ssd").is_file()
     metrics = json.loads((installed["work"] / "first" / "metrics.json").read_text())
     assert metrics["status"] == "ok" and metrics["steps"] == 200
-    again = _run(installed, "run", "--stop-time", "2", "--no-plots", "--replace", "controller=pd", "--out", "again")
+    again = _run(installed, "run", "--stop-time", "2", "--tracking-bound", "inf", "--no-plots", "--replace",
+                 "controller=pd", "--out", "again")
     assert again.returncode == 0 and "first use" not in again.stderr, again.stderr
     assert _run(installed, "--version").stdout.startswith("subjugator 1.")
 

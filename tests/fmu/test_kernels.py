@@ -278,6 +278,7 @@ def test_fmus_say_in_their_log_which_kernels_run_compiled(tmp_path, choice):
     import subprocess
     environment = dict(os.environ, SUBJUGATOR_KERNELS=choice)
     done = subprocess.run(subjugator_command(*FULL_RATE_CSV_RUN, "--no-plots", "--stop-time", "0.1",
+                                             "--tracking-bound", "inf",
                            "--out", str(tmp_path)), capture_output=True, text=True, timeout=120,
                           env=environment, cwd=REPO)
     assert done.returncode == 0, done.stderr

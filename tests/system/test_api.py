@@ -19,7 +19,8 @@ def _python(code: str, cwd: Path, *args: str) -> subprocess.CompletedProcess:
 
 
 def test_api_runs_are_the_command_lines_and_repeat_in_one_process(tmp_path: Path) -> None:
-    assert subjugator("run", "--no-plots", "--stop-time", "5", "--set", "plant.hydro_scale=0.6",
+    assert subjugator("run", "--no-plots", "--stop-time", "5", "--tracking-bound", "inf",
+                      "--set", "plant.hydro_scale=0.6",
                       "--replace", "controller=pd", "--out", str(tmp_path / "cli")).returncode == 0
     code = textwrap.dedent("""
         import sys, numpy as np

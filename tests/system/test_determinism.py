@@ -22,7 +22,7 @@ STOP_TIME = "5"
 
 def _run(out: Path, *extra: str) -> bytes:
     done = subprocess.run(subjugator_command(*FULL_RATE_CSV_RUN, "--no-plots",
-                           "--stop-time", STOP_TIME, "--out", str(out), *extra),
+                           "--stop-time", STOP_TIME, "--tracking-bound", "inf", "--out", str(out), *extra),
                           capture_output=True, text=True, timeout=180, cwd=REPO)
     assert done.returncode == 0, done.stderr
     return (out / "timeseries.csv").read_bytes()

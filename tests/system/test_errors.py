@@ -1,4 +1,4 @@
-"""Bad input of every kind gives one clear error, and nothing computed is lost (issue 7).
+"""Bad input of every kind gives one clear error, and nothing computed is lost.
 
 Three tables, one row per rule:
 
@@ -324,9 +324,8 @@ SYSTEM_CASES = {
     "fmu_not_a_zip": (lambda tmp: (write_variant(tmp, sources={"plant": _write(tmp, "Broken.fmu", "no zip")}), {}),
                       "regex", r"component 'plant': .*/Broken\.fmu is not a usable FMU \(File is not a zip file\)"),
     "set_unknown_name": (_options(parameters={"plant.mas": "30"}),
-                         "regex", r"parameter plant\.mas: plant has no parameter 'mas'; valid names: mass, "
-                                  r"inertia_x, .*, seed, initial_u, .*, max_step, f_xL, f_xR, f_yT, f_yB, f_zF, f_zB, "
-                                  r"added_mass_scale_u, .*, dvl_outage_mean, coriolis, dvl"),
+                         "exact", "parameter plant.mas: plant has no parameter 'mas'; closest: mass "
+                                  "(every name: subjugator run --list-parameters)"),
     "set_unknown_component": (_options(parameters={"boat.mass": "30"}),
                               "exact", "parameter boat.mass: no component 'boat'; components are guidance, "
                                        "controller, plant, estimator"),
@@ -335,8 +334,8 @@ SYSTEM_CASES = {
     "set_unparsable_integer": (_options(parameters={"plant.seed": "1.5"}),
                                "exact", "parameter plant.seed=1.5: not a valid Integer value"),
     "bound_unknown_signal": (_options(bounds={"plant.depth": 10.0}),
-                             "regex", r"bound plant\.depth: no such signal; valid names: guidance\.x_d, .*, "
-                                      r"plant\.pitch, .*, estimator\.P_yaw"),
+                             "regex", r"bound plant\.depth: no such signal; closest: [a-z_.]+(, [a-z_.]+)* "
+                                      r"\(every signal: subjugator run --list-signals\)"),
     "bound_not_positive": (_options(bounds={"plant.pitch": -1.0}),
                            "exact", "bound plant.pitch=-1.0: the bound must be a positive number"),
 }
@@ -407,25 +406,26 @@ CLI_CASES = {
                                 "subjugator run: failed: plant: fmi2DoStep at t = 0.01 s returned discard: "
                                 "plant at t = 0.01 s: KinematicSingularity: pitch = 89.626 deg is within 0.57 "
                                 "deg of +-90 deg, where the Euler-angle rate map T (eq 5) is singular; 1 steps "
-                                "kept in {out}/timeseries.csv", 1, 2),
+                                "run, 2 rows kept in {out}/timeseries.csv (every step)", 1, 2),
     "nan_input": (["--system", "{nan_system}", "--set", "plant.f_xL=nan", "--stop-time", "1"],
                   "subjugator run: failed: plant: fmi2DoStep at t = 0 s returned discard: plant at t = 0 s: "
-                  "input f_xL = nan is not finite; 0 steps kept in {out}/timeseries.csv", 1, 1),
+                  "input f_xL = nan is not finite; 0 steps run, 1 rows kept in {out}/timeseries.csv (every step)",
+                  1, 1),
     "bound_exceeded": (["--bound", "plant.pitch=0.001", "--stop-time", "2"],
                        "subjugator run: failed: plant.pitch = 0.00113611 exceeds its bound 0.001 at t = 0.05 s; "
-                       "4 steps kept in {out}/timeseries.csv", 1, 5),
+                       "4 steps run, 5 rows kept in {out}/timeseries.csv (every step)", 1, 5),
     "bounds_file": (["--bounds", "{bounds_file}", "--stop-time", "2"],
                     "subjugator run: failed: plant.pitch = 0.00113611 exceeds its bound 0.001 at t = 0.05 s; "
-                    "4 steps kept in {out}/timeseries.csv", 1, 5),
+                    "4 steps run, 5 rows kept in {out}/timeseries.csv (every step)", 1, 5),
     "non_finite_signal": (["--set", "guidance.radius=1e308", "--set", "guidance.period=0.001"],
                           "subjugator run: failed: guidance.x_d_dot became nan at t = 0 s", 1, 0),
     "set_unparsable": (["--set", "plant.hydro_scale=big"],
-                       "subjugator run: failed: parameter plant.hydro_scale=big: not a valid Real value", 2, None),
+                       "subjugator run: parameter plant.hydro_scale=big: not a valid Real value", 2, None),
     "unknown_alias": (["--replace", "controller=lqr"],
                       "subjugator run: 'lqr' is neither an FMU alias nor a .fmu file; aliases: adaptive, "
                       "circle, ekf, hil, mission, pd, plant, smc", 2, None),
     "set_a_connected_input": (["--set", "plant.f_xL=50"],
-                              "subjugator run: failed: parameter plant.f_xL: an input connected to "
+                              "subjugator run: parameter plant.f_xL: an input connected to "
                               "controller.f_xL, which would overwrite the value", 2, None),
     "step_does_not_divide_the_run": (["--step", "0.003", "--stop-time", "1"],
                                      "subjugator run: step size 0.003 s does not divide the run from 0 s to "
@@ -439,7 +439,7 @@ CLI_CASES = {
     "system_not_xml": (["--system", "{not_xml}"],
                        "subjugator run: {not_xml}: not well-formed XML (syntax error: line 1, column 0)", 2, None),
     "broken_fmu": (["--replace", "controller={not_xml}"],
-                   "subjugator run: failed: component 'controller': {not_xml} is not a usable FMU "
+                   "subjugator run: component 'controller': {not_xml} is not a usable FMU "
                    "(File is not a zip file)", 2, None),
 }
 
@@ -506,7 +506,7 @@ def test_ctrl_c_stops_cleanly_and_keeps_the_rows(tmp_path: Path) -> None:
     lines = stderr.splitlines()
     assert len(lines) == 1, stderr
     match = re.fullmatch(r"subjugator run: failed: interrupted \(SIGINT\) at t = ([0-9.]+) s; "
-                         r"(\d+) steps kept in (.*)/timeseries\.csv", lines[0])
+                         r"(\d+) steps run, \d+ rows kept in (.*)/timeseries\.csv \(every step\)", lines[0])
     assert match, lines[0]
     t, steps = float(match.group(1)), int(match.group(2))
     assert match.group(3) == str(out)
@@ -521,7 +521,8 @@ def test_ctrl_c_stops_cleanly_and_keeps_the_rows(tmp_path: Path) -> None:
 def test_every_command_takes_the_catalogue_aliases(tmp_path: Path) -> None:
     """`run --replace controller=pd` takes the alias as `sweep --grid controller=pd` does
     (kp_u is a parameter of the PD only: the SMC would refuse it)."""
-    done = subprocess.run(subjugator_command(*FULL_RATE_CSV_RUN, "--no-plots", "--stop-time", "1", "--replace",
+    done = subprocess.run(subjugator_command(*FULL_RATE_CSV_RUN, "--no-plots", "--stop-time", "1",
+                                             "--tracking-bound", "inf", "--replace",
                                              "controller=pd", "--set", "controller.kp_u=100",
                                              "--out", str(tmp_path)),
                           capture_output=True, text=True, timeout=120, cwd=REPO)

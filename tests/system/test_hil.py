@@ -450,7 +450,8 @@ def test_a_dead_board_fails_the_run_with_one_line_and_keeps_the_rows(fmu_dir, tm
     series = read_csv(tmp_path / "timeseries.csv")
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics["status"] == "failed" and "max_miss_share" in metrics["error"]
-    assert f"; {metrics['steps']} steps kept in {tmp_path / 'timeseries.csv'}" in last
+    assert f"; {metrics['steps']} steps run, {metrics['steps'] + 1} rows kept in {tmp_path / 'timeseries.csv'} " \
+           "(every step)" in last
     assert len(series["time"]) == metrics["steps"] + 1 and 50 <= metrics["steps"] < 2000 - 100
     assert series["controller.missed_deadlines"][-1] == metrics["controller.missed_deadlines"] >= 5
     log = (tmp_path / "fmu_log.txt").read_text()

@@ -24,7 +24,8 @@ STOP = 3.0   # s: 300 steps, enough for the closed loop to move every signal
 def test_same_columns_and_bits_as_the_master(tmp_path: Path, algorithm: str) -> None:
     """Same columns in the same order, and every value equal to the last bit (the
     master writes 17 significant digits), for both stepping algorithms."""
-    done = subjugator("run", "--no-plots", "--stop-time", str(STOP), "--algorithm", algorithm,
+    done = subjugator("run", "--no-plots", "--stop-time", str(STOP), "--tracking-bound", "inf",
+                      "--algorithm", algorithm,
                       "--set", "plant.hydro_scale=1.3", "--out", str(tmp_path))
     assert done.returncode == 0, done.stderr
     master = read_timeseries(tmp_path / "timeseries.csv")

@@ -1,5 +1,7 @@
 """What `subjugator run` writes: which signals, how often, in which format, atomically,
-replacing an earlier run's files, and metrics.json whatever happens."""
+replacing an earlier run's files, and metrics.json whatever happens once it runs (a
+refusal before running writes nothing).  The runs here are shorter than the vehicle
+takes to settle, so they do not judge the tracking (--tracking-bound inf)."""
 from __future__ import annotations
 
 import json
@@ -13,7 +15,7 @@ from orchestration.reports.files import read_timeseries
 
 
 def _run(out: Path, *args: str):
-    return subjugator("run", "--no-plots", "--stop-time", "2", "--out", str(out), *args)
+    return subjugator("run", "--no-plots", "--stop-time", "2", "--tracking-bound", "inf", "--out", str(out), *args)
 
 
 def test_parquet_at_an_output_interval_holds_the_full_rate_rows_it_keeps(tmp_path: Path) -> None:
@@ -58,21 +60,21 @@ def test_record_writes_only_the_matching_signals(tmp_path: Path) -> None:
                        "guidance.pitch_d", "guidance.yaw_d", "plant.x", "plant.y"]
 
 
-def test_a_bad_record_or_interval_is_refused_before_the_run_with_metrics_written(tmp_path: Path) -> None:
+def test_a_bad_record_or_interval_is_refused_before_the_run_and_nothing_written(tmp_path: Path) -> None:
     done = _run(tmp_path / "record", "--record", "plant.depth")
-    assert done.returncode == 2 and done.stderr.startswith("subjugator run: failed: record plant.depth: no such")
-    assert json.loads((tmp_path / "record" / "metrics.json").read_text())["status"] == "failed"
+    assert done.returncode == 2 and done.stderr.startswith("subjugator run: record plant.depth: no such")
+    assert not (tmp_path / "record").exists()
     done = _run(tmp_path / "interval", "--output-interval", "0.015")
     assert done.returncode == 2
     assert "output interval 0.015 s must be a whole multiple of the communication step 0.01 s" in done.stderr
-    assert json.loads((tmp_path / "interval" / "metrics.json").read_text())["status"] == "failed"
+    assert not (tmp_path / "interval").exists()
 
 
 def test_a_new_run_replaces_the_files_of_an_earlier_one(tmp_path: Path) -> None:
     (tmp_path / "fig4_position.png").write_bytes(b"stale")
     (tmp_path / "timeseries.parquet").write_bytes(b"stale")
     (tmp_path / "notes.txt").write_text("mine")
-    assert _run(tmp_path).returncode == 0
+    assert _run(tmp_path, "--force").returncode == 0
     assert not (tmp_path / "fig4_position.png").exists() and not (tmp_path / "timeseries.parquet").exists()
     assert (tmp_path / "notes.txt").read_text() == "mine"                # only the toolkit's own files
     assert not list(tmp_path.glob(".*.partial"))

@@ -129,9 +129,13 @@ def test_a_replacement_without_the_connectors_is_refused(tree: Path, impostor: s
     line = done.stderr.strip()
     assert "\n" not in line and len(line) < 600, line
     assert f"it looks like a {role}, not a controller ({len(offending)} connector problems)" in line, line
-    # then the details: every offending connector, in metrics.json
-    metrics = _metrics(out)
-    assert metrics["status"] == "failed" and len(metrics["error_details"]) == len(offending)
+    assert line.endswith("(every problem: the same command with --check)") and not out.exists(), line
+    # then the details: every offending connector, one a line, from --check
+    checked = subjugator("run", "--replace", f"controller={replacement}", "--stop-time", STOP_TIME, "--check")
+    details = checked.stdout.splitlines()
+    assert checked.returncode == 2 and checked.stderr.strip() == line.removesuffix(
+        " (every problem: the same command with --check)"), checked.stderr
+    assert len(details) == len(offending)
     unnamed = [name for name in offending
-               if not any(re.search(rf"(?<!\w){re.escape(name)}(?!\w)", d) for d in metrics["error_details"])]
-    assert not unnamed, f"the refusal does not name {unnamed}: {metrics['error_details']}"
+               if not any(re.search(rf"(?<!\w){re.escape(name)}(?!\w)", d) for d in details)]
+    assert not unnamed, f"the refusal does not name {unnamed}: {details}"

@@ -18,6 +18,9 @@ from orchestration.cli.main import main
 from orchestration.studies.tables import METRICS
 
 STOP = "2"
+#: Runs of STOP seconds end before the vehicle settles: the tests that are not about the
+#: tracking do not judge it (a run that never settles is not ok, whatever its length).
+UNJUDGED = ("--tracking-bound", "inf")
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +35,7 @@ def controllers(tmp_path_factory) -> Path:
 
 def sweep(out: Path, controllers: Path, *options: str, code: int = 0) -> list[dict[str, str]]:
     """The sweep through the command line; ``code``: its exit status (1: a run failed)."""
-    assert main(["sweep", "--stop-time", STOP, "--fmu-dir", str(controllers), "--no-plots",
+    assert main(["sweep", "--stop-time", STOP, *UNJUDGED, "--fmu-dir", str(controllers), "--no-plots",
                  "--out", str(out), *options]) == code
     with open(out / "table.csv", newline="", encoding="utf-8") as handle:
         return list(csv.DictReader(handle))
@@ -151,7 +154,7 @@ def test_same_table_as_one_subjugator_run_process_per_run(grid_runs, tmp_path, c
     expected = {}
     for spec in specs:
         out = tmp_path / spec.run_id
-        words = ["run", "--stop-time", STOP, "--no-plots", "--out", str(out)]
+        words = ["run", "--stop-time", STOP, *UNJUDGED, "--no-plots", "--out", str(out)]
         words += [w for name, value in spec.parameters for w in ("--set", f"{name}={value}")]
         words += [w for name, path in spec.replacements for w in ("--replace", f"{name}={path}")]
         subjugator(*words)
@@ -195,7 +198,7 @@ def stand_ins(tmp_path_factory, paper_system) -> Path:
 
 def test_a_crashed_run_is_a_row_and_the_runs_after_it_get_a_fresh_process(tmp_path, stand_ins) -> None:
     code = main(["sweep", "--system", str(stand_ins), "--grid", "guidance.abort_at_s=-1,0.05,-2,-3",
-                 "--stop-time", "0.2", "--workers", "1", "--no-plots", "--out", str(tmp_path)])
+                 "--stop-time", "0.2", *UNJUDGED, "--workers", "1", "--no-plots", "--out", str(tmp_path)])
     rows = read(tmp_path)
     assert code == 1
     assert [r["status"] for r in rows] == ["ok", "failed", "ok", "ok"]
@@ -226,6 +229,7 @@ def test_ctrl_c_writes_the_table_of_what_finished_and_resume_completes_it(tmp_pa
     from orchestration.paths import REPO
 
     command = subjugator_command("sweep", "--grid", "plant.hydro_scale=1,1.5,2,2.5,3,3.5", "--stop-time", "5",
+                                 *UNJUDGED,
                                  "--fmu-dir", str(controllers), "--workers", "1", "--no-plots", "--out", str(tmp_path))
     sweep_process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
@@ -248,7 +252,7 @@ def test_a_kept_time_series_is_the_one_subjugator_run_writes(tmp_path, controlle
     sweep(tmp_path / "sweep", controllers, "--grid", "plant.hydro_scale=1,2", "--keep-timeseries",
           "plant.hydro_scale=2", "--workers", "1")
     assert not (tmp_path / "sweep" / "runs" / "r0000" / "timeseries.csv").exists()
-    done = subjugator("run", "--stop-time", STOP, "--set", "plant.hydro_scale=2", "--no-plots",
+    done = subjugator("run", "--stop-time", STOP, *UNJUDGED, "--set", "plant.hydro_scale=2", "--no-plots",
                       "--out", str(tmp_path / "run"))
     assert done.returncode == 0, done.stderr
     assert ((tmp_path / "sweep" / "runs" / "r0001" / "timeseries.csv").read_bytes()
@@ -271,7 +275,8 @@ def test_a_run_process_is_replaced_before_it_would_load_another_fmu_under_a_know
     pids = []
     try:
         for spec, controller_key in zip(specs, ("a", "a", "b")):
-            task, identities = bundle.task(spec, Experiment(str(paper_system), stop_time=0.1), "",
+            experiment = Experiment(str(paper_system), stop_time=0.1, tracking_bound=float("inf"))
+            task, identities = bundle.task(spec, experiment, "",
                                            lambda key: bundle.files[key])
             assert pool.run(task, {**identities, "SubjugatorSMC": controller_key}).status == "ok"
             pids.append(pool.every[0].process.pid)

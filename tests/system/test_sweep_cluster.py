@@ -60,6 +60,7 @@ def table(out: Path) -> list[dict[str, str]]:
 def sweep_args(client: Path, out: Path, scheduler: str) -> list[str]:
     return ["sweep", "--system", str(client / "systems" / "paper.ssd"), "--fmu-dir", str(client / "build" / "fmus"),
             "--grid", "plant.hydro_scale=1,2", "--grid", "controller=smc,pd", "--stop-time", STOP,
+            "--tracking-bound", "inf",
             "--scheduler", scheduler, "--no-plots", "--out", str(out)]
 
 
@@ -136,7 +137,8 @@ def test_a_run_that_crashes_on_a_worker_takes_neither_the_worker_nor_the_other_r
         with Client(cluster) as probe:
             before = set(probe.scheduler_info()["workers"])
             code = main(["sweep", "--system", str(system), "--grid", "guidance.abort_at_s=-1,0.05,-2",
-                         "--stop-time", "0.2", "--scheduler", cluster.scheduler_address, "--no-plots",
+                         "--stop-time", "0.2", "--tracking-bound", "inf", "--scheduler", cluster.scheduler_address,
+                         "--no-plots",
                          "--out", str(tmp_path / "out")])
             after = set(probe.scheduler_info()["workers"])
     rows = table(tmp_path / "out")

@@ -11,7 +11,7 @@ from orchestration.paths import PAPER_SYSTEM
 
 
 def _run(out: Path, *args: str):
-    done = subjugator("run", "--no-plots", "--stop-time", "2", "--out", str(out), *args)
+    done = subjugator("run", "--no-plots", "--stop-time", "2", "--tracking-bound", "inf", "--out", str(out), *args)
     assert done.returncode == 0, done.stderr
     return done
 

@@ -31,10 +31,14 @@ def test_leaving_the_path_after_settling_is_tracking_lost_with_when_and_how_far(
     assert tracking_lost(TIME, error, 7.0, bound=math.inf) is None      # inf: not checked
 
 
-def test_never_settling_in_the_first_lap_is_tracking_lost_but_a_short_run_is_not_judged() -> None:
+def test_never_settling_is_tracking_lost_whatever_the_length_of_the_run() -> None:
     error = np.full(len(TIME), 3.0)
     assert settling_time(TIME, error) is None
     assert "never stayed below 0.5 m in the first 100 s" in tracking_lost(TIME, error, None)
     short = TIME <= FIRST_LAP_S / 2
-    assert tracking_lost(TIME[short], error[short], None) is None
+    assert tracking_lost(TIME[short], error[short], None) == (
+        "tracking lost: the true position error never stayed below 0.5 m up to t = 50 s, the end of the run "
+        "(final error 3 m); a run that ends before the vehicle settles is not ok (--tracking-bound inf skips "
+        "this check)")
+    assert tracking_lost(TIME[short], error[short], None, bound=math.inf) is None
     assert TRACKING_BOUND_M == 1.0
