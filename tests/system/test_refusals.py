@@ -85,3 +85,12 @@ def test_a_sweep_with_a_misspelt_grid_name_gets_one_short_line(tmp_path: Path) -
     assert done.returncode == 2
     lines = done.stderr.splitlines()
     assert len(lines) == 1 and len(lines[0]) <= SHORT and "closest: hydro_scale" in lines[0], done.stderr
+
+
+def test_check_makes_the_checks_of_a_run_and_writes_nothing(tmp_path: Path) -> None:
+    done = subjugator("run", "--stop-time", "1", "--check", "--out", str(tmp_path / "checked"))
+    assert done.returncode == 0 and done.stdout.strip() == "the run can start: 4 components, 1 s at 0.01 s", \
+        done.stdout + done.stderr
+    assert not (tmp_path / "checked").exists()
+    refused = subjugator("run", "--set", "plant.hydroscale=2", "--check", "--out", str(tmp_path / "refused"))
+    assert refused.returncode == 2 and "closest: hydro_scale" in refused.stderr
