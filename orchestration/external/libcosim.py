@@ -213,8 +213,9 @@ def compare_engines(system_path: Path | str, out: Path | str, stop_time: float |
     system_path, out = Path(system_path).resolve(), Path(out).resolve()
     stop = [] if stop_time is None else ["--stop-time", repr(stop_time)]
     runs = {"libcosim": subjugator_command("libcosim"),
-            "jacobi": subjugator_command("run", "--algorithm", "jacobi", "--no-plots",
-                                             "--format", "csv", "--output-interval", "0")}
+            # the engines are compared, not the tracking (a short comparison ends before settling)
+            "jacobi": subjugator_command("run", "--algorithm", "jacobi", "--no-plots", "--tracking-bound", "inf",
+                                         "--format", "csv", "--output-interval", "0")}
     # Their output goes to files, not pipes: a pipe nobody reads while waiting could fill and stall a run.
     logs = {name: (tempfile.TemporaryFile("w+"), tempfile.TemporaryFile("w+")) for name in runs}
     processes = {name: subprocess.Popen(command + ["--system", str(system_path), "--out", str(out / name)] + stop,

@@ -51,17 +51,21 @@ def test_the_third_party_plant_flies_the_circle_with_the_true_state(third_party_
 
 
 def test_the_third_party_plant_runs_under_the_ekf_loop(third_party_plant, tmp_path) -> None:
-    """With the paper's EKF, which assumes our model, the loop runs but tracks worse (issue 12)."""
+    """With the paper's EKF, which assumes our model, the loop runs but tracks worse: in these
+    60 s the true position error never stays below 0.5 m (0.77 m at the end), so the run is
+    complete but not ok (status tracking_lost, exit 4)."""
     done, metrics = _run(tmp_path, third_party_plant)
-    assert done.returncode == 0, done.stderr
-    assert metrics["status"] == "ok" and metrics["steps"] == 6000
+    assert done.returncode == 4, done.stderr
+    assert metrics["status"] == "tracking_lost" and metrics["steps"] == 6000
+    assert metrics["settling_time_s"] is None and 0.5 < metrics["final_position_error_m"] < 1.0
 
 
 def test_strict_bindings_refuse_what_the_replacement_lacks(third_party_plant, tmp_path) -> None:
-    done, metrics = _run(tmp_path, third_party_plant, "--strict-bindings")
+    done = subjugator("run", "--no-plots", "--stop-time", "60", "--replace", f"plant={third_party_plant}",
+                      "--strict-bindings", "--out", str(tmp_path / "refused"))
     assert done.returncode == 2
     assert "parameter binding plant.hydro_scale: the FMU has no such variable" in done.stderr
-    assert metrics["status"] == "failed"
+    assert not (tmp_path / "refused").exists()                 # refused before running: nothing written
 
 
 #: chi2(2) at 0.9973: the x-y error inside its "3 sigma" ellipse.
