@@ -25,8 +25,9 @@ that OUT already holds complete and runs only the others; Ctrl-C stops it
 with targets, every target met); 1: otherwise; 2: refused before anything ran."""
 
 
-def add_execution_options(parser: argparse.ArgumentParser, *, out_required: bool) -> None:
-    """--workers, --runs-per-process, --scheduler, --resume, --progress, --no-plots, --out."""
+def add_execution_options(parser: argparse.ArgumentParser, *, out_default: str | None = None) -> None:
+    """--workers, --runs-per-process, --scheduler, --resume, --progress, --no-plots, --out
+    (``out_default``: the folder; None: the study's own, which --list names)."""
     parser.add_argument("--workers", type=int, default=None,
                         help="local parallel runs (default: the number of cores)")
     parser.add_argument("--runs-per-process", type=int, default=None, metavar="N",
@@ -40,8 +41,8 @@ def add_execution_options(parser: argparse.ArgumentParser, *, out_required: bool
     parser.add_argument("--progress", action="store_true",
                         help="show the progress bar even when stderr is not a terminal")
     parser.add_argument("--no-plots", action="store_true", help="skip the figures")
-    parser.add_argument("--out", required=out_required, default=None,
-                        help="output directory" + ("" if out_required else " (default: the study's, see --list)"))
+    parser.add_argument("--out", default=out_default,
+                        help="output directory (default: " + (out_default or "the study's, see --list") + ")")
 
 
 def executor_options(args: argparse.Namespace) -> ExecutorOptions:
@@ -100,5 +101,5 @@ def register(commands) -> None:
                        help="where the study's system files are read; default: %(default)s")
     study.add_argument("--fmu-dir", default=str(FMU_DIRECTORY), metavar="DIR",
                        help="where FMU aliases (controller=pd) are found; default: %(default)s")
-    add_execution_options(study, out_required=False)
+    add_execution_options(study)
     study.set_defaults(handler=command_study)

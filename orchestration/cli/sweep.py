@@ -74,5 +74,5 @@ def register(commands) -> None:
                        help="as subjugator run's: a run whose true position error after settling exceeds it "
                             "has status tracking_lost in the tables (default "
                             f"{TRACKING_BOUND_M:g} m; inf: not checked); it does not change the exit status")
-    add_execution_options(sweep, out_required=True)
+    add_execution_options(sweep, out_default=options.default_out("sweep"))
     sweep.set_defaults(handler=command_sweep)

@@ -20,6 +20,7 @@ from orchestration.errors import CoSimulationError, ReplacementError, SystemFile
 
 from .checks import RoleSignatures, check_system_fits
 from .fmu_instance import FmuInstance
+from .manipulators import closest
 from .simulation import Simulation
 from .units import Unit
 
@@ -72,9 +73,13 @@ class CoSimulation(Simulation):
         self.library = library
 
     def _load_units(self) -> dict[str, Unit]:
-        unknown = set(self.replacements) - {c.name for c in self.system.components}
-        if unknown:
-            raise ReplacementError(f"replacement names no component of the system: {', '.join(sorted(unknown))}")
+        components = [c.name for c in self.system.components]
+        for name in self.replacements:
+            if name not in components:
+                close = closest(name, components)
+                raise ReplacementError(f"replacement {name}: no component of the system has that name; "
+                                       + (f"closest: {', '.join(close)}; " if close else "")
+                                       + f"components are {', '.join(components)}")
         units: dict[str, Unit] = {}
         self._fallbacks: list[str] = []
         try:
