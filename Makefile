@@ -95,20 +95,20 @@ montecarlo: build
 realism: build
 	$(STUDY) realism $(STUDY_OPTIONS)
 
-# Issue 12's cost: the adaptive EKF's CPU time per step (each preset, beside the paper
+# The adaptive EKF's cost: its CPU time per step (each preset, beside the paper
 # EKF) and 7 pairs of 300 s realistic and paper runs (the median ratio: single pairs
 # vary by +-0.1 on a shared 2-core machine); about 3 min.
 bench-adaptive: build
 	$(PY) -m benchmarks.adaptive_ekf --out results/benchmarks/adaptive_ekf.json
 
-# Timing against issue 6's targets (full runs, per-FMU doStep, set-up, the same
-# models in one process) and issue 16's (the per-step floor, one whole run, sweep
+# Timing against the performance targets (full runs, per-FMU doStep, set-up, the same
+# models in one process; the per-step floor, one whole run, sweep
 # throughput on 2 workers local and on Dask); about 8-12 min on 2 cores.
 # See results/benchmarks/README.md.
 bench: build
 	$(PY) -m benchmarks.run_benchmarks --out results/benchmarks --baseline results/benchmarks/before/results.json
 
-# Real time with the controller behind the HIL protocol (issue 5): 60 s at factor 1,
+# Real time with the controller behind the HIL protocol: 60 s at factor 1,
 # with default and SCHED_FIFO scheduling; about 2.5 min.  See results/hil/README.md.
 bench-hil: build
 	$(PY) benchmarks/hil_realtime.py --out results/hil

@@ -1,4 +1,4 @@
-"""Cost of the adaptive EKF (issue 12): CPU time of one estimator step, and a 300 s run.
+"""Cost of the adaptive EKF: CPU time of one estimator step, and a 300 s run.
 
     python -m benchmarks.adaptive_ekf [--steps 3000] [--runs 7] [--out results/benchmarks/adaptive_ekf.json]
 
@@ -11,7 +11,7 @@
    (SUBJUGATOR_KERNELS=pythran: a missing twin is an error, not a slow figure).
 2. Whole runs under the master, each in a fresh process: systems/paper.ssd and
    systems/realistic.ssd, 300 s, ``--runs`` of each alternated, wall and CPU time;
-   issue 12's target is realistic <= 1.5 x paper (wall).
+   the target is realistic <= 1.5 x paper (wall).
 """
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ import numpy as np
 
 from orchestration.paths import REPO
 
-#: Issue 12: a 300 s realistic run within this factor of the paper run's wall time.
+#: A 300 s realistic run within this factor of the paper run's wall time.
 TARGET_RATIO = 1.5
 
 
@@ -167,7 +167,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def markdown(results: dict, command: str) -> str:
     """The measured figures as a short page beside the JSON."""
-    lines = ["# Cost of the adaptive EKF (issue 12)", "",
+    lines = ["# Cost of the adaptive EKF", "",
              f"Measured by `{command}` (`make bench-adaptive`); raw numbers in `adaptive_ekf.json`.", "",
              f"Load average at start {results['machine_at_start'].get('load_average_1_5_15_min')}, at end "
              f"{results['machine_at_end'].get('load_average_1_5_15_min')} (2 cores shared with other work: wall times "

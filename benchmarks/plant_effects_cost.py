@@ -1,4 +1,4 @@
-"""The plant's doStep cost with its effects off (the paper's plant) and on (issue 12's levels).
+"""The plant's doStep cost with its effects off (the paper's plant) and on (the realistic levels, fmus/common/plant_effects.py REALISTIC).
 
     python -m benchmarks.plant_effects_cost [--steps 3000] [--repeats 7] [--json FILE]
 
@@ -30,7 +30,7 @@ CONFIGURATIONS = {
     "sensors only (rates, dropouts, biases, DVL)": {k: v for k, (v, _) in REALISTIC.items()
                                                     if k.startswith(("period_", "dropout_", "gyro_", "compass_",
                                                                      "dvl"))},
-    "every effect at issue 12's levels": {**{k: v for k, (v, _) in REALISTIC.items()}, "current_north": 0.087,
+    "every effect at the realistic levels": {**{k: v for k, (v, _) in REALISTIC.items()}, "current_north": 0.087,
                                          "current_east": 0.05},
 }
 

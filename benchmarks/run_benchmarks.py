@@ -6,7 +6,7 @@
 Every measurement runs in a fresh process (benchmarks/worker.py).  The
 full-scenario runs alternate master and in-process, so that both see the
 same machine load; their ratio is taken pair by pair.  The figures, the
-targets of issue 6 and whether each is met go to results.json and README.md.
+performance targets and whether each is met go to results.json and README.md.
 """
 from __future__ import annotations
 
@@ -24,7 +24,7 @@ from orchestration.reports.files import write_json
 from . import scale
 from .machine import describe
 
-#: Issue 6's targets on a 2-core machine.
+#: The performance targets on a 2-core machine.
 TARGET_FULL_RUN_S = 3.0
 TARGET_RATIO = 1.3
 TARGET_SETUP_S = 1.0
@@ -92,7 +92,7 @@ def measure(args: argparse.Namespace) -> dict:
         "ratio_cpu_median": median(p["ratio_cpu"] for p in pairs),
     }
 
-    print("issue 16: floor, one whole run, sweep throughput ...", flush=True)
+    print("scale: floor, one whole run, sweep throughput ...", flush=True)
     results["scale"] = scale.measure(args.sweep_runs, 2, with_sweeps=not args.no_sweep, stop_time=stop)
     results["machine_at_end"] = describe()
     full = results["full_runs"]
@@ -156,7 +156,7 @@ def write_readme(results: dict, out: Path, command: str) -> None:
 def _head_lines(results: dict, command: str) -> list[str]:
     m0, m1 = results["machine_at_start"], results["machine_at_end"]
     return [
-        "# Benchmarks (issue 6)",
+        "# Benchmarks",
         "",
         f"Measured by `{command}` (`make bench` runs it with `--out results/benchmarks --baseline "
         "results/benchmarks/before/results.json`); the raw numbers are in `results.json`.",

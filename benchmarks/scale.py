@@ -197,10 +197,10 @@ def _verdict(verdict: dict) -> str:
 def readme_lines(result: dict | None) -> list[str]:
     """results/benchmarks/README.md's section of these figures."""
     if not result:
-        return ["## Scale (issue 16)", "", "Not measured."]
+        return ["## Scale", "", "Not measured."]
     fl, whole, t = result["floor"], result["whole_run"], result["targets"]
     load = ", ".join(f"{x:.2f}" for x in result["load_average_at_start"])
-    lines = ["## Scale (issue 16): floor, one whole run, sweep throughput", "",
+    lines = ["## Scale: floor, one whole run, sweep throughput", "",
              f"`python -m benchmarks.scale` (load average at its start {load}; at its end "
              + ", ".join(f"{x:.2f}" for x in result["load_average_at_end"]) + ").", "",
              "| figure | measured | target | verdict |", "|---|---|---|---|",

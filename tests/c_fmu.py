@@ -1,4 +1,4 @@
-"""Build the C programs of tests/c/ with the system's C compiler (issue 4).
+"""Build the C programs of tests/c/ with the system's C compiler.
 
 Three things are built here, all against the FMI 2.0 headers that fmpy ships
 (fmpy/c-code/): the C host fmu_host, the scriptable C host fmi_script (one FMI

@@ -121,7 +121,7 @@ EFFECT_SWITCHES = {
 }
 
 #: Plausible levels for a realistic run, each with its reason or source (the
-#: realism prototype's table, .wip/issue12-realism-prototype/README.md).
+#: realism prototype's table, docs/design/realism-prototype.md).
 REALISTIC: dict[str, tuple[float, str]] = {
     **{f"added_mass_scale_{d}": (s, "the nominal added mass is an equivalent spheroid's; a box frame "
                                     "with thrusters differs by tens of per cent")

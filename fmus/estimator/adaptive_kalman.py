@@ -16,7 +16,7 @@ State (``AdaptiveEKF.names``): the paper's twelve (eq 2), then
   (N, N.m: weight minus buoyancy, the CG offset's moments).
 
 Three design choices carry the results (each found by a measured failure in the
-prototype, .wip/issue12-realism-prototype/README.md, "Design"):
+prototype, docs/design/realism-prototype.md):
 
 1. constant scales (no random walk): a vehicle's hydrodynamics do not change over
    a dive, and an EKF's parameter estimate driven by noise-excited steady motion

@@ -37,7 +37,7 @@ from orchestration.ssp.package import open_system
 
 #: libcosim counts time in integer nanoseconds.
 NANOSECONDS = 1_000_000_000
-#: The signals issue 4 names for the comparison of the two engines.
+#: The signals the comparison of the two engines reports (the vehicle's pose and the thrusts).
 COMPARED_SIGNALS = ("plant.x", "plant.y", "plant.z", "plant.yaw", "estimator.x", "controller.f_xL")
 
 

@@ -1,4 +1,4 @@
-"""A controller written in C swapped into the loop (issue 4, "Swapping a block").
+"""A controller written in C swapped into the loop.
 
 tests/c/pd_controller_fmu/ is built here with the system's C compiler into
 SubjugatorCPD.fmu.  It must offer exactly the controller role's interface,

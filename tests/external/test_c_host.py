@@ -1,4 +1,4 @@
-"""Our pythonfmu FMUs loaded and stepped by a host that is not Python (issue 4).
+"""Our pythonfmu FMUs loaded and stepped by a host that is not Python.
 
 tests/c/fmu_host.c is built here with the system's C compiler against
 fmpy's FMI 2.0 headers, and runs each FMU of build/fmus/ (unzipped) in its

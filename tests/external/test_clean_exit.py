@@ -1,5 +1,4 @@
-"""Every FMU starts and leaves cleanly, many times over, in fmpy's command line and in C hosts
-(issue 14).
+"""Every FMU starts and leaves cleanly, many times over, in fmpy's command line and in C hosts.
 
 pythonfmu 0.7.0's binary reset its interpreter state twice at process exit, the
 second time in freed memory (valgrind: invalid read in finalizePythonInterpreter).

@@ -73,14 +73,14 @@ CHI2_2_3SIGMA = 11.83
 
 
 def test_the_adaptive_ekf_is_not_overconfident_on_the_third_party_plant(third_party_plant, tmp_path) -> None:
-    """Issue 12: without a DVL the plant's 25 % more surge drag and its Coriolis terms are not
+    """Without a DVL the plant's 25 % more surge drag and its Coriolis terms are not
     observable, so preset 0 cannot remove the error they cause; but its reported covariance
     must cover it (the surge and sway drag considered in P).  Without them, over these
     150 s: the x-y estimate error inside its 3-sigma ellipse 0 % of the time after 20 s,
     mean squared Mahalanobis distance 57 (2 if consistent); with them 87.5 % and 6.1."""
     done, metrics = _run(tmp_path, third_party_plant, "--replace", "estimator=adaptive", stop_time=150.0)
     # the vehicle does leave the path (the unchanged estimate of the 13-state filter), and the
-    # run says so (issue 12, item 4) ...
+    # run says so ...
     assert done.returncode == 4, done.stderr
     assert "subjugator run: tracking lost: the true position error never stayed below 0.5 m" in done.stderr
     # ... but the estimator's reported covariance now covers its error

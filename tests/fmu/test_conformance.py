@@ -1,4 +1,4 @@
-"""FMI 2.0 conformance of every built FMU (issue 4, "Standards conformance").
+"""FMI 2.0 conformance of every built FMU.
 
 Each check reads the FMU as another tool would: fmpy's validator, the raw
 modelDescription.xml, fmpy's own `simulate` command, and a plain fmpy

@@ -1,4 +1,4 @@
-"""Same system, parameters and seed: bit-identical results across runs and processes (issue 7).
+"""Same system, parameters and seed: bit-identical results across runs and processes.
 
 Each run is a separate ``subjugator run`` process; timeseries.csv holds every
 recorded signal with 17 significant digits (round-trip exact), so equal

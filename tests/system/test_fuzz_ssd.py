@@ -1,4 +1,4 @@
-"""Fuzzing the system-file reader and the pre-load validation (issue 7).
+"""Fuzzing the system-file reader and the pre-load validation.
 
 Mutants of systems/paper.ssd (bit flips, truncations, deleted and duplicated
 elements and attributes, changed attribute values), a fixed number of each

@@ -1,4 +1,4 @@
-"""Hardware in the loop on loopback (issue 5): the proxy FMU, hil-serve, a C board, faults.
+"""Hardware in the loop on loopback: the proxy FMU, hil-serve, a C board, faults.
 
 Every simulation runs in its own process (pythonfmu FMUs are loaded once
 per process).  The FMUs are built into a directory of this module, so the

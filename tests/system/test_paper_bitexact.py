@@ -1,5 +1,5 @@
 """systems/paper.ssd with the plant's effects at their defaults reproduces the committed
-results/paper/metrics.json to the bit: the effects (issue 12) change nothing when off."""
+results/paper/metrics.json to the bit: the plant's effects (current, biases, DVL, ...) change nothing when off."""
 from __future__ import annotations
 
 import json

@@ -1,4 +1,4 @@
-"""Issue 12, short acceptance checks (the full 300 s study is `make realism`): the
+"""The realism study's short acceptance checks (the full 300 s study is `make realism`): the
 adaptive EKF on the project's system files, each run in a fresh process.
 
 * systems/adaptive.ssd at hydro_scale 4: the global log scale converges to ln 4 within

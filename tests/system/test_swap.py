@@ -1,4 +1,4 @@
-"""Swapping a block with `subjugator run --replace` (issue 4, "Swapping a block").
+"""Swapping a block with `subjugator run --replace`.
 
 The swaps run on copies of the system files in a temporary tree whose
 build/fmus has every FMU except the controller. The system's own controller

@@ -140,7 +140,7 @@ def test_algorithm_reaches_every_run(tmp_path, controllers) -> None:
 
 
 def test_same_table_as_one_subjugator_run_process_per_run(grid_runs, tmp_path, controllers) -> None:
-    """Today's sweeps (before issue 16) ran `subjugator run` per run and read its files
+    """Sweeps once ran `subjugator run` per run and read its files
     back: the same rows, built that way, give the same table.csv bytes."""
     from orchestration.studies.grid import parse_grid, plan
     from orchestration.studies.run_summary import PATH_COLUMNS, path_metrics

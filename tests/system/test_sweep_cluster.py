@@ -1,5 +1,5 @@
 """A sweep on a Dask cluster of worker processes that share no filesystem with the
-client (issue 16), and on a cluster secured with TLS as Dask documents it.
+client, and on a cluster secured with TLS as Dask documents it.
 
 The client's files (system file, FMUs, output folder) live in a folder of their own.
 Every worker process, and every run process a worker starts, runs an audit hook

@@ -8,7 +8,7 @@ from helpers import subjugator
 
 
 def test_a_strong_current_with_the_papers_ekf_loses_the_path(tmp_path: Path) -> None:
-    """Issue 12: 0.2 m/s of current took the paper's loop 57 m off the path with status "ok"."""
+    """0.2 m/s of current takes the paper's loop about 57 m off the path: never status "ok"."""
     done = subjugator("run", "--no-plots", "--stop-time", "120", "--set", "plant.current_north=0.2",
                       "--out", str(tmp_path))
     metrics = json.loads((tmp_path / "metrics.json").read_text())

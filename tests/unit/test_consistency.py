@@ -14,8 +14,8 @@ from orchestration.reports.consistency import chi2_band, chi2_quantile, consiste
 @pytest.mark.parametrize("p, dof, exact, rel", [(0.025, 12, 4.4038, 6e-3), (0.975, 12, 23.3367, 2e-3),
                                                 (0.025, 240, 198.98, 5e-4), (0.975, 240, 284.80, 5e-4)])
 def test_chi_square_quantiles(p: float, dof: int, exact: float, rel: float) -> None:
-    """Against the exact quantiles (incomplete-gamma inversion, the issue-12 prototype's
-    stats.py), within what the module's docstring states."""
+    """Against the exact quantiles (incomplete-gamma inversion, as the realism prototype computed them,
+    docs/design/realism-prototype.md), within what the module's docstring states."""
     assert chi2_quantile(p, dof) == pytest.approx(exact, rel=rel)
 
 

@@ -1,5 +1,5 @@
 """A sweep's planning, statistics, tables, resume records and figure layout, without
-running anything (issue 16)."""
+running anything."""
 from __future__ import annotations
 
 import csv

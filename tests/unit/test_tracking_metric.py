@@ -1,4 +1,4 @@
-"""Tracking lost (issue 12, deliverable 4): a run whose vehicle leaves the path is not "ok"."""
+"""Tracking lost: a run whose vehicle leaves the path is not "ok"."""
 from __future__ import annotations
 
 import math
