@@ -36,17 +36,14 @@ from .allocation import DEFAULT_MODE, check_mode
 sliding_law_kernel = compiled_or_source(_sliding_law_kernel_source)
 
 #: Default gains, chosen once here (results/robustness/README.md, "SMC tuning under
-#: saturation", has the sweeps: results/robustness/smc_tuning_saturation/).  The
-#: earlier defaults (lambda 2 and 1 1/s, eta 20 N and 5 N.m, phi 0.02 m/s and
-#: 0.1 rad/s, bound 3, motors clipped one by one) reached the path in 7 s only
-#: because the clip threw the yaw moment away: the heading was 50-80 deg off until
-#: 7 s.  With the direction kept (allocation.py) the approach is what the surface
-#: asks for, so the surface and the reaching gains were tuned again with
-#: `subjugator sweep` on the paper's scenario with truth feedback on the Jacobi
-#: master, where ITAE is the approach alone and no sensor noise decides the
-#: ranking: the lowest ITAE with the heading within 10 deg by 3.7 s (0.3 s of margin
-#: on the issue's 4 s) and no motor reversal, with the ``pairs`` allocation
-#: (allocation.py).  The heading trades against ITAE: once the vehicle faces the
+#: saturation", has the sweeps: results/robustness/smc_tuning_saturation/, made by
+#: `subjugator study smc-tuning-pairs`).  Motors clipped one by one would throw the
+#: yaw moment away (the heading then stays 50-80 deg off for 7 s); with the direction
+#: kept (allocation.py) the approach is what the surface asks for.  The gains are
+#: chosen on the paper's scenario with truth feedback on the Jacobi master, where ITAE
+#: is the approach alone and no sensor noise decides the ranking: the lowest ITAE with
+#: the heading within 10 deg by 3.7 s (0.3 s of margin on a 4 s target) and no motor
+#: reversal, with the ``pairs`` allocation (allocation.py).  The heading trades against ITAE: once the vehicle faces the
 #: path's heading (east), the 6 m to the north are flown sideways on the sway pair
 #: (0.67 m/s top speed against 1.02 m/s ahead), so a later turn is a faster approach.
 #: The chosen point: ITAE 56.9 m s^2, heading within 10 deg at 3.69 s (truth
@@ -82,8 +79,8 @@ PHI = (0.2, 0.2, 0.2, 0.2, 0.2, 0.2)
 #: Bound on |true/nominal - 1| of the hydrodynamic terms that K must cover
 #: (eq 31).  1 covers true hydrodynamics from 0 to 2 times nominal: the paper's
 #: "under or over estimation of the dynamics by as much as half" (V), the range
-#: 0.5-2.  (3, the earlier default, covers 0-4, the range of Figures 8-9; the
-#: robustness study runs both, results/robustness/README.md.)
+#: 0.5-2.  (3 covers 0-4, the range of Figures 8-9; the robustness study runs both,
+#: results/robustness/README.md.)
 UNCERTAINTY_BOUND = 1.0
 #: Largest speed (m/s) and rate (rad/s) the sliding surface asks for on the way to
 #: the path (lim in eq 19, sliding_law_kernel.speed_limit); 0 is no limit (the

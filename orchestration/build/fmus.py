@@ -67,8 +67,8 @@ def bundled_modules(spec: FmuSource) -> set[Path]:
 
 #: The script the wrapper loads (resources/<Id>.py, named in slavemodule.txt).  It
 #: is imported once per process: our wrapper (orchestration/build/native) neither
-#: re-runs it at each fmi2Instantiate nor drops a reference to its namespace, as
-#: pythonfmu 0.7.0's binary did, so the Py_IncRef work-around is gone.
+#: re-runs it at each fmi2Instantiate nor drops a reference to its namespace (pythonfmu
+#: 0.7.0's own binary does both, docs/c_hosts.md), so the shim needs no Py_IncRef.
 SHIM = '''"""pythonfmu entry point of {identifier}; the model is in {package}/."""
 from {package}.{role}.{module} import {class_name}  # noqa: F401
 '''

@@ -38,8 +38,9 @@ HEADING_APPROACH_BAND_RAD = math.radians(10.0)
 #: The settling window ends with the first lap (s), as the paper's 11 s does.
 FIRST_LAP_S = 100.0
 #: Default bound on the true position error after settling (m): twice the settling band.  A
-#: vehicle farther from the path than this once it had reached it has lost the path (57 m
-#: off in a 0.2 m/s current was once reported "ok"); `subjugator run --tracking-bound`.
+#: vehicle farther from the path than this once it had reached it has lost the path (a
+#: 0.2 m/s current takes the paper's loop 57 m off, tests/system/test_tracking_lost.py);
+#: `subjugator run --tracking-bound`.
 TRACKING_BOUND_M = 1.0
 
 
