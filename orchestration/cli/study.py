@@ -98,8 +98,8 @@ def register(commands) -> None:
     study.add_argument("--seeds", type=int, default=None, metavar="N",
                        help="noise seeds per grid point instead of the study's (its sweeps only)")
     study.add_argument("--systems", default=str(SYSTEMS_DIRECTORY), metavar="DIR",
-                       help="where the study's system files are read; default: %(default)s")
+                       help="where the study's system files are read")
     study.add_argument("--fmu-dir", default=str(FMU_DIRECTORY), metavar="DIR",
-                       help="where FMU aliases (controller=pd) are found; default: %(default)s")
+                       help="where FMU aliases (controller=pd) are found")
     add_execution_options(study)
     study.set_defaults(handler=command_study)
