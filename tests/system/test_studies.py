@@ -122,12 +122,16 @@ def test_a_named_study_gives_the_tables_of_the_same_sweep(tmp_path, capsys) -> N
         assert (tmp_path / "study" / name).read_bytes() == (tmp_path / "sweep" / name).read_bytes()
     capsys.readouterr()
     assert main(["study", "montecarlo", *common, "--resume", "--out", str(tmp_path / "study")]) == 0
-    assert "16 runs, 0 failed, 16 kept from before" in capsys.readouterr().out
+    summary = capsys.readouterr().out      # 2 s runs have not settled: each is counted as off the path
+    assert "16 runs, 0 failed" in summary and "16 kept from before" in summary, summary
     assert (tmp_path / "study" / "table.csv").read_bytes() == (tmp_path / "sweep" / "table.csv").read_bytes()
 
 
 def _without_timing(path: Path) -> dict:
-    return {k: v for k, v in json.loads(path.read_text()).items() if k not in ("command", "wall_time_s")}
+    """metrics.json but what depends on the machine or the command; a study's runs record
+    what made them in the study's sweep.json, not in each run's ``provenance``."""
+    return {k: v for k, v in json.loads(path.read_text()).items()
+            if k not in ("command", "wall_time_s", "provenance")}
 
 
 def test_the_missions_write_what_subjugator_run_writes_locally_and_on_dask(tmp_path) -> None:
@@ -150,5 +154,8 @@ def test_the_missions_write_what_subjugator_run_writes_locally_and_on_dask(tmp_p
         assert (local / "timeseries.parquet").read_bytes() == (dask / "timeseries.parquet").read_bytes()
     survey = tmp_path / "local" / "survey"
     assert _without_timing(survey / "metrics.json") == _without_timing(tmp_path / "run" / "metrics.json")
-    assert (survey / "timeseries.parquet").read_bytes() == (tmp_path / "run" / "timeseries.parquet").read_bytes()
+    import pyarrow.parquet as pq      # the values; the run's file also carries its provenance as metadata
+    study_series, run_series = (pq.read_table(p / "timeseries.parquet") for p in (survey, tmp_path / "run"))
+    assert study_series.column_names == run_series.column_names
+    assert study_series.equals(run_series.replace_schema_metadata(None).cast(study_series.schema))
     assert sorted(p.name for p in survey.glob("*.png")) == sorted(p.name for p in (tmp_path / "run").glob("*.png"))
