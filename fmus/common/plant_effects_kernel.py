@@ -260,8 +260,8 @@ def effects_step(x, commands, steps, settings, flags, environment, force_draws, 
 
     Returns [state (12), held measurements (measured.shape[0]), applied (6), thrust (6),
     current NED (3), gyro bias (3), compass bias, current_gm (2)] and sample_groups'
-    integers.  The operations are those of the plant's earlier per-effect Python path, in
-    its order, so the outputs are its outputs bit for bit.  A state that is not finite is
+    integers.  The operations keep one fixed order, the one the plant's reference runs
+    pin bit for bit (tests/unit/test_plant_effects.py).  A state that is not finite is
     returned unwrapped, for the caller's message to name its value."""
     motors = commands.shape[0]                   # (bounds from shapes: the loops stay loops)
     limit, deadband, ratio = settings[THRUST_MAX], settings[DEADBAND], settings[REVERSE_RATIO]
