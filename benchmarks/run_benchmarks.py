@@ -6,7 +6,8 @@
 Every measurement runs in a fresh process (benchmarks/worker.py).  The
 full-scenario runs alternate master and in-process, so that both see the
 same machine load; their ratio is taken pair by pair.  The figures, the
-performance targets and whether each is met go to results.json and README.md.
+performance targets and whether each is met go to results.json and report.md
+(README.md beside them is the hand-written account of the results).
 """
 from __future__ import annotations
 
@@ -150,7 +151,7 @@ def write_readme(results: dict, out: Path, command: str) -> None:
     model_us = sum(results["inprocess_timed"]["do_step_median_us"].values())
     lines = (_head_lines(results, command) + _target_lines(results) + _step_lines(results)
              + scale.readme_lines(results.get("scale")) + _baseline_lines(results) + _what_it_would_take(results, steps, model_us))
-    (out / "README.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    (out / "report.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
 def _head_lines(results: dict, command: str) -> list[str]:
@@ -298,13 +299,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-sweep", action="store_true")
     parser.add_argument("--label", default=None, help="what was measured (e.g. the commit), kept in results.json")
     parser.add_argument("--baseline", default=None,
-                        help="results.json of an earlier measurement to compare with in README.md")
+                        help="results.json of an earlier measurement to compare with in report.md")
     parser.add_argument("--stop-time", type=float, default=None,
                         help="shorter runs for a quick check (the targets are for the default 300 s)")
     parser.add_argument("--fmu-dir", default=None,
                         help="take the four FMUs from here (default: build/fmus via systems/paper.ssd)")
     parser.add_argument("--readme-only", action="store_true",
-                        help="measure nothing: rewrite README.md from OUT/results.json (and --baseline)")
+                        help="measure nothing: rewrite report.md from OUT/results.json (and --baseline)")
     args = parser.parse_args(argv)
     command = "python -m benchmarks.run_benchmarks " + " ".join(shlex.quote(a) for a in (argv or sys.argv[1:]))
     out = Path(args.out)
@@ -325,7 +326,7 @@ def main(argv: list[str] | None = None) -> int:
         results["baseline"] = {"path": args.baseline, **_baseline_summary(json.loads(Path(args.baseline).read_text()))}
     write_json(results, out / "results.json")
     write_readme(results, out, command.strip())
-    print(f"{out / 'README.md'}")
+    print(f"{out / 'report.md'}")
     for key, verdict in results["targets"].items():
         print(f"  {key}: {verdict['value']:.3f} (target {verdict['target']}) {'met' if verdict['met'] else 'NOT met'}")
     return 0

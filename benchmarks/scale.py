@@ -195,7 +195,7 @@ def _verdict(verdict: dict) -> str:
 
 
 def readme_lines(result: dict | None) -> list[str]:
-    """results/benchmarks/README.md's section of these figures."""
+    """results/benchmarks/report.md's section of these figures."""
     if not result:
         return ["## Scale", "", "Not measured."]
     fl, whole, t = result["floor"], result["whole_run"], result["targets"]
