@@ -20,7 +20,9 @@ Process model per DOF i (paper eqs 9-11 with diagonal M and D, augmented):
     C_A(nu_r) nu_r = [omega x a ; v_r x a + omega x b], [a ; b] = sa M_A nu_r  (Fossen 2011 eq 6.43)
     eta_dot = J(eta) nu                                  (paper eq 3: R of eq 4, T of eq 5)
 
-Its analytic Jacobian is adaptive_flow_kernel_jacobian.py.
+Its analytic Jacobian is adaptive_flow_kernel.jacobian, in the kernel itself: exported
+from a wrapper around a function of a part, it took Pythran's front end 44 s instead of
+34, and g++ longer too.
 """
 import math
 
