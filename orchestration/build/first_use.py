@@ -56,10 +56,11 @@ def _build(compile_kernels: bool | None = None, fallback=None) -> BuildRecord:
 
 def _first_build() -> BuildRecord:
     from orchestration import catalog
-    from orchestration.build.kernels import KernelCompileError
+    from orchestration.build.kernels import KernelCompileError, compiling_enabled, find_kernels
     from orchestration.systems import write_system_files
-    say(f"first use: building the {len(catalog.FMU_SOURCES)} FMUs into {FMU_DIRECTORY} "
-        f"(compiling the model kernels takes a few minutes, once)")
+    missing = [k for k in find_kernels() if not k.twin.is_file()] if compiling_enabled() else []
+    compiling = f" (compiling {len(missing)} model kernels takes a few minutes, once)" if missing else ""
+    say(f"first use: building the {len(catalog.FMU_SOURCES)} FMUs into {FMU_DIRECTORY}{compiling}")
     try:
         record = _build()
     except KernelCompileError as error:

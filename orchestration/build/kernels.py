@@ -37,8 +37,9 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
-from orchestration.paths import DATA_ROOT, FMU_SOURCES_DIRECTORY
+from orchestration.paths import DATA_ROOT, FMU_SOURCES_DIRECTORY, FMU_SOURCES_PACKAGE
 from fmus.common import compiled
 from fmus.common.compiled import HASH_DIGITS, kernel_choice, twin_path
 
@@ -96,9 +97,12 @@ class Kernel:
         return twin_path(self.source)
 
     def name(self, root: Path = SOURCES) -> str:
-        """Dotted module name, e.g. ``fmus.common.rigid_body_kernel`` (relative to ``root``'s parent)."""
-        relative = self.source.resolve().relative_to(root.resolve().parent).with_suffix("")
-        return ".".join(relative.parts)
+        """Dotted module name: the import name of the toolkit's own kernels (e.g.
+        ``fmus.common.rigid_body_kernel``), else relative to ``root``'s parent."""
+        root = root.resolve()
+        relative = self.source.resolve().relative_to(root).with_suffix("")
+        package = FMU_SOURCES_PACKAGE if root == SOURCES.resolve() else root.name
+        return ".".join((package, *relative.parts))
 
 
 def is_kernel(path: Path) -> bool:
@@ -148,9 +152,11 @@ def _run_compiler(command: list[str], cwd: Path, environment: dict, name: str) -
     return subprocess.CompletedProcess(command, process.returncode, stdout, stderr)
 
 
-def compile_kernel(kernel: Kernel, root: Path = SOURCES) -> Path:
+def compile_kernel(kernel: Kernel, root: Path = SOURCES, python: str | None = None) -> Path:
     """Compile ``kernel`` unless its twin is already there; returns the twin.
 
+    ``python``: the interpreter that runs Pythran, by default this one (a wheel
+    build may compile with another one of the same Python, see setup.py).
     Pythran writes into a temporary directory beside the source (same file
     system), whose file is then renamed into place: a reader sees no
     half-written twin.  Twins of the same stem with other hashes are deleted.
@@ -162,7 +168,8 @@ def compile_kernel(kernel: Kernel, root: Path = SOURCES) -> Path:
             with tempfile.NamedTemporaryFile("w", suffix=".pythranrc", delete=False) as rc:
                 empty_rc = rc.name
             environment = {**os.environ, "PYTHRANRC": empty_rc}
-            command = [*PYTHRAN_COMMAND, *PYTHRAN_FLAGS, kernel.source.name, "-o", str(build / target.name)]
+            pythran = (python, "-m", "pythran.run") if python else PYTHRAN_COMMAND
+            command = [*pythran, *PYTHRAN_FLAGS, kernel.source.name, "-o", str(build / target.name)]
             try:
                 done = _run_compiler(command, kernel.source.parent, environment, kernel.name(root))
             finally:
@@ -184,17 +191,35 @@ def compile_kernel(kernel: Kernel, root: Path = SOURCES) -> Path:
 
 
 def compile_kernels(kernels: list[Kernel] | None = None, root: Path = SOURCES,
-                    workers: int | None = None) -> list[Path]:
+                    workers: int | None = None, progress: Callable[[str], None] | None = None,
+                    python: str | None = None) -> list[Path]:
     """Compile ``kernels`` (default: all under ``root``) in parallel; their twins.
 
     Every failure is reported, together, in one :class:`KernelCompileError`.
+    ``progress`` is given a line as each kernel starts compiling and as it is
+    ready (with its compile time, or that its twin was cached): a wheel build
+    prints them, since a compile takes minutes.  ``python``: as for :func:`compile_kernel`.
     """
     kernels = find_kernels(root) if kernels is None else kernels
     if not kernels:
         return []
     workers = workers or min(len(kernels), os.cpu_count() or 1)
+
+    def compile_one(kernel: Kernel) -> Path:
+        if progress is None:
+            return compile_kernel(kernel, root, python)
+        if kernel.twin.is_file():
+            twin = compile_kernel(kernel, root, python)
+            progress(f"{kernel.name(root)}: compiled twin cached ({twin.name})")
+            return twin
+        progress(f"{kernel.name(root)}: compiling")
+        start = time.perf_counter()
+        twin = compile_kernel(kernel, root, python)
+        progress(f"{kernel.name(root)}: compiled in {time.perf_counter() - start:.1f} s ({twin.name})")
+        return twin
+
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        futures = [pool.submit(compile_kernel, k, root) for k in kernels]
+        futures = [pool.submit(compile_one, k) for k in kernels]
     twins, failures = [], []
     for future in futures:
         try:
@@ -226,7 +251,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     start = time.perf_counter()
     try:
-        twins = compile_kernels(kernels, root)
+        twins = compile_kernels(kernels, root, progress=lambda line: print(line, flush=True))
     except KernelCompileError as error:
         print(error, file=sys.stderr)
         return 1
