@@ -9,13 +9,13 @@ FMUS := build/fmus/.built-stamp
 # (and recompiles it; its compiled twins are cached by content hash beside it).
 FMU_SOURCES := $(shell find fmus orchestration/build orchestration/catalog.py -name '*.py' -o -name '*.cpp' -o -name '*.hpp' 2>/dev/null)
 
-.PHONY: all setup build run missions test test-quick sweep sweep-bound tune-smc tune-smc-pairs montecarlo realism bench bench-adaptive bench-hil clean
+.PHONY: all setup build wheel run missions test test-quick sweep sweep-bound tune-smc tune-smc-pairs montecarlo realism bench bench-adaptive bench-hil clean
 
 all: run
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check -c constraints.txt -e '.[test]'
+	$(PY) -m pip install --quiet --disable-pip-version-check -c constraints.txt -e '.[test,build]'
 	touch $(STAMP)
 
 setup: $(STAMP)
@@ -25,6 +25,18 @@ $(FMUS): $(STAMP) $(FMU_SOURCES)
 	touch $(FMUS)
 
 build: $(FMUS)
+
+# A platform wheel for this machine and Python in dist/, the kernels compiled in and
+# repaired to a manylinux tag (setup.py; pip builds in the checkout, so the kernels'
+# twins that make build compiled are reused, and only missing ones compile).
+# SUBJUGATOR_KERNELS=python makes a pure-Python wheel instead (not repaired).
+wheel: $(STAMP)
+	rm -rf dist/unrepaired && rm -f dist/subjugator_fmi-*.whl
+	$(PY) -m pip wheel --no-deps --disable-pip-version-check --wheel-dir dist/unrepaired .
+	if [ "$$(uname)" = Linux ] && ls dist/unrepaired/*-linux_*.whl >/dev/null 2>&1; then \
+		$(PY) -m auditwheel repair --patcher none --wheel-dir dist dist/unrepaired/*-linux_*.whl; \
+	else mv dist/unrepaired/*.whl dist/; fi
+	rm -rf dist/unrepaired
 
 run: build
 	$(PY) -m orchestration.cli paper --out results/paper
@@ -48,7 +60,7 @@ test-quick: build
 	$(PY) -m pytest -q -m "unit or fmu"
 
 clean:
-	rm -rf build out
+	rm -rf build out dist
 	find fmus -name '*_[0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f][0-9a-f].*.so' -delete
 
 # The robustness study: the paper's hydrodynamic scales, SMC and PD, 300 s, with the EKF

@@ -1,0 +1,181 @@
+"""The distribution's layout and its compiled kernels: setuptools' hooks beside pyproject.toml.
+
+One import package.  The repository keeps the toolkit (orchestration/) and the
+FMU sources (fmus/) as two top-level folders; installed, they are one package,
+``subjugator``, with the FMU sources inside it as ``subjugator.fmus``, so that
+nothing generic (``fmus``, ``orchestration``) lands in site-packages.
+setuptools maps them (``package_dir``, the most specific entry first), in a
+wheel and in an editable install (``pip install -e .``) alike.
+
+Compiled kernels.  A wheel carries the Pythran twin of every kernel beside its
+source (``orchestration/build/kernels.py``), so an installed toolkit builds its
+FMUs at first use without compiling a kernel.  ``build_py`` compiles what is
+missing, in parallel, and reuses the twins cached by content hash beside the
+sources: from a checkout that has run ``make build`` nothing compiles; from an
+sdist every kernel does, during ``pip install`` (``pip -v`` shows each kernel
+as it starts and is ready).  Pythran 0.19 requires setuptools < 60 on Python
+3.11, and this build needs setuptools >= 77 (pyproject's metadata), so pip
+cannot put both into one build environment: unless Pythran is importable here
+(``--no-build-isolation``), the kernels compile with the interpreter of a
+private venv that has the project's pinned Pythran and numpy (about 20 s to
+make), only when a twin is missing.  The wheel is then a platform wheel
+(``cp311-cp311-linux_x86_64``; ``make wheel`` repairs it to a manylinux tag).
+``SUBJUGATOR_KERNELS=python`` builds a pure-Python wheel without twins, whose
+FMUs run the kernels as Python.  An editable install compiles nothing:
+``make build`` does, in place.
+
+Examples.  The wheel ships examples/api_tour.ipynb and api_tour.py as package
+data in ``subjugator/examples`` (``subjugator.paths.EXAMPLES_DIRECTORY``).
+"""
+from __future__ import annotations
+
+import contextlib
+import importlib
+import importlib.util
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import tomllib
+import venv
+from pathlib import Path
+from typing import Iterator
+
+from setuptools import setup
+from setuptools.command.build_py import build_py
+from setuptools.dist import Distribution
+
+ROOT = Path(__file__).resolve().parent
+PACKAGE = "subjugator"
+#: import package -> its folder in the repository
+LAYOUT = {PACKAGE: "orchestration", f"{PACKAGE}.fmus": "fmus"}
+#: What of examples/ the wheel ships, into subjugator/examples.
+EXAMPLES = ("*.ipynb", "*.py")
+
+
+def packages() -> list[str]:
+    """Every package of the layout: each folder with an ``__init__.py`` under a mapped folder."""
+    found = []
+    for name, folder in LAYOUT.items():
+        for init in sorted((ROOT / folder).rglob("__init__.py")):
+            relative = init.parent.relative_to(ROOT / folder)
+            if not any(part.startswith(".") or part == "__pycache__" for part in relative.parts):
+                found.append(".".join((name, *relative.parts)))
+    return found
+
+
+def toolkit_module(name: str):
+    """``subjugator.<name>`` imported from this source tree, which is not installed while
+    it is being built: the layout's packages are registered under their installed names."""
+    for package, folder in LAYOUT.items():
+        init = ROOT / folder / "__init__.py"
+        loaded = sys.modules.get(package)
+        if loaded is not None:
+            if Path(loaded.__file__).resolve() != init:
+                raise RuntimeError(f"building {ROOT}: {package} is already imported from {loaded.__file__}")
+            continue
+        spec = importlib.util.spec_from_file_location(package, init, submodule_search_locations=[str(init.parent)])
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[package] = module
+        spec.loader.exec_module(module)
+        parent, _, child = package.rpartition(".")
+        if parent:
+            setattr(sys.modules[parent], child, module)
+    return importlib.import_module(f"{PACKAGE}.{name}")
+
+
+def ships_kernels() -> bool:
+    """Whether this build compiles the kernels into the wheel (not with ``SUBJUGATOR_KERNELS=python``)."""
+    return toolkit_module("fmus.common.compiled").kernel_choice() != "python"
+
+
+def pinned(name: str) -> str:
+    """The requirement on ``name`` in pyproject.toml's dependencies (``pythran==0.19.0``)."""
+    dependencies = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]["dependencies"]
+    for requirement in dependencies:
+        if re.match(rf"{re.escape(name)}\b", requirement, re.IGNORECASE):
+            return requirement
+    raise RuntimeError(f"pyproject.toml pins no {name}")
+
+
+@contextlib.contextmanager
+def pythran_interpreter() -> Iterator[str]:
+    """An interpreter of this Python that imports Pythran and numpy: this one if it
+    does, else that of a temporary venv with the pinned releases.  pip's build
+    environment (PYTHONPATH) is kept out of that venv's processes while it is used."""
+    if importlib.util.find_spec("pythran") is not None:
+        yield sys.executable
+        return
+    with tempfile.TemporaryDirectory(prefix="subjugator-pythran-") as directory:
+        print(f"subjugator: making a venv with {pinned('pythran')} and {pinned('numpy')} "
+              f"to compile the kernels", flush=True)
+        saved = {name: os.environ.pop(name) for name in ("PYTHONPATH", "PYTHONHOME") if name in os.environ}
+        try:
+            venv.create(directory, with_pip=True)
+            python = str(Path(directory) / "bin" / "python")
+            subprocess.run([python, "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
+                            "--only-binary", ":all:", pinned("pythran"), pinned("numpy")], check=True)
+            yield python
+        finally:
+            os.environ.update(saved)
+
+
+class KernelDistribution(Distribution):
+    """A distribution with compiled kernels is not pure: its wheel is tagged for this
+    interpreter and platform (the twins' names carry EXT_SUFFIX), and installs into platlib."""
+
+    def has_ext_modules(self) -> bool:
+        return ships_kernels() or super().has_ext_modules()
+
+
+class BuildPackages(build_py):
+    """build_py that starts from an empty ``subjugator`` tree and adds the kernels'
+    compiled twins and the examples."""
+
+    def run(self) -> None:
+        if not self.editable_mode:
+            # build_py never removes what a previous build left (a module since moved or
+            # deleted would be shipped): the package tree is laid out afresh.
+            shutil.rmtree(Path(self.build_lib) / PACKAGE, ignore_errors=True)
+        super().run()
+        if self.editable_mode:
+            return
+        self.ship_examples()
+        if ships_kernels():
+            self.ship_kernels()
+
+    def ship_examples(self) -> None:
+        destination = Path(self.build_lib) / PACKAGE / "examples"
+        self.mkpath(str(destination))
+        for pattern in EXAMPLES:
+            for example in sorted((ROOT / "examples").glob(pattern)):
+                self.copy_file(str(example), str(destination / example.name))
+
+    def ship_kernels(self) -> None:
+        kernels = toolkit_module("build.kernels")
+        sources = ROOT / LAYOUT[f"{PACKAGE}.fmus"]
+        found = kernels.find_kernels(sources)
+        missing = [kernel for kernel in found if not kernel.twin.is_file()]
+        print(f"subjugator: {len(found)} kernels, {len(missing)} to compile with Pythran "
+              f"(minutes each, in parallel; the others' twins are cached beside their sources)", flush=True)
+        report = lambda line: print(f"subjugator: kernel {line}", flush=True)  # noqa: E731
+        try:
+            with contextlib.ExitStack() as stack:
+                python = stack.enter_context(pythran_interpreter()) if missing else None
+                twins = kernels.compile_kernels(found, sources, progress=report, python=python)
+        except kernels.KernelCompileError as error:
+            raise SystemExit(f"subjugator: {error}") from None
+        for twin in twins:
+            target = Path(self.build_lib, PACKAGE, "fmus", twin.relative_to(sources))
+            self.copy_file(str(twin), str(target))
+
+
+setup(
+    packages=packages(),
+    package_dir=LAYOUT,
+    distclass=KernelDistribution,
+    cmdclass={"build_py": BuildPackages},
+    options={"build": {"build_base": "build/setuptools"}},
+)
