@@ -1,9 +1,15 @@
-"""The toolkit as users install it: a wheel built from the checkout, installed into a
-fresh venv, run from a folder that is not the checkout.  It builds its FMUs and system
-files on first use into the user's data folder, never into site-packages.
+"""The toolkit as users install it: a platform wheel built from the checkout (as
+``make wheel`` builds it, auditwheel's repair included), installed into a fresh venv,
+run from a folder that is not the checkout.  It installs one import package,
+``subjugator``, carries every kernel compiled, and builds its FMUs and system files
+on first use into the user's data folder, never into site-packages, compiling no
+kernel.
 
-The fresh venv takes the pinned dependencies from the project's venv (a .pth file), so
-that the test installs only our wheel and needs no network beyond building it."""
+The wheel is built in the checkout, as pip builds a local folder: the kernels' twins
+that ``make build`` compiled (cached by content hash beside their sources) go into
+it as they are, and only a missing one compiles.  The fresh venv takes the pinned
+dependencies from the project's venv (a .pth file), so that the test installs only
+our wheel."""
 from __future__ import annotations
 
 import json
@@ -11,76 +17,175 @@ import os
 import subprocess
 import sys
 import sysconfig
+import time
 import venv
+import zipfile
 from pathlib import Path
 
 import pytest
 
+from orchestration.build.kernels import find_kernels
 from orchestration.build.native import wrapper
 from orchestration.catalog import FMU_SOURCES
-from orchestration.paths import REPO
+from orchestration.paths import FMU_SOURCES_DIRECTORY, REPO
+
+#: The import names the wheel must not install (the repository's folder names).
+FOLDER_NAMES = ("orchestration", "fmus")
+EXAMPLES = ("api_tour.ipynb", "api_tour.py")
 
 
 @pytest.fixture(scope="module")
-def installed(tmp_path_factory) -> dict:
-    root = tmp_path_factory.mktemp("installed")
-    wheels = root / "wheels"
+def wheel(tmp_path_factory) -> Path:
+    """The wheel of ``make wheel``: pip wheel, then auditwheel repair."""
+    root = tmp_path_factory.mktemp("wheel")
     built = subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--wheel-dir",
-                            str(wheels), str(REPO)], capture_output=True, text=True, timeout=600)
+                            str(root / "unrepaired"), str(REPO)], capture_output=True, text=True, timeout=1200)
     assert built.returncode == 0, built.stderr
-    (wheel,) = wheels.glob("subjugator_fmi-*.whl")
+    (unrepaired,) = (root / "unrepaired").glob("subjugator_fmi-*.whl")
+    repaired = subprocess.run([sys.executable, "-m", "auditwheel", "repair", "--patcher", "none",
+                               "--wheel-dir", str(root), str(unrepaired)], capture_output=True, text=True,
+                              timeout=300)
+    assert repaired.returncode == 0, repaired.stderr
+    (wheel,) = root.glob("subjugator_fmi-*.whl")
+    return wheel
+
+
+@pytest.fixture(scope="module")
+def installed(wheel, tmp_path_factory) -> dict:
+    root = tmp_path_factory.mktemp("installed")
     environment = root / "venv"
     venv.create(environment, with_pip=False)
-    site = Path(sysconfig.get_path("purelib", vars={"base": str(environment)}))
+    site = Path(sysconfig.get_path("platlib", vars={"platbase": str(environment), "base": str(environment)}))
     (site / "project_dependencies.pth").write_text(sysconfig.get_path("purelib") + "\n")
     python = environment / "bin" / "python"
     done = subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install", "--quiet", "--no-deps",
                            str(wheel)], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     home = root / "home"
-    env = {**os.environ, "SUBJUGATOR_HOME": str(home), "SUBJUGATOR_KERNELS": "python"}  # no Pythran: fast
+    # pythran: every kernel must load its compiled twin, or the FMU fails (fmus/common/compiled.py).
+    env = {**os.environ, "SUBJUGATOR_HOME": str(home), "SUBJUGATOR_KERNELS": "pythran"}
     work = root / "elsewhere"
     work.mkdir()
     return {"python": python, "script": environment / "bin" / "subjugator", "home": home, "env": env,
             "work": work, "site": site}
 
 
-def _run(installed: dict, *args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([str(installed["script"]), *args], cwd=installed["work"], env=installed["env"],
+def _run(installed: dict, *args: str, env: dict | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([str(installed["script"]), *args], cwd=installed["work"], env=env or installed["env"],
                           capture_output=True, text=True, timeout=600)
 
 
-def test_the_wheel_holds_the_sources_and_no_compiled_or_built_files(installed) -> None:
-    package = installed["site"] / "orchestration"
-    shipped = {p.name for p in (package / "build" / "native").iterdir()}
-    assert {p.name for p in wrapper.sources()} <= shipped       # every .cpp and .hpp of the wrapper
-    assert not list(installed["site"].glob("fmus/**/*.so")) and not (installed["site"] / "build").exists()
+def _python(installed: dict, code: str) -> subprocess.CompletedProcess:
+    return subprocess.run([str(installed["python"]), "-c", code], cwd=installed["work"], env=installed["env"],
+                          capture_output=True, text=True, timeout=600)
 
 
-def test_an_installed_toolkit_runs_from_anywhere_building_its_fmus_once(installed) -> None:
+def _package_files(installed: dict) -> set[Path]:
+    return {p for p in (installed["site"] / "subjugator").rglob("*") if "__pycache__" not in p.parts}
+
+
+@pytest.fixture(scope="module")
+def first_use(installed) -> dict:
+    """The installation's first `subjugator run` (it builds the FMUs) and a later one, timed."""
+    before = _package_files(installed)
+    start = time.perf_counter()
     first = _run(installed, "run", "--stop-time", "2", "--tracking-bound", "inf", "--no-plots", "--out", "first")
+    first_seconds = time.perf_counter() - start
+    start = time.perf_counter()
+    later = _run(installed, "run", "--stop-time", "2", "--tracking-bound", "inf", "--no-plots", "--out", "later")
+    later_seconds = time.perf_counter() - start
+    print(f"first subjugator run {first_seconds:.2f} s, a later one {later_seconds:.2f} s")
+    return {"first": first, "later": later, "first_seconds": first_seconds, "later_seconds": later_seconds,
+            "added_to_package": _package_files(installed) - before}
+
+
+def test_the_wheel_installs_one_import_package_subjugator(wheel) -> None:
+    with zipfile.ZipFile(wheel) as archive:
+        names = archive.namelist()
+        (top_level,) = [n for n in names if n.endswith(".dist-info/top_level.txt")]
+        declared = archive.read(top_level).decode().split()
+    tops = {n.split("/")[0] for n in names if not n.split("/")[0].endswith(".dist-info")}
+    assert tops == {"subjugator"} and declared == ["subjugator"], (tops, declared)
+    assert "subjugator/fmus/common/compiled.py" in names and "subjugator/api.py" in names
+
+
+def test_the_wheel_is_a_manylinux_wheel_for_this_python(wheel) -> None:
+    interpreter = f"cp{sys.version_info.major}{sys.version_info.minor}"
+    python_tag, abi_tag, platform_tag = wheel.name.removesuffix(".whl").split("-")[-3:]
+    assert (python_tag, abi_tag) == (interpreter, interpreter)
+    assert platform_tag.startswith("manylinux_") and platform_tag.endswith("_x86_64"), platform_tag
+
+
+def test_the_wheel_carries_each_kernel_compiled_as_its_source_hashes(wheel) -> None:
+    """Each kernel's current twin beside its source, no other compiled file, no FMU."""
+    with zipfile.ZipFile(wheel) as archive:
+        compiled = {n for n in archive.namelist() if n.endswith((".so", ".pyd"))}
+        names = set(archive.namelist())
+    expected = {f"subjugator/fmus/{k.twin.relative_to(FMU_SOURCES_DIRECTORY).as_posix()}" for k in find_kernels()}
+    assert expected and compiled == expected
+    assert {f"subjugator/build/native/{p.name}" for p in wrapper.sources()} <= names   # every .cpp and .hpp
+    assert not [n for n in names if n.endswith(".fmu")]
+
+
+def test_subjugator_imports_in_the_fresh_venv_and_the_folder_names_do_not(installed) -> None:
+    done = _python(installed, "import subjugator.api, subjugator.fmus.common.compiled as c; print(c.__file__)")
+    assert done.returncode == 0, done.stderr
+    assert Path(done.stdout.strip()).is_relative_to(installed["site"] / "subjugator" / "fmus")
+    for name in FOLDER_NAMES:
+        refused = _python(installed, f"import {name}")
+        assert refused.returncode != 0 and f"No module named '{name}'" in refused.stderr, (name, refused.stderr)
+
+
+def test_the_examples_are_installed_where_paths_says(installed) -> None:
+    done = _python(installed, "from subjugator.paths import EXAMPLES_DIRECTORY; print(EXAMPLES_DIRECTORY)")
+    assert done.returncode == 0, done.stderr
+    directory = Path(done.stdout.strip())
+    assert directory == installed["site"] / "subjugator" / "examples"
+    for name in EXAMPLES:
+        assert (directory / name).read_bytes() == (REPO / "examples" / name).read_bytes(), name
+
+
+def test_the_first_run_builds_the_fmus_once_from_the_shipped_kernels(installed, first_use) -> None:
+    first, later = first_use["first"], first_use["later"]
     assert first.returncode == 0, first.stderr
     assert f"first use: building the {len(FMU_SOURCES)} FMUs into" in first.stderr
+    assert later.returncode == 0 and "first use" not in later.stderr, later.stderr
     home = installed["home"]
-    assert sorted(p.name for p in (home / "build" / "fmus").glob("*.fmu")) == sorted(
-        f"{s.model_identifier}.fmu" for s in FMU_SOURCES)
+    built = sorted((home / "build" / "fmus").glob("*.fmu"))
+    assert [p.name for p in built] == sorted(f"{s.model_identifier}.fmu" for s in FMU_SOURCES)
     assert (home / "systems" / "paper.ssd").is_file()
     metrics = json.loads((installed["work"] / "first" / "metrics.json").read_text())
     assert metrics["status"] == "ok" and metrics["steps"] == 200
-    again = _run(installed, "run", "--stop-time", "2", "--tracking-bound", "inf", "--no-plots", "--replace",
-                 "controller=pd", "--out", "again")
-    assert again.returncode == 0 and "first use" not in again.stderr, again.stderr
+
+
+def test_the_first_run_compiles_no_kernel(installed, first_use) -> None:
+    """Nothing was added to the installed package (a compiled kernel would be), the
+    FMUs carry the shipped twins, and the run's kernels loaded them (SUBJUGATOR_KERNELS=pythran
+    fails a kernel that has none; the FMUs log which run compiled)."""
+    assert first_use["first"].returncode == 0, first_use["first"].stderr
+    assert not first_use["added_to_package"], sorted(map(str, first_use["added_to_package"]))
+    shipped = {p.name for p in (installed["site"] / "subjugator" / "fmus").rglob("*.so")}
+    carried = set()
+    for fmu in (installed["home"] / "build" / "fmus").glob("*.fmu"):
+        with zipfile.ZipFile(fmu) as archive:
+            carried |= {Path(n).name for n in archive.namelist() if n.startswith("resources/") and n.endswith(".so")}
+    assert shipped and carried == shipped
+    log = (installed["work"] / "first" / "fmu_log.txt").read_text()
+    for role in ("controller", "plant", "estimator"):
+        assert f"{role}: compiled kernels:" in log, log
+    assert "runs on the Python source" not in log, log
+
+
+def test_the_api_of_an_installed_toolkit(installed, first_use) -> None:
+    code = "from subjugator import api; r = api.simulate('paper', stop_time=1); print(r.ok, r.metrics['steps'])"
+    done = _python(installed, code)
+    assert done.returncode == 0 and done.stdout.split() == ["True", "100"], done.stderr
     assert _run(installed, "--version").stdout.startswith("subjugator 1.")
 
 
-def test_build_writes_into_the_data_folder_not_site_packages(installed) -> None:
-    done = _run(installed, "build", "--no-compile")
+def test_build_writes_into_the_data_folder_not_site_packages(installed, first_use) -> None:
+    """Last: it rebuilds the FMUs (without twins) in the data folder the runs above used."""
+    without_twins = {k: v for k, v in installed["env"].items() if k != "SUBJUGATOR_KERNELS"}
+    done = _run(installed, "build", "--no-compile", env=without_twins)
     assert done.returncode == 0, done.stderr
     assert all(Path(line).is_relative_to(installed["home"]) for line in done.stdout.split())
-
-
-def test_the_api_of_an_installed_toolkit(installed) -> None:
-    code = "from orchestration import api; r = api.simulate('paper', stop_time=1); print(r.ok, r.metrics['steps'])"
-    done = subprocess.run([str(installed["python"]), "-c", code], cwd=installed["work"], env=installed["env"],
-                          capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0 and done.stdout.split() == ["True", "100"], done.stderr
