@@ -67,8 +67,9 @@ def packages() -> list[str]:
 
 
 def toolkit_module(name: str):
-    """``subjugator.<name>`` imported from this source tree, which is not installed while
-    it is being built: the layout's packages are registered under their installed names."""
+    """The module ``name`` (``subjugator.build.kernels``) imported from this source tree, which
+    is not installed while it is being built: the layout's packages are registered under their
+    installed names."""
     for package, folder in LAYOUT.items():
         init = ROOT / folder / "__init__.py"
         loaded = sys.modules.get(package)
@@ -83,12 +84,12 @@ def toolkit_module(name: str):
         parent, _, child = package.rpartition(".")
         if parent:
             setattr(sys.modules[parent], child, module)
-    return importlib.import_module(f"{PACKAGE}.{name}")
+    return importlib.import_module(name)
 
 
 def ships_kernels() -> bool:
     """Whether this build compiles the kernels into the wheel (not with ``SUBJUGATOR_KERNELS=python``)."""
-    return toolkit_module("fmus.common.compiled").kernel_choice() != "python"
+    return toolkit_module(f"{PACKAGE}.fmus.common.compiled").kernel_choice() != "python"
 
 
 def pinned(name: str) -> str:
@@ -154,7 +155,7 @@ class BuildPackages(build_py):
                 self.copy_file(str(example), str(destination / example.name))
 
     def ship_kernels(self) -> None:
-        kernels = toolkit_module("build.kernels")
+        kernels = toolkit_module(f"{PACKAGE}.build.kernels")
         sources = ROOT / LAYOUT[f"{PACKAGE}.fmus"]
         found = kernels.find_kernels(sources)
         missing = [kernel for kernel in found if not kernel.twin.is_file()]
