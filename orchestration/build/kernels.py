@@ -33,6 +33,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -204,18 +205,23 @@ def compile_kernels(kernels: list[Kernel] | None = None, root: Path = SOURCES,
     if not kernels:
         return []
     workers = workers or min(len(kernels), os.cpu_count() or 1)
+    lock = threading.Lock()
+
+    def report(line: str) -> None:
+        with lock:                        # one line at a time from the compiling threads
+            progress(line)
 
     def compile_one(kernel: Kernel) -> Path:
         if progress is None:
             return compile_kernel(kernel, root, python)
         if kernel.twin.is_file():
             twin = compile_kernel(kernel, root, python)
-            progress(f"{kernel.name(root)}: compiled twin cached ({twin.name})")
+            report(f"{kernel.name(root)}: compiled twin cached ({twin.name})")
             return twin
-        progress(f"{kernel.name(root)}: compiling")
+        report(f"{kernel.name(root)}: compiling")
         start = time.perf_counter()
         twin = compile_kernel(kernel, root, python)
-        progress(f"{kernel.name(root)}: compiled in {time.perf_counter() - start:.1f} s ({twin.name})")
+        report(f"{kernel.name(root)}: compiled in {time.perf_counter() - start:.1f} s ({twin.name})")
         return twin
 
     with ThreadPoolExecutor(max_workers=workers) as pool:
