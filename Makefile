@@ -9,7 +9,7 @@ FMUS := build/fmus/.built-stamp
 # (and recompiles it; its compiled twins are cached by content hash beside it).
 FMU_SOURCES := $(shell find fmus orchestration/build orchestration/catalog.py -name '*.py' -o -name '*.cpp' -o -name '*.hpp' 2>/dev/null)
 
-.PHONY: all setup build wheel run missions test test-quick sweep sweep-bound tune-smc tune-smc-pairs montecarlo realism bench bench-adaptive bench-hil clean
+.PHONY: all setup build wheel sdist run missions test test-quick sweep sweep-bound tune-smc tune-smc-pairs montecarlo realism bench bench-adaptive bench-hil clean
 
 all: run
 
@@ -37,6 +37,12 @@ wheel: $(STAMP)
 		$(PY) -m auditwheel repair --patcher none --wheel-dir dist dist/unrepaired/*-linux_*.whl; \
 	else mv dist/unrepaired/*.whl dist/; fi
 	rm -rf dist/unrepaired
+
+# The source distribution in dist/: installing it compiles every kernel (setup.py),
+# in parallel; pip -v shows each as it starts and is ready.
+sdist: $(STAMP)
+	rm -f dist/subjugator_fmi-*.tar.gz
+	$(PY) -m build --sdist --outdir dist .
 
 run: build
 	$(PY) -m orchestration.cli paper --out results/paper
