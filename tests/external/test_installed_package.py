@@ -12,8 +12,10 @@ dependencies from the project's venv (a .pth file), so that the test installs on
 our wheel."""
 from __future__ import annotations
 
+import ast
 import json
 import os
+import resource
 import subprocess
 import sys
 import sysconfig
@@ -84,19 +86,46 @@ def _package_files(installed: dict) -> set[Path]:
     return {p for p in (installed["site"] / "subjugator").rglob("*") if "__pycache__" not in p.parts}
 
 
+def _timed(installed: dict, *args: str) -> tuple[subprocess.CompletedProcess, float, float]:
+    """A `subjugator` run, its wall time and the CPU time of its process tree (the
+    compilers it waits for included), both in seconds."""
+    cpu = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    done = _run(installed, *args)
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return done, wall, (after.ru_utime - cpu.ru_utime) + (after.ru_stime - cpu.ru_stime)
+
+
 @pytest.fixture(scope="module")
 def first_use(installed) -> dict:
     """The installation's first `subjugator run` (it builds the FMUs) and a later one, timed."""
     before = _package_files(installed)
-    start = time.perf_counter()
-    first = _run(installed, "run", "--stop-time", "2", "--tracking-bound", "inf", "--no-plots", "--out", "first")
-    first_seconds = time.perf_counter() - start
-    start = time.perf_counter()
-    later = _run(installed, "run", "--stop-time", "2", "--tracking-bound", "inf", "--no-plots", "--out", "later")
-    later_seconds = time.perf_counter() - start
-    print(f"first subjugator run {first_seconds:.2f} s, a later one {later_seconds:.2f} s")
-    return {"first": first, "later": later, "first_seconds": first_seconds, "later_seconds": later_seconds,
-            "added_to_package": _package_files(installed) - before}
+    first, first_wall, first_cpu = _timed(installed, "run", "--stop-time", "2", "--tracking-bound", "inf", "--no-plots", "--out", "first")
+    later, later_wall, later_cpu = _timed(installed, "run", "--stop-time", "2", "--tracking-bound", "inf", "--no-plots", "--out", "later")
+    print(f"first subjugator run {first_wall:.2f} s ({first_cpu:.2f} s CPU), "
+          f"a later one {later_wall:.2f} s ({later_cpu:.2f} s CPU)")
+    return {"first": first, "later": later, "added_to_package": _package_files(installed) - before}
+
+
+def _imported_top_levels(path: Path) -> set[str]:
+    names = set()
+    for node in ast.walk(ast.parse(path.read_bytes())):
+        if isinstance(node, ast.Import):
+            names.update(alias.name.split(".")[0] for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names.add(node.module.split(".")[0])
+    return names
+
+
+def test_no_module_imports_the_folder_names() -> None:
+    """In the checkout ``fmus`` and ``orchestration`` also import (the checkout is on
+    sys.path), as second copies of modules that an installed toolkit does not have:
+    every import goes through ``subjugator``."""
+    folders = ("orchestration", "fmus", "tests", "benchmarks", "examples")
+    offenders = sorted(str(p.relative_to(REPO)) for folder in folders for p in (REPO / folder).rglob("*.py")
+                       if "__pycache__" not in p.parts and _imported_top_levels(p) & set(FOLDER_NAMES))
+    assert not offenders, offenders
 
 
 def test_the_wheel_installs_one_import_package_subjugator(wheel) -> None:

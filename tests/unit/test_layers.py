@@ -17,7 +17,7 @@ from pythonfmu import Fmi2Slave
 from fmus.common.compiled import kernel_dependencies
 from orchestration.build.kernels import find_kernels, is_kernel
 from orchestration.catalog import FMU_SOURCES, model_class
-from orchestration.paths import FMU_SOURCES_DIRECTORY
+from orchestration.paths import FMU_SOURCES_DIRECTORY, FMU_SOURCES_PACKAGE
 
 SOURCES = FMU_SOURCES_DIRECTORY
 FMI_BASE = ("fmi_slave.py", "fmi_variables.py", "fmi_model_description.py")
@@ -33,7 +33,9 @@ def modules() -> list[Path]:
 
 
 def dotted(path: Path) -> str:
-    return ".".join(path.relative_to(SOURCES.parent).with_suffix("").parts)
+    """The import name of the module at ``path``, as the toolkit imports it (a module imported
+    under a second name would be a second copy, with classes of its own)."""
+    return ".".join((FMU_SOURCES_PACKAGE, *path.relative_to(SOURCES).with_suffix("").parts))
 
 
 def absolute_imports(path: Path) -> set[str]:
