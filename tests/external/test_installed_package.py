@@ -40,8 +40,10 @@ EXAMPLES = ("api_tour.ipynb", "api_tour.py")
 def wheel(tmp_path_factory) -> Path:
     """The wheel of ``make wheel``: pip wheel, then auditwheel repair."""
     root = tmp_path_factory.mktemp("wheel")
+    compiled = {k: v for k, v in os.environ.items() if k != "SUBJUGATOR_KERNELS"}   # =python: a pure wheel
     built = subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--wheel-dir",
-                            str(root / "unrepaired"), str(REPO)], capture_output=True, text=True, timeout=1200)
+                            str(root / "unrepaired"), str(REPO)], capture_output=True, text=True, timeout=1200,
+                           env=compiled)
     assert built.returncode == 0, built.stderr
     (unrepaired,) = (root / "unrepaired").glob("subjugator_fmi-*.whl")
     repaired = subprocess.run([sys.executable, "-m", "auditwheel", "repair", "--patcher", "none",
