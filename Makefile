@@ -21,7 +21,7 @@ $(STAMP): pyproject.toml constraints.txt
 setup: $(STAMP)
 
 $(FMUS): $(STAMP) $(FMU_SOURCES)
-	$(PY) -m orchestration.cli build
+	$(PY) -m subjugator.cli build
 	touch $(FMUS)
 
 build: $(FMUS)
@@ -45,12 +45,12 @@ sdist: $(STAMP)
 	$(PY) -m build --sdist --outdir dist .
 
 run: build
-	$(PY) -m orchestration.cli paper --out results/paper
+	$(PY) -m subjugator.cli paper --out results/paper
 
 # The studies (orchestration/studies/catalogue/, `subjugator study --list`): every run in
 # a run process, on all cores; add --workers N, --scheduler ADDRESS (Dask) or --resume
 # through STUDY_OPTIONS, e.g. `make realism STUDY_OPTIONS=--resume`.
-STUDY := $(PY) -m orchestration.cli study
+STUDY := $(PY) -m subjugator.cli study
 STUDY_OPTIONS ?=
 
 # The mission systems (square, station keeping, depth steps, survey), EKF in the loop,

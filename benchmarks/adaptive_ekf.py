@@ -26,7 +26,7 @@ from statistics import median
 
 import numpy as np
 
-from orchestration.paths import REPO
+from subjugator.paths import REPO
 
 #: A 300 s realistic run within this factor of the paper run's wall time.
 TARGET_RATIO = 1.5
@@ -35,15 +35,15 @@ TARGET_RATIO = 1.5
 def record_inputs(steps: int) -> dict[str, np.ndarray]:
     """The estimator's inputs over ``steps`` steps of systems/realistic.ssd (in-process):
     the replayed inputs of every estimator timed here."""
-    from orchestration.engine.inprocess import InProcessSimulation
-    from orchestration.project_fmus import project_model_class
-    from orchestration.ssp import read_ssd
+    from subjugator.engine.inprocess import InProcessSimulation
+    from subjugator.project_fmus import project_model_class
+    from subjugator.ssp import read_ssd
     result = InProcessSimulation(read_ssd(REPO / "systems" / "realistic.ssd"), stop_time=0.01 * steps,
                                  model_classes=project_model_class).run()
     if not result.ok:
         raise RuntimeError(f"recording the inputs failed: {result.error}")
-    from fmus.common.measurement import COUNTER_NAMES, DVL_NAMES, MEASUREMENT_NAMES
-    from fmus.common.vehicle import MOTOR_NAMES
+    from subjugator.fmus.common.measurement import COUNTER_NAMES, DVL_NAMES, MEASUREMENT_NAMES
+    from subjugator.fmus.common.vehicle import MOTOR_NAMES
 
     def take(names, source: str) -> np.ndarray:
         return np.column_stack([result.column(f"{source}.{n}") for n in names])[1:]
@@ -80,9 +80,9 @@ def time_slave(cls, integer: dict, inputs: dict, use_dvl: bool) -> dict:
 
 def _filter_step(preset: int, inputs: dict, use_dvl: bool) -> tuple[float, int]:
     """CPU time per step of AdaptiveEKF.step alone (kernel + numpy layer), same inputs."""
-    from fmus.common.measurement import GROUP_NAMES, MEASURED_STATES, NOISE_STD
-    from fmus.common.vehicle import NOMINAL
-    from fmus.estimator.adaptive_kalman import GROUP_ROWS, PRESETS, AdaptiveEKF
+    from subjugator.fmus.common.measurement import GROUP_NAMES, MEASURED_STATES, NOISE_STD
+    from subjugator.fmus.common.vehicle import NOMINAL
+    from subjugator.fmus.estimator.adaptive_kalman import GROUP_ROWS, PRESETS, AdaptiveEKF
     ekf = AdaptiveEKF(PRESETS[preset], NOMINAL, np.array([NOISE_STD[n] for n in MEASURED_STATES]), 0.01,
                       np.zeros(12), np.array((0.01,) * 6 + (0.1,) * 3 + (0.02,) * 3))
     counts = inputs["counts"]
@@ -103,8 +103,8 @@ def _filter_step(preset: int, inputs: dict, use_dvl: bool) -> tuple[float, int]:
 
 def measure_steps(steps: int) -> dict:
     os.environ.setdefault("SUBJUGATOR_KERNELS", "pythran")
-    from fmus.estimator.adaptive_ekf_fmu import PRESET_NAMES, SubjugatorAdaptiveEKF
-    from fmus.estimator.ekf_fmu import SubjugatorEKF
+    from subjugator.fmus.estimator.adaptive_ekf_fmu import PRESET_NAMES, SubjugatorAdaptiveEKF
+    from subjugator.fmus.estimator.ekf_fmu import SubjugatorEKF
     inputs = record_inputs(steps)
     out = {"paper_ekf": time_slave(SubjugatorEKF, {}, inputs, False)}
     for preset, name in enumerate(PRESET_NAMES):

@@ -13,7 +13,7 @@ import sys
 
 import numpy as np
 
-from orchestration.reports.files import read_timeseries
+from subjugator.reports.files import read_timeseries
 
 KEY_SIGNALS = ("plant.x", "plant.y", "plant.z", "estimator.x", "estimator.y",
                "controller.f_xL", "controller.f_xR", "controller.f_yT", "controller.f_yB",

@@ -34,9 +34,9 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))      # run as a script from anywhere
-from fmus.controller.hil_proxy_fmu import DEADLINE, MAX_MISS_SHARE, MISS_WINDOW  # noqa: E402  (its defaults)
-from orchestration.paths import REPO  # noqa: E402
-from orchestration.process import subjugator_command  # noqa: E402
+from subjugator.fmus.controller.hil_proxy_fmu import DEADLINE, MAX_MISS_SHARE, MISS_WINDOW  # noqa: E402  (its defaults)
+from subjugator.paths import REPO  # noqa: E402
+from subjugator.process import subjugator_command  # noqa: E402
 
 P99_LATENESS_LIMIT_S = 0.002      # the target
 #: Real-time priority with --fifo: above every normal process, below the kernel's own threads (50).

@@ -19,9 +19,9 @@ os.environ.setdefault("SUBJUGATOR_KERNELS", "pythran")
 
 import numpy as np  # noqa: E402
 
-from fmus.common.plant_effects import REALISTIC  # noqa: E402
-from fmus.plant.plant_fmu import SubjugatorPlant  # noqa: E402
-from orchestration.engine.inprocess import ModelUnit  # noqa: E402
+from subjugator.fmus.common.plant_effects import REALISTIC  # noqa: E402
+from subjugator.fmus.plant.plant_fmu import SubjugatorPlant  # noqa: E402
+from subjugator.engine.inprocess import ModelUnit  # noqa: E402
 
 H = 0.01
 #: The configurations timed: name -> parameters.

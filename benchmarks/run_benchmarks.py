@@ -19,8 +19,8 @@ import sys
 from pathlib import Path
 from statistics import median
 
-from orchestration.paths import REPO
-from orchestration.reports.files import write_json
+from subjugator.paths import REPO
+from subjugator.reports.files import write_json
 
 from . import scale
 from .machine import describe
@@ -49,10 +49,10 @@ def _worker(mode: str, fmu_dir: str | None, stop_time: float | None = None) -> d
 
 def _kernel_backends() -> list[str]:
     """How the model kernels run here: compiled twins or their Python sources (fmus/common/compiled.py)."""
-    from fmus.common.compiled import describe as describe_kernel
-    from fmus.common.kinematics import rigid_body_kernel
-    from fmus.controller.sliding_mode import sliding_law_kernel
-    from fmus.estimator.kalman import kalman_flow_kernel
+    from subjugator.fmus.common.compiled import describe as describe_kernel
+    from subjugator.fmus.common.kinematics import rigid_body_kernel
+    from subjugator.fmus.controller.sliding_mode import sliding_law_kernel
+    from subjugator.fmus.estimator.kalman import kalman_flow_kernel
     return [describe_kernel(k) for k in (rigid_body_kernel, kalman_flow_kernel, sliding_law_kernel)]
 
 

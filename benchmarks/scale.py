@@ -33,9 +33,9 @@ import time
 from pathlib import Path
 from statistics import median
 
-from orchestration.paths import PAPER_SYSTEM, REPO
-from orchestration.process import subjugator_command
-from orchestration.studies.catalogue.bench_throughput import STUDY as THROUGHPUT
+from subjugator.paths import PAPER_SYSTEM, REPO
+from subjugator.process import subjugator_command
+from subjugator.studies.catalogue.bench_throughput import STUDY as THROUGHPUT
 
 #: The scale targets on this 2-core machine.
 TARGET_SWEEP_RUNS_PER_MIN = 45.0
@@ -76,8 +76,8 @@ def _worker(system: Path | None) -> dict:
 
 
 def floor(scratch: Path, repeats: int) -> dict:
-    from orchestration.build.stand_ins import build_stand_in_system
-    from orchestration.ssp import read_ssd
+    from subjugator.build.stand_ins import build_stand_in_system
+    from subjugator.ssp import read_ssd
     paper = read_ssd(PAPER_SYSTEM)
     systems = {"project": None, "floor": build_stand_in_system(paper, scratch / "stand_ins"),
                "floor_direct": build_stand_in_system(paper, scratch / "stand_ins_direct", direct_store=True)}

@@ -21,9 +21,9 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO
-from orchestration.process import subjugator_command
-from orchestration.studies.catalogue.bench_scaling import STUDY as SCALING
+from subjugator.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO
+from subjugator.process import subjugator_command
+from subjugator.studies.catalogue.bench_scaling import STUDY as SCALING
 
 PART = SCALING.parts[0]
 

@@ -23,12 +23,12 @@ import sys
 import time
 from pathlib import Path
 
-from orchestration.catalog import default_fmu
-from orchestration.engine import CoSimulation, InProcessSimulation, Observer
-from orchestration.engine.timing import StepTiming
-from orchestration.paths import PAPER_SYSTEM
-from orchestration.project_fmus import project_model_class
-from orchestration.ssp import read_ssd
+from subjugator.catalog import default_fmu
+from subjugator.engine import CoSimulation, InProcessSimulation, Observer
+from subjugator.engine.timing import StepTiming
+from subjugator.paths import PAPER_SYSTEM
+from subjugator.project_fmus import project_model_class
+from subjugator.ssp import read_ssd
 
 
 def _replacements(fmu_dir: str | None) -> dict[str, Path]:

@@ -1,4 +1,4 @@
-"""A tour of the Python API (orchestration.api): the paper's scenario and a robustness
+"""A tour of the Python API (subjugator.api): the paper's scenario and a robustness
 question in a few lines, several runs in one process.
 
     .venv/bin/python examples/api_tour.py [--stop-time 60] [--out out/api_tour]
@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from orchestration import api
+from subjugator import api
 
 
 def main() -> int:

@@ -1,14 +1,14 @@
 """The toolkit from Python: load a system, set parameters, replace blocks, run, and get
 the results as arrays, a DataFrame, metrics and figures.  Many runs in one process.
 
-    from orchestration import api
+    from subjugator import api
     run = api.simulate("paper", parameters={"plant.hydro_scale": 0.6}, stop_time=60)
     print(run.metrics["itae_m_s2"])
     frame = run.to_dataframe()           # pip install 'subjugator-fmi[pandas]'
     run.plot("out/scale06")
 
-Everything here is the command line's machinery (orchestration.engine) with
-typed values; errors are those of orchestration.errors.
+Everything here is the command line's machinery (subjugator.engine) with
+typed values; errors are those of subjugator.errors.
 """
 from __future__ import annotations
 
@@ -18,15 +18,15 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from orchestration.build.first_use import ensure_built
-from orchestration.catalog import resolve_fmu
-from orchestration.engine import DEFAULT_ALGORITHM, Algorithm, CoSimulation, Observer, RunResult
-from orchestration.paths import FMU_DIRECTORY, SYSTEMS_DIRECTORY
-from orchestration.project_fmus import project_fmus
-from orchestration.reports.files import DEFAULT_FORMAT, interval_steps, write_json, write_timeseries
-from orchestration.reports.metrics import compute_metrics
-from orchestration.ssp import SystemStructure
-from orchestration.ssp.package import open_system
+from subjugator.build.first_use import ensure_built
+from subjugator.catalog import resolve_fmu
+from subjugator.engine import DEFAULT_ALGORITHM, Algorithm, CoSimulation, Observer, RunResult
+from subjugator.paths import FMU_DIRECTORY, SYSTEMS_DIRECTORY
+from subjugator.project_fmus import project_fmus
+from subjugator.reports.files import DEFAULT_FORMAT, interval_steps, write_json, write_timeseries
+from subjugator.reports.metrics import compute_metrics
+from subjugator.ssp import SystemStructure
+from subjugator.ssp.package import open_system
 
 
 def system_path(name_or_path: str | Path) -> Path:
@@ -92,9 +92,9 @@ class Run:
         write_json(self.metrics, directory / "metrics.json")
         return directory
 
-    def plot(self, directory: str | Path, command: str = "orchestration.api") -> list[Path]:
+    def plot(self, directory: str | Path, command: str = "subjugator.api") -> list[Path]:
         """The run's figures (Figures 4-7 and the top-down path) into ``directory``."""
-        from orchestration.reports.plots import write_figures
+        from subjugator.reports.plots import write_figures
         Path(directory).mkdir(parents=True, exist_ok=True)
         return write_figures(self.result, Path(directory), command)
 
@@ -108,7 +108,7 @@ def simulate(system: str | Path | SystemStructure = "paper", *, parameters: Mapp
 
     ``parameters``: ``{"plant.hydro_scale": 0.6}`` (SI units); ``replace``:
     ``{"controller": "pd"}`` (a catalogue alias or an .fmu path); ``algorithm``: a name
-    of orchestration.engine.ALGORITHMS or an Algorithm.  A failure
+    of subjugator.engine.ALGORITHMS or an Algorithm.  A failure
     does not raise: ``run.ok`` is False and ``run.result.error`` says why,
     with the rows computed so far kept.
     """

@@ -30,7 +30,7 @@ class FmuSource:
     @property
     def module(self) -> str:
         """The module of the model class, as imported from the checkout."""
-        return f"fmus.{self.role}.{self.modules[0]}"
+        return f"subjugator.fmus.{self.role}.{self.modules[0]}"
 
     @property
     def file_name(self) -> str:

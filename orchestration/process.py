@@ -3,7 +3,7 @@
 A run that must not share a process with another (the paper's two runs,
 the tests' and benchmarks' measurements, a third-party FMU built with
 pythonfmu's own binary, which does not unload cleanly) is a new
-``python -m orchestration.cli``.  A sweep's runs share reusable run
+``python -m subjugator.cli``.  A sweep's runs share reusable run
 processes instead (orchestration/studies/pool.py).
 """
 from __future__ import annotations
@@ -18,7 +18,7 @@ from .paths import REPO
 
 def subjugator_command(*args: str) -> list[str]:
     """The argument vector of ``subjugator ARGS`` with this interpreter."""
-    return [sys.executable, "-m", "orchestration.cli", *args]
+    return [sys.executable, "-m", "subjugator.cli", *args]
 
 
 def single_threaded_environment() -> dict[str, str]:

@@ -1,15 +1,15 @@
 """The project's FMUs as the engine takes them: for CoSimulation an FmuLibrary (the
 folder the catalogue's FMUs are built into, their file names, each role's signature),
 for InProcessSimulation the slave class of each model identifier.  The engine knows
-no catalogue; whoever composes a run (orchestration.api, the command line, the
+no catalogue; whoever composes a run (subjugator.api, the command line, the
 studies, the benchmarks) passes these in."""
 from __future__ import annotations
 
 from pathlib import Path
 
-from orchestration.catalog import FMU_SOURCES, model_class, role_signatures
-from orchestration.engine.cosimulation import FmuLibrary
-from orchestration.paths import FMU_DIRECTORY
+from subjugator.catalog import FMU_SOURCES, model_class, role_signatures
+from subjugator.engine.cosimulation import FmuLibrary
+from subjugator.paths import FMU_DIRECTORY
 
 
 def project_fmus(directory: Path = FMU_DIRECTORY) -> FmuLibrary:

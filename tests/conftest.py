@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO
+from subjugator.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO
 
 LEVELS = ("unit", "fmu", "system", "external")
 TESTS = Path(__file__).resolve().parent

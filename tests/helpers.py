@@ -13,8 +13,8 @@ import re
 import subprocess
 from pathlib import Path
 from typing import Iterator
-from orchestration.paths import REPO
-from orchestration.process import subjugator_command
+from subjugator.paths import REPO
+from subjugator.process import subjugator_command
 
 
 #: The tests compare runs row by row and byte for byte: a ``run`` they start writes its

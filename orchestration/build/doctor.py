@@ -10,7 +10,7 @@ import shutil
 import sys
 from pathlib import Path
 
-from orchestration.paths import DATA_ROOT, FMU_DIRECTORY, IN_CHECKOUT, REPO
+from subjugator.paths import DATA_ROOT, FMU_DIRECTORY, IN_CHECKOUT, REPO
 
 #: The packages whose versions are reported (distribution names), the optional ones last.
 PACKAGES = ("fmpy", "pythonfmu", "numpy", "pythran", "pyarrow", "matplotlib", "dask", "pandas")
@@ -26,8 +26,8 @@ def _version(name: str) -> str:
 
 def kernel_lines(log_directory: Path | None = None) -> tuple[list[str], bool]:
     """One line per kernel: compiled (its twin), or not and why; and whether all are compiled."""
-    from fmus.common import compiled
-    from orchestration.build.kernels import compile_log, find_kernels, last_log_line
+    from subjugator.fmus.common import compiled
+    from subjugator.build.kernels import compile_log, find_kernels, last_log_line
     kernels = find_kernels()
     lines, ok = [f"kernels for this interpreter ({compiled.EXT_SUFFIX}):"], True
     for kernel in kernels:
@@ -47,8 +47,8 @@ def kernel_lines(log_directory: Path | None = None) -> tuple[list[str], bool]:
 
 def fmu_line(directory: Path = FMU_DIRECTORY) -> tuple[str, bool]:
     """The FMUs' build state in one line, and whether it is all well."""
-    from orchestration.build.record import read_record
-    from orchestration.catalog import FMU_SOURCES
+    from subjugator.build.record import read_record
+    from subjugator.catalog import FMU_SOURCES
     present = sorted(p.name for p in Path(directory).glob("*.fmu"))
     expected = sorted(s.file_name for s in FMU_SOURCES)
     missing = [name for name in expected if name not in present]
@@ -68,7 +68,7 @@ def fmu_line(directory: Path = FMU_DIRECTORY) -> tuple[str, bool]:
 
 def report(fmu_directory: Path = FMU_DIRECTORY, log_directory: Path | None = None) -> tuple[list[str], bool]:
     """The doctor's lines, and whether nothing needs the user's attention."""
-    from orchestration.reports.provenance import git_commit, git_dirty, toolkit_version
+    from subjugator.reports.provenance import git_commit, git_dirty, toolkit_version
     where = (f"checkout {REPO} (git {git_commit() or 'unknown'}{', modified' if git_dirty() else ''})"
              if IN_CHECKOUT else f"installed, data folder {DATA_ROOT}")
     compiler = os.environ.get("CXX") or next((c for c in ("g++", "clang++") if shutil.which(c)), None)

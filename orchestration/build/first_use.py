@@ -1,5 +1,5 @@
 """An installed toolkit builds its FMUs and writes its system files on first use, into
-the user's data folder (orchestration.paths.DATA_ROOT); a checkout is built by
+the user's data folder (subjugator.paths.DATA_ROOT); a checkout is built by
 ``make build`` and is left alone.
 
 When the kernels do not compile, the FMUs are built with Python kernels (same results,
@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import sys
 
-from orchestration.build.record import BuildRecord, read_record
-from orchestration.paths import FMU_DIRECTORY, IN_CHECKOUT, SYSTEMS_DIRECTORY
+from subjugator.build.record import BuildRecord, read_record
+from subjugator.paths import FMU_DIRECTORY, IN_CHECKOUT, SYSTEMS_DIRECTORY
 
 STAMP = FMU_DIRECTORY / ".built-stamp"
 
@@ -38,7 +38,7 @@ def say(text: str) -> None:
 
 
 def _compiled_wanted() -> bool:
-    from orchestration.build.kernels import compiling_enabled
+    from subjugator.build.kernels import compiling_enabled
     return compiling_enabled()
 
 
@@ -47,17 +47,17 @@ def _retry_wanted(record: BuildRecord) -> bool:
 
 
 def _build(compile_kernels: bool | None = None, fallback=None) -> BuildRecord:
-    from orchestration import catalog
-    from orchestration.build.fmus import build_all
+    from subjugator import catalog
+    from subjugator.build.fmus import build_all
     build_all(FMU_DIRECTORY, sources=catalog.FMU_SOURCES, compile_kernels=compile_kernels, progress=True,
               fallback=fallback)
     return read_record(FMU_DIRECTORY)
 
 
 def _first_build() -> BuildRecord:
-    from orchestration import catalog
-    from orchestration.build.kernels import KernelCompileError, compiling_enabled, find_kernels
-    from orchestration.systems import write_system_files
+    from subjugator import catalog
+    from subjugator.build.kernels import KernelCompileError, compiling_enabled, find_kernels
+    from subjugator.systems import write_system_files
     missing = [k for k in find_kernels() if not k.twin.is_file()] if compiling_enabled() else []
     compiling = f" (compiling {len(missing)} model kernels takes a few minutes, once)" if missing else ""
     say(f"first use: building the {len(catalog.FMU_SOURCES)} FMUs into {FMU_DIRECTORY}{compiling}")
@@ -74,13 +74,13 @@ def _first_build() -> BuildRecord:
 
 def _retry(record: BuildRecord) -> BuildRecord:
     """Compile the kernels again; with all of them compiled, rebuild the FMUs with them."""
-    from orchestration.build.fmus import fallback_reason
-    from orchestration.build.kernels import KernelCompileError, compile_kernels
+    from subjugator.build.fmus import fallback_reason
+    from subjugator.build.kernels import KernelCompileError, compile_kernels
     say("compiling the kernels again, which the last build could not (a few minutes if it works)")
     try:
         compile_kernels()
     except KernelCompileError as error:
-        from orchestration.build.record import PYTHON, record_path, write_record
+        from subjugator.build.record import PYTHON, record_path, write_record
         if record_path(FMU_DIRECTORY).is_file():
             return write_record(FMU_DIRECTORY, PYTHON, sorted(FMU_DIRECTORY.glob("*.fmu")),
                                 reason=fallback_reason(error), timed_out=error.timed_out)

@@ -27,14 +27,14 @@ from pathlib import Path
 
 from pythonfmu.builder import FmuBuilder
 
-from fmus.common.compiled import kernel_hash, relative_imports
-from orchestration.build import kernels as kernel_compiler
-from orchestration.build.bytecode import add_bytecode
-from orchestration.build.kernels import KernelCompileError
-from orchestration.build.native import wrapper as native_wrapper
-from orchestration.build.record import COMPILED, PYTHON, write_record
-from orchestration.catalog import FMU_SOURCES, FmuSource
-from orchestration.paths import DATA_ROOT, FMU_DIRECTORY, FMU_SOURCES_DIRECTORY, REPO
+from subjugator.fmus.common.compiled import kernel_hash, relative_imports
+from subjugator.build import kernels as kernel_compiler
+from subjugator.build.bytecode import add_bytecode
+from subjugator.build.kernels import KernelCompileError
+from subjugator.build.native import wrapper as native_wrapper
+from subjugator.build.record import COMPILED, PYTHON, write_record
+from subjugator.catalog import FMU_SOURCES, FmuSource
+from subjugator.paths import DATA_ROOT, FMU_DIRECTORY, FMU_SOURCES_DIRECTORY, REPO
 
 SOURCES = FMU_SOURCES_DIRECTORY
 #: Where the compiled FMI wrapper (orchestration/build/native/fmi2_python.cpp) is kept.

@@ -3,8 +3,8 @@
 A kernel module is a ``.py`` file with lines starting ``#pythran export``.  Each
 is compiled in place in the package tree (so Pythran resolves its relative
 imports) into ``<stem>_<h><EXT_SUFFIX>`` beside it, ``h`` being
-:func:`fmus.common.compiled.kernel_hash`; the loader
-:func:`fmus.common.compiled.compiled_or_source` imports exactly that name, so a
+:func:`subjugator.fmus.common.compiled.kernel_hash`; the loader
+:func:`subjugator.fmus.common.compiled.compiled_or_source` imports exactly that name, so a
 twin is reused only while its source (and what it imports) is unchanged.
 
 Flags: ``--config compiler.blas=none -O3`` and no ``-march=native``: the FMUs
@@ -20,8 +20,8 @@ A compile failure raises :class:`KernelCompileError` naming the module and
 Pythran's first error lines: ``make build`` must not quietly ship the slow
 fallback.  ``SUBJUGATOR_KERNELS=python`` (or ``--no-compile``) builds without.
 
-    python -m orchestration.build.kernels            # compile what is missing
-    python -m orchestration.build.kernels --list     # kernels, hashes, whether compiled
+    python -m subjugator.build.kernels            # compile what is missing
+    python -m subjugator.build.kernels --list     # kernels, hashes, whether compiled
 """
 from __future__ import annotations
 
@@ -40,9 +40,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from orchestration.paths import DATA_ROOT, FMU_SOURCES_DIRECTORY, FMU_SOURCES_PACKAGE
-from fmus.common import compiled
-from fmus.common.compiled import HASH_DIGITS, kernel_choice, twin_path
+from subjugator.paths import DATA_ROOT, FMU_SOURCES_DIRECTORY, FMU_SOURCES_PACKAGE
+from subjugator.fmus.common import compiled
+from subjugator.fmus.common.compiled import HASH_DIGITS, kernel_choice, twin_path
 
 SOURCES = FMU_SOURCES_DIRECTORY
 PYTHRAN_FLAGS = ("--config", "compiler.blas=none", "-O3")
@@ -99,7 +99,7 @@ class Kernel:
 
     def name(self, root: Path = SOURCES) -> str:
         """Dotted module name: the import name of the toolkit's own kernels (e.g.
-        ``fmus.common.rigid_body_kernel``), else relative to ``root``'s parent."""
+        ``subjugator.fmus.common.rigid_body_kernel``), else relative to ``root``'s parent."""
         root = root.resolve()
         relative = self.source.resolve().relative_to(root).with_suffix("")
         package = FMU_SOURCES_PACKAGE if root == SOURCES.resolve() else root.name
@@ -244,7 +244,7 @@ def compiling_enabled() -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m orchestration.build.kernels", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m subjugator.build.kernels", description=__doc__.split("\n")[0])
     parser.add_argument("--list", action="store_true", help="list the kernels and their twins, compile nothing")
     parser.add_argument("--root", default=str(SOURCES), help="package tree to search (default: fmus/)")
     args = parser.parse_args(argv)

@@ -35,7 +35,7 @@ def record_path(directory: Path) -> Path:
 
 def write_record(directory: Path, kernels: str, fmus: list[Path], *, reason: str | None = None,
                  requested: bool = False, timed_out: bool = False) -> BuildRecord:
-    from fmus.common import compiled
+    from subjugator.fmus.common import compiled
     record = BuildRecord(kernels, reason, requested, timed_out, tuple(sorted(p.name for p in fmus)),
                          f"{sys.executable} ({compiled.EXT_SUFFIX})", time.strftime("%Y-%m-%d %H:%M:%S %z"))
     path = record_path(directory)

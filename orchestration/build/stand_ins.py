@@ -19,8 +19,8 @@ from pathlib import Path
 
 from pythonfmu.builder import FmuBuilder
 
-from orchestration.build.native import wrapper as native_wrapper
-from orchestration.ssp import SystemStructure, write_ssd
+from subjugator.build.native import wrapper as native_wrapper
+from subjugator.ssp import SystemStructure, write_ssd
 
 SCRIPT = '''"""A stand-in for component {component!r}: its connectors, no model."""
 import os

@@ -1,4 +1,4 @@
-"""``python -m orchestration.cli``: the same as the ``subjugator`` console script."""
-from orchestration.cli.main import entry
+"""``python -m subjugator.cli``: the same as the ``subjugator`` console script."""
+from subjugator.cli.main import entry
 
 entry()

@@ -6,12 +6,12 @@ import argparse
 import sys
 from pathlib import Path
 
-from orchestration.paths import FMU_DIRECTORY, INTERFACES_DOCUMENT
+from subjugator.paths import FMU_DIRECTORY, INTERFACES_DOCUMENT
 
 
 def command_build(args: argparse.Namespace) -> int:
-    from orchestration.build.fmus import build_all
-    from orchestration.build.kernels import KernelCompileError
+    from subjugator.build.fmus import build_all
+    from subjugator.build.kernels import KernelCompileError
     try:
         paths = build_all(Path(args.out), compile_kernels=False if args.no_compile else None)
     except KernelCompileError as error:      # Pythran's own lines, as they are: they say where
@@ -23,14 +23,14 @@ def command_build(args: argparse.Namespace) -> int:
 
 
 def command_systems(args: argparse.Namespace) -> int:
-    from orchestration.systems import write_system_files
+    from subjugator.systems import write_system_files
     for path in write_system_files():
         print(path)
     return 0
 
 
 def command_interfaces(args: argparse.Namespace) -> int:
-    from orchestration.reports.interfaces import write_document
+    from subjugator.reports.interfaces import write_document
     print(write_document(Path(args.out)))
     return 0
 

@@ -5,7 +5,7 @@ import argparse
 
 
 def command_doctor(args: argparse.Namespace) -> int:
-    from orchestration.build.doctor import report
+    from subjugator.build.doctor import report
     lines, ok = report()
     print("\n".join(lines))
     return 0 if ok else 1

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from orchestration.errors import ConfigurationError
+from subjugator.errors import ConfigurationError
 
 from . import options
 
@@ -15,13 +15,13 @@ class _PortHelp(options.HelpFormatter):
     only when the help is printed."""
 
     def format_help(self) -> str:
-        from fmus.common.hil_protocol import DEFAULT_PORT
+        from subjugator.fmus.common.hil_protocol import DEFAULT_PORT
         return super().format_help().replace("{port}", str(DEFAULT_PORT))
 
 
 def command_hil_serve(args: argparse.Namespace) -> int:
-    from fmus.common.hil_protocol import DEFAULT_PORT
-    from orchestration.external.hil_board import serve
+    from subjugator.fmus.common.hil_protocol import DEFAULT_PORT
+    from subjugator.external.hil_board import serve
 
     port = DEFAULT_PORT if args.port is None else args.port
     if not 0 <= port <= 65535:

@@ -6,8 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from orchestration.engine.algorithms import Jacobi
-from orchestration.errors import ConfigurationError
+from subjugator.engine.algorithms import Jacobi
+from subjugator.errors import ConfigurationError
 
 from . import options, progress
 
@@ -16,9 +16,9 @@ def _system_file(args: argparse.Namespace) -> Path:
     """The system file as given, or a variant of it (out/system.ssd) with --set, --replace, --step."""
     if not (args.set or args.replace or args.step is not None):
         return Path(args.system)
-    from orchestration.ssp import write_ssd
-    from orchestration.ssp.package import open_system
-    from orchestration.ssp.variants import variant
+    from subjugator.ssp import write_ssd
+    from subjugator.ssp.package import open_system
+    from subjugator.ssp.variants import variant
     with open_system(args.system) as system:
         changed = variant(system, parameters=options.pairs(args.set, "--set"),
                           replacements=options.replacements(args.replace, Path(args.fmu_dir)), step_size=args.step)
@@ -29,8 +29,8 @@ def _system_file(args: argparse.Namespace) -> Path:
 
 
 def command_libcosim(args: argparse.Namespace) -> int:
-    from orchestration.external.libcosim import _exit_without_finalizing, compare_engines, run_libcosim
-    from orchestration.reports.files import write_timeseries
+    from subjugator.external.libcosim import _exit_without_finalizing, compare_engines, run_libcosim
+    from subjugator.reports.files import write_timeseries
     if args.algorithm not in (None, Jacobi.name):
         raise ConfigurationError(f"--algorithm {args.algorithm}: libcosim's fixed-step algorithm is {Jacobi.name}")
     args.system = str(_system_file(args))

@@ -12,7 +12,7 @@ import os
 import sys
 import warnings
 
-from orchestration.errors import ConfigurationError
+from subjugator.errors import ConfigurationError
 
 from . import build, doctor, hil, libcosim, options, reports, run, ssp, study, sweep
 
@@ -68,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         if args.command in NEEDS_FMUS:
-            from orchestration.build.first_use import ensure_built
+            from subjugator.build.first_use import ensure_built
             ensure_built()
         return args.handler(args)
     except (ConfigurationError, OSError) as error:   # docs/errors.md: 2, refused before running

@@ -11,10 +11,10 @@ import sys
 import textwrap
 from pathlib import Path
 
-from orchestration.catalog import aliases, resolve_fmu
-from orchestration.engine.algorithms import ALGORITHMS, DEFAULT_ALGORITHM
-from orchestration.errors import ConfigurationError
-from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM
+from subjugator.catalog import aliases, resolve_fmu
+from subjugator.engine.algorithms import ALGORITHMS, DEFAULT_ALGORITHM
+from subjugator.errors import ConfigurationError
+from subjugator.paths import FMU_DIRECTORY, PAPER_SYSTEM
 
 
 def default_out(command: str) -> str:

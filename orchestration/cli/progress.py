@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from orchestration.engine.observers import Progress
+from subjugator.engine.observers import Progress
 
 #: Communication steps between two updates of a run's bar (300 s at 10 ms: 60 updates).
 STEPS_PER_UPDATE = 500

@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from orchestration.errors import ConfigurationError
+from subjugator.errors import ConfigurationError
 
 from . import options
 
@@ -18,8 +18,8 @@ COMPARED_METRICS = (("settling_time_s", "settling, s"), ("iae_m_s", "IAE, m s"),
 
 
 def command_plot(args: argparse.Namespace) -> int:
-    from orchestration.reports.files import find_timeseries, read_timeseries
-    from orchestration.reports.plots import write_figures
+    from subjugator.reports.files import find_timeseries, read_timeseries
+    from subjugator.reports.plots import write_figures
     directory = Path(args.directory)
     series = read_timeseries(find_timeseries(directory))
     _say_if_decimated(series, directory)
@@ -40,8 +40,8 @@ def _say_if_decimated(series, directory: Path) -> None:
 
 
 def command_compare(args: argparse.Namespace) -> int:
-    from orchestration.reports.comparison import compare_figure
-    from orchestration.reports.files import find_timeseries, read_timeseries, write_json
+    from subjugator.reports.comparison import compare_figure
+    from subjugator.reports.files import find_timeseries, read_timeseries, write_json
     runs = [Path(d) for d in args.directories]
     labels = args.label or [d.name or str(d) for d in runs]
     if len(labels) != len(runs):

@@ -6,20 +6,20 @@ import json
 import sys
 from pathlib import Path
 
-from orchestration.engine.algorithms import Algorithm, algorithm_named
-from orchestration.engine.cosimulation import CoSimulation
-from orchestration.engine.manipulators import ParameterOverrides, settable_names
-from orchestration.engine.pacing import WallClockPacer
-from orchestration.errors import ConfigurationError, ReplacementError
-from orchestration.process import subjugator_command
-from orchestration.project_fmus import project_fmus
-from orchestration.reports.files import (DEFAULT_FORMAT, DEFAULT_OUTPUT_INTERVAL_S, FORMATS, check_output_folder,
+from subjugator.engine.algorithms import Algorithm, algorithm_named
+from subjugator.engine.cosimulation import CoSimulation
+from subjugator.engine.manipulators import ParameterOverrides, settable_names
+from subjugator.engine.pacing import WallClockPacer
+from subjugator.errors import ConfigurationError, ReplacementError
+from subjugator.process import subjugator_command
+from subjugator.project_fmus import project_fmus
+from subjugator.reports.files import (DEFAULT_FORMAT, DEFAULT_OUTPUT_INTERVAL_S, FORMATS, check_output_folder,
                                          clear_run_outputs, interval_steps, select_columns, write_json,
                                          write_timeseries)
-from orchestration.reports.metrics import (REVERSAL_THRESHOLD_N, TRACKING_BOUND_M, checked_tracking_bound,
+from subjugator.reports.metrics import (REVERSAL_THRESHOLD_N, TRACKING_BOUND_M, checked_tracking_bound,
                                           run_metrics)
-from orchestration.reports.provenance import run_provenance, signal_descriptions
-from orchestration.ssp.package import open_system
+from subjugator.reports.provenance import run_provenance, signal_descriptions
+from subjugator.ssp.package import open_system
 
 from . import options, progress
 
@@ -97,7 +97,7 @@ def command_run(args: argparse.Namespace) -> int:
     write_json(metrics, out / "metrics.json")
     report_fmu_messages(result.messages, out / "fmu_log.txt")
     if result.ok and not args.no_plots:
-        from orchestration.reports.plots import write_figures   # matplotlib: 1-2 s to import, only when plotting
+        from subjugator.reports.plots import write_figures   # matplotlib: 1-2 s to import, only when plotting
         write_figures(result, out, command)
     if not result.ok:
         kept = ""

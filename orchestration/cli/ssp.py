@@ -3,11 +3,11 @@ from __future__ import annotations
 
 import argparse
 
-from orchestration.paths import PAPER_SYSTEM
+from subjugator.paths import PAPER_SYSTEM
 
 
 def command_ssp_package(args: argparse.Namespace) -> int:
-    from orchestration.ssp.package import write_ssp_package
+    from subjugator.ssp.package import write_ssp_package
     print(write_ssp_package(args.system, args.out))
     return 0
 
@@ -26,13 +26,13 @@ def register(commands) -> None:
 def command_ssp_tools(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from orchestration.external.ssp_tools import compare_tools
+    from subjugator.external.ssp_tools import compare_tools
     out = Path(args.out)
     package = out / "system.ssp"
     if Path(args.system).suffix.lower() == ".ssp":
         package = Path(args.system)
     else:
-        from orchestration.ssp.package import write_ssp_package
+        from subjugator.ssp.package import write_ssp_package
         write_ssp_package(args.system, package)
     from . import progress
     with progress.StageBar("ssp-tools", ("jacobi", "ecos", "omsimulator"), args.progress) as bar:

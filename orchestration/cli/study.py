@@ -8,13 +8,13 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from orchestration.errors import ConfigurationError
-from orchestration.paths import FMU_DIRECTORY, SYSTEMS_DIRECTORY
+from subjugator.errors import ConfigurationError
+from subjugator.paths import FMU_DIRECTORY, SYSTEMS_DIRECTORY
 
 from . import options
 
 if TYPE_CHECKING:      # the studies' modules load when a study runs, so that every other command starts sooner
-    from orchestration.studies.study import ExecutorOptions, Finished, Verdict
+    from subjugator.studies.study import ExecutorOptions, Finished, Verdict
 
 DESCRIPTION = """Run a study of the project: its cases, every run in a run process (--workers N
 locally, or on the Dask cluster at --scheduler, docs/clusters.md), each run's
@@ -46,7 +46,7 @@ def add_execution_options(parser: argparse.ArgumentParser, *, out_default: str |
 
 
 def executor_options(args: argparse.Namespace) -> ExecutorOptions:
-    from orchestration.studies.study import ExecutorOptions
+    from subjugator.studies.study import ExecutorOptions
     return ExecutorOptions(args.workers, args.scheduler, args.resume, True if args.progress else None,
                            args.runs_per_process)
 
@@ -65,7 +65,7 @@ def conclude(command: str, finished: Finished, verdict: Verdict) -> int:
 
 
 def command_study(args: argparse.Namespace) -> int:
-    from orchestration.studies.catalogue import find, studies
+    from subjugator.studies.catalogue import find, studies
     if args.list:
         known = studies()
         width = max(map(len, known))
@@ -75,8 +75,8 @@ def command_study(args: argparse.Namespace) -> int:
     if not args.name:
         raise ConfigurationError("name a study (subjugator study --list names them all)")
     study = find(args.name)
-    from orchestration.studies.launch import run_study
-    from orchestration.studies.study import StudyOptions
+    from subjugator.studies.launch import run_study
+    from subjugator.studies.study import StudyOptions
 
     chosen = StudyOptions(args.quick, args.stop_time, args.seeds, Path(args.systems), Path(args.fmu_dir),
                           not args.no_plots, options.invocation())

@@ -7,9 +7,9 @@ import ast
 import importlib.util
 from pathlib import Path
 
-from orchestration.errors import ConfigurationError
-from orchestration.reports.metrics import TRACKING_BOUND_M
-from orchestration.studies.grid import SEED_KEY
+from subjugator.errors import ConfigurationError
+from subjugator.reports.metrics import TRACKING_BOUND_M
+from subjugator.studies.grid import SEED_KEY
 
 from . import options
 from .study import add_execution_options, conclude, executor_options
@@ -19,7 +19,7 @@ def _sweep_doc() -> str:
     """orchestration/studies/sweep.py's docstring, the command's help, read without
     importing the sweep's modules (they load when a sweep runs, so every other
     command starts sooner)."""
-    spec = importlib.util.find_spec("orchestration.studies.sweep")
+    spec = importlib.util.find_spec("subjugator.studies.sweep")
     return ast.get_docstring(ast.parse(Path(spec.origin).read_text(encoding="utf-8"))) or ""
 
 
@@ -41,9 +41,9 @@ def command_sweep(args: argparse.Namespace) -> int:
     if args.replace:
         raise ConfigurationError("--replace: a sweep replaces components through its grid, "
                                  "e.g. --grid controller=smc,pd")
-    from orchestration.studies.launch import run_study
-    from orchestration.studies.study import StudyOptions
-    from orchestration.studies.sweep import sweep_study
+    from subjugator.studies.launch import run_study
+    from subjugator.studies.study import StudyOptions
+    from subjugator.studies.sweep import sweep_study
 
     study = sweep_study(args.grid, system=Path(args.system).resolve(), seeds=args.seeds, stop_time=args.stop_time,
                         step=args.step, fixed=tuple(options.pairs(args.set, "--set").items()),

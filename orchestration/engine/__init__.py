@@ -1,7 +1,7 @@
 """The co-simulation engine: one fixed-step loop over units (FMUs under fmpy, or the
 same models in this interpreter), with algorithms, observers and manipulators.
 
-It takes typed values and raises the errors of :mod:`orchestration.errors`;
+It takes typed values and raises the errors of :mod:`subjugator.errors`;
 it knows no command line.  The in-process units (.inprocess) import pythonfmu and
 the model classes, so they load on first use: a run of FMUs starts without them.
 """

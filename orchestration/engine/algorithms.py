@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Callable, Protocol, Sequence
 
-from orchestration.errors import ExperimentError
+from subjugator.errors import ExperimentError
 
 from .units import Unit
 

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 from typing import Callable, Mapping
 
-from orchestration.errors import ReplacementError, SystemFileError
-from orchestration.ssp import Component, SystemStructure, check_connections
+from subjugator.errors import ReplacementError, SystemFileError
+from subjugator.ssp import Component, SystemStructure, check_connections
 
 from .units import VariableInfo
 

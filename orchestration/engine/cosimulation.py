@@ -8,7 +8,7 @@ communication point, as libcosim's fixed-step algorithm does.
 
 The engine knows FMU files, not the project: what it may know beyond the system
 file (where the built FMUs are, which role an FMU plays) is an FmuLibrary that
-whoever composes the run passes in (orchestration.project_fmus for the project's).
+whoever composes the run passes in (subjugator.project_fmus for the project's).
 """
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Mapping
 
-from orchestration.errors import CoSimulationError, ReplacementError, SystemFileError
+from subjugator.errors import CoSimulationError, ReplacementError, SystemFileError
 
 from .checks import RoleSignatures, check_system_fits
 from .fmu_instance import FmuInstance

@@ -17,8 +17,8 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from orchestration.errors import RUN_FAILURES, RunInterrupted
-from orchestration.ssp import Connection
+from subjugator.errors import RUN_FAILURES, RunInterrupted
+from subjugator.ssp import Connection
 
 from .algorithms import DEFAULT_ALGORITHM, Algorithm, algorithm_named
 from .schedule import communication_points, output_layout, step_count

@@ -26,7 +26,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from fmpy.model_description import ModelDescription, ScalarVariable
 
-from orchestration.errors import CoSimulationError
+from subjugator.errors import CoSimulationError
 
 from .ports import IntegerPort, RealPort
 from .units import LogMessage, VariableInfo

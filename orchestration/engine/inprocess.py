@@ -17,7 +17,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 from pythonfmu import Integer, Real, String
 
-from orchestration.errors import CoSimulationError, ParameterError
+from subjugator.errors import CoSimulationError, ParameterError
 
 from .simulation import Simulation
 from .units import LogMessage, Unit, VariableInfo
@@ -150,7 +150,7 @@ class InProcessSimulation(Simulation):
 
     ``model_classes`` gives the slave class of a model identifier (the stem of the
     FMU file a component names): the engine knows no catalogue, so whoever composes
-    the run passes it in (``orchestration.project_fmus.project_model_class``).
+    the run passes it in (``subjugator.project_fmus.project_model_class``).
     ``classes`` maps a component name to a slave class to use instead.
     """
 

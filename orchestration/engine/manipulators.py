@@ -6,8 +6,8 @@ import difflib
 from dataclasses import dataclass
 from typing import Iterable, Mapping, Sequence
 
-from orchestration.errors import ParameterError
-from orchestration.ssp import Connection, parse_value
+from subjugator.errors import ParameterError
+from subjugator.ssp import Connection, parse_value
 
 from .execution import Execution, Manipulator
 from .units import VariableInfo

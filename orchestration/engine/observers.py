@@ -11,7 +11,7 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-from orchestration.errors import BoundError, DivergenceError
+from subjugator.errors import BoundError, DivergenceError
 
 from .execution import Execution, Observer
 

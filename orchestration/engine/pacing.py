@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from orchestration.errors import ExperimentError
+from subjugator.errors import ExperimentError
 
 from .execution import Execution, Observer
 

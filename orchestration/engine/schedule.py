@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Mapping, Sequence
 
-from orchestration.ssp import Connection
+from subjugator.ssp import Connection
 
 
 def communication_points(start: float, step: float, steps: int) -> list[float]:

@@ -7,8 +7,8 @@ import math
 from abc import ABC, abstractmethod
 from typing import Mapping, Sequence
 
-from orchestration.errors import ConfigurationError, ExperimentError
-from orchestration.ssp import SystemStructure
+from subjugator.errors import ConfigurationError, ExperimentError
+from subjugator.ssp import SystemStructure
 
 from .algorithms import DEFAULT_ALGORITHM, Algorithm, algorithm_named
 from .execution import Execution, Manipulator, Observer

@@ -19,10 +19,10 @@ import sys
 
 import numpy as np
 
-from fmus.common.hil_protocol import (REQUEST, REQUEST_SIZE, Frame, ProtocolError, decode,
+from subjugator.fmus.common.hil_protocol import (REQUEST, REQUEST_SIZE, Frame, ProtocolError, decode,
                                       encode_reply)
-from fmus.common.vehicle import NOMINAL
-from fmus.controller.sliding_mode import (ETA, LAMBDA, PHI, UNCERTAINTY_BOUND,
+from subjugator.fmus.common.vehicle import NOMINAL
+from subjugator.fmus.controller.sliding_mode import (ETA, LAMBDA, PHI, UNCERTAINTY_BOUND,
                                           SlidingModeController, SlidingModeGains)
 
 #: Malformed requests reported one by one on stderr; later ones are only counted.

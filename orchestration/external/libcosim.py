@@ -29,11 +29,11 @@ from typing import Callable
 
 import numpy as np
 
-from orchestration.engine.result import RunResult
-from orchestration.errors import ExperimentError, SystemFileError
-from orchestration.process import subjugator_command
-from orchestration.ssp import SystemStructure
-from orchestration.ssp.package import open_system
+from subjugator.engine.result import RunResult
+from subjugator.errors import ExperimentError, SystemFileError
+from subjugator.process import subjugator_command
+from subjugator.ssp import SystemStructure
+from subjugator.ssp.package import open_system
 
 #: libcosim counts time in integer nanoseconds.
 NANOSECONDS = 1_000_000_000
@@ -208,8 +208,8 @@ def compare_engines(system_path: Path | str, out: Path | str, stop_time: float |
     ``waiting(finished)`` is called about twice a second while the runs go on,
     with the names of those already finished.
     """
-    from orchestration.paths import REPO
-    from orchestration.reports.files import read_timeseries, write_json
+    from subjugator.paths import REPO
+    from subjugator.reports.files import read_timeseries, write_json
     system_path, out = Path(system_path).resolve(), Path(out).resolve()
     stop = [] if stop_time is None else ["--stop-time", repr(stop_time)]
     runs = {"libcosim": subjugator_command("libcosim"),

@@ -17,13 +17,13 @@ from typing import Callable
 
 import numpy as np
 
-from orchestration.engine.result import RunResult
-from orchestration.external.libcosim import COMPARED_SIGNALS, angle_signals, trajectory_differences
-from orchestration.paths import REPO
-from orchestration.process import subjugator_command
-from orchestration.reports.files import read_timeseries, write_json
-from orchestration.ssp.model import PARAMETER_SET_NAME
-from orchestration.ssp.package import open_system
+from subjugator.engine.result import RunResult
+from subjugator.external.libcosim import COMPARED_SIGNALS, angle_signals, trajectory_differences
+from subjugator.paths import REPO
+from subjugator.process import subjugator_command
+from subjugator.reports.files import read_timeseries, write_json
+from subjugator.ssp.model import PARAMETER_SET_NAME
+from subjugator.ssp.package import open_system
 
 TIMEOUT_S = 900
 

@@ -9,9 +9,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from orchestration.engine.result import RunResult  # noqa: E402
-from orchestration.reports.metrics import position_error  # noqa: E402
-from orchestration.reports.plots import save_figure  # noqa: E402
+from subjugator.engine.result import RunResult  # noqa: E402
+from subjugator.reports.metrics import position_error  # noqa: E402
+from subjugator.reports.plots import save_figure  # noqa: E402
 
 PATH_SIGNALS = ("plant.x", "plant.y", "guidance.x_d", "guidance.y_d", "guidance.z_d", "plant.z")
 

@@ -22,7 +22,7 @@ from statistics import NormalDist
 
 import numpy as np
 
-from fmus.common.vehicle import STATE_NAMES
+from subjugator.fmus.common.vehicle import STATE_NAMES
 
 ANGLES = (9, 10, 11)
 #: Vehicle-state dimension of the NEES.

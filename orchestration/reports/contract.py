@@ -6,10 +6,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from fmus.common.vehicle import MOTOR_MEANINGS, MOTOR_NAMES, NOMINAL, THRUST_MAX, allocation_matrix
-from orchestration.catalog import aliases
-from orchestration.paths import SYSTEMS_DIRECTORY
-from orchestration.ssp import read_ssd
+from subjugator.fmus.common.vehicle import MOTOR_MEANINGS, MOTOR_NAMES, NOMINAL, THRUST_MAX, allocation_matrix
+from subjugator.catalog import aliases
+from subjugator.paths import SYSTEMS_DIRECTORY
+from subjugator.ssp import read_ssd
 
 WRENCH = ("X (surge force, N)", "Y (sway force, N)", "Z (heave force, N, positive down)",
           "K (roll moment, N m)", "M (pitch moment, N m)", "N (yaw moment, N m)")

@@ -19,8 +19,8 @@ from typing import Iterator, Mapping, Sequence
 
 import numpy as np
 
-from orchestration.engine.result import RunResult
-from orchestration.errors import ConfigurationError
+from subjugator.engine.result import RunResult
+from subjugator.errors import ConfigurationError
 
 FORMATS = {"csv": ".csv", "parquet": ".parquet"}
 #: The time series a run writes unless told otherwise: Parquet, one row about every
@@ -95,7 +95,7 @@ def select_columns(columns: Sequence[str], patterns: Sequence[str]) -> list[int]
     chosen = [i for i, name in enumerate(columns) if i == 0 or any(fnmatch.fnmatchcase(name, p) for p in patterns)]
     unmatched = [p for p in patterns if not any(fnmatch.fnmatchcase(name, p) for name in columns[1:])]
     if unmatched:
-        from orchestration.engine.manipulators import EVERY_SIGNAL, closest
+        from subjugator.engine.manipulators import EVERY_SIGNAL, closest
         close = closest(unmatched[0], columns[1:])
         raise ConfigurationError(f"record {', '.join(unmatched)}: no such signal; closest: "
                                  f"{', '.join(close) if close else 'none'} ({EVERY_SIGNAL})")

@@ -15,9 +15,9 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from orchestration.catalog import FMU_SOURCES, FmuSource, model_class
-from orchestration.paths import INTERFACES_DOCUMENT
-from orchestration.reports.contract import contract_lines
+from subjugator.catalog import FMU_SOURCES, FmuSource, model_class
+from subjugator.paths import INTERFACES_DOCUMENT
+from subjugator.reports.contract import contract_lines
 
 DEFAULT_DOCUMENT = INTERFACES_DOCUMENT
 COLUMNS = ("name", "causality", "variability", "type", "unit", "frame", "start", "meaning")

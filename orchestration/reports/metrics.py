@@ -23,9 +23,9 @@ import math
 
 import numpy as np
 
-from orchestration.engine.result import RunResult
-from orchestration.errors import ConfigurationError
-from orchestration.reports.consistency import consistency_metrics
+from subjugator.engine.result import RunResult
+from subjugator.errors import ConfigurationError
+from subjugator.reports.consistency import consistency_metrics
 
 #: Position error below which the vehicle counts as on the path (m).
 SETTLING_BAND_M = 0.5

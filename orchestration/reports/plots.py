@@ -9,13 +9,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from fmus.common.vehicle import MOTOR_MEANINGS, MOTOR_NAMES  # noqa: E402
+from subjugator.fmus.common.vehicle import MOTOR_MEANINGS, MOTOR_NAMES  # noqa: E402
 
-from orchestration.engine.result import RunResult  # noqa: E402
-from orchestration.reports.files import FIGURE_FILES  # noqa: E402
-from orchestration.reports.metrics import (REVERSAL_THRESHOLD_N, motor_reversals,  # noqa: E402
+from subjugator.engine.result import RunResult  # noqa: E402
+from subjugator.reports.files import FIGURE_FILES  # noqa: E402
+from subjugator.reports.metrics import (REVERSAL_THRESHOLD_N, motor_reversals,  # noqa: E402
                                            position_error, saturation_time, wrapped)
-from orchestration.reports.metrics import ned_velocity as metrics_ned_velocity  # noqa: E402
+from subjugator.reports.metrics import ned_velocity as metrics_ned_velocity  # noqa: E402
 
 #: The paper shows the first 25 s of position, velocity and control effort.
 TRANSIENT_WINDOW_S = 25.0

@@ -15,9 +15,9 @@ import subprocess
 from pathlib import Path
 from typing import Mapping, Sequence
 
-from orchestration.engine.manipulators import Binding
-from orchestration.engine.units import VariableInfo
-from orchestration.paths import IN_CHECKOUT, REPO
+from subjugator.engine.manipulators import Binding
+from subjugator.engine.units import VariableInfo
+from subjugator.paths import IN_CHECKOUT, REPO
 
 #: The toolkit's distribution name, as importlib.metadata knows it.
 DISTRIBUTION = "subjugator-fmi"
@@ -103,7 +103,7 @@ def signal_descriptions(variables: Mapping[str, Mapping[str, VariableInfo]],
                         columns: Sequence[str]) -> dict[str, dict[str, str]]:
     """Per recorded column, its unit and meaning as its FMU declares them, and its frame by the
     interface contract's naming rules (docs/interfaces.md); "time" is the simulation time."""
-    from orchestration.reports.interfaces import NONE, frame_of
+    from subjugator.reports.interfaces import NONE, frame_of
     described: dict[str, dict[str, str]] = {}
     for column in columns:
         if column == "time":

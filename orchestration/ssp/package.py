@@ -17,8 +17,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
-from orchestration.errors import SystemFileError
-from orchestration.ssp import SystemStructure, read_ssd, write_ssd
+from subjugator.errors import SystemFileError
+from subjugator.ssp import SystemStructure, read_ssd, write_ssd
 
 SSD_NAME = "SystemStructure.ssd"
 RESOURCES = "resources"

@@ -8,7 +8,7 @@ import math
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from orchestration.errors import SystemFileError
+from subjugator.errors import SystemFileError
 
 from .model import TYPES, Component, Connection, Connector, SystemStructure, parse_value
 from .model import qualified as _q

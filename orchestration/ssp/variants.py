@@ -9,8 +9,8 @@ from typing import Mapping
 
 from fmpy import read_model_description
 
-from orchestration.errors import ParameterError, ReplacementError
-from orchestration.ssp.model import SystemStructure, parse_value
+from subjugator.errors import ParameterError, ReplacementError
+from subjugator.ssp.model import SystemStructure, parse_value
 
 
 def variant(system: SystemStructure, *, parameters: Mapping[str, str] | None = None,

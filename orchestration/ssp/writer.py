@@ -6,7 +6,7 @@ from pathlib import Path
 from xml.dom import minidom
 from xml.etree import ElementTree as ET
 
-from orchestration.errors import SystemFileError
+from subjugator.errors import SystemFileError
 
 from .model import FMU_MIME, NAMESPACES, PARAMETER_SET_NAME, Component, SystemStructure
 from .model import qualified as _q

@@ -15,10 +15,10 @@ from typing import Callable
 
 from fmpy import read_model_description
 
-from orchestration.engine.cosimulation import component_fmu
-from orchestration.errors import SystemFileError
-from orchestration.project_fmus import project_fmus
-from orchestration.ssp import SystemStructure
+from subjugator.engine.cosimulation import component_fmu
+from subjugator.errors import SystemFileError
+from subjugator.project_fmus import project_fmus
+from subjugator.ssp import SystemStructure
 
 from .grid import Experiment, RunSpec
 from .runner import RunTask

@@ -12,7 +12,7 @@ bar, and Figure 9 draws every seed's path (seed 0 bold).
 * fig9_paths.png: top-down x-y paths at every value of the x axis, with the
   desired circle, one panel per curve.
 
-Re-plot a finished sweep with ``python -m orchestration.studies.figures DIR``.
+Re-plot a finished sweep with ``python -m subjugator.studies.figures DIR``.
 """
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from orchestration.reports.plots import save_figure  # noqa: E402
+from subjugator.reports.plots import save_figure  # noqa: E402
 
 from .grid import SEED_KEY  # noqa: E402
 from .stats import spread  # noqa: E402
@@ -234,5 +234,5 @@ def write_sweep_figures(out: Path, command: str) -> list[Path]:
 
 if __name__ == "__main__":
     directory = Path(sys.argv[1])
-    for figure in write_sweep_figures(directory, f"python -m orchestration.studies.figures {directory}"):
+    for figure in write_sweep_figures(directory, f"python -m subjugator.studies.figures {directory}"):
         print(figure)

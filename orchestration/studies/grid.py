@@ -11,13 +11,13 @@ import shlex
 from dataclasses import dataclass
 from pathlib import Path
 
-from orchestration.catalog import resolve_fmu
-from orchestration.errors import ConfigurationError
+from subjugator.catalog import resolve_fmu
+from subjugator.errors import ConfigurationError
 
 SEED_KEY = "plant.seed"
 #: The per-run analysis of a sweep (metrics.json, the table's metrics, path.csv), as
 #: ``module:function`` (.runner.perform imports it in the run's process).
-SWEEP_ANALYSIS = "orchestration.studies.runner:sweep_report"
+SWEEP_ANALYSIS = "subjugator.studies.runner:sweep_report"
 
 
 @dataclass(frozen=True)

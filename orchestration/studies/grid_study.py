@@ -11,8 +11,8 @@ import dataclasses
 from dataclasses import dataclass
 from pathlib import Path, PurePath
 
-from orchestration.errors import ConfigurationError
-from orchestration.reports.metrics import checked_tracking_bound
+from subjugator.errors import ConfigurationError
+from subjugator.reports.metrics import checked_tracking_bound
 
 from .grid import Experiment, parse_grid, plan
 from .study import Finished, Run, StudyOptions, Verdict, refuse, shown, system_file

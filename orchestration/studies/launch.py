@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from orchestration.errors import ConfigurationError
-from orchestration.ssp.package import open_system
+from subjugator.errors import ConfigurationError
+from subjugator.ssp.package import open_system
 
 from .bundle import Bundle, collect, content_key
 from .executors import Job, Progress, run_dask, run_local

@@ -1,4 +1,4 @@
-"""Reusable run processes.  Each is a ``python -m orchestration.studies.pool`` that runs
+"""Reusable run processes.  Each is a ``python -m subjugator.studies.pool`` that runs
 one task after the other in its own interpreter (the FMUs loaded, freed and loaded
 again), so a sweep pays Python's and the master's start-up once per worker, not once
 per run, and unzips each FMU once per process (fmu_instance.keep_unzipped).
@@ -29,15 +29,15 @@ import threading
 from pathlib import Path
 from typing import BinaryIO
 
-import orchestration
-from orchestration.engine.fmu_instance import keep_unzipped
-from orchestration.process import single_threaded_environment
+import subjugator
+from subjugator.engine.fmu_instance import keep_unzipped
+from subjugator.process import single_threaded_environment
 
 from .runner import RunReport, RunTask, failed, perform
 
 HEADER = struct.Struct("!Q")
 #: Where this interpreter imported the toolkit from: children import the same code.
-IMPORT_ROOT = str(Path(orchestration.__file__).resolve().parent.parent)
+IMPORT_ROOT = str(Path(subjugator.__file__).resolve().parent.parent)
 
 
 def send(stream: BinaryIO, message: object) -> None:
@@ -75,7 +75,7 @@ class RunProcess:
     def _start(self) -> None:
         with open(self.output, "ab") as output:
             self.process = subprocess.Popen(
-                [sys.executable, "-m", "orchestration.studies.pool", str(self.output)],
+                [sys.executable, "-m", "subjugator.studies.pool", str(self.output)],
                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=output, cwd=self.workdir,
                 env=child_environment(), start_new_session=True)
         self.loaded, self.runs = {}, 0

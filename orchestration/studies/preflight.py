@@ -6,12 +6,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from orchestration.engine.algorithms import algorithm_named
-from orchestration.engine.cosimulation import CoSimulation
-from orchestration.engine.manipulators import typed_binding
-from orchestration.errors import ReplacementError
-from orchestration.project_fmus import project_fmus
-from orchestration.ssp import SystemStructure
+from subjugator.engine.algorithms import algorithm_named
+from subjugator.engine.cosimulation import CoSimulation
+from subjugator.engine.manipulators import typed_binding
+from subjugator.errors import ReplacementError
+from subjugator.project_fmus import project_fmus
+from subjugator.ssp import SystemStructure
 
 from .grid import Experiment, RunSpec
 

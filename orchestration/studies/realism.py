@@ -24,14 +24,14 @@ from pathlib import Path
 
 import numpy as np
 
-from fmus.common.vehicle import NOMINAL, STATE_NAMES, mass_matrix_diagonal
-from orchestration.engine import CoSimulation
-from orchestration.engine.result import RunResult
-from orchestration.paths import SYSTEMS_DIRECTORY
-from orchestration.reports.consistency import NEES_DIM, chi2_band, nees_series
-from orchestration.reports.metrics import position_error, settling_time
-from orchestration.ssp import read_ssd
-from orchestration.systems.definitions import REALISTIC_CURRENT
+from subjugator.fmus.common.vehicle import NOMINAL, STATE_NAMES, mass_matrix_diagonal
+from subjugator.engine import CoSimulation
+from subjugator.engine.result import RunResult
+from subjugator.paths import SYSTEMS_DIRECTORY
+from subjugator.reports.consistency import NEES_DIM, chi2_band, nees_series
+from subjugator.reports.metrics import position_error, settling_time
+from subjugator.ssp import read_ssd
+from subjugator.systems.definitions import REALISTIC_CURRENT
 
 from .runner import RunReport, RunTask, failed
 
@@ -68,7 +68,7 @@ def _gm_current() -> dict:
 
 
 def _realistic_log_scales() -> dict:
-    from fmus.common.plant_effects import REALISTIC
+    from subjugator.fmus.common.plant_effects import REALISTIC
     return ({f"log_drag_{d}": math.log(REALISTIC[f"drag_scale_{d}"][0]) for d in "uvwr"}
             | {f"log_added_{d}": math.log(REALISTIC[f"added_mass_scale_{d}"][0]) for d in "uvwr"})
 
@@ -100,7 +100,7 @@ def _initial_error(seed: int) -> dict:
     """Matched twin: initial estimate minus truth drawn from the filter's P0, and the plant's
     surge and sway drag factors from the prior of preset 0's consider states (own streams):
     the plant is a draw of the filter's model, as the NEES band presumes."""
-    from fmus.estimator.adaptive_kalman import NO_DVL_AXIS_DRAG_STD
+    from subjugator.fmus.estimator.adaptive_kalman import NO_DVL_AXIS_DRAG_STD
     draw = np.random.default_rng(np.random.SeedSequence([seed, 12])).normal(0.0, INITIAL_STD)
     drag = np.random.default_rng(np.random.SeedSequence([seed, 13])).normal(0.0, NO_DVL_AXIS_DRAG_STD, 2)
     return ({f"estimator.initial_offset_{n}": float(e) for n, e in zip(STATE_NAMES, draw)}

@@ -16,8 +16,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from orchestration.reports.consistency import NEES_DIM, chi2_band  # noqa: E402
-from orchestration.reports.plots import save_figure  # noqa: E402
+from subjugator.reports.consistency import NEES_DIM, chi2_band  # noqa: E402
+from subjugator.reports.plots import save_figure  # noqa: E402
 
 COMMAND = "make realism (subjugator study realism)"
 DECIMATE = 10

@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestration.engine.result import RunResult
-from orchestration.reports.files import write_json, write_timeseries
+from subjugator.engine.result import RunResult
+from subjugator.reports.files import write_json, write_timeseries
 
 from .grid import RunSpec
 from .run_summary import write_path

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestration.reports.metrics import SETTLING_BAND_M
+from subjugator.reports.metrics import SETTLING_BAND_M
 
 #: Columns a sweep keeps of a run (path.csv) for Figure 9, decimated.
 PATH_COLUMNS = ("time", "plant.x", "plant.y", "plant.z", "guidance.x_d", "guidance.y_d",

@@ -18,13 +18,13 @@ from typing import Callable
 
 import numpy as np
 
-from orchestration.engine.algorithms import algorithm_named
-from orchestration.engine.cosimulation import CoSimulation
-from orchestration.engine.result import RunResult
-from orchestration.errors import ConfigurationError
-from orchestration.project_fmus import project_fmus
-from orchestration.reports.metrics import TRACKING_BOUND_M, run_metrics
-from orchestration.ssp import SystemStructure
+from subjugator.engine.algorithms import algorithm_named
+from subjugator.engine.cosimulation import CoSimulation
+from subjugator.engine.result import RunResult
+from subjugator.errors import ConfigurationError
+from subjugator.project_fmus import project_fmus
+from subjugator.reports.metrics import TRACKING_BOUND_M, run_metrics
+from subjugator.ssp import SystemStructure
 
 from .grid import Experiment, RunSpec
 from .run_summary import path_summary

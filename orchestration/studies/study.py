@@ -11,8 +11,8 @@ from dataclasses import dataclass, field
 from pathlib import Path, PurePath
 from typing import Any, Protocol, Sequence
 
-from orchestration.errors import ConfigurationError
-from orchestration.paths import FMU_DIRECTORY, SYSTEMS_DIRECTORY
+from subjugator.errors import ConfigurationError
+from subjugator.paths import FMU_DIRECTORY, SYSTEMS_DIRECTORY
 
 from .grid import Experiment, RunSpec
 from .runner import COMPLETE, RunReport

@@ -9,16 +9,16 @@ from functools import cache
 from pathlib import Path
 from typing import Iterable, Mapping
 
-from fmus.common.fmi_model_description import UNIT_EXPONENTS
-from orchestration.catalog import model_class
-from orchestration.paths import SYSTEMS_DIRECTORY
-from orchestration.ssp import Component, Connection, Connector, SystemStructure, check_connections, write_ssd
+from subjugator.fmus.common.fmi_model_description import UNIT_EXPONENTS
+from subjugator.catalog import model_class
+from subjugator.paths import SYSTEMS_DIRECTORY
+from subjugator.ssp import Component, Connection, Connector, SystemStructure, check_connections, write_ssd
 
 from .definition import Link, Part, SystemDefinition
 from .definitions import SYSTEMS
 
 #: Where a system file finds the built FMUs: systems/ and build/fmus/ side by side
-#: (orchestration.paths lays out a checkout and an installation's data folder alike).
+#: (subjugator.paths lays out a checkout and an installation's data folder alike).
 FMU_FOLDER = "../build/fmus"
 
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Mapping
 
-from fmus.common.scenario import STEP_SIZE
+from subjugator.fmus.common.scenario import STEP_SIZE
 
 #: libcosim's worker threads (osp:FixedStepAlgorithm numWorkerThreads).  0 runs
 #: every FMU call in the calling thread: our pythonfmu FMUs share one Python
@@ -21,7 +21,7 @@ LIBCOSIM_WORKER_THREADS = 0
 @dataclass(frozen=True)
 class Part:
     """One component: its name in the system, the FMU that plays it (a model identifier
-    of orchestration.catalog), the parameters the file binds (typed by the FMU's own
+    of subjugator.catalog), the parameters the file binds (typed by the FMU's own
     declaration), and the FMU's inputs and outputs the file leaves undeclared."""
 
     name: str

@@ -13,7 +13,7 @@ to systems/ (.builder) and a test checks that the committed files match.
   its filter's model, SubjugatorAdaptiveEKF in place of the paper's EKF with the
   plant's sample counters connected: no DVL (preset 0); the plant's DVL on and
   connected (preset 1); every plant effect at the plausible levels of
-  ``fmus.common.plant_effects.REALISTIC`` plus a 0.1 m/s current, DVL, preset 2.
+  ``subjugator.fmus.common.plant_effects.REALISTIC`` plus a 0.1 m/s current, DVL, preset 2.
   Each estimator starts from the plant's initial state plus ``INITIAL_OFFSET``.
 
 A new system is one more SystemDefinition in ``SYSTEMS``.
@@ -23,13 +23,13 @@ from __future__ import annotations
 import json
 import math
 
-from fmus.common.measurement import MEASUREMENT_NAMES
-from fmus.common.plant_effects import COUNTER_NAMES, DVL_NAMES, EFFECT_OUTPUTS, REALISTIC
-from fmus.common.reference import REFERENCE_ACCELERATION, REFERENCE_POSE, REFERENCE_RATE
-from fmus.common.scenario import CIRCLE_DEPTH, CIRCLE_PERIOD, CIRCLE_RADIUS, STOP_TIME
-from fmus.common.vehicle import MOTOR_NAMES, STATE_NAMES
-from fmus.guidance.mission import EXAMPLES
-from orchestration.catalog import DEFAULT_FMUS
+from subjugator.fmus.common.measurement import MEASUREMENT_NAMES
+from subjugator.fmus.common.plant_effects import COUNTER_NAMES, DVL_NAMES, EFFECT_OUTPUTS, REALISTIC
+from subjugator.fmus.common.reference import REFERENCE_ACCELERATION, REFERENCE_POSE, REFERENCE_RATE
+from subjugator.fmus.common.scenario import CIRCLE_DEPTH, CIRCLE_PERIOD, CIRCLE_RADIUS, STOP_TIME
+from subjugator.fmus.common.vehicle import MOTOR_NAMES, STATE_NAMES
+from subjugator.fmus.guidance.mission import EXAMPLES
+from subjugator.catalog import DEFAULT_FMUS
 
 from .definition import Link, Part, SystemDefinition
 

@@ -20,12 +20,12 @@ import pytest
 from fmpy import read_model_description
 
 from c_fmu import PD_IDENTIFIER, build_pd_fmu
-from fmus.common.kinematics import euler_rate_map_inverse, rotation_body_to_ned, wrap_angle
-from fmus.common.vehicle import NOMINAL, allocation_matrix, mass_matrix_diagonal
-from orchestration.engine.fmu_instance import FmuInstance
-from orchestration.errors import CoSimulationError
-from orchestration.paths import FMU_DIRECTORY, REPO
-from orchestration.process import subjugator_command
+from subjugator.fmus.common.kinematics import euler_rate_map_inverse, rotation_body_to_ned, wrap_angle
+from subjugator.fmus.common.vehicle import NOMINAL, allocation_matrix, mass_matrix_diagonal
+from subjugator.engine.fmu_instance import FmuInstance
+from subjugator.errors import CoSimulationError
+from subjugator.paths import FMU_DIRECTORY, REPO
+from subjugator.process import subjugator_command
 from helpers import FULL_RATE_CSV_RUN
 
 SMC_FMU = FMU_DIRECTORY / "SubjugatorSMC.fmu"

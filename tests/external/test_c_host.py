@@ -27,7 +27,7 @@ from fmpy import read_model_description
 
 from c_fmu import build_host, libpython, site_packages
 from helpers import abort_text
-from orchestration.paths import FMU_DIRECTORY
+from subjugator.paths import FMU_DIRECTORY
 
 STEP = 0.01   # s, the paper's communication step
 STATE = ("u", "v", "w", "p", "q", "r", "x", "y", "z", "roll", "pitch", "yaw")

@@ -49,8 +49,8 @@ from fmpy import read_model_description
 
 from c_fmu import build_host, build_script_host
 from helpers import abort_text, hil_board
-from orchestration.catalog import FMU_SOURCES
-from orchestration.paths import FMU_DIRECTORY
+from subjugator.catalog import FMU_SOURCES
+from subjugator.paths import FMU_DIRECTORY
 
 RUNS = 50
 #: fmi_script runs of the FMUs that fmu_host also runs RUNS times (the HIL proxy gets RUNS).

@@ -16,9 +16,9 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
-from fmus.common.vehicle import NOMINAL, mass_matrix_diagonal
+from subjugator.fmus.common.vehicle import NOMINAL, mass_matrix_diagonal
 from helpers import assert_fmpy_finished
-from orchestration.paths import FMU_DIRECTORY, REPO
+from subjugator.paths import FMU_DIRECTORY, REPO
 
 PLANT = FMU_DIRECTORY / "SubjugatorPlant.fmu"
 SURGE = REPO / "inputs" / "plant_constant_surge.csv"

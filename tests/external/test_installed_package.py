@@ -26,10 +26,10 @@ from pathlib import Path
 
 import pytest
 
-from orchestration.build.kernels import find_kernels
-from orchestration.build.native import wrapper
-from orchestration.catalog import FMU_SOURCES
-from orchestration.paths import FMU_SOURCES_DIRECTORY, REPO
+from subjugator.build.kernels import find_kernels
+from subjugator.build.native import wrapper
+from subjugator.catalog import FMU_SOURCES
+from subjugator.paths import FMU_SOURCES_DIRECTORY, REPO
 
 #: The import names the wheel must not install (the repository's folder names).
 FOLDER_NAMES = ("orchestration", "fmus")

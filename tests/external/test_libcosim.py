@@ -22,15 +22,15 @@ import numpy as np
 import pytest
 from lxml import etree
 
-from fmus.common.scenario import STEP_SIZE
-from fmus.guidance.circle_path import circle_reference
-from orchestration.external.libcosim import COMPARED_SIGNALS, compare_engines, run_libcosim
-from orchestration.reports.files import read_timeseries
-from orchestration.errors import SystemFileError
-from orchestration.ssp import read_ssd, write_ssd
-from orchestration.systems import write_system_files
-from orchestration.paths import REPO, SYSTEMS_DIRECTORY
-from orchestration.process import subjugator_command
+from subjugator.fmus.common.scenario import STEP_SIZE
+from subjugator.fmus.guidance.circle_path import circle_reference
+from subjugator.external.libcosim import COMPARED_SIGNALS, compare_engines, run_libcosim
+from subjugator.reports.files import read_timeseries
+from subjugator.errors import SystemFileError
+from subjugator.ssp import read_ssd, write_ssd
+from subjugator.systems import write_system_files
+from subjugator.paths import REPO, SYSTEMS_DIRECTORY
+from subjugator.process import subjugator_command
 from helpers import with_full_rate_csv
 
 PAPER = SYSTEMS_DIRECTORY / "paper.ssd"

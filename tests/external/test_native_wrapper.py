@@ -16,7 +16,7 @@ Most calls go through tests/c/fmi_script.c, a C host that runs one FMI call per
 command, prints every status and log line, and ends with exit().  The plain probe
 slave tests/external/wrapper_probe/probe_slave.py (no project code) is built here
 with pythonfmu's FmuBuilder, which puts pythonfmu's own binary in, and then given
-our wrapper with orchestration.build.native.wrapper.install.
+our wrapper with subjugator.build.native.wrapper.install.
 """
 from __future__ import annotations
 
@@ -38,7 +38,7 @@ from pythonfmu import FmuBuilder
 
 from c_fmu import build_script_host, libpython
 from helpers import hil_board
-from orchestration.build.native import wrapper
+from subjugator.build.native import wrapper
 
 PROBES = Path(__file__).resolve().parent / "wrapper_probe"
 PROJECT_FMUS = ("SubjugatorPlant", "SubjugatorSMC", "SubjugatorPD", "SubjugatorEKF",

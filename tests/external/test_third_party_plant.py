@@ -13,7 +13,7 @@ import pytest
 from helpers import subjugator
 from pythonfmu.builder import FmuBuilder
 
-from orchestration.reports.metrics import ACTUATOR_METRICS
+from subjugator.reports.metrics import ACTUATOR_METRICS
 
 SOURCE = Path(__file__).resolve().parent / "third_party" / "third_party_plant.py"
 

@@ -17,10 +17,10 @@ from pathlib import Path
 
 import pytest
 
-from orchestration.build.fmus import bundled_modules
-from orchestration.build.kernels import SOURCES, find_kernels, is_kernel
-from orchestration.catalog import FMU_SOURCES
-from orchestration.paths import FMU_DIRECTORY, REPO
+from subjugator.build.fmus import bundled_modules
+from subjugator.build.kernels import SOURCES, find_kernels, is_kernel
+from subjugator.catalog import FMU_SOURCES
+from subjugator.paths import FMU_DIRECTORY, REPO
 
 SPECS = {s.model_identifier: s for s in FMU_SOURCES}
 #: A compiled twin's module name: ``<kernel>_<12 hex digits of its hash>``.

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from orchestration.build.bytecode import add_bytecode, package_modules
-from orchestration.paths import FMU_DIRECTORY
+from subjugator.build.bytecode import add_bytecode, package_modules
+from subjugator.paths import FMU_DIRECTORY
 
 BUILT = sorted(FMU_DIRECTORY.glob("*.fmu"))
 #: PEP 552: the flags word of a .pyc, bit 0 hash-based, bit 1 checked.

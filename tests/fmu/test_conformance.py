@@ -22,8 +22,8 @@ import pytest
 from helpers import assert_fmpy_finished
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
-from orchestration.paths import FMU_DIRECTORY, REPO
-from orchestration.process import subjugator_command
+from subjugator.paths import FMU_DIRECTORY, REPO
+from subjugator.process import subjugator_command
 
 BUILT = sorted(FMU_DIRECTORY.glob("*.fmu"))
 IDS = [p.stem for p in BUILT]

@@ -23,8 +23,8 @@ import tempfile
 from pathlib import Path
 
 import pytest
-from orchestration.catalog import FMU_SOURCES, model_class
-from orchestration.paths import FMU_DIRECTORY, REPO
+from subjugator.catalog import FMU_SOURCES, model_class
+from subjugator.paths import FMU_DIRECTORY, REPO
 
 #: Every catalogued FMU whose class supports get/set FMU state, and those that declare it
 #: unsupported (canGetAndSetFMUstate="false"): a new FMU is covered by one or the other.

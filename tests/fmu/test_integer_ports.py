@@ -12,13 +12,13 @@ import sys
 
 import numpy as np
 
-from orchestration.paths import FMU_DIRECTORY, REPO
+from subjugator.paths import FMU_DIRECTORY, REPO
 
 STEPS = 30
 
 
 def _drive(seed_through_port: bool) -> dict:
-    from orchestration.engine.fmu_instance import FmuInstance
+    from subjugator.engine.fmu_instance import FmuInstance
     unit = FmuInstance("plant", FMU_DIRECTORY / "SubjugatorPlant.fmu")
     unit.instantiate()
     latest = np.zeros(len(unit.output_names) + 1)

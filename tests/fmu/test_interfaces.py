@@ -14,8 +14,8 @@ from pathlib import Path
 import pytest
 from fmpy import read_model_description
 
-from orchestration.reports.interfaces import COLUMNS, FRAME_MEANINGS, NO_START, NO_UNIT
-from orchestration.paths import FMU_DIRECTORY, REPO
+from subjugator.reports.interfaces import COLUMNS, FRAME_MEANINGS, NO_START, NO_UNIT
+from subjugator.paths import FMU_DIRECTORY, REPO
 
 DOCUMENT = REPO / "docs" / "interfaces.md"
 BUILT = sorted(FMU_DIRECTORY.glob("*.fmu"))

@@ -19,13 +19,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fmus.common import compiled
-from fmus.common.compiled import (EXT_SUFFIX, backend, compiled_or_source, describe, fallback_reason,
+from subjugator.fmus.common import compiled
+from subjugator.fmus.common.compiled import (EXT_SUFFIX, backend, compiled_or_source, describe, fallback_reason,
                                   kernel_hash, twin_path)
-from orchestration.build import kernels
-from orchestration.build.kernels import Kernel, KernelCompileError, compile_kernel, compile_kernels, find_kernels
-from orchestration.paths import REPO
-from orchestration.process import subjugator_command
+from subjugator.build import kernels
+from subjugator.build.kernels import Kernel, KernelCompileError, compile_kernel, compile_kernels, find_kernels
+from subjugator.paths import REPO
+from subjugator.process import subjugator_command
 from helpers import FULL_RATE_CSV_RUN
 
 

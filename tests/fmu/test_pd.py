@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from fmus.common.kinematics import euler_rate_map_inverse, pose_rate, rotation_body_to_ned
-from fmus.common.vehicle import NOMINAL, THRUST_MAX, allocation_matrix
-from fmus.controller.pd_law import KD, KP, PDController, PDGains
-from orchestration.build.fmus import FMU_SOURCES, build_fmu
+from subjugator.fmus.common.kinematics import euler_rate_map_inverse, pose_rate, rotation_body_to_ned
+from subjugator.fmus.common.vehicle import NOMINAL, THRUST_MAX, allocation_matrix
+from subjugator.fmus.controller.pd_law import KD, KP, PDController, PDGains
+from subjugator.build.fmus import FMU_SOURCES, build_fmu
 
 B = allocation_matrix(NOMINAL)
 

@@ -5,9 +5,9 @@ import dataclasses
 from pathlib import Path
 
 from helpers import subjugator
-from orchestration.errors import SystemFileError
-from orchestration.ssp import Connector, read_ssd, write_ssd
-from orchestration.paths import PAPER_SYSTEM, SYSTEMS_DIRECTORY
+from subjugator.errors import SystemFileError
+from subjugator.ssp import Connector, read_ssd, write_ssd
+from subjugator.paths import PAPER_SYSTEM, SYSTEMS_DIRECTORY
 
 
 

@@ -1,4 +1,4 @@
-"""The Python API (orchestration.api): what `subjugator run` computes, many runs in one
+"""The Python API (subjugator.api): what `subjugator run` computes, many runs in one
 process, and the documented examples (a script and a notebook) run as they are."""
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from pathlib import Path
 
 from helpers import subjugator
 
-from orchestration.paths import REPO
+from subjugator.paths import REPO
 
 EXAMPLES = REPO / "examples"
 
@@ -24,8 +24,8 @@ def test_api_runs_are_the_command_lines_and_repeat_in_one_process(tmp_path: Path
                       "--replace", "controller=pd", "--out", str(tmp_path / "cli")).returncode == 0
     code = textwrap.dedent("""
         import sys, numpy as np
-        from orchestration import api
-        from orchestration.reports.files import read_timeseries
+        from subjugator import api
+        from subjugator.reports.files import read_timeseries
         runs = [api.simulate("paper", stop_time=5, parameters={"plant.hydro_scale": 0.6}, replace={"controller": "pd"})
                 for _ in range(3)]
         cli = read_timeseries(sys.argv[1])
@@ -41,7 +41,7 @@ def test_api_runs_are_the_command_lines_and_repeat_in_one_process(tmp_path: Path
 
 def test_a_failed_api_run_keeps_its_rows_and_says_why(tmp_path: Path) -> None:
     code = textwrap.dedent("""
-        from orchestration import api
+        from subjugator import api
         run = api.simulate("paper", stop_time=2, bounds={"plant.pitch": 0.001})
         assert not run.ok and "exceeds its bound" in str(run.result.error), run.result.error
         assert 1 < len(run.result.data) < 201

@@ -9,9 +9,9 @@ from pathlib import Path
 
 from helpers import subjugator
 
-from fmus.common.hil_protocol import DEFAULT_PORT
-from orchestration.cli.main import parser
-from orchestration.paths import REPO
+from subjugator.fmus.common.hil_protocol import DEFAULT_PORT
+from subjugator.cli.main import parser
+from subjugator.paths import REPO
 
 
 def _commands() -> list[str]:

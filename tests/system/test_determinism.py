@@ -10,8 +10,8 @@ from __future__ import annotations
 import subprocess
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from orchestration.paths import REPO
-from orchestration.process import subjugator_command
+from subjugator.paths import REPO
+from subjugator.process import subjugator_command
 from helpers import FULL_RATE_CSV_RUN
 
 import numpy as np

@@ -29,17 +29,17 @@ import numpy as np
 import pytest
 from pythonfmu.enums import Fmi2Status
 
-from fmus.common.fmi_slave import ModelError
-from fmus.controller.pd_fmu import SubjugatorPD
-from fmus.controller.smc_fmu import SubjugatorSMC
-from fmus.estimator.ekf_fmu import SubjugatorEKF
-from fmus.guidance.circle_fmu import SubjugatorGuidance
-from fmus.plant.plant_fmu import SubjugatorPlant
-from orchestration.engine.cosimulation import CoSimulation
-from orchestration.errors import ConfigurationError
-from orchestration.ssp import NAMESPACES, read_ssd
-from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO
-from orchestration.process import subjugator_command
+from subjugator.fmus.common.fmi_slave import ModelError
+from subjugator.fmus.controller.pd_fmu import SubjugatorPD
+from subjugator.fmus.controller.smc_fmu import SubjugatorSMC
+from subjugator.fmus.estimator.ekf_fmu import SubjugatorEKF
+from subjugator.fmus.guidance.circle_fmu import SubjugatorGuidance
+from subjugator.fmus.plant.plant_fmu import SubjugatorPlant
+from subjugator.engine.cosimulation import CoSimulation
+from subjugator.errors import ConfigurationError
+from subjugator.ssp import NAMESPACES, read_ssd
+from subjugator.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO
+from subjugator.process import subjugator_command
 from helpers import FULL_RATE_CSV_RUN
 
 INF, NAN = float("inf"), float("nan")

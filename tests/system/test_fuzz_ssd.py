@@ -20,11 +20,11 @@ from xml.etree import ElementTree as ET
 
 import pytest
 
-import orchestration.engine.cosimulation as master
-from orchestration.errors import ConfigurationError
-from orchestration.engine.cosimulation import CoSimulation
-from orchestration.ssp import NAMESPACES, read_ssd
-from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM
+import subjugator.engine.cosimulation as master
+from subjugator.errors import ConfigurationError
+from subjugator.engine.cosimulation import CoSimulation
+from subjugator.ssp import NAMESPACES, read_ssd
+from subjugator.paths import FMU_DIRECTORY, PAPER_SYSTEM
 
 SEED = 20240607
 #: Mutants per kind; with 7 kinds about 1000 in all, a few seconds.

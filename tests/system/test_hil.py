@@ -31,13 +31,13 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from fmus.common import hil_protocol as wire
-from fmus.controller import hil_proxy_fmu
-from fmus.controller.hil_proxy_fmu import SubjugatorHILProxy
-from orchestration.engine.pacing import WallClockPacer
-from orchestration.external.hil_board import answer, default_controller
-from orchestration.paths import PAPER_SYSTEM, REPO
-from orchestration.process import subjugator_command
+from subjugator.fmus.common import hil_protocol as wire
+from subjugator.fmus.controller import hil_proxy_fmu
+from subjugator.fmus.controller.hil_proxy_fmu import SubjugatorHILProxy
+from subjugator.engine.pacing import WallClockPacer
+from subjugator.external.hil_board import answer, default_controller
+from subjugator.paths import PAPER_SYSTEM, REPO
+from subjugator.process import subjugator_command
 from helpers import FULL_RATE_CSV_RUN
 
 PYTHON = sys.executable
@@ -53,9 +53,9 @@ FORCES = [f"controller.{m}" for m in ("f_xL", "f_xR", "f_yT", "f_yB", "f_zF", "f
 RUNNER = """
 import json, os, sys
 from pathlib import Path
-from orchestration.engine.cosimulation import CoSimulation
-from orchestration.reports.files import write_timeseries
-from orchestration.ssp import read_ssd
+from subjugator.engine.cosimulation import CoSimulation
+from subjugator.reports.files import write_timeseries
+from subjugator.ssp import read_ssd
 a = json.loads(sys.argv[1])
 result = CoSimulation(read_ssd(a["system"]), stop_time=a["stop"], parameters=a["set"],
                       replacements={k: Path(v) for k, v in a["replace"].items()}).run()

@@ -8,13 +8,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestration.catalog import model_class
-from orchestration.engine.inprocess import InProcessSimulation
-from orchestration.errors import ConfigurationError
-from orchestration.reports.files import read_timeseries
-from orchestration.ssp import read_ssd
-from orchestration.paths import PAPER_SYSTEM
-from orchestration.project_fmus import project_model_class
+from subjugator.catalog import model_class
+from subjugator.engine.inprocess import InProcessSimulation
+from subjugator.errors import ConfigurationError
+from subjugator.reports.files import read_timeseries
+from subjugator.ssp import read_ssd
+from subjugator.paths import PAPER_SYSTEM
+from subjugator.project_fmus import project_model_class
 
 from helpers import subjugator
 

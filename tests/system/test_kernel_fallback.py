@@ -18,9 +18,9 @@ from pathlib import Path
 
 from helpers import subjugator
 
-from orchestration.build.kernels import find_kernels
-from orchestration.catalog import FMU_SOURCES
-from orchestration.paths import REPO
+from subjugator.build.kernels import find_kernels
+from subjugator.catalog import FMU_SOURCES
+from subjugator.paths import REPO
 
 STAND_IN = '''import sys
 from pathlib import Path
@@ -37,8 +37,8 @@ raise SystemExit(1)
 DRIVER = '''import json, sys
 from pathlib import Path
 root, phase = Path(sys.argv[1]), sys.argv[2]
-import fmus.common.compiled as compiled
-from orchestration.build import first_use, kernels, doctor
+import subjugator.fmus.common.compiled as compiled
+from subjugator.build import first_use, kernels, doctor
 if phase == "fail":
     compiled.EXT_SUFFIX = ".stand-in-interpreter.so"
     kernels.PYTHRAN_COMMAND = (sys.executable, str(root / "stand_in.py"), str(root / "calls.txt"))

@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestration.engine.ports import RealPort
-from orchestration.engine.observers import first_non_finite
-from orchestration.paths import REPO
+from subjugator.engine.ports import RealPort
+from subjugator.engine.observers import first_non_finite
+from subjugator.paths import REPO
 
 STOP = "20"   # s: 2000 steps of the paper scenario, EKF, saturation and noise included
 
@@ -26,9 +26,9 @@ STOP = "20"   # s: 2000 steps of the paper scenario, EKF, saturation and noise i
 DRIVER = r'''
 import json, os, sys
 import numpy as np
-from orchestration.engine import CoSimulation
-from orchestration.ssp import read_ssd
-from orchestration.paths import PAPER_SYSTEM
+from subjugator.engine import CoSimulation
+from subjugator.ssp import read_ssd
+from subjugator.paths import PAPER_SYSTEM
 
 class Plain:
     """An FMU unit whose transfers go through fmpy's generic getReal/setReal (getInteger/setInteger
@@ -128,9 +128,9 @@ def test_port_on_a_slice_writes_into_it() -> None:
 KEPT = r'''
 import json, os, sys
 from pathlib import Path
-from orchestration.engine import CoSimulation
-from orchestration.engine import fmu_instance
-from orchestration.ssp import read_ssd
+from subjugator.engine import CoSimulation
+from subjugator.engine import fmu_instance
+from subjugator.ssp import read_ssd
 system, kept = read_ssd(Path(sys.argv[1])), Path(sys.argv[2])
 def run():
     result = CoSimulation(system, stop_time=2.0).run()

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from helpers import subjugator
 
-from orchestration.reports.files import RUN_OUTPUTS
+from subjugator.reports.files import RUN_OUTPUTS
 
 #: Every figure a plotted run of the paper's system writes, as `subjugator run` names them.
 PAPER_FIGURES = ("fig4_position.png", "fig5_velocity.png", "fig6_control.png", "fig7_ekf_error.png",

@@ -11,7 +11,7 @@ import numpy as np
 import pyarrow.parquet as pq
 from helpers import subjugator
 
-from orchestration.reports.files import read_timeseries
+from subjugator.reports.files import read_timeseries
 
 
 def _run(out: Path, *args: str):
@@ -46,8 +46,8 @@ def test_the_default_output_of_the_paper_run_is_compact_parquet_every_tenth_of_a
 def subjugator_command_line(out: Path):
     """``subjugator run`` exactly as a user types it (no test defaults added)."""
     import subprocess
-    from orchestration.paths import REPO
-    from orchestration.process import subjugator_command
+    from subjugator.paths import REPO
+    from subjugator.process import subjugator_command
     return subprocess.run(subjugator_command("run", "--no-plots", "--out", str(out)), cwd=REPO,
                           capture_output=True, text=True, timeout=300)
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from helpers import run_metrics
 
-from orchestration.paths import REPO
+from subjugator.paths import REPO
 
 #: Figures that depend on the machine or the command, not on the simulation.
 NOT_SIMULATED = {"wall_time_s", "command"}

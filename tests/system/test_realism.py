@@ -15,14 +15,14 @@ import sys
 
 import pytest
 
-from orchestration.paths import REPO
+from subjugator.paths import REPO
 
 pytestmark = pytest.mark.system
 
 
 def _run(system: str, parameters: dict, stop_time: float) -> dict:
     code = ("import json, sys\n"
-            "from orchestration.studies.realism import run_one\n"
+            "from subjugator.studies.realism import run_one\n"
             "metrics, series = run_one(sys.argv[1], json.loads(sys.argv[2]), float(sys.argv[3]))\n"
             "last = {k: float(v[-1]) for k, v in series.items() if k.startswith(('estimator.', 'plant.'))}\n"
             "print(json.dumps({'metrics': metrics, 'last': last}))\n")

@@ -21,8 +21,8 @@ import pyarrow.parquet as pq
 import pytest
 
 from helpers import subjugator
-from orchestration.paths import PAPER_SYSTEM, REPO, FMU_DIRECTORY
-from orchestration.process import subjugator_command
+from subjugator.paths import PAPER_SYSTEM, REPO, FMU_DIRECTORY
+from subjugator.process import subjugator_command
 
 
 def _has_loaded(pid: int, library: str) -> bool:
@@ -87,7 +87,7 @@ def test_metrics_name_the_system_seeds_overrides_replacements_and_toolkit(tmp_pa
 def test_git_missing_is_no_error(tmp_path: Path) -> None:
     """Without git on PATH the run records no commit, and says nothing about it."""
     code = ("import os, json; os.environ['PATH'] = '/nonexistent';"
-            "from orchestration.reports.provenance import git_commit; print(json.dumps(git_commit()))")
+            "from subjugator.reports.provenance import git_commit; print(json.dumps(git_commit()))")
     done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=60)
     assert done.returncode == 0 and json.loads(done.stdout) is None and not done.stderr, done.stderr
 
@@ -101,11 +101,11 @@ def test_pandas_is_an_optional_extra_also_in_the_test_extra() -> None:
 
 
 def test_to_dataframe_gives_a_frame_indexed_by_time_and_says_how_to_install_pandas() -> None:
-    code = ("from orchestration import api; run = api.simulate('paper', stop_time=0.5);"
+    code = ("from subjugator import api; run = api.simulate('paper', stop_time=0.5);"
             "frame = run.to_dataframe(); print(frame.index.name, len(frame), frame['plant.x'].iloc[-1] == run['plant.x'][-1])")
     done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0 and done.stdout.split() == ["time", "51", "True"], done.stderr
-    missing = ("import sys; sys.modules['pandas'] = None; from orchestration import api;"
+    missing = ("import sys; sys.modules['pandas'] = None; from subjugator import api;"
                "run = api.simulate('paper', stop_time=0.1)\n"
                "try:\n    run.to_dataframe()\nexcept ImportError as error:\n    print(error)")
     done = subprocess.run([sys.executable, "-c", missing], cwd=REPO, capture_output=True, text=True, timeout=120)

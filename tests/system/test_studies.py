@@ -13,8 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from orchestration.cli.main import main
-from orchestration.studies import catalogue, pool, runner
+from subjugator.cli.main import main
+from subjugator.studies import catalogue, pool, runner
 
 pytestmark = pytest.mark.system
 
@@ -33,11 +33,11 @@ def test_the_list_names_every_study_with_what_it_is(capsys) -> None:
 
 def test_a_study_is_found_by_its_module_alone(tmp_path, monkeypatch, capsys) -> None:
     (tmp_path / "extra_grid.py").write_text(
-        "from orchestration.studies.grid_study import GridPart, GridStudy\n"
+        "from subjugator.studies.grid_study import GridPart, GridStudy\n"
         "STUDY = GridStudy('extra-grid', 'a study added as one file', 'out/extra',\n"
         "                  (GridPart('.', 'paper.ssd', ('plant.hydro_scale=1,2',), stop_time=1.0),))\n")
     monkeypatch.setattr(catalogue, "__path__", [*catalogue.__path__, str(tmp_path)])
-    monkeypatch.delitem(sys.modules, "orchestration.studies.catalogue.extra_grid", raising=False)
+    monkeypatch.delitem(sys.modules, "subjugator.studies.catalogue.extra_grid", raising=False)
     assert main(["study", "--list"]) == 0
     listed = {line.split()[0]: line for line in capsys.readouterr().out.splitlines()}
     assert listed["extra-grid"].endswith("  a study added as one file (out/extra)")

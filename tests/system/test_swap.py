@@ -17,9 +17,9 @@ from pathlib import Path
 import pytest
 from fmpy import read_model_description
 
-from orchestration.ssp import read_ssd
-from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO, SYSTEMS_DIRECTORY
-from orchestration.process import subjugator_command
+from subjugator.ssp import read_ssd
+from subjugator.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO, SYSTEMS_DIRECTORY
+from subjugator.process import subjugator_command
 from helpers import with_full_rate_csv
 
 STOP_TIME = "30"   # settled by 8-11 s; 30 s leaves 20 s on the circle

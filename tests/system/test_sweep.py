@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestration.build.fmus import FMU_SOURCES, build_fmu
-from orchestration.cli.main import main
-from orchestration.studies.tables import METRICS
+from subjugator.build.fmus import FMU_SOURCES, build_fmu
+from subjugator.cli.main import main
+from subjugator.studies.tables import METRICS
 
 STOP = "2"
 #: Runs of STOP seconds end before the vehicle settles: the tests that are not about the
@@ -142,10 +142,10 @@ def test_algorithm_reaches_every_run(tmp_path, controllers) -> None:
 def test_same_table_as_one_subjugator_run_process_per_run(grid_runs, tmp_path, controllers) -> None:
     """Sweeps once ran `subjugator run` per run and read its files
     back: the same rows, built that way, give the same table.csv bytes."""
-    from orchestration.studies.grid import parse_grid, plan
-    from orchestration.studies.run_summary import PATH_COLUMNS, path_metrics
-    from orchestration.studies.runner import RUN_METRICS
-    from orchestration.studies.tables import _cell
+    from subjugator.studies.grid import parse_grid, plan
+    from subjugator.studies.run_summary import PATH_COLUMNS, path_metrics
+    from subjugator.studies.runner import RUN_METRICS
+    from subjugator.studies.tables import _cell
     from helpers import subjugator
 
     specs = plan(parse_grid(["plant.hydro_scale=-1,1", "controller=smc"]), None, fmu_dir=controllers,
@@ -191,8 +191,8 @@ def test_a_misspelled_name_is_refused_before_anything_runs(tmp_path, controllers
 @pytest.fixture(scope="module")
 def stand_ins(tmp_path_factory, paper_system) -> Path:
     """The paper's graph of stand-in FMUs (orchestration/build/stand_ins.py)."""
-    from orchestration.build.stand_ins import build_stand_in_system
-    from orchestration.ssp import read_ssd
+    from subjugator.build.stand_ins import build_stand_in_system
+    from subjugator.ssp import read_ssd
     return build_stand_in_system(read_ssd(paper_system), tmp_path_factory.mktemp("stand_ins"))
 
 
@@ -225,8 +225,8 @@ def test_ctrl_c_writes_the_table_of_what_finished_and_resume_completes_it(tmp_pa
     import subprocess
     import time
 
-    from orchestration.process import subjugator_command
-    from orchestration.paths import REPO
+    from subjugator.process import subjugator_command
+    from subjugator.paths import REPO
 
     command = subjugator_command("sweep", "--grid", "plant.hydro_scale=1,1.5,2,2.5,3,3.5", "--stop-time", "5",
                                  *UNJUDGED,
@@ -263,10 +263,10 @@ def test_a_run_process_is_replaced_before_it_would_load_another_fmu_under_a_know
                                                                                              paper_system) -> None:
     """An FMU's Python modules are imported once per process: the same model identifier with
     other contents (a rebuilt or third-party FMU) must not run on the modules already loaded."""
-    from orchestration.ssp import read_ssd
-    from orchestration.studies.bundle import collect
-    from orchestration.studies.grid import Experiment, parse_grid, plan
-    from orchestration.studies.pool import ProcessPool
+    from subjugator.ssp import read_ssd
+    from subjugator.studies.bundle import collect
+    from subjugator.studies.grid import Experiment, parse_grid, plan
+    from subjugator.studies.pool import ProcessPool
 
     system = read_ssd(paper_system)
     specs = plan(parse_grid(["plant.hydro_scale=1,2,3"]), None, fmu_dir=tmp_path, fixed=[], keep=[])

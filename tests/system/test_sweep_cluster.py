@@ -18,8 +18,8 @@ from pathlib import Path
 
 import pytest
 
-from orchestration.cli.main import main
-from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO
+from subjugator.cli.main import main
+from subjugator.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO
 
 AUDIT = '''import os, sys
 _forbidden = os.environ.get("SUBJUGATOR_AUDIT_FORBIDDEN")
@@ -128,8 +128,8 @@ def test_a_tls_cluster_works_through_dasks_own_configuration(tmp_path) -> None:
 def test_a_run_that_crashes_on_a_worker_takes_neither_the_worker_nor_the_other_runs(tmp_path, paper_system) -> None:
     from distributed import Client, LocalCluster
 
-    from orchestration.build.stand_ins import build_stand_in_system
-    from orchestration.ssp import read_ssd
+    from subjugator.build.stand_ins import build_stand_in_system
+    from subjugator.ssp import read_ssd
 
     system = build_stand_in_system(read_ssd(paper_system), tmp_path / "stand_ins")
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
@@ -166,7 +166,7 @@ def test_two_sweeps_of_one_system_share_a_cluster_at_once(tmp_path) -> None:
 
     from distributed import Client, LocalCluster
 
-    from orchestration.process import subjugator_command
+    from subjugator.process import subjugator_command
 
     client = client_folder(tmp_path)
     with LocalCluster(n_workers=1, threads_per_worker=2, processes=True, dashboard_address=None,

@@ -7,10 +7,10 @@ from pathlib import Path
 
 from helpers import subjugator
 
-from orchestration.engine.cosimulation import component_fmu
-from orchestration.paths import FMU_DIRECTORY, PAPER_SYSTEM
-from orchestration.project_fmus import project_fmus
-from orchestration.ssp import read_ssd
+from subjugator.engine.cosimulation import component_fmu
+from subjugator.paths import FMU_DIRECTORY, PAPER_SYSTEM
+from subjugator.project_fmus import project_fmus
+from subjugator.ssp import read_ssd
 
 
 def _run(out: Path, *args: str):

@@ -9,15 +9,15 @@ import dataclasses
 import numpy as np
 import pytest
 
-from fmus.common import rigid_body_kernel
-from fmus.common.measurement import MEASURED_STATES, NOISE_STD
-from fmus.common.vehicle import NOMINAL, VehicleDynamics
-from fmus.estimator import adaptive_flow_kernel as kernel
-from fmus.estimator import adaptive_flow_kernel_model as model
-from fmus.estimator import adaptive_flow_kernel_prediction as prediction
-from fmus.estimator import adaptive_kalman
-from fmus.estimator.adaptive_kalman import PRESETS, AdaptiveEKF
-from fmus.estimator.kalman_flow_kernel import lyapunov_flow  # the paper EKF's exact flow
+from subjugator.fmus.common import rigid_body_kernel
+from subjugator.fmus.common.measurement import MEASURED_STATES, NOISE_STD
+from subjugator.fmus.common.vehicle import NOMINAL, VehicleDynamics
+from subjugator.fmus.estimator import adaptive_flow_kernel as kernel
+from subjugator.fmus.estimator import adaptive_flow_kernel_model as model
+from subjugator.fmus.estimator import adaptive_flow_kernel_prediction as prediction
+from subjugator.fmus.estimator import adaptive_kalman
+from subjugator.fmus.estimator.adaptive_kalman import PRESETS, AdaptiveEKF
+from subjugator.fmus.estimator.kalman_flow_kernel import lyapunov_flow  # the paper EKF's exact flow
 
 SIGMA = np.array([NOISE_STD[n] for n in MEASURED_STATES])
 INITIAL_STD = np.array((0.01,) * 6 + (0.1,) * 3 + (0.02,) * 3)
@@ -187,7 +187,7 @@ def test_precise_sensors_keep_p_positive_definite() -> None:
 
 def test_the_no_dvl_preset_uses_the_paper_ekfs_process_noise() -> None:
     pytest.importorskip("pythonfmu")
-    from fmus.estimator.ekf_fmu import PROCESS_NOISE
+    from subjugator.fmus.estimator.ekf_fmu import PROCESS_NOISE
     assert adaptive_kalman.PAPER_PROCESS_NOISE == PROCESS_NOISE
 
 

@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fmus.common.fmi_slave import ModelError
-from fmus.common.measurement import COUNTER_NAMES
-from fmus.estimator.adaptive_ekf_fmu import SubjugatorAdaptiveEKF
-from fmus.estimator.adaptive_kalman import AUGMENTED_UNITS
+from subjugator.fmus.common.fmi_slave import ModelError
+from subjugator.fmus.common.measurement import COUNTER_NAMES
+from subjugator.fmus.estimator.adaptive_ekf_fmu import SubjugatorAdaptiveEKF
+from subjugator.fmus.estimator.adaptive_kalman import AUGMENTED_UNITS
 
 
 def _slave(preset: int = 1, **reals) -> SubjugatorAdaptiveEKF:

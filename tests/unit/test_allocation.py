@@ -12,9 +12,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fmus.common.vehicle import NOMINAL, THRUST_MAX, allocation_matrix
-from fmus.controller.allocation import CLIP, MODES, MOMENTS_FIRST, PAIRS, SCALE, allocate, check_mode
-from fmus.controller.pd_law import KD, KP, PDController, PDGains
+from subjugator.fmus.common.vehicle import NOMINAL, THRUST_MAX, allocation_matrix
+from subjugator.fmus.controller.allocation import CLIP, MODES, MOMENTS_FIRST, PAIRS, SCALE, allocate, check_mode
+from subjugator.fmus.controller.pd_law import KD, KP, PDController, PDGains
 
 B = allocation_matrix(NOMINAL)
 B_INVERSE = np.linalg.inv(B)
@@ -128,7 +128,7 @@ def test_pairs_keeps_the_surge_and_the_turn_while_the_heave_pair_saturates() -> 
 
 def test_the_groups_come_from_the_allocation_matrix() -> None:
     """Subjugator's three pairs; a matrix that couples every motor is one group (``scale``)."""
-    from fmus.controller.allocation import sliding_law_kernel
+    from subjugator.fmus.controller.allocation import sliding_law_kernel
     assert list(sliding_law_kernel.motor_groups(B_INVERSE)) == [0, 0, 2, 2, 4, 4]
     coupled = B_INVERSE.copy()
     coupled[:, 0] = 1.0
@@ -164,7 +164,7 @@ def test_an_unknown_mode_is_refused_with_the_values(mode) -> None:
 
 
 def test_the_kernel_refuses_an_unknown_mode_too() -> None:
-    from fmus.controller.allocation import sliding_law_kernel
+    from subjugator.fmus.controller.allocation import sliding_law_kernel
     with pytest.raises(ValueError, match="allocation mode = 7"):
         sliding_law_kernel.allocate(np.zeros(6), B_INVERSE, THRUST_MAX, 7)
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from types import SimpleNamespace
 
-from orchestration.studies import cluster
+from subjugator.studies import cluster
 
 
 class Callback:

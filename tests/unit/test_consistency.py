@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fmus.common.vehicle import STATE_NAMES
-from orchestration.engine.result import RunResult
-from orchestration.reports.consistency import chi2_band, chi2_quantile, consistency_metrics, nees_series
+from subjugator.fmus.common.vehicle import STATE_NAMES
+from subjugator.engine.result import RunResult
+from subjugator.reports.consistency import chi2_band, chi2_quantile, consistency_metrics, nees_series
 
 
 @pytest.mark.parametrize("p, dof, exact, rel", [(0.025, 12, 4.4038, 6e-3), (0.975, 12, 23.3367, 2e-3),

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from fmus.common.draw_blocks import DrawBlock
+from subjugator.fmus.common.draw_blocks import DrawBlock
 
 
 def generator(seed: int = 11) -> np.random.Generator:

@@ -14,10 +14,10 @@ import math
 import numpy as np
 import pytest
 
-from fmus.common.measurement import MEASURED_INDEX, MEASURED_STATES, NOISE_STD, selection_matrix
-from fmus.common.vehicle import NOMINAL, VehicleDynamics
+from subjugator.fmus.common.measurement import MEASURED_INDEX, MEASURED_STATES, NOISE_STD, selection_matrix
+from subjugator.fmus.common.vehicle import NOMINAL, VehicleDynamics
 from helpers import rk4_step
-from fmus.estimator.kalman import ContinuousEKF
+from subjugator.fmus.estimator.kalman import ContinuousEKF
 
 SENSOR_STD = np.array([NOISE_STD[n] for n in MEASURED_STATES])
 #: Spectral densities of the acceleration noise (m^2/s^3, rad^2/s^3); the

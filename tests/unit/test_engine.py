@@ -7,12 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from orchestration.engine import (ALGORITHMS, DEFAULT_ALGORITHM, Binding, DivergenceCheck, Execution, GaussSeidel,
+from subjugator.engine import (ALGORITHMS, DEFAULT_ALGORITHM, Binding, DivergenceCheck, Execution, GaussSeidel,
                                   Jacobi, Observer, ParameterOverrides, Progress, Recorder, ScheduledValues,
                                   VariableInfo, algorithm_named)
-from orchestration.engine.schedule import communication_points, stepping_order
-from orchestration.errors import BoundError, CoSimulationError, DivergenceError, ExperimentError
-from orchestration.ssp import Connection
+from subjugator.engine.schedule import communication_points, stepping_order
+from subjugator.errors import BoundError, CoSimulationError, DivergenceError, ExperimentError
+from subjugator.ssp import Connection
 
 
 class Toy:

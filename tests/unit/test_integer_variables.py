@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 from fmpy import read_model_description
 
-from fmus.common.fmi_slave import SubjugatorSlave
-from orchestration.engine import InProcessSimulation
-from orchestration.ssp import Component, Connection, Connector, SystemStructure
+from subjugator.fmus.common.fmi_slave import SubjugatorSlave
+from subjugator.engine import InProcessSimulation
+from subjugator.ssp import Component, Connection, Connector, SystemStructure
 
 
 class Counter(SubjugatorSlave):
@@ -130,9 +130,9 @@ def test_the_model_description_of_integers_validates(tmp_path: Path) -> None:
 def test_the_plants_counters_travel_through_an_ssd_file(tmp_path: Path) -> None:
     """Integer connectors written and read back by orchestration/ssp, checked against the
     plant's variables and run: the listener sees each step's gyro count."""
-    from fmus.plant.plant_fmu import SubjugatorPlant
-    from orchestration.ssp import read_ssd, write_ssd
-    from orchestration.systems import Part, component
+    from subjugator.fmus.plant.plant_fmu import SubjugatorPlant
+    from subjugator.ssp import read_ssd, write_ssd
+    from subjugator.systems import Part, component
     plant = component(Part("plant", "SubjugatorPlant"))
     assert {c.name: c.type for c in plant.connectors}["count_gyro"] == "Integer"
     listener = Component("listener", "listener.fmu", [Connector("count_in", "input", "Integer"),

@@ -14,19 +14,19 @@ import math
 import numpy as np
 import pytest
 
-from fmus.common import compiled, kinematics, plant_effects
-from fmus.common import plant_effects_kernel as plant_effects_kernel_source
-from fmus.common import rigid_body_kernel as rigid_body_kernel_source
-from fmus.common.measurement import ANGLE_MEASUREMENTS, MEASURED_INDEX, NOISE_STD, MEASURED_STATES
-from fmus.common.vehicle import NOMINAL, VehicleDynamics
-from fmus.controller import sliding_law_kernel as sliding_law_kernel_source
-from fmus.controller import sliding_mode
-from fmus.estimator import adaptive_kalman, kalman
-from fmus.estimator import adaptive_flow_kernel as adaptive_flow_kernel_source
-from fmus.estimator import adaptive_flow_kernel_prediction
-from fmus.estimator import kalman_flow_kernel as kalman_flow_kernel_source
-from fmus.plant import paper_plant_kernel as paper_plant_kernel_source
-from fmus.plant import plant_stepping_fmu
+from subjugator.fmus.common import compiled, kinematics, plant_effects
+from subjugator.fmus.common import plant_effects_kernel as plant_effects_kernel_source
+from subjugator.fmus.common import rigid_body_kernel as rigid_body_kernel_source
+from subjugator.fmus.common.measurement import ANGLE_MEASUREMENTS, MEASURED_INDEX, NOISE_STD, MEASURED_STATES
+from subjugator.fmus.common.vehicle import NOMINAL, VehicleDynamics
+from subjugator.fmus.controller import sliding_law_kernel as sliding_law_kernel_source
+from subjugator.fmus.controller import sliding_mode
+from subjugator.fmus.estimator import adaptive_kalman, kalman
+from subjugator.fmus.estimator import adaptive_flow_kernel as adaptive_flow_kernel_source
+from subjugator.fmus.estimator import adaptive_flow_kernel_prediction
+from subjugator.fmus.estimator import kalman_flow_kernel as kalman_flow_kernel_source
+from subjugator.fmus.plant import paper_plant_kernel as paper_plant_kernel_source
+from subjugator.fmus.plant import plant_stepping_fmu
 
 KERNELS = {"rigid_body_kernel": (rigid_body_kernel_source, kinematics.rigid_body_kernel),
            "kalman_flow_kernel": (kalman_flow_kernel_source, kalman.kalman_flow_kernel),
@@ -41,7 +41,7 @@ def kernel(request):
     source, twin = KERNELS[request.param]
     assert compiled.backend(twin) == "pythran", (
         f"{compiled.describe(twin)}: build the kernels first (make build, or "
-        "python -m orchestration.build.kernels)")
+        "python -m subjugator.build.kernels)")
     return request.param, source, twin
 
 

@@ -12,8 +12,8 @@ import re
 import numpy as np
 import pytest
 
-from fmus.common import kinematics
-from fmus.common.kinematics import (KinematicSingularity, euler_rate_map, euler_rate_map_inverse,
+from subjugator.fmus.common import kinematics
+from subjugator.fmus.common.kinematics import (KinematicSingularity, euler_rate_map, euler_rate_map_inverse,
                                     euler_rate_map_inverse_dot, pose_rate, pose_rate_jacobian,
                                     rotation_body_to_ned, wrap_angle)
 

@@ -14,10 +14,10 @@ from pathlib import Path
 import pytest
 from pythonfmu import Fmi2Slave
 
-from fmus.common.compiled import kernel_dependencies
-from orchestration.build.kernels import find_kernels, is_kernel
-from orchestration.catalog import FMU_SOURCES, model_class
-from orchestration.paths import FMU_SOURCES_DIRECTORY, FMU_SOURCES_PACKAGE
+from subjugator.fmus.common.compiled import kernel_dependencies
+from subjugator.build.kernels import find_kernels, is_kernel
+from subjugator.catalog import FMU_SOURCES, model_class
+from subjugator.paths import FMU_SOURCES_DIRECTORY, FMU_SOURCES_PACKAGE
 
 SOURCES = FMU_SOURCES_DIRECTORY
 FMI_BASE = ("fmi_slave.py", "fmi_variables.py", "fmi_model_description.py")

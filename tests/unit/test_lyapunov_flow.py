@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from helpers import rk4_step
-from fmus.estimator.kalman import lyapunov_flow
+from subjugator.fmus.estimator.kalman import lyapunov_flow
 
 
 def random_problem(seed: int, scale: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from orchestration.engine.result import RunResult
-from orchestration.reports.metrics import (MOTORS, REVERSAL_THRESHOLD_N, combined_settling,
+from subjugator.engine.result import RunResult
+from subjugator.reports.metrics import (MOTORS, REVERSAL_THRESHOLD_N, combined_settling,
                                            compute_metrics, motor_reversals, ned_velocity,
                                            saturation_time, settling_time, total_variation)
 

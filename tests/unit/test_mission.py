@@ -9,9 +9,9 @@ import math
 import numpy as np
 import pytest
 
-from fmus.guidance.mission import (EXAMPLES, LIMITS, MissionError, build_mission, load_mission,
+from subjugator.fmus.guidance.mission import (EXAMPLES, LIMITS, MissionError, build_mission, load_mission,
                                    read_mission)
-from fmus.guidance.mission_fmu import SubjugatorMission
+from subjugator.fmus.guidance.mission_fmu import SubjugatorMission
 
 H = 1e-4
 

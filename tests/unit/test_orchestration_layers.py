@@ -4,7 +4,7 @@ inside functions too, followed transitively through the checkout's modules):
 * orchestration/ssp is plain SSP 1.0 (data model, read, write, package, variants):
   it knows no FMU class (fmus/), no catalogue and no project system;
 * orchestration/engine runs units and FMU files: it knows no catalogue, no project
-  system, no checkout layout (orchestration.paths) and no model class; whoever
+  system, no checkout layout (subjugator.paths) and no model class; whoever
   composes a run passes those in (the in-process units are given their model
   classes too)."""
 from __future__ import annotations
@@ -14,12 +14,12 @@ from pathlib import Path
 
 import pytest
 
-from orchestration.paths import PACKAGE_ROOT
+from subjugator.paths import PACKAGE_ROOT
 
 FIRST_PARTY = ("orchestration", "fmus")
-SSP_MAY_NOT_REACH = ("fmus", "orchestration.catalog", "orchestration.systems")
-ENGINE_MAY_NOT_REACH = ("fmus", "orchestration.catalog", "orchestration.systems", "orchestration.paths",
-                        "orchestration.project_fmus", "orchestration.studies", "orchestration.cli")
+SSP_MAY_NOT_REACH = ("fmus", "subjugator.catalog", "subjugator.systems")
+ENGINE_MAY_NOT_REACH = ("fmus", "subjugator.catalog", "subjugator.systems", "subjugator.paths",
+                        "subjugator.project_fmus", "subjugator.studies", "subjugator.cli")
 #: Modules the walk does not follow: none; the engine's every module is read.
 NOT_FOLLOWED: frozenset[str] = frozenset()
 
@@ -81,24 +81,24 @@ def forbidden(modules: set[str], prefixes: tuple[str, ...]) -> list[str]:
 
 
 def test_the_reader_resolves_relative_imports_and_sees_imports_inside_functions() -> None:
-    source = "from ..catalog import model_class\ndef f():\n    from fmus.common import vehicle\n"
-    names = imports_in(source, "orchestration.ssp.model", is_package=False)
-    assert {"orchestration.catalog", "fmus.common.vehicle", "fmus"} <= names
+    source = "from ..catalog import model_class\ndef f():\n    from subjugator.fmus.common import vehicle\n"
+    names = imports_in(source, "subjugator.ssp.model", is_package=False)
+    assert {"subjugator.catalog", "subjugator.fmus.common.vehicle", "fmus"} <= names
 
 
 def test_the_walk_reaches_through_the_package() -> None:
     """Not vacuous: the package module reaches the reader, the model and the errors."""
-    assert {"orchestration.ssp", "orchestration.ssp.reader", "orchestration.ssp.model",
-            "orchestration.errors"} <= reached("orchestration.ssp.package")
+    assert {"subjugator.ssp", "subjugator.ssp.reader", "subjugator.ssp.model",
+            "subjugator.errors"} <= reached("subjugator.ssp.package")
 
 
-@pytest.mark.parametrize("module", modules_under("orchestration.ssp"))
+@pytest.mark.parametrize("module", modules_under("subjugator.ssp"))
 def test_ssp_is_plain_ssp(module: str) -> None:
     assert not forbidden(reached(module), SSP_MAY_NOT_REACH), \
         f"{module} reaches {forbidden(reached(module), SSP_MAY_NOT_REACH)}"
 
 
-@pytest.mark.parametrize("module", modules_under("orchestration.engine", NOT_FOLLOWED))
+@pytest.mark.parametrize("module", modules_under("subjugator.engine", NOT_FOLLOWED))
 def test_the_engine_knows_no_catalogue_and_no_checkout(module: str) -> None:
     assert not forbidden(reached(module), ENGINE_MAY_NOT_REACH), \
         f"{module} reaches {forbidden(reached(module), ENGINE_MAY_NOT_REACH)}"

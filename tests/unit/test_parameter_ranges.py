@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-from fmus.common.vehicle import parameter_table
-from fmus.controller.pd_fmu import SubjugatorPD
-from fmus.controller.smc_fmu import SubjugatorSMC
-from fmus.estimator.ekf_fmu import SubjugatorEKF
-from fmus.plant.plant_fmu import SubjugatorPlant
+from subjugator.fmus.common.vehicle import parameter_table
+from subjugator.fmus.controller.pd_fmu import SubjugatorPD
+from subjugator.fmus.controller.smc_fmu import SubjugatorSMC
+from subjugator.fmus.estimator.ekf_fmu import SubjugatorEKF
+from subjugator.fmus.plant.plant_fmu import SubjugatorPlant
 
 ZERO_ALLOWED = ("drag_u", "drag_r", "added_mass_v", "added_mass_q", "thrust_max")
 

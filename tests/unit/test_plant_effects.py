@@ -8,15 +8,15 @@ import math
 import numpy as np
 import pytest
 
-from fmus.common.draw_blocks import BLOCK_ROWS
-from fmus.common.kinematics import rigid_body_kernel
-from fmus.common.measurement import MEASURED_INDEX, NOISE_STD, MEASURED_STATES
-from fmus.common import plant_effects
-from fmus.common.plant_effects import GRAVITY, gauss_markov_step
-from fmus.common.vehicle import NOMINAL, VehicleDynamics, mass_matrix_diagonal, saturate
-from fmus.plant.plant_fmu import SubjugatorPlant
+from subjugator.fmus.common.draw_blocks import BLOCK_ROWS
+from subjugator.fmus.common.kinematics import rigid_body_kernel
+from subjugator.fmus.common.measurement import MEASURED_INDEX, NOISE_STD, MEASURED_STATES
+from subjugator.fmus.common import plant_effects
+from subjugator.fmus.common.plant_effects import GRAVITY, gauss_markov_step
+from subjugator.fmus.common.vehicle import NOMINAL, VehicleDynamics, mass_matrix_diagonal, saturate
+from subjugator.fmus.plant.plant_fmu import SubjugatorPlant
 
-from orchestration.engine.inprocess import ModelUnit
+from subjugator.engine.inprocess import ModelUnit
 
 H = 0.01
 

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from fmus.common.measurement import MEASURED_STATES, NOISE_STD
-from fmus.plant.plant_fmu import SubjugatorPlant
+from subjugator.fmus.common.measurement import MEASURED_STATES, NOISE_STD
+from subjugator.fmus.plant.plant_fmu import SubjugatorPlant
 
 
 def _plant(**values: float) -> SubjugatorPlant:

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from test_metrics import synthetic_run
 
-from orchestration.reports.plots import write_figures
+from subjugator.reports.plots import write_figures
 
 
 def test_every_figure_is_written(tmp_path) -> None:

@@ -11,10 +11,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fmus.common.kinematics import (COS_PITCH_MIN, KinematicSingularity, euler_rate_map,
+from subjugator.fmus.common.kinematics import (COS_PITCH_MIN, KinematicSingularity, euler_rate_map,
                                     euler_rate_map_inverse, pose_rate, pose_rate_jacobian,
                                     rotation_body_to_ned)
-from fmus.common.vehicle import NOMINAL, THRUST_MAX, VehicleDynamics, allocation_matrix, saturate
+from subjugator.fmus.common.vehicle import NOMINAL, THRUST_MAX, VehicleDynamics, allocation_matrix, saturate
 
 angle = st.floats(-math.pi, math.pi, allow_nan=False)
 #: Pitch where T is regular: |cos(theta)| >= COS_PITCH_MIN.

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-from fmus.plant.plant_fmu import SubjugatorPlant
+from subjugator.fmus.plant.plant_fmu import SubjugatorPlant
 
 
 def _references(slave: SubjugatorPlant, causality: str) -> list[int]:
@@ -78,7 +78,7 @@ def test_a_list_over_two_blocks_reads_and_writes_as_runs() -> None:
     """The plant's Real outputs in value-reference order are two runs of its store (its
     master port): read as two slices, the same values as variable by variable; written
     likewise, from a list or a tuple; a scattered list keeps its positions."""
-    from fmus.common.fmi_variables import Runs
+    from subjugator.fmus.common.fmi_variables import Runs
     slave = SubjugatorPlant(instance_name="access")
     outputs = _references(slave, "output")
     slave.get_real(outputs)

@@ -19,10 +19,10 @@ import math
 import numpy as np
 import pytest
 
-from fmus.common import vehicle
-from fmus.common.vehicle import VehicleDynamics, mass_matrix_diagonal
+from subjugator.fmus.common import vehicle
+from subjugator.fmus.common.vehicle import VehicleDynamics, mass_matrix_diagonal
 from helpers import rk4_step
-from fmus.controller.sliding_mode import (ETA, LAMBDA, PHI, UNCERTAINTY_BOUND,
+from subjugator.fmus.controller.sliding_mode import (ETA, LAMBDA, PHI, UNCERTAINTY_BOUND,
                                           SlidingModeController, SlidingModeGains, saturation,
                                           switching)
 
@@ -249,7 +249,7 @@ def test_controller_applies_saturation_inside_the_layer() -> None:
 def test_the_outputs_from_the_contracts_inputs_are_compute_to_the_bit() -> None:
     """outputs(), the FMU's and the HIL board's call, takes the 30 inputs in the contract's
     order [pose_d, rate_d, acceleration_d, state] and returns compute()'s [f, s]."""
-    from fmus.controller.pd_law import PDController, PDGains, KD, KP
+    from subjugator.fmus.controller.pd_law import PDController, PDGains, KD, KP
     rng = np.random.default_rng(9)
     laws = (SlidingModeController(vehicle.NOMINAL, default_gains()),
             PDController(PDGains(np.array(KP), np.array(KD))))

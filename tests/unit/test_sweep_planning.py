@@ -10,12 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestration.studies import figures
-from orchestration.studies.grid import Experiment, parse_grid, plan
-from orchestration.studies.records import completed, write_run
-from orchestration.studies.runner import RunReport
-from orchestration.studies.stats import spread, t_cdf, t_quantile
-from orchestration.studies.tables import NOT_RUN, rounded, summary_rows, table_rows, write_results
+from subjugator.studies import figures
+from subjugator.studies.grid import Experiment, parse_grid, plan
+from subjugator.studies.records import completed, write_run
+from subjugator.studies.runner import RunReport
+from subjugator.studies.stats import spread, t_cdf, t_quantile
+from subjugator.studies.tables import NOT_RUN, rounded, summary_rows, table_rows, write_results
 
 EXPERIMENT = Experiment("systems/paper.ssd", stop_time=2.0)
 

@@ -9,10 +9,10 @@ from pathlib import Path
 
 import pytest
 
-from orchestration.errors import SystemFileError
-from orchestration.ssp import read_ssd
-from orchestration.systems import SYSTEMS, Link, Part, SystemDefinition, build_system, write_system_files
-from orchestration.systems.definitions import PAPER, REALISTIC_CURRENT, REALISTIC_SYSTEM
+from subjugator.errors import SystemFileError
+from subjugator.ssp import read_ssd
+from subjugator.systems import SYSTEMS, Link, Part, SystemDefinition, build_system, write_system_files
+from subjugator.systems.definitions import PAPER, REALISTIC_CURRENT, REALISTIC_SYSTEM
 
 
 def test_every_system_has_its_own_file_and_name() -> None:

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from orchestration.reports.metrics import FIRST_LAP_S, TRACKING_BOUND_M, settling_time, tracking_lost
+from subjugator.reports.metrics import FIRST_LAP_S, TRACKING_BOUND_M, settling_time, tracking_lost
 
 TIME = np.round(0.01 * np.arange(30001), 10)
 

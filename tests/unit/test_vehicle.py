@@ -14,10 +14,10 @@ import math
 import numpy as np
 import pytest
 
-from fmus.common import vehicle
-from fmus.common.kinematics import rotation_body_to_ned
-from fmus.common.vehicle import NOMINAL, VehicleDynamics, allocation_matrix, mass_matrix_diagonal, saturate
-from fmus.plant.plant_fmu import SubjugatorPlant
+from subjugator.fmus.common import vehicle
+from subjugator.fmus.common.kinematics import rotation_body_to_ned
+from subjugator.fmus.common.vehicle import NOMINAL, VehicleDynamics, allocation_matrix, mass_matrix_diagonal, saturate
+from subjugator.fmus.plant.plant_fmu import SubjugatorPlant
 from helpers import rk4_step
 
 INCH = 0.0254

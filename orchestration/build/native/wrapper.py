@@ -22,7 +22,7 @@ Standard library only:
   it (``os.replace``), and every other entry is copied byte for byte (its
   compressed data is not recompressed).
 
-Command line: ``python -m orchestration.build.native.wrapper OUT_DIR [FMU ...]``
+Command line: ``python -m subjugator.build.native.wrapper OUT_DIR [FMU ...]``
 compiles into OUT_DIR and installs the library into each FMU given.
 """
 from __future__ import annotations

@@ -8,7 +8,7 @@ import difflib
 import importlib
 import pkgutil
 
-from orchestration.errors import ConfigurationError
+from subjugator.errors import ConfigurationError
 
 from ..study import Study
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestration.engine.result import RunResult
+from subjugator.engine.result import RunResult
 
 from ..grid import Experiment, RunSpec
 from ..records import read_arrays, run_folder
@@ -20,7 +20,7 @@ from ..runner import COMPLETE, RunReport, RunTask, sweep_report
 from ..study import Finished, Run, StudyOptions, Verdict, refuse, shown, system_file
 
 MISSIONS = ("square", "station_keeping", "steps", "survey")
-ANALYSIS = "orchestration.studies.catalogue.missions:with_series"
+ANALYSIS = "subjugator.studies.catalogue.missions:with_series"
 
 
 @dataclass(frozen=True)
@@ -66,7 +66,7 @@ class MissionsStudy:
 
 def _write_mission(finished: Finished, run: Run, report: RunReport, folder: Path) -> None:
     """What ``subjugator run`` writes, from the run's folder."""
-    from orchestration.reports.files import clear_run_outputs, interval_steps, write_timeseries
+    from subjugator.reports.files import clear_run_outputs, interval_steps, write_timeseries
     folder.mkdir(parents=True, exist_ok=True)
     clear_run_outputs(folder)
     source = run_folder(finished.out / run.home, run.spec)
@@ -82,7 +82,7 @@ def _write_mission(finished: Finished, run: Run, report: RunReport, folder: Path
     step = float(data[1, 0] - data[0, 0]) if len(data) > 1 else 1.0
     write_timeseries(result, folder / "timeseries.parquet", every=interval_steps(None, step))
     if report.status in COMPLETE and finished.options.plots:
-        from orchestration.reports.plots import write_figures
+        from subjugator.reports.plots import write_figures
         write_figures(result, folder, finished.options.command)
 
 

@@ -13,14 +13,14 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from orchestration.errors import ConfigurationError
+from subjugator.errors import ConfigurationError
 
 from .. import realism
 from ..grid import Experiment, RunSpec
 from ..records import read_arrays
 from ..study import Finished, Run, StudyOptions, Verdict, refuse, shown, system_file
 
-ANALYSIS = "orchestration.studies.realism:analyse"
+ANALYSIS = "subjugator.studies.realism:analyse"
 STOP_TIME_S = 300.0
 TWIN = "paper_ekf"
 
