@@ -14,19 +14,24 @@ from pathlib import Path
 
 import pytest
 
-from subjugator.paths import PACKAGE_ROOT
+from subjugator.paths import FMU_SOURCES_DIRECTORY, FMU_SOURCES_PACKAGE, PACKAGE_DIRECTORY
 
-FIRST_PARTY = ("orchestration", "fmus")
-SSP_MAY_NOT_REACH = ("fmus", "subjugator.catalog", "subjugator.systems")
-ENGINE_MAY_NOT_REACH = ("fmus", "subjugator.catalog", "subjugator.systems", "subjugator.paths",
+FIRST_PARTY = ("subjugator",)
+SSP_MAY_NOT_REACH = (FMU_SOURCES_PACKAGE, "subjugator.catalog", "subjugator.systems")
+ENGINE_MAY_NOT_REACH = (FMU_SOURCES_PACKAGE, "subjugator.catalog", "subjugator.systems", "subjugator.paths",
                         "subjugator.project_fmus", "subjugator.studies", "subjugator.cli")
 #: Modules the walk does not follow: none; the engine's every module is read.
 NOT_FOLLOWED: frozenset[str] = frozenset()
 
 
 def source_file(module: str) -> Path | None:
-    """The checkout's file of a first-party module (a package's __init__.py), if any."""
-    base = PACKAGE_ROOT.joinpath(*module.split("."))
+    """The file of a first-party module (a package's __init__.py), if any: ``subjugator.fmus.x``
+    in the FMU sources' folder, ``subjugator.x`` in the package's."""
+    parts = module.split(".")
+    if module == FMU_SOURCES_PACKAGE or module.startswith(FMU_SOURCES_PACKAGE + "."):
+        base = FMU_SOURCES_DIRECTORY.joinpath(*parts[2:])
+    else:
+        base = PACKAGE_DIRECTORY.joinpath(*parts[1:])
     for candidate in (base.with_suffix(".py"), base / "__init__.py"):
         if candidate.is_file():
             return candidate
@@ -71,7 +76,7 @@ def reached(start: str) -> set[str]:
 
 
 def modules_under(package: str, skip: frozenset[str] = frozenset()) -> list[str]:
-    folder = PACKAGE_ROOT.joinpath(*package.split("."))
+    folder = source_file(package).parent
     names = [package] + [f"{package}.{p.stem}" for p in sorted(folder.glob("*.py")) if p.name != "__init__.py"]
     return [n for n in names if n not in skip]
 
@@ -83,7 +88,7 @@ def forbidden(modules: set[str], prefixes: tuple[str, ...]) -> list[str]:
 def test_the_reader_resolves_relative_imports_and_sees_imports_inside_functions() -> None:
     source = "from ..catalog import model_class\ndef f():\n    from subjugator.fmus.common import vehicle\n"
     names = imports_in(source, "subjugator.ssp.model", is_package=False)
-    assert {"subjugator.catalog", "subjugator.fmus.common.vehicle", "fmus"} <= names
+    assert {"subjugator.catalog", "subjugator.fmus.common.vehicle", "subjugator.fmus"} <= names
 
 
 def test_the_walk_reaches_through_the_package() -> None:
