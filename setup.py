@@ -7,22 +7,23 @@ nothing generic (``fmus``, ``orchestration``) lands in site-packages.
 setuptools maps them (``package_dir``, the most specific entry first), in a
 wheel and in an editable install (``pip install -e .``) alike.
 
-Compiled kernels.  A wheel carries the Pythran twin of every kernel beside its
-source (``orchestration/build/kernels.py``), so an installed toolkit builds its
-FMUs at first use without compiling a kernel.  ``build_py`` compiles what is
-missing, in parallel, and reuses the twins cached by content hash beside the
-sources: from a checkout that has run ``make build`` nothing compiles; from an
-sdist every kernel does, during ``pip install`` (``pip -v`` shows each kernel
-as it starts and is ready).  Pythran 0.19 requires setuptools < 60 on Python
-3.11, and this build needs setuptools >= 77 (pyproject's metadata), so pip
-cannot put both into one build environment: unless Pythran is importable here
-(``--no-build-isolation``), the kernels compile with the interpreter of a
-private venv that has the project's pinned Pythran and numpy (about 20 s to
-make), only when a twin is missing.  The wheel is then a platform wheel
-(``cp311-cp311-linux_x86_64``; ``make wheel`` repairs it to a manylinux tag).
-``SUBJUGATOR_KERNELS=python`` builds a pure-Python wheel without twins, whose
-FMUs run the kernels as Python.  An editable install compiles nothing:
-``make build`` does, in place.
+Compiled native parts.  A wheel carries the Pythran twin of every kernel beside
+its source (``orchestration/build/kernels.py``) and the FMI wrapper compiled for its
+Python with no paths in it (``orchestration/build/native/wrapper.py``), so an
+installed toolkit builds its FMUs at first use without compiling anything.
+``build_py`` compiles the missing kernels, in parallel, and reuses the twins cached
+by content hash beside the sources: from a checkout that has run ``make build`` no
+kernel compiles; from an sdist every kernel does, during ``pip install`` (``pip -v``
+shows each kernel as it starts and is ready).  Pythran 0.19 requires setuptools < 60
+on Python 3.11, and this build needs setuptools >= 77 (pyproject's metadata), so pip
+cannot put both into one build environment: unless Pythran, numpy and fmpy (whose FMI
+headers the wrapper is compiled with) are importable here (``--no-build-isolation``),
+the native parts compile with the interpreter of a private venv that has the
+project's pinned releases (about 20-40 s to make).  The wheel is then a platform
+wheel (``cp311-cp311-linux_x86_64``; ``make wheel`` repairs it to a manylinux tag).
+``SUBJUGATOR_KERNELS=python`` builds a pure-Python wheel without twins or wrapper,
+whose FMUs run the kernels as Python and compile the wrapper at first use.  An
+editable install compiles nothing: ``make build`` does, in place.
 
 Examples.  The wheel ships examples/api_tour.ipynb and api_tour.py as package
 data in ``subjugator/examples`` (``subjugator.paths.EXAMPLES_DIRECTORY``).
@@ -101,26 +102,42 @@ def pinned(name: str) -> str:
     raise RuntimeError(f"pyproject.toml pins no {name}")
 
 
+#: What compiling the wheel's native parts needs: Pythran and numpy (the kernels) and fmpy
+#: (the FMI headers the wrapper is compiled with), in the releases pyproject.toml pins.
+BUILD_TOOLS = ("pythran", "numpy", "fmpy")
+
+
 @contextlib.contextmanager
-def pythran_interpreter() -> Iterator[str]:
-    """An interpreter of this Python that imports Pythran and numpy: this one if it
-    does, else that of a temporary venv with the pinned releases.  pip's build
+def build_interpreter() -> Iterator[str]:
+    """An interpreter of this Python that imports Pythran, numpy and fmpy: this one if
+    it does, else that of a temporary venv with the pinned releases.  pip's build
     environment (PYTHONPATH) is kept out of that venv's processes while it is used."""
-    if importlib.util.find_spec("pythran") is not None:
+    if all(importlib.util.find_spec(name) is not None for name in BUILD_TOOLS):
         yield sys.executable
         return
-    with tempfile.TemporaryDirectory(prefix="subjugator-pythran-") as directory:
-        print(f"subjugator: making a venv with {pinned('pythran')} and {pinned('numpy')} "
-              f"to compile the kernels", flush=True)
+    with tempfile.TemporaryDirectory(prefix="subjugator-build-") as directory:
+        requirements = [pinned(name) for name in BUILD_TOOLS]
+        print(f"subjugator: making a venv with {', '.join(requirements)} to compile the native parts", flush=True)
         saved = {name: os.environ.pop(name) for name in ("PYTHONPATH", "PYTHONHOME") if name in os.environ}
         try:
             venv.create(directory, with_pip=True)
             python = str(Path(directory) / "bin" / "python")
             subprocess.run([python, "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
-                            "--only-binary", ":all:", pinned("pythran"), pinned("numpy")], check=True)
+                            "--only-binary", ":all:", *requirements], check=True)
             yield python
         finally:
             os.environ.update(saved)
+
+
+#: Run by the build interpreter: the wrapper module loaded from its file (it needs only
+#: the standard library and fmpy's headers), compiled with no paths in it.
+COMPILE_WRAPPER = """
+import importlib.util, sys
+spec = importlib.util.spec_from_file_location("wrapper", sys.argv[1])
+wrapper = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(wrapper)
+print(wrapper.compile_wrapper(sys.argv[2], portable=True))
+"""
 
 
 class KernelDistribution(Distribution):
@@ -145,7 +162,9 @@ class BuildPackages(build_py):
             return
         self.ship_examples()
         if ships_kernels():
-            self.ship_kernels()
+            with build_interpreter() as python:
+                self.ship_kernels(python)
+                self.ship_wrapper(python)
 
     def ship_examples(self) -> None:
         destination = Path(self.build_lib) / PACKAGE / "examples"
@@ -154,7 +173,16 @@ class BuildPackages(build_py):
             for example in sorted((ROOT / "examples").glob(pattern)):
                 self.copy_file(str(example), str(destination / example.name))
 
-    def ship_kernels(self) -> None:
+    def ship_wrapper(self, python: str) -> None:
+        """The FMI wrapper compiled for this Python with no paths compiled in: an installed
+        toolkit's FMU build then compiles nothing (orchestration/build/native/wrapper.py)."""
+        source = ROOT / LAYOUT[PACKAGE] / "build" / "native" / "wrapper.py"
+        destination = Path(self.build_lib, PACKAGE, "build", "native")
+        self.mkpath(str(destination))
+        print("subjugator: compiling the FMI wrapper", flush=True)
+        subprocess.run([python, "-c", COMPILE_WRAPPER, str(source), str(destination)], check=True)
+
+    def ship_kernels(self, python: str) -> None:
         kernels = toolkit_module(f"{PACKAGE}.build.kernels")
         sources = ROOT / LAYOUT[f"{PACKAGE}.fmus"]
         found = kernels.find_kernels(sources)
@@ -163,9 +191,7 @@ class BuildPackages(build_py):
               f"(minutes each, in parallel; the others' twins are cached beside their sources)", flush=True)
         report = lambda line: print(f"subjugator: kernel {line}", flush=True)  # noqa: E731
         try:
-            with contextlib.ExitStack() as stack:
-                python = stack.enter_context(pythran_interpreter()) if missing else None
-                twins = kernels.compile_kernels(found, sources, progress=report, python=python)
+            twins = kernels.compile_kernels(found, sources, progress=report, python=python)
         except kernels.KernelCompileError as error:
             raise SystemExit(f"subjugator: {error}") from None
         for twin in twins:

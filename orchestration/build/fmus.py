@@ -116,7 +116,7 @@ def build_fmu(spec: FmuSource, destination: Path = DEFAULT_DESTINATION,
         partial = staging / target.name
         FmuBuilder.build_FMU(shim, dest=partial, project_files=[package])
         # Our FMI wrapper in place of pythonfmu's binary (binaries/linux64/<id>.so).
-        native_wrapper.install(partial, wrapper or native_wrapper.compile_wrapper(WRAPPER_DIRECTORY))
+        native_wrapper.install(partial, wrapper or native_wrapper.library(WRAPPER_DIRECTORY))
         add_bytecode(partial)     # loading then compiles no Python (orchestration/build/bytecode.py)
         shutil.move(partial, destination / f".{target.name}.partial")
         os.replace(destination / f".{target.name}.partial", target)
@@ -139,7 +139,7 @@ def build_all(destination: Path = DEFAULT_DESTINATION,
         compile_kernels = kernel_compiler.compiling_enabled()
     if compile_kernels:
         kernel_compiler.compile_kernels()
-    wrapper = native_wrapper.compile_wrapper(WRAPPER_DIRECTORY)   # once, for every FMU
+    wrapper = native_wrapper.library(WRAPPER_DIRECTORY)   # once, for every FMU (shipped, or compiled)
     shown = sources
     if progress:
         from tqdm import tqdm

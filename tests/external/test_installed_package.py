@@ -1,9 +1,9 @@
 """The toolkit as users install it: a platform wheel built from the checkout (as
 ``make wheel`` builds it, auditwheel's repair included), installed into a fresh venv,
 run from a folder that is not the checkout.  It installs one import package,
-``subjugator``, carries every kernel compiled, and builds its FMUs and system files
-on first use into the user's data folder, never into site-packages, compiling no
-kernel.
+``subjugator``, carries every kernel and the FMI wrapper compiled, and builds its FMUs
+and system files on first use into the user's data folder, never into site-packages,
+compiling nothing.
 
 The wheel is built in the checkout, as pip builds a local folder: the kernels' twins
 that ``make build`` compiled (cached by content hash beside their sources) go into
@@ -153,7 +153,8 @@ def test_the_wheel_carries_each_kernel_compiled_as_its_source_hashes(wheel) -> N
         compiled = {n for n in archive.namelist() if n.endswith((".so", ".pyd"))}
         names = set(archive.namelist())
     expected = {f"subjugator/fmus/{k.twin.relative_to(FMU_SOURCES_DIRECTORY).as_posix()}" for k in find_kernels()}
-    assert expected and compiled == expected
+    expected.add(f"subjugator/build/native/{wrapper.shipped_name()}")   # the FMI wrapper, no paths in it
+    assert len(expected) > 1 and compiled == expected
     assert {f"subjugator/build/native/{p.name}" for p in wrapper.sources()} <= names   # every .cpp and .hpp
     assert not [n for n in names if n.endswith(".fmu")]
 
@@ -195,7 +196,12 @@ def test_the_first_run_compiles_no_kernel(installed, first_use) -> None:
     fails a kernel that has none; the FMUs log which run compiled)."""
     assert first_use["first"].returncode == 0, first_use["first"].stderr
     assert not first_use["added_to_package"], sorted(map(str, first_use["added_to_package"]))
-    shipped = {p.name for p in (installed["site"] / "subjugator" / "fmus").rglob("*.so")}
+    assert not (installed["home"] / "build" / "native").exists(), "the FMI wrapper was compiled at first use"
+    shipped_wrapper = (installed["site"] / "subjugator" / "build" / "native" / wrapper.shipped_name()).read_bytes()
+    for fmu in (installed["home"] / "build" / "fmus").glob("*.fmu"):
+        with zipfile.ZipFile(fmu) as archive:
+            assert archive.read(f"binaries/linux64/{fmu.stem}.so") == shipped_wrapper, fmu.name
+    shipped = {p.name for p in (installed["site"] / "subjugator" / "fmus").rglob("*.so")}   # the kernels
     carried = set()
     for fmu in (installed["home"] / "build" / "fmus").glob("*.fmu"):
         with zipfile.ZipFile(fmu) as archive:

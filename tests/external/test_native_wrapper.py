@@ -201,7 +201,9 @@ def test_install_replaces_only_the_binary_byte_for_byte(tmp_path, library, pytho
     wrapper.install(fmu, library)
     target = "binaries/linux64/WrapperProbe.so"
     with zipfile.ZipFile(source) as before, zipfile.ZipFile(fmu) as after:
-        assert [i.filename for i in before.infolist()] == [i.filename for i in after.infolist()]
+        assert [i.filename for i in before.infolist()] + [wrapper.PYTHON_CONFIG] == \
+            [i.filename for i in after.infolist()]
+        assert after.read(wrapper.PYTHON_CONFIG).decode() == wrapper.python_config_text()
         assert before.read(target) != library.read_bytes()      # pythonfmu's binary was there
         assert after.read(target) == library.read_bytes()
         assert after.testzip() is None
@@ -213,6 +215,25 @@ def test_install_replaces_only_the_binary_byte_for_byte(tmp_path, library, pytho
                 assert getattr(a, field) == getattr(b, field), (a.filename, field)
             assert _stored_bytes(raw_before, a) == _stored_bytes(raw_after, b), a.filename
     assert sorted(p.name for p in tmp_path.iterdir()) == [fmu.name]   # no partial file left
+
+
+def test_a_portable_wrapper_finds_python_from_the_fmus_config(tmp_path, script_host, pythonfmu_built):
+    """The wrapper a wheel ships has no path compiled in: in a C host it loads the libpython
+    and takes the venv (numpy) that the FMU's resources/python_config.txt names, and
+    without that file it cannot start Python and says so."""
+    portable = wrapper.compile_wrapper(tmp_path / "portable", portable=True)
+    assert portable.name == wrapper.shipped_name()
+    assert str(Path(sys.executable).parent).encode() not in portable.read_bytes()
+    fmu = tmp_path / pythonfmu_built["numpy_probe"].name
+    shutil.copy2(pythonfmu_built["numpy_probe"], fmu)
+    wrapper.install(fmu, portable)
+    probe = Unzipped(fmu, tmp_path / "with_config")
+    r = run_script(script_host, probe, "setup", "enter", "exit", "step", "0", "0.1", "term", "free")
+    assert r.returncode == 0 and r.status("fmi2DoStep") == "0", r.stdout + r.stderr
+    (probe.directory / wrapper.PYTHON_CONFIG).unlink()
+    r = run_script(script_host, probe, "free", quiet=True)
+    assert r.calls[0] == ("fmi2Instantiate", "NULL"), r.stdout + r.stderr
+    assert "libpython could not be loaded" in r.log_text(), r.log_text()
 
 
 # ---------------------------------------------------------- the probe slave

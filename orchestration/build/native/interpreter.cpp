@@ -1,7 +1,8 @@
 // interpreter.cpp: the Python the slaves run in.  A host that has Python
 // (fmpy, libcosimpy) lends its interpreter; in any other host the libpython
-// this library was compiled for is dlopen'ed RTLD_GLOBAL and an interpreter is
-// started with the path configuration of the Python the FMUs were built with.
+// that the FMU's resources/python_config.txt names (else the one this library
+// was compiled for) is dlopen'ed RTLD_GLOBAL and an interpreter is started with
+// the path configuration of the Python the FMUs were built with.
 // An interpreter started here is never finalised.
 #include "interpreter.hpp"
 
@@ -28,18 +29,55 @@ namespace pyfmi {
 
 namespace {
 
+// The Python an FMU was built for, as its resources/python_config.txt names it
+// (wrapper.py writes it into every FMU): one `key=value` per line, the keys
+// executable, libpython and soname.  It comes before the values compiled in, so
+// that one compiled wrapper (the one a wheel ships) serves every venv.
+struct PythonPaths {
+    std::string executable, libpython, soname;
+};
+
+std::string parent_folder(const std::string& path) {
+    std::string::size_type slash = path.rfind('/');
+    return slash == std::string::npos ? std::string(".") : path.substr(0, slash);
+}
+
+// The FMU's python_config.txt, found from this library's own path:
+// <fmu>/binaries/linux64/<id>.so -> <fmu>/resources/python_config.txt.
+PythonPaths fmu_python_paths() {
+    PythonPaths paths;
+    Dl_info self;
+    if (!dladdr(reinterpret_cast<void*>(&parent_folder), &self) || !self.dli_fname) return paths;
+    std::string config = parent_folder(parent_folder(parent_folder(self.dli_fname))) + "/resources/python_config.txt";
+    FILE* file = std::fopen(config.c_str(), "r");
+    if (!file) return paths;
+    char line[4096];
+    while (std::fgets(line, sizeof line, file)) {
+        std::string text(line);
+        while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
+        std::string::size_type equals = text.find('=');
+        if (equals == std::string::npos) continue;
+        std::string key = text.substr(0, equals), value = text.substr(equals + 1);
+        if (key == "executable") paths.executable = value;
+        else if (key == "libpython") paths.libpython = value;
+        else if (key == "soname") paths.soname = value;
+    }
+    std::fclose(file);
+    return paths;
+}
+
 // Plain data only: nothing runs for them at load or at exit.
 bool api_ready = false;              // resolved, interpreter running, GIL released
 bool owns_interpreter = false;       // this library called Py_InitializeFromConfig
 char startup_failure[1024];          // why Python could not be started (sticky)
 pthread_mutex_t startup_lock = PTHREAD_MUTEX_INITIALIZER;
 
-bool start_interpreter(std::string& why) {
+bool start_interpreter(const PythonPaths& built_for, std::string& why) {
     PyConfig config;
     api.PyConfig_InitPythonConfig(&config);      // honours PYTHONPATH, PYTHONHOME, ...
     config.install_signal_handlers = 0;          // the host's signals stay the host's
     config.parse_argv = 0;
-    const char* executable = PYFMI_PYTHON_EXECUTABLE;
+    const char* executable = built_for.executable.empty() ? PYFMI_PYTHON_EXECUTABLE : built_for.executable.c_str();
     std::string program;
     if (const char* chosen = std::getenv("PYFMI_PYTHON_EXECUTABLE")) executable = chosen;
     // The interpreter the wrapper was built with (a venv's python) gives the
@@ -76,10 +114,12 @@ bool ensure_python(std::string& why) {
     } else if (!ok) {
         void* handle = RTLD_DEFAULT;   // (a null pointer on glibc)
         bool found = true;
+        PythonPaths built_for = fmu_python_paths();
         if (!dlsym(RTLD_DEFAULT, "Py_IsInitialized")) {
             // A host that is not Python: load the libpython we were built for,
             // with global symbols (extension modules such as numpy need them).
-            const char* candidates[] = {PYFMI_LIBPYTHON, PYFMI_LIBPYTHON_SONAME};
+            const char* candidates[] = {built_for.libpython.c_str(), built_for.soname.c_str(),
+                                        PYFMI_LIBPYTHON, PYFMI_LIBPYTHON_SONAME};
             std::string errors;
             handle = nullptr;
             for (const char* candidate : candidates) {
@@ -98,7 +138,7 @@ bool ensure_python(std::string& why) {
         }
         ok = found && resolve(handle, why) && version_matches(why);
         if (ok) {
-            if (!api.Py_IsInitialized()) ok = start_interpreter(why);
+            if (!api.Py_IsInitialized()) ok = start_interpreter(built_for, why);
         }
         if (ok) {
             PyGILState_STATE g = api.PyGILState_Ensure();

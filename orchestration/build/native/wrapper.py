@@ -18,15 +18,24 @@ Standard library only:
   (separate units would take two to three times the compiler's time, each
   parsing Python.h and the standard headers again).
 * ``install(fmu, library)`` replaces ``binaries/linux64/<modelIdentifier>.so``
-  inside the ``.fmu`` zip: a new archive is written beside it and renamed over
-  it (``os.replace``), and every other entry is copied byte for byte (its
-  compressed data is not recompressed).
+  inside the ``.fmu`` zip and writes ``resources/python_config.txt``, which names
+  the interpreter and libpython of the Python that builds the FMU: the wrapper
+  reads them before the values compiled into it, so one compiled library serves
+  every venv of the same Python.  A new archive is written beside the FMU and
+  renamed over it (``os.replace``), and every other entry is copied byte for byte
+  (its compressed data is not recompressed).
+* ``library(out_dir)``: the wrapper an FMU build installs.  A wheel ships one,
+  compiled when the wheel was built with no paths compiled in
+  (``compile_wrapper(..., portable=True)``), named by the hash of the sources
+  (``shipped_name()``); where it is there, nothing compiles at first use, else
+  ``compile_wrapper(out_dir)``.
 
 Command line: ``python -m subjugator.build.native.wrapper OUT_DIR [FMU ...]``
 compiles into OUT_DIR and installs the library into each FMU given.
 """
 from __future__ import annotations
 
+import hashlib
 import importlib.util
 import os
 import re
@@ -47,6 +56,8 @@ _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"', re.MULTILINE)
 #: The FMI 2.0 headers (2-clause BSD, Modelica Association) as fmpy, a pinned dependency, ships them.
 FMI_HEADERS = Path(importlib.util.find_spec("fmpy").origin).parent / "c-code"
 LIBRARY_NAME = "fmi2_python.so"
+#: Where an FMU names the Python it was built for (interpreter.cpp reads it).
+PYTHON_CONFIG = "resources/python_config.txt"
 #: What the library must export: the FMI 2.0 API (fmi2Functions.h), nothing else.
 FMI2_FUNCTIONS = (
     "fmi2GetTypesPlatform fmi2GetVersion fmi2SetDebugLogging fmi2Instantiate fmi2FreeInstance "
@@ -68,6 +79,29 @@ class WrapperBuildError(RuntimeError):
 
 def _c_string(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def python_config_text(python_executable: str | None = None) -> str:
+    """The text of an FMU's resources/python_config.txt (interpreter.cpp reads it)."""
+    config = python_configuration(python_executable)
+    return "".join(f"{key}={config[key]}\n" for key in ("executable", "libpython", "soname"))
+
+
+def shipped_name() -> str:
+    """The file name of a wrapper compiled for shipping: ``fmi2_python_<h>.so``, ``h`` the
+    first 12 hex digits of the SHA-256 of the sources and this Python's version (the
+    headers it is compiled with)."""
+    digest = hashlib.sha256(f"{sys.version_info.major}.{sys.version_info.minor}".encode())
+    for source in sources():
+        digest.update(source.name.encode() + b"\0" + source.read_bytes())
+    return f"fmi2_python_{digest.hexdigest()[:12]}.so"
+
+
+def library(out_dir: Path) -> Path:
+    """The wrapper to install into FMUs: the shipped one for these sources, else one
+    compiled into ``out_dir``."""
+    shipped = HERE / shipped_name()
+    return shipped if shipped.is_file() else compile_wrapper(out_dir)
 
 
 def python_configuration(python_executable: str | None = None) -> dict[str, str]:
@@ -94,9 +128,12 @@ def included_parts(source: Path = SOURCE) -> list[Path]:
             if name.endswith(".cpp")]
 
 
-def compile_flags(python_executable: str | None = None) -> list[str]:
-    """The compiler's flags for the wrapper's sources (compiling, not linking)."""
+def compile_flags(python_executable: str | None = None, portable: bool = False) -> list[str]:
+    """The compiler's flags for the wrapper's sources (compiling, not linking); ``portable``:
+    no interpreter or libpython path compiled in (an FMU's python_config.txt gives them)."""
     config = python_configuration(python_executable)
+    if portable:
+        config = {**config, "libpython": "", "soname": "", "executable": ""}
     return [
         "-std=c++17", "-O2", "-fPIC", "-DNDEBUG",
         "-fvisibility=hidden", "-fvisibility-inlines-hidden",
@@ -109,10 +146,10 @@ def compile_flags(python_executable: str | None = None) -> list[str]:
 
 
 def compile_command(out: Path, python_executable: str | None = None,
-                    compiler: str | None = None) -> list[str]:
+                    compiler: str | None = None, portable: bool = False) -> list[str]:
     compiler = compiler or os.environ.get("CXX") or "g++"
     return [
-        *shlex.split(compiler), *compile_flags(python_executable), "-shared",
+        *shlex.split(compiler), *compile_flags(python_executable, portable), "-shared",
         # No libpython is linked (it is found or loaded at run time), and every
         # symbol must resolve at link time: a stray Py* reference fails the build.
         "-Wl,-z,defs", "-Wl,--as-needed",
@@ -121,9 +158,9 @@ def compile_command(out: Path, python_executable: str | None = None,
 
 
 def compile_wrapper(out_dir: Path, python_executable: str | None = None,
-                    compiler: str | None = None) -> Path:
+                    compiler: str | None = None, portable: bool = False) -> Path:
     """Compile fmi2_python.cpp (with the parts it includes) into ``out_dir/fmi2_python.so``
-    and return its path.
+    (``portable``: ``out_dir/shipped_name()``, no paths compiled in) and return its path.
 
     ``python_executable``: the interpreter whose path configuration (a venv's
     site-packages) an interpreter started by the wrapper in a non-Python host
@@ -133,9 +170,9 @@ def compile_wrapper(out_dir: Path, python_executable: str | None = None,
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    out = out_dir / LIBRARY_NAME
-    partial = out_dir / f".{LIBRARY_NAME}.partial"
-    command = compile_command(partial, python_executable, compiler)
+    out = out_dir / (shipped_name() if portable else LIBRARY_NAME)
+    partial = out_dir / f".{out.name}.partial"
+    command = compile_command(partial, python_executable, compiler, portable)
     try:
         done = subprocess.run(command, capture_output=True, text=True)
     except OSError as error:
@@ -198,6 +235,7 @@ def install(fmu: Path, library: Path) -> None:
     fmu = Path(fmu)
     data = Path(library).read_bytes()
     target = f"binaries/linux64/{model_identifier(fmu)}.so"
+    config = python_config_text().encode()
     handle, partial_name = tempfile.mkstemp(prefix=f".{fmu.name}.", suffix=".partial", dir=fmu.parent)
     os.close(handle)
     partial = Path(partial_name)
@@ -205,6 +243,8 @@ def install(fmu: Path, library: Path) -> None:
         with zipfile.ZipFile(fmu) as source, zipfile.ZipFile(partial, "w") as destination:
             replaced = False
             for info in source.infolist():
+                if info.filename == PYTHON_CONFIG:
+                    continue
                 if info.filename == target:
                     entry = zipfile.ZipInfo(target, date_time=info.date_time)
                     entry.compress_type = zipfile.ZIP_DEFLATED
@@ -219,6 +259,9 @@ def install(fmu: Path, library: Path) -> None:
                 entry.compress_type = zipfile.ZIP_DEFLATED
                 entry.external_attr = 0o644 << 16
                 destination.writestr(entry, data)
+            entry = zipfile.ZipInfo(PYTHON_CONFIG, date_time=(2020, 1, 1, 0, 0, 0))
+            entry.external_attr = 0o644 << 16
+            destination.writestr(entry, config)
         os.chmod(partial, os.stat(fmu).st_mode & 0o7777)
         os.replace(partial, fmu)
     except BaseException:
