@@ -46,7 +46,7 @@ class Manipulator:
     """Changes values of a run; every hook is optional."""
 
     def initializing(self, execution: "Execution") -> None:
-        """After instantiation, before initialisation: parameters are settable."""
+        """Inside initialisation, before the connected inputs are set: parameters are settable."""
 
     def step_starting(self, k: int, t: float) -> None:
         """Before communication step k, which starts at t."""
@@ -106,17 +106,43 @@ class Execution:
             unit.connect(self.latest, self.slices[name], inputs)
 
     def _initialize(self) -> None:
+        """The FMI 2.0 sequence (FMI 2.0.x, section 4.2.4, the co-simulation state machine):
+        every unit enters initialisation, the parameters are set, the connected inputs
+        take their sources' initial values, and only then does every unit leave
+        initialisation, so that a model that keeps an input at initialisation (a sample
+        counter, the controllers' law) keeps the connected value, not the input's start.
+        After it, the outputs as initialised reach every input before the first step."""
         for unit in self.units.values():
             unit.instantiate()
+        for name in self.order:
+            self.units[name].enter_initialization(self.start_time, self.stop_time)
         for manipulator in self.manipulators:
             manipulator.initializing(self)
-        for name in self.order:
-            self.units[name].initialize(self.start_time, self.stop_time)
         self._wire()
+        self._propagate_initial_values()
+        for name in self.order:
+            self.units[name].exit_initialization()
         for name in self.order:
             self.units[name].read_outputs()
-        for name in self.order:          # initial values reach every input before the first step
+        for name in self.order:
             self.units[name].write_inputs()
+
+    def _propagate_initial_values(self) -> None:
+        """Inside initialisation: outputs to connected inputs, unit by unit in the stepping
+        order, pass after pass until no output changes.  An output that depends on an input
+        at initialisation (algebraic feedthrough) moves on one unit per pass against the
+        order, so as many passes as units settle any chain without a loop; a loop that has
+        not settled by then keeps the last pass's values."""
+        units = [self.units[name] for name in self.order]
+        for unit in units:
+            unit.read_outputs()
+        for _ in range(len(units)):
+            before = self.latest.copy()
+            for unit in units:
+                unit.write_inputs()
+                unit.read_outputs()
+            if np.array_equal(before, self.latest, equal_nan=True):
+                break
 
     # --------------------------------------------------------------------- run
     def run(self) -> ExecutionReport:

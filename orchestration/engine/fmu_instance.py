@@ -194,11 +194,18 @@ class FmuInstance:
             said = failure_text(self.messages[seen:]) or [" ".join(str(error).split())]
             raise CoSimulationError(self.name, name, self.time, "error", said) from None
 
-    def initialize(self, start_time: float, stop_time: float) -> None:
+    def enter_initialization(self, start_time: float, stop_time: float) -> None:
         self.time = start_time
         self.call("fmi2SetupExperiment", self.slave.setupExperiment, startTime=start_time, stopTime=stop_time)
         self.call("fmi2EnterInitializationMode", self.slave.enterInitializationMode)
+
+    def exit_initialization(self) -> None:
         self.call("fmi2ExitInitializationMode", self.slave.exitInitializationMode)
+
+    def initialize(self, start_time: float, stop_time: float) -> None:
+        """Enter and leave initialisation at once: an FMU run alone, its inputs at their starts."""
+        self.enter_initialization(start_time, stop_time)
+        self.exit_initialization()
 
     def release(self) -> bool:
         """Terminate and free, unless an fmi2Fatal forbids any further call

@@ -84,14 +84,26 @@ class ModelUnit:
         else:
             raise ParameterError(f"{self.name}.{name}: only Real, Integer and String parameters are supported")
 
-    def initialize(self, start_time: float, stop_time: float) -> None:
+    def enter_initialization(self, start_time: float, stop_time: float) -> None:
+        self._start_time = start_time
         try:
             self.slave.setup_experiment(start_time, stop_time, None)
             self.slave.enter_initialization_mode()
+        except Exception:
+            raise CoSimulationError(self.name, "enter_initialization_mode", start_time, "error",
+                                    self._texts()) from None
+
+    def exit_initialization(self) -> None:
+        try:
             self.slave.exit_initialization_mode()
         except Exception:
-            raise CoSimulationError(self.name, "exit_initialization_mode", start_time, "error",
+            raise CoSimulationError(self.name, "exit_initialization_mode", self._start_time, "error",
                                     self._texts()) from None
+
+    def initialize(self, start_time: float, stop_time: float) -> None:
+        """Enter and leave initialisation at once: a model run alone, its inputs at their starts."""
+        self.enter_initialization(start_time, stop_time)
+        self.exit_initialization()
 
     def connect(self, latest: np.ndarray, outputs: slice, inputs: Sequence[tuple[str, int]]) -> None:
         """Connected inputs gathered with one ``take`` and written into the store in runs

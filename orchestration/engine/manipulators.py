@@ -132,7 +132,7 @@ def system_bindings(variables: Mapping[str, Mapping[str, VariableInfo]],
 
 
 class ParameterOverrides(Manipulator):
-    """Sets bindings after instantiation, before initialisation, in order (a later
+    """Sets bindings inside initialisation, before the connected inputs are set, in order (a later
     binding of the same variable wins)."""
 
     def __init__(self, bindings: Sequence[Binding]) -> None:

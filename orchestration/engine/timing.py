@@ -29,8 +29,11 @@ class TimedUnit:
     def set_value(self, name: str, value: object) -> None:
         self.unit.set_value(name, value)
 
-    def initialize(self, start_time: float, stop_time: float) -> None:
-        self.unit.initialize(start_time, stop_time)
+    def enter_initialization(self, start_time: float, stop_time: float) -> None:
+        self.unit.enter_initialization(start_time, stop_time)
+
+    def exit_initialization(self) -> None:
+        self.unit.exit_initialization()
 
     def connect(self, latest: np.ndarray, outputs: slice, inputs: Sequence[tuple[str, int]]) -> None:
         self.unit.connect(latest, outputs, inputs)

@@ -54,8 +54,12 @@ class Unit(Protocol):
     def set_value(self, name: str, value: object) -> None:
         """Set a parameter or input by name (a value of the variable's type)."""
 
-    def initialize(self, start_time: float, stop_time: float) -> None:
-        """Set up the experiment and leave initialisation: ready to step."""
+    def enter_initialization(self, start_time: float, stop_time: float) -> None:
+        """Set up the experiment and enter initialisation: parameters and inputs settable,
+        outputs readable (their initial values)."""
+
+    def exit_initialization(self) -> None:
+        """Leave initialisation, with the parameters and inputs as set: ready to step."""
 
     def connect(self, latest: np.ndarray, outputs: slice, inputs: Sequence[tuple[str, int]]) -> None:
         """Its slice of ``latest`` and, per connected input, the position of its source."""

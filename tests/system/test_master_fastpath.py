@@ -39,7 +39,8 @@ class Plain:
         self.messages = fmu.messages
     def instantiate(self): self.fmu.instantiate()
     def set_value(self, name, value): self.fmu.set_value(name, value)
-    def initialize(self, start, stop): self.fmu.initialize(start, stop)
+    def enter_initialization(self, start, stop): self.fmu.enter_initialization(start, stop)
+    def exit_initialization(self): self.fmu.exit_initialization()
     def step(self, t, h): self.fmu.step(t, h)
     def release(self): return self.fmu.release()
     def connect(self, latest, outputs, inputs):

@@ -37,8 +37,11 @@ class Toy:
         self.calls.append(f"set {name}")
         self.values[name] = float(value)
 
-    def initialize(self, start_time: float, stop_time: float) -> None:
-        self.calls.append("initialize")
+    def enter_initialization(self, start_time: float, stop_time: float) -> None:
+        self.calls.append("enter")
+
+    def exit_initialization(self) -> None:
+        self.calls.append(f"exit u={self.values['u']:g}")
 
     def connect(self, latest, outputs, inputs) -> None:
         self.latest, self.outputs, self.inputs = latest, outputs, list(inputs)
@@ -113,12 +116,48 @@ def test_an_algorithm_object_is_used_as_it_is() -> None:
     assert recorder.recorded()[:, 2].tolist() == [0, 0, 2, 4]
 
 
-def test_lifecycle_order_and_parameter_overrides_before_initialisation() -> None:
+def test_parameters_and_connected_inputs_are_set_inside_initialisation() -> None:
+    """As an FMI 2.0 host does: enter, set the parameters, set the connected inputs from
+    the outputs' initial values, then exit (the clock's initial output is 7 here)."""
     execution, recorder, units = _chain("gauss-seidel", manipulators=[
         ParameterOverrides([Binding("double", "gain", 3.0)])])
+    units["clock"].values["y"] = 7.0
     execution.run()
-    assert units["double"].calls == ["instantiate", "set gain", "initialize", "release"]
+    assert units["double"].calls == ["instantiate", "enter", "set gain", "exit u=7", "release"]
     assert recorder.recorded()[-1, 2] == 9.0
+
+
+class Feedthrough(Toy):
+    """A Toy whose output follows its input inside initialisation too: y = gain u + bias."""
+
+    def __init__(self, name: str, gain: float, bias: float = 0.0) -> None:
+        super().__init__(name, gain)
+        self.bias, self.initialising = bias, False
+
+    def enter_initialization(self, start_time: float, stop_time: float) -> None:
+        super().enter_initialization(start_time, stop_time)
+        self.initialising = True
+
+    def exit_initialization(self) -> None:
+        super().exit_initialization()
+        self.initialising = False
+
+    def read_outputs(self) -> None:
+        if self.initialising:
+            self.values["y"] = self.values["gain"] * self.values["u"] + self.bias
+        super().read_outputs()
+
+
+def test_initial_values_settle_along_a_feedthrough_chain_against_the_order() -> None:
+    """source -> middle -> last, stepped last first: each pass moves the initial value one
+    unit on, and every input holds its settled value when the units leave initialisation."""
+    units = {"source": Feedthrough("source", 0.0, bias=5.0), "middle": Feedthrough("middle", 2.0),
+             "last": Feedthrough("last", 3.0)}
+    connections = [Connection("source", "y", "middle", "u"), Connection("middle", "y", "last", "u")]
+    execution = Execution(units, connections, ["last", "middle", "source"], start_time=0.0, stop_time=0.1,
+                          step_size=0.1)
+    assert execution.run().error is None
+    assert units["middle"].calls[2] == "exit u=5" and units["last"].calls[2] == "exit u=10"
 
 
 def test_scheduled_values_apply_before_the_step_that_starts_at_their_time() -> None:
