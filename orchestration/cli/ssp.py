@@ -36,23 +36,34 @@ def command_ssp_tools(args: argparse.Namespace) -> int:
         write_ssp_package(args.system, package)
     from . import progress
     with progress.StageBar("ssp-tools", ("jacobi", "ecos", "omsimulator"), args.progress) as bar:
-        report = compare_tools(package.resolve(), out.resolve(), args.stop_time, stage=bar.start)
+        report = compare_tools(package.resolve(), out.resolve(), args.stop_time, args.tolerance, stage=bar.start)
     for name, outcome in report["tools"].items():
-        detail = (f"largest difference {outcome['worst_max_abs_difference']:.3g} ({outcome['worst_signal']}) "
-                  f"over {outcome['points_compared']} points" if outcome["status"] == "ok"
-                  else outcome.get("error", ""))
-        print(f"{name}: {outcome['status']} {detail}".rstrip())
+        print(f"{name}: {verdict_line(outcome)}")
     print(out / "agreement.json")
-    return 0 if all(o["status"] != "failed" for o in report["tools"].values()) else 1
+    return 0 if all(o["status"] in ("ok", "not installed") for o in report["tools"].values()) else 1
+
+
+def verdict_line(outcome: dict) -> str:
+    """One tool's verdict: ok or differs with the largest difference, its signal and time."""
+    if outcome["status"] not in ("ok", "differs"):
+        return f"{outcome['status']} {outcome.get('error', '')}".rstrip()
+    return (f"{outcome['status']}: largest difference {outcome['worst_max_abs_difference']:.3g} "
+            f"in {outcome['worst_signal']} at t = {outcome['worst_time_s']:.6g} s "
+            f"(tolerance {outcome['tolerance']:.3g}; {outcome['outputs_compared']} outputs over "
+            f"{outcome['points_compared']} points)")
 
 
 def register_tools(commands) -> None:
+    from subjugator.external.ssp_tools import DEFAULT_TOLERANCE
     parser = commands.add_parser("ssp-tools", help="run the system in Ecos's and OMSimulator's command lines "
                                                    "(where installed) and compare with our Jacobi run",
                                  formatter_class=argparse.ArgumentDefaultsHelpFormatter,
-                                 epilog="example: subjugator ssp-tools --stop-time 20 --out out/ssp-tools")
+                                 epilog="example: subjugator ssp-tools --stop-time 20 --out out/ssp-tools; "
+                                        "exits 1 when a tool's run differs from ours or fails")
     parser.add_argument("--system", default=str(PAPER_SYSTEM), help="system file (.ssd, packed first, or .ssp)")
     parser.add_argument("--stop-time", type=float, default=20.0, help="s")
+    parser.add_argument("--tolerance", type=float, default=DEFAULT_TOLERANCE,
+                        help="largest difference of any shared output (in its SI unit) that is still ok")
     parser.add_argument("--out", default="out/ssp-tools", help="output directory")
     parser.add_argument("--progress", action="store_true",
                         help="show the progress bar even when stderr is not a terminal")

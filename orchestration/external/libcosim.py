@@ -189,14 +189,15 @@ def trajectory_differences(a: RunResult, b: RunResult, angles: set[str] = frozen
     """Largest |a - b| of every column the two runs share, on the same communication points."""
     if len(a.data) != len(b.data):
         raise ValueError(f"the runs have {len(a.data)} and {len(b.data)} communication points")
-    differences = {}
-    for name in a.columns:
-        if name in b.columns:
-            delta = a.column(name) - b.column(name)
-            if name in angles:
-                delta = (delta + np.pi) % (2 * np.pi) - np.pi
-            differences[name] = float(np.max(np.abs(delta)))
-    return differences
+    return {name: float(np.max(column_difference(a, b, name, angles))) for name in a.columns if name in b.columns}
+
+
+def column_difference(a: RunResult, b: RunResult, name: str, angles: set[str] = frozenset()) -> np.ndarray:
+    """|a - b| of one column at every communication point; an angle's modulo 2 pi."""
+    delta = a.column(name) - b.column(name)
+    if name in angles:
+        delta = (delta + np.pi) % (2 * np.pi) - np.pi
+    return np.abs(delta)
 
 
 def compare_engines(system_path: Path | str, out: Path | str, stop_time: float | None = None,
