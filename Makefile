@@ -1,4 +1,5 @@
-# Every target does its own set-up: a .venv with the pinned dependencies,
+# Every target does its own set-up: a .venv with the pinned dependencies (and what the
+# Ecos wheel lacks: its binaries' exec bits, and libtbb12 from apt where it is missing),
 # then the FMUs.  `make run` and `make test` work on a fresh clone.
 PYTHON ?= python3
 VENV := .venv
@@ -16,6 +17,7 @@ all: run
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -c constraints.txt -e '.[test,build]'
+	$(PY) -m subjugator.external.ecos
 	touch $(STAMP)
 
 setup: $(STAMP)
