@@ -145,8 +145,8 @@ def render(sources: tuple[FmuSource, ...] = FMU_SOURCES) -> str:
     ]
     lines += [f"- **{frame}**: {meaning}." for frame, meaning in FRAME_MEANINGS.items()]
     lines += ["", "Every FMU is FMI 2.0 co-simulation; outputs change only in `fmi2DoStep` (their "
-              "ModelStructure dependencies are empty), parameters are `fixed` and set before "
-              "initialisation.", ""]
+              "ModelStructure dependencies are empty), parameters are `fixed` and set in "
+              "initialisation mode, before the connected inputs.", ""]
     for source in sources:
         rows = contract_rows(source)
         counts = {c: sum(r.causality == c for r in rows) for c in ("input", "output", "parameter")}
