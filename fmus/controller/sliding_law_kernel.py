@@ -60,11 +60,12 @@ def body_frame_errors(state, pose_d, rate_d, acceleration_d):
     pose_transport = cross(p, q, r, linear_error[0], linear_error[1], linear_error[2])
     angle_transport = matvec3(t_inverse_dot, angle_error[0], angle_error[1], angle_error[2])
 
-    pose_error = np.empty(6)
-    nu_d = np.empty(6)
-    nu_d_dot = np.empty(6)
-    pose_error_transport = np.empty(6)
-    for i in range(3):
+    dofs = pose_d.shape[0]                   # 6; read from a shape, so not unrolled (docs/kernels.md)
+    pose_error = np.empty(dofs)
+    nu_d = np.empty(dofs)
+    nu_d_dot = np.empty(dofs)
+    pose_error_transport = np.empty(dofs)
+    for i in range(dofs // 2):
         pose_error[i] = linear_error[i]
         pose_error[3 + i] = angular_error[i]
         nu_d[i] = desired_linear[i]
@@ -98,7 +99,7 @@ def layer_switch(s, phi):
     return float(s > 0.0) - float(s < 0.0)
 
 
-#pythran export allocate(float[:], float[:,:], float, int)
+#pythran export allocate(float[:], float[:,:] order(C), float, int)
 def allocate(tau, allocation_inverse, thrust_max, mode):
     """Motor forces f for the demanded wrench tau = [F; T] under |f_i| <= thrust_max
     (fmus/controller/allocation.py names the modes):
@@ -117,94 +118,97 @@ def allocate(tau, allocation_inverse, thrust_max, mode):
 
     Any other mode is refused (ValueError).
     """
-    forces = np.empty(6)
+    motors = tau.shape[0]                    # 6; read from a shape, so the loops are not unrolled
+    half = motors // 2
+    forces = np.empty(motors)
     if mode == 0:
-        for i in range(6):
+        for i in range(motors):
             total = 0.0
-            for j in range(6):
+            for j in range(motors):
                 total += allocation_inverse[i, j] * tau[j]
             forces[i] = min(max(total, -thrust_max), thrust_max)
         return forces
     if mode == 1:
         largest = 0.0
-        for i in range(6):
+        for i in range(motors):
             total = 0.0
-            for j in range(6):
+            for j in range(motors):
                 total += allocation_inverse[i, j] * tau[j]
             forces[i] = total
             largest = max(largest, abs(total))
         if largest > thrust_max:
             scale = thrust_max / largest
-            for i in range(6):              # the clip only removes round-off
+            for i in range(motors):              # the clip only removes round-off
                 forces[i] = min(max(forces[i] * scale, -thrust_max), thrust_max)
         return forces
     if mode == 2:
-        moment = np.empty(6)
-        force = np.empty(6)
+        moment = np.empty(motors)
+        force = np.empty(motors)
         largest = 0.0
-        for i in range(6):
+        for i in range(motors):
             total_force = 0.0
             total_moment = 0.0
-            for j in range(3):
+            for j in range(half):
                 total_force += allocation_inverse[i, j] * tau[j]
-                total_moment += allocation_inverse[i, 3 + j] * tau[3 + j]
+                total_moment += allocation_inverse[i, half + j] * tau[half + j]
             force[i] = total_force
             moment[i] = total_moment
             largest = max(largest, abs(total_moment))
         if largest > thrust_max:             # the moment alone does not fit: scale it, no force
             scale = thrust_max / largest
-            for i in range(6):
+            for i in range(motors):
                 forces[i] = min(max(moment[i] * scale, -thrust_max), thrust_max)
             return forces
         share = 1.0                          # the largest share of F that fits beside T
-        for i in range(6):
+        for i in range(motors):
             if force[i] > 0.0:
                 share = min(share, (thrust_max - moment[i]) / force[i])
             elif force[i] < 0.0:
                 share = min(share, (-thrust_max - moment[i]) / force[i])
         share = max(share, 0.0)
-        for i in range(6):
+        for i in range(motors):
             forces[i] = min(max(moment[i] + share * force[i], -thrust_max), thrust_max)
         return forces
     if mode == 3:
         group = motor_groups(allocation_inverse)
-        for i in range(6):
+        for i in range(motors):
             total = 0.0
-            for j in range(6):
+            for j in range(motors):
                 total += allocation_inverse[i, j] * tau[j]
             forces[i] = total
-        for g in range(6):
+        for g in range(motors):
             largest = 0.0
-            for i in range(6):
+            for i in range(motors):
                 if group[i] == g:
                     largest = max(largest, abs(forces[i]))
             if largest > thrust_max:
                 scale = thrust_max / largest
-                for i in range(6):          # the clip only removes round-off
+                for i in range(motors):          # the clip only removes round-off
                     if group[i] == g:
                         forces[i] = min(max(forces[i] * scale, -thrust_max), thrust_max)
         return forces
     raise ValueError("allocation mode = %d: expected 0, 1, 2 or 3" % mode)
 
 
-#pythran export motor_groups(float[:,:])
+#pythran export motor_groups(float[:,:] order(C))
 def motor_groups(allocation_inverse):
     """The label (0-5, the smallest motor index of its group) of each motor's group:
     motors i and j share a group when some component of tau drives both
     (B^-1[i, k] and B^-1[j, k] both non-zero), and the groups are the connected sets
     of that relation."""
-    group = np.arange(6)
+    motors = allocation_inverse.shape[0]     # 6; read from a shape, so the loops are not unrolled
+    group = np.arange(motors)
     changed = True
     while changed:
         changed = False
-        for k in range(6):
-            low = 6
-            for i in range(6):
+        for k in range(motors):
+            low = motors
+            for i in range(motors):
                 if allocation_inverse[i, k] != 0.0:
                     low = min(low, group[i])
-            for i in range(6):
+            for i in range(motors):
                 if allocation_inverse[i, k] != 0.0 and group[i] != low:
-                    for j in range(6):       # relabel i's whole group
+                    for j in range(motors):       # relabel i's whole group
                         if group[j] == group[i] and j != i:
                             group[j] = low
                     group[i] = low
@@ -212,7 +216,7 @@ def motor_groups(allocation_inverse):
     return group
 
 
-#pythran export sliding_mode(float[:], float[:], float[:], float[:], float[:], float[:], float[:], float[:], float[:], float[:], float, float[:,:], float, int, float, float)
+#pythran export sliding_mode(float[:], float[:], float[:], float[:], float[:], float[:], float[:], float[:], float[:], float[:], float, float[:,:] order(C), float, int, float, float)
 def sliding_mode(state, pose_d, rate_d, acceleration_d, lam, eta, phi, mass, added_mass, drag,
                  uncertainty_bound, allocation_inverse, thrust_max, allocation_mode,
                  approach_speed, approach_rate):
@@ -234,18 +238,19 @@ def sliding_mode(state, pose_d, rate_d, acceleration_d, lam, eta, phi, mass, add
     """
     pose_error, pose_error_dot, velocity_error, nu_d_dot = body_frame_errors(
         state, pose_d, rate_d, acceleration_d)
-    shaped = np.empty(6)                     # lim(Lambda x_b) and its rate
-    shaped_rate = np.empty(6)
-    for j in (0, 3):
+    dofs = lam.shape[0]                      # 6; read from a shape, so not unrolled (docs/kernels.md)
+    shaped = np.empty(dofs)                  # lim(Lambda x_b) and its rate
+    shaped_rate = np.empty(dofs)
+    for j in range(0, dofs, 3):
         a0, a1, a2, b0, b1, b2 = speed_limit(
             lam[j] * pose_error[j], lam[j + 1] * pose_error[j + 1], lam[j + 2] * pose_error[j + 2],
             lam[j] * pose_error_dot[j], lam[j + 1] * pose_error_dot[j + 1],
             lam[j + 2] * pose_error_dot[j + 2], approach_speed if j == 0 else approach_rate)
         shaped[j], shaped[j + 1], shaped[j + 2] = a0, a1, a2
         shaped_rate[j], shaped_rate[j + 1], shaped_rate[j + 2] = b0, b1, b2
-    s = np.empty(6)
-    tau = np.empty(6)
-    for i in range(6):
+    s = np.empty(dofs)
+    tau = np.empty(dofs)
+    for i in range(dofs):
         s[i] = velocity_error[i] + shaped[i]
         reference_acceleration = nu_d_dot[i] - shaped_rate[i]
         hydrodynamic_drag = drag[i] * abs(state[i]) * state[i]
@@ -255,7 +260,7 @@ def sliding_mode(state, pose_d, rate_d, acceleration_d, lam, eta, phi, mass, add
     return allocate(tau, allocation_inverse, thrust_max, allocation_mode), s
 
 
-#pythran export sliding_mode_outputs(float list, float[:], float[:], float[:], float[:], float[:], float[:], float, float[:,:], float, int, float, float)
+#pythran export sliding_mode_outputs(float list, float[:], float[:], float[:], float[:], float[:], float[:], float, float[:,:] order(C), float, int, float, float)
 def sliding_mode_outputs(inputs, lam, eta, phi, mass, added_mass, drag, uncertainty_bound,
                          allocation_inverse, thrust_max, allocation_mode, approach_speed, approach_rate):
     """[f, s] of :func:`sliding_mode` from a controller's 30 inputs as the FMU holds them:
@@ -267,7 +272,7 @@ def sliding_mode_outputs(inputs, lam, eta, phi, mass, added_mass, drag, uncertai
     pose_d = np.empty(6)
     rate_d = np.empty(6)
     acceleration_d = np.empty(6)
-    for i in range(6):
+    for i in range(pose_d.shape[0]):         # not range(6): a literal bound is unrolled
         pose_d[i] = inputs[POSE_D + i]
         rate_d[i] = inputs[RATE_D + i]
         acceleration_d[i] = inputs[ACCELERATION_D + i]

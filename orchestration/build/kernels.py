@@ -7,11 +7,15 @@ imports) into ``<stem>_<h><EXT_SUFFIX>`` beside it, ``h`` being
 :func:`subjugator.fmus.common.compiled.compiled_or_source` imports exactly that name, so a
 twin is reused only while its source (and what it imports) is unchanged.
 
-Flags: ``--config compiler.blas=none -O3`` and no ``-march=native``: the FMUs
+Flags: ``--config compiler.blas=none -O3 -g0`` and no ``-march=native``: the FMUs
 must run on any x86_64 machine, not only on the one that built them, and carry
 no BLAS library.  -O3 rather than -O2 because gcc then vectorises the
 written-out 12x12 products of the EKF kernel (measured here: 0.66 against
-1.9 us a product).  The flags are not part of the hash: after changing them,
+1.9 us a product).  ``-g0`` overrides the ``-g`` of Python's own compile flags:
+Pythran links with ``-Wl,-strip-all``, so the debug information g++ spends a
+quarter of its time on is thrown away, and the twin is byte-identical without it
+(``benchmarks/kernel_compile_cost.py`` measures each kernel's compile).
+The flags are not part of the hash: after changing them,
 ``make clean`` removes the twins built with the old ones.  The user's
 ``~/.pythranrc`` is ignored (``PYTHRANRC`` points at an empty file) so a build
 does not depend on who runs it.
@@ -45,7 +49,7 @@ from subjugator.fmus.common import compiled
 from subjugator.fmus.common.compiled import HASH_DIGITS, kernel_choice, twin_path
 
 SOURCES = FMU_SOURCES_DIRECTORY
-PYTHRAN_FLAGS = ("--config", "compiler.blas=none", "-O3")
+PYTHRAN_FLAGS = ("--config", "compiler.blas=none", "-O3", "-g0")
 EXPORT = re.compile(r"^#pythran export", re.MULTILINE)
 #: Lines of Pythran's output quoted in a compile error.
 ERROR_LINES = 15
