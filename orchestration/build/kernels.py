@@ -46,7 +46,7 @@ from typing import Callable
 
 from subjugator.paths import DATA_ROOT, FMU_SOURCES_DIRECTORY, FMU_SOURCES_PACKAGE
 from subjugator.fmus.common import compiled
-from subjugator.fmus.common.compiled import HASH_DIGITS, kernel_choice, twin_path
+from subjugator.fmus.common.compiled import HASH_DIGITS, kernel_choice, kernel_dependencies, twin_path
 
 SOURCES = FMU_SOURCES_DIRECTORY
 PYTHRAN_FLAGS = ("--config", "compiler.blas=none", "-O3", "-g0")
@@ -195,15 +195,24 @@ def compile_kernel(kernel: Kernel, root: Path = SOURCES, python: str | None = No
     return target
 
 
+def source_size(kernel: Kernel) -> int:
+    """Bytes of the source Pythran compiles into ``kernel``'s twin (it and what it imports
+    relatively): the best guess, before compiling, of which kernel takes longest."""
+    return sum(p.stat().st_size for p in (kernel.source, *kernel_dependencies(kernel.source)))
+
+
 def compile_kernels(kernels: list[Kernel] | None = None, root: Path = SOURCES,
                     workers: int | None = None, progress: Callable[[str], None] | None = None,
                     python: str | None = None) -> list[Path]:
-    """Compile ``kernels`` (default: all under ``root``) in parallel; their twins.
+    """Compile ``kernels`` (default: all under ``root``) in parallel; their twins, in
+    ``kernels``' order.
 
-    Every failure is reported, together, in one :class:`KernelCompileError`.
-    ``progress`` is given a line as each kernel starts compiling and as it is
-    ready (with its compile time, or that its twin was cached): a wheel build
-    prints them, since a compile takes minutes.  ``python``: as for :func:`compile_kernel`.
+    The largest sources start first (:func:`source_size`), so that the longest compile
+    does not begin last while the other workers have run out of work.  Every failure is
+    reported, together, in one :class:`KernelCompileError`.  ``progress`` is given a
+    line as each kernel starts compiling and as it is ready (with its compile time, or
+    that its twin was cached): a wheel build prints them, since a compile takes
+    minutes.  ``python``: as for :func:`compile_kernel`.
     """
     kernels = find_kernels(root) if kernels is None else kernels
     if not kernels:
@@ -229,7 +238,8 @@ def compile_kernels(kernels: list[Kernel] | None = None, root: Path = SOURCES,
         return twin
 
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        futures = [pool.submit(compile_one, k) for k in kernels]
+        started = {k: pool.submit(compile_one, k) for k in sorted(kernels, key=source_size, reverse=True)}
+    futures = [started[k] for k in kernels]
     twins, failures = [], []
     for future in futures:
         try:

@@ -237,6 +237,22 @@ def test_compiler_finds_kernels_caches_and_removes_stale_twins(toy):
     assert backend(chosen) == "pythran" and chosen.cubic(2.0, 1.0) == 0.5 * 8.0 - 2.0
 
 
+def test_the_largest_kernel_starts_compiling_first_and_twins_keep_their_order(tmp_path, monkeypatch):
+    """With one worker the compiles run one after another, so the order they start in is
+    the order they are called in: the kernel with the most source (its relative imports
+    included) first; the twins come back in the order the kernels were given."""
+    package = write_toy(tmp_path, "toy_order")
+    (package / "role" / "flow.py").write_text(FLOW + "\n# padding to make the flow kernel larger\n" * 40)
+    started = []
+    monkeypatch.setattr(kernels, "compile_kernel", lambda kernel, root: started.append(kernel.source.name)
+                        or kernel.twin)
+    given = find_kernels(package)
+    assert [k.source.name for k in given] == ["base.py", "flow.py"]
+    twins = compile_kernels(given, package, workers=1)
+    assert started == ["flow.py", "base.py"]
+    assert twins == [k.twin for k in given]
+
+
 def test_compile_failure_names_the_module_and_pythran_error(tmp_path):
     package = tmp_path / "toy_bad"
     package.mkdir()
