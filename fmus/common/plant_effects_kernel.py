@@ -150,7 +150,7 @@ def effects_derivative_into(x, target, lag, allocation, tau_disturbance, drag, l
         out[12 + i] = (target[i] - x[12 + i]) / lag if lag > 0.0 else 0.0
 
 
-#pythran export effects_derivative(float[:], float[:], float, float[:,:], float[:], float[:], float[:], float[:,:], float[:,:], float[:], int, float[:], float[:])
+#pythran export effects_derivative(float[:], float[:], float, float[:,:] order(C), float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), float[:], int, float[:], float[:])
 def effects_derivative(x, target, lag, allocation, tau_disturbance, drag, linear_damping,
                        mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned):
     """d/dt [nu, eta, f] of the module docstring's equations (f_dot = 0 without lag)."""
@@ -160,7 +160,7 @@ def effects_derivative(x, target, lag, allocation, tau_disturbance, drag, linear
     return out
 
 
-#pythran export effects_rk4(float[:], float[:], float, int, float, float[:,:], float[:], float[:], float[:], float[:,:], float[:,:], float[:], int, float[:], float[:])
+#pythran export effects_rk4(float[:], float[:], float, int, float, float[:,:] order(C), float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), float[:], int, float[:], float[:])
 def effects_rk4(x, target, dt, steps, lag, allocation, tau_disturbance, drag, linear_damping,
                 mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned):
     """``steps`` classical RK4 steps of size dt of :func:`effects_derivative`, the thrust

@@ -42,6 +42,8 @@ def jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
     augmented states)."""
     n = x.shape[0]
     ns = drag_map.shape[1]
+    dofs = tau.shape[0]              # 6 and 3, read from a shape: Pythran unrolls a loop
+    axes = dofs // 2                 # with a literal bound (docs/kernels.md)
     u, v, w, p, q, r = x[0], x[1], x[2], x[3], x[4], x[5]
     phi, theta, psi = x[9], x[10], x[11]
     cth = cos_pitch(theta)
@@ -52,7 +54,7 @@ def jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
     drag = scaled_coefficients(x, drag_nominal, drag_map)
     g_added = np.zeros((6, n))
     g_drag = np.zeros((6, n))
-    for i in range(6):
+    for i in range(dofs):
         for k in range(ns):
             g_added[i, VEHICLE + k] = added[i] * added_map[i, k]
             g_drag[i, VEHICLE + k] = drag[i] * drag_map[i, k]
@@ -60,7 +62,7 @@ def jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
     g_vc = np.zeros((3, n))
     if i_current >= 0:
         cn, ce = x[i_current], x[i_current + 1]
-        for j in range(3):
+        for j in range(axes):
             vc[j] = rot[0][j] * cn + rot[1][j] * ce
             g_vc[j, ROLL] = d_phi[j] * cn + d_phi[3 + j] * ce
             g_vc[j, ROLL + 1] = d_theta[j] * cn + d_theta[3 + j] * ce
@@ -69,13 +71,13 @@ def jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
             g_vc[j, i_current + 1] = rot[1][j]
     vr = np.array([u - vc[0], v - vc[1], w - vc[2], p, q, r])
     g_vr = np.zeros((6, n))
-    for j in range(6):
+    for j in range(dofs):
         g_vr[j, j] = 1.0
-    for j in range(3):
+    for j in range(axes):
         g_vr[j] -= g_vc[j]
     force = np.empty(6)
     g_force = np.zeros((6, n))
-    for i in range(6):
+    for i in range(dofs):
         force[i] = tau[i] - drag[i] * abs(vr[i]) * vr[i]
         g_force[i] = -abs(vr[i]) * vr[i] * g_drag[i] - 2.0 * drag[i] * abs(vr[i]) * g_vr[i]
     if i_current >= 0:
@@ -130,7 +132,7 @@ def jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
         b = np.empty(3)
         g_a = np.zeros((3, n))
         g_b = np.zeros((3, n))
-        for j in range(3):
+        for j in range(axes):
             a[j] = added[j] * vr[j]
             g_a[j] = vr[j] * g_added[j] + added[j] * g_vr[j]
             b[j] = added[3 + j] * x[3 + j]
@@ -166,19 +168,19 @@ def jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
                    + p * g_b[1] - q * g_b[0])
         g_ca[5, 3] += b[1]
         g_ca[5, 4] -= b[0]
-        for i in range(6):
+        for i in range(dofs):
             force[i] -= ca[i]
             g_force[i] -= g_ca[i]
     f = np.zeros(n)
     jac = np.zeros((n, n))
-    for i in range(6):
+    for i in range(dofs):
         mass = rigid[i] + added[i]
         f[i] = force[i] / mass
         jac[i] = g_force[i] / mass - (force[i] / (mass * mass)) * g_added[i]
     # paper eq 3, position rate R nu_1, and its derivatives (paper eq 39, kinematic rows)
-    for i in range(3):
+    for i in range(axes):
         f[6 + i] = rot[i][0] * u + rot[i][1] * v + rot[i][2] * w
-        for j in range(3):
+        for j in range(axes):
             jac[6 + i, j] = rot[i][j]
         jac[6 + i, ROLL] = d_phi[3 * i] * u + d_phi[3 * i + 1] * v + d_phi[3 * i + 2] * w
         jac[6 + i, ROLL + 1] = d_theta[3 * i] * u + d_theta[3 * i + 1] * v + d_theta[3 * i + 2] * w

@@ -55,8 +55,8 @@ def rotation_derivatives(phi, theta, psi):
 def scaled_coefficients(x, nominal, scale_map):
     """nominal_i exp(sum_k scale_map[i, k] theta_k): the added mass or drag of the
     log-scale states (theta = x[12:12 + k])."""
-    out = np.empty(6)
-    for i in range(6):
+    out = np.empty(nominal.shape[0])
+    for i in range(out.shape[0]):       # (a bound from a shape: a literal one is unrolled)
         exponent = 0.0
         for k in range(scale_map.shape[1]):
             exponent += scale_map[i, k] * x[VEHICLE + k]
@@ -84,8 +84,8 @@ def drag_accelerations(x, rigid, added, drag, i_current):
     rot = rotation_rows(x[9], x[10], x[11])
     vc0, vc1, vc2 = current_in_body(x, rot, i_current)
     vr = np.array([x[0] - vc0, x[1] - vc1, x[2] - vc2, x[3], x[4], x[5]])
-    out = np.empty(6)
-    for i in range(6):
+    out = np.empty(rigid.shape[0])
+    for i in range(out.shape[0]):
         out[i] = (-abs(vr[i]) * vr[i] * drag[i]) / (rigid[i] + added[i])
     return out
 
@@ -108,8 +108,9 @@ def scaled_derivative(x, tau, rigid, added, drag, i_current, force_dof, force_st
     rot = rotation_rows(phi, theta, psi)
     vc0, vc1, vc2 = current_in_body(x, rot, i_current)
     vr = np.array([u - vc0, v - vc1, w - vc2, p, q, r])
-    force = np.empty(6)
-    for i in range(6):
+    dofs = tau.shape[0]                                     # 6, from a shape: not unrolled
+    force = np.empty(dofs)
+    for i in range(dofs):
         force[i] = tau[i] - drag[i] * abs(vr[i]) * vr[i]     # paper eqs 8, 11
     if i_current >= 0:                                      # + sa a nu_c_dot (eq 8.141)
         force[0] += added[0] * (r * vc1 - q * vc2)
@@ -134,9 +135,9 @@ def scaled_derivative(x, tau, rigid, added, drag, i_current, force_dof, force_st
         force[4] -= vr[2] * a0 - vr[0] * a2 + r * b0 - p * b2
         force[5] -= vr[0] * a1 - vr[1] * a0 + p * b1 - q * b0
     out = np.zeros(x.shape[0])
-    for i in range(6):
+    for i in range(dofs):
         out[i] = force[i] / (rigid[i] + added[i])
-    for i in range(3):                                      # paper eq 3: R nu_1
+    for i in range(dofs // 2):                              # paper eq 3: R nu_1
         out[6 + i] = rot[i][0] * u + rot[i][1] * v + rot[i][2] * w
     tth = sth / cth                                         # paper eq 5: T nu_2
     out[9] = p + (sphi * q + cphi * r) * tth
