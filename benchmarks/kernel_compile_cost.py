@@ -14,7 +14,8 @@ the wall time of ``--parallel`` depends on what else runs.
 
 ``--parallel`` copies ``fmus/`` into a temporary directory without its twins and runs
 ``compile_kernels`` there with ``--workers`` threads (a build's own scheduling), and
-reports its wall time and the CPU seconds of all its compiles together.
+reports its wall time and the CPU seconds of all its compiles together; it always uses
+the build's flags (``--flags`` applies to the one-at-a-time compiles only).
 """
 from __future__ import annotations
 
@@ -97,7 +98,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", help="write the figures to this file as well")
     args = parser.parse_args(argv)
     flags = tuple(args.flags.split()) if args.flags else build.PYTHRAN_FLAGS
-    results: dict = {"kernels": [], "flags": " ".join(flags), "root": str(args.root), "load_average_before": os.getloadavg()}
+    results: dict = {"kernels": [], "flags": " ".join(flags), "root": str(args.root),
+                     "load_average_before": os.getloadavg()}
     if not args.only_parallel:
         found = build.find_kernels(args.root)
         chosen = [k for k in found if not args.kernel or k.source.stem in args.kernel]
