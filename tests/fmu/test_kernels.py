@@ -244,8 +244,8 @@ def test_the_largest_kernel_starts_compiling_first_and_twins_keep_their_order(tm
     package = write_toy(tmp_path, "toy_order")
     (package / "role" / "flow.py").write_text(FLOW + "\n# padding to make the flow kernel larger\n" * 40)
     started = []
-    monkeypatch.setattr(kernels, "compile_kernel", lambda kernel, root: started.append(kernel.source.name)
-                        or kernel.twin)
+    monkeypatch.setattr(kernels, "compile_kernel", lambda kernel, root, python=None:
+                        started.append(kernel.source.name) or kernel.twin)
     given = find_kernels(package)
     assert [k.source.name for k in given] == ["base.py", "flow.py"]
     twins = compile_kernels(given, package, workers=1)
