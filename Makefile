@@ -16,7 +16,7 @@ all: run
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check -c constraints.txt -e '.[test,build]'
+	$(PY) -m pip install --quiet --disable-pip-version-check -c constraints.txt -e '.[test,build,ros2]'
 	$(PY) -m subjugator.external.ecos
 	touch $(STAMP)
 

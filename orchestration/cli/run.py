@@ -13,9 +13,9 @@ from subjugator.engine.pacing import WallClockPacer
 from subjugator.errors import ConfigurationError, ReplacementError
 from subjugator.process import subjugator_command
 from subjugator.project_fmus import project_fmus
-from subjugator.reports.files import (DEFAULT_FORMAT, DEFAULT_OUTPUT_INTERVAL_S, FORMATS, check_output_folder,
-                                         clear_run_outputs, interval_steps, select_columns, write_json,
-                                         write_timeseries)
+from subjugator.reports.files import (BAG_FOLDER, DEFAULT_FORMAT, DEFAULT_OUTPUT_INTERVAL_S, FORMATS,
+                                         check_output_folder, clear_run_outputs, interval_steps, select_columns,
+                                         write_json, write_timeseries)
 from subjugator.reports.metrics import (REVERSAL_THRESHOLD_N, TRACKING_BOUND_M, checked_tracking_bound,
                                           run_metrics)
 from subjugator.reports.provenance import run_provenance, signal_descriptions
@@ -24,6 +24,10 @@ from subjugator.ssp.package import open_system
 from . import options, progress
 
 DEFAULT_OUT = options.default_out("run")
+#: --format mcap: the rosbag2 folder (orchestration/ros2/bag.py) beside a Parquet time series,
+#: which plot, compare and export read.
+MCAP = "mcap"
+RUN_FORMATS = (*FORMATS, MCAP)
 #: Setting every boundary layer to zero gives the sign function of eq 21.
 SIGN_FUNCTION = [f"controller.phi_{d}=0" for d in "uvwpqr"]
 #: What `subjugator paper` writes besides its two runs' files (the second run in its own subfolder).
@@ -82,7 +86,7 @@ def command_run(args: argparse.Namespace) -> int:
         result = simulation.run(execution)
     for notice in result.notices:
         print(f"subjugator run: notice: {notice}", file=sys.stderr)
-    series = out / f"timeseries{FORMATS[args.format]}"
+    series = out / f"timeseries{FORMATS[DEFAULT_FORMAT if args.format == MCAP else args.format]}"
     metrics = run_metrics(result, command, algorithm.name, bound, args.reversal_threshold)
     metrics["provenance"] = provenance
     if pacer is not None:
@@ -94,6 +98,11 @@ def command_run(args: argparse.Namespace) -> int:
                                 metadata={"command": command, "algorithm": algorithm.name,
                                           "output_interval_s": every * simulation.step_size,
                                           "provenance": provenance})
+        if args.format == MCAP:
+            from subjugator.ros2.bag import write_bag
+            counts = write_bag(result, out / BAG_FOLDER, every=every)
+            print(f"{out / BAG_FOLDER}: {sum(counts.values())} ROS 2 messages on {len(counts)} topics",
+                  file=sys.stderr)
     write_json(metrics, out / "metrics.json")
     report_fmu_messages(result.messages, out / "fmu_log.txt")
     if result.ok and not args.no_plots:
@@ -256,9 +265,11 @@ def register(commands) -> None:
                      help="refuse a system-file parameter binding that a replacement FMU has no parameter for "
                           "(without it: dropped with a notice)")
     _add_output_options(run, "run")
-    run.add_argument("--format", choices=tuple(FORMATS), default=DEFAULT_FORMAT,
+    run.add_argument("--format", choices=RUN_FORMATS, default=DEFAULT_FORMAT,
                      help="time series file: parquet (compact, with each column's unit and meaning; "
-                          "pandas.read_parquet, MATLAB parquetread) or csv (17 significant digits)")
+                          "pandas.read_parquet, MATLAB parquetread), csv (17 significant digits), or mcap: "
+                          f"the Parquet file and a rosbag2 folder {BAG_FOLDER}/ of ROS 2 messages in MCAP "
+                          "(ENU/FLU frames; ros2 bag, Foxglove; docs/ros2.md)")
     run.add_argument("--output-interval", type=float, default=None, metavar="SECONDS",
                      help="write one row every SECONDS, a multiple of the step (0: every step; the metrics "
                           f"use every step whatever it is); default: about {DEFAULT_OUTPUT_INTERVAL_S:g} s "

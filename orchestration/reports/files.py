@@ -35,6 +35,9 @@ FIGURE_FILES = ("fig4_position.png", "fig5_velocity.png", "fig6_control.png", "p
                 "tracking_error.png", "fig7_ekf_error.png")
 #: Every file a run writes into its output folder: what is removed there before it starts.
 RUN_OUTPUTS = ("timeseries.csv", "timeseries.parquet", "metrics.json", "fmu_log.txt", *FIGURE_FILES)
+#: The rosbag2 folder of ``--format mcap`` (orchestration/ros2/bag.py), removed before a run
+#: too when it holds a rosbag2 metadata.yaml.
+BAG_FOLDER = "rosbag"
 #: A description of the results beside them (results/paper/README.md): never a run's
 #: output, and no reason to refuse the folder.
 FOLDER_NOTES = ("README.md",)
@@ -80,6 +83,10 @@ def clear_run_outputs(directory: Path, also: Sequence[str] = ()) -> None:
         for stale in (Path(directory) / name, Path(directory) / _partial_name(name)):
             if stale.is_file() or stale.is_symlink():
                 stale.unlink()
+    bag = Path(directory) / BAG_FOLDER
+    if (bag / "metadata.yaml").is_file() and not bag.is_symlink():
+        import shutil
+        shutil.rmtree(bag)
 
 
 def _partial_name(name: str) -> str:
