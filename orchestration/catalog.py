@@ -43,6 +43,7 @@ FMU_SOURCES: tuple[FmuSource, ...] = (
     FmuSource("SubjugatorSMC", "controller", ("smc_fmu", "sliding_mode"), "SubjugatorSMC", ("smc",)),
     FmuSource("SubjugatorPD", "controller", ("pd_fmu", "pd_law"), "SubjugatorPD", ("pd",)),
     FmuSource("SubjugatorHILProxy", "controller", ("hil_proxy_fmu",), "SubjugatorHILProxy", ("hil",)),
+    FmuSource("SubjugatorROS2Proxy", "controller", ("ros2_proxy_fmu",), "SubjugatorROS2Proxy", ("ros2",)),
     FmuSource("SubjugatorPlant", "plant", ("plant_fmu",), "SubjugatorPlant", ("plant",)),
     FmuSource("SubjugatorEKF", "estimator", ("ekf_fmu", "kalman"), "SubjugatorEKF", ("ekf",)),
     FmuSource("SubjugatorAdaptiveEKF", "estimator", ("adaptive_ekf_fmu", "adaptive_kalman"),

@@ -1,5 +1,5 @@
 """A run's rows as ROS 2 messages (rosbags' ROS 2 Humble type store), the topics of
-:mod:`.topics`, with the frames converted by :mod:`.frames`.
+:mod:`.topics`, with the frames converted by fmus/common/ros_frames.py.
 
 The conversion is made per block of rows with numpy (all the rows of a run for a log,
 the latest rows for a live view); the messages are then one object per row and topic,
@@ -13,7 +13,7 @@ import numpy as np
 
 from subjugator.fmus.common.vehicle import NOMINAL, allocation_matrix
 
-from . import frames
+from subjugator.fmus.common import ros_frames as frames
 from .topics import (BODY_FRAME, ESTIMATE_BODY_FRAME, MOTORS, POSE, VELOCITY, WORLD_FRAME, Topic,
                      topics_for)
 
@@ -77,13 +77,15 @@ class RunMessages:
 
     def _pose_blocks(self, rows: np.ndarray, component: str, suffix: str = "") -> tuple[np.ndarray, np.ndarray]:
         x, y, z, roll, pitch, yaw = self._block(rows, component, tuple(n + suffix for n in POSE))
-        return frames.world_to_enu(x, y, z), frames.attitude_to_enu_flu(roll, pitch, yaw)
+        return (np.column_stack(frames.world_to_enu(x, y, z)),
+                np.column_stack(frames.attitude_to_enu_flu(roll, pitch, yaw)))
 
     def _odometry(self, rows: np.ndarray, component: str, child: str, times: list[int]) -> Iterator:
         types = self._types
         position, attitude = self._pose_blocks(rows, component)
         u, v, w, p, q, r = self._block(rows, component, VELOCITY)
-        linear, angular = frames.body_to_flu(u, v, w), frames.body_to_flu(p, q, r)
+        linear = np.column_stack(frames.body_to_flu(u, v, w))
+        angular = np.column_stack(frames.body_to_flu(p, q, r))
         covariance = np.zeros((len(rows), 2, 36))
         if component == "estimator":
             # Pose covariance over (x, y, z, rotation about x, y, z) of ENU, twist over the
@@ -121,7 +123,8 @@ class RunMessages:
     def _wrenches(self, rows: np.ndarray, times: list[int]) -> Iterator:
         types = self._types
         tau = np.column_stack(self._block(rows, "controller", MOTORS)) @ self.allocation.T   # eq 14
-        force, moment = frames.body_to_flu(*tau[:, :3].T), frames.body_to_flu(*tau[:, 3:].T)
+        force = np.column_stack(frames.body_to_flu(*tau[:, :3].T))
+        moment = np.column_stack(frames.body_to_flu(*tau[:, 3:].T))
         for i, t_ns in enumerate(times):
             yield types["geometry_msgs/msg/WrenchStamped"](
                 header=self._header(t_ns, BODY_FRAME),
@@ -145,8 +148,8 @@ class RunMessages:
 
     def _errors(self, rows: np.ndarray, times: list[int]) -> Iterator:
         types = self._types
-        truth = frames.world_to_enu(*self._block(rows, "plant", ("x", "y", "z")))
-        desired = frames.world_to_enu(*self._block(rows, "guidance", ("x_d", "y_d", "z_d")))
+        truth = np.column_stack(frames.world_to_enu(*self._block(rows, "plant", ("x", "y", "z"))))
+        desired = np.column_stack(frames.world_to_enu(*self._block(rows, "guidance", ("x_d", "y_d", "z_d"))))
         error = truth - desired
         for i, t_ns in enumerate(times):
             yield types["geometry_msgs/msg/Vector3Stamped"](header=self._header(t_ns, WORLD_FRAME),
@@ -154,8 +157,9 @@ class RunMessages:
 
     def _imu(self, rows: np.ndarray, times: list[int]) -> Iterator:
         types = self._types
-        rates = frames.body_to_flu(*self._block(rows, "plant", ("p_meas", "q_meas", "r_meas")))
-        attitude = frames.attitude_to_enu_flu(*self._block(rows, "plant", ("roll_meas", "pitch_meas", "yaw_meas")))
+        rates = np.column_stack(frames.body_to_flu(*self._block(rows, "plant", ("p_meas", "q_meas", "r_meas"))))
+        attitude = np.column_stack(frames.attitude_to_enu_flu(
+            *self._block(rows, "plant", ("roll_meas", "pitch_meas", "yaw_meas"))))
         unknown, absent = np.zeros(9), np.zeros(9)
         absent[0] = -1.0          # sensor_msgs/Imu: -1 in the first element, no such measurement
         for i, t_ns in enumerate(times):
@@ -176,7 +180,7 @@ class RunMessages:
 
     def _dvl(self, rows: np.ndarray, times: list[int]) -> Iterator:
         types = self._types
-        velocity = frames.body_to_flu(*self._block(rows, "plant", ("dvl_u", "dvl_v", "dvl_w")))
+        velocity = np.column_stack(frames.body_to_flu(*self._block(rows, "plant", ("dvl_u", "dvl_v", "dvl_w"))))
         for i, t_ns in enumerate(times):
             yield types["geometry_msgs/msg/Vector3Stamped"](header=self._header(t_ns, BODY_FRAME),
                                                             vector=self._vector(velocity[i]))

@@ -17,7 +17,7 @@ from mcap_ros2.decoder import DecoderFactory
 from subjugator.fmus.common.kinematics import rotation_body_to_ned
 from subjugator.fmus.common.vehicle import NOMINAL, allocation_matrix
 from subjugator.reports.files import read_timeseries
-from subjugator.ros2 import frames
+from subjugator.fmus.common import ros_frames as frames
 
 EXPECTED_TYPES = {
     "/truth/odometry": "nav_msgs/msg/Odometry", "/estimate/odometry": "nav_msgs/msg/Odometry",

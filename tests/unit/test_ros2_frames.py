@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from subjugator.fmus.common.kinematics import rotation_body_to_ned
-from subjugator.ros2 import frames
+from subjugator.fmus.common import ros_frames as frames
 
 #: ENU from NED, and FLU from FRD, as matrices: the definitions REP 103 and 105 give.
 ENU_NED = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
@@ -15,7 +15,7 @@ FRD_FLU = np.diag([1.0, -1.0, -1.0])
 def test_the_attitude_quaternion_is_the_eq_4_rotation_between_the_ros_frames() -> None:
     rng = np.random.default_rng(7)
     angles = rng.uniform([-np.pi, -1.5, -np.pi], [np.pi, 1.5, np.pi], size=(200, 3))
-    quaternions = frames.attitude_to_enu_flu(*angles.T)
+    quaternions = np.column_stack(frames.attitude_to_enu_flu(*angles.T))
     for (roll, pitch, yaw), q in zip(angles, quaternions):
         assert abs(np.linalg.norm(q) - 1.0) < 1e-14 and q[3] >= 0.0
         expected = ENU_NED @ rotation_body_to_ned(roll, pitch, yaw) @ FRD_FLU
@@ -24,18 +24,19 @@ def test_the_attitude_quaternion_is_the_eq_4_rotation_between_the_ros_frames() -
 
 def test_a_vehicle_heading_north_level_faces_ros_plus_y() -> None:
     """Yaw 0 (north) is a quarter turn anticlockwise from ROS's x (east), seen from above."""
-    q = frames.attitude_to_enu_flu(np.zeros(1), np.zeros(1), np.zeros(1))[0]
+    q = frames.attitude_to_enu_flu(0.0, 0.0, 0.0)
     assert np.allclose(frames.quaternion_to_matrix(q) @ [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
     assert np.allclose(frames.quaternion_to_matrix(q) @ [0.0, 0.0, 1.0], [0.0, 0.0, 1.0])
 
 
 def test_world_and_body_vectors_swap_and_flip_and_map_back() -> None:
     ned = np.array([[1.0, 2.0, 3.0], [-4.0, 5.0, -6.0]])
-    enu = frames.world_to_enu(*ned.T)
+    enu = np.column_stack(frames.world_to_enu(*ned.T))
     assert np.array_equal(enu, ned @ ENU_NED.T)
-    assert np.array_equal(frames.world_to_enu(*enu.T), ned)
-    flu = frames.body_to_flu(*ned.T)
-    assert np.array_equal(flu, ned @ FRD_FLU.T) and np.array_equal(frames.body_to_flu(*flu.T), ned)
+    assert np.array_equal(np.column_stack(frames.world_to_enu(*enu.T)), ned)
+    flu = np.column_stack(frames.body_to_flu(*ned.T))
+    assert np.array_equal(flu, ned @ FRD_FLU.T) and np.array_equal(np.column_stack(frames.body_to_flu(*flu.T)), ned)
+    assert frames.world_to_enu(1.0, 2.0, 3.0) == (2.0, 1.0, -3.0) and frames.body_to_flu(1.0, 2.0, 3.0) == (1.0, -2.0, -3.0)
 
 
 def test_the_foxglove_layout_shows_only_topics_and_fields_a_run_publishes() -> None:
@@ -70,3 +71,19 @@ def test_the_foxglove_layout_shows_only_topics_and_fields_a_run_publishes() -> N
             elif kind[0] in (3, 4):       # array or sequence of a message or a base type
                 inner = kind[1][0]
                 msgtype = inner[1] if inner[0] == 2 else msgtype
+
+
+def test_the_euler_angles_come_back_from_the_ros_quaternion() -> None:
+    rng = np.random.default_rng(11)
+    angles = rng.uniform([-np.pi, -1.5, -np.pi], [np.pi, 1.5, np.pi], size=(500, 3))
+    back = np.column_stack(frames.attitude_from_enu_flu(frames.attitude_to_enu_flu(*angles.T)))
+    assert np.allclose(back, angles, rtol=0, atol=1e-12)
+    # the ENU/FLU Euler angles are (roll, -pitch, pi/2 - yaw): their rates negate pitch and yaw
+    enu_angles = np.column_stack(frames.quaternion_to_euler(frames.attitude_to_enu_flu(*angles.T)))
+    wrapped = (enu_angles - np.column_stack([angles[:, 0], -angles[:, 1], np.pi / 2 - angles[:, 2]]) + np.pi) \
+        % (2 * np.pi) - np.pi
+    assert np.allclose(wrapped, 0.0, atol=1e-12)
+    assert np.array_equal(np.column_stack(frames.euler_rates_to_enu_flu(*frames.euler_rates_to_enu_flu(*angles.T))),
+                          angles)
+    one = frames.attitude_from_enu_flu(frames.attitude_to_enu_flu(0.1, -0.2, 3.0))
+    assert np.allclose(one, (0.1, -0.2, 3.0), rtol=0, atol=1e-14)
