@@ -26,6 +26,12 @@ from ..common.ros2_link import (REFERENCE_TOPIC, STATE_TOPIC, THRUSTS_TOPIC, dds
                                 from_stamp, reply_forces, request_messages, stamp_ns)
 from .remote_proxy import RemoteControllerProxy
 
+try:        # the optional extra 'ros2'; without it the FMU builds, and refuses to initialise
+    from ..common import ros2_types
+except ImportError as missing:
+    ros2_types = None
+    MISSING_BINDING = str(missing)
+
 #: The highest DDS domain id (the ROS_DOMAIN_ID range ROS 2 recommends is 0-101; DDS allows 0-232).
 MAX_DOMAIN_ID = 232
 #: Initialisation waits longer than the UDP proxy's 2 s: the DDS participants must first
@@ -67,17 +73,16 @@ class SubjugatorROS2Proxy(RemoteControllerProxy):
                 f"domain and a network both sides' CYCLONEDDS_URI allow?")
 
     def open(self) -> None:
-        try:
-            from cyclonedds.core import ReadCondition, SampleState, ViewState, InstanceState, WaitSet
-            from cyclonedds.domain import DomainParticipant
-            from cyclonedds.pub import DataWriter
-            from cyclonedds.sub import DataReader
-            from cyclonedds.topic import Topic
-
-            from ..common.ros2_types import JointState, MultiDOFJointTrajectory, Odometry
-        except ImportError as error:
-            raise ModelError(f"the cyclonedds Python binding is missing ({error}): "
-                             f"pip install 'subjugator-fmi[ros2]'") from None
+        if ros2_types is None:
+            raise ModelError(f"the cyclonedds Python binding is missing ({MISSING_BINDING}): "
+                             f"pip install 'subjugator-fmi[ros2]'")
+        from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
+        from cyclonedds.domain import DomainParticipant
+        from cyclonedds.pub import DataWriter
+        from cyclonedds.sub import DataReader
+        from cyclonedds.topic import Topic
+        JointState, MultiDOFJointTrajectory, Odometry = (ros2_types.JointState, ros2_types.MultiDOFJointTrajectory,
+                                                         ros2_types.Odometry)
         qos = default_qos()
         try:
             self._participant = participant = DomainParticipant(self.domain_id)

@@ -10,6 +10,7 @@ import csv
 import hashlib
 import json
 import math
+import os
 import re
 import subprocess
 import sys
@@ -51,6 +52,39 @@ def needs_board(path: Path) -> bool:
     """A hardware-in-the-loop proxy: it cannot initialise unless a board answers at host:port."""
     names = {v.name for v in read_model_description(str(path), validate=False).modelVariables}
     return {"host", "port", "deadline"} <= names
+
+
+def needs_node(path: Path) -> bool:
+    """The ROS 2 proxy: it cannot initialise unless a ROS 2 node answers on its DDS domain."""
+    names = {v.name for v in read_model_description(str(path), validate=False).modelVariables}
+    return {"domain_id", "deadline"} <= names
+
+
+#: The DDS domain of this test process's stand-in node (one per process, so that two
+#: checkouts testing at once do not answer each other).
+NODE_DOMAIN = 40 + os.getpid() % 150
+
+
+@pytest.fixture(scope="module")
+def node() -> Iterator[int]:
+    """`subjugator ros2-serve` on the loopback, standing in for the ROS 2 node; the FMUs
+    this process starts are on the loopback too (CYCLONEDDS_URI)."""
+    from subjugator.fmus.common.ros2_link import LOOPBACK_CONFIG
+    saved = os.environ.get("CYCLONEDDS_URI")
+    os.environ["CYCLONEDDS_URI"] = LOOPBACK_CONFIG
+    server = subprocess.Popen(subjugator_command("ros2-serve", "--domain-id", str(NODE_DOMAIN)),
+                              cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = server.stdout.readline()
+        assert f"DDS domain {NODE_DOMAIN}" in line, f"ros2-serve did not start: {line!r}"
+        yield NODE_DOMAIN
+    finally:
+        server.kill()
+        server.wait(timeout=10)
+        if saved is None:
+            os.environ.pop("CYCLONEDDS_URI", None)
+        else:
+            os.environ["CYCLONEDDS_URI"] = saved
 
 
 @pytest.fixture(scope="module")
@@ -221,8 +255,9 @@ print(json.dumps(report), flush=True)
 """
 
 
-def test_all_fmus_load_and_step_in_one_process(board: int) -> None:
+def test_all_fmus_load_and_step_in_one_process(board: int, node: int) -> None:
     integers = {p.stem: {"port": board} for p in BUILT if needs_board(p)}
+    integers.update({p.stem: {"domain_id": node} for p in BUILT if needs_node(p)})
     done = subprocess.run([sys.executable, "-c", ONE_PROCESS_HOST, json.dumps(integers), *map(str, BUILT)],
                           capture_output=True, text=True, timeout=120, cwd="/")
     assert done.returncode == 0, done.stderr[-3000:]
@@ -237,7 +272,7 @@ def test_all_fmus_load_and_step_in_one_process(board: int) -> None:
 
 
 @pytest.mark.parametrize("path", BUILT, ids=IDS)
-def test_fmpy_simulate_runs_with_defaults(path: Path, tmp_path: Path, board: int) -> None:
+def test_fmpy_simulate_runs_with_defaults(path: Path, tmp_path: Path, board: int, node: int) -> None:
     """`fmpy simulate X.fmu` with no option: the DefaultExperiment, 0-300 s.
 
     fmpy steps a co-simulation FMU at its output interval, here 0.32 s (the
@@ -246,10 +281,12 @@ def test_fmpy_simulate_runs_with_defaults(path: Path, tmp_path: Path, board: int
     hardware-in-the-loop proxy gets two non-default values: the port of the
     stand-in board, which listens on a free port so as not to meet another run,
     and max_miss_share = 1, so that a burst of missed deadlines on a busy
-    machine (counted, but not what this test is about) cannot fail the run.
+    machine (counted, but not what this test is about) cannot fail the run; the
+    ROS 2 proxy gets its stand-in node's domain and the same max_miss_share.
     """
     out = tmp_path / "out.csv"
-    port = ["--start-values", "port", str(board), "max_miss_share", "1"] if needs_board(path) else []
+    port = ["--start-values", "port", str(board), "max_miss_share", "1"] if needs_board(path) else \
+        ["--start-values", "domain_id", str(node), "max_miss_share", "1"] if needs_node(path) else []
     done = subprocess.run(FMPY + ["simulate", str(path), "--output-file", str(out), *port],
                           capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert_fmpy_finished(done, out)
