@@ -1,13 +1,14 @@
 """Real time with the board in the loop: 60 s of the paper's scenario at factor 1.
 
 The controller is the HIL proxy FMU talking to ``subjugator hil-serve`` over
-loopback UDP, with the proxy's default 5 ms deadline; the run is paced with
-``--real-time 1``.  The issue asks for a p99 step lateness of at most 2 ms
+loopback UDP (or, with ``--transport ros2``, the ROS 2 proxy FMU talking to
+``subjugator ros2-serve`` over DDS on the loopback, docs/ros2.md), with the
+proxy's default 5 ms deadline; the run is paced with ``--real-time 1``.  The issue asks for a p99 step lateness of at most 2 ms
 and no missed deadline on an idle machine.  The machine's load average is
 recorded before and after, because other processes on the cores delay both
 the master and hil-serve.
 
-    .venv/bin/python benchmarks/hil_realtime.py [--out results/hil] [--stop-time 60]
+    .venv/bin/python benchmarks/hil_realtime.py [--out results/hil] [--stop-time 60] [--transport ros2]
 
 The run is made twice: with the default scheduling, and with the master and
 hil-serve in the SCHED_FIFO real-time class (``chrt -f 10``, needs
@@ -34,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))      # run as a script from anywhere
+from subjugator.fmus.common.ros2_link import LOOPBACK_CONFIG  # noqa: E402
 from subjugator.fmus.controller.hil_proxy_fmu import DEADLINE, MAX_MISS_SHARE, MISS_WINDOW  # noqa: E402  (its defaults)
 from subjugator.paths import REPO  # noqa: E402
 from subjugator.process import subjugator_command  # noqa: E402
@@ -41,25 +43,46 @@ from subjugator.process import subjugator_command  # noqa: E402
 P99_LATENESS_LIMIT_S = 0.002      # the issue's target
 #: Real-time priority with --fifo: above every normal process, below the kernel's own threads (50).
 FIFO_PRIORITY = 10
-DEFAULT_OUT = "results/hil"
-COMPONENTS = {"guidance": "SubjugatorGuidance", "controller": "SubjugatorHILProxy",
-              "plant": "SubjugatorPlant", "estimator": "SubjugatorEKF"}
+#: Per transport: the default output folder, the proxy FMU, and how the loop is named.
+TRANSPORTS = {"udp": ("results/hil", "SubjugatorHILProxy", "loopback UDP to `subjugator hil-serve`"),
+              "ros2": ("results/ros2", "SubjugatorROS2Proxy",
+                       "DDS on the loopback (CYCLONEDDS_URI: fmus/common/ros2_link.py's LOOPBACK_CONFIG) to "
+                       "`subjugator ros2-serve`")}
+#: The DDS domain of the ROS 2 runs: one of its own, away from a ROS 2 system's default 0.
+ROS2_DOMAIN = 77
+COMPONENTS = {"guidance": "SubjugatorGuidance", "plant": "SubjugatorPlant", "estimator": "SubjugatorEKF"}
 
 
-def start_hil_serve(prefix: list[str]) -> tuple[subprocess.Popen, int]:
+def start_hil_serve(prefix: list[str]) -> tuple[subprocess.Popen, str]:
+    """hil-serve on a free port; the --set that points the proxy at it."""
     server = subprocess.Popen([*prefix, *subjugator_command("hil-serve", "--port", "0")],
                               cwd=REPO, stdout=subprocess.PIPE, text=True)
     line = server.stdout.readline()
     if "listening on udp://" not in line:
         raise RuntimeError(f"hil-serve did not start: {line!r}")
-    return server, int(line.rsplit(":", 1)[1])
+    return server, f"controller.port={int(line.rsplit(':', 1)[1])}"
 
 
-def run(fmus: Path, out: Path, port: int, stop_time: float, factor: float, prefix: list[str]) -> dict:
+def start_ros2_serve(prefix: list[str]) -> tuple[subprocess.Popen, str]:
+    """ros2-serve on ROS2_DOMAIN (the environment holds the loopback configuration)."""
+    server = subprocess.Popen([*prefix, *subjugator_command("ros2-serve", "--domain-id", str(ROS2_DOMAIN))],
+                              cwd=REPO, stdout=subprocess.PIPE, text=True)
+    line = server.stdout.readline()
+    if f"DDS domain {ROS2_DOMAIN}" not in line:
+        raise RuntimeError(f"ros2-serve did not start: {line!r}")
+    return server, f"controller.domain_id={ROS2_DOMAIN}"
+
+
+SERVERS = {"udp": start_hil_serve, "ros2": start_ros2_serve}
+
+
+def run(fmus: Path, out: Path, target: str, stop_time: float, factor: float, prefix: list[str],
+        transport: str) -> dict:
     command = [*prefix, *subjugator_command("run", "--real-time", str(factor),
                "--stop-time", str(stop_time), "--no-plots", "--out", str(out),
                "--format", "csv", "--output-interval", "0",
-               "--set", f"controller.port={port}", "--set", "controller.max_miss_share=1")]
+               "--set", target, "--set", "controller.max_miss_share=1")]
+    command += ["--replace", f"controller={fmus / (TRANSPORTS[transport][1] + '.fmu')}"]
     for name, model in COMPONENTS.items():
         command += ["--replace", f"{name}={fmus / (model + '.fmu')}"]
     subprocess.run(command, cwd=REPO, check=True, stdout=subprocess.DEVNULL)
@@ -83,12 +106,13 @@ SCHEDULINGS = {"default": [], "fifo": ["chrt", "-f", str(FIFO_PRIORITY)]}
 SCHEDULING_NAMES = {"default": "default (SCHED_OTHER)", "fifo": f"SCHED_FIFO priority {FIFO_PRIORITY}"}
 
 
-def measure(fmus: Path, scratch: Path, prefix: list[str], stop_time: float, factor: float) -> dict:
-    """One paced run with its own hil-serve; the figures the issue asks for."""
+def measure(fmus: Path, scratch: Path, prefix: list[str], stop_time: float, factor: float,
+            transport: str = "udp") -> dict:
+    """One paced run with its own hil-serve (or ros2-serve); the figures the issue asks for."""
     load_before = os.getloadavg()
-    server, port = start_hil_serve(prefix)
+    server, target = SERVERS[transport](prefix)
     try:
-        metrics = run(fmus, scratch, port, stop_time, factor, prefix)
+        metrics = run(fmus, scratch, target, stop_time, factor, prefix, transport)
     finally:
         server.kill()
         server.wait()
@@ -121,7 +145,7 @@ def readme(summary: dict) -> str:
              f"{MAX_MISS_SHARE * MISS_WINDOW:g})", lambda n: str(runs[n]["most_misses_in_a_window"]),
              f"<= {MAX_MISS_SHARE * MISS_WINDOW:g}"),
             ("late replies (valid replies to steps that had missed)", lambda n: str(runs[n]["late_replies"]), ""),
-            ("rejected datagrams (malformed or from another address)",
+            ("rejected replies (malformed, from another address, or answering no request sent)",
              lambda n: str(runs[n]["rejected_replies"]), "0"),
             ("round trip p50", lambda n: ms(n, "round_trip_p50_s"), ""),
             ("round trip p99", lambda n: ms(n, "round_trip_p99_s"), f"< {summary['deadline_s'] * 1e3:g} ms"),
@@ -142,11 +166,11 @@ def readme(summary: dict) -> str:
                        f"{summary['cpu_count']} CPUs during these runs (other work on a shared machine), "
                        "so these figures are worse than the loop's own.")
     return "\n".join([
-        "# Real-time hardware-in-the-loop run", "",
+        "# Real-time hardware-in-the-loop run" + (" over ROS 2 (DDS)" if summary["transport"] == "ros2" else ""), "",
         f"Written by `{summary['command']}` on {summary['date']}, {summary['cpu_count']} CPUs, "
         f"{summary['platform']}.", "",
         f"{summary['stop_time_s']:g} s of the paper's scenario (guidance, plant and EKF as FMUs; "
-        "controller = `SubjugatorHILProxy` talking over loopback UDP to `subjugator hil-serve`, "
+        f"controller = `{TRANSPORTS[summary['transport']][1]}` talking over {TRANSPORTS[summary['transport']][2]}, "
         f"deadline {summary['deadline_s'] * 1e3:g} ms), 10 ms steps, paced with "
         f"`subjugator run --real-time {summary['real_time_factor']:g}` and `--set "
         "controller.max_miss_share=1` (misses are counted, they do not end the run).  Lateness is "
@@ -154,7 +178,7 @@ def readme(summary: dict) -> str:
         "each reply (its `round_trip_s` output).", "",
         *table, "", *skipped, *([""] if skipped else []),
         "The issue states the target for an idle machine.  A load average above the number of CPUs "
-        "means other processes hold the cores: the master and hil-serve then wait to be scheduled, "
+        f"means other processes hold the cores: the master and {'ros2-serve' if summary['transport'] == 'ros2' else 'hil-serve'} then wait to be scheduled, "
         "which is what late steps and missed deadlines measure.  Under SCHED_FIFO they preempt "
         "normal processes; what remains is the loop itself and the virtual machine's own pauses.", "",
         "Full figures: `metrics.json` in this directory.", ""])
@@ -162,10 +186,16 @@ def readme(summary: dict) -> str:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--out", default=DEFAULT_OUT)
+    parser.add_argument("--out", default=None, help="default: results/hil, or results/ros2 with --transport ros2")
     parser.add_argument("--stop-time", type=float, default=60.0, help="s of simulated time")
     parser.add_argument("--factor", type=float, default=1.0, help="real-time factor")
+    parser.add_argument("--transport", choices=tuple(TRANSPORTS), default="udp",
+                        help="udp: the HIL proxy and hil-serve; ros2: the ROS 2 proxy and ros2-serve over DDS")
     args = parser.parse_args()
+    default_out = TRANSPORTS[args.transport][0]
+    args.out = args.out or default_out
+    if args.transport == "ros2":
+        os.environ["CYCLONEDDS_URI"] = LOOPBACK_CONFIG     # the proxy's run and the node inherit it
     out = REPO / args.out           # relative to the repository; an absolute path stays
     out.mkdir(parents=True, exist_ok=True)
     runs: dict[str, dict] = {}
@@ -179,13 +209,15 @@ def main() -> int:
                 if probe.returncode:
                     runs[name] = {"not_run": f"`{' '.join(prefix)}` refused: {probe.stderr.strip()}"}
                     continue
-            runs[name] = measure(fmus, Path(scratch) / name, prefix, args.stop_time, args.factor)
+            runs[name] = measure(fmus, Path(scratch) / name, prefix, args.stop_time, args.factor, args.transport)
     options = ("" if args.stop_time == 60.0 else f" --stop-time {args.stop_time:g}") + \
               ("" if args.factor == 1.0 else f" --factor {args.factor:g}") + \
-              ("" if args.out == DEFAULT_OUT else f" --out {args.out}")
+              ("" if args.out == default_out else f" --out {args.out}") + \
+              ("" if args.transport == "udp" else f" --transport {args.transport}")
     summary = {"command": "python benchmarks/hil_realtime.py" + options,
                "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
                "stop_time_s": args.stop_time, "deadline_s": DEADLINE, "real_time_factor": args.factor,
+               "transport": args.transport,
                "p99_lateness_limit_s": P99_LATENESS_LIMIT_S,
                "cpu_count": os.cpu_count(), "platform": platform.platform(), "runs": runs}
     (out / "metrics.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")

@@ -7,7 +7,7 @@ until a wall-clock deadline, for the reply that carries the six motor
 forces and s.  A reply is taken from any UDP port of the board's address.
 A datagram that is malformed, of another version, from another address or
 answers no request sent is rejected; the deadline, miss, fallback and
-rejection accounting is :class:`RemoteControllerProxy`'s (remote_proxy.py),
+rejection accounting is :class:`RemoteControllerProxy`'s (remote_proxy_fmu.py),
 which the ROS 2 proxy shares.  If no board answers at initialisation,
 initialisation fails with a message saying where it looked.
 """
@@ -23,7 +23,7 @@ from pythonfmu.enums import Fmi2Initial
 from ..common.fmi_slave import ModelError
 from ..common.hil_protocol import (DEFAULT_PORT, REPLY_SIZE, LateReply, ProtocolError, check_reply,
                                    encode_request)
-from .remote_proxy import DEADLINE, MAX_MISS_SHARE, MISS_WINDOW, RemoteControllerProxy
+from .remote_proxy_fmu import DEADLINE, MAX_MISS_SHARE, MISS_WINDOW, RemoteControllerProxy
 
 __all__ = ["SubjugatorHILProxy", "DEADLINE", "MAX_MISS_SHARE", "MISS_WINDOW", "DEFAULT_HOST", "endpoint"]
 

@@ -24,7 +24,7 @@ from ..common.fmi_slave import ModelError
 from ..common.hil_protocol import ProtocolError
 from ..common.ros2_link import (REFERENCE_TOPIC, STATE_TOPIC, THRUSTS_TOPIC, dds_name, default_qos,
                                 from_stamp, reply_forces, request_messages, stamp_ns)
-from .remote_proxy import RemoteControllerProxy
+from .remote_proxy_fmu import RemoteControllerProxy
 
 try:        # the optional extra 'ros2'; without it the FMU builds, and refuses to initialise
     from ..common import ros2_types

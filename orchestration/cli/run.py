@@ -46,6 +46,7 @@ def command_run(args: argparse.Namespace) -> int:
     check_output_folder(out, force=args.force)
     algorithm = algorithm_named(args.algorithm)
     pacer = WallClockPacer(args.real_time) if args.real_time is not None else None
+    live = _live_view(args.live)
     record = _record_patterns(args.record)
     with open_system(args.system) as system:
         parameters = options.pairs(args.set, "--set")
@@ -53,7 +54,8 @@ def command_run(args: argparse.Namespace) -> int:
         simulation = CoSimulation(system, algorithm=algorithm, step_size=args.step,
                                   stop_time=args.stop_time, parameters=parameters, replacements=replacements,
                                   bounds=options.bounds(args.bound, args.bounds),
-                                  strict_bindings=args.strict_bindings, observers=[pacer] if pacer else [],
+                                  strict_bindings=args.strict_bindings,
+                                  observers=[o for o in (pacer, live) if o is not None],
                                   library=project_fmus())
         every = interval_steps(args.output_interval, simulation.step_size)
         if progress.wanted(args.progress):
@@ -91,6 +93,9 @@ def command_run(args: argparse.Namespace) -> int:
     metrics["provenance"] = provenance
     if pacer is not None:
         metrics.update(pacer.summary())
+    if live is not None:
+        metrics["live_publications"] = live.published
+        metrics["live_busy_s"] = live.busy_s
     rows = 0
     if len(result.data):
         rows = write_timeseries(result, series, every=every, record=record,
@@ -175,6 +180,14 @@ def list_parameters(args: argparse.Namespace) -> int:
         finally:
             simulation.release()
     return 0
+
+
+def _live_view(address: str | None):
+    """--live HOST:PORT: the Foxglove view (orchestration/ros2/live.py), or None."""
+    if address is None:
+        return None
+    from subjugator.ros2.live import LiveView
+    return LiveView(address)
 
 
 def _record_patterns(items: list[str]) -> list[str]:
@@ -285,6 +298,9 @@ def register(commands) -> None:
     run.add_argument("--real-time", type=float, nargs="?", const=1.0, default=None, metavar="FACTOR",
                      help="pace steps to the wall clock: 1 = real time, 2 = twice as fast (the option alone: 1; "
                           "default: not paced)")
+    run.add_argument("--live", nargs="?", const="127.0.0.1:8765", default=None, metavar="HOST:PORT",
+                     help="stream the run to Foxglove over WebSocket while it runs (the option alone: "
+                          "127.0.0.1:8765), at most 20 publications a second of wall time (docs/ros2.md)")
     run.set_defaults(handler=command_run)
 
     paper = commands.add_parser("paper", help="the paper's results: default run and sign-function run",

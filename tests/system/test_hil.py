@@ -32,7 +32,7 @@ import numpy as np
 import pytest
 
 from subjugator.fmus.common import hil_protocol as wire
-from subjugator.fmus.controller import remote_proxy
+from subjugator.fmus.controller import remote_proxy_fmu
 from subjugator.fmus.controller.hil_proxy_fmu import SubjugatorHILProxy
 from subjugator.engine.pacing import WallClockPacer
 from subjugator.external.hil_board import answer, default_controller
@@ -475,7 +475,7 @@ def test_a_reply_from_another_port_of_the_board_is_accepted() -> None:
 def test_a_datagram_from_another_address_is_rejected_with_its_reason_rate_limited(monkeypatch) -> None:
     """The board answers from 127.0.0.1 and a copy comes from 127.0.0.2 first: the copy is
     refused and logged naming the sender, the first five, then at most once per interval."""
-    monkeypatch.setattr(remote_proxy, "REJECTION_LOG_INTERVAL", 0.05)
+    monkeypatch.setattr(remote_proxy_fmu, "REJECTION_LOG_INTERVAL", 0.05)
     board = EchoBoard(copy_from="127.0.0.2")
     try:
         proxy = Proxy(board.port, deadline=0.2)
