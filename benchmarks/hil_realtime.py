@@ -3,7 +3,8 @@
 The controller is the HIL proxy FMU talking to ``subjugator hil-serve`` over
 loopback UDP (or, with ``--transport ros2``, the ROS 2 proxy FMU talking to
 ``subjugator ros2-serve`` over DDS on the loopback, docs/ros2.md), with the
-proxy's default 5 ms deadline; the run is paced with ``--real-time 1``.  The issue asks for a p99 step lateness of at most 2 ms
+proxy's default 5 ms deadline; the run is paced with ``--real-time 1``.  The issue
+asks for a p99 step lateness of at most 2 ms
 and no missed deadline on an idle machine.  The machine's load average is
 recorded before and after, because other processes on the cores delay both
 the master and hil-serve.
@@ -74,6 +75,7 @@ def start_ros2_serve(prefix: list[str]) -> tuple[subprocess.Popen, str]:
 
 
 SERVERS = {"udp": start_hil_serve, "ros2": start_ros2_serve}
+SERVER_NAMES = {"udp": "hil-serve", "ros2": "ros2-serve"}
 
 
 def run(fmus: Path, out: Path, target: str, stop_time: float, factor: float, prefix: list[str],
@@ -178,7 +180,8 @@ def readme(summary: dict) -> str:
         "each reply (its `round_trip_s` output).", "",
         *table, "", *skipped, *([""] if skipped else []),
         "The issue states the target for an idle machine.  A load average above the number of CPUs "
-        f"means other processes hold the cores: the master and {'ros2-serve' if summary['transport'] == 'ros2' else 'hil-serve'} then wait to be scheduled, "
+        f"means other processes hold the cores: the master and {SERVER_NAMES[summary['transport']]} then wait "
+        "to be scheduled, "
         "which is what late steps and missed deadlines measure.  Under SCHED_FIFO they preempt "
         "normal processes; what remains is the loop itself and the virtual machine's own pauses.", "",
         "Full figures: `metrics.json` in this directory.", ""])

@@ -6,6 +6,8 @@ The issue's bound: the view costs at most 10 % of the run's wall time.  Two meas
 * the wall time of runs with the view against runs without it, alternated, N pairs
   (`wall_time_s` of metrics.json: load, initialise, run), medians compared; on a shared
   machine this difference is as noisy as the machine's load;
+* the processor time (user and system) of those runs, likewise: less sensitive to the other
+  processes on a shared machine than the wall time, and what the view adds to the work;
 * the time the run spends in the view's own hooks (`live_busy_s` of metrics.json: message
   building, CDR serialisation, handing them to the server), as a share of that run's wall
   time: what the view takes from the loop, whatever else the machine does.
@@ -18,6 +20,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import socket
 import statistics
 import subprocess
@@ -49,10 +52,15 @@ def one_run(out: Path, live: bool) -> dict:
         command += ["--live", f"127.0.0.1:{port}"]
         subscriber = LiveSubscriber(port)
         subscriber.start()
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    began = time.perf_counter()
     subprocess.run(subjugator_command(*command), cwd=REPO, check=True, stdout=subprocess.DEVNULL,
                    stderr=subprocess.DEVNULL)
+    process_wall = time.perf_counter() - began
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     metrics = json.loads((out / "metrics.json").read_text())
-    figures = {"wall_time_s": metrics["wall_time_s"], "steps": metrics["steps"]}
+    figures = {"wall_time_s": metrics["wall_time_s"], "steps": metrics["steps"], "process_wall_s": process_wall,
+               "cpu_s": (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)}
     if subscriber is not None:
         subscriber.stop.set()
         subscriber.join(timeout=5)
@@ -79,6 +87,8 @@ def main() -> int:
     plain_wall = statistics.median(r["wall_time_s"] for r in plain)
     live_wall = statistics.median(r["wall_time_s"] for r in live)
     share = statistics.median(r["busy_share"] for r in live)
+    plain_cpu = statistics.median(r["cpu_s"] for r in plain)
+    live_cpu = statistics.median(r["cpu_s"] for r in live)
     summary = {"command": "python benchmarks/live_view.py" + ("" if args.pairs == 3 else f" --pairs {args.pairs}"),
                "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "cpu_count": os.cpu_count(),
                "platform": platform.platform(), "limit_share": LIMIT,
@@ -86,24 +96,30 @@ def main() -> int:
                "load_average_after": [round(x, 2) for x in os.getloadavg()],
                "plain_wall_median_s": plain_wall, "live_wall_median_s": live_wall,
                "wall_overhead": live_wall / plain_wall - 1.0, "busy_share_median": share,
-               "limit_met": share <= LIMIT, "plain": plain, "live": live}
+               "plain_cpu_median_s": plain_cpu, "live_cpu_median_s": live_cpu,
+               "cpu_overhead": live_cpu / plain_cpu - 1.0,
+               "limit_met": live_wall / plain_wall - 1.0 <= LIMIT and live_cpu / plain_cpu - 1.0 <= LIMIT,
+               "plain": plain, "live": live}
     (out / "metrics.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
-    rows = [f"| {i} | {p['wall_time_s']:.2f} s | {l['wall_time_s']:.2f} s | {l['live_busy_s']:.3f} s "
-            f"({100 * l['busy_share']:.2f} %) | {l['live_publications']} | {l['received']} |"
+    rows = [f"| {i} | {p['wall_time_s']:.2f} s | {l['wall_time_s']:.2f} s | {p['cpu_s']:.2f} s | {l['cpu_s']:.2f} s "
+            f"| {l['live_busy_s']:.3f} s ({100 * l['busy_share']:.2f} %) | {l['live_publications']} | {l['received']} |"
             for i, (p, l) in enumerate(zip(plain, live))]
     text = "\n".join([
         "# What the live view costs a run", "",
         f"Written by `{summary['command']}` on {summary['date']}, {summary['cpu_count']} CPUs, {summary['platform']}; "
         f"load average {summary['load_average_before']} before, {summary['load_average_after']} after.", "",
         "The paper's 300 s scenario, unpaced (30 000 steps), alternately without and with `--live` (at most "
-        "20 publications a second of wall time, seven state topics each), a Foxglove WebSocket client "
-        "subscribed to every channel.", "",
-        "| pair | wall, plain | wall, --live | time in the view's hooks (share of its run's wall) | publications | "
-        "messages the client received |", "|---|---|---|---|---|---|", *rows, "",
-        f"Median wall time: {plain_wall:.2f} s plain, {live_wall:.2f} s with the view "
-        f"({100 * summary['wall_overhead']:+.1f} %, as noisy as the machine's load).  Median share of the "
-        f"run's wall time spent in the view: **{100 * share:.2f} %** (bound: {100 * LIMIT:g} %): "
-        f"{'met' if summary['limit_met'] else 'NOT met'}.", "",
+        "10 publications a second of wall time, seven state topics each), a Foxglove WebSocket client "
+        "subscribed to every channel.  Wall: metrics.json's `wall_time_s` (load, initialise, run); processor: "
+        "the run process's user and system time.", "",
+        "| pair | wall, plain | wall, --live | processor, plain | processor, --live | time in the view's hooks "
+        "(share of its run's wall) | publications | messages the client received |",
+        "|---|---|---|---|---|---|---|---|", *rows, "",
+        f"Medians: wall {plain_wall:.2f} s plain, {live_wall:.2f} s with the view "
+        f"(**{100 * summary['wall_overhead']:+.1f} %**, as noisy as the machine's load); processor "
+        f"{plain_cpu:.2f} s plain, {live_cpu:.2f} s with the view (**{100 * summary['cpu_overhead']:+.1f} %**); "
+        f"time in the view's hooks {100 * share:.2f} % of the run's wall.  Bound: {100 * LIMIT:g} % on both the "
+        f"wall and the processor time: {'met' if summary['limit_met'] else 'NOT met'}.", "",
         "Full figures: `metrics.json` in this directory.", ""])
     (out / "README.md").write_text(text, encoding="utf-8")
     print(text)

@@ -300,7 +300,7 @@ def register(commands) -> None:
                           "default: not paced)")
     run.add_argument("--live", nargs="?", const="127.0.0.1:8765", default=None, metavar="HOST:PORT",
                      help="stream the run to Foxglove over WebSocket while it runs (the option alone: "
-                          "127.0.0.1:8765), at most 20 publications a second of wall time (docs/ros2.md)")
+                          "127.0.0.1:8765), at most 10 publications a second of wall time (docs/ros2.md)")
     run.set_defaults(handler=command_run)
 
     paper = commands.add_parser("paper", help="the paper's results: default run and sign-function run",

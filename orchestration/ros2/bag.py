@@ -18,7 +18,7 @@ import numpy as np
 
 from subjugator.engine.result import RunResult
 from subjugator.errors import ConfigurationError
-from subjugator.reports.files import BAG_FOLDER, kept_rows
+from subjugator.reports.files import kept_rows
 
 from .messages import RunMessages, typestore
 from .topics import Topic

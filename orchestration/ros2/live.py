@@ -29,8 +29,9 @@ from subjugator.errors import ConfigurationError
 
 from .messages import RunMessages, typestore
 
-#: Publications per second of wall-clock time, at most.
-LIVE_RATE_HZ = 20.0
+#: Publications per second of wall-clock time, at most: what a plot or a 3-D view needs to
+#: look live, and few enough that a run at a hundred times real time barely notices them.
+LIVE_RATE_HZ = 10.0
 #: Share of the wall time the publications may take, at most: half the 10 % the view may
 #: cost a run in all, the other half left to its start (imports, type store, server).
 LIVE_BUDGET = 0.05

@@ -41,9 +41,9 @@ def test_a_live_client_receives_the_state_topics_of_the_run(tmp_path: Path) -> N
     assert set(advertised) == set(LIVE_TOPICS)
     assert all(c["encoding"] == "cdr" and c["schemaEncoding"] == "ros2msg" for c in advertised.values())
     metrics = json.loads((tmp_path / "metrics.json").read_text())
-    # 5 s of wall time at most 20 publications a second: each a message on every topic
+    # 5 s of wall time at most 10 publications a second: each a message on every topic
     publications = metrics["live_publications"]
-    assert 5 <= publications <= 20 * metrics["wall_time_s"] + 1
+    assert 5 <= publications <= 10 * metrics["wall_time_s"] + 1
     topics = [topic for topic, _, _ in client.received]
     assert 0 < len(client.received) <= publications * len(LIVE_TOPICS)
     # every publication has a message on each topic (the client may subscribe, or the run end,

@@ -144,7 +144,8 @@ def test_wrench_thrusts_reference_path_error_and_tf_match_the_time_series(paper_
     assert len(path.poses) == len(series.data) and path.header.frame_id == "map"
     points = np.array([[p.pose.position.x, p.pose.position.y, p.pose.position.z] for p in path.poses])
     assert np.array_equal(points @ ENU_NED.T, desired)
-    poses = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z] for _, m in messages["/reference/pose"]])
+    poses = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z]
+                      for _, m in messages["/reference/pose"]])
     assert np.array_equal(poses, points)
     truth = np.column_stack([series.column(f"plant.{n}") for n in "xyz"])
     error = np.array([[m.vector.x, m.vector.y, m.vector.z] for _, m in messages["/tracking/error"]])

@@ -36,7 +36,8 @@ def test_world_and_body_vectors_swap_and_flip_and_map_back() -> None:
     assert np.array_equal(np.column_stack(frames.world_to_enu(*enu.T)), ned)
     flu = np.column_stack(frames.body_to_flu(*ned.T))
     assert np.array_equal(flu, ned @ FRD_FLU.T) and np.array_equal(np.column_stack(frames.body_to_flu(*flu.T)), ned)
-    assert frames.world_to_enu(1.0, 2.0, 3.0) == (2.0, 1.0, -3.0) and frames.body_to_flu(1.0, 2.0, 3.0) == (1.0, -2.0, -3.0)
+    assert frames.world_to_enu(1.0, 2.0, 3.0) == (2.0, 1.0, -3.0)
+    assert frames.body_to_flu(1.0, 2.0, 3.0) == (1.0, -2.0, -3.0)
 
 
 def test_the_foxglove_layout_shows_only_topics_and_fields_a_run_publishes() -> None:
