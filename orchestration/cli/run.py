@@ -71,7 +71,11 @@ def command_run(args: argparse.Namespace) -> int:
             raise
         variables = {name: unit.variables for name, unit in simulation.units.items()}
         try:
-            select_columns(["time", *simulation.output_signals()], record)
+            selected = select_columns(["time", *simulation.output_signals()], record)
+            if args.format == MCAP:
+                from subjugator.ros2.bag import check_topics
+                signals = ["time", *simulation.output_signals()]
+                check_topics([signals[i] for i in selected], "--format mcap: the recorded signals")
             if args.check:
                 print(f"the run can start: {len(simulation.units)} components, {simulation.stop_time:g} s "
                       f"at {simulation.step_size:g} s")
@@ -105,7 +109,7 @@ def command_run(args: argparse.Namespace) -> int:
                                           "provenance": provenance})
         if args.format == MCAP:
             from subjugator.ros2.bag import write_bag
-            counts = write_bag(result, out / BAG_FOLDER, every=every)
+            counts = write_bag(result, out / BAG_FOLDER, every=every, record=tuple(record))
             print(f"{out / BAG_FOLDER}: {sum(counts.values())} ROS 2 messages on {len(counts)} topics",
                   file=sys.stderr)
     write_json(metrics, out / "metrics.json")

@@ -18,7 +18,7 @@ import numpy as np
 
 from subjugator.engine.result import RunResult
 from subjugator.errors import ConfigurationError
-from subjugator.reports.files import kept_rows
+from subjugator.reports.files import kept_rows, select_columns
 
 from .messages import RunMessages, typestore
 from .topics import Topic
@@ -47,15 +47,25 @@ def topic_rows(messages: RunMessages, topic: Topic, data: np.ndarray, every: int
     return messages.sample_rows(topic, data)
 
 
-def write_bag(result: RunResult, directory: Path, *, every: int = 1) -> dict[str, int]:
-    """``result`` as the rosbag2 folder ``directory`` (replaced if it is one; written
-    beside it first, then renamed, so it is whole or absent).  Returns each topic's count."""
+def check_topics(columns: list[str], what: str) -> None:
+    """Refuse, in one line, ``columns`` that no ROS 2 topic can be made of."""
+    if not RunMessages(columns).topics:
+        raise ConfigurationError(f"{what} hold none of the signals a ROS 2 topic needs (e.g. plant.x ... "
+                                 f"plant.r for /truth/odometry; docs/ros2.md lists them)")
+
+
+def write_bag(result: RunResult, directory: Path, *, every: int = 1, record: tuple[str, ...] = ()) -> dict[str, int]:
+    """``result`` (its columns matching ``record``, as the time series keeps them) as the
+    rosbag2 folder ``directory`` (replaced if it is one; written beside it first, then
+    renamed, so it is whole or absent).  Returns each topic's count."""
     from rosbags.rosbag2 import StoragePlugin, Writer
     directory = Path(directory)
+    if record:
+        keep = select_columns(result.columns, record)
+        result = RunResult([result.columns[i] for i in keep], result.data[:, keep], result.order,
+                           result.wall_time_s, result.steps)
+    check_topics(result.columns, f"{directory}: the run's recorded signals")
     messages = RunMessages(result.columns)
-    if not messages.topics:
-        raise ConfigurationError(f"{directory}: the run recorded none of the signals any ROS 2 topic needs "
-                                 f"(docs/ros2.md lists them)")
     staging = directory.with_name(f".{directory.name}.partial")
     shutil.rmtree(staging, ignore_errors=True)
     staging.mkdir(parents=True)

@@ -190,3 +190,21 @@ def test_export_converts_the_run_on_disk(paper_log, tmp_path: Path) -> None:
     # from the kept rows, one sensor message per row (the counter rose between any two)
     assert len(exported["/imu"]) == len(series.data) - 1
     assert "at their own rates" in done.stderr
+
+
+def test_a_record_that_no_topic_can_be_made_of_is_refused_before_running(tmp_path: Path) -> None:
+    done = subjugator("run", "--format", "mcap", "--record", "guidance.x_d", "--stop-time", "1",
+                      "--out", str(tmp_path / "run"))
+    assert done.returncode == 2
+    assert done.stderr.strip() == ("subjugator run: --format mcap: the recorded signals hold none of the signals "
+                                   "a ROS 2 topic needs (e.g. plant.x ... plant.r for /truth/odometry; "
+                                   "docs/ros2.md lists them)")
+    assert not (tmp_path / "run").exists()
+
+
+def test_the_log_keeps_to_the_recorded_signals(tmp_path: Path) -> None:
+    done = subjugator("run", "--format", "mcap", "--record", "controller.*", "--stop-time", "1",
+                      "--tracking-bound", "inf", "--no-plots", "--output-interval", "0.1", "--out", str(tmp_path))
+    assert done.returncode == 0, done.stderr
+    channels, messages = read_bag(tmp_path / "rosbag" / "rosbag.mcap")
+    assert {t: c[3] for t, c in channels.items()} == {"/controller/wrench": 11, "/controller/thrusts": 11}
