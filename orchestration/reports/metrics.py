@@ -58,7 +58,8 @@ REVERSAL_THRESHOLD_N = 150.0
 SATURATION_TOLERANCE_N = 1e-6
 #: The motors' limit (paper IV.B), unless the run says otherwise.
 THRUST_LIMIT_N = 107.0
-#: Outputs of the HIL proxy (fmus/controller/hil_proxy_fmu.py) that count events over the run.
+#: Outputs of the remote controller proxies, UDP and ROS 2 (fmus/controller/remote_proxy_fmu.py), that
+#: count events over the run.
 HIL_COUNTERS = (".missed_deadlines", ".rejected_replies", ".late_replies")
 MOTORS = ("f_xL", "f_xR", "f_yT", "f_yB", "f_zF", "f_zB")
 
