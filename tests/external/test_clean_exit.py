@@ -19,12 +19,13 @@ Each FMU of build/fmus is run here
   24-33) a second time.
   Pass: exit 0, nothing on stderr, a complete CSV (every output, rows up to the
   stop time).  The HIL proxy gets, here and below, its stand-in board's port
-  and max_miss_share = 1 (deadline misses counted, never failing a run);
+  and max_miss_share = 1 (deadline misses counted, never failing a run); the ROS 2
+  proxy its stand-in node's DDS domain (on the loopback) and the same max_miss_share;
 * ``RUNS`` times by a C host without LD_PRELOAD, PYTHONPATH or PYTHONHOME: our
   fmu_host (tests/c/fmu_host.c) for the six FMUs it can drive (it sets only
-  Reals, so it cannot give the HIL proxy its board's port), and fmi_script
-  (tests/c/fmi_script.c) for the HIL proxy, which it gives the port with
-  fmi2SetInteger.  fmi_script ends with exit(), so the libraries' exit-time code
+  Reals, so it cannot give the HIL proxy its board's port, nor the ROS 2 proxy its
+  node's domain), and fmi_script (tests/c/fmi_script.c) for the two proxies, which
+  it gives the port or the domain with fmi2SetInteger.  fmi_script ends with exit(), so the libraries' exit-time code
   runs (fmu_host ends with _exit(), which skips it); it also runs each of the
   other six ``SCRIPT_RUNS`` times.  Pass: exit 0, every call OK, the rows printed.
 
@@ -49,8 +50,11 @@ from fmpy import read_model_description
 
 from c_fmu import build_host, build_script_host
 from helpers import abort_text, hil_board
+
+from subjugator.fmus.common.ros2_link import LOOPBACK_CONFIG
 from subjugator.catalog import FMU_SOURCES
-from subjugator.paths import FMU_DIRECTORY
+from subjugator.paths import FMU_DIRECTORY, REPO
+from subjugator.process import subjugator_command
 
 RUNS = 50
 #: fmi_script runs of the FMUs that fmu_host also runs RUNS times (the HIL proxy gets RUNS).
@@ -60,6 +64,10 @@ STOP_TIME = 0.1            # s: 10 communication steps of 10 ms
 STEPS = 10
 NAMES = sorted(p.stem for p in FMU_DIRECTORY.glob("*.fmu"))
 HIL = "SubjugatorHILProxy"
+ROS2 = "SubjugatorROS2Proxy"
+#: The stand-in node's DDS domain: one per test process, so that two checkouts testing at
+#: once do not answer each other.
+NODE_DOMAIN = 40 + os.getpid() % 150
 #: Output file name lengths of the fmpy runs: 1 to 40, then those that crashed most again.
 LENGTHS = [*range(1, 41), 15, 16, 17, 24, 26, 27, 28, 30, 32, 33]
 FOLDERS = ("fmu's folder", "empty folder", "nested folder")
@@ -107,6 +115,27 @@ def board() -> int:
 
 
 @pytest.fixture(scope="module")
+def node() -> int:
+    """`subjugator ros2-serve` on the loopback for the ROS 2 proxy; the processes this
+    module starts inherit CYCLONEDDS_URI, the loopback configuration."""
+    saved = os.environ.get("CYCLONEDDS_URI")
+    os.environ["CYCLONEDDS_URI"] = LOOPBACK_CONFIG
+    server = subprocess.Popen(subjugator_command("ros2-serve", "--domain-id", str(NODE_DOMAIN)), cwd=REPO,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = server.stdout.readline()
+        assert f"DDS domain {NODE_DOMAIN}" in line, f"ros2-serve did not start: {line!r}"
+        yield NODE_DOMAIN
+    finally:
+        server.kill()
+        server.wait(timeout=10)
+        if saved is None:
+            os.environ.pop("CYCLONEDDS_URI", None)
+        else:
+            os.environ["CYCLONEDDS_URI"] = saved
+
+
+@pytest.fixture(scope="module")
 def hosts(tmp_path_factory) -> dict[str, Path]:
     root = tmp_path_factory.mktemp("hosts")
     return {"fmu_host": build_host(root), "fmi_script": build_script_host(root)}
@@ -126,7 +155,7 @@ class Unzipped:
 
 # ------------------------------------------------------------------ fmpy simulate
 @pytest.mark.parametrize("identifier", NAMES)
-def test_fmpy_simulate_always_exits_cleanly(identifier: str, tmp_path: Path, board: int) -> None:
+def test_fmpy_simulate_always_exits_cleanly(identifier: str, tmp_path: Path, board: int, node: int) -> None:
     source = FMU_DIRECTORY / f"{identifier}.fmu"
     outputs = [v.name for v in read_model_description(str(source), validate=False).modelVariables
                if v.causality == "output"]
@@ -135,7 +164,8 @@ def test_fmpy_simulate_always_exits_cleanly(identifier: str, tmp_path: Path, boa
     shutil.copy2(source, own / source.name)          # the FMU's own folder, outside build/
     # The HIL proxy: its stand-in board's port, and max_miss_share = 1 so that deadlines
     # missed on a busy machine are counted and cannot fail a run that is about exiting.
-    start_values = ["--start-values", "port", str(board), "max_miss_share", "1"] if identifier == HIL else []
+    start_values = ["--start-values", "port", str(board), "max_miss_share", "1"] if identifier == HIL else \
+        ["--start-values", "domain_id", str(node), "max_miss_share", "1"] if identifier == ROS2 else []
 
     def one(run: int) -> str | None:
         kind = FOLDERS[run % len(FOLDERS)]
@@ -182,10 +212,11 @@ def csv_problem(path: Path, outputs: list[str], where: str) -> str | None:
 
 
 # ------------------------------------------------------------------ C hosts
-@pytest.mark.parametrize("identifier", [n for n in NAMES if n != HIL])
+@pytest.mark.parametrize("identifier", [n for n in NAMES if n not in (HIL, ROS2)])
 def test_fmu_host_without_preload_or_pythonpath_always_exits_cleanly(identifier: str, tmp_path: Path,
                                                                        hosts) -> None:
-    """fmu_host can only set Reals, so it cannot give the HIL proxy its board's port."""
+    """fmu_host can only set Reals, so it cannot give the HIL proxy its board's port, nor the
+    ROS 2 proxy its node's domain (fmi_script below runs both)."""
     fmu = Unzipped(FMU_DIRECTORY / f"{identifier}.fmu", tmp_path / identifier)
     shown = fmu.real_outputs[:4]
     command = [str(hosts["fmu_host"]), str(fmu.directory), fmu.identifier, fmu.description.guid, "0.01",
@@ -208,9 +239,10 @@ def test_fmu_host_without_preload_or_pythonpath_always_exits_cleanly(identifier:
 
 @pytest.mark.parametrize("identifier", NAMES)
 def test_script_host_ending_with_exit_always_exits_cleanly(identifier: str, tmp_path: Path, hosts,
-                                                           board: int) -> None:
+                                                           board: int, node: int) -> None:
     fmu = Unzipped(FMU_DIRECTORY / f"{identifier}.fmu", tmp_path / identifier)
-    port = ["int", f"{fmu.vr['port']}={board}", "real", f"{fmu.vr['max_miss_share']}=1"] if identifier == HIL else []
+    port = ["int", f"{fmu.vr['port']}={board}", "real", f"{fmu.vr['max_miss_share']}=1"] if identifier == HIL else \
+        ["int", f"{fmu.vr['domain_id']}={node}", "real", f"{fmu.vr['max_miss_share']}=1"] if identifier == ROS2 else []
     command = [str(hosts["fmi_script"]), "-q", str(fmu.directory), fmu.identifier, fmu.description.guid,
                "setup", *port, "enter", "exit", "steps", str(STEPS), "0.01",
                "getreal", str(fmu.real_outputs[0]), "term", "free"]
@@ -227,6 +259,6 @@ def test_script_host_ending_with_exit_always_exits_cleanly(identifier: str, tmp_
             return f"run {run}: exit {done.returncode}, calls {calls}: {done.stdout[-300:]}{done.stderr.strip()[-500:]}"
         return None
 
-    runs = RUNS if identifier == HIL else SCRIPT_RUNS
+    runs = RUNS if identifier in (HIL, ROS2) else SCRIPT_RUNS
     failures = run_all(list(range(runs)), one)
     assert not failures, f"{len(failures)} of {runs} runs failed:\n" + "\n".join(failures)
