@@ -3,7 +3,9 @@
 Everything the paper gives (mass, size, radii of gyration, thrust limit) is
 taken from section IV.A.  Everything it does not give (water density, added
 mass, drag) is chosen here, once, with its unit and reason; every FMU reads
-its defaults from :data:`NOMINAL`.
+its defaults from :data:`NOMINAL`, the physical vehicle.  The paper's radii as
+printed give a vehicle that cannot exist (vehicle_constraints.py); they are kept,
+as :data:`PAPER_PRINTED`, for the paper's own system file only.
 """
 from __future__ import annotations
 
@@ -26,8 +28,18 @@ MASS = 150.0 * POUND_MASS
 LENGTH = 53.37 * INCH
 WIDTH = 29.1 * INCH
 HEIGHT = 27.45 * INCH
-#: Paper, IV.A: radii of gyration about body x, y, z.
-GYRATION = np.array([24.6402, 9.7861, 23.9856]) * INCH
+#: Paper, IV.A, as printed: "The radius of gyration for x, y, and z are 24.6402, 9.7861,
+#: and 23.9856 in".  Not physical: 24.64 in about x exceeds 20.0 in, the largest distance
+#: of any point of the 29.1 x 27.45 in cross-section from the x axis (its corner).
+PAPER_GYRATION = np.array([24.6402, 9.7861, 23.9856]) * INCH
+#: Radii of gyration about body x, y, z, m: the paper's with x and y exchanged (9.7861,
+#: 24.6402, 23.9856 in).  Why the exchange: for a body 53 in long and 28-29 in across, the
+#: radius about the long (x) axis is the smallest and those about the two transverse axes
+#: nearly equal (a uniform box of these sides: 11.6, 17.3, 17.5 in); the printed y value is
+#: the smallest and x and z nearly equal, the pattern of a body long in y.  Exchanged, each
+#: radius is inside its bound (20.0, 30.0, 30.4 in) and the moments obey the triangle
+#: inequality (vehicle_constraints.py, tests/unit/test_vehicle_constraints.py).
+GYRATION = PAPER_GYRATION[[1, 0, 2]]
 #: Paper, IV.B: each motor is limited to 107 N (24 lbf).
 THRUST_MAX = 107.0
 
@@ -86,8 +98,10 @@ class VehicleParameters:
                        drag=tuple(hydro_scale * d for d in self.drag))
 
 
-def _nominal() -> VehicleParameters:
-    inertia = tuple(float(i) for i in MASS * GYRATION ** 2)
+def vehicle_with_gyration(gyration: np.ndarray) -> VehicleParameters:
+    """The vehicle of IV.A with radii of gyration ``gyration`` (m, about body x y z): I = m k^2,
+    and the added mass and drag chosen below from the hull."""
+    inertia = tuple(float(i) for i in MASS * np.asarray(gyration) ** 2)
     # Added mass: an equivalent prolate spheroid of the vehicle's length and of
     # the diameter of its mean cross-section, scaled to the displaced mass,
     # which equals MASS for a neutrally buoyant vehicle.  Roll has no added
@@ -108,8 +122,11 @@ def _nominal() -> VehicleParameters:
 
 
 #: The nominal model: the one the controller and the estimator believe in,
-#: and the plant's truth when hydro_scale = 1.
-NOMINAL = _nominal()
+#: and the plant's truth when hydro_scale = 1; the physical radii :data:`GYRATION`.
+NOMINAL = vehicle_with_gyration(GYRATION)
+#: The vehicle with the radii as the paper prints them (:data:`PAPER_GYRATION`), not
+#: physical: systems/paper.ssd binds it, so that the paper's run is reproduced to the bit.
+PAPER_PRINTED = vehicle_with_gyration(PAPER_GYRATION)
 
 
 def mass_matrix_diagonal(params: VehicleParameters) -> np.ndarray:
@@ -209,7 +226,8 @@ def parameter_table() -> list[ParameterRow]:
     rows = [ParameterRow("mass", p.mass, "kg", "rigid-body mass m (paper IV.A: 150 lb)", True)]
     for axis, value in zip("xyz", p.inertia):
         rows.append(ParameterRow(f"inertia_{axis}", value, "kg.m2",
-                                 f"rigid-body moment of inertia about body {axis} (m k^2, paper IV.A)", True))
+                                 f"rigid-body moment of inertia about body {axis} (m k^2; k: paper IV.A's "
+                                 "radii with x and y exchanged, docs/equations.md)", True))
     for dof, value in zip(DOF, p.added_mass):
         unit = "kg" if dof in "uvw" else "kg.m2"
         rows.append(ParameterRow(f"added_mass_{dof}", value, unit,
@@ -222,6 +240,16 @@ def parameter_table() -> list[ParameterRow]:
     rows.append(ParameterRow("width", p.width, "m", "vehicle width w, roll and yaw lever arms w/2 (eq 14)", True))
     rows.append(ParameterRow("thrust_max", p.thrust_max, "N", "saturation of each motor (paper IV.B: 107 N)", False))
     return rows
+
+
+def parameter_values(params: VehicleParameters) -> dict[str, float]:
+    """``params`` as FMU variable values, by the names of :func:`parameter_table`."""
+    values = {"mass": params.mass, "length": params.length, "width": params.width,
+              "thrust_max": params.thrust_max}
+    values.update({f"inertia_{a}": v for a, v in zip("xyz", params.inertia)})
+    values.update({f"added_mass_{d}": v for d, v in zip(DOF, params.added_mass)})
+    values.update({f"drag_{d}": v for d, v in zip(DOF, params.drag)})
+    return values
 
 
 def parameters_from_values(values: dict[str, float]) -> VehicleParameters:

@@ -2,7 +2,8 @@
 to systems/ (.builder) and a test checks that the committed files match.
 
 * ``paper.ssd``: Figure 3, guidance -> controller -> plant -> estimator -> controller,
-  on the scenario of paper IV.B;
+  on the scenario of paper IV.B, with the paper's vehicle as printed (``PAPER_VEHICLE``;
+  every other system has the FMUs' physical default, fmus/common/vehicle_constraints.py);
 * ``truth_feedback.ssd``: the controller fed the plant's true state, no estimator: it
   isolates the controller and shows the swap mechanism;
 * ``square.ssd``, ``station_keeping.ssd``, ``steps.ssd``, ``survey.ssd``: Figure 3 with
@@ -27,7 +28,7 @@ from subjugator.fmus.common.measurement import MEASUREMENT_NAMES
 from subjugator.fmus.common.plant_effects import COUNTER_NAMES, DVL_NAMES, EFFECT_OUTPUTS, REALISTIC
 from subjugator.fmus.common.reference import REFERENCE_ACCELERATION, REFERENCE_POSE, REFERENCE_RATE
 from subjugator.fmus.common.scenario import CIRCLE_DEPTH, CIRCLE_PERIOD, CIRCLE_RADIUS, STOP_TIME
-from subjugator.fmus.common.vehicle import MOTOR_NAMES, STATE_NAMES
+from subjugator.fmus.common.vehicle import MOTOR_NAMES, NOMINAL, PAPER_PRINTED, STATE_NAMES, parameter_values
 from subjugator.fmus.guidance.mission import EXAMPLES
 from subjugator.catalog import DEFAULT_FMUS
 
@@ -38,10 +39,16 @@ from .definition import Link, Part, SystemDefinition
 CIRCLE = {"radius": CIRCLE_RADIUS, "depth": CIRCLE_DEPTH, "period": CIRCLE_PERIOD}
 PLANT_SCENARIO = {"hydro_scale": 1.0, "seed": 0}
 
+#: The vehicle parameters whose printed values (vehicle.PAPER_PRINTED) differ from the
+#: FMUs' physical defaults: paper.ssd binds them in every component that carries the
+#: model, so that the paper's run is the paper's vehicle, as printed.
+PAPER_VEHICLE = {name: value for name, value in parameter_values(PAPER_PRINTED).items()
+                 if value != parameter_values(NOMINAL)[name]}
+
 GUIDANCE = Part("guidance", DEFAULT_FMUS["guidance"], CIRCLE)
 CONTROLLER = Part("controller", DEFAULT_FMUS["controller"])
-#: The paper's plant declares no effect output (DVL, counters, truth of the effects), so
-#: that paper.ssd stays the paper's Figure 3 file.
+#: The plant without effect outputs (DVL, counters, truth of the effects), as in the
+#: paper's Figure 3 file.
 PAPER_PLANT = Part("plant", DEFAULT_FMUS["plant"], PLANT_SCENARIO, frozenset(EFFECT_OUTPUTS))
 ESTIMATOR = Part("estimator", DEFAULT_FMUS["estimator"])
 
@@ -93,7 +100,10 @@ def adaptive_estimator(preset: int) -> Part:
 # ------------------------------------------------------------------ the systems
 PAPER = SystemDefinition(
     file="paper.ssd", name="subjugator_paper",
-    parts=(GUIDANCE, CONTROLLER, PAPER_PLANT, ESTIMATOR), links=figure_3(), stop_time=STOP_TIME)
+    parts=(GUIDANCE, Part("controller", CONTROLLER.fmu, PAPER_VEHICLE),
+           Part("plant", PAPER_PLANT.fmu, {**PLANT_SCENARIO, **PAPER_VEHICLE}, PAPER_PLANT.undeclared),
+           Part("estimator", ESTIMATOR.fmu, PAPER_VEHICLE)),
+    links=figure_3(), stop_time=STOP_TIME)
 TRUTH_FEEDBACK = SystemDefinition(
     file="truth_feedback.ssd", name="subjugator_truth_feedback",
     parts=(GUIDANCE, CONTROLLER, PAPER_PLANT),

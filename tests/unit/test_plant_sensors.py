@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from subjugator.fmus.common.kinematics import wrap_angle
 from subjugator.fmus.common.measurement import MEASURED_STATES, NOISE_STD
 from subjugator.fmus.plant.plant_fmu import SubjugatorPlant
 
@@ -36,7 +37,10 @@ def test_zero_noise_gives_exact_measurements() -> None:
                    initial_z=2.0, initial_yaw=0.3, initial_w=0.1, f_zF=-20.0)
     measured = _measure(plant, 50)
     truth = plant.state_output.as_dict()
-    assert np.array_equal(measured[-1], [truth[n] for n in MEASURED_STATES])
+    # the measured angles are wrapped (eq 35's residuals wrap); (a + pi) mod 2 pi - pi may
+    # move an angle the state keeps unwrapped (pitch) by a rounding
+    expected = [wrap_angle(truth[n]) if n in ("roll", "pitch", "yaw") else truth[n] for n in MEASURED_STATES]
+    assert np.array_equal(measured[-1], expected)
 
 
 def test_noise_has_the_configured_spread() -> None:

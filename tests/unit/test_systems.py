@@ -12,7 +12,7 @@ import pytest
 from subjugator.errors import SystemFileError
 from subjugator.ssp import read_ssd
 from subjugator.systems import SYSTEMS, Link, Part, SystemDefinition, build_system, write_system_files
-from subjugator.systems.definitions import PAPER, REALISTIC_CURRENT, REALISTIC_SYSTEM
+from subjugator.systems.definitions import PAPER, PAPER_VEHICLE, REALISTIC_CURRENT, REALISTIC_SYSTEM
 
 
 def test_every_system_has_its_own_file_and_name() -> None:
@@ -22,7 +22,10 @@ def test_every_system_has_its_own_file_and_name() -> None:
 def test_parameters_are_typed_by_the_fmus_declaration() -> None:
     paper = build_system(PAPER)
     assert paper.component("guidance").parameters["radius"] == ("Real", 6.0)
-    assert paper.component("plant").parameters == {"hydro_scale": ("Real", 1.0), "seed": ("Integer", 0)}
+    vehicle = {name: ("Real", value) for name, value in PAPER_VEHICLE.items()}
+    assert paper.component("plant").parameters == {"hydro_scale": ("Real", 1.0), "seed": ("Integer", 0),
+                                                   **vehicle}
+    assert paper.component("estimator").parameters == paper.component("controller").parameters == vehicle
     plant = build_system(REALISTIC_SYSTEM).component("plant").parameters
     assert plant["dvl"] == ("Integer", 1) and plant["coriolis"] == ("Integer", 1)
     assert plant["current_north"] == ("Real", REALISTIC_CURRENT[0])

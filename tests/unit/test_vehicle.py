@@ -168,15 +168,18 @@ def test_speed_follows_tanh_spin_up() -> None:
 # ------------------------------------------------------------------------ constants
 def test_nominal_constants_match_paper() -> None:
     """IV.A: 150 lb, 53.37 x 29.1 x 27.45 in, radii of gyration 24.6402, 9.7861,
-    23.9856 in; IV.B: 107 N per motor.  Values converted here by hand."""
+    23.9856 in (x and y exchanged in the physical vehicle, kept as printed in
+    PAPER_PRINTED); IV.B: 107 N per motor.  Values converted here by hand."""
     assert NOMINAL.mass == pytest.approx(68.0389, abs=1e-4)           # 150 lb
     assert NOMINAL.mass == pytest.approx(150 * LB, rel=1e-12)
     assert NOMINAL.length == pytest.approx(1.355598, rel=1e-9)         # 53.37 in
     assert NOMINAL.width == pytest.approx(0.73914, rel=1e-9)           # 29.1 in
     assert vehicle.HEIGHT == pytest.approx(0.69723, rel=1e-9)          # 27.45 in
     k = np.array([24.6402, 9.7861, 23.9856]) * INCH
-    np.testing.assert_allclose(NOMINAL.inertia, 150 * LB * k ** 2, rtol=1e-12)
-    assert NOMINAL.inertia[0] == pytest.approx(26.6, abs=0.1)          # 68.04 * 0.6259^2
+    np.testing.assert_allclose(vehicle.PAPER_PRINTED.inertia, 150 * LB * k ** 2, rtol=1e-12)
+    np.testing.assert_allclose(NOMINAL.inertia, 150 * LB * k[[1, 0, 2]] ** 2, rtol=1e-12)
+    assert NOMINAL.inertia[1] == pytest.approx(26.6, abs=0.1)          # 68.04 * 0.6259^2
+    assert NOMINAL.inertia[0] == pytest.approx(4.20, abs=0.01)         # 68.04 * 0.2486^2
     assert NOMINAL.thrust_max == 107.0
     assert 107.0 / 4.4482216 == pytest.approx(24.05, abs=0.01)         # "24 lbf"
 
