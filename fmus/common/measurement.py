@@ -19,9 +19,12 @@ MEASUREMENT_UNITS = ("m/s", "rad/s", "rad/s", "rad/s", "m", "rad", "rad", "rad")
 
 #: Default standard deviation of each measurement, in its own unit.  These
 #: are no better than the sensors of a student AUV: a pressure depth sensor
-#: (0.02 m), heave velocity from its differentiated and filtered signal
-#: (0.02 m/s), a MEMS gyro (0.005 rad/s), a tilt sensor (0.5 deg), and a
-#: compass disturbed by the motors' fields (1 deg, paper I).
+#: (0.02 m), a MEMS gyro (0.005 rad/s), a tilt sensor (0.5 deg), and a
+#: compass disturbed by the motors' fields (1 deg, paper I).  The heave
+#: measurement is the body-frame heave velocity w itself plus white noise
+#: (0.02 m/s), as paper III.C has it measured: an idealised sensor, not a
+#: model of one.  (A pressure sensor's derivative would be the NED depth rate
+#: z_dot = -u sin(theta) + v cos(theta) sin(phi) + w cos(theta) cos(phi), not w.)
 NOISE_STD = {
     "w": 0.02, "p": 0.005, "q": 0.005, "r": 0.005, "z": 0.02,
     "roll": math.radians(0.5), "pitch": math.radians(0.5), "yaw": math.radians(1.0),

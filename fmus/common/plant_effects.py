@@ -144,7 +144,8 @@ REALISTIC: dict[str, tuple[float, str]] = {
                                   "(Blue Robotics T200 published curves)"),
     **{f"force_noise_density_{d}": (s, "white disturbance of 5 N (1 N.m) per 10 ms step, damped by drag "
                                        "to mm/s") for d, s in zip(DOF, (0.25, 0.25, 0.25, 0.01, 0.01, 0.01))},
-    "period_heave": (0.1, "pressure sensor at 10 Hz (heave from its derivative)"),
+    "period_heave": (0.1, "the body heave velocity w at 10 Hz, the depth sensor's rate (an idealised "
+                          "measurement of w, fmus/common/measurement.py)"),
     "period_gyro": (0.01, "gyro at the step"),
     "period_depth": (0.1, "pressure sensor at 10 Hz"),
     "period_tilt": (0.05, "AHRS at 20 Hz"),

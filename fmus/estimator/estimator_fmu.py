@@ -6,7 +6,8 @@ diagonal of its error covariance P (docs/interfaces.md), so that one can replace
 another by changing only the component's source in the system file.
 :class:`EstimatorPorts` declares those variables, in the contract's order, for every
 estimator FMU; a DVL-aided estimator that fuses only new samples also has the DVL's
-velocity and validity and the plant's sample counters, where the contract puts them.
+velocity and validity and the plant's sample counters, where the contract puts them, and
+one without a DVL that fuses only new samples (the paper's EKF) the sensor groups' counters.
 :class:`EstimatorFmu` is what the estimator FMUs share: the ports, the parameters every
 filter has (the assumed sensor noise, the initial estimate's standard deviation, the
 nominal vehicle), and a filter built at initialisation whose outputs are published then
@@ -38,10 +39,11 @@ class EstimatorPorts:
 
     ``aided``: also the DVL's velocity over ground (fused with the measurements: it
     follows them in the store) and, after the forces, the DVL's validity flag and the
-    sample counters of every sensor group; otherwise those are None.
+    sample counters of every sensor group; otherwise those are None.  ``counted``
+    (without ``aided``): after the forces, the counters of the sensor groups but the DVL's.
     """
 
-    def __init__(self, slave: SubjugatorSlave, aided: bool = False) -> None:
+    def __init__(self, slave: SubjugatorSlave, aided: bool = False, counted: bool = False) -> None:
         self.measurements: Block = slave.declare(
             "input", MEASUREMENT_NAMES, [0.0] * len(MEASUREMENT_NAMES), MEASUREMENT_UNITS,
             [f"measured {STATE_MEANINGS[STATE_NAMES.index(n)]}" for n in MEASURED_STATES])
@@ -56,10 +58,12 @@ class EstimatorPorts:
             self.dvl_valid = slave.declare_integers(
                 "input", ["dvl_valid"], [0], ["1 if the last DVL ping had bottom lock and arrived, else 0"],
                 minimum=0, maximum=1)
+        if aided or counted:
+            groups = len(GROUP_NAMES) if aided else len(GROUP_NAMES) - 1      # the DVL's is last
             self.counts = slave.declare_integers(
-                "input", COUNTER_NAMES, [-1] * len(COUNTER_NAMES),
+                "input", COUNTER_NAMES[:groups], [-1] * groups,
                 [f"{g} samples since initialisation (-1, unconnected: a new sample every step)"
-                 for g in GROUP_NAMES], minimum=-1)
+                 for g in GROUP_NAMES[:groups]], minimum=-1)
         self.estimate: Block = slave.declare("output", STATE_NAMES, [None] * 12, STATE_UNITS,
                                              [f"estimated {m}" for m in STATE_MEANINGS])
         self.variance: Block = slave.declare(
@@ -78,10 +82,12 @@ class EstimatorFmu(SubjugatorSlave):
     default_experiment = PAPER_EXPERIMENT
     #: Whether the filter is DVL-aided and told which samples are new (EstimatorPorts).
     aided = False
+    #: Whether, without a DVL, it is told which sensor samples are new (EstimatorPorts).
+    counted = False
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
-        self.ports = EstimatorPorts(self, self.aided)    # first: the contract's variables, then the rest
+        self.ports = EstimatorPorts(self, self.aided, self.counted)    # first: the contract's variables
 
     def declare_noise_std(self) -> Block:
         """The assumed standard deviation of each measurement (R of eq 37), the plant's by default."""

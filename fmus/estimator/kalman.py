@@ -99,6 +99,8 @@ class ContinuousEKF:
         self.covariance = np.asarray(covariance, dtype=float).copy()
         #: The kernel's scratch matrices, made once (its step then allocates no 12 x 12 matrix).
         self.work = kalman_flow_kernel.workspace(len(self.state))
+        #: (measured, variance, angles) of each subset of fused rows seen (step_from_inputs).
+        self._selections: dict[bytes, tuple] = {}
 
     def jacobian(self, state: np.ndarray) -> np.ndarray:
         """A of eq 39 for the nominal model."""
@@ -124,16 +126,28 @@ class ContinuousEKF:
             self.state, self.covariance, np.ascontiguousarray(measurement, float),
             self.variance, self.measured, self.angles)
 
-    def step_from_inputs(self, inputs: list[float], step: float) -> list[float]:
+    def step_from_inputs(self, inputs: list[float], step: float,
+                         rows: np.ndarray | None = None) -> list[float]:
         """:meth:`step` from [z, motor commands] (a list of floats, as the FMU holds them): the
         commands clipped to the nominal thrust_max and mapped to tau = B f in the same kernel call,
-        x^ and P replaced in place.  Returns the FMU's outputs, [x^, diag(P)]."""
+        x^ and P replaced in place.  ``rows``: fuse only these measurements (ascending
+        positions in z; empty: predict only); None, all of them.  Returns the FMU's
+        outputs, [x^, diag(P)]."""
         model = self.model
+        measured, variance, angles = self.measured, self.variance, self.angles
+        if rows is not None:
+            selection = self._selections.get(rows.tobytes())
+            if selection is None:
+                angle_rows = [k for k, j in enumerate(rows) if j in set(self.angles.tolist())]
+                selection = self._selections[rows.tobytes()] = (
+                    self.measured[rows], self.variance[rows], np.array(angle_rows, dtype=np.int64))
+            measured, variance, angles = selection
+            inputs = [inputs[j] for j in rows] + inputs[len(self.measured):]
         try:
             return kalman_flow_kernel.filter_step_into(
                 self.state, self.covariance, inputs, step, self.thrust_max, model.allocation,
                 model.drag, model.inverse_mass, model.added_mass, model.current_ned, self.process,
-                self.variance, self.measured, self.angles, self.work)
+                variance, measured, angles, self.work)
         except ArithmeticError as error:
             raise singular_pitch(error) from None
 
