@@ -50,6 +50,9 @@ UNIT_EXPONENTS: dict[str, dict[str, int]] = {
     "N.s/m": {"kg": 1, "s": -1},
     "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
     "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
+    # The propeller model's thrust and torque coefficients (fmus/common/thruster_model.py).
+    "N.s2/rad2": {"kg": 1, "m": 1, "rad": -2},
+    "N.m.s2/rad2": {"kg": 1, "m": 2, "rad": -2},
 }
 
 

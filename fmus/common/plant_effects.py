@@ -11,8 +11,10 @@ the paper's plant, bit for bit) and a plausible level with its source
   CG-CB offset, linear damping (equations in plant_effects_kernel.py);
 * ocean current: the constant NED vector plus a seeded first-order Gauss-Markov
   part on north and east (Fossen 2011 section 8.3);
-* thrusters: dead zone, weaker reverse thrust, first-order lag;
-* process noise: a white force/moment disturbance held over each step;
+* thrusters: a jump dead zone, weaker reverse thrust, then a first-order lag or a
+  quadratic propeller with motor dynamics (fmus/common/thruster_model.py);
+* process noise: band-limited forces and moments (first-order Gauss-Markov, the
+  realistic systems' unmodelled forces), and a white force/moment held over each step;
 * sensors: gyro and compass biases (turn-on value plus random walk), a period and a
   dropout probability per sensor group, sample counters, and a bottom-lock DVL.
 
@@ -32,6 +34,7 @@ import numpy as np
 from . import plant_effects_kernel as _plant_effects_kernel_source
 from .compiled import compiled_or_source
 from .measurement import COUNTER_NAMES, DVL_NAMES, GROUP_NAMES, SENSOR_GROUPS
+from .thruster_model import MOTOR_INERTIA, THRUST_COEFFICIENT, TORQUE_COEFFICIENT
 from .vehicle import DOF, MOTOR_NAMES
 
 #: The full model's RK4 (plant_effects_kernel.py), compiled where the build could.
@@ -48,7 +51,8 @@ EFFECT_OUTPUTS = (DVL_NAMES + CURRENT_TRUTH_NAMES + GYRO_BIAS_TRUTH_NAMES + ("co
                   + THRUST_NAMES + ("dvl_valid",) + COUNTER_NAMES)
 
 #: Seed offsets k of the effect streams PCG64(SeedSequence([seed, k])).
-STREAMS = {"current": 1, "force": 2, "bias": 3, "dropout": 4, "dvl_noise": 5, "dvl_lock": 6}
+STREAMS = {"current": 1, "force": 2, "bias": 3, "dropout": 4, "dvl_noise": 5, "dvl_lock": 6,
+           "disturbance": 7}
 
 
 class EffectParameter(NamedTuple):
@@ -89,14 +93,27 @@ EFFECT_PARAMETERS: tuple[EffectParameter, ...] = tuple(
        EffectParameter("current_gm_time", 100.0, "s",
                        "correlation time of the Gauss-Markov current (c_dot = -c/T + w)", 0.0, True),
        EffectParameter("thruster_time_constant", 0.0, "s",
-                       "first-order lag of each motor's thrust behind its command (0: instantaneous)"),
+                       "thruster model 0: first-order lag of each motor's thrust behind its target "
+                       "(0: instantaneous)"),
        EffectParameter("thruster_deadband", 0.0, "N",
-                       "dead zone: a saturated command of magnitude below it gives no thrust"),
+                       "jump dead zone: a saturated command of magnitude below it gives no thrust, one "
+                       "above it its full value"),
        EffectParameter("reverse_thrust_ratio", 1.0, "1",
-                       "reverse thrust over forward thrust for the same command magnitude", 0.0, True, 1.0)]
+                       "reverse thrust over forward thrust for the same command magnitude", 0.0, True, 1.0),
+       EffectParameter("propeller_thrust_coefficient", THRUST_COEFFICIENT, "N.s2/rad2",
+                       "thruster model 1: C_t of the thrust C_t Omega |Omega| (Yoerger et al. 1990)", 0.0, True),
+       EffectParameter("propeller_torque_coefficient", TORQUE_COEFFICIENT, "N.m.s2/rad2",
+                       "thruster model 1: C_q of the propeller torque C_q Omega |Omega|", 0.0, True),
+       EffectParameter("motor_inertia", MOTOR_INERTIA, "kg.m2",
+                       "thruster model 1: J of rotor, propeller and entrained water", 0.0, True)]
     + _per_dof("force_noise_density", 0.0, ("N2.s", "N2.m2.s"),
                "two-sided spectral density of the white disturbance force/moment in %s "
                "(per-step sigma sqrt(S/h))")
+    + _per_dof("disturbance_std", 0.0, ("N", "N.m"),
+               "stationary standard deviation of the band-limited (first-order Gauss-Markov) "
+               "disturbance force/moment in %s")
+    + _per_dof("disturbance_time", 1.0, ("s", "s"),
+               "time constant of the Gauss-Markov disturbance in %s (d_dot = -d/T + w)", 0.0, True)
     + [EffectParameter(f"period_{g}", 0.0, "s",
                        f"sampling period of the {g} sensor (0: a sample at every communication step)")
        for g in SENSOR_GROUPS]
@@ -118,7 +135,26 @@ EFFECT_SWITCHES = {
     "coriolis": "1: Coriolis-centripetal forces C_RB(nu) nu (Fossen 2011 eq 3.46) and C_A(nu_r) nu_r "
                 "(eq 6.43)",
     "dvl": "1: a bottom-lock DVL is fitted (dvl_* outputs, count_dvl)",
+    "thruster_model": "0: first-order lag (thruster_time_constant); 1: quadratic propeller with motor "
+                      "dynamics, f = C_t Omega |Omega|, J Omega_dot = (C_q/C_t) f_target - C_q Omega |Omega| "
+                      "(Yoerger, Cooke and Slotine 1990)",
 }
+
+#: The realistic plant's unmodelled forces and moments: a first-order Gauss-Markov
+#: disturbance per DOF, N (u v w) and N.m (p q r), and its time constant, s.  The level
+#: is that of the unsteady side force of a bluff body shedding vortices: a fluctuating
+#: force coefficient of 0.015 on q A = 68 N (the 0.38 m/s circle speed broadside on the
+#: 1.36 x 0.70 m side), 1 N, and that force at a 0.2 m arm, 0.2 N.m (Blevins,
+#: Flow-Induced Vibration, 2nd ed., 1990, ch. 3, tabulates the fluctuating-lift
+#: coefficients of two-dimensional bluff sections; a frame whose shedding is not coherent
+#: along it is taken well below them); its
+#: band, the shedding frequency f_s = St U / D = 0.2 x 0.38 / 0.70 = 0.11 Hz, T = 1 / (2 pi
+#: f_s) = 1.5 s.  Order-of-magnitude levels, not measurements.  Each adaptive-estimator
+#: preset's Q derives from them (fmus/estimator/adaptive_kalman.py).
+DISTURBANCE_STD = (1.0, 1.0, 1.0, 0.2, 0.2, 0.2)
+DISTURBANCE_TIME = 1.5
+DISTURBANCE_REASON = "unsteady vortex-shedding force of the bluff frame, 1 N (0.2 N.m at 0.2 m)"
+DISTURBANCE_TIME_REASON = "1 / (2 pi f_s), f_s = St U / D = 0.11 Hz: the shedding band"
 
 #: Plausible levels for a realistic run, each with its reason or source (the
 #: realism prototype's table, docs/design/realism-prototype.md).
@@ -142,8 +178,8 @@ REALISTIC: dict[str, tuple[float, str]] = {
     "thruster_deadband": (0.5, "ESC dead zone about neutral, 0.5 % of 107 N"),
     "reverse_thrust_ratio": (0.8, "small ROV thrusters give about 0.8 of their forward thrust in reverse "
                                   "(Blue Robotics T200 published curves)"),
-    **{f"force_noise_density_{d}": (s, "white disturbance of 5 N (1 N.m) per 10 ms step, damped by drag "
-                                       "to mm/s") for d, s in zip(DOF, (0.25, 0.25, 0.25, 0.01, 0.01, 0.01))},
+    **{f"disturbance_std_{d}": (s, DISTURBANCE_REASON) for d, s in zip(DOF, DISTURBANCE_STD)},
+    **{f"disturbance_time_{d}": (DISTURBANCE_TIME, DISTURBANCE_TIME_REASON) for d in DOF},
     "period_heave": (0.1, "the body heave velocity w at 10 Hz, the depth sensor's rate (an idealised "
                           "measurement of w, fmus/common/measurement.py)"),
     "period_gyro": (0.01, "gyro at the step"),
@@ -165,8 +201,12 @@ REALISTIC: dict[str, tuple[float, str]] = {
     "dvl_outage_mean": (2.0, "outages of about 2 s"),
 }
 
+#: The process-noise parameter set that every realistic system's plant has (the adaptive,
+#: DVL and realistic systems): the Gauss-Markov disturbance at its REALISTIC levels.
+PROCESS_NOISE = {name: value for name, (value, _) in REALISTIC.items() if name.startswith("disturbance_")}
+
 #: Parameters that need the full model of plant_effects_kernel.py (the paper's kernel lacks them).
-STRUCTURAL = ("coriolis", "buoyancy_ratio", "cg_x", "cg_y", "cg_z", "thruster_time_constant",
+STRUCTURAL = ("coriolis", "buoyancy_ratio", "cg_x", "cg_y", "cg_z", "thruster_time_constant", "thruster_model",
               *(f"linear_damping_{d}" for d in DOF))
 
 

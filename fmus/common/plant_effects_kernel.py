@@ -18,13 +18,20 @@ on by a parameter (fmus/common/plant_effects.py):
     g(eta): W = m g, B = buoyancy_ratio W, CB at CO        Fossen 2011 eq 4.6 (r_b = 0)
     D_L = diag(linear damping)                             Fossen 2011 eq 6.62
     D_Q(nu_r) nu_r = d_i |nu_r,i| nu_r,i                    paper eqs 8, 11
-    f_dot = (f_target - f) / T                             first-order thruster lag (the low-order
-                                                           model of Yoerger, Cooke & Slotine, IEEE
-                                                           J. Oceanic Eng. 15(3), 1990)
+    f_dot = (f_target - f) / T                             thruster model 0: a first-order lag
+                                                           (behind the dead zone of effects_step)
+    Omega_dot = (C_q / J) (f_target / C_t - Omega |Omega|),  f = C_t Omega |Omega|
+                                                           thruster model 1: the quadratic propeller
+                                                           with motor dynamics of Yoerger, Cooke &
+                                                           Slotine, IEEE J. Oceanic Eng. 15(3), 1990,
+                                                           J Omega_dot = tau_m - C_q Omega |Omega|,
+                                                           the motor torque tau_m = (C_q / C_t) f_target
+                                                           (the steady thrust is the command)
     eta_dot = J(eta) nu                                    paper eq 3 (rigid_body_kernel.pose_rate)
 
-State x = [nu (6), eta (6), f (6)]; with lag = 0 the thrust is f_target and x[12:]
-is left as it is.  Products are written out: the twin is built without BLAS
+State x = [nu (6), eta (6), thruster state (6)]: the thrust f with the lag, the propeller
+speeds Omega (rad/s) with the propeller model; with neither the thrust is f_target and
+x[12:] is left as it is.  Products are written out: the twin is built without BLAS
 (docs/kernels.md).
 
 ``effects_step`` is a whole communication step of the plant with any effect on, in one
@@ -45,8 +52,8 @@ from .rigid_body_kernel import (euler_rate_rows, pose_rate_into, rk4_combine_int
 ROLL = 9                              # indices of roll and yaw in the state (eq 2)
 YAW = 11
 LARGEST = 1.7976931348623157e308    # np.finfo(float).max
-# effects_step's ``settings``: the step's constants at these positions (plant_fmu.py builds
-# them; FORCE_SIGMA is the first of six), and its ``flags``: which effects act, 0 or 1 each.
+# effects_step's ``settings``: the step's constants at these positions (plant_stepping_fmu.py
+# builds them), and its ``flags``: which effects act, 0 or 1 each.
 # (One assignment a name: Pythran refuses a top-level unpacking.)
 THRUST_MAX = 0
 DEADBAND = 1
@@ -59,7 +66,8 @@ GYRO_WALK = 7
 COMPASS_WALK = 8
 CURRENT_NORTH = 9
 CURRENT_EAST = 10
-FORCE_SIGMA = 11
+PROPELLER_GAIN = 11                 # C_q / J, 1/rad (0: no propeller model)
+THRUST_COEFFICIENT = 12             # C_t, N.s2/rad2
 STRUCTURAL = 0
 FORCE_NOISE = 1
 GAUSS_MARKOV = 2
@@ -67,6 +75,7 @@ GYRO_WALKS = 3
 COMPASS_WALKS = 4
 BIASED = 5
 DVL = 6
+PROPELLER = 7
 SAMPLE_MARGIN = 1e-9                # s: a sample due at k T is taken at t >= k T - this
 
 
@@ -103,15 +112,19 @@ def restoring_forces(phi, theta, restoring):
             -xg * cth * sph - yg * sth)
 
 
-def effects_derivative_into(x, target, lag, allocation, tau_disturbance, drag, linear_damping,
+def effects_derivative_into(x, target, lag, propeller, allocation, tau_disturbance, drag, linear_damping,
                             mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned, out):
-    """d/dt [nu, eta, f] of the module docstring's equations into out (f_dot = 0 without
-    lag).  Written with scalars and few arrays of its own: it runs four times per RK4 step.
-    (The 6 x 6 products stay in matvec6: a loop nest over literal bounds written here is
-    unrolled by Pythran, and the kernel then took over ten minutes to compile.)"""
-    thrust = np.empty(6)         # the lag state, or the target without lag (a copy: one array type)
+    """d/dt [nu, eta, thruster state] of the module docstring's equations into out (0 for
+    the thruster state without lag or propeller; ``propeller`` = [C_q / J, C_t], empty
+    without).  Written with scalars and few arrays of its own: it runs four times per RK4
+    step.  (The 6 x 6 products stay in matvec6: a loop nest over literal bounds written
+    here is unrolled by Pythran, and the kernel then took over ten minutes to compile.)"""
+    thrust = np.empty(6)         # the lag state, C_t Omega |Omega|, or the target (a copy: one array type)
+    spinning = propeller.shape[0] > 0
     for i in range(6):
-        if lag > 0.0:
+        if spinning:
+            thrust[i] = propeller[1] * x[12 + i] * abs(x[12 + i])
+        elif lag > 0.0:
             thrust[i] = x[12 + i]
         else:
             thrust[i] = target[i]
@@ -147,21 +160,25 @@ def effects_derivative_into(x, target, lag, allocation, tau_disturbance, drag, l
     out[:6] = matvec6(mass_inverse, force)
     pose_rate_into(rotation, euler_rate_rows(x[9], x[10]), x, out)                     # eq 3
     for i in range(6):
-        out[12 + i] = (target[i] - x[12 + i]) / lag if lag > 0.0 else 0.0
+        if spinning:
+            speed = x[12 + i]
+            out[12 + i] = propeller[0] * (target[i] / propeller[1] - speed * abs(speed))
+        else:
+            out[12 + i] = (target[i] - x[12 + i]) / lag if lag > 0.0 else 0.0
 
 
-#pythran export effects_derivative(float[:], float[:], float, float[:,:] order(C), float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), float[:], int, float[:], float[:])
-def effects_derivative(x, target, lag, allocation, tau_disturbance, drag, linear_damping,
+#pythran export effects_derivative(float[:], float[:], float, float[:], float[:,:] order(C), float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), float[:], int, float[:], float[:])
+def effects_derivative(x, target, lag, propeller, allocation, tau_disturbance, drag, linear_damping,
                        mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned):
-    """d/dt [nu, eta, f] of the module docstring's equations (f_dot = 0 without lag)."""
+    """d/dt [nu, eta, thruster state] of the module docstring's equations."""
     out = np.empty(18)
-    effects_derivative_into(x, target, lag, allocation, tau_disturbance, drag, linear_damping,
+    effects_derivative_into(x, target, lag, propeller, allocation, tau_disturbance, drag, linear_damping,
                             mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned, out)
     return out
 
 
-#pythran export effects_rk4(float[:], float[:], float, int, float, float[:,:] order(C), float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), float[:], int, float[:], float[:])
-def effects_rk4(x, target, dt, steps, lag, allocation, tau_disturbance, drag, linear_damping,
+#pythran export effects_rk4(float[:], float[:], float, int, float, float[:], float[:,:] order(C), float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), float[:], int, float[:], float[:])
+def effects_rk4(x, target, dt, steps, lag, propeller, allocation, tau_disturbance, drag, linear_damping,
                 mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned):
     """``steps`` classical RK4 steps of size dt of :func:`effects_derivative`, the thrust
     target, the disturbance and the current held (zero-order hold over the step): the
@@ -173,9 +190,9 @@ def effects_rk4(x, target, dt, steps, lag, allocation, tau_disturbance, drag, li
     for _ in range(steps):
         for k in range(slopes.shape[0]):
             rk4_stage_into(y, slopes, k, dt, stage)
-            effects_derivative_into(stage, target, lag, allocation, tau_disturbance, drag, linear_damping,
-                                    mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned,
-                                    slopes[k])
+            effects_derivative_into(stage, target, lag, propeller, allocation, tau_disturbance, drag,
+                                    linear_damping, mass_inverse, m_rb, added_mass, coriolis, restoring,
+                                    current_ned, slopes[k])
         rk4_combine_into(y, slopes, dt)
     return y
 
@@ -242,16 +259,16 @@ def sample_groups(z, elapsed, periods, next_index, held, counts, uniform, dropou
 
 
 #pythran export effects_step(float[:], float[:], int, float[:], int[:], float[:], float[:], float[:], float[:], float[:], float[:], float[:,:] order(C), float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), float[:], int, float[:], float[:], int[:], int[:], int[:], float, float[:], int[:], float[:], int[:], float[:], float[:], int[:])
-def effects_step(x, commands, steps, settings, flags, environment, force_draws, current_draws, bias_draws,
+def effects_step(x, commands, steps, settings, flags, environment, disturbance, current_draws, bias_draws,
                  noise, current_ned, allocation, drag, linear_damping, inverse_mass, mass_inverse, m_rb,
                  added_mass, coriolis, restoring, noise_std, measured, angles, biased_positions,
                  elapsed, periods, next_index, held, counts, uniform, dropout, group_of):
-    """One communication step with effects on, from x = [state (12), thrust (6)] and the
-    step's draws (the arrays of the effects that are off are empty):
+    """One communication step with effects on, from x = [state (12), thruster state (6)]
+    and the step's draws (the arrays of the effects that are off are empty):
 
         f = clip(commands, +-thrust_max) (IV.B); the target thrust: 0 inside the dead
         zone, reverse thrust times reverse_ratio (both no-ops at 0 and 1);
-        tau_d = sigma n (white force noise held over the step);
+        tau_d = ``disturbance`` (N, N.m: the plant's process noise, held over the step);
         RK4 over the step (module docstring with a structural effect; eqs 3 and 9 with
         tau = B f_target + tau_d, each row summed in index order, without);
         c+ = a c + b n (Gauss-Markov current, exact), bias+ = bias + sqrt(S h) n (walks);
@@ -259,8 +276,8 @@ def effects_step(x, commands, steps, settings, flags, environment, force_draws, 
         take them (:func:`sample_groups`, ``elapsed`` seconds after the start).
 
     Returns [state (12), held measurements (measured.shape[0]), applied (6), thrust (6),
-    current NED (3), gyro bias (3), compass bias, current_gm (2)] and sample_groups'
-    integers.  The operations keep one fixed order, the one the plant's reference runs
+    current NED (3), gyro bias (3), compass bias, current_gm (2), thruster state (6)] and
+    sample_groups' integers.  The operations keep one fixed order, the one the plant's reference runs
     pin bit for bit (tests/unit/test_plant_effects.py).  A state that is not finite is
     returned unwrapped, for the caller's message to name its value."""
     motors = commands.shape[0]                   # (bounds from shapes: the loops stay loops)
@@ -272,24 +289,32 @@ def effects_step(x, commands, steps, settings, flags, environment, force_draws, 
         f = -limit if f < -limit else (limit if f > limit else f)
         applied[i] = f
         target[i] = 0.0 if (-deadband < f and f < deadband) else (ratio * f if f < 0.0 else f)
-    disturbance = np.zeros(motors)
+    forcing = np.zeros(motors)
     if flags[FORCE_NOISE]:
-        for i in range(motors):
-            disturbance[i] = settings[FORCE_SIGMA + i] * force_draws[i]
+        forcing[:] = disturbance
     dt, lag = settings[DT], settings[LAG]
+    propeller = np.zeros(0)
+    if flags[PROPELLER]:
+        propeller = np.array([settings[PROPELLER_GAIN], settings[THRUST_COEFFICIENT]])
     state = np.empty(12)
     thrust = target.copy()
+    thruster_state = target.copy()
     if flags[STRUCTURAL]:
-        y = effects_rk4(x, target, dt, steps, lag, allocation, disturbance, drag, linear_damping,
+        y = effects_rk4(x, target, dt, steps, lag, propeller, allocation, forcing, drag, linear_damping,
                         mass_inverse, m_rb, added_mass, coriolis, restoring, current_ned)
         state[:] = y[:12]
-        if lag > 0.0:
+        if flags[PROPELLER]:
+            thruster_state[:] = y[12:]
+            for i in range(motors):
+                thrust[i] = propeller[1] * y[12 + i] * abs(y[12 + i])
+        elif lag > 0.0:
             thrust[:] = y[12:]
+            thruster_state[:] = y[12:]
     else:
         tau = matvec6(allocation, target)                          # eq 12, tau = B f
         if flags[FORCE_NOISE]:
             for i in range(motors):
-                tau[i] = tau[i] + disturbance[i]
+                tau[i] = tau[i] + forcing[i]
         start = np.empty(12)
         start[:] = x[:12]
         state[:] = rk4_steps(start, tau, dt, steps, drag, inverse_mass, added_mass, current_ned)
@@ -314,7 +339,7 @@ def effects_step(x, commands, steps, settings, flags, environment, force_draws, 
     new_held, integers = sample_groups(z, elapsed, periods, next_index, held, counts, uniform, dropout,
                                        group_of, flags[DVL])
     m = z.shape[0]
-    values = np.empty(12 + m + 2 * motors + 9)
+    values = np.empty(12 + m + 3 * motors + 9)
     values[:12] = state
     values[12:12 + m] = new_held
     at = 12 + m
@@ -325,4 +350,5 @@ def effects_step(x, commands, steps, settings, flags, environment, force_draws, 
     values[at + 3:at + 7] = after[2:]
     values[at + 7] = after[0]
     values[at + 8] = after[1]
+    values[at + 9:] = thruster_state
     return values, integers

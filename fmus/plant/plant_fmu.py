@@ -7,7 +7,7 @@ With the defaults it is the paper's plant bit for bit: the same kernel RK4
 publish, every sensor sampling at every step; and then the whole step is one call,
 paper_plant_kernel.paper_step.  With any effect on, the step's arithmetic is one call
 too, plant_effects_kernel.effects_step: a structural effect (Coriolis, restoring forces,
-linear damping, thruster lag) moves the dynamics to plant_effects_kernel.effects_rk4, the
+linear damping, thruster dynamics) moves the dynamics to plant_effects_kernel.effects_rk4, the
 others act around the paper's RK4.  The sampling clocks, dropouts and the DVL are decided
 here.
 """
@@ -23,6 +23,7 @@ from ..common.kinematics import KinematicSingularity, euler_rate_map, rigid_body
 from ..common.measurement import ANGLE_MEASUREMENTS, GROUP_NAMES, MEASURED_INDEX, SENSOR_GROUPS
 from ..common.plant_effects import (EFFECT_PARAMETERS, STREAMS, STRUCTURAL, full_model, plant_effects_kernel)
 from ..common.scenario import PAPER_EXPERIMENT
+from ..common.thruster_model import QUADRATIC_PROPELLER
 from ..common.vehicle import DOF, STATE_NAMES, VehicleDynamics
 from ..common.vehicle_parameters_fmu import vehicle_parameters
 from ..common import plant_effects_kernel as _plant_effects_kernel_source
@@ -94,6 +95,7 @@ class SubjugatorPlant(PlantStepping):
         # The per-step draws come from blocks (draw_blocks.py: the numbers of one draw a step,
         # a Generator call a block); a stream's set-up draws below are made before its block.
         self.force_draws = DrawBlock(self.streams["force"], 6)
+        self.disturbance_draws = DrawBlock(self.streams["disturbance"], 6)
         self.current_draws = DrawBlock(self.streams["current"], 2)
         self.dropout_draws = DrawBlock(self.streams["dropout"], len(GROUP_NAMES), "uniform")
         defaults = {p.name: p.default for p in EFFECT_PARAMETERS}
@@ -101,11 +103,28 @@ class SubjugatorPlant(PlantStepping):
         self.model = (full_model(nominal.mass, nominal.inertia, true.added_mass, true.drag,
                                  self.dynamics.allocation, e) if self.structural else None)
         self.lag = e["thruster_time_constant"]
+        self.propeller = e["thruster_model"] == QUADRATIC_PROPELLER
+        if self.propeller and self.lag > 0.0:
+            raise ModelError(f"parameter thruster_time_constant = {self.lag!r} s is the first-order lag's; "
+                             f"with thruster_model = {QUADRATIC_PROPELLER} (quadratic propeller) it must be 0")
+        #: C_q / J (1/rad) and C_t (N.s2/rad2) of the propeller model (plant_effects_kernel.py).
+        self.propeller_constants = (e["propeller_torque_coefficient"] / e["motor_inertia"],
+                                    e["propeller_thrust_coefficient"])
         self.deadband, self.reverse_ratio = e["thruster_deadband"], e["reverse_thrust_ratio"]
         self.thruster_effects = self.deadband > 0.0 or self.reverse_ratio != 1.0
         self.thrust = [0.0] * 6
+        #: The kernel's thruster state: the thrust with the lag, the propeller speeds (rad/s).
+        self.thruster_state = [0.0] * 6
         self.force_density = np.array([e[f"force_noise_density_{d}"] for d in DOF])
-        self.force_noise = bool(np.any(self.force_density > 0.0))
+        self.white_force = bool(np.any(self.force_density > 0.0))
+        # band-limited disturbance: a Gauss-Markov force/moment per DOF, started stationary
+        self.disturbance_std = np.array([e[f"disturbance_std_{d}"] for d in DOF])
+        self.disturbance_time = np.array([e[f"disturbance_time_{d}"] for d in DOF])
+        self.band_limited = bool(np.any(self.disturbance_std > 0.0))
+        self.disturbance = np.zeros(6)
+        if self.band_limited:
+            self.disturbance = self.disturbance_std * self.streams["disturbance"].standard_normal(6)
+        self.force_noise = self.white_force or self.band_limited
         # current: constant + Gauss-Markov on north and east, held over each step
         self.gm_std, self.gm_time = e["current_gm_std"], e["current_gm_time"]
         self.current_gm = [0.0, 0.0]
@@ -162,13 +181,14 @@ class SubjugatorPlant(PlantStepping):
         place); the step's own (dt, the noise factors) are _step_factors'.  Without a
         structural effect the full model's arrays are unused (zeros stand in)."""
         k = _plant_effects_kernel_source     # the positions of the flags and settings (a twin has none)
-        flags = [0] * 7
-        flags[k.DVL] = int(self.dvl)
+        flags = [0] * 8
+        flags[k.DVL], flags[k.PROPELLER] = int(self.dvl), int(self.propeller)
         flags[k.STRUCTURAL], flags[k.FORCE_NOISE] = int(self.structural), int(self.force_noise)
         flags[k.GAUSS_MARKOV], flags[k.BIASED] = int(self.gm_std > 0.0), int(self.biased)
         flags[k.GYRO_WALKS], flags[k.COMPASS_WALKS] = int(self.gyro_walk > 0.0), int(self.compass_walk > 0.0)
         self._effects_flags = np.array(flags, dtype=np.int64)
-        self._effects_constants = (self.thrust_max, self.deadband, self.reverse_ratio, self.lag)
+        self._effects_constants = (self.thrust_max, self.deadband, self.reverse_ratio, self.lag,
+                                   *self.propeller_constants)
         d, m = self.dynamics, self.model
         square, vector = np.zeros((6, 6)), np.zeros(6)
         self._effects_model = (
@@ -190,7 +210,8 @@ class SubjugatorPlant(PlantStepping):
         return {"state": list(self.state), "applied": list(self.applied),
                 "streams": {k: g.bit_generator.state for k, g in self.streams.items()},
                 "blocks": {k: b.state() for k, b in self._draw_blocks().items()},
-                "thrust": list(self.thrust), "current_gm": list(self.current_gm),
+                "thrust": list(self.thrust), "thruster_state": list(self.thruster_state),
+                "disturbance": self.disturbance.tolist(), "current_gm": list(self.current_gm),
                 "gyro_bias": list(self.gyro_bias), "compass_bias": self.compass_bias,
                 "clocks": dict(zip(SENSOR_GROUPS, self.clock_index)), "dvl_clock": self.clock_index[-1],
                 "counts": list(self.counts), "dvl_locked": self.dvl_locked, "dvl_valid": self.dvl_valid,
@@ -198,6 +219,7 @@ class SubjugatorPlant(PlantStepping):
 
     def _draw_blocks(self) -> dict[str, DrawBlock]:
         return {"noise": self.noise_draws, "force": self.force_draws, "current": self.current_draws,
+                "disturbance": self.disturbance_draws,
                 "bias": self.bias_draws, "dropout": self.dropout_draws}
 
     def restore_internal_state(self, state: dict) -> None:
@@ -211,6 +233,8 @@ class SubjugatorPlant(PlantStepping):
         for name, block in self._draw_blocks().items():   # after the streams: a block's own is
             block.restore(state["blocks"][name])        # where its current block began
         self.thrust = floats("thrust")
+        self.thruster_state = floats("thruster_state")
+        self.disturbance = np.array(floats("disturbance"))
         self.current_gm = floats("current_gm")
         if self.gm_std > 0.0:
             self._apply_current()

@@ -25,10 +25,12 @@ paper_plant_kernel = compiled_or_source(_paper_plant_kernel_source)
 #: Where paper_step's applied forces start in its result [state, measurements, forces].
 PAPER_APPLIED = len(STATE_NAMES) + len(MEASURED_INDEX)
 #: Where effects_step's result [state, held measurements, applied, thrust, current, gyro
-#: bias, compass bias, current_gm] has each part (its first three are paper_output's).
+#: bias, compass bias, current_gm, thruster state] has each part (its first three are
+#: paper_output's).
 EFFECTS_THRUST = PAPER_APPLIED + 6
 EFFECTS_TRUTH = EFFECTS_THRUST + 6
 EFFECTS_GM = EFFECTS_TRUTH + 7
+EFFECTS_THRUSTER_STATE = EFFECTS_GM + 2
 #: The measurement group of each measurement (sample_groups' group_of).
 GROUP_OF = np.array([next(i for i, p in enumerate(SENSOR_GROUPS.values()) if j in p)
                      for j in range(len(MEASURED_INDEX))], dtype=np.int64)
@@ -55,9 +57,9 @@ class PlantStepping(PlantVariables):
         (effects_step), and a DVL ping if one is due at the end time ``t``."""
         try:
             values, integers = plant_effects_kernel.effects_step(
-                np.array(self.state + self.thrust), self.motor_input.get(), self._substeps, self._settings,
-                self._effects_flags, np.array([*self.current_gm, *self.gyro_bias, self.compass_bias]),
-                self.force_draws.next_array() if self.force_noise else NO_DRAWS,
+                np.array(self.state + self.thruster_state), self.motor_input.get(), self._substeps,
+                self._settings, self._effects_flags, np.array([*self.current_gm, *self.gyro_bias, self.compass_bias]),
+                self._step_disturbance() if self.force_noise else NO_DRAWS,
                 self.current_draws.next_array() if self.gm_std > 0.0 else NO_DRAWS,
                 self.bias_draws.next_array() if self.bias_draws.size else NO_DRAWS,
                 self.noise_draws.next_array(), *self._effects_model, t - self.start_time, self.periods,
@@ -72,11 +74,12 @@ class PlantStepping(PlantVariables):
         self.state = state
         self.held, self.applied = values[len(STATE_NAMES):PAPER_APPLIED], values[PAPER_APPLIED:EFFECTS_THRUST]
         self.thrust = values[EFFECTS_THRUST:EFFECTS_TRUTH]
+        self.thruster_state = values[EFFECTS_THRUSTER_STATE:]
         if self.environment:    # the current (held over the next step) and the biases moved
             truth = values[EFFECTS_TRUTH:EFFECTS_GM]
             self.dynamics.current_ned[:] = truth[:3]
             self.gyro_bias, self.compass_bias = truth[3:6], truth[6]
-            self.current_gm = values[EFFECTS_GM:]
+            self.current_gm = values[EFFECTS_GM:EFFECTS_THRUSTER_STATE]
             self.truth_output.set_floats(truth)
         integers = integers.tolist()
         self.counts, self.clock_index = integers[:GROUPS], integers[GROUPS:2 * GROUPS]
@@ -84,6 +87,18 @@ class PlantStepping(PlantVariables):
         if dvl_due:
             self._ping_dvl()
         self._publish(values[:EFFECTS_THRUST])
+
+    def _step_disturbance(self) -> np.ndarray:
+        """This step's process noise tau_d (N, N.m), held over the step: the white part
+        sigma n (sigma = sqrt(S / h)) plus the Gauss-Markov disturbance, which then takes
+        its exact step d+ = a d + b n (gauss_markov_factors, per DOF)."""
+        white = self._white_sigma * self.force_draws.next_array() if self.white_force else None
+        if not self.band_limited:
+            return white
+        tau = self.disturbance if white is None else self.disturbance + white
+        decay, drive = self._disturbance_factors
+        self.disturbance = decay * self.disturbance + drive * self.disturbance_draws.next_array()
+        return tau
 
     def _paper_step(self) -> None:
         """:meth:`step` and :meth:`_publish` with every effect off, as paper_step computes
@@ -117,24 +132,26 @@ class PlantStepping(PlantVariables):
 
     def _step_factors(self, h: float) -> None:
         """What depends on the communication step size h alone: the RK4 substeps, the
-        force noise's sigma sqrt(S / h), the Gauss-Markov factors and the random walks'
-        sqrt(density h).  Kept per step size: a fixed-step master's h = t[k+1] - t[k]
-        takes a handful of values a round-off apart (17 over the paper's 30,000 steps),
-        and each step must use its own exactly."""
+        white force noise's sigma sqrt(S / h), the Gauss-Markov factors (current and
+        disturbance) and the random walks' sqrt(density h).  Kept per step size: a
+        fixed-step master's h = t[k+1] - t[k] takes a handful of values a round-off apart
+        (17 over the paper's 30,000 steps), and each step must use its own exactly."""
         found = self._factors.get(h)
         if found is None:
             substeps = max(1, math.ceil(h / self.internal_step - 1e-9))
-            thrust_max, deadband, reverse_ratio, lag = self._effects_constants
+            thrust_max, deadband, reverse_ratio, lag, propeller_gain, thrust_coefficient = self._effects_constants
             gm = gauss_markov_factors(self.gm_std, self.gm_time, h) if self.gm_std > 0.0 else (1.0, 0.0)
             settings = np.array([thrust_max, deadband, reverse_ratio, h / substeps, lag, *gm,     # in the order
                                  math.sqrt(self.gyro_walk * h), math.sqrt(self.compass_walk * h),  # of the kernel's
-                                 *self.constant_current[:2], *np.sqrt(self.force_density / h)])  # constants
-            found = (substeps, h / substeps, settings)
+                                 *self.constant_current[:2], propeller_gain, thrust_coefficient])  # constants
+            disturbance = np.array([gauss_markov_factors(s, t, h) for s, t in
+                                    zip(self.disturbance_std, self.disturbance_time)]).T
+            found = (substeps, h / substeps, settings, np.sqrt(self.force_density / h), disturbance)
             if len(self._factors) >= MAX_STEP_SIZES:
                 self._factors.clear()
             self._factors[h] = found
         self._factors_step = h
-        self._substeps, self._dt, self._settings = found
+        self._substeps, self._dt, self._settings, self._white_sigma, self._disturbance_factors = found
 
     def _apply_current(self) -> None:
         """The current the kernels read (dynamics.current_ned, NED): the constant plus the

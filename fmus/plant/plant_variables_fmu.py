@@ -83,7 +83,8 @@ class PlantVariables(SubjugatorSlave):
         self.truth_output = self.joined(self.current_output, self.gyro_bias_output, self.compass_bias_output)
         self.thrust_output = self.declare(
             "output", THRUST_NAMES, [None] * 6, "N",
-            [f"actual thrust of the {m} (after dead zone, reverse ratio and lag)" for m in MOTOR_MEANINGS])
+            [f"actual thrust of the {m} (after dead zone, reverse ratio and the thruster model)"
+             for m in MOTOR_MEANINGS])
         self.sample_output = self.declare_integers(
             "output", ("dvl_valid",) + COUNTER_NAMES, [None] * 7,
             ["1: the last DVL ping had bottom lock and was not dropped"]

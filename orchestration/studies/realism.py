@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from subjugator.fmus.common.vehicle import NOMINAL, STATE_NAMES, mass_matrix_diagonal
+from subjugator.fmus.common.vehicle import STATE_NAMES
 from subjugator.engine import CoSimulation
 from subjugator.engine.result import RunResult
 from subjugator.paths import SYSTEMS_DIRECTORY
@@ -42,9 +42,6 @@ SETTLED_BY_S = 15.0
 SEEDS_REALISTIC = tuple(range(20))
 #: Seeds of the other acceptance cases (sensor noise, and the Gauss-Markov current).
 SEEDS_SHORT = tuple(range(5))
-#: The matched twin (consistency): the filter's Q as the plant's white force noise,
-#: S_i = Q_i M_i^2 (N^2 s), M the nominal mass diagonal (paper eq 10), Q the paper EKF's.
-MATCHED_Q = (1e-6, 1e-6, 1e-4, 1e-4, 1e-4, 1e-4)
 #: Initial sigma of the no-DVL preset (the paper EKF's INITIAL_STD), for drawn initial errors.
 INITIAL_STD = (0.01,) * 6 + (0.1,) * 3 + (0.02,) * 3
 
@@ -86,12 +83,10 @@ def cases(quick: bool = False) -> list[Case]:
     out.append(Case("realistic", "realistic", {}, seeds=(0, 1) if quick else SEEDS_REALISTIC,
                     target_rms_m=0.30, settle_by_s=15.0, log_scales=_realistic_log_scales()))
     if not quick:
-        mass = mass_matrix_diagonal(NOMINAL)
-        out.append(Case("matched_no_dvl", "adaptive",
-                        {f"plant.force_noise_density_{d}": float(q * m * m)
-                         for d, q, m in zip("uvwpqr", MATCHED_Q, mass)},
-                        seeds=SEEDS_REALISTIC, log_scales={"log_scale": 0.0}, paper_twin=False,
-                        draw_initial_error=True))
+        # The matched twin (consistency): adaptive.ssd as it is, its plant's Gauss-Markov
+        # disturbance the one preset 0's Q is derived from (adaptive_kalman.DISTURBANCE_Q).
+        out.append(Case("matched_no_dvl", "adaptive", {}, seeds=SEEDS_REALISTIC,
+                        log_scales={"log_scale": 0.0}, paper_twin=False, draw_initial_error=True))
     out.append(Case("paper", "paper", {}, paper_twin=False))
     return out
 

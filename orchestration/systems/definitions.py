@@ -12,8 +12,9 @@ to systems/ (.builder) and a test checks that the committed files match.
   what it flies;
 * ``adaptive.ssd``, ``dvl.ssd``, ``realistic.ssd``: the loop on a vehicle that is not
   its filter's model, SubjugatorAdaptiveEKF in place of the paper's EKF with the
-  plant's sample counters connected: no DVL (preset 0); the plant's DVL on and
-  connected (preset 1); every plant effect at the plausible levels of
+  plant's sample counters connected, each plant with the unmodelled forces and moments
+  of ``subjugator.fmus.common.plant_effects.PROCESS_NOISE``: no DVL (preset 0); the plant's DVL on
+  and connected (preset 1); every plant effect at the plausible levels of
   ``subjugator.fmus.common.plant_effects.REALISTIC`` plus a 0.1 m/s current, DVL, preset 2.
   Each estimator starts from the plant's initial state plus ``INITIAL_OFFSET``.
 
@@ -25,7 +26,7 @@ import json
 import math
 
 from subjugator.fmus.common.measurement import MEASUREMENT_NAMES
-from subjugator.fmus.common.plant_effects import COUNTER_NAMES, DVL_NAMES, EFFECT_OUTPUTS, REALISTIC
+from subjugator.fmus.common.plant_effects import COUNTER_NAMES, DVL_NAMES, EFFECT_OUTPUTS, PROCESS_NOISE, REALISTIC
 from subjugator.fmus.common.reference import REFERENCE_ACCELERATION, REFERENCE_POSE, REFERENCE_RATE
 from subjugator.fmus.common.scenario import CIRCLE_DEPTH, CIRCLE_PERIOD, CIRCLE_RADIUS, STOP_TIME
 from subjugator.fmus.common.vehicle import MOTOR_NAMES, NOMINAL, PAPER_PRINTED, STATE_NAMES, parameter_values
@@ -50,7 +51,9 @@ CONTROLLER = Part("controller", DEFAULT_FMUS["controller"])
 #: The plant without effect outputs (DVL, counters, truth of the effects), as in the
 #: paper's Figure 3 file.
 PAPER_PLANT = Part("plant", DEFAULT_FMUS["plant"], PLANT_SCENARIO, frozenset(EFFECT_OUTPUTS))
-ESTIMATOR = Part("estimator", DEFAULT_FMUS["estimator"])
+#: The paper's EKF without its sample-counter inputs: Figure 3 connects none (each step a
+#: new sample of every sensor), so its files do not declare them.
+ESTIMATOR = Part("estimator", DEFAULT_FMUS["estimator"], undeclared=frozenset(COUNTER_NAMES))
 
 REFERENCE = REFERENCE_POSE + REFERENCE_RATE + REFERENCE_ACCELERATION
 
@@ -80,7 +83,10 @@ SENSOR_COUNTERS = tuple(c for c in COUNTER_NAMES if c != "count_dvl")
 NO_DVL_SENSORS = MEASUREMENT_NAMES + SENSOR_COUNTERS
 DVL_SENSORS = NO_DVL_SENSORS + DVL_NAMES + ("dvl_valid", "count_dvl")
 
-DVL_PLANT = {**PLANT_SCENARIO, "dvl": 1}
+#: The plants of the adaptive-estimator systems: unmodelled forces and moments
+#: (plant_effects.PROCESS_NOISE, the Gauss-Markov disturbance each preset's Q derives from).
+ADAPTIVE_PLANT = {**PLANT_SCENARIO, **PROCESS_NOISE}
+DVL_PLANT = {**ADAPTIVE_PLANT, "dvl": 1}
 REALISTIC_PLANT = {**DVL_PLANT, **{name: value for name, (value, _) in REALISTIC.items()},
                    **{f"current_{axis}": c for axis, c in zip(("north", "east", "down"), REALISTIC_CURRENT)}}
 
@@ -102,7 +108,7 @@ PAPER = SystemDefinition(
     file="paper.ssd", name="subjugator_paper",
     parts=(GUIDANCE, Part("controller", CONTROLLER.fmu, PAPER_VEHICLE),
            Part("plant", PAPER_PLANT.fmu, {**PLANT_SCENARIO, **PAPER_VEHICLE}, PAPER_PLANT.undeclared),
-           Part("estimator", ESTIMATOR.fmu, PAPER_VEHICLE)),
+           Part("estimator", ESTIMATOR.fmu, PAPER_VEHICLE, ESTIMATOR.undeclared)),
     links=figure_3(), stop_time=STOP_TIME)
 TRUTH_FEEDBACK = SystemDefinition(
     file="truth_feedback.ssd", name="subjugator_truth_feedback",
@@ -126,7 +132,7 @@ SURVEY = SystemDefinition(
 
 ADAPTIVE = SystemDefinition(
     file="adaptive.ssd", name="subjugator_adaptive",
-    parts=(GUIDANCE, CONTROLLER, plant(PLANT_SCENARIO), adaptive_estimator(0)), links=figure_3(NO_DVL_SENSORS),
+    parts=(GUIDANCE, CONTROLLER, plant(ADAPTIVE_PLANT), adaptive_estimator(0)), links=figure_3(NO_DVL_SENSORS),
     stop_time=STOP_TIME)
 DVL = SystemDefinition(
     file="dvl.ssd", name="subjugator_dvl",

@@ -185,10 +185,11 @@ def test_precise_sensors_keep_p_positive_definite() -> None:
     np.testing.assert_array_equal(ekf.P, ekf.P.T)
 
 
-def test_the_no_dvl_preset_uses_the_paper_ekfs_process_noise() -> None:
+def test_the_default_config_has_the_paper_ekfs_process_noise() -> None:
     pytest.importorskip("pythonfmu")
     from subjugator.fmus.estimator.ekf_fmu import PROCESS_NOISE
     assert adaptive_kalman.PAPER_PROCESS_NOISE == PROCESS_NOISE
+    assert adaptive_kalman.AdaptiveConfig(name="plain").process_noise == PROCESS_NOISE
 
 
 def _fly(ekf: AdaptiveEKF, forces: np.ndarray, fuse: np.ndarray, steps: int, rng) -> None:

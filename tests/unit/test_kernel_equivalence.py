@@ -149,17 +149,20 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
         x = np.concatenate((state, rng.normal(0.0, 40.0, 6)))
         target = rng.normal(0.0, 40.0, 6)
         lag = float(rng.choice([0.0, 0.1]))
+        propeller_on = bool(rng.integers(0, 2))
+        propeller = np.array([0.033, 1e-3]) if propeller_on else np.zeros(0)     # C_q / J, C_t
         disturbance = rng.normal(0.0, 5.0, 6)
         arguments = (model.allocation, disturbance, model.drag, model.linear_damping, model.mass_inverse,
                      model.m_rb, model.added_mass, model.coriolis, model.restoring, current)
-        flags = rng.integers(0, 2, 7)
-        settings = np.concatenate(([130.0, float(rng.choice([0.0, 2.0])), float(rng.choice([1.0, 0.8])), 0.005,
-                                    lag, 0.999, 0.002, 1e-4, 2e-4, 0.1, -0.05], rng.uniform(0.0, 5.0, 6)))
+        flags = rng.integers(0, 2, 8)
+        flags[7] = int(propeller_on)
+        settings = np.array([130.0, float(rng.choice([0.0, 2.0])), float(rng.choice([1.0, 0.8])), 0.005,
+                             lag, 0.999, 0.002, 1e-4, 2e-4, 0.1, -0.05, 0.033, 1e-3])
         environment = rng.normal(0.0, 0.01, 6)
         positions = (MEASURED_INDEX.astype(np.int64), ANGLE_MEASUREMENTS.astype(np.int64))
         biased = np.array([2, 3, 4, 7], dtype=np.int64)
         noise_std, noise = rng.uniform(0.0, 0.05, 8), rng.standard_normal(8)
-        step = (x, 1.4 * target, 2, settings, flags, environment, rng.standard_normal(6), rng.standard_normal(2),
+        step = (x, 1.4 * target, 2, settings, flags, environment, rng.normal(0.0, 5.0, 6), rng.standard_normal(2),
                 rng.standard_normal(4), noise, current, model.allocation, model.drag, model.linear_damping,
                 dynamics.inverse_mass, model.mass_inverse, model.m_rb, model.added_mass, model.coriolis,
                 model.restoring, noise_std, *positions, biased)
@@ -169,8 +172,8 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
         sampling = (float(rng.uniform(0.0, 1.0)), periods, rng.integers(1, 20, 6), rng.normal(0.0, 1.0, 8),
                     rng.integers(0, 50, 6), uniform, rng.uniform(0.0, 0.3, 6), group_of)
         step = step + sampling
-        return [("effects_derivative", (x, target, lag, *arguments)),
-                ("effects_rk4", (x, target, 0.005, 3, lag, *arguments)),
+        return [("effects_derivative", (x, target, lag, propeller, *arguments)),
+                ("effects_rk4", (x, target, 0.005, 3, lag, propeller, *arguments)),
                 ("effects_step", step),
                 ("sample_groups", (noise, *sampling[:7], group_of, int(flags[6]))),
                 ("measurements", (state, environment, noise_std, noise, *positions, biased, int(flags[5])))]
