@@ -32,15 +32,25 @@ def _run(system: str, parameters: dict, stop_time: float) -> dict:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
+#: adaptive.ssd's plant with its unmodelled forces switched off (the paper's plant physics).
+NO_DISTURBANCE = {f"plant.disturbance_std_{d}": 0.0 for d in "uvwpqr"}
+
+
 def test_the_adaptive_filter_learns_the_global_scale() -> None:
+    """On adaptive.ssd as it is, with its plant's unmodelled forces (1 N, 0.2 N.m), the
+    unmeasured x-y position drifts (0.13-0.29 m after 40 s) and the filter says so (NEES
+    below 36); without them (the paper's plant physics, as paper.ssd's plant)
+    the scale learnt is worth a position error under 0.1 m, a fifth of the paper EKF's."""
     run = _run("adaptive", {"plant.hydro_scale": 4.0}, 40.0)
     last = run["last"]
     assert abs(last["estimator.log_scale"] - math.log(4.0)) < 3 * last["estimator.sigma_log_scale"] + 1e-3
     assert last["estimator.sigma_log_scale"] < 0.01
-    assert run["metrics"]["final_error_m"] < 0.1
     assert run["metrics"]["nees_max"] < 36.0
+    assert run["metrics"]["final_error_m"] < 0.3          # seeds 0-2: 0.13, 0.28, 0.29 m
+    quiet = _run("adaptive", {"plant.hydro_scale": 4.0, **NO_DISTURBANCE}, 40.0)
+    assert quiet["metrics"]["final_error_m"] < 0.1
     paper = _run("paper", {"plant.hydro_scale": 4.0}, 40.0)
-    assert paper["metrics"]["final_error_m"] > 5 * run["metrics"]["final_error_m"]
+    assert paper["metrics"]["final_error_m"] > 5 * quiet["metrics"]["final_error_m"]
 
 
 def test_with_the_dvl_the_surge_drag_is_observable() -> None:
