@@ -49,8 +49,8 @@ from .sliding_mode import body_frame_errors, contract_inputs
 #: Jacobi master (``scale``: 610 and 467; clipped: 609 and 458), the heading still
 #: 10 deg off until 9.4 s (the yaw loop is weak).
 #: The angular loops were not tuned: K_p = 20 N.m/rad and K_d = 20 N.m.s/rad give,
-#: with the nominal inertias (32.2, 5.1, 30.5 kg m^2), natural frequencies of
-#: 0.8, 2.0, 0.8 rad/s and damping ratios 0.39, 0.99, 0.40 (roll, pitch, yaw).
+#: with the nominal inertias (5.1, 32.2, 30.5 kg m^2), natural frequencies of
+#: 2.0, 0.8, 0.8 rad/s and damping ratios 0.99, 0.39, 0.40 (roll, pitch, yaw).
 #: K_p: N/m (u v w), N.m/rad (p q r).
 KP = (3200.0, 3200.0, 3200.0, 20.0, 20.0, 20.0)
 #: K_d: N.s/m (u v w), N.m.s/rad (p q r).

@@ -40,7 +40,7 @@
 /* Nominal mass-matrix diagonal M of eq 10 (rigid body + added mass), kg and
  * kg m^2: repr() of vehicle.mass_matrix_diagonal(NOMINAL). */
 static const double MASS_DIAGONAL[6] = {83.43737667822214, 114.87695742602041, 114.87695742602041,
-                                        32.19513508130757, 5.078332037814626, 30.50724346965829};
+                                        5.078332037814626, 32.19513508130757, 30.50724346965829};
 /* Closed-loop natural frequency per axis, rad/s (chosen here, once): 1 rad/s
  * in translation keeps the 7 m initial error of the paper's scenario within
  * the thrust limit for most of the approach; 2 rad/s in rotation keeps the
