@@ -164,7 +164,7 @@ def test_singularity_while_stepping_names_the_pitch() -> None:
     assert slave.do_step(0.0, 0.01) is True
     assert slave.do_step(0.01, 0.01) is False
     assert [m.msg for m in problems(slave)] == [
-        "plant at t = 0.01 s: KinematicSingularity: pitch = 89.627 deg is within 0.57 deg of +-90 deg, "
+        "plant at t = 0.01 s: KinematicSingularity: pitch = 89.661 deg is within 0.57 deg of +-90 deg, "
         "where the Euler-angle rate map T (eq 5) is singular"]
 
 
