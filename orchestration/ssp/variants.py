@@ -16,13 +16,18 @@ from subjugator.ssp.model import SystemStructure, parse_value
 def variant(system: SystemStructure, *, parameters: Mapping[str, str] | None = None,
             replacements: Mapping[str, Path] | None = None, step_size: float | None = None) -> SystemStructure:
     """``system`` with absolute FMU sources, ``replacements`` in place of its FMUs, each
-    ``component.variable=text`` bound (typed by the FMU's variable), and ``step_size``."""
+    ``component.variable=text`` bound (typed by the FMU's variable), and ``step_size``.
+
+    A replacement's parameters are its own: the file's bindings it has no variable for are
+    dropped, as ``run --replace`` drops them (engine/manipulators.system_bindings)."""
     components = {c.name: dataclasses.replace(c, source=str(system.source_path(c)), parameters=dict(c.parameters))
                   for c in system.components}
     for name, path in (replacements or {}).items():
         if name not in components:
             raise ReplacementError(f"replacement names no component of the system: {name}")
         components[name].source = str(Path(path).resolve())
+        declared = {v.name for v in read_model_description(components[name].source, validate=False).modelVariables}
+        components[name].parameters = {k: v for k, v in components[name].parameters.items() if k in declared}
     for qualified, text in (parameters or {}).items():
         name, _, variable = qualified.partition(".")
         if name not in components or not variable:
