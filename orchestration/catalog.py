@@ -17,7 +17,7 @@ class FmuSource:
     """Where one FMU's model class lives in ``fmus/``."""
 
     model_identifier: str
-    role: str                  # sub-package of fmus/: plant, controller, estimator, guidance
+    role: str                  # sub-package of fmus/: plant, controller, estimator, guidance, sensor
     modules: tuple[str, ...]   # its modules that the FMU needs; the first holds the class
     class_name: str
     aliases: tuple[str, ...] = ()
@@ -48,6 +48,14 @@ FMU_SOURCES: tuple[FmuSource, ...] = (
     FmuSource("SubjugatorEKF", "estimator", ("ekf_fmu", "kalman"), "SubjugatorEKF", ("ekf",)),
     FmuSource("SubjugatorAdaptiveEKF", "estimator", ("adaptive_ekf_fmu", "adaptive_kalman"),
               "SubjugatorAdaptiveEKF", ("adaptive",)),
+    FmuSource("SubjugatorGyro", "sensor", ("inertial_fmu",), "SubjugatorGyro", ("gyro",)),
+    FmuSource("SubjugatorCompass", "sensor", ("inertial_fmu",), "SubjugatorCompass", ("compass",)),
+    FmuSource("SubjugatorTilt", "sensor", ("inertial_fmu",), "SubjugatorTilt", ("tilt",)),
+    FmuSource("SubjugatorDepth", "sensor", ("depth_fmu",), "SubjugatorDepth", ("depth",)),
+    FmuSource("SubjugatorDVL", "sensor", ("dvl_fmu",), "SubjugatorDVL", ("dvl",)),
+    FmuSource("SubjugatorUSBL", "sensor", ("acoustic_fmu",), "SubjugatorUSBL", ("usbl",)),
+    FmuSource("SubjugatorLBL", "sensor", ("acoustic_fmu",), "SubjugatorLBL", ("lbl",)),
+    FmuSource("SubjugatorGPS", "sensor", ("gps_fmu",), "SubjugatorGPS", ("gps",)),
 )
 
 #: The FMU that plays each role of Figure 3 in the project's systems.

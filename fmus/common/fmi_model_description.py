@@ -43,6 +43,9 @@ UNIT_EXPONENTS: dict[str, dict[str, int]] = {
     "N": {"kg": 1, "m": 1, "s": -2},
     "N.m": {"kg": 1, "m": 2, "s": -2},
     "kg": {"kg": 1},
+    "Pa": {"kg": 1, "m": -1, "s": -2},
+    "Pa2/s": {"kg": 2, "m": -2, "s": -5},
+    "kg/m3": {"kg": 1, "m": -3},
     "kg/m": {"kg": 1, "m": -1},
     "kg.m2": {"kg": 1, "m": 2},
     # PD gains (fmus/controller/pd_fmu.py): stiffness and damping per axis.

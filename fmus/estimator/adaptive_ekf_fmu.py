@@ -12,7 +12,13 @@ multi-rate sensors and dropouts need nothing more, and a counter, unlike a pulse
 survives any communication step.  A counter left unconnected keeps its start value
 -1, which means "a new sample at every step" (a plant without counters, as the
 paper's).  The DVL is fused only when new and ``dvl_valid`` is 1; unconnected,
-``dvl_valid`` stays 0 and the filter runs without it.
+``dvl_valid`` stays 0 and the filter runs without it.  A sensor group the system does not
+connect at all is switched off by ``fuse_<group>`` = 0 (a system without a heave sensor).
+
+Absolute position fixes (USBL, LBL, GPS: fmus/estimator/aiding_ports.py) are fused when
+their counter changes, at their stamped instant (fmus/estimator/delayed_fusion.py:
+stored states and re-propagation), each gated by its NIS; the fused and gated counts
+are outputs.
 """
 from __future__ import annotations
 
@@ -24,8 +30,12 @@ from ..common.fmi_slave import ModelError
 from ..common.kinematics import rigid_body_kernel
 from ..common.vehicle import STATE_MEANINGS, STATE_NAMES, STATE_UNITS
 from ..common.vehicle_parameters_fmu import vehicle_parameters
+from ..common.measurement import SENSOR_GROUPS
 from .adaptive_kalman import AUGMENTED_MEANINGS, AUGMENTED_UNITS, PRESETS, ROW_GROUP, AdaptiveEKF, adaptive_flow_kernel
+from .aiding_ports import AidingPorts
+from .delayed_fusion import DelayedFusion
 from .estimator_fmu import EstimatorFmu
+from .position_aiding import AidingCounts, Fix
 
 #: Standard deviation of one DVL velocity component per ping (m/s): the single-ping
 #: precision class of 600 kHz-1.2 MHz bottom-tracking DVLs (e.g. Nortek DVL1000,
@@ -82,6 +92,10 @@ class SubjugatorAdaptiveEKF(EstimatorFmu):
              for n in STATE_NAMES])
         self.initial_std = self.declare_initial_std()
         self.vehicle = self.declare_nominal_vehicle()
+        for group in SENSOR_GROUPS:
+            self.declare_integer(f"fuse_{group}", 1, f"1: fuse the {group} sensor's samples; 0: the system has "
+                                 f"no {group} sensor (its inputs are ignored)")
+        self.aiding = AidingPorts(self)
         ports = self.ports
         blocks = (ports.estimate, ports.variance, self.correlation_output, self.augmented_output,
                   self.augmented_sigma_output, self.nis_output)
@@ -93,6 +107,7 @@ class SubjugatorAdaptiveEKF(EstimatorFmu):
         self._counts = slice(ports.counts.start, ports.counts.stop)
         self._valid = ports.dvl_valid.start
         self._nis_dim = self.nis_dim_output.start
+        self._aiding_counts = slice(self.aiding.counts.start, self.aiding.counts.stop)
 
     def build_filter(self) -> AdaptiveEKF:
         if self.preset >= len(PRESETS):
@@ -105,9 +120,14 @@ class SubjugatorAdaptiveEKF(EstimatorFmu):
 
     def setup(self) -> None:
         self.seen = self.ports.counts.get().tolist()
+        self.enabled = np.array([getattr(self, f"fuse_{g}") == 1 for g in SENSOR_GROUPS] + [True])
+        self.aiding_model = self.aiding.model()
+        self.aiding_seen = self.aiding.counts.get().tolist()
+        self.aiding_counts = AidingCounts()
         #: The filter's rows to fuse (AdaptiveEKF.rows) for each step's key (see step): a few recur.
         self._fuse: dict[tuple, tuple] = {}
         super().setup()
+        self.fusion = DelayedFusion(self.filter, self.aiding.horizon.get_floats()[0])
 
     def step(self, current_time: float, step_size: float) -> None:
         integers = self._integer
@@ -123,16 +143,41 @@ class SubjugatorAdaptiveEKF(EstimatorFmu):
             changed, valid, negative = key
             new = np.array(changed) | np.array(negative or [False] * len(changed))
             new[-1] &= valid
+            new &= self.enabled
             rows = self._fuse[key] = self.filter.rows(new.take(ROW_GROUPS))
         inputs = self.ports.inputs.get()
-        self.filter.step(inputs[self._forces_at:], inputs[:self._forces_at], rows, step_size)
+        self.fusion.step(current_time + step_size, inputs[self._forces_at:], inputs[:self._forces_at], rows,
+                         step_size)
+        counts = integers[self._aiding_counts]
+        if counts != self.aiding_seen:
+            self._fuse_aiding(counts, current_time, step_size)
         self.publish()
+
+    def _fuse_aiding(self, counts: list[int], current_time: float, step_size: float) -> None:
+        """The new USBL, LBL and GPS fixes, each fused at its stamp."""
+        a, model, tally = self.aiding, self.aiding_model, self.aiding_counts
+        new_usbl, new_lbl, new_gps = (c != s for c, s in zip(counts, self.aiding_seen))
+        self.aiding_seen = counts
+        fixes = []
+        if new_usbl:
+            values = a.usbl.get()
+            fixes.append((values[3], Fix("usbl", model, values[:3], tally)))
+        if new_lbl:
+            values = a.lbl.get()
+            fixes.append((values[-1], Fix("lbl", model, values[:-1], tally, a.lbl_valid.get() == 1)))
+        if new_gps:
+            values = a.gps.get()
+            fixes.append((values[2], Fix("gps", model, values[:2], tally)))
+        for stamp, fix in sorted(fixes, key=lambda f: f[0]):
+            self.fusion.fuse(float(stamp), fix, current_time, step_size)
 
     def internal_state(self) -> dict:
         ekf = self.filter
         return {"x": ekf.x.tolist(), "P": ekf.P.tolist(), "thrust": ekf.thrust.tolist(),
                 "seen": [int(c) for c in self.seen], "nis": ekf.nis, "nis_dim": ekf.nis_dim,
-                "sensitivity": ekf.sensitivity.tolist() if ekf.n_consider else []}
+                "sensitivity": ekf.sensitivity.tolist() if ekf.n_consider else [],
+                "aiding_seen": list(self.aiding_seen), "fused": dict(self.aiding_counts.fused),
+                "gated": dict(self.aiding_counts.gated)}
 
     def restore_internal_state(self, state: dict) -> None:
         ekf = self.filter
@@ -141,6 +186,8 @@ class SubjugatorAdaptiveEKF(EstimatorFmu):
         ekf.thrust = np.array(state["thrust"], dtype=float)
         ekf.nis, ekf.nis_dim = float(state["nis"]), int(state["nis_dim"])
         self.seen = [int(c) for c in state["seen"]]
+        self.aiding_seen = [int(c) for c in state["aiding_seen"]]
+        self.aiding_counts = AidingCounts(dict(state["fused"]), dict(state["gated"]))
         if ekf.n_consider:
             ekf.sensitivity = np.array(state["sensitivity"], dtype=float).reshape(ekf.n, ekf.n_consider)
         ekf.outputs = ekf.current_outputs()
@@ -150,3 +197,7 @@ class SubjugatorAdaptiveEKF(EstimatorFmu):
         kernel's output order), and nis_dim."""
         self.published.set_floats(self.filter.outputs.tolist())
         self._integer[self._nis_dim] = self.filter.nis_dim
+        tally = getattr(self, "aiding_counts", None)
+        if tally is not None:
+            self.aiding.outcome.set_ints([getattr(tally, what)[s] for s in ("usbl", "lbl", "gps")
+                                          for what in ("fused", "gated")])

@@ -49,6 +49,9 @@ FRAME_RULES: tuple[tuple[str, str], ...] = (
     (r"(?:x|y|z|roll|pitch|yaw)_d(?:_dot|_ddot)?", WORLD),
     (r"current_(?:true_)?(?:north|east|down)", WORLD),
     (r"(?:applied_|thrust_)?f_(?:xL|xR|yT|yB|zF|zB)", MOTOR),
+    # the position sensors' fixes and the positions they are taken from
+    (r"usbl_(?:range|bearing|elevation)|lbl_range_\d|gps_(?:north|east)|dvl_altitude", WORLD),
+    (r"(?:usbl_)?transceiver_(?:north|east|down)|(?:lbl_)?beacon_\d_(?:north|east|down)", WORLD),
 )
 FRAME_MEANINGS = {
     WORLD: "North-East-Down, fixed to the earth (x north, y east, z down); Euler angles "

@@ -10,12 +10,14 @@ to systems/ (.builder) and a test checks that the committed files match.
   the mission guidance (fmus/guidance/mission_fmu.py) flying a mission of
   fmus/guidance/mission.py EXAMPLES, bound as its inline JSON so that the file says
   what it flies;
-* ``adaptive.ssd``, ``dvl.ssd``, ``realistic.ssd``: the loop on a vehicle that is not
-  its filter's model, SubjugatorAdaptiveEKF in place of the paper's EKF with the
-  plant's sample counters connected, each plant with the unmodelled forces and moments
-  of ``subjugator.fmus.common.plant_effects.PROCESS_NOISE``: no DVL (preset 0); the plant's DVL on
-  and connected (preset 1); every plant effect at the plausible levels of
-  ``subjugator.fmus.common.plant_effects.REALISTIC`` plus a 0.1 m/s current, DVL, preset 2.
+* ``adaptive.ssd``, ``dvl.ssd``, ``realistic.ssd``, ``usbl.ssd``, ``lbl.ssd``: the loop on
+  a vehicle that is not its filter's model, SubjugatorAdaptiveEKF in place of the paper's
+  EKF, the sensors FMUs of their own reading the plant's true state
+  (orchestration/systems/sensor_systems.py says which sensors each has and what they
+  observe): no DVL (preset 0); a DVL (preset 1); every plant effect at the plausible
+  levels of ``subjugator.fmus.common.plant_effects.REALISTIC`` plus a 0.1 m/s current, DVL, preset 2;
+  a USBL or four LBL beacons in place of the DVL in a 0.2 m/s current, preset 2.  Each plant
+  has the unmodelled forces and moments of ``subjugator.fmus.common.plant_effects.PROCESS_NOISE``.
   Each estimator starts from the plant's initial state plus ``INITIAL_OFFSET``.
 
 A new system is one more SystemDefinition in ``SYSTEMS``.
@@ -34,6 +36,8 @@ from subjugator.fmus.guidance.mission import EXAMPLES
 from subjugator.catalog import DEFAULT_FMUS
 
 from .definition import Link, Part, SystemDefinition
+from .sensor_systems import (BASE_SET, IDEAL_ATTITUDE, IDEAL_DVL, REALISTIC_SENSORS, REALISTIC_VEHICLE, current,
+                             estimator_switches, sensor_loop, sensor_parts)
 
 # ------------------------------------------------------------------ Figure 3
 #: The scenario of paper IV.B, bound in the system file (the FMUs' defaults agree).
@@ -78,17 +82,9 @@ def mission_guidance(example: str) -> Part:
 INITIAL_OFFSET = (0.005, -0.005, 0.005, 0.002, -0.002, 0.002, 0.03, -0.03, 0.05, 0.01, -0.01, 0.02)
 #: The realistic current: 0.1 m/s setting 30 deg east of north (NED, m/s).
 REALISTIC_CURRENT = (0.1 * math.cos(math.radians(30.0)), 0.1 * math.sin(math.radians(30.0)), 0.0)
-#: The plant's sensor sample counters but the DVL's, which only the DVL systems connect.
-SENSOR_COUNTERS = tuple(c for c in COUNTER_NAMES if c != "count_dvl")
-NO_DVL_SENSORS = MEASUREMENT_NAMES + SENSOR_COUNTERS
-DVL_SENSORS = NO_DVL_SENSORS + DVL_NAMES + ("dvl_valid", "count_dvl")
-
 #: The plants of the adaptive-estimator systems: unmodelled forces and moments
 #: (plant_effects.PROCESS_NOISE, the Gauss-Markov disturbance each preset's Q derives from).
 ADAPTIVE_PLANT = {**PLANT_SCENARIO, **PROCESS_NOISE}
-DVL_PLANT = {**ADAPTIVE_PLANT, "dvl": 1}
-REALISTIC_PLANT = {**DVL_PLANT, **{name: value for name, (value, _) in REALISTIC.items()},
-                   **{f"current_{axis}": c for axis, c in zip(("north", "east", "down"), REALISTIC_CURRENT)}}
 
 
 def plant(parameters: dict) -> Part:
@@ -96,11 +92,21 @@ def plant(parameters: dict) -> Part:
     return Part("plant", DEFAULT_FMUS["plant"], parameters)
 
 
-def adaptive_estimator(preset: int) -> Part:
+def adaptive_estimator(preset: int, sensors: tuple[str, ...]) -> Part:
     """SubjugatorAdaptiveEKF in ``preset`` (fmus/estimator/adaptive_kalman.py PRESETS),
-    started off the truth by INITIAL_OFFSET."""
+    started off the truth by INITIAL_OFFSET, fusing the groups ``sensors`` provide."""
     offsets = {f"initial_offset_{n}": o for n, o in zip(STATE_NAMES, INITIAL_OFFSET)}
-    return Part("estimator", "SubjugatorAdaptiveEKF", {"preset": preset, **offsets})
+    return Part("estimator", "SubjugatorAdaptiveEKF", {"preset": preset, **estimator_switches(sensors), **offsets})
+
+
+def sensor_system(file: str, name: str, plant_parameters: dict, sensors: tuple[str, ...], levels: dict,
+                  preset: int) -> SystemDefinition:
+    """The circle flown by ``plant_parameters``' plant with the sensor FMUs ``sensors``."""
+    return SystemDefinition(
+        file=file, name=name,
+        parts=(GUIDANCE, CONTROLLER, plant(plant_parameters), *sensor_parts(sensors, levels),
+               adaptive_estimator(preset, sensors)),
+        links=sensor_loop(REFERENCE, sensors), stop_time=STOP_TIME)
 
 
 # ------------------------------------------------------------------ the systems
@@ -130,19 +136,18 @@ SURVEY = SystemDefinition(
     file="survey.ssd", name="subjugator_survey",
     parts=(mission_guidance("lawnmower"), CONTROLLER, PAPER_PLANT, ESTIMATOR), links=figure_3(), stop_time=250.0)
 
-ADAPTIVE = SystemDefinition(
-    file="adaptive.ssd", name="subjugator_adaptive",
-    parts=(GUIDANCE, CONTROLLER, plant(ADAPTIVE_PLANT), adaptive_estimator(0)), links=figure_3(NO_DVL_SENSORS),
-    stop_time=STOP_TIME)
-DVL = SystemDefinition(
-    file="dvl.ssd", name="subjugator_dvl",
-    parts=(GUIDANCE, CONTROLLER, plant(DVL_PLANT), adaptive_estimator(1)), links=figure_3(DVL_SENSORS),
-    stop_time=STOP_TIME)
-REALISTIC_SYSTEM = SystemDefinition(
-    file="realistic.ssd", name="subjugator_realistic",
-    parts=(GUIDANCE, CONTROLLER, plant(REALISTIC_PLANT), adaptive_estimator(2)), links=figure_3(DVL_SENSORS),
-    stop_time=STOP_TIME)
+ADAPTIVE = sensor_system("adaptive.ssd", "subjugator_adaptive", ADAPTIVE_PLANT, BASE_SET, IDEAL_ATTITUDE, 0)
+DVL = sensor_system("dvl.ssd", "subjugator_dvl", ADAPTIVE_PLANT, BASE_SET + ("dvl",),
+                    {**IDEAL_ATTITUDE, "dvl": IDEAL_DVL}, 1)
+REALISTIC_PLANT = {**ADAPTIVE_PLANT, **REALISTIC_VEHICLE,
+                   **{f"current_{axis}": c for axis, c in zip(("north", "east", "down"), REALISTIC_CURRENT)}}
+REALISTIC_SYSTEM = sensor_system("realistic.ssd", "subjugator_realistic", REALISTIC_PLANT, BASE_SET + ("dvl",),
+                                 REALISTIC_SENSORS, 2)
+#: The position-aided systems' plant: the realistic vehicle in a 0.2 m/s current.
+AIDED_PLANT = {**ADAPTIVE_PLANT, **REALISTIC_VEHICLE, **current(0.2)}
+USBL = sensor_system("usbl.ssd", "subjugator_usbl", AIDED_PLANT, BASE_SET + ("usbl",), REALISTIC_SENSORS, 2)
+LBL = sensor_system("lbl.ssd", "subjugator_lbl", AIDED_PLANT, BASE_SET + ("lbl",), REALISTIC_SENSORS, 2)
 
 #: Every project system, in the order ``subjugator systems`` writes them.
 SYSTEMS: tuple[SystemDefinition, ...] = (PAPER, TRUTH_FEEDBACK, SQUARE, STATION_KEEPING, DEPTH_STEPS, SURVEY,
-                                         ADAPTIVE, DVL, REALISTIC_SYSTEM)
+                                         ADAPTIVE, DVL, REALISTIC_SYSTEM, USBL, LBL)

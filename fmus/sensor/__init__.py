@@ -1,0 +1,1 @@
+"""The sensor FMUs: each reads only the plant's true state (the minimal plant contract)."""
