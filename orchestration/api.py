@@ -118,3 +118,10 @@ def simulate(system: str | Path | SystemStructure = "paper", *, parameters: Mapp
                               parameters=parameters, replacements=replacements, bounds=bounds, observers=observers,
                               library=project_fmus())
     return Run(simulation.run())
+
+
+def observability() -> list:
+    """The local observability of each sensor set along the nominal circle (rank, smallest
+    singular values, unobservable directions; orchestration/studies/observability.py)."""
+    from subjugator.studies.observability import analyse
+    return analyse()

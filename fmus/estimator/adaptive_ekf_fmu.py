@@ -15,7 +15,7 @@ paper's).  The DVL is fused only when new and ``dvl_valid`` is 1; unconnected,
 ``dvl_valid`` stays 0 and the filter runs without it.  A sensor group the system does not
 connect at all is switched off by ``fuse_<group>`` = 0 (a system without a heave sensor).
 
-Absolute position fixes (USBL, LBL, GPS: fmus/estimator/aiding_ports.py) are fused when
+Absolute position fixes (USBL, LBL, GPS: fmus/estimator/aiding_ports_fmu.py) are fused when
 their counter changes, at their stamped instant (fmus/estimator/delayed_fusion.py:
 stored states and re-propagation), each gated by its NIS; the fused and gated counts
 are outputs.
@@ -32,7 +32,7 @@ from ..common.vehicle import STATE_MEANINGS, STATE_NAMES, STATE_UNITS
 from ..common.vehicle_parameters_fmu import vehicle_parameters
 from ..common.measurement import SENSOR_GROUPS
 from .adaptive_kalman import AUGMENTED_MEANINGS, AUGMENTED_UNITS, PRESETS, ROW_GROUP, AdaptiveEKF, adaptive_flow_kernel
-from .aiding_ports import AidingPorts
+from .aiding_ports_fmu import AidingPorts
 from .delayed_fusion import DelayedFusion
 from .estimator_fmu import EstimatorFmu
 from .position_aiding import AidingCounts, Fix

@@ -165,6 +165,8 @@ NO_DVL_AXIS_DRAG_STD = 0.2
 #: without a DVL, so the surge and sway drag log scales are consider parameters: the
 #: estimate and its gain are those of the 13-state filter, and the published covariance
 #: adds what those unknown drags do to the error (``AdaptiveEKF.reported_covariance``).
+#: Observability (docs/observability.md, gyro+tilt+compass+depth): north and east, surge and
+#: sway velocity and the current are unobservable, and heading only with the compass bias.
 NO_DVL = AdaptiveConfig(name="no_dvl", consider_drag=("u", "v"), consider_drag_std=NO_DVL_AXIS_DRAG_STD,
                         process_noise=DISTURBANCE_Q)
 #: Preset 1, with a DVL: drag scales estimated (prior a factor 1.65), added-mass scales
@@ -172,6 +174,9 @@ NO_DVL = AdaptiveConfig(name="no_dvl", consider_drag=("u", "v"), consider_drag_s
 #: DISTURBANCE_Q derived as preset 0's, and a 20 % thrust uncertainty (the thrust-
 #: proportional term of design choice 3: the learning transient, in which the model's
 #: force is off in proportion to the thrust).
+#: Observability (docs/observability.md, +DVL): north and east stay unobservable (their drift
+#: is bounded only by the DVL's noise), and heading only with the compass bias; the current is
+#: observable.
 DVL = AdaptiveConfig(
     name="dvl", scales=SPLIT_SCALES, scale_std=(0.5,) * 4 + (0.2,) * 4,
     consider_states=tuple(s[0] for s in SPLIT_SCALES if s[1] == "added"),
@@ -182,6 +187,9 @@ DVL = AdaptiveConfig(
 #: and pitch, Fossen's Coriolis terms, a datasheet thruster lag of 0.08 s; Q =
 #: DISTURBANCE_Q derived as preset 0's, the thrust uncertainty covering the thrusters'
 #: dead zone, reverse asymmetry and lag error.
+#: Observability (docs/observability.md): with a DVL as preset 1; with a USBL, LBL or GPS fix
+#: (usbl.ssd, lbl.ssd) every state, the compass bias included; surge and sway velocity only
+#: weakly (their errors decay within a second, through the drag, before a fix sees them).
 REALISTIC = AdaptiveConfig(
     name="realistic", scales=SPLIT_SCALES, scale_std=(0.5,) * 4 + (0.2,) * 4,
     consider_states=("compass_bias",) + tuple(s[0] for s in SPLIT_SCALES if s[1] == "added"),

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from subjugator.fmus.common.vehicle import MOTOR_MEANINGS, MOTOR_NAMES, NOMINAL, THRUST_MAX, allocation_matrix
 from subjugator.catalog import aliases
+from subjugator.systems import plant_contract
 from subjugator.paths import SYSTEMS_DIRECTORY
 from subjugator.ssp import read_ssd
 
@@ -118,4 +119,5 @@ def guidance_geometry() -> list[str]:
 
 
 def contract_lines() -> list[str]:
-    return replacement_rules() + connected_connectors() + thruster_map() + guidance_geometry()
+    return (plant_contract.contract_lines() + replacement_rules() + connected_connectors() + thruster_map()
+            + guidance_geometry())

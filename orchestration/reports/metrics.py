@@ -291,6 +291,11 @@ def compute_metrics(result: RunResult, tracking_bound: float = TRACKING_BOUND_M,
     for column in result.columns:        # counters of a hardware-in-the-loop proxy, at the end of the run
         if column.endswith(HIL_COUNTERS) and len(time):
             metrics[column] = int(result.column(column)[-1])
+    # the estimator's position fixes fused and gated (NIS outliers), per aiding sensor, at the end of the run
+    fixes = {what: {c.removeprefix(f"estimator.{what}_"): int(result.column(c)[-1]) for c in result.columns
+                    if c.startswith(f"estimator.{what}_")} for what in ("fused", "gated")}
+    if fixes["fused"] and len(time):
+        metrics["fixes_fused"], metrics["fixes_gated"] = fixes["fused"], fixes["gated"]
     if unavailable and len(time) >= 2:
         metrics["unavailable"] = {name: f"needs {', '.join(missing)}" for name, missing in unavailable.items()}
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in metrics.items()}

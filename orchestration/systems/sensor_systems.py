@@ -4,20 +4,22 @@ plant_contract.py) and each sensor reads its part of the true state.  A system h
 the plant, a sensor suite and the adaptive EKF; adding, removing or replacing a sensor
 is one part and its two links, and never touches the plant.
 
-Sensor sets (docs/observability.md tabulates what each observes):
+Sensor sets (docs/observability.md tabulates what each observes, computed by
+orchestration/studies/observability.py):
 
 * ``adaptive.ssd``: gyro, compass, tilt, pressure depth; paper physics; preset 0.
-  Observable: everything but north, east (and, with a current, the current).
-* ``dvl.ssd``: the same plus a DVL; preset 1.  Observable: everything but north and east:
-  their drift is bounded only by the DVL's velocity noise.
+  Unobservable: north and east, surge and sway velocity, the current, and heading apart
+  from the compass bias.
+* ``dvl.ssd``: the same plus a DVL; preset 1.  Unobservable: north and east, and heading
+  apart from the compass bias; the current is observable.
 * ``realistic.ssd``: the DVL set at the realistic levels (rates, biases, dropouts, lock
   loss), every plant effect of plant_effects.REALISTIC and a 0.1 m/s current; preset 2.
-  Observable: as dvl.ssd; the compass bias only through the dynamics' coupling.
+  Observable as dvl.ssd.
 * ``usbl.ssd``: the realistic plant in a 0.2 m/s current, no DVL, a USBL at 1 Hz with a
-  1 s latency and 5 % multipath outliers; preset 2.  Observable: every state, the
-  current and the compass bias included (position fixes tie the heading to the track).
-* ``lbl.ssd``: as usbl.ssd with four LBL beacons in place of the USBL.  Observable:
-  every state.
+  1 s latency and 5 % multipath outliers; preset 2.  Every state observable (surge and
+  sway velocity weakly).
+* ``lbl.ssd``: as usbl.ssd with four LBL beacons in place of the USBL.  Every state
+  observable (surge and sway velocity weakly).
 """
 from __future__ import annotations
 
