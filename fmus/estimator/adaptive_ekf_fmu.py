@@ -177,7 +177,7 @@ class SubjugatorAdaptiveEKF(EstimatorFmu):
                 "seen": [int(c) for c in self.seen], "nis": ekf.nis, "nis_dim": ekf.nis_dim,
                 "sensitivity": ekf.sensitivity.tolist() if ekf.n_consider else [],
                 "aiding_seen": list(self.aiding_seen), "fused": dict(self.aiding_counts.fused),
-                "gated": dict(self.aiding_counts.gated)}
+                "gated": dict(self.aiding_counts.gated), "in_a_row": dict(self.aiding_counts.in_a_row)}
 
     def restore_internal_state(self, state: dict) -> None:
         ekf = self.filter
@@ -187,7 +187,8 @@ class SubjugatorAdaptiveEKF(EstimatorFmu):
         ekf.nis, ekf.nis_dim = float(state["nis"]), int(state["nis_dim"])
         self.seen = [int(c) for c in state["seen"]]
         self.aiding_seen = [int(c) for c in state["aiding_seen"]]
-        self.aiding_counts = AidingCounts(dict(state["fused"]), dict(state["gated"]))
+        self.aiding_counts = AidingCounts(dict(state["fused"]), dict(state["gated"]),
+                                          dict(state["in_a_row"]))
         if ekf.n_consider:
             ekf.sensitivity = np.array(state["sensitivity"], dtype=float).reshape(ekf.n, ekf.n_consider)
         ekf.outputs = ekf.current_outputs()

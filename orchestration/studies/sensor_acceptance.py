@@ -15,8 +15,8 @@ orchestration/studies/realism.py), the estimate's north-east error RMS over t >=
 that RMS in the windows [100, 200) and [200, 300] s (growth), and the gated counts.
 Per case: mean and Student-t 95 % CI of each (orchestration/studies/stats.py), and the
 fraction of time the per-instant ensemble NEES (Bar-Shalom, Li and Kirubarajan 2001,
-section 5.4.2) is inside its two-sided 95 % band chi2(N n)/N.  Writes summary.json and
-summary.md into ``--out``.
+section 5.4.2) is inside its two-sided 95 % band chi2(N n)/N.  Writes each run to ``--out``/runs/ (a
+re-run skips the runs there) and summary.json and summary.md into ``--out``.
 """
 from __future__ import annotations
 
@@ -110,7 +110,7 @@ def summarise(case: str, runs: list[dict]) -> dict:
     return row
 
 
-def markdown(rows: list[dict], seeds: int) -> str:
+def markdown(rows: list[dict], seeds: int | str) -> str:
     def cell(row: dict, key: str) -> str:
         v = row.get(key)
         return "-" if v is None else f"{v['mean']:.3f} [{v['ci95'][0]:.3f}, {v['ci95'][1]:.3f}]"
@@ -138,17 +138,27 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=REPO / "results" / "sensors")
     parser.add_argument("--cases", default=",".join(CASES))
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--summarise", action="store_true",
+                        help="no runs: summarise the runs already in OUT/runs/ (an interrupted study's)")
     args = parser.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
-    plant = build_minimal_plant(args.out)
     cases = args.cases.split(",")
-    jobs = [(case, seed, str(plant)) for case in cases for seed in range(args.seeds)]
-    with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
-        runs = pool.map(run_case, jobs, chunksize=1)
+    runs_folder = args.out / "runs"
+    runs_folder.mkdir(parents=True, exist_ok=True)
+    if not args.summarise:
+        plant = build_minimal_plant(args.out)
+        jobs = [(case, seed, str(plant)) for case in cases for seed in range(args.seeds)
+                if not (runs_folder / f"{case}_{seed}.json").is_file()]           # resumable
+        with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
+            for run in pool.imap(run_case, jobs, chunksize=1):      # each run saved as it ends
+                (runs_folder / f"{run['case']}_{run['seed']}.json").write_text(json.dumps(run))
+                print(json.dumps({k: v for k, v in run.items() if k not in ("time", "nees")}), flush=True)
+        plant.unlink()
+    runs = [json.loads(p.read_text()) for p in sorted(runs_folder.glob("*.json"))]
     rows = [summarise(case, [r for r in runs if r["case"] == case]) for case in cases]
+    rows = [r for r in rows if r["seeds"]]
+    seeds = sorted({r["seeds"] for r in rows})
     (args.out / "summary.json").write_text(json.dumps(rows, indent=2) + "\n")
-    (args.out / "summary.md").write_text(markdown(rows, args.seeds))
-    plant.unlink()
+    (args.out / "summary.md").write_text(markdown(rows, "/".join(map(str, seeds))))
     print((args.out / "summary.md").read_text())
     return 0
 

@@ -16,7 +16,7 @@ from subjugator.systems.definitions import PAPER, PAPER_VEHICLE, REALISTIC_CURRE
 
 
 def test_every_system_has_its_own_file_and_name() -> None:
-    assert len({d.file for d in SYSTEMS}) == len({d.name for d in SYSTEMS}) == len(SYSTEMS) == 9
+    assert len({d.file for d in SYSTEMS}) == len({d.name for d in SYSTEMS}) == len(SYSTEMS) == 11
 
 
 def test_parameters_are_typed_by_the_fmus_declaration() -> None:
@@ -26,9 +26,12 @@ def test_parameters_are_typed_by_the_fmus_declaration() -> None:
     assert paper.component("plant").parameters == {"hydro_scale": ("Real", 1.0), "seed": ("Integer", 0),
                                                    **vehicle}
     assert paper.component("estimator").parameters == paper.component("controller").parameters == vehicle
-    plant = build_system(REALISTIC_SYSTEM).component("plant").parameters
-    assert plant["dvl"] == ("Integer", 1) and plant["coriolis"] == ("Integer", 1)
+    realistic = build_system(REALISTIC_SYSTEM)
+    plant = realistic.component("plant").parameters
+    assert "dvl" not in plant and plant["coriolis"] == ("Integer", 1)    # the DVL is a sensor FMU
     assert plant["current_north"] == ("Real", REALISTIC_CURRENT[0])
+    assert realistic.component("dvl").parameters["period"] == ("Real", 0.2)
+    assert realistic.component("estimator").parameters["fuse_heave"] == ("Integer", 0)
 
 
 def test_the_paper_plant_leaves_its_effect_outputs_undeclared() -> None:
