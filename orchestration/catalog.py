@@ -42,6 +42,7 @@ FMU_SOURCES: tuple[FmuSource, ...] = (
     FmuSource("SubjugatorMission", "guidance", ("mission_fmu", "mission"), "SubjugatorMission", ("mission",)),
     FmuSource("SubjugatorSMC", "controller", ("smc_fmu", "sliding_mode"), "SubjugatorSMC", ("smc",)),
     FmuSource("SubjugatorPD", "controller", ("pd_fmu", "pd_law"), "SubjugatorPD", ("pd",)),
+    FmuSource("SubjugatorFLPD", "controller", ("flpd_fmu", "flpd_law"), "SubjugatorFLPD", ("flpd",)),
     FmuSource("SubjugatorHILProxy", "controller", ("hil_proxy_fmu",), "SubjugatorHILProxy", ("hil",)),
     FmuSource("SubjugatorROS2Proxy", "controller", ("ros2_proxy_fmu",), "SubjugatorROS2Proxy", ("ros2",)),
     FmuSource("SubjugatorPlant", "plant", ("plant_fmu",), "SubjugatorPlant", ("plant",)),

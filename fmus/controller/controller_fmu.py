@@ -78,11 +78,12 @@ class ControllerFmu(SubjugatorSlave):
     component = "controller"
     initial_outputs_use_inputs = True      # setup() runs the law on the inputs
     default_experiment = PAPER_EXPERIMENT
+    default_allocation = DEFAULT_MODE      # the ``allocation`` parameter's start (allocation.py)
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         self.ports = ControllerPorts(self)      # first: the contract's variables, then the parameters
-        self.declare_integer("allocation", DEFAULT_MODE, ALLOCATION_DESCRIPTION)
+        self.declare_integer("allocation", self.default_allocation, ALLOCATION_DESCRIPTION)
 
     def allocation_mode(self) -> int:
         """The ``allocation`` parameter, checked (allocation.py lists the values)."""
