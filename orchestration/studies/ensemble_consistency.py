@@ -139,3 +139,43 @@ def per_set_nis(runs: list[dict]) -> dict[str, dict]:
                       "whiteness": None if white is None else
                       {"rho": list(white.rho), "band": white.band, "white": white.white}}
     return out
+
+
+def consistency_arrays(result) -> dict[str, np.ndarray]:
+    """What a run keeps for the ensemble tests (its analysis, in the run's process): NIS,
+    its dimension, the plant's sample counters and any per-group NIS of the estimator."""
+    kept = {}
+    columns = set(result.columns)
+    for name in ("estimator.nis", "estimator.nis_dim"):
+        if name in columns:
+            kept[name.split(".")[1]] = result.column(name)
+    for group in GROUP_NAMES:
+        for name in (f"plant.count_{group}", f"estimator.nis_{group}", f"estimator.nis_dim_{group}"):
+            if name in columns:
+                kept[name.replace(".", "__")] = result.column(name)
+    return kept
+
+
+def nis_run(arrays: dict[str, np.ndarray]) -> dict | None:
+    """One run's entry for per_set_nis from its kept arrays (None: the estimator gives no NIS)."""
+    groups = {g: (arrays[f"estimator__nis_{g}"], arrays[f"estimator__nis_dim_{g}"]) for g in GROUP_NAMES
+              if f"estimator__nis_{g}" in arrays and f"estimator__nis_dim_{g}" in arrays}
+    if groups:
+        return {"groups": groups}
+    if "nis" not in arrays or "nis_dim" not in arrays:
+        return None
+    counts = {g: arrays[f"plant__count_{g}"] for g in GROUP_NAMES if f"plant__count_{g}" in arrays}
+    return {"labels": fused_labels(counts, arrays["nis_dim"]), "nis": arrays["nis"], "nis_dim": arrays["nis_dim"]}
+
+
+def ensemble_report(nees_runs: list[np.ndarray], nees_dim: int, nis_runs: list[dict | None]) -> dict:
+    """Every ensemble figure of a set of runs of one case, as JSON-ready data."""
+    report: dict = {"runs": len(nees_runs), "nees_dim": nees_dim,
+                    "nees_band_95": list(chi2_band(nees_dim, len(nees_runs), CONFIDENCE)),
+                    "nees": nees_fractions(nees_runs, nees_dim).as_dict()}
+    usable = [r for r in nis_runs if r is not None]
+    if usable and len(usable) == len(nis_runs) and all("nis" in r for r in usable):
+        report["nis"] = nis_fractions([r["nis"] for r in usable], [r["nis_dim"] for r in usable]).as_dict()
+    if usable:
+        report["nis_per_sensor"] = per_set_nis(usable)
+    return report

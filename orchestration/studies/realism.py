@@ -28,11 +28,12 @@ from subjugator.fmus.common.vehicle import STATE_NAMES
 from subjugator.engine import CoSimulation
 from subjugator.engine.result import RunResult
 from subjugator.paths import SYSTEMS_DIRECTORY
-from subjugator.reports.consistency import NEES_DIM, chi2_band, nees_series
+from subjugator.reports.consistency import NEES_DIM, nees_series
 from subjugator.reports.metrics import position_error, settling_time
 from subjugator.ssp import read_ssd
 from subjugator.systems.definitions import REALISTIC_CURRENT
 
+from .ensemble_consistency import consistency_arrays, ensemble_report, nis_run
 from .runner import RunReport, RunTask, failed
 
 #: The acceptance window: true position error RMS over t >= 100 s.
@@ -143,7 +144,7 @@ def analyse(task: RunTask, result: RunResult, wall: float, cpu: float) -> RunRep
         return failed(spec, f"{task.experiment.system}: {result.error}", wall=wall)
     stop_time = task.experiment.stop_time
     metrics, series = measure(result, cpu, float(result.column("time")[-1]) if stop_time is None else stop_time)
-    kept = series if spec.keep_timeseries else {"nees": series["nees"]}
+    kept = (series if spec.keep_timeseries else {"nees": series["nees"]}) | consistency_arrays(result)
     return RunReport(spec.index, spec.run_id, "ok", metrics=metrics, arrays=kept, wall_time_s=wall)
 
 
@@ -207,19 +208,30 @@ def _aggregate(case: Case, runs: list[dict]) -> dict:
     return row
 
 
-def case_row(case: Case, runs: list[dict], nees_all: list[np.ndarray], twin: dict | None) -> tuple[dict, np.ndarray]:
-    """``case``'s row of the table (its seeds' metrics ``runs``, their NEES series, the
-    paper-EKF twin's metrics) and the ensemble-average NEES series."""
+#: The ensemble NEES must be inside its per-instant 95 % band this share of the time: on the
+#: matched twin, where the plant is a draw of the filter's model ...
+MATCHED_NEES_INSIDE = 0.90
+#: ... and on the realistic plant, which is not (Bar-Shalom et al. 2001, section 5.4.2).
+REALISTIC_NEES_INSIDE = 0.80
+
+
+def case_row(case: Case, runs: list[dict], kept: list[dict], twin: dict | None) -> tuple[dict, np.ndarray]:
+    """``case``'s row of the table (its seeds' metrics ``runs``, the arrays each kept, the
+    paper-EKF twin's metrics) and the ensemble-average NEES series.  The consistency
+    verdict is per instant: the share of the time the ensemble NEES is inside its band."""
     row = _aggregate(case, runs)
     row["runs"] = runs
+    nees_all = [k["nees"] for k in kept]
     ensemble = np.mean(nees_all, axis=0)
-    row["nees_ensemble_time_mean"] = float(np.mean(ensemble[1:]))
     row["nees_ensemble_max"] = float(np.max(ensemble[1:]))
-    row["nees_ensemble_band_95"] = chi2_band(NEES_DIM, len(case.seeds))
+    row["consistency"] = ensemble_report(nees_all, NEES_DIM, [nis_run(k) for k in kept])
+    row["nees_ensemble_band_95"] = tuple(row["consistency"]["nees_band_95"])
     row["nees_covariance"] = runs[0]["nees_covariance"]
-    if case.draw_initial_error:      # the matched twin: the ensemble's time-mean NEES in its 95 % band
-        low, high = row["nees_ensemble_band_95"]
-        row["verdicts"].append(low <= row["nees_ensemble_time_mean"] <= high)
+    inside = row["consistency"]["nees"]["inside"]
+    if case.draw_initial_error:
+        row["verdicts"].append(inside >= MATCHED_NEES_INSIDE)
+    elif case.system == "realistic":
+        row["verdicts"].append(inside >= REALISTIC_NEES_INSIDE)
     verdicts = row.pop("verdicts")
     row["pass"] = all(verdicts) if verdicts else None
     if twin is not None:
@@ -252,10 +264,14 @@ def _f(value, digits: int = 3) -> str:
     return "never" if value is None else f"{value:.{digits}f}"
 
 
+def _share(fractions: dict) -> str:
+    return " / ".join(f"{100 * fractions[k]:.0f} %" for k in ("inside", "above", "below"))
+
+
 def table(rows: list[dict], summary: dict) -> str:
     lines = ["| case | system | seeds | true error RMS t >= 100 s, mean / worst [m] | target | settling worst [s] "
              "| max error after 15 s, worst [m] | NEES (n = 12): run mean / worst run max (3n = 36) "
-             "| NEES ensemble: time mean / max [95 % band] | NIS per measurement | paper EKF, same plant: RMS [m] "
+             "| NEES ensemble per instant: in band / over / under [95 % band] | NIS per measurement | paper EKF, same plant: RMS [m] "
              "| wall time per run [s] | verdict |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -268,7 +284,7 @@ def table(rows: list[dict], summary: dict) -> str:
             f"| {_f(r['settling_worst_s'], 2)} | {_f(r['max_error_after_15_s_worst_m'])} "
             f"| {r['nees_mean']:.1f} / {r['nees_worst_run_max']:.1f}"
             f"{' (diagonal P)' if r.get('nees_covariance') == 'diagonal' else ''} "
-            f"| {r['nees_ensemble_time_mean']:.1f} / {r['nees_ensemble_max']:.1f} [{band[0]:.1f}, {band[1]:.1f}] "
+            f"| {_share(r['consistency']['nees'])} [{band[0]:.1f}, {band[1]:.1f}] "
             f"| {_f(r.get('nis_per_measurement'), 2) if 'nis_per_measurement' in r else '-'} "
             f"| {_f(twin['rms_after_100_m']) if twin else '-'} | {r['wall_time_mean_s']:.2f} | {verdict} |")
     ratio = summary.get("realistic_over_paper_wall_time")

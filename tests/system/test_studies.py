@@ -102,6 +102,10 @@ def test_realism_runs_in_run_processes_and_a_resumed_study_reruns_nothing(tmp_pa
     assert [c["case"] for c in summary["cases"]] == ["adaptive_scale_0.5", "adaptive_scale_4", "dvl_current",
                                                    "dvl_surge_drag_x2_sway_x0.5", "realistic", "paper"]
     assert summary["stop_time_s"] == 20.0 and [c["seeds"] for c in summary["cases"]] == [1, 1, 1, 1, 2, 1]
+    realistic = summary["cases"][4]["consistency"]          # per instant, over the case's two seeds
+    assert realistic["runs"] == 2 and realistic["nees"]["instants"] == 2000
+    assert abs(sum(realistic["nees"][k] for k in ("inside", "above", "below")) - 1.0) < 1e-12
+    assert realistic["nis_per_sensor"]["gyro"]["dimension"] == 3      # the gyro alone between AHRS samples
     tables = {name: (out / name).read_bytes() for name in ("summary.json", "table.md")}
     stamps = {r: (out / "runs" / r / "outcome.json").stat().st_mtime_ns for r in planned}
     capsys.readouterr()

@@ -67,9 +67,9 @@ class RealismStudy:
             seeded, twin = case_runs[:len(case.seeds)], case_runs[len(case.seeds):]
             metrics = [finished.reports[run.spec.index].metrics | {"seed": seed}
                        for run, seed in zip(seeded, case.seeds)]
-            nees = [read_arrays(out, run.spec)["nees"] for run in seeded]
+            kept = [read_arrays(out, run.spec) for run in seeded]
             twin_metrics = finished.reports[twin[0].spec.index].metrics if twin else None
-            row, ensemble = realism.case_row(case, metrics, nees, twin_metrics)
+            row, ensemble = realism.case_row(case, metrics, kept, twin_metrics)
             rows.append(row)
             ensembles[case.name] = ensemble
             if plots:
