@@ -10,7 +10,7 @@ FMUS := build/fmus/.built-stamp
 # (and recompiles it; its compiled twins are cached by content hash beside it).
 FMU_SOURCES := $(shell find fmus orchestration/build orchestration/catalog.py -name '*.py' -o -name '*.cpp' -o -name '*.hpp' 2>/dev/null)
 
-.PHONY: all setup build wheel sdist run missions test test-quick sweep sweep-bound tune-smc tune-smc-pairs montecarlo realism bench bench-adaptive bench-hil clean
+.PHONY: all setup build wheel sdist run missions test test-quick sweep sweep-bound tune-smc tune-smc-pairs montecarlo realism evaluate tune bench bench-adaptive bench-hil clean
 
 all: run
 
@@ -114,6 +114,25 @@ montecarlo: build
 # table, summary.json and figures.  About 5-10 min on 2 cores.  See results/realism/README.md.
 realism: build
 	$(STUDY) realism $(STUDY_OPTIONS)
+
+# The evaluation: SMC, PD and the feedback-linearising cascaded PD, each with the paper
+# EKF and the adaptive EKF, over the held-out scenarios of
+# orchestration/studies/scenarios/library.toml x 20 seeds, paired; report.md (means,
+# bootstrap CIs, worst cases, paired tests, per-instant consistency), summary.json and
+# figures in results/evaluation/; its run folders (not in git) let STUDY_OPTIONS=--resume
+# finish an interrupted one.  See results/evaluation/README.md for its size and time.
+evaluate: build
+	$(STUDY) evaluate $(STUDY_OPTIONS)
+
+# Tuning as a procedure (orchestration/studies/tuning.py says the objectives): Nelder-Mead
+# (scipy) on log factors of the defaults, over the tuning scenarios of the library only;
+# history.csv and result.json per target in results/tuning/<target>/; a rerun repeats
+# no evaluation it has (their runs are kept, not in git).  The default budget is hours
+# on 2 cores; results/tuning/README.md says what was run.
+TUNE_TARGETS ?= smc pd flpd ekf_noise
+TUNE_OPTIONS ?= --budget 40 --seeds 4
+tune: build
+	$(PY) -m subjugator.studies.tuning $(TUNE_TARGETS) $(TUNE_OPTIONS) --out results/tuning
 
 # The adaptive EKF's cost: its CPU time per step (each preset, beside the paper
 # EKF) and 7 pairs of 300 s realistic and paper runs (the median ratio: single pairs

@@ -36,6 +36,11 @@ from .inference import chi2_band, chi2_quantile, whiteness
 CONFIDENCE = 0.95
 #: Lags of the whiteness test.
 WHITENESS_LAGS = 10
+#: A set of sensor groups is reported on its own when it is at least this share of the
+#: fused steps (and MIN_SET_SAMPLES of them); rarer sets (a dropout's combinations) are
+#: pooled as "other".
+MIN_SET_SHARE = 0.01
+MIN_SET_SAMPLES = 50
 #: Measurements per group (the DVL: three body velocities).
 GROUP_DIMENSION = {**{g: len(i) for g, i in SENSOR_GROUPS.items()}, "dvl": 3}
 
@@ -124,7 +129,12 @@ def per_set_nis(runs: list[dict]) -> dict[str, dict]:
         for label in sorted({str(a) for a in labels} - {"", "?"}):
             keep = labels == label
             pooled.setdefault(label, []).append((nis[keep], int(dims[keep][0])))
-    out = {}
+    total = sum(len(p[0]) for parts in pooled.values() for p in parts)
+    rare = [label for label, parts in pooled.items()
+            if sum(len(p[0]) for p in parts) < max(MIN_SET_SAMPLES, MIN_SET_SHARE * total)]
+    out: dict[str, dict] = {}
+    if rare:
+        out["other"] = {"sets": sorted(rare), "samples": int(sum(len(p[0]) for r in rare for p in pooled.pop(r)))}
     for label, parts in pooled.items():
         m = parts[0][1]
         values = np.concatenate([p[0] for p in parts])

@@ -117,7 +117,7 @@ def seed_parameters(case: Case, seed: int) -> dict:
 def twin_parameters(case: Case, systems: Path = SYSTEMS_DIRECTORY) -> dict:
     """The parameters of ``case``'s paper-EKF twin: the same plant under systems/paper.ssd."""
     parameters = {k: v for k, v in case.parameters.items()}
-    parameters.update(_system_plant_parameters(case.system, systems))
+    parameters.update(system_plant_parameters(case.system, systems))
     return parameters
 
 
@@ -250,7 +250,7 @@ def summary(rows: list[dict], stop_time: float) -> dict:
     return found
 
 
-def _system_plant_parameters(system: str, systems: Path = SYSTEMS_DIRECTORY) -> dict:
+def system_plant_parameters(system: str, systems: Path = SYSTEMS_DIRECTORY) -> dict:
     """The plant bindings a system file makes beyond systems/paper.ssd's, as overrides
     for the paper-EKF twin (the same plant, with the paper's estimator)."""
     if system == "paper":
