@@ -19,7 +19,7 @@ from subjugator.studies import catalogue, pool, runner
 pytestmark = pytest.mark.system
 
 STUDIES = {"robustness", "uncertainty-bound", "smc-tuning", "smc-tuning-pairs", "montecarlo", "missions",
-           "realism", "bench-throughput", "bench-scaling"}
+           "realism", "bench-throughput", "bench-scaling", "evaluate"}
 
 
 def test_the_list_names_every_study_with_what_it_is(capsys) -> None:
