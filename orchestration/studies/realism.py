@@ -268,12 +268,19 @@ def _share(fractions: dict) -> str:
     return " / ".join(f"{100 * fractions[k]:.0f} %" for k in ("inside", "above", "below"))
 
 
+def _white(row: dict) -> str:
+    """How many of the case's sensor sets pass the NIS whiteness test, of those tested."""
+    tested = [s["whiteness"]["white"] for s in row["consistency"].get("nis_per_sensor", {}).values()
+              if s.get("whiteness")]
+    return f"{sum(tested)} of {len(tested)}" if tested else "-"
+
+
 def table(rows: list[dict], summary: dict) -> str:
     lines = ["| case | system | seeds | true error RMS t >= 100 s, mean / worst [m] | target | settling worst [s] "
              "| max error after 15 s, worst [m] | NEES (n = 12): run mean / worst run max (3n = 36) "
-             "| NEES ensemble per instant: in band / over / under [95 % band] | NIS per measurement | paper EKF, same plant: RMS [m] "
+             "| NEES ensemble per instant: in band / over / under [95 % band] | NIS per measurement | NIS white (sensor sets) | paper EKF, same plant: RMS [m] "
              "| wall time per run [s] | verdict |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         band = r["nees_ensemble_band_95"]
         twin = r.get("paper_ekf")
@@ -285,7 +292,7 @@ def table(rows: list[dict], summary: dict) -> str:
             f"| {r['nees_mean']:.1f} / {r['nees_worst_run_max']:.1f}"
             f"{' (diagonal P)' if r.get('nees_covariance') == 'diagonal' else ''} "
             f"| {_share(r['consistency']['nees'])} [{band[0]:.1f}, {band[1]:.1f}] "
-            f"| {_f(r.get('nis_per_measurement'), 2) if 'nis_per_measurement' in r else '-'} "
+            f"| {_f(r.get('nis_per_measurement'), 2) if 'nis_per_measurement' in r else '-'} | {_white(r)} "
             f"| {_f(twin['rms_after_100_m']) if twin else '-'} | {r['wall_time_mean_s']:.2f} | {verdict} |")
     ratio = summary.get("realistic_over_paper_wall_time")
     if ratio is not None:
