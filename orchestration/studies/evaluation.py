@@ -17,7 +17,8 @@ Per run (:func:`analyse`, in the run's process), from every step, on the plant's
 Over runs (:func:`metric_rows`): mean, 95 % percentile-bootstrap interval, worst case
 and its scenario and seed.  Paired comparisons (:func:`comparisons`): the Wilcoxon
 signed-rank test on the per-(scenario, seed) differences decides, Holm-adjusted over
-the comparisons of one metric (paired t given beside it).
+the comparisons of one metric, and its direction is Wilcoxon's (W+ against its mean;
+the paired t and the mean difference are given beside it).
 """
 from __future__ import annotations
 
@@ -89,6 +90,7 @@ def analyse(task: RunTask, result: RunResult, wall: float, cpu: float) -> RunRep
         return failed(spec, f"{task.experiment.system}: {result.error}", wall=wall)
     metrics, arrays = measure(result)
     metrics["wall_time_s"] = wall
+    metrics["cpu_time_s"] = cpu
     return RunReport(spec.index, spec.run_id, "ok", metrics=metrics, arrays=arrays, wall_time_s=wall)
 
 
@@ -146,13 +148,15 @@ def comparisons(observed: dict[str, dict[tuple[str, int], dict | None]]) -> list
             low, high = bootstrap_ci(x[ok] - y[ok])
             found.append({"metric": metric.key, "a": a, "b": b, "pairs": int(ok.sum()),
                           "mean_difference": test.mean_difference, "ci_low": low, "ci_high": high,
-                          "wilcoxon_p": test.wilcoxon_p_value, "t": test.t_statistic, "t_p": test.t_p_value})
+                          "wilcoxon_p": test.wilcoxon_p_value, "t": test.t_statistic, "t_p": test.t_p_value,
+                          "a_larger": test.a_larger})
         for row, adjusted in zip(found, holm([r["wilcoxon_p"] for r in found])):
             row["holm_p"] = adjusted
-            if adjusted >= ALPHA or row["mean_difference"] == 0.0:
+            a_larger = row.pop("a_larger")
+            if adjusted >= ALPHA:
                 row["verdict"] = "not significant"
             else:
-                a_better = (row["mean_difference"] < 0) == _lower(metric.key)
+                a_better = (not a_larger) == _lower(metric.key)
                 row["verdict"] = f"{row['a'] if a_better else row['b']} better"
         rows += found
     return rows

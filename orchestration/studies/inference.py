@@ -62,6 +62,12 @@ class PairedTest:
     t_p_value: float
     wilcoxon_statistic: float      # W+, the sum of the ranks of the positive differences
     wilcoxon_p_value: float
+    nonzero: int = 0               # pairs with a - b != 0 (W+ ranges over 0..nonzero (nonzero + 1) / 2)
+
+    @property
+    def a_larger(self) -> bool:
+        """Whether a tends to exceed b in Wilcoxon's sense: W+ above its mean under no difference."""
+        return self.wilcoxon_statistic > self.nonzero * (self.nonzero + 1) / 4.0
 
 
 def paired_t(a, b) -> tuple[float, float]:
@@ -74,7 +80,7 @@ def paired_t(a, b) -> tuple[float, float]:
     if sd == 0.0:
         return (0.0, 1.0) if float(np.mean(d)) == 0.0 else (math.copysign(math.inf, float(np.mean(d))), 0.0)
     t = float(np.mean(d)) / (sd / math.sqrt(n))
-    return t, 2.0 * (1.0 - t_cdf(abs(t), n - 1))
+    return t, 2.0 * t_cdf(-abs(t), n - 1)            # the lower tail: no cancellation for tiny p
 
 
 def _ranks(values: np.ndarray) -> np.ndarray:
@@ -108,14 +114,15 @@ def wilcoxon_signed_rank(a, b) -> tuple[float, float]:
     if variance <= 0.0:
         return w_plus, 1.0
     z = (abs(w_plus - mean) - 0.5) / math.sqrt(variance)
-    return w_plus, min(1.0, 2.0 * (1.0 - NormalDist().cdf(max(z, 0.0))))
+    return w_plus, min(1.0, math.erfc(max(z, 0.0) / math.sqrt(2.0)))     # 2 (1 - Phi(z)), no cancellation
 
 
 def paired_test(a, b) -> PairedTest:
     """Both paired tests of a against b."""
     t, tp = paired_t(a, b)
     w, wp = wilcoxon_signed_rank(a, b)
-    return PairedTest(len(a), float(np.mean(np.asarray(a, float) - np.asarray(b, float))), t, tp, w, wp)
+    d = np.asarray(a, float) - np.asarray(b, float)
+    return PairedTest(len(a), float(np.mean(d)), t, tp, w, wp, int(np.count_nonzero(d)))
 
 
 def holm(p_values: list[float]) -> list[float]:

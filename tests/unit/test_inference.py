@@ -87,3 +87,11 @@ def test_normalised_autocorrelation_of_a_constant_sign_pattern():
     x = np.array([1.0, -1.0] * 50)                          # rho(1) = -1, rho(2) = +1
     rho = normalised_autocorrelation(x, 2)
     assert rho == pytest.approx([-1.0, 1.0])
+
+
+def test_tiny_p_values_are_not_rounded_to_zero_and_the_direction_is_wilcoxons():
+    rng = np.random.default_rng(5)
+    base = rng.normal(0.0, 1.0, 200)
+    test = paired_test(base + 2.0 + rng.normal(0.0, 0.5, 200), base)
+    assert 0.0 < test.wilcoxon_p_value < 1e-20 and 0.0 < test.t_p_value < 1e-20
+    assert test.a_larger and not paired_test(base, base + 2.0 + rng.normal(0.0, 0.5, 200)).a_larger
