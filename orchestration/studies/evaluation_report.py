@@ -119,7 +119,9 @@ def write_report(out: Path, observed: dict, arrays: dict, meta: dict, plots: boo
              f"Scenario set **{meta['scenario_set']}** ({len(meta['scenarios'])} scenarios: {durations}), "
              f"**{meta['seeds']} seeds** each, every candidate on the same scenarios and seeds (paired).  "
              f"Made by `{meta['command'] or 'subjugator study evaluate'}`"
-             + (f" in {meta['wall_time_s']:.0f} s on {meta['workers']} workers." if meta.get("wall_time_s") else "."),
+             + (f" in {meta['wall_time_s']:.0f} s on {meta['workers']} workers" if meta.get("wall_time_s") else "")
+             + (f" ({meta['kept_from_before']} of its {meta['runs']} runs kept from an earlier invocation)."
+                if meta.get("kept_from_before") else "."),
              "", "Candidates: controller + estimator (smc: the paper's sliding-mode controller; pd: eq 16's PD; "
              "flpd: the feedback-linearising cascaded PD, moments allocated first; ekf: the paper's EKF; adaptive: "
              "the adaptive EKF in the preset of the scenario's plant).  Metrics: orchestration/studies/evaluation.py.",

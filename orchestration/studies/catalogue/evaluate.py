@@ -91,6 +91,7 @@ class EvaluateStudy:
         meta = {"scenario_set": self.scenario_set, "seeds": len(self.seeds(finished.options)),
                 "scenarios": [c.name for c, _ in finished.cases], "command": finished.options.command,
                 "wall_time_s": finished.about.get("wall_time_s"), "workers": finished.about.get("workers"),
+                "runs": sum(len(runs) for _, runs in finished.cases), "kept_from_before": len(finished.resumed),
                 "durations_s": {c.name: (c.duration_s if finished.options.stop_time is None
                                          else finished.options.stop_time) for c, _ in finished.cases}}
         summary = write_report(finished.out, observed, arrays, meta, finished.options.plots)
