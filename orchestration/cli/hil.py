@@ -29,7 +29,7 @@ def command_hil_serve(args: argparse.Namespace) -> int:
     if args.report_every < 0:
         raise ConfigurationError(f"--report-every {args.report_every}: must be >= 0")
     try:
-        return serve(args.host, port, args.report_every)
+        return serve(args.host, port, args.report_every, args.vehicle)
     except OSError as error:              # the port is taken, or the address is not this machine's
         raise ConfigurationError(f"cannot listen on udp://{args.host}:{port}: "
                                  f"{error.strerror or error}") from None
@@ -47,4 +47,7 @@ def register(commands) -> None:
                              "DEFAULT_PORT in fmus/common/hil_protocol.py)")
     parser.add_argument("--report-every", type=int, default=0, metavar="N",
                         help="print a progress line every N served requests (0: never)")
+    parser.add_argument("--vehicle", choices=("paper_printed", "physical"), default="paper_printed",
+                        help="the vehicle model of the board's SMC: that of the system it stands in for "
+                             "(paper.ssd: paper_printed; every other system: physical)")
     parser.set_defaults(handler=command_hil_serve)

@@ -21,7 +21,7 @@ import numpy as np
 
 from subjugator.fmus.common.hil_protocol import (REQUEST, REQUEST_SIZE, Frame, ProtocolError, decode,
                                       encode_reply)
-from subjugator.fmus.common.vehicle import NOMINAL
+from subjugator.fmus.common.vehicle_constraints import PARAMETER_SETS
 from subjugator.fmus.controller.sliding_mode import (ETA, LAMBDA, PHI, UNCERTAINTY_BOUND,
                                           SlidingModeController, SlidingModeGains)
 
@@ -29,11 +29,19 @@ from subjugator.fmus.controller.sliding_mode import (ETA, LAMBDA, PHI, UNCERTAIN
 REJECTIONS_REPORTED = 5
 
 
-def default_controller() -> SlidingModeController:
-    """The SMC FMU's law with its parameter defaults (nominal model, default gains)."""
+#: The vehicle model a stand-in board's SMC uses unless told: that of paper.ssd, the
+#: system `run --replace controller=hil` runs by default.
+DEFAULT_VEHICLE = "paper_printed"
+
+
+def default_controller(vehicle: str = DEFAULT_VEHICLE) -> SlidingModeController:
+    """The SMC FMU's law with its default gains and the vehicle model ``vehicle`` (a name of
+    fmus/common/vehicle_constraints.py PARAMETER_SETS): that of the system the board stands
+    in for, whose own SMC binds it (paper.ssd the paper's printed set, every other system
+    the physical one)."""
     gains = SlidingModeGains(np.array(LAMBDA, dtype=float), np.array(ETA, dtype=float),
                              np.array(PHI, dtype=float), float(UNCERTAINTY_BOUND))
-    return SlidingModeController(NOMINAL, gains)
+    return SlidingModeController(PARAMETER_SETS[vehicle].parameters, gains)
 
 
 def reply_to(law: SlidingModeController, frame: Frame) -> bytes:
@@ -63,9 +71,9 @@ def waiting(server: socket.socket) -> list[tuple[bytes, tuple]]:
     return found
 
 
-def serve(host: str, port: int, report_every: int = 0) -> int:
+def serve(host: str, port: int, report_every: int = 0, vehicle: str = DEFAULT_VEHICLE) -> int:
     """Answer requests until interrupted; one line on stdout says where it listens."""
-    law = default_controller()
+    law = default_controller(vehicle)
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
     with socket.socket(family, socket.SOCK_DGRAM) as server:
         server.bind((host, port))
