@@ -45,3 +45,11 @@ def fmu_directory() -> Path:
 @pytest.fixture(scope="session")
 def paper_system() -> Path:
     return PAPER_SYSTEM
+
+
+@pytest.fixture(scope="session")
+def reference_fmus() -> dict[int, Path]:
+    """The Modelica Reference-FMUs' folders by FMI version (2, 3), built with CMake on first
+    use and cached under build/reference_fmus/ (tests/reference_fmu_build.py)."""
+    from reference_fmu_build import build_reference_fmus
+    return {version: build_reference_fmus(version) for version in (2, 3)}
