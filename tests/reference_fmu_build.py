@@ -9,8 +9,10 @@ built from; it is redone when either changes.
 from __future__ import annotations
 
 import hashlib
+import os
 import shutil
 import subprocess
+import zipfile
 from pathlib import Path
 
 TESTS = Path(__file__).resolve().parent
@@ -54,3 +56,29 @@ def build_reference_fmus(fmi_version: int) -> Path:
             raise RuntimeError(f"{' '.join(command)} failed:\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}")
     stamp.write_text(wanted)
     return fmus
+
+
+#: An FMU of our own on the Reference-FMUs' framework: a sample-and-hold with a periodic
+#: input clock (tests/c/clocked_sampler/), which no Reference-FMU has in co-simulation.
+SAMPLER = TESTS / "c" / "clocked_sampler"
+
+
+def build_clocked_sampler(destination: Path) -> Path:
+    """Compile the clocked sampler with the framework's fmi3Functions.c and cosimulation.c
+    and zip it as ``destination``/ClockedSampler.fmu."""
+    destination.mkdir(parents=True, exist_ok=True)
+    library = destination / "ClockedSampler.so"
+    command = [os.environ.get("CC", "cc"), "-O2", "-Wall", "-Wextra", "-shared", "-fPIC",
+               "-Werror", "-fvisibility=hidden", "-DFMI_VERSION=3", "-DDISABLE_PREFIX", f"-I{SOURCE / 'include'}",
+               f"-I{SAMPLER}", str(SAMPLER / "model.c"), str(SOURCE / "src" / "fmi3Functions.c"),
+               str(SOURCE / "src" / "cosimulation.c"), "-o", str(library), "-lm"]
+    done = subprocess.run(command, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise RuntimeError(f"{' '.join(command)} failed:\n{done.stderr}")
+    fmu = destination / "ClockedSampler.fmu"
+    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as archive:
+        archive.write(SAMPLER / "modelDescription.xml", "modelDescription.xml")
+        archive.write(library, "binaries/x86_64-linux/ClockedSampler.so")
+        for source in ("config.h", "model.c"):
+            archive.write(SAMPLER / source, f"sources/{source}")
+    return fmu

@@ -49,7 +49,8 @@ def check_system_fits(system: SystemStructure, variables: Mapping[str, Mapping[s
     written = {(c.end_element, c.end_connector) for c in system.connections}
     for name, fmu in variables.items():
         for variable in fmu.values():
-            if variable.causality == "input" and (name, variable.name) not in written and not variable.has_start:
+            if (variable.causality == "input" and (name, variable.name) not in written and not variable.has_start
+                    and variable.type != "Clock"):       # an input clock is the master's to tick
                 problems.append(f"input {name}.{variable.name} is not connected and has no start value")
     if problems:
         raise SystemFileError("the system does not fit its FMUs: " + "; ".join(problems))

@@ -12,13 +12,16 @@ whoever composes the run passes in (subjugator.project_fmus for the project's).
 """
 from __future__ import annotations
 
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+from xml.etree import ElementTree as ET
 from typing import Callable, Mapping
 
 from subjugator.errors import CoSimulationError, ReplacementError, SystemFileError
 
 from .checks import RoleSignatures, check_system_fits
+from .fmu3_instance import DEFAULT_FMI3, Fmi3Options, Fmu3Instance
 from .fmu_instance import FmuInstance
 from .manipulators import closest
 from .simulation import Simulation
@@ -62,15 +65,26 @@ def component_fmu(system, component, library: FmuLibrary = NO_LIBRARY) -> tuple[
     return path, False
 
 
+def fmi_version(path: Path) -> str:
+    """The fmiVersion attribute of the FMU's modelDescription.xml ("2.0", "3.0"), read
+    from the root element alone."""
+    with zipfile.ZipFile(path) as archive, archive.open("modelDescription.xml") as description:
+        for _, element in ET.iterparse(description, events=("start",)):
+            return element.get("fmiVersion", "")
+    return ""
+
+
 class CoSimulation(Simulation):
-    """A system of FMUs; ``replacements`` maps a component to another FMU file, ``library``
-    is what the run may know of FMUs beyond the system file (FmuLibrary)."""
+    """A system of FMUs, FMI 2.0 and 3.0 alike; ``replacements`` maps a component to another
+    FMU file, ``library`` is what the run may know of FMUs beyond the system file
+    (FmuLibrary), ``fmi3`` how the FMI 3.0 FMUs run (event mode, early return)."""
 
     def __init__(self, system, *, replacements: Mapping[str, Path] | None = None,
-                 library: FmuLibrary = NO_LIBRARY, **options) -> None:
+                 library: FmuLibrary = NO_LIBRARY, fmi3: Fmi3Options = DEFAULT_FMI3, **options) -> None:
         super().__init__(system, **options)
         self.replacements = {name: Path(path) for name, path in (replacements or {}).items()}
         self.library = library
+        self.fmi3 = fmi3
 
     def _load_units(self) -> dict[str, Unit]:
         components = [c.name for c in self.system.components]
@@ -112,6 +126,8 @@ class CoSimulation(Simulation):
         if not Path(path).is_file():
             raise refused(f"component {name!r}: FMU {path} does not exist")
         try:
+            if fmi_version(Path(path)).startswith("3."):
+                return Fmu3Instance(name, Path(path), self.fmi3)
             return FmuInstance(name, Path(path))
         except CoSimulationError as error:
             raise refused(f"component {name!r}: {error.fmu_messages[0]}") from None

@@ -106,6 +106,11 @@ class FmuInstance:
     """An FMU of the system, named after its component; unzipped into a folder of its
     own, removed when it is released (kept for the next run after keep_unzipped())."""
 
+    #: The engine's view of one of its variables.
+    describe = staticmethod(variable_info)
+    #: The prefix of its FMI functions' names, as its errors name them.
+    FMI = "fmi2"
+
     def __init__(self, name: str, path: Path) -> None:
         self.name = name
         self.path = path
@@ -113,11 +118,11 @@ class FmuInstance:
         if self.model_description.coSimulation is None:
             raise CoSimulationError(name, "load", None, "refused", [f"{path} has no co-simulation interface"])
         self.scalars: dict[str, ScalarVariable] = {v.name: v for v in self.model_description.modelVariables}
-        self.variables: dict[str, VariableInfo] = {n: variable_info(v) for n, v in self.scalars.items()}
-        outputs = [v for v in self.model_description.modelVariables if v.causality == "output"]
+        self.variables: dict[str, VariableInfo] = {n: self.describe(v) for n, v in self.scalars.items()}
+        outputs = [self.variables[v.name] for v in self.model_description.modelVariables if v.causality == "output"]
         #: Real outputs first, then Integer ones (counters, flags), as the master's vector holds them.
         self.real_output_names = [v.name for v in outputs if v.type == "Real"]
-        self.integer_output_names = [v.name for v in outputs if v.type in ("Integer", "Enumeration")]
+        self.integer_output_names = [v.name for v in outputs if v.type == "Integer"]
         self.output_names = self.real_output_names + self.integer_output_names
         self.messages: list[LogMessage] = []
         self.slave: FMU2Slave | None = None
@@ -223,7 +228,7 @@ class FmuInstance:
         released = False
         if self.alive:
             try:
-                self.call("fmi2Terminate", self.slave.terminate)
+                self.call(f"{self.FMI}Terminate", self.slave.terminate)
             except CoSimulationError:
                 pass
         if self.alive:                     # still: fmi2Terminate may have been fatal
