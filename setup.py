@@ -137,6 +137,7 @@ spec = importlib.util.spec_from_file_location("wrapper", sys.argv[1])
 wrapper = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(wrapper)
 print(wrapper.compile_wrapper(sys.argv[2], portable=True))
+print(wrapper.compile_wrapper(sys.argv[2], portable=True, fmi_version=3))
 """
 
 

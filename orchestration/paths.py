@@ -56,6 +56,8 @@ FMU_SOURCES_DIRECTORY = (PACKAGE_DIRECTORY / "fmus" if (PACKAGE_DIRECTORY / "fmu
 EXAMPLES_DIRECTORY = PACKAGE_ROOT / "examples" if IN_CHECKOUT else PACKAGE_DIRECTORY / "examples"
 #: Where ``subjugator build`` writes the .fmu files, and where the system files expect them.
 FMU_DIRECTORY = DATA_ROOT / "build" / "fmus"
+#: Where ``subjugator build`` writes the FMI 3.0 forms of the same FMUs (same file names).
+FMU3_DIRECTORY = DATA_ROOT / "build" / "fmus3"
 #: The project's SSP system files.
 SYSTEMS_DIRECTORY = DATA_ROOT / "systems"
 PAPER_SYSTEM = SYSTEMS_DIRECTORY / "paper.ssd"

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from subjugator.paths import FMU_DIRECTORY, PAPER_SYSTEM, REPO
+from subjugator.paths import FMU3_DIRECTORY, FMU_DIRECTORY, PAPER_SYSTEM, REPO
 
 LEVELS = ("unit", "fmu", "system", "external")
 TESTS = Path(__file__).resolve().parent
@@ -40,6 +40,14 @@ def fmu_directory() -> Path:
     if not any(FMU_DIRECTORY.glob("*.fmu")):
         pytest.fail(f"no FMUs in {FMU_DIRECTORY}: run `make build` first")
     return FMU_DIRECTORY
+
+
+@pytest.fixture(scope="session")
+def fmu3_directory() -> Path:
+    """The FMI 3.0 forms of the built FMUs (``make build``), same file names."""
+    if not any(FMU3_DIRECTORY.glob("*.fmu")):
+        pytest.fail(f"no FMI 3.0 FMUs in {FMU3_DIRECTORY}: run `make build` first")
+    return FMU3_DIRECTORY
 
 
 @pytest.fixture(scope="session")

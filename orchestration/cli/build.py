@@ -6,19 +6,26 @@ import argparse
 import sys
 from pathlib import Path
 
-from subjugator.paths import FMU_DIRECTORY, INTERFACES_DOCUMENT
+from subjugator.paths import FMU3_DIRECTORY, FMU_DIRECTORY, INTERFACES_DOCUMENT
 
 
 def command_build(args: argparse.Namespace) -> int:
-    from subjugator.build.fmus import build_all
+    import tempfile
+
+    from subjugator.build.fmi3_fmus import build_fmi3
+    from subjugator.build.fmus import WRAPPER_DIRECTORY, build_all
     from subjugator.build.kernels import KernelCompileError
-    try:
-        paths = build_all(Path(args.out), compile_kernels=False if args.no_compile else None)
-    except KernelCompileError as error:      # Pythran's own lines, as they are: they say where
-        print(f"subjugator build: {error}", file=sys.stderr)
-        return 1
-    for path in paths:
-        print(path)
+    with tempfile.TemporaryDirectory(prefix="subjugator_fmi2_") as scratch:
+        # The FMI 3.0 FMUs are made from the FMI 2.0 ones: --fmi 3 builds those in scratch.
+        fmi2_out = Path(scratch) if args.fmi == "3" else Path(args.out)
+        try:
+            paths = build_all(fmi2_out, compile_kernels=False if args.no_compile else None)
+        except KernelCompileError as error:      # Pythran's own lines, as they are: they say where
+            print(f"subjugator build: {error}", file=sys.stderr)
+            return 1
+        fmi3 = build_fmi3(paths, Path(args.out3), WRAPPER_DIRECTORY) if args.fmi != "2" else []
+        for path in ([] if args.fmi == "3" else paths) + fmi3:
+            print(path)
     return 0
 
 
@@ -36,10 +43,14 @@ def command_interfaces(args: argparse.Namespace) -> int:
 
 
 def register(commands) -> None:
-    build = commands.add_parser("build", help="build the FMUs with pythonfmu",
+    build = commands.add_parser("build", help="build the FMUs (FMI 2.0 and 3.0) with pythonfmu and our wrapper",
                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter,
-                                epilog="examples: subjugator build; subjugator build --no-compile --out /tmp/fmus")
-    build.add_argument("--out", default=str(FMU_DIRECTORY), help="directory for the .fmu files")
+                                epilog="examples: subjugator build; subjugator build --fmi 2 --no-compile --out /tmp/fmus")
+    build.add_argument("--out", default=str(FMU_DIRECTORY), help="directory for the FMI 2.0 .fmu files")
+    build.add_argument("--out3", default=str(FMU3_DIRECTORY), help="directory for the FMI 3.0 .fmu files")
+    build.add_argument("--fmi", choices=("2", "3", "both"), default="both",
+                       help="which FMI version to build: the FMI 3.0 FMUs are made from the FMI 2.0 ones "
+                            "(same model classes, same Python slave, the wrapper's FMI 3.0 entry points)")
     build.add_argument("--no-compile", action="store_true",
                        help="ship the kernels as Python only (no Pythran, no C++ compiler needed; "
                             "slower FMUs); the same as SUBJUGATOR_KERNELS=python")

@@ -1,5 +1,6 @@
 """The paper scenario's whole time series, every signal at every 10 ms step, is pinned by
-its SHA-256: a refactoring that moves any value by one bit fails here.
+its SHA-256: a refactoring that moves any value by one bit fails here; so does an FMI 3.0
+run of the same FMUs that differs from the FMI 2.0 run by one bit.
 
 The hash is of the float64 values of the pinned columns, in that order, row by row.  A run
 that gains columns still passes on the pinned ones; a pinned column that is missing is
@@ -44,20 +45,32 @@ PINNED_COLUMNS = (
 PAPER_TIMESERIES_SHA256 = "9d87df872c3a52ddcec5c7845475b91d0f8cbdf592144faca99dd5a9a96c4a00"
 
 
-def paper_timeseries(out: Path) -> tuple[str, np.ndarray]:
-    """The header and the values of ``subjugator run`` (the paper scenario) at every step."""
-    done = subjugator("run", "--no-plots", "--out", str(out))
+def paper_timeseries(out: Path, *options: str) -> tuple[str, np.ndarray]:
+    """The header and the values of ``subjugator run OPTIONS`` (the paper scenario) at every step."""
+    done = subjugator("run", "--no-plots", "--out", str(out), *options)
     assert done.returncode == 0, done.stderr
     path = out / "timeseries.csv"
     header = path.read_text(encoding="utf-8").split("\n", 1)[0]
     return header, np.loadtxt(path, delimiter=",", skiprows=1, dtype=np.float64)
 
 
-def test_the_paper_time_series_is_bit_identical_to_its_pinned_hash(tmp_path: Path) -> None:
-    header, values = paper_timeseries(tmp_path)
+def pinned_hash(header: str, values: np.ndarray) -> str:
+    """The SHA-256 of the pinned columns' float64 values, row by row."""
     columns = header.split(",")
     missing = [name for name in PINNED_COLUMNS if name not in columns]
     assert not missing, f"pinned columns missing from the run: {missing}"
     assert values.shape == (30001, len(columns))
     pinned = values[:, [columns.index(name) for name in PINNED_COLUMNS]]
-    assert hashlib.sha256(np.ascontiguousarray(pinned).tobytes()).hexdigest() == PAPER_TIMESERIES_SHA256
+    return hashlib.sha256(np.ascontiguousarray(pinned).tobytes()).hexdigest()
+
+
+def test_the_paper_time_series_is_bit_identical_to_its_pinned_hash(tmp_path: Path) -> None:
+    assert pinned_hash(*paper_timeseries(tmp_path)) == PAPER_TIMESERIES_SHA256
+
+
+def test_the_paper_run_through_fmi3_fmus_is_bit_identical_to_the_fmi2_run(fmu3_directory, tmp_path: Path) -> None:
+    """Every component replaced by its FMI 3.0 FMU (build/fmus3/): the same pinned hash."""
+    replacements = {"guidance": "SubjugatorGuidance", "controller": "SubjugatorSMC", "plant": "SubjugatorPlant",
+                    "estimator": "SubjugatorEKF"}
+    options = [f"--replace={name}={fmu3_directory / f'{identifier}.fmu'}" for name, identifier in replacements.items()]
+    assert pinned_hash(*paper_timeseries(tmp_path, *options)) == PAPER_TIMESERIES_SHA256

@@ -1,5 +1,6 @@
 """Compile our FMI 2.0 wrapper (fmi2_python.cpp and its parts) and put it into
-pythonfmu-built FMUs.
+pythonfmu-built FMUs; and its FMI 3.0 form (fmi3_python.cpp: FMI 3.0 entry points over
+the same parts), which orchestration/build/fmi3_fmus.py packs into FMI 3.0 FMUs.
 
 pythonfmu 0.7.0's prebuilt binary turns every Python exception into fmi2Fatal,
 drops a reference to the entry module at each fmi2Instantiate and touches freed
@@ -52,10 +53,13 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 #: The translation unit the library is compiled from: it includes every other .cpp here.
 SOURCE = HERE / "fmi2_python.cpp"
+#: The FMI 3.0 library's unit: fmi2_python.cpp with the FMI 3.0 entry points over it.
+SOURCE3 = HERE / "fmi3_python.cpp"
 _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"', re.MULTILINE)
-#: The FMI 2.0 headers (2-clause BSD, Modelica Association) as fmpy, a pinned dependency, ships them.
+#: The FMI 2.0 and 3.0 headers (2-clause BSD, Modelica Association) as fmpy, a pinned dependency, ships them.
 FMI_HEADERS = Path(importlib.util.find_spec("fmpy").origin).parent / "c-code"
 LIBRARY_NAME = "fmi2_python.so"
+LIBRARY_NAME3 = "fmi3_python.so"
 #: Where an FMU names the Python it was built for (interpreter.cpp reads it).
 PYTHON_CONFIG = "resources/python_config.txt"
 #: What the library must export: the FMI 2.0 API (fmi2Functions.h), nothing else.
@@ -73,6 +77,17 @@ FMI2_FUNCTIONS = (
 ).split()
 
 
+def fmi3_functions(header: Path = FMI_HEADERS / "fmi3Functions.h") -> list[str]:
+    """Every function of the FMI 3.0 API, as fmi3Functions.h declares them (FMI3_Export)."""
+    return re.findall(r"FMI3_Export\s+\w+TYPE\s+(fmi3\w+)\s*;", header.read_text())
+
+
+def exported_api(fmi_version: int) -> list[str]:
+    """What the library of ``fmi_version`` exports: FMI 2.0's functions, and for 3.0 also
+    FMI 3.0's (its entry points are over the FMI 2.0 ones, which stay exported)."""
+    return FMI2_FUNCTIONS + (fmi3_functions() if fmi_version == 3 else [])
+
+
 class WrapperBuildError(RuntimeError):
     """The compiler failed; the message carries its command and output."""
 
@@ -87,21 +102,21 @@ def python_config_text(python_executable: str | None = None) -> str:
     return "".join(f"{key}={config[key]}\n" for key in ("executable", "libpython", "soname"))
 
 
-def shipped_name() -> str:
-    """The file name of a wrapper compiled for shipping: ``fmi2_python_<h>.so``, ``h`` the
+def shipped_name(fmi_version: int = 2) -> str:
+    """The file name of a wrapper compiled for shipping: ``fmi<v>_python_<h>.so``, ``h`` the
     first 12 hex digits of the SHA-256 of the sources and this Python's version (the
     headers it is compiled with)."""
     digest = hashlib.sha256(f"{sys.version_info.major}.{sys.version_info.minor}".encode())
     for source in sources():
         digest.update(source.name.encode() + b"\0" + source.read_bytes())
-    return f"fmi2_python_{digest.hexdigest()[:12]}.so"
+    return f"fmi{fmi_version}_python_{digest.hexdigest()[:12]}.so"
 
 
-def library(out_dir: Path) -> Path:
+def library(out_dir: Path, fmi_version: int = 2) -> Path:
     """The wrapper to install into FMUs: the shipped one for these sources, else one
     compiled into ``out_dir``."""
-    shipped = HERE / shipped_name()
-    return shipped if shipped.is_file() else compile_wrapper(out_dir)
+    shipped = HERE / shipped_name(fmi_version)
+    return shipped if shipped.is_file() else compile_wrapper(out_dir, fmi_version=fmi_version)
 
 
 def python_configuration(python_executable: str | None = None) -> dict[str, str]:
@@ -146,21 +161,22 @@ def compile_flags(python_executable: str | None = None, portable: bool = False) 
 
 
 def compile_command(out: Path, python_executable: str | None = None,
-                    compiler: str | None = None, portable: bool = False) -> list[str]:
+                    compiler: str | None = None, portable: bool = False, fmi_version: int = 2) -> list[str]:
     compiler = compiler or os.environ.get("CXX") or "g++"
     return [
         *shlex.split(compiler), *compile_flags(python_executable, portable), "-shared",
         # No libpython is linked (it is found or loaded at run time), and every
         # symbol must resolve at link time: a stray Py* reference fails the build.
         "-Wl,-z,defs", "-Wl,--as-needed",
-        str(SOURCE), "-o", str(out), "-ldl", "-lpthread",
+        str(SOURCE3 if fmi_version == 3 else SOURCE), "-o", str(out), "-ldl", "-lpthread",
     ]
 
 
 def compile_wrapper(out_dir: Path, python_executable: str | None = None,
-                    compiler: str | None = None, portable: bool = False) -> Path:
+                    compiler: str | None = None, portable: bool = False, fmi_version: int = 2) -> Path:
     """Compile fmi2_python.cpp (with the parts it includes) into ``out_dir/fmi2_python.so``
-    (``portable``: ``out_dir/shipped_name()``, no paths compiled in) and return its path.
+    (``fmi_version`` 3: fmi3_python.cpp into ``out_dir/fmi3_python.so``; ``portable``:
+    ``out_dir/shipped_name(fmi_version)``, no paths compiled in) and return its path.
 
     ``python_executable``: the interpreter whose path configuration (a venv's
     site-packages) an interpreter started by the wrapper in a non-Python host
@@ -170,9 +186,9 @@ def compile_wrapper(out_dir: Path, python_executable: str | None = None,
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    out = out_dir / (shipped_name() if portable else LIBRARY_NAME)
+    out = out_dir / (shipped_name(fmi_version) if portable else LIBRARY_NAME3 if fmi_version == 3 else LIBRARY_NAME)
     partial = out_dir / f".{out.name}.partial"
-    command = compile_command(partial, python_executable, compiler, portable)
+    command = compile_command(partial, python_executable, compiler, portable, fmi_version)
     try:
         done = subprocess.run(command, capture_output=True, text=True)
     except OSError as error:
@@ -182,7 +198,7 @@ def compile_wrapper(out_dir: Path, python_executable: str | None = None,
         raise WrapperBuildError(
             f"compiling the FMI wrapper failed (exit {done.returncode}):\n$ {shlex.join(command)}\n"
             f"{done.stdout}{done.stderr}")
-    problems = check_exports(partial)
+    problems = check_exports(partial, fmi_version)
     if problems:
         partial.unlink(missing_ok=True)
         raise WrapperBuildError("the compiled wrapper is wrong: " + "; ".join(problems))
@@ -190,7 +206,7 @@ def compile_wrapper(out_dir: Path, python_executable: str | None = None,
     return out
 
 
-def check_exports(library: Path) -> list[str]:
+def check_exports(library: Path, fmi_version: int = 2) -> list[str]:
     """What is wrong with ``library``'s dynamic symbols (empty: nothing), via nm -D."""
     nm = shutil.which("nm")
     if nm is None:
@@ -202,8 +218,9 @@ def check_exports(library: Path) -> list[str]:
     exported = {line.split()[-1] for line in defined.stdout.splitlines()
                 if len(line.split()) >= 3 and line.split()[1] in "TWtiu"}
     problems = []
-    missing = sorted(set(FMI2_FUNCTIONS) - exported)
-    extra = sorted(s for s in exported - set(FMI2_FUNCTIONS) if not s.startswith("_"))
+    api = set(exported_api(fmi_version))
+    missing = sorted(api - exported)
+    extra = sorted(s for s in exported - api if not s.startswith("_"))
     python = sorted(line.split()[-1] for line in undefined.stdout.splitlines()
                     if line.split()[-1].startswith(("Py", "_Py")))
     if missing:

@@ -1,0 +1,98 @@
+"""The FMI 3.0 description of a Subjugator FMU, made from its FMI 2.0 one.
+
+The FMI 2.0 modelDescription.xml is the one the model classes generate (pythonfmu's,
+completed by :mod:`fmi_model_description`): its variables, units, ranges, starts and
+dependencies are the contract.  This module says the same in FMI 3.0's terms, so that
+both versions come from one source:
+
+* each ScalarVariable becomes an element of its type: Real -> Float64, Integer ->
+  Int32, Boolean, String; value references, causalities, variabilities, initial
+  values, units, minima and maxima are kept;
+* FMI 3.0 needs one independent variable: ``time`` (Float64, causality independent),
+  given the value reference after the largest one in use;
+* the ModelStructure names variables by value reference, not by index: each Output
+  and InitialUnknown keeps its dependencies, translated;
+* the CoSimulation element keeps the model identifier and the FMU-state flags (spelt
+  canGetAndSetFMUState and canSerializeFMUState in 3.0), ``guid`` becomes
+  ``instantiationToken``.
+
+FMI 3.0, sections 2.4.3 (variables), 2.4.7 (independent variable) and 2.4.8
+(ModelStructure).
+"""
+from __future__ import annotations
+
+from xml.etree.ElementTree import Element, SubElement
+
+#: FMI 2.0 type element -> FMI 3.0 variable element.
+VARIABLE_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String",
+                  "Enumeration": "Enumeration"}
+#: Attributes of an FMI 2.0 type element that FMI 3.0 keeps on the variable element.
+TYPE_ATTRIBUTES = ("declaredType", "quantity", "unit", "displayUnit", "relativeQuantity", "min", "max",
+                   "nominal", "unbounded", "start")
+#: Root attributes that FMI 3.0 keeps as they are.
+ROOT_ATTRIBUTES = ("modelName", "description", "author", "version", "copyright", "license",
+                   "generationTool", "generationDateAndTime", "variableNamingConvention")
+#: CoSimulation attributes kept, with their FMI 3.0 spelling.
+COSIMULATION_ATTRIBUTES = {"modelIdentifier": "modelIdentifier", "needsExecutionTool": "needsExecutionTool",
+                           "canHandleVariableCommunicationStepSize": "canHandleVariableCommunicationStepSize",
+                           "canBeInstantiatedOnlyOncePerProcess": "canBeInstantiatedOnlyOncePerProcess",
+                           "canGetAndSetFMUstate": "canGetAndSetFMUState",
+                           "canSerializeFMUstate": "canSerializeFMUState"}
+INDEPENDENT = "time"
+
+
+def fmi3_model_description(fmi2: Element) -> Element:
+    """The FMI 3.0 fmiModelDescription saying what the FMI 2.0 ``fmi2`` root says."""
+    root = Element("fmiModelDescription", {"fmiVersion": "3.0", "instantiationToken": fmi2.get("guid")})
+    for name in ROOT_ATTRIBUTES:
+        if fmi2.get(name) is not None:
+            root.set(name, fmi2.get(name))
+    cosimulation = fmi2.find("CoSimulation")
+    SubElement(root, "CoSimulation", {new: cosimulation.get(old) for old, new in COSIMULATION_ATTRIBUTES.items()
+                                      if cosimulation.get(old) is not None})
+    for section in ("UnitDefinitions", "LogCategories", "DefaultExperiment"):
+        found = fmi2.find(section)
+        if found is not None:
+            root.append(found)
+    scalars = list(fmi2.find("ModelVariables"))
+    references = [int(s.get("valueReference")) for s in scalars]
+    variables = SubElement(root, "ModelVariables")
+    SubElement(variables, "Float64", name=INDEPENDENT, valueReference=str(max(references, default=-1) + 1),
+               causality="independent", variability="continuous",
+               description="the simulation time")
+    for scalar in scalars:
+        variables.append(_variable(scalar))
+    _model_structure(SubElement(root, "ModelStructure"), fmi2.find("ModelStructure"), references)
+    return root
+
+
+def _variable(scalar: Element) -> Element:
+    """One ScalarVariable as the FMI 3.0 element of its type."""
+    typed = next(child for child in scalar if child.tag in VARIABLE_TYPES)
+    variable = Element(VARIABLE_TYPES[typed.tag], {key: value for key, value in scalar.attrib.items()
+                                                    if key != "canHandleMultipleSetPerTimeInstant"})
+    for attribute in TYPE_ATTRIBUTES:
+        if typed.get(attribute) is None:
+            continue
+        value = typed.get(attribute)
+        if typed.tag == "String" and attribute == "start":     # FMI 3.0: a Start child element
+            SubElement(variable, "Start", value=value)
+        else:
+            variable.set(attribute, value)
+    return variable
+
+
+def _model_structure(structure: Element, fmi2: Element | None, references: list[int]) -> None:
+    """Outputs and InitialUnknowns, their 1-based indices made value references."""
+    if fmi2 is None:
+        return
+    def by_reference(indices: str) -> str:
+        return " ".join(str(references[int(i) - 1]) for i in indices.split())
+    for section, element in (("Outputs", "Output"), ("InitialUnknowns", "InitialUnknown")):
+        found = fmi2.find(section)
+        for unknown in [] if found is None else found:
+            reference = references[int(unknown.get("index")) - 1]
+            attributes = {"valueReference": str(reference)}
+            if unknown.get("dependencies") is not None:
+                attributes["dependencies"] = by_reference(unknown.get("dependencies"))
+            SubElement(structure, element, attributes)
