@@ -12,6 +12,7 @@ import hashlib
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from helpers import subjugator
 
@@ -68,9 +69,14 @@ def test_the_paper_time_series_is_bit_identical_to_its_pinned_hash(tmp_path: Pat
     assert pinned_hash(*paper_timeseries(tmp_path)) == PAPER_TIMESERIES_SHA256
 
 
-def test_the_paper_run_through_fmi3_fmus_is_bit_identical_to_the_fmi2_run(fmu3_directory, tmp_path: Path) -> None:
-    """Every component replaced by its FMI 3.0 FMU (build/fmus3/): the same pinned hash."""
-    replacements = {"guidance": "SubjugatorGuidance", "controller": "SubjugatorSMC", "plant": "SubjugatorPlant",
-                    "estimator": "SubjugatorEKF"}
-    options = [f"--replace={name}={fmu3_directory / f'{identifier}.fmu'}" for name, identifier in replacements.items()]
+FMI3_FORMS = {"guidance": "SubjugatorGuidance", "controller": "SubjugatorSMC", "plant": "SubjugatorPlant",
+              "estimator": "SubjugatorEKF"}
+
+
+@pytest.mark.parametrize("replaced", [tuple(FMI3_FORMS), ("plant", "estimator")], ids=["all", "mixed"])
+def test_the_paper_run_through_fmi3_fmus_is_bit_identical_to_the_fmi2_run(fmu3_directory, replaced: tuple[str, ...],
+                                                                          tmp_path: Path) -> None:
+    """Every component, or the plant and the estimator only (a mixed FMI 2.0/3.0 system),
+    replaced by its FMI 3.0 form (build/fmus3/): the same pinned hash."""
+    options = [f"--replace={name}={fmu3_directory / f'{FMI3_FORMS[name]}.fmu'}" for name in replaced]
     assert pinned_hash(*paper_timeseries(tmp_path, *options)) == PAPER_TIMESERIES_SHA256
