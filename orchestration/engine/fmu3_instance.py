@@ -86,7 +86,8 @@ DEFAULT_FMI3 = Fmi3Options()
 
 class TypedTransfer:
     """The variables of one FMI 3.0 type that move between the master's vector and the FMU
-    in one fmi3Get<Type> or fmi3Set<Type> call, with their positions in the vector."""
+    in one fmi3Get<Type> or fmi3Set<Type> call, with their positions in the vector (where
+    an output goes, or where an input comes from)."""
 
     def __init__(self, kind: str, references: Sequence[int], positions: Sequence[int]) -> None:
         c_type = FLOAT_TYPES.get(kind) or INTEGER_TYPES[kind]
@@ -198,8 +199,6 @@ class Fmu3Instance(FmuInstance):
         #: A clocked output is got in event mode at its clock's tick (_handle_event) and held.
         self._clocked_positions = {v.name: p for v, p in placed if v.clocks}
         self._inputs = transfers([(self.scalars[n], source) for n, source in inputs])
-        for transfer in self._inputs:     # as fmi3Set<Type> reads them: from positions to the buffer
-            transfer.sources, transfer.positions = transfer.positions, None
 
     def read_outputs(self) -> None:
         for transfer in self._unclocked:
@@ -210,7 +209,7 @@ class Fmu3Instance(FmuInstance):
 
     def write_inputs(self) -> None:
         for transfer in self._inputs:
-            transfer.values[:] = self._latest[transfer.sources]
+            transfer.values[:] = self._latest[transfer.positions]
             name = f"fmi3Set{transfer.function}"
             self.call(name, getattr(self.slave, name), self.slave.component, transfer.references,
                       transfer.size, transfer.buffer, transfer.size)
