@@ -183,13 +183,23 @@ class Fmu3Instance(FmuInstance):
         self.messages.append(LogMessage(label, (category or b"").decode("utf-8", "replace"),
                                         (message or b"").decode("utf-8", "replace")))
 
-    def initialize(self, start_time: float, stop_time: float) -> None:
+    def enter_initialization(self, start_time: float, stop_time: float) -> None:
         self.time = start_time
         self.call("fmi3EnterInitializationMode", self.slave.enterInitializationMode,
                   startTime=start_time, stopTime=stop_time)
+
+    def exit_initialization(self) -> None:
+        """Leave initialisation (the master has set the connected inputs inside it); with
+        event mode the FMU is in event mode now (FMI 3.0, 4.2.3), where the clocks that
+        tick at the start time tick."""
         self.call("fmi3ExitInitializationMode", self.slave.exitInitializationMode)
-        if self.event_mode:          # it is in event mode now (FMI 3.0, 4.2.3)
-            self._handle_event(start_time, [c for c in self.clocks if c.ticks_at(start_time)])
+        if self.event_mode:
+            self._handle_event(self.time, [c for c in self.clocks if c.ticks_at(self.time)])
+
+    def initialize(self, start_time: float, stop_time: float) -> None:
+        """Enter and leave initialisation at once: an FMU run alone, its inputs at their starts."""
+        self.enter_initialization(start_time, stop_time)
+        self.exit_initialization()
 
     # ------------------------------------------------------------------ values
     def connect(self, latest: np.ndarray, outputs: slice, inputs: Sequence[tuple[str, int]]) -> None:
