@@ -13,9 +13,10 @@ from subjugator.engine.pacing import WallClockPacer
 from subjugator.errors import ConfigurationError, ReplacementError
 from subjugator.process import subjugator_command
 from subjugator.project_fmus import project_fmus
-from subjugator.reports.files import (BAG_FOLDER, DEFAULT_FORMAT, DEFAULT_OUTPUT_INTERVAL_S, FORMATS,
-                                         check_output_folder, clear_run_outputs, interval_steps, select_columns,
-                                         write_json, write_timeseries)
+from subjugator.reports.figure_worker import FigureError, FigureWorker
+from subjugator.reports.files import (BAG_FOLDER, DEFAULT_FORMAT, DEFAULT_OUTPUT_INTERVAL_S, FIGURE_FILES, FORMATS,
+                                         check_output_folder, clear_run_outputs, figure_files, figure_name,
+                                         interval_steps, select_columns, write_json, write_timeseries)
 from subjugator.reports.metrics import (REVERSAL_THRESHOLD_N, TRACKING_BOUND_M, checked_tracking_bound,
                                           run_metrics)
 from subjugator.reports.provenance import run_provenance, signal_descriptions
@@ -41,9 +42,22 @@ def command_run(args: argparse.Namespace) -> int:
     if args.list_parameters or args.list_signals:
         return list_parameters(args)
     command = options.invocation()
-    bound = checked_tracking_bound(args.tracking_bound)
     out = Path(args.out)
     check_output_folder(out, force=args.force)
+    drawn = None if args.no_plots or args.check else figure_files(args.plots)
+    figures = None if drawn is None else FigureWorker(out, command, drawn)
+    if figures is not None:
+        figures.start()                            # matplotlib loads while the system does
+    try:
+        return _run(args, command, out, figures)
+    finally:
+        if figures is not None:
+            figures.cancel()                       # a no-op once finished
+
+
+def _run(args: argparse.Namespace, command: str, out: Path, figures: FigureWorker | None) -> int:
+    """The run of ``command_run``, its figures drawn by ``figures`` (None: none)."""
+    bound = checked_tracking_bound(args.tracking_bound)
     algorithm = algorithm_named(args.algorithm)
     pacer = WallClockPacer(args.real_time) if args.real_time is not None else None
     live = _live_view(args.live)
@@ -58,6 +72,8 @@ def command_run(args: argparse.Namespace) -> int:
                                   observers=[o for o in (pacer, live) if o is not None],
                                   library=project_fmus())
         every = interval_steps(args.output_interval, simulation.step_size)
+        if figures is not None:
+            figures.watch(simulation)
         if progress.wanted(args.progress):
             simulation.observers.append(progress.RunBar(f"run {Path(args.system).name}", simulation.step_size))
         try:
@@ -90,6 +106,8 @@ def command_run(args: argparse.Namespace) -> int:
             simulation.release()
             raise
         result = simulation.run(execution)
+    if result.ok and figures is not None:
+        figures.draw(result)                       # drawn while the files below are written
     for notice in result.notices:
         print(f"subjugator run: notice: {notice}", file=sys.stderr)
     series = out / f"timeseries{FORMATS[DEFAULT_FORMAT if args.format == MCAP else args.format]}"
@@ -114,9 +132,13 @@ def command_run(args: argparse.Namespace) -> int:
                   file=sys.stderr)
     write_json(metrics, out / "metrics.json")
     report_fmu_messages(result.messages, out / "fmu_log.txt")
-    if result.ok and not args.no_plots:
-        from subjugator.reports.plots import write_figures   # matplotlib: 1-2 s to import, only when plotting
-        write_figures(result, out, command)
+    if result.ok and figures is not None:
+        try:
+            figures.finish()
+        except FigureError as error:              # the run's files are written: exit 1, one line
+            print(f"subjugator run: failed: {error}; the run's files are in {out} "
+                  f"(subjugator plot {out} draws the figures from them)", file=sys.stderr)
+            return 1
     if not result.ok:
         kept = ""
         if rows:
@@ -295,7 +317,11 @@ def register(commands) -> None:
                      help="write only these signals: comma-separated component.output names, wildcards "
                           "allowed (plant.*,guidance.x_d); default: every output (metrics use them all)")
     run.add_argument("--progress", action="store_true", help="show the progress bar even when stderr is not a terminal")
-    run.add_argument("--no-plots", action="store_true", help="skip the figures")
+    plots = run.add_mutually_exclusive_group()
+    plots.add_argument("--no-plots", action="store_true", help="skip the figures")
+    plots.add_argument("--plots", metavar="NAMES", default=None,
+                       help="draw only these figures, comma-separated: "
+                            f"{', '.join(figure_name(f) for f in FIGURE_FILES)} (default: all)")
     run.add_argument("--reversal-threshold", type=float, default=REVERSAL_THRESHOLD_N, metavar="N",
                      help="a motor force change larger than this within one step counts as a reversal "
                           "in metrics.json")

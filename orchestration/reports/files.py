@@ -33,6 +33,10 @@ DEFAULT_OUTPUT_INTERVAL_S = 0.1
 #: the EKF's figure only when the system has an estimator.
 FIGURE_FILES = ("fig4_position.png", "fig5_velocity.png", "fig6_control.png", "path_xy.png", "heading.png",
                 "tracking_error.png", "fig7_ekf_error.png")
+#: The first seconds of a run that Figures 4-6 and the heading figure show (the paper's
+#: transient); the other figures show the whole run.
+TRANSIENT_WINDOW_S = 25.0
+TRANSIENT_FIGURES = ("fig4_position.png", "fig5_velocity.png", "fig6_control.png", "heading.png")
 #: Every file a run writes into its output folder: what is removed there before it starts.
 RUN_OUTPUTS = ("timeseries.csv", "timeseries.parquet", "metrics.json", "fmu_log.txt", *FIGURE_FILES)
 #: The rosbag2 folder of ``--format mcap`` (orchestration/ros2/bag.py), removed before a run
@@ -189,3 +193,25 @@ def find_timeseries(directory: Path) -> Path:
 def write_json(data: dict, path: Path) -> None:
     with atomic_path(path) as partial:
         partial.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n", encoding="utf-8")
+
+
+def figure_name(file: str) -> str:
+    """The short name ``--plots`` knows a figure by: its file name up to the first
+    underscore (fig4, path, heading, tracking, ...)."""
+    return file.split("_")[0].removesuffix(".png")
+
+
+def figure_files(names: str | None) -> tuple[str, ...]:
+    """The figure files a ``--plots`` list asks for (comma-separated short names, stems
+    or file names), in FIGURE_FILES order; every figure for None.  An unknown name is
+    one line that lists the names known."""
+    if names is None:
+        return FIGURE_FILES
+    known = {alias: file for file in FIGURE_FILES for alias in (figure_name(file), file.removesuffix(".png"), file)}
+    wanted = [n.strip() for n in names.split(",") if n.strip()]
+    unknown = [n for n in wanted if n not in known]
+    if unknown or not wanted:
+        raise ConfigurationError(f"--plots {names}: no figure named {', '.join(unknown) or '(none given)'}; "
+                                 f"the figures: {', '.join(figure_name(f) for f in FIGURE_FILES)}")
+    chosen = {known[n] for n in wanted}
+    return tuple(f for f in FIGURE_FILES if f in chosen)
