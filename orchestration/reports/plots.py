@@ -1,9 +1,9 @@
 """Figures 4-7 of the paper, and the top-down path, from a run's time series.
 
 Drawn with matplotlib's object API on the Agg canvas (no pyplot, no GUI backend), each
-figure laid out by fixed margins (matplotlib's tight layout measured every tick label
-twice and cost half the drawing time), each curve drawn from a copy decimated to its
-axes' pixels (orchestration/reports/decimate.py): the same picture from a few thousand
+figure laid out by fixed margins (matplotlib's tight layout measures every tick label
+once more, about 40 % of the drawing time in a profile), each curve drawn from a copy
+decimated to its axes' pixels (orchestration/reports/decimate.py): the same picture from a few thousand
 points instead of 30,000 per curve.
 """
 from __future__ import annotations

@@ -82,3 +82,28 @@ def test_paper_reruns_into_its_own_folder_and_refuses_others(tmp_path: Path) -> 
     (out / "draft.txt").write_text("mine")
     refused = subjugator(*args)
     assert refused.returncode == 2 and "draft.txt" in refused.stderr and "--force" in refused.stderr
+
+
+def test_plots_draws_only_the_figures_it_names(tmp_path: Path) -> None:
+    done = _run(tmp_path, "--plots", "fig4,tracking_error")
+    assert done.returncode == 0, done.stderr
+    assert sorted(p.name for p in tmp_path.glob("*.png")) == ["fig4_position.png", "tracking_error.png"]
+
+
+def test_an_unknown_figure_name_is_refused_in_one_line(tmp_path: Path) -> None:
+    done = _run(tmp_path / "out", "--plots", "fig4,fig9")
+    assert done.returncode == 2
+    assert done.stderr.splitlines() == ["subjugator run: --plots fig4,fig9: no figure named fig9; the figures: "
+                                        "fig4, fig5, fig6, path, heading, tracking, fig7"]
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_run_that_fails_after_the_transient_window_leaves_no_figure(tmp_path: Path) -> None:
+    """The transient figures are drawn once the run passes 25 s, but written only if it
+    succeeds: the vehicle is first more than 5.9 m from the start in x at about 45 s."""
+    done = subjugator("run", "--stop-time", "60", "--bound", "plant.x=5.9", "--out", str(tmp_path))
+    assert done.returncode == 1, done.stderr
+    assert "plant.x" in done.stderr
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["reached_time_s"] > 25.0
+    assert list(tmp_path.glob("*.png")) == []
