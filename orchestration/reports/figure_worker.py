@@ -4,8 +4,8 @@ Drawing the seven figures costs about as much CPU as the 300 s run itself, most 
 matplotlib's own (importing it, laying out ticks and text), so `subjugator run` does not
 draw them after the run but beside it, on the machine's other core:
 
-* the worker process starts when the run starts and imports matplotlib, and draws one
-  small figure to load its fonts, while the models step;
+* the worker process starts when the run starts (at a lower priority than the run) and
+  imports matplotlib, and draws one small figure to load its fonts, while the models step;
 * once the run passes the transient window (25 s), the window's rows go to the worker,
   which draws Figures 4-6 and the heading figure while the run goes on;
 * after the run, the whole run's rows go to it for the path, the tracking error and
@@ -38,6 +38,9 @@ from subjugator.engine.result import RunResult
 from subjugator.reports.files import FIGURE_FILES, TRANSIENT_FIGURES, TRANSIENT_WINDOW_S, atomic_path
 
 _LENGTH = struct.Struct("<Q")
+#: The worker yields to the run on a busy core: a paced (--real-time) or HIL run must
+#: not miss a deadline for a figure.
+WORKER_NICENESS = 10
 #: Rows past the window's end before its figures are sent (the window is the rows up
 #: to 25 s plus 1e-9, as the figures cut it).
 _WINDOW_SLACK_S = 1e-9
@@ -226,6 +229,7 @@ def serve(stdin: BinaryIO, stdout) -> int:
 
 
 def main() -> int:
+    os.nice(WORKER_NICENESS)
     _warm_up()
     return serve(sys.stdin.buffer, sys.stdout)
 
