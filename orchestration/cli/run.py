@@ -46,7 +46,7 @@ def command_run(args: argparse.Namespace) -> int:
     check_output_folder(out, force=args.force)
     drawn = None if args.no_plots or args.check else figure_files(args.plots)
     figures = None if drawn is None else FigureWorker(out, command, drawn)
-    if figures is not None:
+    if figures is not None and args.real_time is None:
         figures.start()                            # matplotlib loads while the system does
     try:
         return _run(args, command, out, figures)

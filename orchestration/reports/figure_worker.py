@@ -4,8 +4,9 @@ Drawing the seven figures costs about as much CPU as the 300 s run itself, most 
 matplotlib's own (importing it, laying out ticks and text), so `subjugator run` does not
 draw them after the run but beside it, on the machine's other core:
 
-* the worker process starts when the run starts (at a lower priority than the run) and
-  imports matplotlib, and draws one small figure to load its fonts, while the models step;
+* the worker process starts when the run starts and imports matplotlib, and draws one
+  small figure to load its fonts, while the models step (a run paced to the wall clock
+  starts it only after its last step, so that no figure takes a core from a deadline);
 * once the run passes the transient window (25 s), the window's rows go to the worker,
   which draws Figures 4-6 and the heading figure while the run goes on;
 * after the run, the whole run's rows go to it for the path, the tracking error and
@@ -38,9 +39,6 @@ from subjugator.engine.result import RunResult
 from subjugator.reports.files import FIGURE_FILES, TRANSIENT_FIGURES, TRANSIENT_WINDOW_S, atomic_path
 
 _LENGTH = struct.Struct("<Q")
-#: The worker yields to the run on a busy core: a paced (--real-time) or HIL run must
-#: not miss a deadline for a figure.
-WORKER_NICENESS = 10
 #: Rows past the window's end before its figures are sent (the window is the rows up
 #: to 25 s plus 1e-9, as the figures cut it).
 _WINDOW_SLACK_S = 1e-9
@@ -140,13 +138,15 @@ class FigureWorker(Observer):
 
     def step_complete(self, k: int, t: float) -> None:
         """Once the run has passed the transient window, send its rows for its figures."""
-        if not self._window_sent and t > TRANSIENT_WINDOW_S + _WINDOW_SLACK_S and self.recorder is not None:
+        if not self._window_sent and t > TRANSIENT_WINDOW_S + _WINDOW_SLACK_S and self._process is not None:
             self._window_sent = True
             self._draw(tuple(f for f in self.files if f in TRANSIENT_FIGURES), self.recorder.data[:k + 1].copy())
 
     def draw(self, result: RunResult) -> None:
         """Send the whole (successful) run for the figures still to draw, and tell the
-        worker to write them all once drawn; returns at once."""
+        worker to write them all once drawn (starting it if not yet started); returns at once."""
+        if self._process is None:
+            self.start()
         self._columns = list(result.columns)
         rest = tuple(f for f in self.files if f not in TRANSIENT_FIGURES or not self._window_sent)
         self._draw(rest, result.data)
@@ -229,7 +229,6 @@ def serve(stdin: BinaryIO, stdout) -> int:
 
 
 def main() -> int:
-    os.nice(WORKER_NICENESS)
     _warm_up()
     return serve(sys.stdin.buffer, sys.stdout)
 

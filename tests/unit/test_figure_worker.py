@@ -33,8 +33,8 @@ def test_a_transient_figure_from_the_window_rows_is_the_whole_runs(name: str) ->
 
 
 def test_the_worker_writes_the_figures_of_a_run_and_says_which(tmp_path: Path) -> None:
+    """Started by draw, as after a run paced to the wall clock."""
     figures = FigureWorker(tmp_path, "test", ("fig4_position.png", "tracking_error.png"))
-    figures.start()
     figures.draw(synthetic_run())
     written = figures.finish()
     assert sorted(p.name for p in written) == ["fig4_position.png", "tracking_error.png"]
