@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import os
 import resource
+import shlex
 import subprocess
 import sys
 import tempfile
@@ -113,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--stop-time", type=float, default=None, help="a shorter run, for a quick check")
     parser.add_argument("--out", type=Path, default=REPO / "results" / "benchmarks" / "figures.json")
     args = parser.parse_args(argv)
-    command = "python -m benchmarks.figures_cost " + " ".join(argv if argv is not None else sys.argv[1:])
+    command = "python -m benchmarks.figures_cost " + shlex.join(argv if argv is not None else sys.argv[1:])
     result = measure(args.pairs, args.checkout.resolve(), args.stop_time)
     result.update(command=command.strip(), label=args.label, stop_time=args.stop_time)
     args.out.parent.mkdir(parents=True, exist_ok=True)
