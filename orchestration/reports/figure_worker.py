@@ -1,8 +1,8 @@
 """A run's figures drawn in a process of their own, while the run goes on.
 
-Drawing the seven figures costs about as much CPU as the 300 s run itself, most of it
-matplotlib's own (importing it, laying out ticks and text), so `subjugator run` does not
-draw them after the run but beside it, on the machine's other core:
+Drawing the seven figures costs more CPU than the 300 s run itself (about 3 s against
+2 s), most of it matplotlib's own (importing it, making and laying out ticks and text),
+so `subjugator run` does not draw them after the run but beside it, on another core:
 
 * the worker process starts when the run starts and imports matplotlib, and draws one
   small figure to load its fonts, while the models step (a run paced to the wall clock
