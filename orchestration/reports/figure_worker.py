@@ -13,7 +13,7 @@ so `subjugator run` does not draw them after the run but beside it, on another c
   Figure 7, while this process writes the time series and the metrics.
 
 The worker keeps the figures in memory and writes them only when told the run
-succeeded (a failed run leaves no figures, as before), then answers with the files it
+succeeded (a failed run leaves no figures), then answers with the files it
 wrote or the one line of its failure.  `finish` waits for that answer, so the command
 never exits before its figures are on disk.
 """
