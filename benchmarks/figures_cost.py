@@ -27,6 +27,7 @@ from pathlib import Path
 from statistics import median
 
 from subjugator.paths import REPO
+from subjugator.process import subjugator_command
 from subjugator.reports.files import write_json
 
 from .machine import describe
@@ -37,11 +38,11 @@ PLOTTED, UNPLOTTED = "plots", "no_plots"
 
 
 def _timed(checkout: Path, args: list[str]) -> dict:
-    """Wall and CPU time of ``python -m subjugator.cli ARGS`` run from ``checkout``."""
+    """Wall and CPU time of ``subjugator ARGS`` run from ``checkout`` (its code first on the path)."""
     env = dict(os.environ, PYTHONPATH=str(checkout))
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    done = subprocess.run([sys.executable, "-m", "subjugator.cli", *args], cwd=checkout, env=env,
+    done = subprocess.run(subjugator_command(*args), cwd=checkout, env=env,
                           capture_output=True, text=True)
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)

@@ -101,7 +101,7 @@ class FigureWorker(Observer):
         """Start the worker (it imports matplotlib while the run steps)."""
         root = str(Path(__file__).resolve().parents[2])
         env = dict(os.environ, PYTHONPATH=os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])]))
-        self._process = subprocess.Popen([sys.executable, "-m", "subjugator.reports.figure_worker"],
+        self._process = subprocess.Popen([sys.executable, "-m", __name__],     # this module, as imported
                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                          env=env)
         self._writer = threading.Thread(target=self._write, name="figure-rows", daemon=True)
