@@ -53,7 +53,7 @@ def _timed(checkout: Path, args: list[str]) -> dict:
 
 def measure(pairs: int, checkout: Path, stop_time: float | None) -> dict:
     """``pairs`` alternating pairs of the run with and without its figures."""
-    stop = ["--stop-time", repr(stop_time)] if stop_time is not None else []
+    stop = ["--stop-time", repr(stop_time), "--tracking-bound", "inf"] if stop_time is not None else []
     variants = {PLOTTED: [], UNPLOTTED: ["--no-plots"]}
     result: dict = {"machine_at_start": describe(), "checkout": str(checkout), "pairs": []}
     with tempfile.TemporaryDirectory(prefix="bench-figures-") as scratch:
