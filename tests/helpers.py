@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import os
 import re
 import subprocess
 from pathlib import Path
@@ -95,3 +96,31 @@ def rk4_step(derivative, state, dt: float):
     k3 = derivative(state + 0.5 * dt * k2)
     k4 = derivative(state + dt * k3)
     return state + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+#: The stand-in ROS 2 node's DDS domain: one per test process, so that two checkouts
+#: testing at once do not answer each other.
+NODE_DOMAIN = 40 + os.getpid() % 150
+
+
+@contextlib.contextmanager
+def ros2_node() -> Iterator[int]:
+    """`subjugator ros2-serve` on the loopback, standing in for the ROS 2 controller node;
+    yields its DDS domain.  The processes started meanwhile inherit CYCLONEDDS_URI, the
+    loopback configuration."""
+    from subjugator.fmus.common.ros2_link import LOOPBACK_CONFIG
+    saved = os.environ.get("CYCLONEDDS_URI")
+    os.environ["CYCLONEDDS_URI"] = LOOPBACK_CONFIG
+    server = subprocess.Popen(subjugator_command("ros2-serve", "--domain-id", str(NODE_DOMAIN)), cwd=REPO,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = server.stdout.readline()
+        assert f"DDS domain {NODE_DOMAIN}" in line, f"ros2-serve did not start: {line!r}"
+        yield NODE_DOMAIN
+    finally:
+        server.kill()
+        server.wait(timeout=10)
+        if saved is None:
+            os.environ.pop("CYCLONEDDS_URI", None)
+        else:
+            os.environ["CYCLONEDDS_URI"] = saved

@@ -49,9 +49,8 @@ import pytest
 from fmpy import read_model_description
 
 from c_fmu import build_host, build_script_host
-from helpers import abort_text, hil_board
+from helpers import abort_text, hil_board, ros2_node
 
-from subjugator.fmus.common.ros2_link import LOOPBACK_CONFIG
 from subjugator.catalog import FMU_SOURCES
 from subjugator.paths import FMU_DIRECTORY, REPO
 from subjugator.process import subjugator_command
@@ -65,9 +64,6 @@ STEPS = 10
 NAMES = sorted(p.stem for p in FMU_DIRECTORY.glob("*.fmu"))
 HIL = "SubjugatorHILProxy"
 ROS2 = "SubjugatorROS2Proxy"
-#: The stand-in node's DDS domain: one per test process, so that two checkouts testing at
-#: once do not answer each other.
-NODE_DOMAIN = 40 + os.getpid() % 150
 #: Output file name lengths of the fmpy runs: 1 to 40, then those that crashed most again.
 LENGTHS = [*range(1, 41), 15, 16, 17, 24, 26, 27, 28, 30, 32, 33]
 FOLDERS = ("fmu's folder", "empty folder", "nested folder")
@@ -116,23 +112,8 @@ def board() -> int:
 
 @pytest.fixture(scope="module")
 def node() -> int:
-    """`subjugator ros2-serve` on the loopback for the ROS 2 proxy; the processes this
-    module starts inherit CYCLONEDDS_URI, the loopback configuration."""
-    saved = os.environ.get("CYCLONEDDS_URI")
-    os.environ["CYCLONEDDS_URI"] = LOOPBACK_CONFIG
-    server = subprocess.Popen(subjugator_command("ros2-serve", "--domain-id", str(NODE_DOMAIN)), cwd=REPO,
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        line = server.stdout.readline()
-        assert f"DDS domain {NODE_DOMAIN}" in line, f"ros2-serve did not start: {line!r}"
-        yield NODE_DOMAIN
-    finally:
-        server.kill()
-        server.wait(timeout=10)
-        if saved is None:
-            os.environ.pop("CYCLONEDDS_URI", None)
-        else:
-            os.environ["CYCLONEDDS_URI"] = saved
+    with ros2_node() as domain:
+        yield domain
 
 
 @pytest.fixture(scope="module")

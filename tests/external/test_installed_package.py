@@ -153,7 +153,7 @@ def test_the_wheel_carries_each_kernel_compiled_as_its_source_hashes(wheel) -> N
         compiled = {n for n in archive.namelist() if n.endswith((".so", ".pyd"))}
         names = set(archive.namelist())
     expected = {f"subjugator/fmus/{k.twin.relative_to(FMU_SOURCES_DIRECTORY).as_posix()}" for k in find_kernels()}
-    expected.add(f"subjugator/build/native/{wrapper.shipped_name()}")   # the FMI wrapper, no paths in it
+    expected |= {f"subjugator/build/native/{wrapper.shipped_name(v)}" for v in (2, 3)}   # the FMI wrappers
     assert len(expected) > 1 and compiled == expected
     assert {f"subjugator/build/native/{p.name}" for p in wrapper.sources()} <= names   # every .cpp and .hpp
     assert not [n for n in names if n.endswith(".fmu")]

@@ -20,7 +20,7 @@ import pytest
 from subjugator.build.fmus import bundled_modules
 from subjugator.build.kernels import SOURCES, find_kernels, is_kernel
 from subjugator.catalog import FMU_SOURCES
-from subjugator.paths import FMU_DIRECTORY, REPO
+from subjugator.paths import FMU_DIRECTORY, FMU_SOURCES_DIRECTORY, FMU_SOURCES_PACKAGE, REPO
 
 SPECS = {s.model_identifier: s for s in FMU_SOURCES}
 #: A compiled twin's module name: ``<kernel>_<12 hex digits of its hash>``.
@@ -30,16 +30,17 @@ TWIN = re.compile(r"_kernel_[0-9a-f]{12}$")
 def _loaded_by(module: str) -> set[Path]:
     """The modules of fmus/ that importing ``module`` loads, in a fresh interpreter."""
     code = (f"import sys, json; import {module}; "
-            "print(json.dumps(sorted(m for m in sys.modules if m == 'fmus' or m.startswith('fmus.'))))")
+            f"print(json.dumps(sorted(m for m in sys.modules if m == {FMU_SOURCES_PACKAGE!r} "
+            f"or m.startswith({FMU_SOURCES_PACKAGE + '.'!r}))))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, timeout=60,
                           env=dict(os.environ, SUBJUGATOR_KERNELS="auto"))
     assert done.returncode == 0, done.stderr
     names = [n for n in json.loads(done.stdout) if not TWIN.search(n)]
     paths = set()
     for name in names:
-        parts = name.split(".")[1:]
+        parts = name.split(".")[FMU_SOURCES_PACKAGE.count(".") + 1:]
         package = Path(*parts) / "__init__.py" if parts else Path("__init__.py")
-        paths.add(package if (REPO / "fmus" / package).is_file() else Path(*parts).with_suffix(".py"))
+        paths.add(package if (FMU_SOURCES_DIRECTORY / package).is_file() else Path(*parts).with_suffix(".py"))
     return paths
 
 

@@ -12,7 +12,7 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
-from helpers import assert_fmpy_finished, hil_board
+from helpers import assert_fmpy_finished, hil_board, ros2_node
 from subjugator.paths import FMU3_DIRECTORY, FMU_DIRECTORY
 
 NAMES = sorted(p.name for p in FMU_DIRECTORY.glob("*.fmu"))
@@ -64,6 +64,10 @@ def test_fmpy_simulate_runs_the_fmi3_fmu(fmu3_directory, name: str, tmp_path: Pa
         with hil_board() as port:
             done = subprocess.run([*command, "--start-value", "port", str(port)], capture_output=True,
                                   text=True, timeout=120, cwd=tmp_path)
+    elif name == "SubjugatorROS2Proxy.fmu":       # and this one its ROS 2 node
+        with ros2_node() as domain:
+            done = subprocess.run([*command, "--start-values", "domain_id", str(domain), "max_miss_share", "1"],
+                                  capture_output=True, text=True, timeout=120, cwd=tmp_path)
     else:
         done = subprocess.run(command, capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert_fmpy_finished(done, out)
