@@ -159,10 +159,17 @@ def consistency_arrays(result) -> dict[str, np.ndarray]:
     for name in ("estimator.nis", "estimator.nis_dim"):
         if name in columns:
             kept[name.split(".")[1]] = result.column(name)
+    # The sample counters the estimator reads: those of the sensor FMUs where the system has
+    # them (the plant's own counters are then left unconnected), else the plant's.
+    sensor_counters = {c.rsplit(".count_", 1)[1]: c for c in columns if ".count_" in c
+                       and not c.startswith(("plant.", "estimator."))}
     for group in GROUP_NAMES:
-        for name in (f"plant.count_{group}", f"estimator.nis_{group}", f"estimator.nis_dim_{group}"):
+        for name in (f"estimator.nis_{group}", f"estimator.nis_dim_{group}"):
             if name in columns:
                 kept[name.replace(".", "__")] = result.column(name)
+        counter = sensor_counters.get(group) if sensor_counters else f"plant.count_{group}"
+        if counter in columns:
+            kept[f"plant__count_{group}"] = result.column(counter)
     return kept
 
 
