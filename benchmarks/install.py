@@ -103,7 +103,7 @@ def measure_sdist(sdist: Path, root: Path) -> dict:
     expected = {k.twin.relative_to(FMU_SOURCES_DIRECTORY).as_posix() for k in find_kernels()}
     installed = {p.relative_to(site / "subjugator" / "fmus").as_posix()
                  for p in (site / "subjugator" / "fmus").rglob("*.so")}
-    compile_lines = [line.split("subjugator: kernel ", 1)[1] for line in install.stdout.splitlines()
+    compile_lines = [line.split("subjugator: kernel ", 1)[1] for line in (install.stdout + install.stderr).splitlines()
                      if "subjugator: kernel " in line and "compiled in" in line]
     return {"sdist": sdist.name, "pip_install_s": round(install_s, 2), "pip_install_cpu_s": round(install_cpu, 2),
             "kernels_expected": sorted(expected), "kernels_missing": sorted(expected - installed),
