@@ -174,9 +174,8 @@ NO_DVL = AdaptiveConfig(name="no_dvl", consider_drag=("u", "v"), consider_drag_s
 #: DISTURBANCE_Q derived as preset 0's, and a 20 % thrust uncertainty (the thrust-
 #: proportional term of design choice 3: the learning transient, in which the model's
 #: force is off in proportion to the thrust).
-#: Observability (docs/observability.md, +DVL): north and east stay unobservable (their drift
-#: is bounded only by the DVL's noise), and heading only with the compass bias; the current is
-#: observable.
+#: Observability (docs/observability.md, +DVL): north and east unobservable (drift bounded by
+#: the DVL's noise), heading only with the compass bias; the current observable.
 DVL = AdaptiveConfig(
     name="dvl", scales=SPLIT_SCALES, scale_std=(0.5,) * 4 + (0.2,) * 4,
     consider_states=tuple(s[0] for s in SPLIT_SCALES if s[1] == "added"),
@@ -188,8 +187,7 @@ DVL = AdaptiveConfig(
 #: DISTURBANCE_Q derived as preset 0's, the thrust uncertainty covering the thrusters'
 #: dead zone, reverse asymmetry and lag error.
 #: Observability (docs/observability.md): with a DVL as preset 1; with a USBL, LBL or GPS fix
-#: (usbl.ssd, lbl.ssd) every state, the compass bias included; surge and sway velocity only
-#: weakly (their errors decay within a second, through the drag, before a fix sees them).
+#: every state, compass bias included, surge and sway only weakly (drag damps them first).
 REALISTIC = AdaptiveConfig(
     name="realistic", scales=SPLIT_SCALES, scale_std=(0.5,) * 4 + (0.2,) * 4,
     consider_states=("compass_bias",) + tuple(s[0] for s in SPLIT_SCALES if s[1] == "added"),

@@ -47,7 +47,8 @@ class SensorFmu(SubjugatorSlave):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
-        self.biases: list[tuple[Block, Block, int]] = []
+        #: The bias parameters (std, walk density) and the bias's size, for a sensor that has one.
+        self.bias_parameters: tuple[Block, Block, int] | None = None
         self.truth_input = self.declare(
             "input", self.truth, [0.0] * len(self.truth), [STATE_UNITS[STATE_NAMES.index(n)] for n in self.truth],
             [f"true {STATE_MEANINGS[STATE_NAMES.index(n)]}" for n in self.truth])
@@ -76,7 +77,7 @@ class SensorFmu(SubjugatorSlave):
                                  ["standard deviation of each axis' turn-on bias"], minimum=0.0)
         walk_block = self.declare("parameter", ["bias_walk_density"], [walk], walk_unit,
                                   ["random walk of the bias: variance growth rate of each axis"], minimum=0.0)
-        self.biases.append((std_block, walk_block, size))
+        self.bias_parameters = (std_block, walk_block, size)
 
     def setup_experiment(self, start_time: float, stop_time, tolerance) -> None:
         self.start_time = float(start_time)
@@ -87,9 +88,9 @@ class SensorFmu(SubjugatorSlave):
         self.queue = LatencyQueue(latency)
         self.dropout = self.loss.get_floats()[0]
         self.random = np.random.Generator(np.random.PCG64(np.random.SeedSequence([self.seed, self.stream])))
-        self.bias = np.zeros(sum(size for *_, size in self.biases))
-        self.walk = 0.0
-        for std_block, walk_block, size in self.biases:
+        self.bias, self.walk = np.zeros(0), 0.0
+        if self.bias_parameters is not None:
+            std_block, walk_block, size = self.bias_parameters
             self.bias = std_block.get_floats()[0] * self.random.standard_normal(size)
             self.walk = walk_block.get_floats()[0]
         self.count = 0
@@ -101,7 +102,8 @@ class SensorFmu(SubjugatorSlave):
         """The sensor's own set-up from its parameters."""
 
     def measure(self, truth: np.ndarray, time: float) -> list[float]:
-        """The measurement of the true state ``truth`` (the inputs' order) sampled at ``time``."""
+        """The measurement of the true state ``truth`` (the inputs' order) sampled at ``time``:
+        every sensor class defines it (this base is never built as an FMU)."""
         raise NotImplementedError
 
     def available(self, truth: np.ndarray) -> bool:
