@@ -73,6 +73,37 @@ def _unknown_name(qualified: str, component: str, name: str,
                           + (f"closest: {', '.join(close)}; " if close else "") + f"components are {components}")
 
 
+#: The component part of a name that sets the variable in every component that has it.
+EVERY_COMPONENT = "*"
+
+
+def expand_every_component(variables: Mapping[str, Mapping[str, VariableInfo]],
+                           parameters: Mapping[str, object],
+                           connections: Sequence[Connection] = ()) -> list[tuple[str, object]]:
+    """``*.variable`` = value as ``component.variable`` = value for every component with that
+    settable variable, in stepping order; other names unchanged, in their order.
+
+    A run's noise seed is the use it is made for: ``*.seed`` gives every component with its own
+    random stream (the plant and each sensor FMU) the same seed, each stream being told apart
+    by its own stream number (fmus/sensor/sensor_fmu.py), so a seed changes every noise at once.
+    A ``*`` name that no component has is refused with the closest names."""
+    settable = settable_names(variables, connections)
+    expanded: list[tuple[str, object]] = []
+    for qualified, value in parameters.items():
+        component, _, name = qualified.partition(".")
+        if component != EVERY_COMPONENT:
+            expanded.append((qualified, value))
+            continue
+        holders = [c for c, names in settable.items() if name in names]
+        if not holders:
+            every = sorted({v for names in settable.values() for v in names})
+            close = closest(name, every)
+            raise ParameterError(f"parameter {qualified}: no component has a settable {name!r}; closest: "
+                                 f"{', '.join(close) if close else 'none'} ({EVERY_PARAMETER})")
+        expanded += [(f"{c}.{name}", value) for c in holders]
+    return expanded
+
+
 def typed_binding(variables: Mapping[str, Mapping[str, VariableInfo]], qualified: str, value: object,
                   connections: Sequence[Connection] = ()) -> Binding:
     """``component.variable`` = value checked against the component's variables.

@@ -12,7 +12,7 @@ from subjugator.ssp import SystemStructure
 
 from .algorithms import DEFAULT_ALGORITHM, Algorithm, algorithm_named
 from .execution import Execution, Manipulator, Observer
-from .manipulators import ParameterOverrides, system_bindings, typed_binding
+from .manipulators import ParameterOverrides, expand_every_component, system_bindings, typed_binding
 from .observers import DivergenceCheck, Recorder, Stopwatch
 from .result import RunResult
 from .schedule import stepping_order
@@ -48,6 +48,7 @@ class Simulation(ABC):
 
     ``parameters`` maps ``component.variable`` to a value (a string is read as
     the variable type's literal), applied after the system file's bindings;
+    ``*.variable`` sets it in every component that has it (``*.seed``: every noise);
     ``bounds`` maps ``component.output`` to a bound on its magnitude (SI);
     ``observers`` and ``manipulators`` are added to the standard ones.  The system
     file's bindings of parameters that a replacement lacks are dropped, each
@@ -94,7 +95,8 @@ class Simulation(ABC):
             bindings, dropped = system_bindings(variables, bound, self._replaced(), self.strict_bindings)
             self.notices += dropped
             bindings += [typed_binding(variables, qualified, value, self.system.connections)
-                         for qualified, value in self.parameters.items()]
+                         for qualified, value in expand_every_component(variables, self.parameters,
+                                                                        self.system.connections)]
         except ConfigurationError:
             self.release()
             raise

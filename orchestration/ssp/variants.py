@@ -28,7 +28,7 @@ def variant(system: SystemStructure, *, parameters: Mapping[str, str] | None = N
         components[name].source = str(Path(path).resolve())
         declared = {v.name for v in read_model_description(components[name].source, validate=False).modelVariables}
         components[name].parameters = {k: v for k, v in components[name].parameters.items() if k in declared}
-    for qualified, text in (parameters or {}).items():
+    for qualified, text in _every_component(parameters or {}, components).items():
         name, _, variable = qualified.partition(".")
         if name not in components or not variable:
             raise ParameterError(f"parameter {qualified}: no component {name!r}; components are "
@@ -43,3 +43,21 @@ def variant(system: SystemStructure, *, parameters: Mapping[str, str] | None = N
             raise ParameterError(f"parameter {qualified}={text}: not a valid {kind} value") from None
     return dataclasses.replace(system, components=list(components.values()),
                                step_size=step_size if step_size is not None else system.step_size)
+
+
+def _every_component(parameters: Mapping[str, str], components: dict) -> dict[str, str]:
+    """``*.variable`` as ``component.variable`` for every component whose FMU declares it
+    (engine/manipulators.expand_every_component does the same for a run)."""
+    out: dict[str, str] = {}
+    for qualified, text in parameters.items():
+        name, _, variable = qualified.partition(".")
+        if name != "*":
+            out[qualified] = text
+            continue
+        holders = [c for c, component in components.items()
+                   if any(v.name == variable and v.causality == "parameter"
+                          for v in read_model_description(component.source, validate=False).modelVariables)]
+        if not holders:
+            raise ParameterError(f"parameter {qualified}: no component has a parameter {variable!r}")
+        out.update({f"{c}.{variable}": text for c in holders})
+    return out

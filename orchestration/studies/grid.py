@@ -14,7 +14,7 @@ from pathlib import Path
 from subjugator.catalog import resolve_fmu
 from subjugator.errors import ConfigurationError
 
-SEED_KEY = "plant.seed"
+SEED_KEY = "*.seed"
 #: The per-run analysis of a sweep (metrics.json, the table's metrics, path.csv), as
 #: ``module:function`` (.runner.perform imports it in the run's process).
 SWEEP_ANALYSIS = "subjugator.studies.runner:sweep_report"

@@ -28,7 +28,7 @@ class GridPart:
     system: str                                 # under the study's systems folder, or a path
     grid: tuple[str, ...]                       # as --grid takes them, the first varying slowest
     fixed: tuple[tuple[str, str], ...] = ()     # as --set, in order
-    seeds: int | None = None                    # plant.seed = 0..N-1 at every grid point
+    seeds: int | None = None                    # *.seed = 0..N-1 at every grid point
     stop_time: float | None = None              # s; None: the system's
     step: float | None = None
     algorithm: str | None = None

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from subjugator.engine.algorithms import algorithm_named
 from subjugator.engine.cosimulation import CoSimulation
-from subjugator.engine.manipulators import typed_binding
+from subjugator.engine.manipulators import expand_every_component, typed_binding
 from subjugator.errors import ReplacementError
 from subjugator.project_fmus import project_fmus
 from subjugator.ssp import SystemStructure
@@ -38,7 +38,8 @@ def check_runs(system: SystemStructure, specs: list[RunSpec], experiment: Experi
             variables = {name: unit.variables for name, unit in simulation.units.items()}
             pairs = dict.fromkeys(pair for spec in group for pair in spec.parameters)
             for name, value in pairs:
-                typed_binding(variables, name, value, system.connections)
+                for qualified, typed in expand_every_component(variables, {name: value}, system.connections):
+                    typed_binding(variables, qualified, typed, system.connections)
         finally:
             for unit in simulation.units.values():
                 unit.release()

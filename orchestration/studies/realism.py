@@ -34,6 +34,7 @@ from subjugator.ssp import read_ssd
 from subjugator.systems.definitions import REALISTIC_CURRENT
 
 from .ensemble_consistency import consistency_arrays, ensemble_report, nis_run
+from .grid import SEED_KEY
 from .runner import RunReport, RunTask, failed
 
 #: The acceptance window: true position error RMS over t >= 100 s.
@@ -108,7 +109,7 @@ def seed_parameters(case: Case, seed: int) -> dict:
     seed for its seed 0)."""
     parameters = dict(case.parameters)
     if case.system != "paper" or seed:
-        parameters["plant.seed"] = seed
+        parameters[SEED_KEY] = seed
     if case.draw_initial_error:
         parameters.update(_initial_error(seed))
     return parameters

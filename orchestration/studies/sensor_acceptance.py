@@ -33,13 +33,14 @@ import numpy as np
 from subjugator.paths import REPO
 from subjugator.reports.consistency import NEES_DIM, chi2_band, nees_series
 from subjugator.reports.metrics import position_error
+from subjugator.studies.grid import SEED_KEY
 from subjugator.studies.stats import spread
 
 MINIMAL_PLANT = REPO / "tests" / "minimal_plant" / "minimal_plant.py"
 AFTER_S = 100.0
 CURRENT_01 = {"plant.current_north": 0.1 * math.cos(math.radians(30.0)),
               "plant.current_east": 0.1 * math.sin(math.radians(30.0))}
-#: case -> (system, sensors with a seed, parameters, whether the plant is the minimal one)
+#: case -> (system, its sensor components, parameters, whether the plant is the minimal one)
 CASES = {
     "dvl_minimal_plant": ("dvl", ("gyro", "compass", "tilt", "depth", "dvl"), CURRENT_01, True),
     "dvl_our_plant": ("dvl", ("gyro", "compass", "tilt", "depth", "dvl"), CURRENT_01, False),
@@ -61,10 +62,8 @@ def run_case(job: tuple) -> dict:
     """One seed of one case: its figures and its NEES series."""
     from subjugator.api import simulate
     case, seed, plant_fmu = job
-    system, sensors, parameters, minimal = CASES[case]
-    values = {**parameters, **{f"{s}.seed": seed for s in sensors}}
-    if not minimal:
-        values["plant.seed"] = seed
+    system, _, parameters, minimal = CASES[case]
+    values = {**parameters, SEED_KEY: seed}     # the plant's, where it has one, and every sensor's
     run = simulate(system, parameters=values, replace={"plant": plant_fmu} if minimal else None)
     result = run.result
     t = result.column("time")

@@ -25,7 +25,7 @@ reason if failed or if the vehicle lost the path (status "tracking_lost", as
 metrics.  They hold no wall times and no paths, so the
 same grid gives the same table bit for bit whichever executor and worker count
 ran it; wall times go to timing.csv.  With ``--seeds N`` every grid point runs
-over plant.seed = 0..N-1 and summary.csv/.md give, per metric over the
+over *.seed = 0..N-1 (every component's seed) and summary.csv/.md give, per metric over the
 complete runs, the mean, the sample standard deviation (ddof 1) and the 95 %
 Student-t confidence interval of the mean, and how many runs failed or lost the path.  ``runs/<id>/`` holds each run's
 metrics.json, path.csv and stderr.txt; ``--resume`` reruns only the runs whose

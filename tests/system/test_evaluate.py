@@ -44,3 +44,27 @@ def test_evaluate_is_paired_reports_every_metric_and_resumes(tmp_path, capsys) -
 def test_evaluate_refuses_a_single_seed(capsys) -> None:
     assert main(["study", "evaluate", "--seeds", "1", "--out", "unused"]) == 2
     assert "at least 2" in capsys.readouterr().err
+
+
+def test_both_estimators_read_the_same_sensor_fmus_on_a_sensor_fmu_plant(tmp_path) -> None:
+    """On the realistic plant the paper EKF's candidate is realistic.ssd with its estimator
+    replaced: it reads the same gyro, compass, tilt and depth FMUs (and their counters) as
+    the adaptive EKF, and the plant's heave measurement, which the paper EKF needs."""
+    from subjugator.paths import SYSTEMS_DIRECTORY
+    from subjugator.ssp import read_ssd
+    from subjugator.studies.candidate_systems import candidate_system
+    from subjugator.studies.scenarios import load
+    scenario = next(s for s in load() if s.name == "realistic")
+    inputs = {}
+    for estimator in ("ekf", "adaptive"):
+        path, extra = candidate_system(scenario, estimator, SYSTEMS_DIRECTORY, tmp_path)
+        system = read_ssd(path)
+        assert extra == {}
+        assert system.component("estimator").source.endswith(
+            "SubjugatorEKF.fmu" if estimator == "ekf" else "SubjugatorAdaptiveEKF.fmu")
+        inputs[estimator] = {(c.start_element, c.start_connector, c.end_connector)
+                             for c in system.connections if c.end_element == "estimator"}
+    sensors = {i for i in inputs["adaptive"] if i[0] in ("gyro", "compass", "tilt", "depth")}
+    assert sensors and sensors <= inputs["ekf"]
+    assert ("plant", "w_meas", "w_meas") in inputs["ekf"]
+    assert not any(i[0] == "dvl" for i in inputs["ekf"])

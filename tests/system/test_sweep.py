@@ -91,7 +91,7 @@ def test_same_table_bit_for_bit_from_every_executor(grid_runs) -> None:
 
 def test_seeds_give_mean_and_std(tmp_path, controllers) -> None:
     rows = sweep(tmp_path, controllers, "--grid", "controller=pd", "--seeds", "2", "--workers", "2")
-    assert [(r["controller"], r["plant.seed"], r["status"]) for r in rows] == [
+    assert [(r["controller"], r["*.seed"], r["status"]) for r in rows] == [
         ("pd", "0", "ok"), ("pd", "1", "ok")]
     with open(tmp_path / "summary.csv", newline="", encoding="utf-8") as handle:
         summary = list(csv.DictReader(handle))

@@ -33,7 +33,7 @@ def test_the_library_covers_the_envelope():
     assert any(_parameter(s, "plant.buoyancy_ratio", 1.0) > 1.0 for s in library)
     assert any(_parameter(s, "plant.buoyancy_ratio", 1.0) < 1.0 for s in library)
     assert any(s.initial for s in library)
-    assert any(any(k.startswith("plant.dropout_") for k, _ in s.parameters) for s in library)
+    assert any(any(k.endswith(".dropout") or k.startswith("plant.dropout_") for k, _ in s.parameters) for s in library)
     assert {s.guidance for s in library} == set(GUIDANCE)                               # every mission
 
 

@@ -27,12 +27,12 @@ def specs(seeds: int | None = 2, grid=("plant.hydro_scale=1,2", "controller=smc,
 def test_the_plan_follows_the_grid_seeds_fastest_and_sets_in_order() -> None:
     planned = specs()
     assert [dict(s.settings) for s in planned[:3]] == [
-        {"plant.hydro_scale": "1", "controller": "smc", "plant.seed": "0"},
-        {"plant.hydro_scale": "1", "controller": "smc", "plant.seed": "1"},
-        {"plant.hydro_scale": "1", "controller": "pd", "plant.seed": "0"}]
+        {"plant.hydro_scale": "1", "controller": "smc", "*.seed": "0"},
+        {"plant.hydro_scale": "1", "controller": "smc", "*.seed": "1"},
+        {"plant.hydro_scale": "1", "controller": "pd", "*.seed": "0"}]
     assert [s.run_id for s in planned] == [f"r{i:04d}" for i in range(8)]
     first = planned[0]
-    assert first.parameters == (("plant.seed_x", "7"), ("plant.hydro_scale", "1"), ("plant.seed", "0"))
+    assert first.parameters == (("plant.seed_x", "7"), ("plant.hydro_scale", "1"), ("*.seed", "0"))
     assert first.replacements == (("controller", "/fmus/SubjugatorSMC.fmu"),)
     assert "--set plant.hydro_scale=1" in first.command(EXPERIMENT, Path("/out/runs/r0000"))
     assert "--stop-time 2.0" in first.command(EXPERIMENT, Path("/out"))
@@ -104,8 +104,8 @@ def test_resume_keeps_only_complete_results_of_the_same_run(tmp_path: Path) -> N
 
 
 def test_figures_take_the_first_numeric_axis_and_curves_from_the_rest() -> None:
-    rows = [{"run": "r0", "controller": "smc", "plant.hydro_scale": "2", "plant.seed": "0", "status": "ok"},
-            {"run": "r1", "controller": "pd", "plant.hydro_scale": "2", "plant.seed": "0", "status": "ok"}]
+    rows = [{"run": "r0", "controller": "smc", "plant.hydro_scale": "2", "*.seed": "0", "status": "ok"},
+            {"run": "r1", "controller": "pd", "plant.hydro_scale": "2", "*.seed": "0", "status": "ok"}]
     assert figures.layout(rows) == ("plant.hydro_scale", ["controller"])
     only_fmus = [{"run": "r0", "controller": "smc", "status": "ok"}]
     assert figures.layout(only_fmus) == ("controller", [])

@@ -16,7 +16,7 @@ from subjugator.errors import ConfigurationError
 
 from .. import evaluation
 from ..candidate_systems import candidate_system
-from ..grid import Experiment, RunSpec
+from ..grid import SEED_KEY, Experiment, RunSpec
 from ..records import read_arrays
 from ..scenarios import HELD_OUT, Scenario, scenario_set
 from ..study import Finished, Run, StudyOptions, Verdict, refuse, shown
@@ -60,7 +60,7 @@ class EvaluateStudy:
         system, extra = candidate_system(case, estimator, options.systems, options.fmu_dir.parent / "evaluation_systems")
         runs = []
         for seed in seeds:
-            parameters = {**extra, **case.run_parameters(), "plant.seed": seed}
+            parameters = {**extra, **case.run_parameters(), SEED_KEY: seed}
             spec = RunSpec(0, f"{case.name}.{candidate}.seed{seed}",
                            (("scenario", case.name), ("candidate", candidate), ("seed", str(seed))),
                            tuple(parameters.items()), (("controller", _fmu(controller, options)),))
