@@ -10,7 +10,7 @@ FMUS := build/fmus/.built-stamp
 # (and recompiles it; its compiled twins are cached by content hash beside it).
 FMU_SOURCES := $(shell find fmus orchestration/build orchestration/catalog.py -name '*.py' -o -name '*.cpp' -o -name '*.hpp' 2>/dev/null)
 
-.PHONY: all setup build wheel sdist run missions test test-quick sweep sweep-bound tune-smc tune-smc-pairs montecarlo realism evaluate tune bench bench-adaptive bench-figures bench-hil clean
+.PHONY: all setup build wheel sdist run missions test test-quick sweep sweep-bound tune-smc tune-smc-pairs montecarlo realism evaluate tune tune-adaptive bench bench-adaptive bench-figures bench-hil clean
 
 all: run
 
@@ -133,6 +133,13 @@ TUNE_TARGETS ?= smc pd flpd ekf_noise
 TUNE_OPTIONS ?= --budget 40 --seeds 4
 tune: build
 	$(PY) -m subjugator.studies.tuning $(TUNE_TARGETS) $(TUNE_OPTIONS) --out results/tuning
+
+# The adaptive EKF's noise factors, one target per preset, each on the tuning scenarios of
+# its plant, for consistency: 20 seeds (the per-instant band is that of 20 runs).  The
+# presets' factors (fmus/estimator/adaptive_kalman.py) are this target's result.json.
+TUNE_ADAPTIVE_TARGETS ?= adaptive_no_dvl adaptive_dvl adaptive_realistic
+tune-adaptive: build
+	$(PY) -m subjugator.studies.tuning $(TUNE_ADAPTIVE_TARGETS) --budget 14 --seeds 20 --out results/tuning
 
 # The adaptive EKF's cost: its CPU time per step (each preset, beside the paper
 # EKF) and 7 pairs of 300 s realistic and paper runs (the median ratio: single pairs

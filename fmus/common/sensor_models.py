@@ -28,6 +28,13 @@ import numpy as np
 GRAVITY = 9.81
 #: Sea-level atmospheric pressure, Pa.
 ATMOSPHERE = 101325.0
+#: The rate gyro's bias: turn-on sigma (rad/s) and random-walk density (rad^2/s^3) of an
+#: industrial MEMS gyro (0.1 deg/s turn-on, rate random walk 1e-5 rad/s/sqrt(s); the
+#: class of Analog Devices' ADIS16470 datasheet).
+GYRO_BIAS = (0.002, 1e-10)
+#: The compass's bias: the residual sigma after hard- and soft-iron calibration, 0.5 deg (rad),
+#: and its drift with the motor currents, density 4e-8 rad^2/s (2e-4 rad/sqrt(s)).
+COMPASS_BIAS = (math.radians(0.5), 4e-8)
 #: The default transceiver: on the surface, 10 m north and 5 m west of the circle's centre.
 TRANSCEIVER = (10.0, -5.0, 0.0)
 #: The default beacons: the corners of a 30 m square around the circle, on a 10 m seabed.

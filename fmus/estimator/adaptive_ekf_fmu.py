@@ -22,6 +22,7 @@ are outputs.
 """
 from __future__ import annotations
 
+import dataclasses
 from operator import ne
 
 import numpy as np
@@ -81,6 +82,12 @@ class SubjugatorAdaptiveEKF(EstimatorFmu):
                              "sway drag considered in P), 1 DVL (per-axis scales, current), "
                              "2 realistic (plus biases, Coriolis, thruster lag)", minimum=0)
         self.noise_std = self.declare_noise_std()
+        self.noise_scales = self.declare(
+            "parameter", ["process_noise_scale", "thrust_uncertainty_scale"], [1.0, 1.0], "1",
+            ["factor on the preset's process noise of the vehicle states (its Q derived from the plant's "
+             "unmodelled forces: fmus/estimator/adaptive_kalman.py)",
+             "factor on the preset's relative thrust uncertainty (the thrust-proportional process noise)"],
+            minimum=0.0)
         self.dvl_std = self.declare(
             "parameter", ["noise_std_dvl"], [DVL_NOISE_STD], "m/s",
             ["assumed standard deviation of each DVL velocity component per ping"],
@@ -113,8 +120,12 @@ class SubjugatorAdaptiveEKF(EstimatorFmu):
         if self.preset >= len(PRESETS):
             raise ModelError(f"parameter preset = {self.preset!r} must be one of "
                              + ", ".join(f"{i} ({n})" for i, n in enumerate(PRESET_NAMES)))
+        preset = PRESETS[self.preset]
+        q_scale, thrust_scale = self.noise_scales.get_floats()
+        config = dataclasses.replace(preset, process_noise=tuple(q_scale * q for q in preset.process_noise),
+                                     thrust_uncertainty=thrust_scale * preset.thrust_uncertainty)
         return AdaptiveEKF(
-            PRESETS[self.preset], vehicle_parameters(self.vehicle), self.noise_std.get(),
+            config, vehicle_parameters(self.vehicle), self.noise_std.get(),
             float(self.dvl_std.get()[0]), self.initial_state.get() + self.initial_offset.get(),
             self.initial_std.get())
 

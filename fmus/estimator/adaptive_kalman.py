@@ -50,6 +50,7 @@ from ..common.compiled import compiled_or_source, substitute_helpers
 from ..common.kinematics import singular_pitch
 from ..common.measurement import GROUP_NAMES, MEASURED_STATES, SENSOR_GROUPS
 from ..common.plant_effects import DISTURBANCE_STD, DISTURBANCE_TIME
+from ..common.sensor_models import COMPASS_BIAS, GYRO_BIAS
 from ..common.vehicle import DOF, NOMINAL, STATE_NAMES, VehicleParameters, allocation_matrix, mass_matrix_diagonal
 from . import adaptive_flow_kernel as _adaptive_flow_kernel_source
 from .adaptive_flow_kernel_noise import thrust_and_noise
@@ -59,8 +60,6 @@ if adaptive_flow_kernel is _adaptive_flow_kernel_source:
     # Interpreted, numpy's product and solver replace the written-out loops of the kernel
     # and its parts (there for the BLAS-free compiled twin): the same mathematics, one call each.
     substitute_helpers(_adaptive_flow_kernel_source, {"matmul": np.matmul, "solve_spd": np.linalg.solve})
-
-DEG = math.pi / 180.0
 
 #: The rows of the measurement vector each sensor group fills (GROUP_NAMES' order): the
 #: sensor groups' [w p q r z roll pitch yaw] (eq 35, the plant's *_meas) then the DVL's [u v w].
@@ -141,10 +140,10 @@ class AdaptiveConfig:
     current_walk: float = 5e-5            # m^2/s^3; random walk (the mean current is unknown), as
                                           # 2 sigma^2 / T_c of a 0.05 m/s, 100 s Gauss-Markov
     current_std: float = 0.2              # m/s; prior sigma of each current component
-    gyro_bias_std: float = 0.005          # rad/s; prior sigma
-    gyro_bias_walk: float = 2e-5          # rad/s/sqrt(s)
-    compass_bias_std: float = 1.0 * DEG   # rad; prior sigma (a calibrated compass)
-    compass_bias_walk: float = 4e-4       # rad/sqrt(s)
+    gyro_bias_std: float = GYRO_BIAS[0]                   # rad/s; prior sigma: the gyro's
+    gyro_bias_walk: float = math.sqrt(GYRO_BIAS[1])       # rad/s/sqrt(s): the gyro's
+    compass_bias_std: float = COMPASS_BIAS[0]             # rad; prior sigma: the compass's
+    compass_bias_walk: float = math.sqrt(COMPASS_BIAS[1])  # rad/sqrt(s): the compass's
     force_bias_std: float = 10.0          # N (N.m); prior sigma
     force_bias_walk: float = 0.1          # N/sqrt(s) (N.m/sqrt(s))
     consider_states: tuple = ()           # never corrected (Schmidt-Kalman)
@@ -165,10 +164,12 @@ NO_DVL_AXIS_DRAG_STD = 0.2
 #: without a DVL, so the surge and sway drag log scales are consider parameters: the
 #: estimate and its gain are those of the 13-state filter, and the published covariance
 #: adds what those unknown drags do to the error (``AdaptiveEKF.reported_covariance``).
+#: A heave force bias (weight minus buoyancy) is estimated: depth and the heave rate observe
+#: it, and without it a 10 % mass offset made the heave NEES 20 times its mean (tuning set).
 #: Observability (docs/observability.md, gyro+tilt+compass+depth): north and east, surge and
 #: sway velocity and the current are unobservable, and heading only with the compass bias.
 NO_DVL = AdaptiveConfig(name="no_dvl", consider_drag=("u", "v"), consider_drag_std=NO_DVL_AXIS_DRAG_STD,
-                        process_noise=DISTURBANCE_Q)
+                        force_bias_dofs=("w",), process_noise=DISTURBANCE_Q)
 #: Preset 1, with a DVL: drag scales estimated (prior a factor 1.65), added-mass scales
 #: as consider states (prior 20 %: only the dive excites them), the NED current, Q =
 #: DISTURBANCE_Q derived as preset 0's, and a 20 % thrust uncertainty (the thrust-
@@ -181,8 +182,9 @@ DVL = AdaptiveConfig(
     consider_states=tuple(s[0] for s in SPLIT_SCALES if s[1] == "added"),
     estimate_current=True, thrust_uncertainty=0.2, process_noise=DISTURBANCE_Q)
 #: Preset 2, realistic: the DVL preset plus what a real vehicle has: gyro biases
-#: (estimated; prior and walk 2.5x an industrial MEMS gyro's), the compass bias (a
-#: consider state: unobservable without position fixes), force biases in heave, roll
+#: (estimated; prior and walk those of the gyro FMU, sensor_models.GYRO_BIAS), the compass
+#: bias (a consider state: unobservable without position fixes; prior and walk the
+#: compass FMU's, sensor_models.COMPASS_BIAS), force biases in heave, roll
 #: and pitch, Fossen's Coriolis terms, a datasheet thruster lag of 0.08 s; Q =
 #: DISTURBANCE_Q derived as preset 0's, the thrust uncertainty covering the thrusters'
 #: dead zone, reverse asymmetry and lag error.

@@ -11,11 +11,10 @@ accelerometer: the estimators model the dynamics from the commanded forces inste
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..common.measurement import NOISE_STD
+from ..common.sensor_models import COMPASS_BIAS, GYRO_BIAS
 from .sensor_fmu import SensorFmu
 
 
@@ -53,8 +52,7 @@ class SubjugatorGyro(AttitudeSensor):
     stream = 11
     unit = "rad/s"
     walk_unit = "rad2/s3"
-    #: An industrial MEMS gyro: turn-on bias 0.1 deg/s, rate random walk 1e-5 rad/s/sqrt(s).
-    bias_default = (0.002, 1e-10)
+    bias_default = GYRO_BIAS               # fmus/common/sensor_models.py
 
 
 class SubjugatorCompass(AttitudeSensor):
@@ -66,8 +64,7 @@ class SubjugatorCompass(AttitudeSensor):
     counter = "count_compass"
     stream = 12
     period_default = 0.05
-    #: The residual after hard/soft-iron calibration, 0.5 deg; drift 2e-4 rad/sqrt(s) with the motor currents.
-    bias_default = (math.radians(0.5), 4e-8)
+    bias_default = COMPASS_BIAS            # fmus/common/sensor_models.py
 
 
 class SubjugatorTilt(AttitudeSensor):

@@ -68,6 +68,15 @@ class Target:
     candidate: str             # controller+estimator, as the evaluation names them
     knobs: tuple[Knob, ...]
     objective: str             # "control" or "consistency"
+    plants: tuple[str, ...] = ()   # only the tuning scenarios on these plants (all if empty)
+
+    def scenarios(self) -> list[Scenario]:
+        return [s for s in scenario_set(TUNING) if not self.plants or s.plant in self.plants]
+
+
+#: The adaptive EKF's noise factors (FMU parameters, 1 = the preset's derived values).
+ADAPTIVE_NOISE = (Knob("process_noise_scale", ("estimator.process_noise_scale",), (1.0,)),
+                  Knob("thrust_uncertainty_scale", ("estimator.thrust_uncertainty_scale",), (1.0,)))
 
 
 PAPER_EKF_Q = (1e-6, 1e-6, 1e-4, 1e-4, 1e-4, 1e-4)     # the paper EKF's process_noise_* defaults (m2/s3, rad2/s3)
@@ -86,7 +95,12 @@ TARGETS = {t.name: t for t in (
                                 _knob("k_velocity_angular", "controller.k_velocity", "pqr", K_VELOCITY)), "control"),
     Target("ekf_noise", "smc+ekf", (_knob("q_linear", "estimator.process_noise", "uvw", PAPER_EKF_Q),
                                     _knob("q_angular", "estimator.process_noise", "pqr", PAPER_EKF_Q)),
-           "consistency"))}
+           "consistency"),
+    # One target per adaptive preset, each on the tuning scenarios of the plant it is for:
+    # preset 0 (no DVL) on the paper's plant, 1 on the DVL plant, 2 on the realistic plant.
+    Target("adaptive_no_dvl", "smc+adaptive", ADAPTIVE_NOISE[:1], "consistency", ("paper",)),
+    Target("adaptive_dvl", "smc+adaptive", ADAPTIVE_NOISE, "consistency", ("dvl",)),
+    Target("adaptive_realistic", "smc+adaptive", ADAPTIVE_NOISE, "consistency", ("realistic",)))}
 
 
 class TuningBatch:
@@ -100,7 +114,7 @@ class TuningBatch:
         self.target, self.parameters, self.seeds, self.stop_time = target, parameters, seeds, stop_time
 
     def cases(self, options: StudyOptions) -> list[Scenario]:
-        return scenario_set(TUNING)
+        return self.target.scenarios()
 
     def runs(self, case: Scenario, options: StudyOptions) -> list[Run]:
         from .catalogue.evaluate import EvaluateStudy
@@ -186,7 +200,7 @@ def tune(target: Target, out: Path, budget: int, seeds: int, stop_time: float | 
         writer.writerows(history)
     best = min(history, key=lambda row: row["objective"])
     result = {"target": target.name, "candidate": target.candidate, "objective": target.objective,
-              "scenario_set": TUNING, "scenarios": [s.name for s in scenario_set(TUNING)], "seeds": seeds,
+              "scenario_set": TUNING, "scenarios": [s.name for s in target.scenarios()], "seeds": seeds,
               "stop_time_s": stop_time, "budget": budget, "evaluations": len(history),
               "default_objective": history[0]["objective"], "best": best,
               "best_parameters": {p: v for knob in target.knobs for p, v in

@@ -61,8 +61,8 @@ def test_the_analytic_jacobian_equals_central_differences(config) -> None:
 
 
 def test_without_augmentation_the_model_is_the_papers() -> None:
-    """At zero log scale, no current, no Coriolis: f and A's 12 x 12 block are eqs 3-11 and 39."""
-    ekf = _filter(adaptive_kalman.NO_DVL)
+    """At zero log scale, no current, no force bias, no Coriolis: f and A's 12 x 12 block are eqs 3-11 and 39."""
+    ekf = _filter(dataclasses.replace(adaptive_kalman.NO_DVL, force_bias_dofs=()))
     dynamics = VehicleDynamics(NOMINAL)
     rng = np.random.default_rng(3)
     for _ in range(5):
@@ -202,7 +202,7 @@ def test_the_considered_drags_leave_the_estimate_alone() -> None:
     those of the same filter without them, to the bit, and P + S Sigma_c S' is larger."""
     plain = _filter(dataclasses.replace(adaptive_kalman.NO_DVL, consider_drag=()))
     considered = _filter(adaptive_kalman.NO_DVL)
-    assert considered.n == plain.n == 13 and considered.n_consider == 2
+    assert considered.n == plain.n == 14 and considered.n_consider == 2      # 12, log scale, heave force bias
     fuse = np.array([True] * 8 + [False] * 3)
     forces = np.array([60.0, 55.0, 5.0, -5.0, 20.0, 10.0])
     for ekf in (plain, considered):

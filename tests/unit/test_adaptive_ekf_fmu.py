@@ -8,6 +8,7 @@ import pytest
 
 from subjugator.fmus.common.fmi_slave import ModelError
 from subjugator.fmus.common.measurement import COUNTER_NAMES
+from subjugator.fmus.common.sensor_models import GYRO_BIAS
 from subjugator.fmus.estimator.adaptive_ekf_fmu import SubjugatorAdaptiveEKF
 from subjugator.fmus.estimator.adaptive_kalman import AUGMENTED_UNITS
 
@@ -61,7 +62,7 @@ def test_the_initial_estimate_is_the_initial_state_plus_the_offset() -> None:
     sigma = slave.augmented_sigma_output.as_dict()
     assert set(augmented) == set(AUGMENTED_UNITS)
     assert sigma["sigma_log_scale"] == 0.0 and sigma["sigma_log_drag_u"] == pytest.approx(0.5)   # realistic: per axis
-    assert sigma["sigma_gyro_bias_p"] == pytest.approx(0.005)
+    assert sigma["sigma_gyro_bias_p"] == pytest.approx(GYRO_BIAS[0])          # the gyro FMU's prior
 
 
 def test_an_unknown_preset_is_refused_by_name() -> None:

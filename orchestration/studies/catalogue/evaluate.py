@@ -2,7 +2,10 @@
 (SMC, PD and the feedback-linearising cascaded PD, each with the paper EKF and with the
 adaptive EKF) over the held-out scenarios of the library
 (orchestration/studies/scenarios/library.toml) x N noise seeds (default 20), paired:
-the same scenarios and seeds for every candidate.  Each run is measured in its run
+the same scenarios and seeds for every candidate.  A seed sets every noise of the run
+(``*.seed``: the plant's and each sensor FMU's) and the initial estimation error, a draw
+from the estimator's own P0 (orchestration/studies/initial_error.py), the same for every
+candidate of that seed.  Each run is measured in its run
 process (orchestration/studies/evaluation.py); the report (report.md, summary.json,
 figures) is made from the run folders.  ``--seeds N`` changes the seed count,
 ``--stop-time`` every scenario's duration, ``--quick`` runs two scenarios with two seeds.
@@ -17,6 +20,7 @@ from subjugator.errors import ConfigurationError
 from .. import evaluation
 from ..candidate_systems import candidate_system
 from ..grid import SEED_KEY, Experiment, RunSpec
+from ..initial_error import initial_error_parameters
 from ..records import read_arrays
 from ..scenarios import HELD_OUT, Scenario, scenario_set
 from ..study import Finished, Run, StudyOptions, Verdict, refuse, shown
@@ -60,7 +64,8 @@ class EvaluateStudy:
         system, extra = candidate_system(case, estimator, options.systems, options.fmu_dir.parent / "evaluation_systems")
         runs = []
         for seed in seeds:
-            parameters = {**extra, **case.run_parameters(), SEED_KEY: seed}
+            parameters = {**extra, **case.run_parameters(),
+                          **initial_error_parameters(system, seed, dict(case.initial)), SEED_KEY: seed}
             spec = RunSpec(0, f"{case.name}.{candidate}.seed{seed}",
                            (("scenario", case.name), ("candidate", candidate), ("seed", str(seed))),
                            tuple(parameters.items()), (("controller", _fmu(controller, options)),))
