@@ -49,11 +49,11 @@ import numpy as np
 from ..common.compiled import compiled_or_source, substitute_helpers
 from ..common.kinematics import singular_pitch
 from ..common.measurement import GROUP_NAMES, MEASURED_STATES, SENSOR_GROUPS
-from ..common.plant_effects import DISTURBANCE_STD, DISTURBANCE_TIME
 from ..common.sensor_models import COMPASS_BIAS, GYRO_BIAS
-from ..common.vehicle import DOF, NOMINAL, STATE_NAMES, VehicleParameters, allocation_matrix, mass_matrix_diagonal
+from ..common.vehicle import DOF, STATE_NAMES, VehicleParameters, allocation_matrix
 from . import adaptive_flow_kernel as _adaptive_flow_kernel_source
 from .adaptive_flow_kernel_noise import thrust_and_noise
+from .adaptive_noise import DISTURBANCE_Q, NOISE_FACTORS, tuned_q  # noqa: F401 (DISTURBANCE_Q: the presets' base)
 
 adaptive_flow_kernel = compiled_or_source(_adaptive_flow_kernel_source)
 if adaptive_flow_kernel is _adaptive_flow_kernel_source:
@@ -99,28 +99,6 @@ AUGMENTED_MEANINGS = {
 PAPER_PROCESS_NOISE = (1e-6, 1e-6, 1e-4, 1e-4, 1e-4, 1e-4)
 
 
-def disturbance_process_noise(std=DISTURBANCE_STD, time_constant: float = DISTURBANCE_TIME,
-                              vehicle: VehicleParameters = NOMINAL) -> tuple[float, ...]:
-    """The acceleration-noise density Q_i (m^2/s^3, rad^2/s^3) of the plant's band-limited
-    disturbance (plant_effects.DISTURBANCE_STD, N and N.m, and DISTURBANCE_TIME, s).
-
-    A first-order Gauss-Markov force of standard deviation sigma and time constant T has
-    the power spectral density 2 sigma^2 T / (1 + (omega T)^2) (two-sided), so over times
-    long against T it acts as white noise of density 2 sigma^2 T (N^2 s); divided by the
-    DOF's mass (rigid plus added, paper eq 10, of the nominal vehicle) it is an
-    acceleration of density Q_i = 2 sigma_i^2 T / M_i^2 (Brown and Hwang, Introduction
-    to Random Signals and Applied Kalman Filtering, 4th ed., 2012, ch. 2).  With the
-    realistic levels (1 N, 0.2 N.m, 1.5 s): 4.3e-4, 2.3e-4, 2.3e-4 m^2/s^3 and 4.6e-3,
-    1.2e-4, 1.3e-4 rad^2/s^3 (roll's is the largest: its inertia, 5.1 kg m^2, is)."""
-    mass = mass_matrix_diagonal(vehicle)
-    return tuple(float(2.0 * s * s * time_constant / (m * m)) for s, m in zip(std, mass))
-
-
-#: Q of every preset's vehicle states: that of the realistic plant's disturbance, the
-#: unmodelled forces the adaptive, DVL and realistic systems' plants have.
-DISTURBANCE_Q = disturbance_process_noise()
-
-
 @dataclass(frozen=True)
 class AdaptiveConfig:
     """The structure and noise choices of one preset (units in the comments)."""
@@ -157,37 +135,34 @@ class AdaptiveConfig:
 #: Not more: the analysis is first order in theta_c, and at 0.3 the matched twin's NEES
 #: (drags drawn from this prior) rose to 14.8, above its 95 % band (results/realism/README.md).
 NO_DVL_AXIS_DRAG_STD = 0.2
-#: Preset 0, no DVL: one global log scale with a wide prior (0.5-4 within 1.4 sigma),
-#: the paper EKF's sensors, and Q = DISTURBANCE_Q: Q_i = 2 sigma_i^2 T / M_i^2 of the
-#: plant's Gauss-Markov disturbance (sigma 1 N, 0.2 N.m, T = 1.5 s;
-#: :func:`disturbance_process_noise`).  A drag mismatch of one axis is not observable
-#: without a DVL, so the surge and sway drag log scales are consider parameters: the
-#: estimate and its gain are those of the 13-state filter, and the published covariance
-#: adds what those unknown drags do to the error (``AdaptiveEKF.reported_covariance``).
-#: A heave force bias (weight minus buoyancy) is estimated: depth and the heave rate observe
-#: it, and without it a 10 % mass offset made the heave NEES 20 times its mean (tuning set).
+#: Preset 0, no DVL: one global log scale with a wide prior (0.5-4 within 1.4 sigma), the
+#: paper EKF's sensors, Q = DISTURBANCE_Q (:func:`disturbance_process_noise`) x its
+#: NOISE_FACTORS.  A drag mismatch of one axis is not observable without a DVL, so the
+#: surge and sway drag log scales are consider parameters: the estimate and its gain are
+#: those of the filter without them, and the published covariance adds what those unknown
+#: drags do to the error (``AdaptiveEKF.reported_covariance``).  A heave force bias (weight
+#: minus buoyancy) is estimated: without it a 10 % mass offset made the heave NEES 20 times
+#: its mean (tuning set).
 #: Observability (docs/observability.md, gyro+tilt+compass+depth): north and east, surge and
 #: sway velocity and the current are unobservable, and heading only with the compass bias.
 NO_DVL = AdaptiveConfig(name="no_dvl", consider_drag=("u", "v"), consider_drag_std=NO_DVL_AXIS_DRAG_STD,
-                        force_bias_dofs=("w",), process_noise=DISTURBANCE_Q)
+                        force_bias_dofs=("w",), process_noise=tuned_q("no_dvl"))
 #: Preset 1, with a DVL: drag scales estimated (prior a factor 1.65), added-mass scales
-#: as consider states (prior 20 %: only the dive excites them), the NED current, Q =
-#: DISTURBANCE_Q derived as preset 0's, and a 20 % thrust uncertainty (the thrust-
-#: proportional term of design choice 3: the learning transient, in which the model's
-#: force is off in proportion to the thrust).
+#: as consider states (prior 20 %: only the dive excites them), the NED current, Q and
+#: the thrust uncertainty (design choice 3) x its NOISE_FACTORS.
 #: Observability (docs/observability.md, +DVL): north and east unobservable (drift bounded by
 #: the DVL's noise), heading only with the compass bias; the current observable.
 DVL = AdaptiveConfig(
     name="dvl", scales=SPLIT_SCALES, scale_std=(0.5,) * 4 + (0.2,) * 4,
     consider_states=tuple(s[0] for s in SPLIT_SCALES if s[1] == "added"),
-    estimate_current=True, thrust_uncertainty=0.2, process_noise=DISTURBANCE_Q)
+    estimate_current=True, thrust_uncertainty=0.2 * NOISE_FACTORS["dvl"][1], process_noise=tuned_q("dvl"))
 #: Preset 2, realistic: the DVL preset plus what a real vehicle has: gyro biases
 #: (estimated; prior and walk those of the gyro FMU, sensor_models.GYRO_BIAS), the compass
 #: bias (a consider state: unobservable without position fixes; prior and walk the
 #: compass FMU's, sensor_models.COMPASS_BIAS), force biases in heave, roll
-#: and pitch, Fossen's Coriolis terms, a datasheet thruster lag of 0.08 s; Q =
-#: DISTURBANCE_Q derived as preset 0's, the thrust uncertainty covering the thrusters'
-#: dead zone, reverse asymmetry and lag error.
+#: and pitch, Fossen's Coriolis terms, a datasheet thruster lag of 0.08 s; Q and the
+#: thrust uncertainty (the thrusters' dead zone, reverse asymmetry, lag error) x its
+#: NOISE_FACTORS.
 #: Observability (docs/observability.md): with a DVL as preset 1; with a USBL, LBL or GPS fix
 #: every state, compass bias included, surge and sway only weakly (drag damps them first).
 REALISTIC = AdaptiveConfig(
@@ -195,7 +170,7 @@ REALISTIC = AdaptiveConfig(
     consider_states=("compass_bias",) + tuple(s[0] for s in SPLIT_SCALES if s[1] == "added"),
     estimate_current=True, estimate_gyro_bias=True, estimate_compass_bias=True,
     force_bias_dofs=("w", "p", "q"), coriolis=True, thruster_time_constant=0.08,
-    thrust_uncertainty=0.2, process_noise=DISTURBANCE_Q)
+    thrust_uncertainty=0.2 * NOISE_FACTORS["realistic"][1], process_noise=tuned_q("realistic"))
 PRESETS = (NO_DVL, DVL, REALISTIC)
 
 

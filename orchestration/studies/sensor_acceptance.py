@@ -2,7 +2,8 @@
 
     python -m subjugator.studies.sensor_acceptance --seeds 20 --out results/sensors
 
-Cases (each seed sets the plant's and every sensor's ``seed``; the minimal-contract plant,
+Cases (each seed sets the plant's and every sensor's ``seed`` and draws the initial
+estimation error from the estimator's P0; the minimal-contract plant,
 tests/minimal_plant/minimal_plant.py, has no seed and is deterministic, the sensors are not):
 
 * ``dvl_minimal_plant``: the minimal-contract test plant in dvl.ssd, 0.1 m/s current;
@@ -30,10 +31,11 @@ from pathlib import Path
 
 import numpy as np
 
-from subjugator.paths import REPO
+from subjugator.paths import REPO, SYSTEMS_DIRECTORY
 from subjugator.reports.consistency import NEES_DIM, chi2_band, nees_series
 from subjugator.reports.metrics import position_error
 from subjugator.studies.grid import SEED_KEY
+from subjugator.studies.initial_error import initial_error_parameters
 from subjugator.studies.stats import spread
 
 MINIMAL_PLANT = REPO / "tests" / "minimal_plant" / "minimal_plant.py"
@@ -63,7 +65,10 @@ def run_case(job: tuple) -> dict:
     from subjugator.api import simulate
     case, seed, plant_fmu = job
     system, _, parameters, minimal = CASES[case]
-    values = {**parameters, SEED_KEY: seed}     # the plant's, where it has one, and every sensor's
+    # The seed sets the plant's noise (where it has any), every sensor's, and the initial
+    # estimation error, a draw from the estimator's P0 (studies/initial_error.py).
+    values = {**parameters, **initial_error_parameters(SYSTEMS_DIRECTORY / f"{system}.ssd", seed, {}),
+              SEED_KEY: seed}
     run = simulate(system, parameters=values, replace={"plant": plant_fmu} if minimal else None)
     result = run.result
     t = result.column("time")

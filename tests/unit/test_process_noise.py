@@ -18,7 +18,8 @@ from subjugator.fmus.common import plant_effects
 from subjugator.fmus.common.plant_effects import DISTURBANCE_STD, DISTURBANCE_TIME, PROCESS_NOISE, gauss_markov_step
 from subjugator.fmus.common.vehicle import DOF, NOMINAL, mass_matrix_diagonal
 from subjugator.fmus.estimator import adaptive_kalman
-from subjugator.fmus.estimator.adaptive_kalman import DISTURBANCE_Q, PRESETS, AdaptiveEKF
+from subjugator.fmus.estimator.adaptive_kalman import DISTURBANCE_Q, NOISE_FACTORS, PRESETS, AdaptiveEKF
+from subjugator.paths import REPO
 from subjugator.fmus.plant.plant_fmu import SubjugatorPlant
 from subjugator.engine.inprocess import ModelUnit
 from subjugator.systems.definitions import ADAPTIVE, DVL, REALISTIC_SYSTEM
@@ -85,12 +86,20 @@ def test_the_disturbance_is_seeded_and_leaves_the_sensor_noise_alone() -> None:
     assert error[0] == pytest.approx(error[1], abs=1e-15)
 
 
-def test_every_presets_q_is_the_disturbances_density_over_the_mass_squared() -> None:
+def test_every_presets_q_is_its_tuned_factor_of_the_disturbances_density() -> None:
+    """Q = factor x 2 sigma^2 T / M^2, the factor the tuning procedure's result.json holds."""
     mass = mass_matrix_diagonal(NOMINAL)
     expected = tuple(2.0 * s ** 2 * DISTURBANCE_TIME / m ** 2 for s, m in zip(DISTURBANCE_STD, mass))
     np.testing.assert_allclose(DISTURBANCE_Q, expected, rtol=1e-15)
     for preset in PRESETS:
-        assert preset.process_noise == DISTURBANCE_Q, preset.name
+        factor, thrust = NOISE_FACTORS[preset.name]
+        np.testing.assert_allclose(preset.process_noise, np.multiply(factor, DISTURBANCE_Q), rtol=1e-15)
+        assert preset.thrust_uncertainty == pytest.approx(0.2 * thrust if thrust else 0.0)
+        tuned = json.loads((REPO / "results" / "tuning" / f"adaptive_{preset.name}" / "result.json").read_text())
+        assert tuned["scenario_set"] == "tuning"
+        assert factor == pytest.approx(tuned["best"]["process_noise_scale"], rel=0.05), preset.name
+        if "thrust_uncertainty_scale" in tuned["best"]:
+            assert thrust == pytest.approx(tuned["best"]["thrust_uncertainty_scale"], rel=0.05), preset.name
 
 
 def test_a_gauss_markov_integral_grows_at_twice_sigma_squared_t() -> None:
