@@ -14,14 +14,20 @@ both versions come from one source:
   and InitialUnknown keeps its dependencies, translated;
 * the CoSimulation element keeps the model identifier and the FMU-state flags (spelt
   canGetAndSetFMUState and canSerializeFMUState in 3.0), ``guid`` becomes
-  ``instantiationToken``.
+  ``instantiationToken``;
+* a clock that the FMI 2.0 description carries as a vendor annotation
+  (clocked_slave.py) becomes a periodic input Clock of intervalVariability ``fixed``,
+  after ``time``; the outputs it clocks name it in ``clocks`` and are discrete, and the
+  FMU has event mode (``hasEventMode``), where the clock ticks.
 
 FMI 3.0, sections 2.4.3 (variables), 2.4.7 (independent variable) and 2.4.8
-(ModelStructure).
+(ModelStructure), 2.2.9 and 2.4.7.4 (clocks).
 """
 from __future__ import annotations
 
 from xml.etree.ElementTree import Element, SubElement
+
+from .clocked_slave import TOOL
 
 #: FMI 2.0 type element -> FMI 3.0 variable element.
 VARIABLE_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String",
@@ -48,8 +54,12 @@ def fmi3_model_description(fmi2: Element) -> Element:
         if fmi2.get(name) is not None:
             root.set(name, fmi2.get(name))
     cosimulation = fmi2.find("CoSimulation")
-    SubElement(root, "CoSimulation", {new: cosimulation.get(old) for old, new in COSIMULATION_ATTRIBUTES.items()
-                                      if cosimulation.get(old) is not None})
+    clocks = fmi2.findall(f"VendorAnnotations/Tool[@name='{TOOL}']/Clock")
+    attributes = {new: cosimulation.get(old) for old, new in COSIMULATION_ATTRIBUTES.items()
+                  if cosimulation.get(old) is not None}
+    if clocks:
+        attributes["hasEventMode"] = "true"
+    SubElement(root, "CoSimulation", attributes)
     for section in ("UnitDefinitions", "LogCategories", "DefaultExperiment"):
         found = fmi2.find(section)
         if found is not None:
@@ -60,17 +70,27 @@ def fmi3_model_description(fmi2: Element) -> Element:
     SubElement(variables, "Float64", name=INDEPENDENT, valueReference=str(max(references, default=-1) + 1),
                causality="independent", variability="continuous",
                description="the simulation time")
+    clocked = {name: clock.get("valueReference") for clock in clocks for name in clock.get("clocked").split()}
+    for clock in clocks:
+        SubElement(variables, "Clock", name=clock.get("name"), valueReference=clock.get("valueReference"),
+                   description=clock.get("description"), causality="input", intervalVariability="fixed",
+                   intervalDecimal=clock.get("intervalDecimal"), shiftDecimal=clock.get("shiftDecimal"))
     for scalar in scalars:
-        variables.append(_variable(scalar))
-    _model_structure(SubElement(root, "ModelStructure"), fmi2.find("ModelStructure"), references)
+        variables.append(_variable(scalar, clocked.get(scalar.get("name"))))
+    _model_structure(SubElement(root, "ModelStructure"), fmi2.find("ModelStructure"), references,
+                     {int(scalar.get("valueReference")) for scalar in scalars if scalar.get("name") in clocked})
     return root
 
 
-def _variable(scalar: Element) -> Element:
-    """One ScalarVariable as the FMI 3.0 element of its type."""
+def _variable(scalar: Element, clock: str | None = None) -> Element:
+    """One ScalarVariable as the FMI 3.0 element of its type; ``clock``: the value
+    reference of the clock that clocks it, if one does."""
     typed = next(child for child in scalar if child.tag in VARIABLE_TYPES)
     variable = Element(VARIABLE_TYPES[typed.tag], {key: value for key, value in scalar.attrib.items()
                                                     if key != "canHandleMultipleSetPerTimeInstant"})
+    if clock is not None:
+        variable.set("variability", "discrete")
+        variable.set("clocks", clock)
     for attribute in TYPE_ATTRIBUTES:
         if typed.get(attribute) is None:
             continue
@@ -82,8 +102,10 @@ def _variable(scalar: Element) -> Element:
     return variable
 
 
-def _model_structure(structure: Element, fmi2: Element | None, references: list[int]) -> None:
-    """Outputs and InitialUnknowns, their 1-based indices made value references."""
+def _model_structure(structure: Element, fmi2: Element | None, references: list[int], clocked: set[int]) -> None:
+    """Outputs and InitialUnknowns, their 1-based indices made value references; a
+    clocked variable is no InitialUnknown (fmpy's validation of FMI 3.0 expects none:
+    its value is the one of its clock's latest tick)."""
     if fmi2 is None:
         return
     def by_reference(indices: str) -> str:
@@ -92,6 +114,8 @@ def _model_structure(structure: Element, fmi2: Element | None, references: list[
         found = fmi2.find(section)
         for unknown in [] if found is None else found:
             reference = references[int(unknown.get("index")) - 1]
+            if element == "InitialUnknown" and reference in clocked:
+                continue
             attributes = {"valueReference": str(reference)}
             if unknown.get("dependencies") is not None:
                 attributes["dependencies"] = by_reference(unknown.get("dependencies"))

@@ -12,10 +12,10 @@ import numpy as np
 
 from ..common.sensor_models import ATMOSPHERE, depth_from_pressure, pressure_at_depth, quantised
 from ..common.vehicle import RHO_WATER
-from .sensor_fmu import SensorFmu
+from .clocked_sensor_fmu import ClockedSensorFmu
 
 
-class SubjugatorDepth(SensorFmu):
+class SubjugatorDepth(ClockedSensorFmu):
     """Pressure sensor: true depth in, pressure and depth out."""
 
     component = "depth"

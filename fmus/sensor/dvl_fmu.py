@@ -14,10 +14,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..common.sensor_models import lock_step
-from .sensor_fmu import SensorFmu
+from .clocked_sensor_fmu import ClockedSensorFmu
 
 
-class SubjugatorDVL(SensorFmu):
+class SubjugatorDVL(ClockedSensorFmu):
     """DVL: true u v w and depth in; velocity, altitude, validity and counter out."""
 
     component = "dvl"

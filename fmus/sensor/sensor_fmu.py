@@ -94,6 +94,7 @@ class SensorFmu(SubjugatorSlave):
             self.bias = std_block.get_floats()[0] * self.random.standard_normal(size)
             self.walk = walk_block.get_floats()[0]
         self.count = 0
+        self.now, self.last_step_size = self.start_time, 0.0
         self.setup_sensor()
         self.publish(self.start_time, self.measure(self.truth_input.get(), self.start_time))
         self.count_output.set_ints([0])     # the initial output is held, counted as no sample
@@ -118,13 +119,28 @@ class SensorFmu(SubjugatorSlave):
 
     def step(self, current_time: float, step_size: float) -> None:
         end = current_time + step_size
+        self.now, self.last_step_size = end, step_size
         if self.walk > 0.0:
             self.bias = self.bias + math.sqrt(self.walk * step_size) * self.random.standard_normal(self.bias.size)
-        if self.clock.due(end, step_size):
-            truth = self.truth_input.get()
-            if self.available(truth) and not (self.dropout > 0.0 and self.random.random() < self.dropout):
-                self.queue.push(end, self.measure(truth, end))
-        for stamp, values in self.queue.released(end, step_size):
+        if self.samples_in_step():
+            if self.clock.due(end, step_size):
+                self.sample(end)
+            self.release(end, step_size)
+
+    def samples_in_step(self) -> bool:
+        """Whether the step finds the samples due (sampled and held); a sensor whose host
+        ticks its clock samples at the ticks instead (clocked_sensor_fmu.py)."""
+        return True
+
+    def sample(self, time: float) -> None:
+        """Take a sample of the inputs at ``time``, unless the sensor cannot or it is lost."""
+        truth = self.truth_input.get()
+        if self.available(truth) and not (self.dropout > 0.0 and self.random.random() < self.dropout):
+            self.queue.push(time, self.measure(truth, time))
+
+    def release(self, time: float, step_size: float) -> None:
+        """Publish the samples whose latency has passed by ``time``."""
+        for stamp, values in self.queue.released(time, step_size):
             self.count += 1
             self.publish(stamp, values)
 

@@ -16,7 +16,11 @@ FmuInstance's.  What differs (FMI 3.0, sections 4.2 and 5.1-5.2 of the standard)
   continues from there (after event mode, if used) until it reaches the point, its
   inputs held, so that the other units see one communication step as before;
 * periodic input clocks (``intervalVariability`` constant or fixed): they tick at
-  shift + k * interval, which must be communication points.
+  shift + k * interval, which must be communication points.  A fixed clock's interval
+  and shift may follow the parameters: they are read with fmi3GetIntervalDecimal and
+  fmi3GetShiftDecimal in initialization mode, once the parameters are set;
+* clocked outputs are got at their clock's ticks and held, and once in the event mode
+  that follows initialization, where they have their initial values.
 """
 from __future__ import annotations
 
@@ -28,7 +32,7 @@ from xml.etree import ElementTree as ET
 
 import numpy as np
 from fmpy.fmi3 import (FMU3Slave, fmi3Float32, fmi3Float64, fmi3Int8, fmi3Int16, fmi3Int32, fmi3Int64,
-                       fmi3UInt8, fmi3UInt16, fmi3UInt32, fmi3UInt64, fmi3ValueReference)
+                       fmi3IntervalQualifier, fmi3UInt8, fmi3UInt16, fmi3UInt32, fmi3UInt64, fmi3ValueReference)
 from fmpy.model_description import ModelVariable
 
 from subjugator.errors import CoSimulationError, ExperimentError
@@ -115,6 +119,8 @@ class PeriodicClock:
     reference: int
     interval: float
     shift: float
+    #: Whether interval and shift are read from the FMU in initialization mode.
+    fixed: bool = False
 
     def ticks_at(self, t: float) -> bool:
         k = round((t - self.shift) / self.interval)
@@ -162,8 +168,31 @@ class Fmu3Instance(FmuInstance):
                                         [f"input clock {v.name} is {v.intervalVariability or 'without interval'}"
                                          f"{'' if interval else ' with no intervalDecimal'}: the master ticks "
                                          f"periodic clocks (constant or fixed intervalDecimal) only"])
-            clocks.append(PeriodicClock(v.name, v.valueReference, interval, shift))
+            clocks.append(PeriodicClock(v.name, v.valueReference, interval, shift, v.intervalVariability == "fixed"))
         return clocks
+
+    def _read_fixed_clocks(self) -> None:
+        """The fixed clocks' intervals and shifts as the FMU computes them from the
+        parameters set (in initialization mode)."""
+        fixed = [c for c in self.clocks if c.fixed]
+        if not fixed:
+            return
+        n = len(fixed)
+        references = (fmi3ValueReference * n)(*[c.reference for c in fixed])
+        intervals, shifts = (fmi3Float64 * n)(), (fmi3Float64 * n)()
+        qualifiers = (fmi3IntervalQualifier * n)()
+        self.call("fmi3GetIntervalDecimal", self.slave.fmi3GetIntervalDecimal, self.slave.component,
+                  references, n, intervals, qualifiers)
+        self.call("fmi3GetShiftDecimal", self.slave.fmi3GetShiftDecimal, self.slave.component, references, n, shifts)
+        read = {c.name: (intervals[i], shifts[i]) for i, c in enumerate(fixed)}
+        for clock in fixed:
+            interval, shift = read[clock.name]
+            if not (math.isfinite(interval) and interval > 0.0 and math.isfinite(shift) and shift >= 0.0):
+                raise CoSimulationError(self.name, "fmi3GetIntervalDecimal", self.time, "refused",
+                                        [f"input clock {clock.name}: interval {interval!r} s and shift {shift!r} s; "
+                                         f"the master ticks a clock of positive interval and shift at least 0"])
+        self.clocks = [PeriodicClock(c.name, c.reference, *read[c.name], fixed=True) if c.fixed else c
+                       for c in self.clocks]
 
     # ----------------------------------------------------------------- lifecycle
     def instantiate(self) -> None:
@@ -192,9 +221,10 @@ class Fmu3Instance(FmuInstance):
         """Leave initialisation (the master has set the connected inputs inside it); with
         event mode the FMU is in event mode now (FMI 3.0, 4.2.3), where the clocks that
         tick at the start time tick."""
+        self._read_fixed_clocks()
         self.call("fmi3ExitInitializationMode", self.slave.exitInitializationMode)
         if self.event_mode:
-            self._handle_event(self.time, [c for c in self.clocks if c.ticks_at(self.time)])
+            self._handle_event(self.time, [c for c in self.clocks if c.ticks_at(self.time)], initial=True)
 
     def initialize(self, start_time: float, stop_time: float) -> None:
         """Enter and leave initialisation at once: an FMU run alone, its inputs at their starts."""
@@ -269,9 +299,10 @@ class Fmu3Instance(FmuInstance):
                 return
             self.time = now = reached
 
-    def _handle_event(self, t: float, ticking: Sequence[PeriodicClock]) -> None:
+    def _handle_event(self, t: float, ticking: Sequence[PeriodicClock], initial: bool = False) -> None:
         """In event mode at t: tick the clocks, update the discrete states to a fixed point,
-        keep the clocked outputs, enter step mode."""
+        keep the clocked outputs of the clocks that ticked (every one after
+        initialization, ``initial``), enter step mode."""
         self.events += 1
         if ticking:
             self.ticks += len(ticking)
@@ -285,7 +316,7 @@ class Fmu3Instance(FmuInstance):
                 break
         ticked = {c.reference for c in ticking}
         for variable in self._clocked_outputs:
-            if ticked & {clock.valueReference for clock in variable.clocks}:
+            if initial or ticked & {clock.valueReference for clock in variable.clocks}:
                 kind = "Int64" if variable.type == "Enumeration" else variable.type
                 self._held[variable.name] = float(self.call(f"fmi3Get{kind} {variable.name}",
                                                             getattr(self.slave, f"get{kind}"),

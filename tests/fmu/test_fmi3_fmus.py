@@ -42,17 +42,21 @@ def test_the_fmi3_description_says_what_the_fmi2_one_says(fmu_directory, fmu3_di
     assert fmi3.coSimulation.canGetAndSetFMUstate == fmi2.coSimulation.canGetAndSetFMUstate
     independent = [v for v in fmi3.modelVariables if v.causality == "independent"]
     assert [v.name for v in independent] == ["time"]
-    ours = [v for v in fmi3.modelVariables if v.causality != "independent"]
+    # a sampling clock is FMI 3.0's only (test_clocked_sensors.py); the outputs it clocks are discrete
+    ours = [v for v in fmi3.modelVariables if v.causality != "independent" and v.type != "Clock"]
     assert [v.name for v in ours] == [v.name for v in fmi2.modelVariables]
     for old, new in zip(fmi2.modelVariables, ours):
         assert (new.type, new.valueReference, new.causality, new.variability, new.initial, new.unit,
                 new.start, new.min, new.max, new.description) == \
-               (TYPES[old.type], old.valueReference, old.causality, old.variability, old.initial, old.unit,
+               (TYPES[old.type], old.valueReference, old.causality,
+                "discrete" if new.clocks else old.variability, old.initial, old.unit,
                 old.start, old.min, old.max, old.description), old.name
     assert [(u.variable.name, [d.name for d in u.dependencies]) for u in fmi3.outputs] == \
            [(u.variable.name, [d.name for d in u.dependencies]) for u in fmi2.outputs]
+    clocked = {v.name for v in ours if v.clocks}
     assert [(u.variable.name, [d.name for d in u.dependencies]) for u in fmi3.initialUnknowns] == \
-           [(u.variable.name, [d.name for d in u.dependencies]) for u in fmi2.initialUnknowns]
+           [(u.variable.name, [d.name for d in u.dependencies]) for u in fmi2.initialUnknowns
+            if u.variable.name not in clocked]
 
 
 @pytest.mark.parametrize("name", NAMES)

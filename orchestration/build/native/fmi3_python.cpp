@@ -6,16 +6,18 @@
 //  * fmi3InstantiateCoSimulation is fmi2Instantiate with a logger that forwards to the
 //    host's fmi3LogMessageCallback, and the resource path made a file URI;
 //  * fmi3EnterInitializationMode is fmi2SetupExperiment and fmi2EnterInitializationMode;
-//  * fmi3DoStep is fmi2DoStep: our slaves have no events and never return early, and a
-//    refused step (fmi2Discard) asks the host to terminate;
-//  * event mode, which a host may use, has nothing to update: fmi3UpdateDiscreteStates
-//    says so and fmi3EnterStepMode returns;
+//  * fmi3DoStep is fmi2DoStep: our slaves never return early nor ask for event mode,
+//    and a refused step (fmi2Discard) asks the host to terminate;
+//  * event mode, which a host may use, is where a slave with input clocks takes their
+//    ticks (clocks3.cpp: fmi3SetClock, fmi3UpdateDiscreteStates, the clocks' intervals
+//    and shifts); for any other slave it has nothing to update;
 //  * Float64, Int32, Boolean and String are fmi2 Real, Integer, Boolean and String;
 //    arrays (nValues other than the number of references) are refused.
 // Every other FMI 3.0 function logs that it is not supported (not_provided3.cpp).
 #include "fmi2_python.cpp"
 
 #include "fmi3_call.hpp"
+#include "clocks3.cpp"
 
 #include <cstdarg>
 #include <cstdio>
@@ -83,14 +85,22 @@ PYFMI_EXPORT fmi3Instance fmi3InstantiateCoSimulation(
     fmi3Boolean loggingOn, fmi3Boolean eventModeUsed, fmi3Boolean earlyReturnAllowed,
     const fmi3ValueReference[], size_t, fmi3InstanceEnvironment instanceEnvironment,
     fmi3LogMessageCallback logMessage, fmi3IntermediateUpdateCallback) {
-    (void)eventModeUsed; (void)earlyReturnAllowed;   // no events, no early return: both are fine
+    (void)earlyReturnAllowed;   // no step returns early: either is fine
     Host3* host = new (std::nothrow) Host3{instanceEnvironment, logMessage};
     if (!host) return nullptr;
     fmi2CallbackFunctions callbacks{forward_log, std::calloc, std::free, nullptr, host};
     std::string uri = file_uri(resourcePath);
     fmi2Component c = fmi2Instantiate(instanceName, fmi2CoSimulation, instantiationToken, uri.c_str(), &callbacks,
                                       visible ? fmi2True : fmi2False, loggingOn ? fmi2True : fmi2False);
-    if (!c) delete host;
+    if (!c) {
+        delete host;
+        return nullptr;
+    }
+    if (tell_event_mode(c, eventModeUsed) > fmi2Warning) {
+        fmi2FreeInstance(c);
+        delete host;
+        return nullptr;
+    }
     return c;
 }
 
@@ -129,19 +139,6 @@ PYFMI_EXPORT fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
 
 PYFMI_EXPORT fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
     return as_instance(static_cast<fmi2Component>(instance)) ? fmi3OK : fmi3Error;
-}
-
-PYFMI_EXPORT fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean* discreteStatesNeedUpdate,
-                                                 fmi3Boolean* terminateSimulation,
-                                                 fmi3Boolean* nominalsOfContinuousStatesChanged,
-                                                 fmi3Boolean* valuesOfContinuousStatesChanged,
-                                                 fmi3Boolean* nextEventTimeDefined, fmi3Float64* nextEventTime) {
-    if (!as_instance(static_cast<fmi2Component>(instance))) return fmi3Error;
-    for (fmi3Boolean* flag : {discreteStatesNeedUpdate, terminateSimulation, nominalsOfContinuousStatesChanged,
-                              valuesOfContinuousStatesChanged, nextEventTimeDefined})
-        if (flag) *flag = fmi3False;
-    if (nextEventTime) *nextEventTime = 0.0;
-    return fmi3OK;
 }
 
 PYFMI_EXPORT fmi3Status fmi3EnterStepMode(fmi3Instance instance) {

@@ -1,7 +1,7 @@
 // not_provided3.cpp: the FMI 3.0 functions a co-simulation FMU of ours does not provide
-// (model exchange, scheduled execution, the other number types, binaries, clocks,
-// derivatives, configuration mode): each logs that it is not supported and returns
-// fmi3Error.  Their signatures are those of fmi3FunctionTypes.h, parameter names left out.
+// (model exchange, scheduled execution, the other number types, binaries, clock
+// fractions, intervals set by the host, derivatives, configuration mode): each logs
+// that it is not supported and returns fmi3Error.  Their signatures are those of fmi3FunctionTypes.h, parameter names left out.
 #include "fmi3_call.hpp"
 
 using namespace pyfmi;
@@ -42,10 +42,6 @@ PYFMI_EXPORT fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueRefe
     return not_provided3(instance, "fmi3GetBinary");
 }
 
-PYFMI_EXPORT fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference[], size_t, fmi3Clock[]) {
-    return not_provided3(instance, "fmi3GetClock");
-}
-
 PYFMI_EXPORT fmi3Status fmi3SetFloat32(fmi3Instance instance, const fmi3ValueReference[], size_t, const fmi3Float32[], size_t) {
     return not_provided3(instance, "fmi3SetFloat32");
 }
@@ -82,10 +78,6 @@ PYFMI_EXPORT fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueRefe
     return not_provided3(instance, "fmi3SetBinary");
 }
 
-PYFMI_EXPORT fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference[], size_t, const fmi3Clock[]) {
-    return not_provided3(instance, "fmi3SetClock");
-}
-
 PYFMI_EXPORT fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueReference, size_t*) {
     return not_provided3(instance, "fmi3GetNumberOfVariableDependencies");
 }
@@ -110,16 +102,8 @@ PYFMI_EXPORT fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) {
     return not_provided3(instance, "fmi3ExitConfigurationMode");
 }
 
-PYFMI_EXPORT fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference[], size_t, fmi3Float64[], fmi3IntervalQualifier[]) {
-    return not_provided3(instance, "fmi3GetIntervalDecimal");
-}
-
 PYFMI_EXPORT fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference[], size_t, fmi3UInt64[], fmi3UInt64[], fmi3IntervalQualifier[]) {
     return not_provided3(instance, "fmi3GetIntervalFraction");
-}
-
-PYFMI_EXPORT fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference[], size_t, fmi3Float64[]) {
-    return not_provided3(instance, "fmi3GetShiftDecimal");
 }
 
 PYFMI_EXPORT fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference[], size_t, fmi3UInt64[], fmi3UInt64[]) {
