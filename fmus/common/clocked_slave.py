@@ -45,6 +45,8 @@ class ClockedSlave:
 
     #: Whether the host ticks the clock (FMI 3.0 with event mode); else sampled and held.
     clocked = False
+    #: The clock's value reference follows ``time`` (fmi3_arrays.py keeps it from the arrays').
+    fmi3_reserved_references = 1
     #: Whether the clock ticks now (set in event mode, taken by the update).
     _ticking = False
 
@@ -108,21 +110,15 @@ class ClockedSlave:
         return [self.clock_shift()] * len(references)
 
     # ------------------------------------------------------------ description
+    def fmi3_annotations(self) -> list[Element | None]:
+        return [*super().fmi3_annotations(), self.clock_annotation()]
+
     def clock_annotation(self) -> Element:
-        """The VendorAnnotations element of the FMI 2.0 description that names the clock
-        (its interval and shift as the parameters' start values give them)."""
+        """The Tool element of the FMI 2.0 description's VendorAnnotations that names the
+        clock (its interval and shift as the parameters' start values give them)."""
         clock = self.input_clock()
-        annotations = Element("VendorAnnotations")
-        tool = SubElement(annotations, "Tool", name=TOOL)
+        tool = Element("Tool", name=TOOL)
         SubElement(tool, "Clock", name=clock.name, valueReference=str(self.clock_reference()),
                    intervalDecimal=repr(float(self.clock_interval())), shiftDecimal=repr(float(self.clock_shift())),
                    clocked=" ".join(clock.clocked), description=clock.description)
-        return annotations
-
-
-def add_clock_annotation(root: Element, annotations: Element) -> Element:
-    """``annotations`` placed where FMI 2.0's schema has VendorAnnotations: before
-    ModelVariables."""
-    children = list(root)
-    root.insert(children.index(root.find("ModelVariables")), annotations)
-    return root
+        return tool

@@ -18,7 +18,10 @@ both versions come from one source:
 * a clock that the FMI 2.0 description carries as a vendor annotation
   (clocked_slave.py) becomes a periodic input Clock of intervalVariability ``fixed``,
   after ``time``; the outputs it clocks name it in ``clocks`` and are discrete, and the
-  FMU has event mode (``hasEventMode``), where the clock ticks.
+  FMU has event mode (``hasEventMode``), where the clock ticks;
+* the arrays that it carries as a vendor annotation (fmi3_arrays.py) become array
+  variables: a view in place of its elements, a computed output array after every
+  other variable.
 
 FMI 3.0, sections 2.4.3 (variables), 2.4.7 (independent variable) and 2.4.8
 (ModelStructure), 2.2.9 and 2.4.7.4 (clocks).
@@ -28,6 +31,8 @@ from __future__ import annotations
 from xml.etree.ElementTree import Element, SubElement
 
 from .clocked_slave import TOOL
+from .fmi3_arrays import ELEMENTS
+from .fmi3_arrays import TOOL as ARRAYS_TOOL
 
 #: FMI 2.0 type element -> FMI 3.0 variable element.
 VARIABLE_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String",
@@ -75,11 +80,67 @@ def fmi3_model_description(fmi2: Element) -> Element:
         SubElement(variables, "Clock", name=clock.get("name"), valueReference=clock.get("valueReference"),
                    description=clock.get("description"), causality="input", intervalVariability="fixed",
                    intervalDecimal=clock.get("intervalDecimal"), shiftDecimal=clock.get("shiftDecimal"))
+    arrays = fmi2.findall(f"VendorAnnotations/Tool[@name='{ARRAYS_TOOL}']/Arrays/Array")
+    views = [a for a in arrays if a.get("elements")]
+    by_name = {scalar.get("name"): scalar for scalar in scalars}
+    element_of = {int(by_name[n].get("valueReference")): int(a.get("valueReference"))
+                  for a in views for n in a.get("elements").split()}
+    first_elements = {a.get("elements").split()[0]: a for a in views}
     for scalar in scalars:
-        variables.append(_variable(scalar, clocked.get(scalar.get("name"))))
+        name = scalar.get("name")
+        if name in first_elements:
+            array = first_elements[name]
+            variables.append(_view(array, [_variable(by_name[n]) for n in array.get("elements").split()]))
+        elif int(scalar.get("valueReference")) not in element_of:
+            variables.append(_variable(scalar, clocked.get(name)))
+    computed = [a for a in arrays if not a.get("elements")]
+    for array in computed:
+        variables.append(_computed(array))
     _model_structure(SubElement(root, "ModelStructure"), fmi2.find("ModelStructure"), references,
-                     {int(scalar.get("valueReference")) for scalar in scalars if scalar.get("name") in clocked})
+                     {int(scalar.get("valueReference")) for scalar in scalars if scalar.get("name") in clocked},
+                     element_of, [(int(a.get("valueReference")),
+                                   {int(by_name[n].get("valueReference")) for n in a.get("like").split()})
+                                  for a in computed])
     return root
+
+
+def _view(array: Element, elements: list[Element]) -> Element:
+    """A view array: the FMI 3.0 variable of its ``elements`` (their FMI 3.0 elements)
+    with one Dimension; what they share (unit, range, variability) is the array's,
+    their starts its start, their names and units its ELEMENTS annotation."""
+    first = elements[0]
+    variable = Element(first.tag, {"name": array.get("name"), "valueReference": array.get("valueReference")})
+    for attribute in ("causality", "variability", "initial"):
+        if first.get(attribute) is not None:
+            variable.set(attribute, first.get(attribute))
+    variable.set("description", array.get("description"))
+    for attribute in ("unit", "min", "max"):
+        values = {e.get(attribute) for e in elements}
+        if len(values) == 1 and None not in values:
+            variable.set(attribute, values.pop())
+    starts = [e.get("start") for e in elements]
+    if None not in starts:
+        variable.set("start", " ".join(starts))
+    names = {"names": " ".join(e.get("name") for e in elements)}
+    units = [e.get("unit") for e in elements]
+    if None not in units:
+        names["units"] = " ".join(units)
+    annotation = SubElement(SubElement(variable, "Annotations"), "Annotation", type=ELEMENTS)
+    SubElement(annotation, "Elements", names)
+    SubElement(variable, "Dimension", start=str(len(elements)))
+    return variable
+
+
+def _computed(array: Element) -> Element:
+    """A computed output array: Float64, calculated, one Dimension per dimension."""
+    variable = Element("Float64", {"name": array.get("name"), "valueReference": array.get("valueReference"),
+                                   "causality": "output", "variability": "continuous", "initial": "calculated",
+                                   "description": array.get("description")})
+    if array.get("unit"):
+        variable.set("unit", array.get("unit"))
+    for size in array.get("dimensions").split():
+        SubElement(variable, "Dimension", start=size)
+    return variable
 
 
 def _variable(scalar: Element, clock: str | None = None) -> Element:
@@ -102,21 +163,46 @@ def _variable(scalar: Element, clock: str | None = None) -> Element:
     return variable
 
 
-def _model_structure(structure: Element, fmi2: Element | None, references: list[int], clocked: set[int]) -> None:
-    """Outputs and InitialUnknowns, their 1-based indices made value references; a
-    clocked variable is no InitialUnknown (fmpy's validation of FMI 3.0 expects none:
-    its value is the one of its clock's latest tick)."""
+def _model_structure(structure: Element, fmi2: Element | None, references: list[int], clocked: set[int],
+                     element_of: dict[int, int], computed: list[tuple[int, set[int]]]) -> None:
+    """Outputs and InitialUnknowns, their 1-based indices made value references.
+
+    A clocked variable is no InitialUnknown (fmpy's validation of FMI 3.0 expects none:
+    its value is the one of its clock's latest tick).  A view array's elements are one
+    unknown, the array, depending on what any of them depends on, an element of an input
+    array standing for the array (``element_of``); a computed array (reference, the
+    scalars it is like) depends on what those scalars depend on."""
     if fmi2 is None:
         return
-    def by_reference(indices: str) -> str:
-        return " ".join(str(references[int(i) - 1]) for i in indices.split())
     for section, element in (("Outputs", "Output"), ("InitialUnknowns", "InitialUnknown")):
         found = fmi2.find(section)
+        #: unknown -> its dependencies in order (None: on every known, no attribute)
+        unknowns: dict[int, list[int] | None] = {}
+        of_scalar: dict[int, list[int] | None] = {}
         for unknown in [] if found is None else found:
             reference = references[int(unknown.get("index")) - 1]
             if element == "InitialUnknown" and reference in clocked:
                 continue
+            indices = unknown.get("dependencies")
+            dependencies = None if indices is None else [element_of.get(references[int(i) - 1],
+                                                                         references[int(i) - 1])
+                                                         for i in indices.split()]
+            of_scalar[reference] = dependencies
+            _merge(unknowns, element_of.get(reference, reference), dependencies)
+        for array, like in computed:
+            for reference in sorted(like & of_scalar.keys()):
+                _merge(unknowns, array, of_scalar[reference])
+        for reference, dependencies in unknowns.items():
             attributes = {"valueReference": str(reference)}
-            if unknown.get("dependencies") is not None:
-                attributes["dependencies"] = by_reference(unknown.get("dependencies"))
+            if dependencies is not None:
+                attributes["dependencies"] = " ".join(str(d) for d in dependencies)
             SubElement(structure, element, attributes)
+
+
+def _merge(unknowns: dict[int, list[int] | None], reference: int, dependencies: list[int] | None) -> None:
+    """``reference``'s dependencies joined with ``dependencies`` (first seen first, once each)."""
+    if reference not in unknowns:
+        unknowns[reference] = None if dependencies is None else list(dict.fromkeys(dependencies))
+    elif unknowns[reference] is not None:
+        unknowns[reference] = None if dependencies is None else list(
+            dict.fromkeys(unknowns[reference] + dependencies))

@@ -173,3 +173,13 @@ def _write_model_structure(structure: Element, causalities: list[Fmi2Causality],
         node = SubElement(structure, "InitialUnknowns")
         for index in outputs:
             SubElement(node, "Unknown", index=str(index), dependencies=" ".join(map(str, knowns)))
+
+
+def add_vendor_tools(root: Element, tools: Sequence[Element]) -> Element:
+    """``tools`` as the VendorAnnotations of ``root``, where FMI 2.0's schema has them:
+    before ModelVariables (FMI 2.0, section 2.2.6).  None: ``root`` as it is."""
+    if tools:
+        annotations = Element("VendorAnnotations")
+        annotations.extend(tools)
+        root.insert(list(root).index(root.find("ModelVariables")), annotations)
+    return root

@@ -32,7 +32,8 @@ from xml.etree.ElementTree import Element
 from pythonfmu.enums import Fmi2Status
 
 from .compiled import backend, describe
-from .fmi_model_description import VariableSpec, complete_model_description
+from .fmi3_arrays import ArrayDeclarations
+from .fmi_model_description import VariableSpec, add_vendor_tools, complete_model_description
 from .fmi_variables import SlaveVariables
 
 
@@ -40,7 +41,7 @@ class ModelError(ValueError):
     """A value the model cannot work with; its text names the variable and value."""
 
 
-class SubjugatorSlave(SlaveVariables):
+class SubjugatorSlave(ArrayDeclarations, SlaveVariables):
     """Base of every Subjugator FMU: declare variables (SlaveVariables), then implement
     :meth:`setup` (after the parameters are known) and :meth:`step`."""
 
@@ -230,6 +231,12 @@ class SubjugatorSlave(SlaveVariables):
 
     # -------------------------------------------------------- modelDescription
     def to_xml(self, model_options: dict[str, str] = dict()) -> Element:
-        return complete_model_description(super().to_xml(model_options), self.specs + self.integer_specs,
+        root = complete_model_description(super().to_xml(model_options), self.specs + self.integer_specs,
                                           [v.causality for v in self.vars.values()],
                                           self.supports_fmu_state, self.initial_outputs_use_inputs)
+        return add_vendor_tools(root, [tool for tool in self.fmi3_annotations() if tool is not None])
+
+    def fmi3_annotations(self) -> list[Element | None]:
+        """What the FMI 3.0 form adds (fmi3_model_description.py reads it): its arrays,
+        and a clocked slave's clock (clocked_slave.py)."""
+        return [self.array_annotation()]

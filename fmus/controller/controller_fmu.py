@@ -55,6 +55,8 @@ class ControllerPorts:
         self.surface: Block = slave.declare(
             "output", SURFACE_NAMES, [None] * 6, SURFACE_UNITS,
             [f"sliding variable s in {d} (eq 19, body frame)" for d in DOF])
+        slave.declare_array_view("thrust", MOTOR_NAMES, "forces commanded to the six thrusters (eq 15), "
+                                 "saturated: " + ", ".join(MOTOR_NAMES))
         # The inputs, and the outputs, are each one run of the store: read and written whole.
         self.inputs = slave.joined(self.pose_reference, self.rate_reference, self.acceleration_reference,
                                    self.state)

@@ -193,6 +193,10 @@ class SubjugatorAdaptiveEKF(EstimatorFmu):
             ekf.sensitivity = np.array(state["sensitivity"], dtype=float).reshape(ekf.n, ekf.n_consider)
         ekf.outputs = ekf.current_outputs()
 
+    def covariance_matrix(self):
+        """The 12 states' block of the reported covariance (its augmented states' left out)."""
+        return self.filter.reported_covariance()[:12, :12]
+
     def publish(self) -> None:
         """Every Real output in one store write (they are one run of the store, in the
         kernel's output order), and nis_dim."""

@@ -52,6 +52,7 @@ class EstimatorPorts:
             [f"DVL velocity over ground along body {a} (held between pings)" for a in "xyz"]) if aided else None
         self.forces: Block = slave.declare("input", MOTOR_NAMES, [0.0] * 6, "N",
                                            [f"force of the {m} (eq 15)" for m in MOTOR_MEANINGS])
+        slave.declare_array_view("thrust", MOTOR_NAMES, "forces of the six thrusters (eq 15): " + ", ".join(MOTOR_NAMES))
         self.dvl_valid: IntegerBlock | None = None
         self.counts: IntegerBlock | None = None
         if aided:
@@ -70,6 +71,12 @@ class EstimatorPorts:
             "output", [f"P_{n}" for n in STATE_NAMES], [None] * 12,
             [VARIANCE_UNITS[u] for u in STATE_UNITS],
             [f"error variance of the estimated {m} (diagonal of P)" for m in STATE_MEANINGS])
+        slave.declare_array_view("estimate", STATE_NAMES, "the estimated state: " + ", ".join(
+            f"{n} ({u})" for n, u in zip(STATE_NAMES, STATE_UNITS)))
+        slave.declare_computed_array(
+            "covariance", (12, 12), slave.covariance_values,
+            "error covariance P of the estimate (eq 37), rows and columns in the estimate's order; "
+            "its diagonal is P_u ... P_yaw", like=[f"P_{n}" for n in STATE_NAMES])
         # The Real inputs, and these outputs, are each one run of the store: read and written whole.
         self.inputs = slave.joined(*(b for b in (self.measurements, self.dvl, self.forces) if b is not None))
         self.outputs = slave.joined(self.estimate, self.variance)
@@ -117,6 +124,18 @@ class EstimatorFmu(SubjugatorSlave):
     @abstractmethod
     def build_filter(self):
         """The filter, from the parameter values; raise ModelError if they are unusable."""
+
+    def covariance_matrix(self):
+        """The filter's error covariance as published (12 x 12): the diagonal of the
+        ``P_*`` outputs; a filter that publishes another than its ``covariance`` says so."""
+        return self.filter.covariance
+
+    def covariance_values(self) -> list[float]:
+        """The FMI 3.0 form's ``covariance`` array, row-major: zeros until initialisation
+        builds the filter, as the ``P_*`` outputs are."""
+        if not self._initialized:
+            return [0.0] * 144
+        return self.covariance_matrix().ravel().tolist()
 
     @abstractmethod
     def publish(self) -> None:

@@ -45,6 +45,8 @@ class PlantVariables(SubjugatorSlave):
              "no larger than this"], minimum=0.0, exclusive=True)
         self.motor_input = self.declare("input", MOTOR_NAMES, [0.0] * 6, "N",
                                         [f"commanded force of the {m} (eq 15)" for m in MOTOR_MEANINGS])
+        self.declare_array_view("thrust", MOTOR_NAMES, "forces commanded to the six thrusters (eq 15): "
+                                + ", ".join(MOTOR_NAMES))
         self.state_output = self.declare("output", STATE_NAMES, [None] * 12, STATE_UNITS,
                                          [f"true {m}" for m in STATE_MEANINGS])
         self.measurement_output = self.declare(

@@ -16,11 +16,9 @@ and holds as the FMI 2.0 form does.
 """
 from __future__ import annotations
 
-from xml.etree.ElementTree import Element
-
 from pythonfmu import Fmi2Causality
 
-from ..common.clocked_slave import ClockedSlave, InputClock, add_clock_annotation
+from ..common.clocked_slave import ClockedSlave, InputClock
 from ..common.fmi_slave import ModelError
 from .sensor_fmu import SensorFmu
 
@@ -53,6 +51,3 @@ class ClockedSensorFmu(ClockedSlave, SensorFmu):
     def tick(self) -> None:
         self.sample(self.now)
         self.release(self.now, self.last_step_size)
-
-    def to_xml(self, model_options: dict[str, str] = dict()) -> Element:
-        return add_clock_annotation(super().to_xml(model_options), self.clock_annotation())

@@ -6,7 +6,8 @@ What it shares with an FMI 2.0 FMU (unzipping, the messages, errors, release) is
 FmuInstance's.  What differs (FMI 3.0, sections 4.2 and 5.1-5.2 of the standard):
 
 * the types: Float64 and Float32 are the master's Reals, the eight integer types and
-  Enumeration its Integers (exact below 2**53); arrays are not connected;
+  Enumeration its Integers (exact below 2**53); an array that names its elements is
+  one scalar per element, by those names (fmi3_elements.py); another is not connected;
 * event mode (``hasEventMode``): when used, the FMU leaves initialization in event mode,
   and after a step that met an event (``eventHandlingNeeded``) or at a clock's tick the
   master enters event mode, sets the ticking clocks, updates the discrete states until
@@ -31,28 +32,22 @@ from typing import Sequence
 from xml.etree import ElementTree as ET
 
 import numpy as np
-from fmpy.fmi3 import (FMU3Slave, fmi3Float32, fmi3Float64, fmi3Int8, fmi3Int16, fmi3Int32, fmi3Int64,
-                       fmi3IntervalQualifier, fmi3UInt8, fmi3UInt16, fmi3UInt32, fmi3UInt64, fmi3ValueReference)
+from fmpy.fmi3 import FMU3Slave, fmi3Float64, fmi3IntervalQualifier, fmi3ValueReference
 from fmpy.model_description import ModelVariable
 
 from subjugator.errors import CoSimulationError, ExperimentError
 
+from .fmi3_elements import FLOAT_TYPES, INTEGER_TYPES, ArrayElement, transfers, with_elements
 from .fmu_instance import STATUS_LABELS, FmuInstance
 from .units import LogMessage, VariableInfo
 
-#: The FMI 3.0 types the master moves as Reals, with their C types.
-FLOAT_TYPES = {"Float64": fmi3Float64, "Float32": fmi3Float32}
-#: The FMI 3.0 types the master moves as Integers; an Enumeration is got and set as an Int64.
-INTEGER_TYPES = {"Int8": fmi3Int8, "UInt8": fmi3UInt8, "Int16": fmi3Int16, "UInt16": fmi3UInt16,
-                 "Int32": fmi3Int32, "UInt32": fmi3UInt32, "Int64": fmi3Int64, "UInt64": fmi3UInt64,
-                 "Enumeration": fmi3Int64}
 #: Clocks whose ticks the master knows in advance: every interval - shift is fixed before the run.
 PERIODIC = ("constant", "fixed")
 #: How close two times are to be one (relative to the time, as the Reference-FMUs' isClose).
 TIME_TOLERANCE = 1e-9
 
 
-def variable_info3(variable: ModelVariable) -> VariableInfo:
+def variable_info3(variable: ModelVariable | ArrayElement) -> VariableInfo:
     """The engine's view of an FMI 3.0 variable: its type as the master moves it (an
     array's kind ends in " array", so that no check takes it for a scalar)."""
     kind = "Real" if variable.type in FLOAT_TYPES else "Integer" if variable.type in INTEGER_TYPES else variable.type
@@ -86,29 +81,6 @@ class Fmi3Options:
 
 
 DEFAULT_FMI3 = Fmi3Options()
-
-
-class TypedTransfer:
-    """The variables of one FMI 3.0 type that move between the master's vector and the FMU
-    in one fmi3Get<Type> or fmi3Set<Type> call, with their positions in the vector (where
-    an output goes, or where an input comes from)."""
-
-    def __init__(self, kind: str, references: Sequence[int], positions: Sequence[int]) -> None:
-        c_type = FLOAT_TYPES.get(kind) or INTEGER_TYPES[kind]
-        self.function = "Int64" if kind == "Enumeration" else kind
-        self.size = len(references)
-        self.references = (fmi3ValueReference * self.size)(*references)
-        self.buffer = (c_type * self.size)()
-        self.values = np.ctypeslib.as_array(self.buffer)
-        self.positions = np.array(positions, dtype=np.intp)
-
-
-def transfers(variables: Sequence[tuple[ModelVariable, int]]) -> list[TypedTransfer]:
-    """One TypedTransfer per type among ``variables`` (variable, position in the vector)."""
-    kinds: dict[str, list[tuple[int, int]]] = {}
-    for variable, position in variables:
-        kinds.setdefault(variable.type, []).append((variable.valueReference, position))
-    return [TypedTransfer(kind, [r for r, _ in pairs], [p for _, p in pairs]) for kind, pairs in kinds.items()]
 
 
 @dataclass(frozen=True)
@@ -153,6 +125,10 @@ class Fmu3Instance(FmuInstance):
         self._clocked_outputs = [self.scalars[n] for n in self.output_names if self.scalars[n].clocks]
         #: The clocked outputs' values got at their latest tick, by name.
         self._held: dict[str, float] = {}
+
+    def _model_variables(self) -> list[ModelVariable | ArrayElement]:
+        """The variables, each array that names its elements as those elements."""
+        return with_elements(self.model_description.modelVariables, Path(self.directory) / "modelDescription.xml")
 
     def _periodic_clocks(self) -> list[PeriodicClock]:
         """The input clocks, each periodic; their interval and shift are read from the
@@ -243,27 +219,27 @@ class Fmu3Instance(FmuInstance):
     def read_outputs(self) -> None:
         for transfer in self._unclocked:
             self._get(transfer)
-            self._latest[transfer.positions] = transfer.values
+            self._latest[transfer.positions] = transfer.values[transfer.slots]
         for name, position in self._clocked_positions.items():
             self._latest[position] = self._held.get(name, 0.0)
 
     def write_inputs(self) -> None:
         for transfer in self._inputs:
-            transfer.values[:] = self._latest[transfer.positions]
+            transfer.values[transfer.slots] = self._latest[transfer.positions]
             name = f"fmi3Set{transfer.function}"
             self.call(name, getattr(self.slave, name), self.slave.component, transfer.references,
-                      transfer.size, transfer.buffer, transfer.size)
+                      transfer.size, transfer.buffer, transfer.count)
 
     def _get(self, transfer: TypedTransfer) -> None:
         name = f"fmi3Get{transfer.function}"
         self.call(name, getattr(self.slave, name), self.slave.component, transfer.references,
-                  transfer.size, transfer.buffer, transfer.size)
+                  transfer.size, transfer.buffer, transfer.count)
 
     def set_value(self, name: str, value: object) -> None:
         variable = self.scalars[name]
         kind = "Int64" if variable.type == "Enumeration" else variable.type
         setter = getattr(self.slave, f"set{kind}", None)
-        if setter is None or variable.dimensions:
+        if setter is None or variable.dimensions or isinstance(variable, ArrayElement):
             raise CoSimulationError(self.name, f"fmi3Set{kind} {name}", self.time, "refused",
                                     [f"{name} is a {kind}{' array' if variable.dimensions else ''}, "
                                      f"which the master does not set"])

@@ -117,9 +117,10 @@ class FmuInstance:
         self.directory, self.model_description, self._kept = _unzipped(name, Path(path))
         if self.model_description.coSimulation is None:
             raise CoSimulationError(name, "load", None, "refused", [f"{path} has no co-simulation interface"])
-        self.scalars: dict[str, ScalarVariable] = {v.name: v for v in self.model_description.modelVariables}
+        model_variables = self._model_variables()
+        self.scalars: dict[str, ScalarVariable] = {v.name: v for v in model_variables}
         self.variables: dict[str, VariableInfo] = {n: self.describe(v) for n, v in self.scalars.items()}
-        outputs = [self.variables[v.name] for v in self.model_description.modelVariables if v.causality == "output"]
+        outputs = [self.variables[v.name] for v in model_variables if v.causality == "output"]
         #: Real outputs first, then Integer ones (counters, flags), as the master's vector holds them.
         self.real_output_names = [v.name for v in outputs if v.type == "Real"]
         self.integer_output_names = [v.name for v in outputs if v.type == "Integer"]
@@ -128,6 +129,10 @@ class FmuInstance:
         self.slave: FMU2Slave | None = None
         self.alive = False
         self.time: float | None = None
+
+    def _model_variables(self) -> list:
+        """The variables as the engine sees them (an FMI 3.0 FMU's array elements, fmu3_instance.py)."""
+        return self.model_description.modelVariables
 
     # ----------------------------------------------------------------- lifecycle
     def instantiate(self) -> None:

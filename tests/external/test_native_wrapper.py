@@ -171,10 +171,11 @@ def test_compile_error_carries_the_compiler_output(tmp_path, monkeypatch):
 def test_the_translation_unit_includes_every_part_and_each_part_compiles_alone():
     """fmi2_python.cpp includes every other .cpp of the wrapper once (none is left out of
     the library), but for the FMI 3.0 unit's own: fmi3_python.cpp includes fmi2_python.cpp,
-    clocks3.cpp and not_provided3.cpp.  Each part includes what it uses: it compiles on its own."""
+    clocks3.cpp, arrays3.cpp and not_provided3.cpp.  Each part includes what it uses: it compiles on its own."""
     parts = wrapper.included_parts()
     own3 = wrapper.included_parts(wrapper.SOURCE3)
-    assert own3 == [wrapper.SOURCE, wrapper.HERE / "clocks3.cpp", wrapper.HERE / "not_provided3.cpp"]
+    assert own3 == [wrapper.SOURCE, wrapper.HERE / "clocks3.cpp", wrapper.HERE / "arrays3.cpp",
+                    wrapper.HERE / "not_provided3.cpp"]
     parts += own3[1:]
     assert len(parts) == len(set(parts))
     assert set(parts) == {p for p in wrapper.sources() if p.suffix == ".cpp"} - {wrapper.SOURCE, wrapper.SOURCE3}

@@ -11,32 +11,12 @@
 //    refused (it has logged why);
 //  * fmi3_interval_decimals(references) -> [float] and fmi3_shift_decimals(references)
 //    -> [float]: a periodic clock's interval and shift (s), known in initialization mode.
-#include "fmi3_call.hpp"
-#include "value_lists.hpp"
+#include "slave_calls3.hpp"
 
 #include <string>
 
 namespace pyfmi {
 namespace {
-
-// The slave's method `name`, called with `a` (and `b`); the result as a new reference,
-// or null with the failure reported.  `absent` is set if the slave has no such method.
-PyObject* call_slave(Instance* in, const char* fmi_call, const char* name, PyObject* a, PyObject* b,
-                     fmi2Status& status) {
-    PyObject* f = optional_attribute(in->slave, name);
-    if (!f) {
-        status = missing(in, fmi_call, name);
-        return nullptr;
-    }
-    PyObject* r = a ? call(f, a, b) : call(f);
-    decref(f);
-    if (!r) status = failure(in, fmi_call, name);
-    return r;
-}
-
-PyObject* references(const fmi3ValueReference* vr, size_t n) {
-    return value_list(vr, n, [](fmi3ValueReference v) { return api.PyLong_FromUnsignedLong(v); });
-}
 
 // A method that returns one float per clock: intervals or shifts.
 fmi3Status clock_floats(fmi3Instance instance, const char* fmi_call, const char* name,
@@ -48,18 +28,8 @@ fmi3Status clock_floats(fmi3Instance instance, const char* fmi_call, const char*
         PyObject* r = refs ? call_slave(in, fmi_call, name, refs, nullptr, status) : nullptr;
         xdecref(refs);
         if (!r) return status == fmi2OK ? failure(in, fmi_call, name) : status;
-        PyObject* seq = nullptr;
-        PyObject** items = nullptr;
         std::string why;
-        bool ok = returned_items(r, n, seq, items, why);
-        for (size_t i = 0; ok && i < n; i++) {
-            values[i] = api.PyFloat_AsDouble(items[i]);
-            if (values[i] == -1.0 && api.PyErr_Occurred()) {
-                why = vr_text(vr, i) + " is not a number";
-                ok = false;
-            }
-        }
-        xdecref(seq);
+        bool ok = floats_from(r, n, values, why);
         decref(r);
         if (!ok) return failure(in, fmi_call, name, why);
         drain(in);

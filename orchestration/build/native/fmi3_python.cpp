@@ -12,12 +12,14 @@
 //    ticks (clocks3.cpp: fmi3SetClock, fmi3UpdateDiscreteStates, the clocks' intervals
 //    and shifts); for any other slave it has nothing to update;
 //  * Float64, Int32, Boolean and String are fmi2 Real, Integer, Boolean and String;
-//    arrays (nValues other than the number of references) are refused.
+//    a Float64 array is a view of the slave's Reals or computed by it (arrays3.cpp);
+//    other arrays (nValues other than the number of references) are refused.
 // Every other FMI 3.0 function logs that it is not supported (not_provided3.cpp).
 #include "fmi2_python.cpp"
 
 #include "fmi3_call.hpp"
 #include "clocks3.cpp"
+#include "arrays3.cpp"
 
 #include <cstdarg>
 #include <cstdio>
@@ -51,11 +53,6 @@ std::string file_uri(const char* path) {
         else uri += *p;
     }
     return uri;
-}
-
-Host3* host_of(fmi3Instance instance) {
-    Instance* in = as_instance(static_cast<fmi2Component>(instance));
-    return in ? static_cast<Host3*>(in->callbacks.componentEnvironment) : nullptr;
 }
 
 fmi3Status scalars_only(fmi3Instance instance, const char* name, size_t nValueReferences, size_t nValues) {
@@ -96,7 +93,7 @@ PYFMI_EXPORT fmi3Instance fmi3InstantiateCoSimulation(
         delete host;
         return nullptr;
     }
-    if (tell_event_mode(c, eventModeUsed) > fmi2Warning) {
+    if (tell_event_mode(c, eventModeUsed) > fmi2Warning || read_arrays(c) > fmi2Warning) {
         fmi2FreeInstance(c);
         delete host;
         return nullptr;
@@ -162,18 +159,6 @@ PYFMI_EXPORT fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCom
         *lastSuccessfulTime = s <= fmi2Warning ? currentCommunicationPoint + communicationStepSize
                                                : currentCommunicationPoint;
     return status3(s);
-}
-
-PYFMI_EXPORT fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                                       size_t nValueReferences, fmi3Float64 values[], size_t nValues) {
-    fmi3Status s = scalars_only(instance, "fmi3GetFloat64", nValueReferences, nValues);
-    return s != fmi3OK ? s : status3(fmi2GetReal(instance, valueReferences, nValueReferences, values));
-}
-
-PYFMI_EXPORT fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                                       size_t nValueReferences, const fmi3Float64 values[], size_t nValues) {
-    fmi3Status s = scalars_only(instance, "fmi3SetFloat64", nValueReferences, nValues);
-    return s != fmi3OK ? s : status3(fmi2SetReal(instance, valueReferences, nValueReferences, values));
 }
 
 PYFMI_EXPORT fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[],
