@@ -5,7 +5,7 @@ The document is generated once from the FMU classes themselves (their
 ``integer_specs`` (Integer inputs and outputs), and pythonfmu's registry for
 the Integer parameters such as the plant's seed),
 so its names, causalities, units and start values are those the built FMUs
-carry.  tests/fmu/test_interfaces.py compares the committed document with the
+carry; each FMU's FMI 3.0 form, where it differs, follows its table (interfaces3.py).  tests/fmu/test_interfaces.py compares the committed document with the
 FMUs in build/fmus: a change to an FMU's interface fails that test until
 ``subjugator interfaces`` is run again and the new contract committed.
 """
@@ -18,6 +18,7 @@ from pathlib import Path
 from subjugator.catalog import FMU_SOURCES, FmuSource, model_class
 from subjugator.paths import INTERFACES_DOCUMENT
 from subjugator.reports.contract import contract_lines
+from subjugator.reports.interfaces3 import fmi3_section
 
 DEFAULT_DOCUMENT = INTERFACES_DOCUMENT
 COLUMNS = ("name", "causality", "variability", "type", "unit", "frame", "start", "meaning")
@@ -103,9 +104,15 @@ def _format_start(value: object) -> str:
     return repr(float(value))
 
 
-def contract_rows(source: FmuSource) -> list[ContractRow]:
-    """Every variable of one FMU, in value-reference order, from its class."""
-    slave = model_class(source.model_identifier)(instance_name="interface_doc")
+def model_instance(source: FmuSource):
+    """An instance of the FMU's class, for what it declares."""
+    return model_class(source.model_identifier)(instance_name="interface_doc")
+
+
+def contract_rows(source: FmuSource, slave=None) -> list[ContractRow]:
+    """Every variable of one FMU, in value-reference order, from its class (``slave``:
+    an instance of it, if made already)."""
+    slave = slave or model_instance(source)
     specs = {s.name: s for s in slave.specs}
     integer_specs = {s.name: s for s in getattr(slave, "integer_specs", [])}
     rows = []
@@ -147,16 +154,24 @@ def render(sources: tuple[FmuSource, ...] = FMU_SOURCES) -> str:
         "",
     ]
     lines += [f"- **{frame}**: {meaning}." for frame, meaning in FRAME_MEANINGS.items()]
-    lines += ["", "Every FMU is FMI 2.0 co-simulation; outputs change only in `fmi2DoStep` (their "
-              "ModelStructure dependencies are empty), parameters are `fixed` and set in "
-              "initialisation mode, before the connected inputs.", ""]
+    lines += ["", "Every FMU is FMI 2.0 co-simulation (`build/fmus`); outputs change only in `fmi2DoStep` "
+              "(their ModelStructure dependencies are empty), parameters are `fixed` and set in "
+              "initialisation mode, before the connected inputs.", "",
+              "Every FMU is also FMI 3.0 co-simulation (`build/fmus3`, `subjugator build --fmi 3`), made from "
+              "the same class: the same variables, but where its section's *FMI 3.0 form* says otherwise "
+              "(orchestration/reports/interfaces3.py): an array in place of scalars (an array that names its "
+              "elements: our master connects each element by the name it replaces, so FMI 2.0 and 3.0 FMUs "
+              "connect in one system), an array or a periodic input clock it adds, and the outputs that clock "
+              "clocks.", ""]
     for source in sources:
-        rows = contract_rows(source)
+        slave = model_instance(source)
+        rows = contract_rows(source, slave)
         counts = {c: sum(r.causality == c for r in rows) for c in ("input", "output", "parameter")}
         lines += [f"## {source.role}: `{source.model_identifier}`", "",
                   f"{counts['input']} inputs, {counts['output']} outputs, "
                   f"{counts['parameter']} parameters.", ""]
         lines += _table(rows) + [""]
+        lines += fmi3_section(slave)
     return "\n".join(lines)
 
 
