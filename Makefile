@@ -10,7 +10,7 @@ FMUS := build/fmus/.built-stamp
 # (and recompiles it; its compiled twins are cached by content hash beside it).
 FMU_SOURCES := $(shell find fmus orchestration/build orchestration/catalog.py -name '*.py' -o -name '*.cpp' -o -name '*.hpp' 2>/dev/null)
 
-.PHONY: all setup build wheel sdist run missions test test-quick sweep sweep-bound tune-smc tune-smc-pairs montecarlo realism evaluate tune bench bench-adaptive bench-figures bench-hil clean
+.PHONY: all setup build wheel sdist run missions test test-quick sweep sweep-bound tune-smc tune-smc-pairs montecarlo realism evaluate tune bench bench-adaptive bench-figures bench-hil bench-fmi3 clean
 
 all: run
 
@@ -151,6 +151,11 @@ bench: build
 # --no-plots, 5 alternating pairs of fresh processes; about 4-10 min.  See results/benchmarks/README.md.
 bench-figures: build
 	$(PY) -m benchmarks.figures_cost --out results/benchmarks/figures.json
+
+# fmpy simulate 50 times on every FMI 3.0 FMU (the proxies against their stand-in board
+# and node), the aborts counted; about 25 min.  See results/benchmarks/README.md.
+bench-fmi3: build
+	$(PY) -m benchmarks.fmi3_simulate --out results/benchmarks
 
 # Real time with the controller behind the HIL protocol: 60 s at factor 1,
 # with default and SCHED_FIFO scheduling; about 2.5 min.  See results/hil/README.md.

@@ -16,6 +16,21 @@ from typing import Sequence
 from .paths import REPO
 
 
+#: What glibc and CPython print when a process dies of heap corruption, a crash or a
+#: fatal error.  pythonfmu 0.7.0's binary finalised its interpreter twice at process
+#: exit (valgrind: invalid read in finalizePythonInterpreter) and glibc then aborted
+#: some runs after a complete result ("corrupted double-linked list", "free():
+#: corrupted unsorted chunks", ...; docs/c_hosts.md).  Our wrapper
+#: (orchestration/build/native) runs nothing at exit, so none of this is acceptable.
+ABORT_TEXT = ("corrupted", "double free", "free(): ", "malloc(): ", "munmap_chunk()",
+              "Fatal Python error", "Segmentation fault", "Aborted", "core dumped")
+
+
+def abort_text(stderr: str) -> list[str]:
+    """The lines of ``stderr`` that say the process crashed or aborted."""
+    return [line for line in stderr.splitlines() if any(text in line for text in ABORT_TEXT)]
+
+
 def subjugator_command(*args: str) -> list[str]:
     """The argument vector of ``subjugator ARGS`` with this interpreter."""
     return [sys.executable, "-m", "subjugator.cli", *args]
