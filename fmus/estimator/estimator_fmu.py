@@ -52,7 +52,8 @@ class EstimatorPorts:
             [f"DVL velocity over ground along body {a} (held between pings)" for a in "xyz"]) if aided else None
         self.forces: Block = slave.declare("input", MOTOR_NAMES, [0.0] * 6, "N",
                                            [f"force of the {m} (eq 15)" for m in MOTOR_MEANINGS])
-        slave.declare_array_view("thrust", MOTOR_NAMES, "forces of the six thrusters (eq 15): " + ", ".join(MOTOR_NAMES))
+        slave.declare_array_view("thrust", MOTOR_NAMES,
+                                 "forces of the six thrusters (eq 15): " + ", ".join(MOTOR_NAMES))
         self.dvl_valid: IntegerBlock | None = None
         self.counts: IntegerBlock | None = None
         if aided:

@@ -20,7 +20,8 @@ from subjugator.catalog import FMU_SOURCES, model_class
 from subjugator.paths import FMU_SOURCES_DIRECTORY, FMU_SOURCES_PACKAGE
 
 SOURCES = FMU_SOURCES_DIRECTORY
-FMI_BASE = ("fmi_slave.py", "fmi_variables.py", "fmi_model_description.py")
+FMI_BASE = ("fmi_slave.py", "fmi_variables.py", "fmi_model_description.py", "fmi3_model_description.py",
+            "fmi3_arrays.py", "clocked_slave.py")
 #: Besides the standard library, what the FMI base may import: pythonfmu, numpy, and
 #: of fmus/ only itself and the kernel loader (it logs which kernels run compiled).
 FMI_BASE_MAY_IMPORT = {"pythonfmu", "numpy"}
@@ -51,9 +52,9 @@ def absolute_imports(path: Path) -> set[str]:
 
 @pytest.mark.parametrize("name", FMI_BASE)
 def test_the_fmi_base_imports_no_vehicle(name: str) -> None:
-    """The FMI base (fmi_slave.py, fmi_variables.py, fmi_model_description.py) imports
-    neither the vehicle model, nor the kinematics, nor a kernel, directly or through a
-    module it imports."""
+    """The FMI base (FMI_BASE: the slave, its variables, its FMI 2.0 and 3.0 descriptions,
+    its FMI 3.0 arrays and clock) imports neither the vehicle model, nor the kinematics,
+    nor a kernel, directly or through a module it imports."""
     path = SOURCES / "common" / name
     local = {p.name for p in kernel_dependencies(path)}
     assert local <= FMI_BASE_LOCAL, f"{name} imports {sorted(local - FMI_BASE_LOCAL)}"

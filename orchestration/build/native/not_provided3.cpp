@@ -1,7 +1,8 @@
 // not_provided3.cpp: the FMI 3.0 functions a co-simulation FMU of ours does not provide
 // (model exchange, scheduled execution, the other number types, binaries, clock
 // fractions, intervals set by the host, derivatives, configuration mode): each logs
-// that it is not supported and returns fmi3Error.  Their signatures are those of fmi3FunctionTypes.h, parameter names left out.
+// that it is not supported and returns fmi3Error.  Their signatures are those of
+// fmi3FunctionTypes.h, parameter names left out.
 #include "fmi3_call.hpp"
 
 using namespace pyfmi;
