@@ -6,7 +6,8 @@ What it shares with an FMI 2.0 FMU (unzipping, the messages, errors, release) is
 FmuInstance's.  What differs (FMI 3.0, sections 4.2 and 5.1-5.2 of the standard):
 
 * the types: Float64 and Float32 are the master's Reals, the eight integer types and
-  Enumeration its Integers (exact below 2**53); arrays are not connected;
+  Enumeration its Integers (exact below 2**53); an array that names its elements is
+  one scalar per element, by those names (fmi3_elements.py); another is not connected;
 * event mode (``hasEventMode``): when used, the FMU leaves initialization in event mode,
   and after a step that met an event (``eventHandlingNeeded``) or at a clock's tick the
   master enters event mode, sets the ticking clocks, updates the discrete states until
@@ -16,7 +17,11 @@ FmuInstance's.  What differs (FMI 3.0, sections 4.2 and 5.1-5.2 of the standard)
   continues from there (after event mode, if used) until it reaches the point, its
   inputs held, so that the other units see one communication step as before;
 * periodic input clocks (``intervalVariability`` constant or fixed): they tick at
-  shift + k * interval, which must be communication points.
+  shift + k * interval, which must be communication points.  A fixed clock's interval
+  and shift may follow the parameters: they are read with fmi3GetIntervalDecimal and
+  fmi3GetShiftDecimal in initialization mode, once the parameters are set;
+* clocked outputs are got at their clock's ticks and held, and once in the event mode
+  that follows initialization, where they have their initial values.
 """
 from __future__ import annotations
 
@@ -27,28 +32,22 @@ from typing import Sequence
 from xml.etree import ElementTree as ET
 
 import numpy as np
-from fmpy.fmi3 import (FMU3Slave, fmi3Float32, fmi3Float64, fmi3Int8, fmi3Int16, fmi3Int32, fmi3Int64,
-                       fmi3UInt8, fmi3UInt16, fmi3UInt32, fmi3UInt64, fmi3ValueReference)
+from fmpy.fmi3 import FMU3Slave, fmi3Float64, fmi3IntervalQualifier, fmi3ValueReference
 from fmpy.model_description import ModelVariable
 
 from subjugator.errors import CoSimulationError, ExperimentError
 
+from .fmi3_elements import FLOAT_TYPES, INTEGER_TYPES, ArrayElement, transfers, with_elements
 from .fmu_instance import STATUS_LABELS, FmuInstance
 from .units import LogMessage, VariableInfo
 
-#: The FMI 3.0 types the master moves as Reals, with their C types.
-FLOAT_TYPES = {"Float64": fmi3Float64, "Float32": fmi3Float32}
-#: The FMI 3.0 types the master moves as Integers; an Enumeration is got and set as an Int64.
-INTEGER_TYPES = {"Int8": fmi3Int8, "UInt8": fmi3UInt8, "Int16": fmi3Int16, "UInt16": fmi3UInt16,
-                 "Int32": fmi3Int32, "UInt32": fmi3UInt32, "Int64": fmi3Int64, "UInt64": fmi3UInt64,
-                 "Enumeration": fmi3Int64}
 #: Clocks whose ticks the master knows in advance: every interval - shift is fixed before the run.
 PERIODIC = ("constant", "fixed")
 #: How close two times are to be one (relative to the time, as the Reference-FMUs' isClose).
 TIME_TOLERANCE = 1e-9
 
 
-def variable_info3(variable: ModelVariable) -> VariableInfo:
+def variable_info3(variable: ModelVariable | ArrayElement) -> VariableInfo:
     """The engine's view of an FMI 3.0 variable: its type as the master moves it (an
     array's kind ends in " array", so that no check takes it for a scalar)."""
     kind = "Real" if variable.type in FLOAT_TYPES else "Integer" if variable.type in INTEGER_TYPES else variable.type
@@ -84,29 +83,6 @@ class Fmi3Options:
 DEFAULT_FMI3 = Fmi3Options()
 
 
-class TypedTransfer:
-    """The variables of one FMI 3.0 type that move between the master's vector and the FMU
-    in one fmi3Get<Type> or fmi3Set<Type> call, with their positions in the vector (where
-    an output goes, or where an input comes from)."""
-
-    def __init__(self, kind: str, references: Sequence[int], positions: Sequence[int]) -> None:
-        c_type = FLOAT_TYPES.get(kind) or INTEGER_TYPES[kind]
-        self.function = "Int64" if kind == "Enumeration" else kind
-        self.size = len(references)
-        self.references = (fmi3ValueReference * self.size)(*references)
-        self.buffer = (c_type * self.size)()
-        self.values = np.ctypeslib.as_array(self.buffer)
-        self.positions = np.array(positions, dtype=np.intp)
-
-
-def transfers(variables: Sequence[tuple[ModelVariable, int]]) -> list[TypedTransfer]:
-    """One TypedTransfer per type among ``variables`` (variable, position in the vector)."""
-    kinds: dict[str, list[tuple[int, int]]] = {}
-    for variable, position in variables:
-        kinds.setdefault(variable.type, []).append((variable.valueReference, position))
-    return [TypedTransfer(kind, [r for r, _ in pairs], [p for _, p in pairs]) for kind, pairs in kinds.items()]
-
-
 @dataclass(frozen=True)
 class PeriodicClock:
     """An input clock that ticks at shift + k * interval (s)."""
@@ -115,6 +91,8 @@ class PeriodicClock:
     reference: int
     interval: float
     shift: float
+    #: Whether interval and shift are read from the FMU in initialization mode.
+    fixed: bool = False
 
     def ticks_at(self, t: float) -> bool:
         k = round((t - self.shift) / self.interval)
@@ -148,6 +126,10 @@ class Fmu3Instance(FmuInstance):
         #: The clocked outputs' values got at their latest tick, by name.
         self._held: dict[str, float] = {}
 
+    def _model_variables(self) -> list[ModelVariable | ArrayElement]:
+        """The variables, each array that names its elements as those elements."""
+        return with_elements(self.model_description.modelVariables, Path(self.directory) / "modelDescription.xml")
+
     def _periodic_clocks(self) -> list[PeriodicClock]:
         """The input clocks, each periodic; their interval and shift are read from the
         description itself (fmpy 0.3.32 leaves intervalDecimal and shiftDecimal unread)."""
@@ -162,8 +144,31 @@ class Fmu3Instance(FmuInstance):
                                         [f"input clock {v.name} is {v.intervalVariability or 'without interval'}"
                                          f"{'' if interval else ' with no intervalDecimal'}: the master ticks "
                                          f"periodic clocks (constant or fixed intervalDecimal) only"])
-            clocks.append(PeriodicClock(v.name, v.valueReference, interval, shift))
+            clocks.append(PeriodicClock(v.name, v.valueReference, interval, shift, v.intervalVariability == "fixed"))
         return clocks
+
+    def _read_fixed_clocks(self) -> None:
+        """The fixed clocks' intervals and shifts as the FMU computes them from the
+        parameters set (in initialization mode)."""
+        fixed = [c for c in self.clocks if c.fixed]
+        if not fixed:
+            return
+        n = len(fixed)
+        references = (fmi3ValueReference * n)(*[c.reference for c in fixed])
+        intervals, shifts = (fmi3Float64 * n)(), (fmi3Float64 * n)()
+        qualifiers = (fmi3IntervalQualifier * n)()
+        self.call("fmi3GetIntervalDecimal", self.slave.fmi3GetIntervalDecimal, self.slave.component,
+                  references, n, intervals, qualifiers)
+        self.call("fmi3GetShiftDecimal", self.slave.fmi3GetShiftDecimal, self.slave.component, references, n, shifts)
+        read = {c.name: (intervals[i], shifts[i]) for i, c in enumerate(fixed)}
+        for clock in fixed:
+            interval, shift = read[clock.name]
+            if not (math.isfinite(interval) and interval > 0.0 and math.isfinite(shift) and shift >= 0.0):
+                raise CoSimulationError(self.name, "fmi3GetIntervalDecimal", self.time, "refused",
+                                        [f"input clock {clock.name}: interval {interval!r} s and shift {shift!r} s; "
+                                         f"the master ticks a clock of positive interval and shift at least 0"])
+        self.clocks = [PeriodicClock(c.name, c.reference, *read[c.name], fixed=True) if c.fixed else c
+                       for c in self.clocks]
 
     # ----------------------------------------------------------------- lifecycle
     def instantiate(self) -> None:
@@ -192,9 +197,10 @@ class Fmu3Instance(FmuInstance):
         """Leave initialisation (the master has set the connected inputs inside it); with
         event mode the FMU is in event mode now (FMI 3.0, 4.2.3), where the clocks that
         tick at the start time tick."""
+        self._read_fixed_clocks()
         self.call("fmi3ExitInitializationMode", self.slave.exitInitializationMode)
         if self.event_mode:
-            self._handle_event(self.time, [c for c in self.clocks if c.ticks_at(self.time)])
+            self._handle_event(self.time, [c for c in self.clocks if c.ticks_at(self.time)], initial=True)
 
     def initialize(self, start_time: float, stop_time: float) -> None:
         """Enter and leave initialisation at once: an FMU run alone, its inputs at their starts."""
@@ -213,27 +219,27 @@ class Fmu3Instance(FmuInstance):
     def read_outputs(self) -> None:
         for transfer in self._unclocked:
             self._get(transfer)
-            self._latest[transfer.positions] = transfer.values
+            self._latest[transfer.positions] = transfer.values[transfer.slots]
         for name, position in self._clocked_positions.items():
             self._latest[position] = self._held.get(name, 0.0)
 
     def write_inputs(self) -> None:
         for transfer in self._inputs:
-            transfer.values[:] = self._latest[transfer.positions]
+            transfer.values[transfer.slots] = self._latest[transfer.positions]
             name = f"fmi3Set{transfer.function}"
             self.call(name, getattr(self.slave, name), self.slave.component, transfer.references,
-                      transfer.size, transfer.buffer, transfer.size)
+                      transfer.size, transfer.buffer, transfer.count)
 
     def _get(self, transfer: TypedTransfer) -> None:
         name = f"fmi3Get{transfer.function}"
         self.call(name, getattr(self.slave, name), self.slave.component, transfer.references,
-                  transfer.size, transfer.buffer, transfer.size)
+                  transfer.size, transfer.buffer, transfer.count)
 
     def set_value(self, name: str, value: object) -> None:
         variable = self.scalars[name]
         kind = "Int64" if variable.type == "Enumeration" else variable.type
         setter = getattr(self.slave, f"set{kind}", None)
-        if setter is None or variable.dimensions:
+        if setter is None or variable.dimensions or isinstance(variable, ArrayElement):
             raise CoSimulationError(self.name, f"fmi3Set{kind} {name}", self.time, "refused",
                                     [f"{name} is a {kind}{' array' if variable.dimensions else ''}, "
                                      f"which the master does not set"])
@@ -269,9 +275,10 @@ class Fmu3Instance(FmuInstance):
                 return
             self.time = now = reached
 
-    def _handle_event(self, t: float, ticking: Sequence[PeriodicClock]) -> None:
+    def _handle_event(self, t: float, ticking: Sequence[PeriodicClock], initial: bool = False) -> None:
         """In event mode at t: tick the clocks, update the discrete states to a fixed point,
-        keep the clocked outputs, enter step mode."""
+        keep the clocked outputs of the clocks that ticked (every one after
+        initialization, ``initial``), enter step mode."""
         self.events += 1
         if ticking:
             self.ticks += len(ticking)
@@ -285,7 +292,7 @@ class Fmu3Instance(FmuInstance):
                 break
         ticked = {c.reference for c in ticking}
         for variable in self._clocked_outputs:
-            if ticked & {clock.valueReference for clock in variable.clocks}:
+            if initial or ticked & {clock.valueReference for clock in variable.clocks}:
                 kind = "Int64" if variable.type == "Enumeration" else variable.type
                 self._held[variable.name] = float(self.call(f"fmi3Get{kind} {variable.name}",
                                                             getattr(self.slave, f"get{kind}"),

@@ -6,16 +6,20 @@
 //  * fmi3InstantiateCoSimulation is fmi2Instantiate with a logger that forwards to the
 //    host's fmi3LogMessageCallback, and the resource path made a file URI;
 //  * fmi3EnterInitializationMode is fmi2SetupExperiment and fmi2EnterInitializationMode;
-//  * fmi3DoStep is fmi2DoStep: our slaves have no events and never return early, and a
-//    refused step (fmi2Discard) asks the host to terminate;
-//  * event mode, which a host may use, has nothing to update: fmi3UpdateDiscreteStates
-//    says so and fmi3EnterStepMode returns;
+//  * fmi3DoStep is fmi2DoStep: our slaves never return early nor ask for event mode,
+//    and a refused step (fmi2Discard) asks the host to terminate;
+//  * event mode, which a host may use, is where a slave with input clocks takes their
+//    ticks (clocks3.cpp: fmi3SetClock, fmi3UpdateDiscreteStates, the clocks' intervals
+//    and shifts); for any other slave it has nothing to update;
 //  * Float64, Int32, Boolean and String are fmi2 Real, Integer, Boolean and String;
-//    arrays (nValues other than the number of references) are refused.
+//    a Float64 array is a view of the slave's Reals or computed by it (arrays3.cpp);
+//    other arrays (nValues other than the number of references) are refused.
 // Every other FMI 3.0 function logs that it is not supported (not_provided3.cpp).
 #include "fmi2_python.cpp"
 
 #include "fmi3_call.hpp"
+#include "clocks3.cpp"
+#include "arrays3.cpp"
 
 #include <cstdarg>
 #include <cstdio>
@@ -51,11 +55,6 @@ std::string file_uri(const char* path) {
     return uri;
 }
 
-Host3* host_of(fmi3Instance instance) {
-    Instance* in = as_instance(static_cast<fmi2Component>(instance));
-    return in ? static_cast<Host3*>(in->callbacks.componentEnvironment) : nullptr;
-}
-
 fmi3Status scalars_only(fmi3Instance instance, const char* name, size_t nValueReferences, size_t nValues) {
     if (nValueReferences == nValues) return fmi3OK;
     return status3(without_python(static_cast<fmi2Component>(instance), [&](Instance* in) {
@@ -83,14 +82,22 @@ PYFMI_EXPORT fmi3Instance fmi3InstantiateCoSimulation(
     fmi3Boolean loggingOn, fmi3Boolean eventModeUsed, fmi3Boolean earlyReturnAllowed,
     const fmi3ValueReference[], size_t, fmi3InstanceEnvironment instanceEnvironment,
     fmi3LogMessageCallback logMessage, fmi3IntermediateUpdateCallback) {
-    (void)eventModeUsed; (void)earlyReturnAllowed;   // no events, no early return: both are fine
+    (void)earlyReturnAllowed;   // no step returns early: either is fine
     Host3* host = new (std::nothrow) Host3{instanceEnvironment, logMessage};
     if (!host) return nullptr;
     fmi2CallbackFunctions callbacks{forward_log, std::calloc, std::free, nullptr, host};
     std::string uri = file_uri(resourcePath);
     fmi2Component c = fmi2Instantiate(instanceName, fmi2CoSimulation, instantiationToken, uri.c_str(), &callbacks,
                                       visible ? fmi2True : fmi2False, loggingOn ? fmi2True : fmi2False);
-    if (!c) delete host;
+    if (!c) {
+        delete host;
+        return nullptr;
+    }
+    if (tell_event_mode(c, eventModeUsed) > fmi2Warning || read_arrays(c) > fmi2Warning) {
+        fmi2FreeInstance(c);
+        delete host;
+        return nullptr;
+    }
     return c;
 }
 
@@ -131,19 +138,6 @@ PYFMI_EXPORT fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
     return as_instance(static_cast<fmi2Component>(instance)) ? fmi3OK : fmi3Error;
 }
 
-PYFMI_EXPORT fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean* discreteStatesNeedUpdate,
-                                                 fmi3Boolean* terminateSimulation,
-                                                 fmi3Boolean* nominalsOfContinuousStatesChanged,
-                                                 fmi3Boolean* valuesOfContinuousStatesChanged,
-                                                 fmi3Boolean* nextEventTimeDefined, fmi3Float64* nextEventTime) {
-    if (!as_instance(static_cast<fmi2Component>(instance))) return fmi3Error;
-    for (fmi3Boolean* flag : {discreteStatesNeedUpdate, terminateSimulation, nominalsOfContinuousStatesChanged,
-                              valuesOfContinuousStatesChanged, nextEventTimeDefined})
-        if (flag) *flag = fmi3False;
-    if (nextEventTime) *nextEventTime = 0.0;
-    return fmi3OK;
-}
-
 PYFMI_EXPORT fmi3Status fmi3EnterStepMode(fmi3Instance instance) {
     return as_instance(static_cast<fmi2Component>(instance)) ? fmi3OK : fmi3Error;
 }
@@ -165,18 +159,6 @@ PYFMI_EXPORT fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCom
         *lastSuccessfulTime = s <= fmi2Warning ? currentCommunicationPoint + communicationStepSize
                                                : currentCommunicationPoint;
     return status3(s);
-}
-
-PYFMI_EXPORT fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                                       size_t nValueReferences, fmi3Float64 values[], size_t nValues) {
-    fmi3Status s = scalars_only(instance, "fmi3GetFloat64", nValueReferences, nValues);
-    return s != fmi3OK ? s : status3(fmi2GetReal(instance, valueReferences, nValueReferences, values));
-}
-
-PYFMI_EXPORT fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                                       size_t nValueReferences, const fmi3Float64 values[], size_t nValues) {
-    fmi3Status s = scalars_only(instance, "fmi3SetFloat64", nValueReferences, nValues);
-    return s != fmi3OK ? s : status3(fmi2SetReal(instance, valueReferences, nValueReferences, values));
 }
 
 PYFMI_EXPORT fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[],
