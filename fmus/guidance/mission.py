@@ -18,7 +18,10 @@ angles in degrees, z is the depth (NED, down, >= 0):
 * ``heading_steps``: headings_deg [...], dwell, x?, y?, z?: the same in heading;
 * ``lawnmower``: origin {x, y}, depth, length, spacing, lanes, direction_deg?:
   ``lanes`` parallel lanes of ``length`` in ``direction_deg`` (0 = north),
-  ``spacing`` apart to starboard of the first, flown alternately.
+  ``spacing`` apart to starboard of the first, flown alternately;
+* ``excitation``: channels [{dof, signal, amplitude, offset?, ...}, ...], duration,
+  ramp?, envelope?: PRBS, chirp and zig-zag rates for system identification
+  (excitation.py says every key); the limits below do not apply to it.
 
 Every kind also takes the limits (LIMITS: speed, acceleration, yaw_rate_deg,
 yaw_acceleration_deg), ``hold`` (the default hold at each waypoint), ``start``
@@ -34,6 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .excitation import MISSION_KEYS as EXCITATION_KEYS
+from .excitation import Excitation, ExcitationError
 from .mission_trajectory import Mission, Waypoint, trajectory
 
 #: The default limits of the reference (peaks of each segment's profile).  0.4 m/s
@@ -49,6 +54,7 @@ KIND_KEYS = {
     "depth_steps": {"depths", "dwell", "x", "y", "heading_deg"},
     "heading_steps": {"headings_deg", "dwell", "x", "y", "z"},
     "lawnmower": {"origin", "depth", "length", "spacing", "lanes", "direction_deg"},
+    "excitation": EXCITATION_KEYS,
 }
 REQUIRED = {
     "waypoints": ("waypoints",),
@@ -56,6 +62,7 @@ REQUIRED = {
     "depth_steps": ("depths",),
     "heading_steps": ("headings_deg",),
     "lawnmower": ("origin", "depth", "length", "spacing", "lanes"),
+    "excitation": ("channels", "duration"),
 }
 #: Dwell at each step of a depth or heading step mission unless given (s).
 DEFAULT_DWELL_S = 20.0
@@ -203,8 +210,10 @@ def waypoints_of(data: dict) -> tuple[str, np.ndarray, list[Waypoint], dict[str,
         x, y, z = data.get("x", start[0]), data.get("y", start[1]), data.get("z", start[2])
         points = [point(x, y, z, heading, dwell, f"headings_deg[{i}]")
                   for i, heading in enumerate(_list(data["headings_deg"], "headings_deg"))]
-    else:
+    elif kind == "lawnmower":
         points = _lawnmower(data, point)
+    else:
+        points = []              # an excitation is no list of waypoints (build_mission)
     return name, start, points, limits
 
 
@@ -231,7 +240,14 @@ def _lawnmower(data: dict, point) -> list[Waypoint]:
     return points
 
 
-def build_mission(data: dict) -> Mission:
+def build_mission(data: dict) -> Mission | Excitation:
     """The reference of a mission object: its waypoints (:func:`waypoints_of`) as
-    minimum-jerk segments (mission_trajectory.trajectory)."""
+    minimum-jerk segments (mission_trajectory.trajectory), or an excitation's rates
+    integrated (excitation.Excitation)."""
+    if data.get("type") == "excitation":
+        name, start, _, _ = waypoints_of({**data, "channels": [], "type": "excitation"})
+        try:
+            return Excitation(name, start, data)
+        except ExcitationError as error:
+            raise MissionError(str(error)) from None
     return trajectory(*waypoints_of(data))
