@@ -14,10 +14,10 @@ import warnings
 
 from subjugator.errors import ConfigurationError
 
-from . import build, doctor, export, hil, libcosim, options, reports, ros2, run, ssp, study, sweep
+from . import build, doctor, export, hil, identify, libcosim, options, reports, ros2, run, ssp, study, sweep
 
 #: The modules that add sub-commands, each through register(commands), in help order.
-COMMAND_MODULES = (build, run, sweep, study, reports, export, libcosim, ssp, hil, ros2, doctor)
+COMMAND_MODULES = (build, run, sweep, study, reports, identify, export, libcosim, ssp, hil, ros2, doctor)
 #: The commands that run the project's FMUs or system files (an installed toolkit builds them first).
 NEEDS_FMUS = ("run", "paper", "sweep", "study", "libcosim", "ssp-package", "ssp-tools", "systems")
 
