@@ -63,8 +63,14 @@ def _run(args: argparse.Namespace, command: str, out: Path, figures: FigureWorke
     live = _live_view(args.live)
     record = _record_patterns(args.record)
     with open_system(args.system) as system:
-        parameters = options.pairs(args.set, "--set")
         replacements = options.replacements(args.replace, Path(args.fmu_dir))
+        parameters = options.pairs(args.set, "--set")
+        if getattr(args, "parameters", None):
+            from .nominal_parameters import nominal_overrides
+            nominal, notices = nominal_overrides(Path(args.parameters), system, replacements)
+            for notice in notices:
+                print(f"subjugator run: notice: {notice}", file=sys.stderr)
+            parameters = {**nominal, **parameters}
         simulation = CoSimulation(system, algorithm=algorithm, step_size=args.step,
                                   stop_time=args.stop_time, parameters=parameters, replacements=replacements,
                                   bounds=options.bounds(args.bound, args.bounds),
@@ -287,6 +293,9 @@ def register(commands) -> None:
                                      "  subjugator run --bound plant.pitch=1.4 --stop-time 60\n"
                                      "  subjugator run --replace controller=pd --list-parameters")
     options.add_system_options(run)
+    run.add_argument("--parameters", metavar="FILE.ssv",
+                     help="the controller's and estimator's nominal vehicle model from an SSP parameter "
+                          "values file (subjugator identify writes one); --set wins over it")
     run.add_argument("--list-parameters", action="store_true",
                      help="list every parameter --set can set (with its type, value, unit and meaning) "
                           "and exit")
