@@ -10,7 +10,7 @@ FMUS := build/fmus/.built-stamp
 # (and recompiles it; its compiled twins are cached by content hash beside it).
 FMU_SOURCES := $(shell find fmus orchestration/build orchestration/catalog.py -name '*.py' -o -name '*.cpp' -o -name '*.hpp' 2>/dev/null)
 
-.PHONY: all setup build wheel sdist run missions test test-quick sweep sweep-bound tune-smc tune-smc-pairs montecarlo realism evaluate tune bench bench-adaptive bench-figures bench-hil clean
+.PHONY: all setup build wheel sdist run missions identify test test-quick sweep sweep-bound tune-smc tune-smc-pairs montecarlo realism evaluate tune bench bench-adaptive bench-figures bench-hil clean
 
 all: run
 
@@ -114,6 +114,14 @@ montecarlo: build
 # table, summary.json and figures.  About 5-10 min on 2 cores.  See results/realism/README.md.
 realism: build
 	$(STUDY) realism $(STUDY_OPTIONS)
+
+# System identification: the excitation missions flown on systems/realistic.ssd, the
+# parameters identified from the fit runs (identified.ssv, report.md) and scored against the
+# plant's truth (acceptance.md); the run folders (runs/) are not in git.  See
+# results/identification/README.md.
+identify: build
+	rm -rf results/identification/runs
+	$(PY) -m subjugator.identification.acceptance --out results/identification
 
 # The evaluation: SMC, PD and the feedback-linearising cascaded PD, each with the paper
 # EKF and the adaptive EKF, over the held-out scenarios of

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import pickle
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +31,7 @@ from subjugator.fmus.common.vehicle import DOF, NOMINAL, PAPER_PRINTED
 from subjugator.reports.files import find_timeseries, read_timeseries
 
 from . import experiments, model, report
-from .identify import identify, write_parameters
+from .identify import MAX_RELATIVE_SIGMA, fit_runs, undetermined, write_parameters
 from .records import read_record
 
 FREE_RUN_S = 60.0
@@ -109,16 +110,21 @@ def score(result, held_out: list[Path], deadband: float) -> dict:
                         "error": (estimate - NOMINAL.inertia[k]) / NOMINAL.inertia[k]})
     from subjugator.systems.definitions import REALISTIC_CURRENT
     current = (REALISTIC_CURRENT[0], REALISTIC_CURRENT[1])       # the constant part (the plant adds a drift)
-    free = {folder.name: {"identified": free_run_error(fit.theta, folder, deadband, (0.0, 0.0)),
-                          "identified_with_true_current": free_run_error(fit.theta, folder, deadband, current),
-                          "true_parameters_and_current": free_run_error(true_theta(), folder, deadband, current)}
+    fitted = report.mean_current(fit)
+    free = {folder.name: {"identified (fit runs' mean current)": free_run_error(fit.theta, folder, deadband, fitted),
+                          "identified (true constant current)": free_run_error(fit.theta, folder, deadband, current),
+                          "true parameters (true constant current)": free_run_error(true_theta(), folder, deadband, current)}
             for folder in held_out}
     return {"parameters": rows, "inertia": inertia, "free_run": free}
 
 
-def write_acceptance(scores: dict, loop: dict, out: Path) -> None:
+def write_acceptance(scores: dict, loop: dict, out: Path, refused: list[str]) -> None:
+    verdict = (f"`subjugator identify` refuses this fit, and no identified.ssv is written: the 1-sigma of "
+               f"{', '.join(refused)} exceeds {MAX_RELATIVE_SIGMA:.0%} of the estimate.  The scores below are of "
+               "the fit all the same." if refused else "The fit passes the identification's own checks.")
     lines = ["# Identification acceptance", "",
              "Scored against the realistic plant's true parameters (plant_effects.REALISTIC on vehicle.NOMINAL).", "",
+             verdict, "",
              "| parameter | estimate | 1-sigma | truth | error | within 10 % or 2 sigma | 2 sigma <= 20 % |",
              "|---|---|---|---|---|---|---|"]
     for r in scores["parameters"]:
@@ -148,7 +154,8 @@ def write_acceptance(scores: dict, loop: dict, out: Path) -> None:
               "The held-out mission on systems/realistic.ssd, one run each (seed 1), ITAE of the true position "
               "error (m s^2):", ""] + [f"- {k}: {v:.4g}" for k, v in loop.items()]
     (out / "acceptance.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
-    (out / "acceptance.json").write_text(json.dumps({**scores, "closed_loop_itae": loop}, indent=2) + "\n",
+    (out / "acceptance.json").write_text(json.dumps({**scores, "closed_loop_itae": loop, "refused": refused},
+                                                    indent=2) + "\n",
                                          encoding="utf-8")
 
 
@@ -157,13 +164,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default="results/identification")
     parser.add_argument("--reuse", action="store_true", help="keep run folders already flown")
     parser.add_argument("--max-nfev", type=int, default=40)
+    parser.add_argument("--reuse-fit", action="store_true",
+                        help="take the fit from runs/fit.pickle (written by the last fit) instead of fitting")
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    fit_runs, held_out = fly_all(out / "runs", args.reuse)
+    fit_folders, held_out = fly_all(out / "runs", args.reuse)
     deadband = experiments.truth()["thruster_deadband"]
-    result = identify(fit_runs, deadband=deadband, max_nfev=args.max_nfev)
-    write_parameters(result, out / "identified.ssv")
+    saved = out / "runs" / "fit.pickle"
+    if args.reuse_fit and saved.is_file():
+        result = pickle.loads(saved.read_bytes())
+    else:
+        result = fit_runs(fit_folders, deadband=deadband, max_nfev=args.max_nfev)
+        saved.write_bytes(pickle.dumps(result))
+    refused = undetermined(result)
+    if refused:       # what `subjugator identify` would refuse: no .ssv, the scores still written
+        (out / "identified.ssv").unlink(missing_ok=True)
+    else:
+        write_parameters(result, out / "identified.ssv")
     command = "python -m subjugator.identification.acceptance --out " + str(out)
     report.write_report(result, [read_record(f) for f in held_out], out, command, deadband)
     scores = score(result, held_out, deadband)
@@ -173,10 +191,10 @@ def main(argv: list[str] | None = None) -> int:
     identified = {f"{c}.{n}": float(result.fit.theta[model.INDEX[n]]) for c in ("controller", "estimator")
                   for n in model_names}
     true_model = {f"{c}.{n}": truth[n] for c in ("controller", "estimator") for n in model_names}
-    loop = {"identified model (--parameters identified.ssv)": closed_loop(out, spec, identified, 31),
+    loop = {"identified model (its added mass and drag)": closed_loop(out, spec, identified, 31),
             "true model": closed_loop(out, spec, true_model, 31),
             "default nominal model": closed_loop(out, spec, {}, 31)}
-    write_acceptance(scores, loop, out)
+    write_acceptance(scores, loop, out, refused)
     print(out / "acceptance.md")
     return 0
 

@@ -22,11 +22,11 @@ FIT_MISSIONS: dict[str, dict] = {
     "surge_yaw_roll": {"duration": 120.0, "channels": [
         {"dof": "u", "signal": "prbs", "amplitude": 0.15, "offset": 0.2, "bit_time": 3.0, "seed": 5},
         {"dof": "r", "signal": "prbs", "amplitude": 8.0, "offset": 3.0, "bit_time": 2.0, "seed": 11},
-        {"dof": "p", "signal": "chirp", "amplitude": 6.0, "f0": 0.05, "f1": 0.4}]},
+        {"dof": "p", "signal": "chirp", "amplitude": 12.0, "f0": 0.1, "f1": 0.5}]},
     "sway_heave_pitch": {"duration": 120.0, "channels": [
         {"dof": "v", "signal": "prbs", "amplitude": 0.1, "offset": 0.12, "bit_time": 3.0, "seed": 7},
         {"dof": "w", "signal": "prbs", "amplitude": 0.08, "offset": 0.03, "bit_time": 2.5, "order": 5, "seed": 3},
-        {"dof": "q", "signal": "chirp", "amplitude": 5.0, "f0": 0.05, "f1": 0.4}]},
+        {"dof": "q", "signal": "chirp", "amplitude": 10.0, "f0": 0.1, "f1": 0.5}]},
     "zigzag_yaw_depth": {"duration": 120.0, "channels": [
         {"dof": "u", "signal": "chirp", "amplitude": 0.12, "offset": 0.25, "f0": 0.02, "f1": 0.2},
         {"dof": "r", "signal": "zigzag", "amplitude": 30.0, "switch_time": 6.0, "hold": 6.0},

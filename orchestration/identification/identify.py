@@ -87,6 +87,15 @@ def identify(runs: list[Path], fixed: dict[str, float] | None = None, deadband: 
              window: float = output_error.DEFAULT_WINDOW_S, block: float = output_error.DEFAULT_BLOCK_S,
              max_nfev: int = 40) -> Identification:
     """Identify from ``runs`` (run folders); IdentificationRefused where the data cannot."""
+    result = fit_runs(runs, fixed, deadband, window, block, max_nfev)
+    check_determined(result)
+    return result
+
+
+def fit_runs(runs: list[Path], fixed: dict[str, float] | None = None, deadband: float = 0.0,
+             window: float = output_error.DEFAULT_WINDOW_S, block: float = output_error.DEFAULT_BLOCK_S,
+             max_nfev: int = 40) -> Identification:
+    """The fit of ``runs``, refused only for a degree of freedom they do not excite."""
     fixed = dict(fixed or {})
     records = [read_record(r) for r in runs]
     levels = check_excitation(records, fixed)
@@ -95,13 +104,24 @@ def identify(runs: list[Path], fixed: dict[str, float] | None = None, deadband: 
         theta0[model.INDEX[name]] = value
     free = [i for i, name in enumerate(model.NAMES) if name not in fixed]
     fit = output_error.fit(records, theta0, free, window, block, deadband, max_nfev)
-    loose = [model.NAMES[i] for i in free if model.PARAMETERS[i].physical and model.NAMES[i] not in ("cg_x", "cg_y",
-             "cg_z") and fit.sigma[i] > MAX_RELATIVE_SIGMA * max(abs(fit.theta[i]), 1e-12)]
+    return Identification(records, fit, fixed, levels)
+
+
+def undetermined(result: Identification) -> list[str]:
+    """The free parameters (the CG offsets apart: zero is a value they may have) whose
+    1-sigma exceeds MAX_RELATIVE_SIGMA of their estimate."""
+    fit = result.fit
+    return [model.NAMES[i] for i in fit.free if not model.NAMES[i].startswith("cg_")
+            and fit.sigma[i] > MAX_RELATIVE_SIGMA * max(abs(fit.theta[i]), 1e-12)]
+
+
+def check_determined(result: Identification) -> None:
+    """IdentificationRefused naming the parameters the fit left undetermined."""
+    loose = undetermined(result)
     if loose:
         raise IdentificationRefused(f"{', '.join(loose)}: 1-sigma above {MAX_RELATIVE_SIGMA:.0%} of the estimate; "
                                     "the runs do not determine them (excite their degree of freedom more, or hold "
                                     "them with --fix NAME=VALUE); no .ssv written")
-    return Identification(records, fit, fixed, levels)
 
 
 def parameter_values(result: Identification) -> list[ParameterValue]:

@@ -4,8 +4,8 @@ the correlations between the parameters (Markdown and figures).
 Prediction errors are against the held-out runs' sensors (no true state): one-step is the
 model run from the measured state over one DVL ping (0.2 s) at a time; free-run is the
 model run once from the measured state at the start of the run's first ``free_run`` s,
-under the logged commands alone (with the run's sensor biases and current unknown: zero
-current, zero bias).
+under the logged commands alone.  A held-out run's own sensor biases and current are not
+known: the model takes zero bias and the mean current of the fit runs (:func:`mean_current`).
 """
 from __future__ import annotations
 
@@ -25,10 +25,17 @@ UNITS = {"u": "m/s", "v": "m/s", "w": "m/s", "p": "rad/s", "q": "rad/s", "r": "r
          "pitch": "rad", "yaw": "rad"}
 
 
-def prediction_rms(theta: np.ndarray, record: Record, horizon: float, deadband: float) -> dict[str, float]:
-    """RMS sensor-minus-model over windows of ``horizon`` s (no biases, no current)."""
+def mean_current(fit: output_error.Fit) -> tuple[float, float]:
+    """The mean of the current estimates of every block of the fit runs (NED north, east)."""
+    currents = np.vstack([n.currents for n in fit.nuisances if len(n.currents)])
+    return float(currents[:, 0].mean()), float(currents[:, 1].mean())
+
+
+def prediction_rms(theta: np.ndarray, record: Record, horizon: float, deadband: float,
+                   current: tuple[float, float]) -> dict[str, float]:
+    """RMS sensor-minus-model over windows of ``horizon`` s (no biases, the given current)."""
     spans = output_error.windows(record, horizon)
-    simulator = model.Simulator(theta, record.step, deadband)
+    simulator = model.Simulator(theta, record.step, deadband, current)
     pooled = {q: [] for q in MEASURED}
     thrust = None
     for start, end in spans:
@@ -39,11 +46,12 @@ def prediction_rms(theta: np.ndarray, record: Record, horizon: float, deadband: 
             for q, v in pooled.items()}
 
 
-def free_run(theta: np.ndarray, record: Record, seconds: float, deadband: float) -> tuple[int, np.ndarray]:
+def free_run(theta: np.ndarray, record: Record, seconds: float, deadband: float,
+             current: tuple[float, float]) -> tuple[int, np.ndarray]:
     """(first row, states) of the model run from the measured state over ``seconds``."""
     spans = output_error.windows(record, seconds)
     start, end = spans[0]
-    simulator = model.Simulator(theta, record.step, deadband)
+    simulator = model.Simulator(theta, record.step, deadband, current)
     states, _ = simulator.run(output_error.initial_state(record, start, np.zeros(4)), record.commands[start:end + 1])
     return start, states
 
@@ -75,16 +83,17 @@ def write_report(result: Identification, held_out: list[Record], out: Path, comm
               "Residual RMS of the fit: " + ", ".join(f"{q} {v:.3g} {UNITS[q]}" for q, v in fit.residual_rms.items()),
               "", "## Prediction errors on held-out runs", ""]
     if held_out:
-        lines += ["| run | kind | " + " | ".join(f"{q} ({UNITS[q]})" for q in MEASURED) + " |",
+        lines += [f"Current assumed: the fit runs' mean, {np.round(mean_current(fit), 3).tolist()} m/s NED.", "",
+                  "| run | kind | " + " | ".join(f"{q} ({UNITS[q]})" for q in MEASURED) + " |",
                   "|---|---|" + "---|" * len(MEASURED)]
         for record in held_out:
             for label, horizon in ((f"one-step ({ONE_STEP_S:g} s)", ONE_STEP_S), (f"free-run ({FREE_RUN_S:g} s)",
                                                                                   FREE_RUN_S)):
-                rms = prediction_rms(fit.theta, record, horizon, deadband)
+                rms = prediction_rms(fit.theta, record, horizon, deadband, mean_current(fit))
                 lines.append(f"| {record.name} | {label} | " + " | ".join(f"{rms[q]:.3g}" for q in MEASURED) + " |")
         figure, axes = plt.subplots(len(held_out), 3, figsize=(12, 3.2 * len(held_out)), squeeze=False)
         for row, record in enumerate(held_out):
-            start, states = free_run(fit.theta, record, FREE_RUN_S, deadband)
+            start, states = free_run(fit.theta, record, FREE_RUN_S, deadband, mean_current(fit))
             time = record.time[start:start + len(states)] - record.time[start]
             for column, (quantity, scale, unit) in enumerate((("u", 1.0, "m/s"), ("z", 1.0, "m"),
                                                               ("yaw", 180 / np.pi, "deg"))):
