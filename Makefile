@@ -117,11 +117,13 @@ realism: build
 
 # System identification: the excitation missions flown on systems/realistic.ssd, the
 # parameters identified from the fit runs (identified.ssv, report.md) and scored against the
-# plant's truth (acceptance.md); the run folders (runs/) are not in git.  See
+# plant's truth (acceptance.md), then again on the plant without its unmodelled forces and
+# current drift (quiet_plant/); the run folders (runs/) are not in git.  See
 # results/identification/README.md.
 identify: build
-	rm -rf results/identification/runs
+	rm -rf results/identification/runs results/identification/quiet_plant/runs
 	$(PY) -m subjugator.identification.acceptance --out results/identification
+	$(PY) -m subjugator.identification.acceptance --out results/identification/quiet_plant --quiet-plant
 
 # The evaluation: SMC, PD and the feedback-linearising cascaded PD, each with the paper
 # EKF and the adaptive EKF, over the held-out scenarios of

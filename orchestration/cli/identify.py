@@ -3,7 +3,8 @@
 Reads only what a real vehicle logs (commanded motor forces, gyro, tilt, compass, depth,
 DVL; orchestration/identification/records.py) and writes identified.ssv (the estimates
 with their 1-sigma as annotations) and report.md with its figures.  A run that does not
-excite a degree of freedom is refused by name, and then no .ssv is written.
+excite a degree of freedom is refused by name (exit 2, as every refusal), and then no .ssv
+is written.
 """
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ def command_identify(args: argparse.Namespace) -> int:
         result = identify([Path(r) for r in args.runs], fixed, args.deadband, args.window, args.block, args.max_nfev)
     except IdentificationRefused as error:
         print(f"subjugator identify: refused: {error}", file=sys.stderr)
-        return 5
+        return 2
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     held_out = [read_record(Path(r)) for r in args.holdout]

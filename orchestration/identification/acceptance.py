@@ -39,13 +39,13 @@ POSITION_LIMIT_M = 0.3
 HEADING_LIMIT_DEG = 5.0
 
 
-def fly_all(runs: Path, reuse: bool) -> tuple[list[Path], list[Path]]:
+def fly_all(runs: Path, reuse: bool, extra: dict | None = None) -> tuple[list[Path], list[Path]]:
     """The fit and held-out run folders, flown unless ``reuse`` finds them."""
     folders = {}
     for k, (name, spec) in enumerate({**experiments.FIT_MISSIONS, **experiments.HELD_OUT_MISSIONS}.items()):
         folder = runs / name
         if not (reuse and (folder / "timeseries.parquet").is_file()):
-            experiments.fly(name, spec, folder, seed=k + 1)
+            experiments.fly(name, spec, folder, seed=k + 1, extra=extra)
         folders[name] = folder
     return ([folders[n] for n in experiments.FIT_MISSIONS], [folders[n] for n in experiments.HELD_OUT_MISSIONS])
 
@@ -75,11 +75,11 @@ def free_run_error(theta: np.ndarray, folder: Path, deadband: float, current: tu
             "final_position_m": float(position_error[-1]), "max_heading_deg": float(heading_error.max())}
 
 
-def closed_loop(folder: Path, spec: dict, overrides: dict[str, object], seed: int) -> float:
+def closed_loop(folder: Path, spec: dict, overrides: dict[str, object], seed: int, extra: dict | None) -> float:
     """ITAE (m s^2) of the true position error of the held-out mission flown with ``overrides``."""
     from subjugator import api
-    run = api.simulate("realistic", parameters=experiments.parameters("closed_loop", spec, seed, overrides),
-                       replace={"guidance": "mission"}, stop_time=spec["duration"])
+    values = experiments.parameters("closed_loop", spec, seed, {**(extra or {}), **overrides})
+    run = api.simulate("realistic", parameters=values, replace={"guidance": "mission"}, stop_time=spec["duration"])
     return float(run.metrics["itae_m_s2"])
 
 
@@ -118,6 +118,11 @@ def score(result, held_out: list[Path], deadband: float) -> dict:
     return {"parameters": rows, "inertia": inertia, "free_run": free}
 
 
+def _plain(value: object) -> object:
+    """A numpy scalar as the Python number or bool json writes."""
+    return value.item()
+
+
 def write_acceptance(scores: dict, loop: dict, out: Path, refused: list[str]) -> None:
     verdict = (f"`subjugator identify` refuses this fit, and no identified.ssv is written: the 1-sigma of "
                f"{', '.join(refused)} exceeds {MAX_RELATIVE_SIGMA:.0%} of the estimate.  The scores below are of "
@@ -154,7 +159,7 @@ def write_acceptance(scores: dict, loop: dict, out: Path, refused: list[str]) ->
               "The held-out mission on systems/realistic.ssd, one run each (seed 1), ITAE of the true position "
               "error (m s^2):", ""] + [f"- {k}: {v:.4g}" for k, v in loop.items()]
     (out / "acceptance.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
-    (out / "acceptance.json").write_text(json.dumps({**scores, "closed_loop_itae": loop, "refused": refused},
+    (out / "acceptance.json").write_text(json.dumps({**scores, "closed_loop_itae": loop, "refused": refused}, default=_plain,
                                                     indent=2) + "\n",
                                          encoding="utf-8")
 
@@ -164,12 +169,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default="results/identification")
     parser.add_argument("--reuse", action="store_true", help="keep run folders already flown")
     parser.add_argument("--max-nfev", type=int, default=40)
+    parser.add_argument("--quiet-plant", action="store_true",
+                        help="the plant without its unmodelled forces and current drift (experiments.QUIET_PLANT)")
     parser.add_argument("--reuse-fit", action="store_true",
                         help="take the fit from runs/fit.pickle (written by the last fit) instead of fitting")
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    fit_folders, held_out = fly_all(out / "runs", args.reuse)
+    extra = experiments.QUIET_PLANT if args.quiet_plant else None
+    fit_folders, held_out = fly_all(out / "runs", args.reuse, extra)
     deadband = experiments.truth()["thruster_deadband"]
     saved = out / "runs" / "fit.pickle"
     if args.reuse_fit and saved.is_file():
@@ -182,7 +190,7 @@ def main(argv: list[str] | None = None) -> int:
         (out / "identified.ssv").unlink(missing_ok=True)
     else:
         write_parameters(result, out / "identified.ssv")
-    command = "python -m subjugator.identification.acceptance --out " + str(out)
+    command = "python -m subjugator.identification.acceptance --out " + str(out) + (" --quiet-plant" if extra else "")
     report.write_report(result, [read_record(f) for f in held_out], out, command, deadband)
     scores = score(result, held_out, deadband)
     spec = experiments.HELD_OUT_MISSIONS["held_out"]
@@ -191,9 +199,9 @@ def main(argv: list[str] | None = None) -> int:
     identified = {f"{c}.{n}": float(result.fit.theta[model.INDEX[n]]) for c in ("controller", "estimator")
                   for n in model_names}
     true_model = {f"{c}.{n}": truth[n] for c in ("controller", "estimator") for n in model_names}
-    loop = {"identified model (its added mass and drag)": closed_loop(out, spec, identified, 31),
-            "true model": closed_loop(out, spec, true_model, 31),
-            "default nominal model": closed_loop(out, spec, {}, 31)}
+    loop = {"identified model (its added mass and drag)": closed_loop(out, spec, identified, 31, extra),
+            "true model": closed_loop(out, spec, true_model, 31, extra),
+            "default nominal model": closed_loop(out, spec, {}, 31, extra)}
     write_acceptance(scores, loop, out, refused)
     print(out / "acceptance.md")
     return 0

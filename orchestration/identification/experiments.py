@@ -42,6 +42,12 @@ HELD_OUT_MISSIONS: dict[str, dict] = {
 }
 
 
+#: The plant without its unmodelled forces and without the current's drift (every other
+#: effect and every sensor as realistic): where closed-loop output error is unbiased.
+QUIET_PLANT = {**{f"plant.disturbance_std_{d}": 0.0 for d in ("u", "v", "w", "p", "q", "r")},
+               "plant.current_gm_std": 0.0}
+
+
 def mission_json(name: str, spec: dict) -> str:
     """The inline JSON of an excitation mission from 8 m deep."""
     return json.dumps({"type": "excitation", "name": name, "start": {"z": DEPTH}, **spec}, separators=(",", ":"))

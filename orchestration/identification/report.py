@@ -64,8 +64,8 @@ def write_report(result: Identification, held_out: list[Record], out: Path, comm
     import matplotlib.pyplot as plt
     fit = result.fit
     lines = ["# Identification report", "", f"Command: `{command}`", "",
-             "Fit runs: " + ", ".join(r.name for r in result.records),
-             "; held out: " + (", ".join(r.name for r in held_out) or "none") + ".", "",
+             "Fit runs: " + ", ".join(r.name for r in result.records) + "; held out: "
+             + (", ".join(r.name for r in held_out) or "none") + ".", "",
              "Excitation (RMS measured velocity or rate): "
              + ", ".join(f"{d} {v:.3g}" for d, v in result.excitation.items()) + ".", "",
              "## Estimates", "", "| parameter | estimate | 1-sigma | unit |", "|---|---|---|---|"]

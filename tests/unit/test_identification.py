@@ -113,7 +113,7 @@ def test_unexcited_degree_of_freedom_is_refused_by_name(surge_only_run):
 def test_identify_command_refuses_and_writes_no_ssv(surge_only_run, tmp_path, capsys):
     from subjugator.cli.main import main
     out = tmp_path / "identified"
-    assert main(["identify", str(surge_only_run), "--out", str(out)]) == 5
+    assert main(["identify", str(surge_only_run), "--out", str(out)]) == 2
     error = capsys.readouterr().err.strip().splitlines()
     assert len(error) == 1 and error[0].startswith("subjugator identify: refused: no excitation in v, w, p, q")
     assert not (out / "identified.ssv").exists()
