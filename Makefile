@@ -122,8 +122,8 @@ realism: build
 # results/identification/README.md.
 identify: build
 	rm -rf results/identification/runs results/identification/quiet_plant/runs
-	$(PY) -m subjugator.identification.acceptance --out results/identification
-	$(PY) -m subjugator.identification.acceptance --out results/identification/quiet_plant --quiet-plant
+	$(PY) -m subjugator.identification.acceptance --out results/identification --max-nfev 15
+	$(PY) -m subjugator.identification.acceptance --out results/identification/quiet_plant --quiet-plant --max-nfev 15
 
 # The evaluation: SMC, PD and the feedback-linearising cascaded PD, each with the paper
 # EKF and the adaptive EKF, over the held-out scenarios of

@@ -190,7 +190,8 @@ def main(argv: list[str] | None = None) -> int:
         (out / "identified.ssv").unlink(missing_ok=True)
     else:
         write_parameters(result, out / "identified.ssv")
-    command = "python -m subjugator.identification.acceptance --out " + str(out) + (" --quiet-plant" if extra else "")
+    command = (f"python -m subjugator.identification.acceptance --out {out}" + (" --quiet-plant" if extra else "")
+               + f" --max-nfev {args.max_nfev}")
     report.write_report(result, [read_record(f) for f in held_out], out, command, deadband)
     scores = score(result, held_out, deadband)
     spec = experiments.HELD_OUT_MISSIONS["held_out"]
