@@ -42,8 +42,10 @@ ADAPTIVE_SYSTEMS = {"paper": "adaptive", "adaptive": "adaptive", "dvl": "dvl", "
 #: The plants whose shipped systems measure through sensor FMUs (fmus/sensor/) rather than
 #: the plant's own eq 35 outputs; both estimators read those sensors there.
 SENSOR_FMU_PLANTS = ("dvl", "realistic")
-#: The system each plant's bindings are read from.
-PLANT_SYSTEMS = {"paper": "paper", "adaptive": "adaptive", "dvl": "dvl", "realistic": "realistic"}
+#: The system each plant's bindings are read from: for the paper's plant, adaptive.ssd's,
+#: the plant the adaptive EKF runs on there (the paper's vehicle with its unmodelled
+#: forces), so that both estimators face the same plant.
+PLANT_SYSTEMS = {"paper": "adaptive", "adaptive": "adaptive", "dvl": "dvl", "realistic": "realistic"}
 
 
 def candidate_system(scenario: Scenario, estimator: str, systems: Path, generated: Path) -> tuple[Path, dict]:

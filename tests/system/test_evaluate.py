@@ -68,3 +68,18 @@ def test_both_estimators_read_the_same_sensor_fmus_on_a_sensor_fmu_plant(tmp_pat
     assert sensors and sensors <= inputs["ekf"]
     assert ("plant", "w_meas", "w_meas") in inputs["ekf"]
     assert not any(i[0] == "dvl" for i in inputs["ekf"])
+
+
+def test_on_the_papers_plant_both_estimators_face_the_same_unmodelled_forces(tmp_path) -> None:
+    """The paper EKF's candidate binds the plant parameters of adaptive.ssd, the system the
+    adaptive EKF runs there: the same disturbance, not an undisturbed twin."""
+    from subjugator.paths import SYSTEMS_DIRECTORY
+    from subjugator.ssp import read_ssd
+    from subjugator.studies.candidate_systems import candidate_system
+    from subjugator.studies.scenarios import load
+    scenario = next(s for s in load() if s.name == "steps")
+    _, extra = candidate_system(scenario, "ekf", SYSTEMS_DIRECTORY, tmp_path)
+    path, _ = candidate_system(scenario, "adaptive", SYSTEMS_DIRECTORY, tmp_path)
+    adaptive_plant = {f"plant.{k}": v for k, (_, v) in read_ssd(path).component("plant").parameters.items()}
+    disturbance = {k: v for k, v in adaptive_plant.items() if k.startswith("plant.disturbance_")}
+    assert disturbance and all(extra[k] == v for k, v in disturbance.items())
