@@ -27,6 +27,11 @@ value     name                  achieved wrench B f, for the demand tau = [F; T]
                                 the three pairs, so B f = [a_s X, a_w Y, a_h Z,
                                 a_w K, a_h M, a_s N] with a_s (surge pair), a_w
                                 (sway pair), a_h (heave pair) in (0, 1]
+4         ``qp``                the weighted least-squares QP of qp_allocation.py:
+                                B f = tau where it fits, and beyond, the DOFs of
+                                low priority weight give first (depth and heading
+                                last); each motor within its effectiveness times
+                                its limit
 ========  ====================  ================================================
 
 Why ``pairs``: eq 14's B is block-diagonal.  The surge pair alone gives X and N,
@@ -53,8 +58,10 @@ against 3.6 s on the paper's scenario, with ``scale``'s gains) but starves the
 translation while it turns (ITAE 601 against 567 m s^2 with the EKF, 93
 against 66 with truth feedback on the Jacobi master;
 results/robustness/smc_tuning_saturation/).  No mode makes a motor exceed the limit.  The
-computation is the kernel's ``allocate`` (sliding_law_kernel.py), which the
-SMC's kernel calls directly.
+computation of modes 0-3 is the kernel's ``allocate`` (sliding_law_kernel.py), which
+the SMC's kernel calls directly; ``qp`` keeps a solver between steps (warm-started), so
+it is an :class:`Allocator` object held by each law, run on the kernel's unsaturated
+B^-1 tau.
 """
 from __future__ import annotations
 
@@ -62,6 +69,7 @@ import numpy as np
 
 from ..common.compiled import compiled_or_source
 from . import sliding_law_kernel as _sliding_law_kernel_source
+from .qp_allocation import QpAllocator
 
 #: The allocation, written in the kernel sliding_law_kernel.py (compiled where the build could).
 sliding_law_kernel = compiled_or_source(_sliding_law_kernel_source)
@@ -70,14 +78,18 @@ CLIP = 0
 SCALE = 1
 MOMENTS_FIRST = 2
 PAIRS = 3
+QP = 4
+#: The modes the kernel computes (stateless, exact): value and name.
+KERNEL_MODES = {CLIP: "clip", SCALE: "scale", MOMENTS_FIRST: "moments_first", PAIRS: "pairs"}
 #: Each mode's value and name (the FMUs' Integer parameter ``allocation`` takes the value).
-MODES = {CLIP: "clip", SCALE: "scale", MOMENTS_FIRST: "moments_first", PAIRS: "pairs"}
+MODES = {**KERNEL_MODES, QP: "qp"}
 #: The default of both controller FMUs (see the module docstring).
 DEFAULT_MODE = PAIRS
 #: The FMU parameter's description, listing the values.
 DESCRIPTION = ("control allocation under motor saturation: 0 = clip each motor on its own, "
                "1 = scale the whole demanded force and moment, 2 = moment first, force scaled "
                "to the capacity left, 3 = scale each independent motor group (pair) on its own "
+               "4 = weighted least-squares QP with priorities, depth and heading first "
                "(fmus/controller/allocation.py)")
 
 
@@ -92,7 +104,33 @@ def check_mode(mode: int) -> int:
 def allocate(tau: np.ndarray, allocation_inverse: np.ndarray, thrust_max: float,
              mode: int = DEFAULT_MODE) -> np.ndarray:
     """Motor forces (N) for the demanded wrench ``tau`` (N, N.m; eq 13), each within
-    +-``thrust_max``, by ``mode`` (MODES)."""
+    +-``thrust_max``, by one of the kernel's modes (KERNEL_MODES; the QP has a state:
+    :class:`Allocator`)."""
+    if check_mode(mode) not in KERNEL_MODES:
+        raise ValueError(f"allocation mode {mode} ({MODES[mode]}) keeps a solver: use Allocator")
     return sliding_law_kernel.allocate(np.ascontiguousarray(tau, float),
                                        np.ascontiguousarray(allocation_inverse, float),
-                                       float(thrust_max), check_mode(mode))
+                                       float(thrust_max), int(mode))
+
+
+class Allocator:
+    """The allocation of one law in one mode: the kernel's for modes 0-3, a warm-started
+    QpAllocator for ``qp`` (set up here, once)."""
+
+    def __init__(self, allocation_inverse: np.ndarray, thrust_max: float, mode: int = DEFAULT_MODE) -> None:
+        self.mode = check_mode(mode)
+        self.allocation_inverse = np.ascontiguousarray(allocation_inverse, float)
+        self.thrust_max = float(thrust_max)
+        self.allocation_matrix = np.linalg.inv(self.allocation_inverse)            # B of eq 14
+        self.qp = QpAllocator(self.allocation_matrix, self.thrust_max) if self.mode == QP else None
+
+    def __call__(self, tau: np.ndarray) -> np.ndarray:
+        """Motor forces (N) for the demanded wrench ``tau`` (N, N.m)."""
+        if self.qp is None:
+            return allocate(tau, self.allocation_inverse, self.thrust_max, self.mode)
+        return self.qp.commands(tau)
+
+    def reallocate(self, unsaturated: np.ndarray) -> np.ndarray:
+        """The QP's motor forces for a wrench given as its unsaturated forces B^-1 tau (what
+        a kernel returns when it is told there is no limit)."""
+        return self.qp.commands(self.allocation_matrix @ np.asarray(unsaturated, float))

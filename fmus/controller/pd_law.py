@@ -27,7 +27,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..common.vehicle import NOMINAL, THRUST_MAX, allocation_matrix
-from .allocation import DEFAULT_MODE, allocate, check_mode
+from .allocation import DEFAULT_MODE, Allocator, check_mode
 from .sliding_mode import body_frame_errors, contract_inputs
 
 #: The PD gains, chosen once here.  Eq 16 gives none; the paper's were found by
@@ -77,6 +77,7 @@ class PDController:
         self.allocation_inverse = np.linalg.inv(allocation_matrix(geometry))
         self.thrust_max = thrust_max
         self.allocation = check_mode(allocation)
+        self.allocate = Allocator(self.allocation_inverse, self.thrust_max, self.allocation)
 
     def compute(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
                 acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -85,7 +86,7 @@ class PDController:
         kp, kd = self.gains.kp, self.gains.kd
         tau = -(kp * errors.pose + kd * errors.pose_dot)                     # eq 16
         s = errors.pose_dot + (kp / kd) * errors.pose                        # tau = -K_d s
-        forces = allocate(tau, self.allocation_inverse, self.thrust_max, self.allocation)  # eq 14
+        forces = self.allocate(tau)  # eq 14
         return forces, s
 
     def outputs(self, inputs: list[float]) -> list[float]:

@@ -30,7 +30,7 @@ from ..common.compiled import compiled_or_source
 from ..common.kinematics import singular_pitch
 from ..common.vehicle import VehicleDynamics, VehicleParameters
 from . import sliding_law_kernel as _sliding_law_kernel_source
-from .allocation import DEFAULT_MODE, check_mode
+from .allocation import DEFAULT_MODE, QP, SCALE, Allocator, check_mode
 
 #: Eqs 19-22 and 31, written in the kernel sliding_law_kernel.py (compiled where the build could).
 sliding_law_kernel = compiled_or_source(_sliding_law_kernel_source)
@@ -156,12 +156,17 @@ class SlidingModeController:
         self.gains = gains
         self.thrust_max = float(nominal.thrust_max)
         self.allocation = check_mode(allocation)
+        self.allocator = Allocator(self.model.allocation_inverse, self.thrust_max, self.allocation)
+        # With the QP the kernel returns the unsaturated B^-1 tau (mode scale with no limit)
+        # and the allocator reallocates it; the other modes run in the kernel.
+        kernel_limit, kernel_mode = ((float("inf"), SCALE) if self.allocation == QP
+                                     else (self.thrust_max, self.allocation))
         #: The law's arguments after the inputs, in the kernel's order (sliding_mode's and
         #: sliding_mode_outputs').
         self._constants = (*(np.array(v, dtype=float) for v in (gains.lam, gains.eta, gains.phi)),
                            self.model.mass_diagonal, self.model.added_mass, self.model.drag,
                            float(gains.uncertainty_bound), self.model.allocation_inverse,
-                           self.thrust_max, self.allocation,
+                           kernel_limit, kernel_mode,
                            float(gains.approach_speed), float(gains.approach_rate))
 
     def compute(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
@@ -173,12 +178,18 @@ class SlidingModeController:
         """[f, s] of :meth:`compute` from the controller contract's 30 inputs, the list of
         floats the FMU holds (the kernel takes it as it is and returns a list: one call, no
         array made here).  A non-finite input raises ValueError."""
-        return self._kernel(sliding_law_kernel.sliding_mode_outputs, inputs)
+        outputs = self._kernel(sliding_law_kernel.sliding_mode_outputs, inputs)
+        if self.allocator.qp is not None:
+            outputs[:6] = self.allocator.reallocate(outputs[:6]).tolist()
+        return outputs
 
     def _law(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
              acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The kernel's sliding_mode on contiguous float arrays."""
-        return self._kernel(sliding_law_kernel.sliding_mode, state, pose_d, rate_d, acceleration_d)
+        forces, s = self._kernel(sliding_law_kernel.sliding_mode, state, pose_d, rate_d, acceleration_d)
+        if self.allocator.qp is not None:
+            forces = self.allocator.reallocate(forces)
+        return forces, s
 
     def _kernel(self, function, *inputs):
         """``function`` of the kernel on ``inputs`` and the law's constants; the pitch

@@ -13,7 +13,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from subjugator.fmus.common.vehicle import NOMINAL, THRUST_MAX, allocation_matrix
-from subjugator.fmus.controller.allocation import CLIP, MODES, MOMENTS_FIRST, PAIRS, SCALE, allocate, check_mode
+from subjugator.fmus.controller.allocation import (CLIP, KERNEL_MODES, MOMENTS_FIRST, PAIRS, QP, SCALE, allocate,
+                                                   check_mode)
 from subjugator.fmus.controller.pd_law import KD, KP, PDController, PDGains
 
 B = allocation_matrix(NOMINAL)
@@ -33,14 +34,14 @@ def parallel(achieved: np.ndarray, demanded: np.ndarray) -> float:
 
 
 @PROPERTY
-@given(wrench, limit, st.sampled_from(sorted(MODES)))
+@given(wrench, limit, st.sampled_from(sorted(KERNEL_MODES)))
 def test_no_motor_exceeds_the_limit(tau, thrust_max, mode) -> None:
     forces = allocate(tau, B_INVERSE, thrust_max, mode)
     assert np.all(np.abs(forces) <= thrust_max)
 
 
 @PROPERTY
-@given(wrench, st.sampled_from(sorted(MODES)))
+@given(wrench, st.sampled_from(sorted(KERNEL_MODES)))
 def test_a_feasible_demand_is_met_exactly(tau, mode) -> None:
     ideal = B_INVERSE @ tau
     largest = np.max(np.abs(ideal))
@@ -157,10 +158,16 @@ def test_clip_loses_the_yaw_moment_that_the_other_modes_keep() -> None:
     assert first[0] == pytest.approx(2 * (THRUST_MAX - 30.0 / NOMINAL.width))
 
 
-@pytest.mark.parametrize("mode", [4, -1, 1.5, True, "scale"])
+@pytest.mark.parametrize("mode", [5, -1, 1.5, True, "scale"])
 def test_an_unknown_mode_is_refused_with_the_values(mode) -> None:
     with pytest.raises((ValueError, TypeError), match="allocation mode|expected"):
         check_mode(mode)
+
+
+def test_the_stateless_allocate_refuses_the_qp() -> None:
+    """The QP keeps a warm-started solver, so it is an Allocator, never a free call."""
+    with pytest.raises(ValueError, match="Allocator"):
+        allocate(np.zeros(6), B_INVERSE, THRUST_MAX, QP)
 
 
 def test_the_kernel_refuses_an_unknown_mode_too() -> None:
@@ -169,7 +176,7 @@ def test_the_kernel_refuses_an_unknown_mode_too() -> None:
         sliding_law_kernel.allocate(np.zeros(6), B_INVERSE, THRUST_MAX, 7)
 
 
-@pytest.mark.parametrize("mode", sorted(MODES))
+@pytest.mark.parametrize("mode", sorted(KERNEL_MODES))
 def test_the_pd_allocates_with_the_shared_code(mode) -> None:
     """Both laws use the same allocation: the PD's forces are allocate(tau) of its tau."""
     geometry = replace(NOMINAL)

@@ -39,7 +39,7 @@ def test_zero_is_refused_where_it_is_not(name: str) -> None:
 
 
 @pytest.mark.parametrize("cls", [SubjugatorSMC, SubjugatorPD])
-@pytest.mark.parametrize("mode", [0, 1, 2, 3])
+@pytest.mark.parametrize("mode", [0, 1, 2, 3, 4])
 def test_each_allocation_mode_is_accepted(cls, mode: int) -> None:
     slave = cls(instance_name="allocation-test")
     refs = {v.name: v.value_reference for v in slave.vars.values()}
@@ -52,9 +52,9 @@ def test_each_allocation_mode_is_accepted(cls, mode: int) -> None:
 def test_an_unknown_allocation_mode_is_refused_by_name(cls) -> None:
     slave = cls(instance_name="allocation-test")
     refs = {v.name: v.value_reference for v in slave.vars.values()}
-    slave.set_integer([refs["allocation"]], [4])
+    slave.set_integer([refs["allocation"]], [5])
     with pytest.raises(Exception):
         slave.exit_initialization_mode()
     texts = [m.msg for m in slave.log_queue]
-    assert any("controller: parameter allocation = 4" in t and "0 (clip), 1 (scale), 2 (moments_first), 3 (pairs)" in t
+    assert any("controller: parameter allocation = 5" in t and "0 (clip), 1 (scale), 2 (moments_first), 3 (pairs), 4 (qp)" in t
                for t in texts), texts
