@@ -129,8 +129,3 @@ class Allocator:
         if self.qp is None:
             return allocate(tau, self.allocation_inverse, self.thrust_max, self.mode)
         return self.qp.commands(tau)
-
-    def reallocate(self, unsaturated: np.ndarray) -> np.ndarray:
-        """The QP's motor forces for a wrench given as its unsaturated forces B^-1 tau (what
-        a kernel returns when it is told there is no limit)."""
-        return self.qp.commands(self.allocation_matrix @ np.asarray(unsaturated, float))

@@ -31,6 +31,7 @@ from ..common.kinematics import singular_pitch
 from ..common.vehicle import VehicleDynamics, VehicleParameters
 from . import sliding_law_kernel as _sliding_law_kernel_source
 from .allocation import DEFAULT_MODE, QP, SCALE, Allocator, check_mode
+from .integral_action import DISTURBANCE_BOUND, INTEGRAL_RATE, DisturbanceEstimate
 
 #: Eqs 19-22 and 31, written in the kernel sliding_law_kernel.py (compiled where the build could).
 sliding_law_kernel = compiled_or_source(_sliding_law_kernel_source)
@@ -145,6 +146,8 @@ class SlidingModeGains:
     uncertainty_bound: float  # 1
     approach_speed: float = APPROACH_SPEED   # m/s, 0 = no limit
     approach_rate: float = APPROACH_RATE     # rad/s, 0 = no limit
+    integral_rate: tuple = INTEGRAL_RATE     # omega_I, 1/s; 0 = no integral action (integral_action.py)
+    disturbance_bound: tuple = DISTURBANCE_BOUND  # D, N and N.m: the clamp of the estimate d^
 
 
 class SlidingModeController:
@@ -157,9 +160,14 @@ class SlidingModeController:
         self.thrust_max = float(nominal.thrust_max)
         self.allocation = check_mode(allocation)
         self.allocator = Allocator(self.model.allocation_inverse, self.thrust_max, self.allocation)
-        # With the QP the kernel returns the unsaturated B^-1 tau (mode scale with no limit)
-        # and the allocator reallocates it; the other modes run in the kernel.
-        kernel_limit, kernel_mode = ((float("inf"), SCALE) if self.allocation == QP
+        self.disturbance = DisturbanceEstimate(gains.integral_rate, gains.eta, gains.phi,
+                                               gains.disturbance_bound)
+        self._surface = np.zeros(6)
+        #: With the QP or the integral action the kernel returns the unsaturated B^-1 tau
+        #: (mode scale with no limit), and the allocation runs here on B f - d^; otherwise
+        #: the kernel allocates.
+        self._allocate_here = self.allocation == QP or self.disturbance.active
+        kernel_limit, kernel_mode = ((float("inf"), SCALE) if self._allocate_here
                                      else (self.thrust_max, self.allocation))
         #: The law's arguments after the inputs, in the kernel's order (sliding_mode's and
         #: sliding_mode_outputs').
@@ -179,16 +187,28 @@ class SlidingModeController:
         floats the FMU holds (the kernel takes it as it is and returns a list: one call, no
         array made here).  A non-finite input raises ValueError."""
         outputs = self._kernel(sliding_law_kernel.sliding_mode_outputs, inputs)
-        if self.allocator.qp is not None:
-            outputs[:6] = self.allocator.reallocate(outputs[:6]).tolist()
+        if self._allocate_here:
+            outputs[:6] = self._allocated(np.array(outputs[:6])).tolist()
+            self._surface = np.array(outputs[6:])
         return outputs
+
+    def advance(self, step_size: float) -> None:
+        """Integrate the disturbance estimate over one step with the last s (a no-op
+        without integral action)."""
+        if self.disturbance.active:
+            self.disturbance.advance(self._surface, step_size)
+
+    def _allocated(self, unsaturated: np.ndarray) -> np.ndarray:
+        """Motor forces for the kernel's unsaturated B^-1 tau, less the disturbance estimate."""
+        return self.allocator(self.allocator.allocation_matrix @ unsaturated - self.disturbance.estimate)
 
     def _law(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
              acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The kernel's sliding_mode on contiguous float arrays."""
         forces, s = self._kernel(sliding_law_kernel.sliding_mode, state, pose_d, rate_d, acceleration_d)
-        if self.allocator.qp is not None:
-            forces = self.allocator.reallocate(forces)
+        if self._allocate_here:
+            forces = self._allocated(forces)
+            self._surface = np.array(s)
         return forces, s
 
     def _kernel(self, function, *inputs):
