@@ -40,6 +40,7 @@ class FmuSource:
 FMU_SOURCES: tuple[FmuSource, ...] = (
     FmuSource("SubjugatorGuidance", "guidance", ("circle_fmu", "circle_path"), "SubjugatorGuidance", ("circle",)),
     FmuSource("SubjugatorMission", "guidance", ("mission_fmu", "mission"), "SubjugatorMission", ("mission",)),
+    FmuSource("SubjugatorLOS", "guidance", ("los_fmu", "los"), "SubjugatorLOS", ("los",)),
     FmuSource("SubjugatorSMC", "controller", ("smc_fmu", "sliding_mode"), "SubjugatorSMC", ("smc",)),
     FmuSource("SubjugatorPD", "controller", ("pd_fmu", "pd_law"), "SubjugatorPD", ("pd",)),
     FmuSource("SubjugatorFLPD", "controller", ("flpd_fmu", "flpd_law"), "SubjugatorFLPD", ("flpd",)),

@@ -25,8 +25,8 @@ COLUMNS = ("name", "causality", "variability", "type", "unit", "frame", "start",
 NO_UNIT = "-"
 NO_START = "-"
 
-BODY, WORLD, EULER_RATE, MOTOR, NONE = ("body", "NED world", "Euler-angle derivative", "body (motor axis)",
-                                       "none")
+BODY, WORLD, EULER_RATE, MOTOR, PATH, NONE = ("body", "NED world", "Euler-angle derivative", "body (motor axis)",
+                                             "path", "none")
 #: Frame of a signal, from its name (the paper's Figure 2 and eqs 3-6): the
 #: body velocities and the sliding variable are in the body frame, the pose and
 #: the reference position, velocity and acceleration are in the NED world
@@ -50,6 +50,7 @@ FRAME_RULES: tuple[tuple[str, str], ...] = (
     (r"current_(?:true_)?(?:north|east|down)", WORLD),
     (r"(?:applied_|thrust_)?f_(?:xL|xR|yT|yB|zF|zB)", MOTOR),
     # the position sensors' fixes and the positions they are taken from
+    (r"cross_track_error|los_integral", PATH),
     (r"usbl_(?:range|bearing|elevation)|lbl_range_\d|gps_(?:north|east)|dvl_altitude", WORLD),
     (r"(?:usbl_)?transceiver_(?:north|east|down)|(?:lbl_)?beacon_\d_(?:north|east|down)", WORLD),
 )
@@ -64,6 +65,8 @@ FRAME_MEANINGS = {
     BODY: "fixed to the vehicle: x forward, y starboard, z down (Figure 2)",
     MOTOR: "the force of one motor along its own body-fixed thrust axis; B of eq 14 maps "
            "the six to the body-frame force and moment tau",
+    PATH: "the straight path segment flown: along-track along the segment, cross-track "
+          "horizontal and to starboard of it (Fossen 2021, ch. 12)",
     NONE: "a coefficient or scalar: no direction",
 }
 

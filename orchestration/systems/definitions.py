@@ -10,6 +10,8 @@ to systems/ (.builder) and a test checks that the committed files match.
   the mission guidance (fmus/guidance/mission_fmu.py) flying a mission of
   fmus/guidance/mission.py EXAMPLES, bound as its inline JSON so that the file says
   what it flies;
+* ``los_survey.ssd``: the survey's lawnmower flown by path following instead, integral
+  LOS guidance (fmus/guidance/los_fmu.py) fed back the estimated position;
 * ``adaptive.ssd``, ``dvl.ssd``, ``realistic.ssd``, ``usbl.ssd``, ``lbl.ssd``: the loop on
   a vehicle that is not its filter's model, SubjugatorAdaptiveEKF in place of the paper's
   EKF, the sensors FMUs of their own reading the plant's true state
@@ -136,6 +138,16 @@ SURVEY = SystemDefinition(
     file="survey.ssd", name="subjugator_survey",
     parts=(mission_guidance("lawnmower"), CONTROLLER, PAPER_PLANT, ESTIMATOR), links=figure_3(), stop_time=250.0)
 
+#: The integral LOS gain sigma of los_survey.ssd (fmus/guidance/los.py): 0.5 removes a
+#: cross drift's offset within about 30 s at 0.4 m/s and a 2 m lookahead.
+LOS_INTEGRAL_GAIN = 0.5
+LOS_SURVEY = SystemDefinition(
+    file="los_survey.ssd", name="subjugator_los_survey",
+    parts=(Part("guidance", "SubjugatorLOS", {"mission": mission_guidance("lawnmower").parameters["mission"],
+                                              "los_integral_gain": LOS_INTEGRAL_GAIN}),
+           CONTROLLER, PAPER_PLANT, ESTIMATOR),
+    links=(*figure_3(), Link("estimator", "guidance", ("x", "y", "z"))), stop_time=250.0)
+
 ADAPTIVE = sensor_system("adaptive.ssd", "subjugator_adaptive", ADAPTIVE_PLANT, BASE_SET, IDEAL_ATTITUDE, 0)
 DVL = sensor_system("dvl.ssd", "subjugator_dvl", ADAPTIVE_PLANT, BASE_SET + ("dvl",),
                     {**IDEAL_ATTITUDE, "dvl": IDEAL_DVL}, 1)
@@ -150,4 +162,4 @@ LBL = sensor_system("lbl.ssd", "subjugator_lbl", AIDED_PLANT, BASE_SET + ("lbl",
 
 #: Every project system, in the order ``subjugator systems`` writes them.
 SYSTEMS: tuple[SystemDefinition, ...] = (PAPER, TRUTH_FEEDBACK, SQUARE, STATION_KEEPING, DEPTH_STEPS, SURVEY,
-                                         ADAPTIVE, DVL, REALISTIC_SYSTEM, USBL, LBL)
+                                         LOS_SURVEY, ADAPTIVE, DVL, REALISTIC_SYSTEM, USBL, LBL)

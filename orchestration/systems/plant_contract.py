@@ -26,7 +26,8 @@ REQUIRED_OUTPUTS = dict(zip(STATE_NAMES, STATE_UNITS))
 OPTIONAL_OUTPUTS = ({f"applied_{m}": "N" for m in MOTOR_NAMES}
                     | {f"{d}_dot": ("m/s2" if d in "uvw" else "rad/s2") for d in DOF})
 #: The systems whose estimator reads the paper plant's own sensors (eq 35), as the paper does.
-EQ35_PLANT_SYSTEMS = ("paper.ssd", "square.ssd", "station_keeping.ssd", "steps.ssd", "survey.ssd")
+EQ35_PLANT_SYSTEMS = ("paper.ssd", "square.ssd", "station_keeping.ssd", "steps.ssd", "survey.ssd",
+                      "los_survey.ssd")
 
 
 def contract_problems(path: Path, plant: str = "plant") -> list[str]:
