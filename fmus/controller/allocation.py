@@ -69,7 +69,7 @@ import numpy as np
 
 from ..common.compiled import compiled_or_source
 from . import sliding_law_kernel as _sliding_law_kernel_source
-from .qp_allocation import QpAllocator
+from .qp_allocation import PRIORITY_WEIGHTS, QpAllocator
 
 #: The allocation, written in the kernel sliding_law_kernel.py (compiled where the build could).
 sliding_law_kernel = compiled_or_source(_sliding_law_kernel_source)
@@ -117,12 +117,13 @@ class Allocator:
     """The allocation of one law in one mode: the kernel's for modes 0-3, a warm-started
     QpAllocator for ``qp`` (set up here, once)."""
 
-    def __init__(self, allocation_inverse: np.ndarray, thrust_max: float, mode: int = DEFAULT_MODE) -> None:
+    def __init__(self, allocation_inverse: np.ndarray, thrust_max: float, mode: int = DEFAULT_MODE,
+                 weights=PRIORITY_WEIGHTS) -> None:
         self.mode = check_mode(mode)
         self.allocation_inverse = np.ascontiguousarray(allocation_inverse, float)
         self.thrust_max = float(thrust_max)
         self.allocation_matrix = np.linalg.inv(self.allocation_inverse)            # B of eq 14
-        self.qp = QpAllocator(self.allocation_matrix, self.thrust_max) if self.mode == QP else None
+        self.qp = QpAllocator(self.allocation_matrix, self.thrust_max, weights) if self.mode == QP else None
 
     def __call__(self, tau: np.ndarray) -> np.ndarray:
         """Motor forces (N) for the demanded wrench ``tau`` (N, N.m)."""

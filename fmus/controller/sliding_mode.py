@@ -32,6 +32,7 @@ from ..common.vehicle import VehicleDynamics, VehicleParameters
 from . import sliding_law_kernel as _sliding_law_kernel_source
 from .allocation import DEFAULT_MODE, QP, SCALE, Allocator, check_mode
 from .integral_action import DISTURBANCE_BOUND, INTEGRAL_RATE, DisturbanceEstimate
+from .qp_allocation import PRIORITY_WEIGHTS
 
 #: Eqs 19-22 and 31, written in the kernel sliding_law_kernel.py (compiled where the build could).
 sliding_law_kernel = compiled_or_source(_sliding_law_kernel_source)
@@ -148,6 +149,7 @@ class SlidingModeGains:
     approach_rate: float = APPROACH_RATE     # rad/s, 0 = no limit
     integral_rate: tuple = INTEGRAL_RATE     # omega_I, 1/s; 0 = no integral action (integral_action.py)
     disturbance_bound: tuple = DISTURBANCE_BOUND  # D, N and N.m: the clamp of the estimate d^
+    qp_weights: tuple = PRIORITY_WEIGHTS     # the QP allocation's w_i (qp_allocation.py)
 
 
 class SlidingModeController:
@@ -159,7 +161,8 @@ class SlidingModeController:
         self.gains = gains
         self.thrust_max = float(nominal.thrust_max)
         self.allocation = check_mode(allocation)
-        self.allocator = Allocator(self.model.allocation_inverse, self.thrust_max, self.allocation)
+        self.allocator = Allocator(self.model.allocation_inverse, self.thrust_max, self.allocation,
+                                   gains.qp_weights)
         self.disturbance = DisturbanceEstimate(gains.integral_rate, gains.eta, gains.phi,
                                                gains.disturbance_bound)
         self._surface = np.zeros(6)
@@ -191,6 +194,13 @@ class SlidingModeController:
             outputs[:6] = self._allocated(np.array(outputs[:6])).tolist()
             self._surface = np.array(outputs[6:])
         return outputs
+
+    def set_effectiveness(self, effectiveness: np.ndarray) -> None:
+        """The motors' (estimated) effectiveness for the QP allocation's box; a no-op in the
+        other modes, and when it has not changed."""
+        qp = self.allocator.qp
+        if qp is not None and not np.array_equal(np.clip(effectiveness, 0.0, 1.0), qp.effectiveness):
+            qp.set_effectiveness(effectiveness)
 
     def advance(self, step_size: float) -> None:
         """Integrate the disturbance estimate over one step with the last s (a no-op

@@ -4,11 +4,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..common.fmi_slave import ModelError
-from ..common.vehicle import VehicleDynamics
+from ..common.vehicle import MOTOR_MEANINGS, MOTOR_NAMES, VehicleDynamics
 from ..common.vehicle_parameters_fmu import declare_vehicle, vehicle_parameters
 from .controller_fmu import ControllerFmu, per_dof
 from .integral_action import (DISTURBANCE_BOUND, INTEGRAL_RATE, REACHING_SURFACE, REACHING_TIME,
                               eta_from_bounds)
+from .qp_allocation import PRIORITY_WEIGHTS
 from .sliding_mode import (APPROACH_RATE, APPROACH_SPEED, ETA, LAMBDA, PHI, UNCERTAINTY_BOUND,
                            SlidingModeController, SlidingModeGains, sliding_law_kernel)
 
@@ -56,6 +57,15 @@ class SubjugatorSMC(ControllerFmu):
         self.reaching = self.declare("parameter", ["reaching_time"], [REACHING_TIME], "s",
                                      ["time within which eta (eta_source = 1) brings s to 0 (eq 33)"],
                                      minimum=0.0, exclusive=True)
+        self.motor_effectiveness = self.declare(
+            "input", [f"effectiveness_{m}" for m in MOTOR_NAMES], [1.0] * 6, "1",
+            [f"(estimated) effectiveness of the {m}, 1 healthy, 0 dead: the QP allocation "
+             "(allocation = 4) keeps the motor within it times its limit; the other modes ignore it"
+             for m in MOTOR_MEANINGS])
+        self.qp_weights = self.declare_gains(
+            "qp_weight", PRIORITY_WEIGHTS, "1",
+            "priority weight w of the {dof} residual in the QP allocation (allocation = 4; "
+            "fmus/controller/qp_allocation.py)", exclusive=True)
         self.declare_integer("eta_source", 0, "where eta comes from: 0 = the eta_<dof> parameters, "
                              "1 = derived from the bounds, eta = D + M S / t_r "
                              "(eq 31; fmus/controller/integral_action.py)")
@@ -65,7 +75,8 @@ class SubjugatorSMC(ControllerFmu):
         nominal = vehicle_parameters(self.vehicle)
         gains = SlidingModeGains(self.lam.get(), self.derived_eta(nominal), self.phi.get(),
                                  float(self.bound.get()[0]), float(approach_speed), float(approach_rate),
-                                 tuple(self.integral_rate.get()), tuple(self.disturbance_bound.get()))
+                                 tuple(self.integral_rate.get()), tuple(self.disturbance_bound.get()),
+                                 tuple(self.qp_weights.get()))
         return SlidingModeController(nominal, gains, self.allocation_mode())
 
     def derived_eta(self, nominal) -> np.ndarray:
@@ -80,6 +91,7 @@ class SubjugatorSMC(ControllerFmu):
 
     def step(self, current_time: float, step_size: float) -> None:
         self.law.advance(step_size)          # the disturbance estimate over the step just ended
+        self.law.set_effectiveness(self.motor_effectiveness.get())
         super().step(current_time, step_size)
 
     def internal_state(self) -> dict:

@@ -48,7 +48,7 @@ FRAME_RULES: tuple[tuple[str, str], ...] = (
     (r"(?:roll|pitch|yaw)_d_d?dot", EULER_RATE),
     (r"(?:x|y|z|roll|pitch|yaw)_d(?:_dot|_ddot)?", WORLD),
     (r"current_(?:true_)?(?:north|east|down)", WORLD),
-    (r"(?:applied_|thrust_)?f_(?:xL|xR|yT|yB|zF|zB)", MOTOR),
+    (r"(?:applied_|thrust_|command_|effectiveness_|residual_)?f_(?:xL|xR|yT|yB|zF|zB)", MOTOR),
     # the position sensors' fixes and the positions they are taken from
     (r"cross_track_error|los_integral", PATH),
     (r"usbl_(?:range|bearing|elevation)|lbl_range_\d|gps_(?:north|east)|dvl_altitude", WORLD),

@@ -64,7 +64,8 @@ def component(part: Part) -> Component:
 
 
 def connections(links: Iterable[Link]) -> list[Connection]:
-    return [Connection(link.source, name, link.target, name) for link in links for name in link.names]
+    return [Connection(link.source, name, link.target, target)
+            for link in links for name, target in zip(link.names, link.target_names or link.names, strict=True)]
 
 
 def build_system(definition: SystemDefinition) -> SystemStructure:

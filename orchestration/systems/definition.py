@@ -32,11 +32,13 @@ class Part:
 
 @dataclass(frozen=True)
 class Link:
-    """Connections from ``source`` to ``target``, one per signal name (the same name at both ends)."""
+    """Connections from ``source`` to ``target``, one per signal name: the same name at both
+    ends, or ``target_names`` (one per name) at the target's."""
 
     source: str
     target: str
     names: tuple[str, ...]
+    target_names: tuple[str, ...] | None = None
 
 
 @dataclass(frozen=True)

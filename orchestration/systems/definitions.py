@@ -18,6 +18,9 @@ to systems/ (.builder) and a test checks that the committed files match.
   (orchestration/systems/sensor_systems.py says which sensors each has and what they
   observe): no DVL (preset 0); a DVL (preset 1); every plant effect at the plausible
   levels of ``subjugator.fmus.common.plant_effects.REALISTIC`` plus a 0.1 m/s current, DVL, preset 2;
+  ``realistic_faults.ssd`` is realistic.ssd with the thruster-fault block
+  (fmus/plant/fault_fmu.py) between controller and plant, ``realistic_fdi.ssd`` that with
+  the thruster monitor and the SMC's QP allocation within its effectiveness estimates;
   a USBL or four LBL beacons in place of the DVL in a 0.2 m/s current, preset 2.  Each plant
   has the unmodelled forces and moments of ``subjugator.fmus.common.plant_effects.PROCESS_NOISE``.
   Each estimator starts from the plant's initial state plus ``INITIAL_OFFSET``.
@@ -53,7 +56,10 @@ PAPER_VEHICLE = {name: value for name, value in parameter_values(PAPER_PRINTED).
                  if value != parameter_values(NOMINAL)[name]}
 
 GUIDANCE = Part("guidance", DEFAULT_FMUS["guidance"], CIRCLE)
-CONTROLLER = Part("controller", DEFAULT_FMUS["controller"])
+#: The SMC's inputs of the motors' effectiveness (the thruster monitor's outputs): declared
+#: only in the system that connects them (realistic_fdi.ssd).
+EFFECTIVENESS_NAMES = tuple(f"effectiveness_{m}" for m in MOTOR_NAMES)
+CONTROLLER = Part("controller", DEFAULT_FMUS["controller"], undeclared=frozenset(EFFECTIVENESS_NAMES))
 #: The plant without effect outputs (DVL, counters, truth of the effects), as in the
 #: paper's Figure 3 file.
 PAPER_PLANT = Part("plant", DEFAULT_FMUS["plant"], PLANT_SCENARIO, frozenset(EFFECT_OUTPUTS))
@@ -114,7 +120,7 @@ def sensor_system(file: str, name: str, plant_parameters: dict, sensors: tuple[s
 # ------------------------------------------------------------------ the systems
 PAPER = SystemDefinition(
     file="paper.ssd", name="subjugator_paper",
-    parts=(GUIDANCE, Part("controller", CONTROLLER.fmu, PAPER_VEHICLE),
+    parts=(GUIDANCE, Part("controller", CONTROLLER.fmu, PAPER_VEHICLE, CONTROLLER.undeclared),
            Part("plant", PAPER_PLANT.fmu, {**PLANT_SCENARIO, **PAPER_VEHICLE}, PAPER_PLANT.undeclared),
            Part("estimator", ESTIMATOR.fmu, PAPER_VEHICLE, ESTIMATOR.undeclared)),
     links=figure_3(), stop_time=STOP_TIME)
@@ -155,6 +161,26 @@ REALISTIC_PLANT = {**ADAPTIVE_PLANT, **REALISTIC_VEHICLE,
                    **{f"current_{axis}": c for axis, c in zip(("north", "east", "down"), REALISTIC_CURRENT)}}
 REALISTIC_SYSTEM = sensor_system("realistic.ssd", "subjugator_realistic", REALISTIC_PLANT, BASE_SET + ("dvl",),
                                  REALISTIC_SENSORS, 2)
+#: realistic.ssd with the thruster-fault block between the controller and the plant (no
+#: fault unless one is set: faults.fault_kind, fault_motor, fault_time; fmus/plant/fault_fmu.py).
+REALISTIC_FAULTS = SystemDefinition(
+    file="realistic_faults.ssd", name="subjugator_realistic_faults",
+    parts=(*REALISTIC_SYSTEM.parts, Part("faults", "SubjugatorThrusterFault")),
+    links=tuple(link for link in REALISTIC_SYSTEM.links if (link.source, link.target) != ("controller", "plant"))
+    + (Link("controller", "faults", MOTOR_NAMES, tuple(f"command_{m}" for m in MOTOR_NAMES)),
+       Link("faults", "plant", MOTOR_NAMES)),
+    stop_time=REALISTIC_SYSTEM.stop_time)
+#: realistic_faults.ssd with the thruster monitor (fmus/estimator/thruster_monitor_fmu.py)
+#: fed the estimate and the commands, and the SMC allocating by the QP within the
+#: effectiveness the monitor estimates: detection, isolation and reconfiguration.
+REALISTIC_FDI = SystemDefinition(
+    file="realistic_fdi.ssd", name="subjugator_realistic_fdi",
+    parts=(*(Part(p.name, p.fmu, {**p.parameters, "allocation": 4}) if p.name == "controller" else p
+             for p in REALISTIC_FAULTS.parts), Part("monitor", "SubjugatorThrusterMonitor")),
+    links=(*REALISTIC_FAULTS.links, Link("estimator", "monitor", STATE_NAMES),
+           Link("controller", "monitor", MOTOR_NAMES, tuple(f"command_{m}" for m in MOTOR_NAMES)),
+           Link("monitor", "controller", EFFECTIVENESS_NAMES)),
+    stop_time=REALISTIC_SYSTEM.stop_time)
 #: The position-aided systems' plant: the realistic vehicle in a 0.2 m/s current.
 AIDED_PLANT = {**ADAPTIVE_PLANT, **REALISTIC_VEHICLE, **current(0.2)}
 USBL = sensor_system("usbl.ssd", "subjugator_usbl", AIDED_PLANT, BASE_SET + ("usbl",), REALISTIC_SENSORS, 2)
@@ -162,4 +188,5 @@ LBL = sensor_system("lbl.ssd", "subjugator_lbl", AIDED_PLANT, BASE_SET + ("lbl",
 
 #: Every project system, in the order ``subjugator systems`` writes them.
 SYSTEMS: tuple[SystemDefinition, ...] = (PAPER, TRUTH_FEEDBACK, SQUARE, STATION_KEEPING, DEPTH_STEPS, SURVEY,
-                                         LOS_SURVEY, ADAPTIVE, DVL, REALISTIC_SYSTEM, USBL, LBL)
+                                         LOS_SURVEY, ADAPTIVE, DVL, REALISTIC_SYSTEM, REALISTIC_FAULTS,
+                                         REALISTIC_FDI, USBL, LBL)

@@ -16,7 +16,7 @@ from subjugator.systems.definitions import PAPER, PAPER_VEHICLE, REALISTIC_CURRE
 
 
 def test_every_system_has_its_own_file_and_name() -> None:
-    assert len({d.file for d in SYSTEMS}) == len({d.name for d in SYSTEMS}) == len(SYSTEMS) == 12
+    assert len({d.file for d in SYSTEMS}) == len({d.name for d in SYSTEMS}) == len(SYSTEMS) == 14
 
 
 def test_parameters_are_typed_by_the_fmus_declaration() -> None:

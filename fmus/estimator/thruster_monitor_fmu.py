@@ -1,0 +1,98 @@
+"""Thruster-monitor FMU: fault detection, isolation and each motor's effectiveness
+(law: thruster_monitor.py), for the QP allocation's box limits.
+
+Inputs: the fed-back state (the estimator's, named as the state is) and the six motor
+commands, ``command_<motor>`` (the controller's outputs).  Outputs: ``effectiveness_<motor>``
+(1 healthy, 0 dead), which the SMC's inputs of the same names take (its ``allocation`` = 4,
+the QP, then allocates within them), the test statistics ``residual_<motor>`` (N), the
+Integer outputs ``fault_detected`` and ``fault_motor`` (1-6, 0 none) and ``detection_time``
+(s, -1 before a detection).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..common.fmi_slave import SubjugatorSlave
+from ..common.scenario import PAPER_EXPERIMENT
+from ..common.vehicle import (MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES, STATE_UNITS,
+                              VehicleDynamics, allocation_matrix)
+from ..common.vehicle_parameters_fmu import declare_vehicle, vehicle_parameters
+from .thruster_monitor import (ARMING_TIME, EXCITATION, FAST_TIME, PERSISTENCE, SLOW_TIME, THRESHOLD,
+                               MonitorSettings, ThrusterMonitor)
+
+COMMAND_NAMES = tuple(f"command_{m}" for m in MOTOR_NAMES)
+EFFECTIVENESS_NAMES = tuple(f"effectiveness_{m}" for m in MOTOR_NAMES)
+
+
+class SubjugatorThrusterMonitor(SubjugatorSlave):
+    """State and motor commands in; detection, isolation and effectiveness out."""
+
+    component = "monitor"
+    description = ("Thruster fault detection and isolation for Subjugator: a residual bank on the "
+                   "nominal model, and each motor's effectiveness for a reconfigured allocation.")
+    default_experiment = PAPER_EXPERIMENT
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.state = self.declare("input", STATE_NAMES, [0.0] * 12, STATE_UNITS,
+                                  [f"fed-back {m} (estimated)" for m in STATE_MEANINGS])
+        self.commands = self.declare("input", COMMAND_NAMES, [0.0] * 6, "N",
+                                     [f"force commanded to the {m}" for m in MOTOR_MEANINGS])
+        self.effectiveness = self.declare("output", EFFECTIVENESS_NAMES, [None] * 6, "1",
+                                          [f"estimated effectiveness of the {m}: 1 healthy, 0 dead"
+                                           for m in MOTOR_MEANINGS])
+        self.residuals = self.declare("output", [f"residual_{m}" for m in MOTOR_NAMES], [None] * 6, "N",
+                                      [f"test statistic g of the {m}: the force it failed to deliver, fast "
+                                       "mean less the baseline (thruster_monitor.py)" for m in MOTOR_MEANINGS])
+        self.detection = self.declare("output", ["detection_time"], [None], "s",
+                                      ["time the fault was detected; -1 before a detection"])
+        self.flags = self.declare_integers("output", ["fault_detected", "fault_motor"], [None, None],
+                                           ["1 once a motor is declared failed",
+                                            "the motor declared failed, 1-6 in eq 15's order; 0 none"])
+        self.thresholds = self.declare("parameter", [f"threshold_{m}" for m in MOTOR_NAMES], THRESHOLD, "N",
+                                       [f"detection threshold T_j of the {m}'s residual" for m in MOTOR_MEANINGS],
+                                       minimum=0.0, exclusive=True)
+        self.times = self.declare(
+            "parameter", ["fast_time", "slow_time", "persistence", "arming_time", "excitation"],
+            [FAST_TIME, SLOW_TIME, PERSISTENCE, ARMING_TIME, EXCITATION], ["s", "s", "s", "s", "N2.s"],
+            ["time constant of the residual's fast filter", "time constant of the baseline (slow) filter",
+             "how long a residual must stay above its threshold", "time from which the bank decides",
+             "command energy sum f^2 h before an effectiveness other than 0 is believed"],
+            minimum=0.0, exclusive=[True, True, False, False, False])
+        self.vehicle = declare_vehicle(self, "nominal")
+
+    def setup(self) -> None:
+        nominal = vehicle_parameters(self.vehicle)
+        dynamics = VehicleDynamics(nominal)
+        fast, slow, persistence, arming, excitation = (float(v) for v in self.times.get())
+        settings = MonitorSettings(fast, slow, tuple(float(v) for v in self.thresholds.get()), persistence,
+                                   arming, excitation)
+        self.law = ThrusterMonitor(dynamics.mass_diagonal, dynamics.drag, allocation_matrix(nominal), settings)
+        self._publish()
+
+    def step(self, current_time: float, step_size: float) -> None:
+        self.law.update(current_time + step_size, self.state.get()[:6], self.commands.get(), step_size)
+        self._publish()
+
+    def _publish(self) -> None:
+        law = self.law
+        self.effectiveness.set(law.effectiveness)
+        self.residuals.set(law.statistic)
+        self.detection.set(np.array([law.detection_time if law.failed >= 0 else -1.0]))
+        self.flags.set([int(law.failed >= 0), law.failed + 1])
+
+    def internal_state(self) -> dict:
+        law = self.law
+        return {"fast": law.fast.tolist(), "slow": law.slow.tolist(), "above": law.above.tolist(),
+                "failed": law.failed, "detection_time": law.detection_time,
+                "effectiveness": law.effectiveness.tolist(), "baseline": law._baseline.tolist(),
+                "moment": law._moment.tolist(), "statistic": law.statistic.tolist(),
+                "previous": None if law._previous is None else law._previous.tolist()}
+
+    def restore_internal_state(self, state: dict) -> None:
+        law = self.law
+        for name in ("fast", "slow", "above", "effectiveness", "statistic"):
+            setattr(law, name, np.array(state[name], float))
+        law.failed, law.detection_time = int(state["failed"]), float(state["detection_time"])
+        law._baseline, law._moment = np.array(state["baseline"], float), np.array(state["moment"], float)
+        law._previous = None if state["previous"] is None else np.array(state["previous"], float)
