@@ -125,6 +125,12 @@ class Allocator:
         self.allocation_matrix = np.linalg.inv(self.allocation_inverse)            # B of eq 14
         self.qp = QpAllocator(self.allocation_matrix, self.thrust_max, weights) if self.mode == QP else None
 
+    def set_effectiveness(self, effectiveness: np.ndarray) -> None:
+        """The motors' (estimated) effectiveness for the QP's box; a no-op in the kernel's
+        modes, and when it has not changed (so the solver is updated only on a change)."""
+        if self.qp is not None and not np.array_equal(np.clip(effectiveness, 0.0, 1.0), self.qp.effectiveness):
+            self.qp.set_effectiveness(effectiveness)
+
     def __call__(self, tau: np.ndarray) -> np.ndarray:
         """Motor forces (N) for the demanded wrench ``tau`` (N, N.m)."""
         if self.qp is None:

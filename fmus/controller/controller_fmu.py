@@ -17,14 +17,14 @@ from typing import Protocol, Sequence
 
 import numpy as np
 
-from ..common.controller_interface import SURFACE_NAMES, SURFACE_UNITS
+from ..common.controller_interface import EFFECTIVENESS_NAMES, SURFACE_NAMES, SURFACE_UNITS
 from ..common.fmi_slave import ModelError, SubjugatorSlave
 from ..common.fmi_variables import Block
 from ..common.reference import (ACCELERATION_UNITS, POSE_MEANINGS, POSE_UNITS, RATE_UNITS,
                                 REFERENCE_ACCELERATION, REFERENCE_POSE, REFERENCE_RATE)
 from ..common.scenario import PAPER_EXPERIMENT
 from ..common.vehicle import DOF, MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES, STATE_UNITS
-from .allocation import DEFAULT_MODE, DESCRIPTION as ALLOCATION_DESCRIPTION, check_mode
+from .allocation import DEFAULT_MODE, DESCRIPTION as ALLOCATION_DESCRIPTION, Allocator, check_mode
 
 LINEAR = ("u", "v", "w")
 
@@ -64,6 +64,8 @@ class ControllerPorts:
 class ControlLaw(Protocol):
     """What a controller FMU evaluates: motor forces (N) and s for one instant."""
 
+    allocator: Allocator        # its allocation (allocation.py), told the motors' effectiveness
+
     def compute(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
                 acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
 
@@ -84,6 +86,11 @@ class ControllerFmu(SubjugatorSlave):
         super().__init__(**kwargs)
         self.ports = ControllerPorts(self)      # first: the contract's variables, then the parameters
         self.declare_integer("allocation", self.default_allocation, ALLOCATION_DESCRIPTION)
+        self.motor_effectiveness: Block = self.declare(
+            "input", EFFECTIVENESS_NAMES, [1.0] * 6, "1",
+            [f"(estimated) effectiveness of the {m}, 1 healthy, 0 dead: the QP allocation "
+             "(allocation = 4) keeps the motor within it times its limit; the other modes ignore it"
+             for m in MOTOR_MEANINGS])
 
     def allocation_mode(self) -> int:
         """The ``allocation`` parameter, checked (allocation.py lists the values)."""
@@ -108,6 +115,7 @@ class ControllerFmu(SubjugatorSlave):
         self._compute()
 
     def step(self, current_time: float, step_size: float) -> None:
+        self.law.allocator.set_effectiveness(self.motor_effectiveness.get())
         self._compute()
 
     def _compute(self) -> None:

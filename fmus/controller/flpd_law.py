@@ -77,7 +77,7 @@ class CascadedPDController:
         self.thrust_max = float(nominal.thrust_max)
         self.gains = gains
         self.allocation = check_mode(allocation)
-        self.allocate = Allocator(self.allocation_inverse, self.thrust_max, self.allocation)
+        self.allocator = Allocator(self.allocation_inverse, self.thrust_max, self.allocation)
 
     def compute(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
                 acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -96,7 +96,7 @@ class CascadedPDController:
         acceleration = errors.nu_d_dot + correction_dot - g.k_velocity * inner_error
         nu = np.asarray(state[:6], float)
         tau = self.mass * acceleration + self.drag * np.abs(nu) * nu             # M^ a + D^(nu) nu
-        return self.allocate(tau), inner_error
+        return self.allocator(tau), inner_error
 
     def outputs(self, inputs: list[float]) -> list[float]:
         """[f, s] of :meth:`compute` from the controller contract's 30 inputs."""

@@ -77,7 +77,7 @@ class PDController:
         self.allocation_inverse = np.linalg.inv(allocation_matrix(geometry))
         self.thrust_max = thrust_max
         self.allocation = check_mode(allocation)
-        self.allocate = Allocator(self.allocation_inverse, self.thrust_max, self.allocation)
+        self.allocator = Allocator(self.allocation_inverse, self.thrust_max, self.allocation)
 
     def compute(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
                 acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -86,7 +86,7 @@ class PDController:
         kp, kd = self.gains.kp, self.gains.kd
         tau = -(kp * errors.pose + kd * errors.pose_dot)                     # eq 16
         s = errors.pose_dot + (kp / kd) * errors.pose                        # tau = -K_d s
-        forces = self.allocate(tau)  # eq 14
+        forces = self.allocator(tau)  # eq 14
         return forces, s
 
     def outputs(self, inputs: list[float]) -> list[float]:

@@ -195,13 +195,6 @@ class SlidingModeController:
             self._surface = np.array(outputs[6:])
         return outputs
 
-    def set_effectiveness(self, effectiveness: np.ndarray) -> None:
-        """The motors' (estimated) effectiveness for the QP allocation's box; a no-op in the
-        other modes, and when it has not changed."""
-        qp = self.allocator.qp
-        if qp is not None and not np.array_equal(np.clip(effectiveness, 0.0, 1.0), qp.effectiveness):
-            qp.set_effectiveness(effectiveness)
-
     def advance(self, step_size: float) -> None:
         """Integrate the disturbance estimate over one step with the last s (a no-op
         without integral action)."""

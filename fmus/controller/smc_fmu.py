@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..common.fmi_slave import ModelError
-from ..common.vehicle import MOTOR_MEANINGS, MOTOR_NAMES, VehicleDynamics
+from ..common.vehicle import VehicleDynamics
 from ..common.vehicle_parameters_fmu import declare_vehicle, vehicle_parameters
 from .controller_fmu import ControllerFmu, per_dof
 from .integral_action import (DISTURBANCE_BOUND, INTEGRAL_RATE, REACHING_SURFACE, REACHING_TIME,
@@ -57,11 +57,6 @@ class SubjugatorSMC(ControllerFmu):
         self.reaching = self.declare("parameter", ["reaching_time"], [REACHING_TIME], "s",
                                      ["time within which eta (eta_source = 1) brings s to 0 (eq 33)"],
                                      minimum=0.0, exclusive=True)
-        self.motor_effectiveness = self.declare(
-            "input", [f"effectiveness_{m}" for m in MOTOR_NAMES], [1.0] * 6, "1",
-            [f"(estimated) effectiveness of the {m}, 1 healthy, 0 dead: the QP allocation "
-             "(allocation = 4) keeps the motor within it times its limit; the other modes ignore it"
-             for m in MOTOR_MEANINGS])
         self.qp_weights = self.declare_gains(
             "qp_weight", PRIORITY_WEIGHTS, "1",
             "priority weight w of the {dof} residual in the QP allocation (allocation = 4; "
@@ -91,7 +86,6 @@ class SubjugatorSMC(ControllerFmu):
 
     def step(self, current_time: float, step_size: float) -> None:
         self.law.advance(step_size)          # the disturbance estimate over the step just ended
-        self.law.set_effectiveness(self.motor_effectiveness.get())
         super().step(current_time, step_size)
 
     def internal_state(self) -> dict:

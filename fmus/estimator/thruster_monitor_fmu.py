@@ -3,8 +3,8 @@
 
 Inputs: the fed-back state (the estimator's, named as the state is) and the six motor
 commands, ``command_<motor>`` (the controller's outputs).  Outputs: ``effectiveness_<motor>``
-(1 healthy, 0 dead), which the SMC's inputs of the same names take (its ``allocation`` = 4,
-the QP, then allocates within them), the test statistics ``residual_<motor>`` (N), the
+(1 healthy, 0 dead), which the SMC, PD and FLPD FMUs' inputs of the same names take (with
+``allocation`` = 4, the QP, it allocates within them), the test statistics ``residual_<motor>`` (N), the
 Integer outputs ``fault_detected`` and ``fault_motor`` (1-6, 0 none) and ``detection_time``
 (s, -1 before a detection).
 """
@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..common.controller_interface import EFFECTIVENESS_NAMES
 from ..common.fmi_slave import SubjugatorSlave
 from ..common.scenario import PAPER_EXPERIMENT
 from ..common.vehicle import (MOTOR_MEANINGS, MOTOR_NAMES, STATE_MEANINGS, STATE_NAMES, STATE_UNITS,
@@ -21,7 +22,6 @@ from .thruster_monitor import (ARMING_TIME, EXCITATION, FAST_TIME, PERSISTENCE, 
                                MonitorSettings, ThrusterMonitor)
 
 COMMAND_NAMES = tuple(f"command_{m}" for m in MOTOR_NAMES)
-EFFECTIVENESS_NAMES = tuple(f"effectiveness_{m}" for m in MOTOR_NAMES)
 
 
 class SubjugatorThrusterMonitor(SubjugatorSlave):

@@ -4,14 +4,18 @@ thruster monitor, and the error after the fault with and without reconfiguration
     python -m subjugator.studies.thruster_faults [--seeds 20] [--out results/thruster_faults]
         [--workers 2]
 
-Three runs per seed (plant.seed, which draws the plant's and the sensors' noise):
+Per seed (plant.seed, which draws the plant's and the sensors' noise):
 
 * ``fault_free``: realistic_fdi.ssd for 300 s with no fault: any detection is a false alarm;
 * ``reconfigured``: realistic_fdi.ssd with the front heave motor (motor 5, f_zF) dead from
   60 s: the monitor's detection time and isolated motor, and the SMC allocating by the QP
   within the monitor's effectiveness estimates;
+* ``reconfigured_translation_first``: the same with the QP's priorities surge and sway 10,
+  depth 1000, roll and pitch 1, heading 10 (TRANSLATION_FIRST) instead of the defaults;
 * ``unaware``: realistic_faults.ssd with the same fault: the shipped controller (pairs
   allocation), which knows nothing of the fault.
+
+Four runs per seed, then.
 
 The error after the fault is the RMS of the true 3-D position error over 120-180 s (the
 "re-settled" window; the fault is at 60 s) and the largest |pitch| there.  Means come with
@@ -36,7 +40,10 @@ FAULT = {"faults.fault_kind": 3, "faults.fault_motor": 5, "faults.fault_time": 6
 FAULT_TIME = 60.0
 SETTLED = (120.0, 180.0)
 DETECTION_LIMIT = 2.0
+#: QP priorities with translation at or above heading (controller.qp_weight_<dof>, X Y Z K M N).
+TRANSLATION_FIRST = {f"controller.qp_weight_{d}": w for d, w in zip("uvwpqr", (10.0, 10.0, 1000.0, 1.0, 1.0, 10.0))}
 CASES = {"fault_free": ("realistic_fdi", {}, 300.0), "reconfigured": ("realistic_fdi", FAULT, SETTLED[1]),
+         "reconfigured_translation_first": ("realistic_fdi", {**FAULT, **TRANSLATION_FIRST}, SETTLED[1]),
          "unaware": ("realistic_faults", FAULT, SETTLED[1])}
 
 
@@ -91,7 +98,7 @@ def summarise(rows: list[dict]) -> dict:
         summary.update({"delay_mean_s": float(np.mean(delays)), "delay_ci": bootstrap_ci(delays),
                         "delay_median_s": float(np.median(delays)), "delay_p95_s": float(np.percentile(delays, 95)),
                         "delay_max_s": float(np.max(delays))})
-    for case in ("reconfigured", "unaware"):
+    for case in ("reconfigured", "reconfigured_translation_first", "unaware"):
         values = [r["rms_error_m"] for r in ok if r["case"] == case]
         pitch = [r["max_pitch_deg"] for r in ok if r["case"] == case]
         if values:
@@ -118,6 +125,7 @@ def markdown(summary: dict, command: str, seeds: int) -> str:
                      f"{s['delay_mean_s']:.2f} [{s['delay_ci'][0]:.2f}, {s['delay_ci'][1]:.2f}], "
                      f"{s['delay_median_s']:.2f}, {s['delay_p95_s']:.2f}, {s['delay_max_s']:.2f} |")
     for case, label in (("reconfigured", "QP within the monitor's effectiveness (realistic_fdi.ssd)"),
+                        ("reconfigured_translation_first", "the same, QP weights translation first"),
                         ("unaware", "pairs, no monitor (realistic_faults.ssd)")):
         if case in s:
             c = s[case]

@@ -32,6 +32,7 @@ from __future__ import annotations
 import json
 import math
 
+from subjugator.fmus.common.controller_interface import EFFECTIVENESS_NAMES
 from subjugator.fmus.common.measurement import MEASUREMENT_NAMES
 from subjugator.fmus.common.plant_effects import COUNTER_NAMES, DVL_NAMES, EFFECT_OUTPUTS, PROCESS_NOISE, REALISTIC
 from subjugator.fmus.common.reference import REFERENCE_ACCELERATION, REFERENCE_POSE, REFERENCE_RATE
@@ -58,7 +59,6 @@ PAPER_VEHICLE = {name: value for name, value in parameter_values(PAPER_PRINTED).
 GUIDANCE = Part("guidance", DEFAULT_FMUS["guidance"], CIRCLE)
 #: The SMC's inputs of the motors' effectiveness (the thruster monitor's outputs): declared
 #: only in the system that connects them (realistic_fdi.ssd).
-EFFECTIVENESS_NAMES = tuple(f"effectiveness_{m}" for m in MOTOR_NAMES)
 CONTROLLER = Part("controller", DEFAULT_FMUS["controller"], undeclared=frozenset(EFFECTIVENESS_NAMES))
 #: The plant without effect outputs (DVL, counters, truth of the effects), as in the
 #: paper's Figure 3 file.

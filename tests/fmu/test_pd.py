@@ -93,5 +93,6 @@ def test_pd_fmu_has_the_smc_fmu_interface(tmp_path) -> None:
         description = read_model_description(str(build_fmu(specs[name], tmp_path)))
         ports[name] = [(v.name, v.causality, v.unit) for v in description.modelVariables
                        if v.causality in ("input", "output")]
-    assert len(ports["SubjugatorPD"]) == 30 + 12   # 18 reference + 12 state in; 6 forces + 6 s out
+    # 18 reference + 12 state in; 6 forces + 6 s out; 6 motor effectiveness in (the QP's box)
+    assert len(ports["SubjugatorPD"]) == 30 + 12 + 6
     assert ports["SubjugatorPD"] == ports["SubjugatorSMC"]
