@@ -423,7 +423,8 @@ CLI_CASES = {
                        "subjugator run: parameter plant.hydro_scale=big: not a valid Real value", 2, None),
     "unknown_alias": (["--replace", "controller=lqr"],
                       "subjugator run: 'lqr' is neither an FMU alias nor a .fmu file; aliases: adaptive, "
-                      "circle, compass, depth, dvl, ekf, flpd, gps, gyro, hil, lbl, mission, pd, plant, ros2, smc, tilt, usbl", 2, None),
+                      "circle, compass, depth, dvl, ekf, faults, flpd, gps, gyro, hil, lbl, los, mission, monitor, pd, plant, "
+                      "ros2, smc, tilt, usbl", 2, None),
     "set_a_connected_input": (["--set", "plant.f_xL=50"],
                               "subjugator run: parameter plant.f_xL: an input connected to "
                               "controller.f_xL, which would overwrite the value", 2, None),
