@@ -30,7 +30,9 @@ from ..common.compiled import compiled_or_source
 from ..common.kinematics import singular_pitch
 from ..common.vehicle import VehicleDynamics, VehicleParameters
 from . import sliding_law_kernel as _sliding_law_kernel_source
-from .allocation import DEFAULT_MODE, check_mode
+from .allocation import DEFAULT_MODE, QP, SCALE, Allocator, check_mode
+from .integral_action import DISTURBANCE_BOUND, INTEGRAL_RATE, DisturbanceEstimate
+from .qp_allocation import PRIORITY_WEIGHTS
 
 #: Eqs 19-22 and 31, written in the kernel sliding_law_kernel.py (compiled where the build could).
 sliding_law_kernel = compiled_or_source(_sliding_law_kernel_source)
@@ -145,6 +147,9 @@ class SlidingModeGains:
     uncertainty_bound: float  # 1
     approach_speed: float = APPROACH_SPEED   # m/s, 0 = no limit
     approach_rate: float = APPROACH_RATE     # rad/s, 0 = no limit
+    integral_rate: tuple = INTEGRAL_RATE     # omega_I, 1/s; 0 = no integral action (integral_action.py)
+    disturbance_bound: tuple = DISTURBANCE_BOUND  # D, N and N.m: the clamp of the estimate d^
+    qp_weights: tuple = PRIORITY_WEIGHTS     # the QP allocation's w_i (qp_allocation.py)
 
 
 class SlidingModeController:
@@ -156,12 +161,23 @@ class SlidingModeController:
         self.gains = gains
         self.thrust_max = float(nominal.thrust_max)
         self.allocation = check_mode(allocation)
+        self.allocator = Allocator(self.model.allocation_inverse, self.thrust_max, self.allocation,
+                                   gains.qp_weights)
+        self.disturbance = DisturbanceEstimate(gains.integral_rate, gains.eta, gains.phi,
+                                               gains.disturbance_bound)
+        self._surface = np.zeros(6)
+        #: With the QP or the integral action the kernel returns the unsaturated B^-1 tau
+        #: (mode scale with no limit), and the allocation runs here on B f - d^; otherwise
+        #: the kernel allocates.
+        self._allocate_here = self.allocation == QP or self.disturbance.active
+        kernel_limit, kernel_mode = ((float("inf"), SCALE) if self._allocate_here
+                                     else (self.thrust_max, self.allocation))
         #: The law's arguments after the inputs, in the kernel's order (sliding_mode's and
         #: sliding_mode_outputs').
         self._constants = (*(np.array(v, dtype=float) for v in (gains.lam, gains.eta, gains.phi)),
                            self.model.mass_diagonal, self.model.added_mass, self.model.drag,
                            float(gains.uncertainty_bound), self.model.allocation_inverse,
-                           self.thrust_max, self.allocation,
+                           kernel_limit, kernel_mode,
                            float(gains.approach_speed), float(gains.approach_rate))
 
     def compute(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
@@ -173,12 +189,30 @@ class SlidingModeController:
         """[f, s] of :meth:`compute` from the controller contract's 30 inputs, the list of
         floats the FMU holds (the kernel takes it as it is and returns a list: one call, no
         array made here).  A non-finite input raises ValueError."""
-        return self._kernel(sliding_law_kernel.sliding_mode_outputs, inputs)
+        outputs = self._kernel(sliding_law_kernel.sliding_mode_outputs, inputs)
+        if self._allocate_here:
+            outputs[:6] = self._allocated(np.array(outputs[:6])).tolist()
+            self._surface = np.array(outputs[6:])
+        return outputs
+
+    def advance(self, step_size: float) -> None:
+        """Integrate the disturbance estimate over one step with the last s (a no-op
+        without integral action)."""
+        if self.disturbance.active:
+            self.disturbance.advance(self._surface, step_size)
+
+    def _allocated(self, unsaturated: np.ndarray) -> np.ndarray:
+        """Motor forces for the kernel's unsaturated B^-1 tau, less the disturbance estimate."""
+        return self.allocator(self.allocator.allocation_matrix @ unsaturated - self.disturbance.estimate)
 
     def _law(self, state: np.ndarray, pose_d: np.ndarray, rate_d: np.ndarray,
              acceleration_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The kernel's sliding_mode on contiguous float arrays."""
-        return self._kernel(sliding_law_kernel.sliding_mode, state, pose_d, rate_d, acceleration_d)
+        forces, s = self._kernel(sliding_law_kernel.sliding_mode, state, pose_d, rate_d, acceleration_d)
+        if self._allocate_here:
+            forces = self._allocated(forces)
+            self._surface = np.array(s)
+        return forces, s
 
     def _kernel(self, function, *inputs):
         """``function`` of the kernel on ``inputs`` and the law's constants; the pitch
