@@ -10,8 +10,6 @@ import csv
 import hashlib
 import json
 import math
-import os
-import re
 import subprocess
 import sys
 import zipfile
@@ -24,7 +22,7 @@ from helpers import assert_fmpy_finished
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 from subjugator.paths import FMU_DIRECTORY, REPO
-from subjugator.process import subjugator_command
+from subjugator.external.servers import hil_board, ros2_node
 
 BUILT = sorted(FMU_DIRECTORY.glob("*.fmu"))
 IDS = [p.stem for p in BUILT]
@@ -60,46 +58,18 @@ def needs_node(path: Path) -> bool:
     return {"domain_id", "deadline"} <= names
 
 
-#: The DDS domain of this test process's stand-in node (one per process, so that two
-#: checkouts testing at once do not answer each other).
-NODE_DOMAIN = 40 + os.getpid() % 150
-
-
 @pytest.fixture(scope="module")
 def node() -> Iterator[int]:
-    """`subjugator ros2-serve` on the loopback, standing in for the ROS 2 node; the FMUs
-    this process starts are on the loopback too (CYCLONEDDS_URI)."""
-    from subjugator.fmus.common.ros2_link import LOOPBACK_CONFIG
-    saved = os.environ.get("CYCLONEDDS_URI")
-    os.environ["CYCLONEDDS_URI"] = LOOPBACK_CONFIG
-    server = subprocess.Popen(subjugator_command("ros2-serve", "--domain-id", str(NODE_DOMAIN)),
-                              cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        line = server.stdout.readline()
-        assert f"DDS domain {NODE_DOMAIN}" in line, f"ros2-serve did not start: {line!r}"
-        yield NODE_DOMAIN
-    finally:
-        server.kill()
-        server.wait(timeout=10)
-        if saved is None:
-            os.environ.pop("CYCLONEDDS_URI", None)
-        else:
-            os.environ["CYCLONEDDS_URI"] = saved
+    """`subjugator ros2-serve` on the loopback, standing in for the ROS 2 node."""
+    with ros2_node() as domain:
+        yield domain
 
 
 @pytest.fixture(scope="module")
 def board() -> Iterator[int]:
     """`subjugator hil-serve` on a free loopback port, standing in for the HIL board."""
-    server = subprocess.Popen(subjugator_command("hil-serve", "--port", "0"),
-                              cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        line = server.stdout.readline()
-        found = re.search(r"udp://127\.0\.0\.1:(\d+)", line)
-        assert found, f"hil-serve did not say where it listens: {line!r} {server.stderr.read() if server.poll() is not None else ''}"
-        yield int(found.group(1))
-    finally:
-        server.kill()
-        server.wait(timeout=10)
+    with hil_board() as port:
+        yield port
 
 
 def default_initial(causality: str, variability: str) -> str | None:
