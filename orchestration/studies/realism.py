@@ -33,7 +33,7 @@ from subjugator.reports.metrics import position_error, settling_time
 from subjugator.ssp import read_ssd
 from subjugator.systems.definitions import REALISTIC_CURRENT
 
-from .ensemble_consistency import consistency_arrays, ensemble_report, nis_run
+from .ensemble_consistency import consistency_arrays, ensemble_report, nees_run_fractions, nis_run
 from .grid import SEED_KEY
 from .runner import RunReport, RunTask, failed
 
@@ -175,6 +175,7 @@ def measure(result: RunResult, cpu: float, stop_time: float) -> tuple[dict, dict
         "ekf_xy_rms_m": float(np.sqrt(np.mean((result.column("estimator.x") - result.column("plant.x")) ** 2
                                               + (result.column("estimator.y") - result.column("plant.y")) ** 2))),
         "nees_mean": float(np.mean(nees[1:])), "nees_max": float(np.max(nees[1:])),
+        "nees_in_band": nees_run_fractions(nees[1:], NEES_DIM).inside,
         "nees_covariance": "full" if full else "diagonal",
         "wall_time_s": result.wall_time_s, "cpu_time_s": cpu, "steps": result.steps,
     }

@@ -61,7 +61,9 @@ def test_with_the_dvl_the_surge_drag_is_observable() -> None:
 
 
 def test_the_realistic_vehicle_settles_by_15_s_with_a_consistent_filter() -> None:
-    run = _run("realistic", {"plant.seed": 3}, 40.0)
+    """Consistency of one run, instant by instant: its NEES inside the single-run 95 % band
+    of chi2(12) most of the time (a consistent filter: 95 % on average)."""
+    run = _run("realistic", {"*.seed": 3}, 40.0)
     assert run["metrics"]["settling_time_s"] is not None and run["metrics"]["settling_time_s"] <= 15.0
-    assert run["metrics"]["nees_max"] < 36.0
+    assert run["metrics"]["nees_in_band"] >= 0.8
     assert run["metrics"]["final_error_m"] < 0.3
