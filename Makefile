@@ -146,11 +146,11 @@ tune: build
 
 # The adaptive EKF's noise factors, one target per preset, each on the tuning scenarios of
 # its plant, for consistency: 20 seeds (the per-instant band is that of 20 runs).  The
-# presets' factors (fmus/estimator/adaptive_kalman.py) are these targets' result.json.  Preset 0's
-# one knob over six scenarios has the smaller budget: each evaluation is 120 runs.
+# presets' factors (fmus/estimator/adaptive_noise.py) and usbl.ssd's process_noise_scale are these
+# targets' result.json.  The one-knob targets have the smaller budget.
 tune-adaptive: build
 	$(PY) -m subjugator.studies.tuning adaptive_realistic adaptive_dvl --budget 14 --seeds 20 --out results/tuning
-	$(PY) -m subjugator.studies.tuning adaptive_no_dvl --budget 8 --seeds 20 --out results/tuning
+	$(PY) -m subjugator.studies.tuning adaptive_no_dvl adaptive_usbl --budget 8 --seeds 20 --out results/tuning
 
 # The adaptive EKF's cost: its CPU time per step (each preset, beside the paper
 # EKF) and 7 pairs of 300 s realistic and paper runs (the median ratio: single pairs

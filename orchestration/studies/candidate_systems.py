@@ -38,14 +38,14 @@ ESTIMATORS = ("ekf", "adaptive")
 GUIDANCE_SYSTEMS = {"circle": "paper", "square": "square", "station_keeping": "station_keeping",
                     "steps": "steps", "survey": "survey"}
 #: The system of each plant with the adaptive EKF (its preset for that plant).
-ADAPTIVE_SYSTEMS = {"paper": "adaptive", "adaptive": "adaptive", "dvl": "dvl", "realistic": "realistic"}
+ADAPTIVE_SYSTEMS = {"paper": "adaptive", "adaptive": "adaptive", "dvl": "dvl", "realistic": "realistic", "usbl": "usbl"}
 #: The plants whose shipped systems measure through sensor FMUs (fmus/sensor/) rather than
 #: the plant's own eq 35 outputs; both estimators read those sensors there.
-SENSOR_FMU_PLANTS = ("dvl", "realistic")
+SENSOR_FMU_PLANTS = ("dvl", "realistic", "usbl")
 #: The system each plant's bindings are read from: for the paper's plant, adaptive.ssd's,
 #: the plant the adaptive EKF runs on there (the paper's vehicle with its unmodelled
 #: forces), so that both estimators face the same plant.
-PLANT_SYSTEMS = {"paper": "adaptive", "adaptive": "adaptive", "dvl": "dvl", "realistic": "realistic"}
+PLANT_SYSTEMS = {"paper": "adaptive", "adaptive": "adaptive", "dvl": "dvl", "realistic": "realistic", "usbl": "usbl"}
 
 
 def candidate_system(scenario: Scenario, estimator: str, systems: Path, generated: Path) -> tuple[Path, dict]:

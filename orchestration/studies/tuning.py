@@ -100,7 +100,9 @@ TARGETS = {t.name: t for t in (
     # preset 0 (no DVL) on the paper's plant, 1 on the DVL plant, 2 on the realistic plant.
     Target("adaptive_no_dvl", "smc+adaptive", ADAPTIVE_NOISE[:1], "consistency", ("paper",)),
     Target("adaptive_dvl", "smc+adaptive", ADAPTIVE_NOISE, "consistency", ("dvl",)),
-    Target("adaptive_realistic", "smc+adaptive", ADAPTIVE_NOISE, "consistency", ("realistic",)))}
+    Target("adaptive_realistic", "smc+adaptive", ADAPTIVE_NOISE, "consistency", ("realistic",)),
+    # usbl.ssd runs preset 2 with USBL fixes and no DVL: its own factor on preset 2's Q.
+    Target("adaptive_usbl", "smc+adaptive", ADAPTIVE_NOISE[:1], "consistency", ("usbl",)))}
 
 
 class TuningBatch:

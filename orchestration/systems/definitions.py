@@ -100,20 +100,22 @@ def plant(parameters: dict) -> Part:
     return Part("plant", DEFAULT_FMUS["plant"], parameters)
 
 
-def adaptive_estimator(preset: int, sensors: tuple[str, ...]) -> Part:
+def adaptive_estimator(preset: int, sensors: tuple[str, ...], settings: dict | None = None) -> Part:
     """SubjugatorAdaptiveEKF in ``preset`` (fmus/estimator/adaptive_kalman.py PRESETS),
-    started off the truth by INITIAL_OFFSET, fusing the groups ``sensors`` provide."""
+    started off the truth by INITIAL_OFFSET, fusing the groups ``sensors`` provide, with
+    ``settings`` (its other parameters) bound."""
     offsets = {f"initial_offset_{n}": o for n, o in zip(STATE_NAMES, INITIAL_OFFSET)}
-    return Part("estimator", "SubjugatorAdaptiveEKF", {"preset": preset, **estimator_switches(sensors), **offsets})
+    return Part("estimator", "SubjugatorAdaptiveEKF",
+                {"preset": preset, **estimator_switches(sensors), **offsets, **(settings or {})})
 
 
 def sensor_system(file: str, name: str, plant_parameters: dict, sensors: tuple[str, ...], levels: dict,
-                  preset: int) -> SystemDefinition:
+                  preset: int, estimator_settings: dict | None = None) -> SystemDefinition:
     """The circle flown by ``plant_parameters``' plant with the sensor FMUs ``sensors``."""
     return SystemDefinition(
         file=file, name=name,
         parts=(GUIDANCE, CONTROLLER, plant(plant_parameters), *sensor_parts(sensors, levels),
-               adaptive_estimator(preset, sensors)),
+               adaptive_estimator(preset, sensors, estimator_settings)),
         links=sensor_loop(REFERENCE, sensors), stop_time=STOP_TIME)
 
 
@@ -183,7 +185,12 @@ REALISTIC_FDI = SystemDefinition(
     stop_time=REALISTIC_SYSTEM.stop_time)
 #: The position-aided systems' plant: the realistic vehicle in a 0.2 m/s current.
 AIDED_PLANT = {**ADAPTIVE_PLANT, **REALISTIC_VEHICLE, **current(0.2)}
-USBL = sensor_system("usbl.ssd", "subjugator_usbl", AIDED_PLANT, BASE_SET + ("usbl",), REALISTIC_SENSORS, 2)
+#: usbl.ssd's factor on preset 2's Q: without a DVL its velocities rest on the model, which
+#: needs more process noise than with one; chosen by `make tune-adaptive` on the tuning
+#: scenario usbl_current_0.1_east (results/tuning/adaptive_usbl/result.json).
+USBL_PROCESS_NOISE_SCALE = 3.375
+USBL = sensor_system("usbl.ssd", "subjugator_usbl", AIDED_PLANT, BASE_SET + ("usbl",), REALISTIC_SENSORS, 2,
+                     {"process_noise_scale": USBL_PROCESS_NOISE_SCALE})
 LBL = sensor_system("lbl.ssd", "subjugator_lbl", AIDED_PLANT, BASE_SET + ("lbl",), REALISTIC_SENSORS, 2)
 
 #: Every project system, in the order ``subjugator systems`` writes them.

@@ -153,3 +153,12 @@ def test_the_fmu_state_restores_the_disturbance_and_the_propeller() -> None:
             slave.do_step(k * H, H)
         runs.append((list(slave._real), slave.disturbance.tolist(), list(slave.thruster_state)))
     assert runs[0] == runs[1]
+
+
+def test_usbl_systems_factor_is_its_tuning_result() -> None:
+    """usbl.ssd binds the process-noise factor `make tune-adaptive` chose on its tuning scenario."""
+    from subjugator.ssp import read_ssd
+    bound = read_ssd(REPO / "systems" / "usbl.ssd").component("estimator").parameters["process_noise_scale"][1]
+    tuned = json.loads((REPO / "results" / "tuning" / "adaptive_usbl" / "result.json").read_text())
+    assert tuned["scenario_set"] == "tuning" and tuned["scenarios"] == ["usbl_current_0.1_east"]
+    assert bound == pytest.approx(tuned["best"]["process_noise_scale"], rel=0.05)

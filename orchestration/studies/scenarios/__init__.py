@@ -19,7 +19,7 @@ TUNING = "tuning"
 HELD_OUT = "held_out"
 SETS = (TUNING, HELD_OUT)
 GUIDANCE = ("circle", "square", "station_keeping", "steps", "survey")
-PLANTS = ("paper", "adaptive", "dvl", "realistic")
+PLANTS = ("paper", "adaptive", "dvl", "realistic", "usbl")
 FIELDS = {"name", "set", "guidance", "plant", "duration_s", "parameters", "initial"}
 
 
