@@ -55,8 +55,10 @@ def test_fmpy_validate_is_clean(pd_fmu):
 
 
 def test_interface_is_exactly_the_controller_role(pd_fmu):
+    """The role's variables, in order; the shipped controllers' optional ``effectiveness_*``
+    inputs (the QP allocation's motor limits, connected in realistic_fdi.ssd only) aside."""
     ours = interface(pd_fmu)
-    assert ours == interface(SMC_FMU)
+    assert ours == [v for v in interface(SMC_FMU) if not v[0].startswith("effectiveness_")]
     assert len(ours) == 42
     assert len(read_model_description(str(pd_fmu)).modelVariables) == 42   # nothing else
     assert read_model_description(str(pd_fmu)).coSimulation.modelIdentifier == PD_IDENTIFIER
