@@ -31,7 +31,13 @@ DISTURBANCE_Q = disturbance_process_noise()
 #: plant; objective: the share of instants the 20-run NEES is inside its 95 % band;
 #: results/tuning/adaptive_*/result.json).  Q is a fraction of the white density because the
 #: disturbance is band-limited: 2 sigma^2 T / (1 + (omega T)^2) at the filter's bandwidth.
-NOISE_FACTORS = {"no_dvl": (0.13, 0.0), "dvl": (0.12, 0.0017), "realistic": (0.28, 0.072)}
+#: Preset 0 keeps the derived Q (factor 1): the tuned 0.13 (results/tuning/adaptive_no_dvl)
+#: made it over-confident on a plant whose structure differs (25 % more surge drag and
+#: Coriolis, tests/external/test_third_party_plant.py: x-y inside its 3-sigma ellipse 17 % of
+#: the time against 87.5 %), a mismatch no tuning scenario of the paper's plant has.
+NOISE_FACTORS = {"no_dvl": (1.0, 0.0), "dvl": (0.12, 0.0017), "realistic": (0.28, 0.072)}
+#: The presets whose factors are their tuning result (a test checks them against result.json).
+TUNED_PRESETS = ("dvl", "realistic")
 
 
 def tuned_q(preset: str) -> tuple[float, ...]:

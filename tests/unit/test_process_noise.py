@@ -19,6 +19,7 @@ from subjugator.fmus.common.plant_effects import DISTURBANCE_STD, DISTURBANCE_TI
 from subjugator.fmus.common.vehicle import DOF, NOMINAL, mass_matrix_diagonal
 from subjugator.fmus.estimator import adaptive_kalman
 from subjugator.fmus.estimator.adaptive_kalman import DISTURBANCE_Q, NOISE_FACTORS, PRESETS, AdaptiveEKF
+from subjugator.fmus.estimator.adaptive_noise import TUNED_PRESETS
 from subjugator.paths import REPO
 from subjugator.fmus.plant.plant_fmu import SubjugatorPlant
 from subjugator.engine.inprocess import ModelUnit
@@ -95,6 +96,9 @@ def test_every_presets_q_is_its_tuned_factor_of_the_disturbances_density() -> No
         factor, thrust = NOISE_FACTORS[preset.name]
         np.testing.assert_allclose(preset.process_noise, np.multiply(factor, DISTURBANCE_Q), rtol=1e-15)
         assert preset.thrust_uncertainty == pytest.approx(0.2 * thrust if thrust else 0.0)
+        if preset.name not in TUNED_PRESETS:
+            assert factor == 1.0, preset.name       # the derived Q, untuned (adaptive_noise.py says why)
+            continue
         tuned = json.loads((REPO / "results" / "tuning" / f"adaptive_{preset.name}" / "result.json").read_text())
         assert tuned["scenario_set"] == "tuning"
         assert factor == pytest.approx(tuned["best"]["process_noise_scale"], rel=0.05), preset.name
