@@ -14,11 +14,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..common.fmi_slave import ModelError, SubjugatorSlave
-from ..common.reference import (ACCELERATION_UNITS, POSE_MEANINGS, POSE_UNITS, RATE_UNITS,
-                                REFERENCE_ACCELERATION, REFERENCE_POSE, REFERENCE_RATE)
+from ..common.reference import declare_reference_outputs
 from ..common.scenario import PAPER_EXPERIMENT
 from .los import ACCEPTANCE, INTEGRAL_GAIN, LOOKAHEAD, LineOfSight, LosGains
-from .mission import EXAMPLES, MissionError, read_mission, waypoints_of
+from .mission import EXAMPLES, MissionError, quoted_mission, read_mission, waypoints_of
 
 #: The mission a fresh FMU flies: the shipped lawnmower survey.
 DEFAULT_MISSION = "lawnmower"
@@ -43,13 +42,7 @@ class SubjugatorLOS(SubjugatorSlave):
         self.position = self.declare("input", POSITION, [0.0] * 3, "m",
                                      ["fed-back north position", "fed-back east position",
                                       "fed-back depth (NED z, down)"])
-        self.pose = self.declare("output", REFERENCE_POSE, [None] * 6, POSE_UNITS,
-                                 [f"desired {m}" for m in POSE_MEANINGS])
-        self.rate = self.declare("output", REFERENCE_RATE, [None] * 6, RATE_UNITS,
-                                 [f"time derivative of the desired {m}" for m in POSE_MEANINGS])
-        self.acceleration = self.declare(
-            "output", REFERENCE_ACCELERATION, [None] * 6, ACCELERATION_UNITS,
-            [f"second time derivative of the desired {m}" for m in POSE_MEANINGS])
+        self.pose, self.rate, self.acceleration = declare_reference_outputs(self)
         self.errors = self.declare("output", ["cross_track_error", "los_integral"], [None] * 2, "m",
                                    ["cross-track error y_e of the segment flown, to starboard of the path",
                                     "the ILOS integral y_int (0 with plain LOS)"])
@@ -69,8 +62,7 @@ class SubjugatorLOS(SubjugatorSlave):
                                    "'waypoints' or 'lawnmower'")
             _, start, points, limits = waypoints_of(data)
         except MissionError as error:
-            text = " ".join(str(self.mission).split())
-            raise ModelError(f"parameter mission = {text[:57] + '...' if len(text) > 60 else text!r}: "
+            raise ModelError(f"parameter mission = {quoted_mission(self.mission)!r}: "
                              f"{error}") from None
         lookahead, sigma, acceptance = (float(v) for v in self.gains.get())
         self.law = LineOfSight(start, points, LosGains(lookahead, sigma, acceptance, limits["speed"],

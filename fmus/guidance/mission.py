@@ -93,6 +93,16 @@ class MissionError(ValueError):
     """A mission that cannot be flown; the text names the key and the value."""
 
 
+#: How much of a mission text an error message quotes.
+QUOTED = 60
+
+
+def quoted_mission(mission: object) -> str:
+    """The mission parameter as an error message quotes it: on one line, at most QUOTED characters."""
+    text = " ".join(str(mission).split())
+    return text if len(text) <= QUOTED else text[:QUOTED - 3] + "..."
+
+
 # ----------------------------------------------------------------------- reading
 def _number(value: object, where: str, minimum: float | None = None, strict: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):

@@ -20,17 +20,12 @@ Mission time starts at the experiment's start time.
 from __future__ import annotations
 
 from ..common.fmi_slave import ModelError, SubjugatorSlave
-from ..common.reference import (ACCELERATION_UNITS, POSE_MEANINGS, POSE_UNITS, RATE_UNITS,
-                                REFERENCE_ACCELERATION, REFERENCE_POSE, REFERENCE_RATE)
+from ..common.reference import declare_reference_outputs
 from ..common.scenario import PAPER_EXPERIMENT
-from .mission import EXAMPLES, MissionError, load_mission
+from .mission import EXAMPLES, MissionError, load_mission, quoted_mission
 
 #: The mission a fresh FMU flies.
 DEFAULT_MISSION = "station_keeping"
-#: How much of a mission text an error message quotes.
-QUOTED = 60
-
-
 class SubjugatorMission(SubjugatorSlave):
     """Reference from a mission: the desired pose, its rate and its acceleration."""
 
@@ -45,13 +40,7 @@ class SubjugatorMission(SubjugatorSlave):
             "mission", DEFAULT_MISSION,
             "the mission: inline JSON, the name of a shipped one (" + ", ".join(EXAMPLES)
             + ") or a JSON file (fmus/guidance/mission.py)")
-        self.pose = self.declare("output", REFERENCE_POSE, [None] * 6, POSE_UNITS,
-                                 [f"desired {m}" for m in POSE_MEANINGS])
-        self.rate = self.declare("output", REFERENCE_RATE, [None] * 6, RATE_UNITS,
-                                 [f"time derivative of the desired {m}" for m in POSE_MEANINGS])
-        self.acceleration = self.declare(
-            "output", REFERENCE_ACCELERATION, [None] * 6, ACCELERATION_UNITS,
-            [f"second time derivative of the desired {m}" for m in POSE_MEANINGS])
+        self.pose, self.rate, self.acceleration = declare_reference_outputs(self)
         self.start_time = 0.0
 
     def setup_experiment(self, start_time: float, stop_time, tolerance) -> None:
@@ -61,9 +50,7 @@ class SubjugatorMission(SubjugatorSlave):
         try:
             self.plan = load_mission(self.mission)
         except MissionError as error:
-            text = " ".join(str(self.mission).split())
-            quoted = text if len(text) <= QUOTED else text[:QUOTED - 3] + "..."
-            raise ModelError(f"parameter mission = {quoted!r}: {error}") from None
+            raise ModelError(f"parameter mission = {quoted_mission(self.mission)!r}: {error}") from None
         self._publish(self.start_time)
 
     def step(self, current_time: float, step_size: float) -> None:
