@@ -112,6 +112,9 @@ def measure(fmus: Path, scratch: Path, prefix: list[str], stop_time: float, fact
             transport: str = "udp") -> dict:
     """One paced run with its own hil-serve (or ros2-serve); the figures the issue asks for."""
     load_before = os.getloadavg()
+    floor = json.loads(subprocess.run([*prefix, sys.executable, str(Path(__file__).with_name("wakeup_floor.py")),
+                                       "--duration", str(stop_time / factor)],
+                                      check=True, capture_output=True, text=True).stdout)
     server, target = SERVERS[transport](prefix)
     try:
         metrics = run(fmus, scratch, target, stop_time, factor, prefix, transport)
@@ -129,6 +132,7 @@ def measure(fmus: Path, scratch: Path, prefix: list[str], stop_time: float, fact
                              and figures["missed_deadlines"] == 0)
     figures["load_average_before"] = [round(x, 2) for x in load_before]
     figures["load_average_after"] = [round(x, 2) for x in os.getloadavg()]
+    figures["wakeup_floor"] = floor
     figures["run_metrics"] = metrics
     return figures
 
@@ -137,6 +141,10 @@ def readme(summary: dict) -> str:
     runs = summary["runs"]
     done = [name for name in SCHEDULINGS if "steps" in runs[name]]
     ms = lambda name, key: f"{1e3 * runs[name][key]:.3f} ms"   # noqa: E731
+    floor = lambda name, key: (f"{runs[name]['wakeup_floor'][key]} of {runs[name]['wakeup_floor']['wakeups']}"  # noqa: E731
+                               if "wakeup_floor" in runs[name] else "not measured")
+    ms_floor = lambda name, key: (f"{1e3 * runs[name]['wakeup_floor'][key]:.3f} ms"  # noqa: E731
+                                  if "wakeup_floor" in runs[name] else "not measured")
     rows = [("step lateness p50", lambda n: ms(n, "lateness_p50_s"), ""),
             ("step lateness p99", lambda n: ms(n, "lateness_p99_s"), "<= 2 ms"),
             ("step lateness max", lambda n: ms(n, "lateness_max_s"), ""),
@@ -154,6 +162,10 @@ def readme(summary: dict) -> str:
             ("round trip max", lambda n: ms(n, "round_trip_max_s"), ""),
             ("wall time (load, initialise, run)", lambda n: f"{runs[n]['wall_time_s']:.2f} s", f"{summary['stop_time_s']:g} s"),
             ("target met", lambda n: "yes" if runs[n]["target_met"] else "no", ""),
+            ("the machine alone: timer wake-ups more than 5 ms late (`wakeup_floor.py`, same scheduling, "
+             "just before the run)", lambda n: floor(n, "later_than_5_ms"), "0"),
+            ("the machine alone: wake-ups more than 2 ms late", lambda n: floor(n, "later_than_2_ms"), ""),
+            ("the machine alone: latest wake-up", lambda n: ms_floor(n, "lateness_max_s"), ""),
             ("load average before (1, 5, 15 min)", lambda n: str(runs[n]["load_average_before"]), "idle"),
             ("load average after", lambda n: str(runs[n]["load_average_after"]), "")]
     table = ["| figure | " + " | ".join(SCHEDULING_NAMES[n] for n in done) + " | target |",
@@ -184,6 +196,11 @@ def readme(summary: dict) -> str:
         "to be scheduled, "
         "which is what late steps and missed deadlines measure.  Under SCHED_FIFO they preempt "
         "normal processes; what remains is the loop itself and the virtual machine's own pauses.", "",
+        "The rows \"the machine alone\" measure those pauses: a process that only sleeps to each "
+        "10 ms tick (`benchmarks/wakeup_floor.py`, cyclictest's method), for as long as the run, with the "
+        "run's scheduling, before it.  Each step of the loop needs several such wake-ups (the pacing, the "
+        "peer's receive, the proxy's wait), so a machine whose own wake-ups are more than 5 ms late a few "
+        "times a minute cannot give zero missed deadlines over a minute, whatever the loop does.", "",
         "Full figures: `metrics.json` in this directory.", ""])
 
 
