@@ -123,6 +123,7 @@ class SubjugatorAdaptiveEKF(EstimatorFmu):
         preset = PRESETS[self.preset]
         q_scale, thrust_scale = self.noise_scales.get_floats()
         config = dataclasses.replace(preset, process_noise=tuple(q_scale * q for q in preset.process_noise),
+                                     disturbance_std=tuple(q_scale ** 0.5 * s for s in preset.disturbance_std),
                                      thrust_uncertainty=thrust_scale * preset.thrust_uncertainty)
         return AdaptiveEKF(
             config, vehicle_parameters(self.vehicle), self.noise_std.get(),

@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from ..common.rigid_body_kernel import cos_pitch, rotation_rows, wrap_angle
-from .adaptive_flow_kernel_model import (ROLL, VEHICLE, YAW, drag_accelerations, rotation_derivatives,
+from .adaptive_flow_kernel_model import (ROLL, VEHICLE, YAW, drag_accelerations, mean_speed, rotation_derivatives,
                                          scaled_coefficients, scaled_derivative)
 from .adaptive_flow_kernel_noise import thrust_and_noise
 from .adaptive_flow_kernel_prediction import consider_flow, covariance_flow
@@ -34,12 +34,14 @@ from .adaptive_flow_kernel_update import joseph_update
 from .filter_kernel_loops import matmul
 
 
-#pythran export jacobian(float[:], float[:], float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), int, int[:], int[:], int)
+#pythran export jacobian(float[:], float[:], float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), int, int[:], int[:], float[:], int, float[:])
 def jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
-             i_current, force_dof, force_state, coriolis):
+             i_current, force_dof, force_state, force_decay, coriolis, velocity_variance):
     """(f, A): f(x, tau) of adaptive_flow_kernel_model.derivative and A = df/dx, analytic
     (forward-mode: each intermediate carries its gradient row; paper eq 39 extended to the
-    augmented states)."""
+    augmented states).  The drag's gain in A is 2 E|nu_r,i| over nu_r,i ~ N(x_i,
+    velocity_variance_i) (adaptive_flow_kernel_model.mean_speed): the classical 2 |x_i|
+    where the variances are 0."""
     n = x.shape[0]
     ns = drag_map.shape[1]
     dofs = tau.shape[0]              # 6 and 3, read from a shape: Pythran unrolls a loop
@@ -79,7 +81,8 @@ def jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
     g_force = np.zeros((6, n))
     for i in range(dofs):
         force[i] = tau[i] - drag[i] * abs(vr[i]) * vr[i]
-        g_force[i] = -abs(vr[i]) * vr[i] * g_drag[i] - 2.0 * drag[i] * abs(vr[i]) * g_vr[i]
+        g_force[i] = (-abs(vr[i]) * vr[i] * g_drag[i]
+                      - 2.0 * drag[i] * mean_speed(vr[i], velocity_variance[i]) * g_vr[i])
     if i_current >= 0:
         c0 = r * vc[1] - q * vc[2]
         c1 = p * vc[2] - r * vc[0]
@@ -204,6 +207,9 @@ def jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
     jac[11, 5] = cphi / cth
     jac[11, ROLL] = rate_b / cth
     jac[11, ROLL + 1] = rate_a * sth / (cth * cth)
+    for j in range(force_dof.shape[0]):             # Gauss-Markov forces: b_dot = -b / T
+        f[force_state[j]] = -force_decay[j] * x[force_state[j]]
+        jac[force_state[j], force_state[j]] = -force_decay[j]
     return f, jac
 
 
@@ -215,23 +221,28 @@ def update(x, p, z, state_index, bias_index, variance, wrap, gain_mask, sensitiv
     return joseph_update(x, p, z, state_index, bias_index, variance, wrap, gain_mask, sensitivity)
 
 
-#pythran export predict(float[:], float[:,:] order(C), float[:], float[:], float, float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), int, int[:], int[:], int, float[:,:] order(C), float, float, float[:], float, float, float[:,:] order(C), int[:])
+#pythran export predict(float[:], float[:,:] order(C), float[:], float[:], float, float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), int, int[:], int[:], float[:], int, int, float[:,:] order(C), float, float, float[:], float, float, float[:,:] order(C), int[:])
 def predict(x, p, forces, thrust, h, rigid, added_nominal, drag_nominal, drag_map, added_map,
-            i_current, force_dof, force_state, coriolis, allocation, thrust_max, lag, q_diagonal,
-            thrust_uncertainty, thrust_error_time, sensitivity, consider_dof):
+            i_current, force_dof, force_state, force_decay, coriolis, statistical_drag, allocation, thrust_max,
+            lag, q_diagonal, thrust_uncertainty, thrust_error_time, sensitivity, consider_dof):
     """Flow 1 (paper eqs 36-37 without their measurement terms), in one call: tau, the
     lag and G Q G' (adaptive_flow_kernel_noise.thrust_and_noise), one classical RK4 step
     of the mean, the covariance flow (adaptive_flow_kernel_prediction.covariance_flow) with
-    A (:func:`jacobian`) held at x(t), and the consider sensitivity (consider_flow; n x 0
-    without consider parameters).  Returns x,
+    A (:func:`jacobian`) held at x(t), its drag gains statistically linearised over P's
+    velocity variances if ``statistical_drag``, and the consider sensitivity
+    (consider_flow; n x 0 without consider parameters).  Returns x,
     P, the lag's state and S.  (The FMU calls :func:`step`, which runs this, then update
     and outputs.)"""
     tau, new_thrust, q = thrust_and_noise(forces, thrust, h, allocation, thrust_max, lag, x, rigid,
                                           added_nominal, added_map, q_diagonal, thrust_uncertainty,
                                           thrust_error_time)
-    k1, a = jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
-                     i_current, force_dof, force_state, coriolis)
     n = x.shape[0]
+    velocity_variance = np.zeros(tau.shape[0])
+    if statistical_drag:
+        for i in range(tau.shape[0]):
+            velocity_variance[i] = p[i, i]
+    k1, a = jacobian(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
+                     i_current, force_dof, force_state, force_decay, coriolis, velocity_variance)
     # x's added mass and drag, for the consider analysis and the RK4 stages, whose log
     # scales are x's (their rates are 0: x + c h 0 is x): computed once.
     added = scaled_coefficients(x, added_nominal, added_map)
@@ -242,15 +253,21 @@ def predict(x, p, forces, thrust, h, rigid, added_nominal, drag_nominal, drag_ma
                                         consider_dof, h)
     stage = np.empty(n)                               # (plain arrays: one instantiation of derivative)
     stage[:] = x + (0.5 * h) * k1
-    k2 = scaled_derivative(stage, tau, rigid, added, drag, i_current, force_dof, force_state, coriolis)
+    k2 = scaled_derivative(stage, tau, rigid, added, drag, i_current, force_dof, force_state, force_decay,
+                           coriolis)
     stage[:] = x + (0.5 * h) * k2
-    k3 = scaled_derivative(stage, tau, rigid, added, drag, i_current, force_dof, force_state, coriolis)
+    k3 = scaled_derivative(stage, tau, rigid, added, drag, i_current, force_dof, force_state, force_decay,
+                           coriolis)
     stage[:] = x + h * k3
-    k4 = scaled_derivative(stage, tau, rigid, added, drag, i_current, force_dof, force_state, coriolis)
+    k4 = scaled_derivative(stage, tau, rigid, added, drag, i_current, force_dof, force_state, force_decay,
+                           coriolis)
     new_x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     new_x[ROLL] = wrap_angle(new_x[ROLL])
     new_x[YAW] = wrap_angle(new_x[YAW])
-    return new_x, covariance_flow(a, p, q, h), new_thrust, new_sensitivity
+    decay = np.zeros(n)
+    for j in range(force_dof.shape[0]):
+        decay[force_state[j]] = force_decay[j]
+    return new_x, covariance_flow(a, p, q, h, decay), new_thrust, new_sensitivity
 
 
 #pythran export outputs(float[:], float[:,:] order(C), float[:,:] order(C), float[:,:] order(C), int[:], float[:], float)
@@ -290,19 +307,19 @@ def outputs(x, p, sensitivity, consider_covariance, take, present, nis):
     return np.concatenate((x[:VEHICLE], variance[:VEHICLE], rho, augmented, np.array([nis])))
 
 
-#pythran export step(float[:], float[:,:] order(C), float[:], float[:], float, float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), int, int[:], int[:], int, float[:,:] order(C), float, float, float[:], float, float, float[:,:] order(C), int[:], float[:], int[:], int[:], int[:], float[:], int[:], float[:], float[:,:] order(C), int[:], float[:])
+#pythran export step(float[:], float[:,:] order(C), float[:], float[:], float, float[:], float[:], float[:], float[:,:] order(C), float[:,:] order(C), int, int[:], int[:], float[:], int, int, float[:,:] order(C), float, float, float[:], float, float, float[:,:] order(C), int[:], float[:], int[:], int[:], int[:], float[:], int[:], float[:], float[:,:] order(C), int[:], float[:])
 def step(x, p, forces, thrust, h, rigid, added_nominal, drag_nominal, drag_map, added_map,
-         i_current, force_dof, force_state, coriolis, allocation, thrust_max, lag, q_diagonal,
-         thrust_uncertainty, thrust_error_time, sensitivity, consider_dof,
+         i_current, force_dof, force_state, force_decay, coriolis, statistical_drag, allocation, thrust_max,
+         lag, q_diagonal, thrust_uncertainty, thrust_error_time, sensitivity, consider_dof,
          measurement, rows, state_index, bias_index, variance, wrap, gain_mask,
          consider_covariance, take, present):
     """One filter step in one call from Python: :func:`predict`, then :func:`update` with
     the samples measurement[rows] if there are any, then :func:`outputs`.  Returns x, P,
     the lag's state, S, the NIS and the published vector."""
     x, p, thrust, sensitivity = predict(x, p, forces, thrust, h, rigid, added_nominal, drag_nominal,
-                                        drag_map, added_map, i_current, force_dof, force_state, coriolis,
-                                        allocation, thrust_max, lag, q_diagonal, thrust_uncertainty,
-                                        thrust_error_time, sensitivity, consider_dof)
+                                        drag_map, added_map, i_current, force_dof, force_state, force_decay,
+                                        coriolis, statistical_drag, allocation, thrust_max, lag, q_diagonal,
+                                        thrust_uncertainty, thrust_error_time, sensitivity, consider_dof)
     nis = 0.0
     if rows.shape[0] > 0:
         z = np.empty(rows.shape[0])

@@ -6,8 +6,11 @@ choice).
 
 State x = [nu (u v w p q r) | eta (x y z phi theta psi) | theta (log scales) |
            c (north, east current, if estimated) | biases ...] (paper eq 2 plus
-the augmentation).  The augmented states are constants (the log scales) or random
-walks (the current, whose mean is unknown, and the biases): their rates are zero.
+the augmentation).  The augmented states are constants (the log scales), random
+walks (the current, whose mean is unknown, and the biases: their rates are zero), or
+first-order Gauss-Markov forces (the shaping filter of a band-limited disturbance,
+b_dot = -b / T + white noise: their rate is -decay b, decay = 1 / T; Brown and Hwang,
+Introduction to Random Signals and Applied Kalman Filtering, 4th ed., 2012, sec. 2.9).
 
 Process model per DOF i (paper eqs 9-11 with diagonal M and D, augmented):
 
@@ -64,6 +67,18 @@ def scaled_coefficients(x, nominal, scale_map):
     return out
 
 
+def mean_speed(mean, variance):
+    """E|v| of v ~ N(mean, variance): |mean| when variance is 0.  Its double is the
+    statistically linearised gain of the quadratic drag |v| v (Gelb, Applied Optimal
+    Estimation, 1974, sec. 6.2): d/dv (|v| v) = 2 |v| is 0 at v = 0, where the drag of a
+    velocity that the filter knows only to sigma still damps its error."""
+    if variance <= 0.0:
+        return abs(mean)
+    sigma = math.sqrt(variance)
+    return (sigma * math.sqrt(2.0 / math.pi) * math.exp(-0.5 * mean * mean / variance)
+            + mean * math.erf(mean / (sigma * math.sqrt(2.0))))
+
+
 def current_in_body(x, rot, i_current):
     """R' [c_n c_e 0], the current in the body frame (Fossen 2011 eq 8.157); 0 without
     current states."""
@@ -91,14 +106,14 @@ def drag_accelerations(x, rigid, added, drag, i_current):
 
 
 def derivative(x, tau, rigid, added_nominal, drag_nominal, drag_map, added_map,
-               i_current, force_dof, force_state, coriolis):
+               i_current, force_dof, force_state, force_decay, coriolis):
     """f(x, tau) of the augmented process model (module docstring)."""
     return scaled_derivative(x, tau, rigid, scaled_coefficients(x, added_nominal, added_map),
                              scaled_coefficients(x, drag_nominal, drag_map), i_current, force_dof,
-                             force_state, coriolis)
+                             force_state, force_decay, coriolis)
 
 
-def scaled_derivative(x, tau, rigid, added, drag, i_current, force_dof, force_state, coriolis):
+def scaled_derivative(x, tau, rigid, added, drag, i_current, force_dof, force_state, force_decay, coriolis):
     """:func:`derivative` with the added mass and drag of x's log scales given: the RK4
     stages of a step share them (the scales' rates are 0, so every stage has x's)."""
     u, v, w, p, q, r = x[0], x[1], x[2], x[3], x[4], x[5]
@@ -143,4 +158,6 @@ def scaled_derivative(x, tau, rigid, added, drag, i_current, force_dof, force_st
     out[9] = p + (sphi * q + cphi * r) * tth
     out[10] = cphi * q - sphi * r
     out[11] = (sphi * q + cphi * r) / cth
-    return out                                              # augmented states: x_dot = 0 (+ white noise)
+    for j in range(force_dof.shape[0]):                     # Gauss-Markov forces decay (biases: 0)
+        out[force_state[j]] = -force_decay[j] * x[force_state[j]]
+    return out                                              # other augmented states: x_dot = 0 (+ white noise)

@@ -6,8 +6,9 @@ Loan flow of P (:func:`covariance_flow`) and the consider sensitivity
 (:func:`consider_flow`).  The products are written for the structure of A
 (docs/kernels.md, "No BLAS"): they skip zero entries of their left operand, and the
 12 x 12 transition works on the 9 states whose columns of A are not zero (the positions
-enter no rate).  The augmented states' rows of A are zero (they are constants or random
-walks), which ``transition_top`` and ``covariance_flow`` rely on.
+enter no rate).  The augmented states' rows of A are zero (constants and random walks)
+but for the diagonal -decay_i of the Gauss-Markov states, which ``transition_top`` and
+``covariance_flow`` rely on: Phi's augmented block is then diagonal, e^{-decay_i h}.
 """
 import numpy as np
 
@@ -17,11 +18,16 @@ from .filter_kernel_loops import add_product, matmul, transposed
 ROUND_OFF = 2.220446049250313e-16     # np.finfo(float).eps
 
 
-def transition_top(a, h):
-    """The top block rows [Phi_11, Phi_12] of Phi = e^{A h}, exact to round-off, for an A
-    whose rows below 12 are zero (the augmented states are constants or random walks):
+def transition_top(a, h, decay):
+    """The top block rows [Phi_11, Phi_12] of Phi = e^{A h} for an A whose rows below 12
+    are zero but for the diagonal -decay_i of Gauss-Markov states (``decay``, length n, 0
+    for the vehicle states, constants and random walks):
 
-        Phi = [[e^{A_11 h}, Psi A_12], [0, I]],   Psi = int_0^h e^{A_11 s} ds.
+        Phi = [[e^{A_11 h}, Psi A_12 E], [0, e^{-decay h}]],   Psi = int_0^h e^{A_11 s} ds,
+
+    E = diag(1 - decay_i h / 2): int_0^h e^{A_11 (h - s)} a_i e^{-decay_i s} ds to second
+    order in h (relative error (decay_i h)^2 / 6, 7e-6 for a 1.5 s Gauss-Markov at 10 ms);
+    exact to round-off for the columns whose decay is 0.
 
     A_11's position columns are zero too (no rate depends on x y z, states 6-8), so with
     y = (nu, Theta) (the 9 states 0-5 and 9-11, C = A_yy, B = A_py the position rows)
@@ -115,10 +121,15 @@ def transition_top(a, h):
     top = np.empty((rows, n))                              # the kinematic rows of A_12 are 0)
     top[:, :rows] = phi_11
     top[:, rows:] = transposed(phi_12_t)
+    for j in range(rows, n):
+        if decay[j] != 0.0:
+            weight = 1.0 - 0.5 * h * decay[j]
+            for i in range(rows):
+                top[i, j] *= weight
     return top
 
 
-def covariance_flow(a, p, q, h):
+def covariance_flow(a, p, q, h, decay):
     """P(h) of P_dot = A P + P A' + Q with A and Q held over the step (paper eq 37
     without its measurement term): P(h) = Phi P Phi' + Q_d with Phi = e^{A h} and
     Q_d = int_0^h e^{As} Q e^{A's} ds (Van Loan, IEEE TAC 23(3), 1978).
@@ -131,9 +142,15 @@ def covariance_flow(a, p, q, h):
     P symmetric positive definite for any step.  With Phi = [[T], [0 I]] (T its 12 top
     rows), Phi S Phi' = [[T S T', (T S)_2], [(T S)_2', S_22]]: 12 n^2 + 12^2 n
     multiply-adds instead of 2 n^3 (fewer: the products skip T's zeros).  The result is
-    symmetrised, (X + X')/2, in the one pass that assembles it."""
+    symmetrised, (X + X')/2, in the one pass that assembles it.  Gauss-Markov states
+    (``decay``, :func:`transition_top`) make Phi's augmented block D = e^{-decay h}
+    diagonal: (T S)_2 D and D S_22 D in place of (T S)_2 and S_22."""
     n = p.shape[0]
-    top = transition_top(a, h)
+    top = transition_top(a, h, decay)
+    keep = np.ones(n)                                # D, 1 for the constants and walks
+    for i in range(VEHICLE, n):
+        if decay[i] != 0.0:
+            keep[i] = np.exp(-decay[i] * h)
     half = 0.5 * h
     start = np.empty((n, n))                         # S = P + h/2 Q (a plain array: an expression
     start[:] = p + half * q                          # indexed by a pair does not compile)
@@ -145,9 +162,10 @@ def covariance_flow(a, p, q, h):
             if j < VEHICLE:
                 value = 0.5 * ((corner[j, i] + half * q[i, j]) + (corner[i, j] + half * q[j, i]))
             elif i < VEHICLE:
-                value = 0.5 * ((left[i, j] + half * q[i, j]) + (left[i, j] + half * q[j, i]))
+                value = 0.5 * ((keep[j] * left[i, j] + half * q[i, j]) + (keep[j] * left[i, j] + half * q[j, i]))
             else:
-                value = 0.5 * ((start[i, j] + half * q[i, j]) + (start[j, i] + half * q[j, i]))
+                value = 0.5 * ((keep[i] * keep[j] * start[i, j] + half * q[i, j])
+                               + (keep[i] * keep[j] * start[j, i] + half * q[j, i]))
             out[i, j] = value
             out[j, i] = value
     return out

@@ -13,7 +13,10 @@ State (``AdaptiveEKF.names``): the paper's twelve (eq 2), then
   and ``log_added_{u,v,w,r}`` (per axis; observable only with the DVL);
 * ``current_north``, ``current_east`` (m/s, NED; observable only with the DVL);
 * ``gyro_bias_{p,q,r}`` (rad/s), ``compass_bias`` (rad), ``force_bias_{w,p,q}``
-  (N, N.m: weight minus buoyancy, the CG offset's moments).
+  (N, N.m: weight minus buoyancy, the CG offset's moments);
+* ``disturbance_{u..r}`` (N, N.m): the plants' band-limited unmodelled forces as
+  first-order Gauss-Markov states (a shaping filter), where a preset models them so
+  rather than as white acceleration noise.
 
 Three design choices carry the results (each found by a measured failure in the
 prototype, docs/design/realism-prototype.md):
@@ -49,6 +52,7 @@ import numpy as np
 from ..common.compiled import compiled_or_source, substitute_helpers
 from ..common.kinematics import singular_pitch
 from ..common.measurement import GROUP_NAMES, MEASURED_STATES, SENSOR_GROUPS
+from ..common.plant_effects import DISTURBANCE_STD, DISTURBANCE_TIME
 from ..common.sensor_models import COMPASS_BIAS, GYRO_BIAS
 from ..common.vehicle import DOF, STATE_NAMES, VehicleParameters, allocation_matrix
 from . import adaptive_flow_kernel as _adaptive_flow_kernel_source
@@ -127,6 +131,10 @@ class AdaptiveConfig:
     consider_states: tuple = ()           # never corrected (Schmidt-Kalman)
     consider_drag: tuple = ()             # DOFs whose drag log scale enters only the reported P
     consider_drag_std: float = 0.0        # 1; prior sigma of those log scales
+    disturbance_dofs: tuple = ()          # DOFs whose unmodelled force is a Gauss-Markov state
+    disturbance_std: tuple = DISTURBANCE_STD   # N (u v w), N.m (p q r); its stationary sigma, per DOF
+    disturbance_time: float = DISTURBANCE_TIME  # s; its correlation time T
+    statistical_drag: bool = False        # drag gains of A statistically linearised over P (Gelb 6.2)
 
 
 #: Prior sigma of preset 0's considered surge and sway drag log scales (1): a factor
@@ -136,17 +144,25 @@ class AdaptiveConfig:
 #: (drags drawn from this prior) rose to 14.8, above its 95 % band (results/realism/README.md).
 NO_DVL_AXIS_DRAG_STD = 0.2
 #: Preset 0, no DVL: one global log scale with a wide prior (0.5-4 within 1.4 sigma), the
-#: paper EKF's sensors, Q = DISTURBANCE_Q (:func:`disturbance_process_noise`) x its
-#: NOISE_FACTORS.  A drag mismatch of one axis is not observable without a DVL, so the
+#: paper EKF's sensors.  A drag mismatch of one axis is not observable without a DVL, so the
 #: surge and sway drag log scales are consider parameters: the estimate and its gain are
 #: those of the filter without them, and the published covariance adds what those unknown
 #: drags do to the error (``AdaptiveEKF.reported_covariance``).  A heave force bias (weight
 #: minus buoyancy) is estimated: without it a 10 % mass offset made the heave NEES 20 times
-#: its mean (tuning set).
+#: its mean (tuning set).  The plants' unmodelled forces (plant_effects.DISTURBANCE_STD,
+#: DISTURBANCE_TIME) are six Gauss-Markov states, of variance sigma^2 times NOISE_FACTORS,
+#: rather than white noise of their low-frequency density: at the gyro's 100 Hz the white
+#: model holds 2 sigma^2 T where the force has 2 sigma^2 T / (1 + (omega T)^2), which left
+#: the rates' errors at 0.56 of their variance and the gyro's NIS coloured.  The drag's
+#: gain in A is statistically linearised: at station the estimate's |u| is near 0 while
+#: the true vehicle, pushed by those forces, moves, and its drag damps the error (the
+#: classical Jacobian left the surge and sway errors at 0.15 of their variance after 40 s).
 #: Observability (docs/observability.md, gyro+tilt+compass+depth): north and east, surge and
 #: sway velocity and the current are unobservable, and heading only with the compass bias.
 NO_DVL = AdaptiveConfig(name="no_dvl", consider_drag=("u", "v"), consider_drag_std=NO_DVL_AXIS_DRAG_STD,
-                        force_bias_dofs=("w",), process_noise=tuned_q("no_dvl"))
+                        force_bias_dofs=("w",), process_noise=(0.0,) * 6, disturbance_dofs=DOF,
+                        disturbance_std=tuple(NOISE_FACTORS["no_dvl"][0] ** 0.5 * s for s in DISTURBANCE_STD),
+                        statistical_drag=True)
 #: Preset 1, with a DVL: drag scales estimated (prior a factor 1.65), added-mass scales
 #: as consider states (prior 20 %: only the dive excites them), the NED current, Q and
 #: the thrust uncertainty (design choice 3) x its NOISE_FACTORS.
@@ -201,13 +217,17 @@ class AdaptiveEKF:
         names += [f"gyro_bias_{a}" for a in "pqr"] if c.estimate_gyro_bias else []
         names += ["compass_bias"] if c.estimate_compass_bias else []
         names += [f"force_bias_{d}" for d in c.force_bias_dofs]
+        names += [f"disturbance_{d}" for d in c.disturbance_dofs]
         self.names = tuple(names)
         self.n = n = len(names)
         index = {name: i for i, name in enumerate(names)}
         self.index = index
         self.i_current = index.get("current_north", -1)
-        self.force_dof = np.array([DOF.index(d) for d in c.force_bias_dofs], np.int64)
-        self.force_state = np.array([index[f"force_bias_{d}"] for d in c.force_bias_dofs], np.int64)
+        forces = [(d, f"force_bias_{d}", 0.0) for d in c.force_bias_dofs]
+        forces += [(d, f"disturbance_{d}", 1.0 / c.disturbance_time) for d in c.disturbance_dofs]
+        self.force_dof = np.array([DOF.index(d) for d, _, _ in forces], np.int64)
+        self.force_state = np.array([index[name] for _, name, _ in forces], np.int64)
+        self.force_decay = np.array([decay for _, _, decay in forces], float)
         self.coriolis = int(c.coriolis)
         # initial estimate and covariance
         self.x = np.zeros(n)
@@ -224,6 +244,10 @@ class AdaptiveEKF:
             for i, state in enumerate(names):
                 if state.startswith(name):
                     std[i], q[i] = prior, walk
+        for d in c.disturbance_dofs:          # Gauss-Markov: stationary sigma; white density 2 sigma^2 / T
+            sigma = c.disturbance_std[DOF.index(d)]
+            std[index[f"disturbance_{d}"]] = sigma
+            q[index[f"disturbance_{d}"]] = 2.0 * sigma * sigma / c.disturbance_time
         self.P = np.diag(std ** 2)
         self.q_diagonal = q
         # measurement rows: state, bias (or -1), variance, wrap
@@ -251,7 +275,7 @@ class AdaptiveEKF:
         self._patterns: dict[bytes, tuple] = {}
         self._setup_consider(index, n_scale)
         #: predict's arguments after x, P, forces, thrust and h: the model, fixed at set-up.
-        self._predict_model = (*self.model(), self.allocation, self.thrust_max, c.thruster_time_constant,
+        self._predict_model = (*self.model(), int(c.statistical_drag), self.allocation, self.thrust_max, c.thruster_time_constant,
                                self.q_diagonal, c.thrust_uncertainty, c.thrust_error_time)
         self.outputs = self.current_outputs()
 
@@ -274,12 +298,13 @@ class AdaptiveEKF:
         if not self.n_consider:
             return self.P
         s = self.sensitivity
-        return self.P + s @ self.consider_covariance @ s.T
+        covariance = self.P + s @ self.consider_covariance @ s.T
+        return 0.5 * (covariance + covariance.T)      # the product's round-off is not symmetric
 
     def model(self) -> tuple:
         """The model arguments of the kernel's derivative and jacobian."""
         return (self.rigid, self.added, self.drag, self.drag_map, self.added_map, self.i_current,
-                self.force_dof, self.force_state, self.coriolis)
+                self.force_dof, self.force_state, self.force_decay, self.coriolis)
 
     def process_noise(self, forces: np.ndarray) -> np.ndarray:
         """G Q G' for the commanded forces (the kernel part's thrust_and_noise, for tests)."""

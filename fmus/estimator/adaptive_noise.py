@@ -26,15 +26,14 @@ def disturbance_process_noise(std=DISTURBANCE_STD, time_constant: float = DISTUR
 #: Q of the vehicle states derived from the plants' disturbance (the unmodelled forces the
 #: adaptive, DVL and realistic systems' plants have), as a white density.
 DISTURBANCE_Q = disturbance_process_noise()
-#: Per preset, the factors on DISTURBANCE_Q and on the 20 % thrust uncertainty that make it
-#: consistent, chosen by `make tune-adaptive` (Nelder-Mead over the tuning scenarios of its
-#: plant; objective: the share of instants the 20-run NEES is inside its 95 % band;
-#: results/tuning/adaptive_*/result.json).  Q is a fraction of the white density because the
-#: disturbance is band-limited: 2 sigma^2 T / (1 + (omega T)^2) at the filter's bandwidth.
-#: Preset 0 keeps the derived Q (factor 1): the tuned 0.13 (results/tuning/adaptive_no_dvl)
-#: made it over-confident on a plant whose structure differs (25 % more surge drag and
-#: Coriolis, tests/external/test_third_party_plant.py: x-y inside its 3-sigma ellipse 17 % of
-#: the time against 87.5 %), a mismatch no tuning scenario of the paper's plant has.
+#: Per preset, the factors on the disturbance's noise and on the 20 % thrust uncertainty that
+#: make it consistent.  The DVL presets' factors, on DISTURBANCE_Q, were chosen by
+#: `make tune-adaptive` (Nelder-Mead over the tuning scenarios of its plant; objective: the
+#: share of instants the 20-run NEES is inside its 95 % band; results/tuning/adaptive_*/
+#: result.json): Q is a fraction of the white density because the disturbance is
+#: band-limited, 2 sigma^2 T / (1 + (omega T)^2) at the filter's bandwidth.  Preset 0 models
+#: the disturbance as Gauss-Markov states (adaptive_kalman.NO_DVL) and its factor, on their
+#: variance, is 1: the disturbance as the plants have it, untuned.
 NOISE_FACTORS = {"no_dvl": (1.0, 0.0), "dvl": (0.12, 0.0017), "realistic": (0.28, 0.072)}
 #: The presets whose factors are their tuning result (a test checks them against result.json).
 TUNED_PRESETS = ("dvl", "realistic")

@@ -137,7 +137,7 @@ def _trajectory(depth: float, duration: float, step: float) -> tuple[tuple[np.nd
     for k in range(int(round(duration / step)) + 1):
         x = nominal_state(ekf, k * step, depth)
         out.append((x, phi))
-        _, a = adaptive_flow_kernel.jacobian(x, np.zeros(6), *model)
+        _, a = adaptive_flow_kernel.jacobian(x, np.zeros(6), *model, np.zeros(6))
         phi = expm(np.asarray(a) * step) @ phi
     return tuple(out)
 

@@ -31,6 +31,17 @@ def _model_arguments(ekf: AdaptiveEKF) -> tuple:
     return ekf.model()
 
 
+def _jacobian(ekf: AdaptiveEKF, x: np.ndarray, tau: np.ndarray) -> tuple:
+    """(f, A) with the classical drag gains (no velocity variance)."""
+    return kernel.jacobian(x, tau, *_model_arguments(ekf), np.zeros(6))
+
+
+def _decay(ekf: AdaptiveEKF) -> np.ndarray:
+    decay = np.zeros(ekf.n)
+    decay[ekf.force_state] = ekf.force_decay
+    return decay
+
+
 def _random_state(ekf: AdaptiveEKF, rng: np.random.Generator) -> np.ndarray:
     x = rng.normal(0.0, 0.4, ekf.n)
     x[10] = rng.uniform(-1.2, 1.2)
@@ -45,7 +56,7 @@ def test_the_analytic_jacobian_equals_central_differences(config) -> None:
     arguments = _model_arguments(ekf)
     for _ in range(5):
         x, tau = _random_state(ekf, rng), rng.normal(0.0, 40.0, 6)
-        f, a = kernel.jacobian(x, tau, *arguments)
+        f, a = _jacobian(ekf, x, tau)
         np.testing.assert_allclose(f, model.derivative(x, tau, *arguments), rtol=1e-13, atol=1e-13)
         numeric = np.empty_like(a)
         for j in range(ekf.n):
@@ -57,19 +68,21 @@ def test_the_analytic_jacobian_equals_central_differences(config) -> None:
                              - model.derivative(down, tau, *arguments)) / (2 * step)
         scale = np.maximum(1.0, np.abs(a))
         assert np.max(np.abs(a - numeric) / scale) < 1e-6
-        assert np.all(a[12:] == 0.0)           # the structure covariance_flow relies on
+        augmented = a[12:].copy()              # the structure covariance_flow relies on: zero rows
+        augmented[ekf.force_state - 12, ekf.force_state] += ekf.force_decay   # but -decay on the diagonal
+        assert np.all(augmented == 0.0)
 
 
 def test_without_augmentation_the_model_is_the_papers() -> None:
     """At zero log scale, no current, no force bias, no Coriolis: f and A's 12 x 12 block are eqs 3-11 and 39."""
-    ekf = _filter(dataclasses.replace(adaptive_kalman.NO_DVL, force_bias_dofs=()))
+    ekf = _filter(dataclasses.replace(adaptive_kalman.NO_DVL, force_bias_dofs=(), disturbance_dofs=()))
     dynamics = VehicleDynamics(NOMINAL)
     rng = np.random.default_rng(3)
     for _ in range(5):
         x = _random_state(ekf, rng)
         x[12] = 0.0
         tau = rng.normal(0.0, 40.0, 6)
-        f, a = kernel.jacobian(x, tau, *_model_arguments(ekf))
+        f, a = _jacobian(ekf, x, tau)
         np.testing.assert_allclose(f[:12], rigid_body_kernel.state_derivative(
             x[:12], tau, dynamics.drag, dynamics.inverse_mass, dynamics.added_mass, np.zeros(3)),
             rtol=1e-12, atol=1e-14)
@@ -97,17 +110,19 @@ def test_the_covariance_flow_is_the_exact_flow(h: float) -> None:
     ekf = _filter(adaptive_kalman.REALISTIC)
     rng = np.random.default_rng(5)
     x, tau = _random_state(ekf, rng), rng.normal(0.0, 40.0, 6)
-    _, a = kernel.jacobian(x, tau, *_model_arguments(ekf))
-    np.testing.assert_allclose(prediction.transition_top(a, h), _dense_expm(a, h)[:12], rtol=1e-12, atol=1e-14)
+    _, a = _jacobian(ekf, x, tau)
+    decay = _decay(ekf)
+    np.testing.assert_allclose(prediction.transition_top(a, h, decay), _dense_expm(a, h)[:12], rtol=1e-12,
+                               atol=1e-14)
     root = rng.normal(size=(ekf.n, ekf.n))
     p = root @ root.T * 1e-3 + np.eye(ekf.n) * 1e-6
     zero = np.zeros_like(p)
     exact = lyapunov_flow(a, p, zero, h)
-    np.testing.assert_allclose(prediction.covariance_flow(a, p, zero, h), exact, rtol=1e-11,
+    np.testing.assert_allclose(prediction.covariance_flow(a, p, zero, h, decay), exact, rtol=1e-11,
                                atol=1e-13 * np.max(np.abs(p)))
     q = ekf.process_noise(rng.normal(0.0, 50.0, 6))
     assert np.all(np.linalg.eigvalsh(q) >= -1e-18) and np.count_nonzero(q[:6, :6] - np.diag(np.diag(q[:6, :6])))
-    with_q = prediction.covariance_flow(a, p, q, h) - exact
+    with_q = prediction.covariance_flow(a, p, q, h, decay) - exact
     reference = lyapunov_flow(a, p, q, h) - exact          # the exact Q_d
     theta = np.max(np.sum(np.abs(a), axis=0)) * h
     assert np.max(np.abs(with_q - reference)) <= max(theta ** 2, 1e-12) * np.max(np.abs(reference))
@@ -202,7 +217,7 @@ def test_the_considered_drags_leave_the_estimate_alone() -> None:
     those of the same filter without them, to the bit, and P + S Sigma_c S' is larger."""
     plain = _filter(dataclasses.replace(adaptive_kalman.NO_DVL, consider_drag=()))
     considered = _filter(adaptive_kalman.NO_DVL)
-    assert considered.n == plain.n == 14 and considered.n_consider == 2      # 12, log scale, heave force bias
+    assert considered.n == plain.n == 20 and considered.n_consider == 2      # 12, log scale, heave force bias, 6 forces
     fuse = np.array([True] * 8 + [False] * 3)
     forces = np.array([60.0, 55.0, 5.0, -5.0, 20.0, 10.0])
     for ekf in (plain, considered):

@@ -122,14 +122,17 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
         # are drawn as before it existed (a new draw here moved a later trial onto pitch -90 deg)
         sensitivity = np.random.default_rng(rows).normal(0.0, 0.1, ekf.sensitivity.shape)
         predict = (x, covariance, rng.normal(0.0, 60.0, 6), rng.normal(0.0, 30.0, 6),
-                   float(rng.choice([0.01, 0.3])), *ekf.model(), ekf.allocation, ekf.thrust_max,
+                   float(rng.choice([0.01, 0.3])), *ekf.model(), int(c.statistical_drag), ekf.allocation,
+                   ekf.thrust_max,
                    float(rng.choice([0.0, 0.08])), ekf.q_diagonal, c.thrust_uncertainty,
                    c.thrust_error_time, sensitivity, ekf.consider_dof)
         measurement = np.zeros(11)
         measurement[rows] = z
         # now and then no row fused (a stream of its own, as the sensitivity's)
         fused = rows if np.random.default_rng(len(rows)).random() < 0.7 else rows[:0]
-        return [("jacobian", (x, tau, *ekf.model())),
+        # the velocity variances of the drag's statistical gain: a stream of their own, as the sensitivity's
+        variance = np.abs(np.random.default_rng(ekf.n).normal(0.0, 0.01, 6))
+        return [("jacobian", (x, tau, *ekf.model(), variance)),
                 ("predict", predict),
                 ("step", (*predict, measurement, fused, ekf.row_state[fused], ekf.row_bias[fused],
                           ekf.row_variance[fused], ekf.row_wrap[fused], ekf.gain_mask, ekf.consider_covariance,
@@ -268,7 +271,7 @@ def test_both_refuse_a_non_finite_jacobian_alike() -> None:
             module.lyapunov_flow(a, np.eye(12), np.zeros((12, 12)), 0.01)
     assert a.shape == (12, 12)
     with pytest.raises(FloatingPointError, match="not finite"):
-        adaptive_flow_kernel_prediction.transition_top(a, 0.01)
+        adaptive_flow_kernel_prediction.transition_top(a, 0.01, np.zeros(12))
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
@@ -301,7 +304,7 @@ def test_the_adaptive_step_is_predict_update_outputs_to_the_bit() -> None:
             cases = dict(_cases("adaptive_flow_kernel", rng))
             arguments = cases["step"]
             predict_arguments, (measurement, rows, *rows_model, gain_mask, consider, take, present) = (
-                arguments[:22], arguments[22:])
+                arguments[:24], arguments[24:])
             x, p, thrust, sensitivity = module.predict(*predict_arguments)
             nis = 0.0
             if len(rows):

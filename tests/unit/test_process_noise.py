@@ -94,7 +94,12 @@ def test_every_presets_q_is_its_tuned_factor_of_the_disturbances_density() -> No
     np.testing.assert_allclose(DISTURBANCE_Q, expected, rtol=1e-15)
     for preset in PRESETS:
         factor, thrust = NOISE_FACTORS[preset.name]
-        np.testing.assert_allclose(preset.process_noise, np.multiply(factor, DISTURBANCE_Q), rtol=1e-15)
+        if preset.disturbance_dofs:       # the disturbance as Gauss-Markov states: variance factor x sigma^2
+            assert preset.process_noise == (0.0,) * 6
+            np.testing.assert_allclose(np.square(preset.disturbance_std), np.multiply(factor, np.square(DISTURBANCE_STD)),
+                                       rtol=1e-15)
+        else:
+            np.testing.assert_allclose(preset.process_noise, np.multiply(factor, DISTURBANCE_Q), rtol=1e-15)
         assert preset.thrust_uncertainty == pytest.approx(0.2 * thrust if thrust else 0.0)
         if preset.name not in TUNED_PRESETS:
             assert factor == 1.0, preset.name       # the derived Q, untuned (adaptive_noise.py says why)
