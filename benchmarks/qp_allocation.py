@@ -1,15 +1,15 @@
-"""Solve time of the QP allocation (fmus/controller/qp_allocation.py), warm-started, against a cold start and the kernel's pairs allocation.
+"""Solve time of the QP allocation (fmus/controller/qp_allocation.py), against a fresh allocator per call and the kernel's pairs allocation.
 
     python -m benchmarks.qp_allocation [--steps 20000] [--json FILE] [--markdown FILE]
 
 Two demand sequences at the controller's 100 Hz: ``smooth`` (each DOF a sum of two
-sines near its capacity: what a controller asks for from step to step, so the warm
-start has a near solution) and ``random`` (independent normal demands: a warm start
-from an unrelated point, the worst case); the table gives the share of each beyond
-the motors.  Timed per call, in this interpreter: ``QpAllocator.commands``
-(OSQP's update of q, the solve and the command, the cost a controller step pays),
-and OSQP's own solve time (``info.solve_time``); a cold start is a fresh solver per
-call (set up, then solved), and the pairs allocation is the compiled kernel's mode 3.
+sines near its capacity: what a controller asks for from step to step) and ``random``
+(independent normal demands, more of them beyond the motors: more active bounds); the
+table gives the share of each beyond the motors.  Timed per call, in this interpreter:
+``QpAllocator.commands`` (the linear term, DAQP's set-up and solve, the command: the
+cost a controller step pays), and DAQP's own solve time and iterations (its ``info``);
+a fresh allocator per call (its Hessian formed, then solved), and the pairs allocation,
+the compiled kernel's mode 3.
 One healthy run, and one with a heave motor dead (the box [0, 0]).  The figures are
 microseconds per call: median and 99th percentile; the machine is shared, so the
 ratios measured in one run say more than the absolute figures.
@@ -61,8 +61,8 @@ def _percentiles(samples: list[float]) -> dict:
 
 
 def time_sequence(tau: np.ndarray, effectiveness=None) -> dict:
-    """Per-call times of the warm-started QP (whole call and OSQP's solve), of a cold
-    start on a tenth of the sequence, and of the pairs kernel."""
+    """Per-call times of the QP (whole call and DAQP's solve), of a fresh allocator per
+    call on a tenth of the sequence, and of the pairs kernel."""
     qp = QpAllocator(B, T)
     if effectiveness is not None:
         qp.set_effectiveness(effectiveness)
@@ -71,8 +71,8 @@ def time_sequence(tau: np.ndarray, effectiveness=None) -> dict:
         start = time.perf_counter()
         qp.commands(row)
         calls.append(time.perf_counter() - start)
-        solves.append(qp.last_info.solve_time)
-        iterations.append(qp.last_info.iter)
+        solves.append(qp.last_info["solve_time"])
+        iterations.append(qp.last_info["iterations"])
     cold = []
     for row in tau[:: 10]:
         start = time.perf_counter()
@@ -86,34 +86,34 @@ def time_sequence(tau: np.ndarray, effectiveness=None) -> dict:
         start = time.perf_counter()
         allocate(row, B_INVERSE, T, PAIRS)
         pairs.append(time.perf_counter() - start)
-    result = {"warm_call": _percentiles(calls), "cold_setup_and_call": _percentiles(cold),
+    result = {"call": _percentiles(calls), "fresh_allocator_call": _percentiles(cold),
               "pairs_kernel_call": _percentiles(pairs), "beyond_the_motors": round(beyond_the_motors(tau), 3)}
-    result["warm_osqp_solve"] = _percentiles(solves)
-    result["osqp_iterations_median"] = float(np.median(iterations))
-    result["osqp_iterations_max"] = int(np.max(iterations))
+    result["daqp_solve"] = _percentiles(solves)
+    result["daqp_iterations_median"] = float(np.median(iterations))
+    result["daqp_iterations_max"] = int(np.max(iterations))
     return result
 
 
 def markdown(results: dict, command: str) -> str:
     lines = ["# QP allocation: solve time", "", "Measured by", "", f"    {command}", "",
              "(`benchmarks/qp_allocation.py`; its docstring says what is timed).  Targets: median at most",
-             "200 us and 99th percentile at most 1 ms for the warm-started call.  The machine was shared",
+             "200 us and 99th percentile at most 1 ms for the call.  The machine was shared",
              f"(2 cores; load average {results['machine']['load_average_1_5_15_min'][0]:.1f} at the start),",
              "so the ratios in one row say more than the absolute figures.", "",
-             "| sequence | motors | beyond the motors | warm call: median / p99 us | OSQP solve: median / p99 us "
-             "| OSQP iterations: median / max | cold start: median / p99 us | pairs kernel: median / p99 us |",
+             "| sequence | motors | beyond the motors | call: median / p99 us | DAQP solve: median / p99 us "
+             "| DAQP iterations: median / max | fresh allocator: median / p99 us | pairs kernel: median / p99 us |",
              "|---|---|---|---|---|---|---|---|"]
     for key, r in results["runs"].items():
         sequence, motors = key.split(" / ")
-        solve = r["warm_osqp_solve"]
+        solve = r["daqp_solve"]
         lines.append(f"| {sequence} | {motors} | {r['beyond_the_motors']:.0%} | "
-                     f"{r['warm_call']['median_us']} / {r['warm_call']['p99_us']} | "
-                     f"{solve['median_us']} / {solve['p99_us']} | {r['osqp_iterations_median']:g} / {r['osqp_iterations_max']} | "
-                     f"{r['cold_setup_and_call']['median_us']} / {r['cold_setup_and_call']['p99_us']} | "
+                     f"{r['call']['median_us']} / {r['call']['p99_us']} | "
+                     f"{solve['median_us']} / {solve['p99_us']} | {r['daqp_iterations_median']:g} / {r['daqp_iterations_max']} | "
+                     f"{r['fresh_allocator_call']['median_us']} / {r['fresh_allocator_call']['p99_us']} | "
                      f"{r['pairs_kernel_call']['median_us']} / {r['pairs_kernel_call']['p99_us']} |")
     m = results["machine"]
     lines += ["", f"Machine: {m['cpu_model']}, {m['logical_cores']} logical cores, Python {m['python']}, "
-                  f"numpy {m['numpy']}, osqp {results['osqp']}.", ""]
+                  f"numpy {m['numpy']}, daqp {results['daqp']}.", ""]
     return "\n".join(lines)
 
 
@@ -124,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--markdown", default=None)
     args = parser.parse_args(argv)
     from importlib import metadata
-    results = {"machine": describe(), "osqp": metadata.version("osqp"), "steps": args.steps, "runs": {}}
+    results = {"machine": describe(), "daqp": metadata.version("daqp"), "steps": args.steps, "runs": {}}
     for kind in ("smooth", "random"):
         tau = demands(kind, args.steps)
         results["runs"][f"{kind} / six healthy"] = time_sequence(tau)

@@ -59,9 +59,9 @@ translation while it turns (ITAE 601 against 567 m s^2 with the EKF, 93
 against 66 with truth feedback on the Jacobi master;
 results/robustness/smc_tuning_saturation/).  No mode makes a motor exceed the limit.  The
 computation of modes 0-3 is the kernel's ``allocate`` (sliding_law_kernel.py), which
-the SMC's kernel calls directly; ``qp`` keeps a solver between steps (warm-started), so
-it is an :class:`Allocator` object held by each law, run on the kernel's unsaturated
-B^-1 tau.
+the SMC's kernel calls directly; ``qp`` keeps its problem's Hessian and the motors'
+effectiveness between steps, so it is an :class:`Allocator` object held by each law, run
+on the kernel's unsaturated B^-1 tau.
 """
 from __future__ import annotations
 
@@ -114,8 +114,8 @@ def allocate(tau: np.ndarray, allocation_inverse: np.ndarray, thrust_max: float,
 
 
 class Allocator:
-    """The allocation of one law in one mode: the kernel's for modes 0-3, a warm-started
-    QpAllocator for ``qp`` (set up here, once)."""
+    """The allocation of one law in one mode: the kernel's for modes 0-3, a QpAllocator
+    for ``qp`` (set up here, once)."""
 
     def __init__(self, allocation_inverse: np.ndarray, thrust_max: float, mode: int = DEFAULT_MODE,
                  weights=PRIORITY_WEIGHTS) -> None:

@@ -1,4 +1,4 @@
-"""Weighted least-squares control allocation as a box-constrained QP, solved by OSQP.
+"""Weighted least-squares control allocation as a box-constrained QP, solved by DAQP.
 
 The demanded wrench tau (eq 13) is given to the six motors by
 
@@ -40,10 +40,17 @@ moment it brings is left to the restoring moment; with the surge pair saturated
 by a demand for more X and N than it has, N is met to 0.1 N.m before X gets
 what is left (tests/unit/test_qp_allocation.py checks the order).
 
-The problem's Hessian depends on B, the weights and rho only, so OSQP factors it
-once (:class:`QpAllocator` sets the solver up in its constructor); each call
-updates the linear term (from tau) and the bounds (from e) and warm-starts from
-the previous solution.  The solve time is in results/benchmarks/qp_allocation.md.
+The problem's Hessian depends on B, the weights and rho only, so it is formed once
+(:class:`QpAllocator`); each call forms the linear term from tau and the bounds
+from e.  DAQP (Arnstrom, Bemporad and Axehill, "A dual active-set solver for
+embedded quadratic programming using recursive LDL' updates", IEEE TAC 67(8),
+2022) is an active-set method: it ends at the exact minimiser (to round-off), so
+the forces depend on tau and e alone, not on the calls before, and every host of
+the FMU computes the same forces.  (OSQP, an ADMM method, stops at a tolerance
+from a warm start and an adapted step size that carry over between calls; on
+random demands its forces were up to 14 N from the minimiser and differed with
+the call history, which made two FMI hosts disagree by 45 N within 6 s.)  The
+solve time is in results/benchmarks/qp_allocation.md.
 """
 from __future__ import annotations
 
@@ -57,29 +64,25 @@ PRIORITY_WEIGHTS = (1.0, 1.0, 1000.0, 10.0, 10.0, 1000.0)
 #: Regularisation rho of the motor forces, dimensionless (forces in units of T): makes
 #: the QP strictly convex when a dead motor leaves B's columns short of a basis.
 REGULARISATION = 1e-6
-#: OSQP's tolerances, absolute and relative, on the scaled problem (forces in units of T).
-#: Polishing is off: at this tolerance it changes the forces by less than 1e-4 N, and
-#: OSQP 1.1 prints a line at every solve where it finds nothing to polish.
-TOLERANCE = 1e-7
+#: DAQP's exit flags that carry a minimiser: 1 optimal, 2 optimal with soft constraints.
+SOLVED = (1, 2)
 
 
-def _osqp():
-    """The osqp module, imported where the QP allocation is used (only that mode needs it)."""
+def _daqp():
+    """The daqp module, imported where the QP allocation is used (only that mode needs it)."""
     try:
-        import osqp
-    except ImportError as error:                  # pragma: no cover - osqp is a dependency
-        raise ImportError("the QP allocation needs the package osqp (pip install osqp)") from error
-    return osqp
+        import daqp
+    except ImportError as error:                  # pragma: no cover - daqp is a dependency
+        raise ImportError("the QP allocation needs the package daqp (pip install daqp)") from error
+    return daqp
 
 
 class QpAllocator:
-    """The allocation QP of one vehicle, set up once and warm-started at every call."""
+    """The allocation QP of one vehicle: its Hessian formed once, solved exactly at every call."""
 
     def __init__(self, allocation: np.ndarray, thrust_max: float,
                  weights: Sequence[float] = PRIORITY_WEIGHTS,
                  regularisation: float = REGULARISATION) -> None:
-        from scipy import sparse           # osqp's own dependency: its matrices are scipy's CSC
-
         b = np.asarray(allocation, float)
         motors = b.shape[1]
         self.thrust_max = float(thrust_max)
@@ -89,14 +92,11 @@ class QpAllocator:
         self._row_scale = np.asarray(weights, float) / capacity                 # w_i / c_i, 1/N
         weighted = self._row_scale[:, None] * b * self.thrust_max                # D B T
         self._demand_to_linear = -2.0 * weighted.T * self._row_scale             # tau -> q
-        hessian = 2.0 * (weighted.T @ weighted) + 2.0 * regularisation * np.eye(motors)
+        self._hessian = 2.0 * (weighted.T @ weighted) + 2.0 * regularisation * np.eye(motors)
+        self._no_rows = np.zeros((0, motors))     # simple bounds only: DAQP's first n bounds
+        self._sense = np.zeros(motors, dtype=np.int32)
+        self._solve = _daqp().solve
         self.effectiveness = np.ones(motors)
-        self._solver = _osqp().OSQP()
-        self._solver.setup(P=sparse.csc_matrix(np.triu(hessian)), q=np.zeros(motors),
-                           A=sparse.identity(motors, format="csc"),
-                           l=-self.effectiveness, u=self.effectiveness.copy(),
-                           verbose=False, warm_starting=True, polishing=False,
-                           eps_abs=TOLERANCE, eps_rel=TOLERANCE, max_iter=4000)
         self.last_status = ""
         self.last_info = None
 
@@ -104,18 +104,17 @@ class QpAllocator:
         """The (estimated) effectiveness e_j of each motor, each clipped into [0, 1]:
         the box of the next solve is +-e_j T."""
         self.effectiveness = np.clip(np.asarray(effectiveness, float), 0.0, 1.0)
-        self._solver.update(l=-self.effectiveness, u=self.effectiveness.copy())
 
     def delivered(self, tau: np.ndarray) -> np.ndarray:
         """The forces u (N) the motors deliver for the demanded wrench ``tau`` (N, N.m)."""
-        self._solver.update(q=self._demand_to_linear @ np.asarray(tau, float))
-        result = self._solver.solve(raise_error=False)
-        self.last_info = result.info         # status, iterations, solve time (the benchmark reads them)
-        self.last_status = result.info.status
-        if result.x is None or not np.all(np.isfinite(result.x)) or self.last_status not in (
-                "solved", "solved inaccurate", "maximum iterations reached"):
-            raise ArithmeticError(f"QP allocation failed: OSQP status {result.info.status!r}")
-        x = np.minimum(np.maximum(result.x, -self.effectiveness), self.effectiveness)   # the solver's residue
+        x, _, flag, info = self._solve(self._hessian, self._demand_to_linear @ np.asarray(tau, float),
+                                       self._no_rows, self.effectiveness.copy(), -self.effectiveness,
+                                       self._sense.copy())
+        self.last_info = info                # iterations, solve time (the benchmark reads them)
+        self.last_status = "solved" if flag in SOLVED else f"exit flag {flag}"
+        if flag not in SOLVED or not np.all(np.isfinite(x)):
+            raise ArithmeticError(f"QP allocation failed: DAQP exit flag {flag}")
+        x = np.minimum(np.maximum(x, -self.effectiveness), self.effectiveness)   # the solver's round-off
         return self.thrust_max * x
 
     def commands(self, tau: np.ndarray) -> np.ndarray:

@@ -21,13 +21,7 @@ from subjugator.external.ssp_tools import agreement, jacobi_run
 from subjugator.paths import SYSTEMS_DIRECTORY
 from subjugator.ssp.package import open_system, write_ssp_package
 
-#: Shipped systems not compared, and why.  realistic_fdi (the QP allocation fed by the
-#: thruster monitor) does not agree with Ecos, and not reproducibly: in three runs its
-#: position differed by 2.5e-4 m and 1.1e-3 m after 5 s, and once a thrust by 39 N, from
-#: 0.12 s on with identical inputs, with and without the QP's warm start.  The cause is not
-#: found; the session note records it as an open defect.
-NOT_COMPARED = {"realistic_fdi"}
-SHIPPED = sorted(p for p in SYSTEMS_DIRECTORY.glob("*.ssd") if p.stem not in NOT_COMPARED)
+SHIPPED = sorted(SYSTEMS_DIRECTORY.glob("*.ssd"))
 STOP_TIME = 5.0            # s: 500 communication steps of each system
 TOLERANCE = 1e-6           # m in position, and each output in its SI unit
 POSITION = ("plant.x", "plant.y", "plant.z")

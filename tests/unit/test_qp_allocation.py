@@ -102,9 +102,22 @@ def test_the_laws_take_the_qp_as_their_allocation() -> None:
     assert np.all(np.abs(forces) <= T)
 
 
-def test_the_allocator_sets_up_the_solver_once() -> None:
-    allocator = Allocator(np.linalg.inv(B), T, QP)
-    solver = allocator.qp._solver
-    for tau in (np.ones(6), 2.0 * np.ones(6)):
-        allocator(tau)
-    assert allocator.qp._solver is solver
+def test_the_forces_depend_on_the_demand_alone_not_on_the_calls_before() -> None:
+    """An exact minimiser: the same demand gives the same forces to the bit whatever the
+    allocator solved before (so every FMI host of the controller computes the same forces),
+    and they satisfy the QP's optimality conditions (a free force's gradient is 0, a force
+    at a bound is pushed outward)."""
+    rng = np.random.default_rng(11)
+    demands = rng.normal(0.0, 120.0, (300, 6))
+    fresh = QpAllocator(B, T)
+    used = QpAllocator(B, T)
+    for tau in rng.normal(0.0, 200.0, (50, 6)):
+        used.delivered(tau)
+    for tau in demands:
+        a, b = fresh.delivered(tau), used.delivered(tau)
+        assert np.array_equal(a, b)
+        x = a / T
+        gradient = fresh._hessian @ x + fresh._demand_to_linear @ tau
+        free = np.abs(x) < 1.0 - 1e-9
+        assert np.all(np.abs(gradient[free]) < 1e-7)
+        assert np.all(gradient[~free] * np.sign(x[~free]) <= 1e-7)
