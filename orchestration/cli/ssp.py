@@ -45,6 +45,9 @@ def command_ssp_tools(args: argparse.Namespace) -> int:
 
 def verdict_line(outcome: dict) -> str:
     """One tool's verdict: ok or differs with the largest difference, its signal and time."""
+    if outcome["status"] == "incomplete":
+        return (f"incomplete, no verdict: {outcome['error']} (largest difference "
+                f"{outcome['worst_max_abs_difference']:.3g} in {outcome['worst_signal']})")
     if outcome["status"] not in ("ok", "differs"):
         return f"{outcome['status']} {outcome.get('error', '')}".rstrip()
     return (f"{outcome['status']}: largest difference {outcome['worst_max_abs_difference']:.3g} "

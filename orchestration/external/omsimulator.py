@@ -58,4 +58,13 @@ def run_omsimulator(ssp: Path, out: Path, stop_time: float, step: float, ours: I
     (out / "omsimulator.log").write_text(done.stdout + done.stderr, encoding="utf-8")
     if done.returncode or not result.is_file():
         raise RuntimeError(f"OMSimulator exited with {done.returncode}: {(done.stderr or done.stdout).strip()[-400:]}")
-    return read_omsimulator_csv(result, ours)
+    run = read_omsimulator_csv(result, ours)
+    run.notices = tool_errors(done.stdout + done.stderr)
+    return run
+
+
+def tool_errors(log: str) -> list[str]:
+    """The lines OMSimulator marks ``error:`` though it ran on: each is part of the system
+    it did not take (a parameter binding of a type it cannot import, ssv:String in the
+    commit measured here), so its run is not of the system as specified."""
+    return [line.strip() for line in log.splitlines() if line.lstrip().lower().startswith("error:")]

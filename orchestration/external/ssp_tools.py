@@ -114,7 +114,15 @@ def compare_tools(ssp: Path, out: Path, stop_time: float, tolerance: float = DEF
             continue
         try:
             stage(name)
-            report["tools"][name] = agreement(ours, run(), start, step, steps, angles, tolerance)
+            theirs = run()
+            outcome = agreement(ours, theirs, start, step, steps, angles, tolerance)
+            if theirs.notices:           # the tool ran without part of the system: no verdict on ours
+                outcome["verdict_of_the_difference"] = outcome["status"]
+                outcome["status"] = "incomplete"
+                outcome["error"] = (f"{name} reported {len(theirs.notices)} error(s) and ran on: "
+                                    f"{theirs.notices[0]}")
+                outcome["tool_errors"] = theirs.notices
+            report["tools"][name] = outcome
         except (RuntimeError, OSError, ValueError, subprocess.TimeoutExpired) as error:
             report["tools"][name] = {"status": "failed", "error": str(error)}
     write_json(report, out / "agreement.json")

@@ -86,3 +86,18 @@ def test_an_ecos_row_with_an_unquoted_string_of_commas_is_read(tmp_path: Path) -
     run = read_ecos_csv(path)
     assert run.columns == ["time", "plant.x", "plant.count_gyro"]
     assert run.data.tolist() == [[0.0, 0.0, 0.0], [0.01, 0.00125, 1.0]]
+
+
+def test_omsimulators_error_lines_mark_its_run_incomplete() -> None:
+    """OMSimulator ran on after refusing an ssv:String binding (the mission): the lines it
+    marks error: are kept, its warnings and info are not, and the verdict says no verdict."""
+    from subjugator.cli.ssp import verdict_line
+    from subjugator.external.omsimulator import tool_errors
+    log = ("warning: could not load the ssd schema file\n"
+           "error:   [importStartValuesHelper] Failed to import ssv:Parameter:Unknown ParameterBinding-type\n"
+           "info:    Result file: r.csv\n")
+    errors = tool_errors(log)
+    assert errors == ["error:   [importStartValuesHelper] Failed to import ssv:Parameter:Unknown ParameterBinding-type"]
+    line = verdict_line({"status": "incomplete", "error": f"omsimulator reported 1 error(s) and ran on: {errors[0]}",
+                         "worst_max_abs_difference": 29.2, "worst_signal": "controller.f_zF"})
+    assert line.startswith("incomplete, no verdict: omsimulator reported 1 error(s)") and "29.2" in line
