@@ -17,7 +17,9 @@ FmuInstance's.  What differs (FMI 3.0, sections 4.2 and 5.1-5.2 of the standard)
   continues from there (after event mode, if used) until it reaches the point, its
   inputs held, so that the other units see one communication step as before;
 * periodic input clocks (``intervalVariability`` constant or fixed): they tick at
-  shift + k * interval, which must be communication points.  A fixed clock's interval
+  t_start + shift + k * interval (FMI 3.0, section 2.2.9, "Periodic Clock": the first
+  activation t_0 = t_start + T_shift, then t_i = t_(i-1) + T_interval), which must be
+  communication points.  A fixed clock's interval
   and shift may follow the parameters: they are read with fmi3GetIntervalDecimal and
   fmi3GetShiftDecimal in initialization mode, once the parameters are set;
 * clocked outputs are got at their clock's ticks and held, and once in the event mode
@@ -25,6 +27,7 @@ FmuInstance's.  What differs (FMI 3.0, sections 4.2 and 5.1-5.2 of the standard)
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -85,7 +88,9 @@ DEFAULT_FMI3 = Fmi3Options()
 
 @dataclass(frozen=True)
 class PeriodicClock:
-    """An input clock that ticks at shift + k * interval (s)."""
+    """An input clock that ticks at start + shift + k * interval (s), k = 0, 1, ...: the
+    shift is the delay of the first tick after the start time (FMI 3.0, section 2.2.9,
+    "Periodic Clock")."""
 
     name: str
     reference: int
@@ -93,14 +98,20 @@ class PeriodicClock:
     shift: float
     #: Whether interval and shift are read from the FMU in initialization mode.
     fixed: bool = False
+    #: The start time of the run (s), which the shift counts from.
+    start: float = 0.0
+
+    def tick(self, k: int) -> float:
+        """The instant of tick k (the first is k = 0)."""
+        return self.start + self.shift + k * self.interval
 
     def ticks_at(self, t: float) -> bool:
-        k = round((t - self.shift) / self.interval)
-        return k >= 0 and close(t, self.shift + k * self.interval)
+        k = round((t - self.start - self.shift) / self.interval)
+        return k >= 0 and close(t, self.tick(k))
 
     def next_tick_after(self, t: float) -> float:
-        k = max(0, math.floor((t - self.shift) / self.interval + TIME_TOLERANCE) + 1)
-        return self.shift + k * self.interval
+        k = max(0, math.floor((t - self.start - self.shift) / self.interval + TIME_TOLERANCE) + 1)
+        return self.tick(k)
 
 
 class Fmu3Instance(FmuInstance):
@@ -167,7 +178,7 @@ class Fmu3Instance(FmuInstance):
                 raise CoSimulationError(self.name, "fmi3GetIntervalDecimal", self.time, "refused",
                                         [f"input clock {clock.name}: interval {interval!r} s and shift {shift!r} s; "
                                          f"the master ticks a clock of positive interval and shift at least 0"])
-        self.clocks = [PeriodicClock(c.name, c.reference, *read[c.name], fixed=True) if c.fixed else c
+        self.clocks = [dataclasses.replace(c, interval=read[c.name][0], shift=read[c.name][1]) if c.fixed else c
                        for c in self.clocks]
 
     # ----------------------------------------------------------------- lifecycle
@@ -190,6 +201,7 @@ class Fmu3Instance(FmuInstance):
 
     def enter_initialization(self, start_time: float, stop_time: float) -> None:
         self.time = start_time
+        self.clocks = [dataclasses.replace(c, start=start_time) for c in self.clocks]
         self.call("fmi3EnterInitializationMode", self.slave.enterInitializationMode,
                   startTime=start_time, stopTime=stop_time)
 
@@ -256,8 +268,8 @@ class Fmu3Instance(FmuInstance):
             if tick < end and not close(tick, end):
                 raise ExperimentError(f"component {self.name!r}: input clock {clock.name} ticks at {tick:.9g} s, "
                                       f"inside the communication step from {t:.9g} s to {end:.9g} s: its interval "
-                                      f"{clock.interval:g} s and shift {clock.shift:g} s must fall on "
-                                      f"communication points")
+                                      f"{clock.interval:g} s and shift {clock.shift:g} s from the start time "
+                                      f"{clock.start:g} s must fall on communication points")
         now = t
         while True:
             event, terminate, early, last = self.call("fmi3DoStep", self.slave.doStep, now, end - now)

@@ -259,5 +259,5 @@ def test_a_clock_between_communication_points_is_refused_in_one_line(reference_f
     result = CoSimulation(sampled_system(reference_fmus, clocked_sampler, tmp_path, 0.2)).run()
     assert str(result.error) == ("component 'sensor': input clock sample ticks at 0.5 s, inside the "
                                  "communication step from 0.4 s to 0.6 s: its interval 0.5 s and shift 0 s "
-                                 "must fall on communication points")
+                                 "from the start time 0 s must fall on communication points")
     assert result.reached_time == pytest.approx(0.4)

@@ -4,6 +4,7 @@ the dvl system in place of their sampled-and-held FMI 2.0 forms.  The run is the
 each form samples the same inputs at the same instants with the same random draws."""
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -19,8 +20,10 @@ CLOCKED = {"dvl": ("SubjugatorDVL.fmu", "dvl_clock", 0.2), "depth": ("Subjugator
 
 
 def run(replacements: dict[str, Path] | None = None, fmi3: Fmi3Options = Fmi3Options(),
-        parameters: dict[str, object] | None = None) -> tuple[CoSimulation, object]:
-    simulation = CoSimulation(load_system("dvl"), replacements=replacements, stop_time=STOP_TIME, fmi3=fmi3,
+        parameters: dict[str, object] | None = None, start_time: float = 0.0,
+        stop_time: float = STOP_TIME) -> tuple[CoSimulation, object]:
+    system = dataclasses.replace(load_system("dvl"), start_time=start_time)
+    simulation = CoSimulation(system, replacements=replacements, stop_time=stop_time, fmi3=fmi3,
                               parameters=parameters)
     return simulation, simulation.run()
 
@@ -64,6 +67,25 @@ def test_the_dvl_system_with_clocked_sensors_runs_as_the_sampled_and_held_one(fm
             [clocked.column(f"{name}.{output}") for output in unit.output_names]), axis=0) != 0, axis=1)) + 1
         phase = times[changed] / period
         assert changed.size > 0 and np.allclose(phase, np.round(phase), atol=1e-9), name
+
+
+def test_the_clocks_tick_from_the_start_time(fmu3_directory) -> None:
+    """A run that starts at 0.05 s, off both sensors' period grids: each clock's first tick
+    is its shift (one period) after the start time (FMI 3.0, t_0 = t_start + T_shift), where
+    the sampled-and-held forms sample too, so the runs are again equal to the bit."""
+    start, stop = 0.05, 4.05
+    _, held = run(start_time=start, stop_time=stop)
+    simulation, clocked = run(clocked_forms(fmu3_directory), start_time=start, stop_time=stop)
+    assert held.ok and clocked.ok, (held.error, clocked.error)
+    assert np.array_equal(clocked.data, held.data)
+    times = clocked.column("time")
+    for name, (_, _, period) in CLOCKED.items():
+        assert simulation.units[name].ticks == round((stop - start) / period), name
+        stamps = clocked.column(f"{name}.{name}_time")
+        changed = np.flatnonzero(np.diff(stamps) != 0) + 1
+        phase = (times[changed] - start) / period
+        assert changed.size > 0 and np.allclose(phase, np.round(phase), atol=1e-9), name
+        assert np.allclose(stamps[changed], times[changed]), name
 
 
 @pytest.mark.parametrize("name", sorted(CLOCKED))
