@@ -9,7 +9,9 @@ the angles' is constant; and with probability ``outlier_rate`` a fix is a multip
 return: a reflected path, longer by U(0, ``outlier_range_max``) m and arriving from
 another direction (angles off by N(0, ``outlier_angle_std``)).  Defaults: 1 Hz, 1 s
 latency, 0.1 m + 0.5 % of range, 0.5 deg (a compact USBL such as the Blueprint
-SeaTrac X150: range 0.1 m, bearing 0.1-1 deg), 5 % outliers up to 5 m.
+SeaTrac X150: range 0.1 m, bearing 0.1-1 deg), 5 % outliers up to 5 m.  Its FMI 3.0
+form publishes at the ticks of a clock (fmus/sensor/clocked_sensor_fmu.py), ``latency``
+after each ping.
 
 LBL: ranges to three or four seabed beacons at stated positions, from the two-way travel
 time at an assumed sound speed: a sound-speed error e = c_true / c_assumed - 1 scales
@@ -23,11 +25,11 @@ import numpy as np
 from ..common.fmi_slave import ModelError
 from ..common.sensor_models import (BEACON_COUNT, BEACONS, TRANSCEIVER, slant_ranges, usbl_measurement,
                                     usbl_noise_std)
+from .clocked_sensor_fmu import ClockedSensorFmu
 from .sensor_fmu import SensorFmu
 
 
-
-class SubjugatorUSBL(SensorFmu):
+class SubjugatorUSBL(ClockedSensorFmu):
     """USBL: true position in; range, bearing, elevation, ping instant and counter out."""
 
     component = "usbl"

@@ -122,14 +122,19 @@ class SensorFmu(SubjugatorSlave):
         self.now, self.last_step_size = end, step_size
         if self.walk > 0.0:
             self.bias = self.bias + math.sqrt(self.walk * step_size) * self.random.standard_normal(self.bias.size)
-        if self.samples_in_step():
-            if self.clock.due(end, step_size):
-                self.sample(end)
+        if self.samples_in_step() and self.clock.due(end, step_size):
+            self.sample(end)
+        if self.releases_in_step():
             self.release(end, step_size)
 
     def samples_in_step(self) -> bool:
         """Whether the step finds the samples due (sampled and held); a sensor whose host
-        ticks its clock samples at the ticks instead (clocked_sensor_fmu.py)."""
+        ticks its clock may sample at the ticks instead (clocked_sensor_fmu.py)."""
+        return True
+
+    def releases_in_step(self) -> bool:
+        """Whether the step publishes the samples whose latency has passed; a sensor whose
+        host ticks its clock publishes at the ticks instead (clocked_sensor_fmu.py)."""
         return True
 
     def sample(self, time: float) -> None:
