@@ -19,6 +19,9 @@ Absolute position fixes (USBL, LBL, GPS: fmus/estimator/aiding_ports_fmu.py) are
 their counter changes, at their stamped instant (fmus/estimator/delayed_fusion.py:
 stored states and re-propagation), each gated by its NIS; the fused and gated counts
 are outputs.
+
+Its FMI 3.0 form runs the measurement update of a step that fuses a DVL ping in event
+mode, at a tick of its DVL update clock (fmus/estimator/dvl_update_clock_fmu.py).
 """
 from __future__ import annotations
 
@@ -35,6 +38,7 @@ from ..common.measurement import SENSOR_GROUPS
 from .adaptive_kalman import AUGMENTED_MEANINGS, AUGMENTED_UNITS, PRESETS, ROW_GROUP, AdaptiveEKF, adaptive_flow_kernel
 from .aiding_ports_fmu import AidingPorts
 from .delayed_fusion import DelayedFusion
+from .dvl_update_clock_fmu import DvlUpdateClock
 from .estimator_fmu import EstimatorFmu
 from .position_aiding import AidingCounts, Fix
 
@@ -49,7 +53,7 @@ PAIRS = tuple((i, j) for i in range(12) for j in range(i + 1, 12))
 ROW_GROUPS = np.array(ROW_GROUP, dtype=np.int64)
 
 
-class SubjugatorAdaptiveEKF(EstimatorFmu):
+class SubjugatorAdaptiveEKF(DvlUpdateClock, EstimatorFmu):
     """Adaptive EKF: sensors, DVL, counters and motor forces in; estimate, P, augmented
     states with their sigmas, and the NIS out."""
 
@@ -115,6 +119,7 @@ class SubjugatorAdaptiveEKF(EstimatorFmu):
         self._valid = ports.dvl_valid.start
         self._nis_dim = self.nis_dim_output.start
         self._aiding_counts = slice(self.aiding.counts.start, self.aiding.counts.stop)
+        self.declare_update_clock()
 
     def build_filter(self) -> AdaptiveEKF:
         if self.preset >= len(PRESETS):
@@ -135,12 +140,47 @@ class SubjugatorAdaptiveEKF(EstimatorFmu):
         self.aiding_model = self.aiding.model()
         self.aiding_seen = self.aiding.counts.get().tolist()
         self.aiding_counts = AidingCounts()
-        #: The filter's rows to fuse (AdaptiveEKF.rows) for each step's key (see step): a few recur.
+        #: The filter's rows to fuse (AdaptiveEKF.rows), and whether they hold the DVL's, for
+        #: each step's key (see _new_rows): a few recur.
         self._fuse: dict[tuple, tuple] = {}
+        self.setup_update_clock()
         super().setup()
         self.fusion = DelayedFusion(self.filter, self.aiding.horizon.get_floats()[0])
 
     def step(self, current_time: float, step_size: float) -> None:
+        self.check_no_update_pending(current_time)
+        rows, dvl = self._new_rows()
+        inputs = self.ports.inputs.get()
+        end = current_time + step_size
+        if self.clocked and self.update_ticks_at(end):
+            # the update runs in event mode at the tick (tick), of this step's inputs
+            measurement = inputs[:self._forces_at].copy()
+            self.fusion.predict(end, inputs[self._forces_at:], measurement, step_size)
+            self._pending = (measurement, rows, self._integer[self._aiding_counts], current_time, step_size)
+            return
+        if dvl and self.clocked:
+            self.refuse_ping_off_the_clock(end)
+        self.fusion.step(end, inputs[self._forces_at:], inputs[:self._forces_at], rows, step_size)
+        self._after_update(self._integer[self._aiding_counts], current_time, step_size)
+
+    def tick(self) -> None:
+        """At a tick of the DVL update clock (event mode): the update of the step that ended
+        here, then its position fixes and the outputs."""
+        if self._pending is None:
+            return
+        measurement, rows, counts, current_time, step_size = self._pending
+        self._pending = None
+        self.fusion.correct(measurement, rows)
+        self._after_update(counts, current_time, step_size)
+
+    def _after_update(self, counts: list[int], current_time: float, step_size: float) -> None:
+        """After a step's update: the new position fixes (``counts`` their counters), the outputs."""
+        if counts != self.aiding_seen:
+            self._fuse_aiding(counts, current_time, step_size)
+        self.publish()
+
+    def _new_rows(self) -> tuple[tuple, bool]:
+        """The rows of the step's new samples (AdaptiveEKF.rows), and whether the DVL's are among them."""
         integers = self._integer
         counts = integers[self._counts]
         # A group's sample is new when its count changed since the last step, or at every
@@ -149,20 +189,14 @@ class SubjugatorAdaptiveEKF(EstimatorFmu):
         key = (tuple(map(ne, counts, self.seen)), integers[self._valid] == 1,
                -1 in counts and tuple(c < 0 for c in counts))
         self.seen = counts
-        rows = self._fuse.get(key)
-        if rows is None:
+        entry = self._fuse.get(key)
+        if entry is None:
             changed, valid, negative = key
             new = np.array(changed) | np.array(negative or [False] * len(changed))
             new[-1] &= valid
             new &= self.enabled
-            rows = self._fuse[key] = self.filter.rows(new.take(ROW_GROUPS))
-        inputs = self.ports.inputs.get()
-        self.fusion.step(current_time + step_size, inputs[self._forces_at:], inputs[:self._forces_at], rows,
-                         step_size)
-        counts = integers[self._aiding_counts]
-        if counts != self.aiding_seen:
-            self._fuse_aiding(counts, current_time, step_size)
-        self.publish()
+            entry = self._fuse[key] = (self.filter.rows(new.take(ROW_GROUPS)), bool(new[-1]))
+        return entry
 
     def _fuse_aiding(self, counts: list[int], current_time: float, step_size: float) -> None:
         """The new USBL, LBL and GPS fixes, each fused at its stamp."""

@@ -316,6 +316,29 @@ class AdaptiveEKF:
             raise singular_pitch(error) from None
         self.nis_dim = len(rows[0])
 
+    def predict(self, forces: np.ndarray, h: float) -> None:
+        """The first half of :meth:`step`: predict over the step with the commanded forces
+        (the kernel's ``predict``); :meth:`correct` follows."""
+        try:
+            self.x, self.P, self.thrust, self.sensitivity = adaptive_flow_kernel.predict(
+                self.x, self.P, forces, self.thrust, h, *self._predict_model, self.sensitivity, self.consider_dof)
+        except ArithmeticError as error:
+            raise singular_pitch(error) from None
+
+    def correct(self, measurement: np.ndarray, rows: tuple) -> None:
+        """The second half of :meth:`step`: fuse the ``rows`` of ``measurement`` (the
+        kernel's ``update``, if a row is fused) and publish (``outputs``); the same
+        arithmetic as the kernel's ``step`` after its ``predict``."""
+        picked = rows[0]
+        nis = 0.0
+        if picked.shape[0] > 0:
+            z = np.ascontiguousarray(np.asarray(measurement, dtype=float)[picked])
+            self.x, self.P, nis, self.sensitivity = adaptive_flow_kernel.update(
+                self.x, self.P, z, *rows[1:], self.gain_mask, self.sensitivity)
+        self.nis, self.nis_dim = nis, len(picked)
+        self.outputs = adaptive_flow_kernel.outputs(self.x, self.P, self.sensitivity, self.consider_covariance,
+                                                    self._take, self._present, nis)
+
     def sigma(self) -> np.ndarray:
         return np.sqrt(np.diag(self.reported_covariance()))
 

@@ -69,6 +69,23 @@ class DelayedFusion:
                 self.steps.popleft()
         self.ekf.step(forces, measurement, rows, step_size)
 
+    def predict(self, end_time: float, forces: np.ndarray, measurement: np.ndarray, step_size: float) -> None:
+        """The first half of :meth:`step` (the filter's prediction), stored as a step whose
+        rows :meth:`correct` gives: a step whose update runs in event mode."""
+        if self.horizon > 0.0:
+            self.steps.append(StoredStep(end_time, self._snapshot(), forces.copy(), measurement.copy(), (),
+                                         step_size))
+            while self.steps and self.steps[0].end_time < end_time - self.horizon:
+                self.steps.popleft()
+        self.ekf.predict(forces, step_size)
+
+    def correct(self, measurement: np.ndarray, rows: tuple) -> None:
+        """The second half of :meth:`step`: fuse ``rows`` of the step :meth:`predict` began
+        (a rewind re-runs it whole, with these rows)."""
+        if self.horizon > 0.0 and self.steps:
+            self.steps[-1].rows = rows
+        self.ekf.correct(measurement, rows)
+
     def fuse(self, stamp: float, fix: Callable, current_time: float, step_size: float) -> None:
         """Fuse ``fix`` (a callable that updates the filter) at ``stamp``: now, if the stamp is this
         step's end (or older than the stored steps: then now, the best left); else at the stored

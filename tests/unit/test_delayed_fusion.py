@@ -61,3 +61,32 @@ def test_an_outlier_is_gated_and_counted_once() -> None:
             good = usbl_measurement(np.zeros(3), np.array(TRANSCEIVER))
             fusion.fuse(0.06 + k * 0.001, Fix("usbl", MODEL, good, counts), k * STEP, STEP)
     assert counts.gated["usbl"] == 1 and counts.fused["usbl"] == 2
+
+
+def test_a_step_split_into_predict_and_correct_is_the_step_to_the_bit() -> None:
+    """The FMI 3.0 estimator predicts in a step and corrects in event mode at its DVL
+    update clock's tick (fmus/estimator/dvl_update_clock_fmu.py): split so every fifth step,
+    the filter, its stored steps and a late fix's replay over them are the joint
+    step's to the bit."""
+    forces = np.array([40.0, 35.0, 5.0, 5.0, 10.0, 10.0])
+    measurement = np.linspace(-0.05, 0.05, 11)
+    fix = usbl_measurement(np.array([0.3, 0.1, 0.2]), np.array(TRANSCEIVER))
+    runs = []
+    for split in (False, True):
+        ekf = _filter()
+        fusion = DelayedFusion(ekf, 3.0)
+        every = ekf.rows(np.array([False, True, True, True, True, True, True, True, False, False, False]))
+        with_dvl = ekf.rows(np.ones(11, dtype=bool))
+        for k in range(120):
+            time, rows = (k + 1) * STEP, with_dvl if k % 5 == 4 else every
+            if split and k % 5 == 4:
+                fusion.predict(time, forces, measurement, STEP)
+                fusion.correct(measurement, rows)
+            else:
+                fusion.step(time, forces, measurement, rows, STEP)
+            if k == 99:
+                fusion.fuse(0.5, Fix("usbl", MODEL, fix, AidingCounts()), time - STEP, STEP)
+        runs.append(ekf)
+    joint, split = runs
+    assert np.array_equal(split.x, joint.x) and np.array_equal(split.P, joint.P)
+    assert split.nis_dim == joint.nis_dim and np.array_equal(split.outputs, joint.outputs)
