@@ -38,7 +38,7 @@ from ..common.measurement import SENSOR_GROUPS
 from .adaptive_kalman import AUGMENTED_MEANINGS, AUGMENTED_UNITS, PRESETS, ROW_GROUP, AdaptiveEKF, adaptive_flow_kernel
 from .aiding_ports_fmu import AidingPorts
 from .delayed_fusion import DelayedFusion
-from .dvl_update_clock_fmu import DvlUpdateClock
+from .dvl_update_clock_fmu import DvlUpdateClock, PendingUpdate
 from .estimator_fmu import EstimatorFmu
 from .position_aiding import AidingCounts, Fix
 
@@ -148,7 +148,7 @@ class SubjugatorAdaptiveEKF(DvlUpdateClock, EstimatorFmu):
         self.fusion = DelayedFusion(self.filter, self.aiding.horizon.get_floats()[0])
 
     def step(self, current_time: float, step_size: float) -> None:
-        self.check_no_update_pending(current_time)
+        self.check_no_update_pending()
         rows, dvl = self._new_rows()
         inputs = self.ports.inputs.get()
         end = current_time + step_size
@@ -156,7 +156,8 @@ class SubjugatorAdaptiveEKF(DvlUpdateClock, EstimatorFmu):
             # the update runs in event mode at the tick (tick), of this step's inputs
             measurement = inputs[:self._forces_at].copy()
             self.fusion.predict(end, inputs[self._forces_at:], measurement, step_size)
-            self._pending = (measurement, rows, self._integer[self._aiding_counts], current_time, step_size)
+            self._pending = PendingUpdate(measurement, rows, self._integer[self._aiding_counts], current_time,
+                                          step_size)
             return
         if dvl and self.clocked:
             self.refuse_ping_off_the_clock(end)

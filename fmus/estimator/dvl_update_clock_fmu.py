@@ -25,6 +25,9 @@ FMI 3.0 form fuses in its steps, as the FMI 2.0 form does.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
+
+import numpy as np
 
 from ..common.clocked_slave import ClockedSlave, InputClock
 from ..common.fmi_slave import ModelError
@@ -34,6 +37,17 @@ from ..common.fmi_slave import ModelError
 DVL_PERIOD = DVL_SHIFT = 0.2
 #: How close a step's end is to a tick to be that tick (s, relative to the time; as the master's).
 TICK_TOLERANCE = 1e-9
+
+
+class PendingUpdate(NamedTuple):
+    """The update a step that ends at a tick leaves for event mode: the step's measurement
+    vector, the rows to fuse (AdaptiveEKF.rows), the position fixes' counters, the step."""
+
+    measurement: np.ndarray
+    rows: tuple
+    aiding_counts: list[int]
+    current_time: float
+    step_size: float
 
 
 class DvlUpdateClock(ClockedSlave):
@@ -69,7 +83,7 @@ class DvlUpdateClock(ClockedSlave):
         if self.clocked and not interval > 0.0:
             raise ModelError(f"dvl_update_interval = {interval!r} s: dvl_update_clock ticks every interval, "
                              f"which must be positive")
-        self._pending = None
+        self._pending: PendingUpdate | None = None
 
     def update_ticks_at(self, t: float) -> bool:
         """Whether dvl_update_clock ticks at ``t``: start + shift + k interval, k >= 0."""
@@ -78,10 +92,11 @@ class DvlUpdateClock(ClockedSlave):
         return k >= 0 and math.isclose(t, self.start_time + shift + k * interval, rel_tol=TICK_TOLERANCE,
                                        abs_tol=TICK_TOLERANCE)
 
-    def check_no_update_pending(self, time: float) -> None:
+    def check_no_update_pending(self) -> None:
         """A step may begin only once the previous step's update has run (its tick came)."""
-        if self._pending is not None:
-            raise ModelError(f"dvl_update_clock did not tick at t = {self._pending[-2] + self._pending[-1]:.6g} s "
+        pending = self._pending
+        if pending is not None:
+            raise ModelError(f"dvl_update_clock did not tick at t = {pending.current_time + pending.step_size:.6g} s "
                              f"(interval {self.clock_interval():g} s, shift {self.clock_shift():g} s): a host that "
                              f"runs event mode must tick it there")
 

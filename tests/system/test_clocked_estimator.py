@@ -74,22 +74,30 @@ def test_an_update_clock_off_the_dvl_s_ticks_is_refused_in_one_line(fmu3_directo
     assert "dvl_update_clock" in text and "dvl_update_shift" in text and "t = 0.2 s" in text
 
 
-def test_the_update_runs_in_event_mode_at_the_tick(fmu3_directory, tmp_path) -> None:
-    """One FMU under fmpy's low-level API with event mode: the step that ends at the tick
-    (0.2 s) with a new DVL ping only predicts (nis_dim still the previous step's 8 rows);
-    in event mode at the tick the update fuses the 8 rows and the DVL's 3."""
+def event_mode_estimator(fmu3_directory, tmp_path, messages: list[str]) -> tuple[FMU3Slave, dict[str, int]]:
+    """The FMI 3.0 adaptive EKF (DVL preset) under fmpy's low-level API with event mode, in
+    step mode at t = 0, its DVL counter 0 and the DVL valid; ``messages`` gets its log."""
     path = fmu3_directory / "SubjugatorAdaptiveEKF.fmu"
     description = read_model_description(str(path))
     references = {v.name: v.valueReference for v in description.modelVariables}
     slave = FMU3Slave(guid=description.guid, unzipDirectory=extract(str(path), str(tmp_path)),
                       modelIdentifier=description.coSimulation.modelIdentifier, instanceName="estimator")
-    slave.instantiate(eventModeUsed=True)
+    slave.instantiate(eventModeUsed=True, loggingOn=True,
+                      logMessage=lambda env, status, category, text: messages.append(text.decode()))
     slave.enterInitializationMode(startTime=0.0, stopTime=1.0)
     slave.setInt32([references["preset"]], [1])
     slave.setInt32([references["count_dvl"], references["dvl_valid"]], [0, 1])
     slave.exitInitializationMode()
     slave.updateDiscreteStates()
     slave.enterStepMode()
+    return slave, references
+
+
+def test_the_update_runs_in_event_mode_at_the_tick(fmu3_directory, tmp_path) -> None:
+    """The step that ends at the tick (0.2 s) with a new DVL ping only predicts (nis_dim
+    still the previous step's 8 rows); in event mode at the tick the update fuses the 8
+    rows and the DVL's 3."""
+    slave, references = event_mode_estimator(fmu3_directory, tmp_path, [])
     nis_dim = references["nis_dim"]
     t, h = 0.0, 0.01
     for k in range(20):
@@ -108,5 +116,22 @@ def test_the_update_runs_in_event_mode_at_the_tick(fmu3_directory, tmp_path) -> 
     assert slave.getInt32([nis_dim]) == [11]          # gyro, tilt, compass, depth, heave and the DVL
     assert slave.getFloat64([references["P_u"]])[0] < 0.5 * predicted     # the DVL measures u
     slave.enterStepMode()
+    slave.terminate()
+    slave.freeInstance()
+
+
+def test_a_tick_the_host_leaves_out_is_refused_at_the_next_step(fmu3_directory, tmp_path) -> None:
+    """A host in event mode that does not tick the clock at 0.2 s: the step after it is
+    refused (discard), with one line naming the clock and the instant."""
+    messages: list[str] = []
+    slave, _ = event_mode_estimator(fmu3_directory, tmp_path, messages)
+    t, h = 0.0, 0.01
+    for _ in range(20):
+        slave.doStep(t, h)
+        t += h
+    with pytest.raises(Exception, match="discard"):
+        slave.doStep(t, h)
+    refusal = [m for m in messages if "dvl_update_clock did not tick" in m]
+    assert refusal and "t = 0.2 s" in refusal[0] and "\n" not in refusal[0]
     slave.terminate()
     slave.freeInstance()
