@@ -4,6 +4,8 @@ which ticks with the clocked DVL's clock.  The dvl system with the DVL, the dept
 and the estimator all clocked equals the sampled-and-held FMI 2.0 run to the bit."""
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
@@ -18,9 +20,11 @@ DVL_PERIOD, STEP = 0.2, 0.01
 CLOCKED = {"dvl": "SubjugatorDVL.fmu", "depth": "SubjugatorDepth.fmu", "estimator": "SubjugatorAdaptiveEKF.fmu"}
 
 
-def run(replacements=None, parameters=None, stop_time: float = STOP_TIME, algorithm: str = "gauss-seidel"):
-    simulation = CoSimulation(load_system("dvl"), replacements=replacements, stop_time=stop_time,
-                              parameters=parameters, algorithm=algorithm)
+def run(replacements=None, parameters=None, stop_time: float = STOP_TIME, algorithm: str = "gauss-seidel",
+        start_time: float = 0.0):
+    system = dataclasses.replace(load_system("dvl"), start_time=start_time)
+    simulation = CoSimulation(system, replacements=replacements, stop_time=stop_time, parameters=parameters,
+                              algorithm=algorithm)
     return simulation, simulation.run()
 
 
@@ -61,6 +65,17 @@ def test_the_dvl_system_with_a_clocked_estimator_equals_the_sampled_and_held_one
     phase = (times[fused] - DVL_PERIOD - lag * STEP) / DVL_PERIOD
     assert np.allclose(phase, np.round(phase), atol=1e-9)
     assert np.all(clocked.column("estimator.nis_dim")[fused] >= 3)
+
+
+def test_the_update_clock_ticks_from_the_start_time(fmu3_directory) -> None:
+    """From 0.05 s, off the period grid: the estimator's clock, as the DVL's, ticks a shift
+    after the start time, and the run is again the FMI 2.0 run to the bit."""
+    start, stop = 0.05, 4.05
+    _, held = run(start_time=start, stop_time=stop)
+    simulation, clocked = run(clocked_forms(fmu3_directory), start_time=start, stop_time=stop)
+    assert held.ok and clocked.ok, (held.error, clocked.error)
+    assert np.array_equal(clocked.data, held.data)
+    assert simulation.units["estimator"].ticks == simulation.units["dvl"].ticks == round((stop - start) / DVL_PERIOD)
 
 
 def test_an_update_clock_off_the_dvl_s_ticks_is_refused_in_one_line(fmu3_directory) -> None:
