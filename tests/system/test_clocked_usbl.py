@@ -34,16 +34,19 @@ def test_the_usbl_s_fmi3_form_has_a_fixed_clock_shifted_by_its_latency(fmu3_dire
     assert all(v.clocks == [clock] and v.variability == "discrete" for v in outputs)
 
 
-@pytest.mark.parametrize("latency", [LATENCY, 0.5])
+@pytest.mark.parametrize("latency, estimator", [(LATENCY, False), (0.5, False), (LATENCY, True)])
 def test_the_usbl_system_with_a_clocked_usbl_runs_as_the_sampled_and_held_one(fmu_directory, fmu3_directory,
-                                                                              latency: float) -> None:
+                                                                              latency: float, estimator: bool) -> None:
     """Every column equal to the bit, the estimator's fused and gated USBL counts included;
     the USBL's clock ticked every period from period + latency, and only there did its
     outputs change, each fix stamped one latency before its tick (the system file's
-    latency, and one that is not a whole number of periods)."""
+    latency, and one that is not a whole number of periods).  With ``estimator`` the
+    adaptive EKF is its FMI 3.0 form too, which updates in event mode at its clock's
+    ticks (no DVL here) and re-runs such split steps for each delayed fix."""
     parameters = {"usbl.latency": latency}
     _, held = run(parameters=parameters)
-    simulation, clocked = run({name: fmu3_directory / file for name, file in CLOCKED.items()}, parameters)
+    forms = {**CLOCKED, **({"estimator": "SubjugatorAdaptiveEKF.fmu"} if estimator else {})}
+    simulation, clocked = run({name: fmu3_directory / file for name, file in forms.items()}, parameters)
     assert held.ok and clocked.ok, (held.error, clocked.error)
     assert clocked.columns == held.columns
     assert np.array_equal(clocked.data, held.data)
@@ -55,6 +58,8 @@ def test_the_usbl_system_with_a_clocked_usbl_runs_as_the_sampled_and_held_one(fm
     assert changed.size >= 5 and np.allclose(phase, np.round(phase), atol=1e-9)
     assert np.allclose(times[changed] - stamps[changed], latency)
     assert clocked.column("estimator.fused_usbl")[-1] > 0
+    if estimator:
+        assert simulation.units["estimator"].ticks == round(STOP_TIME / 0.2)
 
 
 def test_a_latency_off_the_communication_grid_is_refused_in_one_line(fmu3_directory) -> None:
