@@ -17,7 +17,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 from pythonfmu import Integer, Real, String
 
-from subjugator.errors import CoSimulationError, ParameterError
+from subjugator.errors import ConfigurationError, CoSimulationError, ParameterError
 
 from .simulation import Simulation
 from .units import LogMessage, Unit, VariableInfo
@@ -182,8 +182,8 @@ class InProcessSimulation(Simulation):
         if component.name in self.classes:
             return self.classes[component.name]
         if self.model_classes is None:
-            raise CoSimulationError(f"{component.name}: no slave class for {Path(component.source).name} "
-                                    f"(give classes= or model_classes=)")
+            raise ConfigurationError(f"component {component.name!r}: no slave class for "
+                                     f"{Path(component.source).name} (give classes= or model_classes=)")
         return self.model_classes(Path(component.source).stem)
 
     @property

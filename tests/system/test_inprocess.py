@@ -46,6 +46,11 @@ def test_unknown_parameter_is_named() -> None:
                             parameters={"plant.no_such_thing": 1.0}).prepare()
 
 
+def test_a_run_without_slave_classes_says_which_component_lacks_one() -> None:
+    with pytest.raises(ConfigurationError, match=r"component 'guidance': no slave class for \S+\.fmu"):
+        InProcessSimulation(read_ssd(PAPER_SYSTEM), stop_time=0.1).prepare()
+
+
 def test_unknown_model_identifier_lists_the_known_ones() -> None:
     with pytest.raises(ConfigurationError, match="SubjugatorPlant"):
         model_class("NoSuchFmu")
