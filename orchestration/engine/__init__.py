@@ -2,32 +2,43 @@
 fmpy, or the same models in this interpreter), with algorithms, observers and manipulators.
 
 It takes typed values and raises the errors of :mod:`subjugator.errors`;
-it knows no command line.  The in-process units (.inprocess) import pythonfmu and
-the model classes, so they load on first use: a run of FMUs starts without them.
+it knows no command line.  Each name below loads its module on first use (PEP 562), so
+that importing one small module of the engine (``engine.result``, say, in the figure
+process) does not load fmpy and every unit; the in-process units (.inprocess) import
+pythonfmu and the model classes, so a run of FMUs starts without them.
 """
-from .algorithms import ALGORITHMS, DEFAULT_ALGORITHM, Algorithm, GaussSeidel, Jacobi, algorithm_named
-from .cosimulation import NO_LIBRARY, CoSimulation, FmuLibrary
-from .execution import Execution, ExecutionReport, Manipulator, Observer
-from .fmu3_instance import Fmi3Options, Fmu3Instance
-from .fmu_instance import FmuInstance
-from .manipulators import Binding, ParameterOverrides, ScheduledValues
-from .observers import DivergenceCheck, Progress, Recorder, Stopwatch
-from .pacing import WallClockPacer
-from .result import RunResult
-from .simulation import Simulation
-from .units import LogMessage, Unit, VariableInfo
+from __future__ import annotations
 
-__all__ = ["ALGORITHMS", "Algorithm", "Binding", "CoSimulation", "DEFAULT_ALGORITHM", "DivergenceCheck",
-           "Execution", "ExecutionReport", "Fmi3Options", "Fmu3Instance", "FmuInstance", "FmuLibrary",
-           "GaussSeidel", "InProcessSimulation",
-           "Jacobi", "LogMessage", "Manipulator", "ModelUnit", "NO_LIBRARY", "Observer",
-           "ParameterOverrides", "Progress", "Recorder", "RunResult", "ScheduledValues", "Simulation",
-           "Stopwatch", "Unit", "VariableInfo", "WallClockPacer", "algorithm_named"]
+from importlib import import_module
+
+#: Where each public name of the engine is defined.
+_MODULES = {
+    "algorithms": ("ALGORITHMS", "DEFAULT_ALGORITHM", "Algorithm", "GaussSeidel", "Jacobi", "algorithm_named"),
+    "cosimulation": ("NO_LIBRARY", "CoSimulation", "FmuLibrary"),
+    "execution": ("Execution", "ExecutionReport", "Manipulator", "Observer"),
+    "fmu3_instance": ("Fmi3Options", "Fmu3Instance"),
+    "fmu_instance": ("FmuInstance",),
+    "inprocess": ("InProcessSimulation", "ModelUnit"),
+    "manipulators": ("Binding", "ParameterOverrides", "ScheduledValues"),
+    "observers": ("DivergenceCheck", "Progress", "Recorder", "Stopwatch"),
+    "pacing": ("WallClockPacer",),
+    "result": ("RunResult",),
+    "simulation": ("Simulation",),
+    "units": ("LogMessage", "Unit", "VariableInfo"),
+}
+_HOME = {name: module for module, names in _MODULES.items() for name in names}
+
+__all__ = sorted(_HOME)
 
 
 def __getattr__(name: str):
-    """InProcessSimulation and ModelUnit, imported when first asked for."""
-    if name in ("InProcessSimulation", "ModelUnit"):
-        from . import inprocess
-        return getattr(inprocess, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    """The public name ``name``, imported from its module when first asked for."""
+    if name not in _HOME:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(import_module(f".{_HOME[name]}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

@@ -1,44 +1,41 @@
 """A run's figures drawn in a process of their own, while the run goes on.
 
-Drawing the seven figures costs more CPU than the 300 s run itself (about 3 s against
-2 s), most of it matplotlib's own (importing it, making and laying out ticks and text),
-so `subjugator run` does not draw them after the run but beside it, on another core:
+Drawing the seven figures costs about as much CPU as the 300 s run itself, most of it
+matplotlib's own (importing it, making and drawing ticks and text), so `subjugator
+run` does not draw them after the run but beside it, on another core:
 
-* the worker process starts when the run starts and imports matplotlib, and draws one
-  small figure to load its fonts, while the models step (a run paced to the wall clock
-  starts it only after its last step, so that no figure takes a core from a deadline);
-* once the run passes the transient window (25 s), the window's rows go to the worker,
-  which draws Figures 4-6 and the heading figure while the run goes on;
+* the figure process (orchestration/reports/figure_process.py) starts when the run
+  starts, imports matplotlib and draws one small figure to load its fonts while the
+  models step (a run paced to the wall clock starts it only after its last step, so
+  that no figure takes a core from a deadline);
+* once the run passes the transient window (25 s), the window's rows go to it, and it
+  draws Figures 4-6 and the heading figure while the run goes on;
 * after the run, the whole run's rows go to it for the path, the tracking error and
   Figure 7, while this process writes the time series and the metrics.
 
-The worker keeps the figures in memory and writes them only when told the run
-succeeded (a failed run leaves no figures), then answers with the files it
-wrote or the one line of its failure.  `finish` waits for that answer, so the command
-never exits before its figures are on disk.
+The process keeps the figures in memory and writes them only when told the run
+succeeded (a failed run leaves no figures), then answers with the files it wrote or
+the one line of its failure.  `finish` waits for that answer, so the command never
+exits before its figures are on disk.
 """
 from __future__ import annotations
 
-import io
 import json
 import os
-import pickle
 import queue
-import struct
 import subprocess
 import sys
 import threading
 from pathlib import Path
-from typing import BinaryIO
 
 import numpy as np
 
 from subjugator.engine.execution import Execution, Observer
 from subjugator.engine.observers import Recorder
 from subjugator.engine.result import RunResult
-from subjugator.reports.files import FIGURE_FILES, TRANSIENT_FIGURES, TRANSIENT_WINDOW_S, atomic_path
+from subjugator.reports import figure_process
+from subjugator.reports.files import FIGURE_FILES, TRANSIENT_FIGURES, TRANSIENT_WINDOW_S
 
-_LENGTH = struct.Struct("<Q")
 #: Rows past the window's end before its figures are sent (the window is the rows up
 #: to 25 s plus 1e-9, as the figures cut it).
 _WINDOW_SLACK_S = 1e-9
@@ -46,40 +43,6 @@ _WINDOW_SLACK_S = 1e-9
 
 class FigureError(RuntimeError):
     """The figure worker failed: its own line, or how it ended."""
-
-
-def _send(stream: BinaryIO, header: dict, data: np.ndarray | None = None) -> None:
-    blob = pickle.dumps(header)
-    stream.write(_LENGTH.pack(len(blob)) + blob)
-    if data is not None:
-        stream.write(memoryview(np.ascontiguousarray(data, dtype=np.float64)).cast("B"))
-    stream.flush()
-
-
-def _receive(stream: BinaryIO) -> tuple[dict | None, np.ndarray | None]:
-    """The next message, (None, None) at the end of the stream."""
-    prefix = stream.read(_LENGTH.size)
-    if len(prefix) < _LENGTH.size:
-        return None, None
-    header = pickle.loads(_read_exactly(stream, _LENGTH.unpack(prefix)[0]))
-    if "shape" not in header:
-        return header, None
-    data = np.empty(header["shape"])
-    view = memoryview(data).cast("B")
-    done = 0
-    while done < len(view):
-        got = stream.readinto(view[done:])
-        if not got:
-            raise EOFError("the rows ended early")
-        done += got
-    return header, data
-
-
-def _read_exactly(stream: BinaryIO, size: int) -> bytes:
-    blob = stream.read(size)
-    if len(blob) < size:
-        raise EOFError("a message ended early")
-    return blob
 
 
 class FigureWorker(Observer):
@@ -101,7 +64,7 @@ class FigureWorker(Observer):
         """Start the worker (it imports matplotlib while the run steps)."""
         root = str(Path(__file__).resolve().parents[2])
         env = dict(os.environ, PYTHONPATH=os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])]))
-        self._process = subprocess.Popen([sys.executable, "-m", __name__],     # this module, as imported
+        self._process = subprocess.Popen([sys.executable, "-m", figure_process.__name__],
                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                          env=env)
         self._writer = threading.Thread(target=self._write, name="figure-rows", daemon=True)
@@ -119,7 +82,7 @@ class FigureWorker(Observer):
         stdin = self._process.stdin
         try:
             while (message := self._outbox.get()) is not None:
-                _send(stdin, *message)
+                figure_process.send(stdin, *message)
         except (BrokenPipeError, OSError):
             pass                                   # the worker ended: finish reports how
         finally:
@@ -130,8 +93,7 @@ class FigureWorker(Observer):
 
     def _draw(self, files: tuple[str, ...], data: np.ndarray) -> None:
         if files:
-            self._outbox.put(({"files": files, "columns": self._columns, "command": self.command,
-                               "shape": data.shape}, data))
+            self._outbox.put(({"files": files, "columns": self._columns, "command": self.command}, data))
 
     def started(self, execution: Execution) -> None:
         self._columns = list(execution.columns)
@@ -182,56 +144,3 @@ class FigureWorker(Observer):
             self._writer.join()
         self._process = None
 
-
-def _warm_up() -> None:
-    """One small figure with text, a legend and a log axis: loads the fonts and
-    matplotlib's text parser before the rows arrive."""
-    from subjugator.reports.plots import new_figure
-    fig, axes = new_figure(2, 2)
-    axes[0, 0].plot([1, 2], [1, 10], label="warm-up")
-    axes[0, 0].set_yscale("log")
-    axes[0, 0].legend()
-    fig.savefig(io.BytesIO(), format="png")
-
-
-def serve(stdin: BinaryIO, stdout) -> int:
-    """The worker's loop: draw each message's figures into memory; on "write", write
-    them all and answer with their paths (one JSON line); at the end of the input
-    without "write", write nothing."""
-    from subjugator.reports.plots import FIGURE_MAKERS, drawable
-    drawn: dict[str, bytes] = {}
-    try:
-        while True:
-            name = "reading the rows"
-            header, data = _receive(stdin)
-            if header is None:
-                return 0
-            if "write" in header:
-                directory = Path(header["write"])
-                directory.mkdir(parents=True, exist_ok=True)
-                written = []
-                for name in FIGURE_FILES:
-                    if name in drawn:
-                        with atomic_path(directory / name) as partial:
-                            partial.write_bytes(drawn[name])
-                        written.append(str(directory / name))
-                print(json.dumps({"written": written}), file=stdout, flush=True)
-                return 0
-            result = RunResult(header["columns"], data, [], 0.0, len(data) - 1)
-            for name in drawable(result, header["files"]):
-                buffer = io.BytesIO()
-                FIGURE_MAKERS[name](result, buffer, header["command"])
-                drawn[name] = buffer.getvalue()
-    except Exception as error:           # one line for the run's report, never a traceback
-        text = " ".join(str(error).split())
-        print(json.dumps({"error": f"{name}: {type(error).__name__}: {text}"}), file=stdout, flush=True)
-        return 1
-
-
-def main() -> int:
-    _warm_up()
-    return serve(sys.stdin.buffer, sys.stdout)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

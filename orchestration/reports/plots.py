@@ -17,6 +17,7 @@ from matplotlib.figure import Figure
 
 from subjugator.fmus.common.vehicle import MOTOR_MEANINGS, MOTOR_NAMES
 from subjugator.engine.result import RunResult
+from subjugator.reports.cheap_artists import coloured_points, log_y_axis
 from subjugator.reports.decimate import min_max, path_indices, scatter_indices
 from subjugator.reports.files import FIGURE_FILES, TRANSIENT_WINDOW_S
 from subjugator.reports.metrics import (REVERSAL_THRESHOLD_N, motor_reversals, position_error, saturation_time,
@@ -186,11 +187,9 @@ def heading_figure(result: RunResult, path: Path, command: str) -> None:
     line(bottom, shown, error, "C0", label="|psi - psi_d| (true)")
     for band, style in ((10.0, "--"), (2.0, ":")):
         bottom.axhline(band, color="0.4", lw=0.8, ls=style, label=f"{band:.0f} deg")
-    bottom.set_yscale("log")
-    bottom.set_ylim(0.01, 200)
+    log_y_axis(bottom, 0.01, 200)
     bottom.set_ylabel("heading error [deg]")
     bottom.set_xlabel("time [s]")
-    bottom.grid(True, alpha=0.3, which="both")
     bottom.legend(loc="upper right", fontsize=8)
     title(top, "Heading while reaching and tracking the path")
     save_figure(fig, path, command, tight=False)
@@ -204,7 +203,7 @@ def ekf_error_figure(result: RunResult, path: Path, command: str) -> None:
     fig, axes = new_figure(10, 4.5, 1, 2, top=0.6, wspace=0.35)
     top, bottom = axes[0]
     shown = scatter_indices(ey, ex, *_pixels(top))
-    points = top.scatter(ey[shown], ex[shown], c=time[shown], s=1, cmap="viridis", vmin=time[0], vmax=time[-1])
+    points = coloured_points(top, ey[shown], ex[shown], time[shown], vmin=time[0], vmax=time[-1])
     top.plot([0], [0], "k+", ms=10, label="zero error")
     top.set_xlabel("east error y - y^ [m]")
     top.set_ylabel("north error x - x^ [m]")
@@ -262,10 +261,9 @@ def tracking_error_figure(result: RunResult, path: Path, command: str) -> None:
              label="|p^ - p_d| (EKF estimate)")
     for band, style in ((0.5, "--"), (0.3, ":")):
         ax.axhline(band, color="0.4", lw=0.8, ls=style, label=f"{band} m")
-    ax.set_yscale("log")
+    log_y_axis(ax)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("position error [m]")
-    ax.grid(True, alpha=0.3, which="both")
     ax.legend(loc="upper right", fontsize=8)
     title(ax, "Position error against the reference, whole run")
     save_figure(fig, path, command, tight=False)
