@@ -76,13 +76,13 @@ def coloured_points(ax, x: np.ndarray, y: np.ndarray, values: np.ndarray, *, vmi
     one-colour markers, a higher band over a lower one (for values that grow with the
     points' order, time, the scatter's own order); returns the mappable for a colour
     bar.  The markers are those of a scatter: ``size`` points across, edged in their
-    colour by the scatter's line width."""
+    colour by the scatter's edge width (``patch.linewidth``)."""
     colours = colormaps[cmap]
     span = vmax - vmin
     band = np.zeros(len(values), dtype=np.int64) if span <= 0 else \
         np.clip(((values - vmin) / span * COLOUR_BANDS).astype(np.int64), 0, COLOUR_BANDS - 1)
     for k in np.unique(band):
         chosen = band == k
-        ax.plot(x[chosen], y[chosen], ls="none", marker="o", ms=size, mew=rcParams["lines.linewidth"],
+        ax.plot(x[chosen], y[chosen], ls="none", marker="o", ms=size, mew=rcParams["patch.linewidth"],
                 color=colours((k + 0.5) / COLOUR_BANDS))
     return ScalarMappable(norm=Normalize(vmin, vmax), cmap=colours)

@@ -19,6 +19,7 @@ from subjugator.fmus.common.vehicle import MOTOR_MEANINGS, MOTOR_NAMES
 from subjugator.engine.result import RunResult
 from subjugator.reports.cheap_artists import coloured_points, log_y_axis
 from subjugator.reports.decimate import min_max, path_indices, scatter_indices
+from subjugator.reports.flat_ticks import flatten_ticks
 from subjugator.reports.files import FIGURE_FILES, TRANSIENT_WINDOW_S
 from subjugator.reports.metrics import (REVERSAL_THRESHOLD_N, motor_reversals, position_error, saturation_time,
                                            wrapped)
@@ -51,11 +52,13 @@ def new_figure(width: float, height: float, rows: int = 1, cols: int = 1, *, lef
 
 def save_figure(fig, path: Path | BinaryIO, command: str, *, tight: bool = True) -> None:
     """Save with the command that made the figure in its corner, and close it.  A figure
-    of :func:`new_figure` keeps its margins (``tight=False``); one from pyplot is laid out
-    tight and closed."""
+    of :func:`new_figure` keeps its margins (``tight=False``) and has its ticks drawn by
+    orchestration/reports/flat_ticks.py; one from pyplot is laid out tight and closed."""
     fig.text(0.995, 0.005, f"made by: {command}", ha="right", va="bottom", fontsize=6, color="0.5")
     if tight:
         fig.tight_layout(rect=(0, 0.02, 1, 1))
+    else:
+        flatten_ticks(fig)
     # zlib level 2: a quarter less encoding time than the default 6, files 2 % larger
     fig.savefig(path, dpi=FIGURE_DPI, format="png", pil_kwargs={"compress_level": 2})
     if getattr(fig.canvas, "manager", None) is not None:
