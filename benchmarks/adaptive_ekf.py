@@ -30,6 +30,8 @@ from subjugator.paths import REPO
 
 #: A 300 s realistic run within this factor of the paper run's wall time.
 TARGET_RATIO = 1.5
+#: The components of systems/paper.ssd; the realistic system's others are its sensor FMUs.
+PAPER_COMPONENTS = ("guidance", "controller", "plant", "estimator")
 
 
 def record_inputs(steps: int) -> dict[str, np.ndarray]:
@@ -61,17 +63,18 @@ def time_slave(cls, integer: dict, inputs: dict, use_dvl: bool) -> dict:
     slave.enter_initialization_mode()
     slave.exit_initialization_mode()
     ports = slave.ports
-    has_counts = ports.counts is not None
+    counted = 0 if ports.counts is None else len(ports.counts.get())    # the paper EKF: no DVL counter
     steps = len(inputs["forces"])
-    rows = [(inputs["forces"][k], inputs["measurement"][k], inputs["dvl"][k], inputs["counts"][k].tolist(),
+    rows = [(inputs["forces"][k], inputs["measurement"][k], inputs["dvl"][k], inputs["counts"][k, :counted].tolist(),
              [int(inputs["valid"][k, 0]) if use_dvl else 0]) for k in range(steps)]
     start = time.process_time()
     for forces, measurement, dvl, counts, valid in rows:
         ports.forces.set(forces)
         ports.measurements.set(measurement)
-        if has_counts:
-            ports.dvl.set(dvl)
+        if counted:
             ports.counts.set(counts)
+        if ports.dvl is not None:
+            ports.dvl.set(dvl)
             ports.dvl_valid.set(valid)
         if not slave.do_step(0.0, 0.01):
             raise RuntimeError(f"{cls.__name__} {integer}: a step failed")
@@ -193,12 +196,15 @@ def markdown(results: dict, command: str) -> str:
     timed = results.get("timed")
     if timed:
         lines += ["", "## Where a step's time goes (100 s runs, fmi2DoStep medians under the master, us)", "",
-                  "| system | guidance | controller | plant | estimator | transfers | loop minus doSteps |",
-                  "|---|---|---|---|---|---|---|"]
+                  "| system | FMUs | guidance | controller | plant | sensors (sum of their FMUs) | estimator | "
+                  "transfers | loop minus doSteps |", "|---|---|---|---|---|---|---|---|---|"]
         for name, run in timed.items():
             d = run["do_step_median_us"]
-            lines.append(f"| {name} | {d['guidance']:.1f} | {d['controller']:.1f} | {d['plant']:.1f} | "
-                         f"{d['estimator']:.1f} | {run['transfer_median_us_per_step']:.1f} | "
+            sensors = {k: v for k, v in d.items() if k not in PAPER_COMPONENTS}
+            shown = (f"{sum(sensors.values()):.1f} ({', '.join(f'{k} {v:.1f}' for k, v in sensors.items())})"
+                     if sensors else "-")
+            lines.append(f"| {name} | {len(d)} | {d['guidance']:.1f} | {d['controller']:.1f} | {d['plant']:.1f} | "
+                         f"{shown} | {d['estimator']:.1f} | {run['transfer_median_us_per_step']:.1f} | "
                          f"{run['loop_minus_do_steps_us_per_step']:.1f} |")
     return "\n".join(lines) + "\n"
 

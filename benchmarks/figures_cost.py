@@ -37,12 +37,22 @@ TARGET_RATIO = 1.3
 PLOTTED, UNPLOTTED = "plots", "no_plots"
 
 
+def _interpreter(checkout: Path) -> str:
+    """The Python that runs ``checkout``'s code: this one for this checkout, else the
+    checkout's own venv's."""
+    if checkout == REPO.resolve():
+        return sys.executable
+    python = checkout / ".venv" / "bin" / "python"
+    if not python.exists():
+        raise SystemExit(f"--checkout {checkout}: no .venv/bin/python there (make build in that checkout makes it)")
+    return str(python)
+
+
 def _timed(checkout: Path, args: list[str]) -> dict:
-    """Wall and CPU time of ``subjugator ARGS`` run from ``checkout`` (its code first on the path)."""
-    env = dict(os.environ, PYTHONPATH=str(checkout))
+    """Wall and CPU time of ``subjugator ARGS`` run with ``checkout``'s code."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    done = subprocess.run(subjugator_command(*args), cwd=checkout, env=env,
+    done = subprocess.run([_interpreter(checkout), *subjugator_command(*args)[1:]], cwd=checkout,
                           capture_output=True, text=True)
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)

@@ -61,3 +61,13 @@ def test_a_figure_that_fails_is_one_line_naming_it(tmp_path: Path) -> None:
     with pytest.raises(FigureError, match=r"^the figures: fig5_velocity.png: ValueError: 'plant.u' is not in list$"):
         figures.finish()
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_figure_process_loads_neither_the_engine_nor_fmpy() -> None:
+    """What the figure process imports is what the default run waits for."""
+    import subprocess
+    import sys
+    code = ("import sys, subjugator.reports.figure_process, subjugator.reports.plots, subjugator.engine.result; "
+            "print(sorted(m for m in ('fmpy', 'subjugator.engine.cosimulation', 'pandas') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "[]"
