@@ -143,8 +143,9 @@ def velocity_figure(result: RunResult, path: Path, command: str) -> None:
 def control_figure(result: RunResult, path: Path, command: str) -> None:
     """Figure 6: the six motor forces, limited to 107 N, one panel per motor (the two
     motors of a pair side by side, so that neither hides the other), each titled with
-    its reversals and time at the limit over the window shown (counted on every step,
-    not on the decimated curve)."""
+    its motor, its reversals and its time at the limit over the window shown (counted on
+    every step, not on the decimated curve); the first panel's legend names the line
+    styles of all six."""
     keep, time = _window(result), result.column("time")
     shown = time[keep]
     forces = np.column_stack([result.column(f"plant.applied_{m}")[keep] for m in MOTOR_NAMES])
@@ -152,14 +153,15 @@ def control_figure(result: RunResult, path: Path, command: str) -> None:
     saturated = saturation_time(shown, forces, THRUST_LIMIT_N)
     fig, axes = new_figure(10, 7.5, 3, 2, sharex=True, sharey=True, top=0.65, hspace=0.28, wspace=0.06)
     for i, (ax, name, meaning) in enumerate(zip(axes.flat, MOTOR_NAMES, MOTOR_MEANINGS)):
-        line(ax, shown, forces[:, i], color=f"C{i}", lw=1.0, label=f"{name} applied")
+        line(ax, shown, forces[:, i], color=f"C{i}", lw=1.0, label="applied force")
         for sign in (1, -1):
             ax.axhline(sign * THRUST_LIMIT_N, color="0.4", lw=0.8, ls=":",
                        label=f"limit +-{THRUST_LIMIT_N:.0f} N" if sign == 1 else None)
         title(ax, f"{name}, {meaning}: {int(reversals[i])} reversals > {REVERSAL_THRESHOLD_N:.0f} N, "
                      f"{saturated[i]:.2f} s at the limit", fontsize=8)
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="upper right", fontsize=7)
+        if i == 0:                 # the same two line styles in every panel, each titled by its motor
+            ax.legend(loc="upper right", fontsize=7)
         if i % 2 == 0:
             ax.set_ylabel("motor force [N]")
     for ax in axes[-1]:
