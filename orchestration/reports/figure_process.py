@@ -6,7 +6,10 @@ paths on one JSON line (or with the one line of its failure).  At the end of its
 without "write" (the run failed or was interrupted) it writes nothing.
 
 What it costs is what the default run waits for, so it loads no more than it draws
-with: numpy, matplotlib and the figure makers (not the engine, not fmpy).  Python's
+with: numpy, matplotlib and the figure makers (not the engine, not fmpy); and where it
+can, the run's process forks it (:class:`ForkedProcess`) rather than starting a new
+interpreter, so that Python, numpy and this package, already loaded, are not loaded
+again (0.18 s CPU of its 0.8 s start).  Python's
 cyclic garbage collector is off for its few seconds of life: matplotlib's artists make
 thousands of objects, and each collection walked all of them, about a tenth of the
 drawing's CPU time (cProfile); what the figures hold is freed when the process ends.
@@ -16,9 +19,12 @@ from __future__ import annotations
 import gc
 import io
 import json
+import os
 import pickle
+import signal
 import struct
 import sys
+import threading
 from pathlib import Path
 from typing import BinaryIO
 
@@ -112,10 +118,69 @@ def serve(stdin: BinaryIO, stdout) -> int:
         return 1
 
 
-def main() -> int:
+def main(stdin: BinaryIO | None = None) -> int:
     gc.disable()
     warm_up()
-    return serve(sys.stdin.buffer, sys.stdout)
+    return serve(sys.stdin.buffer if stdin is None else stdin, sys.stdout)
+
+
+def can_fork() -> bool:
+    """Whether this process can fork the figure process: a POSIX fork, and no thread
+    but this one (a fork copies only the calling thread, and whatever lock another
+    holds stays held in the child)."""
+    return hasattr(os, "fork") and threading.active_count() == 1
+
+
+class ForkedProcess:
+    """The figure process as a fork of this one, with what FigureWorker uses of a
+    ``subprocess.Popen``: ``stdin`` (the rows), ``stdout`` (its answer, its stderr
+    too), ``wait`` and ``kill``.  The child runs :func:`main` and leaves by
+    ``os._exit``, never returning into the code that forked it."""
+
+    def __init__(self) -> None:
+        rows_read, rows_write = os.pipe()
+        answer_read, answer_write = os.pipe()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        self.pid = os.fork()
+        if self.pid == 0:                                        # the child
+            code = 1
+            try:
+                os.close(rows_write)
+                os.close(answer_read)
+                os.dup2(answer_write, 1)
+                os.dup2(answer_write, 2)
+                os.close(answer_write)
+                # the answer and any stray text on the new fds 1 and 2, whatever this
+                # process's sys.stdout was (a test runner's capture, say)
+                sys.stdout = os.fdopen(1, "w", closefd=False)
+                sys.stderr = os.fdopen(2, "w", closefd=False)
+                signal.signal(signal.SIGINT, signal.SIG_DFL)    # Ctrl-C ends it, as the run's process
+                code = main(os.fdopen(rows_read, "rb"))
+            finally:
+                try:
+                    sys.stdout.flush()
+                    sys.stderr.flush()
+                finally:
+                    os._exit(code)
+        os.close(rows_read)
+        os.close(answer_write)
+        self.stdin = os.fdopen(rows_write, "wb")
+        self.stdout = os.fdopen(answer_read, "rb")
+        self.returncode: int | None = None
+
+    def wait(self) -> int:
+        if self.returncode is None:
+            _, status = os.waitpid(self.pid, 0)
+            self.returncode = os.waitstatus_to_exitcode(status)
+        return self.returncode
+
+    def kill(self) -> None:
+        if self.returncode is None:
+            try:
+                os.kill(self.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
 
 
 if __name__ == "__main__":

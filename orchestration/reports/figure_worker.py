@@ -54,19 +54,23 @@ class FigureWorker(Observer):
     def __init__(self, directory: Path, command: str, files: tuple[str, ...] = FIGURE_FILES) -> None:
         self.directory, self.command, self.files = Path(directory), command, files
         self.recorder: Recorder | None = None
-        self._process: subprocess.Popen | None = None
+        self._process: subprocess.Popen | figure_process.ForkedProcess | None = None
         self._outbox: queue.Queue = queue.Queue()
         self._writer: threading.Thread | None = None
         self._columns: list[str] = []
         self._window_sent = not any(f in TRANSIENT_FIGURES for f in files)
 
     def start(self) -> None:
-        """Start the worker (it imports matplotlib while the run steps)."""
-        root = str(Path(__file__).resolve().parents[2])
-        env = dict(os.environ, PYTHONPATH=os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])]))
-        self._process = subprocess.Popen([sys.executable, "-m", figure_process.__name__],
-                                         stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                         env=env)
+        """Start the worker (it imports matplotlib while the run steps): forked from
+        this process where it can be, else a new interpreter."""
+        if figure_process.can_fork():
+            self._process = figure_process.ForkedProcess()
+        else:
+            root = str(Path(__file__).resolve().parents[2])
+            env = dict(os.environ, PYTHONPATH=os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])]))
+            self._process = subprocess.Popen([sys.executable, "-m", figure_process.__name__],
+                                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                             env=env)
         self._writer = threading.Thread(target=self._write, name="figure-rows", daemon=True)
         self._writer.start()
 

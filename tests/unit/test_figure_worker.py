@@ -11,6 +11,7 @@ import pytest
 from test_metrics import synthetic_run
 
 from subjugator.engine.result import RunResult
+from subjugator.reports import figure_process
 from subjugator.reports.figure_worker import FigureError, FigureWorker
 from subjugator.reports.files import TRANSIENT_FIGURES, TRANSIENT_WINDOW_S
 from subjugator.reports.plots import FIGURE_MAKERS, drawable
@@ -32,10 +33,17 @@ def test_a_transient_figure_from_the_window_rows_is_the_whole_runs(name: str) ->
     assert _png(window, name) == _png(whole, name)
 
 
-def test_the_worker_writes_the_figures_of_a_run_and_says_which(tmp_path: Path) -> None:
-    """Started by draw, as after a run paced to the wall clock."""
+@pytest.mark.parametrize("forked", (True, False), ids=("forked", "new interpreter"))
+def test_the_worker_writes_the_figures_of_a_run_and_says_which(tmp_path: Path, monkeypatch, forked: bool) -> None:
+    """Started by draw, as after a run paced to the wall clock; forked from this
+    process, or (where it cannot fork) a new interpreter."""
+    if not forked:
+        monkeypatch.setattr(figure_process, "can_fork", lambda: False)
+    elif not figure_process.can_fork():
+        pytest.skip("this process cannot fork (another thread runs)")
     figures = FigureWorker(tmp_path, "test", ("fig4_position.png", "tracking_error.png"))
     figures.draw(synthetic_run())
+    assert isinstance(figures._process, figure_process.ForkedProcess) == forked
     written = figures.finish()
     assert sorted(p.name for p in written) == ["fig4_position.png", "tracking_error.png"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fig4_position.png", "tracking_error.png"]
