@@ -17,7 +17,9 @@ from matplotlib.figure import Figure
 
 from subjugator.fmus.common.vehicle import MOTOR_MEANINGS, MOTOR_NAMES
 from subjugator.engine.result import RunResult
+from subjugator.reports.cheap_artists import coloured_points, log_y_axis
 from subjugator.reports.decimate import min_max, path_indices, scatter_indices
+from subjugator.reports.flat_ticks import flatten_ticks
 from subjugator.reports.files import FIGURE_FILES, TRANSIENT_WINDOW_S
 from subjugator.reports.metrics import (REVERSAL_THRESHOLD_N, motor_reversals, position_error, saturation_time,
                                            wrapped)
@@ -50,11 +52,13 @@ def new_figure(width: float, height: float, rows: int = 1, cols: int = 1, *, lef
 
 def save_figure(fig, path: Path | BinaryIO, command: str, *, tight: bool = True) -> None:
     """Save with the command that made the figure in its corner, and close it.  A figure
-    of :func:`new_figure` keeps its margins (``tight=False``); one from pyplot is laid out
-    tight and closed."""
+    of :func:`new_figure` keeps its margins (``tight=False``) and has its ticks drawn by
+    orchestration/reports/flat_ticks.py; one from pyplot is laid out tight and closed."""
     fig.text(0.995, 0.005, f"made by: {command}", ha="right", va="bottom", fontsize=6, color="0.5")
     if tight:
         fig.tight_layout(rect=(0, 0.02, 1, 1))
+    else:
+        flatten_ticks(fig)
     # zlib level 2: a quarter less encoding time than the default 6, files 2 % larger
     fig.savefig(path, dpi=FIGURE_DPI, format="png", pil_kwargs={"compress_level": 2})
     if getattr(fig.canvas, "manager", None) is not None:
@@ -139,8 +143,9 @@ def velocity_figure(result: RunResult, path: Path, command: str) -> None:
 def control_figure(result: RunResult, path: Path, command: str) -> None:
     """Figure 6: the six motor forces, limited to 107 N, one panel per motor (the two
     motors of a pair side by side, so that neither hides the other), each titled with
-    its reversals and time at the limit over the window shown (counted on every step,
-    not on the decimated curve)."""
+    its motor, its reversals and its time at the limit over the window shown (counted on
+    every step, not on the decimated curve); the first panel's legend names the line
+    styles of all six."""
     keep, time = _window(result), result.column("time")
     shown = time[keep]
     forces = np.column_stack([result.column(f"plant.applied_{m}")[keep] for m in MOTOR_NAMES])
@@ -148,14 +153,15 @@ def control_figure(result: RunResult, path: Path, command: str) -> None:
     saturated = saturation_time(shown, forces, THRUST_LIMIT_N)
     fig, axes = new_figure(10, 7.5, 3, 2, sharex=True, sharey=True, top=0.65, hspace=0.28, wspace=0.06)
     for i, (ax, name, meaning) in enumerate(zip(axes.flat, MOTOR_NAMES, MOTOR_MEANINGS)):
-        line(ax, shown, forces[:, i], color=f"C{i}", lw=1.0, label=f"{name} applied")
+        line(ax, shown, forces[:, i], color=f"C{i}", lw=1.0, label="applied force")
         for sign in (1, -1):
             ax.axhline(sign * THRUST_LIMIT_N, color="0.4", lw=0.8, ls=":",
                        label=f"limit +-{THRUST_LIMIT_N:.0f} N" if sign == 1 else None)
         title(ax, f"{name}, {meaning}: {int(reversals[i])} reversals > {REVERSAL_THRESHOLD_N:.0f} N, "
                      f"{saturated[i]:.2f} s at the limit", fontsize=8)
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="upper right", fontsize=7)
+        if i == 0:                 # the same two line styles in every panel, each titled by its motor
+            ax.legend(loc="upper right", fontsize=7)
         if i % 2 == 0:
             ax.set_ylabel("motor force [N]")
     for ax in axes[-1]:
@@ -186,11 +192,9 @@ def heading_figure(result: RunResult, path: Path, command: str) -> None:
     line(bottom, shown, error, "C0", label="|psi - psi_d| (true)")
     for band, style in ((10.0, "--"), (2.0, ":")):
         bottom.axhline(band, color="0.4", lw=0.8, ls=style, label=f"{band:.0f} deg")
-    bottom.set_yscale("log")
-    bottom.set_ylim(0.01, 200)
+    log_y_axis(bottom, 0.01, 200)
     bottom.set_ylabel("heading error [deg]")
     bottom.set_xlabel("time [s]")
-    bottom.grid(True, alpha=0.3, which="both")
     bottom.legend(loc="upper right", fontsize=8)
     title(top, "Heading while reaching and tracking the path")
     save_figure(fig, path, command, tight=False)
@@ -204,7 +208,7 @@ def ekf_error_figure(result: RunResult, path: Path, command: str) -> None:
     fig, axes = new_figure(10, 4.5, 1, 2, top=0.6, wspace=0.35)
     top, bottom = axes[0]
     shown = scatter_indices(ey, ex, *_pixels(top))
-    points = top.scatter(ey[shown], ex[shown], c=time[shown], s=1, cmap="viridis", vmin=time[0], vmax=time[-1])
+    points = coloured_points(top, ey[shown], ex[shown], time[shown], vmin=time[0], vmax=time[-1])
     top.plot([0], [0], "k+", ms=10, label="zero error")
     top.set_xlabel("east error y - y^ [m]")
     top.set_ylabel("north error x - x^ [m]")
@@ -262,10 +266,9 @@ def tracking_error_figure(result: RunResult, path: Path, command: str) -> None:
              label="|p^ - p_d| (EKF estimate)")
     for band, style in ((0.5, "--"), (0.3, ":")):
         ax.axhline(band, color="0.4", lw=0.8, ls=style, label=f"{band} m")
-    ax.set_yscale("log")
+    log_y_axis(ax)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("position error [m]")
-    ax.grid(True, alpha=0.3, which="both")
     ax.legend(loc="upper right", fontsize=8)
     title(ax, "Position error against the reference, whole run")
     save_figure(fig, path, command, tight=False)
