@@ -20,3 +20,30 @@ def project_fmus(directory: Path = FMU_DIRECTORY) -> FmuLibrary:
 def project_model_class(model_identifier: str) -> type:
     """The slave class of one of the catalogue's FMUs, for InProcessSimulation."""
     return model_class(model_identifier)
+
+
+#: The catalogue's models that an ensemble steps for all its runs in one kernel call
+#: (fmus/common/ensemble_models.py), by model identifier: "module:class" of the adapter.
+ENSEMBLE_MODELS = {
+    "SubjugatorPlant": "subjugator.fmus.plant.plant_ensemble:PaperPlantEnsemble",
+    "SubjugatorSMC": "subjugator.fmus.controller.smc_ensemble:SlidingModeEnsemble",
+    "SubjugatorEKF": "subjugator.fmus.estimator.ekf_ensemble:KalmanEnsemble",
+}
+
+
+def project_ensemble_model(model_identifier: str) -> type | None:
+    """The adapter that steps the ``model_identifier`` slaves of every run of an ensemble
+    at once, or None (the ensemble then steps that component run by run)."""
+    import importlib
+    named = ENSEMBLE_MODELS.get(model_identifier)
+    if named is None:
+        return None
+    module, _, name = named.partition(":")
+    return getattr(importlib.import_module(module), name)
+
+
+def runs_outside(model_identifier: str) -> bool:
+    """Whether the model's step talks to something outside this process (the HIL and
+    ROS 2 proxies): such a run cannot share its process with others."""
+    from subjugator.fmus.controller.remote_proxy_fmu import RemoteControllerProxy
+    return issubclass(model_class(model_identifier), RemoteControllerProxy)

@@ -287,3 +287,24 @@ def sliding_mode_outputs(inputs, lam, eta, phi, mass, added_mass, drag, uncertai
     for i in range(s.shape[0]):
         outputs[forces.shape[0] + i] = float(s[i])
     return outputs
+
+
+#pythran export sliding_mode_outputs_batch(float[:,:] order(C), float[:,:] order(C), float[:,:] order(C), float[:,:] order(C), float[:,:] order(C), float[:,:] order(C), float[:,:] order(C), float[:], float[:,:,:] order(C), float[:], int, float[:], float[:])
+def sliding_mode_outputs_batch(inputs, lam, eta, phi, mass, added_mass, drag, uncertainty_bound,
+                               allocation_inverse, thrust_max, allocation_mode, approach_speed,
+                               approach_rate):
+    """:func:`sliding_mode_outputs` of every run of an ensemble (fmus/common/ensemble_models.py):
+    the leading axis of each array argument is the run, row r of the result is run r's
+    [f, s], the same call as its FMU's, so the same numbers to the bit.  A non-finite input
+    in any run raises for the whole call; the caller then steps the runs one by one."""
+    runs = inputs.shape[0]
+    width = 2 * lam.shape[1]
+    results = np.empty((runs, width))
+    for r in range(runs):
+        outputs = sliding_mode_outputs(inputs[r].copy(), lam[r].copy(), eta[r].copy(), phi[r].copy(),
+                                       mass[r].copy(), added_mass[r].copy(), drag[r].copy(),
+                                       uncertainty_bound[r], allocation_inverse[r].copy(), thrust_max[r],
+                                       allocation_mode, approach_speed[r], approach_rate[r])
+        for i in range(width):
+            results[r, i] = outputs[i]
+    return results

@@ -147,3 +147,32 @@ def filter_step_into(state, covariance, inputs, h, thrust_max, allocation, drag,
         outputs[i] = float(state[i])                # (Python floats when interpreted too)
         outputs[n + i] = float(covariance[i, i])
     return outputs
+
+
+#pythran export filter_step_batch(float[:,:] order(C), float[:,:,:] order(C), float[:,:] order(C), float, float[:], float[:,:,:] order(C), float[:,:] order(C), float[:,:] order(C), float[:,:] order(C), float[:,:] order(C), float[:,:,:] order(C), float[:,:] order(C), int[:], int[:])
+def filter_step_batch(states, covariances, inputs, h, thrust_max, allocation, drag, inverse_mass,
+                      added_mass, current_ned, process, variance, measured, angles):
+    """:func:`filter_step_into` of every run of an ensemble (fmus/common/ensemble_models.py):
+    the leading axis of each array argument is the run; ``states`` and ``covariances``
+    are replaced by the step's result, row r of the result is run r's [x^, diag(P)].  Each
+    run is the same call as its FMU's, so the same numbers to the bit.  A failure in any
+    run raises for the whole call, before that run's x^ and P are written; the caller
+    then steps the runs one by one."""
+    runs = states.shape[0]
+    n = states.shape[1]
+    work = workspace(n)
+    results = np.empty((runs, 2 * n))
+    for r in range(runs):
+        state = states[r].copy()
+        covariance = covariances[r].copy()
+        values = filter_step_into(state, covariance, inputs[r].copy(), h, thrust_max[r], allocation[r].copy(),
+                                  drag[r].copy(), inverse_mass[r].copy(), added_mass[r].copy(),
+                                  current_ned[r].copy(), process[r].copy(), variance[r].copy(), measured,
+                                  angles, work)
+        for i in range(n):
+            states[r, i] = state[i]
+            for j in range(n):
+                covariances[r, i, j] = covariance[i, j]
+        for i in range(2 * n):
+            results[r, i] = values[i]
+    return results

@@ -63,3 +63,23 @@ def paper_step(state, commands, thrust_max, allocation, dt, steps, drag, inverse
     for i in range(motors):
         values[12 + m + i] = float(applied[i])
     return values
+
+
+#pythran export paper_step_batch(float[:,:] order(C), float[:,:] order(C), float[:], float[:,:,:] order(C), float, int, float[:,:] order(C), float[:,:] order(C), float[:,:] order(C), float[:,:] order(C), float[:,:] order(C), float[:,:] order(C), int[:], int[:])
+def paper_step_batch(states, commands, thrust_max, allocation, dt, steps, drag, inverse_mass,
+                     added_mass, current_ned, noise_std, noise, measured, angles):
+    """:func:`paper_step` of every run of an ensemble (fmus/common/ensemble_models.py): the
+    leading axis of each array argument is the run, row r of the result is run r's
+    [x+, z, f].  Each run is the same call of :func:`paper_step`, so a run's numbers are
+    those of its FMU to the bit.  A non-finite command or a pitch at +-90 deg in any run
+    raises for the whole call; the caller then steps the runs one by one to find it."""
+    runs = states.shape[0]
+    width = states.shape[1] + measured.shape[0] + commands.shape[1]
+    results = np.empty((runs, width))
+    for r in range(runs):
+        values = paper_step(states[r].copy(), commands[r].copy(), thrust_max[r], allocation[r].copy(), dt,
+                            steps, drag[r].copy(), inverse_mass[r].copy(), added_mass[r].copy(),
+                            current_ned[r].copy(), noise_std[r].copy(), noise[r].copy(), measured, angles)
+        for i in range(width):
+            results[r, i] = values[i]
+    return results

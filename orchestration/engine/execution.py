@@ -90,12 +90,19 @@ class Execution:
         self.completed_steps = 0
         #: perf_counter at the start of run(): observers measure set-up time from it.
         self.run_started_at = 0.0
+        #: Where the latest-output vector lives: None, a vector of its own; else a vector of
+        #: the right length given by the caller (an ensemble's row of all its runs' outputs).
+        self.latest_storage: np.ndarray | None = None
 
     # ------------------------------------------------------------------ wiring
     def _wire(self) -> None:
         self.columns, self.slices = output_layout(
             self.order, {name: unit.output_names for name, unit in self.units.items()})
-        self.latest = np.zeros(len(self.columns) - 1)
+        if self.latest_storage is None:
+            self.latest = np.zeros(len(self.columns) - 1)
+        else:
+            self.latest = self.latest_storage
+            self.latest[:] = 0.0
         for name, unit in self.units.items():
             inputs = []
             for c in self.connections:
@@ -148,32 +155,50 @@ class Execution:
     def run(self) -> ExecutionReport:
         """Initialise and step to the stop time.  A failure ends the run; the units are
         released and the observers keep what they saw."""
-        self.run_started_at = clock.perf_counter()
-        self.completed_steps = 0
         error: BaseException | None = None
         with self._deferred_sigint():
             try:
-                self._initialize()
-                for observer in self.observers:
-                    observer.started(self)
+                self.start()
                 self._loop()
             except RUN_FAILURES as failure:
                 error = failure
             finally:
-                for observer in self.observers:
-                    observer.finished(self, error)
-                released = [name for name, unit in self.units.items() if unit.release()]
+                report = self.finish(error)
+        return report
+
+    def start(self) -> None:
+        """Initialise, and tell the observers: ready for step 0 (run()'s first half, which
+        an ensemble of runs stepped together calls for each run)."""
+        self.run_started_at = clock.perf_counter()
+        self.completed_steps = 0
+        self._initialize()
+        for observer in self.observers:
+            observer.started(self)
+
+    def finish(self, error: BaseException | None) -> ExecutionReport:
+        """Tell the observers how the run ended, release the units, and report (run()'s end)."""
+        try:
+            for observer in self.observers:
+                observer.finished(self, error)
+        finally:
+            released = [name for name, unit in self.units.items() if unit.release()]
         return ExecutionReport(self.order, self.columns, self.completed_steps,
                                clock.perf_counter() - self.run_started_at, error,
                                {n: list(u.messages) for n, u in self.units.items()}, released)
+
+    def step_hooks(self) -> tuple[list, list]:
+        """The hooks called before and after each communication step, (before, after): the
+        manipulators' and observers' that do something there."""
+        before = [m.step_starting for m in self.manipulators if _overrides(m, Manipulator, "step_starting")]
+        before += [o.step_starting for o in self.observers if _overrides(o, Observer, "step_starting")]
+        after = [o.step_complete for o in self.observers if _overrides(o, Observer, "step_complete")]
+        return before, after
 
     def _loop(self) -> None:
         """The communication steps, the hooks bound once."""
         times = self.times
         advance = self.algorithm.bind([self.units[n] for n in self.order])
-        before = [m.step_starting for m in self.manipulators if _overrides(m, Manipulator, "step_starting")]
-        before += [o.step_starting for o in self.observers if _overrides(o, Observer, "step_starting")]
-        after = [o.step_complete for o in self.observers if _overrides(o, Observer, "step_complete")]
+        before, after = self.step_hooks()
         for k in range(self.steps):
             t = times[k]
             if self.stop_requested:

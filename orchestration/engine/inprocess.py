@@ -65,11 +65,14 @@ class ModelUnit:
         #: life), read and written at every step with no call into the slave.
         self._stores = stores = self.slave.value_stores
         self._reals, self._integers = stores.real, stores.integer
+        #: Where each output sits in the store, in output_names' order (Real, then Integer).
+        self.real_output_positions = [stores.real_index[self._by_name[n].value_reference]
+                                      for n in self.real_output_names]
+        self.integer_output_positions = [stores.integer_index[self._by_name[n].value_reference]
+                                         for n in self.integer_output_names]
         #: All outputs at once as a tuple, straight from the list store.
-        self._read = tuple_getter([stores.real_index[self._by_name[n].value_reference]
-                                   for n in self.real_output_names])
-        self._read_integers = tuple_getter([stores.integer_index[self._by_name[n].value_reference]
-                                            for n in self.integer_output_names])
+        self._read = tuple_getter(self.real_output_positions)
+        self._read_integers = tuple_getter(self.integer_output_positions)
 
     def set_value(self, name: str, value: object) -> None:
         variable = self._by_name.get(name)
@@ -117,6 +120,9 @@ class ModelUnit:
         store_positions = [stores.real_index[self._by_name[n].value_reference] for n, _ in reals]
         pairs = sorted(zip(store_positions, (source for _, source in reals)))
         self._sources = np.array([source for _, source in pairs], dtype=np.intp)
+        #: The store position of each connected Real input, beside its source in ``latest``
+        #: (what an ensemble gathers for all its runs at once).
+        self.real_input_positions = np.array([position for position, _ in pairs], dtype=np.intp)
         runs: list[tuple[slice, slice]] = []
         first = 0
         for i in range(1, len(pairs) + 1):
@@ -124,6 +130,15 @@ class ModelUnit:
                 runs.append((slice(pairs[first][0], pairs[i - 1][0] + 1), slice(first, i)))
                 first = i
         self._runs = runs
+
+    @property
+    def real_sources(self) -> np.ndarray:
+        """The position in ``latest`` of each connected Real input (real_input_positions' order)."""
+        return self._sources
+
+    @property
+    def connected_integer_inputs(self) -> bool:
+        return bool(self._integer_inputs)
 
     def read_outputs(self) -> None:
         if self.integer_output_names:
