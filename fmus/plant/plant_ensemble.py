@@ -8,8 +8,6 @@ A plant with any effect on steps run by run.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..common.compiled import compiled_or_source
@@ -47,19 +45,20 @@ class PaperPlantEnsemble:
         self.thrust_output = block_positions(first.thrust_output)
         self.counters = block_positions(first.sample_output)[1:]        # after dvl_valid
         self.applied = slice(len(STATE_NAMES) + len(self.measured), None)
-        self.step_size = math.nan
+        #: (dt, substeps) of each communication step size met (the times of a fixed-step run
+        #: differ in their last bits, so several), as every run's FMU computes them.
+        self.factors: dict[float, tuple[float, int]] = {}
 
-    def _factors(self, h: float) -> None:
+    def _factors(self, h: float) -> tuple[float, int]:
         for slave in self.slaves:
             slave._step_factors(h)
-        self.dt = shared([s._dt for s in self.slaves], "the plant's integration step")
-        self.substeps = int(shared([s._substeps for s in self.slaves], "the plant's substeps"))
-        self.step_size = h
+        self.factors[h] = (shared([s._dt for s in self.slaves], "the plant's integration step"),
+                           int(shared([s._substeps for s in self.slaves], "the plant's substeps")))
+        return self.factors[h]
 
     def step(self, reals: np.ndarray, integers: np.ndarray, rows: np.ndarray, t: float,
              h: float) -> dict[int, list[str]]:
-        if h != self.step_size:
-            self._factors(h)
+        dt, substeps = self.factors.get(h) or self._factors(h)
         noise = np.array([self.slaves[r].noise_draws.next_array() for r in rows])
         commands = reals[rows[:, None], self.commands]
         positions = {int(r): i for i, r in enumerate(rows)}
@@ -69,7 +68,7 @@ class PaperPlantEnsemble:
             at = [positions[int(r)] for r in batch]
             return paper_plant_kernel.paper_step_batch(
                 self.states[batch], np.ascontiguousarray(commands[at]), self.thrust_max[batch],
-                self.allocation[batch], self.dt, self.substeps, drag[batch], inverse_mass[batch],
+                self.allocation[batch], dt, substeps, drag[batch], inverse_mass[batch],
                 added_mass[batch], current[batch], noise_std[batch], np.ascontiguousarray(noise[at]),
                 self.measured, self.angles)
 

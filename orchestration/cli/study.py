@@ -30,6 +30,13 @@ def add_execution_options(parser: argparse.ArgumentParser, *, out_default: str |
     (``out_default``: the folder; None: the study's own, which --list names)."""
     parser.add_argument("--workers", type=int, default=None,
                         help="local parallel runs (default: the number of cores)")
+    parser.add_argument("--executor", choices=("local", "ensemble"), default="local",
+                        help="local: each run alone in a run process; ensemble: runs of one system "
+                             "and experiment stepped together in batches, one batch per run process "
+                             "(or per Dask task with --scheduler); runs that cannot be batched go "
+                             "to run processes of their own, with one line saying why")
+    parser.add_argument("--batch-size", type=int, default=None, metavar="N",
+                        help="runs per ensemble batch (default 32; --executor ensemble)")
     parser.add_argument("--runs-per-process", type=int, default=None, metavar="N",
                         help="replace each run process after N runs (1: a fresh process per run; "
                              "default: reuse it for every run)")
@@ -48,7 +55,7 @@ def add_execution_options(parser: argparse.ArgumentParser, *, out_default: str |
 def executor_options(args: argparse.Namespace) -> ExecutorOptions:
     from subjugator.studies.study import ExecutorOptions
     return ExecutorOptions(args.workers, args.scheduler, args.resume, True if args.progress else None,
-                           args.runs_per_process)
+                           args.runs_per_process, args.executor, args.batch_size)
 
 
 def conclude(command: str, finished: Finished, verdict: Verdict) -> int:

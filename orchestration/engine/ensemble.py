@@ -38,20 +38,24 @@ AdapterOf = Callable[[str], "type | None"]
 class EnsembleSimulation:
     """The runs ``parameters`` (one mapping per run, as Simulation's) of ``system``.
 
-    ``model_classes`` as InProcessSimulation's; ``adapters`` gives, for a model identifier,
+    ``model_classes`` and ``classes`` (a component's replacement) as InProcessSimulation's;
+    ``adapters`` gives, for a model identifier,
     the class that steps its slaves of all runs at once (its constructor raises
     ensemble_models.NotBatchable when these slaves cannot be: they then step run by run).
     ``stepping`` says, after run(), how each component was stepped and, if not batched, why.
     """
 
     def __init__(self, system, parameters: Sequence[Mapping[str, object]], *,
-                 model_classes: Callable[[str], type], adapters: AdapterOf = lambda identifier: None,
+                 model_classes: Callable[[str], type], classes: Mapping[str, type] | None = None,
+                 adapters: AdapterOf = lambda identifier: None,
                  algorithm: str | Algorithm = DEFAULT_ALGORITHM, step_size: float | None = None,
                  stop_time: float | None = None, bounds: Mapping[str, float] | None = None) -> None:
         self.system = system
         self.algorithm = algorithm_named(algorithm)
         self.adapters = adapters
-        self.simulations = [InProcessSimulation(system, model_classes=model_classes, parameters=p,
+        self.classes = dict(classes or {})
+        self.simulations = [InProcessSimulation(system, model_classes=model_classes, classes=self.classes,
+                                                parameters=p,
                                                 algorithm=self.algorithm, step_size=step_size,
                                                 stop_time=stop_time, bounds=bounds) for p in parameters]
         self.stepping: dict[str, str] = {}
@@ -111,6 +115,9 @@ class EnsembleSimulation:
         return steppers
 
     def _identifier(self, name: str) -> str:
+        """The model identifier of component ``name``: its replacement's class name if replaced."""
+        if name in self.classes:
+            return self.classes[name].__name__
         return next(Path(c.source).stem for c in self.system.components if c.name == name)
 
     def _stepper(self, name: str, identifier: str, units: list, leader: int, latest: np.ndarray,

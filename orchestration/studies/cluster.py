@@ -144,3 +144,20 @@ def run_on_worker(task: RunTask, identities: dict[str, str], digest: str, *, swe
     local = dataclasses.replace(task, system=localised(system, lambda key: root / key),
                                 replacements={c: str(root / k) for c, k in task.replacements.items()})
     return pool.run(local, identities)
+
+
+def run_batch_on_worker(tasks: list[RunTask], identities: dict[str, str], digest: str, *,
+                        sweep: str) -> list[RunReport]:
+    """The Dask task of the ensemble executor: ``tasks`` (one system, its bundle's ``digest``)
+    made files of this worker as :func:`run_on_worker` does, then stepped together in one
+    of the study's run processes there (runner.perform_ensemble)."""
+    worker = get_worker()
+    with _pools_lock:
+        pool = _pools.get((worker.address, sweep))
+    if pool is None:
+        return [ProcessPool.interrupted(task) for task in tasks]
+    _hold_profiler(worker)
+    root = Path(worker.local_directory) / FILES
+    system = localised(pickle.loads((root / digest / SYSTEM).read_bytes()), lambda key: root / key)
+    local = [dataclasses.replace(task, system=system) for task in tasks]
+    return pool.run_ensemble(local, identities)

@@ -89,18 +89,28 @@ def run_local(jobs: list[Job], workers: int, done: Done, runs_per_process: int |
             pool.close()
 
 
-def run_dask(jobs: list[Job], scheduler: str, bundles: list[Bundle], done: Done) -> None:
-    """On the cluster at ``scheduler``: the files once per worker, the runs as tasks."""
+def run_dask(jobs: list[Job], scheduler: str, bundles: list[Bundle], done: Done,
+             ensemble: int | None = None) -> None:
+    """On the cluster at ``scheduler``: the files once per worker, the runs as tasks; with
+    ``ensemble`` (a batch size), the runs that can share a process as one task per batch
+    (ensemble_executor), the others one task each."""
     from distributed import Client, as_completed
 
-    from .cluster import SweepFiles, run_on_worker
+    from .cluster import SweepFiles, run_batch_on_worker, run_on_worker
 
     jobs = _refused(jobs, done)
+    batched: list[list[Job]] = []
+    if ensemble:
+        from .ensemble_executor import batches, say_apart
+        batched, apart = batches(jobs, ensemble)
+        say_apart(apart)
+        jobs = [job for group in apart.values() for job in group]
     digest = hashlib.sha256(" ".join(sorted(b.digest for b in bundles)).encode()).hexdigest()[:16]
     sweep = f"subjugator-sweep-{digest}-{uuid.uuid4().hex[:8]}"
     with Client(scheduler) as client:
         threads = sum(client.nthreads().values())
-        plugin = SweepFiles(bundles, sweep, share=min(1.0, len(jobs) / threads) if threads else 1.0)
+        tasks_count = len(jobs) + len(batched)
+        plugin = SweepFiles(bundles, sweep, share=min(1.0, tasks_count / threads) if threads else 1.0)
         specs = {f"{sweep}-{job.spec.index}": job.spec for job in jobs}
         futures = []
         try:
@@ -108,12 +118,23 @@ def run_dask(jobs: list[Job], scheduler: str, bundles: list[Bundle], done: Done)
             tasks = [dataclasses.replace(job.task, system=None) for job in jobs]   # each worker has it
             futures = client.map(run_on_worker, tasks, [job.identities for job in jobs],
                                  [job.digest for job in jobs], sweep=sweep, key=list(specs), pure=False)
+            members = {}
+            for batch in batched:
+                key = f"{sweep}-batch-{batch[0].spec.index}"
+                members[key] = [job.spec for job in batch]
+                futures.append(client.submit(
+                    run_batch_on_worker, [dataclasses.replace(job.task, system=None) for job in batch],
+                    {k: v for job in batch for k, v in job.identities.items()}, batch[0].digest,
+                    sweep=sweep, key=key, pure=False))
             for future in as_completed(futures):
                 if future.status == "finished":
-                    done(future.result())
+                    result = future.result()
+                    for report in result if isinstance(result, list) else [result]:
+                        done(report)
                 else:                     # the task itself failed (a worker lost too often, ...)
                     error = future.exception()
-                    done(failed(specs[future.key], f"on the cluster: {type(error).__name__}: {error}"))
+                    for spec in members.get(future.key, [specs.get(future.key)]):
+                        done(failed(spec, f"on the cluster: {type(error).__name__}: {error}"))
         except BaseException:           # Ctrl-C, or the client could not write a run: stop the rest
             client.cancel(futures)
             raise

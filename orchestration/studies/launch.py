@@ -22,6 +22,7 @@ from subjugator.errors import ConfigurationError
 from subjugator.ssp.package import open_system
 
 from .bundle import Bundle, collect, content_key
+from .ensemble_executor import BATCH_SIZE, run_ensemble
 from .executors import Job, Progress, run_dask, run_local
 from .preflight import check_runs
 from .records import completed, run_folder, write_run
@@ -52,7 +53,8 @@ def run_study(study: Study, out: Path, options: StudyOptions,
         interrupted = _carry_out(jobs, runs, reports, out, fingerprints, list(bundles.values()), executor,
                                  workers, Progress(len(runs), executor.progress, len(reports), study.name))
     about = {"command": options.command,
-             "executor": f"dask {executor.scheduler}" if executor.scheduler else "local",
+             "executor": (f"dask {executor.scheduler}" if executor.scheduler else "local")
+                         + (" ensemble" if executor.executor == "ensemble" else ""),
              "workers": None if executor.scheduler else workers, "interrupted": interrupted,
              "wall_time_s": clock.perf_counter() - start}
     notices = {system: [f"the FMUs of {', '.join(b.fallbacks)} are not where the system file says "
@@ -65,6 +67,8 @@ def run_study(study: Study, out: Path, options: StudyOptions,
 def _checked(executor: ExecutorOptions) -> int:
     if executor.workers is not None and executor.workers < 1:
         raise ConfigurationError(f"workers {executor.workers}: must be at least 1")
+    if executor.batch_size is not None and executor.batch_size < 1:
+        raise ConfigurationError(f"--batch-size {executor.batch_size}: must be at least 1")
     if executor.runs_per_process is not None and executor.runs_per_process < 1:
         raise ConfigurationError(f"--runs-per-process {executor.runs_per_process}: must be at least 1")
     return executor.workers or os.cpu_count() or 1
@@ -140,8 +144,11 @@ def _carry_out(jobs: list[Job], runs: list[Run], reports: dict[int, RunReport], 
         bar.update(report)
 
     try:
+        size = (executor.batch_size or BATCH_SIZE) if executor.executor == "ensemble" else None
         if executor.scheduler:
-            run_dask(jobs, executor.scheduler, bundles, done)
+            run_dask(jobs, executor.scheduler, bundles, done, size)
+        elif size:
+            run_ensemble(jobs, workers, done, executor.runs_per_process, size)
         else:
             run_local(jobs, workers, done, executor.runs_per_process)
     except KeyboardInterrupt:

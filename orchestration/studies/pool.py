@@ -17,6 +17,7 @@ at the terminal reaches the sweep alone, which then ends them.
 """
 from __future__ import annotations
 
+import dataclasses
 import faulthandler
 import os
 import pickle
@@ -33,7 +34,7 @@ import subjugator
 from subjugator.engine.fmu_instance import keep_unzipped
 from subjugator.process import single_threaded_environment
 
-from .runner import RunReport, RunTask, failed, perform
+from .runner import RunReport, RunTask, failed, perform, perform_ensemble
 
 HEADER = struct.Struct("!Q")
 #: Where this interpreter imported the toolkit from: children import the same code.
@@ -88,7 +89,9 @@ class RunProcess:
     def fits(self, identities: dict[str, str]) -> bool:
         return all(self.loaded.get(name, key) == key for name, key in identities.items())
 
-    def run(self, task: RunTask, identities: dict[str, str], limit: int | None) -> RunReport:
+    def run(self, task: RunTask | list[RunTask], identities: dict[str, str],
+            limit: int | None) -> RunReport | list[RunReport]:
+        """One task, or a list of them run together as an ensemble (a list of reports back)."""
         if self.process is not None and (not self.fits(identities) or (limit and self.runs >= limit)):
             self.close()
         self.start()
@@ -99,6 +102,9 @@ class RunProcess:
         except (OSError, ValueError):     # a broken pipe, or a pipe closed by close()
             report = None
         if report is None:
+            if isinstance(task, list):
+                died = self._died(task[0], process)
+                return [dataclasses.replace(died, index=t.spec.index, run_id=t.spec.run_id) for t in task]
             return self._died(task, process)
         self.loaded.update(identities)
         self.runs += 1
@@ -158,6 +164,19 @@ class ProcessPool:
         finally:
             self.idle.put(process)
 
+    def run_ensemble(self, tasks: list[RunTask], identities: dict[str, str]) -> list[RunReport]:
+        """``tasks`` stepped together in one run process (runner.perform_ensemble)."""
+        process = self.idle.get()
+        try:
+            if self.closing.is_set():
+                return [self.interrupted(t) for t in tasks]
+            reports = process.run(tasks, identities, self.limit)
+            if self.closing.is_set():
+                return [r if r.status == "ok" else self.interrupted(t) for r, t in zip(reports, tasks)]
+            return reports
+        finally:
+            self.idle.put(process)
+
     def start(self, count: int) -> None:
         """Boot the first ``count`` run processes now (they boot in parallel); the others
         start when a run needs them."""
@@ -184,11 +203,13 @@ def serve(output: Path) -> int:
     requests = sys.stdin.buffer
     while (task := receive(requests)) is not None:
         os.ftruncate(2, 0)              # the file is opened for appending: each run's own text
-        report = perform(task)
+        reports = perform_ensemble(task) if isinstance(task, list) else [perform(task)]
         sys.stdout.flush()
         sys.stderr.flush()
-        report.output += output.read_text(encoding="utf-8", errors="replace")
-        send(replies, report)
+        said = output.read_text(encoding="utf-8", errors="replace")
+        for report in reports:
+            report.output += said
+        send(replies, reports if isinstance(task, list) else reports[0])
     return 0
 
 

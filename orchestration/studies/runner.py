@@ -114,6 +114,42 @@ def perform(task: RunTask) -> RunReport:
                       wall=wall)
 
 
+def perform_ensemble(tasks: list[RunTask]) -> list[RunReport]:
+    """Run ``tasks`` (one system, one experiment, other parameters) together here, as one
+    ensemble (orchestration/engine/ensemble.py), and analyse each; never raises.  Each run's
+    result is the one :func:`perform` would give through the FMUs, to round-off
+    (tests/system/test_ensemble.py); its wall and CPU time are its share of the ensemble's."""
+    from subjugator.engine.ensemble import EnsembleSimulation
+    from subjugator.project_fmus import project_ensemble_model, project_model_class
+
+    start = clock.perf_counter()
+    experiment = tasks[0].experiment
+    try:
+        replaced = {c: project_model_class(Path(p).stem) for c, p in tasks[0].replacements.items()}
+        ensemble = EnsembleSimulation(tasks[0].system, [dict(t.spec.parameters) for t in tasks],
+                                      model_classes=project_model_class, classes=replaced,
+                                      adapters=project_ensemble_model,
+                                      algorithm=algorithm_named(experiment.algorithm), step_size=experiment.step,
+                                      stop_time=experiment.stop_time)
+        cpu = clock.process_time()
+        results = ensemble.run()
+        cpu = (clock.process_time() - cpu) / len(tasks)
+    except ConfigurationError as error:
+        return [failed(t.spec, f"subjugator run: {error}") for t in tasks]
+    except Exception as error:                      # a bug: one line per run, as the CLI's
+        return [failed(t.spec, f"subjugator run: internal error: {type(error).__name__}: {error}")
+                for t in tasks]
+    wall = (clock.perf_counter() - start) / len(tasks)
+    reports = []
+    for task, result in zip(tasks, results):
+        try:
+            reports.append(analysis(task.experiment.analysis)(task, result, wall, cpu))
+        except Exception as error:
+            reports.append(failed(task.spec, f"analysis {task.experiment.analysis}: internal error: "
+                                             f"{type(error).__name__}: {error}", wall=wall))
+    return reports
+
+
 def sweep_report(task: RunTask, result: RunResult, wall: float, cpu: float = 0.0) -> RunReport:
     """A sweep's analysis: metrics.json as ``subjugator run`` writes it, the table's metrics
     (RUN_METRICS and run_summary's), the compact path, and the full series if kept."""

@@ -53,6 +53,10 @@ class ExecutorOptions:
     resume: bool = False
     progress: bool | None = None            # the bar: None, when stderr is a terminal
     runs_per_process: int | None = None
+    #: "local": one run at a time per run process; "ensemble": batches of ``batch_size``
+    #: runs stepped together in one (ensemble_executor), locally or on the cluster.
+    executor: str = "local"
+    batch_size: int | None = None
 
 
 @dataclass
