@@ -63,7 +63,36 @@ def _commands(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return 2.0 * dynamics.tau_to_thrust(tau), dynamics.allocation
 
 
+#: Each batched export (its leading axis the run, fmus/common/ensemble_models.py): the
+#: per-step export it calls for each run, and that export's arguments that are per run
+#: (stacked); the others are shared, and the filter's workspace is the batch's own.
+BATCHED = {"paper_plant_kernel": ("paper_step_batch", "paper_step", (0, 1, 2, 3, 6, 7, 8, 9, 10, 11), 14),
+           "sliding_law_kernel": ("sliding_mode_outputs_batch", "sliding_mode_outputs",
+                                  (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 11, 12), 13),
+           "kalman_flow_kernel": ("filter_step_batch", "filter_step_into", (0, 1, 2, 4, 5, 6, 7, 8, 9, 10, 11), 14)}
+RUNS = 3
+
+
+def _runs(name: str) -> list[tuple]:
+    """The per-step export's arguments of RUNS runs, drawn apart (no draw from the cases' rng)."""
+    _, single, _, _ = BATCHED[name]
+    return [dict(_single_cases(name, np.random.default_rng(900 + r)))[single] for r in range(RUNS)]
+
+
+def _batch_arguments(name: str, runs: list[tuple]) -> tuple:
+    _, _, per_run, count = BATCHED[name]
+    return tuple(np.ascontiguousarray(np.array([np.asarray(run[i], float) for run in runs]))
+                 if i in per_run else runs[0][i] for i in range(count))
+
+
 def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
+    cases = _single_cases(name, rng)
+    if name in BATCHED:
+        cases.append((BATCHED[name][0], _batch_arguments(name, _runs(name))))
+    return cases
+
+
+def _single_cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
     """(function name, arguments) for every exported function of the kernel."""
     state, tau = _state(rng), rng.normal(0.0, 50.0, 6)
     drag, inverse_mass, added_mass, current = _vehicle_arguments(rng)
@@ -201,7 +230,8 @@ def _cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]]:
 
 #: The exports that write into some of their arguments (by position): the result of a
 #: call is then those arguments as well as what it returns.
-WRITES_INTO = {"filter_step_into": (0, 1)}      # x^ and P (and its workspace, scratch)
+WRITES_INTO = {"filter_step_into": (0, 1),      # x^ and P (and its workspace, scratch)
+               "filter_step_batch": (0, 1)}     # every run's x^ and P
 
 
 def _assert_close(compiled_result, source_result, where: str) -> None:
@@ -346,3 +376,23 @@ def test_the_filter_step_from_inputs_is_the_step_of_the_clipped_thrust_to_the_bi
             for e, f in zip(expected, (state, covariance)):
                 np.testing.assert_array_equal(f, e)
             assert outputs == state.tolist() + np.diag(covariance).tolist()
+
+
+@pytest.mark.parametrize("name", sorted(BATCHED))
+def test_a_batch_is_its_runs_one_by_one_to_the_bit(name: str) -> None:
+    """Row r of a batched export is the per-step export (the FMU's call) on run r, to the bit,
+    compiled: the one source of the equations, whatever the batch (here with run 0's shared
+    arguments, which every run of a batch has)."""
+    twin = KERNELS[name][1]
+    batch, single, per_run, count = BATCHED[name]
+    runs = [tuple(run[i] if i in per_run else _runs(name)[0][i] for i in range(len(run))) for run in _runs(name)]
+    arguments = _batch_arguments(name, runs)
+    found = getattr(twin, batch)(*arguments)
+    assert found.shape[0] == RUNS
+    for r, run in enumerate(runs):
+        alone = tuple(_copy(a) for a in run)
+        expected = getattr(twin, single)(*alone)
+        np.testing.assert_array_equal(found[r], np.asarray(expected, float), err_msg=f"{name}, run {r}")
+        for i in WRITES_INTO.get(batch, ()):
+            np.testing.assert_array_equal(arguments[i][r], alone[i], err_msg=f"{name}, run {r}, argument {i}")
+    assert not np.array_equal(found[0], found[1]), "the runs must differ"
