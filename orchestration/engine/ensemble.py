@@ -25,6 +25,7 @@ import numpy as np
 from subjugator.errors import RUN_FAILURES, ConfigurationError
 
 from .algorithms import DEFAULT_ALGORITHM, Algorithm, algorithm_named
+from .ensemble_observers import BatchedRecording, observed
 from .ensemble_steppers import BatchedStepper, PerRunStepper, SharedStepper, shareable
 from .execution import Execution
 from .inprocess import InProcessSimulation
@@ -90,7 +91,7 @@ class EnsembleSimulation:
         if started:
             executions = [prepared[row][1] for row in range(len(prepared))]
             steppers = self._steppers(executions, started, latest, slices)
-            self._loop(executions, steppers, np.array(started, dtype=np.intp), errors)
+            self._loop(executions, steppers, np.array(started, dtype=np.intp), errors, latest)
         share = (clock.perf_counter() - clock_start) / max(1, len(started))
         for row, (n, execution) in enumerate(prepared):
             report = execution.finish(errors.get(row))
@@ -138,28 +139,31 @@ class EnsembleSimulation:
         return PerRunStepper(units), f"run by run ({why})"
 
     def _loop(self, executions: list[Execution], steppers: list, rows: np.ndarray,
-              errors: dict[int, BaseException]) -> None:
-        """The communication steps of all runs: per run the hooks of Execution._loop, per
-        component one stepper call for all runs still going."""
+              errors: dict[int, BaseException], latest: np.ndarray) -> None:
+        """The communication steps of all runs: per component one stepper call for all runs
+        still going; the standard observers batched (.ensemble_observers), any other
+        run's hooks called run by run as Execution._loop calls them."""
         first = executions[0]
         times, steps = first.times, first.steps
-        hooks = {int(r): executions[r].step_hooks() for r in rows}
+        standard = [int(r) for r in rows if observed(executions[r]) is not None]
+        recording = BatchedRecording(executions, standard, latest)
+        hooks = {int(r): executions[r].step_hooks() for r in rows if int(r) not in recording.checks}
         jacobi = self.algorithm.name == "jacobi"
         for k in range(steps):
             t, h = times[k], times[k + 1] - times[k]
-            for r in rows:
-                for hook in hooks[int(r)][0]:
-                    hook(k, t)
+            for r, (before, _) in hooks.items():
+                if before and r in rows:
+                    for hook in before:
+                        hook(k, t)
+            failed: dict[int, BaseException] = {}
             if jacobi:
                 for stepper in steppers:
                     stepper.write(rows)
-                failed = {}
                 for stepper in steppers:
                     failed.update(stepper.step(rows, t, h))
                 for stepper in steppers:
                     stepper.read(rows)
             else:
-                failed = {}
                 for stepper in steppers:
                     stepper.write(rows)
                     now = stepper.step(rows, t, h)
@@ -168,14 +172,17 @@ class EnsembleSimulation:
                         rows = rows[~np.isin(rows, list(now))]
                     stepper.read(rows)
             rows = self._ended(rows, failed, errors)
-            for r in rows:
-                execution = executions[r]
-                execution.completed_steps = k + 1
+            for r in rows.tolist():
+                executions[r].completed_steps = k + 1
+            failed = recording.step_complete(rows, k + 1, times[k + 1])
+            for r, (_, after) in hooks.items():
+                if r in failed or not np.any(rows == r):
+                    continue
                 try:
-                    for hook in hooks[int(r)][1]:
+                    for hook in after:
                         hook(k + 1, times[k + 1])
                 except RUN_FAILURES as error:
-                    failed[int(r)] = error
+                    failed[r] = error
             rows = self._ended(rows, failed, errors)
             if not len(rows):
                 return

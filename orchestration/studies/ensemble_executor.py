@@ -59,9 +59,11 @@ def why_not_batched(job: Job) -> str:
     return ""
 
 
-def batches(jobs: list[Job], size: int = BATCH_SIZE) -> tuple[list[list[Job]], dict[str, list[Job]]]:
+def batches(jobs: list[Job], size: int = BATCH_SIZE,
+            workers: int = 1) -> tuple[list[list[Job]], dict[str, list[Job]]]:
     """The jobs that can share a process, in batches of at most ``size`` runs of one system
-    and experiment (as even as the count allows), and the others by the reason."""
+    and experiment, as even as the count allows and at least ``workers`` of them while
+    there are runs enough (each worker busy); and the others by the reason."""
     groups: dict[str, list[Job]] = {}
     apart: dict[str, list[Job]] = {}
     for job in jobs:
@@ -73,7 +75,7 @@ def batches(jobs: list[Job], size: int = BATCH_SIZE) -> tuple[list[list[Job]], d
             groups.setdefault(repr(key), []).append(job)
     batched = []
     for group in groups.values():
-        count = -(-len(group) // size)
+        count = max(-(-len(group) // size), min(workers, len(group)))
         step = -(-len(group) // count)
         batched += [group[i:i + step] for i in range(0, len(group), step)]
     return batched, apart
@@ -91,7 +93,7 @@ def run_ensemble(jobs: list[Job], workers: int, done: Done, runs_per_process: in
     """``workers`` run processes, each stepping one batch at a time; the runs that cannot be
     batched then go to the process executor."""
     jobs = _refused(jobs, done)
-    batched, apart = batches(jobs, size)
+    batched, apart = batches(jobs, size, workers)
     say_apart(apart)
     if batched:
         with tempfile.TemporaryDirectory(prefix="subjugator_ensemble_") as scratch:

@@ -102,7 +102,9 @@ def run_dask(jobs: list[Job], scheduler: str, bundles: list[Bundle], done: Done,
     batched: list[list[Job]] = []
     if ensemble:
         from .ensemble_executor import batches, say_apart
-        batched, apart = batches(jobs, ensemble)
+        with Client(scheduler) as client:
+            workers = sum(client.nthreads().values())
+        batched, apart = batches(jobs, ensemble, workers)
         say_apart(apart)
         jobs = [job for group in apart.values() for job in group]
     digest = hashlib.sha256(" ".join(sorted(b.digest for b in bundles)).encode()).hexdigest()[:16]
