@@ -10,7 +10,7 @@ FMUS := build/fmus/.built-stamp
 # (and recompiles it; its compiled twins are cached by content hash beside it).
 FMU_SOURCES := $(shell find fmus orchestration/build orchestration/catalog.py -name '*.py' -o -name '*.cpp' -o -name '*.hpp' 2>/dev/null)
 
-.PHONY: all setup build wheel sdist run missions identify test test-quick sweep sweep-bound tune-smc tune-smc-pairs montecarlo realism evaluate tune tune-adaptive bench bench-adaptive bench-figures bench-hil bench-fmi3 clean
+.PHONY: all setup build wheel sdist run missions identify test test-quick sweep sweep-bound tune-smc tune-smc-pairs montecarlo realism evaluate tune tune-adaptive bench bench-adaptive bench-figures bench-hil bench-fmi3 bench-ensemble soak clean
 
 all: run
 
@@ -174,6 +174,21 @@ bench-figures: build
 # and node), the aborts counted; about 25 min.  See results/benchmarks/README.md.
 bench-fmi3: build
 	$(PY) -m benchmarks.fmi3_simulate --out results/benchmarks
+
+# The ensemble executor against the process executor: the Monte Carlo grid (1,000 runs)
+# at the paper's 300 s through both, alternated scale by scale; about 25-30 min on 2 idle
+# cores (the process side is most of it).  See results/benchmarks/README.md.
+bench-ensemble: build
+	$(PY) -m benchmarks.ensemble_throughput --out results/benchmarks/ensemble.json
+
+# 10,000 Monte Carlo runs of 30 s through the process executor and then the ensemble
+# executor, 2 workers: RSS against runs, crashes, leaked processes and scratch folders,
+# every result present and a sample of 20 equal to their rerun alone.  Several hours
+# (the process side about 40-60 min at 250 runs/min, longer on a shared machine); a
+# smaller soak: make soak SOAK_RUNS=1000.  See results/benchmarks/README.md.
+SOAK_RUNS ?= 10000
+soak: build
+	$(PY) -m benchmarks.soak --runs $(SOAK_RUNS) --out results/benchmarks/soak.json
 
 # Real time with the controller behind the HIL protocol: 60 s at factor 1,
 # with default and SCHED_FIFO scheduling; about 2.5 min.  See results/hil/README.md.
