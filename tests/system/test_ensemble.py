@@ -131,3 +131,30 @@ def test_runs_that_cannot_be_batched_go_apart_with_their_reason(replacements, ke
     (said, (job,)), = apart.items()
     assert reason in said and job.spec.index == 5
     assert why_not_batched(jobs[0]) == ""
+
+
+def _table(out: Path) -> str:
+    return (out / "table.csv").read_text(encoding="utf-8")
+
+
+def test_the_ensemble_executor_gives_the_process_executors_table_locally_and_on_dask(tmp_path, capfd) -> None:
+    """A sweep through --executor ensemble, on local run processes and as Dask tasks (a
+    batch each), writes the table the process executor writes, bit for bit."""
+    from distributed import LocalCluster
+
+    from subjugator.cli.main import main
+
+    grid = ["sweep", "--system", str(PAPER_SYSTEM), "--grid", "plant.hydro_scale=1,2", "--grid",
+            "controller=smc,pd", "--seeds", "2", "--stop-time", "2", "--tracking-bound", "inf", "--no-plots"]
+    assert main([*grid, "--workers", "2", "--out", str(tmp_path / "process")]) == 0
+    assert main([*grid, "--workers", "2", "--executor", "ensemble", "--batch-size", "3",
+                 "--out", str(tmp_path / "ensemble")]) == 0
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                      local_directory=str(tmp_path / "dask")) as cluster:
+        assert main([*grid, "--executor", "ensemble", "--scheduler", cluster.scheduler_address,
+                     "--out", str(tmp_path / "dask-ensemble")]) == 0
+    assert "step in run processes of their own" not in capfd.readouterr().err
+    expected = _table(tmp_path / "process")
+    assert len(expected.splitlines()) == 9
+    assert _table(tmp_path / "ensemble") == expected
+    assert _table(tmp_path / "dask-ensemble") == expected
