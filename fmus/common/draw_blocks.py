@@ -84,3 +84,13 @@ class DrawBlock:
         else:
             self._draw_block()
             self._taken = int(state["taken"])
+
+    def take_rest(self) -> np.ndarray:
+        """Every row of the current block not yet taken (a new block first if none is
+        left), all marked taken: what as many :meth:`next_array` calls would give, at
+        once (an ensemble takes the rows of all its runs' streams in one array)."""
+        if self._taken == len(self._list):
+            self._draw_block()
+        rows = self._array[self._taken:]
+        self._taken = len(self._list)
+        return rows

@@ -23,6 +23,26 @@ paper_plant_kernel = compiled_or_source(_paper_plant_kernel_source)
 PAPER_COUNTERS = 5
 
 
+class StackedDraws:
+    """The next row of every run's draw stream at once, (runs, size): each stream's block
+    taken whole (DrawBlock.take_rest), so the same numbers as its FMU's next_array, step
+    by step.  A run that has ended keeps its rows drawn, unused, as its FMU would not."""
+
+    def __init__(self, streams: list) -> None:
+        unique = {id(s): s for s in streams}           # a run that never started stands in another's
+        self.streams = list(unique.values())
+        self.positions = np.array([list(unique).index(id(s)) for s in streams], dtype=np.intp)
+        self.block = np.empty((0, len(streams), streams[0].size))
+        self.taken = 0
+
+    def next(self) -> np.ndarray:
+        if self.taken == len(self.block):
+            self.block = np.stack([s.take_rest() for s in self.streams], axis=1)[:, self.positions]
+            self.taken = 0
+        self.taken += 1
+        return self.block[self.taken - 1]
+
+
 class PaperPlantEnsemble:
     """The plants of N runs (initialised slaves of SubjugatorPlant with every effect off)."""
 
@@ -45,6 +65,7 @@ class PaperPlantEnsemble:
         self.thrust_output = block_positions(first.thrust_output)
         self.counters = block_positions(first.sample_output)[1:]        # after dvl_valid
         self.applied = slice(len(STATE_NAMES) + len(self.measured), None)
+        self.noise = StackedDraws([s.noise_draws for s in slaves])
         #: (dt, substeps) of each communication step size met (the times of a fixed-step run
         #: differ in their last bits, so several), as every run's FMU computes them.
         self.factors: dict[float, tuple[float, int]] = {}
@@ -59,7 +80,7 @@ class PaperPlantEnsemble:
     def step(self, reals: np.ndarray, integers: np.ndarray, rows: np.ndarray, t: float,
              h: float) -> dict[int, list[str]]:
         dt, substeps = self.factors.get(h) or self._factors(h)
-        noise = np.array([self.slaves[r].noise_draws.next_array() for r in rows])
+        noise = self.noise.next()[rows]
         commands = reals[rows[:, None], self.commands]
         positions = {int(r): i for i, r in enumerate(rows)}
         drag, inverse_mass, added_mass, current, noise_std = self.model

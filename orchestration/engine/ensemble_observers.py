@@ -34,20 +34,27 @@ class BatchedRecording:
             self.data[0, r] = recorder.data[0]
             recorder.data = self.data[:, r, :]          # the run's rows, a view of the batch's
         self.bounded = {r for r, check in self.checks.items() if check._checks}
+        self.is_standard = np.zeros(len(executions), dtype=bool)
+        self.is_standard[self.standard] = True
+        self.every = len(standard) == len(executions)
 
     def step_complete(self, rows: np.ndarray, k: int, t: float) -> dict[int, BaseException]:
         """The hooks of the standard runs among ``rows`` after step k - 1: returns the runs
         whose DivergenceCheck raised, with its error; the others' rows are recorded."""
-        rows = rows[np.isin(rows, self.standard)]
+        if not self.every:
+            rows = rows[self.is_standard[rows]]
         failed: dict[int, BaseException] = {}
         finite = np.isfinite(self.latest[rows] @ self.zeros)
-        for r in set(rows[~finite].tolist()) | (self.bounded & set(rows.tolist())):
+        suspects = set(rows[~finite].tolist()) if not finite.all() else set()
+        if self.bounded:
+            suspects |= self.bounded & set(rows.tolist())
+        for r in suspects:
             try:
                 self.checks[r].step_complete(k, t)
             except Exception as error:          # a DivergenceError, as the run alone would raise
                 failed[r] = error
         if failed:
-            rows = rows[~np.isin(rows, list(failed))]
+            rows = np.array([r for r in rows.tolist() if r not in failed], dtype=np.intp)
         self.data[k, rows, 0] = t
         self.data[k, rows, 1:] = self.latest[rows]
         for r in rows.tolist():

@@ -103,13 +103,21 @@ class BatchedStepper:
 
     def write(self, rows: np.ndarray) -> None:
         if len(self.sources):
-            self.reals[rows[:, None], self.input_positions] = self.latest[rows[:, None], self.sources]
+            if len(rows) == len(self.reals):      # every run: one gather, no index of rows
+                self.reals[:, self.input_positions] = self.latest[:, self.sources]
+            else:
+                self.reals[rows[:, None], self.input_positions] = self.latest[rows[:, None], self.sources]
 
     def step(self, rows: np.ndarray, t: float, h: float) -> dict[int, BaseException]:
         refused = self.model.step(self.reals, self.integers, rows, t, h)
         return {r: CoSimulationError(self.name, "do_step", t, "discard", texts) for r, texts in refused.items()}
 
     def read(self, rows: np.ndarray) -> None:
+        if len(rows) == len(self.reals):
+            self.latest[:, self.real_columns] = self.reals[:, self.real_outputs]
+            if len(self.integer_outputs):
+                self.latest[:, self.integer_columns] = self.integers[:, self.integer_outputs]
+            return
         self.latest[rows, self.real_columns] = self.reals[rows[:, None], self.real_outputs]
         if len(self.integer_outputs):
             self.latest[rows, self.integer_columns] = self.integers[rows[:, None], self.integer_outputs]

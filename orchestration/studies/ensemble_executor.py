@@ -73,10 +73,15 @@ def batches(jobs: list[Job], size: int = BATCH_SIZE,
         else:
             key = (job.digest, repr(job.task.experiment), sorted(model_identifiers(job.task).items()))
             groups.setdefault(repr(key), []).append(job)
+    counts = {key: -(-len(group) // size) for key, group in groups.items()}
+    while sum(counts.values()) < workers:        # too few batches for the workers: split the largest
+        key = max(counts, key=lambda k: len(groups[k]) / counts[k])
+        if len(groups[key]) <= counts[key]:
+            break
+        counts[key] += 1
     batched = []
-    for group in groups.values():
-        count = max(-(-len(group) // size), min(workers, len(group)))
-        step = -(-len(group) // count)
+    for key, group in groups.items():
+        step = -(-len(group) // counts[key])
         batched += [group[i:i + step] for i in range(0, len(group), step)]
     return batched, apart
 

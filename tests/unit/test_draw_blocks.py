@@ -65,3 +65,16 @@ def test_a_row_given_back_leaves_the_stream_and_its_state_as_they_were(taken: in
     block.give_back()
     assert block.state() == before
     assert block.next() == row == reference.next()
+
+
+def test_the_rest_of_a_block_is_the_rows_next_array_would_give() -> None:
+    """take_rest (an ensemble's draw of all its runs' rows at once) gives the rows that as
+    many next_array calls give, and leaves the stream where they leave it."""
+    one, other = (DrawBlock(np.random.Generator(np.random.PCG64(5)), 8, rows=16) for _ in range(2))
+    one.next_array()
+    other.next_array()
+    taken = np.concatenate([one.take_rest(), one.take_rest()])      # the first block's rest, the second block
+    expected = np.array([other.next_array() for _ in range(len(taken))])
+    np.testing.assert_array_equal(taken, expected)
+    assert taken.shape == (15 + 16, 8)
+    np.testing.assert_array_equal(one.next_array(), other.next_array())
