@@ -13,8 +13,8 @@ of its run processes and how many runs have finished.  It checks, per executor:
   largest RSS of each tenth of the remaining runs at most 10 % above that of the first
   tenth (an ensemble worker's RSS rises and falls with each batch, so peaks are compared);
 * no crash: the sweep ends, every run is in its table, none failed;
-* nothing leaked: after the sweep no run process is left, and no scratch folder of
-  the sweep in the temporary directory;
+* nothing leaked: after the sweep no run process is left, and none of the folders its
+  run processes worked in (the sweep's scratch in the temporary directory);
 * every run's result is present, and a sample of ``--sample`` runs, each run again alone
   (its own `subjugator run`, through the FMUs), gives the same metrics to the bit.
 
@@ -57,6 +57,7 @@ class Sampler(threading.Thread):
         self.root, self.runs_folder = psutil.Process(pid), runs_folder
         self.samples: list[dict] = []
         self.workers: set[int] = set()
+        self.scratch: set[str] = set()           # the run processes' working folders
         self.stop = threading.Event()
 
     def run(self) -> None:
@@ -70,14 +71,11 @@ class Sampler(threading.Thread):
                 try:
                     if "subjugator.studies.pool" in " ".join(child.cmdline()):
                         self.workers.add(child.pid)
+                        self.scratch.add(child.cwd())
                         self.samples.append({"t": time.time(), "pid": child.pid, "runs": done,
                                              "rss_mb": child.memory_info().rss / 2 ** 20})
                 except psutil.NoSuchProcess:
                     pass
-
-
-def _scratch() -> set[str]:
-    return {p.name for p in Path(tempfile.gettempdir()).glob("subjugator_*")}
 
 
 def flatness(samples: list[dict], runs: int) -> dict:
@@ -129,7 +127,6 @@ def soak(executor: str, runs: int, stop_time: float, workers: int, sample: int, 
     args = ["sweep", "--system", str(PAPER_SYSTEM), "--grid", "plant.hydro_scale=0.5,1,2,4",
             "--grid", "controller=smc,pd", "--seeds", str(max(1, runs // 8)), "--stop-time", repr(stop_time),
             "--workers", str(workers), "--no-plots", "--executor", executor, "--out", str(out)]
-    before = _scratch()
     start = time.perf_counter()
     sweep = subprocess.Popen(subjugator_command(*args), cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              text=True)
@@ -150,12 +147,13 @@ def soak(executor: str, runs: int, stop_time: float, workers: int, sample: int, 
     rerun = rerun_sample(out, sample, 2026)
     checks = {"rss_flat": bool(flat) and all(v["flat"] is True for v in flat.values()),
               "no_crash": sweep.returncode in (0, 1) and not failed and len(table) == planned,
-              "no_leaked_process": not left, "no_leaked_scratch": not (_scratch() - before),
+              "no_leaked_process": not left,
+              "no_leaked_scratch": bool(sampler.scratch) and not any(Path(d).exists() for d in sampler.scratch),
               "every_result_present": len(table) == planned and len(list((out / "runs").glob("*/metrics.json"))) == planned,
               "sample_equals_rerun": not rerun["differing"] and len(rerun["sampled"]) == min(sample, planned)}
     return {"executor": executor, "runs": planned, "wall_s": wall, "runs_per_minute": 60.0 * planned / wall,
             "returncode": sweep.returncode, "failed": failed, "stderr_tail": stderr.strip().splitlines()[-3:],
-            "workers_seen": sorted(sampler.workers), "left_running": left, "flatness": flat, "rerun": rerun,
+            "workers_seen": sorted(sampler.workers), "left_running": left, "scratch": sorted(sampler.scratch), "flatness": flat, "rerun": rerun,
             "checks": checks, "passed": all(checks.values()), "samples": sampler.samples}
 
 
