@@ -53,6 +53,11 @@ class DivergenceError(RuntimeError):
     """A recorded signal left its bounds or became non-finite."""
 
 
+class NotBatchable(Exception):
+    """Why an ensemble (orchestration/engine/ensemble.py) steps a component's runs one by
+    one: the adapter its composer gave for them refused these slaves."""
+
+
 class RunInterrupted(KeyboardInterrupt):
     """Ctrl-C (SIGINT), honoured between two communication steps."""
 

@@ -6,9 +6,11 @@ studies, the benchmarks) passes these in."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Callable
 
 from subjugator.catalog import FMU_SOURCES, model_class, role_signatures
 from subjugator.engine.cosimulation import FmuLibrary
+from subjugator.errors import NotBatchable
 from subjugator.paths import FMU_DIRECTORY
 
 
@@ -31,15 +33,25 @@ ENSEMBLE_MODELS = {
 }
 
 
-def project_ensemble_model(model_identifier: str) -> type | None:
-    """The adapter that steps the ``model_identifier`` slaves of every run of an ensemble
-    at once, or None (the ensemble then steps that component run by run)."""
+def project_ensemble_model(model_identifier: str) -> Callable[[list], object] | None:
+    """What makes the adapter that steps the ``model_identifier`` slaves of every run of an
+    ensemble at once, or None (the ensemble then steps that component run by run).  The
+    adapters refuse with the FMU sources' own NotBatchable (the FMUs know nothing of the
+    package); it is raised again as the engine's."""
     import importlib
     named = ENSEMBLE_MODELS.get(model_identifier)
     if named is None:
         return None
     module, _, name = named.partition(":")
-    return getattr(importlib.import_module(module), name)
+    adapter = getattr(importlib.import_module(module), name)
+    from subjugator.fmus.common.ensemble_models import NotBatchable as Refused
+
+    def batched(slaves: list) -> object:
+        try:
+            return adapter(slaves)
+        except Refused as reason:
+            raise NotBatchable(str(reason)) from None
+    return batched
 
 
 def runs_outside(model_identifier: str) -> bool:

@@ -22,7 +22,7 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from subjugator.errors import RUN_FAILURES, ConfigurationError
+from subjugator.errors import RUN_FAILURES, ConfigurationError, NotBatchable
 
 from .algorithms import DEFAULT_ALGORITHM, Algorithm, algorithm_named
 from .ensemble_observers import BatchedRecording, observed
@@ -33,7 +33,7 @@ from .result import RunResult
 from .schedule import output_layout
 
 #: The adapter of a model identifier's slaves for a whole ensemble, or None.
-AdapterOf = Callable[[str], "type | None"]
+AdapterOf = Callable[[str], "Callable[[list], object] | None"]
 
 
 class EnsembleSimulation:
@@ -41,8 +41,8 @@ class EnsembleSimulation:
 
     ``model_classes`` and ``classes`` (a component's replacement) as InProcessSimulation's;
     ``adapters`` gives, for a model identifier,
-    the class that steps its slaves of all runs at once (its constructor raises
-    ensemble_models.NotBatchable when these slaves cannot be: they then step run by run).
+    what steps its slaves of all runs at once, called with those slaves (it raises
+    subjugator.errors.NotBatchable when they cannot be: they then step run by run).
     ``stepping`` says, after run(), how each component was stepped and, if not batched, why.
     """
 
@@ -123,7 +123,6 @@ class EnsembleSimulation:
 
     def _stepper(self, name: str, identifier: str, units: list, leader: int, latest: np.ndarray,
                  outputs: slice):
-        from subjugator.fmus.common.ensemble_models import NotBatchable
         live = list({id(u): u for u in units}.values())
         adapter = self.adapters(identifier) if not any(u.connected_integer_inputs for u in live) else None
         if adapter is not None and all(type(u.slave).__name__ == type(live[0].slave).__name__ for u in live):
