@@ -23,10 +23,20 @@ def command_build(args: argparse.Namespace) -> int:
         except KernelCompileError as error:      # Pythran's own lines, as they are: they say where
             print(f"subjugator build: {error}", file=sys.stderr)
             return 1
-        fmi3 = build_fmi3(paths, Path(args.out3), WRAPPER_DIRECTORY) if args.fmi != "2" else []
+        fmi3 = build_fmi3(paths, fmi3_directory(args), WRAPPER_DIRECTORY) if args.fmi != "2" else []
         for path in ([] if args.fmi == "3" else paths) + fmi3:
             print(path)
     return 0
+
+
+def fmi3_directory(args: argparse.Namespace) -> Path:
+    """--out3; without it, beside --out (``OUT`` and ``OUT3``, as build/fmus and
+    build/fmus3), so that a build elsewhere never replaces the checkout's FMI 3.0 FMUs,
+    which must stay the FMI 3.0 forms of build/fmus (the same GUIDs)."""
+    if args.out3 is not None:
+        return Path(args.out3)
+    out = Path(args.out)
+    return FMU3_DIRECTORY if out.resolve() == FMU_DIRECTORY.resolve() else out.with_name(out.name + "3")
 
 
 def command_systems(args: argparse.Namespace) -> int:
@@ -47,7 +57,9 @@ def register(commands) -> None:
                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter,
                                 epilog="examples: subjugator build; subjugator build --fmi 2 --no-compile --out /tmp/fmus")
     build.add_argument("--out", default=str(FMU_DIRECTORY), help="directory for the FMI 2.0 .fmu files")
-    build.add_argument("--out3", default=str(FMU3_DIRECTORY), help="directory for the FMI 3.0 .fmu files")
+    build.add_argument("--out3", default=None,
+                       help=f"directory for the FMI 3.0 .fmu files (default: {FMU3_DIRECTORY} with the default "
+                            "--out, else OUT3 beside OUT)")
     build.add_argument("--fmi", choices=("2", "3", "both"), default="both",
                        help="which FMI version to build: the FMI 3.0 FMUs are made from the FMI 2.0 ones "
                             "(same model classes, same Python slave, the wrapper's FMI 3.0 entry points)")

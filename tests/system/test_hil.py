@@ -72,7 +72,7 @@ os._exit(0)   # pythonfmu may corrupt the heap while finalising at exit (tests/h
 @pytest.fixture(scope="module")
 def fmu_dir(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("hil_fmus")
-    subprocess.run(subjugator_command("build", "--out", str(out)), cwd=REPO,
+    subprocess.run(subjugator_command("build", "--fmi", "2", "--out", str(out)), cwd=REPO,
                    check=True, capture_output=True, timeout=120)
     return out
 

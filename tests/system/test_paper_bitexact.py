@@ -10,7 +10,9 @@ from helpers import run_metrics
 from subjugator.paths import REPO
 
 #: Figures that depend on the machine or the command, not on the simulation.
-NOT_SIMULATED = {"wall_time_s", "command"}
+NOT_SIMULATED = {"wall_time_s", "command", "provenance"}
+#: What the provenance says of the checkout, not of the run: where it is and its commit.
+CHECKOUT = {"system_file", "git_commit", "git_dirty"}
 
 
 def test_the_paper_run_equals_its_committed_metrics_to_the_bit(tmp_path: Path) -> None:
@@ -19,4 +21,8 @@ def test_the_paper_run_equals_its_committed_metrics_to_the_bit(tmp_path: Path) -
     for name, value in committed.items():
         if name not in NOT_SIMULATED:
             assert metrics[name] == value, f"{name}: {metrics[name]!r}, committed {value!r}"
+    if "provenance" in committed:
+        made, kept = ({k: v for k, v in p.items() if k not in CHECKOUT}
+                      for p in (metrics["provenance"], committed["provenance"]))
+        assert made == kept
     assert metrics["steps"] == 30000 and metrics["status"] == "ok"
