@@ -7,8 +7,9 @@ aborted (subjugator.process.ABORT_TEXT: heap corruption, a fatal Python error, a
 signal), or if its result file is missing or does not reach the stop time.  The proxy
 FMUs need their other end: the HIL proxy's runs talk to ``subjugator hil-serve`` (one
 board, started for them, its port given as the ``port`` start value), the ROS 2 proxy's
-to ``subjugator ros2-serve`` (its DDS domain as ``domain_id``, ``max_miss_share`` 1);
-those runs go one at a time, as one board or node serves one proxy.  The others run
+to ``subjugator ros2-serve`` (its DDS domain as ``domain_id``); both with ``max_miss_share``
+1, so that a missed deadline is counted and not fatal: this measures fmpy's hosting of
+the FMU, not the machine's real time (benchmarks/hil_realtime.py does); those runs go one at a time, as one board or node serves one proxy.  The others run
 ``--jobs`` at a time (2: the machine is shared).  Wall times are per run, the process's
 start included, and depend on the load recorded beside them (benchmarks/machine.py).
 
@@ -48,7 +49,7 @@ def other_end(name: str) -> Iterator[list[str]]:
     none for the other FMUs."""
     if name == "SubjugatorHILProxy":
         with hil_board() as port:
-            yield ["--start-value", "port", str(port)]
+            yield ["--start-values", "port", str(port), "max_miss_share", "1"]
     elif name == "SubjugatorROS2Proxy":
         with ros2_node() as domain:
             yield ["--start-values", "domain_id", str(domain), "max_miss_share", "1"]
@@ -100,12 +101,13 @@ def markdown(report: dict) -> str:
     lines = ["# `fmpy simulate` on every FMI 3.0 FMU", "",
              f"Written by `python -m benchmarks.fmi3_simulate` (benchmarks/fmi3_simulate.py): "
              f"{report['runs']} runs of `fmpy simulate --stop-time {STOP_TIME:g}` per FMU in `build/fmus3`, "
-             f"each a fresh process; up to {report['jobs']} at a time on a machine shared with other work "
+             f"each a fresh process; up to {report['jobs']} at a time, on {report['machine']['logical_cores']} CPUs "
              f"(load {', '.join(f'{x:.1f}' for x in report['machine']['load_average_1_5_15_min'])} at the end); "
              f"fmpy {report['machine']['fmpy']}.  An abort is a non-zero exit, crash or abort text on "
              f"stderr, or a result that does not reach the stop time.  The HIL proxy ran against "
              f"`subjugator hil-serve`, the ROS 2 proxy against `subjugator ros2-serve`, started by the "
-             f"benchmark, one run at a time.", "",
+             f"benchmark, one run at a time, with `max_miss_share` 1 (a missed deadline is counted, not "
+             f"fatal: the real-time figures are results/hil's and results/ros2's).", "",
              f"**{report['total_aborts']} aborts in {report['total_runs']} runs.**", "",
              "| FMU | runs | aborts | median wall (s) | largest wall (s) | other end |",
              "|---|---|---|---|---|---|"]

@@ -4,6 +4,8 @@ for a run that failed, and a figure that fails is one line naming it."""
 from __future__ import annotations
 
 import io
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -33,21 +35,33 @@ def test_a_transient_figure_from_the_window_rows_is_the_whole_runs(name: str) ->
     assert _png(window, name) == _png(whole, name)
 
 
-@pytest.mark.parametrize("forked", (True, False), ids=("forked", "new interpreter"))
-def test_the_worker_writes_the_figures_of_a_run_and_says_which(tmp_path: Path, monkeypatch, forked: bool) -> None:
-    """Started by draw, as after a run paced to the wall clock; forked from this
-    process, or (where it cannot fork) a new interpreter."""
-    if not forked:
-        monkeypatch.setattr(figure_process, "can_fork", lambda: False)
-    elif not figure_process.can_fork():
-        pytest.skip("this process cannot fork (another thread runs)")
-    figures = FigureWorker(tmp_path, "test", ("fig4_position.png", "tracking_error.png"))
+def _worker_writes_the_figures(folder: Path, forked: bool) -> None:
+    figures = FigureWorker(folder, "test", ("fig4_position.png", "tracking_error.png"))
     figures.draw(synthetic_run())
     assert isinstance(figures._process, figure_process.ForkedProcess) == forked
     written = figures.finish()
     assert sorted(p.name for p in written) == ["fig4_position.png", "tracking_error.png"]
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["fig4_position.png", "tracking_error.png"]
+    assert sorted(p.name for p in folder.iterdir()) == ["fig4_position.png", "tracking_error.png"]
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in written)
+
+
+def test_the_worker_forks_and_writes_the_figures_of_a_run(tmp_path: Path) -> None:
+    """Started by draw, as after a run paced to the wall clock, forked from a process with
+    no other thread: a new interpreter, as `subjugator run` is (this one has threads by now)."""
+    script = ("import sys; from pathlib import Path; sys.path[:0] = [sys.argv[2]]\n"
+              "import test_figure_worker as t\n"
+              "from subjugator.reports import figure_process\n"
+              "assert figure_process.can_fork()\n"
+              "t._worker_writes_the_figures(Path(sys.argv[1]), forked=True)\n")
+    done = subprocess.run([sys.executable, "-c", script, str(tmp_path), str(Path(__file__).parent)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+
+
+def test_the_worker_writes_the_figures_in_a_new_interpreter_where_it_cannot_fork(tmp_path: Path,
+                                                                                 monkeypatch) -> None:
+    monkeypatch.setattr(figure_process, "can_fork", lambda: False)
+    _worker_writes_the_figures(tmp_path, forked=False)
 
 
 def test_a_cancelled_worker_writes_nothing(tmp_path: Path) -> None:
