@@ -33,8 +33,8 @@ prototype, docs/design/realism-prototype.md):
    correlations steered the gain, 34 m off a third party's plant after 150 s (prior 0.3)
    against 1.0 m without them;
 3. thrust-proportional process noise (DVL presets): each motor's actual thrust
-   differs from the command by a fraction k (lag, dead zone, reverse
-   asymmetry), a Gauss-Markov error of sigma k f and time constant T_f, taken as
+   differs from the preset's motor curve (``reverse_thrust_ratio``) by a fraction k
+   (lag error, dead zone, the curve's own error), a Gauss-Markov error of sigma k f and time constant T_f, taken as
    white with its low-frequency density 2 (k f)^2 T_f, mapped by M^-1 B.
 
 Measurements, all linear: ``w``, ``[p q r] + b_g``, ``z``, ``[roll pitch]``,
@@ -116,6 +116,7 @@ class AdaptiveConfig:
     force_bias_dofs: tuple = ()           # DOFs with a force-bias state
     coriolis: bool = False                # Fossen's C_RB and C_A terms of the nominal masses
     thruster_time_constant: float = 0.0   # s; nominal first-order thruster lag (0: none)
+    reverse_thrust_ratio: float = 1.0     # 1; reverse over forward thrust at one command (the motor's curve)
     process_noise: tuple = PAPER_PROCESS_NOISE   # m^2/s^3 (u v w), rad^2/s^3 (p q r)
     thrust_uncertainty: float = 0.0       # 1; relative sigma of each motor's actual thrust
     thrust_error_time: float = 0.2        # s; correlation time T_f of that thrust error
@@ -172,11 +173,18 @@ DVL = AdaptiveConfig(
     name="dvl", scales=SPLIT_SCALES, scale_std=(0.5,) * 4 + (0.2,) * 4,
     consider_states=tuple(s[0] for s in SPLIT_SCALES if s[1] == "added"),
     estimate_current=True, thrust_uncertainty=0.2 * NOISE_FACTORS["dvl"][1], process_noise=tuned_q("dvl"))
+#: The reverse-thrust ratio of preset 2's motor curve: Blue Robotics' T200 datasheet at 16 V,
+#: 4.1 kgf full reverse against 5.25 kgf full forward.  Without it the filter took a reverse
+#: command's thrust at face value, and with the PD, whose heave and surge commands change
+#: sign more often than the SMC's, its u, w and z errors were twice their variance (held-out
+#: `realistic`, 20 seeds; with the plant's reverse ratio set to 1 they were at their variance).
+REVERSE_THRUST_RATIO = 4.1 / 5.25
 #: Preset 2, realistic: the DVL preset plus what a real vehicle has: gyro biases
 #: (estimated; prior and walk those of the gyro FMU, sensor_models.GYRO_BIAS), the compass
 #: bias (a consider state: unobservable without position fixes; prior and walk the
 #: compass FMU's, sensor_models.COMPASS_BIAS), force biases in heave, roll
-#: and pitch, Fossen's Coriolis terms, a datasheet thruster lag of 0.08 s; Q and the
+#: and pitch, Fossen's Coriolis terms, a datasheet thruster lag of 0.08 s and reverse-thrust
+#: ratio; Q and the
 #: thrust uncertainty (the thrusters' dead zone, reverse asymmetry, lag error) x its
 #: NOISE_FACTORS.
 #: Observability (docs/observability.md): with a DVL as preset 1; with a USBL, LBL or GPS fix
@@ -186,6 +194,7 @@ REALISTIC = AdaptiveConfig(
     consider_states=("compass_bias",) + tuple(s[0] for s in SPLIT_SCALES if s[1] == "added"),
     estimate_current=True, estimate_gyro_bias=True, estimate_compass_bias=True,
     force_bias_dofs=("w", "p", "q"), coriolis=True, thruster_time_constant=0.08,
+    reverse_thrust_ratio=REVERSE_THRUST_RATIO,
     thrust_uncertainty=0.2 * NOISE_FACTORS["realistic"][1], process_noise=tuned_q("realistic"))
 PRESETS = (NO_DVL, DVL, REALISTIC)
 
@@ -306,11 +315,21 @@ class AdaptiveEKF:
         return (self.rigid, self.added, self.drag, self.drag_map, self.added_map, self.i_current,
                 self.force_dof, self.force_state, self.force_decay, self.coriolis)
 
+    def motor_curve(self, forces: np.ndarray) -> np.ndarray:
+        """The thrust each motor gives for its command by the preset's static curve: a reverse
+        command, saturated at thrust_max as the motors saturate it (paper eq 15), gives
+        ``reverse_thrust_ratio`` of it; a forward one is the command (the kernel saturates it)."""
+        ratio = self.config.reverse_thrust_ratio
+        if ratio == 1.0:
+            return forces
+        reverse = np.maximum(forces, -self.thrust_max)
+        return np.where(reverse < 0.0, ratio * reverse, forces)
+
     def process_noise(self, forces: np.ndarray) -> np.ndarray:
         """G Q G' for the commanded forces (the kernel part's thrust_and_noise, for tests)."""
         c = self.config
         return thrust_and_noise(
-            np.asarray(forces, float), self.thrust, 0.01, self.allocation, self.thrust_max,
+            self.motor_curve(np.asarray(forces, float)), self.thrust, 0.01, self.allocation, self.thrust_max,
             c.thruster_time_constant, self.x, self.rigid, self.added, self.added_map, self.q_diagonal,
             c.thrust_uncertainty, c.thrust_error_time)[2]
 
@@ -334,7 +353,7 @@ class AdaptiveEKF:
         must be contiguous float64 (slices of one array are)."""
         try:
             self.x, self.P, self.thrust, self.sensitivity, self.nis, self.outputs = adaptive_flow_kernel.step(
-                self.x, self.P, forces, self.thrust, h, *self._predict_model, self.sensitivity,
+                self.x, self.P, self.motor_curve(forces), self.thrust, h, *self._predict_model, self.sensitivity,
                 self.consider_dof, measurement, *rows, self.gain_mask, self.consider_covariance, self._take,
                 self._present)
         except ArithmeticError as error:
@@ -346,7 +365,8 @@ class AdaptiveEKF:
         (the kernel's ``predict``); :meth:`correct` follows."""
         try:
             self.x, self.P, self.thrust, self.sensitivity = adaptive_flow_kernel.predict(
-                self.x, self.P, forces, self.thrust, h, *self._predict_model, self.sensitivity, self.consider_dof)
+                self.x, self.P, self.motor_curve(forces), self.thrust, h, *self._predict_model, self.sensitivity,
+                self.consider_dof)
         except ArithmeticError as error:
             raise singular_pitch(error) from None
 

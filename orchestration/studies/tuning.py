@@ -15,8 +15,10 @@ Journal 7, 1965) on z, from the defaults, initial simplex steps of log 1.5, at m
   TV(s, k) / TV_0(s) ], s the tuning scenarios, k the seeds, ITAE_0 and TV_0 the
   defaults' means on s (so that every scenario weighs alike), TV the thrust's total
   variation after settling; any failed run makes J = 1e6;
-* estimator noise: J = 1 - mean_s (the share of instants the ensemble NEES of scenario
-  s is inside its 95 % band), the consistency criterion of the evaluation.
+* estimator noise: J = 1 - mean_{s,c} (the share of instants the ensemble NEES of
+  scenario s under controller c is inside its 95 % band), the consistency criterion of
+  the evaluation; c runs over the target's candidates, so that a filter meant for any
+  controller is not tuned to one controller's thrust pattern.
 
 Each evaluation is a study of its own (every run in a run process, on any executor),
 in ``<out>/<target>/evaluations/<digest of its parameters>``, so a rerun with the same
@@ -65,7 +67,7 @@ def _knob(name: str, prefix: str, dofs: str, defaults: tuple[float, ...]) -> Kno
 @dataclass(frozen=True)
 class Target:
     name: str
-    candidate: str             # controller+estimator, as the evaluation names them
+    candidates: tuple[str, ...]    # controller+estimator pairs, as the evaluation names them
     knobs: tuple[Knob, ...]
     objective: str             # "control" or "consistency"
     plants: tuple[str, ...] = ()   # only the tuning scenarios on these plants (all if empty)
@@ -79,30 +81,34 @@ ADAPTIVE_NOISE = (Knob("process_noise_scale", ("estimator.process_noise_scale",)
                   Knob("thrust_uncertainty_scale", ("estimator.thrust_uncertainty_scale",), (1.0,)))
 
 
+#: The realistic preset's noise is tuned under every controller of the evaluation: its
+#: thrust uncertainty covers what the motor curve misses, which depends on how often and
+#: how hard a controller reverses the motors.
+EVERY_CONTROLLER_ADAPTIVE = ("smc+adaptive", "pd+adaptive", "flpd+adaptive")
 PAPER_EKF_Q = (1e-6, 1e-6, 1e-4, 1e-4, 1e-4, 1e-4)     # the paper EKF's process_noise_* defaults (m2/s3, rad2/s3)
 TARGETS = {t.name: t for t in (
-    Target("smc", "smc+ekf", (_knob("lambda_linear", "controller.lambda", "uvw", LAMBDA),
+    Target("smc", ("smc+ekf",), (_knob("lambda_linear", "controller.lambda", "uvw", LAMBDA),
                               _knob("lambda_angular", "controller.lambda", "pqr", LAMBDA),
                               _knob("eta_linear", "controller.eta", "uvw", ETA),
                               _knob("eta_angular", "controller.eta", "pqr", ETA),
                               _knob("phi", "controller.phi", "uvwpqr", PHI)), "control"),
-    Target("pd", "pd+ekf", (_knob("kp_linear", "controller.kp", "uvw", KP), _knob("kd_linear", "controller.kd", "uvw", KD),
+    Target("pd", ("pd+ekf",), (_knob("kp_linear", "controller.kp", "uvw", KP), _knob("kd_linear", "controller.kd", "uvw", KD),
                             _knob("kp_angular", "controller.kp", "pqr", KP),
                             _knob("kd_angular", "controller.kd", "pqr", KD)), "control"),
-    Target("flpd", "flpd+ekf", (_knob("k_pose_linear", "controller.k_pose", "uvw", K_POSE),
+    Target("flpd", ("flpd+ekf",), (_knob("k_pose_linear", "controller.k_pose", "uvw", K_POSE),
                                 _knob("k_velocity_linear", "controller.k_velocity", "uvw", K_VELOCITY),
                                 _knob("k_pose_angular", "controller.k_pose", "pqr", K_POSE),
                                 _knob("k_velocity_angular", "controller.k_velocity", "pqr", K_VELOCITY)), "control"),
-    Target("ekf_noise", "smc+ekf", (_knob("q_linear", "estimator.process_noise", "uvw", PAPER_EKF_Q),
+    Target("ekf_noise", ("smc+ekf",), (_knob("q_linear", "estimator.process_noise", "uvw", PAPER_EKF_Q),
                                     _knob("q_angular", "estimator.process_noise", "pqr", PAPER_EKF_Q)),
            "consistency"),
     # One target per adaptive preset, each on the tuning scenarios of the plant it is for:
     # preset 0 (no DVL) on the paper's plant, 1 on the DVL plant, 2 on the realistic plant.
-    Target("adaptive_no_dvl", "smc+adaptive", ADAPTIVE_NOISE[:1], "consistency", ("paper",)),
-    Target("adaptive_dvl", "smc+adaptive", ADAPTIVE_NOISE, "consistency", ("dvl",)),
-    Target("adaptive_realistic", "smc+adaptive", ADAPTIVE_NOISE, "consistency", ("realistic",)),
+    Target("adaptive_no_dvl", ("smc+adaptive",), ADAPTIVE_NOISE[:1], "consistency", ("paper",)),
+    Target("adaptive_dvl", ("smc+adaptive",), ADAPTIVE_NOISE, "consistency", ("dvl",)),
+    Target("adaptive_realistic", EVERY_CONTROLLER_ADAPTIVE, ADAPTIVE_NOISE, "consistency", ("realistic",)),
     # usbl.ssd runs preset 2 with USBL fixes and no DVL: its own factor on preset 2's Q.
-    Target("adaptive_usbl", "smc+adaptive", ADAPTIVE_NOISE[:1], "consistency", ("usbl",)))}
+    Target("adaptive_usbl", ("smc+adaptive",), ADAPTIVE_NOISE[:1], "consistency", ("usbl",)))}
 
 
 class TuningBatch:
@@ -120,9 +126,8 @@ class TuningBatch:
 
     def runs(self, case: Scenario, options: StudyOptions) -> list[Run]:
         from .catalogue.evaluate import EvaluateStudy
-        planned = EvaluateStudy().candidate_runs(case, self.target.candidate, range(self.seeds), options,
-                                                 self.stop_time)
-        return [_with(run, self.parameters) for run in planned]
+        return [_with(run, self.parameters) for candidate in self.target.candidates
+                for run in EvaluateStudy().candidate_runs(case, candidate, range(self.seeds), options, self.stop_time)]
 
     def report(self, finished: Finished):
         from .study import Verdict
@@ -140,15 +145,18 @@ def _digest(parameters: dict[str, float]) -> str:
 
 
 def _scores(finished: Finished) -> dict[str, dict]:
-    """Per scenario: the runs' metrics (None where one failed) and, for consistency, the NEES arrays."""
+    """Per scenario and candidate (``scenario candidate``): the runs' metrics (None where one
+    failed) and, for consistency, the NEES arrays."""
     from .records import read_arrays
     per: dict[str, dict] = {}
     for case, runs in finished.cases:
-        reports = [finished.reports.get(r.spec.index) for r in runs]
-        ok = [r is not None and r.status == "ok" for r in reports]
-        per[case.name] = {"metrics": [r.metrics if good else None for r, good in zip(reports, ok)],
-                          "nees": [read_arrays(finished.out, run.spec).get("nees") for run, good in zip(runs, ok)
-                                   if good]}
+        for run in runs:
+            report = finished.reports.get(run.spec.index)
+            good = report is not None and report.status == "ok"
+            entry = per.setdefault(f"{case.name} {dict(run.spec.settings)['candidate']}", {"metrics": [], "nees": []})
+            entry["metrics"].append(report.metrics if good else None)
+            if good:
+                entry["nees"].append(read_arrays(finished.out, run.spec).get("nees"))
     return per
 
 
@@ -201,7 +209,7 @@ def tune(target: Target, out: Path, budget: int, seeds: int, stop_time: float | 
         writer.writeheader()
         writer.writerows(history)
     best = min(history, key=lambda row: row["objective"])
-    result = {"target": target.name, "candidate": target.candidate, "objective": target.objective,
+    result = {"target": target.name, "candidates": list(target.candidates), "objective": target.objective,
               "scenario_set": TUNING, "scenarios": [s.name for s in target.scenarios()], "seeds": seeds,
               "stop_time_s": stop_time, "budget": budget, "evaluations": len(history),
               "default_objective": history[0]["objective"], "best": best,

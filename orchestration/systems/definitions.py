@@ -188,7 +188,7 @@ AIDED_PLANT = {**ADAPTIVE_PLANT, **REALISTIC_VEHICLE, **current(0.2)}
 #: usbl.ssd's factor on preset 2's Q: without a DVL its velocities rest on the model, which
 #: needs more process noise than with one; chosen by `make tune-adaptive` on the tuning
 #: scenario usbl_current_0.1_east (results/tuning/adaptive_usbl/result.json).
-USBL_PROCESS_NOISE_SCALE = 3.375
+USBL_PROCESS_NOISE_SCALE = 2.033
 USBL = sensor_system("usbl.ssd", "subjugator_usbl", AIDED_PLANT, BASE_SET + ("usbl",), REALISTIC_SENSORS, 2,
                      {"process_noise_scale": USBL_PROCESS_NOISE_SCALE})
 LBL = sensor_system("lbl.ssd", "subjugator_lbl", AIDED_PLANT, BASE_SET + ("lbl",), REALISTIC_SENSORS, 2)

@@ -247,3 +247,25 @@ def test_the_drag_sensitivity_is_the_derivative_of_the_error() -> None:
         sensitivity = considered.sensitivity[:12, column]
         assert np.max(np.abs(sensitivity - difference)) < 1e-2 * np.max(np.abs(difference))
         assert np.abs(difference).max() > 1e-3
+
+
+def test_the_realistic_preset_takes_a_reverse_command_through_the_motor_curve() -> None:
+    """A reverse command gives reverse_thrust_ratio of its (saturated) thrust, a forward one
+    the command; the other presets take every command at face value."""
+    realistic = _filter(adaptive_kalman.REALISTIC)
+    ratio = adaptive_kalman.REVERSE_THRUST_RATIO
+    assert 0.7 < ratio < 0.9        # T200: 4.1 of 5.25 kgf
+    limit = realistic.thrust_max
+    commands = np.array([10.0, -10.0, 0.0, -2.0 * limit, 2.0 * limit, -0.5])
+    np.testing.assert_array_equal(realistic.motor_curve(commands),
+                                  [10.0, -10.0 * ratio, 0.0, -limit * ratio, 2.0 * limit, -0.5 * ratio])
+    for preset in (adaptive_kalman.NO_DVL, adaptive_kalman.DVL):
+        assert _filter(preset).motor_curve(commands) is commands
+    # the prediction sees it: a reverse heave push accelerates the vehicle by ratio x as much
+    def heave_rate(config, f: float) -> float:
+        ekf = _filter(dataclasses.replace(config, thruster_time_constant=0.0))
+        ekf.predict(np.array([0.0, 0.0, 0.0, 0.0, f, f]), 0.01)
+        return ekf.x[2]
+    plain = dataclasses.replace(adaptive_kalman.REALISTIC, reverse_thrust_ratio=1.0)
+    assert heave_rate(adaptive_kalman.REALISTIC, -20.0) == pytest.approx(ratio * heave_rate(plain, -20.0), rel=1e-3)
+    assert heave_rate(adaptive_kalman.REALISTIC, 20.0) == heave_rate(plain, 20.0)

@@ -7,6 +7,7 @@ import ast
 import inspect
 import math
 
+import numpy as np
 import pytest
 
 from subjugator.errors import ConfigurationError
@@ -89,3 +90,22 @@ def test_tuning_runs_are_planned_on_tuning_scenarios_only(monkeypatch):
     assert asked == [TUNING]
     assert used == {s.name for s in real(TUNING)} and not used & held_out
     assert all(("controller.phi_u", 0.3) in run.spec.parameters for run in planned)
+
+
+def test_the_realistic_noise_is_tuned_under_every_controller_and_scored_per_controller():
+    """adaptive_realistic's objective is the mean over (scenario, controller) of the share
+    of instants each 20-run ensemble's NEES is inside its band: one controller's
+    ensemble, inside all the time, does not make up for another's, outside it."""
+    from subjugator.reports.consistency import NEES_DIM
+    target = tuning.TARGETS["adaptive_realistic"]
+    batch = tuning.TuningBatch(target, {"estimator.process_noise_scale": 0.5}, seeds=2, stop_time=5.0)
+    options = StudyOptions()
+    planned = [run for case in batch.cases(options) for run in batch.runs(case, options)]
+    assert {dict(run.spec.settings)["candidate"] for run in planned} == {"smc+adaptive", "pd+adaptive",
+                                                                         "flpd+adaptive"}
+    assert len(planned) == 3 * 2 * len(target.scenarios())
+    consistent = [np.full(50, float(NEES_DIM))] * 20
+    overconfident = [np.full(50, 100.0)] * 20
+    scores = {"s smc+adaptive": {"metrics": [{}], "nees": consistent},
+              "s pd+adaptive": {"metrics": [{}], "nees": overconfident}}
+    assert tuning.objective_value(target, scores, None) == pytest.approx(0.5)
