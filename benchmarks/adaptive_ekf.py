@@ -168,13 +168,17 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def _load(machine: dict) -> str:
+    return ", ".join(f"{x:.1f}" for x in machine.get("load_average_1_5_15_min", ()))
+
+
 def markdown(results: dict, command: str) -> str:
     """The measured figures as a short page beside the JSON."""
     lines = ["# Cost of the adaptive EKF", "",
              f"Measured by `{command}` (`make bench-adaptive`); raw numbers in `adaptive_ekf.json`.", "",
-             f"Load average at start {results['machine_at_start'].get('load_average_1_5_15_min')}, at end "
-             f"{results['machine_at_end'].get('load_average_1_5_15_min')} (2 cores shared with other work: wall times "
-             "are longer than on an idle machine; CPU times less affected).", "",
+             f"Load average (1, 5, 15 min) at start {_load(results['machine_at_start'])}, at end "
+             f"{_load(results['machine_at_end'])}, on {results['machine_at_start'].get('logical_cores')} cores "
+             "(a load above the cores' number lengthens the wall times; the CPU times less).", "",
              "## CPU time per estimator step (recorded systems/realistic.ssd inputs, compiled kernels)", "",
              "| estimator | states | FMU do_step [us] | filter step alone [us] |", "|---|---|---|---|"]
     for name, row in results["steps"].items():

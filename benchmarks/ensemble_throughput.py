@@ -103,7 +103,7 @@ def markdown(result: dict) -> str:
               f"Target {t['target']:g} x: {'met' if t['met'] else '**not met**'}. Every metric of every run the same "
               f"from both executors: {result['tables_equal']}.", "",
               f"Machine: {m['cpu_model']}, {m['logical_cores']} logical cores, Python {m['python']}, numpy "
-              f"{m['numpy']}; shared with other work: load average {m['load_average_1_5_15_min'][0]:.1f} at the start, "
+              f"{m['numpy']}; load average {m['load_average_1_5_15_min'][0]:.1f} at the start, "
               f"{result['machine_at_end']['load_average_1_5_15_min'][0]:.1f} at the end.", ""]
     return "\n".join(lines)
 
