@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import warnings
 
@@ -20,6 +21,14 @@ from . import build, doctor, export, hil, identify, libcosim, options, reports, 
 COMMAND_MODULES = (build, run, sweep, study, reports, identify, export, libcosim, ssp, hil, ros2, doctor)
 #: The commands that run the project's FMUs or system files (an installed toolkit builds them first).
 NEEDS_FMUS = ("run", "paper", "sweep", "study", "libcosim", "ssp-package", "ssp-tools", "systems")
+#: The commands whose main thread only waits for its run processes: SIGTERM (a batch
+#: system's cancel, `kill`) ends them as Ctrl-C does, the run processes killed and the runs
+#: done kept, where Python's default would leave the run processes running their runs.
+TERMINATED_AS_INTERRUPTED = ("sweep", "study")
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
 
 
 def parser() -> argparse.ArgumentParser:
@@ -66,6 +75,8 @@ def main(argv: list[str] | None = None) -> int:
     # source listing would only clutter stderr.
     warnings.filterwarnings("ignore", category=RuntimeWarning)
     args = parser().parse_args(argv)
+    if args.command in TERMINATED_AS_INTERRUPTED:
+        signal.signal(signal.SIGTERM, _interrupt)
     try:
         if args.command in NEEDS_FMUS:
             from subjugator.build.first_use import ensure_built

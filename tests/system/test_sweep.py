@@ -246,6 +246,55 @@ def test_ctrl_c_writes_the_table_of_what_finished_and_resume_completes_it(tmp_pa
     assert [r["status"] for r in read(tmp_path)] == ["ok"] * 6
 
 
+def _children_of(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (from /proc)."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            found.append(int(stat.parent.name))
+    return found
+
+
+def test_sigterm_ends_the_run_processes_as_ctrl_c_does(tmp_path, controllers) -> None:
+    """A batch system cancels with SIGTERM: the sweep kills its run processes (they run in
+    sessions of their own, so the signal does not reach them), writes the table of what
+    finished and exits 130; no run process outlives it."""
+    import signal
+    import subprocess
+    import time
+
+    from subjugator.process import subjugator_command
+    from subjugator.paths import REPO
+
+    command = subjugator_command("sweep", "--grid", "plant.hydro_scale=1,1.5,2,2.5,3,3.5", "--stop-time", "30",
+                                 *UNJUDGED, "--fmu-dir", str(controllers), "--workers", "2", "--no-plots",
+                                 "--out", str(tmp_path))
+    sweep_process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    children: list[int] = []
+    while len(children) < 2 and time.monotonic() < deadline:
+        time.sleep(0.1)
+        children = _children_of(sweep_process.pid)
+    assert len(children) == 2, "the sweep started no run processes"
+    time.sleep(1.0)                                   # both inside a run
+    sweep_process.send_signal(signal.SIGTERM)
+    out, err = sweep_process.communicate(timeout=60)
+    assert sweep_process.returncode == 130, err
+    assert "interrupted" in err
+    deadline = time.monotonic() + 10
+    alive = children
+    while alive and time.monotonic() < deadline:
+        time.sleep(0.1)
+        alive = [pid for pid in children if Path(f"/proc/{pid}").exists()
+                 and Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"]
+    assert not alive, f"run processes {alive} outlived the sweep"
+    assert {r["status"] for r in read(tmp_path)} <= {"ok", "interrupted"}
+
+
 def test_a_kept_time_series_is_the_one_subjugator_run_writes(tmp_path, controllers) -> None:
     from helpers import subjugator
 
