@@ -299,7 +299,7 @@ def table(rows: list[dict], summary: dict) -> str:
     ratio = summary.get("realistic_over_paper_wall_time")
     if ratio is not None:
         lines.append("")
-        lines.append(f"Mean 300 s realistic run over the paper run, in this study (different moments, a shared "
-                     f"machine): wall {ratio:.2f}, CPU {summary['realistic_over_paper_cpu_time']:.2f} (target "
+        lines.append(f"Mean 300 s realistic run over the paper run, in this study (the runs' mean wall times, "
+                     f"not paired): wall {ratio:.2f}, CPU {summary['realistic_over_paper_cpu_time']:.2f} (target "
                      "<= 1.5 wall); paired measurement: results/benchmarks/adaptive_ekf.md.")
     return "\n".join(lines) + "\n"
