@@ -85,7 +85,8 @@ def _filter_step(preset: int, inputs: dict, use_dvl: bool) -> tuple[float, int]:
     """CPU time per step of AdaptiveEKF.step alone (kernel + numpy layer), same inputs."""
     from subjugator.fmus.common.measurement import GROUP_NAMES, MEASURED_STATES, NOISE_STD
     from subjugator.fmus.common.vehicle import NOMINAL
-    from subjugator.fmus.estimator.adaptive_kalman import GROUP_ROWS, PRESETS, AdaptiveEKF
+    from subjugator.fmus.estimator.adaptive_kalman import GROUP_ROWS, AdaptiveEKF
+    from subjugator.fmus.estimator.adaptive_presets import PRESETS
     ekf = AdaptiveEKF(PRESETS[preset], NOMINAL, np.array([NOISE_STD[n] for n in MEASURED_STATES]), 0.01,
                       np.zeros(12), np.array((0.01,) * 6 + (0.1,) * 3 + (0.02,) * 3))
     counts = inputs["counts"]

@@ -150,7 +150,7 @@ EFFECT_SWITCHES = {
 #: along it is taken well below them); its
 #: band, the shedding frequency f_s = St U / D = 0.2 x 0.38 / 0.70 = 0.11 Hz, T = 1 / (2 pi
 #: f_s) = 1.5 s.  Order-of-magnitude levels, not measurements.  Each adaptive-estimator
-#: preset's Q derives from them (fmus/estimator/adaptive_kalman.py).
+#: preset's Q derives from them (fmus/estimator/adaptive_presets.py).
 DISTURBANCE_STD = (1.0, 1.0, 1.0, 0.2, 0.2, 0.2)
 DISTURBANCE_TIME = 1.5
 DISTURBANCE_REASON = "unsteady vortex-shedding force of the bluff frame, 1 N (0.2 N.m at 0.2 m)"

@@ -35,7 +35,8 @@ from ..common.kinematics import rigid_body_kernel
 from ..common.vehicle import STATE_MEANINGS, STATE_NAMES, STATE_UNITS
 from ..common.vehicle_parameters_fmu import vehicle_parameters
 from ..common.measurement import SENSOR_GROUPS
-from .adaptive_kalman import AUGMENTED_MEANINGS, AUGMENTED_UNITS, PRESETS, ROW_GROUP, AdaptiveEKF, adaptive_flow_kernel
+from .adaptive_kalman import AUGMENTED_MEANINGS, AUGMENTED_UNITS, ROW_GROUP, AdaptiveEKF, adaptive_flow_kernel
+from .adaptive_presets import PRESETS
 from .aiding_ports_fmu import AidingPorts
 from .delayed_fusion import DelayedFusion
 from .dvl_update_clock_fmu import DvlUpdateClock, PendingUpdate
@@ -89,7 +90,7 @@ class SubjugatorAdaptiveEKF(DvlUpdateClock, EstimatorFmu):
         self.noise_scales = self.declare(
             "parameter", ["process_noise_scale", "thrust_uncertainty_scale"], [1.0, 1.0], "1",
             ["factor on the preset's process noise of the vehicle states (its Q derived from the plant's "
-             "unmodelled forces: fmus/estimator/adaptive_kalman.py)",
+             "unmodelled forces: fmus/estimator/adaptive_presets.py)",
              "factor on the preset's relative thrust uncertainty (the thrust-proportional process noise)"],
             minimum=0.0)
         self.dvl_std = self.declare(

@@ -32,7 +32,7 @@ DISTURBANCE_Q = disturbance_process_noise()
 #: share of instants the 20-run NEES is inside its 95 % band; results/tuning/adaptive_*/
 #: result.json): Q is a fraction of the white density because the disturbance is
 #: band-limited, 2 sigma^2 T / (1 + (omega T)^2) at the filter's bandwidth.  Preset 0 models
-#: the disturbance as Gauss-Markov states (adaptive_kalman.NO_DVL) and its factor, on their
+#: the disturbance as Gauss-Markov states (adaptive_presets.NO_DVL) and its factor, on their
 #: variance, is 1: the disturbance as the plants have it, untuned.
 NOISE_FACTORS = {"no_dvl": (1.0, 0.0), "dvl": (0.12, 0.0017), "realistic": (0.28, 0.072)}
 #: The presets whose factors are their tuning result (a test checks them against result.json).

@@ -36,7 +36,7 @@ def fmi3_directory(args: argparse.Namespace) -> Path:
     if args.out3 is not None:
         return Path(args.out3)
     out = Path(args.out)
-    return FMU3_DIRECTORY if out.resolve() == FMU_DIRECTORY.resolve() else out.with_name(out.name + "3")
+    return out.with_name(out.name + "3")
 
 
 def command_systems(args: argparse.Namespace) -> int:

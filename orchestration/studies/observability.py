@@ -35,7 +35,8 @@ from scipy.linalg import expm
 from subjugator.fmus.common.measurement import NOISE_STD
 from subjugator.fmus.common.sensor_models import BEACONS, TRANSCEIVER, slant_range_jacobian, usbl_jacobian, usbl_noise_std
 from subjugator.fmus.common.vehicle import NOMINAL
-from subjugator.fmus.estimator.adaptive_kalman import AdaptiveConfig, AdaptiveEKF, adaptive_flow_kernel
+from subjugator.fmus.estimator.adaptive_kalman import AdaptiveEKF, adaptive_flow_kernel
+from subjugator.fmus.estimator.adaptive_presets import AdaptiveConfig
 from subjugator.paths import REPO
 
 #: The analysed state: eq 2, the current, the gyro and compass biases.

@@ -86,7 +86,7 @@ def cases(quick: bool = False) -> list[Case]:
                     target_rms_m=0.30, settle_by_s=15.0, log_scales=_realistic_log_scales()))
     if not quick:
         # The matched twin (consistency): adaptive.ssd as it is, its plant's Gauss-Markov
-        # disturbance the one preset 0's Q is derived from (adaptive_kalman.DISTURBANCE_Q).
+        # disturbance the one preset 0's Q is derived from (adaptive_noise.DISTURBANCE_Q).
         out.append(Case("matched_no_dvl", "adaptive", {}, seeds=SEEDS_REALISTIC,
                         log_scales={"log_scale": 0.0}, paper_twin=False, draw_initial_error=True))
     out.append(Case("paper", "paper", {}, paper_twin=False))
@@ -97,7 +97,7 @@ def _initial_error(seed: int) -> dict:
     """Matched twin: initial estimate minus truth drawn from the filter's P0, and the plant's
     surge and sway drag factors from the prior of preset 0's consider states (own streams):
     the plant is a draw of the filter's model, as the NEES band presumes."""
-    from subjugator.fmus.estimator.adaptive_kalman import NO_DVL_AXIS_DRAG_STD
+    from subjugator.fmus.estimator.adaptive_presets import NO_DVL_AXIS_DRAG_STD
     draw = np.random.default_rng(np.random.SeedSequence([seed, 12])).normal(0.0, INITIAL_STD)
     drag = np.random.default_rng(np.random.SeedSequence([seed, 13])).normal(0.0, NO_DVL_AXIS_DRAG_STD, 2)
     return ({f"estimator.initial_offset_{n}": float(e) for n, e in zip(STATE_NAMES, draw)}

@@ -101,7 +101,7 @@ def plant(parameters: dict) -> Part:
 
 
 def adaptive_estimator(preset: int, sensors: tuple[str, ...], settings: dict | None = None) -> Part:
-    """SubjugatorAdaptiveEKF in ``preset`` (fmus/estimator/adaptive_kalman.py PRESETS),
+    """SubjugatorAdaptiveEKF in ``preset`` (fmus/estimator/adaptive_presets.py PRESETS),
     started off the truth by INITIAL_OFFSET, fusing the groups ``sensors`` provide, with
     ``settings`` (its other parameters) bound."""
     offsets = {f"initial_offset_{n}": o for n, o in zip(STATE_NAMES, INITIAL_OFFSET)}

@@ -15,8 +15,9 @@ from subjugator.fmus.common.vehicle import NOMINAL, VehicleDynamics
 from subjugator.fmus.estimator import adaptive_flow_kernel as kernel
 from subjugator.fmus.estimator import adaptive_flow_kernel_model as model
 from subjugator.fmus.estimator import adaptive_flow_kernel_prediction as prediction
-from subjugator.fmus.estimator import adaptive_kalman
-from subjugator.fmus.estimator.adaptive_kalman import PRESETS, AdaptiveEKF
+from subjugator.fmus.estimator import adaptive_kalman, adaptive_presets
+from subjugator.fmus.estimator.adaptive_kalman import AdaptiveEKF
+from subjugator.fmus.estimator.adaptive_presets import PRESETS
 from subjugator.fmus.estimator.kalman_flow_kernel import lyapunov_flow  # the paper EKF's exact flow
 
 SIGMA = np.array([NOISE_STD[n] for n in MEASURED_STATES])
@@ -75,7 +76,7 @@ def test_the_analytic_jacobian_equals_central_differences(config) -> None:
 
 def test_without_augmentation_the_model_is_the_papers() -> None:
     """At zero log scale, no current, no force bias, no Coriolis: f and A's 12 x 12 block are eqs 3-11 and 39."""
-    ekf = _filter(dataclasses.replace(adaptive_kalman.NO_DVL, force_bias_dofs=(), disturbance_dofs=()))
+    ekf = _filter(dataclasses.replace(adaptive_presets.NO_DVL, force_bias_dofs=(), disturbance_dofs=()))
     dynamics = VehicleDynamics(NOMINAL)
     rng = np.random.default_rng(3)
     for _ in range(5):
@@ -107,7 +108,7 @@ def _dense_expm(a: np.ndarray, h: float) -> np.ndarray:
 def test_the_covariance_flow_is_the_exact_flow(h: float) -> None:
     """Without Q, Phi P Phi' equals the paper EKF's exact Lyapunov flow to round-off;
     with Q, Q_d is within its stated second-order error."""
-    ekf = _filter(adaptive_kalman.REALISTIC)
+    ekf = _filter(adaptive_presets.REALISTIC)
     rng = np.random.default_rng(5)
     x, tau = _random_state(ekf, rng), rng.normal(0.0, 40.0, 6)
     _, a = _jacobian(ekf, x, tau)
@@ -129,7 +130,7 @@ def test_the_covariance_flow_is_the_exact_flow(h: float) -> None:
 
 
 def test_the_update_is_the_joseph_form_for_any_gain() -> None:
-    ekf = _filter(adaptive_kalman.REALISTIC)
+    ekf = _filter(adaptive_presets.REALISTIC)
     rng = np.random.default_rng(8)
     root = rng.normal(size=(ekf.n, ekf.n))
     p = root @ root.T * 1e-3 + np.eye(ekf.n) * 1e-5
@@ -189,7 +190,7 @@ def test_the_outputs_are_those_of_the_reported_covariance(config) -> None:
 def test_precise_sensors_keep_p_positive_definite() -> None:
     """A sensor 10^4 times more precise than the paper's: the split flow stays stable
     (an explicit Euler step of the Riccati equation diverges there)."""
-    ekf = AdaptiveEKF(adaptive_kalman.REALISTIC, NOMINAL, SIGMA * 1e-4, 1e-6, np.zeros(12), INITIAL_STD)
+    ekf = AdaptiveEKF(adaptive_presets.REALISTIC, NOMINAL, SIGMA * 1e-4, 1e-6, np.zeros(12), INITIAL_STD)
     rng = np.random.default_rng(1)
     fuse = np.ones(11, dtype=np.int64)
     for step in range(300):
@@ -203,8 +204,8 @@ def test_precise_sensors_keep_p_positive_definite() -> None:
 def test_the_default_config_has_the_paper_ekfs_process_noise() -> None:
     pytest.importorskip("pythonfmu")
     from subjugator.fmus.estimator.ekf_fmu import PROCESS_NOISE
-    assert adaptive_kalman.PAPER_PROCESS_NOISE == PROCESS_NOISE
-    assert adaptive_kalman.AdaptiveConfig(name="plain").process_noise == PROCESS_NOISE
+    assert adaptive_presets.PAPER_PROCESS_NOISE == PROCESS_NOISE
+    assert adaptive_presets.AdaptiveConfig(name="plain").process_noise == PROCESS_NOISE
 
 
 def _fly(ekf: AdaptiveEKF, forces: np.ndarray, fuse: np.ndarray, steps: int, rng) -> None:
@@ -215,8 +216,8 @@ def _fly(ekf: AdaptiveEKF, forces: np.ndarray, fuse: np.ndarray, steps: int, rng
 def test_the_considered_drags_leave_the_estimate_alone() -> None:
     """Preset 0's surge and sway drag only enter the published covariance: x and P are
     those of the same filter without them, to the bit, and P + S Sigma_c S' is larger."""
-    plain = _filter(dataclasses.replace(adaptive_kalman.NO_DVL, consider_drag=()))
-    considered = _filter(adaptive_kalman.NO_DVL)
+    plain = _filter(dataclasses.replace(adaptive_presets.NO_DVL, consider_drag=()))
+    considered = _filter(adaptive_presets.NO_DVL)
     assert considered.n == plain.n == 20 and considered.n_consider == 2      # 12, log scale, heave force bias, 6 forces
     fuse = np.array([True] * 8 + [False] * 3)
     forces = np.array([60.0, 55.0, 5.0, -5.0, 20.0, 10.0])
@@ -233,10 +234,10 @@ def test_the_drag_sensitivity_is_the_derivative_of_the_error() -> None:
     has the surge (sway) drag times e^d theta, the same inputs, no measurements (first order)."""
     fuse = np.zeros(11, dtype=bool)
     forces = np.array([60.0, 55.0, 20.0, 10.0, 5.0, -5.0])
-    considered = _filter(adaptive_kalman.NO_DVL)
+    considered = _filter(adaptive_presets.NO_DVL)
     _fly(considered, forces, fuse, 200, np.random.default_rng(5))
     step = 1e-4
-    plain = dataclasses.replace(adaptive_kalman.NO_DVL, consider_drag=())
+    plain = dataclasses.replace(adaptive_presets.NO_DVL, consider_drag=())
     for column, dof in enumerate((0, 1)):
         drag = list(NOMINAL.drag)
         drag[dof] *= np.exp(step)
@@ -252,20 +253,20 @@ def test_the_drag_sensitivity_is_the_derivative_of_the_error() -> None:
 def test_the_realistic_preset_takes_a_reverse_command_through_the_motor_curve() -> None:
     """A reverse command gives reverse_thrust_ratio of its (saturated) thrust, a forward one
     the command; the other presets take every command at face value."""
-    realistic = _filter(adaptive_kalman.REALISTIC)
-    ratio = adaptive_kalman.REVERSE_THRUST_RATIO
+    realistic = _filter(adaptive_presets.REALISTIC)
+    ratio = adaptive_presets.REVERSE_THRUST_RATIO
     assert 0.7 < ratio < 0.9        # T200: 4.1 of 5.25 kgf
     limit = realistic.thrust_max
     commands = np.array([10.0, -10.0, 0.0, -2.0 * limit, 2.0 * limit, -0.5])
     np.testing.assert_array_equal(realistic.motor_curve(commands),
                                   [10.0, -10.0 * ratio, 0.0, -limit * ratio, 2.0 * limit, -0.5 * ratio])
-    for preset in (adaptive_kalman.NO_DVL, adaptive_kalman.DVL):
+    for preset in (adaptive_presets.NO_DVL, adaptive_presets.DVL):
         assert _filter(preset).motor_curve(commands) is commands
     # the prediction sees it: a reverse heave push accelerates the vehicle by ratio x as much
     def heave_rate(config, f: float) -> float:
         ekf = _filter(dataclasses.replace(config, thruster_time_constant=0.0))
         ekf.predict(np.array([0.0, 0.0, 0.0, 0.0, f, f]), 0.01)
         return ekf.x[2]
-    plain = dataclasses.replace(adaptive_kalman.REALISTIC, reverse_thrust_ratio=1.0)
-    assert heave_rate(adaptive_kalman.REALISTIC, -20.0) == pytest.approx(ratio * heave_rate(plain, -20.0), rel=1e-3)
-    assert heave_rate(adaptive_kalman.REALISTIC, 20.0) == heave_rate(plain, 20.0)
+    plain = dataclasses.replace(adaptive_presets.REALISTIC, reverse_thrust_ratio=1.0)
+    assert heave_rate(adaptive_presets.REALISTIC, -20.0) == pytest.approx(ratio * heave_rate(plain, -20.0), rel=1e-3)
+    assert heave_rate(adaptive_presets.REALISTIC, 20.0) == heave_rate(plain, 20.0)

@@ -14,14 +14,14 @@ from subjugator.fmus.common.vehicle import DOF, NOMINAL, mass_matrix_diagonal
 from subjugator.fmus.estimator import adaptive_flow_kernel as kernel
 from subjugator.fmus.estimator import adaptive_flow_kernel_model as model
 from subjugator.fmus.estimator import adaptive_flow_kernel_prediction as prediction
-from subjugator.fmus.estimator import adaptive_kalman
+from subjugator.fmus.estimator import adaptive_kalman, adaptive_presets
 from subjugator.fmus.estimator.adaptive_kalman import AdaptiveEKF
 
 SIGMA = np.array([NOISE_STD[n] for n in MEASURED_STATES])
 
 
 def _preset_0() -> AdaptiveEKF:
-    return AdaptiveEKF(adaptive_kalman.NO_DVL, NOMINAL, SIGMA, 0.01, np.zeros(12), np.full(12, 0.05))
+    return AdaptiveEKF(adaptive_presets.NO_DVL, NOMINAL, SIGMA, 0.01, np.zeros(12), np.full(12, 0.05))
 
 
 def _dense_expm(a: np.ndarray, h: float) -> np.ndarray:

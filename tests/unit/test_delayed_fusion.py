@@ -8,7 +8,8 @@ import numpy as np
 from subjugator.fmus.common.measurement import MEASURED_STATES, NOISE_STD
 from subjugator.fmus.common.sensor_models import TRANSCEIVER, usbl_measurement
 from subjugator.fmus.common.vehicle import NOMINAL
-from subjugator.fmus.estimator.adaptive_kalman import PRESETS, AdaptiveEKF
+from subjugator.fmus.estimator.adaptive_kalman import AdaptiveEKF
+from subjugator.fmus.estimator.adaptive_presets import PRESETS
 from subjugator.fmus.estimator.delayed_fusion import DelayedFusion
 from subjugator.fmus.estimator.position_aiding import AidingCounts, AidingModel, Fix
 

@@ -21,7 +21,7 @@ from subjugator.fmus.common.measurement import ANGLE_MEASUREMENTS, MEASURED_INDE
 from subjugator.fmus.common.vehicle import NOMINAL, VehicleDynamics
 from subjugator.fmus.controller import sliding_law_kernel as sliding_law_kernel_source
 from subjugator.fmus.controller import sliding_mode
-from subjugator.fmus.estimator import adaptive_kalman, kalman
+from subjugator.fmus.estimator import adaptive_kalman, adaptive_presets, kalman
 from subjugator.fmus.estimator import adaptive_flow_kernel as adaptive_flow_kernel_source
 from subjugator.fmus.estimator import adaptive_flow_kernel_prediction
 from subjugator.fmus.estimator import kalman_flow_kernel as kalman_flow_kernel_source
@@ -137,7 +137,7 @@ def _single_cases(name: str, rng: np.random.Generator) -> list[tuple[str, tuple]
                                 added_mass, current, noise_std, np.sin(np.arange(8.0) + state[0]),
                                 measured, angles_measured))]
     if name == "adaptive_flow_kernel":
-        config = adaptive_kalman.PRESETS[int(rng.integers(0, 3))]
+        config = adaptive_presets.PRESETS[int(rng.integers(0, 3))]
         ekf = adaptive_kalman.AdaptiveEKF(config, NOMINAL, np.array([NOISE_STD[n] for n in MEASURED_STATES]),
                                           0.01, np.zeros(12), np.full(12, 0.05))
         x = rng.normal(0.0, 0.3, ekf.n)

@@ -17,8 +17,10 @@ import pytest
 from subjugator.fmus.common import plant_effects
 from subjugator.fmus.common.plant_effects import DISTURBANCE_STD, DISTURBANCE_TIME, PROCESS_NOISE, gauss_markov_step
 from subjugator.fmus.common.vehicle import DOF, NOMINAL, mass_matrix_diagonal
-from subjugator.fmus.estimator import adaptive_kalman
-from subjugator.fmus.estimator.adaptive_kalman import DISTURBANCE_Q, NOISE_FACTORS, PRESETS, AdaptiveEKF
+from subjugator.fmus.estimator import adaptive_kalman, adaptive_presets
+from subjugator.fmus.estimator.adaptive_kalman import AdaptiveEKF
+from subjugator.fmus.estimator.adaptive_noise import DISTURBANCE_Q, NOISE_FACTORS
+from subjugator.fmus.estimator.adaptive_presets import PRESETS
 from subjugator.fmus.estimator.adaptive_noise import TUNED_PRESETS
 from subjugator.paths import REPO
 from subjugator.fmus.plant.plant_fmu import SubjugatorPlant
@@ -129,7 +131,7 @@ def test_a_gauss_markov_integral_grows_at_twice_sigma_squared_t() -> None:
 
 def test_the_thrust_noise_term_is_twice_k_f_squared_t_f() -> None:
     """The DVL preset's actuator noise, M^-1 B diag(2 (k f)^2 T_f) B' M^-1 (design choice 3)."""
-    config = adaptive_kalman.DVL
+    config = adaptive_presets.DVL
     ekf = AdaptiveEKF(config, NOMINAL, np.full(8, 0.01), 0.01, np.zeros(12), np.full(12, 0.01))
     forces = np.array([40.0, -20.0, 10.0, 0.0, 30.0, -5.0])
     q = ekf.process_noise(forces)[:6, :6]
