@@ -270,8 +270,8 @@ def test_sigterm_ends_the_run_processes_as_ctrl_c_does(tmp_path, controllers) ->
     from subjugator.process import subjugator_command
     from subjugator.paths import REPO
 
-    command = subjugator_command("sweep", "--grid", "plant.hydro_scale=1,1.5,2,2.5,3,3.5", "--stop-time", "30",
-                                 *UNJUDGED, "--fmu-dir", str(controllers), "--workers", "2", "--no-plots",
+    command = subjugator_command("sweep", "--grid", "plant.hydro_scale=1,1.25,1.5,1.75,2,2.5,3,3.5", "--stop-time",
+                                 "300", *UNJUDGED, "--fmu-dir", str(controllers), "--workers", "2", "--no-plots",
                                  "--out", str(tmp_path))
     sweep_process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
@@ -280,7 +280,8 @@ def test_sigterm_ends_the_run_processes_as_ctrl_c_does(tmp_path, controllers) ->
         time.sleep(0.1)
         children = _children_of(sweep_process.pid)
     assert len(children) == 2, "the sweep started no run processes"
-    time.sleep(1.0)                                   # both inside a run
+    while not (tmp_path / "runs" / "r0000" / "outcome.json").is_file() and time.monotonic() < deadline:
+        time.sleep(0.05)                              # the first run done, the next ones going (8 of 300 s)
     sweep_process.send_signal(signal.SIGTERM)
     out, err = sweep_process.communicate(timeout=60)
     assert sweep_process.returncode == 130, err
