@@ -10,7 +10,7 @@ FMUS := build/fmus/.built-stamp
 # (and recompiles it; its compiled twins are cached by content hash beside it).
 FMU_SOURCES := $(shell find fmus orchestration/build orchestration/catalog.py -name '*.py' -o -name '*.cpp' -o -name '*.hpp' 2>/dev/null)
 
-.PHONY: all setup build wheel sdist run missions identify test test-quick sweep sweep-bound tune-smc tune-smc-pairs montecarlo realism evaluate tune tune-adaptive bench bench-adaptive bench-figures bench-hil bench-fmi3 bench-ensemble soak clean
+.PHONY: all setup build wheel sdist run missions identify test test-quick test-exit sweep sweep-bound tune-smc tune-smc-pairs montecarlo realism evaluate tune tune-adaptive bench bench-adaptive bench-figures bench-hil bench-fmi3 bench-ensemble soak clean
 
 all: run
 
@@ -66,6 +66,11 @@ test: build
 # The unit and single-FMU tests (tests/unit, tests/fmu): about 30 s.
 test-quick: build
 	$(PY) -m pytest -q -m "unit or fmu"
+
+# Every FMU through fmpy's command line and both C hosts 50 times each, the full matrix
+# that `make test` runs on the PD alone (tests/external/test_clean_exit.py); about 7 min.
+test-exit: build
+	$(PY) -m pytest -q tests/external/test_clean_exit.py --exhaustive-exit
 
 clean:
 	rm -rf build out dist

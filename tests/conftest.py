@@ -22,6 +22,12 @@ LEVELS = ("unit", "fmu", "system", "external")
 TESTS = Path(__file__).resolve().parent
 
 
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption("--exhaustive-exit", action="store_true", default=False,
+                     help="tests/external/test_clean_exit.py: every host's full matrix of runs on "
+                          "every FMU, not on the most exposed one alone (about 6 minutes more)")
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     for item in items:
         level = Path(item.fspath).resolve().relative_to(TESTS).parts[0]

@@ -15,6 +15,7 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -130,7 +131,11 @@ def run_ecos(ssp: Path, out: Path, stop_time: float, step: float) -> RunResult:
     out.mkdir(parents=True, exist_ok=True)
     command = [str(executable), "simulate", "--path", str(ssp), "--stopTime", repr(stop_time),
                "--stepSize", repr(step), "--noParallel", "--parameterSet", PARAMETER_SET_NAME]
-    done = subprocess.run(command, cwd=out, capture_output=True, text=True, timeout=TIMEOUT_S)
+    # Ecos unpacks the package into $TMPDIR/ecos_ssp_<uuid> and leaves it there: a
+    # temporary directory of our own, removed after the run, takes it.
+    with tempfile.TemporaryDirectory(prefix="subjugator_ecos_") as scratch:
+        done = subprocess.run(command, cwd=out, capture_output=True, text=True, timeout=TIMEOUT_S,
+                              env={**os.environ, "TMPDIR": scratch})
     (out / "ecos.log").write_text(done.stdout + done.stderr, encoding="utf-8")
     if done.returncode:
         raise RuntimeError(f"ecos exited with {done.returncode}: {(done.stderr or done.stdout).strip()[-400:]}")

@@ -11,26 +11,32 @@ exit-time code, and no host needs a work-around any more (docs/c_hosts.md).
 
 Each FMU of build/fmus is run here
 
-* ``RUNS`` times by ``fmpy simulate`` (the venv's console script), in three kinds
-  of working folder in turn: the folder holding the FMU (given by its bare file
-  name), an empty folder (the FMU by absolute path), and a nested folder with a
-  space in its path (the FMU by relative path); with output file names of 1 to 40
-  characters, and ten of the lengths that crashed pythonfmu's binary most (15-17,
-  24-33) a second time.
+* by ``fmpy simulate`` (the venv's console script), in three kinds of working folder
+  in turn: the folder holding the FMU (given by its bare file name), an empty folder
+  (the FMU by absolute path), and a nested folder with a space in its path (the FMU
+  by relative path); with output file names of 1 to 40 characters, and ten of the
+  lengths that crashed pythonfmu's binary most (15-17, 24-33) a second time.
   Pass: exit 0, nothing on stderr, a complete CSV (every output, rows up to the
   stop time).  The HIL proxy gets, here and below, its stand-in board's port
   and max_miss_share = 1 (deadline misses counted, never failing a run); the ROS 2
   proxy its stand-in node's DDS domain (on the loopback) and the same max_miss_share;
-* ``RUNS`` times by a C host without LD_PRELOAD, PYTHONPATH or PYTHONHOME: our
-  fmu_host (tests/c/fmu_host.c) for the six FMUs it can drive (it sets only
-  Reals, so it cannot give the HIL proxy its board's port, nor the ROS 2 proxy its
-  node's domain), and fmi_script (tests/c/fmi_script.c) for the two proxies, which
-  it gives the port or the domain with fmi2SetInteger.  fmi_script ends with exit(), so the libraries' exit-time code
-  runs (fmu_host ends with _exit(), which skips it); it also runs each of the
-  other six ``SCRIPT_RUNS`` times.  Pass: exit 0, every call OK, the rows printed.
+* by a C host without LD_PRELOAD, PYTHONPATH or PYTHONHOME: our fmu_host
+  (tests/c/fmu_host.c) for the FMUs it can drive (it sets only Reals, so it cannot
+  give the HIL proxy its board's port, nor the ROS 2 proxy its node's domain), and
+  fmi_script (tests/c/fmi_script.c) for every FMU, which gives the proxies the port or
+  the domain with fmi2SetInteger.  fmi_script ends with exit(), so the libraries'
+  exit-time code runs (fmu_host ends with _exit(), which skips it).  Pass: exit 0,
+  every call OK, the rows printed.
 
-Simulations are short (``STOP_TIME``): the point is start-up and exit.  The runs of
-one test go ``WORKERS`` at a time: 760 processes, about 165 s of CPU time in all.
+How many times.  Every FMU holds the same wrapper binary (orchestration/build/native,
+byte for byte), so the exit path that crashed is one code for all of them; what differs
+is the Python each one loads.  The full matrix, ``RUNS`` (50) runs of each host, is
+run on the FMU that crashed most (``FULL_MATRIX``: the PD, 16 in 60) and, with
+``pytest --exhaustive-exit`` (``make test-exit``), on every FMU.  The others get
+``SAMPLED_RUNS`` (12) runs of each host: every folder kind three times or more, with the
+ten name lengths that crashed most and the shortest and longest names.  Simulations are
+short (``STOP_TIME``): the point is start-up and exit.  The runs of one test go
+``WORKERS`` at a time.
 """
 from __future__ import annotations
 
@@ -56,8 +62,8 @@ from subjugator.paths import FMU_DIRECTORY, REPO
 from subjugator.process import subjugator_command
 
 RUNS = 50
-#: fmi_script runs of the FMUs that fmu_host also runs RUNS times (the HIL proxy gets RUNS).
-SCRIPT_RUNS = 10
+#: Runs of each host on an FMU outside FULL_MATRIX: the first SAMPLED_RUNS of SAMPLED_ORDER.
+SAMPLED_RUNS = 12
 WORKERS = 2
 STOP_TIME = 0.1            # s: 10 communication steps of 10 ms
 STEPS = 10
@@ -66,6 +72,11 @@ HIL = "SubjugatorHILProxy"
 ROS2 = "SubjugatorROS2Proxy"
 #: Output file name lengths of the fmpy runs: 1 to 40, then those that crashed most again.
 LENGTHS = [*range(1, 41), 15, 16, 17, 24, 26, 27, 28, 30, 32, 33]
+#: The FMU of the reported crash (16 aborts in 60 runs), run the full matrix every time.
+FULL_MATRIX = ("SubjugatorPD",)
+#: The sampled runs: indices into LENGTHS (the run's folder kind is its index mod 3), the
+#: second runs of the ten lengths that crashed most, then the shortest and longest names.
+SAMPLED_ORDER = [*range(40, 50), 0, 39]
 FOLDERS = ("fmu's folder", "empty folder", "nested folder")
 #: The venv's fmpy command line (fmpy 0.3.32 has no fmpy.command package; `python -m fmpy.cli` is the same).
 FMPY = Path(sys.executable).parent / "fmpy"
@@ -75,6 +86,17 @@ def test_the_runs_cover_every_fmu_and_the_names_that_crashed() -> None:
     assert NAMES == sorted(s.model_identifier for s in FMU_SOURCES) and HIL in NAMES
     assert len(LENGTHS) == RUNS and set(LENGTHS) == set(range(1, 41))
     assert FMPY.is_file()
+    sampled = SAMPLED_ORDER[:SAMPLED_RUNS]
+    assert len(set(sampled)) == SAMPLED_RUNS and {15, 16, 17, 1, 40} <= {LENGTHS[r] for r in sampled}
+    assert {r % len(FOLDERS) for r in sampled} == set(range(len(FOLDERS)))
+
+
+@pytest.fixture
+def runs(request, identifier: str) -> list[int]:
+    """The runs of ``identifier`` in this session: all RUNS of the full matrix, or the sample."""
+    if identifier in FULL_MATRIX or request.config.getoption("exhaustive_exit"):
+        return list(range(RUNS))
+    return SAMPLED_ORDER[:SAMPLED_RUNS]
 
 
 def output_name(identifier: str, length: int, run: int) -> str:
@@ -136,7 +158,8 @@ class Unzipped:
 
 # ------------------------------------------------------------------ fmpy simulate
 @pytest.mark.parametrize("identifier", NAMES)
-def test_fmpy_simulate_always_exits_cleanly(identifier: str, tmp_path: Path, board: int, node: int) -> None:
+def test_fmpy_simulate_always_exits_cleanly(identifier: str, runs: list[int], tmp_path: Path, board: int,
+                                            node: int) -> None:
     source = FMU_DIRECTORY / f"{identifier}.fmu"
     outputs = [v.name for v in read_model_description(str(source), validate=False).modelVariables
                if v.causality == "output"]
@@ -167,8 +190,8 @@ def test_fmpy_simulate_always_exits_cleanly(identifier: str, tmp_path: Path, boa
             return f"{where}: exit {done.returncode}{' (abort)' if crash else ''}: {done.stderr.strip()[-500:]}"
         return csv_problem(cwd / name, outputs, where)
 
-    failures = run_all(list(range(RUNS)), one)
-    assert not failures, f"{len(failures)} of {RUNS} runs failed:\n" + "\n".join(failures)
+    failures = run_all(runs, one)
+    assert not failures, f"{len(failures)} of {len(runs)} runs failed:\n" + "\n".join(failures)
 
 
 def csv_problem(path: Path, outputs: list[str], where: str) -> str | None:
@@ -194,8 +217,8 @@ def csv_problem(path: Path, outputs: list[str], where: str) -> str | None:
 
 # ------------------------------------------------------------------ C hosts
 @pytest.mark.parametrize("identifier", [n for n in NAMES if n not in (HIL, ROS2)])
-def test_fmu_host_without_preload_or_pythonpath_always_exits_cleanly(identifier: str, tmp_path: Path,
-                                                                       hosts) -> None:
+def test_fmu_host_without_preload_or_pythonpath_always_exits_cleanly(identifier: str, runs: list[int],
+                                                                       tmp_path: Path, hosts) -> None:
     """fmu_host can only set Reals, so it cannot give the HIL proxy its board's port, nor the
     ROS 2 proxy its node's domain (fmi_script below runs both)."""
     fmu = Unzipped(FMU_DIRECTORY / f"{identifier}.fmu", tmp_path / identifier)
@@ -214,13 +237,13 @@ def test_fmu_host_without_preload_or_pythonpath_always_exits_cleanly(identifier:
             return f"run {run}: output {rows}"
         return None
 
-    failures = run_all(list(range(RUNS)), one)
-    assert not failures, f"{len(failures)} of {RUNS} runs failed:\n" + "\n".join(failures)
+    failures = run_all(runs, one)
+    assert not failures, f"{len(failures)} of {len(runs)} runs failed:\n" + "\n".join(failures)
 
 
 @pytest.mark.parametrize("identifier", NAMES)
-def test_script_host_ending_with_exit_always_exits_cleanly(identifier: str, tmp_path: Path, hosts,
-                                                           board: int, node: int) -> None:
+def test_script_host_ending_with_exit_always_exits_cleanly(identifier: str, runs: list[int], tmp_path: Path,
+                                                           hosts, board: int, node: int) -> None:
     fmu = Unzipped(FMU_DIRECTORY / f"{identifier}.fmu", tmp_path / identifier)
     port = ["int", f"{fmu.vr['port']}={board}", "real", f"{fmu.vr['max_miss_share']}=1"] if identifier == HIL else \
         ["int", f"{fmu.vr['domain_id']}={node}", "real", f"{fmu.vr['max_miss_share']}=1"] if identifier == ROS2 else []
@@ -240,6 +263,5 @@ def test_script_host_ending_with_exit_always_exits_cleanly(identifier: str, tmp_
             return f"run {run}: exit {done.returncode}, calls {calls}: {done.stdout[-300:]}{done.stderr.strip()[-500:]}"
         return None
 
-    runs = RUNS if identifier in (HIL, ROS2) else SCRIPT_RUNS
-    failures = run_all(list(range(runs)), one)
-    assert not failures, f"{len(failures)} of {runs} runs failed:\n" + "\n".join(failures)
+    failures = run_all(runs, one)
+    assert not failures, f"{len(failures)} of {len(runs)} runs failed:\n" + "\n".join(failures)

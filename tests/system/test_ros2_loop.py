@@ -1,10 +1,13 @@
 """The ROS 2 proxy FMU closes the paper's loop against the reference node
-(`subjugator ros2-serve`) over DDS on the loopback, paced to real time; a node killed
-mid-run fails the run, and an absent one fails initialisation, each in one line.
+(`subjugator ros2-serve`) over DDS on the loopback, paced to the wall clock; a node
+killed mid-run fails the run, and an absent one fails initialisation, each in one line.
 
 The deadline is lenient, as in the UDP proxy's tests (tests/system/test_hil.py): the
-test judges the loop and the accounting, not this shared machine's scheduling; the
-default 5 ms deadline is measured by benchmarks/ros2_loop.py."""
+test judges the loop and the accounting, not this shared machine's scheduling.  The
+whole 60 s mission is paced at three times real time (a step every 3.3 ms of wall
+time, above the node's 2.5 ms 99th-percentile round trip), so that it takes 20 s; the
+default 5 ms deadline at real time is measured by `benchmarks/hil_realtime.py
+--transport ros2` (results/ros2)."""
 from __future__ import annotations
 
 import json
@@ -23,6 +26,8 @@ from subjugator.paths import REPO
 from subjugator.process import subjugator_command
 
 LENIENT_DEADLINE = 1.0
+#: The pacing of the whole-mission test: three times real time.
+PACING = 3.0
 #: A domain of its own per test process, so that two checkouts testing at once do not answer
 #: each other's requests.
 DOMAIN = 40 + os.getpid() % 150
@@ -59,12 +64,15 @@ def ros2_run(out: Path, *extra: str) -> list[str]:
             "--output-interval", "0.1", "--format", "parquet", "--out", str(out), *extra]
 
 
-def test_the_node_closes_the_paper_loop_over_dds_in_real_time(node, tmp_path: Path) -> None:
-    done = subjugator(*ros2_run(tmp_path, "--set", f"controller.deadline={LENIENT_DEADLINE}", "--real-time", "1",
-                                "--stop-time", "60"), timeout=240)
+def test_the_node_closes_the_paper_loop_over_dds_paced_to_the_wall_clock(node, tmp_path: Path) -> None:
+    start = time.perf_counter()
+    done = subjugator(*ros2_run(tmp_path, "--set", f"controller.deadline={LENIENT_DEADLINE}",
+                                "--real-time", str(PACING), "--stop-time", "60"), timeout=240)
+    wall = time.perf_counter() - start
     assert done.returncode == 0, done.stderr
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics["status"] == "ok" and metrics["steps"] == 6000
+    assert wall >= 60.0 / PACING                         # paced: not faster than the wall clock allows
     assert metrics["settling_time_combined_s"] is not None and metrics["settling_time_combined_s"] <= 11.0
     assert metrics["controller.missed_deadlines"] == 0
     assert metrics["controller.rejected_replies"] == 0 and metrics["controller.late_replies"] == 0
