@@ -574,8 +574,9 @@ def test_no_reference_or_memory_leaks_in_a_python_host(ours):
         steps = counts()[0] - start
         print(before, after, batches, steps)
         assert after[1:] == before[1:], (before, after)       # module dict and class: no reference gained or lost
-        assert batches[-1] < 60, batches                      # caches settle: a leak of a block per cycle would
-                                                              # add 100 a batch; the caches' noise is +-40
+        assert sorted(batches)[1] < 60, batches               # a leak of a block per cycle adds 100 to every
+                                                              # batch; the caches' noise, up to +-70 in one
+                                                              # batch, does not hold in two of three
         assert abs(steps) < 40, steps                         # nothing per call
     """)
     plant = ours["SubjugatorPlant"]
