@@ -188,8 +188,8 @@ bench-ensemble: build
 
 # 10,000 Monte Carlo runs of 30 s through the process executor and then the ensemble
 # executor, 2 workers: RSS against runs, crashes, leaked processes and scratch folders,
-# every result present and a sample of 20 equal to their rerun alone.  Several hours
-# (the process side about 40-60 min at 250 runs/min, longer on a shared machine); a
+# every result present and a sample of 20 equal to their rerun alone.  About 36 min on
+# 2 cores (21 min the process side, 15 the ensemble; longer on a shared machine); a
 # smaller soak: make soak SOAK_RUNS=1000.  See results/benchmarks/README.md.
 SOAK_RUNS ?= 10000
 soak: build
