@@ -55,6 +55,10 @@ FULL_THRUST_RISE_TIME = 0.1
 RISE_63 = math.atanh(math.sqrt(1.0 - math.exp(-1.0)))
 #: kg.m2, J: rotor, propeller and entrained water.
 MOTOR_INERTIA = FULL_THRUST_RISE_TIME * TORQUE_COEFFICIENT * FULL_THRUST_SPEED / RISE_63
+#: s, the first-order time constant that the models of the vehicle in the estimator and the
+#: thruster monitor assume for the motors: the T200 datasheet's step response, not the
+#: plant's (its 0.1 s, above, is the truth they do not know).
+DATASHEET_TIME_CONSTANT = 0.08
 
 
 def rise_time_constant(target: float, thrust_coefficient: float = THRUST_COEFFICIENT,

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 from ..common.plant_effects import DISTURBANCE_STD, DISTURBANCE_TIME
 from ..common.sensor_models import COMPASS_BIAS, GYRO_BIAS
+from ..common.thruster_model import DATASHEET_TIME_CONSTANT
 from ..common.vehicle import DOF
 from .adaptive_noise import NOISE_FACTORS, tuned_q
 
@@ -101,7 +102,7 @@ REVERSE_THRUST_RATIO = 4.1 / 5.25
 #: (estimated; prior and walk those of the gyro FMU, sensor_models.GYRO_BIAS), the compass
 #: bias (a consider state: unobservable without position fixes; prior and walk the
 #: compass FMU's, sensor_models.COMPASS_BIAS), force biases in heave, roll
-#: and pitch, Fossen's Coriolis terms, a datasheet thruster lag of 0.08 s and reverse-thrust
+#: and pitch, Fossen's Coriolis terms, the datasheet's thruster lag (thruster_model) and reverse-thrust
 #: ratio; Q and the
 #: thrust uncertainty (the thrusters' dead zone, reverse asymmetry, lag error) x its
 #: NOISE_FACTORS.
@@ -111,7 +112,7 @@ REALISTIC = AdaptiveConfig(
     name="realistic", scales=SPLIT_SCALES, scale_std=(0.5,) * 4 + (0.2,) * 4,
     consider_states=("compass_bias",) + tuple(s[0] for s in SPLIT_SCALES if s[1] == "added"),
     estimate_current=True, estimate_gyro_bias=True, estimate_compass_bias=True,
-    force_bias_dofs=("w", "p", "q"), coriolis=True, thruster_time_constant=0.08,
+    force_bias_dofs=("w", "p", "q"), coriolis=True, thruster_time_constant=DATASHEET_TIME_CONSTANT,
     reverse_thrust_ratio=REVERSE_THRUST_RATIO,
     thrust_uncertainty=0.2 * NOISE_FACTORS["realistic"][1], process_noise=tuned_q("realistic"))
 PRESETS = (NO_DVL, DVL, REALISTIC)

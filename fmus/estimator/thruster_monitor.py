@@ -35,12 +35,20 @@ delivered force f_j + (Delta f^_j - baseline_j) (the baseline frozen at the deci
 (a dead motor gives 0, a stuck one about 0 when its commands are large); until enough
 command has passed (``sum f_j^2`` of at least ``excitation`` N^2 s) it is 0, the safe
 assumption for the QP allocation's box (fmus/controller/qp_allocation.py).
+
+With the measured body rates (a gyro's), a second test decides beside the bank: the
+response test of thruster_response.py, which sees a motor that no longer answers its
+command in the rate it drives, while the force it fails to deliver is still small.
+Whichever test holds first decides; ``detected_by`` says which (``RESIDUAL_BANK``,
+``RESPONSE_TEST``).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
+
+from .thruster_response import ResponseTest
 
 #: The decision's defaults: a fast filter of 0.5 s, a slow one of 20 s, thresholds held for
 #: 0.2 s, armed from 30 s.  The thresholds are 1.5 times the largest |g_j| of six fault-free
@@ -55,6 +63,8 @@ ARMING_TIME = 30.0
 EXCITATION = 2000.0
 #: The forgetting time of the effectiveness estimate, s.
 FORGETTING_TIME = 10.0
+#: detected_by: no decision yet, the residual bank's, the response test's.
+UNDECIDED, RESIDUAL_BANK, RESPONSE_TEST = 0, 1, 2
 
 
 @dataclass(frozen=True)
@@ -71,7 +81,7 @@ class ThrusterMonitor:
     """The residual bank of six motors on a diagonal nominal model."""
 
     def __init__(self, mass: np.ndarray, drag: np.ndarray, allocation: np.ndarray,
-                 settings: MonitorSettings = MonitorSettings()) -> None:
+                 settings: MonitorSettings = MonitorSettings(), response: ResponseTest | None = None) -> None:
         self.mass = np.asarray(mass, float)
         self.drag = np.asarray(drag, float)
         self.allocation = np.asarray(allocation, float)
@@ -83,17 +93,23 @@ class ThrusterMonitor:
         self.above = np.zeros(motors)           # s each |g_j| has been the largest above the threshold
         self.failed = -1                        # the isolated motor (0-5), -1 none
         self.detection_time = float("nan")
+        self.detected_by = UNDECIDED
+        self.response = response                # the response test, if the rates are measured
         self.effectiveness = np.ones(motors)
         self._baseline = np.zeros(motors)
         self._moment = np.zeros((2, motors))    # sum f (f + Delta f - b), sum f^2, with forgetting
         self._previous: np.ndarray | None = None   # nu at the last update
         self.statistic = np.zeros(motors)
 
-    def update(self, time: float, velocity: np.ndarray, commands: np.ndarray, step_size: float) -> None:
-        """One step: ``velocity`` nu at ``time`` (the end of the step) and the ``commands``
-        held over the step that ends there."""
+    def update(self, time: float, velocity: np.ndarray, commands: np.ndarray, step_size: float,
+               rates: np.ndarray | None = None) -> None:
+        """One step: ``velocity`` nu at ``time`` (the end of the step), the ``commands``
+        held over the step that ends there, and the measured body ``rates`` (p, q, r) at
+        ``time`` for the response test (ignored without one)."""
         velocity = np.asarray(velocity, float)
         commands = np.asarray(commands, float)
+        if self.response is not None and rates is not None and step_size > 0.0:
+            self.response.update(rates, commands, step_size)
         if self._previous is None or step_size <= 0.0:
             self._previous = velocity
             return
@@ -116,11 +132,16 @@ class ThrusterMonitor:
         for j in range(size.size):
             held = j == largest and size[j] > 1.0
             self.above[j] = self.above[j] + step_size if held else 0.0
-        if self.above[largest] >= self.settings.persistence:
-            self.failed = largest
-            self.detection_time = time
-            self._baseline = self.slow.copy()
-            self.effectiveness[largest] = 0.0
+        suspect = self.response.suspect() if self.response is not None else -1
+        if suspect >= 0:
+            self._declare(suspect, time, RESPONSE_TEST)
+        elif self.above[largest] >= self.settings.persistence:
+            self._declare(largest, time, RESIDUAL_BANK)
+
+    def _declare(self, motor: int, time: float, test: int) -> None:
+        self.failed, self.detection_time, self.detected_by = motor, time, test
+        self._baseline = self.slow.copy()
+        self.effectiveness[motor] = 0.0
 
     def _estimate(self, f: np.ndarray, missing: np.ndarray, step_size: float) -> None:
         j = self.failed

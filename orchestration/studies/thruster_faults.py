@@ -40,6 +40,8 @@ FAULT = {"faults.fault_kind": 3, "faults.fault_motor": 5, "faults.fault_time": 6
 FAULT_TIME = 60.0
 SETTLED = (120.0, 180.0)
 DETECTION_LIMIT = 2.0
+#: monitor.detected_by's values (thruster_monitor.UNDECIDED, RESIDUAL_BANK, RESPONSE_TEST).
+DETECTED_BY = ("none", "residual bank", "response test")
 #: QP priorities with translation at or above heading (controller.qp_weight_<dof>, X Y Z K M N).
 TRANSLATION_FIRST = {f"controller.qp_weight_{d}": w for d, w in zip("uvwpqr", (10.0, 10.0, 1000.0, 1.0, 1.0, 10.0))}
 CASES = {"fault_free": ("realistic_fdi", {}, 300.0), "reconfigured": ("realistic_fdi", FAULT, SETTLED[1]),
@@ -67,6 +69,7 @@ def _run(job: tuple[str, int]) -> dict:
         record["detected"] = bool(detected.any())
         record["detection_time_s"] = float(t[np.argmax(detected)]) if detected.any() else None
         record["isolated_motor"] = int(np.asarray(run["monitor.fault_motor"])[-1])
+        record["detected_by"] = DETECTED_BY[int(np.asarray(run["monitor.detected_by"])[-1])]
     return record
 
 
@@ -93,7 +96,9 @@ def summarise(rows: list[dict]) -> dict:
                "faulted_runs": len(faulted), "detected": len(delays),
                "isolated_correctly": sum(1 for r in faulted if r.get("isolated_motor") == FAULT["faults.fault_motor"]),
                "within_limit": within, "within_limit_ci": wilson(within, len(faulted)),
-               "false_alarm_ci": wilson(sum(1 for r in free if r.get("detected")), len(free))}
+               "false_alarm_ci": wilson(sum(1 for r in free if r.get("detected")), len(free)),
+               "detected_by": {name: sum(1 for r in faulted if r.get("detected_by") == name)
+                               for name in DETECTED_BY[1:]}}
     if delays:
         summary.update({"delay_mean_s": float(np.mean(delays)), "delay_ci": bootstrap_ci(delays),
                         "delay_median_s": float(np.median(delays)), "delay_p95_s": float(np.percentile(delays, 95)),
@@ -120,6 +125,8 @@ def markdown(summary: dict, command: str, seeds: int) -> str:
              f"| isolated as motor 5 (f_zF) | {s['isolated_correctly']} of {s['faulted_runs']} |",
              f"| detected and isolated within {DETECTION_LIMIT:g} s | {s['within_limit']} of {s['faulted_runs']} "
              f"(95 % CI [{s['within_limit_ci'][0]:.2f}, {s['within_limit_ci'][1]:.2f}]) |"]
+    lines.append(f"| decided by the residual bank, by the response test | {s['detected_by']['residual bank']}, "
+                 f"{s['detected_by']['response test']} |")
     if "delay_mean_s" in s:
         lines.append(f"| detection delay: mean [95 % CI], median, 95th percentile, max (s) | "
                      f"{s['delay_mean_s']:.2f} [{s['delay_ci'][0]:.2f}, {s['delay_ci'][1]:.2f}], "

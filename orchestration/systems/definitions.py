@@ -173,14 +173,16 @@ REALISTIC_FAULTS = SystemDefinition(
        Link("faults", "plant", MOTOR_NAMES)),
     stop_time=REALISTIC_SYSTEM.stop_time)
 #: realistic_faults.ssd with the thruster monitor (fmus/estimator/thruster_monitor_fmu.py)
-#: fed the estimate and the commands, and the SMC allocating by the QP within the
-#: effectiveness the monitor estimates: detection, isolation and reconfiguration.
+#: fed the estimate, the commands and the gyro's rates (its response test on), and the SMC
+#: allocating by the QP within the effectiveness the monitor estimates: detection,
+#: isolation and reconfiguration.
 REALISTIC_FDI = SystemDefinition(
     file="realistic_fdi.ssd", name="subjugator_realistic_fdi",
     parts=(*(Part(p.name, p.fmu, {**p.parameters, "allocation": 4}) if p.name == "controller" else p
-             for p in REALISTIC_FAULTS.parts), Part("monitor", "SubjugatorThrusterMonitor")),
+             for p in REALISTIC_FAULTS.parts), Part("monitor", "SubjugatorThrusterMonitor", {"response_test": 1})),
     links=(*REALISTIC_FAULTS.links, Link("estimator", "monitor", STATE_NAMES),
            Link("controller", "monitor", MOTOR_NAMES, tuple(f"command_{m}" for m in MOTOR_NAMES)),
+           Link("gyro", "monitor", ("p_meas", "q_meas", "r_meas")),
            Link("monitor", "controller", EFFECTIVENESS_NAMES)),
     stop_time=REALISTIC_SYSTEM.stop_time)
 #: The position-aided systems' plant: the realistic vehicle in a 0.2 m/s current.
