@@ -69,7 +69,7 @@ import numpy as np
 
 from ..common.compiled import compiled_or_source
 from . import sliding_law_kernel as _sliding_law_kernel_source
-from .qp_allocation import PRIORITY_WEIGHTS, QpAllocator
+from .qp_allocation import FAULT_PRIORITY_WEIGHTS, PRIORITY_WEIGHTS, QpAllocator
 
 #: The allocation, written in the kernel sliding_law_kernel.py (compiled where the build could).
 sliding_law_kernel = compiled_or_source(_sliding_law_kernel_source)
@@ -114,21 +114,30 @@ def allocate(tau: np.ndarray, allocation_inverse: np.ndarray, thrust_max: float,
 
 
 class Allocator:
-    """The allocation of one law in one mode: the kernel's for modes 0-3, a QpAllocator
-    for ``qp`` (set up here, once)."""
+    """The allocation of one law in one mode: the kernel's for modes 0-3; for ``qp``, a
+    QpAllocator with the healthy priorities ``weights`` and one with ``fault_weights``,
+    used once any motor's effectiveness is below 1 (both set up here, once)."""
 
     def __init__(self, allocation_inverse: np.ndarray, thrust_max: float, mode: int = DEFAULT_MODE,
-                 weights=PRIORITY_WEIGHTS) -> None:
+                 weights=PRIORITY_WEIGHTS, fault_weights=FAULT_PRIORITY_WEIGHTS) -> None:
         self.mode = check_mode(mode)
         self.allocation_inverse = np.ascontiguousarray(allocation_inverse, float)
         self.thrust_max = float(thrust_max)
         self.allocation_matrix = np.linalg.inv(self.allocation_inverse)            # B of eq 14
-        self.qp = QpAllocator(self.allocation_matrix, self.thrust_max, weights) if self.mode == QP else None
+        if self.mode == QP:
+            self.healthy = QpAllocator(self.allocation_matrix, self.thrust_max, weights)
+            self.faulty = QpAllocator(self.allocation_matrix, self.thrust_max, fault_weights)
+        self.qp = self.healthy if self.mode == QP else None          # the QP in use
 
     def set_effectiveness(self, effectiveness: np.ndarray) -> None:
-        """The motors' (estimated) effectiveness for the QP's box; a no-op in the kernel's
-        modes, and when it has not changed (so the solver is updated only on a change)."""
-        if self.qp is not None and not np.array_equal(np.clip(effectiveness, 0.0, 1.0), self.qp.effectiveness):
+        """The motors' (estimated) effectiveness for the QP's box, and the priorities it
+        calls for; a no-op in the kernel's modes, and when it has not changed (so the
+        solver is updated only on a change)."""
+        if self.qp is None:
+            return
+        effectiveness = np.clip(np.asarray(effectiveness, float), 0.0, 1.0)
+        self.qp = self.healthy if np.all(effectiveness >= 1.0) else self.faulty
+        if not np.array_equal(effectiveness, self.qp.effectiveness):
             self.qp.set_effectiveness(effectiveness)
 
     def __call__(self, tau: np.ndarray) -> np.ndarray:

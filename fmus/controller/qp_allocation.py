@@ -34,6 +34,24 @@ X, Y  1       surge and sway: yield first; a slower approach is the cheapest
               loss
 ====  ======  ==================================================================
 
+Once a motor is declared failed (an effectiveness below 1), the allocation switches to
+FAULT_PRIORITY_WEIGHTS (allocation.Allocator holds a QP for each set):
+
+====  ======  ==================================================================
+DOF   w_i     why
+====  ======  ==================================================================
+Z     1000    depth, as before
+X, Y  10      surge and sway: the path
+K, M, 1       roll, pitch and heading yield first: with a heave motor dead no
+N             allocation holds the pitch (30-40 deg), and at that pitch a surge
+              pair asked to hold the heading first alternates between its limits
+              while the vehicle falls behind its path
+====  ======  ==================================================================
+
+They were chosen among eight sets on the front heave motor dead at 90 s on
+realistic_fdi.ssd, seeds 100-104 (orchestration/studies/thruster_faults.py has the
+figures); results/thruster_faults measures them on the fault at 60 s, seeds 0-19.
+
 A weight ratio of 100 (10^4 in the cost) makes the priority nearly strict: with
 one heave motor dead, a depth demand of 80 N is met to 0.01 % while the pitch
 moment it brings is left to the restoring moment; with the surge pair saturated
@@ -61,6 +79,9 @@ import numpy as np
 #: Priority weights w_i of the residual of each DOF (X Y Z K M N), dimensionless
 #: (table above): depth and heading first, roll and pitch next, surge and sway last.
 PRIORITY_WEIGHTS = (1.0, 1.0, 1000.0, 10.0, 10.0, 1000.0)
+#: The weights once a motor is declared failed (second table): depth first, then surge and
+#: sway, the attitude last.
+FAULT_PRIORITY_WEIGHTS = (10.0, 10.0, 1000.0, 1.0, 1.0, 1.0)
 #: Regularisation rho of the motor forces, dimensionless (forces in units of T): makes
 #: the QP strictly convex when a dead motor leaves B's columns short of a basis.
 REGULARISATION = 1e-6

@@ -32,7 +32,7 @@ from ..common.vehicle import VehicleDynamics, VehicleParameters
 from . import sliding_law_kernel as _sliding_law_kernel_source
 from .allocation import DEFAULT_MODE, QP, SCALE, Allocator, check_mode
 from .integral_action import DISTURBANCE_BOUND, INTEGRAL_RATE, DisturbanceEstimate
-from .qp_allocation import PRIORITY_WEIGHTS
+from .qp_allocation import FAULT_PRIORITY_WEIGHTS, PRIORITY_WEIGHTS
 
 #: Eqs 19-22 and 31, written in the kernel sliding_law_kernel.py (compiled where the build could).
 sliding_law_kernel = compiled_or_source(_sliding_law_kernel_source)
@@ -150,6 +150,7 @@ class SlidingModeGains:
     integral_rate: tuple = INTEGRAL_RATE     # omega_I, 1/s; 0 = no integral action (integral_action.py)
     disturbance_bound: tuple = DISTURBANCE_BOUND  # D, N and N.m: the clamp of the estimate d^
     qp_weights: tuple = PRIORITY_WEIGHTS     # the QP allocation's w_i (qp_allocation.py)
+    qp_fault_weights: tuple = FAULT_PRIORITY_WEIGHTS   # its w_i once a motor is declared failed
 
 
 class SlidingModeController:
@@ -162,7 +163,7 @@ class SlidingModeController:
         self.thrust_max = float(nominal.thrust_max)
         self.allocation = check_mode(allocation)
         self.allocator = Allocator(self.model.allocation_inverse, self.thrust_max, self.allocation,
-                                   gains.qp_weights)
+                                   gains.qp_weights, gains.qp_fault_weights)
         self.disturbance = DisturbanceEstimate(gains.integral_rate, gains.eta, gains.phi,
                                                gains.disturbance_bound)
         self._surface = np.zeros(6)

@@ -9,7 +9,7 @@ from ..common.vehicle_parameters_fmu import declare_vehicle, vehicle_parameters
 from .controller_fmu import ControllerFmu, per_dof
 from .integral_action import (DISTURBANCE_BOUND, INTEGRAL_RATE, REACHING_SURFACE, REACHING_TIME,
                               eta_from_bounds)
-from .qp_allocation import PRIORITY_WEIGHTS
+from .qp_allocation import FAULT_PRIORITY_WEIGHTS, PRIORITY_WEIGHTS
 from .sliding_mode import (APPROACH_RATE, APPROACH_SPEED, ETA, LAMBDA, PHI, UNCERTAINTY_BOUND,
                            SlidingModeController, SlidingModeGains, sliding_law_kernel)
 
@@ -61,6 +61,10 @@ class SubjugatorSMC(ControllerFmu):
             "qp_weight", PRIORITY_WEIGHTS, "1",
             "priority weight w of the {dof} residual in the QP allocation (allocation = 4; "
             "fmus/controller/qp_allocation.py)", exclusive=True)
+        self.qp_fault_weights = self.declare_gains(
+            "qp_fault_weight", FAULT_PRIORITY_WEIGHTS, "1",
+            "priority weight w of the {dof} residual in the QP allocation once a motor is declared "
+            "failed (an effectiveness_<motor> below 1)", exclusive=True)
         self.declare_integer("eta_source", 0, "where eta comes from: 0 = the eta_<dof> parameters, "
                              "1 = derived from the bounds, eta = D + M S / t_r "
                              "(eq 31; fmus/controller/integral_action.py)")
@@ -71,7 +75,7 @@ class SubjugatorSMC(ControllerFmu):
         gains = SlidingModeGains(self.lam.get(), self.derived_eta(nominal), self.phi.get(),
                                  float(self.bound.get()[0]), float(approach_speed), float(approach_rate),
                                  tuple(self.integral_rate.get()), tuple(self.disturbance_bound.get()),
-                                 tuple(self.qp_weights.get()))
+                                 tuple(self.qp_weights.get()), tuple(self.qp_fault_weights.get()))
         return SlidingModeController(nominal, gains, self.allocation_mode())
 
     def derived_eta(self, nominal) -> np.ndarray:

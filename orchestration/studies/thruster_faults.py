@@ -9,9 +9,11 @@ Per seed (plant.seed, which draws the plant's and the sensors' noise):
 * ``fault_free``: realistic_fdi.ssd for 300 s with no fault: any detection is a false alarm;
 * ``reconfigured``: realistic_fdi.ssd with the front heave motor (motor 5, f_zF) dead from
   60 s: the monitor's detection time and isolated motor, and the SMC allocating by the QP
-  within the monitor's effectiveness estimates;
-* ``reconfigured_translation_first``: the same with the QP's priorities surge and sway 10,
-  depth 1000, roll and pitch 1, heading 10 (TRANSLATION_FIRST) instead of the defaults;
+  within the monitor's effectiveness estimates, with the fault priorities once the motor
+  is declared failed (qp_allocation.FAULT_PRIORITY_WEIGHTS: depth, then surge and sway,
+  the attitude last);
+* ``reconfigured_heading_first``: the same with the healthy priorities kept after the
+  decision (HEADING_FIRST: heading before surge);
 * ``unaware``: realistic_faults.ssd with the same fault: the shipped controller (pairs
   allocation), which knows nothing of the fault.
 
@@ -34,6 +36,8 @@ import numpy as np
 
 from subjugator.paths import REPO
 
+from subjugator.fmus.controller.qp_allocation import PRIORITY_WEIGHTS
+
 from .inference import bootstrap_ci
 
 FAULT = {"faults.fault_kind": 3, "faults.fault_motor": 5, "faults.fault_time": 60.0}
@@ -42,10 +46,14 @@ SETTLED = (120.0, 180.0)
 DETECTION_LIMIT = 2.0
 #: monitor.detected_by's values (thruster_monitor.UNDECIDED, RESIDUAL_BANK, RESPONSE_TEST).
 DETECTED_BY = ("none", "residual bank", "response test")
-#: QP priorities with translation at or above heading (controller.qp_weight_<dof>, X Y Z K M N).
-TRANSLATION_FIRST = {f"controller.qp_weight_{d}": w for d, w in zip("uvwpqr", (10.0, 10.0, 1000.0, 1.0, 1.0, 10.0))}
+#: The QP's priorities after a declared fault kept as before it (controller.qp_fault_weight_<dof>
+#: = the healthy qp_allocation.PRIORITY_WEIGHTS, heading before surge): what the switch to
+#: FAULT_PRIORITY_WEIGHTS buys.  (Those were chosen among eight sets on the fault at 90 s,
+#: seeds 100-104: 0.137 m mean against 0.162 m with heading at 10 and 0.228 m with every
+#: translation at 1, the others 0.138-0.164 m.)
+HEADING_FIRST = {f"controller.qp_fault_weight_{d}": w for d, w in zip("uvwpqr", PRIORITY_WEIGHTS)}
 CASES = {"fault_free": ("realistic_fdi", {}, 300.0), "reconfigured": ("realistic_fdi", FAULT, SETTLED[1]),
-         "reconfigured_translation_first": ("realistic_fdi", {**FAULT, **TRANSLATION_FIRST}, SETTLED[1]),
+         "reconfigured_heading_first": ("realistic_fdi", {**FAULT, **HEADING_FIRST}, SETTLED[1]),
          "unaware": ("realistic_faults", FAULT, SETTLED[1])}
 
 
@@ -103,7 +111,7 @@ def summarise(rows: list[dict]) -> dict:
         summary.update({"delay_mean_s": float(np.mean(delays)), "delay_ci": bootstrap_ci(delays),
                         "delay_median_s": float(np.median(delays)), "delay_p95_s": float(np.percentile(delays, 95)),
                         "delay_max_s": float(np.max(delays))})
-    for case in ("reconfigured", "reconfigured_translation_first", "unaware"):
+    for case in ("reconfigured", "reconfigured_heading_first", "unaware"):
         values = [r["rms_error_m"] for r in ok if r["case"] == case]
         pitch = [r["max_pitch_deg"] for r in ok if r["case"] == case]
         if values:
@@ -131,8 +139,9 @@ def markdown(summary: dict, command: str, seeds: int) -> str:
         lines.append(f"| detection delay: mean [95 % CI], median, 95th percentile, max (s) | "
                      f"{s['delay_mean_s']:.2f} [{s['delay_ci'][0]:.2f}, {s['delay_ci'][1]:.2f}], "
                      f"{s['delay_median_s']:.2f}, {s['delay_p95_s']:.2f}, {s['delay_max_s']:.2f} |")
-    for case, label in (("reconfigured", "QP within the monitor's effectiveness (realistic_fdi.ssd)"),
-                        ("reconfigured_translation_first", "the same, QP weights translation first"),
+    for case, label in (("reconfigured", "QP within the monitor's effectiveness, fault priorities "
+                                         "(realistic_fdi.ssd)"),
+                        ("reconfigured_heading_first", "the same, the healthy priorities kept"),
                         ("unaware", "pairs, no monitor (realistic_faults.ssd)")):
         if case in s:
             c = s[case]

@@ -8,7 +8,7 @@ import pytest
 from subjugator.fmus.common.vehicle import NOMINAL, allocation_matrix
 from subjugator.fmus.controller.allocation import QP, Allocator
 from subjugator.fmus.controller.pd_law import KD, KP, PDController, PDGains
-from subjugator.fmus.controller.qp_allocation import PRIORITY_WEIGHTS, QpAllocator
+from subjugator.fmus.controller.qp_allocation import FAULT_PRIORITY_WEIGHTS, PRIORITY_WEIGHTS, QpAllocator
 from subjugator.fmus.controller.sliding_mode import (ETA, LAMBDA, PHI, UNCERTAINTY_BOUND,
                                                      SlidingModeController, SlidingModeGains)
 
@@ -121,3 +121,25 @@ def test_the_forces_depend_on_the_demand_alone_not_on_the_calls_before() -> None
         free = np.abs(x) < 1.0 - 1e-9
         assert np.all(np.abs(gradient[free]) < 1e-7)
         assert np.all(gradient[~free] * np.sign(x[~free]) <= 1e-7)
+
+
+def test_a_declared_fault_switches_to_the_fault_priorities_and_back() -> None:
+    """With every motor healthy the allocation is the healthy QP's; once one motor's
+    effectiveness is below 1 it is the fault weights' (heading yields before surge), with
+    that motor in its box; healthy again, the healthy QP's, as at the start."""
+    allocator = Allocator(np.linalg.inv(B), T, QP)
+    healthy = QpAllocator(B, T, PRIORITY_WEIGHTS)
+    faulty = QpAllocator(B, T, FAULT_PRIORITY_WEIGHTS)
+    faulty.set_effectiveness([1.0, 1.0, 1.0, 1.0, 0.0, 1.0])
+    too_much = np.array([300.0, 0.0, 0.0, 0.0, 0.0, 60.0])     # more surge and yaw than the pair has
+    np.testing.assert_array_equal(allocator(too_much), healthy.commands(too_much))
+    allocator.set_effectiveness([1.0, 1.0, 1.0, 1.0, 0.0, 1.0])
+    forces = allocator(too_much)
+    np.testing.assert_array_equal(forces, faulty.commands(too_much))
+    assert forces[4] == 0.0
+    surge = lambda f: (B @ f)[X]                                    # noqa: E731
+    yaw = lambda f: (B @ f)[N]                                      # noqa: E731
+    assert surge(forces) > surge(healthy.commands(too_much)) + 10.0    # surge before heading now
+    assert yaw(forces) < yaw(healthy.commands(too_much))
+    allocator.set_effectiveness(np.ones(6))
+    np.testing.assert_array_equal(allocator(too_much), healthy.commands(too_much))
