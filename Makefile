@@ -10,7 +10,7 @@ FMUS := build/fmus/.built-stamp
 # (and recompiles it; its compiled twins are cached by content hash beside it).
 FMU_SOURCES := $(shell find fmus orchestration/build orchestration/catalog.py -name '*.py' -o -name '*.cpp' -o -name '*.hpp' 2>/dev/null)
 
-.PHONY: all setup build wheel sdist run missions identify test test-quick test-exit sweep sweep-bound tune-smc tune-smc-pairs montecarlo realism evaluate tune tune-adaptive bench bench-adaptive bench-figures bench-hil bench-fmi3 bench-ensemble soak clean
+.PHONY: all setup build wheel sdist run missions faults path-following identify test test-quick test-exit sweep sweep-bound tune-smc tune-smc-pairs montecarlo realism evaluate tune tune-adaptive bench bench-adaptive bench-figures bench-hil bench-fmi3 bench-ensemble soak clean
 
 all: run
 
@@ -125,6 +125,15 @@ realism: build
 # plant's truth (acceptance.md), then again on the plant without its unmodelled forces and
 # current drift (quiet_plant/); the run folders (runs/) are not in git.  See
 # results/identification/README.md.
+# Thruster faults over 20 seeds (detection, isolation, re-settling; about 5 min on 2
+# cores).  See results/thruster_faults/README.md.
+faults: build
+	$(PY) -m subjugator.studies.thruster_faults --seeds 20 --out results/thruster_faults
+
+# The evaluation's path-following part alone (make evaluate runs it too; about 4 min).
+path-following: build
+	$(PY) -m subjugator.studies.path_following --seeds 20 --out results/evaluation/path_following
+
 identify: build
 	rm -rf results/identification/runs results/identification/quiet_plant/runs
 	$(PY) -m subjugator.identification.acceptance --out results/identification --max-nfev 15
@@ -138,6 +147,7 @@ identify: build
 # finish an interrupted one.  See results/evaluation/README.md for its size and time.
 evaluate: build
 	$(STUDY) evaluate $(STUDY_OPTIONS)
+	$(PY) -m subjugator.studies.path_following --seeds 20 --out results/evaluation/path_following
 
 # Tuning as a procedure (orchestration/studies/tuning.py says the objectives): Nelder-Mead
 # (scipy) on log factors of the defaults, over the tuning scenarios of the library only;
