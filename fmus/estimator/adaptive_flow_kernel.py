@@ -1,7 +1,7 @@
 """Kernel: one step of the adaptive EKF (SubjugatorAdaptiveEKF), prediction and update.
 
-The numpy face is fmus/estimator/adaptive_kalman.py (the state layout, the presets, why
-each choice).  This module holds the exported calls and the analytic Jacobian, written so
+The numpy face is fmus/estimator/adaptive_kalman.py (the state layout, why each choice;
+the presets are in adaptive_presets.py).  This module holds the exported calls and the analytic Jacobian, written so
 that Pythran compiles them (docs/kernels.md); the other equations are its parts, compiled
 into its twin with it:
 

@@ -1,8 +1,8 @@
 """Kernel part: the adaptive EKF's augmented process model f(x, tau) (adaptive_flow_kernel.py).
 
 Part of adaptive_flow_kernel.py, compiled into its twin (no exports of its own).  The
-numpy face is fmus/estimator/adaptive_kalman.py (the state layout, the presets, why each
-choice).
+numpy face is fmus/estimator/adaptive_kalman.py (the state layout, why each choice; the
+presets are in adaptive_presets.py).
 
 State x = [nu (u v w p q r) | eta (x y z phi theta psi) | theta (log scales) |
            c (north, east current, if estimated) | biases ...] (paper eq 2 plus
