@@ -16,9 +16,7 @@ interval and the Wilcoxon signed-rank p-value.  Writes ``summary.md`` and ``summ
 from __future__ import annotations
 
 import argparse
-import json
 import math
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +26,7 @@ from subjugator.paths import REPO
 from .candidate_systems import candidate_system
 from .inference import bootstrap_ci, paired_test
 from .scenarios import HELD_OUT, scenario_set
+from .seed_study import run_jobs, shown, write_summary
 
 #: The held-out scenarios compared: an offset in buoyancy and mass, a constant current, a
 #: station to hold, the hydrodynamics four times nominal.
@@ -111,18 +110,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
     jobs = [(name, seed, rate) for name in SCENARIOS for seed in range(args.seeds) for rate in (0.0, args.rate)]
-    with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        rows = list(pool.map(_run, jobs))
+    rows = run_jobs(_run, jobs, args.workers)
     failures = sum("error" in r for r in rows)
     summary = summarise(rows, args.rate)
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "summary.json").write_text(json.dumps({"rows": rows, "summary": summary}, indent=1) + "\n",
-                                           encoding="utf-8")
     command = (f"python -m subjugator.studies.integral_comparison --seeds {args.seeds} --rate {args.rate} "
-               f"--out {args.out.relative_to(REPO) if args.out.is_relative_to(REPO) else args.out}")
-    (args.out / "summary.md").write_text(markdown(summary, command, args.seeds, args.rate, failures),
-                                         encoding="utf-8")
-    print((args.out / "summary.md").read_text(encoding="utf-8"))
+               f"--out {shown(args.out)}")
+    write_summary(args.out, rows, summary, markdown(summary, command, args.seeds, args.rate, failures))
     return 0
 
 

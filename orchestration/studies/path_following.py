@@ -37,7 +37,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -46,6 +45,7 @@ from subjugator.fmus.guidance.mission import EXAMPLES, waypoints_of
 from subjugator.paths import REPO
 
 from .inference import bootstrap_ci, holm, paired_test
+from .seed_study import run_jobs, shown, write_summary
 
 LAWS = ("tracking", "los", "ilos")
 CURRENT_EAST = 0.2          # m/s, across the north-south lanes
@@ -187,16 +187,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
     jobs = [(scenario, law, seed) for scenario in SCENARIOS for seed in range(args.seeds) for law in LAWS]
-    with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        rows = list(pool.map(_run, jobs))
+    rows = run_jobs(_run, jobs, args.workers)
     summary = summarise(rows)
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "summary.json").write_text(json.dumps({"rows": rows, "summary": summary}, indent=1) + "\n",
-                                           encoding="utf-8")
-    out = args.out.relative_to(REPO) if args.out.is_relative_to(REPO) else args.out
-    command = f"python -m subjugator.studies.path_following --seeds {args.seeds} --out {out}"
-    (args.out / "summary.md").write_text(markdown(summary, command), encoding="utf-8")
-    print((args.out / "summary.md").read_text(encoding="utf-8"))
+    command = f"python -m subjugator.studies.path_following --seeds {args.seeds} --out {shown(args.out)}"
+    write_summary(args.out, rows, summary, markdown(summary, command))
     return 0
 
 

@@ -27,9 +27,7 @@ interval.  Writes ``summary.md`` and ``summary.json``.
 from __future__ import annotations
 
 import argparse
-import json
 import math
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -39,6 +37,7 @@ from subjugator.paths import REPO
 from subjugator.fmus.controller.qp_allocation import PRIORITY_WEIGHTS
 
 from .inference import bootstrap_ci
+from .seed_study import run_jobs, shown, write_summary
 
 FAULT = {"faults.fault_kind": 3, "faults.fault_motor": 5, "faults.fault_time": 60.0}
 FAULT_TIME = 60.0
@@ -158,16 +157,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
     jobs = [(case, seed) for seed in range(args.seeds) for case in CASES]
-    with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        rows = list(pool.map(_run, jobs))
+    rows = run_jobs(_run, jobs, args.workers)
     summary = summarise(rows)
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "summary.json").write_text(json.dumps({"rows": rows, "summary": summary}, indent=1) + "\n",
-                                           encoding="utf-8")
-    out = args.out.relative_to(REPO) if args.out.is_relative_to(REPO) else args.out
-    command = f"python -m subjugator.studies.thruster_faults --seeds {args.seeds} --out {out}"
-    (args.out / "summary.md").write_text(markdown(summary, command, args.seeds), encoding="utf-8")
-    print((args.out / "summary.md").read_text(encoding="utf-8"))
+    command = f"python -m subjugator.studies.thruster_faults --seeds {args.seeds} --out {shown(args.out)}"
+    write_summary(args.out, rows, summary, markdown(summary, command, args.seeds))
     return 0
 
 
