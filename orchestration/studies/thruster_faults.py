@@ -14,10 +14,12 @@ Per seed (plant.seed, which draws the plant's and the sensors' noise):
   the attitude last);
 * ``reconfigured_heading_first``: the same with the healthy priorities kept after the
   decision (HEADING_FIRST: heading before surge);
+* ``bank_alone``: the same as ``reconfigured`` with the monitor's response test off
+  (monitor.response_test = 0): what the residual bank alone detects, and when;
 * ``unaware``: realistic_faults.ssd with the same fault: the shipped controller (pairs
   allocation), which knows nothing of the fault.
 
-Four runs per seed, then.
+Five runs per seed, then.
 
 The error after the fault is the RMS of the true 3-D position error over 120-180 s (the
 "re-settled" window; the fault is at 60 s) and the largest |pitch| there.  Means come with
@@ -53,6 +55,7 @@ DETECTED_BY = ("none", "residual bank", "response test")
 HEADING_FIRST = {f"controller.qp_fault_weight_{d}": w for d, w in zip("uvwpqr", PRIORITY_WEIGHTS)}
 CASES = {"fault_free": ("realistic_fdi", {}, 300.0), "reconfigured": ("realistic_fdi", FAULT, SETTLED[1]),
          "reconfigured_heading_first": ("realistic_fdi", {**FAULT, **HEADING_FIRST}, SETTLED[1]),
+         "bank_alone": ("realistic_fdi", {**FAULT, "monitor.response_test": 0}, SETTLED[1]),
          "unaware": ("realistic_faults", FAULT, SETTLED[1])}
 
 
@@ -110,6 +113,16 @@ def summarise(rows: list[dict]) -> dict:
         summary.update({"delay_mean_s": float(np.mean(delays)), "delay_ci": bootstrap_ci(delays),
                         "delay_median_s": float(np.median(delays)), "delay_p95_s": float(np.percentile(delays, 95)),
                         "delay_max_s": float(np.max(delays))})
+    alone = [r for r in ok if r["case"] == "bank_alone"]
+    alone_delays = [r["detection_time_s"] - FAULT_TIME for r in alone if r.get("detected")]
+    if alone:
+        summary["bank_alone"] = {
+            "runs": len(alone), "detected": len(alone_delays),
+            "isolated_correctly": sum(1 for r in alone if r.get("isolated_motor") == FAULT["faults.fault_motor"]),
+            "within_limit": sum(1 for r in alone if r.get("detected") and r["isolated_motor"] == FAULT["faults.fault_motor"]
+                                and r["detection_time_s"] - FAULT_TIME <= DETECTION_LIMIT),
+            "delay_median_s": float(np.median(alone_delays)) if alone_delays else None,
+            "delay_max_s": float(np.max(alone_delays)) if alone_delays else None}
     for case in ("reconfigured", "reconfigured_heading_first", "unaware"):
         values = [r["rms_error_m"] for r in ok if r["case"] == case]
         pitch = [r["max_pitch_deg"] for r in ok if r["case"] == case]
@@ -138,6 +151,13 @@ def markdown(summary: dict, command: str, seeds: int) -> str:
         lines.append(f"| detection delay: mean [95 % CI], median, 95th percentile, max (s) | "
                      f"{s['delay_mean_s']:.2f} [{s['delay_ci'][0]:.2f}, {s['delay_ci'][1]:.2f}], "
                      f"{s['delay_median_s']:.2f}, {s['delay_p95_s']:.2f}, {s['delay_max_s']:.2f} |")
+    if "bank_alone" in s:
+        b = s["bank_alone"]
+        delays = (f"delay median {b['delay_median_s']:.2f} s, max {b['delay_max_s']:.2f} s"
+                  if b["delay_median_s"] is not None else "no delay")
+        lines.append(f"| the residual bank alone (response test off): detected, isolated, within "
+                     f"{DETECTION_LIMIT:g} s | {b['detected']}, {b['isolated_correctly']}, {b['within_limit']} of "
+                     f"{b['runs']}; {delays} |")
     for case, label in (("reconfigured", "QP within the monitor's effectiveness, fault priorities "
                                          "(realistic_fdi.ssd)"),
                         ("reconfigured_heading_first", "the same, the healthy priorities kept"),

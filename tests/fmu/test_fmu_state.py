@@ -45,7 +45,8 @@ def _drive(path: str, state_file: str, mode: str) -> dict:
     from fmpy.fmi2 import FMU2Slave
 
     md = read_model_description(path)
-    directory = extract(path, unzipdir=tempfile.mkdtemp(prefix="state_"))
+    # Unzipped beside the state file, in the test's own tmp_path, which pytest removes.
+    directory = extract(path, unzipdir=tempfile.mkdtemp(prefix="state_", dir=Path(state_file).parent))
     inputs = [v for v in md.modelVariables if v.causality == "input" and v.type == "Real"]
     integer_inputs = [v for v in md.modelVariables if v.causality == "input" and v.type == "Integer"]
     outputs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
