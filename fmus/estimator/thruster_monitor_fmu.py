@@ -4,8 +4,9 @@
 Inputs: the fed-back state (the estimator's, named as the state is), the six motor
 commands, ``command_<motor>`` (the controller's outputs), and the measured body rates
 ``p_meas``, ``q_meas``, ``r_meas`` (a gyro's), which only the response test reads: it runs
-when ``response_test`` = 1, and with the rates unconnected it must stay 0 (a rate held at
-zero answers no command, so every excited motor would look dead).  Outputs:
+when ``response_test`` = 1 (with the rates unconnected, held at 0, both gains of every
+pair fall to 0 at once, and the test says nothing: it is silent, not wrong, so leave it at
+0 there).  Outputs:
 ``effectiveness_<motor>`` (1 healthy, 0 dead), which the SMC, PD and FLPD FMUs' inputs of
 the same names take (with ``allocation`` = 4, the QP, it allocates within them), the test
 statistics ``residual_<motor>`` (N) and ``response_gain_<motor>`` (1), the Integer outputs
