@@ -124,10 +124,10 @@ class Allocator:
         self.allocation_inverse = np.ascontiguousarray(allocation_inverse, float)
         self.thrust_max = float(thrust_max)
         self.allocation_matrix = np.linalg.inv(self.allocation_inverse)            # B of eq 14
-        if self.mode == QP:
-            self.healthy = QpAllocator(self.allocation_matrix, self.thrust_max, weights)
-            self.faulty = QpAllocator(self.allocation_matrix, self.thrust_max, fault_weights)
-        self.qp = self.healthy if self.mode == QP else None          # the QP in use
+        qp = self.mode == QP
+        self.healthy = QpAllocator(self.allocation_matrix, self.thrust_max, weights) if qp else None
+        self.faulty = QpAllocator(self.allocation_matrix, self.thrust_max, fault_weights) if qp else None
+        self.qp = self.healthy                                       # the QP in use
 
     def set_effectiveness(self, effectiveness: np.ndarray) -> None:
         """The motors' (estimated) effectiveness for the QP's box, and the priorities it

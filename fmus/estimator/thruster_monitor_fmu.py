@@ -31,6 +31,8 @@ from .thruster_response import (FILTER_TIME, RESPONSE_PERSISTENCE, RESPONSE_THRE
 
 COMMAND_NAMES = tuple(f"command_{m}" for m in MOTOR_NAMES)
 RATE_NAMES = ("p_meas", "q_meas", "r_meas")
+#: response_gain_<motor> without the response test: no gain is believed.
+NO_RESPONSE_GAINS = np.ones(len(MOTOR_NAMES))
 
 
 class SubjugatorThrusterMonitor(SubjugatorSlave):
@@ -125,7 +127,7 @@ class SubjugatorThrusterMonitor(SubjugatorSlave):
         law = self.law
         self.effectiveness.set(law.effectiveness)
         self.residuals.set(law.statistic)
-        self.gains.set(law.response.gain if law.response is not None else np.ones(6))
+        self.gains.set(law.response.gain if law.response is not None else NO_RESPONSE_GAINS)
         self.detection.set(np.array([law.detection_time if law.failed >= 0 else -1.0]))
         self.flags.set([int(law.failed >= 0), law.failed + 1, law.detected_by])
 

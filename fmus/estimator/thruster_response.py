@@ -89,12 +89,15 @@ class ResponseTest:
         self.settings = settings
         motors = self.arms.shape[1]
         self.channel = np.argmax(np.abs(self.arms), axis=0)            # the rate each motor drives
-        self.pairs = [np.flatnonzero(self.channel == c) for c in range(self.arms.shape[0])]
-        if any(len(p) != 2 for p in self.pairs) or np.any(np.count_nonzero(self.arms, axis=0) != 1):
+        pairs = [np.flatnonzero(self.channel == c) for c in range(self.arms.shape[0])]
+        if any(len(p) != 2 for p in pairs) or np.any(np.count_nonzero(self.arms, axis=0) != 1):
             raise ValueError("the response test needs each motor's moment in one rate, two motors a rate")
+        self.pairs = np.array(pairs)                 # (3, 2): the motors of each rate
         self.partner = np.empty(motors, dtype=np.intp)          # the other motor of each one's rate
-        for first, second in self.pairs:
-            self.partner[first], self.partner[second] = second, first
+        self.partner[self.pairs[:, 0]], self.partner[self.pairs[:, 1]] = self.pairs[:, 1], self.pairs[:, 0]
+        self._arm = self.arms[self.channel, np.arange(motors)]      # B_cj of each motor's rate, m
+        self._inertia = self.inertia[self.channel]                  # M_c of each motor's rate, kg m^2
+        self._threshold = np.asarray(settings.threshold, float)
         self.lagged = np.zeros(motors)
         self.regressor = np.zeros(motors)           # x_cj, rad/s
         self.rate_mean = np.zeros(3)                # LP_T of the measured rates
@@ -115,34 +118,33 @@ class ResponseTest:
             self.rate_mean[:] = rates
             self._started = True
         self.lagged += min(h / s.lag, 1.0) * (np.asarray(commands, float) - self.lagged)
-        acceleration = self.arms[self.channel, np.arange(self.lagged.size)] * self.lagged / self.inertia[self.channel]
+        acceleration = self._arm * self.lagged / self._inertia
         self.regressor += h * (acceleration - self.regressor / s.filter_time)
         self.rate_mean += min(h / s.filter_time, 1.0) * (rates - self.rate_mean)
         signals = np.concatenate([self.regressor, rates - self.rate_mean])
         self.slow += min(h / s.baseline_time, 1.0) * (signals - self.slow)
         x, y = (signals - self.slow)[:-3], (signals - self.slow)[-3:]
         forget = min(h / s.window_time, 1.0)
-        for c, pair in enumerate(self.pairs):
-            xc = x[pair]
-            self.normal[c] += forget * (np.outer(xc, xc) - self.normal[c])
-            self.moment[c] += forget * (xc * y[c] - self.moment[c])
-            self._solve(c, pair)
-        threshold = np.asarray(s.threshold, float)
-        low = self.believed & (self.gain < threshold)
+        pair_x = x[self.pairs]                                       # (3, 2)
+        self.normal += forget * (pair_x[:, :, None] * pair_x[:, None, :] - self.normal)
+        self.moment += forget * (pair_x * y[:, None] - self.moment)
+        self._solve()
+        low = self.believed & (self.gain < self._threshold)
         partner_low = low[self.partner]
         self.below = np.where(low & ~partner_low, self.below + h, 0.0)
 
-    def _solve(self, channel: int, pair: np.ndarray) -> None:
-        a, b = self.normal[channel], self.moment[channel]
-        power = np.diag(a)
-        determinant = a[0, 0] * a[1, 1] - a[0, 1] ** 2
-        excited = bool(np.all(power >= self.settings.excitation))
-        separated = excited and determinant >= self.settings.separation ** 2 * power[0] * power[1]
-        self.believed[pair] = separated
-        if separated:
-            self.gain[pair] = np.array([a[1, 1] * b[0] - a[0, 1] * b[1], a[0, 0] * b[1] - a[0, 1] * b[0]]) / determinant
-        else:
-            self.gain[pair] = 1.0
+    def _solve(self) -> None:
+        """Each rate's 2 x 2 normal equations, where the pair is excited and separated."""
+        a, b = self.normal, self.moment
+        first, second, cross = a[:, 0, 0], a[:, 1, 1], a[:, 0, 1]
+        determinant = first * second - cross * cross
+        settings = self.settings
+        separated = ((first >= settings.excitation) & (second >= settings.excitation)
+                     & (determinant >= settings.separation ** 2 * first * second))
+        numerators = np.stack([second * b[:, 0] - cross * b[:, 1], first * b[:, 1] - cross * b[:, 0]], axis=1)
+        gains = np.divide(numerators, determinant[:, None], out=np.ones((3, 2)), where=separated[:, None])
+        self.gain[self.pairs] = gains
+        self.believed[self.pairs] = separated[:, None]
 
     def suspect(self) -> int:
         """The motor whose gain has stayed below the threshold for the persistence time

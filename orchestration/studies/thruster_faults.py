@@ -37,6 +37,7 @@ import numpy as np
 from subjugator.paths import REPO
 
 from subjugator.fmus.controller.qp_allocation import PRIORITY_WEIGHTS
+from subjugator.fmus.estimator.thruster_monitor import RESIDUAL_BANK, RESPONSE_TEST, UNDECIDED
 
 from .inference import bootstrap_ci
 from .seed_study import run_jobs, shown, write_summary
@@ -45,8 +46,8 @@ FAULT = {"faults.fault_kind": 3, "faults.fault_motor": 5, "faults.fault_time": 6
 FAULT_TIME = 60.0
 SETTLED = (120.0, 180.0)
 DETECTION_LIMIT = 2.0
-#: monitor.detected_by's values (thruster_monitor.UNDECIDED, RESIDUAL_BANK, RESPONSE_TEST).
-DETECTED_BY = ("none", "residual bank", "response test")
+#: monitor.detected_by's values, named.
+DETECTED_BY = {UNDECIDED: "none", RESIDUAL_BANK: "residual bank", RESPONSE_TEST: "response test"}
 #: The QP's priorities after a declared fault kept as before it (controller.qp_fault_weight_<dof>
 #: = the healthy qp_allocation.PRIORITY_WEIGHTS, heading before surge): what the switch to
 #: FAULT_PRIORITY_WEIGHTS buys.  (Those were chosen among eight sets on the fault at 90 s,
@@ -93,36 +94,40 @@ def wilson(successes: int, trials: int, z: float = 1.96) -> tuple[float, float]:
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
+def detections(runs: list[dict]) -> tuple[dict, list[float]]:
+    """Of faulted runs: how many detected the fault, isolated the faulty motor, and both
+    within DETECTION_LIMIT; and the detection delays, s."""
+    motor = FAULT["faults.fault_motor"]
+    delays = [r["detection_time_s"] - FAULT_TIME for r in runs if r.get("detected")]
+    within = sum(1 for r in runs if r.get("detected") and r["detection_time_s"] - FAULT_TIME <= DETECTION_LIMIT
+                 and r["isolated_motor"] == motor)
+    return {"detected": len(delays), "isolated_correctly": sum(1 for r in runs if r.get("isolated_motor") == motor),
+            "within_limit": within}, delays
+
+
 def summarise(rows: list[dict]) -> dict:
     """The figures the README quotes."""
     ok = [r for r in rows if "error" not in r]
     free = [r for r in ok if r["case"] == "fault_free"]
     faulted = [r for r in ok if r["case"] == "reconfigured"]
-    delays = [r["detection_time_s"] - FAULT_TIME for r in faulted if r.get("detected")]
-    within = sum(1 for r in faulted if r.get("detected") and r["detection_time_s"] - FAULT_TIME <= DETECTION_LIMIT
-                 and r["isolated_motor"] == FAULT["faults.fault_motor"])
-    summary = {"failed_runs": len(rows) - len(ok),
-               "false_alarms": sum(1 for r in free if r.get("detected")), "fault_free_runs": len(free),
-               "faulted_runs": len(faulted), "detected": len(delays),
-               "isolated_correctly": sum(1 for r in faulted if r.get("isolated_motor") == FAULT["faults.fault_motor"]),
-               "within_limit": within, "within_limit_ci": wilson(within, len(faulted)),
-               "false_alarm_ci": wilson(sum(1 for r in free if r.get("detected")), len(free)),
-               "detected_by": {name: sum(1 for r in faulted if r.get("detected_by") == name)
-                               for name in DETECTED_BY[1:]}}
+    counts, delays = detections(faulted)
+    false_alarms = sum(1 for r in free if r.get("detected"))
+    summary = {"failed_runs": len(rows) - len(ok), "false_alarms": false_alarms, "fault_free_runs": len(free),
+               "faulted_runs": len(faulted), **counts,
+               "within_limit_ci": wilson(counts["within_limit"], len(faulted)),
+               "false_alarm_ci": wilson(false_alarms, len(free)),
+               "detected_by": {DETECTED_BY[test]: sum(1 for r in faulted if r.get("detected_by") == DETECTED_BY[test])
+                               for test in (RESIDUAL_BANK, RESPONSE_TEST)}}
     if delays:
         summary.update({"delay_mean_s": float(np.mean(delays)), "delay_ci": bootstrap_ci(delays),
                         "delay_median_s": float(np.median(delays)), "delay_p95_s": float(np.percentile(delays, 95)),
                         "delay_max_s": float(np.max(delays))})
     alone = [r for r in ok if r["case"] == "bank_alone"]
-    alone_delays = [r["detection_time_s"] - FAULT_TIME for r in alone if r.get("detected")]
     if alone:
-        summary["bank_alone"] = {
-            "runs": len(alone), "detected": len(alone_delays),
-            "isolated_correctly": sum(1 for r in alone if r.get("isolated_motor") == FAULT["faults.fault_motor"]),
-            "within_limit": sum(1 for r in alone if r.get("detected") and r["isolated_motor"] == FAULT["faults.fault_motor"]
-                                and r["detection_time_s"] - FAULT_TIME <= DETECTION_LIMIT),
-            "delay_median_s": float(np.median(alone_delays)) if alone_delays else None,
-            "delay_max_s": float(np.max(alone_delays)) if alone_delays else None}
+        counts, delays = detections(alone)
+        summary["bank_alone"] = {"runs": len(alone), **counts,
+                                 "delay_median_s": float(np.median(delays)) if delays else None,
+                                 "delay_max_s": float(np.max(delays)) if delays else None}
     for case in ("reconfigured", "reconfigured_heading_first", "unaware"):
         values = [r["rms_error_m"] for r in ok if r["case"] == case]
         pitch = [r["max_pitch_deg"] for r in ok if r["case"] == case]
